@@ -1,0 +1,2 @@
+//! The Cramér–Rao lower bound of the biases with positions as nuisance parameters
+//! (math.md §7).

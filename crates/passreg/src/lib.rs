@@ -1,0 +1,40 @@
+//! # passreg: registration of passive bearing-only sensors
+//!
+//! passreg estimates the constant azimuth biases `β` of passive sensors from their bearing
+//! measurements of common targets, so that the tracks of a multi-sensor system line up.
+//!
+//! The measurement model (math.md §2) is
+//!
+//! ```text
+//! z_i(k) = atan2(x(k) − s_x,i, y(k) − s_y,i) + β_i + w_i(k),   w_i(k) ~ N(0, σ_i²)
+//! ```
+//!
+//! with azimuths clockwise from north. Angles are **radians** everywhere inside the library
+//! (names end in `_rad`) and degrees only at the edges (files, flags, reports: `_deg`).
+//!
+//! Three estimators share the [`Estimator`] trait: exact maximum likelihood, the MLR of
+//! Okello and Ristic, and the modified MLR of Qi, Jing and Hu that survives the blind spot.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod angle;
+pub mod crlb;
+pub mod error;
+pub mod estimator;
+pub mod geometry;
+pub mod io;
+pub mod measurements;
+pub mod ml;
+pub mod mlr;
+pub mod montecarlo;
+pub mod scenario;
+pub mod sensor;
+pub mod simulation;
+pub mod trajectory;
+
+pub use error::{Error, Result};
+pub use estimator::{Estimate, Estimator, Method};
+pub use geometry::Point;
+pub use measurements::{Measurements, Record, Unit, UnitKey};
+pub use sensor::Sensor;
+pub use trajectory::{Trajectory, TrajectoryPoint};

@@ -1,0 +1,366 @@
+//! Bearing measurements grouped into **units**: the measurements of one target at one scan,
+//! which share one unknown position (math.md §2).
+//!
+//! The storage is flat and cache friendly (compressed sparse rows): unit `u` owns the
+//! measurements `offsets[u] .. offsets[u + 1]` of the arrays `sensor` and `azimuth_rad`,
+//! sorted by sensor index. Units are sorted by (target, scan); targets keep the order in
+//! which they first appear in the input.
+
+use crate::error::{Error, Result};
+
+/// Identifies a unit: a target label (index into [`Measurements::targets`]) and a scan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct UnitKey {
+    /// Index of the target in [`Measurements::targets`].
+    pub target: u32,
+    /// Scan number.
+    pub scan: i64,
+}
+
+/// One measurement as read from a file, before grouping.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Record {
+    /// Target label; `""` when the input has no `target` column.
+    pub target: String,
+    /// Scan number.
+    pub scan: i64,
+    /// Index of the sensor in the sensor list.
+    pub sensor: usize,
+    /// Reported azimuth, radians (any real value; wrapped by the estimators).
+    pub azimuth_rad: f64,
+}
+
+/// Two records share (target, scan, sensor): indices into the slice given to
+/// [`Measurements::from_records`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DuplicateRecord {
+    /// The earlier record.
+    pub first: usize,
+    /// The later record, which repeats it.
+    pub second: usize,
+}
+
+/// Bearing measurements of `n_sensors` sensors, grouped into units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measurements {
+    n_sensors: usize,
+    targets: Vec<String>,
+    units: Vec<UnitKey>,
+    offsets: Vec<usize>,
+    sensor: Vec<u32>,
+    azimuth_rad: Vec<f64>,
+}
+
+/// A borrowed view of one unit.
+#[derive(Clone, Copy, Debug)]
+pub struct Unit<'a> {
+    /// The unit's (target, scan).
+    pub key: UnitKey,
+    /// Sensor indices, ascending.
+    pub sensors: &'a [u32],
+    /// Azimuths in radians, parallel to `sensors`.
+    pub azimuth_rad: &'a [f64],
+}
+
+impl Unit<'_> {
+    /// Number of measurements in the unit.
+    pub fn len(&self) -> usize {
+        self.sensors.len()
+    }
+    /// True when the unit holds no measurement.
+    pub fn is_empty(&self) -> bool {
+        self.sensors.is_empty()
+    }
+    /// The azimuth (radians) reported by sensor `i`, if it reported.
+    pub fn azimuth_of(&self, i: usize) -> Option<f64> {
+        self.sensors
+            .binary_search(&(i as u32))
+            .ok()
+            .map(|k| self.azimuth_rad[k])
+    }
+}
+
+impl Measurements {
+    /// Groups records into units. Fails with the indices of the first two records that
+    /// share (target, scan, sensor). Sensor indices must be `< n_sensors` (the readers
+    /// check this with line numbers; here it panics as a programming error).
+    pub fn from_records(n_sensors: usize, records: &[Record]) -> Result<Self, DuplicateRecord> {
+        let mut targets: Vec<String> = Vec::new();
+        let mut target_index = std::collections::HashMap::<&str, u32>::new();
+        let mut keyed: Vec<(UnitKey, u32, usize)> = Vec::with_capacity(records.len());
+        for (i, r) in records.iter().enumerate() {
+            assert!(
+                r.sensor < n_sensors,
+                "sensor index {} out of range",
+                r.sensor
+            );
+            let t = *target_index.entry(r.target.as_str()).or_insert_with(|| {
+                targets.push(r.target.clone());
+                (targets.len() - 1) as u32
+            });
+            keyed.push((
+                UnitKey {
+                    target: t,
+                    scan: r.scan,
+                },
+                r.sensor as u32,
+                i,
+            ));
+        }
+        keyed.sort_unstable();
+        for w in keyed.windows(2) {
+            if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
+                return Err(DuplicateRecord {
+                    first: w[0].2,
+                    second: w[1].2,
+                });
+            }
+        }
+        let mut m = Measurements {
+            n_sensors,
+            targets,
+            units: Vec::new(),
+            offsets: vec![0],
+            sensor: Vec::with_capacity(keyed.len()),
+            azimuth_rad: Vec::with_capacity(keyed.len()),
+        };
+        for (k, (key, s, i)) in keyed.iter().enumerate() {
+            if k == 0 || keyed[k - 1].0 != *key {
+                if k > 0 {
+                    m.offsets.push(m.sensor.len());
+                }
+                m.units.push(*key);
+            }
+            m.sensor.push(*s);
+            m.azimuth_rad.push(records[*i].azimuth_rad);
+        }
+        if !m.units.is_empty() {
+            m.offsets.push(m.sensor.len());
+        }
+        Ok(m)
+    }
+
+    /// Builds measurements directly from units, each a target label, a scan and its
+    /// `(sensor, azimuth_rad)` pairs (used by simulation). Fails like [`Self::from_records`].
+    pub fn from_units<'a>(
+        n_sensors: usize,
+        units: impl IntoIterator<Item = (&'a str, i64, &'a [(usize, f64)])>,
+    ) -> Result<Self, DuplicateRecord> {
+        let mut records = Vec::new();
+        for (target, scan, obs) in units {
+            for &(sensor, azimuth_rad) in obs {
+                records.push(Record {
+                    target: target.to_owned(),
+                    scan,
+                    sensor,
+                    azimuth_rad,
+                });
+            }
+        }
+        Self::from_records(n_sensors, &records)
+    }
+
+    /// Number of sensors the indices refer to.
+    pub fn n_sensors(&self) -> usize {
+        self.n_sensors
+    }
+    /// Target labels in order of first appearance (`[""]` for a single unnamed target).
+    pub fn targets(&self) -> &[String] {
+        &self.targets
+    }
+    /// True when there is more than one target or the only target has a label.
+    pub fn has_named_targets(&self) -> bool {
+        self.targets.len() > 1 || self.targets.first().is_some_and(|t| !t.is_empty())
+    }
+    /// Number of units.
+    pub fn n_units(&self) -> usize {
+        self.units.len()
+    }
+    /// Total number of measurements.
+    pub fn len(&self) -> usize {
+        self.sensor.len()
+    }
+    /// True when there are no measurements.
+    pub fn is_empty(&self) -> bool {
+        self.sensor.is_empty()
+    }
+    /// The keys of all units, sorted by (target, scan).
+    pub fn unit_keys(&self) -> &[UnitKey] {
+        &self.units
+    }
+    /// Offsets of the compressed rows: unit `u` is `offsets[u]..offsets[u + 1]`.
+    pub fn offsets(&self) -> &[usize] {
+        &self.offsets
+    }
+    /// Flat sensor indices of all measurements.
+    pub fn sensor_indices(&self) -> &[u32] {
+        &self.sensor
+    }
+    /// Flat azimuths (radians) of all measurements.
+    pub fn azimuths_rad(&self) -> &[f64] {
+        &self.azimuth_rad
+    }
+    /// Unit `u`.
+    pub fn unit(&self, u: usize) -> Unit<'_> {
+        let r = self.offsets[u]..self.offsets[u + 1];
+        Unit {
+            key: self.units[u],
+            sensors: &self.sensor[r.clone()],
+            azimuth_rad: &self.azimuth_rad[r],
+        }
+    }
+    /// All units in order.
+    pub fn units(&self) -> impl ExactSizeIterator<Item = Unit<'_>> + '_ {
+        (0..self.units.len()).map(move |u| self.unit(u))
+    }
+    /// The target label of a unit key.
+    pub fn target_label(&self, key: UnitKey) -> &str {
+        &self.targets[key.target as usize]
+    }
+    /// Index of the unit with this target label and scan, if present.
+    pub fn find_unit(&self, target: &str, scan: i64) -> Option<usize> {
+        let t = self.targets.iter().position(|l| l == target)? as u32;
+        self.units.binary_search(&UnitKey { target: t, scan }).ok()
+    }
+    /// Number of measurements of each sensor.
+    pub fn counts_per_sensor(&self) -> Vec<usize> {
+        let mut c = vec![0; self.n_sensors];
+        for &s in &self.sensor {
+            c[s as usize] += 1;
+        }
+        c
+    }
+    /// Keeps only the first `k` scans of every target (the units whose scan is among the
+    /// first `k` distinct scans of its target), for curves over the number of scans used.
+    pub fn first_scans(&self, k: usize) -> Measurements {
+        let mut out = Measurements {
+            n_sensors: self.n_sensors,
+            targets: self.targets.clone(),
+            units: Vec::new(),
+            offsets: vec![0],
+            sensor: Vec::new(),
+            azimuth_rad: Vec::new(),
+        };
+        let mut count = 0usize;
+        for u in 0..self.units.len() {
+            if u == 0 || self.units[u].target != self.units[u - 1].target {
+                count = 0;
+            }
+            count += 1;
+            if count > k {
+                continue;
+            }
+            let r = self.offsets[u]..self.offsets[u + 1];
+            out.units.push(self.units[u]);
+            out.sensor.extend_from_slice(&self.sensor[r.clone()]);
+            out.azimuth_rad.extend_from_slice(&self.azimuth_rad[r]);
+            out.offsets.push(out.sensor.len());
+        }
+        if out.units.is_empty() {
+            out.offsets.clear();
+            out.offsets.push(0);
+        }
+        out
+    }
+}
+
+/// Reports an error for a unit list that cannot determine biases at all, before any
+/// estimation: fewer than three sensors, or no unit seen by at least three sensors.
+pub fn check_observability_preconditions(m: &Measurements) -> Result<()> {
+    if m.n_sensors() < 3 {
+        return Err(Error::NotObservable {
+            reason: format!("{} sensor(s); at least three are needed", m.n_sensors()),
+            condition_number: None,
+        });
+    }
+    if !m.units().any(|u| u.len() >= 3) {
+        return Err(Error::NotObservable {
+            reason: "no scan is seen by three or more sensors".into(),
+            condition_number: None,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(target: &str, scan: i64, sensor: usize, az: f64) -> Record {
+        Record {
+            target: target.into(),
+            scan,
+            sensor,
+            azimuth_rad: az,
+        }
+    }
+
+    #[test]
+    fn groups_and_sorts_units() {
+        let r = vec![
+            rec("", 2, 1, 0.2),
+            rec("", 1, 2, 0.3),
+            rec("", 1, 0, 0.1),
+            rec("", 2, 0, 0.4),
+        ];
+        let m = Measurements::from_records(3, &r).unwrap();
+        assert_eq!(m.n_units(), 2);
+        assert_eq!(m.len(), 4);
+        let u0 = m.unit(0);
+        assert_eq!(u0.key.scan, 1);
+        assert_eq!(u0.sensors, &[0, 2]);
+        assert_eq!(u0.azimuth_rad, &[0.1, 0.3]);
+        assert_eq!(m.unit(1).azimuth_of(1), Some(0.2));
+        assert_eq!(m.unit(1).azimuth_of(2), None);
+        assert!(!m.has_named_targets());
+        assert_eq!(m.counts_per_sensor(), vec![2, 1, 1]);
+    }
+
+    #[test]
+    fn detects_duplicates() {
+        let r = vec![
+            rec("a", 1, 0, 0.1),
+            rec("b", 1, 0, 0.2),
+            rec("a", 1, 0, 0.3),
+        ];
+        assert_eq!(
+            Measurements::from_records(2, &r),
+            Err(DuplicateRecord {
+                first: 0,
+                second: 2
+            })
+        );
+    }
+
+    #[test]
+    fn targets_keep_first_appearance_order() {
+        let r = vec![
+            rec("z", 5, 0, 0.1),
+            rec("a", 1, 0, 0.2),
+            rec("z", 1, 1, 0.3),
+        ];
+        let m = Measurements::from_records(2, &r).unwrap();
+        assert_eq!(m.targets(), &["z".to_string(), "a".to_string()]);
+        assert_eq!(m.target_label(m.unit(0).key), "z");
+        assert_eq!(m.unit(0).key.scan, 1);
+        assert_eq!(m.find_unit("a", 1), Some(2));
+        assert!(m.has_named_targets());
+    }
+
+    #[test]
+    fn first_scans_truncates_each_target() {
+        let mut r = Vec::new();
+        for t in ["p", "q"] {
+            for k in 1..=5 {
+                r.push(rec(t, k, 0, 0.0));
+                r.push(rec(t, k, 1, 0.0));
+            }
+        }
+        let m = Measurements::from_records(2, &r).unwrap();
+        let f = m.first_scans(3);
+        assert_eq!(f.n_units(), 6);
+        assert_eq!(f.len(), 12);
+        assert_eq!(f.unit(5).key.scan, 3);
+        assert_eq!(m.first_scans(0).n_units(), 0);
+    }
+}

@@ -1,0 +1,1 @@
+//! Scenarios: sensors and true trajectories, from TOML files or built in (`paper`).

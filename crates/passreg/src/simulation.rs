@@ -1,0 +1,1 @@
+//! Simulation of biased, noisy bearing measurements from a scenario (ChaCha8, seeded).

@@ -1,0 +1,66 @@
+//! Reading and writing the CSV files of interface.md (sensors, measurements, trajectory),
+//! with validation once, at the edge, and errors that name file, line and field.
+//!
+//! Files hold **degrees** (`sigma_deg`, `bias_deg`, `azimuth_deg`); the types hold radians.
+//! All files have a header row; columns may come in any order, extra columns are ignored,
+//! blank lines and lines starting with `#` are skipped, and a UTF-8 byte-order mark, CRLF
+//! line endings, blanks around fields and quoted fields (`"a,b"`) are accepted. Such
+//! awkward but valid files give exactly the values of the clean file.
+//!
+//! Every problem in a file is an [`Error::Input`](crate::Error::Input) displayed as
+//! `file:line: field message`, with the 1-based physical line of the file, e.g.
+//! `measurements.csv:17: azimuth_deg "abc" is not a number`. A file that cannot be read
+//! is an [`Error::Io`](crate::Error::Io).
+//!
+//! Writers write numbers so that the readers give back the same `f64` (see
+//! [`degrees_exact`]).
+
+mod read;
+mod table;
+mod write;
+
+use std::path::Path;
+
+pub use read::{parse_measurements, parse_sensors, parse_trajectory};
+pub use write::{degrees_exact, write_measurements, write_sensors, write_trajectory};
+
+use crate::error::{Error, Result};
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+use crate::trajectory::Trajectory;
+
+/// Largest accepted `|x|`, `|y|` of a sensor or trajectory point: beyond it the bearing
+/// geometry has no precision left.
+pub const MAX_ABS_POSITION: f64 = 1e12;
+/// Largest accepted `|azimuth_deg|` and `|bias_deg|`: beyond it a degree value has lost its
+/// fractional precision (the spacing of `f64` near 1e9 is 1.2e-7°).
+pub const MAX_ABS_ANGLE_DEG: f64 = 1e9;
+/// Smallest accepted `sigma_deg`: `1/σ²` of smaller values overflows the weights.
+pub const MIN_SIGMA_DEG: f64 = 1e-12;
+/// Largest accepted `sigma_deg`: a wider azimuth noise carries no information.
+pub const MAX_SIGMA_DEG: f64 = 180.0;
+
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads and checks a sensor file; see [`parse_sensors`].
+pub fn read_sensors(path: &Path) -> Result<Vec<Sensor>> {
+    parse_sensors(&read_file(path)?, &path.display().to_string())
+}
+
+/// Reads and checks a measurement file against the sensor list; see [`parse_measurements`].
+pub fn read_measurements(path: &Path, sensors: &[Sensor]) -> Result<Measurements> {
+    parse_measurements(&read_file(path)?, &path.display().to_string(), sensors)
+}
+
+/// Reads and checks a trajectory file; see [`parse_trajectory`].
+pub fn read_trajectory(path: &Path) -> Result<Trajectory> {
+    parse_trajectory(&read_file(path)?, &path.display().to_string())
+}
+
+#[cfg(test)]
+mod tests;

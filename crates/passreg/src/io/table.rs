@@ -1,0 +1,389 @@
+//! A small, fast CSV lexer for the files of interface.md: one header row, then rows of
+//! fields separated by `,`. Blank lines and lines whose first non-blank character is `#`
+//! are skipped; a UTF-8 byte-order mark, CRLF endings and blanks around fields are
+//! accepted; a field may be quoted (`"a,b"`, `""` for a quote inside), but not across lines.
+//!
+//! The whole file is checked as UTF-8 once; rows are then split into spans of the line
+//! (no allocation per field) unless a line contains a quote, when the unquoted fields are
+//! copied into one reused buffer.
+
+use crate::error::{Error, Result};
+
+/// A column of the header: its index and its name (for messages).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Col {
+    pub index: usize,
+    pub name: &'static str,
+}
+
+/// The rows of one CSV text, read one at a time.
+pub(crate) struct Table<'a> {
+    file: &'a str,
+    lines: std::iter::Enumerate<std::str::Split<'a, char>>,
+    header: Vec<String>,
+    header_line: u64,
+    line: &'a str,
+    line_no: u64,
+    spans: Vec<(u32, u32)>,
+    scratch: String,
+    in_scratch: bool,
+}
+
+/// Physical line (1-based) of byte `offset` in `bytes`.
+fn line_of(bytes: &[u8], offset: usize) -> u64 {
+    bytes[..offset].iter().filter(|&&b| b == b'\n').count() as u64 + 1
+}
+
+impl<'a> Table<'a> {
+    /// Checks the text, finds the header and reads the column names. Errors: not UTF-8
+    /// (naming the line), no header, an empty or repeated column name.
+    pub fn new(bytes: &'a [u8], file: &'a str) -> Result<Self> {
+        let text = match std::str::from_utf8(bytes) {
+            Ok(t) => t,
+            Err(e) => {
+                let at = e.valid_up_to();
+                let start = bytes[..at]
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |p| p + 1);
+                return Err(Error::input(
+                    file,
+                    Some(line_of(bytes, at)),
+                    None,
+                    format!(
+                        "is not valid UTF-8 text (byte {} of the line); save the file as UTF-8",
+                        at - start + 1
+                    ),
+                ));
+            }
+        };
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut t = Table {
+            file,
+            lines: text.split('\n').enumerate(),
+            header: Vec::new(),
+            header_line: 0,
+            line: "",
+            line_no: 0,
+            spans: Vec::new(),
+            scratch: String::new(),
+            in_scratch: false,
+        };
+        if !t.advance()? {
+            return Err(Error::input(
+                file,
+                None,
+                None,
+                "is empty: expected a header line with the column names",
+            ));
+        }
+        t.header_line = t.line_no;
+        let n = t.spans.len();
+        for i in 0..n {
+            let name = t.field(i).to_owned();
+            if let Some(j) = t.header.iter().position(|h| !name.is_empty() && *h == name) {
+                return Err(Error::input(
+                    file,
+                    Some(t.line_no),
+                    Some(&name),
+                    format!(
+                        "column appears twice in the header (columns {} and {})",
+                        j + 1,
+                        i + 1
+                    ),
+                ));
+            }
+            t.header.push(name);
+        }
+        Ok(t)
+    }
+
+    /// Line number of the header.
+    #[cfg(test)]
+    pub fn header_line(&self) -> u64 {
+        self.header_line
+    }
+
+    /// A required column; its absence is an error naming it.
+    pub fn column(&self, name: &'static str) -> Result<Col> {
+        self.optional_column(name).ok_or_else(|| {
+            Error::input(
+                self.file,
+                Some(self.header_line),
+                Some(name),
+                format!(
+                    "column is missing from the header (found: {})",
+                    self.header.join(", ")
+                ),
+            )
+        })
+    }
+
+    /// An optional column.
+    pub fn optional_column(&self, name: &'static str) -> Option<Col> {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .map(|index| Col { index, name })
+    }
+
+    /// Moves to the next data row; `Ok(false)` at the end of the file. A row whose number
+    /// of fields differs from the header's is an error.
+    pub fn next_row(&mut self) -> Result<bool> {
+        if !self.advance()? {
+            return Ok(false);
+        }
+        if self.spans.len() != self.header.len() {
+            return Err(self.error(
+                None,
+                format!(
+                    "row has {} fields but the header (line {}) has {}",
+                    self.spans.len(),
+                    self.header_line,
+                    self.header.len()
+                ),
+            ));
+        }
+        Ok(true)
+    }
+
+    /// Line number of the current row.
+    pub fn line_no(&self) -> u64 {
+        self.line_no
+    }
+
+    /// An input error at the current line.
+    pub fn error(&self, field: Option<&str>, message: impl Into<String>) -> Error {
+        Error::input(self.file, Some(self.line_no), field, message)
+    }
+
+    /// The text of field `i` of the current row, without surrounding blanks or quotes.
+    #[inline]
+    pub fn field(&self, i: usize) -> &str {
+        let (a, b) = self.spans[i];
+        if self.in_scratch {
+            &self.scratch[a as usize..b as usize]
+        } else {
+            &self.line[a as usize..b as usize]
+        }
+    }
+
+    /// The text of a column; empty text is an error.
+    #[inline]
+    pub fn text(&self, c: Col) -> Result<&str> {
+        let s = self.field(c.index);
+        if s.is_empty() {
+            return Err(self.error(Some(c.name), "is empty"));
+        }
+        Ok(s)
+    }
+
+    /// A finite number with `|v| ≤ max_abs`; `why` explains the limit.
+    #[inline]
+    pub fn number(&self, c: Col, max_abs: f64, why: &str) -> Result<f64> {
+        let s = self.text(c)?;
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() && v.abs() <= max_abs => Ok(v),
+            Ok(v) if v.is_finite() => Err(self.error(
+                Some(c.name),
+                format!(
+                    "{s} is out of range: |{}| must be at most {max_abs:e} ({why})",
+                    c.name
+                ),
+            )),
+            Ok(_) => Err(self.error(Some(c.name), format!("\"{s}\" is not a finite number"))),
+            Err(_) => Err(self.error(Some(c.name), format!("\"{s}\" is not a number"))),
+        }
+    }
+
+    /// An optional number: an empty field is `None`.
+    pub fn optional_number(&self, c: Col, max_abs: f64, why: &str) -> Result<Option<f64>> {
+        if self.field(c.index).is_empty() {
+            return Ok(None);
+        }
+        self.number(c, max_abs, why).map(Some)
+    }
+
+    /// An integer.
+    #[inline]
+    pub fn integer(&self, c: Col) -> Result<i64> {
+        let s = self.text(c)?;
+        s.parse::<i64>().map_err(|_| {
+            let what = if s.parse::<f64>().is_ok() {
+                "is not an integer"
+            } else {
+                "is not an integer number"
+            };
+            self.error(Some(c.name), format!("\"{s}\" {what}"))
+        })
+    }
+
+    /// Reads the next non-blank, non-comment line and splits it.
+    fn advance(&mut self) -> Result<bool> {
+        for (i, raw) in self.lines.by_ref() {
+            let line = raw.strip_suffix('\r').unwrap_or(raw);
+            let start = line.trim_ascii_start();
+            if start.is_empty() || start.starts_with('#') {
+                continue;
+            }
+            self.line = line;
+            self.line_no = i as u64 + 1;
+            self.split()?;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    fn split(&mut self) -> Result<()> {
+        self.spans.clear();
+        let line = self.line;
+        if !line.as_bytes().contains(&b'"') {
+            self.in_scratch = false;
+            let base = line.as_ptr() as usize;
+            for part in line.split(',') {
+                let t = part.trim_ascii();
+                let a = t.as_ptr() as usize - base;
+                self.spans.push((a as u32, (a + t.len()) as u32));
+            }
+            return Ok(());
+        }
+        self.in_scratch = true;
+        self.scratch.clear();
+        let b = line.as_bytes();
+        let n = b.len();
+        let mut i = 0;
+        loop {
+            while i < n && (b[i] == b' ' || b[i] == b'\t') {
+                i += 1;
+            }
+            let start = self.scratch.len();
+            let field_no = self.spans.len() + 1;
+            if i < n && b[i] == b'"' {
+                i += 1;
+                loop {
+                    match b[i..].iter().position(|&c| c == b'"') {
+                        None => {
+                            return Err(self.error(
+                                None,
+                                format!(
+                                    "field {field_no} opens a quote (\") that is not closed on this line"
+                                ),
+                            ));
+                        }
+                        Some(k) => {
+                            let j = i + k;
+                            self.scratch.push_str(&line[i..j]);
+                            if j + 1 < n && b[j + 1] == b'"' {
+                                self.scratch.push('"');
+                                i = j + 2;
+                            } else {
+                                i = j + 1;
+                                break;
+                            }
+                        }
+                    }
+                }
+                while i < n && b[i].is_ascii_whitespace() {
+                    i += 1;
+                }
+                if i < n && b[i] != b',' {
+                    return Err(self.error(
+                        None,
+                        format!("field {field_no} has text after its closing quote"),
+                    ));
+                }
+            } else {
+                let j = b[i..].iter().position(|&c| c == b',').map_or(n, |k| i + k);
+                let part = line[i..j].trim_ascii();
+                if part.contains('"') {
+                    return Err(self.error(
+                        None,
+                        format!(
+                            "field {field_no} has a quote (\") inside; quote the whole field and double inner quotes"
+                        ),
+                    ));
+                }
+                self.scratch.push_str(part);
+                i = j;
+            }
+            self.spans.push((start as u32, self.scratch.len() as u32));
+            if i >= n {
+                break;
+            }
+            i += 1;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(text: &str) -> Vec<(u64, Vec<String>)> {
+        let mut t = Table::new(text.as_bytes(), "t.csv").unwrap();
+        let mut out = vec![(
+            t.header_line(),
+            (0..t.header.len()).map(|i| t.header[i].clone()).collect(),
+        )];
+        while t.next_row().unwrap() {
+            out.push((
+                t.line_no(),
+                (0..t.header.len()).map(|i| t.field(i).to_owned()).collect(),
+            ));
+        }
+        out
+    }
+
+    fn err(text: &[u8]) -> String {
+        let r = Table::new(text, "t.csv").and_then(|mut t| {
+            while t.next_row()? {}
+            Ok(())
+        });
+        r.unwrap_err().to_string()
+    }
+
+    #[test]
+    fn splits_trims_and_counts_physical_lines() {
+        let r = rows("\u{feff}# c\r\na , b\r\n\r\n  # x\n1, \"q,\"\"x\"\" \" \n\t2 ,3\n");
+        assert_eq!(r[0], (2, vec!["a".into(), "b".into()]));
+        assert_eq!(r[1], (5, vec!["1".into(), "q,\"x\" ".into()]));
+        assert_eq!(r[2], (6, vec!["2".into(), "3".into()]));
+        assert_eq!(r.len(), 3);
+    }
+
+    #[test]
+    fn trailing_comma_is_an_empty_field() {
+        let r = rows("a,b,\n1,2,\n");
+        assert_eq!(r[1].1, vec!["1", "2", ""]);
+    }
+
+    #[test]
+    fn reports_bad_text() {
+        assert_eq!(
+            err(b""),
+            "t.csv: is empty: expected a header line with the column names"
+        );
+        assert_eq!(
+            err(b"a,b\n1,2\n1\n"),
+            "t.csv:3: row has 1 fields but the header (line 1) has 2"
+        );
+        assert_eq!(
+            err(b"a,b\n1,2\n1,\xff\n"),
+            "t.csv:3: is not valid UTF-8 text (byte 3 of the line); save the file as UTF-8"
+        );
+        assert_eq!(
+            err(b"a,a\n"),
+            "t.csv:1: a column appears twice in the header (columns 1 and 2)"
+        );
+        assert_eq!(
+            err(b"a,b\n\"1,2\n"),
+            "t.csv:2: field 1 opens a quote (\") that is not closed on this line"
+        );
+        assert_eq!(
+            err(b"a,b\n\"1\"x,2\n"),
+            "t.csv:2: field 1 has text after its closing quote"
+        );
+        assert!(err(b"a,b\n1,x\"y\n").starts_with("t.csv:2: field 2 has a quote"));
+    }
+}

@@ -1,0 +1,289 @@
+use super::*;
+
+const SENSORS: &str =
+    "id,x,y,sigma_deg,bias_deg\nA,0,0,0.2,-3.5\nB,1000,0,0.1,2\nC,500.5,800,0.15,\n";
+const MEAS: &str = "scan,sensor,azimuth_deg\n1,A,45\n1,B,-45.25\n1,C,180\n2,A,44.5\n2,C,179.75\n";
+const TRAJ: &str = "scan,x,y\n1,500,500\n2,510.5,505\n";
+
+fn sensors() -> Vec<Sensor> {
+    parse_sensors(SENSORS.as_bytes(), "sensors.csv").unwrap()
+}
+
+fn s_err(text: &str) -> String {
+    parse_sensors(text.as_bytes(), "sensors.csv")
+        .unwrap_err()
+        .to_string()
+}
+
+fn m_err(text: &str) -> String {
+    parse_measurements(text.as_bytes(), "measurements.csv", &sensors())
+        .unwrap_err()
+        .to_string()
+}
+
+fn t_err(text: &str) -> String {
+    parse_trajectory(text.as_bytes(), "trajectory.csv")
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn reads_clean_files_in_radians() {
+    let s = sensors();
+    assert_eq!(s.len(), 3);
+    assert_eq!(s[1].id, "B");
+    assert_eq!(s[1].position.x, 1000.0);
+    assert_eq!(s[0].sigma_rad, 0.2f64.to_radians());
+    assert_eq!(s[0].bias_rad, Some((-3.5f64).to_radians()));
+    assert_eq!(s[2].bias_rad, None);
+    let m = parse_measurements(MEAS.as_bytes(), "m.csv", &s).unwrap();
+    assert_eq!(m.n_units(), 2);
+    assert_eq!(m.len(), 5);
+    assert_eq!(m.unit(0).azimuth_of(1), Some((-45.25f64).to_radians()));
+    assert_eq!(m.unit(1).sensors, &[0, 2]);
+    assert!(!m.has_named_targets());
+    let t = parse_trajectory(TRAJ.as_bytes(), "t.csv").unwrap();
+    assert_eq!(t.position("", 2), Some(crate::Point::new(510.5, 505.0)));
+}
+
+#[test]
+fn awkward_but_valid_files_give_identical_values() {
+    let s_awk = "\u{feff}# sensors\r\n  y , sigma_deg,extra, id ,x ,bias_deg\r\n\r\n0,0.2,zz,A,0,-3.5\r\n# B next\r\n0, 0.1 ,,\"B\",1000,2\r\n800,0.15,\"q,\"\"x\",C,500.5,\r\n";
+    assert_eq!(parse_sensors(s_awk.as_bytes(), "s").unwrap(), sensors());
+    let m_awk = "\u{feff}sensor;,azimuth_deg,scan\r\n".replace(";", "")
+        + "A,45,1\r\n\t B , -45.25 , 1\r\n# comment\r\n\r\nC,180,1\r\nA,44.5,2\r\nC,179.75,2";
+    let m_awk = m_awk.replace("sensor,", "sensor,note,");
+    let m_awk = m_awk
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 || l.trim().is_empty() || l.starts_with('#') {
+                l.to_owned()
+            } else {
+                let (a, b) = l.split_once(',').unwrap();
+                format!("{a},x,{b}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\r\n");
+    let clean = parse_measurements(MEAS.as_bytes(), "m", &sensors()).unwrap();
+    assert_eq!(
+        parse_measurements(m_awk.as_bytes(), "m", &sensors()).unwrap(),
+        clean
+    );
+    // Rows in another order group into the same units.
+    let shuffled = "scan,sensor,azimuth_deg\n2,C,179.75\n1,C,180\n1,A,45\n2,A,44.5\n1,B,-45.25\n";
+    assert_eq!(
+        parse_measurements(shuffled.as_bytes(), "m", &sensors()).unwrap(),
+        clean
+    );
+    let t_awk = "# truth\r\nextra,y,x,scan\r\n,500,500,1\r\n q , 505 , 510.5 , 2 \r\n";
+    assert_eq!(
+        parse_trajectory(t_awk.as_bytes(), "t").unwrap(),
+        parse_trajectory(TRAJ.as_bytes(), "t").unwrap()
+    );
+}
+
+#[test]
+fn sensor_errors_name_line_and_field() {
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,0,0,1\nB,1,1,1\nA,2,2,1\n"),
+        "sensors.csv:4: id \"A\" repeats the sensor of line 2"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,0,zero,1\n"),
+        "sensors.csv:2: y \"zero\" is not a number"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,0,0,0\n"),
+        "sensors.csv:2: sigma_deg 0 must be greater than 0"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,0,0,-1\n"),
+        "sensors.csv:2: sigma_deg -1 must be greater than 0"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,0,0,NaN\n"),
+        "sensors.csv:2: sigma_deg \"NaN\" is not a finite number"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,inf,0,1\n"),
+        "sensors.csv:2: x \"inf\" is not a finite number"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,1e400,0,1\n"),
+        "sensors.csv:2: x \"1e400\" is not a finite number"
+    );
+    assert!(
+        s_err("id,x,y,sigma_deg\nA,1e13,0,1\n")
+            .starts_with("sensors.csv:2: x 1e13 is out of range: |x| must be at most 1e12")
+    );
+    assert!(
+        s_err("id,x,y,sigma_deg\nA,0,0,1e-20\n")
+            .starts_with("sensors.csv:2: sigma_deg 1e-20 is too small")
+    );
+    assert!(
+        s_err("id,x,y,sigma_deg\nA,0,0,400\n")
+            .starts_with("sensors.csv:2: sigma_deg 400 is too large")
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\n,0,0,1\n"),
+        "sensors.csv:2: id is empty"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,,0,1\n"),
+        "sensors.csv:2: x is empty"
+    );
+    assert_eq!(
+        s_err("id,x,sigma_deg\nA,0,1\n"),
+        "sensors.csv:1: y column is missing from the header (found: id, x, sigma_deg)"
+    );
+    assert_eq!(
+        s_err("# only a header\nid,x,y,sigma_deg\n\n"),
+        "sensors.csv: has no sensors: a header and nothing else"
+    );
+    assert_eq!(
+        s_err("\n# nothing\n"),
+        "sensors.csv: is empty: expected a header line with the column names"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg\nA,0,0,1,9\n"),
+        "sensors.csv:2: row has 5 fields but the header (line 1) has 4"
+    );
+}
+
+#[test]
+fn measurement_errors_name_line_and_field() {
+    let h = "scan,sensor,azimuth_deg\n";
+    assert_eq!(
+        m_err(&format!("{h}1,A,10\n1,B,abc\n")),
+        "measurements.csv:3: azimuth_deg \"abc\" is not a number"
+    );
+    assert_eq!(
+        m_err(&format!("{h}1,A,10\n1,Z,10\n")),
+        "measurements.csv:3: sensor \"Z\" is not the id of a sensor in the sensor file"
+    );
+    assert_eq!(
+        m_err(&format!("{h}1,A,10\n#\n1,A,11\n")),
+        "measurements.csv:4: sensor \"A\" at scan 1 repeats line 2: at most one row per target, scan and sensor"
+    );
+    assert_eq!(
+        m_err("target,scan,sensor,azimuth_deg\nt,1,A,10\nu,1,A,10\nt,1,A,11\n"),
+        "measurements.csv:4: sensor \"A\" at target \"t\" scan 1 repeats line 2: at most one row per target, scan and sensor"
+    );
+    assert_eq!(
+        m_err(&format!("{h}1.5,A,10\n")),
+        "measurements.csv:2: scan \"1.5\" is not an integer"
+    );
+    assert_eq!(
+        m_err(&format!("{h}one,A,10\n")),
+        "measurements.csv:2: scan \"one\" is not an integer number"
+    );
+    assert_eq!(
+        m_err(&format!("{h}1,A,nan\n")),
+        "measurements.csv:2: azimuth_deg \"nan\" is not a finite number"
+    );
+    assert!(m_err(&format!("{h}1,A,-2e9\n")).starts_with(
+        "measurements.csv:2: azimuth_deg -2e9 is out of range: |azimuth_deg| must be at most 1e9"
+    ));
+    assert_eq!(
+        m_err(h),
+        "measurements.csv: has no measurements: a header and nothing else"
+    );
+    assert_eq!(
+        m_err("scan,sensor\n1,A\n"),
+        "measurements.csv:1: azimuth_deg column is missing from the header (found: scan, sensor)"
+    );
+    assert_eq!(
+        m_err(&format!("{h}1,A\n")),
+        "measurements.csv:2: row has 2 fields but the header (line 1) has 3"
+    );
+    let mut bad = format!("{h}1,A,10\n").into_bytes();
+    bad.extend_from_slice(b"1,B,1\xc3\x28\n");
+    assert_eq!(
+        parse_measurements(&bad, "measurements.csv", &sensors())
+            .unwrap_err()
+            .to_string(),
+        "measurements.csv:3: is not valid UTF-8 text (byte 6 of the line); save the file as UTF-8"
+    );
+}
+
+#[test]
+fn trajectory_errors_name_line_and_field() {
+    assert_eq!(
+        t_err("scan,x,y\n1,0,0\n2,0,0\n1,5,5\n"),
+        "trajectory.csv:4: scan 1 repeats line 2: one position per target and scan"
+    );
+    assert_eq!(
+        t_err("target,scan,x,y\na,1,0,0\nb,1,0,0\na,1,5,5\n"),
+        "trajectory.csv:4: scan 1 of target \"a\" repeats line 2: one position per target and scan"
+    );
+    assert_eq!(
+        t_err("scan,x,y\n1,0,x\n"),
+        "trajectory.csv:2: y \"x\" is not a number"
+    );
+    assert_eq!(
+        t_err("scan,x\n"),
+        "trajectory.csv:1: y column is missing from the header (found: scan, x)"
+    );
+    assert_eq!(
+        t_err("scan,x,y\n"),
+        "trajectory.csv: has no trajectory points: a header and nothing else"
+    );
+}
+
+#[test]
+fn trajectory_is_sorted_by_target_then_scan() {
+    let t = parse_trajectory(b"target,scan,x,y\nb,2,0,0\na,1,1,1\nb,1,2,2\n", "t").unwrap();
+    let keys: Vec<_> = t
+        .points
+        .iter()
+        .map(|p| (p.target.as_str(), p.scan))
+        .collect();
+    assert_eq!(keys, vec![("b", 1), ("b", 2), ("a", 1)]);
+}
+
+#[test]
+fn missing_file_is_an_io_error() {
+    let e = read_sensors(Path::new("/nonexistent/passreg/sensors.csv")).unwrap_err();
+    assert!(matches!(e, Error::Io { .. }));
+    assert!(e.is_input_error());
+}
+
+#[test]
+fn writers_round_trip_exactly() {
+    let s = sensors();
+    let mut buf = Vec::new();
+    write_sensors(&mut buf, &s).unwrap();
+    assert_eq!(String::from_utf8(buf.clone()).unwrap(), SENSORS);
+    assert_eq!(parse_sensors(&buf, "s").unwrap(), s);
+    let m = parse_measurements(MEAS.as_bytes(), "m", &s).unwrap();
+    let mut buf = Vec::new();
+    write_measurements(&mut buf, &s, &m).unwrap();
+    assert_eq!(String::from_utf8(buf.clone()).unwrap(), MEAS);
+    let t = parse_trajectory(TRAJ.as_bytes(), "t").unwrap();
+    let mut tb = Vec::new();
+    write_trajectory(&mut tb, &t).unwrap();
+    assert_eq!(String::from_utf8(tb).unwrap(), TRAJ);
+}
+
+#[test]
+fn awkward_text_fields_are_quoted_by_the_writer() {
+    let s = vec![
+        Sensor::from_degrees("#1, \"odd\" ", 1e-7, -2.5e11, 1.0, None),
+        Sensor::from_degrees("B", 0.0, 1.0, 1.0, Some(0.1)),
+    ];
+    let mut buf = Vec::new();
+    write_sensors(&mut buf, &s).unwrap();
+    assert_eq!(parse_sensors(&buf, "s").unwrap(), s);
+    let bad = vec![Sensor::from_degrees("a\nb", 0.0, 0.0, 1.0, None)];
+    assert!(write_sensors(Vec::new(), &bad).is_err());
+}
+
+#[test]
+fn degrees_exact_inverts_to_radians() {
+    for d in [0.1, 33.3, -179.99999, 1e-9, 123456.789, 0.2, 359.0] {
+        let r = f64::to_radians(d);
+        assert_eq!(degrees_exact(r).to_radians(), r, "{d}");
+    }
+}

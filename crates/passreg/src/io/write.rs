@@ -1,0 +1,178 @@
+//! The three writers. Numbers are written so that the readers give back the same `f64`:
+//! the shortest decimal that round-trips, and for angles the degree value whose conversion
+//! to radians is the stored radian value, whenever such a value exists.
+
+use std::fmt::Write as _;
+use std::io::{BufWriter, Write};
+
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+use crate::trajectory::Trajectory;
+
+/// The degree value `d` with `d.to_radians() == rad`, searched among the few `f64` next to
+/// `rad.to_degrees()`; when none exists (radian values not reachable from any `f64`
+/// degree value), the nearest, which reads back within one unit in the last place.
+pub fn degrees_exact(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    if !d.is_finite() || d.to_radians() == rad {
+        return d;
+    }
+    let (mut up, mut down) = (d, d);
+    for _ in 0..8 {
+        up = up.next_up();
+        if up.to_radians() == rad {
+            return up;
+        }
+        down = down.next_down();
+        if down.to_radians() == rad {
+            return down;
+        }
+    }
+    d
+}
+
+/// Appends the shortest decimal that parses back to `v` (exponent form for very large or
+/// very small magnitudes, to keep lines short).
+fn push_f64(buf: &mut String, v: f64) {
+    let a = v.abs();
+    if a == 0.0 || (1e-5..1e16).contains(&a) {
+        let _ = write!(buf, "{v}");
+    } else {
+        let _ = write!(buf, "{v:e}");
+    }
+}
+
+/// Appends a text field, quoted when it would not read back as it is.
+fn push_text(buf: &mut String, s: &str) -> std::io::Result<()> {
+    if s.contains(['\n', '\r']) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{s:?} contains a line break and cannot be written to CSV"),
+        ));
+    }
+    let needs_quotes = s.contains([',', '"'])
+        || s.starts_with('#')
+        || s.trim_ascii().len() != s.len()
+        || s.is_empty();
+    if needs_quotes {
+        buf.push('"');
+        buf.push_str(&s.replace('"', "\"\""));
+        buf.push('"');
+    } else {
+        buf.push_str(s);
+    }
+    Ok(())
+}
+
+/// Writes a sensor file: `id,x,y,sigma_deg` and `bias_deg` when any sensor has a bias
+/// (empty for those without).
+pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
+    let mut w = BufWriter::new(w);
+    let with_bias = sensors.iter().any(|s| s.bias_rad.is_some());
+    w.write_all(if with_bias {
+        b"id,x,y,sigma_deg,bias_deg\n"
+    } else {
+        b"id,x,y,sigma_deg\n"
+    })?;
+    let mut buf = String::new();
+    for s in sensors {
+        buf.clear();
+        push_text(&mut buf, &s.id)?;
+        buf.push(',');
+        push_f64(&mut buf, s.position.x);
+        buf.push(',');
+        push_f64(&mut buf, s.position.y);
+        buf.push(',');
+        push_f64(&mut buf, degrees_exact(s.sigma_rad));
+        if with_bias {
+            buf.push(',');
+            if let Some(b) = s.bias_rad {
+                push_f64(&mut buf, degrees_exact(b));
+            }
+        }
+        buf.push('\n');
+        w.write_all(buf.as_bytes())?;
+    }
+    w.flush()
+}
+
+/// Writes a measurement file: `scan,sensor,azimuth_deg`, and `target` when
+/// [`Measurements::has_named_targets`]. Rows come unit by unit, sensors ascending.
+pub fn write_measurements(
+    w: impl Write,
+    sensors: &[Sensor],
+    m: &Measurements,
+) -> std::io::Result<()> {
+    if m.n_sensors() != sensors.len() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "measurements refer to {} sensors but {} were given",
+                m.n_sensors(),
+                sensors.len()
+            ),
+        ));
+    }
+    let mut w = BufWriter::with_capacity(1 << 16, w);
+    let named = m.has_named_targets();
+    w.write_all(if named {
+        b"scan,sensor,azimuth_deg,target\n"
+    } else {
+        b"scan,sensor,azimuth_deg\n"
+    })?;
+    let mut ids = Vec::with_capacity(sensors.len());
+    for s in sensors {
+        let mut b = String::new();
+        push_text(&mut b, &s.id)?;
+        ids.push(b);
+    }
+    let mut targets = Vec::new();
+    for t in m.targets() {
+        let mut b = String::new();
+        push_text(&mut b, t)?;
+        targets.push(b);
+    }
+    let mut buf = String::new();
+    for u in m.units() {
+        for (&s, &a) in u.sensors.iter().zip(u.azimuth_rad) {
+            buf.clear();
+            let _ = write!(buf, "{},", u.key.scan);
+            buf.push_str(&ids[s as usize]);
+            buf.push(',');
+            push_f64(&mut buf, degrees_exact(a));
+            if named {
+                buf.push(',');
+                buf.push_str(&targets[u.key.target as usize]);
+            }
+            buf.push('\n');
+            w.write_all(buf.as_bytes())?;
+        }
+    }
+    w.flush()
+}
+
+/// Writes a trajectory file: `scan,x,y`, and `target` when any point has a label.
+pub fn write_trajectory(w: impl Write, t: &Trajectory) -> std::io::Result<()> {
+    let mut w = BufWriter::new(w);
+    let named = t.points.iter().any(|p| !p.target.is_empty());
+    w.write_all(if named {
+        b"scan,x,y,target\n"
+    } else {
+        b"scan,x,y\n"
+    })?;
+    let mut buf = String::new();
+    for p in &t.points {
+        buf.clear();
+        let _ = write!(buf, "{},", p.scan);
+        push_f64(&mut buf, p.position.x);
+        buf.push(',');
+        push_f64(&mut buf, p.position.y);
+        if named {
+            buf.push(',');
+            push_text(&mut buf, &p.target)?;
+        }
+        buf.push('\n');
+        w.write_all(buf.as_bytes())?;
+    }
+    w.flush()
+}

@@ -30,6 +30,9 @@ pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
     let mut lines: Vec<u64> = Vec::new();
     while t.next_row()? {
         let name = t.text(id)?;
+        if name.trim().is_empty() {
+            return Err(t.error(Some("id"), "is blank"));
+        }
         if let Some(k) = sensors.iter().position(|s| s.id == name) {
             return Err(t.error(
                 Some("id"),

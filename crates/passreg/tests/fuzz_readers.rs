@@ -1,0 +1,273 @@
+//! Robustness of the CSV readers (issue 6): arbitrary bytes and mutations of valid files
+//! never panic and always give `Ok` or `Error::Input`; writing then reading valid data gives
+//! back identical values.
+//!
+//! A few hundred cases run in `cargo test`; a longer run:
+//! `PASSREG_FUZZ_CASES=100000 cargo test -p passreg --release --test fuzz_readers`.
+
+use passreg::io::{
+    parse_measurements, parse_sensors, parse_trajectory, write_measurements, write_sensors,
+    write_trajectory,
+};
+use passreg::{Error, Measurements, Record, Sensor, Trajectory, TrajectoryPoint};
+use proptest::prelude::*;
+
+fn cases(default: u32) -> u32 {
+    std::env::var("PASSREG_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn config(default: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases: cases(default),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+const SENSORS: &str =
+    "id,x,y,sigma_deg,bias_deg\nA,0,0,0.2,-3.5\nB,1000,0,0.1,2\nC,500.5,800,0.15,\n";
+const MEAS: &str = "scan,sensor,azimuth_deg,target\n1,A,45,t\n1,B,-45.25,t\n1,C,180,t\n2,A,44.5,u\n2,C,179.75,u\n3,B,1e-3,\n";
+const TRAJ: &str = "scan,x,y,target\n1,500,500,t\n2,510.5,505,u\n";
+
+fn sensors() -> Vec<Sensor> {
+    parse_sensors(SENSORS.as_bytes(), "sensors.csv").unwrap()
+}
+
+/// Ok, or an input error naming the file: anything else (a panic, another variant) fails.
+fn check<T>(r: passreg::Result<T>) -> Result<(), TestCaseError> {
+    match r {
+        Ok(_) => Ok(()),
+        Err(e @ Error::Input { .. }) => {
+            let s = e.to_string();
+            prop_assert!(
+                s.starts_with("f.csv"),
+                "message does not name the file: {s}"
+            );
+            prop_assert!(!s.contains('\n'), "message is not one line: {s:?}");
+            Ok(())
+        }
+        Err(e) => Err(TestCaseError::fail(format!("not an input error: {e:?}"))),
+    }
+}
+
+fn all_parsers(bytes: &[u8]) -> Result<(), TestCaseError> {
+    check(parse_sensors(bytes, "f.csv"))?;
+    check(parse_measurements(bytes, "f.csv", &sensors()))?;
+    check(parse_trajectory(bytes, "f.csv"))?;
+    Ok(())
+}
+
+/// One edit of a file.
+#[derive(Clone, Debug)]
+enum Mutation {
+    Flip(usize, u8),
+    Truncate(usize),
+    Insert(usize, &'static str),
+    Delete(usize, usize),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let junk = prop::sample::select(vec![
+        "\"",
+        "\"\"",
+        ",",
+        "\n",
+        "\r\n",
+        "\r",
+        "#",
+        "NaN",
+        "inf",
+        "-inf",
+        "1e999",
+        "-1e308",
+        "1e12",
+        "9223372036854775808",
+        "-",
+        ".",
+        "e",
+        "\u{feff}",
+        "\u{00e9}",
+        "\0",
+        " ",
+        "\t",
+        "A",
+        "scan",
+        ",,,,",
+        "1.5",
+        "0",
+        "-0",
+    ]);
+    prop_oneof![
+        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Mutation::Flip(i, b)),
+        any::<usize>().prop_map(Mutation::Truncate),
+        (any::<usize>(), junk).prop_map(|(i, s)| Mutation::Insert(i, s)),
+        (any::<usize>(), 1usize..8).prop_map(|(i, n)| Mutation::Delete(i, n)),
+    ]
+}
+
+fn apply(mut bytes: Vec<u8>, ms: &[Mutation]) -> Vec<u8> {
+    for m in ms {
+        let n = bytes.len();
+        match *m {
+            Mutation::Flip(i, b) if n > 0 => bytes[i % n] ^= b,
+            Mutation::Truncate(i) => bytes.truncate(i % (n + 1)),
+            Mutation::Insert(i, s) => {
+                let at = i % (n + 1);
+                bytes.splice(at..at, s.bytes());
+            }
+            Mutation::Delete(i, k) if n > 0 => {
+                let at = i % n;
+                bytes.drain(at..(at + k).min(n));
+            }
+            _ => {}
+        }
+    }
+    bytes
+}
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        all_parsers(&bytes)?;
+    }
+
+    #[test]
+    fn arbitrary_text_rows_never_panic(
+        header in prop::sample::select(vec![
+            "id,x,y,sigma_deg,bias_deg", "scan,sensor,azimuth_deg,target", "scan,x,y,target",
+        ]),
+        rows in prop::collection::vec("[-+0-9a-zA-Z.e,\" #\t]{0,30}", 0..12),
+    ) {
+        let text = format!("{header}\n{}", rows.join("\n"));
+        all_parsers(text.as_bytes())?;
+    }
+
+    #[test]
+    fn mutated_valid_files_never_panic(
+        which in 0usize..3,
+        ms in prop::collection::vec(mutation(), 1..6),
+    ) {
+        let base = [SENSORS, MEAS, TRAJ][which];
+        all_parsers(&apply(base.as_bytes().to_vec(), &ms))?;
+    }
+}
+
+// ---- round trip ---------------------------------------------------------------------------
+
+fn finite(max: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -max..max,
+        (-1e6f64..1e6),
+        prop::sample::select(vec![0.0, -0.0, 1e-300, -5e-324, 0.1, 1.0 / 3.0]),
+    ]
+}
+
+fn sensor_list() -> impl Strategy<Value = Vec<Sensor>> {
+    prop::collection::vec(
+        (
+            finite(1e12),
+            finite(1e12),
+            1e-12f64..180.0,
+            prop::option::of(finite(1e9)),
+        ),
+        1..7,
+    )
+    .prop_flat_map(|v| {
+        let n = v.len();
+        (
+            Just(v),
+            prop::collection::vec("[A-Za-z0-9_ ,\"#.-]{0,6}", n..=n),
+        )
+    })
+    .prop_map(|(v, names)| {
+        v.into_iter()
+            .zip(names)
+            .enumerate()
+            // The index makes ids unique and never blank; the rest makes them awkward.
+            .map(|(i, ((x, y, s, b), name))| Sensor::from_degrees(format!("{name}{i}"), x, y, s, b))
+            .collect()
+    })
+}
+
+/// Valid measurements: azimuths come from degree values, as every file's do.
+fn measurements(n_sensors: usize) -> impl Strategy<Value = Measurements> {
+    prop::collection::vec(
+        (
+            prop::sample::select(vec!["", "t", "a b", "x,y", "\"q\""]),
+            -50i64..50,
+            0..n_sensors,
+            finite(1e9),
+        ),
+        1..60,
+    )
+    .prop_map(move |rows| {
+        let mut records: Vec<Record> = Vec::new();
+        for (t, scan, sensor, az_deg) in rows {
+            if !records
+                .iter()
+                .any(|r| r.target == t && r.scan == scan && r.sensor == sensor)
+            {
+                records.push(Record {
+                    target: t.to_owned(),
+                    scan,
+                    sensor,
+                    azimuth_rad: az_deg.to_radians(),
+                });
+            }
+        }
+        Measurements::from_records(n_sensors, &records).unwrap()
+    })
+}
+
+proptest! {
+    #![proptest_config(config(128))]
+
+    #[test]
+    fn sensors_round_trip(s in sensor_list()) {
+        let mut buf = Vec::new();
+        write_sensors(&mut buf, &s).unwrap();
+        prop_assert_eq!(parse_sensors(&buf, "s.csv").unwrap(), s);
+    }
+
+    #[test]
+    fn measurements_round_trip(
+        (s, m) in sensor_list().prop_flat_map(|s| { let n = s.len(); (Just(s), measurements(n)) })
+    ) {
+        let mut buf = Vec::new();
+        write_measurements(&mut buf, &s, &m).unwrap();
+        let back = parse_measurements(&buf, "m.csv", &s).unwrap();
+        prop_assert_eq!(back, m);
+    }
+
+    #[test]
+    fn trajectory_round_trip(
+        pts in prop::collection::vec((prop::sample::select(vec!["", "b", "a"]), -30i64..30, finite(1e12), finite(1e12)), 1..40)
+    ) {
+        // Sorted by target (first appearance) and scan, one point per (target, scan).
+        let mut order: Vec<&str> = Vec::new();
+        for p in &pts { if !order.contains(&p.0) { order.push(p.0); } }
+        let mut points: Vec<TrajectoryPoint> = Vec::new();
+        for (t, k, x, y) in &pts {
+            if !points.iter().any(|p| p.target == *t && p.scan == *k) {
+                points.push(TrajectoryPoint { target: (*t).to_owned(), scan: *k, position: passreg::Point::new(*x, *y) });
+            }
+        }
+        points.sort_by_key(|p| (order.iter().position(|t| *t == p.target), p.scan));
+        let t = Trajectory { points };
+        let mut buf = Vec::new();
+        write_trajectory(&mut buf, &t).unwrap();
+        prop_assert_eq!(parse_trajectory(&buf, "t.csv").unwrap(), t);
+    }
+
+    #[test]
+    fn any_radian_value_reads_back_within_one_ulp(rad in -20f64..20.0) {
+        let d = passreg::io::degrees_exact(rad);
+        let back = d.to_radians();
+        prop_assert!(back == rad || back.next_up() == rad || back.next_down() == rad);
+    }
+}

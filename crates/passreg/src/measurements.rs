@@ -140,6 +140,28 @@ impl Measurements {
         Ok(m)
     }
 
+    /// Assembles measurements from parts already grouped into sorted units (the fast path of
+    /// the CSV reader, which has checked sensor indices and duplicates with line numbers).
+    pub(crate) fn from_sorted_parts(
+        n_sensors: usize,
+        targets: Vec<String>,
+        units: Vec<UnitKey>,
+        offsets: Vec<usize>,
+        sensor: Vec<u32>,
+        azimuth_rad: Vec<f64>,
+    ) -> Self {
+        debug_assert!(units.is_sorted() && offsets.len() == units.len() + 1);
+        debug_assert!(sensor.len() == azimuth_rad.len() && offsets.last() == Some(&sensor.len()));
+        Measurements {
+            n_sensors,
+            targets,
+            units,
+            offsets,
+            sensor,
+            azimuth_rad,
+        }
+    }
+
     /// Builds measurements directly from units, each a target label, a scan and its
     /// `(sensor, azimuth_rad)` pairs (used by simulation). Fails like [`Self::from_records`].
     pub fn from_units<'a>(

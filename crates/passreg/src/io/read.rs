@@ -7,7 +7,7 @@ use super::table::{Col, Table};
 use super::{MAX_ABS_ANGLE_DEG, MAX_ABS_POSITION, MAX_SIGMA_DEG, MIN_SIGMA_DEG};
 use crate::error::{Error, Result};
 use crate::geometry::Point;
-use crate::measurements::{Measurements, Record};
+use crate::measurements::{Measurements, UnitKey};
 use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
@@ -80,35 +80,86 @@ pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
     Ok(sensors)
 }
 
-/// Finds a sensor index by id: a linear scan for a few sensors, a map for many.
+/// Packs a text of at most 8 bytes into an integer (with its length), for fast equality.
+#[inline]
+fn pack(s: &str) -> Option<u64> {
+    let b = s.as_bytes();
+    if b.len() > 7 {
+        return None;
+    }
+    let mut w = [0u8; 8];
+    w[..b.len()].copy_from_slice(b);
+    w[7] = b.len() as u8;
+    Some(u64::from_le_bytes(w))
+}
+
+/// Finds a sensor index by id: packed short ids compared as integers, else a map.
 struct SensorIndex<'s> {
-    ids: Vec<&'s str>,
-    map: Option<HashMap<&'s str, u32>>,
+    packed: Vec<u64>,
+    map: HashMap<&'s str, u32>,
+    next: usize,
 }
 
 impl<'s> SensorIndex<'s> {
     fn new(sensors: &'s [Sensor]) -> Self {
-        let ids: Vec<&str> = sensors.iter().map(|s| s.id.as_str()).collect();
-        let map = (ids.len() > 12).then(|| {
-            ids.iter()
+        SensorIndex {
+            // u64::MAX never matches a packed id (its length byte would be 255).
+            packed: sensors
+                .iter()
+                .map(|s| pack(&s.id).unwrap_or(u64::MAX))
+                .collect(),
+            map: sensors
+                .iter()
                 .enumerate()
-                .map(|(i, s)| (*s, i as u32))
-                .collect()
-        });
-        SensorIndex { ids, map }
+                .map(|(i, s)| (s.id.as_str(), i as u32))
+                .collect(),
+            next: 0,
+        }
     }
 
     #[inline]
-    fn get(&self, id: &str) -> Option<usize> {
-        match &self.map {
-            Some(m) => m.get(id).map(|&i| i as usize),
-            None => self.ids.iter().position(|s| *s == id),
+    fn get(&mut self, id: &str) -> Option<usize> {
+        let found = match pack(id) {
+            Some(p) if self.packed.len() <= 16 => {
+                // Files usually cycle through the sensors: try the one after the last first.
+                let n = self.packed.len();
+                if self.next < n && self.packed[self.next] == p {
+                    Some(self.next)
+                } else {
+                    self.packed.iter().position(|&q| q == p)
+                }
+            }
+            _ => self.map.get(id).map(|&i| i as usize),
+        };
+        if let Some(i) = found {
+            self.next = i + 1;
         }
+        found
+    }
+}
+
+/// One measurement row before grouping: the sort key, its line and its azimuth.
+#[derive(Clone, Copy)]
+struct Row {
+    target: u32,
+    scan: i64,
+    sensor: u32,
+    line: u32,
+    azimuth_rad: f64,
+}
+
+impl Row {
+    #[inline]
+    fn key(&self) -> (u32, i64, u32, u32) {
+        (self.target, self.scan, self.sensor, self.line)
     }
 }
 
 /// Parses a measurement file (`scan`, `sensor`, `azimuth_deg`, optional `target`) against
 /// the sensor list (sensor ids are looked up by name).
+///
+/// Units come out sorted by (target in order of first appearance, scan), each unit's
+/// measurements by sensor index, whatever the order of the rows.
 pub fn parse_measurements(
     bytes: &[u8],
     file_name: &str,
@@ -119,11 +170,12 @@ pub fn parse_measurements(
     let sensor = t.column("sensor")?;
     let azimuth = t.column("azimuth_deg")?;
     let target = t.optional_column("target");
-    let index = SensorIndex::new(sensors);
+    let mut index = SensorIndex::new(sensors);
     // A rough capacity from the file size: ~30 bytes a row.
-    let mut records: Vec<Record> = Vec::with_capacity(bytes.len() / 24 + 1);
-    let mut lines: Vec<u32> = Vec::with_capacity(bytes.len() / 24 + 1);
-    let mut last_target = String::new();
+    let mut rows: Vec<Row> = Vec::with_capacity(bytes.len() / 28 + 1);
+    let mut targets: Vec<String> = vec![String::new()];
+    let mut target_index: HashMap<String, u32> = HashMap::new();
+    let mut last_target = 0u32;
     while t.next_row()? {
         let k = t.integer(scan)?;
         let id = t.text(sensor)?;
@@ -134,26 +186,29 @@ pub fn parse_measurements(
             ));
         };
         let a = t.number(azimuth, MAX_ABS_ANGLE_DEG, WHY_ANGLE)?;
-        let label = match target {
-            Some(c) => {
-                let l = t.field(c.index);
-                if l != last_target {
-                    last_target.clear();
-                    last_target.push_str(l);
-                }
-                last_target.clone()
+        if let Some(c) = target {
+            let label = t.field(c.index);
+            if label != targets[last_target as usize] {
+                last_target = match target_index.get(label) {
+                    Some(&i) => i,
+                    None => {
+                        targets.push(label.to_owned());
+                        let i = (targets.len() - 1) as u32;
+                        target_index.insert(label.to_owned(), i);
+                        i
+                    }
+                };
             }
-            None => String::new(),
-        };
-        records.push(Record {
-            target: label,
+        }
+        rows.push(Row {
+            target: last_target,
             scan: k,
-            sensor: s,
+            sensor: s as u32,
+            line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
             azimuth_rad: a.to_radians(),
         });
-        lines.push(t.line_no() as u32);
     }
-    if records.is_empty() {
+    if rows.is_empty() {
         return Err(Error::input(
             file_name,
             None,
@@ -161,23 +216,92 @@ pub fn parse_measurements(
             "has no measurements: a header and nothing else",
         ));
     }
-    Measurements::from_records(sensors.len(), &records).map_err(|d| {
-        let r = &records[d.second];
-        let unit = if r.target.is_empty() {
-            format!("scan {}", r.scan)
-        } else {
-            format!("target \"{}\" scan {}", r.target, r.scan)
-        };
-        Error::input(
-            file_name,
-            Some(u64::from(lines[d.second])),
-            Some("sensor"),
-            format!(
-                "\"{}\" at {unit} repeats line {}: at most one row per target, scan and sensor",
-                sensors[r.sensor].id, lines[d.first]
-            ),
-        )
-    })
+    // Slot 0 is the unnamed target; drop it if no row used it, renumbering the rest so
+    // that targets keep their order of first appearance.
+    let used_unnamed = target.is_none() || rows.iter().any(|r| r.target == 0);
+    let first_seen: Vec<u32> = if used_unnamed {
+        // The unnamed target may appear after named ones: order by first row.
+        let mut first = vec![u32::MAX; targets.len()];
+        for (i, r) in rows.iter().enumerate() {
+            let f = &mut first[r.target as usize];
+            if *f == u32::MAX {
+                *f = i as u32;
+            }
+        }
+        first
+    } else {
+        (0..targets.len() as u32).collect()
+    };
+    let mut order: Vec<u32> = (0..targets.len() as u32)
+        .filter(|&t| !(t == 0 && !used_unnamed))
+        .collect();
+    order.sort_by_key(|&t| first_seen[t as usize]);
+    let mut renumber = vec![0u32; targets.len()];
+    for (new, &old) in order.iter().enumerate() {
+        renumber[old as usize] = new as u32;
+    }
+    if order
+        .iter()
+        .enumerate()
+        .any(|(new, &old)| new as u32 != old)
+    {
+        for r in &mut rows {
+            r.target = renumber[r.target as usize];
+        }
+    }
+    let mut labels: Vec<String> = Vec::with_capacity(order.len());
+    for &old in &order {
+        labels.push(std::mem::take(&mut targets[old as usize]));
+    }
+    if !rows.is_sorted_by_key(Row::key) {
+        rows.sort_unstable_by_key(Row::key);
+    }
+    let mut units: Vec<UnitKey> = Vec::new();
+    let mut offsets: Vec<usize> = Vec::new();
+    let mut sensor_of: Vec<u32> = Vec::with_capacity(rows.len());
+    let mut azimuth_rad: Vec<f64> = Vec::with_capacity(rows.len());
+    let mut prev: Option<&Row> = None;
+    for r in &rows {
+        match prev {
+            Some(p) if p.target == r.target && p.scan == r.scan => {
+                if p.sensor == r.sensor {
+                    let unit = if labels[r.target as usize].is_empty() {
+                        format!("scan {}", r.scan)
+                    } else {
+                        format!("target \"{}\" scan {}", labels[r.target as usize], r.scan)
+                    };
+                    return Err(Error::input(
+                        file_name,
+                        Some(u64::from(r.line)),
+                        Some("sensor"),
+                        format!(
+                            "\"{}\" at {unit} repeats line {}: at most one row per target, scan and sensor",
+                            sensors[r.sensor as usize].id, p.line
+                        ),
+                    ));
+                }
+            }
+            _ => {
+                units.push(UnitKey {
+                    target: r.target,
+                    scan: r.scan,
+                });
+                offsets.push(sensor_of.len());
+            }
+        }
+        sensor_of.push(r.sensor);
+        azimuth_rad.push(r.azimuth_rad);
+        prev = Some(r);
+    }
+    offsets.push(sensor_of.len());
+    Ok(Measurements::from_sorted_parts(
+        sensors.len(),
+        labels,
+        units,
+        offsets,
+        sensor_of,
+        azimuth_rad,
+    ))
 }
 
 /// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by

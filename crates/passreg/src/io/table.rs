@@ -19,12 +19,14 @@ pub(crate) struct Col {
 /// The rows of one CSV text, read one at a time.
 pub(crate) struct Table<'a> {
     file: &'a str,
-    lines: std::iter::Enumerate<std::str::Split<'a, char>>,
+    text: &'a str,
+    pos: usize,
+    lines_seen: u64,
     header: Vec<String>,
     header_line: u64,
     line: &'a str,
     line_no: u64,
-    spans: Vec<(u32, u32)>,
+    spans: Vec<(usize, usize)>,
     scratch: String,
     in_scratch: bool,
 }
@@ -32,6 +34,18 @@ pub(crate) struct Table<'a> {
 /// Physical line (1-based) of byte `offset` in `bytes`.
 fn line_of(bytes: &[u8], offset: usize) -> u64 {
     bytes[..offset].iter().filter(|&&b| b == b'\n').count() as u64 + 1
+}
+
+/// The span `a..e` of `b` without ASCII blanks at either end.
+#[inline]
+fn trim(b: &[u8], mut a: usize, mut e: usize) -> (usize, usize) {
+    while a < e && b[a].is_ascii_whitespace() {
+        a += 1;
+    }
+    while e > a && b[e - 1].is_ascii_whitespace() {
+        e -= 1;
+    }
+    (a, e)
 }
 
 impl<'a> Table<'a> {
@@ -60,7 +74,9 @@ impl<'a> Table<'a> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut t = Table {
             file,
-            lines: text.split('\n').enumerate(),
+            text,
+            pos: 0,
+            lines_seen: 0,
             header: Vec::new(),
             header_line: 0,
             line: "",
@@ -162,9 +178,9 @@ impl<'a> Table<'a> {
     pub fn field(&self, i: usize) -> &str {
         let (a, b) = self.spans[i];
         if self.in_scratch {
-            &self.scratch[a as usize..b as usize]
+            &self.scratch[a..b]
         } else {
-            &self.line[a as usize..b as usize]
+            &self.text[a..b]
         }
     }
 
@@ -218,35 +234,62 @@ impl<'a> Table<'a> {
         })
     }
 
-    /// Reads the next non-blank, non-comment line and splits it.
+    /// Reads the next non-blank, non-comment line and splits it: one pass over the bytes
+    /// finds the end of the line and the commas; a line with a quote is split again by
+    /// [`Self::split_quoted`].
     fn advance(&mut self) -> Result<bool> {
-        for (i, raw) in self.lines.by_ref() {
-            let line = raw.strip_suffix('\r').unwrap_or(raw);
-            let start = line.trim_ascii_start();
-            if start.is_empty() || start.starts_with('#') {
+        let b = self.text.as_bytes();
+        let n = b.len();
+        while self.pos < n {
+            let start = self.pos;
+            self.lines_seen += 1;
+            let mut i = start;
+            while i < n && matches!(b[i], b' ' | b'\t' | b'\r') {
+                i += 1;
+            }
+            if i == n || b[i] == b'\n' || b[i] == b'#' {
+                self.pos = b[i..]
+                    .iter()
+                    .position(|&c| c == b'\n')
+                    .map_or(n, |k| i + k + 1);
                 continue;
             }
-            self.line = line;
-            self.line_no = i as u64 + 1;
-            self.split()?;
+            self.spans.clear();
+            self.in_scratch = false;
+            let mut field = start;
+            let mut quoted = false;
+            let mut end = n;
+            while i < n {
+                match b[i] {
+                    b',' => {
+                        self.spans.push(trim(b, field, i));
+                        field = i + 1;
+                    }
+                    b'\n' => {
+                        end = i;
+                        break;
+                    }
+                    b'"' => quoted = true,
+                    _ => {}
+                }
+                i += 1;
+            }
+            self.spans.push(trim(b, field, end));
+            self.pos = if end < n { end + 1 } else { n };
+            let line = &self.text[start..end];
+            self.line = line.strip_suffix('\r').unwrap_or(line);
+            self.line_no = self.lines_seen;
+            if quoted {
+                self.split_quoted()?;
+            }
             return Ok(true);
         }
         Ok(false)
     }
 
-    fn split(&mut self) -> Result<()> {
+    fn split_quoted(&mut self) -> Result<()> {
         self.spans.clear();
         let line = self.line;
-        if !line.as_bytes().contains(&b'"') {
-            self.in_scratch = false;
-            let base = line.as_ptr() as usize;
-            for part in line.split(',') {
-                let t = part.trim_ascii();
-                let a = t.as_ptr() as usize - base;
-                self.spans.push((a as u32, (a + t.len()) as u32));
-            }
-            return Ok(());
-        }
         self.in_scratch = true;
         self.scratch.clear();
         let b = line.as_bytes();
@@ -306,7 +349,7 @@ impl<'a> Table<'a> {
                 self.scratch.push_str(part);
                 i = j;
             }
-            self.spans.push((start as u32, self.scratch.len() as u32));
+            self.spans.push((start, self.scratch.len()));
             if i >= n {
                 break;
             }

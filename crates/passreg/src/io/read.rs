@@ -233,7 +233,7 @@ pub fn parse_measurements(
         (0..targets.len() as u32).collect()
     };
     let mut order: Vec<u32> = (0..targets.len() as u32)
-        .filter(|&t| !(t == 0 && !used_unnamed))
+        .filter(|&t| t != 0 || used_unnamed)
         .collect();
     order.sort_by_key(|&t| first_seen[t as usize]);
     let mut renumber = vec![0u32; targets.len()];

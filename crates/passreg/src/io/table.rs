@@ -225,12 +225,16 @@ impl<'a> Table<'a> {
     pub fn integer(&self, c: Col) -> Result<i64> {
         let s = self.text(c)?;
         s.parse::<i64>().map_err(|_| {
-            let what = if s.parse::<f64>().is_ok() {
-                "is not an integer"
-            } else {
-                "is not an integer number"
+            let why = match s.parse::<f64>() {
+                Ok(v) if v.is_finite() && v.fract() == 0.0 && v.abs() >= 9.2e18 => {
+                    "is out of range for an integer (at most 9223372036854775807 in size)"
+                }
+                Ok(v) if v.is_finite() && v.fract() == 0.0 => {
+                    "is not an integer: write it with digits only"
+                }
+                _ => "is not an integer",
             };
-            self.error(Some(c.name), format!("\"{s}\" {what}"))
+            self.error(Some(c.name), format!("\"{s}\" {why}"))
         })
     }
 

@@ -177,7 +177,15 @@ fn measurement_errors_name_line_and_field() {
     );
     assert_eq!(
         m_err(&format!("{h}one,A,10\n")),
-        "measurements.csv:2: scan \"one\" is not an integer number"
+        "measurements.csv:2: scan \"one\" is not an integer"
+    );
+    assert_eq!(
+        m_err(&format!("{h}2.0,A,10\n")),
+        "measurements.csv:2: scan \"2.0\" is not an integer: write it with digits only"
+    );
+    assert_eq!(
+        m_err(&format!("{h}99999999999999999999,A,10\n")),
+        "measurements.csv:2: scan \"99999999999999999999\" is out of range for an integer (at most 9223372036854775807 in size)"
     );
     assert_eq!(
         m_err(&format!("{h}1,A,nan\n")),

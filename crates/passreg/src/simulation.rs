@@ -1,1 +1,225 @@
 //! Simulation of biased, noisy bearing measurements from a scenario (ChaCha8, seeded).
+//!
+//! Every sensor `i` that detects target position `x(k)` reports (math.md §2)
+//!
+//! ```text
+//! z_i(k) = wrap( atan2(x − s_x,i, y − s_y,i) + β_i + σ_i·n ),   n ~ N(0, 1)
+//! ```
+//!
+//! A sensor with detection probability `p_i < 1` reports with probability `p_i` (one
+//! uniform draw per (target, scan, sensor), before the noise draw; no draw when `p_i = 1`).
+//! Draws are made in the order target, scan, sensor, so the same generator state gives the
+//! same data.
+//!
+//! Random numbers: `rand` 0.10 with its `chacha` feature provides
+//! [`rand::rngs::ChaCha8Rng`]; the generator trait is [`rand::Rng`] (the old `RngCore`),
+//! the convenience methods (`random`, `random_bool`, …) are in [`rand::RngExt`], and
+//! `rand_distr` 0.6's [`StandardNormal`] samples from any `R: Rng + ?Sized`. Monte Carlo run
+//! `r` of seed `s` uses [`run_rng`]`(s, r)`: `ChaCha8Rng::seed_from_u64(s)` then
+//! `set_stream(r)`, independent streams that do not depend on which thread runs them.
+
+use rand::rngs::ChaCha8Rng;
+use rand::{Rng, RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+
+use crate::angle::wrap_pi;
+use crate::geometry::azimuth;
+use crate::measurements::{Measurements, Record};
+use crate::scenario::Scenario;
+use crate::sensor::Sensor;
+use crate::trajectory::Trajectory;
+
+/// The random generator of Monte Carlo run `run` of seed `seed`:
+/// `ChaCha8Rng::seed_from_u64(seed)` followed by `set_stream(run)`.
+pub fn run_rng(seed: u64, run: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(run);
+    rng
+}
+
+/// One simulated data set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simulated {
+    /// The scenario's sensors, with their true biases.
+    pub sensors: Vec<Sensor>,
+    /// The simulated measurements (sensor indices refer to `sensors`).
+    pub measurements: Measurements,
+    /// The true positions of every target at every scan.
+    pub truth: Trajectory,
+}
+
+/// What [`simulate_measurements_with`] adds to the true azimuths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SimulationOptions {
+    /// Add the true biases β_i.
+    pub bias: bool,
+    /// Add Gaussian noise of standard deviation σ_i.
+    pub noise: bool,
+    /// Drop measurements according to the detection probabilities.
+    pub missed_detections: bool,
+}
+
+impl Default for SimulationOptions {
+    /// Everything on: the measurement model of math.md §2.
+    fn default() -> Self {
+        SimulationOptions {
+            bias: true,
+            noise: true,
+            missed_detections: true,
+        }
+    }
+}
+
+/// Simulates the scenario: sensors, measurements and truth (see the module docs).
+pub fn simulate<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Simulated {
+    Simulated {
+        sensors: scenario.sensors.clone(),
+        measurements: simulate_measurements(scenario, rng),
+        truth: scenario.truth(),
+    }
+}
+
+/// Simulates the measurements only (what a Monte Carlo run needs).
+pub fn simulate_measurements<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Measurements {
+    simulate_measurements_with(scenario, rng, SimulationOptions::default())
+}
+
+/// Simulates the measurements with parts of the model switched off (e.g. noise-free data
+/// for tests). With `noise` off no normal draws are made.
+pub fn simulate_measurements_with<R: Rng + ?Sized>(
+    scenario: &Scenario,
+    rng: &mut R,
+    options: SimulationOptions,
+) -> Measurements {
+    let n = scenario.sensors.len();
+    let mut records = Vec::with_capacity(scenario.n_units() * n);
+    for target in &scenario.targets {
+        for (scan, p) in target.scans().zip(&target.positions) {
+            for (i, s) in scenario.sensors.iter().enumerate() {
+                let pd = scenario
+                    .detection_probability
+                    .get(i)
+                    .copied()
+                    .unwrap_or(1.0);
+                if options.missed_detections && pd < 1.0 && !rng.random_bool(pd) {
+                    continue;
+                }
+                let mut z = azimuth(&s.position, p);
+                if options.bias {
+                    z += s.bias_rad.unwrap_or(0.0);
+                }
+                if options.noise {
+                    let w: f64 = rng.sample(StandardNormal);
+                    z += s.sigma_rad * w;
+                }
+                records.push(Record {
+                    target: target.id.clone(),
+                    scan,
+                    sensor: i,
+                    azimuth_rad: wrap_pi(z),
+                });
+            }
+        }
+    }
+    // Scenario validation guarantees unique target ids, so (target, scan, sensor) is unique.
+    Measurements::from_records(n, &records).expect("scenario targets have unique ids")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::load_scenario;
+
+    #[test]
+    fn noise_free_simulation_reproduces_biased_azimuths() {
+        let s = Scenario::paper();
+        let mut rng = run_rng(1, 0);
+        let options = SimulationOptions {
+            noise: false,
+            ..SimulationOptions::default()
+        };
+        let m = simulate_measurements_with(&s, &mut rng, options);
+        assert_eq!(m.n_units(), 100);
+        assert_eq!(m.len(), 300);
+        let truth = s.truth();
+        for u in m.units() {
+            let p = truth.position("", u.key.scan).unwrap();
+            for (&i, &z) in u.sensors.iter().zip(u.azimuth_rad) {
+                let sensor = &s.sensors[i as usize];
+                let expected = wrap_pi(azimuth(&sensor.position, &p) + sensor.bias_rad.unwrap());
+                assert_eq!(z, expected);
+            }
+        }
+        let unbiased = simulate_measurements_with(
+            &s,
+            &mut rng,
+            SimulationOptions {
+                noise: false,
+                bias: false,
+                missed_detections: false,
+            },
+        );
+        let u = unbiased.unit(0);
+        let p = truth.position("", 1).unwrap();
+        assert_eq!(u.azimuth_rad[1], azimuth(&s.sensors[1].position, &p));
+    }
+
+    #[test]
+    fn same_seed_same_data_different_runs_differ() {
+        let s = Scenario::paper();
+        let a = simulate(&s, &mut run_rng(7, 3));
+        let b = simulate(&s, &mut run_rng(7, 3));
+        assert_eq!(a, b);
+        let c = simulate(&s, &mut run_rng(7, 4));
+        let d = simulate(&s, &mut run_rng(8, 3));
+        assert_ne!(a.measurements, c.measurements);
+        assert_ne!(a.measurements, d.measurements);
+        assert_eq!(a.truth, c.truth);
+        assert_eq!(a.sensors, s.sensors);
+    }
+
+    #[test]
+    fn noise_has_the_scenario_sigma() {
+        // Residuals z − h − β over 100 runs × 100 scans: mean ≈ 0, std ≈ σ (4 % tolerance
+        // is > 5 standard errors of a std estimated from 10 000 samples).
+        let s = Scenario::paper();
+        let truth = s.truth();
+        let mut sums = [[0.0f64; 2]; 3];
+        let runs = 100;
+        for r in 0..runs {
+            let m = simulate_measurements(&s, &mut run_rng(11, r));
+            for u in m.units() {
+                let p = truth.position("", u.key.scan).unwrap();
+                for (&i, &z) in u.sensors.iter().zip(u.azimuth_rad) {
+                    let sensor = &s.sensors[i as usize];
+                    let e = wrap_pi(z - azimuth(&sensor.position, &p) - sensor.bias_rad.unwrap());
+                    sums[i as usize][0] += e;
+                    sums[i as usize][1] += e * e;
+                }
+            }
+        }
+        let n = (runs * 100) as f64;
+        for (i, sensor) in s.sensors.iter().enumerate() {
+            let mean = sums[i][0] / n;
+            let std = (sums[i][1] / n - mean * mean).sqrt();
+            assert!(
+                mean.abs() < 5.0 * sensor.sigma_rad / n.sqrt(),
+                "mean {mean}"
+            );
+            assert!((std / sensor.sigma_rad - 1.0).abs() < 0.04, "std {std}");
+        }
+    }
+
+    #[test]
+    fn detection_probability_drops_measurements() {
+        let s = load_scenario("four_sensors").unwrap();
+        let m = simulate_measurements(&s, &mut run_rng(5, 0));
+        let counts = m.counts_per_sensor();
+        let units = s.n_units();
+        assert_eq!(m.n_units(), units);
+        assert_eq!(counts[0], units);
+        // D reports with probability 0.9 over 180 units: 162 expected, sd 4.
+        assert!(counts[3] < units && counts[3] > 140, "{counts:?}");
+        assert_eq!(m.targets(), &["T1".to_string(), "T2".to_string()]);
+    }
+}

@@ -29,6 +29,7 @@ pub mod mlr;
 pub mod montecarlo;
 pub mod scenario;
 pub mod sensor;
+pub mod settings;
 pub mod simulation;
 pub mod trajectory;
 

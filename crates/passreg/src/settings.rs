@@ -1,0 +1,121 @@
+//! Settings shared by the estimators, validated once, and the factory that builds an
+//! [`Estimator`] from a [`Method`] (used by the Monte Carlo engine and the command line).
+
+use crate::error::{Error, Result};
+use crate::estimator::{Estimator, Method};
+
+/// Estimator settings common to the methods, in **radians** (each method uses what it needs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EstimatorSettings {
+    /// MLR / modified MLR stopping threshold ε on `‖β̂_new − β̂‖` (radians, > 0). Default
+    /// 1e-3°; the paper uses 0.0107°.
+    pub epsilon_rad: f64,
+    /// Iteration limit; `None` keeps each method's own default.
+    pub max_iterations: Option<usize>,
+    /// Smallest crossing angle γ_min of a usable pair (modified MLR), radians in [0, π/2).
+    /// Default 10°.
+    pub min_crossing_rad: f64,
+    /// MLR's primary pair as sensor indices; `None`: the first two sensors.
+    pub primary: Option<(usize, usize)>,
+}
+
+impl Default for EstimatorSettings {
+    fn default() -> Self {
+        EstimatorSettings {
+            epsilon_rad: 1e-3f64.to_radians(),
+            max_iterations: None,
+            min_crossing_rad: 10f64.to_radians(),
+            primary: None,
+        }
+    }
+}
+
+impl EstimatorSettings {
+    /// Checks the values once, before any work: finite ε > 0, γ_min in [0°, 90°), at least
+    /// one iteration, two distinct primary sensors.
+    pub fn check(&self) -> Result<()> {
+        if !(self.epsilon_rad.is_finite() && self.epsilon_rad > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "epsilon_deg".into(),
+                message: format!(
+                    "{} must be a finite number > 0",
+                    self.epsilon_rad.to_degrees()
+                ),
+            });
+        }
+        if !(self.min_crossing_rad.is_finite()
+            && (0.0..std::f64::consts::FRAC_PI_2).contains(&self.min_crossing_rad))
+        {
+            return Err(Error::InvalidParameter {
+                name: "min_crossing_deg".into(),
+                message: format!("{} must be in [0, 90)", self.min_crossing_rad.to_degrees()),
+            });
+        }
+        if self.max_iterations == Some(0) {
+            return Err(Error::InvalidParameter {
+                name: "max_iterations".into(),
+                message: "must be at least 1".into(),
+            });
+        }
+        if let Some((a, b)) = self.primary
+            && a == b
+        {
+            return Err(Error::InvalidParameter {
+                name: "primary".into(),
+                message: "the two sensors of the primary pair must differ".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Builds the estimator of `method` with `settings` (checked first).
+pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
+    settings.check()?;
+    match method {
+        Method::Ml | Method::Mlr | Method::Mmlr => Err(Error::InvalidParameter {
+            name: "method".into(),
+            message: format!(
+                "{} ({}) is not available in this build yet",
+                method.name(),
+                method.label()
+            ),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_are_checked() {
+        assert!(EstimatorSettings::default().check().is_ok());
+        let bad = [
+            EstimatorSettings {
+                epsilon_rad: 0.0,
+                ..Default::default()
+            },
+            EstimatorSettings {
+                epsilon_rad: f64::NAN,
+                ..Default::default()
+            },
+            EstimatorSettings {
+                min_crossing_rad: 2.0,
+                ..Default::default()
+            },
+            EstimatorSettings {
+                max_iterations: Some(0),
+                ..Default::default()
+            },
+            EstimatorSettings {
+                primary: Some((1, 1)),
+                ..Default::default()
+            },
+        ];
+        for s in bad {
+            let e = s.check().unwrap_err();
+            assert!(e.is_input_error(), "{e}");
+        }
+    }
+}

@@ -1,0 +1,187 @@
+//! One unit of MLR: measured positions on the bearing lines, their covariances, and the
+//! unit's contribution to the outer normal equations (math.md §4 steps 1–5).
+//!
+//! Everything is done with 2×2 blocks: the 2n×2n matrix `Ψ⁻¹` is never formed. With
+//! `W_i = R_xi⁻¹`, `S = Σ_l W_l` and `a_i = W_i Ω_i`,
+//!
+//! ```text
+//! (Ωᵀ Ψ⁻¹ Ω)_ij = δ_ij Ω_iᵀ a_i − a_iᵀ S⁻¹ a_j
+//! (Ωᵀ Ψ⁻¹ X̄_0)_i = a_iᵀ (X̄_i − x̄),   x̄ = S⁻¹ Σ_j W_j X̄_j,   X̄_i = x_i + Ω_i β̂_i
+//! ```
+
+use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
+
+use super::reference::choose_reference;
+use crate::angle::wrap_pi;
+use crate::geometry::{Point, triangulation_covariance, unit, unit_derivative};
+use crate::measurements::Unit;
+use crate::sensor::Sensor;
+
+/// The linearisation of one measurement of a unit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Slot {
+    /// Sensor index.
+    pub sensor: usize,
+    /// Corrected bearing `θ_i = z_i − β̂_i`, wrapped, radians.
+    pub theta_rad: f64,
+    /// Pseudo-range `r_i = |T − s_i|`.
+    pub range: f64,
+    /// Measured position `x_i = s_i + r_i u(θ_i)`.
+    pub position: Point,
+    /// `R_xi = J_i diag(σ_r,i², σ_i²) J_iᵀ = σ_r,i² u uᵀ + r_i² σ_i² u' u'ᵀ`.
+    pub cov: Matrix2<f64>,
+    /// `R_xi⁻¹ = u uᵀ / σ_r,i² + u' u'ᵀ / (r_i² σ_i²)` (the columns of `J_i` are orthogonal).
+    pub info: Matrix2<f64>,
+    /// `Ω_i = H_i^{-R} = r_i u'(θ_i)`.
+    pub omega: Vector2<f64>,
+    /// `a_i = R_xi⁻¹ Ω_i` (filled by [`accumulate`]).
+    pub weighted_omega: Vector2<f64>,
+}
+
+/// Buffers reused from unit to unit (no allocation per unit once grown).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct UnitWork {
+    /// The linearised measurements of the current unit.
+    pub slots: Vec<Slot>,
+}
+
+impl UnitWork {
+    /// Buffers for units of up to `n_sensors` measurements.
+    pub fn with_capacity(n_sensors: usize) -> Self {
+        UnitWork {
+            slots: Vec::with_capacity(n_sensors),
+        }
+    }
+}
+
+/// What happened to a unit in one pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum UnitStatus {
+    /// Fewer than three measurements: no information on the biases (rank |S(k)| − 2).
+    TooFew,
+    /// No usable reference pair, or a degenerate pseudo-range (T on a sensor).
+    Skipped,
+    /// Linearised; `substituted` when the reference pair was not the primary pair.
+    Used {
+        /// The modified MLR replaced the primary pair.
+        substituted: bool,
+    },
+}
+
+/// The settings of one linearisation.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Settings {
+    pub primary: (usize, usize),
+    pub modified: bool,
+    pub min_crossing_rad: f64,
+}
+
+/// Linearises one unit at the current bias estimate `beta` (math.md §4 steps 1–3),
+/// filling `work.slots`.
+pub(crate) fn linearise_unit(
+    sensors: &[Sensor],
+    unit_k: &Unit<'_>,
+    beta: &DVector<f64>,
+    settings: Settings,
+    work: &mut UnitWork,
+) -> UnitStatus {
+    work.slots.clear();
+    if unit_k.len() < 3 {
+        return UnitStatus::TooFew;
+    }
+    for (&s, &z) in unit_k.sensors.iter().zip(unit_k.azimuth_rad) {
+        let s = s as usize;
+        work.slots.push(Slot {
+            sensor: s,
+            theta_rad: wrap_pi(z - beta[s]),
+            ..Slot::default()
+        });
+    }
+    let slots = &work.slots;
+    let Some(reference) = choose_reference(
+        sensors,
+        |k| slots[k].sensor,
+        |k| slots[k].theta_rad,
+        slots.len(),
+        settings.primary,
+        settings.modified,
+        settings.min_crossing_rad,
+    ) else {
+        work.slots.clear();
+        return UnitStatus::Skipped;
+    };
+    let (fa, fb) = (&slots[reference.first], &slots[reference.second]);
+    let p_t = triangulation_covariance(
+        &reference.triangulation,
+        fa.theta_rad,
+        fb.theta_rad,
+        sensors[fa.sensor].sigma_rad,
+        sensors[fb.sensor].sigma_rad,
+    );
+    let t = reference.triangulation.point;
+    for slot in work.slots.iter_mut() {
+        let sensor = &sensors[slot.sensor];
+        let r = (t - sensor.position).norm();
+        let u = unit(slot.theta_rad);
+        let du = unit_derivative(slot.theta_rad);
+        let var_r = u.dot(&(p_t * u));
+        let var_n = r * r * sensor.sigma_rad * sensor.sigma_rad;
+        if !(r > 0.0 && r.is_finite() && var_r > 0.0 && var_r.is_finite() && var_n > 0.0) {
+            work.slots.clear();
+            return UnitStatus::Skipped;
+        }
+        slot.range = r;
+        slot.position = sensor.position + u * r;
+        slot.cov = u * u.transpose() * var_r + du * du.transpose() * var_n;
+        slot.info = u * u.transpose() / var_r + du * du.transpose() / var_n;
+        slot.omega = du * r;
+    }
+    UnitStatus::Used {
+        substituted: reference.substituted,
+    }
+}
+
+/// Inverse of a symmetric positive definite 2×2 matrix, `None` when it is not.
+#[inline]
+fn inverse_spd(m: &Matrix2<f64>) -> Option<Matrix2<f64>> {
+    let det = m.m11 * m.m22 - m.m12 * m.m21;
+    if !(det > 0.0 && m.m11 > 0.0 && det.is_finite()) {
+        return None;
+    }
+    Some(Matrix2::new(m.m22, -m.m12, -m.m21, m.m11) / det)
+}
+
+/// Adds the unit's `Ωᵀ Ψ⁻¹ Ω` to `f` and `Ωᵀ Ψ⁻¹ X̄_0` to `g` (math.md §4 step 5) and
+/// returns the inner maximisation `x̂ = (Σ R_xi⁻¹)⁻¹ Σ R_xi⁻¹ x_i` (Eq. 5). Returns `None`
+/// (and adds nothing) when `Σ R_xi⁻¹` is not invertible.
+pub(crate) fn accumulate(
+    work: &mut UnitWork,
+    beta: &DVector<f64>,
+    f: &mut DMatrix<f64>,
+    g: &mut DVector<f64>,
+) -> Option<Point> {
+    let mut s = Matrix2::zeros();
+    let mut sx = Vector2::zeros();
+    let mut sxbar = Vector2::zeros();
+    for slot in work.slots.iter_mut() {
+        let xbar = slot.position + slot.omega * beta[slot.sensor];
+        s += slot.info;
+        sx += slot.info * slot.position;
+        sxbar += slot.info * xbar;
+        slot.weighted_omega = slot.info * slot.omega;
+    }
+    let s_inv = inverse_spd(&s)?;
+    let x_hat = s_inv * sx;
+    let xbar_hat = s_inv * sxbar;
+    for si in work.slots.iter() {
+        let i = si.sensor;
+        let xbar_i = si.position + si.omega * beta[i];
+        f[(i, i)] += si.omega.dot(&si.weighted_omega);
+        g[i] += si.weighted_omega.dot(&(xbar_i - xbar_hat));
+        let left = s_inv * si.weighted_omega;
+        for sj in work.slots.iter() {
+            f[(i, sj.sensor)] -= left.dot(&sj.weighted_omega);
+        }
+    }
+    Some(x_hat)
+}

@@ -1,0 +1,403 @@
+//! MLR (Okello–Ristic, math.md §4) and the modified MLR with blind-spot substitution
+//! (math.md §5, the paper's contribution).
+//!
+//! # The iteration
+//!
+//! Start from `β̂ = 0`. At every unit k (one target at one scan):
+//!
+//! 1. corrected bearings `θ_i = z_i − β̂_i`;
+//! 2. a reference point `T`, triangulated from the primary pair (a, b) — plain MLR uses it
+//!    even in the blind spot; the modified MLR replaces b by the partner c of a with the
+//!    widest crossing angle when (a, b) is in the blind spot (see [`MlrConfig::modified`]);
+//! 3. per reporting sensor the pseudo-range `r_i = |T − s_i|`, the measured position
+//!    `x_i = s_i + r_i u(θ_i)`, its covariance `R_xi = J_i diag(σ_r,i², σ_i²) J_iᵀ` with
+//!    `J_i = [u(θ_i), r_i u'(θ_i)]`, `σ_r,i² = u(θ_i)ᵀ P_T u(θ_i)`, and
+//!    `Ω_i = H_i^{-R} = r_i u'(θ_i)`;
+//! 4. the inner maximisation `x̂ = (Σ R_xi⁻¹)⁻¹ Σ R_xi⁻¹ x_i` (paper Eq. 5);
+//! 5. `F += Ωᵀ Ψ⁻¹ Ω`, `g += Ωᵀ Ψ⁻¹ X̄_0` with `X̄_0 = X_0 + Ω β̂` (`X_0` the stacked
+//!    measured positions `x_i`, so that `X̄_0 ≈ 1 ⊗ x + Ω β`) and
+//!    `Ψ⁻¹ = blockdiag(R_xi⁻¹) − [R_xi⁻¹ (Σ_l R_xl⁻¹)⁻¹ R_xj⁻¹]_ij`, which annihilates
+//!    `1 ⊗ x` so that the unknown position drops out (paper Eqs. 8–11).
+//!
+//! Then `β̂_new = F⁻¹ g`, until `‖β̂_new − β̂‖ ≤ ε` (Eq. 12) or the iteration limit.
+//!
+//! # Choices this implementation makes
+//!
+//! * Units with fewer than three measurements carry no information on the biases and are
+//!   not used (with two sensors, `x_a = x_b = T` and the unit would only pull `β̂_new`
+//!   towards `β̂`, making `F⁻¹` over-confident).
+//! * Plain MLR skips a unit when a primary sensor did not report or the primary pair is
+//!   exactly parallel. The modified MLR, when a reports but b does not, treats the unit like
+//!   a blind spot (a with its best partner); when a itself did not report, it takes the
+//!   usable pair of the unit with the widest crossing angle, and counts the unit as
+//!   substituted.
+//! * A unit whose reference point falls exactly on a sensor (zero pseudo-range) is skipped.
+//! * After the last iteration one more pass at the returned `β̂` gives the positions
+//!   (Eq. 5), the covariance `F⁻¹` and the lists of substituted and skipped units, so that
+//!   all of them describe the estimate that is returned.
+
+mod linearise;
+mod reference;
+#[cfg(test)]
+mod tests;
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::angle::rad_to_deg;
+use crate::error::{Error, Result};
+use crate::estimator::{Estimate, Estimator, Method};
+use crate::geometry::Point;
+use crate::measurements::{Measurements, check_observability_preconditions};
+use crate::sensor::Sensor;
+use linearise::{Settings, UnitStatus, UnitWork, accumulate, linearise_unit};
+
+/// Default stopping threshold ε for real data, degrees.
+pub const DEFAULT_EPSILON_DEG: f64 = 1e-3;
+/// Default iteration limit.
+pub const DEFAULT_MAX_ITERATIONS: usize = 100;
+/// Default smallest crossing angle γ_min of a usable pair, degrees.
+pub const DEFAULT_MIN_CROSSING_DEG: f64 = 10.0;
+/// Largest condition number of `F` accepted before the biases are declared not observable.
+pub const MAX_CONDITION_NUMBER: f64 = 1e12;
+
+/// The settings of MLR and the modified MLR, validated by [`MlrConfig::check`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MlrConfig {
+    /// The primary pair (a, b) as sensor indices; `None` means the first two sensors.
+    pub primary: Option<(usize, usize)>,
+    /// Stopping threshold ε on `‖β̂_new − β̂‖`, radians (> 0).
+    pub epsilon_rad: f64,
+    /// Iteration limit (≥ 1); reaching it gives `converged: false`.
+    pub max_iterations: usize,
+    /// Smallest crossing angle γ_min of a usable pair, radians, in [0, π/2) (used by the
+    /// modified MLR's blind-spot test).
+    pub min_crossing_rad: f64,
+    /// `true` for the modified MLR (blind-spot substitution, math.md §5), `false` for MLR.
+    pub modified: bool,
+}
+
+impl Default for MlrConfig {
+    /// Plain MLR, first two sensors as primary pair, ε = 1e-3°, 100 iterations, γ_min = 10°.
+    fn default() -> Self {
+        MlrConfig {
+            primary: None,
+            epsilon_rad: DEFAULT_EPSILON_DEG.to_radians(),
+            max_iterations: DEFAULT_MAX_ITERATIONS,
+            min_crossing_rad: DEFAULT_MIN_CROSSING_DEG.to_radians(),
+            modified: false,
+        }
+    }
+}
+
+impl MlrConfig {
+    /// Plain MLR with the default settings.
+    pub fn mlr() -> Self {
+        Self::default()
+    }
+
+    /// The modified MLR with the default settings.
+    pub fn modified() -> Self {
+        MlrConfig {
+            modified: true,
+            ..Self::default()
+        }
+    }
+
+    /// The configuration of `method` (`Mlr` or `Mmlr`); `None` for other methods.
+    pub fn for_method(method: Method) -> Option<Self> {
+        match method {
+            Method::Mlr => Some(Self::mlr()),
+            Method::Mmlr => Some(Self::modified()),
+            Method::Ml => None,
+        }
+    }
+
+    /// Sets the primary pair (sensor indices).
+    pub fn primary(mut self, a: usize, b: usize) -> Self {
+        self.primary = Some((a, b));
+        self
+    }
+
+    /// Sets the stopping threshold ε, radians.
+    pub fn epsilon_rad(mut self, epsilon_rad: f64) -> Self {
+        self.epsilon_rad = epsilon_rad;
+        self
+    }
+
+    /// Sets the iteration limit.
+    pub fn max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
+
+    /// Sets the smallest crossing angle γ_min, radians.
+    pub fn min_crossing_rad(mut self, min_crossing_rad: f64) -> Self {
+        self.min_crossing_rad = min_crossing_rad;
+        self
+    }
+
+    /// Validates the settings once and builds the estimator. Errors are
+    /// [`Error::InvalidParameter`] named by the command-line flag (`--epsilon-deg`,
+    /// `--max-iterations`, `--min-crossing-deg`, `--primary`).
+    pub fn check(&self) -> Result<MlrEstimator> {
+        let invalid = |name: &str, message: String| Error::InvalidParameter {
+            name: name.into(),
+            message,
+        };
+        if !(self.epsilon_rad.is_finite() && self.epsilon_rad > 0.0) {
+            return Err(invalid(
+                "--epsilon-deg",
+                format!(
+                    "must be a finite number > 0 (got {})",
+                    rad_to_deg(self.epsilon_rad)
+                ),
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(invalid("--max-iterations", "must be at least 1".into()));
+        }
+        if !(self.min_crossing_rad.is_finite()
+            && self.min_crossing_rad >= 0.0
+            && self.min_crossing_rad < std::f64::consts::FRAC_PI_2)
+        {
+            return Err(invalid(
+                "--min-crossing-deg",
+                format!(
+                    "must be in [0, 90) degrees (got {})",
+                    rad_to_deg(self.min_crossing_rad)
+                ),
+            ));
+        }
+        if let Some((a, b)) = self.primary
+            && a == b
+        {
+            return Err(invalid(
+                "--primary",
+                "the two sensors of the primary pair must differ".into(),
+            ));
+        }
+        Ok(MlrEstimator {
+            config: self.clone(),
+        })
+    }
+}
+
+/// MLR or the modified MLR, with a validated configuration (build it with
+/// [`MlrConfig::check`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MlrEstimator {
+    config: MlrConfig,
+}
+
+/// What one pass over all units produced.
+struct Pass {
+    f: DMatrix<f64>,
+    g: DVector<f64>,
+    units_used: usize,
+    measurements_used: usize,
+}
+
+/// Per-unit records of the final pass.
+struct Record<'a> {
+    positions: &'a mut Vec<Option<Point>>,
+    substituted: &'a mut Vec<usize>,
+    skipped: &'a mut Vec<usize>,
+}
+
+impl MlrEstimator {
+    /// The validated configuration.
+    pub fn config(&self) -> &MlrConfig {
+        &self.config
+    }
+
+    fn settings(&self, n_sensors: usize) -> Result<Settings> {
+        let primary = self.config.primary.unwrap_or((0, 1));
+        if primary.0 >= n_sensors || primary.1 >= n_sensors {
+            return Err(Error::InvalidParameter {
+                name: "--primary".into(),
+                message: format!(
+                    "sensor index {} out of range: there are {n_sensors} sensors",
+                    primary.0.max(primary.1)
+                ),
+            });
+        }
+        Ok(Settings {
+            primary,
+            modified: self.config.modified,
+            min_crossing_rad: self.config.min_crossing_rad,
+        })
+    }
+
+    /// One pass over all units at `beta` (math.md §4 steps 1–5).
+    fn pass(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        beta: &DVector<f64>,
+        settings: Settings,
+        work: &mut UnitWork,
+        mut record: Option<Record<'_>>,
+    ) -> Pass {
+        let n = sensors.len();
+        let mut pass = Pass {
+            f: DMatrix::zeros(n, n),
+            g: DVector::zeros(n),
+            units_used: 0,
+            measurements_used: 0,
+        };
+        for u in 0..measurements.n_units() {
+            let unit_u = measurements.unit(u);
+            let status = linearise_unit(sensors, &unit_u, beta, settings, work);
+            let position = match status {
+                UnitStatus::Used { .. } => accumulate(work, beta, &mut pass.f, &mut pass.g),
+                _ => None,
+            };
+            if position.is_some() {
+                pass.units_used += 1;
+                pass.measurements_used += unit_u.len();
+            }
+            if let Some(rec) = record.as_mut() {
+                rec.positions.push(position);
+                match (status, position) {
+                    (UnitStatus::Used { substituted: true }, Some(_)) => rec.substituted.push(u),
+                    (UnitStatus::Skipped, _) | (UnitStatus::Used { .. }, None) => {
+                        rec.skipped.push(u)
+                    }
+                    _ => {}
+                }
+            }
+        }
+        pass
+    }
+}
+
+/// Checks that `F` is well conditioned and returns its condition number (ratio of the
+/// extreme eigenvalues); [`Error::NotObservable`] otherwise, naming sensors without
+/// information.
+fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
+    let silent: Vec<&str> = (0..f.nrows())
+        .filter(|&i| f[(i, i)].is_nan() || f[(i, i)] <= 0.0)
+        .map(|i| sensors[i].id.as_str())
+        .collect();
+    if !silent.is_empty() {
+        return Err(Error::NotObservable {
+            reason: format!(
+                "sensor(s) {} have no measurement in a usable scan (one seen by three or \
+                 more sensors with a usable reference pair)",
+                silent.join(", ")
+            ),
+            condition_number: Some(f64::INFINITY),
+        });
+    }
+    let eig = f.clone().symmetric_eigen().eigenvalues;
+    let max = eig.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let min = eig.iter().cloned().fold(f64::INFINITY, f64::min);
+    let cond = if min > 0.0 { max / min } else { f64::INFINITY };
+    if !(cond.is_finite() && cond <= MAX_CONDITION_NUMBER) {
+        return Err(Error::NotObservable {
+            reason: "the MLR information matrix F is singular or ill-conditioned".into(),
+            condition_number: Some(cond),
+        });
+    }
+    Ok(cond)
+}
+
+/// Solves `F β = g` for symmetric positive definite `F` (Cholesky).
+fn solve(f: &DMatrix<f64>, g: &DVector<f64>, sensors: &[Sensor]) -> Result<DVector<f64>> {
+    let cond = check_information(f, sensors)?;
+    let chol = f.clone().cholesky().ok_or_else(|| Error::NotObservable {
+        reason: "the MLR information matrix F is not positive definite".into(),
+        condition_number: Some(cond),
+    })?;
+    Ok(chol.solve(g))
+}
+
+impl Estimator for MlrEstimator {
+    fn method(&self) -> Method {
+        if self.config.modified {
+            Method::Mmlr
+        } else {
+            Method::Mlr
+        }
+    }
+
+    fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        let n = sensors.len();
+        if measurements.n_sensors() != n {
+            return Err(Error::InvalidParameter {
+                name: "sensors".into(),
+                message: format!(
+                    "the measurements refer to {} sensors but {n} were given",
+                    measurements.n_sensors()
+                ),
+            });
+        }
+        let settings = self.settings(n)?;
+        check_observability_preconditions(measurements)?;
+
+        let mut work = UnitWork::with_capacity(n);
+        let mut beta = DVector::zeros(n);
+        let mut history = vec![beta.clone()];
+        let mut converged = false;
+        let mut iterations = 0;
+        while iterations < self.config.max_iterations {
+            let pass = self.pass(sensors, measurements, &beta, settings, &mut work, None);
+            let next = solve(&pass.f, &pass.g, sensors)?;
+            if !next.iter().all(|v| v.is_finite()) {
+                return Err(Error::NotObservable {
+                    reason: "the MLR iteration diverged (non-finite bias)".into(),
+                    condition_number: None,
+                });
+            }
+            iterations += 1;
+            let step = (&next - &beta).norm();
+            beta = next;
+            history.push(beta.clone());
+            if step <= self.config.epsilon_rad {
+                converged = true;
+                break;
+            }
+        }
+
+        let mut positions = Vec::with_capacity(measurements.n_units());
+        let mut substituted = Vec::new();
+        let mut skipped = Vec::new();
+        let last = self.pass(
+            sensors,
+            measurements,
+            &beta,
+            settings,
+            &mut work,
+            Some(Record {
+                positions: &mut positions,
+                substituted: &mut substituted,
+                skipped: &mut skipped,
+            }),
+        );
+        let cond = check_information(&last.f, sensors)?;
+        let covariance = last
+            .f
+            .clone()
+            .cholesky()
+            .map(|c| c.inverse())
+            .ok_or_else(|| Error::NotObservable {
+                reason: "the MLR information matrix F is not positive definite".into(),
+                condition_number: Some(cond),
+            })?;
+        let covariance = (&covariance + covariance.transpose()) * 0.5;
+        Ok(Estimate {
+            method: self.method(),
+            bias_rad: beta,
+            covariance_rad2: covariance,
+            converged,
+            iterations,
+            units_used: last.units_used,
+            measurements_used: last.measurements_used,
+            positions,
+            history_rad: history,
+            substituted_units: substituted,
+            skipped_units: skipped,
+            cost: None,
+        })
+    }
+}

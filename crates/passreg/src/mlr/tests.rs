@@ -602,3 +602,55 @@ fn lingering_on_the_baseline_biases_mlr_but_not_the_modified_mlr() {
         );
     }
 }
+
+#[test]
+fn built_in_baseline_linger_breaks_mlr_and_not_the_modified_mlr() {
+    // The harder built-in case: 40 of its 98 scans 3 km off the A–B baseline. Plain MLR's
+    // reference points are wild there; the modified MLR stays near the bound (with
+    // γ_min = 10° it reaches about 2 × √CRLB, see the study example).
+    let scenario = crate::scenario::load_scenario("baseline_linger").unwrap();
+    let s = &scenario.sensors;
+    let points = &scenario.targets[0].positions;
+    let truth = true_bias(s);
+    let sqrt_crlb = crlb(s, points).diagonal().map(|v| v.sqrt());
+    let runs = 10;
+    let mut worst_plain = 0.0f64;
+    let mut sq = DVector::zeros(3);
+    for run in 0..runs {
+        let m = crate::simulation::simulate_measurements(
+            &scenario,
+            &mut crate::simulation::run_rng(11, run),
+        );
+        let eps = deg_to_rad(0.0107);
+        let plain = MlrConfig::mlr()
+            .epsilon_rad(eps)
+            .check()
+            .unwrap()
+            .estimate(s, &m);
+        if let Ok(p) = plain {
+            worst_plain = worst_plain.max((&p.bias_rad - &truth).amax());
+        }
+        let e = MlrConfig::modified()
+            .epsilon_rad(eps)
+            .check()
+            .unwrap()
+            .estimate(s, &m)
+            .unwrap();
+        assert!(e.converged);
+        assert!(e.substituted_units.len() >= 30, "{:?}", e.substituted_units);
+        sq += (&e.bias_rad - &truth).map(|v| v * v / runs as f64);
+    }
+    assert!(
+        worst_plain.to_degrees() > 1.0,
+        "plain MLR {}",
+        worst_plain.to_degrees()
+    );
+    for i in 0..3 {
+        assert!(
+            sq[i].sqrt() < 3.0 * sqrt_crlb[i],
+            "modified MLR rmse {} vs sqrt CRLB {}",
+            sq[i].sqrt().to_degrees(),
+            sqrt_crlb[i].to_degrees()
+        );
+    }
+}

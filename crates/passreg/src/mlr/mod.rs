@@ -136,6 +136,42 @@ impl MlrConfig {
         self
     }
 
+    /// Sets the primary pair from two sensor ids (the `--primary A,B` flag). Unknown or
+    /// repeated ids are an [`Error::InvalidParameter`] named `--primary` (exit status 2 at
+    /// the command line).
+    pub fn primary_ids(self, sensors: &[Sensor], ids: &[impl AsRef<str>]) -> Result<Self> {
+        let invalid = |message: String| Error::InvalidParameter {
+            name: "--primary".into(),
+            message,
+        };
+        if ids.len() != 2 {
+            return Err(invalid(format!(
+                "expected two sensor ids (e.g. A,B), got {}",
+                ids.len()
+            )));
+        }
+        let index = |id: &str| {
+            sensors
+                .iter()
+                .position(|s| s.id == id.trim())
+                .ok_or_else(|| {
+                    let known: Vec<&str> = sensors.iter().map(|s| s.id.as_str()).collect();
+                    invalid(format!(
+                        "unknown sensor id \"{id}\" (the sensors are {})",
+                        known.join(", ")
+                    ))
+                })
+        };
+        let a = index(ids[0].as_ref())?;
+        let b = index(ids[1].as_ref())?;
+        if a == b {
+            return Err(invalid(
+                "the two sensors of the primary pair must differ".into(),
+            ));
+        }
+        Ok(self.primary(a, b))
+    }
+
     /// Validates the settings once and builds the estimator. Errors are
     /// [`Error::InvalidParameter`] named by the command-line flag (`--epsilon-deg`,
     /// `--max-iterations`, `--min-crossing-deg`, `--primary`).

@@ -160,6 +160,31 @@ fn config_defaults_and_validation_name_the_flag() {
 }
 
 #[test]
+fn primary_pair_from_ids() {
+    let s = paper_sensors();
+    let c = MlrConfig::modified().primary_ids(&s, &["C", "A"]).unwrap();
+    assert_eq!(c.primary, Some((2, 0)));
+    assert!(c.modified);
+    for bad in [&["A", "X"][..], &["B", "B"], &["A"]] {
+        match MlrConfig::mlr().primary_ids(&s, bad) {
+            Err(e @ Error::InvalidParameter { .. }) => {
+                assert!(
+                    e.to_string().starts_with("invalid parameter --primary"),
+                    "{e}"
+                );
+                assert!(e.is_input_error());
+            }
+            other => panic!("{bad:?}: {other:?}"),
+        }
+    }
+    let e = MlrConfig::mlr().primary_ids(&s, &["A", "X"]).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("unknown sensor id \"X\" (the sensors are A, B, C)")
+    );
+}
+
+#[test]
 fn primary_out_of_range_is_an_error() {
     let s = paper_sensors();
     let m = simulate(&s, &paper_trajectory(), None, |_, _| false);

@@ -133,6 +133,10 @@ pub struct MontecarloArgs {
     /// Smallest crossing angle γ_min of a usable pair (modified MLR), degrees.
     #[arg(long, default_value_t = 10.0)]
     pub min_crossing_deg: f64,
+    /// Step of the curves over the number of scans used (k = step, 2·step, …, N) in the
+    /// JSON report; 0 turns them off (faster).
+    #[arg(long, default_value_t = 10)]
+    pub scan_step: usize,
     /// Report options.
     #[command(flatten)]
     pub report: ReportArgs,

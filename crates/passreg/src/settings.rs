@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::estimator::{Estimator, Method};
+use crate::mlr::MlrConfig;
 
 /// Estimator settings common to the methods, in **radians** (each method uses what it needs).
 #[derive(Clone, Debug, PartialEq)]
@@ -36,7 +37,7 @@ impl EstimatorSettings {
     pub fn check(&self) -> Result<()> {
         if !(self.epsilon_rad.is_finite() && self.epsilon_rad > 0.0) {
             return Err(Error::InvalidParameter {
-                name: "epsilon_deg".into(),
+                name: "--epsilon-deg".into(),
                 message: format!(
                     "{} must be a finite number > 0",
                     self.epsilon_rad.to_degrees()
@@ -47,13 +48,13 @@ impl EstimatorSettings {
             && (0.0..std::f64::consts::FRAC_PI_2).contains(&self.min_crossing_rad))
         {
             return Err(Error::InvalidParameter {
-                name: "min_crossing_deg".into(),
+                name: "--min-crossing-deg".into(),
                 message: format!("{} must be in [0, 90)", self.min_crossing_rad.to_degrees()),
             });
         }
         if self.max_iterations == Some(0) {
             return Err(Error::InvalidParameter {
-                name: "max_iterations".into(),
+                name: "--max-iterations".into(),
                 message: "must be at least 1".into(),
             });
         }
@@ -61,7 +62,7 @@ impl EstimatorSettings {
             && a == b
         {
             return Err(Error::InvalidParameter {
-                name: "primary".into(),
+                name: "--primary".into(),
                 message: "the two sensors of the primary pair must differ".into(),
             });
         }
@@ -73,8 +74,20 @@ impl EstimatorSettings {
 pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
     settings.check()?;
     match method {
-        Method::Ml | Method::Mlr | Method::Mmlr => Err(Error::InvalidParameter {
-            name: "method".into(),
+        Method::Mlr | Method::Mmlr => {
+            let config = MlrConfig {
+                primary: settings.primary,
+                epsilon_rad: settings.epsilon_rad,
+                max_iterations: settings
+                    .max_iterations
+                    .unwrap_or(crate::mlr::DEFAULT_MAX_ITERATIONS),
+                min_crossing_rad: settings.min_crossing_rad,
+                modified: method == Method::Mmlr,
+            };
+            Ok(Box::new(config.check()?))
+        }
+        Method::Ml => Err(Error::InvalidParameter {
+            name: "--methods".into(),
             message: format!(
                 "{} ({}) is not available in this build yet",
                 method.name(),
@@ -87,6 +100,19 @@ pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<B
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn builds_mlr_and_modified_mlr() {
+        let s = EstimatorSettings {
+            max_iterations: Some(7),
+            primary: Some((0, 2)),
+            ..Default::default()
+        };
+        for m in [Method::Mlr, Method::Mmlr] {
+            let e = build_estimator(m, &s).unwrap();
+            assert_eq!(e.method(), m);
+        }
+    }
 
     #[test]
     fn settings_are_checked() {
@@ -114,6 +140,7 @@ mod tests {
             },
         ];
         for s in bad {
+            assert!(build_estimator(Method::Mlr, &s).is_err());
             let e = s.check().unwrap_err();
             assert!(e.is_input_error(), "{e}");
         }

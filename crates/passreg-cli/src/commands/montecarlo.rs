@@ -1,8 +1,172 @@
-//! `passreg montecarlo`.
+//! `passreg montecarlo`: Monte Carlo runs of a scenario with several estimators, as a
+//! table or as JSON (the library's [`MonteCarloReport`] plus the settings used).
 
-use crate::cli::MontecarloArgs;
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
+use passreg::scenario::load_scenario;
+use passreg::settings::{EstimatorSettings, build_estimator};
+
+use crate::cli::{Format, MontecarloArgs};
+use crate::output::{UsageError, emit};
 
 /// Runs the command.
-pub fn run(_args: MontecarloArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`passreg montecarlo` is not built yet")
+pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
+    if args.runs == 0 {
+        return Err(UsageError("--runs must be at least 1".into()).into());
+    }
+    let mut methods = args.methods.clone();
+    let mut seen = Vec::new();
+    methods.retain(|m| {
+        let new = !seen.contains(m);
+        seen.push(*m);
+        new
+    });
+    let scenario = load_scenario(&args.scenario)?;
+    let epsilon_rad = match args.epsilon_deg {
+        Some(e) => e.to_radians(),
+        None => scenario
+            .epsilon_rad
+            .unwrap_or_else(|| EstimatorSettings::default().epsilon_rad),
+    };
+    let settings = EstimatorSettings {
+        epsilon_rad,
+        min_crossing_rad: args.min_crossing_deg.to_radians(),
+        ..EstimatorSettings::default()
+    };
+    let estimators = methods
+        .iter()
+        .map(|&m| build_estimator(m, &settings))
+        .collect::<passreg::Result<Vec<_>>>()?;
+    let config = MonteCarloConfig {
+        runs: args.runs,
+        seed: args.seed,
+        scan_step: (args.scan_step > 0).then_some(args.scan_step),
+        iteration_curve: true,
+        keep_runs: false,
+    };
+
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::with_draw_target(Some(args.runs as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs ({eta})")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        b.set_message(format!("montecarlo {}", scenario.name));
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let tick = |_: usize| bar.inc(1);
+    let report = run_monte_carlo(&scenario, &estimators, &config, Some(&tick));
+    bar.finish_and_clear();
+    let report = report?;
+
+    let text = match args.report.format {
+        Format::Json => {
+            let mut v = serde_json::to_value(&report)?;
+            v["settings"] = serde_json::json!({
+                "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
+                "epsilon_deg": epsilon_rad.to_degrees(),
+                "min_crossing_deg": args.min_crossing_deg,
+                "scan_step": args.scan_step,
+            });
+            serde_json::to_string_pretty(&v)? + "\n"
+        }
+        Format::Text => text_report(&report, &methods, epsilon_rad.to_degrees()),
+    };
+    for m in &methods {
+        let r = &report.methods[m.name()];
+        if r.failures > 0 {
+            eprintln!(
+                "passreg: warning: {}: {} of {} runs failed ({})",
+                m.name(),
+                r.failures,
+                report.runs,
+                r.failure_reasons
+                    .first()
+                    .map(|f| f.message.as_str())
+                    .unwrap_or("")
+            );
+        }
+        if r.converged < r.estimates {
+            eprintln!(
+                "passreg: warning: {}: {} of {} estimates did not converge",
+                m.name(),
+                r.estimates - r.converged,
+                r.estimates
+            );
+        }
+    }
+    emit(&text, args.report.output.as_deref())
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.decimals$}"),
+        _ => "-".into(),
+    }
+}
+
+/// The table: one row per method and sensor.
+fn text_report(r: &MonteCarloReport, methods: &[passreg::Method], epsilon_deg: f64) -> String {
+    let mut s = format!(
+        "Monte Carlo: scenario {}, {} runs, seed {}, {} thread(s), {:.2} s (epsilon {} deg)\n",
+        r.scenario, r.runs, r.seed, r.timings.threads, r.timings.total_s, epsilon_deg
+    );
+    if let Some(note) = &r.crlb.note {
+        s.push_str(&format!("CRLB: {note}\n"));
+    }
+    s.push_str(&format!(
+        "{:<6} {:<6} {:>9} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6} {:>6} {:>7} {:>9}\n",
+        "method",
+        "sensor",
+        "mean_err",
+        "std",
+        "rmse",
+        "sqrtCRB",
+        "eff",
+        "nees",
+        "conv%",
+        "fail",
+        "med_it",
+        "us/est"
+    ));
+    s.push_str(&format!(
+        "{:<6} {:<6} {:>9} {:>8} {:>8} {:>8}\n",
+        "", "", "(deg)", "(deg)", "(deg)", "(deg)"
+    ));
+    for m in methods {
+        let mr = &r.methods[m.name()];
+        let t = &r.timings.methods[m.name()];
+        for st in &mr.sensors {
+            s.push_str(&format!(
+                "{:<6} {:<6} {:>9} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6.1} {:>6} {:>7} {:>9.1}\n",
+                m.name(),
+                st.id,
+                opt(st.mean_error_deg, 4),
+                opt(st.std_deg, 4),
+                opt(st.rmse_deg, 4),
+                opt(st.crlb_std_deg, 4),
+                opt(st.efficiency, 2),
+                opt(st.nees, 2),
+                100.0 * mr.convergence_rate,
+                mr.failures,
+                opt(mr.iterations.median, 1),
+                t.mean_us
+            ));
+        }
+    }
+    s.push_str("NEES of the full vector (expected: the number of sensors):");
+    for m in methods {
+        s.push_str(&format!(
+            " {} {}",
+            m.name(),
+            opt(r.methods[m.name()].nees, 2)
+        ));
+    }
+    s.push('\n');
+    s
 }

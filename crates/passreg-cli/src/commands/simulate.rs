@@ -1,8 +1,87 @@
-//! `passreg simulate`.
+//! `passreg simulate`: one simulated data set of a scenario, written as the CSV files of
+//! interface.md (`sensors.csv` with `bias_deg`, `measurements.csv`, `trajectory.csv`).
 
-use crate::cli::SimulateArgs;
+use anyhow::Context;
+use passreg::scenario::load_scenario;
+use passreg::simulation::{run_rng, simulate};
 
-/// Runs the command.
-pub fn run(_args: SimulateArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`passreg simulate` is not built yet")
+use crate::cli::{Format, SimulateArgs};
+use crate::output::{UsageError, emit, write_atomic};
+
+/// Runs the command: simulate with ChaCha8 stream 0 of `--seed` (the data of Monte Carlo
+/// run 0 of the same seed), write the three files atomically, print a summary.
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let scenario = load_scenario(&args.scenario)?;
+    let sim = simulate(&scenario, &mut run_rng(args.seed, 0));
+
+    let dir = &args.output_dir;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| UsageError(format!("{}: cannot create directory: {e}", dir.display())))?;
+    let mut sensors = Vec::new();
+    passreg::io::write_sensors(&mut sensors, &sim.sensors).context("formatting sensors.csv")?;
+    let mut measurements = Vec::new();
+    passreg::io::write_measurements(&mut measurements, &sim.sensors, &sim.measurements)
+        .context("formatting measurements.csv")?;
+    let mut trajectory = Vec::new();
+    passreg::io::write_trajectory(&mut trajectory, &sim.truth)
+        .context("formatting trajectory.csv")?;
+    let files = [
+        ("sensors.csv", sensors),
+        ("measurements.csv", measurements),
+        ("trajectory.csv", trajectory),
+    ];
+    for (name, bytes) in &files {
+        write_atomic(&dir.join(name), bytes)?;
+    }
+
+    let counts = sim.measurements.counts_per_sensor();
+    let report = match args.report.format {
+        Format::Json => {
+            let v = serde_json::json!({
+                "scenario": scenario.name,
+                "seed": args.seed,
+                "output_dir": dir.display().to_string(),
+                "files": files.iter().map(|(n, _)| dir.join(n).display().to_string()).collect::<Vec<_>>(),
+                "targets": sim.measurements.targets(),
+                "units": sim.measurements.n_units(),
+                "measurements": sim.measurements.len(),
+                "sensors": sim.sensors.iter().zip(&counts).map(|(s, &c)| serde_json::json!({
+                    "id": s.id,
+                    "bias_deg": s.bias_rad.unwrap_or(0.0).to_degrees(),
+                    "sigma_deg": s.sigma_rad.to_degrees(),
+                    "measurements": c,
+                })).collect::<Vec<_>>(),
+            });
+            serde_json::to_string_pretty(&v)? + "\n"
+        }
+        Format::Text => {
+            let mut s = format!(
+                "scenario {} (seed {}): {} sensors, {} target(s), {} units, {} measurements\n",
+                scenario.name,
+                args.seed,
+                sim.sensors.len(),
+                sim.measurements.targets().len(),
+                sim.measurements.n_units(),
+                sim.measurements.len()
+            );
+            s.push_str(&format!(
+                "{:<10} {:>10} {:>10} {:>13}\n",
+                "sensor", "bias_deg", "sigma_deg", "measurements"
+            ));
+            for (sensor, c) in sim.sensors.iter().zip(&counts) {
+                s.push_str(&format!(
+                    "{:<10} {:>10.4} {:>10.4} {:>13}\n",
+                    sensor.id,
+                    sensor.bias_rad.unwrap_or(0.0).to_degrees(),
+                    sensor.sigma_rad.to_degrees(),
+                    c
+                ));
+            }
+            for (name, _) in &files {
+                s.push_str(&format!("wrote {}\n", dir.join(name).display()));
+            }
+            s
+        }
+    };
+    emit(&report, args.report.output.as_deref())
 }

@@ -1,2 +1,375 @@
 //! The Cramér–Rao lower bound of the biases with positions as nuisance parameters
 //! (math.md §7).
+//!
+//! Per unit `k`, with `W_k = diag(1/σ_i²)` over the reporting sensors and `A_k` the stacked
+//! bearing Jacobians `H_i` (|S(k)|×2) at the true position,
+//!
+//! ```text
+//! J_β = Σ_k ( W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k ),    CRLB(β) = J_β⁻¹
+//! ```
+//!
+//! Each unit adds information of rank `|S(k)| − 2`: with two sensors the biases are not
+//! observable, with three the geometry must change over the scans. A singular or
+//! ill-conditioned `J_β` is reported as [`Error::NotObservable`], never as numbers.
+
+use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector2};
+
+use crate::error::{Error, Result};
+use crate::geometry::Point;
+use crate::measurements::Measurements;
+use crate::ml::{SensorTable, inverse_psd, position_information, reduce_unit, symmetrize_upper};
+use crate::sensor::{Sensor, validate_sensors};
+use crate::trajectory::Trajectory;
+
+/// Default threshold on the reciprocal condition number of a (diagonally scaled)
+/// information matrix at or below which the biases count as not observable.
+pub const MIN_RECIPROCAL_CONDITION: f64 = 1e-12;
+
+/// The Cramér–Rao lower bound of the biases.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Crlb {
+    /// `J_β⁻¹`, radians², in sensor order.
+    pub covariance_rad2: DMatrix<f64>,
+    /// `√diag(J_β⁻¹)`, radians.
+    pub std_rad: DVector<f64>,
+    /// Number of units (target, scan) with at least two reporting sensors that contributed.
+    pub units: usize,
+}
+
+/// The bias information `J_β = Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` of units
+/// given as (true position, ascending indices of the reporting sensors). Units with fewer
+/// than two sensors add nothing. A unit whose bearing Jacobians are all parallel (target on
+/// the line of every sensor) uses the pseudo-inverse of `A_kᵀ W_k A_k`.
+///
+/// This is the low-level entry point for callers that already hold the true positions and
+/// measurement patterns (e.g. the Monte Carlo engine).
+pub fn bias_information<'a, I>(sensors: &[Sensor], units: I) -> DMatrix<f64>
+where
+    I: IntoIterator<Item = (Point, &'a [u32])>,
+{
+    let n = sensors.len();
+    let table = SensorTable::new(sensors);
+    let mut s = vec![0.0; n * n];
+    let mut rhs = vec![0.0; n];
+    let mut scratch = vec![(Vector2::zeros(), Vector2::zeros()); n];
+    let mut diag = vec![0.0; n];
+    for (x, idx) in units {
+        if idx.len() < 2 {
+            continue;
+        }
+        let u_inv = inverse_psd(position_information(&table, &x, idx));
+        reduce_unit(
+            &table,
+            &x,
+            idx,
+            &u_inv,
+            None,
+            &mut s,
+            &mut rhs,
+            &mut scratch,
+        );
+        for &i in idx {
+            diag[i as usize] += table.w[i as usize];
+        }
+    }
+    symmetrize_upper(&mut s, n);
+    let mut m = DMatrix::from_row_slice(n, n, &s);
+    for i in 0..n {
+        m[(i, i)] += diag[i];
+    }
+    m
+}
+
+/// Inverts a bias information matrix after checking that it determines the biases:
+/// every diagonal entry must be positive, and the reciprocal condition number of
+/// `D^{-1/2} J D^{-1/2}` (`D = diag J`, which makes the test independent of the σ's) must
+/// exceed `min_reciprocal_condition`. Otherwise [`Error::NotObservable`] with the condition
+/// number (infinite when a sensor has no information at all).
+pub fn covariance_from_information(
+    info: &DMatrix<f64>,
+    sensors: &[Sensor],
+    min_reciprocal_condition: f64,
+) -> Result<DMatrix<f64>> {
+    let n = info.nrows();
+    if n == 0 {
+        return Err(Error::NotObservable {
+            reason: "no sensors".into(),
+            condition_number: None,
+        });
+    }
+    if !info.iter().all(|v| v.is_finite()) {
+        return Err(Error::NotObservable {
+            reason: "the information matrix is not finite".into(),
+            condition_number: None,
+        });
+    }
+    let name = |i: usize| {
+        sensors
+            .get(i)
+            .map_or_else(|| format!("#{}", i + 1), |s| s.id.clone())
+    };
+    let blind: Vec<String> = (0..n)
+        .filter(|&i| info[(i, i)].is_nan() || info[(i, i)] <= 0.0)
+        .map(name)
+        .collect();
+    if !blind.is_empty() {
+        return Err(Error::NotObservable {
+            reason: format!(
+                "no information on sensor(s) {} (no unit is seen by three or more sensors including it)",
+                blind.join(", ")
+            ),
+            condition_number: Some(f64::INFINITY),
+        });
+    }
+    let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
+    let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
+    let eig = SymmetricEigen::new(scaled.clone()).eigenvalues;
+    let max = eig.max();
+    let min = eig.min();
+    let rcond = if max > 0.0 { min / max } else { 0.0 };
+    if rcond.is_nan() || rcond <= min_reciprocal_condition {
+        let cond = if min > 0.0 { max / min } else { f64::INFINITY };
+        return Err(Error::NotObservable {
+            reason: "the bias information is singular or ill-conditioned (too few sensors share \
+                     scans, the target does not move enough, or the sensors and target are \
+                     aligned)"
+                .into(),
+            condition_number: Some(cond),
+        });
+    }
+    let inv = scaled
+        .cholesky()
+        .map(|c| c.inverse())
+        .ok_or_else(|| Error::NotObservable {
+            reason: "the bias information is not positive definite".into(),
+            condition_number: Some(if min > 0.0 { max / min } else { f64::INFINITY }),
+        })?;
+    let mut cov = DMatrix::from_fn(n, n, |i, j| inv[(i, j)] * d[i] * d[j]);
+    // Symmetrise exactly.
+    let t = cov.transpose();
+    cov = (cov + t) * 0.5;
+    Ok(cov)
+}
+
+/// The CRLB of the biases of `sensors` for the true trajectory `truth`.
+///
+/// Without `measured`, every sensor sees every trajectory point. With `measured`, only the
+/// (unit, sensor) pairs that were measured count; units are matched to trajectory points by
+/// (target label, scan), and a measured unit without a trajectory point is an error.
+pub fn crlb(
+    sensors: &[Sensor],
+    truth: &Trajectory,
+    measured: Option<&Measurements>,
+) -> Result<Crlb> {
+    validate_sensors(sensors, "sensors")?;
+    let n = sensors.len();
+    if n < 3 {
+        return Err(Error::NotObservable {
+            reason: format!("{n} sensor(s); at least three are needed"),
+            condition_number: None,
+        });
+    }
+    let (info, units) = match measured {
+        None => {
+            let all: Vec<u32> = (0..n as u32).collect();
+            let info = bias_information(
+                sensors,
+                truth.points.iter().map(|p| (p.position, all.as_slice())),
+            );
+            (info, truth.len())
+        }
+        Some(m) => {
+            if m.n_sensors() != n {
+                return Err(Error::InvalidParameter {
+                    name: "measurements".into(),
+                    message: format!("refer to {} sensors but {} were given", m.n_sensors(), n),
+                });
+            }
+            let index = truth.index();
+            let mut pairs = Vec::with_capacity(m.n_units());
+            for u in m.units() {
+                let label = m.target_label(u.key);
+                let x = index.get(&(label, u.key.scan)).ok_or_else(|| {
+                    let what = if label.is_empty() {
+                        String::new()
+                    } else {
+                        format!("target \"{label}\" ")
+                    };
+                    Error::input(
+                        "trajectory",
+                        None,
+                        Some("scan"),
+                        format!(
+                            "has no point for {what}scan {} of the measurements",
+                            u.key.scan
+                        ),
+                    )
+                })?;
+                if u.len() >= 2 {
+                    pairs.push((*x, u.sensors));
+                }
+            }
+            let units = pairs.len();
+            (bias_information(sensors, pairs), units)
+        }
+    };
+    let covariance_rad2 = covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
+    let std_rad = covariance_rad2.diagonal().map(|v| v.max(0.0).sqrt());
+    Ok(Crlb {
+        covariance_rad2,
+        std_rad,
+        units,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::TrajectoryPoint;
+
+    pub(crate) fn paper_sensors() -> Vec<Sensor> {
+        vec![
+            Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
+            Sensor::from_degrees("B", 80.0, 75.0, 1.0, Some(7.0)),
+            Sensor::from_degrees("C", 0.0, -200.0, 1.0, Some(-7.0)),
+        ]
+    }
+
+    pub(crate) fn paper_trajectory() -> Trajectory {
+        Trajectory {
+            points: (1..=100)
+                .map(|k| TrajectoryPoint {
+                    target: String::new(),
+                    scan: k,
+                    position: Point::new(
+                        130.0 + 150.0 * (0.06 * k as f64).sin(),
+                        30.0 - 5.0 * k as f64,
+                    ),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn golden_paper_crlb() {
+        let c = crlb(&paper_sensors(), &paper_trajectory(), None).unwrap();
+        let std_deg: Vec<f64> = c.std_rad.iter().map(|v| v.to_degrees()).collect();
+        let want = [0.1833, 0.1587, 0.2576];
+        for (g, w) in std_deg.iter().zip(want) {
+            assert!((g - w).abs() < 5e-5, "{std_deg:?} vs {want:?}");
+        }
+        assert_eq!(c.units, 100);
+        assert_eq!(c.covariance_rad2, c.covariance_rad2.transpose());
+    }
+
+    /// The bound equals the inverse of the dense Fisher information of the full parameter
+    /// vector (all positions and biases), restricted to the biases.
+    #[test]
+    fn matches_dense_fisher_information() {
+        let s = paper_sensors();
+        let traj = Trajectory {
+            points: paper_trajectory().points.into_iter().step_by(10).collect(),
+        };
+        let k = traj.len();
+        let p = 2 * k + 3;
+        let mut f = DMatrix::<f64>::zeros(p, p);
+        for (u, pt) in traj.points.iter().enumerate() {
+            for (i, sen) in s.iter().enumerate() {
+                let h = crate::geometry::bearing_jacobian(&sen.position, &pt.position);
+                let mut row = DVector::<f64>::zeros(p);
+                row[2 * u] = h[0];
+                row[2 * u + 1] = h[1];
+                row[2 * k + i] = 1.0;
+                f += &row * row.transpose() / (sen.sigma_rad * sen.sigma_rad);
+            }
+        }
+        let inv = f.try_inverse().unwrap();
+        let c = crlb(&s, &traj, None).unwrap();
+        for i in 0..3 {
+            for j in 0..3 {
+                let a = inv[(2 * k + i, 2 * k + j)];
+                assert!((a - c.covariance_rad2[(i, j)]).abs() < 1e-6 * a.abs().max(1e-8));
+            }
+        }
+    }
+
+    #[test]
+    fn static_target_is_not_observable() {
+        let traj = Trajectory {
+            points: (1..=50)
+                .map(|k| TrajectoryPoint {
+                    target: String::new(),
+                    scan: k,
+                    position: Point::new(100.0, 0.0),
+                })
+                .collect(),
+        };
+        match crlb(&paper_sensors(), &traj, None) {
+            Err(Error::NotObservable {
+                condition_number: Some(c),
+                ..
+            }) => assert!(c > 1e12),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn two_sensors_or_missing_sensor_not_observable() {
+        let s = paper_sensors();
+        assert!(matches!(
+            crlb(&s[..2], &paper_trajectory(), None),
+            Err(Error::NotObservable { .. })
+        ));
+        // Measurements in which sensor C never reports.
+        let traj = paper_trajectory();
+        let recs: Vec<crate::measurements::Record> = traj
+            .points
+            .iter()
+            .flat_map(|p| {
+                (0..2).map(move |i| crate::measurements::Record {
+                    target: String::new(),
+                    scan: p.scan,
+                    sensor: i,
+                    azimuth_rad: 0.0,
+                })
+            })
+            .collect();
+        let m = Measurements::from_records(3, &recs).unwrap();
+        let e = crlb(&s, &traj, Some(&m)).unwrap_err();
+        assert!(e.to_string().contains("sensor(s) A, B, C"), "{e}");
+    }
+
+    #[test]
+    fn measured_pairs_restrict_the_bound() {
+        let s = paper_sensors();
+        let traj = paper_trajectory();
+        let mut recs = Vec::new();
+        for p in &traj.points {
+            for i in 0..3 {
+                // Drop sensor B on every third scan.
+                if i == 1 && p.scan % 3 == 0 {
+                    continue;
+                }
+                recs.push(crate::measurements::Record {
+                    target: String::new(),
+                    scan: p.scan,
+                    sensor: i,
+                    azimuth_rad: 0.0,
+                });
+            }
+        }
+        let m = Measurements::from_records(3, &recs).unwrap();
+        let full = crlb(&s, &traj, None).unwrap();
+        let part = crlb(&s, &traj, Some(&m)).unwrap();
+        assert_eq!(part.units, 100);
+        for i in 0..3 {
+            assert!(part.std_rad[i] > full.std_rad[i]);
+        }
+        // A unit that the trajectory lacks is an error naming the scan.
+        let short = Trajectory {
+            points: traj.points[..50].to_vec(),
+        };
+        let e = crlb(&s, &short, Some(&m)).unwrap_err();
+        assert!(e.to_string().contains("scan 51"), "{e}");
+    }
+}

@@ -1,2 +1,783 @@
 //! Exact maximum likelihood over all positions and biases: Levenberg–Marquardt with the
 //! per-unit Schur complement (math.md §6).
+//!
+//! The estimator minimises
+//!
+//! ```text
+//! J(x(1..K), β) = Σ_k Σ_{i ∈ S(k)} wrap(z_i(k) − β_i − h_i(x(k)))² / σ_i²
+//! ```
+//!
+//! jointly over the position `x(k)` of every unit (target, scan) and the `n` biases. Each
+//! Levenberg–Marquardt step solves the damped normal equations `(A + λ D) δ = g`
+//! (`A = JᵀWJ`, `D = diag(A)`, `g = JᵀW r`) through their arrow structure: each unit's
+//! 2×2 block is eliminated ([`schur`](self) step), the `n×n` reduced system is solved by
+//! Cholesky for `Δβ`, and `Δx(k) = U_k⁻¹ (g_x(k) − C_k Δβ)` is back-substituted. No matrix
+//! larger than `n×n` is formed; one step costs `O(K·n + n³)`.
+//!
+//! * **Start.** β = 0; each unit starts at the intersection of the pair of its bearing lines
+//!   with the widest crossing angle that meet in front of both sensors. A unit without such
+//!   a pair starts at the start of the nearest unit of the same target (previous scan first,
+//!   else the next); a target without any such pair has its units dropped. Units with fewer
+//!   than three measurements carry no information about β (a unit of two is fitted
+//!   exactly by the intersection of its bearing lines, whatever β, and adds information of
+//!   rank `2 − 2 = 0`), so they are left out of the iteration; the position reported for a
+//!   unit of two is the intersection of its bearing lines corrected by β̂ (when they meet in
+//!   front of both sensors). Leaving them out also keeps their positions, which run off to
+//!   infinity where the two lines become parallel, from stalling the iteration.
+//! * **Damping.** Nielsen's rule: a step is accepted only when it lowers the cost; then
+//!   `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the gain ratio `ρ` = actual / predicted
+//!   reduction; a rejected step multiplies `λ` by `ν` (2, doubling on each rejection).
+//! * **Stopping.** After an accepted step taken with `λ ≤ 10⁻²` (essentially Gauss–Newton):
+//!   converged when `max_i |Δβ_i| ≤ step_tolerance_rad` or the relative cost decrease
+//!   `(J_old − J_new)/J_old ≤ cost_tolerance`. After a rejected step: converged when the
+//!   predicted reduction is itself `≤ cost_tolerance · J` (nothing left to gain at machine
+//!   precision) or its bias step is already below `step_tolerance_rad`.
+//! * **Covariance.** The inverse of the undamped Schur-reduced information
+//!   `Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` at the estimate; when it is singular or
+//!   ill-conditioned the estimator returns [`Error::NotObservable`] (also checked at the
+//!   start, before iterating).
+//! * **Speed and determinism.** Per-unit state lives in flat arrays allocated once per
+//!   estimate; residuals and the position blocks are evaluated once per trial step and
+//!   reused. Units are processed in fixed chunks of [`CHUNK_UNITS`]; above
+//!   [`MlConfig::parallel_threshold_units`] the chunks run on rayon's pool. Chunk results
+//!   are summed in chunk order, so the numbers do not depend on the number of threads.
+
+mod schur;
+
+pub(crate) use schur::{
+    SensorTable, inverse_psd, position_information, reduce_unit, symmetrize_upper,
+};
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector2};
+use rayon::prelude::*;
+
+use crate::angle::wrap_pi;
+use crate::crlb::covariance_from_information;
+use crate::error::{Error, Result};
+use crate::estimator::{Estimate, Estimator, Method};
+use crate::geometry::{Point, SINGULAR_SIN, cross};
+use crate::measurements::{Measurements, check_observability_preconditions};
+use crate::sensor::{Sensor, validate_sensors};
+
+/// Units per chunk of work. Chunk boundaries depend only on this constant, never on the
+/// number of threads, which keeps parallel sums bit-identical to sequential ones.
+pub const CHUNK_UNITS: usize = 1024;
+
+/// Largest damping `λ` at which an accepted step may end the iteration.
+const CONVERGENCE_MAX_DAMPING: f64 = 1e-2;
+
+/// Damping beyond which the iteration gives up (the cost cannot be lowered).
+const MAX_DAMPING: f64 = 1e16;
+
+/// Configuration of the exact ML estimator. Build a validated [`MlEstimator`] with
+/// [`MlConfig::build`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MlConfig {
+    /// Largest number of Levenberg–Marquardt trial steps (default 100).
+    pub max_iterations: usize,
+    /// Converged when an accepted step lowers the cost by at most this fraction
+    /// (default 1e-15: near the optimum the cost changes by `Δβᵀ J_β Δβ`, so 1e-15 of a cost
+    /// of about the number of measurements corresponds to a bias step of about 1e-9 rad).
+    pub cost_tolerance: f64,
+    /// Converged when an accepted step changes no bias by more than this, radians
+    /// (default 1e-10).
+    pub step_tolerance_rad: f64,
+    /// Number of units from which the work is spread over rayon's thread pool
+    /// (default 16384). The result does not depend on it.
+    pub parallel_threshold_units: usize,
+    /// Initial Marquardt damping `λ₀`, relative to the diagonal (default 1e-3).
+    pub initial_damping: f64,
+    /// The reduced information counts as singular when its reciprocal condition number
+    /// (after scaling to unit diagonal) is at or below this (default 1e-12).
+    pub min_reciprocal_condition: f64,
+}
+
+impl Default for MlConfig {
+    fn default() -> Self {
+        MlConfig {
+            max_iterations: 100,
+            cost_tolerance: 1e-15,
+            step_tolerance_rad: 1e-10,
+            parallel_threshold_units: 16384,
+            initial_damping: 1e-3,
+            min_reciprocal_condition: crate::crlb::MIN_RECIPROCAL_CONDITION,
+        }
+    }
+}
+
+impl MlConfig {
+    /// Checks every value: `max_iterations ≥ 1`, tolerances finite and ≥ 0,
+    /// `initial_damping` finite and > 0, `min_reciprocal_condition` in [0, 1).
+    pub fn check(&self) -> Result<()> {
+        let bad = |name: &str, message: &str| {
+            Err(Error::InvalidParameter {
+                name: name.into(),
+                message: message.into(),
+            })
+        };
+        if self.max_iterations == 0 {
+            return bad("max_iterations", "must be at least 1");
+        }
+        if !(self.cost_tolerance.is_finite() && self.cost_tolerance >= 0.0) {
+            return bad("cost_tolerance", "must be a finite number ≥ 0");
+        }
+        if !(self.step_tolerance_rad.is_finite() && self.step_tolerance_rad >= 0.0) {
+            return bad("step_tolerance_rad", "must be a finite number ≥ 0");
+        }
+        if !(self.initial_damping.is_finite() && self.initial_damping > 0.0) {
+            return bad("initial_damping", "must be a finite number > 0");
+        }
+        if !(self.min_reciprocal_condition >= 0.0 && self.min_reciprocal_condition < 1.0) {
+            return bad("min_reciprocal_condition", "must be in [0, 1)");
+        }
+        Ok(())
+    }
+
+    /// Validates the configuration and returns the estimator.
+    pub fn build(self) -> Result<MlEstimator> {
+        self.check()?;
+        Ok(MlEstimator { config: self })
+    }
+
+    /// Sets [`MlConfig::max_iterations`].
+    pub fn max_iterations(mut self, v: usize) -> Self {
+        self.max_iterations = v;
+        self
+    }
+    /// Sets [`MlConfig::cost_tolerance`].
+    pub fn cost_tolerance(mut self, v: f64) -> Self {
+        self.cost_tolerance = v;
+        self
+    }
+    /// Sets [`MlConfig::step_tolerance_rad`].
+    pub fn step_tolerance_rad(mut self, v: f64) -> Self {
+        self.step_tolerance_rad = v;
+        self
+    }
+    /// Sets [`MlConfig::parallel_threshold_units`].
+    pub fn parallel_threshold_units(mut self, v: usize) -> Self {
+        self.parallel_threshold_units = v;
+        self
+    }
+}
+
+/// The exact maximum-likelihood estimator (method `ml`). See the [module](self) docs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MlEstimator {
+    config: MlConfig,
+}
+
+impl MlEstimator {
+    /// The estimator with [`MlConfig::default`].
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Its configuration.
+    pub fn config(&self) -> &MlConfig {
+        &self.config
+    }
+}
+
+/// The state of one retained unit.
+#[derive(Clone, Copy, Debug, Default)]
+struct UnitState {
+    /// Index of the unit in the input [`Measurements`].
+    unit: u32,
+    /// Position estimate.
+    x: Vector2<f64>,
+    /// `U = Σ w H_iᵀ H_i` at `x` (undamped).
+    u: schur::Sym2,
+    /// `g_x = Σ w H_iᵀ r_i` at `x` and the current β.
+    g: Vector2<f64>,
+}
+
+/// What one chunk of units adds to the global sums.
+struct Partial {
+    cost: f64,
+    pred: f64,
+    s: Vec<f64>,
+    rhs: Vec<f64>,
+    gb: Vec<f64>,
+    scratch: Vec<(Vector2<f64>, Vector2<f64>)>,
+    wr: Vec<f64>,
+}
+
+impl Partial {
+    fn new(n: usize) -> Self {
+        Partial {
+            cost: 0.0,
+            pred: 0.0,
+            s: vec![0.0; n * n],
+            rhs: vec![0.0; n],
+            gb: vec![0.0; n],
+            scratch: vec![(Vector2::zeros(), Vector2::zeros()); n],
+            wr: vec![0.0; n],
+        }
+    }
+    fn clear(&mut self) {
+        self.cost = 0.0;
+        self.pred = 0.0;
+        self.s.fill(0.0);
+        self.rhs.fill(0.0);
+        self.gb.fill(0.0);
+    }
+}
+
+/// Borrowed data of one estimate.
+struct Problem<'a> {
+    table: SensorTable,
+    offsets: &'a [usize],
+    sensors: &'a [u32],
+    azimuths: &'a [f64],
+    parallel: bool,
+}
+
+/// Sums of one pass over all units, in chunk order.
+struct Totals {
+    cost: f64,
+    pred: f64,
+}
+
+impl Problem<'_> {
+    fn unit_range(&self, unit: u32) -> std::ops::Range<usize> {
+        let u = unit as usize;
+        self.offsets[u]..self.offsets[u + 1]
+    }
+
+    /// Residuals of the unit at `st.x` and `beta`: stores `U` and `g_x` in `st`, writes
+    /// `w_i r_i` of its measurements (in unit order) to `wr` and returns the unit's cost
+    /// `Σ w_i r_i²`.
+    #[inline]
+    fn evaluate_unit(&self, st: &mut UnitState, beta: &[f64], wr_out: &mut [f64]) -> f64 {
+        let t = &self.table;
+        let mut u = [0.0; 3];
+        let mut g = Vector2::zeros();
+        let mut cost = 0.0;
+        let x = st.x;
+        let range = self.unit_range(st.unit);
+        let sens = &self.sensors[range.clone()];
+        let az = &self.azimuths[range];
+        for ((&si, &z), slot) in sens.iter().zip(az).zip(wr_out.iter_mut()) {
+            let i = si as usize;
+            let dx = x.x - t.x[i];
+            let dy = x.y - t.y[i];
+            let r = wrap_pi(z - beta[i] - dx.atan2(dy));
+            let r2 = dx * dx + dy * dy;
+            let (hx, hy) = (dy / r2, -dx / r2);
+            let w = t.w[i];
+            let wr = w * r;
+            cost += wr * r;
+            u[0] += w * hx * hx;
+            u[1] += w * hx * hy;
+            u[2] += w * hy * hy;
+            g.x += wr * hx;
+            g.y += wr * hy;
+            *slot = wr;
+        }
+        st.u = u;
+        st.g = g;
+        cost
+    }
+
+    /// Evaluates the unit at `st.x` and `beta` and adds its `w_i r_i` to `gb`; returns the
+    /// unit's cost.
+    #[inline]
+    fn settle_unit(&self, st: &mut UnitState, beta: &[f64], gb: &mut [f64], wr: &mut [f64]) -> f64 {
+        let cost = self.evaluate_unit(st, beta, wr);
+        for (k, &si) in self.sensors[self.unit_range(st.unit)].iter().enumerate() {
+            gb[si as usize] += wr[k];
+        }
+        cost
+    }
+
+    /// Runs `f` on every chunk of `cur` with its partial, sequentially or on rayon's pool.
+    fn run<F>(&self, parts: &mut [Partial], cur: &[UnitState], f: F)
+    where
+        F: Fn(&[UnitState], &mut Partial) + Sync + Send,
+    {
+        let go = |(p, c): (&mut Partial, &[UnitState])| {
+            p.clear();
+            f(c, p)
+        };
+        if self.parallel {
+            parts
+                .par_iter_mut()
+                .zip(cur.par_chunks(CHUNK_UNITS))
+                .for_each(go);
+        } else {
+            parts.iter_mut().zip(cur.chunks(CHUNK_UNITS)).for_each(go);
+        }
+    }
+
+    /// Like [`Self::run`], with a chunk of `out` to write.
+    fn run_mut<F>(&self, parts: &mut [Partial], cur: &[UnitState], out: &mut [UnitState], f: F)
+    where
+        F: Fn(&[UnitState], &mut [UnitState], &mut Partial) + Sync + Send,
+    {
+        let go = |((p, c), o): ((&mut Partial, &[UnitState]), &mut [UnitState])| {
+            p.clear();
+            f(c, o, p)
+        };
+        if self.parallel {
+            parts
+                .par_iter_mut()
+                .zip(cur.par_chunks(CHUNK_UNITS))
+                .zip(out.par_chunks_mut(CHUNK_UNITS))
+                .for_each(go);
+        } else {
+            parts
+                .iter_mut()
+                .zip(cur.chunks(CHUNK_UNITS))
+                .zip(out.chunks_mut(CHUNK_UNITS))
+                .for_each(go);
+        }
+    }
+
+    /// Evaluates every unit in place at its `x` and `beta`.
+    fn evaluate_all(&self, parts: &mut [Partial], states: &mut [UnitState], beta: &[f64]) {
+        let go = |(p, c): (&mut Partial, &mut [UnitState])| {
+            p.clear();
+            for st in c.iter_mut() {
+                p.cost += self.settle_unit(st, beta, &mut p.gb, &mut p.wr);
+            }
+        };
+        if self.parallel {
+            parts
+                .par_iter_mut()
+                .zip(states.par_chunks_mut(CHUNK_UNITS))
+                .for_each(go);
+        } else {
+            parts
+                .iter_mut()
+                .zip(states.chunks_mut(CHUNK_UNITS))
+                .for_each(go);
+        }
+    }
+
+    /// The Schur-reduced system at `cur` with damping `lambda` (without the diagonal `V`
+    /// and `g_β` terms): upper triangle into each partial's `s`, right-hand side into `rhs`.
+    fn reduce_all(&self, parts: &mut [Partial], cur: &[UnitState], lambda: f64) {
+        self.run(parts, cur, |chunk, p| {
+            for st in chunk {
+                let [a, b, c] = st.u;
+                let u_inv = inverse_psd([a * (1.0 + lambda), b, c * (1.0 + lambda)]);
+                let r = self.unit_range(st.unit);
+                reduce_unit(
+                    &self.table,
+                    &st.x,
+                    &self.sensors[r],
+                    &u_inv,
+                    Some(&st.g),
+                    &mut p.s,
+                    &mut p.rhs,
+                    &mut p.scratch,
+                );
+            }
+        });
+    }
+
+    /// Back-substitutes `Δx(k)` for the bias step `dbeta`, evaluates every unit at
+    /// `x + Δx` and `beta_trial` into `out`, and sums the predicted reduction of the
+    /// position part `Δxᵀ g_x + λ Δxᵀ diag(U) Δx`.
+    fn trial_all(
+        &self,
+        parts: &mut [Partial],
+        cur: &[UnitState],
+        out: &mut [UnitState],
+        dbeta: &[f64],
+        beta_trial: &[f64],
+        lambda: f64,
+    ) {
+        self.run_mut(parts, cur, out, |chunk, o, p| {
+            for (st, nx) in chunk.iter().zip(o.iter_mut()) {
+                let [a, b, c] = st.u;
+                let (ad, cd) = (a * (1.0 + lambda), c * (1.0 + lambda));
+                let u_inv = inverse_psd([ad, b, cd]);
+                let mut rhs = st.g;
+                for k in self.unit_range(st.unit) {
+                    let i = self.sensors[k] as usize;
+                    rhs -= self.table.weighted_jacobian(i, &st.x) * dbeta[i];
+                }
+                let dx = u_inv * rhs;
+                p.pred += dx.dot(&st.g) + lambda * (a * dx.x * dx.x + c * dx.y * dx.y);
+                nx.unit = st.unit;
+                nx.x = st.x + dx;
+                p.cost += self.settle_unit(nx, beta_trial, &mut p.gb, &mut p.wr);
+            }
+        });
+    }
+
+    /// Start positions of the given units (`None` when no pair of bearing lines meets in
+    /// front of both sensors).
+    fn starts(&self, units: &[u32], out: &mut [Option<Point>], n: usize) {
+        let go = |(o, us): (&mut [Option<Point>], &[u32])| {
+            let mut dirs = vec![Vector2::zeros(); n];
+            for (slot, &unit) in o.iter_mut().zip(us) {
+                *slot = self.start_of(unit, &mut dirs);
+            }
+        };
+        if self.parallel {
+            out.par_chunks_mut(CHUNK_UNITS)
+                .zip(units.par_chunks(CHUNK_UNITS))
+                .for_each(go);
+        } else {
+            out.chunks_mut(CHUNK_UNITS)
+                .zip(units.chunks(CHUNK_UNITS))
+                .for_each(go);
+        }
+    }
+
+    /// The intersection of the unit's pair of bearing lines (at β = 0) with the largest
+    /// `|sin γ|` among the pairs that meet in front of both sensors (math.md §3, as in
+    /// [`crate::geometry::triangulate`], with the unit vectors computed once per bearing).
+    fn start_of(&self, unit: u32, dirs: &mut [Vector2<f64>]) -> Option<Point> {
+        self.best_intersection(unit, None, dirs)
+    }
+
+    /// [`Self::start_of`] with the bearings corrected by `beta` (`z − β_i`).
+    fn start_of_corrected(
+        &self,
+        unit: u32,
+        beta: &[f64],
+        dirs: &mut [Vector2<f64>],
+    ) -> Option<Point> {
+        self.best_intersection(unit, Some(beta), dirs)
+    }
+
+    fn best_intersection(
+        &self,
+        unit: u32,
+        beta: Option<&[f64]>,
+        dirs: &mut [Vector2<f64>],
+    ) -> Option<Point> {
+        let r = self.unit_range(unit);
+        let sens = &self.sensors[r.clone()];
+        for ((d, &z), &i) in dirs.iter_mut().zip(&self.azimuths[r]).zip(sens) {
+            let z = beta.map_or(z, |b| z - b[i as usize]);
+            let (s, c) = z.sin_cos();
+            *d = Vector2::new(s, c);
+        }
+        let t = &self.table;
+        let mut best: Option<(f64, Point)> = None;
+        for a in 0..sens.len() {
+            let ia = sens[a] as usize;
+            let sa = Point::new(t.x[ia], t.y[ia]);
+            for b in a + 1..sens.len() {
+                let ib = sens[b] as usize;
+                let det = cross(&dirs[a], &dirs[b]);
+                if det.abs() < SINGULAR_SIN || best.is_some_and(|(q, _)| q >= det.abs()) {
+                    continue;
+                }
+                let d = Point::new(t.x[ib], t.y[ib]) - sa;
+                let ra = cross(&d, &dirs[b]) / det;
+                let rb = cross(&d, &dirs[a]) / det;
+                if ra > 0.0 && rb > 0.0 && ra.is_finite() && rb.is_finite() {
+                    best = Some((det.abs(), sa + dirs[a] * ra));
+                }
+            }
+        }
+        best.map(|(_, p)| p)
+    }
+}
+
+/// Sums the partials in chunk order: `s`/`rhs` (when `with_system`) and `gb` into the
+/// given buffers (overwritten), cost and predicted reduction returned.
+fn reduce_parts(
+    parts: &[Partial],
+    s: &mut [f64],
+    rhs: &mut [f64],
+    gb: &mut [f64],
+    with_system: bool,
+) -> Totals {
+    let mut t = Totals {
+        cost: 0.0,
+        pred: 0.0,
+    };
+    if with_system {
+        s.fill(0.0);
+        rhs.fill(0.0);
+    }
+    gb.fill(0.0);
+    for p in parts {
+        t.cost += p.cost;
+        t.pred += p.pred;
+        if with_system {
+            for (a, b) in s.iter_mut().zip(&p.s) {
+                *a += b;
+            }
+            for (a, b) in rhs.iter_mut().zip(&p.rhs) {
+                *a += b;
+            }
+        }
+        for (a, b) in gb.iter_mut().zip(&p.gb) {
+            *a += b;
+        }
+    }
+    t
+}
+
+impl Estimator for MlEstimator {
+    fn method(&self) -> Method {
+        Method::Ml
+    }
+
+    fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        let n = sensors.len();
+        if measurements.n_sensors() != n {
+            return Err(Error::InvalidParameter {
+                name: "measurements".into(),
+                message: format!(
+                    "refer to {} sensors but {} were given",
+                    measurements.n_sensors(),
+                    n
+                ),
+            });
+        }
+        validate_sensors(sensors, "sensors")?;
+        check_observability_preconditions(measurements)?;
+        let cfg = &self.config;
+
+        // Units with at least three measurements; see the module docs for those with two.
+        let offsets = measurements.offsets();
+        let candidates: Vec<u32> = (0..measurements.n_units())
+            .filter(|&u| offsets[u + 1] - offsets[u] >= 3)
+            .map(|u| u as u32)
+            .collect();
+        let mut prob = Problem {
+            table: SensorTable::new(sensors),
+            offsets,
+            sensors: measurements.sensor_indices(),
+            azimuths: measurements.azimuths_rad(),
+            parallel: candidates.len() >= cfg.parallel_threshold_units,
+        };
+        let mut starts = vec![None; candidates.len()];
+        prob.starts(&candidates, &mut starts, n);
+        fill_missing_starts(measurements, &candidates, &mut starts);
+
+        let mut cur: Vec<UnitState> = candidates
+            .iter()
+            .zip(&starts)
+            .filter_map(|(&unit, s)| {
+                s.map(|x| UnitState {
+                    unit,
+                    x,
+                    ..Default::default()
+                })
+            })
+            .collect();
+        drop(starts);
+        drop(candidates);
+        prob.parallel = cur.len() >= cfg.parallel_threshold_units;
+        let mut trial = cur.clone();
+        let n_chunks = cur.len().div_ceil(CHUNK_UNITS);
+        let mut parts: Vec<Partial> = (0..n_chunks).map(|_| Partial::new(n)).collect();
+
+        // V = diag(Σ_k w_i) over the retained units; constant.
+        let mut v = vec![0.0; n];
+        let mut measurements_used = 0usize;
+        for st in &cur {
+            for k in prob.unit_range(st.unit) {
+                v[prob.sensors[k] as usize] += prob.table.w[prob.sensors[k] as usize];
+                measurements_used += 1;
+            }
+        }
+
+        let mut s = vec![0.0; n * n];
+        let mut rhs = vec![0.0; n];
+        let mut gb = vec![0.0; n];
+        let mut gb_trial = vec![0.0; n];
+        let mut beta = vec![0.0; n];
+        let mut beta_trial = vec![0.0; n];
+        let mut dbeta = DVector::<f64>::zeros(n);
+        let mut system = DMatrix::<f64>::zeros(n, n);
+
+        prob.evaluate_all(&mut parts, &mut cur, &beta);
+        let mut cost = reduce_parts(&parts, &mut s, &mut rhs, &mut gb, false).cost;
+        if !cost.is_finite() {
+            return Err(Error::NotObservable {
+                reason: "the start positions give a non-finite cost".into(),
+                condition_number: None,
+            });
+        }
+
+        // Observability at the start, before any work.
+        let info = |prob: &Problem,
+                    parts: &mut Vec<Partial>,
+                    cur: &[UnitState],
+                    s: &mut [f64],
+                    rhs: &mut [f64],
+                    gb_scratch: &mut [f64]| {
+            prob.reduce_all(parts, cur, 0.0);
+            reduce_parts(parts, s, rhs, gb_scratch, true);
+            symmetrize_upper(s, n);
+            let mut m = DMatrix::from_row_slice(n, n, s);
+            for i in 0..n {
+                m[(i, i)] += v[i];
+            }
+            m
+        };
+        let mut gb_scratch = vec![0.0; n];
+        covariance_from_information(
+            &info(&prob, &mut parts, &cur, &mut s, &mut rhs, &mut gb_scratch),
+            sensors,
+            cfg.min_reciprocal_condition,
+        )?;
+
+        let mut history = Vec::with_capacity(cfg.max_iterations + 1);
+        history.push(DVector::from_column_slice(&beta));
+        let mut lambda = cfg.initial_damping;
+        let mut nu = 2.0;
+        let mut converged = false;
+        let mut iterations = 0;
+        while iterations < cfg.max_iterations && !converged {
+            iterations += 1;
+            prob.reduce_all(&mut parts, &cur, lambda);
+            reduce_parts(&parts, &mut s, &mut rhs, &mut gb_scratch, true);
+            symmetrize_upper(&mut s, n);
+            system.copy_from_slice(&s); // row-major = column-major for a symmetric matrix
+            for i in 0..n {
+                system[(i, i)] += v[i] * (1.0 + lambda);
+                dbeta[i] = rhs[i] + gb[i];
+            }
+            let solved = match Cholesky::<f64, Dyn>::new(std::mem::replace(
+                &mut system,
+                DMatrix::zeros(0, 0),
+            )) {
+                Some(ch) => {
+                    ch.solve_mut(&mut dbeta);
+                    system = ch.unpack();
+                    true
+                }
+                None => {
+                    system = DMatrix::zeros(n, n);
+                    false
+                }
+            };
+            if !solved || !dbeta.iter().all(|d| d.is_finite()) {
+                lambda *= nu;
+                nu *= 2.0;
+                history.push(DVector::from_column_slice(&beta));
+                if lambda > MAX_DAMPING {
+                    break;
+                }
+                continue;
+            }
+            for i in 0..n {
+                beta_trial[i] = beta[i] + dbeta[i];
+            }
+            prob.trial_all(
+                &mut parts,
+                &cur,
+                &mut trial,
+                dbeta.as_slice(),
+                &beta_trial,
+                lambda,
+            );
+            let totals = reduce_parts(&parts, &mut s, &mut rhs, &mut gb_trial, false);
+            let mut pred = totals.pred;
+            for i in 0..n {
+                pred += dbeta[i] * gb[i] + lambda * v[i] * dbeta[i] * dbeta[i];
+            }
+            let cost_trial = totals.cost;
+            if cost_trial.is_finite() && cost_trial < cost {
+                let gain = cost - cost_trial;
+                let rho = if pred > 0.0 { gain / pred } else { 1.0 };
+                let step = dbeta.amax();
+                let lambda_used = lambda;
+                std::mem::swap(&mut cur, &mut trial);
+                std::mem::swap(&mut beta, &mut beta_trial);
+                std::mem::swap(&mut gb, &mut gb_trial);
+                let old = cost;
+                cost = cost_trial;
+                lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                lambda = lambda.max(1e-15);
+                nu = 2.0;
+                if lambda_used <= CONVERGENCE_MAX_DAMPING
+                    && (step <= cfg.step_tolerance_rad || gain <= cfg.cost_tolerance * old)
+                {
+                    converged = true;
+                }
+            } else {
+                if (pred.is_finite() && pred <= cfg.cost_tolerance * cost)
+                    || dbeta.amax() <= cfg.step_tolerance_rad
+                {
+                    converged = true;
+                }
+                lambda *= nu;
+                nu *= 2.0;
+                if lambda > MAX_DAMPING {
+                    history.push(DVector::from_column_slice(&beta));
+                    break;
+                }
+            }
+            history.push(DVector::from_column_slice(&beta));
+        }
+
+        let information = info(&prob, &mut parts, &cur, &mut s, &mut rhs, &mut gb_scratch);
+        let covariance_rad2 =
+            covariance_from_information(&information, sensors, cfg.min_reciprocal_condition)?;
+        let mut positions = vec![None; measurements.n_units()];
+        for st in &cur {
+            positions[st.unit as usize] = Some(st.x);
+        }
+        // Units of two measurements: the intersection of their bearing lines at β̂.
+        let mut dirs = vec![Vector2::zeros(); 2];
+        for (u, slot) in positions.iter_mut().enumerate() {
+            if offsets[u + 1] - offsets[u] == 2 {
+                *slot = prob.start_of_corrected(u as u32, &beta, &mut dirs);
+            }
+        }
+        Ok(Estimate {
+            method: Method::Ml,
+            bias_rad: DVector::from_column_slice(&beta),
+            covariance_rad2,
+            converged,
+            iterations,
+            units_used: cur.len(),
+            measurements_used,
+            positions,
+            history_rad: history,
+            substituted_units: Vec::new(),
+            skipped_units: Vec::new(),
+            cost: Some(cost),
+        })
+    }
+}
+
+/// Gives every unit without a start the start of the nearest unit of the same target that
+/// has one: the previous one in scan order, else the next one.
+#[allow(clippy::needless_range_loop)]
+fn fill_missing_starts(m: &Measurements, units: &[u32], starts: &mut [Option<Point>]) {
+    let keys = m.unit_keys();
+    let target = |j: usize| keys[units[j] as usize].target;
+    let mut last: Option<(u32, Point)> = None;
+    for j in 0..units.len() {
+        match starts[j] {
+            Some(p) => last = Some((target(j), p)),
+            None => {
+                if let Some((t, p)) = last
+                    && t == target(j)
+                {
+                    starts[j] = Some(p);
+                }
+            }
+        }
+    }
+    let mut next: Option<(u32, Point)> = None;
+    for j in (0..units.len()).rev() {
+        match starts[j] {
+            Some(p) => next = Some((target(j), p)),
+            None => {
+                if let Some((t, p)) = next
+                    && t == target(j)
+                {
+                    starts[j] = Some(p);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

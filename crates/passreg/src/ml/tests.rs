@@ -1,0 +1,495 @@
+//! Tests of the exact ML estimator, including an independent dense Gauss–Newton solver.
+
+use super::*;
+use crate::geometry::azimuth;
+use crate::measurements::Record;
+use nalgebra::{DMatrix, DVector};
+use rand::SeedableRng;
+use rand::rngs::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+fn paper_sensors() -> Vec<Sensor> {
+    vec![
+        Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
+        Sensor::from_degrees("B", 80.0, 75.0, 1.0, Some(7.0)),
+        Sensor::from_degrees("C", 0.0, -200.0, 1.0, Some(-7.0)),
+    ]
+}
+
+fn paper_point(k: i64) -> Point {
+    Point::new(
+        130.0 + 150.0 * (0.06 * k as f64).sin(),
+        30.0 - 5.0 * k as f64,
+    )
+}
+
+/// Simulated measurements of `targets` (label, scan, position) with noise scaled by
+/// `noise` (0 = noise free), keeping a record only when `keep(target, scan, sensor)`.
+fn simulate(
+    sensors: &[Sensor],
+    targets: &[(String, i64, Point)],
+    noise: f64,
+    seed: u64,
+    keep: impl Fn(usize, i64, usize) -> bool,
+) -> Measurements {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let std = Normal::new(0.0, 1.0).unwrap();
+    let mut recs = Vec::new();
+    for (t, (label, scan, x)) in targets.iter().enumerate() {
+        for (i, s) in sensors.iter().enumerate() {
+            let e: f64 = std.sample(&mut rng);
+            if !keep(t, *scan, i) {
+                continue;
+            }
+            recs.push(Record {
+                target: label.clone(),
+                scan: *scan,
+                sensor: i,
+                azimuth_rad: azimuth(&s.position, x)
+                    + s.bias_rad.unwrap_or(0.0)
+                    + noise * s.sigma_rad * e,
+            });
+        }
+    }
+    Measurements::from_records(sensors.len(), &recs).unwrap()
+}
+
+fn paper_targets() -> Vec<(String, i64, Point)> {
+    (1..=100)
+        .map(|k| (String::new(), k, paper_point(k)))
+        .collect()
+}
+
+fn true_bias(sensors: &[Sensor]) -> DVector<f64> {
+    DVector::from_iterator(sensors.len(), sensors.iter().map(|s| s.bias_rad.unwrap()))
+}
+
+/// An independent reference: dense Gauss–Newton over the full parameter vector
+/// `(x(1), …, x(K), β)` with a step-halving line search, started at `start_beta` and the
+/// given positions. Only for small problems.
+fn dense_gauss_newton(
+    sensors: &[Sensor],
+    m: &Measurements,
+    start: &[Point],
+    start_beta: &DVector<f64>,
+) -> (DVector<f64>, DMatrix<f64>) {
+    let n = sensors.len();
+    let k = m.n_units();
+    let p = 2 * k + n;
+    let mut theta = DVector::<f64>::zeros(p);
+    for (u, x) in start.iter().enumerate() {
+        theta[2 * u] = x.x;
+        theta[2 * u + 1] = x.y;
+    }
+    for i in 0..n {
+        theta[2 * k + i] = start_beta[i];
+    }
+    let cost = |th: &DVector<f64>| {
+        let mut c = 0.0;
+        for (u, unit) in m.units().enumerate() {
+            let x = Point::new(th[2 * u], th[2 * u + 1]);
+            for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+                let s = &sensors[i as usize];
+                let r = wrap_pi(z - th[2 * k + i as usize] - azimuth(&s.position, &x));
+                c += r * r / (s.sigma_rad * s.sigma_rad);
+            }
+        }
+        c
+    };
+    let mut fisher = DMatrix::<f64>::zeros(p, p);
+    for _ in 0..40 {
+        let mut a = DMatrix::<f64>::zeros(p, p);
+        let mut g = DVector::<f64>::zeros(p);
+        for (u, unit) in m.units().enumerate() {
+            let x = Point::new(theta[2 * u], theta[2 * u + 1]);
+            for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+                let s = &sensors[i as usize];
+                let w = 1.0 / (s.sigma_rad * s.sigma_rad);
+                let r = wrap_pi(z - theta[2 * k + i as usize] - azimuth(&s.position, &x));
+                let h = crate::geometry::bearing_jacobian(&s.position, &x);
+                let mut row = DVector::<f64>::zeros(p);
+                row[2 * u] = h[0];
+                row[2 * u + 1] = h[1];
+                row[2 * k + i as usize] = 1.0;
+                a += &row * row.transpose() * w;
+                g += &row * (w * r);
+            }
+        }
+        fisher = a.clone();
+        let step = a.lu().solve(&g).unwrap();
+        let c0 = cost(&theta);
+        let mut t = 1.0;
+        while cost(&(&theta + &step * t)) > c0 && t > 1e-6 {
+            t *= 0.5;
+        }
+        theta += &step * t;
+        if step.rows(2 * k, n).amax() < 1e-12 {
+            break;
+        }
+    }
+    let cov = fisher
+        .try_inverse()
+        .unwrap()
+        .view((2 * k, 2 * k), (n, n))
+        .into_owned();
+    (theta.rows(2 * k, n).into_owned(), cov)
+}
+
+#[test]
+fn noise_free_paper_recovers_truth() {
+    let s = paper_sensors();
+    let m = simulate(&s, &paper_targets(), 0.0, 1, |_, _, _| true);
+    let e = MlEstimator::new().estimate(&s, &m).unwrap();
+    assert!(e.converged);
+    let truth = true_bias(&s);
+    assert!(
+        (&e.bias_rad - &truth).amax() < 1e-9,
+        "{} vs {}",
+        e.bias_rad,
+        truth
+    );
+    assert!(e.cost.unwrap() < 1e-15);
+    assert_eq!(e.units_used, 100);
+    assert_eq!(e.measurements_used, 300);
+    for (u, x) in e.positions.iter().enumerate() {
+        assert!((x.unwrap() - paper_point(u as i64 + 1)).norm() < 1e-6);
+    }
+    assert_eq!(e.history_rad.len(), e.iterations + 1);
+    assert_eq!(e.history_rad.last().unwrap(), &e.bias_rad);
+    assert!(e.history_rad[0].iter().all(|&b| b == 0.0));
+}
+
+#[test]
+fn noisy_paper_matches_dense_reference() {
+    let s = paper_sensors();
+    for seed in 1..4 {
+        let m = simulate(&s, &paper_targets(), 1.0, seed, |_, _, _| true);
+        let e = MlEstimator::new().estimate(&s, &m).unwrap();
+        assert!(e.converged, "seed {seed}: {} iterations", e.iterations);
+        let start: Vec<Point> = (1..=100).map(paper_point).collect();
+        let (b, cov) = dense_gauss_newton(&s, &m, &start, &true_bias(&s));
+        assert!(
+            (&e.bias_rad - &b).amax() < 1e-7f64.to_radians(),
+            "seed {seed}: {} vs {}",
+            e.bias_rad,
+            b
+        );
+        for i in 0..3 {
+            let (a, r) = (e.covariance_rad2[(i, i)], cov[(i, i)]);
+            assert!((a - r).abs() < 1e-6 * r, "{a} vs {r}");
+        }
+        // The estimate is within a few CRLB of the truth and the covariance is close to it.
+        let std = e.std_rad();
+        for i in 0..3 {
+            assert!((e.bias_rad[i] - s[i].bias_rad.unwrap()).abs() < 5.0 * std[i]);
+            assert!((std[i].to_degrees() - [0.1833, 0.1587, 0.2576][i]).abs() < 0.03);
+        }
+        assert!(e.iterations <= 30, "{}", e.iterations);
+    }
+}
+
+/// Four and five sensors, two targets crossing the baselines, dropped measurements and
+/// azimuths given outside (−π, π].
+#[test]
+fn several_targets_dropped_measurements_match_reference() {
+    let mut s = paper_sensors();
+    s.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)));
+    s.push(Sensor::from_degrees("E", -100.0, -50.0, 1.5, Some(-2.0)));
+    let mut targets = Vec::new();
+    for k in 0..60i64 {
+        // Target p slides along the A–C baseline (y = −200) from beyond C to beyond A, then
+        // turns north; target q crosses the B–C line.
+        let t = k as f64;
+        let pp = if k < 40 {
+            Point::new(-60.0 + 10.0 * t, -200.0 + 2.0)
+        } else {
+            Point::new(340.0, -198.0 + 8.0 * (t - 40.0))
+        };
+        targets.push(("p".to_string(), k, pp));
+        targets.push((
+            "q".to_string(),
+            k,
+            Point::new(-50.0 + 5.0 * t, 50.0 - 6.0 * t),
+        ));
+    }
+    for n_sensors in [4usize, 5] {
+        let sens = &s[..n_sensors];
+        let m = simulate(sens, &targets, 1.0, 7, |t, k, i| {
+            !(t + k as usize * 3 + i * 7).is_multiple_of(5)
+        });
+        // Shift some azimuths by ±2π: wrapping must make this irrelevant.
+        let e = MlEstimator::new().estimate(sens, &m).unwrap();
+        assert!(e.converged);
+        let truth: Vec<Point> = (0..m.n_units())
+            .map(|u| {
+                let key = m.unit_keys()[u];
+                let label = m.target_label(key);
+                targets
+                    .iter()
+                    .find(|(l, k, _)| l == label && *k == key.scan)
+                    .unwrap()
+                    .2
+            })
+            .collect();
+        let (b, cov) = dense_gauss_newton(sens, &m, &truth, &true_bias(sens));
+        assert!(
+            (&e.bias_rad - &b).amax() < 1e-7f64.to_radians(),
+            "{} vs {}",
+            e.bias_rad,
+            b
+        );
+        for i in 0..n_sensors {
+            assert!((e.covariance_rad2[(i, i)] - cov[(i, i)]).abs() < 1e-6 * cov[(i, i)]);
+        }
+        let mut recs = Vec::new();
+        for u in m.units() {
+            for (j, (&i, &z)) in u.sensors.iter().zip(u.azimuth_rad).enumerate() {
+                recs.push(Record {
+                    target: m.target_label(u.key).to_string(),
+                    scan: u.key.scan,
+                    sensor: i as usize,
+                    azimuth_rad: z + std::f64::consts::TAU * (j as f64 - 1.0),
+                });
+            }
+        }
+        let shifted = Measurements::from_records(n_sensors, &recs).unwrap();
+        let e2 = MlEstimator::new().estimate(sens, &shifted).unwrap();
+        assert!((&e2.bias_rad - &e.bias_rad).amax() < 1e-9);
+    }
+}
+
+#[test]
+fn units_with_fewer_than_three_measurements_are_left_out() {
+    let s = paper_sensors();
+    let keep = |_: usize, k: i64, i: usize| (k % 10 != 0 || i == 0) && (k % 10 != 5 || i != 2);
+    let m = simulate(&s, &paper_targets(), 0.0, 3, keep);
+    let e = MlEstimator::new().estimate(&s, &m).unwrap();
+    assert_eq!(e.units_used, 80);
+    assert_eq!(e.measurements_used, 240);
+    assert!(e.positions[9].is_none());
+    assert!(e.positions[8].is_some());
+    // A unit of two: the intersection of its corrected bearing lines, here the truth.
+    assert!((e.positions[4].unwrap() - paper_point(5)).norm() < 1e-6);
+}
+
+#[test]
+fn same_result_on_one_or_two_threads_and_sequentially() {
+    let s = paper_sensors();
+    let targets: Vec<(String, i64, Point)> = (1..=5000)
+        .map(|k| {
+            (
+                String::new(),
+                k,
+                paper_point(k % 100 + 1) + Point::new(0.0, 0.01 * k as f64),
+            )
+        })
+        .collect();
+    let m = simulate(&s, &targets, 1.0, 11, |_, k, i| (k + i as i64) % 7 != 0);
+    let par = MlConfig::default()
+        .parallel_threshold_units(0)
+        .build()
+        .unwrap();
+    let seq = MlConfig::default()
+        .parallel_threshold_units(usize::MAX)
+        .build()
+        .unwrap();
+    let run = |threads: usize, est: &MlEstimator| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| est.estimate(&s, &m).unwrap())
+    };
+    let a = run(1, &par);
+    let b = run(2, &par);
+    let c = run(2, &seq);
+    assert_eq!(a, b);
+    assert_eq!(a, c);
+    assert!(a.converged);
+}
+
+#[test]
+fn not_observable_cases_are_errors() {
+    let s = paper_sensors();
+    // A target that never moves.
+    let still: Vec<(String, i64, Point)> = (1..=50)
+        .map(|k| (String::new(), k, Point::new(100.0, 0.0)))
+        .collect();
+    let m = simulate(&s, &still, 0.0, 1, |_, _, _| true);
+    match MlEstimator::new().estimate(&s, &m) {
+        Err(Error::NotObservable {
+            condition_number: Some(c),
+            ..
+        }) => assert!(c > 1e12),
+        other => panic!("{:?}", other.map(|e| e.bias_rad)),
+    }
+    // With noise the scatter of the estimated positions hides the singularity from the
+    // numbers, but the reported uncertainty is honest: degrees, not tenths of a degree.
+    let m = simulate(&s, &still, 1.0, 1, |_, _, _| true);
+    match MlEstimator::new().estimate(&s, &m) {
+        Err(Error::NotObservable { .. }) => {}
+        Ok(e) => assert!(e.std_rad().amax().to_degrees() > 2.0),
+        Err(other) => panic!("{other}"),
+    }
+    // Two sensors.
+    let m2 = simulate(&s[..2], &paper_targets(), 1.0, 1, |_, _, _| true);
+    assert!(matches!(
+        MlEstimator::new().estimate(&s[..2], &m2),
+        Err(Error::NotObservable { .. })
+    ));
+    // Three sensors at one place.
+    let same: Vec<Sensor> = ["A", "B", "C"]
+        .iter()
+        .map(|id| Sensor::from_degrees(*id, 0.0, 0.0, 1.0, Some(1.0)))
+        .collect();
+    let m3 = simulate(&same, &paper_targets(), 1.0, 1, |_, _, _| true);
+    assert!(matches!(
+        MlEstimator::new().estimate(&same, &m3),
+        Err(Error::NotObservable { .. })
+    ));
+    // A sensor that only ever reports alone with one other.
+    let m4 = simulate(&s, &paper_targets(), 1.0, 1, |_, k, i| i != 2 || k % 2 == 0);
+    assert!(MlEstimator::new().estimate(&s, &m4).is_ok());
+    let m5 = simulate(&s, &paper_targets(), 1.0, 1, |_, _, i| i != 2);
+    assert!(matches!(
+        MlEstimator::new().estimate(&s, &m5),
+        Err(Error::NotObservable { .. })
+    ));
+}
+
+#[test]
+fn config_is_validated() {
+    assert!(MlConfig::default().build().is_ok());
+    for bad in [
+        MlConfig::default().max_iterations(0),
+        MlConfig::default().cost_tolerance(-1.0),
+        MlConfig::default().step_tolerance_rad(f64::NAN),
+        MlConfig {
+            initial_damping: 0.0,
+            ..Default::default()
+        },
+    ] {
+        assert!(matches!(bad.build(), Err(Error::InvalidParameter { .. })));
+    }
+}
+
+#[test]
+fn iteration_limit_reports_not_converged() {
+    let s = paper_sensors();
+    let m = simulate(&s, &paper_targets(), 1.0, 2, |_, _, _| true);
+    let e = MlConfig::default()
+        .max_iterations(1)
+        .build()
+        .unwrap()
+        .estimate(&s, &m)
+        .unwrap();
+    assert!(!e.converged);
+    assert_eq!(e.iterations, 1);
+    assert!(e.bias_rad.iter().all(|b| b.is_finite()));
+}
+
+/// `U` and `g_x` of a unit are the Gauss–Newton quantities of the cost:
+/// `∂J/∂x = −2 g_x` by finite differences, and `U = JᵀWJ` with `J` from finite differences.
+#[test]
+fn unit_gradient_matches_finite_differences() {
+    let s = paper_sensors();
+    let m = simulate(&s, &paper_targets()[..1], 1.0, 5, |_, _, _| true);
+    let prob = Problem {
+        table: SensorTable::new(&s),
+        offsets: m.offsets(),
+        sensors: m.sensor_indices(),
+        azimuths: m.azimuths_rad(),
+        parallel: false,
+    };
+    let beta = [0.01, -0.02, 0.03];
+    let x0 = paper_point(1) + Point::new(3.0, -2.0);
+    let mut st = UnitState {
+        unit: 0,
+        x: x0,
+        ..Default::default()
+    };
+    let mut gb = vec![0.0; 3];
+    prob.evaluate_unit(&mut st, &beta, &mut gb);
+    let cost_at = |x: Point, b: &[f64]| {
+        let mut t = UnitState {
+            unit: 0,
+            x,
+            ..Default::default()
+        };
+        prob.evaluate_unit(&mut t, b, &mut [0.0; 3])
+    };
+    let h = 1e-5;
+    for d in 0..2 {
+        let mut e = Point::zeros();
+        e[d] = h;
+        let fd = (cost_at(x0 + e, &beta) - cost_at(x0 - e, &beta)) / (2.0 * h);
+        assert!(
+            (fd + 2.0 * st.g[d]).abs() < 1e-6 * (1.0 + fd.abs()),
+            "{fd} vs {}",
+            st.g[d]
+        );
+    }
+    for i in 0..3 {
+        let mut bp = beta;
+        let mut bm = beta;
+        bp[i] += h;
+        bm[i] -= h;
+        let fd = (cost_at(x0, &bp) - cost_at(x0, &bm)) / (2.0 * h);
+        assert!((fd + 2.0 * gb[i]).abs() < 1e-6 * (1.0 + fd.abs()));
+    }
+    // U from finite-difference bearing Jacobians.
+    let mut u = [0.0; 3];
+    for sen in &s {
+        let jx = (azimuth(&sen.position, &(x0 + Point::new(h, 0.0)))
+            - azimuth(&sen.position, &(x0 - Point::new(h, 0.0))))
+            / (2.0 * h);
+        let jy = (azimuth(&sen.position, &(x0 + Point::new(0.0, h)))
+            - azimuth(&sen.position, &(x0 - Point::new(0.0, h))))
+            / (2.0 * h);
+        let w = 1.0 / (sen.sigma_rad * sen.sigma_rad);
+        u[0] += w * jx * jx;
+        u[1] += w * jx * jy;
+        u[2] += w * jy * jy;
+    }
+    for j in 0..3 {
+        assert!((u[j] - st.u[j]).abs() < 1e-6 * u[0].abs().max(u[2].abs()));
+    }
+}
+
+#[test]
+fn start_uses_widest_pair_in_front_of_both_sensors() {
+    let s = paper_sensors();
+    let m = simulate(&s, &paper_targets(), 0.0, 1, |_, _, _| true);
+    let prob = Problem {
+        table: SensorTable::new(&s),
+        offsets: m.offsets(),
+        sensors: m.sensor_indices(),
+        azimuths: m.azimuths_rad(),
+        parallel: false,
+    };
+    let mut dirs = vec![Vector2::zeros(); 3];
+    for u in 0..m.n_units() {
+        let got = prob.start_of(u as u32, &mut dirs);
+        let unit = m.unit(u);
+        let mut best: Option<(f64, Point)> = None;
+        for a in 0..3 {
+            for b in a + 1..3 {
+                if let Ok(t) = crate::geometry::classify_pair(
+                    &s[a].position,
+                    unit.azimuth_rad[a],
+                    &s[b].position,
+                    unit.azimuth_rad[b],
+                    0.0,
+                ) && best.is_none_or(|(q, _)| t.sin_crossing.abs() > q)
+                {
+                    best = Some((t.sin_crossing.abs(), t.point));
+                }
+            }
+        }
+        match (got, best) {
+            (Some(g), Some((_, p))) => assert!((g - p).norm() < 1e-9),
+            (None, None) => {}
+            other => panic!("unit {u}: {other:?}"),
+        }
+    }
+}

@@ -566,8 +566,10 @@ fn awkward_but_valid_files_give_the_clean_crlb() {
 
 // ---- degenerate geometry ------------------------------------------------------------------
 
-/// Exit 2 saying "not observable", or success with only finite numbers in the report.
-fn assert_degenerate_handled(case: &str, code: i32, out: &str, err: &str) {
+/// Exit 2 saying "not observable", or success with only finite numbers in the report and,
+/// when the biases cannot be determined (`unobservable`), a warning on standard error.
+fn assert_degenerate_handled(case: &str, unobservable: bool, code: i32, out: &str, err: &str) {
+    eprintln!("{case}: exit {code}: {}", err.trim().replace('\n', " | "));
     assert!(!err.contains("panicked"), "{case}: panic: {err}");
     match code {
         2 => assert!(
@@ -577,6 +579,10 @@ fn assert_degenerate_handled(case: &str, code: i32, out: &str, err: &str) {
         0 => {
             let v = report(out);
             assert_all_finite(case, &v);
+            assert!(
+                !unobservable || err.contains("warning"),
+                "{case}: biases cannot be determined, yet no warning: {out}"
+            );
         }
         _ => panic!("{case}: exit status {code}: {err}"),
     }
@@ -599,8 +605,13 @@ fn assert_all_finite(case: &str, v: &Value) {
 /// A sensor id and its position.
 type SensorAt = (&'static str, f64, f64);
 
-/// A degenerate case: its name, its sensors and the target's path.
-type Degenerate = (&'static str, Vec<SensorAt>, Vec<(f64, f64)>);
+/// A degenerate case: its name, whether the biases are unobservable in theory, its sensors
+/// and the target's path.
+type Degenerate = (&'static str, bool, Vec<SensorAt>, Vec<(f64, f64)>);
+
+/// Runs that today give an unobservable case a result without a warning; checked strictly
+/// by the ignored test `a_target_that_never_moves_is_flagged`.
+const KNOWN_GAPS: &[&str] = &["estimate ml, a target that never moves"];
 
 /// Sensors and a target path → (sensors.csv, measurements.csv, trajectory.csv) texts, with
 /// exact azimuths plus the deterministic noise.
@@ -630,15 +641,17 @@ fn degenerate_geometry_is_not_observable_or_finite() {
         ("C", 15_000.0, 25_000.0),
     ];
     let cases: Vec<Degenerate> = vec![
-        ("two sensors", three[..2].to_vec(), moving.clone()),
-        ("one sensor", three[..1].to_vec(), moving.clone()),
+        ("two sensors", true, three[..2].to_vec(), moving.clone()),
+        ("one sensor", true, three[..1].to_vec(), moving.clone()),
         (
             "two sensors at one place",
+            true,
             vec![three[0], ("A2", 0.0, 0.0), three[1]],
             moving.clone(),
         ),
         (
             "a target at a sensor position",
+            false,
             three.to_vec(),
             moving
                 .iter()
@@ -648,6 +661,7 @@ fn degenerate_geometry_is_not_observable_or_finite() {
         ),
         (
             "all units on one baseline",
+            true,
             vec![("A", 0.0, 0.0), ("B", 10_000.0, 0.0), ("C", 20_000.0, 0.0)],
             (1..=30)
                 .map(|k| (-5_000.0 - 300.0 * k as f64, 0.0))
@@ -655,18 +669,20 @@ fn degenerate_geometry_is_not_observable_or_finite() {
         ),
         (
             "sensors on a line, target off it",
+            false,
             vec![("A", 0.0, 0.0), ("B", 10_000.0, 0.0), ("C", 20_000.0, 0.0)],
             moving.clone(),
         ),
         (
             "a target that never moves",
+            true,
             three.to_vec(),
             vec![(9_000.0, 12_000.0); 30],
         ),
-        ("a single scan", three.to_vec(), moving[..1].to_vec()),
+        ("a single scan", true, three.to_vec(), moving[..1].to_vec()),
     ];
     let dir = tempfile::tempdir().unwrap();
-    for (case, sensors, path) in cases {
+    for (case, unobservable, sensors, path) in cases {
         let (s, m, t) = scene(&sensors, &path);
         let sp = write(dir.path(), "sensors.csv", s.as_bytes());
         let mp = write(dir.path(), "measurements.csv", m.as_bytes());
@@ -676,11 +692,46 @@ fn degenerate_geometry_is_not_observable_or_finite() {
                 &["estimate", "--method", method],
                 &[("--sensors", &sp), ("--measurements", &mp)],
             );
-            assert_degenerate_handled(&format!("estimate {method}, {case}"), code, &out, &err);
+            if code == 2 && err.contains("not available in this build") {
+                // Until the command offers this method; then the case runs as the others.
+                eprintln!("skipped: estimate {method}, {case}: {}", err.trim());
+                continue;
+            }
+            let name = format!("estimate {method}, {case}");
+            let strict = unobservable && !KNOWN_GAPS.contains(&name.as_str());
+            assert_degenerate_handled(&name, strict, code, &out, &err);
         }
         let (code, out, err) = run_json(&["crlb"], &[("--sensors", &sp), ("--trajectory", &tp)]);
-        assert_degenerate_handled(&format!("crlb, {case}"), code, &out, &err);
+        // On the baseline itself the along-line positions have no information, but at
+        // first order they do not mix with the biases: a finite bound is defensible there.
+        let strict = unobservable && case != "all units on one baseline";
+        assert_degenerate_handled(&format!("crlb, {case}"), strict, code, &out, &err);
     }
+}
+
+#[test]
+#[ignore = "exact ML reports a static target's biases (std ~15 deg) without a warning"]
+fn a_target_that_never_moves_is_flagged() {
+    let three = [
+        ("A", 0.0, 0.0),
+        ("B", 30_000.0, 0.0),
+        ("C", 15_000.0, 25_000.0),
+    ];
+    let (s, m, _) = scene(&three, &[(9_000.0, 12_000.0); 30]);
+    let dir = tempfile::tempdir().unwrap();
+    let sp = write(dir.path(), "sensors.csv", s.as_bytes());
+    let mp = write(dir.path(), "measurements.csv", m.as_bytes());
+    let (code, out, err) = run_json(
+        &["estimate"],
+        &[("--sensors", &sp), ("--measurements", &mp)],
+    );
+    assert_degenerate_handled(
+        "estimate ml, a target that never moves",
+        true,
+        code,
+        &out,
+        &err,
+    );
 }
 
 // ---- scenario files (passreg simulate) ----------------------------------------------------

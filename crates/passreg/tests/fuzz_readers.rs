@@ -271,3 +271,44 @@ proptest! {
         prop_assert!(back == rad || back.next_up() == rad || back.next_down() == rad);
     }
 }
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    /// Rows in any order, with or without repeats and with mixed named and unnamed targets,
+    /// read exactly as `Measurements::from_records` groups the same records.
+    #[test]
+    fn reader_groups_like_from_records(
+        rows in prop::collection::vec(
+            (prop::sample::select(vec!["", "t", "u"]), -5i64..5, 0usize..3, -720f64..720.0),
+            1..40,
+        ),
+        with_target in any::<bool>(),
+    ) {
+        let s = sensors();
+        let mut text = String::from(if with_target { "scan,sensor,azimuth_deg,target\n" } else { "scan,sensor,azimuth_deg\n" });
+        let mut records = Vec::new();
+        for (t, scan, sensor, az) in &rows {
+            let t = if with_target { *t } else { "" };
+            text.push_str(&format!("{scan},{},{az}", s[*sensor].id));
+            if with_target {
+                text.push_str(&format!(",{t}"));
+            }
+            text.push('\n');
+            records.push(Record { target: t.to_owned(), scan: *scan, sensor: *sensor, azimuth_rad: az.to_radians() });
+        }
+        let read = parse_measurements(text.as_bytes(), "m.csv", &s);
+        match Measurements::from_records(s.len(), &records) {
+            Ok(m) => prop_assert_eq!(read.unwrap(), m),
+            Err(_) => {
+                // Some repeated pair, named by its two lines (earlier one second).
+                let e = read.unwrap_err().to_string();
+                let line: usize = e["m.csv:".len()..].split(':').next().unwrap().parse().unwrap();
+                let first: usize = e.split("repeats line ").nth(1).unwrap().split(':').next().unwrap().parse().unwrap();
+                let (a, b) = (&records[first - 2], &records[line - 2]);
+                prop_assert!(first < line, "{}", e);
+                prop_assert!(a.target == b.target && a.scan == b.scan && a.sensor == b.sensor, "{}", e);
+            }
+        }
+    }
+}

@@ -172,9 +172,9 @@ pub fn parse_measurements(
     let target = t.optional_column("target");
     let mut index = SensorIndex::new(sensors);
     // A rough capacity from the file size: ~30 bytes a row.
-    let mut rows: Vec<Row> = Vec::with_capacity(bytes.len() / 28 + 1);
+    let mut g = Grouper::with_capacity(bytes.len() / 28 + 1);
     let mut targets: Vec<String> = vec![String::new()];
-    let mut target_index: HashMap<String, u32> = HashMap::new();
+    let mut target_index: HashMap<String, u32> = HashMap::from([(String::new(), 0)]);
     let mut last_target = 0u32;
     while t.next_row()? {
         let k = t.integer(scan)?;
@@ -200,15 +200,24 @@ pub fn parse_measurements(
                 };
             }
         }
-        rows.push(Row {
+        let row = Row {
             target: last_target,
             scan: k,
             sensor: s as u32,
             line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
             azimuth_rad: a.to_radians(),
-        });
+        };
+        if let Err(first_line) = g.push(row) {
+            return Err(duplicate(
+                file_name,
+                sensors,
+                &targets[row.target as usize],
+                &row,
+                first_line,
+            ));
+        }
     }
-    if rows.is_empty() {
+    if g.is_empty() {
         return Err(Error::input(
             file_name,
             None,
@@ -216,22 +225,34 @@ pub fn parse_measurements(
             "has no measurements: a header and nothing else",
         ));
     }
-    // Slot 0 is the unnamed target; drop it if no row used it, renumbering the rest so
-    // that targets keep their order of first appearance.
-    let used_unnamed = target.is_none() || rows.iter().any(|r| r.target == 0);
-    let first_seen: Vec<u32> = if used_unnamed {
-        // The unnamed target may appear after named ones: order by first row.
-        let mut first = vec![u32::MAX; targets.len()];
-        for (i, r) in rows.iter().enumerate() {
-            let f = &mut first[r.target as usize];
-            if *f == u32::MAX {
-                *f = i as u32;
+    // Slot 0 of `targets` is the unnamed target ("" when there is no target column).
+    let used_unnamed = target.is_none() || g.uses_target(0);
+    if g.sorted {
+        // Rows in order: target indices are in order of first appearance already.
+        let (mut units, offsets, sensor_of, azimuth_rad) = g.finish_sorted();
+        if !used_unnamed {
+            targets.remove(0);
+            for u in &mut units {
+                u.target -= 1;
             }
         }
-        first
-    } else {
-        (0..targets.len() as u32).collect()
-    };
+        return Ok(Measurements::from_sorted_parts(
+            sensors.len(),
+            targets,
+            units,
+            offsets,
+            sensor_of,
+            azimuth_rad,
+        ));
+    }
+    let mut rows = g.rows;
+    // Renumber the targets in order of first appearance (the unnamed one may come late),
+    // dropping slot 0 if unused.
+    let mut first_seen = vec![u32::MAX; targets.len()];
+    for r in &rows {
+        let f = &mut first_seen[r.target as usize];
+        *f = (*f).min(r.line);
+    }
     let mut order: Vec<u32> = (0..targets.len() as u32)
         .filter(|&t| t != 0 || used_unnamed)
         .collect();
@@ -240,60 +261,27 @@ pub fn parse_measurements(
     for (new, &old) in order.iter().enumerate() {
         renumber[old as usize] = new as u32;
     }
-    if order
+    for r in &mut rows {
+        r.target = renumber[r.target as usize];
+    }
+    let labels: Vec<String> = order
         .iter()
-        .enumerate()
-        .any(|(new, &old)| new as u32 != old)
-    {
-        for r in &mut rows {
-            r.target = renumber[r.target as usize];
-        }
-    }
-    let mut labels: Vec<String> = Vec::with_capacity(order.len());
-    for &old in &order {
-        labels.push(std::mem::take(&mut targets[old as usize]));
-    }
-    if !rows.is_sorted_by_key(Row::key) {
-        rows.sort_unstable_by_key(Row::key);
-    }
-    let mut units: Vec<UnitKey> = Vec::new();
-    let mut offsets: Vec<usize> = Vec::new();
-    let mut sensor_of: Vec<u32> = Vec::with_capacity(rows.len());
-    let mut azimuth_rad: Vec<f64> = Vec::with_capacity(rows.len());
-    let mut prev: Option<&Row> = None;
+        .map(|&old| std::mem::take(&mut targets[old as usize]))
+        .collect();
+    rows.sort_unstable_by_key(Row::key);
+    let mut g = Grouper::with_capacity(rows.len());
     for r in &rows {
-        match prev {
-            Some(p) if p.target == r.target && p.scan == r.scan => {
-                if p.sensor == r.sensor {
-                    let unit = if labels[r.target as usize].is_empty() {
-                        format!("scan {}", r.scan)
-                    } else {
-                        format!("target \"{}\" scan {}", labels[r.target as usize], r.scan)
-                    };
-                    return Err(Error::input(
-                        file_name,
-                        Some(u64::from(r.line)),
-                        Some("sensor"),
-                        format!(
-                            "\"{}\" at {unit} repeats line {}: at most one row per target, scan and sensor",
-                            sensors[r.sensor as usize].id, p.line
-                        ),
-                    ));
-                }
-            }
-            _ => {
-                units.push(UnitKey {
-                    target: r.target,
-                    scan: r.scan,
-                });
-                offsets.push(sensor_of.len());
-            }
+        if let Err(first_line) = g.push(*r) {
+            return Err(duplicate(
+                file_name,
+                sensors,
+                &labels[r.target as usize],
+                r,
+                first_line,
+            ));
         }
-        sensor_of.push(r.sensor);
-        azimuth_rad.push(r.azimuth_rad);
-        prev = Some(r);
     }
-    offsets.push(sensor_of.len());
+    let (units, offsets, sensor_of, azimuth_rad) = g.finish_sorted();
     Ok(Measurements::from_sorted_parts(
         sensors.len(),
         labels,
@@ -302,6 +290,130 @@ pub fn parse_measurements(
         sensor_of,
         azimuth_rad,
     ))
+}
+
+/// The error for a row that repeats the (target, scan, sensor) of line `first_line`.
+fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_line: u32) -> Error {
+    let unit = if label.is_empty() {
+        format!("scan {}", r.scan)
+    } else {
+        format!("target \"{label}\" scan {}", r.scan)
+    };
+    Error::input(
+        file_name,
+        Some(u64::from(r.line)),
+        Some("sensor"),
+        format!(
+            "\"{}\" at {unit} repeats line {first_line}: at most one row per target, scan and sensor",
+            sensors[r.sensor as usize].id
+        ),
+    )
+}
+
+/// Groups measurement rows into units: directly into the compressed rows while the rows
+/// come sorted by (target, scan, sensor), as written files do; into a list of rows to be
+/// sorted as soon as one does not.
+struct Grouper {
+    sorted: bool,
+    units: Vec<UnitKey>,
+    offsets: Vec<usize>,
+    sensor: Vec<u32>,
+    azimuth_rad: Vec<f64>,
+    lines: Vec<u32>,
+    rows: Vec<Row>,
+}
+
+impl Grouper {
+    fn with_capacity(n: usize) -> Self {
+        Grouper {
+            sorted: true,
+            units: Vec::with_capacity(n / 2),
+            offsets: Vec::with_capacity(n / 2),
+            sensor: Vec::with_capacity(n),
+            azimuth_rad: Vec::with_capacity(n),
+            lines: Vec::with_capacity(n),
+            rows: Vec::new(),
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.sensor.is_empty() && self.rows.is_empty()
+    }
+
+    fn uses_target(&self, t: u32) -> bool {
+        if self.sorted {
+            self.units.iter().any(|u| u.target == t)
+        } else {
+            self.rows.iter().any(|r| r.target == t)
+        }
+    }
+
+    /// Adds a row; in sorted mode a repeat of the previous (target, scan, sensor) is an
+    /// error carrying the earlier line.
+    #[inline]
+    fn push(&mut self, r: Row) -> std::result::Result<(), u32> {
+        if !self.sorted {
+            self.rows.push(r);
+            return Ok(());
+        }
+        if let (Some(u), Some(&s)) = (self.units.last(), self.sensor.last()) {
+            let prev = (u.target, u.scan, s);
+            let key = (r.target, r.scan, r.sensor);
+            if key == prev {
+                return Err(*self.lines.last().unwrap_or(&0));
+            }
+            if key < prev {
+                self.unsort();
+                self.rows.push(r);
+                return Ok(());
+            }
+            if (u.target, u.scan) == (r.target, r.scan) {
+                self.sensor.push(r.sensor);
+                self.azimuth_rad.push(r.azimuth_rad);
+                self.lines.push(r.line);
+                return Ok(());
+            }
+        }
+        self.units.push(UnitKey {
+            target: r.target,
+            scan: r.scan,
+        });
+        self.offsets.push(self.sensor.len());
+        self.sensor.push(r.sensor);
+        self.azimuth_rad.push(r.azimuth_rad);
+        self.lines.push(r.line);
+        Ok(())
+    }
+
+    /// Leaves sorted mode: the units so far become rows.
+    fn unsort(&mut self) {
+        self.sorted = false;
+        self.offsets.push(self.sensor.len());
+        self.rows.reserve(self.sensor.len() * 2);
+        for (u, key) in self.units.iter().enumerate() {
+            for j in self.offsets[u]..self.offsets[u + 1] {
+                self.rows.push(Row {
+                    target: key.target,
+                    scan: key.scan,
+                    sensor: self.sensor[j],
+                    line: self.lines[j],
+                    azimuth_rad: self.azimuth_rad[j],
+                });
+            }
+        }
+        self.units = Vec::new();
+        self.offsets = Vec::new();
+        self.sensor = Vec::new();
+        self.azimuth_rad = Vec::new();
+        self.lines = Vec::new();
+    }
+
+    /// The compressed rows (sorted mode only).
+    fn finish_sorted(mut self) -> (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>) {
+        debug_assert!(self.sorted);
+        self.offsets.push(self.sensor.len());
+        (self.units, self.offsets, self.sensor, self.azimuth_rad)
+    }
 }
 
 /// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by

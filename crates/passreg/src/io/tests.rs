@@ -295,3 +295,20 @@ fn degrees_exact_inverts_to_radians() {
         assert_eq!(degrees_exact(r).to_radians(), r, "{d}");
     }
 }
+
+#[test]
+fn unnamed_target_between_named_ones_is_one_target() {
+    let text = "scan,sensor,azimuth_deg,target\n1,A,1,t\n1,A,2,\n2,A,3,t\n2,B,4,\n";
+    let m = parse_measurements(text.as_bytes(), "m", &sensors()).unwrap();
+    assert_eq!(m.targets(), &["t".to_string(), String::new()]);
+    assert_eq!(m.n_units(), 4);
+    assert_eq!(
+        m.find_unit("", 2).map(|u| m.unit(u).sensors.to_vec()),
+        Some(vec![1])
+    );
+    // Sorted and unsorted files take different paths to the same result.
+    let sorted = "scan,sensor,azimuth_deg,target\n1,A,2,\n2,B,4,\n1,A,1,t\n2,A,3,t\n";
+    let m2 = parse_measurements(sorted.as_bytes(), "m", &sensors()).unwrap();
+    assert_eq!(m2.targets(), &[String::new(), "t".to_string()]);
+    assert_eq!(m2.n_units(), 4);
+}

@@ -172,10 +172,14 @@ pub fn parse_measurements(
     let target = t.optional_column("target");
     let mut index = SensorIndex::new(sensors);
     // A rough capacity from the file size: ~30 bytes a row.
-    let mut g = Grouper::with_capacity(bytes.len() / 28 + 1);
+    // One grouper per target (slot 0: the unnamed target, "" when there is no target
+    // column): each target's rows usually come sorted even when targets interleave.
+    let capacity = bytes.len() / 28 + 1;
+    let mut groups: Vec<Grouper> = vec![Grouper::default()];
     let mut targets: Vec<String> = vec![String::new()];
     let mut target_index: HashMap<String, u32> = HashMap::from([(String::new(), 0)]);
     let mut last_target = 0u32;
+    let mut any = false;
     while t.next_row()? {
         let k = t.integer(scan)?;
         let id = t.text(sensor)?;
@@ -193,6 +197,7 @@ pub fn parse_measurements(
                     Some(&i) => i,
                     None => {
                         targets.push(label.to_owned());
+                        groups.push(Grouper::default());
                         let i = (targets.len() - 1) as u32;
                         target_index.insert(label.to_owned(), i);
                         i
@@ -207,6 +212,11 @@ pub fn parse_measurements(
             line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
             azimuth_rad: a.to_radians(),
         };
+        let g = &mut groups[last_target as usize];
+        if !any {
+            g.reserve(capacity);
+            any = true;
+        }
         if let Err(first_line) = g.push(row) {
             return Err(duplicate(
                 file_name,
@@ -217,7 +227,11 @@ pub fn parse_measurements(
             ));
         }
     }
-    if g.is_empty() {
+    // Targets in order of first appearance.
+    let mut order: Vec<usize> = (0..groups.len())
+        .filter(|&i| groups[i].first_line.is_some())
+        .collect();
+    if order.is_empty() {
         return Err(Error::input(
             file_name,
             None,
@@ -225,63 +239,31 @@ pub fn parse_measurements(
             "has no measurements: a header and nothing else",
         ));
     }
-    // Slot 0 of `targets` is the unnamed target ("" when there is no target column).
-    let used_unnamed = target.is_none() || g.uses_target(0);
-    if g.sorted {
-        // Rows in order: target indices are in order of first appearance already.
-        let (mut units, offsets, sensor_of, azimuth_rad) = g.finish_sorted();
-        if !used_unnamed {
-            targets.remove(0);
-            for u in &mut units {
-                u.target -= 1;
+    order.sort_by_key(|&i| groups[i].first_line);
+    let mut labels = Vec::with_capacity(order.len());
+    let mut parts: Option<Parts> = None;
+    for (new, &old) in order.iter().enumerate() {
+        let g = std::mem::take(&mut groups[old]);
+        let (mut units, offsets, sensor_of, azimuth_rad) = g
+            .finish()
+            .map_err(|(r, first)| duplicate(file_name, sensors, &targets[old], &r, first))?;
+        for u in &mut units {
+            u.target = new as u32;
+        }
+        labels.push(std::mem::take(&mut targets[old]));
+        match &mut parts {
+            None => parts = Some((units, offsets, sensor_of, azimuth_rad)),
+            Some((all_units, all_offsets, all_sensors, all_azimuths)) => {
+                let base = all_sensors.len();
+                all_offsets.pop();
+                all_offsets.extend(offsets.iter().map(|o| o + base));
+                all_units.extend(units);
+                all_sensors.extend(sensor_of);
+                all_azimuths.extend(azimuth_rad);
             }
         }
-        return Ok(Measurements::from_sorted_parts(
-            sensors.len(),
-            targets,
-            units,
-            offsets,
-            sensor_of,
-            azimuth_rad,
-        ));
     }
-    let mut rows = g.rows;
-    // Renumber the targets in order of first appearance (the unnamed one may come late),
-    // dropping slot 0 if unused.
-    let mut first_seen = vec![u32::MAX; targets.len()];
-    for r in &rows {
-        let f = &mut first_seen[r.target as usize];
-        *f = (*f).min(r.line);
-    }
-    let mut order: Vec<u32> = (0..targets.len() as u32)
-        .filter(|&t| t != 0 || used_unnamed)
-        .collect();
-    order.sort_by_key(|&t| first_seen[t as usize]);
-    let mut renumber = vec![0u32; targets.len()];
-    for (new, &old) in order.iter().enumerate() {
-        renumber[old as usize] = new as u32;
-    }
-    for r in &mut rows {
-        r.target = renumber[r.target as usize];
-    }
-    let labels: Vec<String> = order
-        .iter()
-        .map(|&old| std::mem::take(&mut targets[old as usize]))
-        .collect();
-    rows.sort_unstable_by_key(Row::key);
-    let mut g = Grouper::with_capacity(rows.len());
-    for r in &rows {
-        if let Err(first_line) = g.push(*r) {
-            return Err(duplicate(
-                file_name,
-                sensors,
-                &labels[r.target as usize],
-                r,
-                first_line,
-            ));
-        }
-    }
-    let (units, offsets, sensor_of, azimuth_rad) = g.finish_sorted();
+    let (units, offsets, sensor_of, azimuth_rad) = parts.expect("at least one target");
     Ok(Measurements::from_sorted_parts(
         sensors.len(),
         labels,
@@ -291,6 +273,9 @@ pub fn parse_measurements(
         azimuth_rad,
     ))
 }
+
+/// Compressed rows of one or more targets: unit keys, offsets, sensors, azimuths.
+type Parts = (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>);
 
 /// The error for a row that repeats the (target, scan, sensor) of line `first_line`.
 fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_line: u32) -> Error {
@@ -310,11 +295,13 @@ fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_li
     )
 }
 
-/// Groups measurement rows into units: directly into the compressed rows while the rows
-/// come sorted by (target, scan, sensor), as written files do; into a list of rows to be
-/// sorted as soon as one does not.
+/// Groups the measurement rows of one target into units: directly into compressed rows
+/// while the rows come sorted by (scan, sensor), as written files do; into a list of rows
+/// sorted at the end as soon as one does not.
+#[derive(Default)]
 struct Grouper {
-    sorted: bool,
+    unsorted: bool,
+    first_line: Option<u32>,
     units: Vec<UnitKey>,
     offsets: Vec<usize>,
     sensor: Vec<u32>,
@@ -324,41 +311,26 @@ struct Grouper {
 }
 
 impl Grouper {
-    fn with_capacity(n: usize) -> Self {
-        Grouper {
-            sorted: true,
-            units: Vec::with_capacity(n / 2),
-            offsets: Vec::with_capacity(n / 2),
-            sensor: Vec::with_capacity(n),
-            azimuth_rad: Vec::with_capacity(n),
-            lines: Vec::with_capacity(n),
-            rows: Vec::new(),
-        }
+    fn reserve(&mut self, n: usize) {
+        self.units.reserve(n / 3);
+        self.offsets.reserve(n / 3 + 1);
+        self.sensor.reserve(n);
+        self.azimuth_rad.reserve(n);
+        self.lines.reserve(n);
     }
 
-    fn is_empty(&self) -> bool {
-        self.sensor.is_empty() && self.rows.is_empty()
-    }
-
-    fn uses_target(&self, t: u32) -> bool {
-        if self.sorted {
-            self.units.iter().any(|u| u.target == t)
-        } else {
-            self.rows.iter().any(|r| r.target == t)
-        }
-    }
-
-    /// Adds a row; in sorted mode a repeat of the previous (target, scan, sensor) is an
-    /// error carrying the earlier line.
+    /// Adds a row; in sorted mode a repeat of the previous (scan, sensor) is an error
+    /// carrying the earlier line.
     #[inline]
     fn push(&mut self, r: Row) -> std::result::Result<(), u32> {
-        if !self.sorted {
+        self.first_line.get_or_insert(r.line);
+        if self.unsorted {
             self.rows.push(r);
             return Ok(());
         }
         if let (Some(u), Some(&s)) = (self.units.last(), self.sensor.last()) {
-            let prev = (u.target, u.scan, s);
-            let key = (r.target, r.scan, r.sensor);
+            let prev = (u.scan, s);
+            let key = (r.scan, r.sensor);
             if key == prev {
                 return Err(*self.lines.last().unwrap_or(&0));
             }
@@ -367,7 +339,7 @@ impl Grouper {
                 self.rows.push(r);
                 return Ok(());
             }
-            if (u.target, u.scan) == (r.target, r.scan) {
+            if u.scan == r.scan {
                 self.sensor.push(r.sensor);
                 self.azimuth_rad.push(r.azimuth_rad);
                 self.lines.push(r.line);
@@ -387,7 +359,7 @@ impl Grouper {
 
     /// Leaves sorted mode: the units so far become rows.
     fn unsort(&mut self) {
-        self.sorted = false;
+        self.unsorted = true;
         self.offsets.push(self.sensor.len());
         self.rows.reserve(self.sensor.len() * 2);
         for (u, key) in self.units.iter().enumerate() {
@@ -408,11 +380,22 @@ impl Grouper {
         self.lines = Vec::new();
     }
 
-    /// The compressed rows (sorted mode only).
-    fn finish_sorted(mut self) -> (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>) {
-        debug_assert!(self.sorted);
+    /// The compressed rows; a repeated (scan, sensor) among unsorted rows is an error
+    /// carrying the later row and the earlier line.
+    fn finish(mut self) -> std::result::Result<Parts, (Row, u32)> {
+        if self.unsorted {
+            let mut rows = std::mem::take(&mut self.rows);
+            rows.sort_unstable_by_key(Row::key);
+            let mut g = Grouper::default();
+            g.reserve(rows.len());
+            for r in rows {
+                g.push(r).map_err(|first| (r, first))?;
+            }
+            debug_assert!(!g.unsorted);
+            return g.finish();
+        }
         self.offsets.push(self.sensor.len());
-        (self.units, self.offsets, self.sensor, self.azimuth_rad)
+        Ok((self.units, self.offsets, self.sensor, self.azimuth_rad))
     }
 }
 

@@ -1,4 +1,5 @@
-//! Monte Carlo study of MLR and the modified MLR (math.md §4–5, §8).
+//! Monte Carlo study of MLR and the modified MLR (math.md §4–5, §8), with exact ML
+//! (default settings) for comparison.
 //!
 //! ```text
 //! cargo run --release -p passreg --example mlr_study [-- [--seed N] [--min-crossing-deg G] [SCENARIO=RUNS ...]]
@@ -14,6 +15,7 @@
 use nalgebra::{DMatrix, DVector};
 use passreg::Point;
 use passreg::geometry::bearing_jacobian;
+use passreg::ml::MlEstimator;
 use passreg::mlr::MlrConfig;
 use passreg::scenario::{Motion, Scenario, Target, load_scenario};
 use passreg::simulation::{run_rng, simulate_measurements};
@@ -79,13 +81,17 @@ fn study(scenario: &Scenario, runs: u64, seed: u64, epsilon_deg: f64, gamma_min_
     let data: Vec<_> = (0..runs)
         .map(|r| simulate_measurements(scenario, &mut run_rng(seed, r)))
         .collect();
-    for method in [Method::Mlr, Method::Mmlr] {
-        let est = MlrConfig::for_method(method)
-            .unwrap()
-            .epsilon_rad(epsilon_deg.to_radians())
-            .min_crossing_rad(gamma_min_deg.to_radians())
-            .check()
-            .unwrap();
+    for method in [Method::Ml, Method::Mlr, Method::Mmlr] {
+        let est: Box<dyn Estimator> = match MlrConfig::for_method(method) {
+            Some(config) => Box::new(
+                config
+                    .epsilon_rad(epsilon_deg.to_radians())
+                    .min_crossing_rad(gamma_min_deg.to_radians())
+                    .check()
+                    .unwrap(),
+            ),
+            None => Box::new(MlEstimator::new()),
+        };
         let mut errors = vec![Vec::new(); n];
         let mut iterations = Vec::new();
         let mut not_converged = 0;

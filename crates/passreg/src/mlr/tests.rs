@@ -679,3 +679,47 @@ fn built_in_baseline_linger_breaks_mlr_and_not_the_modified_mlr() {
         );
     }
 }
+
+#[test]
+fn substitute_partner_is_the_widest_usable_crossing() {
+    use super::reference::choose_reference;
+    use crate::geometry::crossing_angle;
+    let s = four_sensors();
+    let (n_pos, e_pos) = (s[0].position, s[1].position);
+    // On the N–E line beyond E: the primary pair (N, E) is singular/shallow.
+    let x = n_pos + (e_pos - n_pos) * 1.5 + Point::new(0.5, 0.5);
+    let theta: Vec<f64> = s.iter().map(|q| azimuth(&q.position, &x)).collect();
+    let gamma = deg_to_rad(10.0);
+    assert!(classify_pair(&n_pos, theta[0], &e_pos, theta[1], gamma).is_err());
+    let pick = |present: &[usize], modified: bool| {
+        choose_reference(
+            &s,
+            |k| present[k],
+            |k| theta[present[k]],
+            present.len(),
+            (0, 1),
+            modified,
+            gamma,
+        )
+    };
+    let r = pick(&[0, 1, 2, 3], true).unwrap();
+    assert!(r.substituted);
+    assert_eq!(r.first, 0);
+    let widest = [2, 3]
+        .into_iter()
+        .max_by(|&i, &j| {
+            crossing_angle(theta[0], theta[i]).total_cmp(&crossing_angle(theta[0], theta[j]))
+        })
+        .unwrap();
+    assert_eq!(r.second, widest);
+    assert!((r.triangulation.point - x).norm() < 1e-9);
+    // Plain MLR keeps the primary pair.
+    let p = pick(&[0, 1, 2, 3], false).unwrap();
+    assert!(!p.substituted && (p.first, p.second) == (0, 1));
+    // Without N (slot indices now refer to [E, S, W]) the best pair of the unit is used.
+    let r = pick(&[1, 2, 3], true).unwrap();
+    assert!(r.substituted);
+    assert!(pick(&[1, 2, 3], false).is_none());
+    // Only a partner in the blind spot with N: skipped.
+    assert!(pick(&[0, 1], true).is_none());
+}

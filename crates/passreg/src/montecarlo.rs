@@ -407,68 +407,10 @@ pub fn scan_curve_points(n: usize, step: Option<usize>) -> Vec<usize> {
     }
 }
 
-/// The Cramér–Rao bound (radians²) of `m` at the true positions: math.md §7,
-/// `J_β = Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)`, `CRLB = J_β⁻¹`.
-///
-/// Interim implementation until `passreg::crlb` lands; rejects a singular or
-/// ill-conditioned information matrix.
+/// The Cramér–Rao bound (radians²) of the (unit, sensor) pairs of `m` at the true
+/// positions ([`crate::crlb::crlb`], math.md §7).
 fn bound(sensors: &[Sensor], truth: &Trajectory, m: &Measurements) -> Result<DMatrix<f64>> {
-    use crate::geometry::bearing_jacobian;
-    use nalgebra::Matrix2;
-    let n = sensors.len();
-    let index = truth.index();
-    let mut info = DMatrix::<f64>::zeros(n, n);
-    let mut rows: Vec<(usize, f64, nalgebra::RowVector2<f64>)> = Vec::with_capacity(n);
-    for u in m.units() {
-        let Some(p) = index.get(&(m.target_label(u.key), u.key.scan)) else {
-            return Err(Error::InvalidParameter {
-                name: "trajectory".into(),
-                message: format!("no true position for scan {}", u.key.scan),
-            });
-        };
-        if u.len() < 3 {
-            continue; // rank |S| − 2 ≤ 0: no information on the biases
-        }
-        rows.clear();
-        let mut awa = Matrix2::<f64>::zeros();
-        for &i in u.sensors {
-            let s = &sensors[i as usize];
-            let h = bearing_jacobian(&s.position, p);
-            let w = 1.0 / (s.sigma_rad * s.sigma_rad);
-            awa += h.transpose() * h * w;
-            rows.push((i as usize, w, h));
-        }
-        let Some(inv) = awa.try_inverse() else {
-            continue;
-        };
-        for &(i, wi, hi) in &rows {
-            info[(i, i)] += wi;
-            for &(j, wj, hj) in &rows {
-                info[(i, j)] -= wi * (hi * inv * hj.transpose())[0] * wj;
-            }
-        }
-    }
-    let sym = (&info + info.transpose()) * 0.5;
-    let eig = sym.clone().symmetric_eigen();
-    let (lo, hi) = eig
-        .eigenvalues
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v.abs()))
-        });
-    let cond = if lo > 0.0 { hi / lo } else { f64::INFINITY };
-    if cond.is_nan() || cond >= 1e12 {
-        return Err(Error::NotObservable {
-            reason: "the bias information matrix is singular".into(),
-            condition_number: Some(cond),
-        });
-    }
-    sym.cholesky()
-        .map(|c| c.inverse())
-        .ok_or_else(|| Error::NotObservable {
-            reason: "the bias information matrix is not positive definite".into(),
-            condition_number: Some(cond),
-        })
+    crate::crlb::crlb(sensors, truth, Some(m)).map(|c| c.covariance_rad2)
 }
 
 /// Runs the experiment: `config.runs` simulations of `scenario`, each estimated by every

@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::estimator::{Estimator, Method};
+use crate::ml::MlConfig;
 use crate::mlr::MlrConfig;
 
 /// Estimator settings common to the methods, in **radians** (each method uses what it needs).
@@ -86,14 +87,13 @@ pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<B
             };
             Ok(Box::new(config.check()?))
         }
-        Method::Ml => Err(Error::InvalidParameter {
-            name: "--methods".into(),
-            message: format!(
-                "{} ({}) is not available in this build yet",
-                method.name(),
-                method.label()
-            ),
-        }),
+        Method::Ml => {
+            let mut config = MlConfig::default();
+            if let Some(n) = settings.max_iterations {
+                config = config.max_iterations(n);
+            }
+            Ok(Box::new(config.build()?))
+        }
     }
 }
 
@@ -102,13 +102,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn builds_mlr_and_modified_mlr() {
+    fn builds_every_method() {
         let s = EstimatorSettings {
             max_iterations: Some(7),
             primary: Some((0, 2)),
             ..Default::default()
         };
-        for m in [Method::Mlr, Method::Mmlr] {
+        for m in Method::ALL {
             let e = build_estimator(m, &s).unwrap();
             assert_eq!(e.method(), m);
         }

@@ -1,1 +1,0 @@
-//! Figures (PNG and SVG) drawn with plotters and a bundled font.

@@ -1,0 +1,260 @@
+//! Rows of panels (one per sensor) of curves against a common x axis, with horizontal
+//! reference lines: the paper's Fig. 4 (mean and standard deviation of the bias errors
+//! over the number of scans) and the convergence of the bias estimates over the iterations.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::{
+    Bounds, Draw, FONT, Figure, FigureFiles, LegendEntry, Rgb, Series, draw_legend, draw_series,
+    legend_height, rgb, text,
+};
+
+/// A horizontal reference line (a true value, zero, …), dashed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// Legend text (entries with the same text in several panels appear once).
+    pub label: String,
+    /// Height in y-axis units.
+    pub y: f64,
+    /// Colour.
+    pub color: Rgb,
+}
+
+/// One panel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Panel {
+    /// Caption above the panel (e.g. "sensor A (σ = 0.5°)").
+    pub title: String,
+    /// Curves.
+    pub series: Vec<Series>,
+    /// Horizontal reference lines across the whole x range.
+    pub references: Vec<Reference>,
+    /// Fixed y range; `None` frames the curves and references. Curves are clipped to it.
+    pub y_range: Option<(f64, f64)>,
+}
+
+/// A row of panels sharing the x axis, the axis labels and one legend.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelFigure {
+    /// Title above the figure.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// The panels, left to right.
+    pub panels: Vec<Panel>,
+}
+
+/// Width of one panel and height of the image, pixels.
+pub const PANEL_SIZE: (u32, u32) = (560, 660);
+
+/// Draws `fig` into `<stem>.png` and `<stem>.svg`.
+pub fn plot_panels(fig: &PanelFigure, stem: &Path) -> anyhow::Result<FigureFiles> {
+    let n = fig.panels.len().max(1) as u32;
+    super::render(fig, stem, (PANEL_SIZE.0 * n, PANEL_SIZE.1))
+}
+
+impl PanelFigure {
+    /// The legend: every distinct series label, then every distinct reference label.
+    fn legend(&self) -> Vec<LegendEntry> {
+        let mut out: Vec<LegendEntry> = Vec::new();
+        for p in &self.panels {
+            for s in &p.series {
+                if !out.iter().any(|e| e.label == s.label) {
+                    out.push(LegendEntry::from(s));
+                }
+            }
+        }
+        for p in &self.panels {
+            for r in &p.references {
+                if !out.iter().any(|e| e.label == r.label) {
+                    out.push(LegendEntry {
+                        label: r.label.clone(),
+                        color: r.color,
+                        draw: Draw::Line { dashed: true },
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// The common x range of every panel.
+    fn x_range(&self) -> (f64, f64) {
+        let b = Bounds::of(
+            self.panels
+                .iter()
+                .flat_map(|p| p.series.iter())
+                .flat_map(|s| s.points.iter()),
+        );
+        match b {
+            Some(b) if b.x1 > b.x0 => (b.x0, b.x1),
+            Some(b) => (b.x0 - 1.0, b.x0 + 1.0),
+            None => (0.0, 1.0),
+        }
+    }
+}
+
+impl Panel {
+    /// The y range: fixed, or the curves and references padded by 8 %.
+    fn y_range(&self) -> (f64, f64) {
+        if let Some(r) = self.y_range {
+            return r;
+        }
+        let ys = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .chain(self.references.iter().map(|r| r.y))
+            .filter(|y| y.is_finite());
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+            (lo.min(y), hi.max(y))
+        });
+        if !lo.is_finite() {
+            return (0.0, 1.0);
+        }
+        let pad = ((hi - lo) * 0.08).max(1e-3_f64.max(hi.abs().max(lo.abs()) * 0.05));
+        (lo - pad, hi + pad)
+    }
+}
+
+impl Figure for PanelFigure {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let root = root
+            .margin(10, 0, 0, 0)
+            .titled(&self.title, (FONT, text::TITLE))?;
+        let (w, _) = root.dim_in_pixel();
+        let entries = self.legend();
+        let lh = legend_height(&root, &entries, w as i32 - 20);
+        let (legend_area, body) = root.split_vertically(lh);
+        draw_legend(&legend_area, &entries)?;
+
+        let (x0, x1) = self.x_range();
+        let areas = body.split_evenly((1, self.panels.len().max(1)));
+        for (panel, area) in self.panels.iter().zip(areas.iter()) {
+            let (y0, y1) = panel.y_range();
+            let bounds = Bounds { x0, x1, y0, y1 };
+            let mut chart = ChartBuilder::on(area)
+                .margin_top(10)
+                .margin_bottom(10)
+                .margin_left(10)
+                .margin_right(30)
+                .caption(&panel.title, (FONT, text::CAPTION))
+                .x_label_area_size(58)
+                .y_label_area_size(82)
+                .build_cartesian_2d(x0..x1, y0..y1)?;
+            chart
+                .configure_mesh()
+                .x_desc(self.x_label.as_str())
+                .y_desc(self.y_label.as_str())
+                .label_style((FONT, text::TICKS))
+                .axis_desc_style((FONT, text::AXIS))
+                .x_label_formatter(&|v| super::tick_label(*v, x1 - x0))
+                .y_label_formatter(&|v| super::tick_label(*v, y1 - y0))
+                .light_line_style(RGBColor(238, 238, 238))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .x_labels(6)
+                .y_labels(8)
+                .draw()?;
+            for r in &panel.references {
+                if r.y >= y0 && r.y <= y1 {
+                    chart.draw_series(DashedLineSeries::new(
+                        [(x0, r.y), (x1, r.y)],
+                        12,
+                        8,
+                        rgb(r.color).stroke_width(2),
+                    ))?;
+                }
+            }
+            for s in &panel.series {
+                draw_series(&mut chart, s, &bounds)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Marker, palette, tests::assert_valid};
+    use super::*;
+
+    fn synthetic() -> PanelFigure {
+        let panels = ["A", "B", "C"]
+            .iter()
+            .enumerate()
+            .map(|(i, id)| {
+                let scale = 0.2 * (i + 1) as f64;
+                let curve = |c: f64| -> Vec<(f64, f64)> {
+                    (1..=10)
+                        .map(|k| (10.0 * k as f64, c * scale / (k as f64).sqrt()))
+                        .collect()
+                };
+                Panel {
+                    title: format!("sensor {id}"),
+                    series: vec![
+                        Series::line_markers("MLR", curve(2.0), palette::RED, Marker::Circle),
+                        Series::line_markers(
+                            "modified MLR",
+                            curve(1.2),
+                            palette::BLUE,
+                            Marker::Triangle,
+                        ),
+                        Series::line("√CRLB", curve(1.0), palette::BLACK, true),
+                    ],
+                    references: vec![Reference {
+                        label: "zero".into(),
+                        y: 0.0,
+                        color: palette::GREY,
+                    }],
+                    y_range: None,
+                }
+            })
+            .collect();
+        PanelFigure {
+            title: "Synthetic panels".into(),
+            x_label: "number of scans".into(),
+            y_label: "error (deg)".into(),
+            panels,
+        }
+    }
+
+    #[test]
+    fn panels_render_png_and_svg() {
+        let dir = tempfile::tempdir().unwrap();
+        let fig = synthetic();
+        let files = plot_panels(&fig, &dir.path().join("panels")).unwrap();
+        assert_valid(&files, "Synthetic panels");
+        let svg = std::fs::read_to_string(&files.svg).unwrap();
+        for needle in [
+            "sensor A",
+            "sensor C",
+            "modified MLR",
+            "√CRLB",
+            "error (deg)",
+        ] {
+            assert!(svg.contains(needle), "{needle} missing");
+        }
+        // The shared legend shows each label once.
+        assert_eq!(fig.legend().len(), 4);
+        if let Ok(keep) = std::env::var("PASSREG_KEEP_FIGURES") {
+            std::fs::copy(&files.png, Path::new(&keep).join("test_panels.png")).unwrap();
+        }
+    }
+
+    #[test]
+    fn fixed_y_range_is_kept() {
+        let mut fig = synthetic();
+        fig.panels[0].y_range = Some((-1.0, 1.0));
+        assert_eq!(fig.panels[0].y_range(), (-1.0, 1.0));
+        let (lo, hi) = fig.panels[1].y_range();
+        assert!(lo < 0.0 && hi > 0.8);
+    }
+}

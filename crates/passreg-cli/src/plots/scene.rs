@@ -62,8 +62,9 @@ pub fn plot_scene(fig: &SceneFigure, stem: &Path) -> anyhow::Result<FigureFiles>
 }
 
 impl SceneFigure {
-    /// The view: sensors and line series, padded, widened to equal scale on a plot area of
-    /// `pw × ph` pixels.
+    /// The view: sensors and line series, widened to the markers that lie near them
+    /// (within 35 % of the span; far outliers are left out), padded, widened to equal scale
+    /// on a plot area of `pw × ph` pixels.
     fn view(&self, pw: f64, ph: f64) -> Bounds {
         let framing: Vec<Xy> = self
             .sensors
@@ -76,14 +77,22 @@ impl SceneFigure {
                     .flat_map(|s| s.points.iter().copied()),
             )
             .collect();
-        let b = Bounds::of(&framing)
-            .unwrap_or(Bounds {
-                x0: 0.0,
-                x1: 1.0,
-                y0: 0.0,
-                y1: 1.0,
-            })
-            .padded(0.06, 1.0);
+        let base = Bounds::of(&framing).unwrap_or(Bounds {
+            x0: 0.0,
+            x1: 1.0,
+            y0: 0.0,
+            y1: 1.0,
+        });
+        let reach = base.padded(0.35, 1.0);
+        let near: Vec<Xy> = self
+            .series
+            .iter()
+            .filter(|s| !matches!(s.draw, Draw::Line { .. }))
+            .flat_map(|s| s.points.iter().copied())
+            .filter(|p| reach.contains(*p))
+            .chain(framing.iter().copied())
+            .collect();
+        let b = Bounds::of(&near).unwrap_or(base).padded(0.04, 1.0);
         // Equal scale: km per pixel the same on both axes.
         let (cx, cy) = ((b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0);
         let scale = ((b.x1 - b.x0) / pw).max((b.y1 - b.y0) / ph);

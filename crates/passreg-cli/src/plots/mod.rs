@@ -234,9 +234,12 @@ fn temporary_sibling(path: &Path) -> anyhow::Result<PathBuf> {
 pub(crate) fn tick_label(v: f64, span: f64) -> String {
     let step = (span.abs() / 8.0).max(f64::MIN_POSITIVE);
     let mut decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
-    // One more decimal for ticks like 0.25 on a 0.1-ish step.
-    let scale = 10f64.powi(decimals as i32);
-    if ((v * scale).round() - v * scale).abs() > 1e-6 * scale.max(1.0) && decimals < 6 {
+    // More decimals for ticks like 0.25 on a 0.1-ish step, or 0.02 on a log axis.
+    while decimals < 6 {
+        let scale = 10f64.powi(decimals as i32);
+        if ((v * scale).round() - v * scale).abs() <= 1e-6 * (v.abs() * scale).max(1.0) {
+            break;
+        }
         decimals += 1;
     }
     let s = format!("{v:.decimals$}");
@@ -540,19 +543,37 @@ fn draw_marker_px<DB: DrawingBackend>(
     }
 }
 
-/// Draws `series` into a 2-D f64 chart, clipped to `bounds`.
-pub(crate) fn draw_series<DB: DrawingBackend>(
-    chart: &mut ChartContext<
-        '_,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
+/// Draws `series` into a 2-D f64 chart (linear or logarithmic axes), clipped to `bounds`.
+pub(crate) fn draw_series<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
     s: &Series,
     bounds: &Bounds,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    log_y: bool,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
     let color = rgb(s.color);
     let line = |chart: &mut ChartContext<'_, DB, _>, dashed: bool, width: u32| {
-        for run in clip_polyline(&s.points, bounds) {
+        let runs = if log_y {
+            // Clip in the plotted (logarithmic) space, so that cut segments stay straight.
+            let ln = |p: &Xy| (p.0, if p.1 > 0.0 { p.1.ln() } else { f64::NAN });
+            let pts: Vec<Xy> = s.points.iter().map(ln).collect();
+            let b = Bounds {
+                y0: bounds.y0.ln(),
+                y1: bounds.y1.ln(),
+                ..*bounds
+            };
+            clip_polyline(&pts, &b)
+                .into_iter()
+                .map(|r| r.into_iter().map(|(x, y)| (x, y.exp())).collect())
+                .collect()
+        } else {
+            clip_polyline(&s.points, bounds)
+        };
+        for run in runs {
             if dashed {
                 chart.draw_series(DashedLineSeries::new(run, 12, 7, color.stroke_width(width)))?;
             } else {
@@ -661,6 +682,8 @@ pub(crate) mod tests {
         assert_eq!(tick_label(-0.0001, 1.0), "0.00");
         assert_eq!(tick_label(0.1, 0.4), "0.10");
         assert_eq!(tick_label(40.0, 90.0), "40");
+        assert_eq!(tick_label(0.002, 50.0), "0.002");
+        assert_eq!(tick_label(20.0, 50.0), "20");
     }
 
     #[test]

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
     Bounds, Draw, FONT, Figure, FigureFiles, LegendEntry, Rgb, Series, draw_legend, draw_series,
@@ -34,6 +35,8 @@ pub struct Panel {
     pub references: Vec<Reference>,
     /// Fixed y range; `None` frames the curves and references. Curves are clipped to it.
     pub y_range: Option<(f64, f64)>,
+    /// Logarithmic y axis (non-positive values are left out).
+    pub log_y: bool,
 }
 
 /// A row of panels sharing the x axis, the axis labels and one legend.
@@ -100,7 +103,8 @@ impl PanelFigure {
 }
 
 impl Panel {
-    /// The y range: fixed, or the curves and references padded by 8 %.
+    /// The y range: fixed, or the curves and references padded by 8 % (on a logarithmic
+    /// axis: the positive values, padded by 15 % of the decades spanned).
     fn y_range(&self) -> (f64, f64) {
         if let Some(r) = self.y_range {
             return r;
@@ -110,16 +114,117 @@ impl Panel {
             .iter()
             .flat_map(|s| s.points.iter().map(|p| p.1))
             .chain(self.references.iter().map(|r| r.y))
-            .filter(|y| y.is_finite());
+            .filter(|y| y.is_finite() && (!self.log_y || *y > 0.0));
         let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
             (lo.min(y), hi.max(y))
         });
+        if self.log_y {
+            if !lo.is_finite() {
+                return (0.1, 1.0);
+            }
+            let (l, h) = (lo.log10(), hi.log10());
+            let pad = ((h - l) * 0.08).max(0.05);
+            return (10f64.powf(l - pad), 10f64.powf(h + pad));
+        }
         if !lo.is_finite() {
             return (0.0, 1.0);
         }
         let pad = ((hi - lo) * 0.08).max(1e-3_f64.max(hi.abs().max(lo.abs()) * 0.05));
         (lo - pad, hi + pad)
     }
+}
+
+/// Tick values of a logarithmic axis from `lo` to `hi`: 1, 2, 5 × 10ⁿ, or every
+/// integer multiple of 10ⁿ when that gives fewer than three ticks.
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo) {
+        return Vec::new();
+    }
+    let ticks = |mantissas: &[f64]| -> Vec<f64> {
+        let mut out = Vec::new();
+        for e in (lo.log10().floor() as i32)..=(hi.log10().ceil() as i32) {
+            for m in mantissas {
+                let v = m * 10f64.powi(e);
+                if v >= lo && v <= hi {
+                    out.push(v);
+                }
+            }
+        }
+        out
+    };
+    let t = ticks(&[1.0, 2.0, 5.0]);
+    if t.len() >= 3 {
+        t
+    } else {
+        ticks(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+    }
+}
+
+/// The mesh, the references and the curves of one panel, on a linear or logarithmic y axis.
+fn fill_panel<DB, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+    fig: &PanelFigure,
+    panel: &Panel,
+    bounds: &Bounds,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend,
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let Bounds { x0, x1, y0, y1 } = *bounds;
+    let y_span = if panel.log_y { y1 } else { y1 - y0 };
+    chart
+        .configure_mesh()
+        .x_desc(fig.x_label.as_str())
+        .y_desc(fig.y_label.as_str())
+        .label_style((FONT, text::TICKS))
+        .axis_desc_style((FONT, text::AXIS))
+        .x_label_formatter(&|v| super::tick_label(*v, x1 - x0))
+        .y_label_formatter(&|v| {
+            if panel.log_y {
+                // Drawn below at 1-2-5 steps.
+                String::new()
+            } else {
+                super::tick_label(*v, y_span)
+            }
+        })
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_labels(6)
+        .y_labels(if panel.log_y { 0 } else { 8 })
+        .draw()?;
+    if panel.log_y {
+        // plotters labels only the decades of a log axis: label 1-2-5 steps instead.
+        let font = (FONT, text::TICKS)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Right, VPos::Center));
+        for v in log_ticks(y0, y1) {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x0, v), (x1, v)],
+                RGBColor(215, 215, 215),
+            )))?;
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((x0, v))
+                    + PathElement::new(vec![(0, 0), (-6, 0)], BLACK)
+                    + Text::new(super::tick_label(v, v * 8.0), (-9, 0), font.clone()),
+            ))?;
+        }
+    }
+    for r in &panel.references {
+        if r.y >= y0 && r.y <= y1 {
+            chart.draw_series(DashedLineSeries::new(
+                [(x0, r.y), (x1, r.y)],
+                12,
+                8,
+                rgb(r.color).stroke_width(2),
+            ))?;
+        }
+    }
+    for s in &panel.series {
+        draw_series(chart, s, bounds, panel.log_y)?;
+    }
+    Ok(())
 }
 
 impl Figure for PanelFigure {
@@ -141,40 +246,21 @@ impl Figure for PanelFigure {
         for (panel, area) in self.panels.iter().zip(areas.iter()) {
             let (y0, y1) = panel.y_range();
             let bounds = Bounds { x0, x1, y0, y1 };
-            let mut chart = ChartBuilder::on(area)
+            let mut builder = ChartBuilder::on(area);
+            builder
                 .margin_top(10)
                 .margin_bottom(10)
                 .margin_left(10)
                 .margin_right(30)
                 .caption(&panel.title, (FONT, text::CAPTION))
                 .x_label_area_size(58)
-                .y_label_area_size(82)
-                .build_cartesian_2d(x0..x1, y0..y1)?;
-            chart
-                .configure_mesh()
-                .x_desc(self.x_label.as_str())
-                .y_desc(self.y_label.as_str())
-                .label_style((FONT, text::TICKS))
-                .axis_desc_style((FONT, text::AXIS))
-                .x_label_formatter(&|v| super::tick_label(*v, x1 - x0))
-                .y_label_formatter(&|v| super::tick_label(*v, y1 - y0))
-                .light_line_style(RGBColor(238, 238, 238))
-                .bold_line_style(RGBColor(215, 215, 215))
-                .x_labels(6)
-                .y_labels(8)
-                .draw()?;
-            for r in &panel.references {
-                if r.y >= y0 && r.y <= y1 {
-                    chart.draw_series(DashedLineSeries::new(
-                        [(x0, r.y), (x1, r.y)],
-                        12,
-                        8,
-                        rgb(r.color).stroke_width(2),
-                    ))?;
-                }
-            }
-            for s in &panel.series {
-                draw_series(&mut chart, s, &bounds)?;
+                .y_label_area_size(82);
+            if panel.log_y {
+                let mut chart = builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
+                fill_panel(&mut chart, self, panel, &bounds)?;
+            } else {
+                let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
+                fill_panel(&mut chart, self, panel, &bounds)?;
             }
         }
         Ok(())
@@ -215,6 +301,7 @@ mod tests {
                         color: palette::GREY,
                     }],
                     y_range: None,
+                    log_y: i == 2,
                 }
             })
             .collect();
@@ -247,6 +334,13 @@ mod tests {
         if let Ok(keep) = std::env::var("PASSREG_KEEP_FIGURES") {
             std::fs::copy(&files.png, Path::new(&keep).join("test_panels.png")).unwrap();
         }
+    }
+
+    #[test]
+    fn log_ticks_are_one_two_five() {
+        assert_eq!(log_ticks(0.15, 12.0), vec![0.2, 0.5, 1.0, 2.0, 5.0, 10.0]);
+        assert_eq!(log_ticks(0.25, 0.45), vec![0.3, 0.4]);
+        assert!(log_ticks(0.0, 1.0).is_empty());
     }
 
     #[test]

@@ -209,14 +209,14 @@ impl Figure for SceneFigure {
             .iter()
             .filter(|s| matches!(s.draw, Draw::Line { .. }))
         {
-            draw_series(&mut chart, s, &view)?;
+            draw_series(&mut chart, s, &view, false)?;
         }
         for s in self
             .series
             .iter()
             .filter(|s| !matches!(s.draw, Draw::Line { .. }))
         {
-            draw_series(&mut chart, s, &view)?;
+            draw_series(&mut chart, s, &view, false)?;
         }
         let note = (FONT, text::NOTE)
             .into_font()

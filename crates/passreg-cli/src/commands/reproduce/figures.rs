@@ -216,6 +216,7 @@ pub fn fig4a(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
                 color: palette::GREY,
             }],
             y_range: None,
+            log_y: false,
         })
         .collect();
     let fig = PanelFigure {
@@ -256,6 +257,7 @@ pub fn fig4b(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
                 series,
                 references: vec![],
                 y_range: None,
+                log_y: true,
             }
         })
         .collect();
@@ -298,6 +300,7 @@ pub fn fig5(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
                 color: palette::GREY,
             }],
             y_range: None,
+            log_y: false,
         })
         .collect();
     let fig = PanelFigure {

@@ -1,0 +1,367 @@
+//! The three readers: sensors, measurements, trajectory. Every value is checked here, once,
+//! and every error names the file, the physical line and the column.
+
+use std::collections::HashMap;
+
+use super::table::{Col, Table};
+use super::{MAX_ABS_ANGLE_DEG, MAX_ABS_POSITION, MAX_SIGMA_DEG, MIN_SIGMA_DEG};
+use crate::error::{Error, Result};
+use crate::geometry::Point;
+use crate::measurements::{Measurements, UnitKey};
+use crate::sensor::Sensor;
+use crate::trajectory::{Trajectory, TrajectoryPoint};
+
+const WHY_POSITION: &str = "a coordinate this large leaves no precision for the geometry";
+const WHY_ANGLE: &str = "an angle this large in degrees has lost its fractional precision";
+
+fn position(t: &Table<'_>, c: Col) -> Result<f64> {
+    t.number(c, MAX_ABS_POSITION, WHY_POSITION)
+}
+
+/// Parses a sensor file (`id`, `x`, `y`, `sigma_deg`, optional `bias_deg`).
+pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
+    let mut t = Table::new(bytes, file_name)?;
+    let id = t.column("id")?;
+    let x = t.column("x")?;
+    let y = t.column("y")?;
+    let sigma = t.column("sigma_deg")?;
+    let bias = t.optional_column("bias_deg");
+    let mut sensors: Vec<Sensor> = Vec::new();
+    let mut lines: Vec<u64> = Vec::new();
+    while t.next_row()? {
+        let name = t.text(id)?;
+        if name.trim().is_empty() {
+            return Err(t.error(Some("id"), "is blank"));
+        }
+        if let Some(k) = sensors.iter().position(|s| s.id == name) {
+            return Err(t.error(
+                Some("id"),
+                format!("\"{name}\" repeats the sensor of line {}", lines[k]),
+            ));
+        }
+        let px = position(&t, x)?;
+        let py = position(&t, y)?;
+        let s = t.number(sigma, f64::MAX, "")?;
+        let raw = t.field(sigma.index);
+        if s <= 0.0 {
+            return Err(t.error(Some("sigma_deg"), format!("{raw} must be greater than 0")));
+        }
+        if s < MIN_SIGMA_DEG {
+            return Err(t.error(
+                Some("sigma_deg"),
+                format!(
+                    "{raw} is too small: it must be at least {MIN_SIGMA_DEG:e} (its inverse square would overflow the weights)"
+                ),
+            ));
+        }
+        if s > MAX_SIGMA_DEG {
+            return Err(t.error(
+                Some("sigma_deg"),
+                format!(
+                    "{raw} is too large: it must be at most {MAX_SIGMA_DEG} (a wider azimuth noise carries no information)"
+                ),
+            ));
+        }
+        let b = match bias {
+            Some(c) => t.optional_number(c, MAX_ABS_ANGLE_DEG, WHY_ANGLE)?,
+            None => None,
+        };
+        sensors.push(Sensor::from_degrees(name, px, py, s, b));
+        lines.push(t.line_no());
+    }
+    if sensors.is_empty() {
+        return Err(Error::input(
+            file_name,
+            None,
+            None,
+            "has no sensors: a header and nothing else",
+        ));
+    }
+    Ok(sensors)
+}
+
+/// Packs a text of at most 8 bytes into an integer (with its length), for fast equality.
+#[inline]
+fn pack(s: &str) -> Option<u64> {
+    let b = s.as_bytes();
+    if b.len() > 7 {
+        return None;
+    }
+    let mut w = [0u8; 8];
+    w[..b.len()].copy_from_slice(b);
+    w[7] = b.len() as u8;
+    Some(u64::from_le_bytes(w))
+}
+
+/// Finds a sensor index by id: packed short ids compared as integers, else a map.
+struct SensorIndex<'s> {
+    packed: Vec<u64>,
+    map: HashMap<&'s str, u32>,
+    next: usize,
+}
+
+impl<'s> SensorIndex<'s> {
+    fn new(sensors: &'s [Sensor]) -> Self {
+        SensorIndex {
+            // u64::MAX never matches a packed id (its length byte would be 255).
+            packed: sensors
+                .iter()
+                .map(|s| pack(&s.id).unwrap_or(u64::MAX))
+                .collect(),
+            map: sensors
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (s.id.as_str(), i as u32))
+                .collect(),
+            next: 0,
+        }
+    }
+
+    #[inline]
+    fn get(&mut self, id: &str) -> Option<usize> {
+        let found = match pack(id) {
+            Some(p) if self.packed.len() <= 16 => {
+                // Files usually cycle through the sensors: try the one after the last first.
+                let n = self.packed.len();
+                if self.next < n && self.packed[self.next] == p {
+                    Some(self.next)
+                } else {
+                    self.packed.iter().position(|&q| q == p)
+                }
+            }
+            _ => self.map.get(id).map(|&i| i as usize),
+        };
+        if let Some(i) = found {
+            self.next = i + 1;
+        }
+        found
+    }
+}
+
+/// One measurement row before grouping: the sort key, its line and its azimuth.
+#[derive(Clone, Copy)]
+struct Row {
+    target: u32,
+    scan: i64,
+    sensor: u32,
+    line: u32,
+    azimuth_rad: f64,
+}
+
+impl Row {
+    #[inline]
+    fn key(&self) -> (u32, i64, u32, u32) {
+        (self.target, self.scan, self.sensor, self.line)
+    }
+}
+
+/// Parses a measurement file (`scan`, `sensor`, `azimuth_deg`, optional `target`) against
+/// the sensor list (sensor ids are looked up by name).
+///
+/// Units come out sorted by (target in order of first appearance, scan), each unit's
+/// measurements by sensor index, whatever the order of the rows.
+pub fn parse_measurements(
+    bytes: &[u8],
+    file_name: &str,
+    sensors: &[Sensor],
+) -> Result<Measurements> {
+    let mut t = Table::new(bytes, file_name)?;
+    let scan = t.column("scan")?;
+    let sensor = t.column("sensor")?;
+    let azimuth = t.column("azimuth_deg")?;
+    let target = t.optional_column("target");
+    let mut index = SensorIndex::new(sensors);
+    // A rough capacity from the file size: ~30 bytes a row.
+    let mut rows: Vec<Row> = Vec::with_capacity(bytes.len() / 28 + 1);
+    let mut targets: Vec<String> = vec![String::new()];
+    let mut target_index: HashMap<String, u32> = HashMap::new();
+    let mut last_target = 0u32;
+    while t.next_row()? {
+        let k = t.integer(scan)?;
+        let id = t.text(sensor)?;
+        let Some(s) = index.get(id) else {
+            return Err(t.error(
+                Some("sensor"),
+                format!("\"{id}\" is not the id of a sensor in the sensor file"),
+            ));
+        };
+        let a = t.number(azimuth, MAX_ABS_ANGLE_DEG, WHY_ANGLE)?;
+        if let Some(c) = target {
+            let label = t.field(c.index);
+            if label != targets[last_target as usize] {
+                last_target = match target_index.get(label) {
+                    Some(&i) => i,
+                    None => {
+                        targets.push(label.to_owned());
+                        let i = (targets.len() - 1) as u32;
+                        target_index.insert(label.to_owned(), i);
+                        i
+                    }
+                };
+            }
+        }
+        rows.push(Row {
+            target: last_target,
+            scan: k,
+            sensor: s as u32,
+            line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
+            azimuth_rad: a.to_radians(),
+        });
+    }
+    if rows.is_empty() {
+        return Err(Error::input(
+            file_name,
+            None,
+            None,
+            "has no measurements: a header and nothing else",
+        ));
+    }
+    // Slot 0 is the unnamed target; drop it if no row used it, renumbering the rest so
+    // that targets keep their order of first appearance.
+    let used_unnamed = target.is_none() || rows.iter().any(|r| r.target == 0);
+    let first_seen: Vec<u32> = if used_unnamed {
+        // The unnamed target may appear after named ones: order by first row.
+        let mut first = vec![u32::MAX; targets.len()];
+        for (i, r) in rows.iter().enumerate() {
+            let f = &mut first[r.target as usize];
+            if *f == u32::MAX {
+                *f = i as u32;
+            }
+        }
+        first
+    } else {
+        (0..targets.len() as u32).collect()
+    };
+    let mut order: Vec<u32> = (0..targets.len() as u32)
+        .filter(|&t| t != 0 || used_unnamed)
+        .collect();
+    order.sort_by_key(|&t| first_seen[t as usize]);
+    let mut renumber = vec![0u32; targets.len()];
+    for (new, &old) in order.iter().enumerate() {
+        renumber[old as usize] = new as u32;
+    }
+    if order
+        .iter()
+        .enumerate()
+        .any(|(new, &old)| new as u32 != old)
+    {
+        for r in &mut rows {
+            r.target = renumber[r.target as usize];
+        }
+    }
+    let mut labels: Vec<String> = Vec::with_capacity(order.len());
+    for &old in &order {
+        labels.push(std::mem::take(&mut targets[old as usize]));
+    }
+    if !rows.is_sorted_by_key(Row::key) {
+        rows.sort_unstable_by_key(Row::key);
+    }
+    let mut units: Vec<UnitKey> = Vec::new();
+    let mut offsets: Vec<usize> = Vec::new();
+    let mut sensor_of: Vec<u32> = Vec::with_capacity(rows.len());
+    let mut azimuth_rad: Vec<f64> = Vec::with_capacity(rows.len());
+    let mut prev: Option<&Row> = None;
+    for r in &rows {
+        match prev {
+            Some(p) if p.target == r.target && p.scan == r.scan => {
+                if p.sensor == r.sensor {
+                    let unit = if labels[r.target as usize].is_empty() {
+                        format!("scan {}", r.scan)
+                    } else {
+                        format!("target \"{}\" scan {}", labels[r.target as usize], r.scan)
+                    };
+                    return Err(Error::input(
+                        file_name,
+                        Some(u64::from(r.line)),
+                        Some("sensor"),
+                        format!(
+                            "\"{}\" at {unit} repeats line {}: at most one row per target, scan and sensor",
+                            sensors[r.sensor as usize].id, p.line
+                        ),
+                    ));
+                }
+            }
+            _ => {
+                units.push(UnitKey {
+                    target: r.target,
+                    scan: r.scan,
+                });
+                offsets.push(sensor_of.len());
+            }
+        }
+        sensor_of.push(r.sensor);
+        azimuth_rad.push(r.azimuth_rad);
+        prev = Some(r);
+    }
+    offsets.push(sensor_of.len());
+    Ok(Measurements::from_sorted_parts(
+        sensors.len(),
+        labels,
+        units,
+        offsets,
+        sensor_of,
+        azimuth_rad,
+    ))
+}
+
+/// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by
+/// target (in order of first appearance) and scan.
+pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
+    let mut t = Table::new(bytes, file_name)?;
+    let scan = t.column("scan")?;
+    let x = t.column("x")?;
+    let y = t.column("y")?;
+    let target = t.optional_column("target");
+    let mut targets: Vec<String> = Vec::new();
+    let mut rows: Vec<(u32, i64, u64, Point)> = Vec::new();
+    while t.next_row()? {
+        let k = t.integer(scan)?;
+        let px = position(&t, x)?;
+        let py = position(&t, y)?;
+        let label = target.map_or("", |c| t.field(c.index));
+        let ti = match targets.iter().position(|l| l == label) {
+            Some(i) => i,
+            None => {
+                targets.push(label.to_owned());
+                targets.len() - 1
+            }
+        };
+        rows.push((ti as u32, k, t.line_no(), Point::new(px, py)));
+    }
+    if rows.is_empty() {
+        return Err(Error::input(
+            file_name,
+            None,
+            None,
+            "has no trajectory points: a header and nothing else",
+        ));
+    }
+    rows.sort_by_key(|r| (r.0, r.1, r.2));
+    for w in rows.windows(2) {
+        if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
+            let (first, second) = (w[0].2.min(w[1].2), w[0].2.max(w[1].2));
+            let label = &targets[w[1].0 as usize];
+            let unit = if label.is_empty() {
+                format!("{}", w[1].1)
+            } else {
+                format!("{} of target \"{label}\"", w[1].1)
+            };
+            return Err(Error::input(
+                file_name,
+                Some(second),
+                Some("scan"),
+                format!("{unit} repeats line {first}: one position per target and scan"),
+            ));
+        }
+    }
+    Ok(Trajectory {
+        points: rows
+            .into_iter()
+            .map(|(ti, scan, _, position)| TrajectoryPoint {
+                target: targets[ti as usize].clone(),
+                scan,
+                position,
+            })
+            .collect(),
+    })
+}

@@ -24,14 +24,15 @@
 //!   unit of two is the intersection of its bearing lines corrected by β̂ (when they meet in
 //!   front of both sensors). Leaving them out also keeps their positions, which run off to
 //!   infinity where the two lines become parallel, from stalling the iteration.
-//! * **Damping.** Nielsen's rule: a step is accepted only when it lowers the cost; then
-//!   `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the gain ratio `ρ` = actual / predicted
-//!   reduction; a rejected step multiplies `λ` by `ν` (2, doubling on each rejection).
+//! * **Damping.** Nielsen's rule: a step is accepted when it lowers the cost (or, near
+//!   the optimum, when both the predicted and the actual change are below the rounding of
+//!   the summed cost, about 1e-13 of it); then `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the
+//!   gain ratio `ρ` = actual / predicted reduction; a rejected step multiplies `λ` by `ν`
+//!   (2, doubling on each rejection).
 //! * **Stopping.** After an accepted step taken with `λ ≤ 10⁻²` (essentially Gauss–Newton):
 //!   converged when `max_i |Δβ_i| ≤ step_tolerance_rad` or the relative cost decrease
-//!   `(J_old − J_new)/J_old ≤ cost_tolerance`. After a rejected step: converged when the
-//!   predicted reduction is itself `≤ cost_tolerance · J` (nothing left to gain at machine
-//!   precision) or its bias step is already below `step_tolerance_rad`.
+//!   `(J_old − J_new)/J_old ≤ cost_tolerance` (off by default). A rejected step whose bias
+//!   step is already below `step_tolerance_rad` also ends the iteration as converged.
 //! * **Covariance.** The inverse of the undamped Schur-reduced information
 //!   `Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` at the estimate; when it is singular or
 //!   ill-conditioned the estimator returns [`Error::NotObservable`] (also checked at the
@@ -51,7 +52,6 @@ pub(crate) use schur::{
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector2};
 use rayon::prelude::*;
 
-use crate::angle::wrap_pi;
 use crate::crlb::covariance_from_information;
 use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, Method};
@@ -66,6 +66,9 @@ pub const CHUNK_UNITS: usize = 1024;
 /// Largest damping `λ` at which an accepted step may end the iteration.
 const CONVERGENCE_MAX_DAMPING: f64 = 1e-2;
 
+/// Relative rounding of the summed cost: changes below this fraction are noise.
+const COST_ROUNDING: f64 = 1e-13;
+
 /// Damping beyond which the iteration gives up (the cost cannot be lowered).
 const MAX_DAMPING: f64 = 1e16;
 
@@ -75,9 +78,10 @@ const MAX_DAMPING: f64 = 1e16;
 pub struct MlConfig {
     /// Largest number of Levenberg–Marquardt trial steps (default 100).
     pub max_iterations: usize,
-    /// Converged when an accepted step lowers the cost by at most this fraction
-    /// (default 1e-15: near the optimum the cost changes by `Δβᵀ J_β Δβ`, so 1e-15 of a cost
-    /// of about the number of measurements corresponds to a bias step of about 1e-9 rad).
+    /// Converged when an accepted step lowers the cost by at most this fraction (default 0:
+    /// off). Near the optimum the cost changes by `Δβᵀ J_β Δβ`, which falls below the
+    /// rounding of the summed cost (about 1e-13 of it) while the bias step is still about
+    /// 1e-8 rad; the step test converges further.
     pub cost_tolerance: f64,
     /// Converged when an accepted step changes no bias by more than this, radians
     /// (default 1e-10).
@@ -96,7 +100,7 @@ impl Default for MlConfig {
     fn default() -> Self {
         MlConfig {
             max_iterations: 100,
-            cost_tolerance: 1e-15,
+            cost_tolerance: 0.0,
             step_tolerance_rad: 1e-10,
             parallel_threshold_units: 16384,
             initial_damping: 1e-3,
@@ -230,6 +234,8 @@ struct Problem<'a> {
     offsets: &'a [usize],
     sensors: &'a [u32],
     azimuths: &'a [f64],
+    /// `(sin z, cos z)` of every measurement, computed once per estimate.
+    trig: Vec<(f64, f64)>,
     parallel: bool,
 }
 
@@ -239,17 +245,46 @@ struct Totals {
     pred: f64,
 }
 
-impl Problem<'_> {
+impl<'a> Problem<'a> {
+    fn new(sensors: &[Sensor], m: &'a Measurements, parallel: bool) -> Self {
+        let azimuths = m.azimuths_rad();
+        let mut trig = vec![(0.0, 0.0); azimuths.len()];
+        let fill = |(t, z): (&mut [(f64, f64)], &[f64])| {
+            for (t, z) in t.iter_mut().zip(z) {
+                *t = z.sin_cos();
+            }
+        };
+        let chunk = 1 << 14;
+        if parallel {
+            trig.par_chunks_mut(chunk)
+                .zip(azimuths.par_chunks(chunk))
+                .for_each(fill);
+        } else {
+            trig.chunks_mut(chunk)
+                .zip(azimuths.chunks(chunk))
+                .for_each(fill);
+        }
+        Problem {
+            table: SensorTable::new(sensors),
+            offsets: m.offsets(),
+            sensors: m.sensor_indices(),
+            azimuths,
+            trig,
+            parallel,
+        }
+    }
+
     fn unit_range(&self, unit: u32) -> std::ops::Range<usize> {
         let u = unit as usize;
         self.offsets[u]..self.offsets[u + 1]
     }
 
-    /// Residuals of the unit at `st.x` and `beta`: stores `U` and `g_x` in `st`, writes
+    /// Residuals of the unit at `st.x` and the biases whose `(cos β_i, sin β_i)` are `rot`
+    /// (see [`residual`]): stores `U` and `g_x` in `st`, writes
     /// `w_i r_i` of its measurements (in unit order) to `wr` and returns the unit's cost
     /// `Σ w_i r_i²`.
     #[inline]
-    fn evaluate_unit(&self, st: &mut UnitState, beta: &[f64], wr_out: &mut [f64]) -> f64 {
+    fn evaluate_unit(&self, st: &mut UnitState, rot: &[(f64, f64)], wr_out: &mut [f64]) -> f64 {
         let t = &self.table;
         let mut u = [0.0; 3];
         let mut g = Vector2::zeros();
@@ -257,12 +292,12 @@ impl Problem<'_> {
         let x = st.x;
         let range = self.unit_range(st.unit);
         let sens = &self.sensors[range.clone()];
-        let az = &self.azimuths[range];
-        for ((&si, &z), slot) in sens.iter().zip(az).zip(wr_out.iter_mut()) {
+        let trig = &self.trig[range];
+        for ((&si, &(sz, cz)), slot) in sens.iter().zip(trig).zip(wr_out.iter_mut()) {
             let i = si as usize;
             let dx = x.x - t.x[i];
             let dy = x.y - t.y[i];
-            let r = wrap_pi(z - beta[i] - dx.atan2(dy));
+            let r = residual(sz, cz, rot[i], dx, dy);
             let r2 = dx * dx + dy * dy;
             let (hx, hy) = (dy / r2, -dx / r2);
             let w = t.w[i];
@@ -283,8 +318,14 @@ impl Problem<'_> {
     /// Evaluates the unit at `st.x` and `beta` and adds its `w_i r_i` to `gb`; returns the
     /// unit's cost.
     #[inline]
-    fn settle_unit(&self, st: &mut UnitState, beta: &[f64], gb: &mut [f64], wr: &mut [f64]) -> f64 {
-        let cost = self.evaluate_unit(st, beta, wr);
+    fn settle_unit(
+        &self,
+        st: &mut UnitState,
+        rot: &[(f64, f64)],
+        gb: &mut [f64],
+        wr: &mut [f64],
+    ) -> f64 {
+        let cost = self.evaluate_unit(st, rot, wr);
         for (k, &si) in self.sensors[self.unit_range(st.unit)].iter().enumerate() {
             gb[si as usize] += wr[k];
         }
@@ -335,11 +376,11 @@ impl Problem<'_> {
     }
 
     /// Evaluates every unit in place at its `x` and `beta`.
-    fn evaluate_all(&self, parts: &mut [Partial], states: &mut [UnitState], beta: &[f64]) {
+    fn evaluate_all(&self, parts: &mut [Partial], states: &mut [UnitState], rot: &[(f64, f64)]) {
         let go = |(p, c): (&mut Partial, &mut [UnitState])| {
             p.clear();
             for st in c.iter_mut() {
-                p.cost += self.settle_unit(st, beta, &mut p.gb, &mut p.wr);
+                p.cost += self.settle_unit(st, rot, &mut p.gb, &mut p.wr);
             }
         };
         if self.parallel {
@@ -386,7 +427,7 @@ impl Problem<'_> {
         cur: &[UnitState],
         out: &mut [UnitState],
         dbeta: &[f64],
-        beta_trial: &[f64],
+        rot_trial: &[(f64, f64)],
         lambda: f64,
     ) {
         self.run_mut(parts, cur, out, |chunk, o, p| {
@@ -403,7 +444,7 @@ impl Problem<'_> {
                 p.pred += dx.dot(&st.g) + lambda * (a * dx.x * dx.x + c * dx.y * dx.y);
                 nx.unit = st.unit;
                 nx.x = st.x + dx;
-                p.cost += self.settle_unit(nx, beta_trial, &mut p.gb, &mut p.wr);
+                p.cost += self.settle_unit(nx, rot_trial, &mut p.gb, &mut p.wr);
             }
         });
     }
@@ -544,13 +585,11 @@ impl Estimator for MlEstimator {
             .filter(|&u| offsets[u + 1] - offsets[u] >= 3)
             .map(|u| u as u32)
             .collect();
-        let mut prob = Problem {
-            table: SensorTable::new(sensors),
-            offsets,
-            sensors: measurements.sensor_indices(),
-            azimuths: measurements.azimuths_rad(),
-            parallel: candidates.len() >= cfg.parallel_threshold_units,
-        };
+        let mut prob = Problem::new(
+            sensors,
+            measurements,
+            candidates.len() >= cfg.parallel_threshold_units,
+        );
         let mut starts = vec![None; candidates.len()];
         prob.starts(&candidates, &mut starts, n);
         fill_missing_starts(measurements, &candidates, &mut starts);
@@ -592,7 +631,9 @@ impl Estimator for MlEstimator {
         let mut dbeta = DVector::<f64>::zeros(n);
         let mut system = DMatrix::<f64>::zeros(n, n);
 
-        prob.evaluate_all(&mut parts, &mut cur, &beta);
+        let mut rot = vec![(1.0, 0.0); n];
+        let mut rot_trial = vec![(1.0, 0.0); n];
+        prob.evaluate_all(&mut parts, &mut cur, &rot);
         let mut cost = reduce_parts(&parts, &mut s, &mut rhs, &mut gb, false).cost;
         if !cost.is_finite() {
             return Err(Error::NotObservable {
@@ -665,13 +706,15 @@ impl Estimator for MlEstimator {
             }
             for i in 0..n {
                 beta_trial[i] = beta[i] + dbeta[i];
+                let (s, c) = beta_trial[i].sin_cos();
+                rot_trial[i] = (c, s);
             }
             prob.trial_all(
                 &mut parts,
                 &cur,
                 &mut trial,
                 dbeta.as_slice(),
-                &beta_trial,
+                &rot_trial,
                 lambda,
             );
             let totals = reduce_parts(&parts, &mut s, &mut rhs, &mut gb_trial, false);
@@ -680,13 +723,22 @@ impl Estimator for MlEstimator {
                 pred += dbeta[i] * gb[i] + lambda * v[i] * dbeta[i] * dbeta[i];
             }
             let cost_trial = totals.cost;
-            if cost_trial.is_finite() && cost_trial < cost {
+            // Near the optimum a Gauss–Newton step changes the cost by less than the cost's
+            // own rounding: such a step is accepted when the cost stays within rounding.
+            let floor = COST_ROUNDING * cost;
+            let within_rounding = pred <= 10.0 * floor && cost_trial <= cost + floor;
+            if cost_trial.is_finite() && (cost_trial < cost || within_rounding) {
                 let gain = cost - cost_trial;
-                let rho = if pred > 0.0 { gain / pred } else { 1.0 };
+                let rho = if pred > 0.0 && gain > 0.0 {
+                    gain / pred
+                } else {
+                    1.0
+                };
                 let step = dbeta.amax();
                 let lambda_used = lambda;
                 std::mem::swap(&mut cur, &mut trial);
                 std::mem::swap(&mut beta, &mut beta_trial);
+                std::mem::swap(&mut rot, &mut rot_trial);
                 std::mem::swap(&mut gb, &mut gb_trial);
                 let old = cost;
                 cost = cost_trial;
@@ -694,14 +746,13 @@ impl Estimator for MlEstimator {
                 lambda = lambda.max(1e-15);
                 nu = 2.0;
                 if lambda_used <= CONVERGENCE_MAX_DAMPING
-                    && (step <= cfg.step_tolerance_rad || gain <= cfg.cost_tolerance * old)
+                    && (step <= cfg.step_tolerance_rad
+                        || (gain >= 0.0 && gain <= cfg.cost_tolerance * old))
                 {
                     converged = true;
                 }
             } else {
-                if (pred.is_finite() && pred <= cfg.cost_tolerance * cost)
-                    || dbeta.amax() <= cfg.step_tolerance_rad
-                {
+                if dbeta.amax() <= cfg.step_tolerance_rad {
                     converged = true;
                 }
                 lambda *= nu;
@@ -742,6 +793,52 @@ impl Estimator for MlEstimator {
             skipped_units: Vec::new(),
             cost: Some(cost),
         })
+    }
+}
+
+/// Largest `|tan r|` for which [`residual`] uses its series instead of `atan2`.
+const SERIES_LIMIT: f64 = 0.1;
+
+/// The residual `wrap(z − β − θ)` with `θ = atan2(Δx, Δy)`, in (−π, π], from
+/// `(sin z, cos z)`, `(cos β, sin β)` and `(Δx, Δy)` without evaluating `θ`:
+///
+/// ```text
+/// z' = z − β:  sin z' = sin z cos β − cos z sin β,   cos z' = cos z cos β + sin z sin β
+/// ρ sin(z' − θ) = sin z' Δy − cos z' Δx,   ρ cos(z' − θ) = cos z' Δy + sin z' Δx
+/// r = atan2(ρ sin(z' − θ), ρ cos(z' − θ))
+/// ```
+///
+/// The angle comes out wrapped. When `|tan r| ≤ 0.1` (nearly always: residuals are a few σ)
+/// `atan` is its Taylor series to `t¹⁷` (truncation below 1e-19 relative), otherwise libm's
+/// `atan2`.
+#[inline(always)]
+fn residual(sz: f64, cz: f64, rot: (f64, f64), dx: f64, dy: f64) -> f64 {
+    let (cb, sb) = rot;
+    let szp = sz * cb - cz * sb;
+    let czp = cz * cb + sz * sb;
+    let num = szp * dy - czp * dx;
+    let den = czp * dy + szp * dx;
+    if den > 0.0 && num.abs() <= SERIES_LIMIT * den {
+        let t = num / den;
+        let t2 = t * t;
+        // atan t = t Σ_k (−1)^k t^{2k} / (2k + 1), k = 0..8.
+        let p = 1.0 / 17.0;
+        let p = -1.0 / 15.0 + t2 * p;
+        let p = 1.0 / 13.0 + t2 * p;
+        let p = -1.0 / 11.0 + t2 * p;
+        let p = 1.0 / 9.0 + t2 * p;
+        let p = -1.0 / 7.0 + t2 * p;
+        let p = 1.0 / 5.0 + t2 * p;
+        let p = -1.0 / 3.0 + t2 * p;
+        let p = 1.0 + t2 * p;
+        t * p
+    } else {
+        let r = num.atan2(den);
+        if r <= -std::f64::consts::PI {
+            std::f64::consts::PI
+        } else {
+            r
+        }
     }
 }
 

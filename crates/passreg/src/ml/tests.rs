@@ -1,6 +1,7 @@
 //! Tests of the exact ML estimator, including an independent dense Gauss–Newton solver.
 
 use super::*;
+use crate::angle::wrap_pi;
 use crate::geometry::azimuth;
 use crate::measurements::Record;
 use nalgebra::{DMatrix, DVector};
@@ -394,13 +395,7 @@ fn iteration_limit_reports_not_converged() {
 fn unit_gradient_matches_finite_differences() {
     let s = paper_sensors();
     let m = simulate(&s, &paper_targets()[..1], 1.0, 5, |_, _, _| true);
-    let prob = Problem {
-        table: SensorTable::new(&s),
-        offsets: m.offsets(),
-        sensors: m.sensor_indices(),
-        azimuths: m.azimuths_rad(),
-        parallel: false,
-    };
+    let prob = Problem::new(&s, &m, false);
     let beta = [0.01, -0.02, 0.03];
     let x0 = paper_point(1) + Point::new(3.0, -2.0);
     let mut st = UnitState {
@@ -409,14 +404,15 @@ fn unit_gradient_matches_finite_differences() {
         ..Default::default()
     };
     let mut gb = vec![0.0; 3];
-    prob.evaluate_unit(&mut st, &beta, &mut gb);
+    let rot = |b: &[f64]| -> Vec<(f64, f64)> { b.iter().map(|v| (v.cos(), v.sin())).collect() };
+    prob.evaluate_unit(&mut st, &rot(&beta), &mut gb);
     let cost_at = |x: Point, b: &[f64]| {
         let mut t = UnitState {
             unit: 0,
             x,
             ..Default::default()
         };
-        prob.evaluate_unit(&mut t, b, &mut [0.0; 3])
+        prob.evaluate_unit(&mut t, &rot(b), &mut [0.0; 3])
     };
     let h = 1e-5;
     for d in 0..2 {
@@ -460,13 +456,7 @@ fn unit_gradient_matches_finite_differences() {
 fn start_uses_widest_pair_in_front_of_both_sensors() {
     let s = paper_sensors();
     let m = simulate(&s, &paper_targets(), 0.0, 1, |_, _, _| true);
-    let prob = Problem {
-        table: SensorTable::new(&s),
-        offsets: m.offsets(),
-        sensors: m.sensor_indices(),
-        azimuths: m.azimuths_rad(),
-        parallel: false,
-    };
+    let prob = Problem::new(&s, &m, false);
     let mut dirs = vec![Vector2::zeros(); 3];
     for u in 0..m.n_units() {
         let got = prob.start_of(u as u32, &mut dirs);
@@ -491,5 +481,32 @@ fn start_uses_widest_pair_in_front_of_both_sensors() {
             (None, None) => {}
             other => panic!("unit {u}: {other:?}"),
         }
+    }
+}
+
+/// The residual from sines and cosines equals the wrapped difference of angles, on both
+/// branches (series and `atan2`), including across ±π.
+#[test]
+fn residual_identity_matches_wrapped_difference() {
+    let mut worst: f64 = 0.0;
+    for &z in &[0.3, -2.9, 3.1, -3.14159, 1.0e-3, 2.0] {
+        for &b in &[0.0, 0.12, -0.12, 0.5, -3.0] {
+            for k in 0..64 {
+                let th = -3.2 + 0.1 * k as f64;
+                let rho = 1.0 + k as f64;
+                let (dx, dy) = (rho * th.sin(), rho * th.cos());
+                let want = wrap_pi(z - b - dx.atan2(dy));
+                let (sz, cz) = z.sin_cos();
+                let got = residual(sz, cz, (b.cos(), b.sin()), dx, dy);
+                assert!(got > -std::f64::consts::PI && got <= std::f64::consts::PI);
+                worst = worst.max(wrap_pi(got - want).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-14, "{worst}");
+    // The series branch up to its limit.
+    for &t in &[0.1f64, -0.1, 0.0999, 1e-9, 0.0] {
+        let r = residual(0.0, 1.0, (1.0, 0.0), -t, 1.0);
+        assert!((r - t.atan()).abs() <= 2e-17, "{t}: {r} vs {}", t.atan());
     }
 }

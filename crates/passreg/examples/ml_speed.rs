@@ -1,0 +1,119 @@
+//! Wall-clock speed of exact ML: the paper scenario (µs per estimate) and a long
+//! four-sensor track (solve seconds), optionally writing the long case as CSV files for
+//! measuring the command line (`passreg estimate`).
+//!
+//! ```text
+//! cargo run --release -p passreg --example ml_speed -- [SCANS] [--write DIR]
+//! ```
+
+#[path = "../tests/support/scenarios.rs"]
+mod scenarios;
+
+use std::time::Instant;
+
+use passreg::Estimator;
+use passreg::ml::MlEstimator;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let scans: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(200_000);
+    let write = args
+        .iter()
+        .position(|a| a == "--write")
+        .map(|i| args[i + 1].clone());
+    let ml = MlEstimator::new();
+
+    let s3 = scenarios::sensors(3);
+    let paper = scenarios::simulate(&s3, &scenarios::paper_points(), 1, 0);
+    let reps = if args.iter().any(|a| a == "--callgrind") {
+        50
+    } else {
+        2000
+    };
+    let mut it = 0;
+    let t = Instant::now();
+    for _ in 0..reps {
+        it += ml.estimate(&s3, &paper).unwrap().iterations;
+    }
+    let per = t.elapsed().as_secs_f64() / reps as f64;
+    println!(
+        "paper scenario: {:.1} µs per estimate ({} iterations)",
+        per * 1e6,
+        it / reps
+    );
+
+    if args.iter().any(|a| a == "--paper-only") {
+        return;
+    }
+    let s4 = scenarios::sensors(4);
+    let t = Instant::now();
+    let big = scenarios::simulate(&s4, &scenarios::long_points(scans), 2, 0);
+    println!(
+        "{} scans × 4 sensors simulated in {:.2} s",
+        scans,
+        t.elapsed().as_secs_f64()
+    );
+    for rep in 0..1 {
+        let t = Instant::now();
+        let e = ml.estimate(&s4, &big).unwrap();
+        if std::env::var_os("ML_UNITS").is_some() {
+            let mut worst: Vec<(f64, usize)> = Vec::new();
+            for u in 0..big.n_units() {
+                let unit = big.unit(u);
+                let Some(x) = e.positions[u] else { continue };
+                let mut c = 0.0;
+                for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+                    let sen = &s4[i as usize];
+                    let r = passreg::angle::wrap_pi(
+                        z - e.bias_rad[i as usize] - passreg::geometry::azimuth(&sen.position, &x),
+                    );
+                    c += r * r / (sen.sigma_rad * sen.sigma_rad);
+                }
+                worst.push((c, u));
+            }
+            worst.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
+            println!(
+                "units with cost > 30: {}",
+                worst.iter().filter(|w| w.0 > 30.0).count()
+            );
+            for &(c, u) in worst.iter().take(8) {
+                println!(
+                    "unit {u} cost {c:.1} est {:?} true {:?}",
+                    e.positions[u].unwrap().as_slice(),
+                    scenarios::long_point(u as i64 + 1).as_slice()
+                );
+            }
+        }
+        if rep == 0 && std::env::var_os("ML_STEPS").is_some() {
+            for w in e.history_rad.windows(2) {
+                print!("{:.2e} ", (&w[1] - &w[0]).amax());
+            }
+            println!();
+        }
+        println!(
+            "{} scans × 4 sensors: solve {:.4} s, {} iterations, converged {}, cost {:?}, bias_deg {:?}",
+            scans,
+            t.elapsed().as_secs_f64(),
+            e.iterations,
+            e.converged,
+            e.cost,
+            e.bias_rad
+                .iter()
+                .map(|b| b.to_degrees())
+                .collect::<Vec<_>>()
+        );
+    }
+    if let Some(dir) = write {
+        let dir = std::path::PathBuf::from(dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        passreg::io::write_sensors(std::fs::File::create(dir.join("sensors.csv")).unwrap(), &s4)
+            .unwrap();
+        passreg::io::write_measurements(
+            std::fs::File::create(dir.join("measurements.csv")).unwrap(),
+            &s4,
+            &big,
+        )
+        .unwrap();
+        println!("wrote {}", dir.display());
+    }
+}

@@ -489,7 +489,7 @@ fn start_uses_widest_pair_in_front_of_both_sensors() {
 #[test]
 fn residual_identity_matches_wrapped_difference() {
     let mut worst: f64 = 0.0;
-    for &z in &[0.3, -2.9, 3.1, -3.141, 1.0e-3, 2.0] {
+    for &z in &[0.3, -2.9, 3.1, -std::f64::consts::PI + 1e-4, 1.0e-3, 2.0] {
         for &b in &[0.0, 0.12, -0.12, 0.5, -3.0] {
             for k in 0..64 {
                 let th = -3.2 + 0.1 * k as f64;

@@ -29,12 +29,14 @@ pub fn paper_point(k: i64) -> Point {
     )
 }
 
-/// A long track for large problems: the paper's sine in x, a slow sweep in y.
+/// A long track for large problems: the paper's sine in x, a slow sweep in y between −150
+/// and 40, which crosses the baselines A–B, B–C and C–D but keeps 35 km or more from every
+/// sensor.
 pub fn long_point(k: i64) -> Point {
     let t = k as f64;
     Point::new(
         130.0 + 150.0 * (0.06 * t).sin(),
-        -220.0 + 200.0 * (0.0007 * t).cos(),
+        -55.0 + 95.0 * (0.0007 * t).cos(),
     )
 }
 

@@ -1,0 +1,81 @@
+//! Criterion benchmarks of exact ML and the CRLB.
+//!
+//! ```text
+//! cargo bench -p passreg --bench ml                 # everything
+//! cargo bench -p passreg --bench ml -- ml/paper     # one group
+//! ```
+//!
+//! * `ml/paper`: the paper's scenario (3 sensors × 100 scans), one estimate.
+//! * `ml/200k_x_4`: 200,000 scans × 4 sensors, one estimate (both cores above the
+//!   parallel threshold).
+//! * `ml_scaling/<scans>`: 10² … 10⁶ scans × 4 sensors, for the cost per measurement.
+//! * `crlb/paper`: the bound of the paper's scenario.
+
+#[path = "../tests/support/scenarios.rs"]
+mod scenarios;
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use passreg::Estimator;
+use passreg::ml::MlEstimator;
+use passreg::{Trajectory, TrajectoryPoint};
+
+fn paper(c: &mut Criterion) {
+    let s = scenarios::sensors(3);
+    let m = scenarios::simulate(&s, &scenarios::paper_points(), 1, 0);
+    let ml = MlEstimator::new();
+    c.bench_function("ml/paper", |b| {
+        b.iter(|| ml.estimate(black_box(&s), black_box(&m)).unwrap())
+    });
+    let truth = Trajectory {
+        points: scenarios::paper_points()
+            .into_iter()
+            .map(|(scan, position)| TrajectoryPoint {
+                target: String::new(),
+                scan,
+                position,
+            })
+            .collect(),
+    };
+    c.bench_function("crlb/paper", |b| {
+        b.iter(|| passreg::crlb::crlb(black_box(&s), black_box(&truth), None).unwrap())
+    });
+}
+
+fn large(c: &mut Criterion) {
+    let s = scenarios::sensors(4);
+    let m = scenarios::simulate(&s, &scenarios::long_points(200_000), 2, 0);
+    let ml = MlEstimator::new();
+    let mut g = c.benchmark_group("ml");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.throughput(Throughput::Elements(m.len() as u64));
+    g.bench_function("200k_x_4", |b| {
+        b.iter(|| ml.estimate(black_box(&s), black_box(&m)).unwrap())
+    });
+    g.finish();
+}
+
+fn scaling(c: &mut Criterion) {
+    let s = scenarios::sensors(4);
+    let ml = MlEstimator::new();
+    let mut g = c.benchmark_group("ml_scaling");
+    for &scans in &[100usize, 1_000, 10_000, 100_000, 1_000_000] {
+        let m = scenarios::simulate(&s, &scenarios::long_points(scans), 3, 0);
+        g.throughput(Throughput::Elements(m.len() as u64));
+        if scans >= 100_000 {
+            g.sample_size(10)
+                .measurement_time(Duration::from_secs(if scans >= 1_000_000 { 20 } else { 8 }));
+        } else {
+            g.sample_size(30).measurement_time(Duration::from_secs(3));
+        }
+        g.bench_with_input(BenchmarkId::from_parameter(scans), &m, |b, m| {
+            b.iter(|| ml.estimate(black_box(&s), black_box(m)).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, paper, large, scaling);
+criterion_main!(benches);

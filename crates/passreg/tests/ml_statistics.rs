@@ -1,0 +1,104 @@
+//! Statistical acceptance of exact ML on the paper's scenario (math.md §8): over Monte Carlo
+//! runs its errors are unbiased and their spread matches √CRLB.
+//!
+//! `cargo test` runs 30 runs with tolerances that an estimator off by a few tens of percent
+//! fails; the 100-run figures come from the ignored test
+//! (`cargo test --release -p passreg --test ml_statistics -- --ignored --nocapture`).
+
+#[path = "support/scenarios.rs"]
+mod scenarios;
+
+use passreg::Estimator;
+use passreg::crlb::crlb;
+use passreg::ml::MlEstimator;
+use passreg::{Trajectory, TrajectoryPoint};
+
+struct Stats {
+    mean_deg: Vec<f64>,
+    std_deg: Vec<f64>,
+    crlb_deg: Vec<f64>,
+    median_iterations: usize,
+}
+
+fn run(runs: u64, seed: u64) -> Stats {
+    let sensors = scenarios::sensors(3);
+    let points = scenarios::paper_points();
+    let truth = Trajectory {
+        points: points
+            .iter()
+            .map(|&(scan, position)| TrajectoryPoint {
+                target: String::new(),
+                scan,
+                position,
+            })
+            .collect(),
+    };
+    let bound = crlb(&sensors, &truth, None).unwrap();
+    let ml = MlEstimator::new();
+    let mut errors = vec![Vec::new(); 3];
+    let mut iterations = Vec::new();
+    for r in 0..runs {
+        let m = scenarios::simulate(&sensors, &points, seed, r);
+        let e = ml.estimate(&sensors, &m).unwrap();
+        assert!(e.converged, "run {r}");
+        iterations.push(e.iterations);
+        for (i, s) in sensors.iter().enumerate() {
+            errors[i].push((e.bias_rad[i] - s.bias_rad.unwrap()).to_degrees());
+        }
+    }
+    iterations.sort_unstable();
+    let n = runs as f64;
+    let mean_deg: Vec<f64> = errors.iter().map(|e| e.iter().sum::<f64>() / n).collect();
+    let std_deg = errors
+        .iter()
+        .zip(&mean_deg)
+        .map(|(e, m)| (e.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
+        .collect();
+    Stats {
+        mean_deg,
+        std_deg,
+        crlb_deg: bound.std_rad.iter().map(|v| v.to_degrees()).collect(),
+        median_iterations: iterations[iterations.len() / 2],
+    }
+}
+
+#[test]
+fn ml_is_unbiased_and_efficient_over_30_runs() {
+    let runs = 30;
+    let s = run(runs, 2024);
+    for i in 0..3 {
+        // The sample std of 30 normal draws is within ±30 % of σ with probability > 0.99.
+        let ratio = s.std_deg[i] / s.crlb_deg[i];
+        assert!(
+            (0.7..1.3).contains(&ratio),
+            "sensor {i}: std/√CRLB = {ratio}"
+        );
+        // The mean is within 3 standard errors (plus the ML bias allowance of 0.02°).
+        let se = s.std_deg[i] / (runs as f64).sqrt();
+        assert!(
+            s.mean_deg[i].abs() < 3.0 * se + 0.02,
+            "sensor {i}: mean {}",
+            s.mean_deg[i]
+        );
+    }
+    assert!(s.median_iterations <= 12, "{}", s.median_iterations);
+}
+
+#[test]
+#[ignore = "100 runs; run in release mode for the figures"]
+fn ml_statistics_over_100_runs() {
+    let s = run(100, 2024);
+    println!("ML over 100 runs of the paper scenario (seed 2024):");
+    for (i, id) in ["A", "B", "C"].iter().enumerate() {
+        println!(
+            "  {id}: mean error {:+.4}°, std {:.4}°, √CRLB {:.4}°, std/√CRLB {:.3}",
+            s.mean_deg[i],
+            s.std_deg[i],
+            s.crlb_deg[i],
+            s.std_deg[i] / s.crlb_deg[i]
+        );
+        assert!((s.std_deg[i] / s.crlb_deg[i] - 1.0).abs() < 0.15);
+        assert!(s.mean_deg[i].abs() < 0.05);
+    }
+    println!("  median iterations {}", s.median_iterations);
+}

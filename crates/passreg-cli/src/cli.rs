@@ -88,7 +88,7 @@ pub struct EstimateArgs {
     #[arg(long, default_value_t = 10.0)]
     pub min_crossing_deg: f64,
     /// The primary pair of MLR as two sensor ids, e.g. `A,B` (default: the first two sensors).
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',', value_name = "A,B")]
     pub primary: Option<Vec<String>>,
     /// Report options.
     #[command(flatten)]

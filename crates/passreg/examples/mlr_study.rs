@@ -9,7 +9,8 @@
 //! `paper=100 baseline_linger=20 paper_then_linger=20`,
 //! seed 2007,
 //! ε = 0.0107° (the paper's), γ_min = 10°. Run `r` uses `run_rng(seed, r)`. Prints per
-//! sensor the mean error, its standard deviation, the RMSE (degrees), √CRLB and the median
+//! sensor the mean error, its standard deviation, the RMSE, the mean of the estimator's own
+//! reported standard deviation (degrees), √CRLB and the median
 //! number of iterations.
 
 use nalgebra::{DMatrix, DVector};
@@ -97,6 +98,7 @@ fn study(scenario: &Scenario, runs: u64, seed: u64, epsilon_deg: f64, gamma_min_
         let mut not_converged = 0;
         let mut failures = 0;
         let mut substituted = 0usize;
+        let mut own_std = vec![0.0; n];
         let started = std::time::Instant::now();
         for m in &data {
             match est.estimate(&scenario.sensors, m) {
@@ -107,6 +109,9 @@ fn study(scenario: &Scenario, runs: u64, seed: u64, epsilon_deg: f64, gamma_min_
                     iterations.push(e.iterations);
                     not_converged += usize::from(!e.converged);
                     substituted += e.substituted_units.len();
+                    for (o, v) in own_std.iter_mut().zip(e.std_rad().iter()) {
+                        *o += v.to_degrees();
+                    }
                 }
                 Err(_) => failures += 1,
             }
@@ -123,15 +128,17 @@ fn study(scenario: &Scenario, runs: u64, seed: u64, epsilon_deg: f64, gamma_min_
             .iter()
             .map(|e| (e.iter().map(|v| v * v).sum::<f64>() / k).sqrt())
             .collect();
+        own_std.iter_mut().for_each(|v| *v /= k);
         iterations.sort_unstable();
         let median = iterations.get(iterations.len() / 2).copied().unwrap_or(0);
         println!(
-            "{:<13} mean {}  std {}  rmse {}  | iterations median {median} (min {}, max {}), \
+            "{:<13} mean {}  std {}  rmse {}  own std (mean) {}  | iterations median {median} (min {}, max {}), \
              not converged {not_converged}, failed {failures}, substituted units/run {:.1}, {:.1} ms/run",
             method.label(),
             fmt(&mean),
             fmt(&std),
             fmt(&rmse),
+            fmt(&own_std),
             iterations.first().unwrap_or(&0),
             iterations.last().unwrap_or(&0),
             substituted as f64 / k,

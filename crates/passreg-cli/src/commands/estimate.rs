@@ -4,12 +4,14 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 
+use passreg::angle::deg_to_rad;
 use passreg::ml::MlConfig;
+use passreg::mlr::MlrConfig;
 use passreg::{Estimate, Estimator, Measurements, Method, Sensor};
 use serde::Serialize;
 
 use crate::cli::{EstimateArgs, Format};
-use crate::output::{UsageError, emit};
+use crate::output::emit;
 
 /// One sensor's line of the report.
 #[derive(Debug, Serialize)]
@@ -47,8 +49,9 @@ struct Report {
     skipped_scans: Option<serde_json::Value>,
 }
 
-/// The estimator for `args.method`, configured from the arguments.
-fn estimator(args: &EstimateArgs) -> anyhow::Result<Box<dyn Estimator>> {
+/// The estimator for `args.method`, configured from the arguments (`sensors` resolves the
+/// `--primary` ids of MLR).
+fn estimator(args: &EstimateArgs, sensors: &[Sensor]) -> anyhow::Result<Box<dyn Estimator>> {
     match args.method {
         Method::Ml => {
             let mut cfg = MlConfig::default();
@@ -57,11 +60,19 @@ fn estimator(args: &EstimateArgs) -> anyhow::Result<Box<dyn Estimator>> {
             }
             Ok(Box::new(cfg.build()?))
         }
-        Method::Mlr | Method::Mmlr => Err(UsageError(format!(
-            "method {} is not available in this build",
-            args.method
-        ))
-        .into()),
+        Method::Mlr | Method::Mmlr => {
+            let mut cfg = MlrConfig::for_method(args.method)
+                .expect("MLR method")
+                .epsilon_rad(deg_to_rad(args.epsilon_deg))
+                .min_crossing_rad(deg_to_rad(args.min_crossing_deg));
+            if let Some(m) = args.max_iterations {
+                cfg = cfg.max_iterations(m);
+            }
+            if let Some(ids) = &args.primary {
+                cfg = cfg.primary_ids(sensors, ids)?;
+            }
+            Ok(Box::new(cfg.check()?))
+        }
     }
 }
 
@@ -179,7 +190,8 @@ fn text(r: &Report) -> String {
                 .collect();
             let _ = writeln!(
                 out,
-                "{name}: {}",
+                "{name} ({}): {}",
+                items.len(),
                 if items.is_empty() {
                     "none".to_string()
                 } else {
@@ -198,9 +210,9 @@ fn text(r: &Report) -> String {
 
 /// Runs the command.
 pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
-    let est = estimator(&args)?;
     let t0 = Instant::now();
     let sensors = passreg::io::read_sensors(&args.sensors)?;
+    let est = estimator(&args, &sensors)?;
     let measurements = passreg::io::read_measurements(&args.measurements, &sensors)?;
     let read_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();

@@ -21,6 +21,35 @@
 //!
 //! Then `β̂_new = F⁻¹ g`, until `‖β̂_new − β̂‖ ≤ ε` (Eq. 12) or the iteration limit.
 //!
+//! # Example
+//!
+//! ```
+//! use passreg::mlr::MlrConfig;
+//! use passreg::{Estimator, Measurements, Point, Sensor, geometry::azimuth};
+//!
+//! let sensors = vec![
+//!     Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
+//!     Sensor::from_degrees("B", 80.0, 75.0, 1.0, Some(7.0)),
+//!     Sensor::from_degrees("C", 0.0, -200.0, 1.0, Some(-7.0)),
+//! ];
+//! // Noise-free biased bearings of the paper's trajectory.
+//! let units: Vec<(i64, Vec<(usize, f64)>)> = (1..=100)
+//!     .map(|k| {
+//!         let x = Point::new(130.0 + 150.0 * (0.06 * k as f64).sin(), 30.0 - 5.0 * k as f64);
+//!         let z = sensors.iter().enumerate();
+//!         (k, z.map(|(i, s)| (i, azimuth(&s.position, &x) + s.bias_rad.unwrap())).collect())
+//!     })
+//!     .collect();
+//! let m = Measurements::from_units(3, units.iter().map(|(k, o)| ("", *k, o.as_slice()))).unwrap();
+//!
+//! let mmlr = MlrConfig::modified().epsilon_rad(1e-12).max_iterations(500).check()?;
+//! let est = mmlr.estimate(&sensors, &m)?;
+//! assert!(est.converged);
+//! assert!((est.bias_rad[1].to_degrees() - 7.0).abs() < 1e-6);
+//! assert!(!est.substituted_units.is_empty()); // the A–B blind spot around k = 30–36
+//! # Ok::<(), passreg::Error>(())
+//! ```
+//!
 //! # Choices this implementation makes
 //!
 //! * Units with fewer than three measurements carry no information on the biases and are

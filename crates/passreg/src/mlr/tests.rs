@@ -597,13 +597,18 @@ fn paper_scenario_converges_in_paper_like_iterations_with_paper_like_errors() {
         let mut its = its.clone();
         its.sort_unstable();
         let median = its[its.len() / 2];
+        eprintln!("{name}: iterations {its:?}, rmse {rmse:?}");
         assert!(
-            (8..=40).contains(&median),
+            (12..=35).contains(&median),
             "{name}: median iterations {median}"
         );
         for i in 0..3 {
-            // math.md: RMSE 0.15–0.35° per sensor; 10 runs, so allow sampling spread.
-            assert!(rmse[i] < 2.0 * sqrt_crlb[i] + 0.1, "{name}: rmse {rmse:?}");
+            // math.md: RMSE 0.15–0.35° per sensor; with 10 runs the RMSE itself scatters by
+            // about ±25 %, hence the wider band. Never below the bound by much either.
+            assert!(
+                (0.1..0.45).contains(&rmse[i]) && rmse[i] > 0.7 * sqrt_crlb[i],
+                "{name}: rmse {rmse:?}"
+            );
         }
     }
 }
@@ -618,6 +623,10 @@ fn lingering_on_the_baseline_biases_mlr_but_not_the_modified_mlr() {
         .map(|v| v.sqrt().to_degrees())
         .collect();
     let worst_mlr = mlr.0.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    eprintln!(
+        "lingering: MLR mean {:?}, modified rmse {:?}, sqrt CRLB {sqrt_crlb:?}",
+        mlr.0, mmlr.1
+    );
     assert!(worst_mlr > 0.3, "plain MLR mean errors {:?}", mlr.0);
     for i in 0..3 {
         assert!(

@@ -65,7 +65,7 @@ fn writes_all_files_with_the_required_fields() {
                 s["std_deg"].as_f64().unwrap(),
                 s["rmse_deg"].as_f64().unwrap(),
             );
-            let n = v["methods"][m]["runs_ok"].as_f64().unwrap();
+            let n = v["methods"][m]["estimates"].as_f64().unwrap();
             assert!((rmse * rmse - (mean * mean + (n - 1.0) / n * std * std)).abs() < 1e-9);
         }
     }

@@ -679,7 +679,7 @@ pub(crate) mod tests {
     fn tick_labels_use_the_step() {
         assert_eq!(tick_label(-200.0, 600.0), "−200");
         assert_eq!(tick_label(0.25, 1.0), "0.25");
-        assert_eq!(tick_label(-0.0001, 1.0), "0.00");
+        assert_eq!(tick_label(-1e-17, 1.0), "0.0");
         assert_eq!(tick_label(0.1, 0.4), "0.10");
         assert_eq!(tick_label(40.0, 90.0), "40");
         assert_eq!(tick_label(0.002, 50.0), "0.002");

@@ -144,7 +144,12 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
         let mut out = Vec::new();
         for e in (lo.log10().floor() as i32)..=(hi.log10().ceil() as i32) {
             for m in mantissas {
-                let v = m * 10f64.powi(e);
+                // Divide for negative exponents: 3 / 10 is 0.3, 3 · 0.1 is not.
+                let v = if e < 0 {
+                    m / 10f64.powi(-e)
+                } else {
+                    m * 10f64.powi(e)
+                };
                 if v >= lo && v <= hi {
                     out.push(v);
                 }

@@ -6,7 +6,13 @@ use crate::plots::panels::{Panel, PanelFigure, Reference, plot_panels};
 use crate::plots::scene::{Baseline, SceneFigure, SensorMark, plot_scene};
 use crate::plots::{FigureFiles, Marker, Rgb, Series, Xy, palette};
 
-use super::experiment::{MethodSummary, Reproduction};
+use passreg::montecarlo::{MethodReport, SensorStats};
+
+use super::experiment::Reproduction;
+
+/// The curves over the number of scans start here: with fewer scans the biases are barely
+/// determined (√CRLB of tens of degrees) and would flatten everything else.
+pub const MIN_CURVE_SCANS: usize = 10;
 
 /// Colour and marker of a method in every figure.
 fn style(method: &str) -> (Rgb, Marker) {
@@ -19,11 +25,12 @@ fn style(method: &str) -> (Rgb, Marker) {
 }
 
 fn sensor_marks(rep: &Reproduction) -> Vec<SensorMark> {
-    rep.sensors
+    rep.report
+        .sensors
         .iter()
         .map(|s| SensorMark {
             label: s.id.clone(),
-            position: (s.x_km, s.y_km),
+            position: (s.x, s.y),
         })
         .collect()
 }
@@ -60,7 +67,7 @@ fn baselines(rep: &Reproduction) -> Vec<Baseline> {
         palette::PURPLE,
         palette::GREY,
     ];
-    (1..rep.sensors.len())
+    (1..rep.report.sensors.len())
         .map(|j| Baseline {
             a: 0,
             b: j,
@@ -112,11 +119,7 @@ pub fn fig3(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     let mut series = vec![truth(rep)];
     for track in &ex.registered_km {
         let (color, marker) = style(&track.method);
-        let label = rep
-            .methods
-            .iter()
-            .find(|m| m.method == track.method)
-            .map_or(track.method.clone(), |m| m.label.clone());
+        let label = method_label(rep, &track.method);
         series.push(Series::markers(
             format!("{label} registered"),
             track
@@ -135,11 +138,7 @@ pub fn fig3(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
         .iter()
         .filter(|t| !t.substituted_scans.is_empty())
     {
-        let label = rep
-            .methods
-            .iter()
-            .find(|m| m.method == track.method)
-            .map_or(track.method.clone(), |m| m.label.clone());
+        let label = method_label(rep, &track.method);
         let points = ex
             .scans
             .iter()
@@ -167,15 +166,31 @@ pub fn fig3(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     plot_scene(&fig, &dir.join("fig3_registered"))
 }
 
-fn curve(xs: &[usize], ys: &[Option<f64>]) -> Vec<Xy> {
-    xs.iter()
-        .zip(ys)
-        .map(|(&x, y)| (x as f64, y.unwrap_or(f64::NAN)))
+/// The label of a method by name.
+fn method_label(rep: &Reproduction, name: &str) -> String {
+    rep.report
+        .methods
+        .get(name)
+        .map_or(name.to_string(), |m| m.label.clone())
+}
+
+/// `(number of scans, f(stats of sensor i))` from `MIN_CURVE_SCANS` scans on; missing
+/// statistics break the line.
+fn scan_curve(m: &MethodReport, i: usize, f: impl Fn(&SensorStats) -> Option<f64>) -> Vec<Xy> {
+    m.scan_curve
+        .iter()
+        .filter(|p| p.scans >= MIN_CURVE_SCANS)
+        .map(|p| {
+            (
+                p.scans as f64,
+                p.sensors.get(i).and_then(&f).unwrap_or(f64::NAN),
+            )
+        })
         .collect()
 }
 
 fn sensor_title(rep: &Reproduction, i: usize) -> String {
-    let s = &rep.sensors[i];
+    let s = &rep.report.sensors[i];
     format!(
         "sensor {} (β = {}°, σ = {}°)",
         s.id,
@@ -185,26 +200,29 @@ fn sensor_title(rep: &Reproduction, i: usize) -> String {
 }
 
 fn fmt_deg(v: f64) -> String {
-    let s = format!("{v}");
-    s.replace('-', "−")
+    format!("{v}").replace('-', "−")
 }
 
-/// Methods in figure order: ML first (the bound's companion), then MLR, modified MLR.
-fn methods(rep: &Reproduction) -> impl Iterator<Item = &MethodSummary> {
-    rep.methods.iter()
+/// The methods in report order (`ml`, `mlr`, `mmlr`).
+fn methods(rep: &Reproduction) -> impl Iterator<Item = (&String, &MethodReport)> {
+    rep.report.methods.iter()
+}
+
+fn n_sensors(rep: &Reproduction) -> usize {
+    rep.report.sensors.len()
 }
 
 /// Fig. 4a: mean bias error over the number of scans.
 pub fn fig4a(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
-    let panels = (0..rep.sensors.len())
+    let panels = (0..n_sensors(rep))
         .map(|i| Panel {
             title: sensor_title(rep, i),
             series: methods(rep)
-                .map(|m| {
-                    let (color, marker) = style(&m.method);
+                .map(|(name, m)| {
+                    let (color, marker) = style(name);
                     Series::line_markers(
                         m.label.clone(),
-                        curve(&m.by_scans.scans, &m.by_scans.sensors[i].mean_error_deg),
+                        scan_curve(m, i, |s| s.mean_error_deg),
                         color,
                         marker,
                     )
@@ -222,7 +240,7 @@ pub fn fig4a(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     let fig = PanelFigure {
         title: format!(
             "Mean bias error over the number of scans used ({} runs)",
-            rep.runs
+            rep.report.runs
         ),
         x_label: "number of scans used".into(),
         y_label: "mean bias error (deg)".into(),
@@ -233,14 +251,14 @@ pub fn fig4a(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
 
 /// Fig. 4b: standard deviation of the bias error over the number of scans, against √CRLB.
 pub fn fig4b(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
-    let panels = (0..rep.sensors.len())
+    let panels = (0..n_sensors(rep))
         .map(|i| {
             let mut series: Vec<Series> = methods(rep)
-                .map(|m| {
-                    let (color, marker) = style(&m.method);
+                .map(|(name, m)| {
+                    let (color, marker) = style(name);
                     Series::line_markers(
                         m.label.clone(),
-                        curve(&m.by_scans.scans, &m.by_scans.sensors[i].std_deg),
+                        scan_curve(m, i, |s| s.std_deg),
                         color,
                         marker,
                     )
@@ -248,7 +266,15 @@ pub fn fig4b(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
                 .collect();
             series.push(Series::line(
                 "√CRLB",
-                curve(&rep.crlb.scans, &rep.crlb.sensors[i].by_scans),
+                rep.report
+                    .crlb_scan_curve
+                    .iter()
+                    .filter(|c| c.scans >= MIN_CURVE_SCANS)
+                    .map(|c| {
+                        let v = c.std_deg.as_ref().and_then(|v| v.get(i).copied());
+                        (c.scans as f64, v.unwrap_or(f64::NAN))
+                    })
+                    .collect(),
                 palette::BLACK,
                 true,
             ));
@@ -264,7 +290,7 @@ pub fn fig4b(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     let fig = PanelFigure {
         title: format!(
             "Standard deviation of the bias error over the number of scans used ({} runs)",
-            rep.runs
+            rep.report.runs
         ),
         x_label: "number of scans used".into(),
         y_label: "std of the bias error (deg)".into(),
@@ -275,19 +301,20 @@ pub fn fig4b(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
 
 /// Fig. 5: mean bias estimate over the iterations, with the true bias.
 pub fn fig5(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
-    let panels = (0..rep.sensors.len())
+    let panels = (0..n_sensors(rep))
         .map(|i| Panel {
             title: sensor_title(rep, i),
             series: methods(rep)
-                .map(|m| {
-                    let (color, marker) = style(&m.method);
+                .map(|(name, m)| {
+                    let (color, marker) = style(name);
                     Series::line_markers(
                         m.label.clone(),
-                        m.convergence
-                            .iterations
+                        m.iteration_curve
                             .iter()
-                            .zip(&m.convergence.sensors[i].mean_bias_deg)
-                            .map(|(&j, &b)| (j as f64, b))
+                            .map(|p| {
+                                let b = p.sensors.get(i).and_then(|s| s.mean_estimate_deg);
+                                (p.iteration as f64, b.unwrap_or(f64::NAN))
+                            })
                             .collect(),
                         color,
                         marker,
@@ -296,7 +323,7 @@ pub fn fig5(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
                 .collect(),
             references: vec![Reference {
                 label: "true bias".into(),
-                y: rep.sensors[i].bias_deg,
+                y: rep.report.sensors[i].bias_deg,
                 color: palette::GREY,
             }],
             y_range: None,
@@ -306,7 +333,7 @@ pub fn fig5(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     let fig = PanelFigure {
         title: format!(
             "Convergence: mean bias estimate over the iterations ({} runs)",
-            rep.runs
+            rep.report.runs
         ),
         x_label: "iteration".into(),
         y_label: "mean bias estimate (deg)".into(),

@@ -16,9 +16,9 @@ use std::time::Instant;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use passreg::mlr::MlrConfig;
-use passreg::scenario::{Scenario, load_scenario};
-use passreg::{Estimator, Method, Sensor};
+use passreg::scenario::load_scenario;
+use passreg::settings::{EstimatorSettings, build_estimator};
+use passreg::{Estimator, Method};
 
 use crate::cli::{Format, ReproduceArgs};
 use crate::output::{UsageError, emit, write_atomic};
@@ -31,75 +31,20 @@ pub const MIN_CROSSING_DEG: f64 = 10.0;
 /// The methods of the experiment, in report order.
 pub const METHODS: [Method; 3] = [Method::Ml, Method::Mlr, Method::Mmlr];
 
-/// The numbers of scans of the curves over the number of scans used: every 5 scans from 10
-/// to the scenario's last scan (and the last one).
-pub fn scan_counts(total: usize) -> Vec<usize> {
-    let mut v: Vec<usize> = (10..=total).step_by(5).collect();
-    if v.last() != Some(&total) {
-        v.push(total);
-    }
-    v
-}
+/// Step of the curves over the number of scans used: k = 5, 10, …, 100 (the figures start
+/// at [`figures::MIN_CURVE_SCANS`]).
+pub const SCAN_STEP: usize = 5;
 
-/// The estimator of `method` with the experiment's settings.
+/// The estimator of `method` with the experiment's settings (the library's factory; exact
+/// ML with its default configuration).
 pub fn estimator(
     method: Method,
-    epsilon_rad: f64,
-    min_crossing_rad: f64,
+    settings: &EstimatorSettings,
 ) -> passreg::Result<Box<dyn Estimator>> {
-    Ok(match method {
-        Method::Ml => Box::new(MlrConfig::mlr().epsilon_rad(epsilon_rad).check()?), // TEMP
-        Method::Mlr | Method::Mmlr => {
-            let cfg = MlrConfig {
-                modified: method == Method::Mmlr,
-                ..MlrConfig::default()
-            }
-            .epsilon_rad(epsilon_rad)
-            .min_crossing_rad(min_crossing_rad);
-            Box::new(cfg.check()?)
-        }
-    })
-}
-
-/// √CRLB (radians) of the first `k` scans of the scenario's truth.
-fn crlb_std(scenario: &Scenario, sensors: &[Sensor], k: usize) -> Option<Vec<f64>> {
-    let truth = scenario.truth();
-    let first: Vec<_> = {
-        let mut count = std::collections::HashMap::<&str, usize>::new();
-        truth
-            .points
-            .iter()
-            .filter(|p| {
-                let c = count.entry(p.target.as_str()).or_insert(0);
-                *c += 1;
-                *c <= k
-            })
-            .cloned()
-            .collect()
-    };
-    // TEMP until ml lands
-    let n = sensors.len();
-    let mut j = nalgebra::DMatrix::<f64>::zeros(n, n);
-    for p in &first {
-        let w: Vec<f64> = sensors.iter().map(|s| 1.0 / s.sigma_rad.powi(2)).collect();
-        let a: Vec<_> = sensors
-            .iter()
-            .map(|s| passreg::geometry::bearing_jacobian(&s.position, &p.position))
-            .collect();
-        let mut u = nalgebra::Matrix2::<f64>::zeros();
-        for i in 0..n {
-            u += a[i].transpose() * a[i] * w[i];
-        }
-        let ui = u.try_inverse()?;
-        for i in 0..n {
-            for l in 0..n {
-                let v = (a[i] * ui * a[l].transpose())[0] * w[i] * w[l];
-                j[(i, l)] += if i == l { w[i] } else { 0.0 } - v;
-            }
-        }
+    match method {
+        Method::Ml => Ok(Box::new(passreg::ml::MlConfig::default().build()?)),
+        _ => build_estimator(method, settings),
     }
-    let c = j.try_inverse()?;
-    Some((0..n).map(|i| c[(i, i)].sqrt()).collect())
 }
 
 /// Runs the command.
@@ -123,12 +68,17 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         epsilon_rad,
         min_crossing_rad,
         methods: METHODS.to_vec(),
-        scan_counts: scan_counts(scenario.max_scans()),
+        scan_step: SCAN_STEP,
+    };
+    let settings = EstimatorSettings {
+        epsilon_rad,
+        min_crossing_rad,
+        ..EstimatorSettings::default()
     };
     let estimators = config
         .methods
         .iter()
-        .map(|&m| estimator(m, epsilon_rad, min_crossing_rad))
+        .map(|&m| estimator(m, &settings))
         .collect::<passreg::Result<Vec<_>>>()?;
 
     std::fs::create_dir_all(&args.output_dir).map_err(|e| {
@@ -152,13 +102,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     } else {
         ProgressBar::hidden()
     };
-    let rep = experiment::run(
-        &scenario,
-        &config,
-        &estimators,
-        &|sensors, k| crlb_std(&scenario, sensors, k),
-        &|| bar.inc(1),
-    )?;
+    let rep = experiment::run(&scenario, &config, &estimators, &|_| bar.inc(1))?;
     bar.finish_and_clear();
     let experiment_s = start.elapsed().as_secs_f64();
 
@@ -169,6 +113,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let md = summary::markdown(&rep);
     write_atomic(&args.output_dir.join("summary.md"), md.as_bytes())?;
     let timings = summary::Timings {
+        monte_carlo: rep.report.timings.clone(),
         experiment_s,
         figures_s,
         total_s: start.elapsed().as_secs_f64(),
@@ -182,7 +127,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Format::Text => {
             let mut out = format!(
                 "Reproduction of the paper's experiment: {} runs, seed {}, ε = {}°, γ_min = {}°\n\n",
-                rep.runs, rep.seed, rep.epsilon_deg, rep.min_crossing_deg
+                rep.report.runs, rep.report.seed, rep.epsilon_deg, rep.min_crossing_deg
             );
             out.push_str(&summary::table(&rep));
             out.push_str(&format!("\nWrote to {}:\n", args.output_dir.display()));

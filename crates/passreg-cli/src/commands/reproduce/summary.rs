@@ -1,14 +1,16 @@
 //! The table (`summary.md`, and what is printed) and `summary.json`.
 
 use serde::Serialize;
-use serde_json::{Map, Value, json};
+use serde_json::{Value, json};
 
 use super::experiment::Reproduction;
 
 /// Wall times of the parts of the reproduction, seconds (kept apart in `summary.json`:
 /// they are the only numbers that differ between two runs with the same seed).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Timings {
+    /// The Monte Carlo engine's own timings.
+    pub monte_carlo: passreg::montecarlo::Timings,
     /// Monte Carlo runs, CRLB and example run.
     pub experiment_s: f64,
     /// Drawing the five figures.
@@ -17,12 +19,11 @@ pub struct Timings {
     pub total_s: f64,
 }
 
-/// A number with `d` decimals, or `—` when it is not finite.
-fn num(v: f64, d: usize) -> String {
-    if v.is_finite() {
-        format!("{v:.d$}")
-    } else {
-        "—".into()
+/// A number with `d` decimals, or `—` when it is missing or not finite.
+fn num(v: Option<f64>, d: usize) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:.d$}").replace('-', "−"),
+        _ => "—".into(),
     }
 }
 
@@ -36,110 +37,105 @@ pub fn table(rep: &Reproduction) -> String {
         "std (°)",
         "RMSE (°)",
         "√CRLB (°)",
-        "std/√CRLB",
-        "efficiency",
+        "efficiency std/√CRLB",
         "converged",
         "median iterations",
     ];
-    let mut rows: Vec<Vec<String>> = Vec::new();
-    for m in &rep.methods {
+    let r = &rep.report;
+    let mut out = String::new();
+    out.push_str(&format!("| {} |\n", header.join(" | ")));
+    out.push('|');
+    for i in 0..header.len() {
+        out.push_str(if i < 2 { "---|" } else { "---:|" });
+    }
+    out.push('\n');
+    for m in r.methods.values() {
         for s in &m.sensors {
-            rows.push(vec![
+            let row = [
                 m.label.clone(),
                 s.id.clone(),
-                num(s.true_bias_deg, 2),
+                num(Some(s.true_bias_deg), 2),
                 num(s.mean_error_deg, 4),
                 num(s.std_deg, 4),
                 num(s.rmse_deg, 4),
                 num(s.crlb_std_deg, 4),
-                num(s.std_over_crlb, 2),
                 num(s.efficiency, 2),
-                format!("{}/{}", m.converged_runs, m.runs_ok + m.runs_failed),
-                num(m.median_iterations, 1),
-            ]);
+                format!("{}/{}", m.converged, r.runs),
+                num(m.iterations.median, 1),
+            ];
+            out.push_str(&format!("| {} |\n", row.join(" | ")));
         }
-    }
-    let mut out = String::new();
-    out.push_str(&format!("| {} |\n", header.join(" | ")));
-    out.push_str(&format!(
-        "|{}\n",
-        header
-            .iter()
-            .enumerate()
-            .map(|(i, _)| if i < 2 { "---|" } else { "---:|" })
-            .collect::<String>()
-    ));
-    for r in rows {
-        out.push_str(&format!("| {} |\n", r.join(" | ")));
     }
     out
 }
 
 /// `summary.md`: settings, the table and notes on the columns.
 pub fn markdown(rep: &Reproduction) -> String {
+    let r = &rep.report;
     let mut s = String::new();
     s.push_str("# passreg reproduction\n\n");
     s.push_str(&format!(
         "Scenario `{}`, {} Monte Carlo runs, seed {}, ε = {}°, γ_min = {}°.\n\n",
-        rep.scenario,
-        rep.runs,
-        rep.seed,
-        num(rep.epsilon_deg, 4),
-        num(rep.min_crossing_deg, 1)
+        r.scenario,
+        r.runs,
+        r.seed,
+        num(Some(rep.epsilon_deg), 4),
+        num(Some(rep.min_crossing_deg), 1)
     ));
     s.push_str(&table(rep));
     s.push('\n');
     s.push_str(
         "Errors are β̂ − β over the runs that gave an estimate, all scans used. std is the \
-         sample standard deviation (n − 1), efficiency = CRLB / variance (1 = efficient), \
-         converged = runs that met the stopping rule out of all runs.\n\n",
+         sample standard deviation (divisor M − 1), efficiency = std / √CRLB (1 = on the \
+         bound), converged = runs that met the stopping rule out of all runs.\n\n",
     );
-    let failed: Vec<String> = rep
-        .methods
-        .iter()
-        .filter(|m| m.runs_failed > 0)
-        .map(|m| format!("{}: {}", m.label, m.runs_failed))
-        .collect();
-    if !failed.is_empty() {
-        s.push_str(&format!(
-            "Runs without an estimate (not observable): {}.\n\n",
-            failed.join(", ")
-        ));
-    }
-    for m in &rep.methods {
-        if m.mean_substituted_scans > 0.0 || m.mean_skipped_scans > 0.0 {
+    for m in r.methods.values() {
+        if m.failures > 0 {
+            s.push_str(&format!(
+                "{}: {} run(s) without an estimate ({}).\n",
+                m.label,
+                m.failures,
+                m.failure_reasons
+                    .iter()
+                    .map(|f| format!("{} ×{}", f.message, f.count))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ));
+        }
+        if let (Some(sub), Some(skip)) = (m.mean_substituted_units, m.mean_skipped_units)
+            && (sub > 0.0 || skip > 0.0)
+        {
             s.push_str(&format!(
                 "{}: on average {} substituted and {} skipped scans per run.\n",
                 m.label,
-                num(m.mean_substituted_scans, 1),
-                num(m.mean_skipped_scans, 1)
+                num(Some(sub), 1),
+                num(Some(skip), 1)
             ));
         }
     }
-    s.push_str("\nFigures: fig1_unregistered, fig3_registered, fig4a_mean_error, fig4b_std_error, fig5_convergence (.png and .svg).\n");
+    s.push_str(
+        "\nFigures: fig1_unregistered, fig3_registered, fig4a_mean_error, fig4b_std_error, \
+         fig5_convergence (.png and .svg). Every number is in summary.json.\n",
+    );
     s
 }
 
-/// `summary.json`: every number behind the figures and the table; timings under their own
-/// key.
+/// `summary.json`: the Monte Carlo report (every number behind the figures and the
+/// table), the settings and the example run; all timings under `timings`.
 pub fn json(rep: &Reproduction, timings: Option<&Timings>) -> anyhow::Result<Value> {
-    let mut methods = Map::new();
-    for m in &rep.methods {
-        methods.insert(m.method.clone(), serde_json::to_value(m)?);
-    }
-    let mut v = json!({
-        "runs": rep.runs,
-        "seed": rep.seed,
-        "scenario": rep.scenario,
-        "epsilon_deg": rep.epsilon_deg,
-        "min_crossing_deg": rep.min_crossing_deg,
-        "sensors": rep.sensors,
-        "crlb": rep.crlb,
-        "methods": methods,
-        "example_run": rep.example_run,
-    });
+    let mut v = serde_json::to_value(&rep.report)?;
+    let obj = v
+        .as_object_mut()
+        .ok_or_else(|| anyhow::anyhow!("the Monte Carlo report is not a JSON object"))?;
+    obj.remove("timings");
+    obj.insert("epsilon_deg".into(), json!(rep.epsilon_deg));
+    obj.insert("min_crossing_deg".into(), json!(rep.min_crossing_deg));
+    obj.insert(
+        "example_run".into(),
+        serde_json::to_value(&rep.example_run)?,
+    );
     if let Some(t) = timings {
-        v["timings"] = serde_json::to_value(t)?;
+        obj.insert("timings".into(), serde_json::to_value(t)?);
     }
     Ok(v)
 }

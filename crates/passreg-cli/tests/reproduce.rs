@@ -6,12 +6,13 @@ use std::path::Path;
 use assert_cmd::Command;
 use serde_json::Value;
 
-const FIGURES: [&str; 5] = [
+const FIGURES: [&str; 6] = [
     "fig1_unregistered",
     "fig3_registered",
     "fig4a_mean_error",
     "fig4b_std_error",
     "fig5_convergence",
+    "fig6_blind_spot_case",
 ];
 
 fn reproduce(dir: &Path, threads: &str, runs: &str, seed: &str) -> Value {
@@ -80,6 +81,13 @@ fn writes_all_files_with_the_required_fields() {
         assert!((c - want).abs() < 5e-4, "√CRLB {c} vs {want}");
     }
     assert!(v["timings"]["total_s"].as_f64().unwrap() > 0.0);
+    // The blind-spot case: the same methods on scenario baseline_linger.
+    let hard = &v["blind_spot_case"];
+    assert_eq!(hard["scenario"], "baseline_linger");
+    for m in ["ml", "mlr", "mmlr"] {
+        assert_eq!(hard["methods"][m]["sensors"].as_array().unwrap().len(), 3);
+    }
+    assert!(hard.get("timings").is_none());
 }
 
 #[test]

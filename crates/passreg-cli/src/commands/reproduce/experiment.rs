@@ -26,6 +26,8 @@ pub struct Config {
     pub methods: Vec<Method>,
     /// Step of the curves over the number of scans used (k = step, 2·step, …, N).
     pub scan_step: usize,
+    /// Step of the curves of the blind-spot case.
+    pub hard_case_scan_step: usize,
 }
 
 /// One run shown in the trajectory figures.
@@ -75,12 +77,16 @@ pub struct Reproduction {
     pub report: MonteCarloReport,
     /// The example run.
     pub example_run: ExampleRun,
+    /// The same methods on the blind-spot case (math.md §8, "a harder case"), when run.
+    pub hard_case: Option<MonteCarloReport>,
 }
 
-/// Runs the experiment. `estimators` are in the order of `config.methods`; `progress` is
-/// called once per finished Monte Carlo run.
+/// Runs the experiment on `scenario` and, when given, on the blind-spot case `hard` (same
+/// runs, seed and estimators, no iteration curve). `estimators` are in the order of
+/// `config.methods`; `progress` is called once per finished Monte Carlo run (of either).
 pub fn run(
     scenario: &Scenario,
+    hard: Option<&Scenario>,
     config: &Config,
     estimators: &[Box<dyn Estimator>],
     progress: &(dyn Fn(usize) + Sync),
@@ -94,11 +100,23 @@ pub fn run(
     };
     let report = run_monte_carlo(scenario, estimators, &mc, Some(progress))?;
     let example_run = example(scenario, config, estimators)?;
+    let hard_case = match hard {
+        Some(h) => {
+            let mc = MonteCarloConfig {
+                scan_step: Some(config.hard_case_scan_step),
+                iteration_curve: false,
+                ..mc
+            };
+            Some(run_monte_carlo(h, estimators, &mc, Some(progress))?)
+        }
+        None => None,
+    };
     Ok(Reproduction {
         epsilon_deg: config.epsilon_rad.to_degrees(),
         min_crossing_deg: config.min_crossing_rad.to_degrees(),
         report,
         example_run,
+        hard_case,
     })
 }
 

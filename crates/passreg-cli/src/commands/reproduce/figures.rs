@@ -6,7 +6,7 @@ use crate::plots::panels::{Panel, PanelFigure, Reference, plot_panels};
 use crate::plots::scene::{Baseline, SceneFigure, SensorMark, plot_scene};
 use crate::plots::{FigureFiles, Marker, Rgb, Series, Xy, palette};
 
-use passreg::montecarlo::{MethodReport, SensorStats};
+use passreg::montecarlo::{MethodReport, MonteCarloReport, SensorStats};
 
 use super::experiment::Reproduction;
 
@@ -189,6 +189,23 @@ fn scan_curve(m: &MethodReport, i: usize, f: impl Fn(&SensorStats) -> Option<f64
         .collect()
 }
 
+/// √CRLB of sensor `i` over the number of scans, as a dashed black line.
+fn crlb_curve(r: &MonteCarloReport, i: usize) -> Series {
+    Series::line(
+        "√CRLB",
+        r.crlb_scan_curve
+            .iter()
+            .filter(|c| c.scans >= MIN_CURVE_SCANS)
+            .map(|c| {
+                let v = c.std_deg.as_ref().and_then(|v| v.get(i).copied());
+                (c.scans as f64, v.unwrap_or(f64::NAN))
+            })
+            .collect(),
+        palette::BLACK,
+        true,
+    )
+}
+
 fn sensor_title(rep: &Reproduction, i: usize) -> String {
     let s = &rep.report.sensors[i];
     format!(
@@ -264,20 +281,7 @@ pub fn fig4b(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
                     )
                 })
                 .collect();
-            series.push(Series::line(
-                "√CRLB",
-                rep.report
-                    .crlb_scan_curve
-                    .iter()
-                    .filter(|c| c.scans >= MIN_CURVE_SCANS)
-                    .map(|c| {
-                        let v = c.std_deg.as_ref().and_then(|v| v.get(i).copied());
-                        (c.scans as f64, v.unwrap_or(f64::NAN))
-                    })
-                    .collect(),
-                palette::BLACK,
-                true,
-            ));
+            series.push(crlb_curve(&rep.report, i));
             Panel {
                 title: sensor_title(rep, i),
                 series,
@@ -342,13 +346,58 @@ pub fn fig5(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     plot_panels(&fig, &dir.join("fig5_convergence"))
 }
 
-/// Writes all five figures into `dir`.
+/// Fig. 6: the blind-spot case, RMSE of the bias over the number of scans used against
+/// √CRLB (RMSE, not std: plain MLR is biased there).
+pub fn fig6(rep: &Reproduction, h: &MonteCarloReport, dir: &Path) -> anyhow::Result<FigureFiles> {
+    let panels = (0..h.sensors.len())
+        .map(|i| {
+            let mut series: Vec<Series> = h
+                .methods
+                .iter()
+                .map(|(name, m)| {
+                    let (color, marker) = style(name);
+                    Series::line_markers(
+                        m.label.clone(),
+                        scan_curve(m, i, |s| s.rmse_deg),
+                        color,
+                        marker,
+                    )
+                })
+                .collect();
+            series.push(crlb_curve(h, i));
+            Panel {
+                title: sensor_title(rep, i),
+                series,
+                references: vec![],
+                y_range: None,
+                log_y: true,
+            }
+        })
+        .collect();
+    let fig = PanelFigure {
+        title: format!(
+            "Blind-spot case ({}: the target slides along the A–B baseline, {} runs)",
+            h.scenario, h.runs
+        ),
+        x_label: "number of scans used".into(),
+        y_label: "RMSE of the bias (deg)".into(),
+        panels,
+    };
+    plot_panels(&fig, &dir.join("fig6_blind_spot_case"))
+}
+
+/// Writes all figures into `dir`: the five of the paper, and the blind-spot case when it
+/// was run.
 pub fn write_all(rep: &Reproduction, dir: &Path) -> anyhow::Result<Vec<FigureFiles>> {
-    Ok(vec![
+    let mut out = vec![
         fig1(rep, dir)?,
         fig3(rep, dir)?,
         fig4a(rep, dir)?,
         fig4b(rep, dir)?,
         fig5(rep, dir)?,
-    ])
+    ];
+    if let Some(h) = &rep.hard_case {
+        out.push(fig6(rep, h, dir)?);
+    }
+    Ok(out)
 }

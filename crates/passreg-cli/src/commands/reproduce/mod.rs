@@ -2,10 +2,12 @@
 //!
 //! Monte Carlo runs of the built-in `paper` scenario with exact ML, MLR and modified MLR
 //! (ε = 0.0107°, γ_min = 10°), every method on all scans and on the first k scans
-//! (k = 10, 15, …, 100) for the curves of Fig. 4; the CRLB of the same scans; run 0 for the
-//! trajectory figures. Writes into the output directory `fig1_unregistered`,
-//! `fig3_registered`, `fig4a_mean_error`, `fig4b_std_error`, `fig5_convergence` (PNG and
-//! SVG), `summary.md` and `summary.json`, and prints the table.
+//! (k = 5, 10, …, 100) for the curves of Fig. 4; the CRLB of the same scans; run 0 for the
+//! trajectory figures. Then the same runs on the blind-spot case of math.md §8 (built-in
+//! scenario `baseline_linger`: the target slides along the A–B baseline). Writes into the
+//! output directory `fig1_unregistered`, `fig3_registered`, `fig4a_mean_error`,
+//! `fig4b_std_error`, `fig5_convergence` and `fig6_blind_spot_case` (PNG and SVG),
+//! `summary.md` and `summary.json`, and prints the tables.
 
 pub mod experiment;
 pub mod figures;
@@ -34,6 +36,10 @@ pub const METHODS: [Method; 3] = [Method::Ml, Method::Mlr, Method::Mmlr];
 /// Step of the curves over the number of scans used: k = 5, 10, …, 100 (the figures start
 /// at [`figures::MIN_CURVE_SCANS`]).
 pub const SCAN_STEP: usize = 5;
+/// The blind-spot case (math.md §8) run after the paper's scenario.
+pub const HARD_CASE: &str = "baseline_linger";
+/// Step of its curves over the number of scans.
+pub const HARD_CASE_SCAN_STEP: usize = 10;
 
 /// The estimator of `method` with the experiment's settings (the library's factory; exact
 /// ML with its default configuration).
@@ -69,7 +75,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         min_crossing_rad,
         methods: METHODS.to_vec(),
         scan_step: SCAN_STEP,
+        hard_case_scan_step: HARD_CASE_SCAN_STEP,
     };
+    let hard = load_scenario(HARD_CASE)?;
     let settings = EstimatorSettings {
         epsilon_rad,
         min_crossing_rad,
@@ -89,7 +97,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     })?;
 
     let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(args.runs as u64);
+        let b = ProgressBar::new(2 * args.runs as u64);
         b.set_style(
             ProgressStyle::with_template(
                 "{msg} [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})",
@@ -102,7 +110,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     } else {
         ProgressBar::hidden()
     };
-    let rep = experiment::run(&scenario, &config, &estimators, &|_| bar.inc(1))?;
+    let rep = experiment::run(&scenario, Some(&hard), &config, &estimators, &|_| {
+        bar.inc(1)
+    })?;
     bar.finish_and_clear();
     let experiment_s = start.elapsed().as_secs_f64();
 
@@ -114,6 +124,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     write_atomic(&args.output_dir.join("summary.md"), md.as_bytes())?;
     let timings = summary::Timings {
         monte_carlo: rep.report.timings.clone(),
+        blind_spot_case: rep.hard_case.as_ref().map(|h| h.timings.clone()),
         experiment_s,
         figures_s,
         total_s: start.elapsed().as_secs_f64(),
@@ -129,7 +140,14 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
                 "Reproduction of the paper's experiment: {} runs, seed {}, ε = {}°, γ_min = {}°\n\n",
                 rep.report.runs, rep.report.seed, rep.epsilon_deg, rep.min_crossing_deg
             );
-            out.push_str(&summary::table(&rep));
+            out.push_str(&summary::table(&rep.report));
+            if let Some(h) = &rep.hard_case {
+                out.push_str(&format!(
+                    "\nThe blind-spot case (scenario {}, {} runs):\n\n",
+                    h.scenario, h.runs
+                ));
+                out.push_str(&summary::table(h));
+            }
             out.push_str(&format!("\nWrote to {}:\n", args.output_dir.display()));
             for f in &files {
                 out.push_str(&format!("  {}\n  {}\n", f.png.display(), f.svg.display()));

@@ -3,6 +3,8 @@
 use serde::Serialize;
 use serde_json::{Value, json};
 
+use passreg::montecarlo::MonteCarloReport;
+
 use super::experiment::Reproduction;
 
 /// Wall times of the parts of the reproduction, seconds (kept apart in `summary.json`:
@@ -11,6 +13,8 @@ use super::experiment::Reproduction;
 pub struct Timings {
     /// The Monte Carlo engine's own timings.
     pub monte_carlo: passreg::montecarlo::Timings,
+    /// The engine's timings of the blind-spot case.
+    pub blind_spot_case: Option<passreg::montecarlo::Timings>,
     /// Monte Carlo runs, CRLB and example run.
     pub experiment_s: f64,
     /// Drawing the five figures.
@@ -27,8 +31,8 @@ fn num(v: Option<f64>, d: usize) -> String {
     }
 }
 
-/// The table: one row per method and sensor.
-pub fn table(rep: &Reproduction) -> String {
+/// The table of a Monte Carlo report: one row per method and sensor.
+pub fn table(r: &MonteCarloReport) -> String {
     let header = [
         "method",
         "sensor",
@@ -41,7 +45,6 @@ pub fn table(rep: &Reproduction) -> String {
         "converged",
         "median iterations",
     ];
-    let r = &rep.report;
     let mut out = String::new();
     out.push_str(&format!("| {} |\n", header.join(" | ")));
     out.push('|');
@@ -82,13 +85,34 @@ pub fn markdown(rep: &Reproduction) -> String {
         num(Some(rep.epsilon_deg), 4),
         num(Some(rep.min_crossing_deg), 1)
     ));
-    s.push_str(&table(rep));
+    s.push_str(&table(r));
     s.push('\n');
     s.push_str(
         "Errors are β̂ − β over the runs that gave an estimate, all scans used. std is the \
          sample standard deviation (divisor M − 1), efficiency = std / √CRLB (1 = on the \
          bound), converged = runs that met the stopping rule out of all runs.\n\n",
     );
+    notes(&mut s, r);
+    if let Some(h) = &rep.hard_case {
+        s.push_str(&format!(
+            "\n## The blind-spot case\n\nScenario `{}` (the target slides along the A–B \
+             baseline, math.md §8), the same {} runs and seed:\n\n",
+            h.scenario, h.runs
+        ));
+        s.push_str(&table(h));
+        s.push('\n');
+        notes(&mut s, h);
+    }
+    s.push_str(
+        "\nFigures: fig1_unregistered, fig3_registered, fig4a_mean_error, fig4b_std_error, \
+         fig5_convergence, fig6_blind_spot_case (.png and .svg). Every number is in \
+         summary.json.\n",
+    );
+    s
+}
+
+/// Failures and substitutions of each method, one line each.
+fn notes(s: &mut String, r: &MonteCarloReport) {
     for m in r.methods.values() {
         if m.failures > 0 {
             s.push_str(&format!(
@@ -113,15 +137,11 @@ pub fn markdown(rep: &Reproduction) -> String {
             ));
         }
     }
-    s.push_str(
-        "\nFigures: fig1_unregistered, fig3_registered, fig4a_mean_error, fig4b_std_error, \
-         fig5_convergence (.png and .svg). Every number is in summary.json.\n",
-    );
-    s
 }
 
 /// `summary.json`: the Monte Carlo report (every number behind the figures and the
-/// table), the settings and the example run; all timings under `timings`.
+/// table), the settings, the example run and the blind-spot case's report
+/// (`blind_spot_case`); all timings under `timings`.
 pub fn json(rep: &Reproduction, timings: Option<&Timings>) -> anyhow::Result<Value> {
     let mut v = serde_json::to_value(&rep.report)?;
     let obj = v
@@ -134,6 +154,13 @@ pub fn json(rep: &Reproduction, timings: Option<&Timings>) -> anyhow::Result<Val
         "example_run".into(),
         serde_json::to_value(&rep.example_run)?,
     );
+    if let Some(h) = &rep.hard_case {
+        let mut hv = serde_json::to_value(h)?;
+        if let Some(o) = hv.as_object_mut() {
+            o.remove("timings");
+        }
+        obj.insert("blind_spot_case".into(), hv);
+    }
     if let Some(t) = timings {
         obj.insert("timings".into(), serde_json::to_value(t)?);
     }

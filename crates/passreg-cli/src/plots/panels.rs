@@ -336,9 +336,6 @@ mod tests {
         }
         // The shared legend shows each label once.
         assert_eq!(fig.legend().len(), 4);
-        if let Ok(keep) = std::env::var("PASSREG_KEEP_FIGURES") {
-            std::fs::copy(&files.png, Path::new(&keep).join("test_panels.png")).unwrap();
-        }
     }
 
     #[test]

@@ -312,9 +312,6 @@ mod tests {
         assert!(svg.contains("A–B baseline"));
         assert!(svg.contains("plots (1 outside view)"));
         assert!(svg.contains("y, north (km)"));
-        if let Ok(keep) = std::env::var("PASSREG_KEEP_FIGURES") {
-            std::fs::copy(&files.png, Path::new(&keep).join("test_scene.png")).unwrap();
-        }
     }
 
     #[test]

@@ -105,7 +105,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
-        b.set_message("Monte Carlo");
+        b.set_message(format!("Monte Carlo: paper, then {HARD_CASE}"));
         b
     } else {
         ProgressBar::hidden()

@@ -18,9 +18,9 @@ use std::time::Instant;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use passreg::Method;
 use passreg::scenario::load_scenario;
 use passreg::settings::{EstimatorSettings, build_estimator};
-use passreg::{Estimator, Method};
 
 use crate::cli::{Format, ReproduceArgs};
 use crate::output::{UsageError, emit, write_atomic};
@@ -40,18 +40,6 @@ pub const SCAN_STEP: usize = 5;
 pub const HARD_CASE: &str = "baseline_linger";
 /// Step of its curves over the number of scans.
 pub const HARD_CASE_SCAN_STEP: usize = 10;
-
-/// The estimator of `method` with the experiment's settings (the library's factory; exact
-/// ML with its default configuration).
-pub fn estimator(
-    method: Method,
-    settings: &EstimatorSettings,
-) -> passreg::Result<Box<dyn Estimator>> {
-    match method {
-        Method::Ml => Ok(Box::new(passreg::ml::MlConfig::default().build()?)),
-        _ => build_estimator(method, settings),
-    }
-}
 
 /// Runs the command.
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
@@ -86,7 +74,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let estimators = config
         .methods
         .iter()
-        .map(|&m| estimator(m, &settings))
+        .map(|&m| build_estimator(m, &settings))
         .collect::<passreg::Result<Vec<_>>>()?;
 
     std::fs::create_dir_all(&args.output_dir).map_err(|e| {

@@ -199,7 +199,7 @@ fn sensor_cases() -> Vec<(&'static str, Vec<u8>, Vec<&'static str>)> {
                 b[at] = 0xff;
                 b
             },
-            vec!["sensors.csv:5:", "UTF-8"],
+            vec!["sensors.csv:5:", "sigma_deg is not valid UTF-8"],
         ),
         (
             "unclosed quote",
@@ -284,7 +284,7 @@ fn measurement_cases() -> Vec<(&'static str, Vec<u8>, Vec<&'static str>)> {
                 b[at + 1] = b'x';
                 b
             },
-            vec!["measurements.csv:10:", "UTF-8"],
+            vec!["measurements.csv:10:", "azimuth_deg is not valid UTF-8"],
         ),
     ]
 }

@@ -60,10 +60,16 @@ impl<'a> Table<'a> {
                     .iter()
                     .rposition(|&b| b == b'\n')
                     .map_or(0, |p| p + 1);
+                // Name the column when the header is above the bad line.
+                let col = bytes[start..at].iter().filter(|&&b| b == b',').count();
+                let field = Table::new(&bytes[..start], file)
+                    .ok()
+                    .and_then(|t| t.header.get(col).cloned())
+                    .filter(|h| !h.is_empty());
                 return Err(Error::input(
                     file,
                     Some(line_of(bytes, at)),
-                    None,
+                    field.as_deref(),
                     format!(
                         "is not valid UTF-8 text (byte {} of the line); save the file as UTF-8",
                         at - start + 1
@@ -417,7 +423,11 @@ mod tests {
         );
         assert_eq!(
             err(b"a,b\n1,2\n1,\xff\n"),
-            "t.csv:3: is not valid UTF-8 text (byte 3 of the line); save the file as UTF-8"
+            "t.csv:3: b is not valid UTF-8 text (byte 3 of the line); save the file as UTF-8"
+        );
+        assert_eq!(
+            err(b"a,\xc3\n1,2\n"),
+            "t.csv:1: is not valid UTF-8 text (byte 3 of the line); save the file as UTF-8"
         );
         assert_eq!(
             err(b"a,a\n"),

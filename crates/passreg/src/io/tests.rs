@@ -212,7 +212,7 @@ fn measurement_errors_name_line_and_field() {
         parse_measurements(&bad, "measurements.csv", &sensors())
             .unwrap_err()
             .to_string(),
-        "measurements.csv:3: is not valid UTF-8 text (byte 6 of the line); save the file as UTF-8"
+        "measurements.csv:3: azimuth_deg is not valid UTF-8 text (byte 6 of the line); save the file as UTF-8"
     );
 }
 

@@ -1,5 +1,7 @@
 //! Reading speed of `measurements.csv` (issue 5: at least 150 MB/s): an in-memory file of
-//! 200,000 scans × 4 sensors (~25 MB) parsed by `passreg::io::parse_measurements`.
+//! 200,000 scans × 4 sensors (~23 MB) parsed by `passreg::io::parse_measurements`: rows
+//! in file order (one target, or two targets interleaved by scan), and the same rows
+//! shuffled.
 
 use std::fmt::Write as _;
 use std::hint::black_box;
@@ -33,6 +35,25 @@ fn measurement_file(named_targets: bool) -> String {
     s
 }
 
+/// The same rows in a fixed pseudo-random order (the reader's sorting path).
+fn shuffled(file: &str) -> String {
+    let mut lines: Vec<&str> = file.lines().collect();
+    let (header, rows) = lines.split_at_mut(1);
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    for i in (1..rows.len()).rev() {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        rows.swap(i, (state >> 33) as usize % (i + 1));
+    }
+    let mut out = String::with_capacity(file.len());
+    for l in header.iter().chain(rows.iter()) {
+        out.push_str(l);
+        out.push('\n');
+    }
+    out
+}
+
 fn sensors() -> Vec<Sensor> {
     parse_sensors(
         b"id,x,y,sigma_deg\nS1,0,0,0.1\nS2,1000,0,0.1\nS3,0,1000,0.1\nS4,1000,1000,0.1\n",
@@ -45,8 +66,12 @@ fn bench_read(c: &mut Criterion) {
     let sensors = sensors();
     let mut g = c.benchmark_group("read_measurements");
     g.sample_size(20);
-    for (name, named) in [("one_target", false), ("two_targets", true)] {
-        let file = measurement_file(named);
+    let files = [
+        ("one_target", measurement_file(false)),
+        ("two_targets", measurement_file(true)),
+        ("one_target_shuffled", shuffled(&measurement_file(false))),
+    ];
+    for (name, file) in files {
         g.throughput(Throughput::Bytes(file.len() as u64));
         g.bench_function(name, |b| {
             b.iter(|| {

@@ -27,18 +27,19 @@ pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
     let sigma = t.column("sigma_deg")?;
     let bias = t.optional_column("bias_deg");
     let mut sensors: Vec<Sensor> = Vec::new();
-    let mut lines: Vec<u64> = Vec::new();
+    let mut seen: HashMap<String, u64> = HashMap::new();
     while t.next_row()? {
         let name = t.text(id)?;
         if name.trim().is_empty() {
             return Err(t.error(Some("id"), "is blank"));
         }
-        if let Some(k) = sensors.iter().position(|s| s.id == name) {
+        if let Some(first) = seen.get(name) {
             return Err(t.error(
                 Some("id"),
-                format!("\"{name}\" repeats the sensor of line {}", lines[k]),
+                format!("\"{name}\" repeats the sensor of line {first}"),
             ));
         }
+        seen.insert(name.to_owned(), t.line_no());
         let px = position(&t, x)?;
         let py = position(&t, y)?;
         let s = t.number(sigma, f64::MAX, "")?;
@@ -67,7 +68,6 @@ pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
             None => None,
         };
         sensors.push(Sensor::from_degrees(name, px, py, s, b));
-        lines.push(t.line_no());
     }
     if sensors.is_empty() {
         return Err(Error::input(
@@ -408,16 +408,18 @@ pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
     let y = t.column("y")?;
     let target = t.optional_column("target");
     let mut targets: Vec<String> = Vec::new();
+    let mut target_index: HashMap<String, usize> = HashMap::new();
     let mut rows: Vec<(u32, i64, u64, Point)> = Vec::new();
     while t.next_row()? {
         let k = t.integer(scan)?;
         let px = position(&t, x)?;
         let py = position(&t, y)?;
         let label = target.map_or("", |c| t.field(c.index));
-        let ti = match targets.iter().position(|l| l == label) {
-            Some(i) => i,
+        let ti = match target_index.get(label) {
+            Some(&i) => i,
             None => {
                 targets.push(label.to_owned());
+                target_index.insert(label.to_owned(), targets.len() - 1);
                 targets.len() - 1
             }
         };

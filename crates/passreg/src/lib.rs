@@ -27,6 +27,7 @@ pub mod measurements;
 pub mod ml;
 pub mod mlr;
 pub mod montecarlo;
+pub mod observability;
 pub mod scenario;
 pub mod sensor;
 pub mod settings;

@@ -779,6 +779,7 @@ impl Estimator for MlEstimator {
                 *slot = prob.start_of_corrected(u as u32, &beta, &mut dirs);
             }
         }
+        crate::observability::check_observable(sensors, measurements, &positions)?;
         Ok(Estimate {
             method: Method::Ml,
             bias_rad: DVector::from_column_slice(&beta),

@@ -77,6 +77,7 @@ use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, Method};
 use crate::geometry::Point;
 use crate::measurements::{Measurements, check_observability_preconditions};
+use crate::observability;
 use crate::sensor::Sensor;
 use linearise::{Settings, UnitStatus, UnitWork, accumulate, linearise_unit};
 
@@ -397,8 +398,8 @@ impl Estimator for MlrEstimator {
                 ),
             });
         }
-        let settings = self.settings(n)?;
         check_observability_preconditions(measurements)?;
+        let settings = self.settings(n)?;
 
         let mut work = UnitWork::with_capacity(n);
         let mut beta = DVector::zeros(n);
@@ -439,6 +440,9 @@ impl Estimator for MlrEstimator {
                 skipped: &mut skipped,
             }),
         );
+        // MLR's F counts the pseudo-ranges as information (full rank even from one unit):
+        // observability is judged on the exact J_β at the final positions.
+        observability::check_observable(sensors, measurements, &positions)?;
         let cond = check_information(&last.f, sensors)?;
         let covariance = last
             .f

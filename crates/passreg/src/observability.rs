@@ -1,0 +1,413 @@
+//! Whether the data determine the biases, judged at an estimate: the check every estimator
+//! runs after it has estimated the positions, so that biases the data cannot determine are
+//! reported as [`Error::NotObservable`] (with the condition number), never as numbers.
+//!
+//! [`check_observable`] makes two tests.
+//!
+//! 1. **Rank.** The exact bias information `J_β` of math.md §7,
+//!
+//!    ```text
+//!    J_β = Σ_k ( W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k ),
+//!    ```
+//!
+//!    evaluated at the *estimated* positions `x̂_k` ([`crlb::bias_information`]), must pass
+//!    [`crlb::covariance_from_information`] with the normalised reciprocal-condition
+//!    threshold [`crlb::MIN_RECIPROCAL_CONDITION`]. Each unit adds rank `|S(k)| − 2`, so a
+//!    single scan of three sensors (rank 1 < 3) or two sensors at one place (their columns
+//!    coincide) fail here whatever the noise. MLR's own `F` cannot serve: it counts the
+//!    pseudo-ranges as information and is of full rank even from one unit.
+//!
+//! 2. **Motion.** A target that never moves makes `J_β` exactly singular at its true
+//!    positions, but the noise scatters its estimated positions, and `J_β` at the estimate
+//!    is only ill-conditioned (normalised condition numbers 1e3–1e6), as ill-conditioned as
+//!    a legitimately short but moving track. So, per target with `K ≥ 2` located units,
+//!
+//!    ```text
+//!    T² = Σ_k (x̂_k − x̄)ᵀ U_k (x̂_k − x̄),   U_k = Σ_{i∈S(k)} H_iᵀ H_i / σ_i²,
+//!    x̄  = (Σ_k U_k)⁻¹ Σ_k U_k x̂_k
+//!    ```
+//!
+//!    (`H_i` the bearing Jacobian at `x̂_k`; evaluated in bearing space, see
+//!    [`target_motion`]) tests whether its positions differ significantly from one common
+//!    position: for a static target `T² ≈ χ²(2(K − 1))`. When `T²` is below
+//!    [`MOTION_ALLOWANCE`] times the [`MOTION_SIGNIFICANCE`] quantile of that law
+//!    (Wilson–Hilferty, [`chi_square_quantile`]), the target's motion is not measurable:
+//!    its positions are replaced by `x̄` and `J_β` is evaluated again. If *that* information
+//!    is singular or ill-conditioned (normalised reciprocal condition number at or below
+//!    [`AT_REST_MIN_RECIPROCAL_CONDITION`]), the biases cannot be separated from the static
+//!    positions and the
+//!    check fails, naming the target(s). A static target is not rejected on its own: with
+//!    four sensors two static targets at different places determine the biases (rank
+//!    2 + 2 = 4), and a static target beside a moving one does no harm.
+//!
+//! Units whose position is `None` (skipped by the estimator) and units with fewer than two
+//! measurements take part in neither test.
+
+use nalgebra::{DMatrix, Matrix2, SymmetricEigen};
+
+use crate::angle::wrap_pi;
+use crate::crlb::{self, MIN_RECIPROCAL_CONDITION};
+use crate::error::{Error, Result};
+use crate::geometry::{Point, azimuth};
+use crate::measurements::Measurements;
+use crate::ml::{SensorTable, inverse_psd, position_information};
+use crate::sensor::Sensor;
+
+/// Probability of the χ² quantile below which a target's motion counts as not measurable:
+/// a static target is taken for a moving one in about one data set in a thousand.
+pub const MOTION_SIGNIFICANCE: f64 = 0.999;
+
+/// Factor on the χ² quantile that allows for `T²` of a static target exceeding its
+/// first-order law at an estimate. The law holds with the biases known (mean 54.3 for 58
+/// degrees of freedom over 20 data sets), but at the estimators' own estimates (biases off
+/// by tens of degrees along the unobservable direction, positions near a sensor where the
+/// bearings are far from linear, MLR's positions not the per-unit optimum) the median was
+/// 1.1–1.2 times the degrees of freedom. Maxima over 100 data sets (paper sensors, static
+/// target at (130, −100) km, exact ML, MLR, modified MLR) were 15.1, 25.7, 50.3, 100.3,
+/// 296.2 for 3, 5, 10, 30, 100 scans, against thresholds 27.7, 39.5, 63.6, 145.7, 398.
+/// A moving target exceeds the threshold by far: the paper's first 5 scans gave `T²` ≥ 61
+/// (100 data sets) against 39.5.
+pub const MOTION_ALLOWANCE: f64 = 1.5;
+
+/// Threshold on the normalised reciprocal condition number of `J_β` with the static targets
+/// held at `x̄`. That matrix is exactly rank-deficient when the static targets cannot
+/// separate the biases, but only to rounding once formed: `W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹
+/// A_kᵀ W_k` cancels almost completely for a sensor close to `x̄`, and values up to 1e-11
+/// were seen (two static targets, three sensors, `x̄` 10 km from a sensor). Information
+/// that determines the biases is many orders above (1e-2 to 1e-4 in the tests).
+pub const AT_REST_MIN_RECIPROCAL_CONDITION: f64 = 1e-8;
+
+/// The motion test of one target (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetMotion {
+    /// The target label (`""` for a single unnamed target).
+    pub target: String,
+    /// Number of units of the target that took part (located, two or more measurements).
+    pub units: usize,
+    /// `T² = Σ_k (x̂_k − x̄)ᵀ U_k (x̂_k − x̄)`, dimensionless.
+    pub t2: f64,
+    /// Degrees of freedom `2(K − 1)` of `T²` for a static target.
+    pub dof: f64,
+    /// [`MOTION_ALLOWANCE`] times the [`MOTION_SIGNIFICANCE`] quantile of `χ²(dof)`.
+    pub threshold: f64,
+    /// The information-weighted mean position `x̄`.
+    pub centre: Point,
+}
+
+impl TargetMotion {
+    /// True when the target's motion is significant (`T² ≥ threshold`).
+    pub fn moves(&self) -> bool {
+        self.t2 >= self.threshold
+    }
+}
+
+/// Checks at the estimated `positions` (one per unit of `measurements`, `None` for units
+/// the estimator did not locate) that the biases of `sensors` are determined by the data:
+/// the rank test and the motion test of the module docs. Returns the normalised condition
+/// number of `J_β` at the estimate (that of `D^{-1/2} J_β D^{-1/2}`, `D = diag J_β`);
+/// otherwise [`Error::NotObservable`] with the reason and the condition number.
+pub fn check_observable(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    positions: &[Option<Point>],
+) -> Result<f64> {
+    if measurements.n_sensors() != sensors.len() || positions.len() != measurements.n_units() {
+        return Err(Error::InvalidParameter {
+            name: "positions".into(),
+            message: format!(
+                "{} positions of {} units, {} sensors for measurements of {}",
+                positions.len(),
+                measurements.n_units(),
+                sensors.len(),
+                measurements.n_sensors()
+            ),
+        });
+    }
+    let info = information(sensors, measurements, |u| positions[u]);
+    crlb::covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
+    let condition = normalised_condition_number(&info);
+
+    let motion = target_motion(sensors, measurements, positions);
+    let still: Vec<&TargetMotion> = motion.iter().filter(|m| !m.moves()).collect();
+    if still.is_empty() {
+        return Ok(condition);
+    }
+    // Every static target at its common position x̄.
+    let mut centre: Vec<Option<Point>> = vec![None; measurements.targets().len()];
+    for m in &still {
+        if let Some(t) = measurements.targets().iter().position(|l| *l == m.target) {
+            centre[t] = Some(m.centre);
+        }
+    }
+    let at_rest = information(sensors, measurements, |u| {
+        let t = measurements.unit_keys()[u].target as usize;
+        positions[u].map(|x| centre[t].unwrap_or(x))
+    });
+    match crlb::covariance_from_information(&at_rest, sensors, AT_REST_MIN_RECIPROCAL_CONDITION) {
+        Ok(_) => Ok(condition),
+        Err(e) => {
+            let condition_number = match e {
+                Error::NotObservable {
+                    condition_number, ..
+                } => condition_number,
+                _ => None,
+            };
+            let names: Vec<String> = still.iter().map(|m| describe(m)).collect();
+            let (subject, verb) = if still.len() == 1 {
+                (target_name(&still[0].target), "does")
+            } else {
+                (
+                    format!(
+                        "targets {}",
+                        still
+                            .iter()
+                            .map(|m| m.target.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    "do",
+                )
+            };
+            Err(Error::NotObservable {
+                reason: format!(
+                    "{subject} {verb} not move measurably ({}): the biases cannot be separated \
+                     from {} position{}",
+                    names.join("; "),
+                    if still.len() == 1 { "its" } else { "their" },
+                    if still.len() == 1 { "" } else { "s" },
+                ),
+                condition_number,
+            })
+        }
+    }
+}
+
+/// The motion test of every target with at least two located units of two or more
+/// measurements, in target order (see the module docs for `T²`, `x̄` and the threshold).
+/// `positions` holds one entry per unit of `measurements`.
+///
+/// `T²` is computed in bearing space,
+///
+/// ```text
+/// T² = min_x Σ_k Σ_{i∈S(k)} wrap(h_i(x̂_k) − h_i(x))² / σ_i²,   x̄ = argmin,
+/// ```
+///
+/// which equals `Σ_k (x̂_k − x̄)ᵀ U_k (x̂_k − x̄)` at first order but stays valid when the
+/// linearisation does not: an estimate that ran next to a sensor (seen with exact ML on
+/// unobservable data) has a huge, nearly singular `U_k` there, and the quadratic form
+/// would call the target moving although every sensor sees it at an unchanged bearing.
+/// The minimisation starts from the better of the plain mean and the `U`-weighted mean
+/// `x̄₀ = mean + (Σ U_k)⁺ Σ U_k (x̂_k − mean)` and takes Gauss–Newton steps (halved until
+/// the sum decreases).
+pub fn target_motion(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    positions: &[Option<Point>],
+) -> Vec<TargetMotion> {
+    let table = SensorTable::new(sensors);
+    let keys = measurements.unit_keys();
+    let usable = |u: usize| {
+        positions
+            .get(u)
+            .copied()
+            .flatten()
+            .filter(|_| measurements.unit(u).len() >= 2)
+    };
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start < keys.len() {
+        let target = keys[start].target;
+        let end = start + keys[start..].partition_point(|k| k.target == target);
+        let units = || (start..end).filter_map(|u| usable(u).map(|x| (x, measurements.unit(u))));
+        let k = units().count();
+        if k >= 2 {
+            let mut mean = Point::zeros();
+            units().for_each(|(x, _)| mean += x);
+            mean /= k as f64;
+            let mut u_sum = [0.0; 3];
+            let mut b = Point::zeros();
+            for (x, unit) in units() {
+                let uk = position_information(&table, &x, unit.sensors);
+                for (s, v) in u_sum.iter_mut().zip(uk) {
+                    *s += v;
+                }
+                b += Matrix2::new(uk[0], uk[1], uk[1], uk[2]) * (x - mean);
+            }
+            // Σ_k Σ_i w_i wrap(h_i(x̂_k) − h_i(c))².
+            let spread = |c: &Point| {
+                let mut t2 = 0.0;
+                for (x, unit) in units() {
+                    for &i in unit.sensors {
+                        let s = &sensors[i as usize].position;
+                        let r = wrap_pi(azimuth(s, &x) - azimuth(s, c));
+                        t2 += table.w[i as usize] * r * r;
+                    }
+                }
+                t2
+            };
+            let weighted = mean + inverse_psd(u_sum) * b;
+            let (mut centre, mut t2) = [mean, weighted]
+                .into_iter()
+                .map(|c| (c, spread(&c)))
+                .filter(|(_, t)| t.is_finite())
+                .fold((mean, f64::INFINITY), |a, c| if c.1 < a.1 { c } else { a });
+            for _ in 0..GAUSS_NEWTON_STEPS {
+                let mut normal = [0.0; 3];
+                let mut g = Point::zeros();
+                for (x, unit) in units() {
+                    for &i in unit.sensors {
+                        let s = &sensors[i as usize].position;
+                        let r = wrap_pi(azimuth(s, &x) - azimuth(s, &centre));
+                        let p = table.weighted_jacobian(i as usize, &centre);
+                        let h = p / table.w[i as usize];
+                        normal[0] += p.x * h.x;
+                        normal[1] += p.x * h.y;
+                        normal[2] += p.y * h.y;
+                        g += p * r;
+                    }
+                }
+                let mut step = inverse_psd(normal) * g;
+                let mut improved = false;
+                for _ in 0..STEP_HALVINGS {
+                    let c = centre + step;
+                    let t = spread(&c);
+                    if t < t2 {
+                        (centre, t2) = (c, t);
+                        improved = true;
+                        break;
+                    }
+                    step *= 0.5;
+                }
+                if !improved || step.norm() <= 1e-12 * centre.norm().max(1.0) {
+                    break;
+                }
+            }
+            let dof = 2.0 * (k - 1) as f64;
+            out.push(TargetMotion {
+                target: measurements.targets()[target as usize].clone(),
+                units: k,
+                t2,
+                dof,
+                threshold: MOTION_ALLOWANCE * chi_square_quantile(MOTION_SIGNIFICANCE, dof),
+                centre,
+            });
+        }
+        start = end;
+    }
+    out
+}
+
+/// Most Gauss–Newton steps of the common position `x̄` in [`target_motion`].
+const GAUSS_NEWTON_STEPS: usize = 20;
+/// Most halvings of one Gauss–Newton step.
+const STEP_HALVINGS: usize = 30;
+
+/// The `p` quantile of `χ²(dof)` by the Wilson–Hilferty approximation: `(χ²/ν)^{1/3}` is
+/// nearly normal with mean `1 − 2/(9ν)` and variance `2/(9ν)`, so
+///
+/// ```text
+/// χ²_p(ν) ≈ ν (1 − 2/(9ν) + z_p √(2/(9ν)))³,   z_p = Φ⁻¹(p).
+/// ```
+///
+/// At `p = 0.999` it is high by 2.3 % at `ν = 2` (14.13 instead of 13.82, erring towards
+/// "static"), 0.6 % at `ν = 10` and below 0.1 % from `ν = 50`. `dof > 0`, `0 < p < 1`.
+pub fn chi_square_quantile(p: f64, dof: f64) -> f64 {
+    let a = 2.0 / (9.0 * dof);
+    let c = 1.0 - a + normal_quantile(p) * a.sqrt();
+    dof * c.max(0.0).powi(3)
+}
+
+/// The standard normal quantile `Φ⁻¹(p)`, `0 < p < 1`, by Acklam's rational approximation
+/// (relative error below 1.2e-9).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    const LOW: f64 = 0.02425;
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - LOW {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
+/// `J_β` of the units of `measurements` at the positions `position(u)`.
+fn information(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    position: impl Fn(usize) -> Option<Point>,
+) -> DMatrix<f64> {
+    crlb::bias_information(
+        sensors,
+        (0..measurements.n_units())
+            .filter_map(|u| position(u).map(|x| (x, measurements.unit(u).sensors))),
+    )
+}
+
+/// The condition number of `D^{-1/2} J D^{-1/2}` (`D = diag J`, positive).
+fn normalised_condition_number(info: &DMatrix<f64>) -> f64 {
+    let n = info.nrows();
+    let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
+    let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
+    let eig = SymmetricEigen::new(scaled).eigenvalues;
+    let (min, max) = (eig.min(), eig.max());
+    if min > 0.0 { max / min } else { f64::INFINITY }
+}
+
+fn target_name(label: &str) -> String {
+    if label.is_empty() {
+        "the target".into()
+    } else {
+        format!("target {label}")
+    }
+}
+
+fn describe(m: &TargetMotion) -> String {
+    let who = if m.target.is_empty() {
+        String::new()
+    } else {
+        format!("{}: ", m.target)
+    };
+    format!(
+        "{who}T² = {:.3} over {} scans, below {} × χ²({}) quantile {} = {:.3}",
+        m.t2, m.units, MOTION_ALLOWANCE, m.dof, MOTION_SIGNIFICANCE, m.threshold
+    )
+}
+
+#[cfg(test)]
+mod tests;

@@ -609,20 +609,18 @@ type SensorAt = (&'static str, f64, f64);
 /// and the target's path.
 type Degenerate = (&'static str, bool, Vec<SensorAt>, Vec<(f64, f64)>);
 
-/// Runs whose handling today falls short of the rule, checked only for "exit 0 or 2, no
-/// panic, no NaN": a result without a warning for an unobservable case (checked strictly
-/// by the ignored test `a_target_that_never_moves_is_flagged`), and MLR's default primary
-/// pair rejected ("invalid parameter --primary") before the sensor count.
-const KNOWN_GAPS: &[&str] = &[
-    "estimate ml, a target that never moves",
-    "estimate mlr, a target that never moves",
-    "estimate mmlr, a target that never moves",
-    "estimate mlr, one sensor",
-    "estimate mmlr, one sensor",
-    "estimate mmlr, two sensors at one place",
-    "estimate mlr, a single scan",
-    "estimate mmlr, a single scan",
-];
+/// Exit 2 saying "not observable": how every estimator must answer data that cannot
+/// determine the biases.
+fn assert_not_observable(case: &str, code: i32, out: &str, err: &str) {
+    eprintln!("{case}: exit {code}: {}", err.trim().replace('\n', " | "));
+    assert!(!err.contains("panicked"), "{case}: panic: {err}");
+    assert_eq!(code, 2, "{case}: expected exit 2, got {code}: {out} {err}");
+    assert!(
+        err.to_lowercase().contains("not observable"),
+        "{case}: exit 2 without \"not observable\": {err}"
+    );
+    assert!(out.trim().is_empty(), "{case}: a report was printed: {out}");
+}
 
 /// Sensors and a target path → (sensors.csv, measurements.csv, trajectory.csv) texts, with
 /// exact azimuths plus the deterministic noise.
@@ -712,25 +710,21 @@ fn degenerate_geometry_is_not_observable_or_finite() {
                 continue;
             }
             let name = format!("estimate {method}, {case}");
-            if KNOWN_GAPS.contains(&name.as_str()) {
-                eprintln!("known gap: {name}: exit {code}: {}", err.trim());
-                assert!(!err.contains("panicked"), "{name}: panic: {err}");
-                assert!(code == 0 || code == 2, "{name}: exit {code}: {err}");
-                assert!(
-                    !out.contains("NaN") && !out.contains("inf"),
-                    "{name}: {out}"
-                );
-                continue;
+            if unobservable {
+                assert_not_observable(&name, code, &out, &err);
+            } else {
+                assert_degenerate_handled(&name, unobservable, code, &out, &err);
             }
-            assert_degenerate_handled(&name, unobservable, code, &out, &err);
         }
         let (code, out, err) = run_json(&["crlb"], &[("--sensors", &sp), ("--trajectory", &tp)]);
         assert_degenerate_handled(&format!("crlb, {case}"), unobservable, code, &out, &err);
     }
 }
 
+/// A static target (noisy bearings): its estimated positions scatter, so the information at
+/// the estimate is merely ill-conditioned, but the motion test finds no motion and every
+/// method must refuse, naming the target.
 #[test]
-#[ignore = "ml, mlr and mmlr report a static target's biases without a warning"]
 fn a_target_that_never_moves_is_flagged() {
     let three = [
         ("A", 0.0, 0.0),
@@ -747,7 +741,8 @@ fn a_target_that_never_moves_is_flagged() {
             &[("--sensors", &sp), ("--measurements", &mp)],
         );
         let case = format!("estimate {method}, a target that never moves");
-        assert_degenerate_handled(&case, true, code, &out, &err);
+        assert_not_observable(&case, code, &out, &err);
+        assert!(err.contains("does not move measurably"), "{case}: {err}");
     }
 }
 

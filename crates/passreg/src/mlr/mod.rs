@@ -64,6 +64,9 @@
 //! * After the last iteration one more pass at the returned `β̂` gives the positions
 //!   (Eq. 5), the covariance `F⁻¹` and the lists of substituted and skipped units, so that
 //!   all of them describe the estimate that is returned.
+//! * Observability is judged by [`crate::observability::check_observable`] at the final
+//!   positions (exact `J_β` and the motion test of static targets), not by `F`: `F` counts
+//!   the pseudo-ranges as information and is of full rank even from a single unit.
 
 mod linearise;
 mod reference;

@@ -198,7 +198,10 @@ pub fn check_observable(
 /// would call the target moving although every sensor sees it at an unchanged bearing.
 /// The minimisation starts from the better of the plain mean and the `U`-weighted mean
 /// `x̄₀ = mean + (Σ U_k)⁺ Σ U_k (x̂_k − mean)` and takes Gauss–Newton steps (halved until
-/// the sum decreases).
+/// the sum decreases) until the predicted decrease is below 1e-8 of the sum, or until the
+/// model's minimum is more than 4 times the threshold (a clearly moving target, whose `T²`
+/// is then reported from the last centre, an upper bound). The cost is a few passes over
+/// the measurements.
 pub fn target_motion(
     sensors: &[Sensor],
     measurements: &Measurements,
@@ -245,6 +248,8 @@ pub fn target_motion(
                 }
                 t2
             };
+            let dof = 2.0 * (k - 1) as f64;
+            let threshold = MOTION_ALLOWANCE * chi_square_quantile(MOTION_SIGNIFICANCE, dof);
             let weighted = mean + inverse_psd(u_sum) * b;
             let (mut centre, mut t2) = [mean, weighted]
                 .into_iter()
@@ -267,6 +272,17 @@ pub fn target_motion(
                     }
                 }
                 let mut step = inverse_psd(normal) * g;
+                // The Gauss–Newton step promises to lower the sum by gᵀδ: stop once that is
+                // negligible (T² is only compared with a threshold).
+                let promised = g.dot(&step);
+                if promised.is_nan() || promised <= RELATIVE_DECREASE * t2 {
+                    break;
+                }
+                // A clearly moving target: even the model's minimum is far above the
+                // threshold, and T² is not needed more exactly.
+                if t2 - promised > CLEARLY_MOVING * threshold {
+                    break;
+                }
                 let mut improved = false;
                 for _ in 0..STEP_HALVINGS {
                     let c = centre + step;
@@ -278,17 +294,16 @@ pub fn target_motion(
                     }
                     step *= 0.5;
                 }
-                if !improved || step.norm() <= 1e-12 * centre.norm().max(1.0) {
+                if !improved {
                     break;
                 }
             }
-            let dof = 2.0 * (k - 1) as f64;
             out.push(TargetMotion {
                 target: measurements.targets()[target as usize].clone(),
                 units: k,
                 t2,
                 dof,
-                threshold: MOTION_ALLOWANCE * chi_square_quantile(MOTION_SIGNIFICANCE, dof),
+                threshold,
                 centre,
             });
         }
@@ -300,7 +315,12 @@ pub fn target_motion(
 /// Most Gauss–Newton steps of the common position `x̄` in [`target_motion`].
 const GAUSS_NEWTON_STEPS: usize = 20;
 /// Most halvings of one Gauss–Newton step.
-const STEP_HALVINGS: usize = 30;
+const STEP_HALVINGS: usize = 10;
+/// Factor on the threshold above which the Gauss–Newton model's minimum of `T²` marks a
+/// target as clearly moving, ending the minimisation early.
+const CLEARLY_MOVING: f64 = 4.0;
+/// Predicted relative decrease of `T²` below which the Gauss–Newton iteration stops.
+const RELATIVE_DECREASE: f64 = 1e-8;
 
 /// The `p` quantile of `χ²(dof)` by the Wilson–Hilferty approximation: `(χ²/ν)^{1/3}` is
 /// nearly normal with mean `1 − 2/(9ν)` and variance `2/(9ν)`, so

@@ -14,6 +14,22 @@ use std::time::Instant;
 use passreg::Estimator;
 use passreg::ml::MlEstimator;
 
+/// Nanoseconds this thread has spent on a CPU (Linux `/proc/thread-self/schedstat`), to
+/// separate the cost of the code from the load of a shared machine.
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// CPU seconds of the whole process (user + system, all threads), from `/proc/self/stat`.
+fn process_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = s.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let scans: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(200_000);
@@ -32,13 +48,18 @@ fn main() {
     };
     let mut it = 0;
     let t = Instant::now();
+    let c0 = thread_cpu_ns();
     for _ in 0..reps {
         it += ml.estimate(&s3, &paper).unwrap().iterations;
     }
     let per = t.elapsed().as_secs_f64() / reps as f64;
+    let cpu = c0
+        .zip(thread_cpu_ns())
+        .map(|(a, b)| (b - a) as f64 * 1e-9 / reps as f64);
     println!(
-        "paper scenario: {:.1} µs per estimate ({} iterations)",
+        "paper scenario: {:.1} µs per estimate wall, {:.1} µs on CPU ({} iterations)",
         per * 1e6,
+        cpu.unwrap_or(f64::NAN) * 1e6,
         it / reps
     );
 
@@ -53,9 +74,16 @@ fn main() {
         scans,
         t.elapsed().as_secs_f64()
     );
-    for rep in 0..1 {
+    for rep in 0..3 {
         let t = Instant::now();
+        let c0 = process_cpu_s();
         let e = ml.estimate(&s4, &big).unwrap();
+        if let (Some(a), Some(b)) = (c0, process_cpu_s()) {
+            println!(
+                "  process CPU time of the solve: {:.3} s (all threads)",
+                b - a
+            );
+        }
         if std::env::var_os("ML_UNITS").is_some() {
             let mut worst: Vec<(f64, usize)> = Vec::new();
             for u in 0..big.n_units() {

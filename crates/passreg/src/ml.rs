@@ -228,12 +228,37 @@ impl Partial {
     }
 }
 
+/// One sensor in the hot loop: position, weight `1/σ²` and `(cos β, sin β)` of the bias
+/// at which the residuals are evaluated.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    x: f64,
+    y: f64,
+    w: f64,
+    cb: f64,
+    sb: f64,
+}
+
+impl Row {
+    /// The rows at β = 0.
+    fn table(t: &SensorTable) -> Vec<Row> {
+        (0..t.len())
+            .map(|i| Row {
+                x: t.x[i],
+                y: t.y[i],
+                w: t.w[i],
+                cb: 1.0,
+                sb: 0.0,
+            })
+            .collect()
+    }
+}
+
 /// Borrowed data of one estimate.
 struct Problem<'a> {
     table: SensorTable,
     offsets: &'a [usize],
     sensors: &'a [u32],
-    azimuths: &'a [f64],
     /// `(sin z, cos z)` of every measurement, computed once per estimate.
     trig: Vec<(f64, f64)>,
     parallel: bool,
@@ -268,7 +293,6 @@ impl<'a> Problem<'a> {
             table: SensorTable::new(sensors),
             offsets: m.offsets(),
             sensors: m.sensor_indices(),
-            azimuths,
             trig,
             parallel,
         }
@@ -284,8 +308,13 @@ impl<'a> Problem<'a> {
     /// `w_i r_i` of its measurements (in unit order) to `wr` and returns the unit's cost
     /// `Σ w_i r_i²`.
     #[inline]
-    fn evaluate_unit(&self, st: &mut UnitState, rot: &[(f64, f64)], wr_out: &mut [f64]) -> f64 {
-        let t = &self.table;
+    fn evaluate_unit(
+        &self,
+        st: &mut UnitState,
+        rows: &[Row],
+        wr_out: &mut [f64],
+        pw_out: &mut [(Vector2<f64>, Vector2<f64>)],
+    ) -> f64 {
         let mut u = [0.0; 3];
         let mut g = Vector2::zeros();
         let mut cost = 0.0;
@@ -293,14 +322,19 @@ impl<'a> Problem<'a> {
         let range = self.unit_range(st.unit);
         let sens = &self.sensors[range.clone()];
         let trig = &self.trig[range];
-        for ((&si, &(sz, cz)), slot) in sens.iter().zip(trig).zip(wr_out.iter_mut()) {
-            let i = si as usize;
-            let dx = x.x - t.x[i];
-            let dy = x.y - t.y[i];
-            let r = residual(sz, cz, rot[i], dx, dy);
-            let r2 = dx * dx + dy * dy;
-            let (hx, hy) = (dy / r2, -dx / r2);
-            let w = t.w[i];
+        for (((&si, &(sz, cz)), slot), pw) in sens
+            .iter()
+            .zip(trig)
+            .zip(wr_out.iter_mut())
+            .zip(pw_out.iter_mut())
+        {
+            let row = &rows[si as usize];
+            let dx = x.x - row.x;
+            let dy = x.y - row.y;
+            let r = residual(sz, cz, (row.cb, row.sb), dx, dy);
+            let inv_r2 = 1.0 / (dx * dx + dy * dy);
+            let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
+            let w = row.w;
             let wr = w * r;
             cost += wr * r;
             u[0] += w * hx * hx;
@@ -309,27 +343,36 @@ impl<'a> Problem<'a> {
             g.x += wr * hx;
             g.y += wr * hy;
             *slot = wr;
+            pw.0 = Vector2::new(w * hx, w * hy);
         }
         st.u = u;
         st.g = g;
         cost
     }
 
-    /// Evaluates the unit at `st.x` and `beta` and adds its `w_i r_i` to `gb`; returns the
-    /// unit's cost.
+    /// Evaluates the unit at `st.x` and the biases of `rot`, adds its `w_i r_i` to the
+    /// partial's `gb` and its cost to the partial's `cost`; with `reduce`, also adds its
+    /// undamped Schur contribution at the new point to the partial's `s` and `rhs` (so that
+    /// an accepted trial needs no separate pass to form the next reduced system).
     #[inline]
-    fn settle_unit(
-        &self,
-        st: &mut UnitState,
-        rot: &[(f64, f64)],
-        gb: &mut [f64],
-        wr: &mut [f64],
-    ) -> f64 {
-        let cost = self.evaluate_unit(st, rot, wr);
-        for (k, &si) in self.sensors[self.unit_range(st.unit)].iter().enumerate() {
-            gb[si as usize] += wr[k];
+    fn settle_unit(&self, st: &mut UnitState, rows: &[Row], p: &mut Partial, reduce: bool) {
+        p.cost += self.evaluate_unit(st, rows, &mut p.wr, &mut p.scratch);
+        let sens = &self.sensors[self.unit_range(st.unit)];
+        for (k, &si) in sens.iter().enumerate() {
+            p.gb[si as usize] += p.wr[k];
         }
-        cost
+        if reduce {
+            let u_inv = inverse_psd(st.u);
+            schur::reduce_unit_with(
+                sens,
+                &u_inv,
+                &st.g,
+                &mut p.s,
+                &mut p.rhs,
+                &mut p.scratch,
+                self.table.len(),
+            );
+        }
     }
 
     /// Runs `f` on every chunk of `cur` with its partial, sequentially or on rayon's pool.
@@ -376,11 +419,17 @@ impl<'a> Problem<'a> {
     }
 
     /// Evaluates every unit in place at its `x` and `beta`.
-    fn evaluate_all(&self, parts: &mut [Partial], states: &mut [UnitState], rot: &[(f64, f64)]) {
+    fn evaluate_all(
+        &self,
+        parts: &mut [Partial],
+        states: &mut [UnitState],
+        rows: &[Row],
+        reduce: bool,
+    ) {
         let go = |(p, c): (&mut Partial, &mut [UnitState])| {
             p.clear();
             for st in c.iter_mut() {
-                p.cost += self.settle_unit(st, rot, &mut p.gb, &mut p.wr);
+                self.settle_unit(st, rows, p, reduce);
             }
         };
         if self.parallel {
@@ -427,8 +476,9 @@ impl<'a> Problem<'a> {
         cur: &[UnitState],
         out: &mut [UnitState],
         dbeta: &[f64],
-        rot_trial: &[(f64, f64)],
+        rows_trial: &[Row],
         lambda: f64,
+        reduce: bool,
     ) {
         self.run_mut(parts, cur, out, |chunk, o, p| {
             for (st, nx) in chunk.iter().zip(o.iter_mut()) {
@@ -444,7 +494,7 @@ impl<'a> Problem<'a> {
                 p.pred += dx.dot(&st.g) + lambda * (a * dx.x * dx.x + c * dx.y * dx.y);
                 nx.unit = st.unit;
                 nx.x = st.x + dx;
-                p.cost += self.settle_unit(nx, rot_trial, &mut p.gb, &mut p.wr);
+                self.settle_unit(nx, rows_trial, p, reduce);
             }
         });
     }
@@ -494,10 +544,15 @@ impl<'a> Problem<'a> {
     ) -> Option<Point> {
         let r = self.unit_range(unit);
         let sens = &self.sensors[r.clone()];
-        for ((d, &z), &i) in dirs.iter_mut().zip(&self.azimuths[r]).zip(sens) {
-            let z = beta.map_or(z, |b| z - b[i as usize]);
-            let (s, c) = z.sin_cos();
-            *d = Vector2::new(s, c);
+        // u(z − β) from the stored sin z, cos z (angle subtraction), without new sines.
+        for ((d, &(sz, cz)), &i) in dirs.iter_mut().zip(&self.trig[r]).zip(sens) {
+            *d = match beta {
+                None => Vector2::new(sz, cz),
+                Some(b) => {
+                    let (sb, cb) = b[i as usize].sin_cos();
+                    Vector2::new(sz * cb - cz * sb, cz * cb + sz * sb)
+                }
+            };
         }
         let t = &self.table;
         let mut best: Option<(f64, Point)> = None;
@@ -622,19 +677,27 @@ impl Estimator for MlEstimator {
             }
         }
 
-        let mut s = vec![0.0; n * n];
-        let mut rhs = vec![0.0; n];
+        // `s_cur`/`rhs_cur`: the undamped reduced system (upper triangle, without `V` and
+        // `g_β`) at the current point, formed by the evaluation pass itself while the fast
+        // mode lasts (see the module docs).
+        let mut s_cur = vec![0.0; n * n];
+        let mut rhs_cur = vec![0.0; n];
+        let mut s_trial = vec![0.0; n * n];
+        let mut rhs_trial = vec![0.0; n];
         let mut gb = vec![0.0; n];
         let mut gb_trial = vec![0.0; n];
+        let mut gb_scratch = vec![0.0; n];
         let mut beta = vec![0.0; n];
         let mut beta_trial = vec![0.0; n];
         let mut dbeta = DVector::<f64>::zeros(n);
         let mut system = DMatrix::<f64>::zeros(n, n);
+        let mut diag = vec![0.0; n];
 
-        let mut rot = vec![(1.0, 0.0); n];
-        let mut rot_trial = vec![(1.0, 0.0); n];
-        prob.evaluate_all(&mut parts, &mut cur, &rot);
-        let mut cost = reduce_parts(&parts, &mut s, &mut rhs, &mut gb, false).cost;
+        let mut rows = Row::table(&prob.table);
+        let mut rows_trial = rows.clone();
+        let mut fast = true;
+        prob.evaluate_all(&mut parts, &mut cur, &rows, true);
+        let mut cost = reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb, true).cost;
         if !cost.is_finite() {
             return Err(Error::NotObservable {
                 reason: "the start positions give a non-finite cost".into(),
@@ -642,28 +705,16 @@ impl Estimator for MlEstimator {
             });
         }
 
-        // Observability at the start, before any work.
-        let info = |prob: &Problem,
-                    parts: &mut Vec<Partial>,
-                    cur: &[UnitState],
-                    s: &mut [f64],
-                    rhs: &mut [f64],
-                    gb_scratch: &mut [f64]| {
-            prob.reduce_all(parts, cur, 0.0);
-            reduce_parts(parts, s, rhs, gb_scratch, true);
-            symmetrize_upper(s, n);
-            let mut m = DMatrix::from_row_slice(n, n, s);
+        // The information `V − Σ Cᵀ U⁻¹ C` from an undamped reduced system.
+        let information = |s_upper: &[f64]| {
+            let mut m = DMatrix::from_fn(n, n, |i, j| s_upper[i.min(j) * n + i.max(j)]);
             for i in 0..n {
                 m[(i, i)] += v[i];
             }
             m
         };
-        let mut gb_scratch = vec![0.0; n];
-        covariance_from_information(
-            &info(&prob, &mut parts, &cur, &mut s, &mut rhs, &mut gb_scratch),
-            sensors,
-            cfg.min_reciprocal_condition,
-        )?;
+        // Observability at the start, before any work.
+        covariance_from_information(&information(&s_cur), sensors, cfg.min_reciprocal_condition)?;
 
         let mut history = Vec::with_capacity(cfg.max_iterations + 1);
         history.push(DVector::from_column_slice(&beta));
@@ -673,13 +724,30 @@ impl Estimator for MlEstimator {
         let mut iterations = 0;
         while iterations < cfg.max_iterations && !converged {
             iterations += 1;
-            prob.reduce_all(&mut parts, &cur, lambda);
-            reduce_parts(&parts, &mut s, &mut rhs, &mut gb_scratch, true);
-            symmetrize_upper(&mut s, n);
-            system.copy_from_slice(&s); // row-major = column-major for a symmetric matrix
-            for i in 0..n {
-                system[(i, i)] += v[i] * (1.0 + lambda);
-                dbeta[i] = rhs[i] + gb[i];
+            // The damped reduced system (A + λD) restricted to β.
+            if fast {
+                // Damping on the biases only: D = diag of the reduced matrix.
+                for i in 0..n {
+                    for j in 0..n {
+                        system[(i, j)] = s_cur[i.min(j) * n + i.max(j)];
+                    }
+                    system[(i, i)] += v[i];
+                    diag[i] = system[(i, i)];
+                    system[(i, i)] *= 1.0 + lambda;
+                    dbeta[i] = rhs_cur[i] + gb[i];
+                }
+            } else {
+                // Marquardt damping of every block: D = diag(A).
+                prob.reduce_all(&mut parts, &cur, lambda);
+                reduce_parts(&parts, &mut s_trial, &mut rhs_trial, &mut gb_scratch, true);
+                for i in 0..n {
+                    for j in 0..n {
+                        system[(i, j)] = s_trial[i.min(j) * n + i.max(j)];
+                    }
+                    diag[i] = v[i];
+                    system[(i, i)] += v[i] * (1.0 + lambda);
+                    dbeta[i] = rhs_trial[i] + gb[i];
+                }
             }
             let solved = match Cholesky::<f64, Dyn>::new(std::mem::replace(
                 &mut system,
@@ -696,6 +764,7 @@ impl Estimator for MlEstimator {
                 }
             };
             if !solved || !dbeta.iter().all(|d| d.is_finite()) {
+                fast = false;
                 lambda *= nu;
                 nu *= 2.0;
                 history.push(DVector::from_column_slice(&beta));
@@ -707,20 +776,23 @@ impl Estimator for MlEstimator {
             for i in 0..n {
                 beta_trial[i] = beta[i] + dbeta[i];
                 let (s, c) = beta_trial[i].sin_cos();
-                rot_trial[i] = (c, s);
+                rows_trial[i].sb = s;
+                rows_trial[i].cb = c;
             }
+            let lambda_x = if fast { 0.0 } else { lambda };
             prob.trial_all(
                 &mut parts,
                 &cur,
                 &mut trial,
                 dbeta.as_slice(),
-                &rot_trial,
-                lambda,
+                &rows_trial,
+                lambda_x,
+                fast,
             );
-            let totals = reduce_parts(&parts, &mut s, &mut rhs, &mut gb_trial, false);
+            let totals = reduce_parts(&parts, &mut s_trial, &mut rhs_trial, &mut gb_trial, fast);
             let mut pred = totals.pred;
             for i in 0..n {
-                pred += dbeta[i] * gb[i] + lambda * v[i] * dbeta[i] * dbeta[i];
+                pred += dbeta[i] * gb[i] + lambda * diag[i] * dbeta[i] * dbeta[i];
             }
             let cost_trial = totals.cost;
             // Near the optimum a Gauss–Newton step changes the cost by less than the cost's
@@ -738,8 +810,12 @@ impl Estimator for MlEstimator {
                 let lambda_used = lambda;
                 std::mem::swap(&mut cur, &mut trial);
                 std::mem::swap(&mut beta, &mut beta_trial);
-                std::mem::swap(&mut rot, &mut rot_trial);
+                std::mem::swap(&mut rows, &mut rows_trial);
                 std::mem::swap(&mut gb, &mut gb_trial);
+                if fast {
+                    std::mem::swap(&mut s_cur, &mut s_trial);
+                    std::mem::swap(&mut rhs_cur, &mut rhs_trial);
+                }
                 let old = cost;
                 cost = cost_trial;
                 lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
@@ -755,6 +831,8 @@ impl Estimator for MlEstimator {
                 if dbeta.amax() <= cfg.step_tolerance_rad {
                     converged = true;
                 }
+                // A rejected step: from now on damp the positions too.
+                fast = false;
                 lambda *= nu;
                 nu *= 2.0;
                 if lambda > MAX_DAMPING {
@@ -765,9 +843,15 @@ impl Estimator for MlEstimator {
             history.push(DVector::from_column_slice(&beta));
         }
 
-        let information = info(&prob, &mut parts, &cur, &mut s, &mut rhs, &mut gb_scratch);
-        let covariance_rad2 =
-            covariance_from_information(&information, sensors, cfg.min_reciprocal_condition)?;
+        if !fast {
+            prob.reduce_all(&mut parts, &cur, 0.0);
+            reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb_scratch, true);
+        }
+        let covariance_rad2 = covariance_from_information(
+            &information(&s_cur),
+            sensors,
+            cfg.min_reciprocal_condition,
+        )?;
         let mut positions = vec![None; measurements.n_units()];
         for st in &cur {
             positions[st.unit as usize] = Some(st.x);

@@ -404,15 +404,23 @@ fn unit_gradient_matches_finite_differences() {
         ..Default::default()
     };
     let mut gb = vec![0.0; 3];
-    let rot = |b: &[f64]| -> Vec<(f64, f64)> { b.iter().map(|v| (v.cos(), v.sin())).collect() };
-    prob.evaluate_unit(&mut st, &rot(&beta), &mut gb);
+    let rot = |b: &[f64]| -> Vec<Row> {
+        let mut rows = Row::table(&prob.table);
+        for (r, v) in rows.iter_mut().zip(b) {
+            r.cb = v.cos();
+            r.sb = v.sin();
+        }
+        rows
+    };
+    let mut pw = vec![(Vector2::zeros(), Vector2::zeros()); 3];
+    prob.evaluate_unit(&mut st, &rot(&beta), &mut gb, &mut pw);
     let cost_at = |x: Point, b: &[f64]| {
         let mut t = UnitState {
             unit: 0,
             x,
             ..Default::default()
         };
-        prob.evaluate_unit(&mut t, &rot(b), &mut [0.0; 3])
+        prob.evaluate_unit(&mut t, &rot(b), &mut [0.0; 3], &mut pw.clone())
     };
     let h = 1e-5;
     for d in 0..2 {

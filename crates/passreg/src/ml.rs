@@ -470,6 +470,7 @@ impl<'a> Problem<'a> {
     /// Back-substitutes `Δx(k)` for the bias step `dbeta`, evaluates every unit at
     /// `x + Δx` and `beta_trial` into `out`, and sums the predicted reduction of the
     /// position part `Δxᵀ g_x + λ Δxᵀ diag(U) Δx`.
+    #[allow(clippy::too_many_arguments)]
     fn trial_all(
         &self,
         parts: &mut [Partial],

@@ -24,6 +24,13 @@
 //!   unit of two is the intersection of its bearing lines corrected by β̂ (when they meet in
 //!   front of both sensors). Leaving them out also keeps their positions, which run off to
 //!   infinity where the two lines become parallel, from stalling the iteration.
+//! * **Two modes.** The estimator starts in a *fast mode* that damps only the bias block
+//!   (`D = diag` of the reduced matrix, positions undamped): then the reduced system of the
+//!   next step can be formed by the same pass that evaluates a trial point, and one pass
+//!   over the data per iteration suffices. After the first rejected step it switches for
+//!   good to Marquardt damping of every block (`D = diag(A)`, positions included), which
+//!   needs a second pass per iteration but controls units whose linearised position step
+//!   overshoots. ([`MlConfig::damp_positions`] starts in the second mode.)
 //! * **Damping.** Nielsen's rule: a step is accepted when it lowers the cost (or, near
 //!   the optimum, when both the predicted and the actual change are below the rounding of
 //!   the summed cost, about 1e-13 of it); then `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the
@@ -94,6 +101,10 @@ pub struct MlConfig {
     /// The reduced information counts as singular when its reciprocal condition number
     /// (after scaling to unit diagonal) is at or below this (default 1e-12).
     pub min_reciprocal_condition: f64,
+    /// Damp the position blocks (Marquardt on every block) from the first step, instead of
+    /// starting in the fast mode that damps only the biases (default false). Both reach the
+    /// same optimum; the estimator switches to this mode by itself after a rejected step.
+    pub damp_positions: bool,
 }
 
 impl Default for MlConfig {
@@ -105,6 +116,7 @@ impl Default for MlConfig {
             parallel_threshold_units: 16384,
             initial_damping: 1e-3,
             min_reciprocal_condition: crate::crlb::MIN_RECIPROCAL_CONDITION,
+            damp_positions: false,
         }
     }
 }
@@ -696,7 +708,7 @@ impl Estimator for MlEstimator {
 
         let mut rows = Row::table(&prob.table);
         let mut rows_trial = rows.clone();
-        let mut fast = true;
+        let mut fast = !cfg.damp_positions;
         prob.evaluate_all(&mut parts, &mut cur, &rows, true);
         let mut cost = reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb, true).cost;
         if !cost.is_finite() {
@@ -824,7 +836,7 @@ impl Estimator for MlEstimator {
                 nu = 2.0;
                 if lambda_used <= CONVERGENCE_MAX_DAMPING
                     && (step <= cfg.step_tolerance_rad
-                        || (gain >= 0.0 && gain <= cfg.cost_tolerance * old))
+                        || (gain > 0.0 && gain <= cfg.cost_tolerance * old))
                 {
                     converged = true;
                 }

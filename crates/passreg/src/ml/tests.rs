@@ -518,3 +518,36 @@ fn residual_identity_matches_wrapped_difference() {
         assert!((r - t.atan()).abs() <= 2e-17, "{t}: {r} vs {}", t.atan());
     }
 }
+
+/// The fast mode (biases damped, one pass per iteration) and Marquardt damping of every
+/// block reach the same optimum.
+#[test]
+fn fast_and_fully_damped_modes_agree() {
+    let s = paper_sensors();
+    // Converged tightly, both land on the same point to well below 1e-9°.
+    let tight = MlConfig::default().step_tolerance_rad(1e-13);
+    let fast = tight.clone().build().unwrap();
+    let full = MlConfig {
+        damp_positions: true,
+        ..tight
+    }
+    .build()
+    .unwrap();
+    for seed in 1..4 {
+        let m = simulate(&s, &paper_targets(), 1.0, seed, |_, k, i| {
+            (k + i as i64) % 9 != 0
+        });
+        let a = fast.estimate(&s, &m).unwrap();
+        let b = full.estimate(&s, &m).unwrap();
+
+        assert!(a.converged && b.converged);
+        let d = (&a.bias_rad - &b.bias_rad).amax();
+        assert!(
+            d < 1e-9f64.to_radians(),
+            "seed {seed}: {d:e} rad, {} vs {} iterations",
+            a.iterations,
+            b.iterations
+        );
+        assert!((&a.covariance_rad2 - &b.covariance_rad2).amax() < 1e-9 * b.covariance_rad2.amax());
+    }
+}

@@ -551,3 +551,47 @@ fn fast_and_fully_damped_modes_agree() {
         assert!((&a.covariance_rad2 - &b.covariance_rad2).amax() < 1e-9 * b.covariance_rad2.amax());
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    /// On noise-free data from random geometry, ML either recovers the true biases and
+    /// positions or reports that they are not observable: never a wrong or non-finite answer.
+    #[test]
+    fn noise_free_random_geometry_recovers_truth(
+        n in 3usize..6,
+        seed in 0u64..1_000_000,
+    ) {
+        use rand::RngExt;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let sensors: Vec<Sensor> = (0..n)
+            .map(|i| {
+                Sensor::from_degrees(
+                    format!("S{i}"),
+                    rng.random_range(-300.0..300.0),
+                    rng.random_range(-300.0..300.0),
+                    rng.random_range(0.3..2.0),
+                    Some(rng.random_range(-5.0..5.0)),
+                )
+            })
+            .collect();
+        let start = Point::new(rng.random_range(-200.0..200.0), rng.random_range(-200.0..200.0));
+        let vel = Point::new(rng.random_range(-6.0..6.0), rng.random_range(-6.0..6.0));
+        let targets: Vec<(String, i64, Point)> =
+            (0..60).map(|k| (String::new(), k, start + vel * k as f64)).collect();
+        let clear = targets.iter().all(|(_, _, x)| {
+            sensors.iter().all(|s| (x - s.position).norm() > 30.0)
+        });
+        proptest::prop_assume!(clear);
+        let m = simulate(&sensors, &targets, 0.0, seed, |_, _, _| true);
+        match MlEstimator::new().estimate(&sensors, &m) {
+            Ok(e) => {
+                proptest::prop_assert!(e.converged);
+                let err = (&e.bias_rad - true_bias(&sensors)).amax();
+                proptest::prop_assert!(err < 1e-8, "bias error {err:e} rad");
+                proptest::prop_assert!(e.covariance_rad2.iter().all(|v| v.is_finite()));
+            }
+            Err(Error::NotObservable { .. }) => {}
+            Err(other) => proptest::prop_assert!(false, "{other}"),
+        }
+    }
+}

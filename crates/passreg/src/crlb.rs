@@ -32,7 +32,8 @@ pub struct Crlb {
     pub covariance_rad2: DMatrix<f64>,
     /// `√diag(J_β⁻¹)`, radians.
     pub std_rad: DVector<f64>,
-    /// Number of units (target, scan) with at least two reporting sensors that contributed.
+    /// Number of units (target, scan) that carry information: those seen by three or more
+    /// sensors (a unit of two adds information of rank 0).
     pub units: usize,
 }
 
@@ -209,7 +210,7 @@ pub fn crlb(
                     pairs.push((*x, u.sensors));
                 }
             }
-            let units = pairs.len();
+            let units = pairs.iter().filter(|(_, s)| s.len() >= 3).count();
             (bias_information(sensors, pairs), units)
         }
     };
@@ -361,7 +362,7 @@ mod tests {
         let m = Measurements::from_records(3, &recs).unwrap();
         let full = crlb(&s, &traj, None).unwrap();
         let part = crlb(&s, &traj, Some(&m)).unwrap();
-        assert_eq!(part.units, 100);
+        assert_eq!(part.units, 100 - 33);
         for i in 0..3 {
             assert!(part.std_rad[i] > full.std_rad[i]);
         }

@@ -60,10 +60,16 @@ impl<'a> Table<'a> {
                     .iter()
                     .rposition(|&b| b == b'\n')
                     .map_or(0, |p| p + 1);
+                // Name the column when the header is above the bad line.
+                let col = bytes[start..at].iter().filter(|&&b| b == b',').count();
+                let field = Table::new(&bytes[..start], file)
+                    .ok()
+                    .and_then(|t| t.header.get(col).cloned())
+                    .filter(|h| !h.is_empty());
                 return Err(Error::input(
                     file,
                     Some(line_of(bytes, at)),
-                    None,
+                    field.as_deref(),
                     format!(
                         "is not valid UTF-8 text (byte {} of the line); save the file as UTF-8",
                         at - start + 1
@@ -225,12 +231,16 @@ impl<'a> Table<'a> {
     pub fn integer(&self, c: Col) -> Result<i64> {
         let s = self.text(c)?;
         s.parse::<i64>().map_err(|_| {
-            let what = if s.parse::<f64>().is_ok() {
-                "is not an integer"
-            } else {
-                "is not an integer number"
+            let why = match s.parse::<f64>() {
+                Ok(v) if v.is_finite() && v.fract() == 0.0 && v.abs() >= 9.2e18 => {
+                    "is out of range for an integer (at most 9223372036854775807 in size)"
+                }
+                Ok(v) if v.is_finite() && v.fract() == 0.0 => {
+                    "is not an integer: write it with digits only"
+                }
+                _ => "is not an integer",
             };
-            self.error(Some(c.name), format!("\"{s}\" {what}"))
+            self.error(Some(c.name), format!("\"{s}\" {why}"))
         })
     }
 
@@ -413,7 +423,11 @@ mod tests {
         );
         assert_eq!(
             err(b"a,b\n1,2\n1,\xff\n"),
-            "t.csv:3: is not valid UTF-8 text (byte 3 of the line); save the file as UTF-8"
+            "t.csv:3: b is not valid UTF-8 text (byte 3 of the line); save the file as UTF-8"
+        );
+        assert_eq!(
+            err(b"a,\xc3\n1,2\n"),
+            "t.csv:1: is not valid UTF-8 text (byte 3 of the line); save the file as UTF-8"
         );
         assert_eq!(
             err(b"a,a\n"),

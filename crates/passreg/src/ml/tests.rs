@@ -404,15 +404,23 @@ fn unit_gradient_matches_finite_differences() {
         ..Default::default()
     };
     let mut gb = vec![0.0; 3];
-    let rot = |b: &[f64]| -> Vec<(f64, f64)> { b.iter().map(|v| (v.cos(), v.sin())).collect() };
-    prob.evaluate_unit(&mut st, &rot(&beta), &mut gb);
+    let rot = |b: &[f64]| -> Vec<Row> {
+        let mut rows = Row::table(&prob.table);
+        for (r, v) in rows.iter_mut().zip(b) {
+            r.cb = v.cos();
+            r.sb = v.sin();
+        }
+        rows
+    };
+    let mut pw = vec![(Vector2::zeros(), Vector2::zeros()); 3];
+    prob.evaluate_unit(&mut st, &rot(&beta), &mut gb, &mut pw);
     let cost_at = |x: Point, b: &[f64]| {
         let mut t = UnitState {
             unit: 0,
             x,
             ..Default::default()
         };
-        prob.evaluate_unit(&mut t, &rot(b), &mut [0.0; 3])
+        prob.evaluate_unit(&mut t, &rot(b), &mut [0.0; 3], &mut pw.clone())
     };
     let h = 1e-5;
     for d in 0..2 {
@@ -508,5 +516,82 @@ fn residual_identity_matches_wrapped_difference() {
     for &t in &[0.1f64, -0.1, 0.0999, 1e-9, 0.0] {
         let r = residual(0.0, 1.0, (1.0, 0.0), -t, 1.0);
         assert!((r - t.atan()).abs() <= 2e-17, "{t}: {r} vs {}", t.atan());
+    }
+}
+
+/// The fast mode (biases damped, one pass per iteration) and Marquardt damping of every
+/// block reach the same optimum.
+#[test]
+fn fast_and_fully_damped_modes_agree() {
+    let s = paper_sensors();
+    // Converged tightly, both land on the same point to well below 1e-9°.
+    let tight = MlConfig::default().step_tolerance_rad(1e-13);
+    let fast = tight.clone().build().unwrap();
+    let full = MlConfig {
+        damp_positions: true,
+        ..tight
+    }
+    .build()
+    .unwrap();
+    for seed in 1..4 {
+        let m = simulate(&s, &paper_targets(), 1.0, seed, |_, k, i| {
+            (k + i as i64) % 9 != 0
+        });
+        let a = fast.estimate(&s, &m).unwrap();
+        let b = full.estimate(&s, &m).unwrap();
+
+        assert!(a.converged && b.converged);
+        let d = (&a.bias_rad - &b.bias_rad).amax();
+        assert!(
+            d < 1e-9f64.to_radians(),
+            "seed {seed}: {d:e} rad, {} vs {} iterations",
+            a.iterations,
+            b.iterations
+        );
+        assert!((&a.covariance_rad2 - &b.covariance_rad2).amax() < 1e-9 * b.covariance_rad2.amax());
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    /// On noise-free data from random geometry, ML either recovers the true biases and
+    /// positions or reports that they are not observable: never a wrong or non-finite answer.
+    #[test]
+    fn noise_free_random_geometry_recovers_truth(
+        n in 3usize..6,
+        seed in 0u64..1_000_000,
+    ) {
+        use rand::RngExt;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let sensors: Vec<Sensor> = (0..n)
+            .map(|i| {
+                Sensor::from_degrees(
+                    format!("S{i}"),
+                    rng.random_range(-300.0..300.0),
+                    rng.random_range(-300.0..300.0),
+                    rng.random_range(0.3..2.0),
+                    Some(rng.random_range(-5.0..5.0)),
+                )
+            })
+            .collect();
+        let start = Point::new(rng.random_range(-200.0..200.0), rng.random_range(-200.0..200.0));
+        let vel = Point::new(rng.random_range(-6.0..6.0), rng.random_range(-6.0..6.0));
+        let targets: Vec<(String, i64, Point)> =
+            (0..60).map(|k| (String::new(), k, start + vel * k as f64)).collect();
+        let clear = targets.iter().all(|(_, _, x)| {
+            sensors.iter().all(|s| (x - s.position).norm() > 30.0)
+        });
+        proptest::prop_assume!(clear);
+        let m = simulate(&sensors, &targets, 0.0, seed, |_, _, _| true);
+        match MlEstimator::new().estimate(&sensors, &m) {
+            Ok(e) => {
+                proptest::prop_assert!(e.converged);
+                let err = (&e.bias_rad - true_bias(&sensors)).amax();
+                proptest::prop_assert!(err < 1e-8, "bias error {err:e} rad");
+                proptest::prop_assert!(e.covariance_rad2.iter().all(|v| v.is_finite()));
+            }
+            Err(Error::NotObservable { .. }) => {}
+            Err(other) => proptest::prop_assert!(false, "{other}"),
+        }
     }
 }

@@ -88,16 +88,27 @@ impl Measurements {
         let mut targets: Vec<String> = Vec::new();
         let mut target_index = std::collections::HashMap::<&str, u32>::new();
         let mut keyed: Vec<(UnitKey, u32, usize)> = Vec::with_capacity(records.len());
+        let mut last: Option<(&str, u32)> = None;
         for (i, r) in records.iter().enumerate() {
             assert!(
                 r.sensor < n_sensors,
                 "sensor index {} out of range",
                 r.sensor
             );
-            let t = *target_index.entry(r.target.as_str()).or_insert_with(|| {
-                targets.push(r.target.clone());
-                (targets.len() - 1) as u32
-            });
+            // Records of one target usually come together: skip the hash look-up then.
+            // (Empty labels are compared by length: `memcmp` of zero bytes at the dangling
+            // pointer of an empty `String` costs a microcode assist on some CPUs.)
+            let same = |label: &str| {
+                label.len() == r.target.len() && (label.is_empty() || label == r.target)
+            };
+            let t = match last {
+                Some((label, t)) if same(label) => t,
+                _ => *target_index.entry(r.target.as_str()).or_insert_with(|| {
+                    targets.push(r.target.clone());
+                    (targets.len() - 1) as u32
+                }),
+            };
+            last = Some((r.target.as_str(), t));
             keyed.push((
                 UnitKey {
                     target: t,

@@ -497,7 +497,7 @@ pub fn run_monte_carlo(
         .collect();
 
     // ---- Reduction, in run order. ----
-    let mut crlb_s: f64 = results.iter().map(|r| r.crlb_s).sum();
+    let mut crlb_s: f64 = results.iter().map(|r| r.crlb_s).fold(0.0, |a, b| a + b);
     let (crlb, crlb_scan_curve) = if per_run_bound {
         let avg = |j: usize, scans: usize| {
             summarise_bound(
@@ -635,7 +635,7 @@ pub fn run_monte_carlo(
                 scan_curve_s: results
                     .iter()
                     .flat_map(|r| r.curve.iter().map(move |c| c[j].seconds))
-                    .sum(),
+                    .fold(0.0, |a, b| a + b), // `sum` of nothing is −0.0
             },
         );
     }

@@ -33,6 +33,16 @@ impl Default for EstimatorSettings {
 }
 
 impl EstimatorSettings {
+    /// The defaults with the scenario's stopping threshold ε, when it gives one (the
+    /// paper's scenario: 0.0107°).
+    pub fn for_scenario(scenario: &crate::scenario::Scenario) -> Self {
+        let mut s = Self::default();
+        if let Some(e) = scenario.epsilon_rad {
+            s.epsilon_rad = e;
+        }
+        s
+    }
+
     /// Checks the values once, before any work: finite ε > 0, γ_min in [0°, 90°), at least
     /// one iteration, two distinct primary sensors.
     pub fn check(&self) -> Result<()> {
@@ -97,6 +107,17 @@ pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<B
     }
 }
 
+/// Builds one estimator per method, in the given order (see [`build_estimator`]).
+pub fn build_estimators(
+    methods: &[Method],
+    settings: &EstimatorSettings,
+) -> Result<Vec<Box<dyn Estimator>>> {
+    methods
+        .iter()
+        .map(|&m| build_estimator(m, settings))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,6 +133,11 @@ mod tests {
             let e = build_estimator(m, &s).unwrap();
             assert_eq!(e.method(), m);
         }
+        let all = build_estimators(&[Method::Mmlr, Method::Ml], &s).unwrap();
+        assert_eq!(all[0].method(), Method::Mmlr);
+        assert_eq!(all[1].method(), Method::Ml);
+        let paper = EstimatorSettings::for_scenario(&crate::scenario::Scenario::paper());
+        assert!((paper.epsilon_rad.to_degrees() - 0.0107).abs() < 1e-15);
     }
 
     #[test]

@@ -6,7 +6,7 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
 use passreg::scenario::load_scenario;
-use passreg::settings::{EstimatorSettings, build_estimator};
+use passreg::settings::{EstimatorSettings, build_estimators};
 
 use crate::cli::{Format, MontecarloArgs};
 use crate::output::{UsageError, emit};
@@ -24,21 +24,13 @@ pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
         new
     });
     let scenario = load_scenario(&args.scenario)?;
-    let epsilon_rad = match args.epsilon_deg {
-        Some(e) => e.to_radians(),
-        None => scenario
-            .epsilon_rad
-            .unwrap_or_else(|| EstimatorSettings::default().epsilon_rad),
-    };
-    let settings = EstimatorSettings {
-        epsilon_rad,
-        min_crossing_rad: args.min_crossing_deg.to_radians(),
-        ..EstimatorSettings::default()
-    };
-    let estimators = methods
-        .iter()
-        .map(|&m| build_estimator(m, &settings))
-        .collect::<passreg::Result<Vec<_>>>()?;
+    let mut settings = EstimatorSettings::for_scenario(&scenario);
+    if let Some(e) = args.epsilon_deg {
+        settings.epsilon_rad = e.to_radians();
+    }
+    settings.min_crossing_rad = args.min_crossing_deg.to_radians();
+    let epsilon_rad = settings.epsilon_rad;
+    let estimators = build_estimators(&methods, &settings)?;
     let config = MonteCarloConfig {
         runs: args.runs,
         seed: args.seed,

@@ -134,8 +134,9 @@ pub struct MontecarloArgs {
     #[arg(long, default_value_t = 10.0)]
     pub min_crossing_deg: f64,
     /// Step of the curves over the number of scans used (k = step, 2·step, …, N) in the
-    /// JSON report; 0 turns them off (faster).
-    #[arg(long, default_value_t = 10)]
+    /// JSON report, e.g. 10; 0 (the default) leaves them out: each point re-runs every
+    /// estimator on the shorter data, which costs about ten times the plain experiment.
+    #[arg(long, default_value_t = 0)]
     pub scan_step: usize,
     /// Report options.
     #[command(flatten)]

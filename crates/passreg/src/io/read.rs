@@ -172,10 +172,14 @@ pub fn parse_measurements(
     let target = t.optional_column("target");
     let mut index = SensorIndex::new(sensors);
     // A rough capacity from the file size: ~30 bytes a row.
-    let mut rows: Vec<Row> = Vec::with_capacity(bytes.len() / 28 + 1);
+    // One grouper per target (slot 0: the unnamed target, "" when there is no target
+    // column): each target's rows usually come sorted even when targets interleave.
+    let capacity = bytes.len() / 28 + 1;
+    let mut groups: Vec<Grouper> = vec![Grouper::default()];
     let mut targets: Vec<String> = vec![String::new()];
-    let mut target_index: HashMap<String, u32> = HashMap::new();
+    let mut target_index: HashMap<String, u32> = HashMap::from([(String::new(), 0)]);
     let mut last_target = 0u32;
+    let mut any = false;
     while t.next_row()? {
         let k = t.integer(scan)?;
         let id = t.text(sensor)?;
@@ -193,6 +197,7 @@ pub fn parse_measurements(
                     Some(&i) => i,
                     None => {
                         targets.push(label.to_owned());
+                        groups.push(Grouper::default());
                         let i = (targets.len() - 1) as u32;
                         target_index.insert(label.to_owned(), i);
                         i
@@ -200,15 +205,33 @@ pub fn parse_measurements(
                 };
             }
         }
-        rows.push(Row {
+        let row = Row {
             target: last_target,
             scan: k,
             sensor: s as u32,
             line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
             azimuth_rad: a.to_radians(),
-        });
+        };
+        let g = &mut groups[last_target as usize];
+        if !any {
+            g.reserve(capacity);
+            any = true;
+        }
+        if let Err(first_line) = g.push(row) {
+            return Err(duplicate(
+                file_name,
+                sensors,
+                &targets[row.target as usize],
+                &row,
+                first_line,
+            ));
+        }
     }
-    if rows.is_empty() {
+    // Targets in order of first appearance.
+    let mut order: Vec<usize> = (0..groups.len())
+        .filter(|&i| groups[i].first_line.is_some())
+        .collect();
+    if order.is_empty() {
         return Err(Error::input(
             file_name,
             None,
@@ -216,84 +239,31 @@ pub fn parse_measurements(
             "has no measurements: a header and nothing else",
         ));
     }
-    // Slot 0 is the unnamed target; drop it if no row used it, renumbering the rest so
-    // that targets keep their order of first appearance.
-    let used_unnamed = target.is_none() || rows.iter().any(|r| r.target == 0);
-    let first_seen: Vec<u32> = if used_unnamed {
-        // The unnamed target may appear after named ones: order by first row.
-        let mut first = vec![u32::MAX; targets.len()];
-        for (i, r) in rows.iter().enumerate() {
-            let f = &mut first[r.target as usize];
-            if *f == u32::MAX {
-                *f = i as u32;
-            }
-        }
-        first
-    } else {
-        (0..targets.len() as u32).collect()
-    };
-    let mut order: Vec<u32> = (0..targets.len() as u32)
-        .filter(|&t| t != 0 || used_unnamed)
-        .collect();
-    order.sort_by_key(|&t| first_seen[t as usize]);
-    let mut renumber = vec![0u32; targets.len()];
+    order.sort_by_key(|&i| groups[i].first_line);
+    let mut labels = Vec::with_capacity(order.len());
+    let mut parts: Option<Parts> = None;
     for (new, &old) in order.iter().enumerate() {
-        renumber[old as usize] = new as u32;
-    }
-    if order
-        .iter()
-        .enumerate()
-        .any(|(new, &old)| new as u32 != old)
-    {
-        for r in &mut rows {
-            r.target = renumber[r.target as usize];
+        let g = std::mem::take(&mut groups[old]);
+        let (mut units, offsets, sensor_of, azimuth_rad) = g
+            .finish()
+            .map_err(|(r, first)| duplicate(file_name, sensors, &targets[old], &r, first))?;
+        for u in &mut units {
+            u.target = new as u32;
         }
-    }
-    let mut labels: Vec<String> = Vec::with_capacity(order.len());
-    for &old in &order {
-        labels.push(std::mem::take(&mut targets[old as usize]));
-    }
-    if !rows.is_sorted_by_key(Row::key) {
-        rows.sort_unstable_by_key(Row::key);
-    }
-    let mut units: Vec<UnitKey> = Vec::new();
-    let mut offsets: Vec<usize> = Vec::new();
-    let mut sensor_of: Vec<u32> = Vec::with_capacity(rows.len());
-    let mut azimuth_rad: Vec<f64> = Vec::with_capacity(rows.len());
-    let mut prev: Option<&Row> = None;
-    for r in &rows {
-        match prev {
-            Some(p) if p.target == r.target && p.scan == r.scan => {
-                if p.sensor == r.sensor {
-                    let unit = if labels[r.target as usize].is_empty() {
-                        format!("scan {}", r.scan)
-                    } else {
-                        format!("target \"{}\" scan {}", labels[r.target as usize], r.scan)
-                    };
-                    return Err(Error::input(
-                        file_name,
-                        Some(u64::from(r.line)),
-                        Some("sensor"),
-                        format!(
-                            "\"{}\" at {unit} repeats line {}: at most one row per target, scan and sensor",
-                            sensors[r.sensor as usize].id, p.line
-                        ),
-                    ));
-                }
-            }
-            _ => {
-                units.push(UnitKey {
-                    target: r.target,
-                    scan: r.scan,
-                });
-                offsets.push(sensor_of.len());
+        labels.push(std::mem::take(&mut targets[old]));
+        match &mut parts {
+            None => parts = Some((units, offsets, sensor_of, azimuth_rad)),
+            Some((all_units, all_offsets, all_sensors, all_azimuths)) => {
+                let base = all_sensors.len();
+                all_offsets.pop();
+                all_offsets.extend(offsets.iter().map(|o| o + base));
+                all_units.extend(units);
+                all_sensors.extend(sensor_of);
+                all_azimuths.extend(azimuth_rad);
             }
         }
-        sensor_of.push(r.sensor);
-        azimuth_rad.push(r.azimuth_rad);
-        prev = Some(r);
     }
-    offsets.push(sensor_of.len());
+    let (units, offsets, sensor_of, azimuth_rad) = parts.expect("at least one target");
     Ok(Measurements::from_sorted_parts(
         sensors.len(),
         labels,
@@ -302,6 +272,131 @@ pub fn parse_measurements(
         sensor_of,
         azimuth_rad,
     ))
+}
+
+/// Compressed rows of one or more targets: unit keys, offsets, sensors, azimuths.
+type Parts = (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>);
+
+/// The error for a row that repeats the (target, scan, sensor) of line `first_line`.
+fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_line: u32) -> Error {
+    let unit = if label.is_empty() {
+        format!("scan {}", r.scan)
+    } else {
+        format!("target \"{label}\" scan {}", r.scan)
+    };
+    Error::input(
+        file_name,
+        Some(u64::from(r.line)),
+        Some("sensor"),
+        format!(
+            "\"{}\" at {unit} repeats line {first_line}: at most one row per target, scan and sensor",
+            sensors[r.sensor as usize].id
+        ),
+    )
+}
+
+/// Groups the measurement rows of one target into units: directly into compressed rows
+/// while the rows come sorted by (scan, sensor), as written files do; into a list of rows
+/// sorted at the end as soon as one does not.
+#[derive(Default)]
+struct Grouper {
+    unsorted: bool,
+    first_line: Option<u32>,
+    units: Vec<UnitKey>,
+    offsets: Vec<usize>,
+    sensor: Vec<u32>,
+    azimuth_rad: Vec<f64>,
+    lines: Vec<u32>,
+    rows: Vec<Row>,
+}
+
+impl Grouper {
+    fn reserve(&mut self, n: usize) {
+        self.units.reserve(n / 3);
+        self.offsets.reserve(n / 3 + 1);
+        self.sensor.reserve(n);
+        self.azimuth_rad.reserve(n);
+        self.lines.reserve(n);
+    }
+
+    /// Adds a row; in sorted mode a repeat of the previous (scan, sensor) is an error
+    /// carrying the earlier line.
+    #[inline]
+    fn push(&mut self, r: Row) -> std::result::Result<(), u32> {
+        self.first_line.get_or_insert(r.line);
+        if self.unsorted {
+            self.rows.push(r);
+            return Ok(());
+        }
+        if let (Some(u), Some(&s)) = (self.units.last(), self.sensor.last()) {
+            let prev = (u.scan, s);
+            let key = (r.scan, r.sensor);
+            if key == prev {
+                return Err(*self.lines.last().unwrap_or(&0));
+            }
+            if key < prev {
+                self.unsort();
+                self.rows.push(r);
+                return Ok(());
+            }
+            if u.scan == r.scan {
+                self.sensor.push(r.sensor);
+                self.azimuth_rad.push(r.azimuth_rad);
+                self.lines.push(r.line);
+                return Ok(());
+            }
+        }
+        self.units.push(UnitKey {
+            target: r.target,
+            scan: r.scan,
+        });
+        self.offsets.push(self.sensor.len());
+        self.sensor.push(r.sensor);
+        self.azimuth_rad.push(r.azimuth_rad);
+        self.lines.push(r.line);
+        Ok(())
+    }
+
+    /// Leaves sorted mode: the units so far become rows.
+    fn unsort(&mut self) {
+        self.unsorted = true;
+        self.offsets.push(self.sensor.len());
+        self.rows.reserve(self.sensor.len() * 2);
+        for (u, key) in self.units.iter().enumerate() {
+            for j in self.offsets[u]..self.offsets[u + 1] {
+                self.rows.push(Row {
+                    target: key.target,
+                    scan: key.scan,
+                    sensor: self.sensor[j],
+                    line: self.lines[j],
+                    azimuth_rad: self.azimuth_rad[j],
+                });
+            }
+        }
+        self.units = Vec::new();
+        self.offsets = Vec::new();
+        self.sensor = Vec::new();
+        self.azimuth_rad = Vec::new();
+        self.lines = Vec::new();
+    }
+
+    /// The compressed rows; a repeated (scan, sensor) among unsorted rows is an error
+    /// carrying the later row and the earlier line.
+    fn finish(mut self) -> std::result::Result<Parts, (Row, u32)> {
+        if self.unsorted {
+            let mut rows = std::mem::take(&mut self.rows);
+            rows.sort_unstable_by_key(Row::key);
+            let mut g = Grouper::default();
+            g.reserve(rows.len());
+            for r in rows {
+                g.push(r).map_err(|first| (r, first))?;
+            }
+            debug_assert!(!g.unsorted);
+            return g.finish();
+        }
+        self.offsets.push(self.sensor.len());
+        Ok((self.units, self.offsets, self.sensor, self.azimuth_rad))
+    }
 }
 
 /// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by

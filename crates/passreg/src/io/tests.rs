@@ -177,7 +177,15 @@ fn measurement_errors_name_line_and_field() {
     );
     assert_eq!(
         m_err(&format!("{h}one,A,10\n")),
-        "measurements.csv:2: scan \"one\" is not an integer number"
+        "measurements.csv:2: scan \"one\" is not an integer"
+    );
+    assert_eq!(
+        m_err(&format!("{h}2.0,A,10\n")),
+        "measurements.csv:2: scan \"2.0\" is not an integer: write it with digits only"
+    );
+    assert_eq!(
+        m_err(&format!("{h}99999999999999999999,A,10\n")),
+        "measurements.csv:2: scan \"99999999999999999999\" is out of range for an integer (at most 9223372036854775807 in size)"
     );
     assert_eq!(
         m_err(&format!("{h}1,A,nan\n")),
@@ -286,4 +294,21 @@ fn degrees_exact_inverts_to_radians() {
         let r = f64::to_radians(d);
         assert_eq!(degrees_exact(r).to_radians(), r, "{d}");
     }
+}
+
+#[test]
+fn unnamed_target_between_named_ones_is_one_target() {
+    let text = "scan,sensor,azimuth_deg,target\n1,A,1,t\n1,A,2,\n2,A,3,t\n2,B,4,\n";
+    let m = parse_measurements(text.as_bytes(), "m", &sensors()).unwrap();
+    assert_eq!(m.targets(), &["t".to_string(), String::new()]);
+    assert_eq!(m.n_units(), 4);
+    assert_eq!(
+        m.find_unit("", 2).map(|u| m.unit(u).sensors.to_vec()),
+        Some(vec![1])
+    );
+    // Sorted and unsorted files take different paths to the same result.
+    let sorted = "scan,sensor,azimuth_deg,target\n1,A,2,\n2,B,4,\n1,A,1,t\n2,A,3,t\n";
+    let m2 = parse_measurements(sorted.as_bytes(), "m", &sensors()).unwrap();
+    assert_eq!(m2.targets(), &[String::new(), "t".to_string()]);
+    assert_eq!(m2.n_units(), 4);
 }

@@ -597,13 +597,18 @@ fn paper_scenario_converges_in_paper_like_iterations_with_paper_like_errors() {
         let mut its = its.clone();
         its.sort_unstable();
         let median = its[its.len() / 2];
+        eprintln!("{name}: iterations {its:?}, rmse {rmse:?}");
         assert!(
-            (8..=40).contains(&median),
+            (12..=35).contains(&median),
             "{name}: median iterations {median}"
         );
         for i in 0..3 {
-            // math.md: RMSE 0.15–0.35° per sensor; 10 runs, so allow sampling spread.
-            assert!(rmse[i] < 2.0 * sqrt_crlb[i] + 0.1, "{name}: rmse {rmse:?}");
+            // math.md: RMSE 0.15–0.35° per sensor; with 10 runs the RMSE itself scatters by
+            // about ±25 %, hence the wider band. Never below the bound by much either.
+            assert!(
+                (0.1..0.45).contains(&rmse[i]) && rmse[i] > 0.7 * sqrt_crlb[i],
+                "{name}: rmse {rmse:?}"
+            );
         }
     }
 }
@@ -618,6 +623,10 @@ fn lingering_on_the_baseline_biases_mlr_but_not_the_modified_mlr() {
         .map(|v| v.sqrt().to_degrees())
         .collect();
     let worst_mlr = mlr.0.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    eprintln!(
+        "lingering: MLR mean {:?}, modified rmse {:?}, sqrt CRLB {sqrt_crlb:?}",
+        mlr.0, mmlr.1
+    );
     assert!(worst_mlr > 0.3, "plain MLR mean errors {:?}", mlr.0);
     for i in 0..3 {
         assert!(
@@ -678,4 +687,48 @@ fn built_in_baseline_linger_breaks_mlr_and_not_the_modified_mlr() {
             sqrt_crlb[i].to_degrees()
         );
     }
+}
+
+#[test]
+fn substitute_partner_is_the_widest_usable_crossing() {
+    use super::reference::choose_reference;
+    use crate::geometry::crossing_angle;
+    let s = four_sensors();
+    let (n_pos, e_pos) = (s[0].position, s[1].position);
+    // On the N–E line beyond E: the primary pair (N, E) is singular/shallow.
+    let x = n_pos + (e_pos - n_pos) * 1.5 + Point::new(0.5, 0.5);
+    let theta: Vec<f64> = s.iter().map(|q| azimuth(&q.position, &x)).collect();
+    let gamma = deg_to_rad(10.0);
+    assert!(classify_pair(&n_pos, theta[0], &e_pos, theta[1], gamma).is_err());
+    let pick = |present: &[usize], modified: bool| {
+        choose_reference(
+            &s,
+            |k| present[k],
+            |k| theta[present[k]],
+            present.len(),
+            (0, 1),
+            modified,
+            gamma,
+        )
+    };
+    let r = pick(&[0, 1, 2, 3], true).unwrap();
+    assert!(r.substituted);
+    assert_eq!(r.first, 0);
+    let widest = [2, 3]
+        .into_iter()
+        .max_by(|&i, &j| {
+            crossing_angle(theta[0], theta[i]).total_cmp(&crossing_angle(theta[0], theta[j]))
+        })
+        .unwrap();
+    assert_eq!(r.second, widest);
+    assert!((r.triangulation.point - x).norm() < 1e-9);
+    // Plain MLR keeps the primary pair.
+    let p = pick(&[0, 1, 2, 3], false).unwrap();
+    assert!(!p.substituted && (p.first, p.second) == (0, 1));
+    // Without N (slot indices now refer to [E, S, W]) the best pair of the unit is used.
+    let r = pick(&[1, 2, 3], true).unwrap();
+    assert!(r.substituted);
+    assert!(pick(&[1, 2, 3], false).is_none());
+    // Only a partner in the blind spot with N: skipped.
+    assert!(pick(&[0, 1], true).is_none());
 }

@@ -45,6 +45,9 @@ use crate::geometry::Point;
 use crate::sensor::{Sensor, validate_sensors};
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
+/// The largest number of scans of one target a scenario may ask for.
+pub const MAX_SCANS: usize = 10_000_000;
+
 /// Names of the built-in scenarios accepted by [`load_scenario`].
 pub const BUILT_IN: [&str; 3] = ["paper", "four_sensors", "baseline_linger"];
 
@@ -163,7 +166,13 @@ impl Motion {
     ) -> std::result::Result<Vec<Point>, String> {
         let length: f64 = waypoints.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
         // A tiny tolerance so that a path of exactly n·speed reaches its last waypoint.
-        let fit = (length / speed * (1.0 + 1e-12)).floor() as usize + 1;
+        let steps = (length / speed * (1.0 + 1e-12)).floor();
+        if steps.is_nan() || steps >= MAX_SCANS as f64 {
+            return Err(format!(
+                "a path of length {length:.6} at speed {speed} needs more than {MAX_SCANS} scans"
+            ));
+        }
+        let fit = steps as usize + 1;
         let n = match scans {
             None => fit,
             Some(n) if n <= fit => n,
@@ -574,7 +583,7 @@ impl RawTarget {
                 if n < 1 {
                     return Err(cx.err(s.span(), "scans", format!("{n} must be at least 1")));
                 }
-                if n > 10_000_000 {
+                if n > MAX_SCANS as i64 {
                     return Err(cx.err(s.span(), "scans", format!("{n} is too many")));
                 }
                 Some(n as usize)
@@ -807,6 +816,39 @@ mod tests {
         }
         assert!(Motion::sample_waypoints(&w, 4.0, Some(7)).is_err());
         assert_eq!(Motion::sample_waypoints(&w, 4.0, Some(3)).unwrap().len(), 3);
+        assert!(Motion::sample_waypoints(&w, 1e-9, None).is_err());
+    }
+
+    proptest::proptest! {
+        /// Positions along waypoints: one per `speed` of arc length, on the path, ending
+        /// within one step of the last waypoint; consecutive positions are never farther
+        /// apart than `speed` (exactly `speed` within one segment).
+        #[test]
+        fn waypoint_samples_walk_the_path_at_constant_speed(
+            pts in proptest::collection::vec((-100.0f64..100.0, -100.0f64..100.0), 2..6),
+            speed in 0.5f64..20.0,
+        ) {
+            let w: Vec<Point> = pts.iter().map(|&(x, y)| Point::new(x, y)).collect();
+            let length: f64 = w.windows(2).map(|s| (s[1] - s[0]).norm()).sum();
+            let p = Motion::sample_waypoints(&w, speed, None).unwrap();
+            proptest::prop_assert_eq!(p.len(), (length / speed * (1.0 + 1e-12)).floor() as usize + 1);
+            proptest::prop_assert_eq!(p[0], w[0]);
+            proptest::prop_assert!((p[p.len() - 1] - w[w.len() - 1]).norm() <= speed + 1e-9);
+            for q in p.windows(2) {
+                proptest::prop_assert!((q[1] - q[0]).norm() <= speed * (1.0 + 1e-9) + 1e-9);
+            }
+            // Every sample lies on some segment of the path.
+            for q in &p {
+                let on = w.windows(2).any(|s| {
+                    let d = s[1] - s[0];
+                    let l2 = d.norm_squared();
+                    let t = if l2 > 0.0 { ((q - s[0]).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+                    (s[0] + d * t - q).norm() < 1e-7
+                });
+                proptest::prop_assert!(on, "{q:?} is off the path");
+            }
+            proptest::prop_assert!(Motion::sample_waypoints(&w, speed, Some(p.len() + 1)).is_err());
+        }
     }
 
     const SENSORS: &str = r#"

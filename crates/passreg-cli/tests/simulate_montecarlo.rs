@@ -251,6 +251,22 @@ fn montecarlo_text_table_and_method_selection() {
 }
 
 #[test]
+fn montecarlo_with_unobservable_biases_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let two = dir.path().join("two.toml");
+    let text = std::fs::read_to_string(scenario_file("paper.toml")).unwrap();
+    let cut = text.rfind("[[sensors]]").unwrap();
+    let targets = text.rfind("[[targets]]").unwrap();
+    std::fs::write(&two, format!("{}{}", &text[..cut], &text[targets..])).unwrap();
+    passreg()
+        .args(["montecarlo", "--runs", "3", "--scenario"])
+        .arg(&two)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("not observable"));
+}
+
+#[test]
 fn montecarlo_writes_output_file() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("mc.json");

@@ -48,6 +48,9 @@ use crate::trajectory::{Trajectory, TrajectoryPoint};
 /// The largest number of scans of one target a scenario may ask for.
 pub const MAX_SCANS: usize = 10_000_000;
 
+/// The largest magnitude of a target's `first_scan`.
+pub const MAX_FIRST_SCAN: u64 = 1 << 52;
+
 /// Names of the built-in scenarios accepted by [`load_scenario`].
 pub const BUILT_IN: [&str; 3] = ["paper", "four_sensors", "baseline_linger"];
 
@@ -481,7 +484,7 @@ impl RawScenario {
                 file,
                 None,
                 Some("sensors"),
-                "no [[sensors]] table: a scenario needs at least one sensor",
+                "is missing: a scenario needs at least one [[sensors]] table",
             ));
         }
         let mut sensors = Vec::with_capacity(self.sensors.len());
@@ -529,7 +532,7 @@ impl RawScenario {
                 file,
                 None,
                 Some("targets"),
-                "no [[targets]] table: a scenario needs at least one target",
+                "is missing: a scenario needs at least one [[targets]] table",
             ));
         }
         let several = self.targets.len() > 1;
@@ -577,6 +580,15 @@ impl RawTarget {
             ));
         }
         let first_scan = self.first_scan.as_ref().map_or(1, |s| *s.get_ref());
+        if let Some(s) = &self.first_scan
+            && first_scan.unsigned_abs() > MAX_FIRST_SCAN
+        {
+            return Err(cx.err(
+                s.span(),
+                "first_scan",
+                format!("{first_scan} is out of range (at most {MAX_FIRST_SCAN} in magnitude)"),
+            ));
+        }
         let scans = match &self.scans {
             Some(s) => {
                 let n = *s.get_ref();
@@ -944,6 +956,10 @@ waypoints = [[0.0, 5.0], [3.0, 5.0]]
         // No targets / no sensors.
         assert!(parse(SENSORS).unwrap_err().to_string().contains("targets"));
         assert!(parse(target).unwrap_err().to_string().contains("sensors"));
+        // Scan numbers out of range.
+        let e = parse(&(SENSORS.to_owned() + target + "first_scan = 9223372036854775807\n"))
+            .unwrap_err();
+        assert!(e.to_string().contains("first_scan"), "{e}");
         // Detection probability out of range.
         let text = SENSORS.replace("= 0.5", "= 1.5") + target;
         assert!(parse(&text).unwrap_err().to_string().contains("[0, 1]"));

@@ -55,6 +55,15 @@ pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
     let report = run_monte_carlo(&scenario, &estimators, &config, Some(&tick));
     bar.finish_and_clear();
     let report = report?;
+    if report.methods.values().all(|m| m.estimates == 0) {
+        let why = report
+            .methods
+            .values()
+            .find_map(|m| m.failure_reasons.first())
+            .map(|f| f.message.clone())
+            .unwrap_or_default();
+        return Err(UsageError(format!("every estimate of every run failed: {why}")).into());
+    }
 
     let text = match args.report.format {
         Format::Json => {

@@ -108,7 +108,7 @@ fn short_paper_tracks_stay_valid() {
                 let cond = check_observable(&paper.sensors, &m, &e.positions).unwrap();
                 let t = &target_motion(&paper.sensors, &m, &e.positions)[0];
                 eprintln!(
-                    "seed {seed} scans {k:>2} {:>4}: cond {cond:.3e}, T² {:.1} vs χ²({}) {:.1}",
+                    "seed {seed} scans {k:>2} {:>4}: cond {cond:.3e}, T² {:.1} (dof {}) vs threshold {:.1}",
                     est.method(),
                     t.t2,
                     t.dof,

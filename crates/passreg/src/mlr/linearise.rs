@@ -38,6 +38,10 @@ pub(crate) struct Slot {
     pub weighted_omega: Vector2<f64>,
 }
 
+/// Smallest ratio `r_i / σ_r,i` of a pseudo-range to its standard deviation for which a
+/// unit is linearised (see [`linearise_unit`]).
+pub(crate) const RESOLVED_RANGE: f64 = 1e-3;
+
 /// Buffers reused from unit to unit (no allocation per unit once grown).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct UnitWork {
@@ -126,7 +130,17 @@ pub(crate) fn linearise_unit(
         let du = unit_derivative(slot.theta_rad);
         let var_r = u.dot(&(p_t * u));
         let var_n = r * r * sensor.sigma_rad * sensor.sigma_rad;
-        if !(r > 0.0 && r.is_finite() && var_r > 0.0 && var_r.is_finite() && var_n > 0.0) {
+        // A reference point on top of a reporting sensor (its pseudo-range lost in the
+        // range's own uncertainty, r_i ≤ RESOLVED_RANGE·σ_r,i) gives that sensor a measured
+        // position with an unbounded normal information 1/(r_i² σ_i²): the unit would then
+        // weigh by rounding alone (seen: a paper-scenario scan whose A–B lines met 0.4 m
+        // from A made the first iterate swing by 60° under a rotation of the scene).
+        if !(r.is_finite()
+            && var_r > 0.0
+            && var_r.is_finite()
+            && r > RESOLVED_RANGE * var_r.sqrt()
+            && var_n > 0.0)
+        {
             work.slots.clear();
             return UnitStatus::Skipped;
         }

@@ -24,6 +24,17 @@
 //!   unit of two is the intersection of its bearing lines corrected by β̂ (when they meet in
 //!   front of both sensors). Leaving them out also keeps their positions, which run off to
 //!   infinity where the two lines become parallel, from stalling the iteration.
+//! * **Two stages when starts are unreliable.** A start is reliable when its relative
+//!   sensitivity to a bearing error, `κ = √(r_a² + r_b²) / (|sin γ| · min(r_a, r_b))`, is at
+//!   most [`START_MAX_SENSITIVITY`]. Where a track passes near one sensor on the line
+//!   towards the others, every pair is nearly anti-parallel with one short range: the
+//!   β = 0 intersection then lands hundreds of metres off or next to the sensor, where the
+//!   bearing Jacobian (`1/r`) is huge, and those few units drag the first steps into a
+//!   false minimum (a bias of tens of degrees with the units parked on a sensor). When some
+//!   starts are unreliable, the estimator first solves the reliable units alone, then
+//!   restarts every unit from its bearings corrected by that bias estimate and iterates on
+//!   all (iterations and history of both stages are reported together). If the first stage
+//!   fails or does not converge, the estimator starts from β = 0 as usual.
 //! * **Two modes.** The estimator starts in a *fast mode* that damps only the bias block
 //!   (`D = diag` of the reduced matrix, positions undamped): then the reduced system of the
 //!   next step can be formed by the same pass that evaluates a trial point, and one pass
@@ -69,6 +80,12 @@ use crate::sensor::{Sensor, validate_sensors};
 /// Units per chunk of work. Chunk boundaries depend only on this constant, never on the
 /// number of threads, which keeps parallel sums bit-identical to sequential ones.
 pub const CHUNK_UNITS: usize = 1024;
+
+/// Largest relative sensitivity `κ = √(r_a² + r_b²) / (|sin γ| · min(r_a, r_b))` of a
+/// unit's start (the intersection of its widest pair of bearing lines, ranges `r_a`, `r_b`,
+/// crossing angle `γ`) for it to count as reliable: a bias error `δ` moves that start by
+/// about `κ δ` times its range to the nearer sensor.
+const START_MAX_SENSITIVITY: f64 = 5.0;
 
 /// Largest damping `λ` at which an accepted step may end the iteration.
 const CONVERGENCE_MAX_DAMPING: f64 = 1e-2;
@@ -265,6 +282,10 @@ impl Row {
             .collect()
     }
 }
+
+/// A unit's start position and its relative sensitivity `κ` (see
+/// [`START_MAX_SENSITIVITY`]).
+type Start = (Point, f64);
 
 /// Borrowed data of one estimate.
 struct Problem<'a> {
@@ -514,11 +535,13 @@ impl<'a> Problem<'a> {
 
     /// Start positions of the given units (`None` when no pair of bearing lines meets in
     /// front of both sensors).
-    fn starts(&self, units: &[u32], out: &mut [Option<Point>], n: usize) {
-        let go = |(o, us): (&mut [Option<Point>], &[u32])| {
+    /// With `beta`, the bearings are corrected by it (`z − β_i`). Each start comes with
+    /// its relative sensitivity `κ` (see [`START_MAX_SENSITIVITY`]).
+    fn starts(&self, units: &[u32], out: &mut [Option<Start>], n: usize, beta: Option<&[f64]>) {
+        let go = |(o, us): (&mut [Option<Start>], &[u32])| {
             let mut dirs = vec![Vector2::zeros(); n];
             for (slot, &unit) in o.iter_mut().zip(us) {
-                *slot = self.start_of(unit, &mut dirs);
+                *slot = self.best_intersection(unit, beta, &mut dirs);
             }
         };
         if self.parallel {
@@ -535,8 +558,9 @@ impl<'a> Problem<'a> {
     /// The intersection of the unit's pair of bearing lines (at β = 0) with the largest
     /// `|sin γ|` among the pairs that meet in front of both sensors (math.md §3, as in
     /// [`crate::geometry::triangulate`], with the unit vectors computed once per bearing).
+    #[cfg(test)]
     fn start_of(&self, unit: u32, dirs: &mut [Vector2<f64>]) -> Option<Point> {
-        self.best_intersection(unit, None, dirs)
+        self.best_intersection(unit, None, dirs).map(|(p, _)| p)
     }
 
     /// [`Self::start_of`] with the bearings corrected by `beta` (`z − β_i`).
@@ -547,6 +571,7 @@ impl<'a> Problem<'a> {
         dirs: &mut [Vector2<f64>],
     ) -> Option<Point> {
         self.best_intersection(unit, Some(beta), dirs)
+            .map(|(p, _)| p)
     }
 
     fn best_intersection(
@@ -554,7 +579,7 @@ impl<'a> Problem<'a> {
         unit: u32,
         beta: Option<&[f64]>,
         dirs: &mut [Vector2<f64>],
-    ) -> Option<Point> {
+    ) -> Option<(Point, f64)> {
         let r = self.unit_range(unit);
         let sens = &self.sensors[r.clone()];
         // u(z − β) from the stored sin z, cos z (angle subtraction), without new sines.
@@ -568,25 +593,26 @@ impl<'a> Problem<'a> {
             };
         }
         let t = &self.table;
-        let mut best: Option<(f64, Point)> = None;
+        let mut best: Option<(f64, Point, f64)> = None;
         for a in 0..sens.len() {
             let ia = sens[a] as usize;
             let sa = Point::new(t.x[ia], t.y[ia]);
             for b in a + 1..sens.len() {
                 let ib = sens[b] as usize;
                 let det = cross(&dirs[a], &dirs[b]);
-                if det.abs() < SINGULAR_SIN || best.is_some_and(|(q, _)| q >= det.abs()) {
+                if det.abs() < SINGULAR_SIN || best.is_some_and(|(q, _, _)| q >= det.abs()) {
                     continue;
                 }
                 let d = Point::new(t.x[ib], t.y[ib]) - sa;
                 let ra = cross(&d, &dirs[b]) / det;
                 let rb = cross(&d, &dirs[a]) / det;
                 if ra > 0.0 && rb > 0.0 && ra.is_finite() && rb.is_finite() {
-                    best = Some((det.abs(), sa + dirs[a] * ra));
+                    let kappa = ra.hypot(rb) / (det.abs() * ra.min(rb));
+                    best = Some((det.abs(), sa + dirs[a] * ra, kappa));
                 }
             }
         }
-        best.map(|(_, p)| p)
+        best.map(|(_, p, kappa)| (p, kappa))
     }
 }
 
@@ -659,7 +685,35 @@ impl Estimator for MlEstimator {
             candidates.len() >= cfg.parallel_threshold_units,
         );
         let mut starts = vec![None; candidates.len()];
-        prob.starts(&candidates, &mut starts, n);
+        prob.starts(&candidates, &mut starts, n, None);
+        // Units whose start is too sensitive to the (unknown) biases would lead the first
+        // steps astray (see the module docs): first estimate the biases from the reliable
+        // units alone, then start every unit from its bearings corrected by that estimate.
+        let reliable =
+            |s: &Option<(Point, f64)>| s.is_some_and(|(_, k)| k <= START_MAX_SENSITIVITY);
+        let mut beta0 = vec![0.0; n];
+        let mut stage1: Option<Estimate> = None;
+        if starts.iter().any(|s| s.is_some() && !reliable(s)) {
+            let sub = sub_measurements(
+                measurements,
+                candidates
+                    .iter()
+                    .zip(&starts)
+                    .filter(|(_, s)| reliable(s))
+                    .map(|(&u, _)| u),
+            );
+            if let Some(e1) = sub
+                .filter(|m| m.n_units() > 0)
+                .and_then(|m| self.estimate(sensors, &m).ok())
+                .filter(|e| e.converged)
+            {
+                beta0.copy_from_slice(e1.bias_rad.as_slice());
+                prob.starts(&candidates, &mut starts, n, Some(&beta0));
+                stage1 = Some(e1);
+            }
+        }
+        let mut starts: Vec<Option<Point>> =
+            starts.into_iter().map(|s| s.map(|(p, _)| p)).collect();
         fill_missing_starts(measurements, &candidates, &mut starts);
 
         let mut cur: Vec<UnitState> = candidates
@@ -700,13 +754,16 @@ impl Estimator for MlEstimator {
         let mut gb = vec![0.0; n];
         let mut gb_trial = vec![0.0; n];
         let mut gb_scratch = vec![0.0; n];
-        let mut beta = vec![0.0; n];
+        let mut beta = beta0;
         let mut beta_trial = vec![0.0; n];
         let mut dbeta = DVector::<f64>::zeros(n);
         let mut system = DMatrix::<f64>::zeros(n, n);
         let mut diag = vec![0.0; n];
 
         let mut rows = Row::table(&prob.table);
+        for (r, b) in rows.iter_mut().zip(&beta) {
+            (r.sb, r.cb) = b.sin_cos();
+        }
         let mut rows_trial = rows.clone();
         let mut fast = !cfg.damp_positions;
         prob.evaluate_all(&mut parts, &mut cur, &rows, true);
@@ -729,13 +786,16 @@ impl Estimator for MlEstimator {
         // Observability at the start, before any work.
         covariance_from_information(&information(&s_cur), sensors, cfg.min_reciprocal_condition)?;
 
-        let mut history = Vec::with_capacity(cfg.max_iterations + 1);
-        history.push(DVector::from_column_slice(&beta));
+        // The first stage's iterations count as part of this estimate.
+        let (mut history, mut iterations) = match stage1 {
+            Some(e1) => (e1.history_rad, e1.iterations),
+            None => (vec![DVector::from_column_slice(&beta)], 0),
+        };
+        let max_iterations = iterations + cfg.max_iterations;
         let mut lambda = cfg.initial_damping;
         let mut nu = 2.0;
         let mut converged = false;
-        let mut iterations = 0;
-        while iterations < cfg.max_iterations && !converged {
+        while iterations < max_iterations && !converged {
             iterations += 1;
             // The damped reduced system (A + λD) restricted to β.
             if fast {
@@ -937,6 +997,30 @@ fn residual(sz: f64, cz: f64, rot: (f64, f64), dx: f64, dy: f64) -> f64 {
             r
         }
     }
+}
+
+/// The measurements of the given units only (`None` if they cannot be rebuilt).
+fn sub_measurements(m: &Measurements, units: impl Iterator<Item = u32>) -> Option<Measurements> {
+    let obs: Vec<(u32, Vec<(usize, f64)>)> = units
+        .map(|u| {
+            let unit = m.unit(u as usize);
+            let o = unit
+                .sensors
+                .iter()
+                .zip(unit.azimuth_rad)
+                .map(|(&i, &z)| (i as usize, z))
+                .collect();
+            (u, o)
+        })
+        .collect();
+    Measurements::from_units(
+        m.n_sensors(),
+        obs.iter().map(|(u, o)| {
+            let key = m.unit_keys()[*u as usize];
+            (m.target_label(key), key.scan, o.as_slice())
+        }),
+    )
+    .ok()
 }
 
 /// Gives every unit without a start the start of the nearest unit of the same target that

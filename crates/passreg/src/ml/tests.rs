@@ -552,6 +552,65 @@ fn fast_and_fully_damped_modes_agree() {
     }
 }
 
+/// A track that passes 22 m from sensor 0 on the line towards the other two (which stand
+/// 30 m apart, 450 m away): the β = 0 starts of the last units land next to sensor 0 or
+/// hundreds of metres off, which led the single-stage iteration to a false minimum (bias of
+/// sensor 0 ≈ −23°, cost 18). Proptest case n = 3, seed = 4274.
+#[test]
+fn track_near_a_sensor_reaches_the_global_optimum() {
+    let sensors = vec![
+        Sensor::from_degrees(
+            "S0",
+            117.35091241145898,
+            -78.99638673866409,
+            0.9916035868704978,
+            Some(-3.764861072856587),
+        ),
+        Sensor::from_degrees(
+            "S1",
+            -190.99519808840353,
+            235.7903842384129,
+            0.9839850323461304,
+            Some(-4.1287715588136775),
+        ),
+        Sensor::from_degrees(
+            "S2",
+            -212.12349980362274,
+            258.01838606914873,
+            0.9938987493243959,
+            Some(-2.910932018869663),
+        ),
+    ];
+    let start = Point::new(-196.03735744044917, -44.360088507756586);
+    let vel = Point::new(4.836795706543207, -0.23055522933103312);
+    let targets: Vec<(String, i64, Point)> = (0..60)
+        .map(|k| (String::new(), k, start + vel * k as f64))
+        .collect();
+    let m = simulate(&sensors, &targets, 0.0, 1, |_, _, _| true);
+    for damp_positions in [false, true] {
+        let e = MlConfig {
+            damp_positions,
+            ..Default::default()
+        }
+        .build()
+        .unwrap()
+        .estimate(&sensors, &m)
+        .unwrap();
+        assert!(e.converged, "{} iterations", e.iterations);
+        assert!(
+            (&e.bias_rad - true_bias(&sensors)).amax() < 1e-9,
+            "{}",
+            e.bias_rad
+        );
+        assert!(e.cost.unwrap() < 1e-12);
+        for (u, x) in e.positions.iter().enumerate() {
+            assert!((x.unwrap() - targets[u].2).norm() < 1e-6, "unit {u}");
+        }
+        assert_eq!(e.history_rad.len(), e.iterations + 1);
+        assert!(e.history_rad[0].iter().all(|&b| b == 0.0));
+    }
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
     /// On noise-free data from random geometry, ML either recovers the true biases and

@@ -31,9 +31,11 @@
 //!   β = 0 intersection then lands hundreds of metres off or next to the sensor, where the
 //!   bearing Jacobian (`1/r`) is huge, and those few units drag the first steps into a
 //!   false minimum (a bias of tens of degrees with the units parked on a sensor). When some
-//!   starts are unreliable, the estimator first solves the reliable units alone, then
-//!   restarts every unit from its bearings corrected by that bias estimate and iterates on
-//!   all (iterations and history of both stages are reported together). If the first stage
+//!   starts are unreliable, the estimator first solves the reliable units alone (to a
+//!   bias step of [`STAGE1_STEP_TOLERANCE_RAD`]), then starts the other units from their
+//!   bearings corrected by that bias estimate, keeps the first-stage positions of the
+//!   reliable ones, and iterates on all to the configured tolerances (iterations and
+//!   history of both stages are reported together). If the first stage
 //!   fails or does not converge, the estimator starts from β = 0 as usual.
 //! * **Two modes.** The estimator starts in a *fast mode* that damps only the bias block
 //!   (`D = diag` of the reduced matrix, positions undamped): then the reduced system of the
@@ -84,8 +86,14 @@ pub const CHUNK_UNITS: usize = 1024;
 /// Largest relative sensitivity `κ = √(r_a² + r_b²) / (|sin γ| · min(r_a, r_b))` of a
 /// unit's start (the intersection of its widest pair of bearing lines, ranges `r_a`, `r_b`,
 /// crossing angle `γ`) for it to count as reliable: a bias error `δ` moves that start by
-/// about `κ δ` times its range to the nearer sensor.
-const START_MAX_SENSITIVITY: f64 = 5.0;
+/// about `κ δ` times its range to the nearer sensor, so at 20 biases of 3° can move it by
+/// its range. The paper's scenario (blind spot included) has `κ ≤ 9.6`; the units that
+/// derailed the single-stage iteration near a sensor had `κ` of 80–815.
+const START_MAX_SENSITIVITY: f64 = 20.0;
+
+/// Bias step tolerance of the first stage (see the module docs): its estimate only
+/// needs to be close enough for the second stage to converge in a few steps.
+const STAGE1_STEP_TOLERANCE_RAD: f64 = 1e-6;
 
 /// Largest damping `λ` at which an accepted step may end the iteration.
 const CONVERGENCE_MAX_DAMPING: f64 = 1e-2;
@@ -694,21 +702,38 @@ impl Estimator for MlEstimator {
         let mut beta0 = vec![0.0; n];
         let mut stage1: Option<Estimate> = None;
         if starts.iter().any(|s| s.is_some() && !reliable(s)) {
-            let sub = sub_measurements(
-                measurements,
-                candidates
-                    .iter()
-                    .zip(&starts)
-                    .filter(|(_, s)| reliable(s))
-                    .map(|(&u, _)| u),
-            );
-            if let Some(e1) = sub
-                .filter(|m| m.n_units() > 0)
-                .and_then(|m| self.estimate(sensors, &m).ok())
-                .filter(|e| e.converged)
+            let chosen: Vec<usize> = (0..candidates.len())
+                .filter(|&j| reliable(&starts[j]))
+                .collect();
+            let first = MlEstimator {
+                config: MlConfig {
+                    step_tolerance_rad: cfg.step_tolerance_rad.max(STAGE1_STEP_TOLERANCE_RAD),
+                    ..cfg.clone()
+                },
+            };
+            if let Some((sub, e1)) =
+                sub_measurements(measurements, chosen.iter().map(|&j| candidates[j]))
+                    .filter(|m| m.n_units() == chosen.len() && !chosen.is_empty())
+                    .and_then(|m| first.estimate(sensors, &m).ok().map(|e| (m, e)))
+                    .filter(|(_, e)| e.converged)
             {
                 beta0.copy_from_slice(e1.bias_rad.as_slice());
+                // Reliable units go on from their first-stage positions, the others start
+                // from their bearings corrected by the first-stage biases.
+                let mut kept = vec![None; candidates.len()];
+                let keys = measurements.unit_keys();
+                for (sj, &j) in chosen.iter().enumerate() {
+                    let (a, b) = (keys[candidates[j] as usize], sub.unit_keys()[sj]);
+                    if a.scan == b.scan && measurements.target_label(a) == sub.target_label(b) {
+                        kept[j] = e1.positions[sj];
+                    }
+                }
                 prob.starts(&candidates, &mut starts, n, Some(&beta0));
+                for (s, k) in starts.iter_mut().zip(kept) {
+                    if let Some(x) = k {
+                        *s = Some((x, 0.0));
+                    }
+                }
                 stage1 = Some(e1);
             }
         }

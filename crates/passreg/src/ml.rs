@@ -397,6 +397,20 @@ impl<'a> Problem<'a> {
     /// an accepted trial needs no separate pass to form the next reduced system).
     #[inline]
     fn settle_unit(&self, st: &mut UnitState, rows: &[Row], p: &mut Partial, reduce: bool) {
+        let range = self.unit_range(st.unit);
+        match range.len() {
+            3 => return self.settle_fixed::<3>(st, rows, p, reduce),
+            4 => return self.settle_fixed::<4>(st, rows, p, reduce),
+            5 => return self.settle_fixed::<5>(st, rows, p, reduce),
+            _ => {}
+        }
+        self.settle_dynamic(st, rows, p, reduce)
+    }
+
+    /// [`Self::settle_unit`] for any number of measurements, through the partial's scratch
+    /// buffers.
+    #[inline]
+    fn settle_dynamic(&self, st: &mut UnitState, rows: &[Row], p: &mut Partial, reduce: bool) {
         p.cost += self.evaluate_unit(st, rows, &mut p.wr, &mut p.scratch);
         let sens = &self.sensors[self.unit_range(st.unit)];
         for (k, &si) in sens.iter().enumerate() {
@@ -413,6 +427,73 @@ impl<'a> Problem<'a> {
                 &mut p.scratch,
                 self.table.len(),
             );
+        }
+    }
+
+    /// [`Self::settle_unit`] for a unit of exactly `M` measurements, with its per-measurement
+    /// values in stack arrays: the same operations in the same order (bit-identical
+    /// results), without the dynamic scratch buffers and most bounds checks.
+    #[inline(always)]
+    fn settle_fixed<const M: usize>(
+        &self,
+        st: &mut UnitState,
+        rows: &[Row],
+        p: &mut Partial,
+        reduce: bool,
+    ) {
+        let range = self.unit_range(st.unit);
+        let (Ok(sens), Ok(trig)) = (
+            <&[u32; M]>::try_from(&self.sensors[range.clone()]),
+            <&[(f64, f64); M]>::try_from(&self.trig[range]),
+        ) else {
+            unreachable!("settle_fixed called with a unit of another size")
+        };
+        let mut u = [0.0; 3];
+        let mut g = Vector2::zeros();
+        let mut cost = 0.0;
+        let mut wrs = [0.0; M];
+        let mut pw = [Vector2::<f64>::zeros(); M];
+        let x = st.x;
+        for k in 0..M {
+            let row = &rows[sens[k] as usize];
+            let (sz, cz) = trig[k];
+            let dx = x.x - row.x;
+            let dy = x.y - row.y;
+            let r = residual(sz, cz, (row.cb, row.sb), dx, dy);
+            let inv_r2 = 1.0 / (dx * dx + dy * dy);
+            let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
+            let w = row.w;
+            let wr = w * r;
+            cost += wr * r;
+            u[0] += w * hx * hx;
+            u[1] += w * hx * hy;
+            u[2] += w * hy * hy;
+            g.x += wr * hx;
+            g.y += wr * hy;
+            wrs[k] = wr;
+            pw[k] = Vector2::new(w * hx, w * hy);
+        }
+        st.u = u;
+        st.g = g;
+        p.cost += cost;
+        for k in 0..M {
+            p.gb[sens[k] as usize] += wrs[k];
+        }
+        if reduce {
+            let u_inv = inverse_psd(st.u);
+            let n = self.table.len();
+            let mut t = [Vector2::<f64>::zeros(); M];
+            for k in 0..M {
+                t[k] = u_inv * pw[k];
+            }
+            for a in 0..M {
+                let ia = sens[a] as usize;
+                let row = &mut p.s[ia * n..ia * n + n];
+                for b in a..M {
+                    row[sens[b] as usize] -= t[a].dot(&pw[b]);
+                }
+                p.rhs[ia] -= t[a].dot(&st.g);
+            }
         }
     }
 

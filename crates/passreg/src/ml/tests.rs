@@ -611,6 +611,44 @@ fn track_near_a_sensor_reaches_the_global_optimum() {
     }
 }
 
+/// The fixed-size kernels (units of 3, 4, 5 measurements) give bit-identical cost,
+/// gradients, position blocks and reduced system to the dynamic one.
+#[test]
+fn fixed_size_kernels_match_dynamic_kernel_bitwise() {
+    let mut s = paper_sensors();
+    s.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)));
+    s.push(Sensor::from_degrees("E", -100.0, -50.0, 1.5, Some(-2.0)));
+    // Scans 3j keep all five sensors, 3j + 1 drop one, 3j + 2 drop two.
+    let m = simulate(&s, &paper_targets()[..30], 1.0, 9, |_, k, i| match k % 3 {
+        1 => i != k as usize % 5,
+        2 => i > 1,
+        _ => true,
+    });
+    let prob = Problem::new(&s, &m, false);
+    let mut rows = Row::table(&prob.table);
+    for (i, r) in rows.iter_mut().enumerate() {
+        (r.sb, r.cb) = (0.01 * i as f64 - 0.02).sin_cos();
+    }
+    let mut sizes = std::collections::BTreeSet::new();
+    for u in 0..m.n_units() {
+        sizes.insert(m.unit(u).sensors.len());
+        let x = paper_point(u as i64 + 1) + Point::new(2.0, -1.5);
+        let mut a = UnitState {
+            unit: u as u32,
+            x,
+            ..Default::default()
+        };
+        let mut b = a;
+        let (mut pa, mut pb) = (Partial::new(5), Partial::new(5));
+        prob.settle_unit(&mut a, &rows, &mut pa, true);
+        prob.settle_dynamic(&mut b, &rows, &mut pb, true);
+        assert_eq!((a.u, a.g), (b.u, b.g));
+        assert_eq!(pa.cost.to_bits(), pb.cost.to_bits());
+        assert_eq!((&pa.s, &pa.rhs, &pa.gb), (&pb.s, &pb.rhs, &pb.gb));
+    }
+    assert!([3, 4, 5].iter().all(|k| sizes.contains(k)), "{sizes:?}");
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
     /// On noise-free data from random geometry, ML either recovers the true biases and

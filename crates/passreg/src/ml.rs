@@ -682,7 +682,7 @@ impl<'a> Problem<'a> {
             };
         }
         let t = &self.table;
-        let mut best: Option<(f64, Point, f64)> = None;
+        let mut best: Option<(f64, Point, (f64, f64))> = None;
         for a in 0..sens.len() {
             let ia = sens[a] as usize;
             let sa = Point::new(t.x[ia], t.y[ia]);
@@ -696,12 +696,12 @@ impl<'a> Problem<'a> {
                 let ra = cross(&d, &dirs[b]) / det;
                 let rb = cross(&d, &dirs[a]) / det;
                 if ra > 0.0 && rb > 0.0 && ra.is_finite() && rb.is_finite() {
-                    let kappa = ra.hypot(rb) / (det.abs() * ra.min(rb));
-                    best = Some((det.abs(), sa + dirs[a] * ra, kappa));
+                    best = Some((det.abs(), sa + dirs[a] * ra, (ra, rb)));
                 }
             }
         }
-        best.map(|(_, p, kappa)| (p, kappa))
+        // κ of the chosen pair only (no `hypot`: the ranges are finite and moderate).
+        best.map(|(q, p, (ra, rb))| (p, (ra * ra + rb * rb).sqrt() / (q * ra.min(rb))))
     }
 }
 

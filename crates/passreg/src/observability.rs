@@ -94,6 +94,9 @@ pub struct TargetMotion {
     pub centre: Point,
 }
 
+/// Largest standard deviation of a bias (radians, 180°) that still counts as determined.
+pub const MAX_BIAS_STD_RAD: f64 = std::f64::consts::PI;
+
 impl TargetMotion {
     /// True when the target's motion is significant (`T² ≥ threshold`).
     pub fn moves(&self) -> bool {
@@ -105,7 +108,9 @@ impl TargetMotion {
 /// the estimator did not locate) that the biases of `sensors` are determined by the data:
 /// the rank test and the motion test of the module docs. Returns the normalised condition
 /// number of `J_β` at the estimate (that of `D^{-1/2} J_β D^{-1/2}`, `D = diag J_β`);
-/// otherwise [`Error::NotObservable`] with the reason and the condition number.
+/// otherwise [`Error::NotObservable`] with the reason and the condition number. The
+/// information is also rejected when it leaves some bias with a standard deviation above
+/// [`MAX_BIAS_STD_RAD`].
 pub fn check_observable(
     sensors: &[Sensor],
     measurements: &Measurements,
@@ -124,8 +129,24 @@ pub fn check_observable(
         });
     }
     let info = information(sensors, measurements, |u| positions[u]);
-    crlb::covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
+    let covariance = crlb::covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
     let condition = normalised_condition_number(&info);
+    // An angle known to no better than ±180° (1σ) is not determined at all, however
+    // regular the matrix: e.g. a target that moves a few metres at a range of 200 km.
+    if let Some((i, std)) = (0..sensors.len())
+        .map(|i| (i, covariance[(i, i)].max(0.0).sqrt()))
+        .find(|&(_, std)| std > MAX_BIAS_STD_RAD)
+    {
+        return Err(Error::NotObservable {
+            reason: format!(
+                "the data determine the bias of sensor {} only to ±{:.0}° (1σ): the geometry \
+                 hardly changes over the scans",
+                sensors[i].id,
+                std.to_degrees()
+            ),
+            condition_number: Some(condition),
+        });
+    }
 
     let motion = target_motion(sensors, measurements, positions);
     let still: Vec<&TargetMotion> = motion.iter().filter(|m| !m.moves()).collect();

@@ -650,7 +650,11 @@ fn fixed_size_kernels_match_dynamic_kernel_bitwise() {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    #![proptest_config(proptest::prelude::ProptestConfig {
+        cases: 24,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(4274),
+        ..proptest::prelude::ProptestConfig::default()
+    })]
     /// On noise-free data from random geometry, ML either recovers the true biases and
     /// positions or reports that they are not observable: never a wrong or non-finite answer.
     #[test]

@@ -5,8 +5,8 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use passreg::angle::deg_to_rad;
-use passreg::ml::MlConfig;
 use passreg::mlr::MlrConfig;
+use passreg::settings::{EstimatorSettings, build_estimator};
 use passreg::{Estimate, Estimator, Measurements, Method, Sensor};
 use serde::Serialize;
 
@@ -49,31 +49,20 @@ struct Report {
     skipped_scans: Option<serde_json::Value>,
 }
 
-/// The estimator for `args.method`, configured from the arguments (`sensors` resolves the
-/// `--primary` ids of MLR).
+/// The estimator for `args.method`, configured from the arguments through the library's
+/// factory (`sensors` resolves the `--primary` ids of MLR).
 fn estimator(args: &EstimateArgs, sensors: &[Sensor]) -> anyhow::Result<Box<dyn Estimator>> {
-    match args.method {
-        Method::Ml => {
-            let mut cfg = MlConfig::default();
-            if let Some(m) = args.max_iterations {
-                cfg.max_iterations = m;
-            }
-            Ok(Box::new(cfg.build()?))
-        }
-        Method::Mlr | Method::Mmlr => {
-            let mut cfg = MlrConfig::for_method(args.method)
-                .expect("MLR method")
-                .epsilon_rad(deg_to_rad(args.epsilon_deg))
-                .min_crossing_rad(deg_to_rad(args.min_crossing_deg));
-            if let Some(m) = args.max_iterations {
-                cfg = cfg.max_iterations(m);
-            }
-            if let Some(ids) = &args.primary {
-                cfg = cfg.primary_ids(sensors, ids)?;
-            }
-            Ok(Box::new(cfg.check()?))
-        }
-    }
+    let primary = match &args.primary {
+        Some(ids) => MlrConfig::default().primary_ids(sensors, ids)?.primary,
+        None => None,
+    };
+    let settings = EstimatorSettings {
+        epsilon_rad: deg_to_rad(args.epsilon_deg),
+        max_iterations: args.max_iterations,
+        min_crossing_rad: deg_to_rad(args.min_crossing_deg),
+        primary,
+    };
+    Ok(build_estimator(args.method, &settings)?)
 }
 
 /// Units as a JSON list: scan numbers, or `{"target", "scan"}` objects when the

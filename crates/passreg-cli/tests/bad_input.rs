@@ -851,3 +851,31 @@ fn simulate_rejects_bad_scenarios() {
         assert!(out_dir.join(f).exists(), "{f} not written");
     }
 }
+
+/// A target that passes exactly over a sensor: that sensor's bearing of it is undefined, so
+/// the bound leaves the pair out, says so, and stays finite.
+#[test]
+fn crlb_leaves_out_a_target_on_a_sensor_with_a_warning() {
+    let three = [
+        ("A", 0.0, 0.0),
+        ("B", 30_000.0, 0.0),
+        ("C", 15_000.0, 25_000.0),
+    ];
+    let path: Vec<(f64, f64)> = (1..=30)
+        .map(target)
+        .enumerate()
+        .map(|(k, p)| if k == 5 { (30_000.0, 0.0) } else { p })
+        .collect();
+    let (s, _, t) = scene(&three, &path);
+    let dir = tempfile::tempdir().unwrap();
+    let sp = write(dir.path(), "sensors.csv", s.as_bytes());
+    let tp = write(dir.path(), "trajectory.csv", t.as_bytes());
+    let (code, out, err) = run_json(&["crlb"], &[("--sensors", &sp), ("--trajectory", &tp)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("1 (scan, sensor) pair(s) left out"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["units"], 29);
+    for s in v["sensors"].as_array().unwrap() {
+        assert!(s["crlb_std_deg"].as_f64().unwrap().is_finite());
+    }
+}

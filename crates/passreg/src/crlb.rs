@@ -35,6 +35,9 @@ pub struct Crlb {
     /// Number of units (target, scan) that carry information: those seen by three or more
     /// sensors (a unit of two adds information of rank 0).
     pub units: usize,
+    /// Number of (unit, sensor) pairs left out because the true position coincides with the
+    /// sensor, where the bearing is undefined (its Jacobian `1/r` is infinite).
+    pub dropped_at_sensor: usize,
 }
 
 /// The bias information `J_β = Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` of units
@@ -170,14 +173,12 @@ pub fn crlb(
             condition_number: None,
         });
     }
-    let (info, units) = match measured {
+    // The (true position, reporting sensors) of every unit.
+    let mut units_in: Vec<(Point, Vec<u32>)> = Vec::new();
+    match measured {
         None => {
             let all: Vec<u32> = (0..n as u32).collect();
-            let info = bias_information(
-                sensors,
-                truth.points.iter().map(|p| (p.position, all.as_slice())),
-            );
-            (info, truth.len())
+            units_in.extend(truth.points.iter().map(|p| (p.position, all.clone())));
         }
         Some(m) => {
             if m.n_sensors() != n {
@@ -187,7 +188,7 @@ pub fn crlb(
                 });
             }
             let index = truth.index();
-            let mut pairs = Vec::with_capacity(m.n_units());
+            units_in.reserve(m.n_units());
             for u in m.units() {
                 let label = m.target_label(u.key);
                 let x = index.get(&(label, u.key.scan)).ok_or_else(|| {
@@ -206,20 +207,35 @@ pub fn crlb(
                         ),
                     )
                 })?;
-                if u.len() >= 2 {
-                    pairs.push((*x, u.sensors));
-                }
+                units_in.push((*x, u.sensors.to_vec()));
             }
-            let units = pairs.iter().filter(|(_, s)| s.len() >= 3).count();
-            (bias_information(sensors, pairs), units)
         }
-    };
+    }
+    // A sensor at the target's own position has no defined bearing of it.
+    let mut dropped_at_sensor = 0;
+    for (x, idx) in &mut units_in {
+        let before = idx.len();
+        idx.retain(|&i| {
+            let s = &sensors[i as usize].position;
+            (*x - s).norm() > 1e-9 * (1.0 + s.norm())
+        });
+        dropped_at_sensor += before - idx.len();
+    }
+    let units = units_in.iter().filter(|(_, s)| s.len() >= 3).count();
+    let info = bias_information(
+        sensors,
+        units_in
+            .iter()
+            .filter(|(_, s)| s.len() >= 2)
+            .map(|(x, s)| (*x, s.as_slice())),
+    );
     let covariance_rad2 = covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
     let std_rad = covariance_rad2.diagonal().map(|v| v.max(0.0).sqrt());
     Ok(Crlb {
         covariance_rad2,
         std_rad,
         units,
+        dropped_at_sensor,
     })
 }
 
@@ -249,6 +265,24 @@ mod tests {
                 })
                 .collect(),
         }
+    }
+
+    #[test]
+    fn a_target_on_a_sensor_drops_that_pair() {
+        let sensors = paper_sensors();
+        let mut truth = paper_trajectory();
+        let full = crlb(&sensors, &truth, None).unwrap();
+        truth.points[10].position = sensors[2].position;
+        let c = crlb(&sensors, &truth, None).unwrap();
+        assert_eq!(c.dropped_at_sensor, 1);
+        assert_eq!(c.units, 99);
+        assert!(c.std_rad.iter().all(|v| v.is_finite()));
+        assert!(
+            c.std_rad
+                .iter()
+                .zip(full.std_rad.iter())
+                .all(|(a, b)| a + 1e-12 >= *b * 0.9)
+        );
     }
 
     #[test]

@@ -32,6 +32,13 @@ pub fn run(args: CrlbArgs) -> anyhow::Result<()> {
         None => None,
     };
     let bound = passreg::crlb::crlb(&sensors, &truth, measured.as_ref())?;
+    if bound.dropped_at_sensor > 0 {
+        eprintln!(
+            "passreg: warning: {} (scan, sensor) pair(s) left out: the true position is at the \
+             sensor, where its bearing is undefined",
+            bound.dropped_at_sensor
+        );
+    }
     let n = sensors.len();
     let report = Report {
         sensors: sensors

@@ -704,11 +704,6 @@ fn degenerate_geometry_is_not_observable_or_finite() {
                 &["estimate", "--method", method],
                 &[("--sensors", &sp), ("--measurements", &mp)],
             );
-            if code == 2 && err.contains("not available in this build") {
-                // Until the command offers this method; then the case runs as the others.
-                eprintln!("skipped: estimate {method}, {case}: {}", err.trim());
-                continue;
-            }
             let name = format!("estimate {method}, {case}");
             if unobservable {
                 assert_not_observable(&name, code, &out, &err);

@@ -190,6 +190,22 @@ fn scan_curve(m: &MethodReport, i: usize, f: impl Fn(&SensorStats) -> Option<f64
 }
 
 /// √CRLB of sensor `i` over the number of scans, as a dashed black line.
+/// One curve per method of `report`: statistic `f` of sensor `i` over the number of scans.
+fn scan_series(
+    report: &MonteCarloReport,
+    i: usize,
+    f: impl Fn(&SensorStats) -> Option<f64> + Copy,
+) -> Vec<Series> {
+    report
+        .methods
+        .iter()
+        .map(|(name, m)| {
+            let (color, marker) = style(name);
+            Series::line_markers(m.label.clone(), scan_curve(m, i, f), color, marker)
+        })
+        .collect()
+}
+
 fn crlb_curve(r: &MonteCarloReport, i: usize) -> Series {
     Series::line(
         "√CRLB",
@@ -234,17 +250,7 @@ pub fn fig4a(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     let panels = (0..n_sensors(rep))
         .map(|i| Panel {
             title: sensor_title(rep, i),
-            series: methods(rep)
-                .map(|(name, m)| {
-                    let (color, marker) = style(name);
-                    Series::line_markers(
-                        m.label.clone(),
-                        scan_curve(m, i, |s| s.mean_error_deg),
-                        color,
-                        marker,
-                    )
-                })
-                .collect(),
+            series: scan_series(&rep.report, i, |s| s.mean_error_deg),
             references: vec![Reference {
                 label: "zero error".into(),
                 y: 0.0,
@@ -270,17 +276,7 @@ pub fn fig4a(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
 pub fn fig4b(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
     let panels = (0..n_sensors(rep))
         .map(|i| {
-            let mut series: Vec<Series> = methods(rep)
-                .map(|(name, m)| {
-                    let (color, marker) = style(name);
-                    Series::line_markers(
-                        m.label.clone(),
-                        scan_curve(m, i, |s| s.std_deg),
-                        color,
-                        marker,
-                    )
-                })
-                .collect();
+            let mut series = scan_series(&rep.report, i, |s| s.std_deg);
             series.push(crlb_curve(&rep.report, i));
             Panel {
                 title: sensor_title(rep, i),
@@ -351,19 +347,7 @@ pub fn fig5(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
 pub fn fig6(rep: &Reproduction, h: &MonteCarloReport, dir: &Path) -> anyhow::Result<FigureFiles> {
     let panels = (0..h.sensors.len())
         .map(|i| {
-            let mut series: Vec<Series> = h
-                .methods
-                .iter()
-                .map(|(name, m)| {
-                    let (color, marker) = style(name);
-                    Series::line_markers(
-                        m.label.clone(),
-                        scan_curve(m, i, |s| s.rmse_deg),
-                        color,
-                        marker,
-                    )
-                })
-                .collect();
+            let mut series = scan_series(h, i, |s| s.rmse_deg);
             series.push(crlb_curve(h, i));
             Panel {
                 title: sensor_title(rep, i),

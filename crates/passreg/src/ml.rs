@@ -265,6 +265,37 @@ impl Partial {
     }
 }
 
+/// The Gauss–Newton sums of one unit: cost `Σ w_i r_i²`, position information
+/// `U = Σ w_i H_iᵀ H_i` (upper triangle `[u11, u12, u22]`) and gradient `g_x = Σ w_i r_i H_iᵀ`.
+#[derive(Default)]
+struct UnitSums {
+    cost: f64,
+    u: [f64; 3],
+    g: Vector2<f64>,
+}
+
+impl UnitSums {
+    /// Adds the measurement of the sensor of `row` (its azimuth's sine and cosine `sz`, `cz`)
+    /// at position `x`; returns `w·r` and `w·Hᵀ`, with `H = (Δy, −Δx)/r²`.
+    #[inline(always)]
+    fn add(&mut self, row: &Row, sz: f64, cz: f64, x: &Point) -> (f64, Vector2<f64>) {
+        let dx = x.x - row.x;
+        let dy = x.y - row.y;
+        let r = residual(sz, cz, (row.cb, row.sb), dx, dy);
+        let inv_r2 = 1.0 / (dx * dx + dy * dy);
+        let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
+        let w = row.w;
+        let wr = w * r;
+        self.cost += wr * r;
+        self.u[0] += w * hx * hx;
+        self.u[1] += w * hx * hy;
+        self.u[2] += w * hy * hy;
+        self.g.x += wr * hx;
+        self.g.y += wr * hy;
+        (wr, Vector2::new(w * hx, w * hy))
+    }
+}
+
 /// One sensor in the hot loop: position, weight `1/σ²` and `(cos β, sin β)` of the bias
 /// at which the residuals are evaluated.
 #[derive(Clone, Copy, Debug)]
@@ -356,9 +387,7 @@ impl<'a> Problem<'a> {
         wr_out: &mut [f64],
         pw_out: &mut [(Vector2<f64>, Vector2<f64>)],
     ) -> f64 {
-        let mut u = [0.0; 3];
-        let mut g = Vector2::zeros();
-        let mut cost = 0.0;
+        let mut acc = UnitSums::default();
         let x = st.x;
         let range = self.unit_range(st.unit);
         let sens = &self.sensors[range.clone()];
@@ -369,26 +398,13 @@ impl<'a> Problem<'a> {
             .zip(wr_out.iter_mut())
             .zip(pw_out.iter_mut())
         {
-            let row = &rows[si as usize];
-            let dx = x.x - row.x;
-            let dy = x.y - row.y;
-            let r = residual(sz, cz, (row.cb, row.sb), dx, dy);
-            let inv_r2 = 1.0 / (dx * dx + dy * dy);
-            let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
-            let w = row.w;
-            let wr = w * r;
-            cost += wr * r;
-            u[0] += w * hx * hx;
-            u[1] += w * hx * hy;
-            u[2] += w * hy * hy;
-            g.x += wr * hx;
-            g.y += wr * hy;
+            let (wr, wh) = acc.add(&rows[si as usize], sz, cz, &x);
             *slot = wr;
-            pw.0 = Vector2::new(w * hx, w * hy);
+            pw.0 = wh;
         }
-        st.u = u;
-        st.g = g;
-        cost
+        st.u = acc.u;
+        st.g = acc.g;
+        acc.cost
     }
 
     /// Evaluates the unit at `st.x` and the biases of `rot`, adds its `w_i r_i` to the
@@ -448,34 +464,19 @@ impl<'a> Problem<'a> {
         ) else {
             unreachable!("settle_fixed called with a unit of another size")
         };
-        let mut u = [0.0; 3];
-        let mut g = Vector2::zeros();
-        let mut cost = 0.0;
+        let mut acc = UnitSums::default();
         let mut wrs = [0.0; M];
         let mut pw = [Vector2::<f64>::zeros(); M];
         let x = st.x;
         for k in 0..M {
-            let row = &rows[sens[k] as usize];
             let (sz, cz) = trig[k];
-            let dx = x.x - row.x;
-            let dy = x.y - row.y;
-            let r = residual(sz, cz, (row.cb, row.sb), dx, dy);
-            let inv_r2 = 1.0 / (dx * dx + dy * dy);
-            let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
-            let w = row.w;
-            let wr = w * r;
-            cost += wr * r;
-            u[0] += w * hx * hx;
-            u[1] += w * hx * hy;
-            u[2] += w * hy * hy;
-            g.x += wr * hx;
-            g.y += wr * hy;
+            let (wr, wh) = acc.add(&rows[sens[k] as usize], sz, cz, &x);
             wrs[k] = wr;
-            pw[k] = Vector2::new(w * hx, w * hy);
+            pw[k] = wh;
         }
-        st.u = u;
-        st.g = g;
-        p.cost += cost;
+        st.u = acc.u;
+        st.g = acc.g;
+        p.cost += acc.cost;
         for k in 0..M {
             p.gb[sens[k] as usize] += wrs[k];
         }

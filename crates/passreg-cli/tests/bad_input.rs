@@ -69,17 +69,23 @@ fn passreg() -> Command {
     Command::cargo_bin("passreg").unwrap()
 }
 
-/// Runs `passreg estimate` with `--output`; returns (exit code, stdout, stderr, output?).
-fn estimate(dir: &Path, sensors: &[u8], measurements: &[u8]) -> (i32, String, String, bool) {
+/// Runs `passreg <command> --format json --sensors S --<second> F --output out.json` in `dir`;
+/// returns (exit code, stdout, stderr, whether out.json exists).
+fn run_to_file(
+    dir: &Path,
+    command: &str,
+    sensors: &[u8],
+    (second, file, bytes): (&str, &str, &[u8]),
+) -> (i32, String, String, bool) {
     let s = write(dir, "sensors.csv", sensors);
-    let m = write(dir, "measurements.csv", measurements);
+    let f = write(dir, file, bytes);
     let out = dir.join("out.json");
     let _ = std::fs::remove_file(&out);
     let o = passreg()
-        .args(["estimate", "--format", "json", "--sensors"])
+        .args([command, "--format", "json", "--sensors"])
         .arg(&s)
-        .arg("--measurements")
-        .arg(&m)
+        .arg(second)
+        .arg(&f)
         .arg("--output")
         .arg(&out)
         .output()
@@ -92,25 +98,23 @@ fn estimate(dir: &Path, sensors: &[u8], measurements: &[u8]) -> (i32, String, St
     )
 }
 
+/// Runs `passreg estimate` with `--output`; returns (exit code, stdout, stderr, output?).
+fn estimate(dir: &Path, sensors: &[u8], measurements: &[u8]) -> (i32, String, String, bool) {
+    run_to_file(
+        dir,
+        "estimate",
+        sensors,
+        ("--measurements", "measurements.csv", measurements),
+    )
+}
+
+/// Runs `passreg crlb` with `--output`; returns (exit code, stdout, stderr, output?).
 fn crlb(dir: &Path, sensors: &[u8], trajectory: &[u8]) -> (i32, String, String, bool) {
-    let s = write(dir, "sensors.csv", sensors);
-    let t = write(dir, "trajectory.csv", trajectory);
-    let out = dir.join("out.json");
-    let _ = std::fs::remove_file(&out);
-    let o = passreg()
-        .args(["crlb", "--format", "json", "--sensors"])
-        .arg(&s)
-        .arg("--trajectory")
-        .arg(&t)
-        .arg("--output")
-        .arg(&out)
-        .output()
-        .unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-        out.exists(),
+    run_to_file(
+        dir,
+        "crlb",
+        sensors,
+        ("--trajectory", "trajectory.csv", trajectory),
     )
 }
 

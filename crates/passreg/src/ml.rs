@@ -1027,11 +1027,9 @@ impl Estimator for MlEstimator {
             prob.reduce_all(&mut parts, &cur, 0.0);
             reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb_scratch, true);
         }
-        let covariance_rad2 = covariance_from_information(
-            &information(&s_cur),
-            sensors,
-            cfg.min_reciprocal_condition,
-        )?;
+        let info = information(&s_cur);
+        let covariance_rad2 =
+            covariance_from_information(&info, sensors, cfg.min_reciprocal_condition)?;
         let mut positions = vec![None; measurements.n_units()];
         for st in &cur {
             positions[st.unit as usize] = Some(st.x);
@@ -1043,7 +1041,18 @@ impl Estimator for MlEstimator {
                 *slot = prob.start_of_corrected(u as u32, &beta, &mut dirs);
             }
         }
-        crate::observability::check_observable(sensors, measurements, &positions)?;
+        // The rest of the observability check, on the information just formed: it is
+        // `J_β` at these positions (units of two add nothing to it).
+        if cfg.min_reciprocal_condition < crate::crlb::MIN_RECIPROCAL_CONDITION {
+            covariance_from_information(&info, sensors, crate::crlb::MIN_RECIPROCAL_CONDITION)?;
+        }
+        crate::observability::check_determined(
+            sensors,
+            measurements,
+            &positions,
+            &info,
+            &covariance_rad2,
+        )?;
         Ok(Estimate {
             method: Method::Ml,
             bias_rad: DVector::from_column_slice(&beta),

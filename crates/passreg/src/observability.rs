@@ -130,7 +130,22 @@ pub fn check_observable(
     }
     let info = information(sensors, measurements, |u| positions[u]);
     let covariance = crlb::covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
-    let condition = normalised_condition_number(&info);
+    check_determined(sensors, measurements, positions, &info, &covariance)?;
+    Ok(normalised_condition_number(&info))
+}
+
+/// The tests of [`check_observable`] that follow its rank test, for an estimator that has
+/// already formed `info` (`J_β` at its estimate) and passed it through
+/// [`crlb::covariance_from_information`] (giving `covariance`) with at least the threshold
+/// [`MIN_RECIPROCAL_CONDITION`]: no bias with a standard deviation above
+/// [`MAX_BIAS_STD_RAD`], and the motion test.
+pub(crate) fn check_determined(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    positions: &[Option<Point>],
+    info: &DMatrix<f64>,
+    covariance: &DMatrix<f64>,
+) -> Result<()> {
     // An angle known to no better than ±180° (1σ) is not determined at all, however
     // regular the matrix: e.g. a target that moves a few metres at a range of 200 km.
     if let Some((i, std)) = (0..sensors.len())
@@ -144,14 +159,16 @@ pub fn check_observable(
                 sensors[i].id,
                 std.to_degrees()
             ),
-            condition_number: Some(condition),
+            condition_number: Some(normalised_condition_number(info)),
         });
     }
 
-    let motion = target_motion(sensors, measurements, positions);
+    // Targets whose bearings alone prove that they move are left out: same outcome, a
+    // fraction of the cost (see `motion_lower_bound`).
+    let motion = motion_of_targets(sensors, measurements, positions, true);
     let still: Vec<&TargetMotion> = motion.iter().filter(|m| !m.moves()).collect();
     if still.is_empty() {
-        return Ok(condition);
+        return Ok(());
     }
     // Every static target at its common position x̄.
     let mut centre: Vec<Option<Point>> = vec![None; measurements.targets().len()];
@@ -165,7 +182,7 @@ pub fn check_observable(
         positions[u].map(|x| centre[t].unwrap_or(x))
     });
     match crlb::covariance_from_information(&at_rest, sensors, AT_REST_MIN_RECIPROCAL_CONDITION) {
-        Ok(_) => Ok(condition),
+        Ok(_) => Ok(()),
         Err(e) => {
             let condition_number = match e {
                 Error::NotObservable {
@@ -228,7 +245,19 @@ pub fn target_motion(
     measurements: &Measurements,
     positions: &[Option<Point>],
 ) -> Vec<TargetMotion> {
+    motion_of_targets(sensors, measurements, positions, false)
+}
+
+/// [`target_motion`]; with `skip_moving`, the targets whose [`motion_lower_bound`] already
+/// reaches the threshold (they move) are left out without minimising `T²`.
+fn motion_of_targets(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    positions: &[Option<Point>],
+    skip_moving: bool,
+) -> Vec<TargetMotion> {
     let table = SensorTable::new(sensors);
+    let mut per_sensor = vec![BearingSpread::default(); sensors.len()];
     let keys = measurements.unit_keys();
     let usable = |u: usize| {
         positions
@@ -244,7 +273,16 @@ pub fn target_motion(
         let end = start + keys[start..].partition_point(|k| k.target == target);
         let units = || (start..end).filter_map(|u| usable(u).map(|x| (x, measurements.unit(u))));
         let k = units().count();
-        if k >= 2 {
+        let dof = 2.0 * k.saturating_sub(1) as f64;
+        if k >= 2
+            && !(skip_moving
+                && motion_lower_bound(
+                    &table,
+                    units().map(|(x, u)| (x, u.sensors)),
+                    &mut per_sensor,
+                ) >= motion_threshold(dof))
+        {
+            let threshold = motion_threshold(dof);
             let mut mean = Point::zeros();
             units().for_each(|(x, _)| mean += x);
             mean /= k as f64;
@@ -269,8 +307,6 @@ pub fn target_motion(
                 }
                 t2
             };
-            let dof = 2.0 * (k - 1) as f64;
-            let threshold = MOTION_ALLOWANCE * chi_square_quantile(MOTION_SIGNIFICANCE, dof);
             let weighted = mean + inverse_psd(u_sum) * b;
             let (mut centre, mut t2) = [mean, weighted]
                 .into_iter()
@@ -331,6 +367,65 @@ pub fn target_motion(
         start = end;
     }
     out
+}
+
+/// The threshold of the motion test for `dof` degrees of freedom: [`MOTION_ALLOWANCE`]
+/// times the [`MOTION_SIGNIFICANCE`] quantile of `χ²(dof)`.
+fn motion_threshold(dof: f64) -> f64 {
+    MOTION_ALLOWANCE * chi_square_quantile(MOTION_SIGNIFICANCE, dof)
+}
+
+/// Per sensor, the sums of [`motion_lower_bound`]: the number of bearings and
+/// `Σ (cos 2θ, sin 2θ)`.
+#[derive(Clone, Copy, Debug, Default)]
+struct BearingSpread {
+    count: f64,
+    cos2: f64,
+    sin2: f64,
+}
+
+/// A lower bound of `T²` from each sensor's bearings alone, without trigonometry. Every
+/// centre `c` is seen by sensor `i` at one bearing `φ_i`, `|wrap(a)| ≥ |sin a|`, and the
+/// minimum of a sum is at least the sum of the minima, so with `θ_ik = h_i(x̂_k)`
+///
+/// ```text
+/// T² ≥ Σ_i w_i min_φ Σ_k sin²(θ_ik − φ) = Σ_i w_i (K_i − |Σ_k e^{2jθ_ik}|) / 2
+/// ```
+///
+/// (`sin² a = (1 − cos 2a)/2`; `K_i` the number of the target's units sensor `i` reports in),
+/// where `e^{2jθ} = ((Δy² − Δx²), 2 Δx Δy) / r²` for the offset `(Δx, Δy)` of `x̂_k` from the
+/// sensor. The rounding of `K_i − |Σ|` (at most a few `K_i ε`) is subtracted, so the bound
+/// holds in floating point; it is 0 or small for a target that barely moves, and far above
+/// any threshold for one that crosses the sensors' fields of view. `acc` holds one entry
+/// per sensor.
+fn motion_lower_bound<'a>(
+    table: &SensorTable,
+    units: impl Iterator<Item = (Point, &'a [u32])>,
+    acc: &mut [BearingSpread],
+) -> f64 {
+    acc.fill(BearingSpread::default());
+    for (x, sensors) in units {
+        for &i in sensors {
+            let i = i as usize;
+            let dx = x.x - table.x[i];
+            let dy = x.y - table.y[i];
+            let inv_r2 = 1.0 / (dx * dx + dy * dy);
+            let a = &mut acc[i];
+            a.count += 1.0;
+            a.cos2 += (dy * dy - dx * dx) * inv_r2;
+            a.sin2 += 2.0 * dx * dy * inv_r2;
+        }
+    }
+    let mut bound = 0.0;
+    for (a, w) in acc.iter().zip(&table.w) {
+        let resultant = a.cos2.hypot(a.sin2);
+        let spread = 0.5 * (a.count - resultant) - 16.0 * f64::EPSILON * a.count;
+        if spread > 0.0 {
+            bound += w * spread;
+        }
+    }
+    // A target on a sensor (r = 0) gives NaN, which never proves motion.
+    if bound.is_nan() { 0.0 } else { bound }
 }
 
 /// Most Gauss–Newton steps of the common position `x̄` in [`target_motion`].

@@ -299,3 +299,62 @@ fn mismatched_positions_are_an_error() {
     let e = check_observable(&paper.sensors, &m, &[None]).unwrap_err();
     assert!(matches!(e, Error::InvalidParameter { .. }), "{e}");
 }
+
+/// The trigonometry-free bound never exceeds the minimised `T²`, for static targets (where it
+/// is small) and moving ones (where it proves motion on its own), so leaving out the
+/// targets it proves moving cannot change the outcome of the test.
+#[test]
+fn motion_lower_bound_is_below_the_minimised_t2() {
+    let paper = Scenario::paper();
+    let table = SensorTable::new(&paper.sensors);
+    let mut acc = vec![BearingSpread::default(); paper.sensors.len()];
+    let static_target = scenario(&format!("{PAPER_SENSORS}{}", still("T", 130.0, -100.0, 30)));
+    let mut proven = 0;
+    for (s, scans) in [
+        (&paper, 5),
+        (&paper, 10),
+        (&paper, 100),
+        (&static_target, 30),
+    ] {
+        for seed in 0..10 {
+            let m = simulate_measurements(s, &mut run_rng(seed, 0)).first_scans(scans);
+            let e = MlEstimator::new().estimate(&s.sensors, &m);
+            // Positions at the estimate where there is one, else at the bearing triangulation.
+            let positions: Vec<Option<Point>> = match e {
+                Ok(e) => e.positions,
+                Err(_) => m
+                    .units()
+                    .map(|u| {
+                        crate::geometry::triangulate(
+                            &s.sensors[u.sensors[0] as usize].position,
+                            u.azimuth_rad[0],
+                            &s.sensors[u.sensors[1] as usize].position,
+                            u.azimuth_rad[1],
+                        )
+                        .map(|t| t.point)
+                    })
+                    .collect(),
+            };
+            let t = &target_motion(&s.sensors, &m, &positions)[0];
+            let units = m
+                .units()
+                .zip(&positions)
+                .filter_map(|(u, x)| x.map(|x| (x, u.sensors)));
+            let bound = motion_lower_bound(&table, units, &mut acc);
+            assert!(
+                bound >= 0.0 && bound <= t.t2 * (1.0 + 1e-12),
+                "{scans} scans, seed {seed}: bound {bound} above T² {}",
+                t.t2
+            );
+            if bound >= t.threshold {
+                proven += 1;
+                assert!(t.moves());
+            }
+            if !t.moves() {
+                assert!(bound < t.threshold);
+            }
+        }
+    }
+    // The full paper track proves its motion from the bound alone.
+    assert!(proven >= 10, "{proven}");
+}

@@ -44,6 +44,13 @@
 //!   good to Marquardt damping of every block (`D = diag(A)`, positions included), which
 //!   needs a second pass per iteration but controls units whose linearised position step
 //!   overshoots. ([`MlConfig::damp_positions`] starts in the second mode.)
+//! * **Newton blocks near the optimum.** The residuals are linear in β, so the exact
+//!   Hessian of `J` differs from its Gauss–Newton approximation only in each unit's 2×2
+//!   position block: `U − Q` with `Q = Σ w_i r_i ∇²θ_i`. Gauss–Newton converges linearly
+//!   (at a rate of a few percent with residuals of a degree); once a bias step is below
+//!   [`NEWTON_MAX_STEP_RAD`], the fast mode steps with the Newton blocks (where safely
+//!   positive definite) and converges quadratically (paper scenario: 9 iterations down to
+//!   6). The covariance is always formed from the Gauss–Newton (Fisher) information.
 //! * **Damping.** Nielsen's rule: a step is accepted when it lowers the cost (or, near
 //!   the optimum, when both the predicted and the actual change are below the rounding of
 //!   the summed cost, about 1e-13 of it); then `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the
@@ -227,7 +234,8 @@ struct UnitState {
     unit: u32,
     /// Position estimate.
     x: Vector2<f64>,
-    /// `U = Σ w H_iᵀ H_i` at `x` (undamped).
+    /// The undamped position block at `x` that the next step uses: the Gauss–Newton
+    /// `U = Σ w H_iᵀ H_i`, or the Newton block `U − Q` ([`UnitSums::newton`]).
     u: schur::Sym2,
     /// `g_x = Σ w H_iᵀ r_i` at `x` and the current β.
     g: Vector2<f64>,
@@ -265,13 +273,15 @@ impl Partial {
     }
 }
 
-/// The Gauss–Newton sums of one unit: cost `Σ w_i r_i²`, position information
-/// `U = Σ w_i H_iᵀ H_i` (upper triangle `[u11, u12, u22]`) and gradient `g_x = Σ w_i r_i H_iᵀ`.
+/// The sums of one unit: cost `Σ w_i r_i²`, position information `U = Σ w_i H_iᵀ H_i`
+/// (upper triangle `[u11, u12, u22]`), gradient `g_x = Σ w_i r_i H_iᵀ` and the curvature
+/// term `Q = Σ w_i r_i ∇²θ_i` (see [`UnitSums::newton`]) as `[q11, q12]` (`q22 = −q11`).
 #[derive(Default)]
 struct UnitSums {
     cost: f64,
     u: [f64; 3],
     g: Vector2<f64>,
+    q: [f64; 2],
 }
 
 impl UnitSums {
@@ -292,9 +302,51 @@ impl UnitSums {
         self.u[2] += w * hy * hy;
         self.g.x += wr * hx;
         self.g.y += wr * hy;
+        // ∇²θ = [[2 hx hy, hy² − hx²], [hy² − hx², −2 hx hy]] (θ = atan2(Δx, Δy)).
+        self.q[0] += wr * (2.0 * hx * hy);
+        self.q[1] += wr * (hy * hy - hx * hx);
         (wr, Vector2::new(w * hx, w * hy))
     }
+
+    /// The position block of the exact Hessian (halved) of the unit's cost,
+    /// `Σ w_i (H_iᵀ H_i − r_i ∇²θ_i) = U − Q`, when it is safely positive definite
+    /// (determinant above `10⁻³` of `det U`), else the Gauss–Newton `U`. The residuals are
+    /// linear in β, so this is the only block in which Newton's method differs from
+    /// Gauss–Newton: with it the iteration converges quadratically instead of at the
+    /// linear rate `‖Q‖/‖U‖` (a few percent with residuals of a degree).
+    #[inline(always)]
+    fn newton(&self) -> schur::Sym2 {
+        let [a, b, c] = self.u;
+        let [qa, qb] = self.q;
+        let (an, bn, cn) = (a - qa, b - qb, c + qa);
+        let det = an * cn - bn * bn;
+        if an > 0.0 && det > NEWTON_MIN_DETERMINANT * (a * c - b * b) {
+            [an, bn, cn]
+        } else {
+            self.u
+        }
+    }
+
+    /// The block the next step uses: [`UnitSums::newton`] or the Gauss–Newton `U`.
+    #[inline(always)]
+    fn block(&self, newton: bool) -> schur::Sym2 {
+        if newton { self.newton() } else { self.u }
+    }
 }
+
+/// Smallest `det(U − Q) / det(U)` for which a unit's step uses the Newton block (see
+/// [`UnitSums::newton`]): a unit seen along nearly parallel lines (the blind spot) has a
+/// weak direction that `Q` could shrink to nothing, and its Newton step would overshoot.
+const NEWTON_MIN_DETERMINANT: f64 = 0.25;
+
+/// Largest bias step (radians, 0.17°) after which the next evaluation stores Newton blocks.
+/// Far from the optimum the Newton Hessian of the joint problem can be indefinite (the
+/// reduced information is a small difference of large terms, and `Q` carries the whole
+/// bias error); on the paper's scenario, Newton blocks after the first Gauss–Newton step
+/// (bias errors of about 1°) were rejected, while from steps below 0.2–0.5° they converged
+/// quadratically (9 iterations down to 6). Newton blocks are used in the fast mode only: a
+/// rejected step returns to Gauss–Newton for the rest of the estimate.
+const NEWTON_MAX_STEP_RAD: f64 = 3e-3;
 
 /// One sensor in the hot loop: position, weight `1/σ²` and `(cos β, sin β)` of the bias
 /// at which the residuals are evaluated.
@@ -334,6 +386,9 @@ struct Problem<'a> {
     /// `(sin z, cos z)` of every measurement, computed once per estimate.
     trig: Vec<(f64, f64)>,
     parallel: bool,
+    /// Whether evaluations store the Newton block (see [`UnitSums::newton`]) rather than
+    /// the Gauss–Newton one in [`UnitState::u`].
+    newton: bool,
 }
 
 /// Sums of one pass over all units, in chunk order.
@@ -367,6 +422,7 @@ impl<'a> Problem<'a> {
             sensors: m.sensor_indices(),
             trig,
             parallel,
+            newton: false,
         }
     }
 
@@ -402,7 +458,7 @@ impl<'a> Problem<'a> {
             *slot = wr;
             pw.0 = wh;
         }
-        st.u = acc.u;
+        st.u = acc.block(self.newton);
         st.g = acc.g;
         acc.cost
     }
@@ -474,7 +530,7 @@ impl<'a> Problem<'a> {
             wrs[k] = wr;
             pw[k] = wh;
         }
-        st.u = acc.u;
+        st.u = acc.block(self.newton);
         st.g = acc.g;
         p.cost += acc.cost;
         for k in 0..M {
@@ -582,6 +638,27 @@ impl<'a> Problem<'a> {
                     &self.sensors[r],
                     &u_inv,
                     Some(&st.g),
+                    &mut p.s,
+                    &mut p.rhs,
+                    &mut p.scratch,
+                );
+            }
+        });
+    }
+
+    /// The Gauss–Newton reduced information at `cur` (undamped, without `V`; upper
+    /// triangle into each partial's `s`), whatever block the iteration used.
+    fn information_all(&self, parts: &mut [Partial], cur: &[UnitState]) {
+        self.run(parts, cur, |chunk, p| {
+            for st in chunk {
+                let sens = &self.sensors[self.unit_range(st.unit)];
+                let u_inv = inverse_psd(position_information(&self.table, &st.x, sens));
+                reduce_unit(
+                    &self.table,
+                    &st.x,
+                    sens,
+                    &u_inv,
+                    None,
                     &mut p.s,
                     &mut p.rhs,
                     &mut p.scratch,
@@ -873,6 +950,10 @@ impl Estimator for MlEstimator {
         }
         let mut rows_trial = rows.clone();
         let mut fast = !cfg.damp_positions;
+        // Newton blocks once the bias steps are small (see `NEWTON_MAX_STEP_RAD`), until a
+        // step is rejected; `cur_newton`: whether `cur` holds Newton blocks.
+        let mut use_newton = true;
+        let mut cur_newton = false;
         prob.evaluate_all(&mut parts, &mut cur, &rows, true);
         let mut cost = reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb, true).cost;
         if !cost.is_finite() {
@@ -959,6 +1040,7 @@ impl Estimator for MlEstimator {
                 rows_trial[i].sb = s;
                 rows_trial[i].cb = c;
             }
+            prob.newton = use_newton && fast && dbeta.amax() <= NEWTON_MAX_STEP_RAD;
             let lambda_x = if fast { 0.0 } else { lambda };
             prob.trial_all(
                 &mut parts,
@@ -996,6 +1078,7 @@ impl Estimator for MlEstimator {
                     std::mem::swap(&mut s_cur, &mut s_trial);
                     std::mem::swap(&mut rhs_cur, &mut rhs_trial);
                 }
+                cur_newton = prob.newton;
                 let old = cost;
                 cost = cost_trial;
                 lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
@@ -1012,7 +1095,14 @@ impl Estimator for MlEstimator {
                     converged = true;
                 }
                 // A rejected step: from now on damp the positions too.
+                // Gauss–Newton blocks from now on, too.
                 fast = false;
+                use_newton = false;
+                prob.newton = false;
+                if cur_newton {
+                    prob.evaluate_all(&mut parts, &mut cur, &rows, false);
+                    cur_newton = false;
+                }
                 lambda *= nu;
                 nu *= 2.0;
                 if lambda > MAX_DAMPING {
@@ -1023,8 +1113,10 @@ impl Estimator for MlEstimator {
             history.push(DVector::from_column_slice(&beta));
         }
 
-        if !fast {
-            prob.reduce_all(&mut parts, &cur, 0.0);
+        // The covariance from the Fisher (Gauss–Newton) information at the estimate, which
+        // the last evaluation has formed if it used Gauss–Newton blocks in the fast mode.
+        if cur_newton || !fast {
+            prob.information_all(&mut parts, &cur);
             reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb_scratch, true);
         }
         let info = information(&s_cur);

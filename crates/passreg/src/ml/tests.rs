@@ -170,7 +170,7 @@ fn noisy_paper_matches_dense_reference() {
         let start: Vec<Point> = (1..=100).map(paper_point).collect();
         let (b, cov) = dense_gauss_newton(&s, &m, &start, &true_bias(&s));
         assert!(
-            (&e.bias_rad - &b).amax() < 1e-7f64.to_radians(),
+            (&e.bias_rad - &b).amax() < 1e-9f64.to_radians(),
             "seed {seed}: {} vs {}",
             e.bias_rad,
             b
@@ -234,7 +234,7 @@ fn several_targets_dropped_measurements_match_reference() {
             .collect();
         let (b, cov) = dense_gauss_newton(sens, &m, &truth, &true_bias(sens));
         assert!(
-            (&e.bias_rad - &b).amax() < 1e-7f64.to_radians(),
+            (&e.bias_rad - &b).amax() < 1e-9f64.to_radians(),
             "{} vs {}",
             e.bias_rad,
             b
@@ -599,8 +599,10 @@ fn track_near_a_sensor_reaches_the_global_optimum() {
         assert!(e.converged, "{} iterations", e.iterations);
         assert!(
             (&e.bias_rad - true_bias(&sensors)).amax() < 1e-9,
-            "{}",
-            e.bias_rad
+            "{damp_positions}: error {:e} rad, cost {:?}, {} iterations",
+            (&e.bias_rad - true_bias(&sensors)).amax(),
+            e.cost,
+            e.iterations
         );
         assert!(e.cost.unwrap() < 1e-12);
         for (u, x) in e.positions.iter().enumerate() {
@@ -696,3 +698,123 @@ proptest::proptest! {
         }
     }
 }
+
+/// The unit sums against finite differences of the unit's cost `J(x) = Σ w r²`:
+/// `∇J = −2 g_x` and `∇²J = 2 (U − Q)`, the Newton block.
+#[test]
+fn newton_block_is_the_hessian_of_the_unit_cost() {
+    let sensors = paper_sensors();
+    let table = SensorTable::new(&sensors);
+    let mut rows = Row::table(&table);
+    let beta: [f64; 3] = [0.01, -0.02, 0.015];
+    for (r, b) in rows.iter_mut().zip(beta) {
+        (r.sb, r.cb) = b.sin_cos();
+    }
+    let truth = Point::new(160.0, -60.0);
+    // Bearings with residuals of a few degrees, so that Q matters.
+    let z: Vec<f64> = sensors
+        .iter()
+        .zip([0.05, -0.04, 0.07])
+        .map(|(s, e)| azimuth(&s.position, &truth) + e)
+        .collect();
+    let sums = |x: &Point| {
+        let mut acc = UnitSums::default();
+        for (i, &zi) in z.iter().enumerate() {
+            let (sz, cz) = zi.sin_cos();
+            acc.add(&rows[i], sz, cz, x);
+        }
+        acc
+    };
+    let cost = |x: &Point| sums(x).cost;
+    let x = Point::new(158.0, -57.0);
+    let acc = sums(&x);
+    let h = 1e-3;
+    let e = [Point::new(h, 0.0), Point::new(0.0, h)];
+    for a in 0..2 {
+        let grad = (cost(&(x + e[a])) - cost(&(x - e[a]))) / (2.0 * h);
+        assert!(
+            (grad + 2.0 * acc.g[a]).abs() < 1e-6 * grad.abs().max(1.0),
+            "{grad}"
+        );
+        for b in 0..2 {
+            let hess =
+                (cost(&(x + e[a] + e[b])) - cost(&(x + e[a] - e[b])) - cost(&(x - e[a] + e[b]))
+                    + cost(&(x - e[a] - e[b])))
+                    / (4.0 * h * h);
+            let [u11, u12, u22] = acc.u;
+            let [q11, q12] = acc.q;
+            let newton = [[u11 - q11, u12 - q12], [u12 - q12, u22 + q11]];
+            let gn = [[u11, u12], [u12, u22]];
+            assert!(
+                (hess - 2.0 * newton[a][b]).abs() < 1e-5 * hess.abs().max(1.0),
+                "({a}, {b}): finite differences {hess}, Newton {}, Gauss–Newton {}",
+                2.0 * newton[a][b],
+                2.0 * gn[a][b]
+            );
+        }
+    }
+}
+
+/// The optimum found before the speed work of issue 5 (commit b5df0a7: Gauss–Newton blocks
+/// throughout), on the paper's scenario with three noise seeds and on four sensors with two
+/// targets and dropped measurements: the estimator must land on the same point to 1e-9°.
+#[test]
+fn optimum_unchanged_by_the_speed_work() {
+    let golden = [GOLDEN_PAPER_1, GOLDEN_PAPER_2, GOLDEN_PAPER_3, GOLDEN_FOUR];
+    for (case, want) in golden.iter().enumerate() {
+        let (s, m) = golden_case(case);
+        let e = MlEstimator::new().estimate(&s, &m).unwrap();
+        for (i, (&got, &want)) in e.bias_rad.iter().zip(want.iter()).enumerate() {
+            assert!(
+                (got - want).abs() < 1e-9f64.to_radians(),
+                "case {case}, sensor {i}: {got} vs {want} rad"
+            );
+        }
+    }
+}
+
+fn golden_case(case: usize) -> (Vec<Sensor>, Measurements) {
+    if case < 3 {
+        let s = paper_sensors();
+        let m = simulate(&s, &paper_targets(), 1.0, case as u64 + 11, |_, _, _| true);
+        (s, m)
+    } else {
+        let mut s = paper_sensors();
+        s.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)));
+        let mut targets = paper_targets();
+        targets.extend((1..=60).map(|k| {
+            (
+                "T2".to_string(),
+                k,
+                Point::new(40.0 + 4.0 * k as f64, -150.0 + 3.0 * k as f64),
+            )
+        }));
+        let m = simulate(&s, &targets, 1.0, 17, |t, k, i| {
+            (t as i64 + k + i as i64) % 7 != 0
+        });
+        (s, m)
+    }
+}
+
+// Printed by commit b5df0a7's estimator for `golden_case` (radians).
+const GOLDEN_PAPER_1: &[f64] = &[
+    -0.08073216427334233,
+    0.12622353158029018,
+    -0.11503401613816529,
+];
+const GOLDEN_PAPER_2: &[f64] = &[
+    -0.06800445561513864,
+    0.11863289356368835,
+    -0.12611360181964074,
+];
+const GOLDEN_PAPER_3: &[f64] = &[
+    -0.07621782717031494,
+    0.1229463776683736,
+    -0.11715932846508155,
+];
+const GOLDEN_FOUR: &[f64] = &[
+    -0.07048274320608089,
+    0.12513854937939772,
+    -0.12018612838845788,
+    0.053307493757199516,
+];

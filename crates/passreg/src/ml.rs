@@ -56,10 +56,14 @@
 //!   the summed cost, about 1e-13 of it); then `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the
 //!   gain ratio `ρ` = actual / predicted reduction; a rejected step multiplies `λ` by `ν`
 //!   (2, doubling on each rejection).
-//! * **Stopping.** After an accepted step taken with `λ ≤ 10⁻²` (essentially Gauss–Newton):
-//!   converged when `max_i |Δβ_i| ≤ step_tolerance_rad` or the relative cost decrease
-//!   `(J_old − J_new)/J_old ≤ cost_tolerance` (off by default). A rejected step whose bias
-//!   step is already below `step_tolerance_rad` also ends the iteration as converged.
+//! * **Stopping.** Converged when the step computed from the current point with
+//!   `λ ≤ 10⁻²` (essentially undamped) has `max_i |Δβ_i| ≤ step_tolerance_rad`: that step
+//!   estimates the current point's error, the point is the estimate and the step is not
+//!   taken (in the fast mode this costs no pass over the data). Also converged after an
+//!   accepted step taken with `λ ≤ 10⁻²` whose `max_i |Δβ_i| ≤ step_tolerance_rad` or
+//!   whose relative cost decrease `(J_old − J_new)/J_old ≤ cost_tolerance` (off by
+//!   default), and after a rejected step whose bias step is already below
+//!   `step_tolerance_rad`.
 //! * **Covariance.** The inverse of the undamped Schur-reduced information
 //!   `Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` at the estimate; when it is singular or
 //!   ill-conditioned the estimator returns [`Error::NotObservable`] (also checked at the
@@ -122,8 +126,10 @@ pub struct MlConfig {
     /// rounding of the summed cost (about 1e-13 of it) while the bias step is still about
     /// 1e-8 rad; the step test converges further.
     pub cost_tolerance: f64,
-    /// Converged when an accepted step changes no bias by more than this, radians
-    /// (default 1e-10).
+    /// Converged when the (nearly undamped) step from the current point, or an accepted
+    /// step, changes no bias by more than this, radians (default 1e-11, 5.7e-10°). Near the
+    /// optimum the iteration converges quadratically, so the step from a point is an
+    /// estimate of that point's error; the final step is then not taken.
     pub step_tolerance_rad: f64,
     /// Number of units from which the work is spread over rayon's thread pool
     /// (default 16384). The result does not depend on it.
@@ -144,7 +150,7 @@ impl Default for MlConfig {
         MlConfig {
             max_iterations: 100,
             cost_tolerance: 0.0,
-            step_tolerance_rad: 1e-10,
+            step_tolerance_rad: 1e-11,
             parallel_threshold_units: 16384,
             initial_damping: 1e-3,
             min_reciprocal_condition: crate::crlb::MIN_RECIPROCAL_CONDITION,
@@ -1033,6 +1039,14 @@ impl Estimator for MlEstimator {
                     break;
                 }
                 continue;
+            }
+            // The step from the current point estimates its error: when it is within the
+            // tolerance (and nearly undamped) the current point is the estimate, and the
+            // step is not taken.
+            if lambda <= CONVERGENCE_MAX_DAMPING && dbeta.amax() <= cfg.step_tolerance_rad {
+                iterations -= 1;
+                converged = true;
+                break;
             }
             for i in 0..n {
                 beta_trial[i] = beta[i] + dbeta[i];

@@ -238,6 +238,8 @@ impl MlEstimator {
 struct UnitState {
     /// Index of the unit in the input [`Measurements`].
     unit: u32,
+    /// Offset of the unit's `t_i` in its chunk's [`Partial::t`].
+    t0: u32,
     /// Position estimate.
     x: Vector2<f64>,
     /// The undamped position block at `x` that the next step uses: the Gauss–Newton
@@ -245,12 +247,19 @@ struct UnitState {
     u: schur::Sym2,
     /// `g_x = Σ w H_iᵀ r_i` at `x` and the current β.
     g: Vector2<f64>,
+    /// `U⁻¹ g_x`, stored with the unit's `t_i` by a reducing evaluation.
+    ug: Vector2<f64>,
 }
 
 /// What one chunk of units adds to the global sums.
 struct Partial {
     cost: f64,
     pred: f64,
+    /// `t_i = U⁻¹ p_i` (`p_i = w_i H_iᵀ`) of every measurement of the chunk's units, in
+    /// unit order, from the last reducing evaluation: with [`UnitState::ug`] they give the
+    /// undamped back-substitution `Δx = U⁻¹ g_x − Σ_i t_i Δβ_i` without recomputing the
+    /// Jacobians. Not cleared between passes.
+    t: Vec<(f64, f64)>,
     s: Vec<f64>,
     rhs: Vec<f64>,
     gb: Vec<f64>,
@@ -259,10 +268,12 @@ struct Partial {
 }
 
 impl Partial {
-    fn new(n: usize) -> Self {
+    /// The partial of a chunk of `n_measurements` measurements, for `n` sensors.
+    fn new(n: usize, n_measurements: usize) -> Self {
         Partial {
             cost: 0.0,
             pred: 0.0,
+            t: vec![(0.0, 0.0); n_measurements],
             s: vec![0.0; n * n],
             rhs: vec![0.0; n],
             gb: vec![0.0; n],
@@ -505,6 +516,11 @@ impl<'a> Problem<'a> {
                 &mut p.scratch,
                 self.table.len(),
             );
+            st.ug = u_inv * st.g;
+            let t0 = st.t0 as usize;
+            for (t, sc) in p.t[t0..t0 + sens.len()].iter_mut().zip(&p.scratch) {
+                *t = (sc.1.x, sc.1.y);
+            }
         }
     }
 
@@ -528,34 +544,46 @@ impl<'a> Problem<'a> {
         };
         let mut acc = UnitSums::default();
         let mut wrs = [0.0; M];
-        let mut pw = [Vector2::<f64>::zeros(); M];
+        let (mut px, mut py) = ([0.0; M], [0.0; M]);
         let x = st.x;
         for k in 0..M {
             let (sz, cz) = trig[k];
             let (wr, wh) = acc.add(&rows[sens[k] as usize], sz, cz, &x);
             wrs[k] = wr;
-            pw[k] = wh;
+            px[k] = wh.x;
+            py[k] = wh.y;
         }
         st.u = acc.block(self.newton);
         st.g = acc.g;
         p.cost += acc.cost;
+        let n = self.table.len();
+        let gb = &mut p.gb[..n];
         for k in 0..M {
-            p.gb[sens[k] as usize] += wrs[k];
+            gb[sens[k] as usize] += wrs[k];
         }
         if reduce {
             let u_inv = inverse_psd(st.u);
-            let n = self.table.len();
-            let mut t = [Vector2::<f64>::zeros(); M];
+            let (i11, i12, i22) = (u_inv.m11, u_inv.m12, u_inv.m22);
+            let (mut tx, mut ty) = ([0.0; M], [0.0; M]);
+            let t0 = st.t0 as usize;
+            let Ok(t_out) = <&mut [(f64, f64); M]>::try_from(&mut p.t[t0..t0 + M]) else {
+                unreachable!("the chunk's t buffer holds every measurement")
+            };
             for k in 0..M {
-                t[k] = u_inv * pw[k];
+                tx[k] = i11 * px[k] + i12 * py[k];
+                ty[k] = i12 * px[k] + i22 * py[k];
+                t_out[k] = (tx[k], ty[k]);
             }
+            st.ug = u_inv * st.g;
+            let s = &mut p.s[..n * n];
+            let rhs = &mut p.rhs[..n];
+            let (gx, gy) = (st.g.x, st.g.y);
             for a in 0..M {
                 let ia = sens[a] as usize;
-                let row = &mut p.s[ia * n..ia * n + n];
                 for b in a..M {
-                    row[sens[b] as usize] -= t[a].dot(&pw[b]);
+                    s[ia * n + sens[b] as usize] -= tx[a] * px[b] + ty[a] * py[b];
                 }
-                p.rhs[ia] -= t[a].dot(&st.g);
+                rhs[ia] -= tx[a] * gx + ty[a] * gy;
             }
         }
     }
@@ -675,7 +703,10 @@ impl<'a> Problem<'a> {
 
     /// Back-substitutes `Δx(k)` for the bias step `dbeta`, evaluates every unit at
     /// `x + Δx` and `beta_trial` into `out`, and sums the predicted reduction of the
-    /// position part `Δxᵀ g_x + λ Δxᵀ diag(U) Δx`.
+    /// position part `Δxᵀ g_x + λ Δxᵀ diag(U) Δx`. With `stored` (undamped positions, `cur`
+    /// evaluated by a reducing pass) the back-substitution uses the stored `t_i` and
+    /// `U⁻¹ g_x` (see [`Partial::t`]); else it recomputes the Jacobians and the damped
+    /// inverse. A reducing trial overwrites the stored values with those of `out`.
     #[allow(clippy::too_many_arguments)]
     fn trial_all(
         &self,
@@ -686,20 +717,37 @@ impl<'a> Problem<'a> {
         rows_trial: &[Row],
         lambda: f64,
         reduce: bool,
+        stored: bool,
     ) {
         self.run_mut(parts, cur, out, |chunk, o, p| {
             for (st, nx) in chunk.iter().zip(o.iter_mut()) {
-                let [a, b, c] = st.u;
-                let (ad, cd) = (a * (1.0 + lambda), c * (1.0 + lambda));
-                let u_inv = inverse_psd([ad, b, cd]);
-                let mut rhs = st.g;
-                for k in self.unit_range(st.unit) {
-                    let i = self.sensors[k] as usize;
-                    rhs -= self.table.weighted_jacobian(i, &st.x) * dbeta[i];
-                }
-                let dx = u_inv * rhs;
-                p.pred += dx.dot(&st.g) + lambda * (a * dx.x * dx.x + c * dx.y * dx.y);
+                let dx = if stored {
+                    // Δx = U⁻¹ g_x − Σ_i t_i Δβ_i from the last reducing evaluation.
+                    let t0 = st.t0 as usize;
+                    let sens = &self.sensors[self.unit_range(st.unit)];
+                    let mut dx = st.ug;
+                    for (&(tx, ty), &i) in p.t[t0..t0 + sens.len()].iter().zip(sens) {
+                        let d = dbeta[i as usize];
+                        dx.x -= tx * d;
+                        dx.y -= ty * d;
+                    }
+                    p.pred += dx.dot(&st.g);
+                    dx
+                } else {
+                    let [a, b, c] = st.u;
+                    let (ad, cd) = (a * (1.0 + lambda), c * (1.0 + lambda));
+                    let u_inv = inverse_psd([ad, b, cd]);
+                    let mut rhs = st.g;
+                    for k in self.unit_range(st.unit) {
+                        let i = self.sensors[k] as usize;
+                        rhs -= self.table.weighted_jacobian(i, &st.x) * dbeta[i];
+                    }
+                    let dx = u_inv * rhs;
+                    p.pred += dx.dot(&st.g) + lambda * (a * dx.x * dx.x + c * dx.y * dx.y);
+                    dx
+                };
                 nx.unit = st.unit;
+                nx.t0 = st.t0;
                 nx.x = st.x + dx;
                 self.settle_unit(nx, rows_trial, p, reduce);
             }
@@ -917,12 +965,26 @@ impl Estimator for MlEstimator {
                 })
             })
             .collect();
+        // Offsets of the units' t_i in their chunk's buffer, and the buffers' sizes.
+        let mut chunk_measurements = Vec::with_capacity(cur.len().div_ceil(CHUNK_UNITS));
+        for chunk in cur.chunks_mut(CHUNK_UNITS) {
+            let mut t0 = 0u32;
+            for st in chunk {
+                st.t0 = t0;
+                t0 += prob.unit_range(st.unit).len() as u32;
+            }
+            chunk_measurements.push(t0 as usize);
+        }
         drop(starts);
         drop(candidates);
         prob.parallel = cur.len() >= cfg.parallel_threshold_units;
         let mut trial = cur.clone();
         let n_chunks = cur.len().div_ceil(CHUNK_UNITS);
-        let mut parts: Vec<Partial> = (0..n_chunks).map(|_| Partial::new(n)).collect();
+        debug_assert_eq!(n_chunks, chunk_measurements.len());
+        let mut parts: Vec<Partial> = chunk_measurements
+            .iter()
+            .map(|&m| Partial::new(n, m))
+            .collect();
 
         // V = diag(Σ_k w_i) over the retained units; constant.
         let mut v = vec![0.0; n];
@@ -1056,6 +1118,8 @@ impl Estimator for MlEstimator {
             }
             prob.newton = use_newton && fast && dbeta.amax() <= NEWTON_MAX_STEP_RAD;
             let lambda_x = if fast { 0.0 } else { lambda };
+            // In the fast mode `cur` was formed by a reducing pass (the start or an accepted
+            // fast trial), which stored its t_i.
             prob.trial_all(
                 &mut parts,
                 &cur,
@@ -1063,6 +1127,7 @@ impl Estimator for MlEstimator {
                 dbeta.as_slice(),
                 &rows_trial,
                 lambda_x,
+                fast,
                 fast,
             );
             let totals = reduce_parts(&parts, &mut s_trial, &mut rhs_trial, &mut gb_trial, fast);

@@ -641,10 +641,11 @@ fn fixed_size_kernels_match_dynamic_kernel_bitwise() {
             ..Default::default()
         };
         let mut b = a;
-        let (mut pa, mut pb) = (Partial::new(5), Partial::new(5));
+        let (mut pa, mut pb) = (Partial::new(5, 5), Partial::new(5, 5));
         prob.settle_unit(&mut a, &rows, &mut pa, true);
         prob.settle_dynamic(&mut b, &rows, &mut pb, true);
-        assert_eq!((a.u, a.g), (b.u, b.g));
+        assert_eq!((a.u, a.g, a.ug), (b.u, b.g, b.ug));
+        assert_eq!(pa.t, pb.t);
         assert_eq!(pa.cost.to_bits(), pb.cost.to_bits());
         assert_eq!((&pa.s, &pa.rhs, &pa.gb), (&pb.s, &pb.rhs, &pb.gb));
     }
@@ -818,3 +819,45 @@ const GOLDEN_FOUR: &[f64] = &[
     -0.12018612838845788,
     0.053307493757199516,
 ];
+
+/// The undamped back-substitution from the stored `t_i = U⁻¹ p_i` and `U⁻¹ g_x` equals the
+/// one that recomputes the Jacobians, to rounding.
+#[test]
+fn stored_back_substitution_matches_recomputed() {
+    let s = paper_sensors();
+    let m = simulate(&s, &paper_targets(), 1.0, 5, |_, k, i| {
+        (k + i as i64) % 7 != 0
+    });
+    let prob = Problem::new(&s, &m, false);
+    let mut cur: Vec<UnitState> = (0..m.n_units())
+        .filter(|&u| m.unit(u).len() >= 3)
+        .map(|u| UnitState {
+            unit: u as u32,
+            x: paper_point(m.unit_keys()[u].scan) + Point::new(1.5, -2.0),
+            ..Default::default()
+        })
+        .collect();
+    let mut t0 = 0;
+    for st in &mut cur {
+        st.t0 = t0;
+        t0 += m.unit(st.unit as usize).len() as u32;
+    }
+    let mut parts = vec![Partial::new(3, t0 as usize)];
+    let rows = Row::table(&prob.table);
+    prob.evaluate_all(&mut parts, &mut cur, &rows, true);
+    let dbeta = [0.01, -0.02, 0.005];
+    let (mut a, mut b) = (cur.clone(), cur.clone());
+    prob.trial_all(&mut parts, &cur, &mut a, &dbeta, &rows, 0.0, false, true);
+    let pred_stored = parts[0].pred;
+    prob.trial_all(&mut parts, &cur, &mut b, &dbeta, &rows, 0.0, false, false);
+    assert!((pred_stored - parts[0].pred).abs() < 1e-9 * parts[0].pred.abs());
+    for ((a, b), c) in a.iter().zip(&b).zip(&cur) {
+        let step = (b.x - c.x).norm();
+        assert!(
+            step > 1e-6 && (a.x - b.x).norm() < 1e-10 * step,
+            "{} vs {}",
+            a.x,
+            b.x
+        );
+    }
+}

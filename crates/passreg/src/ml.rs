@@ -686,19 +686,66 @@ impl<'a> Problem<'a> {
         self.run(parts, cur, |chunk, p| {
             for st in chunk {
                 let sens = &self.sensors[self.unit_range(st.unit)];
-                let u_inv = inverse_psd(position_information(&self.table, &st.x, sens));
-                reduce_unit(
-                    &self.table,
-                    &st.x,
-                    sens,
-                    &u_inv,
-                    None,
-                    &mut p.s,
-                    &mut p.rhs,
-                    &mut p.scratch,
-                );
+                match sens.len() {
+                    3 => self.information_fixed::<3>(st, p),
+                    4 => self.information_fixed::<4>(st, p),
+                    5 => self.information_fixed::<5>(st, p),
+                    _ => self.information_dynamic(st, p),
+                }
             }
         });
+    }
+
+    /// One unit's term of [`Self::information_all`], any size.
+    fn information_dynamic(&self, st: &UnitState, p: &mut Partial) {
+        let sens = &self.sensors[self.unit_range(st.unit)];
+        let u_inv = inverse_psd(position_information(&self.table, &st.x, sens));
+        reduce_unit(
+            &self.table,
+            &st.x,
+            sens,
+            &u_inv,
+            None,
+            &mut p.s,
+            &mut p.rhs,
+            &mut p.scratch,
+        );
+    }
+
+    /// [`Self::information_dynamic`] for a unit of exactly `M` measurements, in stack
+    /// arrays: `p_i = w_i H_iᵀ`, `U = Σ p_i H_i`, and `−p_aᵀ U⁻¹ p_b` into the upper
+    /// triangle of the partial's `s`.
+    #[inline(always)]
+    fn information_fixed<const M: usize>(&self, st: &UnitState, p: &mut Partial) {
+        let Ok(sens) = <&[u32; M]>::try_from(&self.sensors[self.unit_range(st.unit)]) else {
+            unreachable!("information_fixed called with a unit of another size")
+        };
+        let t = &self.table;
+        let (mut px, mut py) = ([0.0; M], [0.0; M]);
+        let mut u = [0.0; 3];
+        for k in 0..M {
+            let i = sens[k] as usize;
+            let dx = st.x.x - t.x[i];
+            let dy = st.x.y - t.y[i];
+            let inv_r2 = 1.0 / (dx * dx + dy * dy);
+            let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
+            px[k] = t.w[i] * hx;
+            py[k] = t.w[i] * hy;
+            u[0] += px[k] * hx;
+            u[1] += px[k] * hy;
+            u[2] += py[k] * hy;
+        }
+        let u_inv = inverse_psd(u);
+        let (i11, i12, i22) = (u_inv.m11, u_inv.m12, u_inv.m22);
+        let n = t.len();
+        let s = &mut p.s[..n * n];
+        for a in 0..M {
+            let (tx, ty) = (i11 * px[a] + i12 * py[a], i12 * px[a] + i22 * py[a]);
+            let ia = sens[a] as usize;
+            for b in a..M {
+                s[ia * n + sens[b] as usize] -= tx * px[b] + ty * py[b];
+            }
+        }
     }
 
     /// Back-substitutes `Δx(k)` for the bias step `dbeta`, evaluates every unit at

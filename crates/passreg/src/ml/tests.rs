@@ -861,3 +861,36 @@ fn stored_back_substitution_matches_recomputed() {
         );
     }
 }
+
+/// The fixed-size information kernels agree with the dynamic one to rounding.
+#[test]
+fn fixed_size_information_matches_dynamic() {
+    let mut s = paper_sensors();
+    s.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)));
+    s.push(Sensor::from_degrees("E", -100.0, -50.0, 1.5, Some(-2.0)));
+    let m = simulate(&s, &paper_targets()[..30], 1.0, 9, |_, k, i| match k % 3 {
+        1 => i != k as usize % 5,
+        2 => i > 1,
+        _ => true,
+    });
+    let prob = Problem::new(&s, &m, false);
+    for u in 0..m.n_units() {
+        let st = UnitState {
+            unit: u as u32,
+            x: paper_point(u as i64 + 1) + Point::new(2.0, -1.5),
+            ..Default::default()
+        };
+        let (mut pa, mut pb) = (Partial::new(5, 5), Partial::new(5, 5));
+        match m.unit(u).len() {
+            3 => prob.information_fixed::<3>(&st, &mut pa),
+            4 => prob.information_fixed::<4>(&st, &mut pa),
+            5 => prob.information_fixed::<5>(&st, &mut pa),
+            k => panic!("unit of {k}"),
+        }
+        prob.information_dynamic(&st, &mut pb);
+        let scale = pb.s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (a, b) in pa.s.iter().zip(&pb.s) {
+            assert!((a - b).abs() <= 1e-12 * scale, "unit {u}: {a} vs {b}");
+        }
+    }
+}

@@ -14,7 +14,7 @@
 //!
 //! Three estimators share the [`Estimator`] trait: exact maximum likelihood, the MLR of
 //! Okello and Ristic, and the modified MLR of Qi, Jing and Hu that survives the blind spot.
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod angle;

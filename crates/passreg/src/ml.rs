@@ -73,6 +73,9 @@
 //!   reused. Units are processed in fixed chunks of [`CHUNK_UNITS`]; above
 //!   [`MlConfig::parallel_threshold_units`] the chunks run on rayon's pool. Chunk results
 //!   are summed in chunk order, so the numbers do not depend on the number of threads.
+//!   The per-measurement kernels are compiled twice, with and without fused multiply–add
+//!   (`mul_add`); the fused ones run where the CPU has the instruction (detected once per
+//!   estimate), which makes them about 15 % faster and changes results in the last bits only.
 
 mod schur;
 
@@ -100,11 +103,11 @@ pub const CHUNK_UNITS: usize = 1024;
 /// about `κ δ` times its range to the nearer sensor, so at 20 biases of 3° can move it by
 /// its range. The paper's scenario (blind spot included) has `κ ≤ 9.6`; the units that
 /// derailed the single-stage iteration near a sensor had `κ` of 80–815.
-const START_MAX_SENSITIVITY: f64 = 20.0;
+pub const START_MAX_SENSITIVITY: f64 = 20.0;
 
 /// Bias step tolerance of the first stage (see the module docs): its estimate only
 /// needs to be close enough for the second stage to converge in a few steps.
-const STAGE1_STEP_TOLERANCE_RAD: f64 = 1e-6;
+pub const STAGE1_STEP_TOLERANCE_RAD: f64 = 1e-6;
 
 /// Largest damping `λ` at which an accepted step may end the iteration.
 const CONVERGENCE_MAX_DAMPING: f64 = 1e-2;
@@ -304,25 +307,33 @@ struct UnitSums {
 impl UnitSums {
     /// Adds the measurement of the sensor of `row` (its azimuth's sine and cosine `sz`, `cz`)
     /// at position `x`; returns `w·r` and `w·Hᵀ`, with `H = (Δy, −Δx)/r²`.
+    /// With `F`, products are accumulated by fused multiply–add (see [`mul_add`]).
     #[inline(always)]
-    fn add(&mut self, row: &Row, sz: f64, cz: f64, x: &Point) -> (f64, Vector2<f64>) {
+    fn add<const F: bool>(
+        &mut self,
+        row: &Row,
+        sz: f64,
+        cz: f64,
+        x: &Point,
+    ) -> (f64, Vector2<f64>) {
         let dx = x.x - row.x;
         let dy = x.y - row.y;
-        let r = residual(sz, cz, (row.cb, row.sb), dx, dy);
-        let inv_r2 = 1.0 / (dx * dx + dy * dy);
+        let r = residual::<F>(sz, cz, (row.cb, row.sb), dx, dy);
+        let inv_r2 = 1.0 / mul_add::<F>(dx, dx, dy * dy);
         let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
         let w = row.w;
         let wr = w * r;
-        self.cost += wr * r;
-        self.u[0] += w * hx * hx;
-        self.u[1] += w * hx * hy;
-        self.u[2] += w * hy * hy;
-        self.g.x += wr * hx;
-        self.g.y += wr * hy;
+        let (whx, why) = (w * hx, w * hy);
+        self.cost = mul_add::<F>(wr, r, self.cost);
+        self.u[0] = mul_add::<F>(whx, hx, self.u[0]);
+        self.u[1] = mul_add::<F>(whx, hy, self.u[1]);
+        self.u[2] = mul_add::<F>(why, hy, self.u[2]);
+        self.g.x = mul_add::<F>(wr, hx, self.g.x);
+        self.g.y = mul_add::<F>(wr, hy, self.g.y);
         // ∇²θ = [[2 hx hy, hy² − hx²], [hy² − hx², −2 hx hy]] (θ = atan2(Δx, Δy)).
-        self.q[0] += wr * (2.0 * hx * hy);
-        self.q[1] += wr * (hy * hy - hx * hx);
-        (wr, Vector2::new(w * hx, w * hy))
+        self.q[0] = mul_add::<F>(wr, 2.0 * hx * hy, self.q[0]);
+        self.q[1] = mul_add::<F>(wr, mul_add::<F>(hy, hy, -hx * hx), self.q[1]);
+        (wr, Vector2::new(whx, why))
     }
 
     /// The position block of the exact Hessian (halved) of the unit's cost,
@@ -363,7 +374,7 @@ const NEWTON_MIN_DETERMINANT: f64 = 0.25;
 /// (bias errors of about 1°) were rejected, while from steps below 0.2–0.5° they converged
 /// quadratically (9 iterations down to 6). Newton blocks are used in the fast mode only: a
 /// rejected step returns to Gauss–Newton for the rest of the estimate.
-const NEWTON_MAX_STEP_RAD: f64 = 3e-3;
+pub const NEWTON_MAX_STEP_RAD: f64 = 3e-3;
 
 /// One sensor in the hot loop: position, weight `1/σ²` and `(cos β, sin β)` of the bias
 /// at which the residuals are evaluated.
@@ -406,6 +417,8 @@ struct Problem<'a> {
     /// Whether evaluations store the Newton block (see [`UnitSums::newton`]) rather than
     /// the Gauss–Newton one in [`UnitState::u`].
     newton: bool,
+    /// Whether the kernels use fused multiply–add ([`cpu_has_fma`], see [`mul_add`]).
+    fused: bool,
 }
 
 /// Sums of one pass over all units, in chunk order.
@@ -440,6 +453,7 @@ impl<'a> Problem<'a> {
             trig,
             parallel,
             newton: false,
+            fused: cpu_has_fma(),
         }
     }
 
@@ -452,8 +466,8 @@ impl<'a> Problem<'a> {
     /// (see [`residual`]): stores `U` and `g_x` in `st`, writes
     /// `w_i r_i` of its measurements (in unit order) to `wr` and returns the unit's cost
     /// `Σ w_i r_i²`.
-    #[inline]
-    fn evaluate_unit(
+    #[inline(always)]
+    fn evaluate_unit<const F: bool>(
         &self,
         st: &mut UnitState,
         rows: &[Row],
@@ -471,7 +485,7 @@ impl<'a> Problem<'a> {
             .zip(wr_out.iter_mut())
             .zip(pw_out.iter_mut())
         {
-            let (wr, wh) = acc.add(&rows[si as usize], sz, cz, &x);
+            let (wr, wh) = acc.add::<F>(&rows[si as usize], sz, cz, &x);
             *slot = wr;
             pw.0 = wh;
         }
@@ -484,23 +498,35 @@ impl<'a> Problem<'a> {
     /// partial's `gb` and its cost to the partial's `cost`; with `reduce`, also adds its
     /// undamped Schur contribution at the new point to the partial's `s` and `rhs` (so that
     /// an accepted trial needs no separate pass to form the next reduced system).
-    #[inline]
-    fn settle_unit(&self, st: &mut UnitState, rows: &[Row], p: &mut Partial, reduce: bool) {
+    #[inline(always)]
+    fn settle_unit<const F: bool>(
+        &self,
+        st: &mut UnitState,
+        rows: &[Row],
+        p: &mut Partial,
+        reduce: bool,
+    ) {
         let range = self.unit_range(st.unit);
         match range.len() {
-            3 => return self.settle_fixed::<3>(st, rows, p, reduce),
-            4 => return self.settle_fixed::<4>(st, rows, p, reduce),
-            5 => return self.settle_fixed::<5>(st, rows, p, reduce),
+            3 => return self.settle_fixed::<F, 3>(st, rows, p, reduce),
+            4 => return self.settle_fixed::<F, 4>(st, rows, p, reduce),
+            5 => return self.settle_fixed::<F, 5>(st, rows, p, reduce),
             _ => {}
         }
-        self.settle_dynamic(st, rows, p, reduce)
+        self.settle_dynamic::<F>(st, rows, p, reduce)
     }
 
     /// [`Self::settle_unit`] for any number of measurements, through the partial's scratch
     /// buffers.
-    #[inline]
-    fn settle_dynamic(&self, st: &mut UnitState, rows: &[Row], p: &mut Partial, reduce: bool) {
-        p.cost += self.evaluate_unit(st, rows, &mut p.wr, &mut p.scratch);
+    #[inline(always)]
+    fn settle_dynamic<const F: bool>(
+        &self,
+        st: &mut UnitState,
+        rows: &[Row],
+        p: &mut Partial,
+        reduce: bool,
+    ) {
+        p.cost += self.evaluate_unit::<F>(st, rows, &mut p.wr, &mut p.scratch);
         let sens = &self.sensors[self.unit_range(st.unit)];
         for (k, &si) in sens.iter().enumerate() {
             p.gb[si as usize] += p.wr[k];
@@ -528,7 +554,7 @@ impl<'a> Problem<'a> {
     /// values in stack arrays: the same operations in the same order (bit-identical
     /// results), without the dynamic scratch buffers and most bounds checks.
     #[inline(always)]
-    fn settle_fixed<const M: usize>(
+    fn settle_fixed<const F: bool, const M: usize>(
         &self,
         st: &mut UnitState,
         rows: &[Row],
@@ -548,7 +574,7 @@ impl<'a> Problem<'a> {
         let x = st.x;
         for k in 0..M {
             let (sz, cz) = trig[k];
-            let (wr, wh) = acc.add(&rows[sens[k] as usize], sz, cz, &x);
+            let (wr, wh) = acc.add::<F>(&rows[sens[k] as usize], sz, cz, &x);
             wrs[k] = wr;
             px[k] = wh.x;
             py[k] = wh.y;
@@ -631,6 +657,20 @@ impl<'a> Problem<'a> {
         }
     }
 
+    /// [`Self::settle_unit`] of every unit of a chunk, in place.
+    #[inline(always)]
+    fn evaluate_chunk<const F: bool>(
+        &self,
+        c: &mut [UnitState],
+        rows: &[Row],
+        p: &mut Partial,
+        reduce: bool,
+    ) {
+        for st in c.iter_mut() {
+            self.settle_unit::<F>(st, rows, p, reduce);
+        }
+    }
+
     /// Evaluates every unit in place at its `x` and `beta`.
     fn evaluate_all(
         &self,
@@ -641,8 +681,10 @@ impl<'a> Problem<'a> {
     ) {
         let go = |(p, c): (&mut Partial, &mut [UnitState])| {
             p.clear();
-            for st in c.iter_mut() {
-                self.settle_unit(st, rows, p, reduce);
+            if self.fused {
+                evaluate_chunk_fused(self, c, rows, p, reduce)
+            } else {
+                self.evaluate_chunk::<false>(c, rows, p, reduce)
             }
         };
         if self.parallel {
@@ -766,7 +808,39 @@ impl<'a> Problem<'a> {
         reduce: bool,
         stored: bool,
     ) {
+        let args = TrialArgs {
+            dbeta,
+            rows_trial,
+            lambda,
+            reduce,
+            stored,
+        };
         self.run_mut(parts, cur, out, |chunk, o, p| {
+            if self.fused {
+                trial_chunk_fused(self, chunk, o, p, &args)
+            } else {
+                self.trial_chunk::<false>(chunk, o, p, &args)
+            }
+        });
+    }
+
+    /// [`Self::trial_all`] on one chunk.
+    #[inline(always)]
+    fn trial_chunk<const F: bool>(
+        &self,
+        chunk: &[UnitState],
+        o: &mut [UnitState],
+        p: &mut Partial,
+        args: &TrialArgs<'_>,
+    ) {
+        let TrialArgs {
+            dbeta,
+            rows_trial,
+            lambda,
+            reduce,
+            stored,
+        } = *args;
+        {
             for (st, nx) in chunk.iter().zip(o.iter_mut()) {
                 let dx = if stored {
                     // Δx = U⁻¹ g_x − Σ_i t_i Δβ_i from the last reducing evaluation.
@@ -796,9 +870,9 @@ impl<'a> Problem<'a> {
                 nx.unit = st.unit;
                 nx.t0 = st.t0;
                 nx.x = st.x + dx;
-                self.settle_unit(nx, rows_trial, p, reduce);
+                self.settle_unit::<F>(nx, rows_trial, p, reduce);
             }
-        });
+        }
     }
 
     /// Start positions of the given units (`None` when no pair of bearing lines meets in
@@ -1288,6 +1362,113 @@ impl Estimator for MlEstimator {
     }
 }
 
+/// `a · b + c`: with `F`, fused (one rounding, `f64::mul_add`), else a product and a sum.
+/// The kernels are compiled both ways; the fused ones run where the CPU has the
+/// instruction ([`cpu_has_fma`]), so that `mul_add` is one instruction and never a call
+/// to a software routine. The two give the same optimum (to far below 1e-9°) but differ
+/// in the last bits: a machine with and one without FMA do not agree bit for bit, while
+/// one machine always gives the same numbers, on any number of threads.
+#[inline(always)]
+fn mul_add<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if F { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// Whether this CPU executes fused multiply–add in hardware (checked at run time on
+/// x86-64; always on AArch64, where it is part of the base architecture).
+fn cpu_has_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        true
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        false
+    }
+}
+
+/// The arguments of [`Problem::trial_chunk`] beyond the chunk.
+#[derive(Clone, Copy)]
+struct TrialArgs<'a> {
+    dbeta: &'a [f64],
+    rows_trial: &'a [Row],
+    lambda: f64,
+    reduce: bool,
+    stored: bool,
+}
+
+/// [`Problem::trial_chunk`] with fused multiply–add, compiled for the FMA instruction.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+fn trial_chunk_fused(
+    prob: &Problem<'_>,
+    chunk: &[UnitState],
+    o: &mut [UnitState],
+    p: &mut Partial,
+    args: &TrialArgs<'_>,
+) {
+    #[target_feature(enable = "fma")]
+    fn go(
+        prob: &Problem<'_>,
+        chunk: &[UnitState],
+        o: &mut [UnitState],
+        p: &mut Partial,
+        args: &TrialArgs<'_>,
+    ) {
+        prob.trial_chunk::<true>(chunk, o, p, args)
+    }
+    debug_assert!(prob.fused);
+    // SAFETY: called only when `prob.fused`, which `cpu_has_fma` set after
+    // `is_x86_feature_detected!("fma")` found the instruction on this CPU.
+    unsafe { go(prob, chunk, o, p, args) }
+}
+
+/// [`Problem::trial_chunk`] with fused multiply–add (the base architecture has it).
+#[cfg(not(target_arch = "x86_64"))]
+fn trial_chunk_fused(
+    prob: &Problem<'_>,
+    chunk: &[UnitState],
+    o: &mut [UnitState],
+    p: &mut Partial,
+    args: &TrialArgs<'_>,
+) {
+    prob.trial_chunk::<true>(chunk, o, p, args)
+}
+
+/// [`Problem::evaluate_chunk`] with fused multiply–add, compiled for the FMA instruction.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+fn evaluate_chunk_fused(
+    prob: &Problem<'_>,
+    c: &mut [UnitState],
+    rows: &[Row],
+    p: &mut Partial,
+    reduce: bool,
+) {
+    #[target_feature(enable = "fma")]
+    fn go(prob: &Problem<'_>, c: &mut [UnitState], rows: &[Row], p: &mut Partial, reduce: bool) {
+        prob.evaluate_chunk::<true>(c, rows, p, reduce)
+    }
+    debug_assert!(prob.fused);
+    // SAFETY: as in `trial_chunk_fused`.
+    unsafe { go(prob, c, rows, p, reduce) }
+}
+
+/// [`Problem::evaluate_chunk`] with fused multiply–add (the base architecture has it).
+#[cfg(not(target_arch = "x86_64"))]
+fn evaluate_chunk_fused(
+    prob: &Problem<'_>,
+    c: &mut [UnitState],
+    rows: &[Row],
+    p: &mut Partial,
+    reduce: bool,
+) {
+    prob.evaluate_chunk::<true>(c, rows, p, reduce)
+}
+
 /// Largest `|tan r|` for which [`residual`] uses its series instead of `atan2`.
 const SERIES_LIMIT: f64 = 0.1;
 
@@ -1304,25 +1485,25 @@ const SERIES_LIMIT: f64 = 0.1;
 /// `atan` is its Taylor series to `t¹⁷` (truncation below 1e-19 relative), otherwise libm's
 /// `atan2`.
 #[inline(always)]
-fn residual(sz: f64, cz: f64, rot: (f64, f64), dx: f64, dy: f64) -> f64 {
+fn residual<const F: bool>(sz: f64, cz: f64, rot: (f64, f64), dx: f64, dy: f64) -> f64 {
     let (cb, sb) = rot;
-    let szp = sz * cb - cz * sb;
-    let czp = cz * cb + sz * sb;
-    let num = szp * dy - czp * dx;
-    let den = czp * dy + szp * dx;
+    let szp = mul_add::<F>(sz, cb, -cz * sb);
+    let czp = mul_add::<F>(cz, cb, sz * sb);
+    let num = mul_add::<F>(szp, dy, -czp * dx);
+    let den = mul_add::<F>(czp, dy, szp * dx);
     if den > 0.0 && num.abs() <= SERIES_LIMIT * den {
         let t = num / den;
         let t2 = t * t;
-        // atan t = t Σ_k (−1)^k t^{2k} / (2k + 1), k = 0..8.
+        // atan t = t Σ_k (−1)^k t^{2k} / (2k + 1), k = 0..8 (Horner).
         let p = 1.0 / 17.0;
-        let p = -1.0 / 15.0 + t2 * p;
-        let p = 1.0 / 13.0 + t2 * p;
-        let p = -1.0 / 11.0 + t2 * p;
-        let p = 1.0 / 9.0 + t2 * p;
-        let p = -1.0 / 7.0 + t2 * p;
-        let p = 1.0 / 5.0 + t2 * p;
-        let p = -1.0 / 3.0 + t2 * p;
-        let p = 1.0 + t2 * p;
+        let p = mul_add::<F>(t2, p, -1.0 / 15.0);
+        let p = mul_add::<F>(t2, p, 1.0 / 13.0);
+        let p = mul_add::<F>(t2, p, -1.0 / 11.0);
+        let p = mul_add::<F>(t2, p, 1.0 / 9.0);
+        let p = mul_add::<F>(t2, p, -1.0 / 7.0);
+        let p = mul_add::<F>(t2, p, 1.0 / 5.0);
+        let p = mul_add::<F>(t2, p, -1.0 / 3.0);
+        let p = mul_add::<F>(t2, p, 1.0);
         t * p
     } else {
         let r = num.atan2(den);

@@ -413,14 +413,14 @@ fn unit_gradient_matches_finite_differences() {
         rows
     };
     let mut pw = vec![(Vector2::zeros(), Vector2::zeros()); 3];
-    prob.evaluate_unit(&mut st, &rot(&beta), &mut gb, &mut pw);
+    prob.evaluate_unit::<false>(&mut st, &rot(&beta), &mut gb, &mut pw);
     let cost_at = |x: Point, b: &[f64]| {
         let mut t = UnitState {
             unit: 0,
             x,
             ..Default::default()
         };
-        prob.evaluate_unit(&mut t, &rot(b), &mut [0.0; 3], &mut pw.clone())
+        prob.evaluate_unit::<false>(&mut t, &rot(b), &mut [0.0; 3], &mut pw.clone())
     };
     let h = 1e-5;
     for d in 0..2 {
@@ -496,6 +496,13 @@ fn start_uses_widest_pair_in_front_of_both_sensors() {
 /// branches (series and `atan2`), including across ±π.
 #[test]
 fn residual_identity_matches_wrapped_difference() {
+    // Plain and fused arithmetic.
+    for residual in [residual::<false>, residual::<true>] {
+        residual_identity_with(residual);
+    }
+}
+
+fn residual_identity_with(residual: fn(f64, f64, (f64, f64), f64, f64) -> f64) {
     let mut worst: f64 = 0.0;
     for &z in &[0.3, -2.9, 3.1, -std::f64::consts::PI + 1e-4, 1.0e-3, 2.0] {
         for &b in &[0.0, 0.12, -0.12, 0.5, -3.0] {
@@ -642,12 +649,27 @@ fn fixed_size_kernels_match_dynamic_kernel_bitwise() {
         };
         let mut b = a;
         let (mut pa, mut pb) = (Partial::new(5, 5), Partial::new(5, 5));
-        prob.settle_unit(&mut a, &rows, &mut pa, true);
-        prob.settle_dynamic(&mut b, &rows, &mut pb, true);
+        prob.settle_unit::<false>(&mut a, &rows, &mut pa, true);
+        prob.settle_dynamic::<false>(&mut b, &rows, &mut pb, true);
         assert_eq!((a.u, a.g, a.ug), (b.u, b.g, b.ug));
         assert_eq!(pa.t, pb.t);
         assert_eq!(pa.cost.to_bits(), pb.cost.to_bits());
         assert_eq!((&pa.s, &pa.rhs, &pa.gb), (&pb.s, &pb.rhs, &pb.gb));
+        // The same with fused multiply–add, which agrees with the plain kernels to rounding.
+        let (mut c, mut d) = (b, b);
+        let (mut pc, mut pd) = (Partial::new(5, 5), Partial::new(5, 5));
+        prob.settle_unit::<true>(&mut c, &rows, &mut pc, true);
+        prob.settle_dynamic::<true>(&mut d, &rows, &mut pd, true);
+        assert_eq!((c.u, c.g, c.ug), (d.u, d.g, d.ug));
+        assert_eq!(pc.t, pd.t);
+        assert_eq!(pc.cost.to_bits(), pd.cost.to_bits());
+        assert_eq!((&pc.s, &pc.rhs, &pc.gb), (&pd.s, &pd.rhs, &pd.gb));
+        let close = |x: &[f64], y: &[f64]| {
+            let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            x.iter().zip(y).all(|(x, y)| (x - y).abs() <= 1e-12 * scale)
+        };
+        assert!(close(&c.u, &a.u) && close(c.g.as_slice(), a.g.as_slice()));
+        assert!(close(&[pc.cost], &[pa.cost]) && close(&pc.s, &pa.s) && close(&pc.gb, &pa.gb));
     }
     assert!([3, 4, 5].iter().all(|k| sizes.contains(k)), "{sizes:?}");
 }
@@ -722,7 +744,7 @@ fn newton_block_is_the_hessian_of_the_unit_cost() {
         let mut acc = UnitSums::default();
         for (i, &zi) in z.iter().enumerate() {
             let (sz, cz) = zi.sin_cos();
-            acc.add(&rows[i], sz, cz, x);
+            acc.add::<false>(&rows[i], sz, cz, x);
         }
         acc
     };

@@ -12,7 +12,7 @@
 //! observable, with three the geometry must change over the scans. A singular or
 //! ill-conditioned `J_β` is reported as [`Error::NotObservable`], never as numbers.
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector2};
+use nalgebra::{DMatrix, DVector, Vector2};
 
 use crate::error::{Error, Result};
 use crate::geometry::Point;
@@ -127,7 +127,7 @@ pub fn covariance_from_information(
     }
     let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
     let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
-    let eig = SymmetricEigen::new(scaled.clone()).eigenvalues;
+    let eig = scaled.symmetric_eigenvalues();
     let max = eig.max();
     let min = eig.min();
     let rcond = if max > 0.0 { min / max } else { 0.0 };

@@ -1017,10 +1017,12 @@ impl Estimator for MlEstimator {
 
         // Units with at least three measurements; see the module docs for those with two.
         let offsets = measurements.offsets();
-        let candidates: Vec<u32> = (0..measurements.n_units())
-            .filter(|&u| offsets[u + 1] - offsets[u] >= 3)
-            .map(|u| u as u32)
-            .collect();
+        let mut candidates: Vec<u32> = Vec::with_capacity(measurements.n_units());
+        candidates.extend(
+            (0..measurements.n_units())
+                .filter(|&u| offsets[u + 1] - offsets[u] >= 3)
+                .map(|u| u as u32),
+        );
         let mut prob = Problem::new(
             sensors,
             measurements,
@@ -1166,7 +1168,11 @@ impl Estimator for MlEstimator {
         // The first stage's iterations count as part of this estimate.
         let (mut history, mut iterations) = match stage1 {
             Some(e1) => (e1.history_rad, e1.iterations),
-            None => (vec![DVector::from_column_slice(&beta)], 0),
+            None => {
+                let mut h = Vec::with_capacity(cfg.max_iterations.min(32) + 1);
+                h.push(DVector::from_column_slice(&beta));
+                (h, 0)
+            }
         };
         let max_iterations = iterations + cfg.max_iterations;
         let mut lambda = cfg.initial_damping;

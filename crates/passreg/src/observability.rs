@@ -43,7 +43,7 @@
 //! Units whose position is `None` (skipped by the estimator) and units with fewer than two
 //! measurements take part in neither test.
 
-use nalgebra::{DMatrix, Matrix2, SymmetricEigen};
+use nalgebra::{DMatrix, Matrix2};
 
 use crate::angle::wrap_pi;
 use crate::crlb::{self, MIN_RECIPROCAL_CONDITION};
@@ -259,28 +259,28 @@ fn motion_of_targets(
     let table = SensorTable::new(sensors);
     let mut per_sensor = vec![BearingSpread::default(); sensors.len()];
     let keys = measurements.unit_keys();
+    let (offsets, sensor_indices) = (measurements.offsets(), measurements.sensor_indices());
+    // The located units of two or more measurements: position and reporting sensors.
     let usable = |u: usize| {
+        let sensors = &sensor_indices[offsets[u]..offsets[u + 1]];
         positions
             .get(u)
             .copied()
             .flatten()
-            .filter(|_| measurements.unit(u).len() >= 2)
+            .filter(|_| sensors.len() >= 2)
+            .map(|x| (x, sensors))
     };
     let mut out = Vec::new();
     let mut start = 0;
     while start < keys.len() {
         let target = keys[start].target;
         let end = start + keys[start..].partition_point(|k| k.target == target);
-        let units = || (start..end).filter_map(|u| usable(u).map(|x| (x, measurements.unit(u))));
+        let units = || (start..end).filter_map(usable);
         let k = units().count();
         let dof = 2.0 * k.saturating_sub(1) as f64;
         if k >= 2
             && !(skip_moving
-                && motion_lower_bound(
-                    &table,
-                    units().map(|(x, u)| (x, u.sensors)),
-                    &mut per_sensor,
-                ) >= motion_threshold(dof))
+                && motion_lower_bound(&table, units(), &mut per_sensor) >= motion_threshold(dof))
         {
             let threshold = motion_threshold(dof);
             let mut mean = Point::zeros();
@@ -289,7 +289,7 @@ fn motion_of_targets(
             let mut u_sum = [0.0; 3];
             let mut b = Point::zeros();
             for (x, unit) in units() {
-                let uk = position_information(&table, &x, unit.sensors);
+                let uk = position_information(&table, &x, unit);
                 for (s, v) in u_sum.iter_mut().zip(uk) {
                     *s += v;
                 }
@@ -299,7 +299,7 @@ fn motion_of_targets(
             let spread = |c: &Point| {
                 let mut t2 = 0.0;
                 for (x, unit) in units() {
-                    for &i in unit.sensors {
+                    for &i in unit {
                         let s = &sensors[i as usize].position;
                         let r = wrap_pi(azimuth(s, &x) - azimuth(s, c));
                         t2 += table.w[i as usize] * r * r;
@@ -317,7 +317,7 @@ fn motion_of_targets(
                 let mut normal = [0.0; 3];
                 let mut g = Point::zeros();
                 for (x, unit) in units() {
-                    for &i in unit.sensors {
+                    for &i in unit {
                         let s = &sensors[i as usize].position;
                         let r = wrap_pi(azimuth(s, &x) - azimuth(s, &centre));
                         let p = table.weighted_jacobian(i as usize, &centre);
@@ -520,7 +520,7 @@ fn normalised_condition_number(info: &DMatrix<f64>) -> f64 {
     let n = info.nrows();
     let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
     let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
-    let eig = SymmetricEigen::new(scaled).eigenvalues;
+    let eig = scaled.symmetric_eigenvalues();
     let (min, max) = (eig.min(), eig.max());
     if min > 0.0 { max / min } else { f64::INFINITY }
 }

@@ -433,7 +433,7 @@ impl<'a> Problem<'a> {
         let mut trig = vec![(0.0, 0.0); azimuths.len()];
         let fill = |(t, z): (&mut [(f64, f64)], &[f64])| {
             for (t, z) in t.iter_mut().zip(z) {
-                *t = z.sin_cos();
+                *t = crate::angle::sin_cos(*z);
             }
         };
         let chunk = 1 << 14;

@@ -49,6 +49,8 @@ const SIN_COS_MAX_REDUCED: f64 = 1e5;
 /// the bearings of a data set, which exact ML turns into unit vectors once per estimate;
 /// `|a| >` [`SIN_COS_MAX_REDUCED`] and non-finite `a` go to `f64::sin_cos`.
 #[inline]
+// fdlibm's constants as published (the compiler rounds them to the nearest double).
+#[allow(clippy::excessive_precision)]
 pub fn sin_cos(a: f64) -> (f64, f64) {
     // π/2 = P1 + P2 + P3 (fdlibm's pio2_1, pio2_2, pio2_2t).
     const P1: f64 = 1.570_796_326_734_125_614_17;

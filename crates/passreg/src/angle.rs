@@ -58,7 +58,7 @@ pub fn sin_cos(a: f64) -> (f64, f64) {
     const P3: f64 = 2.022_266_248_795_950_631_54e-21;
     // 1.5 · 2^52: adding and subtracting it rounds to the nearest integer.
     const ROUND: f64 = 6_755_399_441_055_744.0;
-    if !(a.abs() <= SIN_COS_MAX_REDUCED) {
+    if a.is_nan() || a.abs() > SIN_COS_MAX_REDUCED {
         return a.sin_cos();
     }
     let n = (a * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;

@@ -524,6 +524,19 @@ fn residual_identity_with(residual: fn(f64, f64, (f64, f64), f64, f64) -> f64) {
         let r = residual(0.0, 1.0, (1.0, 0.0), -t, 1.0);
         assert!((r - t.atan()).abs() <= 2e-17, "{t}: {r} vs {}", t.atan());
     }
+    // The table of eighths, |t| up to 1, at and around every switch point.
+    for k in -200_000..=200_000 {
+        let t = k as f64 * 5e-6;
+        for t in [t, t + 1.0 / 16.0, t - 1.0 / 16.0] {
+            let t = t.clamp(-1.0, 1.0);
+            let r = residual(0.0, 1.0, (1.0, 0.0), -t, 1.0);
+            assert!(
+                (r - t.atan()).abs() <= 2.0 * f64::EPSILON * t.abs(),
+                "{t}: {r} vs {}",
+                t.atan()
+            );
+        }
+    }
 }
 
 /// The fast mode (biases damped, one pass per iteration) and Marquardt damping of every

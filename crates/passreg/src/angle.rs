@@ -39,7 +39,7 @@ pub fn wrap_pi(a: f64) -> f64 {
 
 /// Largest `|a|` (radians) that [`sin_cos`] reduces itself; beyond it, and for non-finite
 /// `a`, it returns the standard library's `sin_cos`.
-const SIN_COS_MAX_REDUCED: f64 = 1e5;
+pub const SIN_COS_MAX_REDUCED: f64 = 1e5;
 
 /// `(sin a, cos a)` for an angle in radians, within `1.1e-16` (absolute) of the standard
 /// library's (checked in the tests), at a third of the cost of `f64::sin_cos`: the reduction `a = n·π/2 + r`, `|r| ≤ π/4`, subtracts

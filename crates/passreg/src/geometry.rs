@@ -23,7 +23,7 @@ pub fn unit(theta_rad: f64) -> Point {
     Point::new(s, c)
 }
 
-/// Derivative of [`unit`]: `u'(θ) = (cos θ, −sin θ)`, the unit normal to the bearing line
+/// Derivative of [`unit()`]: `u'(θ) = (cos θ, −sin θ)`, the unit normal to the bearing line
 /// (`u'` is `u` turned 90° clockwise).
 #[inline]
 pub fn unit_derivative(theta_rad: f64) -> Point {

@@ -263,6 +263,35 @@ impl Measurements {
         }
         c
     }
+    /// The given units only, in the order given (which must be ascending), with every
+    /// target label kept: a copy of their rows, no sorting. Unit `j` of the result is unit
+    /// `units[j]` of `self`.
+    pub fn subset(&self, units: &[u32]) -> Measurements {
+        debug_assert!(units.windows(2).all(|w| w[0] < w[1]));
+        let rows: usize = units
+            .iter()
+            .map(|&u| self.offsets[u as usize + 1] - self.offsets[u as usize])
+            .sum();
+        let mut out = Measurements {
+            n_sensors: self.n_sensors,
+            targets: self.targets.clone(),
+            units: Vec::with_capacity(units.len()),
+            offsets: Vec::with_capacity(units.len() + 1),
+            sensor: Vec::with_capacity(rows),
+            azimuth_rad: Vec::with_capacity(rows),
+        };
+        out.offsets.push(0);
+        for &u in units {
+            let u = u as usize;
+            let r = self.offsets[u]..self.offsets[u + 1];
+            out.units.push(self.units[u]);
+            out.sensor.extend_from_slice(&self.sensor[r.clone()]);
+            out.azimuth_rad.extend_from_slice(&self.azimuth_rad[r]);
+            out.offsets.push(out.sensor.len());
+        }
+        out
+    }
+
     /// Keeps only the first `k` scans of every target (the units whose scan is among the
     /// first `k` distinct scans of its target), for curves over the number of scans used.
     pub fn first_scans(&self, k: usize) -> Measurements {
@@ -378,6 +407,30 @@ mod tests {
         assert_eq!(m.unit(0).key.scan, 1);
         assert_eq!(m.find_unit("a", 1), Some(2));
         assert!(m.has_named_targets());
+    }
+
+    #[test]
+    fn subset_keeps_the_chosen_units_in_order() {
+        let mut r = Vec::new();
+        for t in ["p", "q"] {
+            for k in 1..=4 {
+                for i in 0..3 {
+                    r.push(rec(t, k, i, 0.1 * (k * 3 + i as i64) as f64));
+                }
+            }
+        }
+        let m = Measurements::from_records(3, &r).unwrap();
+        let sub = m.subset(&[1, 2, 6]);
+        assert_eq!((sub.n_units(), sub.len()), (3, 9));
+        for (j, &u) in [1usize, 2, 6].iter().enumerate() {
+            let (a, b) = (sub.unit(j), m.unit(u));
+            assert_eq!(
+                (a.key, a.sensors, a.azimuth_rad),
+                (b.key, b.sensors, b.azimuth_rad)
+            );
+            assert_eq!(sub.target_label(a.key), m.target_label(b.key));
+        }
+        assert_eq!(m.subset(&[]).n_units(), 0);
     }
 
     #[test]

@@ -30,8 +30,10 @@
 //!   towards the others, every pair is nearly anti-parallel with one short range: the
 //!   β = 0 intersection then lands hundreds of metres off or next to the sensor, where the
 //!   bearing Jacobian (`1/r`) is huge, and those few units drag the first steps into a
-//!   false minimum (a bias of tens of degrees with the units parked on a sensor). When some
-//!   starts are unreliable, the estimator first solves the reliable units alone (to a
+//!   false minimum (a bias of tens of degrees with the units parked on a sensor). When the
+//!   unreliable starts hold more than [`UNRELIABLE_MAX_SHARE`] of the start information
+//!   (`Σ w_a/r_a² + w_b/r_b²` of the chosen pairs, which is what makes a unit near a sensor
+//!   dominate), the estimator first solves the reliable units alone (to a
 //!   bias step of [`STAGE1_STEP_TOLERANCE_RAD`]), then starts the other units from their
 //!   bearings corrected by that bias estimate, keeps the first-stage positions of the
 //!   reliable ones, and iterates on all to the configured tolerances (iterations and
@@ -104,6 +106,11 @@ pub const CHUNK_UNITS: usize = 1024;
 /// its range. The paper's scenario (blind spot included) has `κ ≤ 9.6`; the units that
 /// derailed the single-stage iteration near a sensor had `κ` of 80–815.
 pub const START_MAX_SENSITIVITY: f64 = 20.0;
+
+/// Largest share of the start information (the sum over units of `w_a/r_a² + w_b/r_b²` of
+/// the pair that gives the start) that units with unreliable starts may hold before the
+/// estimator takes two stages (see the module docs).
+pub const UNRELIABLE_MAX_SHARE: f64 = 1e-3;
 
 /// Bias step tolerance of the first stage (see the module docs): its estimate only
 /// needs to be close enough for the second stage to converge in a few steps.
@@ -402,9 +409,17 @@ impl Row {
     }
 }
 
-/// A unit's start position and its relative sensitivity `κ` (see
-/// [`START_MAX_SENSITIVITY`]).
-type Start = (Point, f64);
+/// A unit's start: the intersection of its widest pair of bearing lines.
+#[derive(Clone, Copy, Debug)]
+struct Start {
+    /// The start position.
+    x: Point,
+    /// Its relative sensitivity `κ` (see [`START_MAX_SENSITIVITY`]).
+    kappa: f64,
+    /// The pair's position information scale `w_a/r_a² + w_b/r_b²` (the trace of its `U`),
+    /// which weighs the unit's pull on the first steps.
+    weight: f64,
+}
 
 /// Borrowed data of one estimate.
 struct Problem<'a> {
@@ -902,7 +917,7 @@ impl<'a> Problem<'a> {
     /// [`crate::geometry::triangulate`], with the unit vectors computed once per bearing).
     #[cfg(test)]
     fn start_of(&self, unit: u32, dirs: &mut [Vector2<f64>]) -> Option<Point> {
-        self.best_intersection(unit, None, dirs).map(|(p, _)| p)
+        self.best_intersection(unit, None, dirs).map(|s| s.x)
     }
 
     /// [`Self::start_of`] with the bearings corrected by `beta` (`z − β_i`).
@@ -912,8 +927,7 @@ impl<'a> Problem<'a> {
         beta: &[f64],
         dirs: &mut [Vector2<f64>],
     ) -> Option<Point> {
-        self.best_intersection(unit, Some(beta), dirs)
-            .map(|(p, _)| p)
+        self.best_intersection(unit, Some(beta), dirs).map(|s| s.x)
     }
 
     fn best_intersection(
@@ -921,7 +935,7 @@ impl<'a> Problem<'a> {
         unit: u32,
         beta: Option<&[f64]>,
         dirs: &mut [Vector2<f64>],
-    ) -> Option<(Point, f64)> {
+    ) -> Option<Start> {
         let r = self.unit_range(unit);
         let sens = &self.sensors[r.clone()];
         // u(z − β) from the stored sin z, cos z (angle subtraction), without new sines.
@@ -935,26 +949,46 @@ impl<'a> Problem<'a> {
             };
         }
         let t = &self.table;
-        let mut best: Option<(f64, Point, (f64, f64))> = None;
+        // The widest pair so far: |sin γ|, intersection, ranges, sensors.
+        struct Pair {
+            q: f64,
+            x: Point,
+            ra: f64,
+            rb: f64,
+            ia: usize,
+            ib: usize,
+        }
+        let mut best: Option<Pair> = None;
         for a in 0..sens.len() {
             let ia = sens[a] as usize;
             let sa = Point::new(t.x[ia], t.y[ia]);
             for b in a + 1..sens.len() {
                 let ib = sens[b] as usize;
                 let det = cross(&dirs[a], &dirs[b]);
-                if det.abs() < SINGULAR_SIN || best.is_some_and(|(q, _, _)| q >= det.abs()) {
+                if det.abs() < SINGULAR_SIN || best.as_ref().is_some_and(|p| p.q >= det.abs()) {
                     continue;
                 }
                 let d = Point::new(t.x[ib], t.y[ib]) - sa;
                 let ra = cross(&d, &dirs[b]) / det;
                 let rb = cross(&d, &dirs[a]) / det;
                 if ra > 0.0 && rb > 0.0 && ra.is_finite() && rb.is_finite() {
-                    best = Some((det.abs(), sa + dirs[a] * ra, (ra, rb)));
+                    best = Some(Pair {
+                        q: det.abs(),
+                        x: sa + dirs[a] * ra,
+                        ra,
+                        rb,
+                        ia,
+                        ib,
+                    });
                 }
             }
         }
         // κ of the chosen pair only (no `hypot`: the ranges are finite and moderate).
-        best.map(|(q, p, (ra, rb))| (p, (ra * ra + rb * rb).sqrt() / (q * ra.min(rb))))
+        best.map(|p| Start {
+            x: p.x,
+            kappa: (p.ra * p.ra + p.rb * p.rb).sqrt() / (p.q * p.ra.min(p.rb)),
+            weight: t.w[p.ia] / (p.ra * p.ra) + t.w[p.ib] / (p.rb * p.rb),
+        })
     }
 }
 
@@ -1033,11 +1067,25 @@ impl Estimator for MlEstimator {
         // Units whose start is too sensitive to the (unknown) biases would lead the first
         // steps astray (see the module docs): first estimate the biases from the reliable
         // units alone, then start every unit from its bearings corrected by that estimate.
-        let reliable =
-            |s: &Option<(Point, f64)>| s.is_some_and(|(_, k)| k <= START_MAX_SENSITIVITY);
+        // Unreliable starts matter through their pull on the first steps: when they hold at
+        // most `UNRELIABLE_MAX_SHARE` of the start information (e.g. two units of a million
+        // in a narrow crossing, far from every sensor), one stage is enough.
+        let reliable = |s: &Option<Start>| s.is_some_and(|s| s.kappa <= START_MAX_SENSITIVITY);
+        let (unreliable_weight, total_weight) =
+            starts.iter().flatten().fold((0.0, 0.0), |(u, t), s| {
+                let w = s.weight;
+                (
+                    if s.kappa > START_MAX_SENSITIVITY {
+                        u + w
+                    } else {
+                        u
+                    },
+                    t + w,
+                )
+            });
         let mut beta0 = vec![0.0; n];
         let mut stage1: Option<Estimate> = None;
-        if starts.iter().any(|s| s.is_some() && !reliable(s)) {
+        if unreliable_weight > UNRELIABLE_MAX_SHARE * total_weight {
             let chosen: Vec<usize> = (0..candidates.len())
                 .filter(|&j| reliable(&starts[j]))
                 .collect();
@@ -1047,34 +1095,38 @@ impl Estimator for MlEstimator {
                     ..cfg.clone()
                 },
             };
-            if let Some((sub, e1)) =
-                sub_measurements(measurements, chosen.iter().map(|&j| candidates[j]))
-                    .filter(|m| m.n_units() == chosen.len() && !chosen.is_empty())
-                    .and_then(|m| first.estimate(sensors, &m).ok().map(|e| (m, e)))
-                    .filter(|(_, e)| e.converged)
+            let chosen_units: Vec<u32> = chosen.iter().map(|&j| candidates[j]).collect();
+            if let Some(e1) = Some(measurements.subset(&chosen_units))
+                .filter(|_| !chosen.is_empty())
+                .and_then(|m| first.estimate(sensors, &m).ok())
+                .filter(|e| e.converged)
             {
                 beta0.copy_from_slice(e1.bias_rad.as_slice());
-                // Reliable units go on from their first-stage positions, the others start
-                // from their bearings corrected by the first-stage biases.
-                let mut kept = vec![None; candidates.len()];
-                let keys = measurements.unit_keys();
+                // Reliable units go on from their first-stage positions (unit `sj` of the
+                // subset is candidate `chosen[sj]`), the others start from their bearings
+                // corrected by the first-stage biases.
+                let mut kept = vec![false; candidates.len()];
                 for (sj, &j) in chosen.iter().enumerate() {
-                    let (a, b) = (keys[candidates[j] as usize], sub.unit_keys()[sj]);
-                    if a.scan == b.scan && measurements.target_label(a) == sub.target_label(b) {
-                        kept[j] = e1.positions[sj];
+                    if let Some(x) = e1.positions[sj] {
+                        kept[j] = true;
+                        starts[j] = Some(Start {
+                            x,
+                            kappa: 0.0,
+                            weight: 0.0,
+                        });
                     }
                 }
-                prob.starts(&candidates, &mut starts, n, Some(&beta0));
-                for (s, k) in starts.iter_mut().zip(kept) {
-                    if let Some(x) = k {
-                        *s = Some((x, 0.0));
-                    }
+                let others: Vec<usize> = (0..candidates.len()).filter(|&j| !kept[j]).collect();
+                let other_units: Vec<u32> = others.iter().map(|&j| candidates[j]).collect();
+                let mut other_starts = vec![None; others.len()];
+                prob.starts(&other_units, &mut other_starts, n, Some(&beta0));
+                for (&j, s) in others.iter().zip(other_starts) {
+                    starts[j] = s;
                 }
                 stage1 = Some(e1);
             }
         }
-        let mut starts: Vec<Option<Point>> =
-            starts.into_iter().map(|s| s.map(|(p, _)| p)).collect();
+        let mut starts: Vec<Option<Point>> = starts.into_iter().map(|s| s.map(|s| s.x)).collect();
         fill_missing_starts(measurements, &candidates, &mut starts);
 
         let mut cur: Vec<UnitState> = candidates
@@ -1546,30 +1598,6 @@ fn atan_series<const F: bool>(t: f64) -> f64 {
     let p = mul_add::<F>(t2, p, -1.0 / 3.0);
     let p = mul_add::<F>(t2, p, 1.0);
     t * p
-}
-
-/// The measurements of the given units only (`None` if they cannot be rebuilt).
-fn sub_measurements(m: &Measurements, units: impl Iterator<Item = u32>) -> Option<Measurements> {
-    let obs: Vec<(u32, Vec<(usize, f64)>)> = units
-        .map(|u| {
-            let unit = m.unit(u as usize);
-            let o = unit
-                .sensors
-                .iter()
-                .zip(unit.azimuth_rad)
-                .map(|(&i, &z)| (i as usize, z))
-                .collect();
-            (u, o)
-        })
-        .collect();
-    Measurements::from_units(
-        m.n_sensors(),
-        obs.iter().map(|(u, o)| {
-            let key = m.unit_keys()[*u as usize];
-            (m.target_label(key), key.scan, o.as_slice())
-        }),
-    )
-    .ok()
 }
 
 /// Gives every unit without a start the start of the nearest unit of the same target that

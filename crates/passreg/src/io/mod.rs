@@ -15,6 +15,7 @@
 //! Writers write numbers so that the readers give back the same `f64` (see
 //! [`degrees_exact`]).
 
+mod group;
 mod read;
 mod table;
 mod write;
@@ -62,5 +63,7 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory> {
     parse_trajectory(&read_file(path)?, &path.display().to_string())
 }
 
+#[cfg(test)]
+mod reference;
 #[cfg(test)]
 mod tests;

@@ -3,11 +3,12 @@
 
 use std::collections::HashMap;
 
+use super::group::{Grouper, Parts, Row};
 use super::table::{Col, Table};
 use super::{MAX_ABS_ANGLE_DEG, MAX_ABS_POSITION, MAX_SIGMA_DEG, MIN_SIGMA_DEG};
 use crate::error::{Error, Result};
 use crate::geometry::Point;
-use crate::measurements::{Measurements, UnitKey};
+use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
@@ -138,23 +139,6 @@ impl<'s> SensorIndex<'s> {
     }
 }
 
-/// One measurement row before grouping: the sort key, its line and its azimuth.
-#[derive(Clone, Copy)]
-struct Row {
-    target: u32,
-    scan: i64,
-    sensor: u32,
-    line: u32,
-    azimuth_rad: f64,
-}
-
-impl Row {
-    #[inline]
-    fn key(&self) -> (u32, i64, u32, u32) {
-        (self.target, self.scan, self.sensor, self.line)
-    }
-}
-
 /// Parses a measurement file (`scan`, `sensor`, `azimuth_deg`, optional `target`) against
 /// the sensor list (sensor ids are looked up by name).
 ///
@@ -206,7 +190,6 @@ pub fn parse_measurements(
             }
         }
         let row = Row {
-            target: last_target,
             scan: k,
             sensor: s as u32,
             line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
@@ -221,7 +204,7 @@ pub fn parse_measurements(
             return Err(duplicate(
                 file_name,
                 sensors,
-                &targets[row.target as usize],
+                &targets[last_target as usize],
                 &row,
                 first_line,
             ));
@@ -274,9 +257,6 @@ pub fn parse_measurements(
     ))
 }
 
-/// Compressed rows of one or more targets: unit keys, offsets, sensors, azimuths.
-type Parts = (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>);
-
 /// The error for a row that repeats the (target, scan, sensor) of line `first_line`.
 fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_line: u32) -> Error {
     let unit = if label.is_empty() {
@@ -293,110 +273,6 @@ fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_li
             sensors[r.sensor as usize].id
         ),
     )
-}
-
-/// Groups the measurement rows of one target into units: directly into compressed rows
-/// while the rows come sorted by (scan, sensor), as written files do; into a list of rows
-/// sorted at the end as soon as one does not.
-#[derive(Default)]
-struct Grouper {
-    unsorted: bool,
-    first_line: Option<u32>,
-    units: Vec<UnitKey>,
-    offsets: Vec<usize>,
-    sensor: Vec<u32>,
-    azimuth_rad: Vec<f64>,
-    lines: Vec<u32>,
-    rows: Vec<Row>,
-}
-
-impl Grouper {
-    fn reserve(&mut self, n: usize) {
-        self.units.reserve(n / 3);
-        self.offsets.reserve(n / 3 + 1);
-        self.sensor.reserve(n);
-        self.azimuth_rad.reserve(n);
-        self.lines.reserve(n);
-    }
-
-    /// Adds a row; in sorted mode a repeat of the previous (scan, sensor) is an error
-    /// carrying the earlier line.
-    #[inline]
-    fn push(&mut self, r: Row) -> std::result::Result<(), u32> {
-        self.first_line.get_or_insert(r.line);
-        if self.unsorted {
-            self.rows.push(r);
-            return Ok(());
-        }
-        if let (Some(u), Some(&s)) = (self.units.last(), self.sensor.last()) {
-            let prev = (u.scan, s);
-            let key = (r.scan, r.sensor);
-            if key == prev {
-                return Err(*self.lines.last().unwrap_or(&0));
-            }
-            if key < prev {
-                self.unsort();
-                self.rows.push(r);
-                return Ok(());
-            }
-            if u.scan == r.scan {
-                self.sensor.push(r.sensor);
-                self.azimuth_rad.push(r.azimuth_rad);
-                self.lines.push(r.line);
-                return Ok(());
-            }
-        }
-        self.units.push(UnitKey {
-            target: r.target,
-            scan: r.scan,
-        });
-        self.offsets.push(self.sensor.len());
-        self.sensor.push(r.sensor);
-        self.azimuth_rad.push(r.azimuth_rad);
-        self.lines.push(r.line);
-        Ok(())
-    }
-
-    /// Leaves sorted mode: the units so far become rows.
-    fn unsort(&mut self) {
-        self.unsorted = true;
-        self.offsets.push(self.sensor.len());
-        self.rows.reserve(self.sensor.len() * 2);
-        for (u, key) in self.units.iter().enumerate() {
-            for j in self.offsets[u]..self.offsets[u + 1] {
-                self.rows.push(Row {
-                    target: key.target,
-                    scan: key.scan,
-                    sensor: self.sensor[j],
-                    line: self.lines[j],
-                    azimuth_rad: self.azimuth_rad[j],
-                });
-            }
-        }
-        self.units = Vec::new();
-        self.offsets = Vec::new();
-        self.sensor = Vec::new();
-        self.azimuth_rad = Vec::new();
-        self.lines = Vec::new();
-    }
-
-    /// The compressed rows; a repeated (scan, sensor) among unsorted rows is an error
-    /// carrying the later row and the earlier line.
-    fn finish(mut self) -> std::result::Result<Parts, (Row, u32)> {
-        if self.unsorted {
-            let mut rows = std::mem::take(&mut self.rows);
-            rows.sort_unstable_by_key(Row::key);
-            let mut g = Grouper::default();
-            g.reserve(rows.len());
-            for r in rows {
-                g.push(r).map_err(|first| (r, first))?;
-            }
-            debug_assert!(!g.unsorted);
-            return g.finish();
-        }
-        self.offsets.push(self.sensor.len());
-        Ok((self.units, self.offsets, self.sensor, self.azimuth_rad))
-    }
 }
 
 /// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by

@@ -312,3 +312,194 @@ fn unnamed_target_between_named_ones_is_one_target() {
     assert_eq!(m2.targets(), &[String::new(), "t".to_string()]);
     assert_eq!(m2.n_units(), 4);
 }
+
+/// `Ok` measurements or the error message, for comparing two readers.
+fn outcome(r: Result<Measurements>) -> std::result::Result<Measurements, String> {
+    r.map_err(|e| e.to_string())
+}
+
+/// The reader and the reference reader (whole rows sorted) agree on this text.
+fn same_as_reference(text: &str) -> std::result::Result<Measurements, String> {
+    let s = sensors();
+    let new = outcome(parse_measurements(text.as_bytes(), "m.csv", &s));
+    let old = outcome(super::reference::parse_measurements(
+        text.as_bytes(),
+        "m.csv",
+        &s,
+    ));
+    assert_eq!(new, old, "reader and reference differ on:\n{text}");
+    new
+}
+
+/// A file of `scans` scans × sensors A, B, C (rows in order), with a target column when
+/// `targets > 0` (the targets interleaved by scan).
+fn ordered_file(scans: i64, first: i64, step: i64, targets: usize) -> Vec<String> {
+    let mut rows = Vec::new();
+    for k in 0..scans {
+        for (i, id) in ["A", "B", "C"].iter().enumerate() {
+            let az = (k * 7 + i as i64 * 13) % 360 - 180;
+            let scan = first + k * step;
+            if targets > 0 {
+                rows.push(format!("{scan},{id},{az}.25,t{}", k as usize % targets));
+            } else {
+                rows.push(format!("{scan},{id},{az}.25"));
+            }
+        }
+    }
+    rows
+}
+
+fn file(header: &str, rows: &[String]) -> String {
+    let mut s = format!("{header}\n");
+    for r in rows {
+        s.push_str(r);
+        s.push('\n');
+    }
+    s
+}
+
+/// A fixed pseudo-random permutation.
+fn shuffle<T>(v: &mut [T], mut state: u64) {
+    for i in (1..v.len()).rev() {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        v.swap(i, (state >> 33) as usize % (i + 1));
+    }
+}
+
+#[test]
+fn shuffled_rows_give_the_ordered_measurements() {
+    let h = "scan,sensor,azimuth_deg";
+    // Dense scans (counting sort), sparse scans (key sort), negative and extreme scans.
+    for (first, step) in [
+        (1, 1),
+        (-50, 1),
+        (0, 3),
+        (-4_000_000_000_000, 1_000_000_000_000),
+    ] {
+        let rows = ordered_file(200, first, step, 0);
+        let ordered = same_as_reference(&file(h, &rows)).unwrap();
+        assert_eq!(ordered.n_units(), 200);
+        for seed in 1..4 {
+            let mut r = rows.clone();
+            shuffle(&mut r, seed);
+            assert_eq!(same_as_reference(&file(h, &r)).unwrap(), ordered);
+        }
+        // Only the last row out of order.
+        let mut r = rows.clone();
+        r.swap(rows.len() - 1, rows.len() - 4);
+        assert_eq!(same_as_reference(&file(h, &r)).unwrap(), ordered);
+    }
+    let extremes = format!(
+        "{h}\n{},A,1\n{},B,2\n{},C,3\n",
+        i64::MAX,
+        i64::MIN,
+        i64::MAX
+    );
+    let m = same_as_reference(&extremes).unwrap();
+    assert_eq!(m.unit(0).key.scan, i64::MIN);
+    assert_eq!(m.unit(1).sensors, &[0, 2]);
+    // Two targets, each shuffled on its own and interleaved.
+    let h2 = "scan,sensor,azimuth_deg,target";
+    let rows = ordered_file(100, 1, 1, 2);
+    let ordered = same_as_reference(&file(h2, &rows)).unwrap();
+    let mut r = rows.clone();
+    shuffle(&mut r, 9);
+    assert_eq!(same_as_reference(&file(h2, &r)).unwrap().n_units(), 100);
+    assert_eq!(
+        same_as_reference(&file(h2, &r)).unwrap().len(),
+        ordered.len()
+    );
+}
+
+#[test]
+fn repeats_in_shuffled_rows_name_the_right_lines() {
+    let h = "scan,sensor,azimuth_deg";
+    // Line 2 + row index = the row's line.
+    let mut rows = ordered_file(50, 1, 1, 0);
+    shuffle(&mut rows, 5);
+    // Repeat scan 30 sensor B just after its first row, and scan 7 sensor C at the end:
+    // the smallest repeated (scan, sensor) is reported, at its second line.
+    rows.push("7,C,1".into());
+    let b30 = rows.iter().position(|r| r.starts_with("30,B,")).unwrap();
+    rows.insert(b30 + 1, "30,B,2".into());
+    let lines: Vec<usize> = (0..rows.len())
+        .filter(|&i| rows[i].starts_with("7,C,"))
+        .map(|i| i + 2)
+        .collect();
+    assert_eq!(lines.len(), 2);
+    let e = same_as_reference(&file(h, &rows)).unwrap_err();
+    assert_eq!(
+        e,
+        format!(
+            "m.csv:{}: sensor \"C\" at scan 7 repeats line {}: at most one row per target, scan and sensor",
+            lines[1], lines[0]
+        )
+    );
+    // A triple repeat: the second row against the first.
+    let t = format!("{h}\n2,A,1\n1,B,1\n# x\n1,B,2\n1,A,1\n1,B,3\n");
+    assert_eq!(
+        same_as_reference(&t).unwrap_err(),
+        "m.csv:5: sensor \"B\" at scan 1 repeats line 3: at most one row per target, scan and sensor"
+    );
+    // Sparse scans take the other path to the same message.
+    let t = format!("{h}\n9000000000000,A,1\n1,B,1\n1,B,2\n");
+    assert!(
+        same_as_reference(&t)
+            .unwrap_err()
+            .starts_with("m.csv:4: sensor \"B\" at scan 1 repeats line 3")
+    );
+    // A unit with more measurements than the insertion sort takes: B (sensor 1) before C.
+    let mut many = String::from("scan,sensor,azimuth_deg\n2,A,0\n");
+    for i in 0..40 {
+        many.push_str(&format!("1,{},{i}\n", ["C", "B"][i % 2]));
+    }
+    assert!(
+        same_as_reference(&many)
+            .unwrap_err()
+            .starts_with("m.csv:6: sensor \"B\" at scan 1 repeats line 4")
+    );
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig {
+        cases: 300,
+        failure_persistence: None,
+        ..proptest::prelude::ProptestConfig::default()
+    })]
+
+    /// Random files (rows in any order, repeats, comments, several targets, dense and
+    /// sparse scans) give exactly the values or the message of the reference reader.
+    #[test]
+    fn reader_matches_the_reference(
+        rows in proptest::collection::vec(
+            (0usize..4, 0usize..20, 0usize..4, -2000i32..2000, 0usize..12),
+            0..60,
+        ),
+        named in proptest::bool::ANY,
+        sparse in proptest::bool::ANY,
+        sort in 0usize..3,
+    ) {
+        let mut rows = rows;
+        if sort == 0 {
+            rows.sort_by_key(|r| (r.1, r.2));
+        }
+        let mut text = String::from(if named { "scan,sensor,azimuth_deg,target\n" } else { "scan,sensor,azimuth_deg\n" });
+        for (target, scan, sensor, az, extra) in rows {
+            let scan = if sparse { (scan as i64 - 10) * 1_000_000_007_000 } else { scan as i64 };
+            let id = ["A", "B", "C", "A"][sensor];
+            text.push_str(&format!("{scan},{id},{}", az as f64 / 8.0));
+            if named {
+                text.push_str(&format!(",{}", ["t", "u", "", "v"][target]));
+            }
+            text.push('\n');
+            match extra {
+                0 => text.push_str("# comment\n"),
+                1 => text.push('\n'),
+                _ => {}
+            }
+        }
+        same_as_reference(&text).ok();
+    }
+}

@@ -1,0 +1,249 @@
+//! Grouping the measurement rows of one target into units: compressed rows sorted by scan,
+//! each unit's measurements sorted by sensor index, with the first repeated (scan, sensor)
+//! found and reported with its lines.
+//!
+//! Rows that come sorted by (scan, sensor), as written files do, go directly into the
+//! compressed rows. As soon as one row does not, the grouper keeps every row as it comes
+//! (flat arrays: scan, sensor, line, azimuth) and groups them at the end:
+//!
+//! - a **counting sort by scan** when the scans are dense (their range is at most about
+//!   twice the number of rows): one histogram pass, one scatter pass, O(rows + range);
+//! - otherwise a sort of compact `(scan, row)` keys (16 bytes each) instead of whole rows;
+//!
+//! then an insertion sort of each unit's few measurements by sensor. Both keep the rows of
+//! one (scan, sensor) in file order, so the repeat reported is the one a sort of all rows by
+//! (scan, sensor, line) finds first: the smallest repeated (scan, sensor), its second row
+//! and the line of its first.
+
+use crate::measurements::UnitKey;
+
+/// One measurement row of one target.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Row {
+    /// Scan number.
+    pub scan: i64,
+    /// Sensor index.
+    pub sensor: u32,
+    /// Physical line of the file.
+    pub line: u32,
+    /// Azimuth, radians.
+    pub azimuth_rad: f64,
+}
+
+/// Compressed rows of one or more targets: unit keys, offsets, sensors, azimuths.
+pub(super) type Parts = (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>);
+
+/// The rows of one target, grouped into units as they come (see the module docs).
+#[derive(Default)]
+pub(super) struct Grouper {
+    /// Line of the first row, if any.
+    pub first_line: Option<u32>,
+    unsorted: bool,
+    /// Sorted mode: the units so far (their target is set by the caller at the end).
+    units: Vec<UnitKey>,
+    /// Sorted mode: the first measurement of each unit (the final end is added at the end).
+    offsets: Vec<usize>,
+    /// Unsorted mode: the scan of every row.
+    scans: Vec<i64>,
+    sensor: Vec<u32>,
+    azimuth_rad: Vec<f64>,
+    lines: Vec<u32>,
+}
+
+/// Largest unit sorted by insertion; larger ones (a file with many sensors, or many
+/// repeats) go through the standard sort.
+const INSERTION_MAX: usize = 24;
+
+impl Grouper {
+    /// Reserves room for `n` more rows.
+    pub fn reserve(&mut self, n: usize) {
+        self.units.reserve(n / 3);
+        self.offsets.reserve(n / 3 + 1);
+        self.sensor.reserve(n);
+        self.azimuth_rad.reserve(n);
+        self.lines.reserve(n);
+    }
+
+    /// Adds a row; in sorted mode a repeat of the previous (scan, sensor) is an error
+    /// carrying the earlier line.
+    #[inline]
+    pub fn push(&mut self, r: Row) -> std::result::Result<(), u32> {
+        self.first_line.get_or_insert(r.line);
+        if self.unsorted {
+            self.scans.push(r.scan);
+            self.push_measurement(r);
+            return Ok(());
+        }
+        if let (Some(u), Some(&s)) = (self.units.last(), self.sensor.last()) {
+            let prev = (u.scan, s);
+            let key = (r.scan, r.sensor);
+            if key == prev {
+                return Err(*self.lines.last().unwrap_or(&0));
+            }
+            if key < prev {
+                self.unsort();
+                self.scans.push(r.scan);
+                self.push_measurement(r);
+                return Ok(());
+            }
+            if u.scan == r.scan {
+                self.push_measurement(r);
+                return Ok(());
+            }
+        }
+        self.units.push(UnitKey {
+            target: 0,
+            scan: r.scan,
+        });
+        self.offsets.push(self.sensor.len());
+        self.push_measurement(r);
+        Ok(())
+    }
+
+    #[inline]
+    fn push_measurement(&mut self, r: Row) {
+        self.sensor.push(r.sensor);
+        self.azimuth_rad.push(r.azimuth_rad);
+        self.lines.push(r.line);
+    }
+
+    /// Leaves sorted mode: the scans of the units so far are spelled out row by row (the
+    /// sensors, azimuths and lines stay where they are).
+    fn unsort(&mut self) {
+        self.unsorted = true;
+        let n = self.sensor.len();
+        let mut scans = Vec::with_capacity(self.sensor.capacity());
+        for (u, key) in self.units.iter().enumerate() {
+            let end = self.offsets.get(u + 1).copied().unwrap_or(n);
+            scans.resize(end, key.scan);
+        }
+        self.scans = scans;
+        self.units = Vec::new();
+        self.offsets = Vec::new();
+    }
+
+    /// The compressed rows; a repeated (scan, sensor) among unsorted rows is an error
+    /// carrying the later row and the earlier line.
+    pub fn finish(mut self) -> std::result::Result<Parts, (Row, u32)> {
+        if self.unsorted {
+            return self.group_unsorted();
+        }
+        self.offsets.push(self.sensor.len());
+        Ok((self.units, self.offsets, self.sensor, self.azimuth_rad))
+    }
+
+    /// Groups the rows of unsorted mode (see the module docs).
+    fn group_unsorted(self) -> std::result::Result<Parts, (Row, u32)> {
+        let n = self.scans.len();
+        let lo = self.scans.iter().copied().min().unwrap_or(0);
+        let hi = self.scans.iter().copied().max().unwrap_or(0);
+        let span = hi.abs_diff(lo);
+        let mut units: Vec<UnitKey> = Vec::new();
+        let mut offsets: Vec<usize> = Vec::new();
+        // Measurements in unit order, as one 16-byte slot each (one cache line touched per
+        // row by the scatter).
+        let mut slots = vec![Slot::default(); n];
+        if span <= 2 * n as u64 + 1024 && n < u32::MAX as usize {
+            // Counting sort by scan: counts, then their exclusive prefix sums as cursors.
+            let bucket = |s: i64| s.abs_diff(lo) as usize;
+            let mut cursor = vec![0u32; span as usize + 1];
+            for &s in &self.scans {
+                cursor[bucket(s)] += 1;
+            }
+            units.reserve(n / 3);
+            offsets.reserve(n / 3 + 1);
+            let mut total = 0u32;
+            for (b, c) in cursor.iter_mut().enumerate() {
+                let count = *c;
+                if count > 0 {
+                    units.push(UnitKey {
+                        target: 0,
+                        scan: lo + b as i64,
+                    });
+                    offsets.push(total as usize);
+                }
+                *c = total;
+                total += count;
+            }
+            for (i, &s) in self.scans.iter().enumerate() {
+                let c = &mut cursor[bucket(s)];
+                slots[*c as usize] = Slot {
+                    sensor: self.sensor[i],
+                    row: i as u32,
+                    azimuth_rad: self.azimuth_rad[i],
+                };
+                *c += 1;
+            }
+        } else {
+            let mut keyed: Vec<(i64, usize)> = self
+                .scans
+                .iter()
+                .enumerate()
+                .map(|(i, &s)| (s, i))
+                .collect();
+            keyed.sort_unstable();
+            for (p, &(s, i)) in keyed.iter().enumerate() {
+                if p == 0 || keyed[p - 1].0 != s {
+                    units.push(UnitKey { target: 0, scan: s });
+                    offsets.push(p);
+                }
+                slots[p] = Slot {
+                    sensor: self.sensor[i],
+                    row: i as u32,
+                    azimuth_rad: self.azimuth_rad[i],
+                };
+            }
+        }
+        offsets.push(n);
+        drop(self.scans);
+        let mut sensor = self.sensor;
+        let mut azimuth_rad = self.azimuth_rad;
+        sensor.clear();
+        azimuth_rad.clear();
+        for (u, key) in units.iter().enumerate() {
+            let unit = &mut slots[offsets[u]..offsets[u + 1]];
+            sort_unit(unit);
+            for j in 1..unit.len() {
+                if unit[j].sensor == unit[j - 1].sensor {
+                    let later = Row {
+                        scan: key.scan,
+                        sensor: unit[j].sensor,
+                        line: self.lines[unit[j].row as usize],
+                        azimuth_rad: unit[j].azimuth_rad,
+                    };
+                    return Err((later, self.lines[unit[j - 1].row as usize]));
+                }
+            }
+            for m in unit.iter() {
+                sensor.push(m.sensor);
+                azimuth_rad.push(m.azimuth_rad);
+            }
+        }
+        Ok((units, offsets, sensor, azimuth_rad))
+    }
+}
+
+/// One measurement of unsorted mode on its way to its unit: its row index gives its line.
+#[derive(Clone, Copy, Default)]
+struct Slot {
+    sensor: u32,
+    row: u32,
+    azimuth_rad: f64,
+}
+
+/// Sorts one unit's measurements by (sensor, row): rows of one sensor stay in file order.
+fn sort_unit(unit: &mut [Slot]) {
+    if unit.len() > INSERTION_MAX {
+        unit.sort_unstable_by_key(|m| (m.sensor, m.row));
+        return;
+    }
+    for i in 1..unit.len() {
+        let m = unit[i];
+        let mut j = i;
+        while j > 0 && (unit[j - 1].sensor, unit[j - 1].row) > (m.sensor, m.row) {
+            unit[j] = unit[j - 1];
+            j -= 1;
+        }
+        unit[j] = m;
+    }
+}

@@ -16,6 +16,7 @@
 //! [`degrees_exact`]).
 
 mod group;
+mod number;
 mod read;
 mod table;
 mod write;

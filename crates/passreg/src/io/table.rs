@@ -7,6 +7,7 @@
 //! (no allocation per field) unless a line contains a quote, when the unquoted fields are
 //! copied into one reused buffer.
 
+use super::number::{fast_f64, fast_i64};
 use crate::error::{Error, Result};
 
 /// A column of the header: its index and its name (for messages).
@@ -34,6 +35,17 @@ pub(crate) struct Table<'a> {
 /// Physical line (1-based) of byte `offset` in `bytes`.
 fn line_of(bytes: &[u8], offset: usize) -> u64 {
     bytes[..offset].iter().filter(|&&b| b == b'\n').count() as u64 + 1
+}
+
+/// The high bit of every byte of `w` below `-` (0x2d): the bytes the lexer looks at
+/// (`,`, `"`, newline) are among them; digits, letters, `-`, `.` and UTF-8 bytes are not.
+/// The borrow of a marked byte can also mark a `-` just after it (a false candidate,
+/// skipped when the byte is looked at); no byte below `-` is ever missed.
+#[inline]
+fn below_minus(w: u64) -> u64 {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    w.wrapping_sub(ONES * 0x2d) & !w & HIGH
 }
 
 /// The span `a..e` of `b` without ASCII blanks at either end.
@@ -204,7 +216,11 @@ impl<'a> Table<'a> {
     #[inline]
     pub fn number(&self, c: Col, max_abs: f64, why: &str) -> Result<f64> {
         let s = self.text(c)?;
-        match s.parse::<f64>() {
+        let parsed = match fast_f64(s) {
+            Some(v) => Ok(v),
+            None => s.parse::<f64>(),
+        };
+        match parsed {
             Ok(v) if v.is_finite() && v.abs() <= max_abs => Ok(v),
             Ok(v) if v.is_finite() => Err(self.error(
                 Some(c.name),
@@ -230,6 +246,9 @@ impl<'a> Table<'a> {
     #[inline]
     pub fn integer(&self, c: Col) -> Result<i64> {
         let s = self.text(c)?;
+        if let Some(v) = fast_i64(s) {
+            return Ok(v);
+        }
         s.parse::<i64>().map_err(|_| {
             let why = match s.parse::<f64>() {
                 Ok(v) if v.is_finite() && v.fract() == 0.0 && v.abs() >= 9.2e18 => {
@@ -244,9 +263,10 @@ impl<'a> Table<'a> {
         })
     }
 
-    /// Reads the next non-blank, non-comment line and splits it: one pass over the bytes
-    /// finds the end of the line and the commas; a line with a quote is split again by
-    /// [`Self::split_quoted`].
+    /// Reads the next non-blank, non-comment line and splits it: one pass over the bytes,
+    /// eight at a time (only the bytes below `-` are looked at one by one), finds the end of
+    /// the line and the commas; a line with a quote is
+    /// split again by [`Self::split_quoted`].
     fn advance(&mut self) -> Result<bool> {
         let b = self.text.as_bytes();
         let n = b.len();
@@ -269,20 +289,43 @@ impl<'a> Table<'a> {
             let mut field = start;
             let mut quoted = false;
             let mut end = n;
-            while i < n {
-                match b[i] {
-                    b',' => {
-                        self.spans.push(trim(b, field, i));
-                        field = i + 1;
+            'line: {
+                while let Some(word) = b.get(i..i + 8) {
+                    let w = u64::from_le_bytes(word.try_into().unwrap_or([0; 8]));
+                    let mut special = below_minus(w);
+                    while special != 0 {
+                        let at = i + (special.trailing_zeros() / 8) as usize;
+                        match b[at] {
+                            b',' => {
+                                self.spans.push(trim(b, field, at));
+                                field = at + 1;
+                            }
+                            b'\n' => {
+                                end = at;
+                                break 'line;
+                            }
+                            b'"' => quoted = true,
+                            _ => {}
+                        }
+                        special &= special - 1;
                     }
-                    b'\n' => {
-                        end = i;
-                        break;
-                    }
-                    b'"' => quoted = true,
-                    _ => {}
+                    i += 8;
                 }
-                i += 1;
+                while i < n {
+                    match b[i] {
+                        b',' => {
+                            self.spans.push(trim(b, field, i));
+                            field = i + 1;
+                        }
+                        b'\n' => {
+                            end = i;
+                            break;
+                        }
+                        b'"' => quoted = true,
+                        _ => {}
+                    }
+                    i += 1;
+                }
             }
             self.spans.push(trim(b, field, end));
             self.pos = if end < n { end + 1 } else { n };
@@ -403,6 +446,102 @@ mod tests {
         assert_eq!(r[1], (5, vec!["1".into(), "q,\"x\" ".into()]));
         assert_eq!(r[2], (6, vec!["2".into(), "3".into()]));
         assert_eq!(r.len(), 3);
+    }
+
+    /// Lines of every length (across the eight-byte words of the lexer): the fields are
+    /// those of splitting each line at its commas and trimming blanks.
+    #[test]
+    fn long_and_short_lines_split_like_a_plain_split() {
+        use proptest::prelude::*;
+        let line = proptest::collection::vec(
+            prop_oneof![
+                Just('a'),
+                Just('7'),
+                Just(','),
+                Just(' '),
+                Just('\t'),
+                Just('\r'),
+                Just('#')
+            ],
+            0..40,
+        )
+        .prop_map(|c| c.into_iter().collect::<String>());
+        let config = ProptestConfig {
+            cases: 500,
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        };
+        proptest!(config, |(lines in proptest::collection::vec(line, 1..12), final_newline in any::<bool>())| {
+            let mut text = lines.join("\n");
+            if final_newline {
+                text.push('\n');
+            }
+            let expected: Vec<(u64, Vec<String>)> = text
+                .split('\n')
+                .enumerate()
+                .filter(|(_, l)| {
+                    let l = l.trim_start_matches([' ', '\t', '\r']);
+                    !l.is_empty() && !l.starts_with('#')
+                })
+                .map(|(i, l)| (i as u64 + 1, l.split(',').map(|f| f.trim_ascii().to_string()).collect()))
+                .collect();
+            let mut t = match Table::new(text.as_bytes(), "t.csv") {
+                Ok(t) => t,
+                Err(_) => {
+                    // No header, or a name repeated in it.
+                    let repeated = expected.first().is_some_and(|h| {
+                        h.1.iter().enumerate().any(|(i, a)| !a.is_empty() && h.1[..i].contains(a))
+                    });
+                    prop_assert!(expected.is_empty() || repeated);
+                    return Ok(());
+                }
+            };
+            let mut got = vec![(t.header_line(), t.header.clone())];
+            let width = t.header.len();
+            loop {
+                match t.next_row() {
+                    Ok(true) => got.push((t.line_no(), (0..width).map(|i| t.field(i).to_owned()).collect())),
+                    Ok(false) => break,
+                    Err(e) => {
+                        // A row of another width: the first such expected row.
+                        let bad = expected.iter().skip(1).find(|r| r.1.len() != width).unwrap();
+                        let prefix = format!("t.csv:{}: row has", bad.0);
+                        prop_assert!(e.to_string().starts_with(&prefix), "{}", e);
+                        let upto = expected.iter().position(|r| r.0 == bad.0).unwrap();
+                        prop_assert_eq!(&got[..], &expected[..upto]);
+                        return Ok(());
+                    }
+                }
+            }
+            // A repeated header name stops Table::new; otherwise all rows are read.
+            prop_assert_eq!(got, expected);
+        });
+    }
+
+    #[test]
+    fn a_quote_belongs_to_its_own_line_only() {
+        // Quotes just after a newline inside the same eight bytes, and just before one.
+        for text in [
+            "a,b\n1,2\n\"x\",3\n",
+            "a,b\n12,3\n\"4\",5\n6,7\n",
+            "ab,c\n1234567,8\n\"9\",\"0\"\n",
+            "a,b\n1,\"234567\"\n8,9\n",
+        ] {
+            let r = rows(text);
+            let plain: Vec<Vec<String>> = text
+                .lines()
+                .map(|l| {
+                    l.split(',')
+                        .map(|f| f.trim_matches('"').to_string())
+                        .collect()
+                })
+                .collect();
+            assert_eq!(
+                r.iter().map(|x| x.1.clone()).collect::<Vec<_>>(),
+                plain,
+                "{text:?}"
+            );
+        }
     }
 
     #[test]

@@ -6,14 +6,19 @@
 //! compressed rows. As soon as one row does not, the grouper keeps every row as it comes
 //! (flat arrays: scan, sensor, line, azimuth) and groups them at the end:
 //!
-//! - a **counting sort by scan** when the scans are dense (their range is at most about
-//!   twice the number of rows): one histogram pass, one scatter pass, O(rows + range);
-//! - otherwise a sort of compact `(scan, row)` keys (16 bytes each) instead of whole rows;
+//! - a **counting sort on the cell (scan, sensor)** when the grid of scans × sensors is
+//!   dense (at most about four cells a row, as when most sensors see most scans): one
+//!   histogram pass, one scatter pass of the azimuths, O(rows + cells), nothing left to
+//!   sort, and a cell counted twice is a repeat;
+//! - else a **counting sort by scan** when the scans are dense (their range is at most
+//!   about twice the number of rows), then an insertion sort of each unit's few
+//!   measurements by sensor;
+//! - otherwise a sort of compact `(scan, row)` keys (16 bytes each) instead of whole rows,
+//!   then the same insertion sort.
 //!
-//! then an insertion sort of each unit's few measurements by sensor. Both keep the rows of
-//! one (scan, sensor) in file order, so the repeat reported is the one a sort of all rows by
-//! (scan, sensor, line) finds first: the smallest repeated (scan, sensor), its second row
-//! and the line of its first.
+//! All keep the rows of one (scan, sensor) in file order, so the repeat reported is the one
+//! a sort of all rows by (scan, sensor, line) finds first: the smallest repeated
+//! (scan, sensor), its second row and the line of its first.
 
 use crate::measurements::UnitKey;
 
@@ -138,6 +143,16 @@ impl Grouper {
         let lo = self.scans.iter().copied().min().unwrap_or(0);
         let hi = self.scans.iter().copied().max().unwrap_or(0);
         let span = hi.abs_diff(lo);
+        let n_sensors = self
+            .sensor
+            .iter()
+            .copied()
+            .max()
+            .map_or(0, |s| u64::from(s) + 1);
+        let cells = span.checked_add(1).and_then(|s| s.checked_mul(n_sensors));
+        if cells.is_some_and(|c| c <= 4 * n as u64 + 4096) && n < u32::MAX as usize {
+            return self.group_by_cells(lo, span as usize + 1, n_sensors as usize);
+        }
         let mut units: Vec<UnitKey> = Vec::new();
         let mut offsets: Vec<usize> = Vec::new();
         // Measurements in unit order, as one 16-byte slot each (one cache line touched per
@@ -218,6 +233,74 @@ impl Grouper {
                 sensor.push(m.sensor);
                 azimuth_rad.push(m.azimuth_rad);
             }
+        }
+        Ok((units, offsets, sensor, azimuth_rad))
+    }
+}
+
+impl Grouper {
+    /// Unsorted mode on a dense grid of `scans × n_sensors` cells (scans from `lo`): a
+    /// counting sort on the cell (scan, sensor) itself, which leaves nothing to sort within
+    /// units. A cell counted twice is a repeat; the first such cell is the smallest
+    /// repeated (scan, sensor).
+    fn group_by_cells(
+        self,
+        lo: i64,
+        scans: usize,
+        n_sensors: usize,
+    ) -> std::result::Result<Parts, (Row, u32)> {
+        let n = self.scans.len();
+        let cell = |s: i64, k: u32| s.abs_diff(lo) as usize * n_sensors + k as usize;
+        let mut cursor = vec![0u32; scans * n_sensors];
+        for (&s, &k) in self.scans.iter().zip(&self.sensor) {
+            cursor[cell(s, k)] += 1;
+        }
+        let mut units: Vec<UnitKey> = Vec::with_capacity(n / 3 + 1);
+        let mut offsets: Vec<usize> = Vec::with_capacity(n / 3 + 2);
+        let mut sensor: Vec<u32> = Vec::with_capacity(n);
+        let mut repeat = None;
+        let mut total = 0u32;
+        for (b, grid_row) in cursor.chunks_exact_mut(n_sensors).enumerate() {
+            let start = total;
+            for (k, c) in grid_row.iter_mut().enumerate() {
+                let count = *c;
+                if count > 0 {
+                    sensor.push(k as u32);
+                    if count > 1 && repeat.is_none() {
+                        repeat = Some(b * n_sensors + k);
+                    }
+                }
+                *c = total;
+                total += count;
+            }
+            if total > start {
+                units.push(UnitKey {
+                    target: 0,
+                    scan: lo + b as i64,
+                });
+                offsets.push(start as usize);
+            }
+        }
+        offsets.push(n);
+        if let Some(c) = repeat {
+            // The first two rows of the cell, in file order.
+            let mut rows = (0..n).filter(|&i| cell(self.scans[i], self.sensor[i]) == c);
+            let (first, second) = (rows.next(), rows.next());
+            if let (Some(first), Some(second)) = (first, second) {
+                let later = Row {
+                    scan: self.scans[second],
+                    sensor: self.sensor[second],
+                    line: self.lines[second],
+                    azimuth_rad: self.azimuth_rad[second],
+                };
+                return Err((later, self.lines[first]));
+            }
+        }
+        let mut azimuth_rad = vec![0f64; n];
+        for ((&s, &k), &a) in self.scans.iter().zip(&self.sensor).zip(&self.azimuth_rad) {
+            let c = &mut cursor[cell(s, k)];
+            azimuth_rad[*c as usize] = a;
+            *c += 1;
         }
         Ok((units, offsets, sensor, azimuth_rad))
     }

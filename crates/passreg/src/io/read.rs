@@ -122,12 +122,19 @@ impl<'s> SensorIndex<'s> {
     fn get(&mut self, id: &str) -> Option<usize> {
         let found = match pack(id) {
             Some(p) if self.packed.len() <= 16 => {
-                // Files usually cycle through the sensors: try the one after the last first.
-                let n = self.packed.len();
-                if self.next < n && self.packed[self.next] == p {
+                // Files usually cycle through the sensors: try the one after the last first;
+                // else compare with all ids (unique) without an early exit, which leaves no
+                // branch to mispredict when rows come in any order.
+                if self.packed.get(self.next) == Some(&p) {
                     Some(self.next)
                 } else {
-                    self.packed.iter().position(|&q| q == p)
+                    let mut found = usize::MAX;
+                    for (k, &q) in self.packed.iter().enumerate() {
+                        if q == p {
+                            found = k;
+                        }
+                    }
+                    (found != usize::MAX).then_some(found)
                 }
             }
             _ => self.map.get(id).map(|&i| i as usize),

@@ -320,12 +320,15 @@ fn outcome(r: Result<Measurements>) -> std::result::Result<Measurements, String>
 
 /// The reader and the reference reader (whole rows sorted) agree on this text.
 fn same_as_reference(text: &str) -> std::result::Result<Measurements, String> {
-    let s = sensors();
-    let new = outcome(parse_measurements(text.as_bytes(), "m.csv", &s));
+    same_as_reference_with(text, &sensors())
+}
+
+fn same_as_reference_with(text: &str, s: &[Sensor]) -> std::result::Result<Measurements, String> {
+    let new = outcome(parse_measurements(text.as_bytes(), "m.csv", s));
     let old = outcome(super::reference::parse_measurements(
         text.as_bytes(),
         "m.csv",
-        &s,
+        s,
     ));
     assert_eq!(new, old, "reader and reference differ on:\n{text}");
     new
@@ -410,6 +413,41 @@ fn shuffled_rows_give_the_ordered_measurements() {
     assert_eq!(
         same_as_reference(&file(h2, &r)).unwrap().len(),
         ordered.len()
+    );
+}
+
+#[test]
+fn many_sensors_few_per_scan_group_by_scan() {
+    // 40 sensors, 3 of them per scan: too sparse a grid of scans × sensors for the cell
+    // counting sort, dense enough in scans for the counting sort by scan.
+    let sensors: Vec<Sensor> = (0..40)
+        .map(|i| Sensor::from_degrees(&format!("S{i}"), i as f64, 0.0, 0.1, None))
+        .collect();
+    let mut rows = Vec::new();
+    for k in 0..400 {
+        for j in [k % 40, (k * 7 + 3) % 40, (k * 13 + 5) % 40] {
+            if !rows
+                .iter()
+                .any(|r: &String| r.starts_with(&format!("{k},S{j},")))
+            {
+                rows.push(format!("{k},S{j},{}.5", (k + j) % 360));
+            }
+        }
+    }
+    let h = "scan,sensor,azimuth_deg";
+    let ordered = same_as_reference_with(&file(h, &rows), &sensors).unwrap();
+    assert_eq!(ordered.n_units(), 400);
+    let mut r = rows.clone();
+    shuffle(&mut r, 77);
+    assert_eq!(
+        same_as_reference_with(&file(h, &r), &sensors).unwrap(),
+        ordered
+    );
+    r.insert(5, rows[900].clone());
+    assert!(
+        same_as_reference_with(&file(h, &r), &sensors)
+            .unwrap_err()
+            .contains("repeats line")
     );
 }
 

@@ -421,7 +421,7 @@ fn many_sensors_few_per_scan_group_by_scan() {
     // 40 sensors, 3 of them per scan: too sparse a grid of scans × sensors for the cell
     // counting sort, dense enough in scans for the counting sort by scan.
     let sensors: Vec<Sensor> = (0..40)
-        .map(|i| Sensor::from_degrees(&format!("S{i}"), i as f64, 0.0, 0.1, None))
+        .map(|i| Sensor::from_degrees(format!("S{i}"), i as f64, 0.0, 0.1, None))
         .collect();
     let mut rows = Vec::new();
     for k in 0..400 {

@@ -162,10 +162,8 @@ pub fn parse_measurements(
     let azimuth = t.column("azimuth_deg")?;
     let target = t.optional_column("target");
     let mut index = SensorIndex::new(sensors);
-    // A rough capacity from the file size: ~30 bytes a row.
     // One grouper per target (slot 0: the unnamed target, "" when there is no target
     // column): each target's rows usually come sorted even when targets interleave.
-    let capacity = bytes.len() / 28 + 1;
     let mut groups: Vec<Grouper> = vec![Grouper::default()];
     let mut targets: Vec<String> = vec![String::new()];
     let mut target_index: HashMap<String, u32> = HashMap::from([(String::new(), 0)]);
@@ -204,7 +202,9 @@ pub fn parse_measurements(
         };
         let g = &mut groups[last_target as usize];
         if !any {
-            g.reserve(capacity);
+            // Room for all rows, from the file size and the length of the first row, so
+            // that the arrays are not grown (and their capacity doubled) on the way.
+            g.reserve(t.rows_left_estimate());
             any = true;
         }
         if let Err(first_line) = g.push(row) {
@@ -253,7 +253,14 @@ pub fn parse_measurements(
             }
         }
     }
-    let (units, offsets, sensor_of, azimuth_rad) = parts.expect("at least one target");
+    let (mut units, mut offsets, mut sensor_of, mut azimuth_rad) =
+        parts.expect("at least one target");
+    // Give back what the estimate of the row count reserved beyond the rows (a shrink in
+    // place for large arrays).
+    units.shrink_to_fit();
+    offsets.shrink_to_fit();
+    sensor_of.shrink_to_fit();
+    azimuth_rad.shrink_to_fit();
     Ok(Measurements::from_sorted_parts(
         sensors.len(),
         labels,

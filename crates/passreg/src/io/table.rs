@@ -26,6 +26,7 @@ pub(crate) struct Table<'a> {
     header: Vec<String>,
     header_line: u64,
     line: &'a str,
+    line_start: usize,
     line_no: u64,
     spans: Vec<(usize, usize)>,
     scratch: String,
@@ -98,6 +99,7 @@ impl<'a> Table<'a> {
             header: Vec::new(),
             header_line: 0,
             line: "",
+            line_start: 0,
             line_no: 0,
             spans: Vec::new(),
             scratch: String::new(),
@@ -179,6 +181,12 @@ impl<'a> Table<'a> {
             ));
         }
         Ok(true)
+    }
+
+    /// Rows still to come, the current one included, estimated from the length of the
+    /// current row (files write later rows with longer scan numbers, not shorter).
+    pub fn rows_left_estimate(&self) -> usize {
+        (self.text.len() - self.line_start) / (self.pos - self.line_start).max(1) + 1
     }
 
     /// Line number of the current row.
@@ -331,6 +339,7 @@ impl<'a> Table<'a> {
             self.pos = if end < n { end + 1 } else { n };
             let line = &self.text[start..end];
             self.line = line.strip_suffix('\r').unwrap_or(line);
+            self.line_start = start;
             self.line_no = self.lines_seen;
             if quoted {
                 self.split_quoted()?;

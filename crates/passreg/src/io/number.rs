@@ -7,8 +7,9 @@
 //!
 //! - `w ≤ 2^53` (Clinger's fast path): `w` and `10^k` are exact `f64`s and one IEEE
 //!   division rounds the quotient correctly;
-//! - otherwise the quotient of `w · 2^s` (normalised to 128 bits) by `10^k` in integers,
-//!   rounded to 53 bits to nearest, ties to even, with the remainder as the sticky bit.
+//! - otherwise the quotient of `w · 2^s` by `10^k` in integers (62 to 64 bits for
+//!   `k ≤ 19`, more above), rounded to 53 bits to nearest, ties to even, with the
+//!   remainder as the sticky bit.
 
 /// `10^k` for `k ≤ 22`, exact in `f64`.
 const POW10_F64: [f64; 23] = [
@@ -127,17 +128,89 @@ pub(crate) fn fast_f64(text: &str) -> Option<f64> {
         // Integer to float conversion rounds to nearest, ties to even.
         w as f64
     } else {
-        quotient(w, k)
+        checked_quotient(w, k)
     };
     Some(if negative { -v } else { v })
 }
 
-/// The nearest `f64` to `w / 10^k` for `2^53 < w < 2^64` and `1 ≤ k ≤ 22`.
+/// `5^k` for `k ≤ 22` (`5^22 < 2^52`).
+const POW5: [u64; 23] = {
+    let mut t = [1u64; 23];
+    let mut k = 1;
+    while k < 23 {
+        t[k] = t[k - 1] * 5;
+        k += 1;
+    }
+    t
+};
+
+/// `10^-k`, rounded.
+const INV_POW10: [f64; 23] = [
+    1e0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14,
+    1e-15, 1e-16, 1e-17, 1e-18, 1e-19, 1e-20, 1e-21, 1e-22,
+];
+
+/// The nearest `f64` to `v = w / 10^k` for `2^53 < w < 2^64` and `1 ≤ k ≤ 22`, without a
+/// division: a candidate `x = m · 2^e` from floating point (within two ulps), checked and
+/// moved one ulp at a time by exact integer comparisons of `v` with the midpoints
+/// `(m ± ½) · 2^e`, i.e. of `2w · 2^(−e−k)` with `(2m ± 1) · 5^k` (at most 117 bits).
+/// The bottom of a binade (`m = 2^52`, whose lower midpoint is closer) goes to
+/// [`quotient`].
+#[inline]
+fn checked_quotient(w: u64, k: usize) -> f64 {
+    let mut x = w as f64 * INV_POW10[k];
+    let five = u128::from(POW5[k]);
+    for _ in 0..4 {
+        let bits = x.to_bits();
+        let m = (bits & ((1 << 52) - 1)) | (1 << 52);
+        if m == 1 << 52 {
+            break;
+        }
+        let e = ((bits >> 52) & 0x7ff) as i32 - 1075;
+        let d = -e - k as i32;
+        let (a, lo, hi) = if d >= 0 {
+            (
+                u128::from(w) << (d + 1),
+                u128::from(2 * m - 1) * five,
+                u128::from(2 * m + 1) * five,
+            )
+        } else {
+            (
+                u128::from(w) << 1,
+                (u128::from(2 * m - 1) * five) << -d,
+                (u128::from(2 * m + 1) * five) << -d,
+            )
+        };
+        if a > lo && a < hi {
+            return x;
+        }
+        let even = m & 1 == 0;
+        if a == lo {
+            return if even { x } else { f64::from_bits(bits - 1) };
+        }
+        if a == hi {
+            return if even { x } else { f64::from_bits(bits + 1) };
+        }
+        x = f64::from_bits(if a < lo { bits - 1 } else { bits + 1 });
+    }
+    quotient(w, k)
+}
+
+/// The nearest `f64` to `w / 10^k` for `2^53 < w < 2^64` and `1 ≤ k ≤ 22`, by one
+/// integer division.
 fn quotient(w: u64, k: usize) -> f64 {
     let p = POW10_U128[k];
     let lz = w.leading_zeros();
-    // n = w · 2^(64 + lz) has its top bit at 127; q ≥ 2^127 / 10^22 > 2^53.
-    let n = u128::from(w) << (64 + lz);
+    // n = w · 2^s. For 10^k < 2^64, s makes the quotient q = n / 10^k fall in
+    // [2^62, 2^64), which one 128-by-64-bit hardware division gives; for larger 10^k, n
+    // has its top bit at 127 and q ≥ 2^127 / 10^22 > 2^53. Either way q has more than the
+    // 53 bits of the result, the rest rounds it.
+    let s = if p >> 64 == 0 {
+        (128 - p.leading_zeros()) + lz - 1
+    } else {
+        64 + lz
+    };
+    let n = u128::from(w) << s;
     let q = n / p;
     let inexact = n - q * p != 0;
     let bits = 128 - q.leading_zeros();
@@ -149,8 +222,8 @@ fn quotient(w: u64, k: usize) -> f64 {
         // At most 2^53: still exact in f64.
         mantissa += 1;
     }
-    // value = mantissa · 2^(shift − 64 − lz), a normal number (|exponent| < 100).
-    let exponent = shift as i32 - 64 - lz as i32;
+    // value = mantissa · 2^(shift − s), a normal number (|exponent| < 100).
+    let exponent = shift as i32 - s as i32;
     let scale = f64::from_bits(((1023 + exponent) as u64) << 52);
     mantissa as f64 * scale
 }
@@ -304,6 +377,12 @@ mod tests {
             let s = match &frac { Some(f) => format!("{int}.{f}"), None => int.clone() };
             same_f64(&s);
             same_i64(&int);
+        }
+
+        /// The checked candidate and the integer division agree.
+        #[test]
+        fn checked_quotient_equals_the_division(w in (1u64 << 53)..10_000_000_000_000_000_000, k in 1usize..23) {
+            prop_assert_eq!(checked_quotient(w, k).to_bits(), quotient(w, k).to_bits());
         }
 
         /// Integers near the largest mantissas.

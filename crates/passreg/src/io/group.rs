@@ -296,6 +296,8 @@ impl Grouper {
                 return Err((later, self.lines[first]));
             }
         }
+        // No repeat: the lines are not needed any more.
+        drop(self.lines);
         let mut azimuth_rad = vec![0f64; n];
         for ((&s, &k), &a) in self.scans.iter().zip(&self.sensor).zip(&self.azimuth_rad) {
             let c = &mut cursor[cell(s, k)];

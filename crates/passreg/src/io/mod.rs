@@ -55,8 +55,13 @@ pub fn read_sensors(path: &Path) -> Result<Vec<Sensor>> {
 }
 
 /// Reads and checks a measurement file against the sensor list; see [`parse_measurements`].
+/// The file's bytes are freed once its rows are read, before they are grouped into units.
 pub fn read_measurements(path: &Path, sensors: &[Sensor]) -> Result<Measurements> {
-    parse_measurements(&read_file(path)?, &path.display().to_string(), sensors)
+    let name = path.display().to_string();
+    let bytes = read_file(path)?;
+    let rows = read::measurement_rows(&bytes, &name, sensors)?;
+    drop(bytes);
+    read::group_measurements(rows, &name, sensors)
 }
 
 /// Reads and checks a trajectory file; see [`parse_trajectory`].

@@ -156,6 +156,25 @@ pub fn parse_measurements(
     file_name: &str,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
+    let rows = measurement_rows(bytes, file_name, sensors)?;
+    group_measurements(rows, file_name, sensors)
+}
+
+/// The rows of a measurement file, each target's grouper holding its rows (see
+/// [`parse_measurements`]); nothing in it borrows the file's bytes, which can be freed
+/// before the rows are grouped.
+pub(super) struct MeasurementRows {
+    groups: Vec<Grouper>,
+    targets: Vec<String>,
+}
+
+/// Reads and checks every row of a measurement file (first part of
+/// [`parse_measurements`]).
+pub(super) fn measurement_rows(
+    bytes: &[u8],
+    file_name: &str,
+    sensors: &[Sensor],
+) -> Result<MeasurementRows> {
     let mut t = Table::new(bytes, file_name)?;
     let scan = t.column("scan")?;
     let sensor = t.column("sensor")?;
@@ -217,6 +236,20 @@ pub fn parse_measurements(
             ));
         }
     }
+    Ok(MeasurementRows { groups, targets })
+}
+
+/// Groups the rows of every target into units and assembles the measurements (second part
+/// of [`parse_measurements`]).
+pub(super) fn group_measurements(
+    rows: MeasurementRows,
+    file_name: &str,
+    sensors: &[Sensor],
+) -> Result<Measurements> {
+    let MeasurementRows {
+        mut groups,
+        mut targets,
+    } = rows;
     // Targets in order of first appearance.
     let mut order: Vec<usize> = (0..groups.len())
         .filter(|&i| groups[i].first_line.is_some())

@@ -541,3 +541,29 @@ proptest::proptest! {
         same_as_reference(&text).ok();
     }
 }
+
+#[test]
+fn reading_a_file_equals_parsing_its_bytes() {
+    // read_measurements frees the bytes before grouping: same values, same messages.
+    let dir = std::env::temp_dir().join(format!("passreg-io-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let h = "scan,sensor,azimuth_deg";
+    let mut rows = ordered_file(30, 1, 1, 0);
+    shuffle(&mut rows, 3);
+    let good = file(h, &rows);
+    rows.insert(7, rows[20].clone());
+    let bad = file(h, &rows);
+    for (name, text) in [("good.csv", good), ("bad.csv", bad)] {
+        let path = dir.join(name);
+        std::fs::write(&path, &text).unwrap();
+        let read = outcome(read_measurements(&path, &sensors()));
+        let parsed = outcome(parse_measurements(
+            text.as_bytes(),
+            &path.display().to_string(),
+            &sensors(),
+        ));
+        assert_eq!(read, parsed, "{name}");
+        assert_eq!(read.is_ok(), name == "good.csv");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -184,9 +184,11 @@ impl<'a> Table<'a> {
     }
 
     /// Rows still to come, the current one included, estimated from the length of the
-    /// current row (files write later rows with longer scan numbers, not shorter).
+    /// current row (files write later rows with longer scan numbers, not shorter), taken
+    /// as at least 20 bytes so that a very short first row cannot reserve several times
+    /// the file's size.
     pub fn rows_left_estimate(&self) -> usize {
-        (self.text.len() - self.line_start) / (self.pos - self.line_start).max(1) + 1
+        (self.text.len() - self.line_start) / (self.pos - self.line_start).max(20) + 1
     }
 
     /// Line number of the current row.

@@ -251,13 +251,17 @@ impl Grouper {
     ) -> std::result::Result<Parts, (Row, u32)> {
         let n = self.scans.len();
         let cell = |s: i64, k: u32| s.abs_diff(lo) as usize * n_sensors + k as usize;
+        // The outputs first and the cursors last: freed, the cursors are the last block of
+        // the heap, where the next requests (the estimate's arrays) are served from,
+        // rather than a resident hole below the measurements.
+        let mut units: Vec<UnitKey> = Vec::with_capacity(n / 3 + 1);
+        let mut offsets: Vec<usize> = Vec::with_capacity(n / 3 + 2);
+        let mut sensor: Vec<u32> = Vec::with_capacity(n);
+        let mut azimuth_rad: Vec<f64> = Vec::with_capacity(n);
         let mut cursor = vec![0u32; scans * n_sensors];
         for (&s, &k) in self.scans.iter().zip(&self.sensor) {
             cursor[cell(s, k)] += 1;
         }
-        let mut units: Vec<UnitKey> = Vec::with_capacity(n / 3 + 1);
-        let mut offsets: Vec<usize> = Vec::with_capacity(n / 3 + 2);
-        let mut sensor: Vec<u32> = Vec::with_capacity(n);
         let mut repeat = None;
         let mut total = 0u32;
         for (b, grid_row) in cursor.chunks_exact_mut(n_sensors).enumerate() {
@@ -298,7 +302,7 @@ impl Grouper {
         }
         // No repeat: the lines are not needed any more.
         drop(self.lines);
-        let mut azimuth_rad = vec![0f64; n];
+        azimuth_rad.resize(n, 0.0);
         for ((&s, &k), &a) in self.scans.iter().zip(&self.sensor).zip(&self.azimuth_rad) {
             let c = &mut cursor[cell(s, k)];
             azimuth_rad[*c as usize] = a;

@@ -15,6 +15,8 @@
 //! Writers write numbers so that the readers give back the same `f64` (see
 //! [`degrees_exact`]).
 
+mod group;
+mod number;
 mod read;
 mod table;
 mod write;
@@ -53,8 +55,13 @@ pub fn read_sensors(path: &Path) -> Result<Vec<Sensor>> {
 }
 
 /// Reads and checks a measurement file against the sensor list; see [`parse_measurements`].
+/// The file's bytes are freed once its rows are read, before they are grouped into units.
 pub fn read_measurements(path: &Path, sensors: &[Sensor]) -> Result<Measurements> {
-    parse_measurements(&read_file(path)?, &path.display().to_string(), sensors)
+    let name = path.display().to_string();
+    let bytes = read_file(path)?;
+    let rows = read::measurement_rows(&bytes, &name, sensors)?;
+    drop(bytes);
+    read::group_measurements(rows, &name, sensors)
 }
 
 /// Reads and checks a trajectory file; see [`parse_trajectory`].
@@ -62,5 +69,7 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory> {
     parse_trajectory(&read_file(path)?, &path.display().to_string())
 }
 
+#[cfg(test)]
+mod reference;
 #[cfg(test)]
 mod tests;

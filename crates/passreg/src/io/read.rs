@@ -3,11 +3,12 @@
 
 use std::collections::HashMap;
 
+use super::group::{Grouper, Parts, Row};
 use super::table::{Col, Table};
 use super::{MAX_ABS_ANGLE_DEG, MAX_ABS_POSITION, MAX_SIGMA_DEG, MIN_SIGMA_DEG};
 use crate::error::{Error, Result};
 use crate::geometry::Point;
-use crate::measurements::{Measurements, UnitKey};
+use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
@@ -121,12 +122,19 @@ impl<'s> SensorIndex<'s> {
     fn get(&mut self, id: &str) -> Option<usize> {
         let found = match pack(id) {
             Some(p) if self.packed.len() <= 16 => {
-                // Files usually cycle through the sensors: try the one after the last first.
-                let n = self.packed.len();
-                if self.next < n && self.packed[self.next] == p {
+                // Files usually cycle through the sensors: try the one after the last first;
+                // else compare with all ids (unique) without an early exit, which leaves no
+                // branch to mispredict when rows come in any order.
+                if self.packed.get(self.next) == Some(&p) {
                     Some(self.next)
                 } else {
-                    self.packed.iter().position(|&q| q == p)
+                    let mut found = usize::MAX;
+                    for (k, &q) in self.packed.iter().enumerate() {
+                        if q == p {
+                            found = k;
+                        }
+                    }
+                    (found != usize::MAX).then_some(found)
                 }
             }
             _ => self.map.get(id).map(|&i| i as usize),
@@ -135,23 +143,6 @@ impl<'s> SensorIndex<'s> {
             self.next = i + 1;
         }
         found
-    }
-}
-
-/// One measurement row before grouping: the sort key, its line and its azimuth.
-#[derive(Clone, Copy)]
-struct Row {
-    target: u32,
-    scan: i64,
-    sensor: u32,
-    line: u32,
-    azimuth_rad: f64,
-}
-
-impl Row {
-    #[inline]
-    fn key(&self) -> (u32, i64, u32, u32) {
-        (self.target, self.scan, self.sensor, self.line)
     }
 }
 
@@ -165,16 +156,33 @@ pub fn parse_measurements(
     file_name: &str,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
+    let rows = measurement_rows(bytes, file_name, sensors)?;
+    group_measurements(rows, file_name, sensors)
+}
+
+/// The rows of a measurement file, each target's grouper holding its rows (see
+/// [`parse_measurements`]); nothing in it borrows the file's bytes, which can be freed
+/// before the rows are grouped.
+pub(super) struct MeasurementRows {
+    groups: Vec<Grouper>,
+    targets: Vec<String>,
+}
+
+/// Reads and checks every row of a measurement file (first part of
+/// [`parse_measurements`]).
+pub(super) fn measurement_rows(
+    bytes: &[u8],
+    file_name: &str,
+    sensors: &[Sensor],
+) -> Result<MeasurementRows> {
     let mut t = Table::new(bytes, file_name)?;
     let scan = t.column("scan")?;
     let sensor = t.column("sensor")?;
     let azimuth = t.column("azimuth_deg")?;
     let target = t.optional_column("target");
     let mut index = SensorIndex::new(sensors);
-    // A rough capacity from the file size: ~30 bytes a row.
     // One grouper per target (slot 0: the unnamed target, "" when there is no target
     // column): each target's rows usually come sorted even when targets interleave.
-    let capacity = bytes.len() / 28 + 1;
     let mut groups: Vec<Grouper> = vec![Grouper::default()];
     let mut targets: Vec<String> = vec![String::new()];
     let mut target_index: HashMap<String, u32> = HashMap::from([(String::new(), 0)]);
@@ -206,7 +214,6 @@ pub fn parse_measurements(
             }
         }
         let row = Row {
-            target: last_target,
             scan: k,
             sensor: s as u32,
             line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
@@ -214,19 +221,35 @@ pub fn parse_measurements(
         };
         let g = &mut groups[last_target as usize];
         if !any {
-            g.reserve(capacity);
+            // Room for all rows, from the file size and the length of the first row, so
+            // that the arrays are not grown (and their capacity doubled) on the way.
+            g.reserve(t.rows_left_estimate());
             any = true;
         }
         if let Err(first_line) = g.push(row) {
             return Err(duplicate(
                 file_name,
                 sensors,
-                &targets[row.target as usize],
+                &targets[last_target as usize],
                 &row,
                 first_line,
             ));
         }
     }
+    Ok(MeasurementRows { groups, targets })
+}
+
+/// Groups the rows of every target into units and assembles the measurements (second part
+/// of [`parse_measurements`]).
+pub(super) fn group_measurements(
+    rows: MeasurementRows,
+    file_name: &str,
+    sensors: &[Sensor],
+) -> Result<Measurements> {
+    let MeasurementRows {
+        mut groups,
+        mut targets,
+    } = rows;
     // Targets in order of first appearance.
     let mut order: Vec<usize> = (0..groups.len())
         .filter(|&i| groups[i].first_line.is_some())
@@ -263,7 +286,14 @@ pub fn parse_measurements(
             }
         }
     }
-    let (units, offsets, sensor_of, azimuth_rad) = parts.expect("at least one target");
+    let (mut units, mut offsets, mut sensor_of, mut azimuth_rad) =
+        parts.expect("at least one target");
+    // Give back what the estimate of the row count reserved beyond the rows (a shrink in
+    // place for large arrays).
+    units.shrink_to_fit();
+    offsets.shrink_to_fit();
+    sensor_of.shrink_to_fit();
+    azimuth_rad.shrink_to_fit();
     Ok(Measurements::from_sorted_parts(
         sensors.len(),
         labels,
@@ -273,9 +303,6 @@ pub fn parse_measurements(
         azimuth_rad,
     ))
 }
-
-/// Compressed rows of one or more targets: unit keys, offsets, sensors, azimuths.
-type Parts = (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>);
 
 /// The error for a row that repeats the (target, scan, sensor) of line `first_line`.
 fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_line: u32) -> Error {
@@ -293,110 +320,6 @@ fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_li
             sensors[r.sensor as usize].id
         ),
     )
-}
-
-/// Groups the measurement rows of one target into units: directly into compressed rows
-/// while the rows come sorted by (scan, sensor), as written files do; into a list of rows
-/// sorted at the end as soon as one does not.
-#[derive(Default)]
-struct Grouper {
-    unsorted: bool,
-    first_line: Option<u32>,
-    units: Vec<UnitKey>,
-    offsets: Vec<usize>,
-    sensor: Vec<u32>,
-    azimuth_rad: Vec<f64>,
-    lines: Vec<u32>,
-    rows: Vec<Row>,
-}
-
-impl Grouper {
-    fn reserve(&mut self, n: usize) {
-        self.units.reserve(n / 3);
-        self.offsets.reserve(n / 3 + 1);
-        self.sensor.reserve(n);
-        self.azimuth_rad.reserve(n);
-        self.lines.reserve(n);
-    }
-
-    /// Adds a row; in sorted mode a repeat of the previous (scan, sensor) is an error
-    /// carrying the earlier line.
-    #[inline]
-    fn push(&mut self, r: Row) -> std::result::Result<(), u32> {
-        self.first_line.get_or_insert(r.line);
-        if self.unsorted {
-            self.rows.push(r);
-            return Ok(());
-        }
-        if let (Some(u), Some(&s)) = (self.units.last(), self.sensor.last()) {
-            let prev = (u.scan, s);
-            let key = (r.scan, r.sensor);
-            if key == prev {
-                return Err(*self.lines.last().unwrap_or(&0));
-            }
-            if key < prev {
-                self.unsort();
-                self.rows.push(r);
-                return Ok(());
-            }
-            if u.scan == r.scan {
-                self.sensor.push(r.sensor);
-                self.azimuth_rad.push(r.azimuth_rad);
-                self.lines.push(r.line);
-                return Ok(());
-            }
-        }
-        self.units.push(UnitKey {
-            target: r.target,
-            scan: r.scan,
-        });
-        self.offsets.push(self.sensor.len());
-        self.sensor.push(r.sensor);
-        self.azimuth_rad.push(r.azimuth_rad);
-        self.lines.push(r.line);
-        Ok(())
-    }
-
-    /// Leaves sorted mode: the units so far become rows.
-    fn unsort(&mut self) {
-        self.unsorted = true;
-        self.offsets.push(self.sensor.len());
-        self.rows.reserve(self.sensor.len() * 2);
-        for (u, key) in self.units.iter().enumerate() {
-            for j in self.offsets[u]..self.offsets[u + 1] {
-                self.rows.push(Row {
-                    target: key.target,
-                    scan: key.scan,
-                    sensor: self.sensor[j],
-                    line: self.lines[j],
-                    azimuth_rad: self.azimuth_rad[j],
-                });
-            }
-        }
-        self.units = Vec::new();
-        self.offsets = Vec::new();
-        self.sensor = Vec::new();
-        self.azimuth_rad = Vec::new();
-        self.lines = Vec::new();
-    }
-
-    /// The compressed rows; a repeated (scan, sensor) among unsorted rows is an error
-    /// carrying the later row and the earlier line.
-    fn finish(mut self) -> std::result::Result<Parts, (Row, u32)> {
-        if self.unsorted {
-            let mut rows = std::mem::take(&mut self.rows);
-            rows.sort_unstable_by_key(Row::key);
-            let mut g = Grouper::default();
-            g.reserve(rows.len());
-            for r in rows {
-                g.push(r).map_err(|first| (r, first))?;
-            }
-            debug_assert!(!g.unsorted);
-            return g.finish();
-        }
-        self.offsets.push(self.sensor.len());
-        Ok((self.units, self.offsets, self.sensor, self.azimuth_rad))
-    }
 }
 
 /// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by

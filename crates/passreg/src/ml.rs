@@ -895,10 +895,12 @@ impl<'a> Problem<'a> {
     /// With `beta`, the bearings are corrected by it (`z − β_i`). Each start comes with
     /// its relative sensitivity `κ` (see [`START_MAX_SENSITIVITY`]).
     fn starts(&self, units: &[u32], out: &mut [Option<Start>], n: usize, beta: Option<&[f64]>) {
+        let rot: Option<Vec<(f64, f64)>> = beta.map(|b| b.iter().map(|v| v.sin_cos()).collect());
+        let rot = rot.as_deref();
         let go = |(o, us): (&mut [Option<Start>], &[u32])| {
             let mut dirs = vec![Vector2::zeros(); n];
             for (slot, &unit) in o.iter_mut().zip(us) {
-                *slot = self.best_intersection(unit, beta, &mut dirs);
+                *slot = self.best_intersection(unit, rot, &mut dirs);
             }
         };
         if self.parallel {
@@ -920,30 +922,94 @@ impl<'a> Problem<'a> {
         self.best_intersection(unit, None, dirs).map(|s| s.x)
     }
 
-    /// [`Self::start_of`] with the bearings corrected by `beta` (`z − β_i`).
+    /// [`Self::start_of`] with the bearings corrected by the biases whose `(sin β_i, cos β_i)`
+    /// are `rot` (`z − β_i`).
     fn start_of_corrected(
         &self,
         unit: u32,
-        beta: &[f64],
+        rot: &[(f64, f64)],
         dirs: &mut [Vector2<f64>],
     ) -> Option<Point> {
-        self.best_intersection(unit, Some(beta), dirs).map(|s| s.x)
+        self.best_intersection(unit, Some(rot), dirs).map(|s| s.x)
+    }
+
+    /// [`Self::best_intersection`] for a unit of exactly `M` measurements, in stack arrays
+    /// (the same arithmetic).
+    #[inline(always)]
+    fn best_intersection_fixed<const M: usize>(
+        &self,
+        sens: &[u32],
+        trig: &[(f64, f64)],
+        rot: Option<&[(f64, f64)]>,
+    ) -> Option<Start> {
+        let (Ok(sens), Ok(trig)) = (
+            <&[u32; M]>::try_from(sens),
+            <&[(f64, f64); M]>::try_from(trig),
+        ) else {
+            unreachable!("best_intersection_fixed called with a unit of another size")
+        };
+        let t = &self.table;
+        let (mut ux, mut uy, mut sx, mut sy) = ([0.0; M], [0.0; M], [0.0; M], [0.0; M]);
+        for k in 0..M {
+            let i = sens[k] as usize;
+            let (sz, cz) = trig[k];
+            (ux[k], uy[k]) = match rot {
+                None => (sz, cz),
+                Some(r) => {
+                    let (sb, cb) = r[i];
+                    (sz * cb - cz * sb, cz * cb + sz * sb)
+                }
+            };
+            (sx[k], sy[k]) = (t.x[i], t.y[i]);
+        }
+        let mut best: Option<(f64, usize, f64, f64)> = None;
+        for a in 0..M {
+            for b in a + 1..M {
+                let det = ux[a] * uy[b] - uy[a] * ux[b];
+                let q = det.abs();
+                if q < SINGULAR_SIN || best.is_some_and(|(bq, ..)| bq >= q) {
+                    continue;
+                }
+                let (ex, ey) = (sx[b] - sx[a], sy[b] - sy[a]);
+                let ra = (ex * uy[b] - ey * ux[b]) / det;
+                let rb = (ex * uy[a] - ey * ux[a]) / det;
+                if ra > 0.0 && rb > 0.0 && ra.is_finite() && rb.is_finite() {
+                    best = Some((q, a * M + b, ra, rb));
+                }
+            }
+        }
+        best.map(|(q, ab, ra, rb)| {
+            let (a, b) = (ab / M, ab % M);
+            Start {
+                x: Point::new(sx[a] + ux[a] * ra, sy[a] + uy[a] * ra),
+                kappa: (ra * ra + rb * rb).sqrt() / (q * ra.min(rb)),
+                weight: t.w[sens[a] as usize] / (ra * ra) + t.w[sens[b] as usize] / (rb * rb),
+            }
+        })
     }
 
     fn best_intersection(
         &self,
         unit: u32,
-        beta: Option<&[f64]>,
+        rot: Option<&[(f64, f64)]>,
         dirs: &mut [Vector2<f64>],
     ) -> Option<Start> {
         let r = self.unit_range(unit);
         let sens = &self.sensors[r.clone()];
+        let trig = &self.trig[r.clone()];
+        match r.len() {
+            2 => return self.best_intersection_fixed::<2>(sens, trig, rot),
+            3 => return self.best_intersection_fixed::<3>(sens, trig, rot),
+            4 => return self.best_intersection_fixed::<4>(sens, trig, rot),
+            5 => return self.best_intersection_fixed::<5>(sens, trig, rot),
+            _ => {}
+        }
         // u(z − β) from the stored sin z, cos z (angle subtraction), without new sines.
-        for ((d, &(sz, cz)), &i) in dirs.iter_mut().zip(&self.trig[r]).zip(sens) {
-            *d = match beta {
+        for ((d, &(sz, cz)), &i) in dirs.iter_mut().zip(trig).zip(sens) {
+            *d = match rot {
                 None => Vector2::new(sz, cz),
-                Some(b) => {
-                    let (sb, cb) = b[i as usize].sin_cos();
+                Some(rot) => {
+                    let (sb, cb) = rot[i as usize];
                     Vector2::new(sz * cb - cz * sb, cz * cb + sz * sb)
                 }
             };
@@ -1386,9 +1452,10 @@ impl Estimator for MlEstimator {
         }
         // Units of two measurements: the intersection of their bearing lines at β̂.
         let mut dirs = vec![Vector2::zeros(); 2];
+        let rot: Vec<(f64, f64)> = beta.iter().map(|b| b.sin_cos()).collect();
         for (u, slot) in positions.iter_mut().enumerate() {
             if offsets[u + 1] - offsets[u] == 2 {
-                *slot = prob.start_of_corrected(u as u32, &beta, &mut dirs);
+                *slot = prob.start_of_corrected(u as u32, &rot, &mut dirs);
             }
         }
         // The rest of the observability check, on the information just formed: it is

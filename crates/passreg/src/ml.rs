@@ -445,22 +445,17 @@ struct Totals {
 impl<'a> Problem<'a> {
     fn new(sensors: &[Sensor], m: &'a Measurements, parallel: bool) -> Self {
         let azimuths = m.azimuths_rad();
-        let mut trig = vec![(0.0, 0.0); azimuths.len()];
-        let fill = |(t, z): (&mut [(f64, f64)], &[f64])| {
-            for (t, z) in t.iter_mut().zip(z) {
-                *t = crate::angle::sin_cos(*z);
-            }
-        };
-        let chunk = 1 << 14;
-        if parallel {
-            trig.par_chunks_mut(chunk)
-                .zip(azimuths.par_chunks(chunk))
-                .for_each(fill);
+        let trig: Vec<(f64, f64)> = if parallel {
+            let mut trig = Vec::new();
+            azimuths
+                .par_iter()
+                .with_min_len(1 << 14)
+                .map(|&z| crate::angle::sin_cos(z))
+                .collect_into_vec(&mut trig);
+            trig
         } else {
-            trig.chunks_mut(chunk)
-                .zip(azimuths.chunks(chunk))
-                .for_each(fill);
-        }
+            azimuths.iter().map(|&z| crate::angle::sin_cos(z)).collect()
+        };
         Problem {
             table: SensorTable::new(sensors),
             offsets: m.offsets(),

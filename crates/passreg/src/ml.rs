@@ -593,9 +593,18 @@ impl<'a> Problem<'a> {
         st.g = acc.g;
         p.cost += acc.cost;
         let n = self.table.len();
-        let gb = &mut p.gb[..n];
-        for k in 0..M {
-            gb[sens[k] as usize] += wrs[k];
+        // A unit seen by every sensor (sensor k at place k): fixed indices, no scatter.
+        let full = n == M && sens.iter().enumerate().all(|(k, &i)| i as usize == k);
+        if full {
+            let gb = &mut p.gb[..M];
+            for k in 0..M {
+                gb[k] += wrs[k];
+            }
+        } else {
+            let gb = &mut p.gb[..n];
+            for k in 0..M {
+                gb[sens[k] as usize] += wrs[k];
+            }
         }
         if reduce {
             let u_inv = inverse_psd(st.u);
@@ -611,15 +620,26 @@ impl<'a> Problem<'a> {
                 t_out[k] = (tx[k], ty[k]);
             }
             st.ug = u_inv * st.g;
-            let s = &mut p.s[..n * n];
-            let rhs = &mut p.rhs[..n];
             let (gx, gy) = (st.g.x, st.g.y);
-            for a in 0..M {
-                let ia = sens[a] as usize;
-                for b in a..M {
-                    s[ia * n + sens[b] as usize] -= tx[a] * px[b] + ty[a] * py[b];
+            if full {
+                let s = &mut p.s[..M * M];
+                let rhs = &mut p.rhs[..M];
+                for a in 0..M {
+                    for b in a..M {
+                        s[a * M + b] -= tx[a] * px[b] + ty[a] * py[b];
+                    }
+                    rhs[a] -= tx[a] * gx + ty[a] * gy;
                 }
-                rhs[ia] -= tx[a] * gx + ty[a] * gy;
+            } else {
+                let s = &mut p.s[..n * n];
+                let rhs = &mut p.rhs[..n];
+                for a in 0..M {
+                    let ia = sens[a] as usize;
+                    for b in a..M {
+                        s[ia * n + sens[b] as usize] -= tx[a] * px[b] + ty[a] * py[b];
+                    }
+                    rhs[ia] -= tx[a] * gx + ty[a] * gy;
+                }
             }
         }
     }

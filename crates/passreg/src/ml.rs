@@ -273,6 +273,9 @@ struct Partial {
     s: Vec<f64>,
     rhs: Vec<f64>,
     gb: Vec<f64>,
+    /// The Gauss–Newton (Fisher) reduced information at the evaluated points, upper
+    /// triangle, formed when [`Problem::fisher`] is set.
+    fisher: Vec<f64>,
     scratch: Vec<(Vector2<f64>, Vector2<f64>)>,
     wr: Vec<f64>,
 }
@@ -285,6 +288,7 @@ impl Partial {
             pred: 0.0,
             t: vec![(0.0, 0.0); n_measurements],
             s: vec![0.0; n * n],
+            fisher: vec![0.0; n * n],
             rhs: vec![0.0; n],
             gb: vec![0.0; n],
             scratch: vec![(Vector2::zeros(), Vector2::zeros()); n],
@@ -297,6 +301,7 @@ impl Partial {
         self.s.fill(0.0);
         self.rhs.fill(0.0);
         self.gb.fill(0.0);
+        self.fisher.fill(0.0);
     }
 }
 
@@ -434,6 +439,9 @@ struct Problem<'a> {
     newton: bool,
     /// Whether the kernels use fused multiply–add ([`cpu_has_fma`], see [`mul_add`]).
     fused: bool,
+    /// Whether reducing evaluations also form the Fisher information ([`Partial::fisher`]):
+    /// set for a trial predicted to be the last, so that the covariance needs no pass.
+    fisher: bool,
 }
 
 /// Sums of one pass over all units, in chunk order.
@@ -464,6 +472,7 @@ impl<'a> Problem<'a> {
             parallel,
             newton: false,
             fused: cpu_has_fma(),
+            fisher: false,
         }
     }
 
@@ -557,6 +566,19 @@ impl<'a> Problem<'a> {
             for (t, sc) in p.t[t0..t0 + sens.len()].iter_mut().zip(&p.scratch) {
                 *t = (sc.1.x, sc.1.y);
             }
+            if self.fisher {
+                let g_inv = inverse_psd(position_information(&self.table, &st.x, sens));
+                reduce_unit(
+                    &self.table,
+                    &st.x,
+                    sens,
+                    &g_inv,
+                    None,
+                    &mut p.fisher,
+                    &mut p.rhs,
+                    &mut p.scratch,
+                );
+            }
         }
     }
 
@@ -639,6 +661,19 @@ impl<'a> Problem<'a> {
                         s[ia * n + sens[b] as usize] -= tx[a] * px[b] + ty[a] * py[b];
                     }
                     rhs[ia] -= tx[a] * gx + ty[a] * gy;
+                }
+            }
+            if self.fisher {
+                // `−p_aᵀ U⁻¹ p_b` with the Gauss–Newton `U`, whatever block the step uses.
+                let g_inv = inverse_psd(acc.u);
+                let (j11, j12, j22) = (g_inv.m11, g_inv.m12, g_inv.m22);
+                let f = &mut p.fisher[..n * n];
+                for a in 0..M {
+                    let (fx, fy) = (j11 * px[a] + j12 * py[a], j12 * px[a] + j22 * py[a]);
+                    let ia = sens[a] as usize;
+                    for b in a..M {
+                        f[ia * n + sens[b] as usize] -= fx * px[b] + fy * py[b];
+                    }
                 }
             }
         }
@@ -1073,6 +1108,20 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// Sums the partials' Fisher information in chunk order into `out` (overwritten).
+fn sum_fisher(parts: &[Partial], out: &mut [f64]) {
+    out.fill(0.0);
+    for p in parts {
+        for (a, b) in out.iter_mut().zip(&p.fisher) {
+            *a += b;
+        }
+    }
+}
+
+/// Factor on the step tolerance under which the predicted next step marks a trial as
+/// probably the last (see `Problem::fisher`).
+const FISHER_GUESS: f64 = 100.0;
+
 /// Sums the partials in chunk order: `s`/`rhs` (when `with_system`) and `gb` into the
 /// given buffers (overwritten), cost and predicted reduction returned.
 fn reduce_parts(
@@ -1278,6 +1327,11 @@ impl Estimator for MlEstimator {
         // step is rejected; `cur_newton`: whether `cur` holds Newton blocks.
         let mut use_newton = true;
         let mut cur_newton = false;
+        // `s_fisher`: the Fisher information at `cur` when `fisher_cur`; `last_step`: the
+        // last accepted bias step.
+        let mut s_fisher = vec![0.0; n * n];
+        let mut fisher_cur = false;
+        let mut last_step = f64::INFINITY;
         prob.evaluate_all(&mut parts, &mut cur, &rows, true);
         let mut cost = reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb, true).cost;
         if !cost.is_finite() {
@@ -1377,6 +1431,13 @@ impl Estimator for MlEstimator {
                 rows_trial[i].cb = c;
             }
             prob.newton = use_newton && fast && dbeta.amax() <= NEWTON_MAX_STEP_RAD;
+            // With Newton's quadratic convergence the next step is about
+            // `s_k (s_k / s_{k−1})²`: when that is near the tolerance this trial is likely the
+            // last, and it forms the Fisher information as well (a wrong guess costs only
+            // that extra work).
+            let s_k = dbeta.amax();
+            prob.fisher = prob.newton
+                && s_k * (s_k / last_step).powi(2) <= FISHER_GUESS * cfg.step_tolerance_rad;
             let lambda_x = if fast { 0.0 } else { lambda };
             // In the fast mode `cur` was formed by a reducing pass (the start or an accepted
             // fast trial), which stored its t_i.
@@ -1417,6 +1478,11 @@ impl Estimator for MlEstimator {
                     std::mem::swap(&mut s_cur, &mut s_trial);
                     std::mem::swap(&mut rhs_cur, &mut rhs_trial);
                 }
+                fisher_cur = prob.fisher;
+                if fisher_cur {
+                    sum_fisher(&parts, &mut s_fisher);
+                }
+                last_step = step;
                 cur_newton = prob.newton;
                 let old = cost;
                 cost = cost_trial;
@@ -1436,6 +1502,8 @@ impl Estimator for MlEstimator {
                 // A rejected step: from now on damp the positions too.
                 // Gauss–Newton blocks from now on, too.
                 fast = false;
+                fisher_cur = false;
+                prob.fisher = false;
                 use_newton = false;
                 prob.newton = false;
                 if cur_newton {
@@ -1454,7 +1522,9 @@ impl Estimator for MlEstimator {
 
         // The covariance from the Fisher (Gauss–Newton) information at the estimate, which
         // the last evaluation has formed if it used Gauss–Newton blocks in the fast mode.
-        if cur_newton || !fast {
+        if fisher_cur {
+            s_cur.copy_from_slice(&s_fisher);
+        } else if cur_newton || !fast {
             prob.information_all(&mut parts, &cur);
             reduce_parts(&parts, &mut s_cur, &mut rhs_cur, &mut gb_scratch, true);
         }

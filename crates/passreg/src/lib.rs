@@ -14,6 +14,8 @@
 //!
 //! Three estimators share the [`Estimator`] trait: exact maximum likelihood, the MLR of
 //! Okello and Ristic, and the modified MLR of Qi, Jing and Hu that survives the blind spot.
+// `unsafe` is denied everywhere but in `ml`'s two calls of its kernels compiled for fused
+// multiply–add, made only after run-time detection of the instruction (see `ml::mul_add`).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 

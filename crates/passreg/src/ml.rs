@@ -1108,6 +1108,20 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// Whether the units with unreliable starts (`κ >` [`START_MAX_SENSITIVITY`]) hold more
+/// than [`UNRELIABLE_MAX_SHARE`] of the start information, so that the estimator takes two
+/// stages (see the module docs).
+fn needs_two_stages(starts: &[Option<Start>]) -> bool {
+    let (mut unreliable, mut total) = (0.0, 0.0);
+    for s in starts.iter().flatten() {
+        total += s.weight;
+        if s.kappa > START_MAX_SENSITIVITY {
+            unreliable += s.weight;
+        }
+    }
+    unreliable > UNRELIABLE_MAX_SHARE * total
+}
+
 /// Sums the partials' Fisher information in chunk order into `out` (overwritten).
 fn sum_fisher(parts: &[Partial], out: &mut [f64]) {
     out.fill(0.0);
@@ -1201,21 +1215,9 @@ impl Estimator for MlEstimator {
         // most `UNRELIABLE_MAX_SHARE` of the start information (e.g. two units of a million
         // in a narrow crossing, far from every sensor), one stage is enough.
         let reliable = |s: &Option<Start>| s.is_some_and(|s| s.kappa <= START_MAX_SENSITIVITY);
-        let (unreliable_weight, total_weight) =
-            starts.iter().flatten().fold((0.0, 0.0), |(u, t), s| {
-                let w = s.weight;
-                (
-                    if s.kappa > START_MAX_SENSITIVITY {
-                        u + w
-                    } else {
-                        u
-                    },
-                    t + w,
-                )
-            });
         let mut beta0 = vec![0.0; n];
         let mut stage1: Option<Estimate> = None;
-        if unreliable_weight > UNRELIABLE_MAX_SHARE * total_weight {
+        if needs_two_stages(&starts) {
             let chosen: Vec<usize> = (0..candidates.len())
                 .filter(|&j| reliable(&starts[j]))
                 .collect();

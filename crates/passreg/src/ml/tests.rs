@@ -929,3 +929,31 @@ fn fixed_size_information_matches_dynamic() {
         }
     }
 }
+
+/// Two stages only when the unreliable starts weigh: two narrow crossings far from the
+/// sensors among many good starts do not, one unit next to a sensor does.
+#[test]
+fn two_stages_only_when_unreliable_starts_weigh() {
+    let start = |kappa: f64, range_km: f64| {
+        Some(Start {
+            x: Point::zeros(),
+            kappa,
+            weight: 2.0 / (range_km * range_km),
+        })
+    };
+    let mut starts: Vec<Option<Start>> = (0..10_000).map(|_| start(3.0, 150.0)).collect();
+    assert!(!needs_two_stages(&starts));
+    starts[17] = start(21.0, 150.0);
+    starts[4711] = start(24.0, 120.0);
+    starts.push(None);
+    assert!(!needs_two_stages(&starts));
+    // A unit 100 m from a sensor holds most of the information.
+    starts[99] = start(80.0, 0.1);
+    assert!(needs_two_stages(&starts));
+    // Many moderately unreliable units far away also count.
+    let mut many: Vec<Option<Start>> = (0..100).map(|_| start(3.0, 150.0)).collect();
+    for s in many.iter_mut().take(10) {
+        *s = start(30.0, 150.0);
+    }
+    assert!(needs_two_stages(&many));
+}

@@ -1612,8 +1612,9 @@ struct TrialArgs<'a> {
     stored: bool,
 }
 
-/// [`Problem::trial_chunk`] with fused multiply–add, compiled for the FMA instruction.
-#[cfg(target_arch = "x86_64")]
+/// [`Problem::trial_chunk`] with fused multiply–add: on x86-64 compiled for the FMA
+/// instruction (called only when [`Problem::fused`]), elsewhere (AArch64, where FMA is
+/// part of the base architecture) the plain generic code.
 #[allow(unsafe_code)]
 fn trial_chunk_fused(
     prob: &Problem<'_>,
@@ -1622,36 +1623,28 @@ fn trial_chunk_fused(
     p: &mut Partial,
     args: &TrialArgs<'_>,
 ) {
-    #[target_feature(enable = "fma")]
-    fn go(
-        prob: &Problem<'_>,
-        chunk: &[UnitState],
-        o: &mut [UnitState],
-        p: &mut Partial,
-        args: &TrialArgs<'_>,
-    ) {
-        prob.trial_chunk::<true>(chunk, o, p, args)
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "fma")]
+        fn go(
+            prob: &Problem<'_>,
+            chunk: &[UnitState],
+            o: &mut [UnitState],
+            p: &mut Partial,
+            args: &TrialArgs<'_>,
+        ) {
+            prob.trial_chunk::<true>(chunk, o, p, args)
+        }
+        debug_assert!(prob.fused);
+        // SAFETY: called only when `prob.fused`, which `cpu_has_fma` set after
+        // `is_x86_feature_detected!("fma")` found the instruction on this CPU.
+        unsafe { go(prob, chunk, o, p, args) }
     }
-    debug_assert!(prob.fused);
-    // SAFETY: called only when `prob.fused`, which `cpu_has_fma` set after
-    // `is_x86_feature_detected!("fma")` found the instruction on this CPU.
-    unsafe { go(prob, chunk, o, p, args) }
-}
-
-/// [`Problem::trial_chunk`] with fused multiply–add (the base architecture has it).
-#[cfg(not(target_arch = "x86_64"))]
-fn trial_chunk_fused(
-    prob: &Problem<'_>,
-    chunk: &[UnitState],
-    o: &mut [UnitState],
-    p: &mut Partial,
-    args: &TrialArgs<'_>,
-) {
+    #[cfg(not(target_arch = "x86_64"))]
     prob.trial_chunk::<true>(chunk, o, p, args)
 }
 
-/// [`Problem::evaluate_chunk`] with fused multiply–add, compiled for the FMA instruction.
-#[cfg(target_arch = "x86_64")]
+/// [`Problem::evaluate_chunk`] with fused multiply–add, as [`trial_chunk_fused`].
 #[allow(unsafe_code)]
 fn evaluate_chunk_fused(
     prob: &Problem<'_>,
@@ -1660,24 +1653,23 @@ fn evaluate_chunk_fused(
     p: &mut Partial,
     reduce: bool,
 ) {
-    #[target_feature(enable = "fma")]
-    fn go(prob: &Problem<'_>, c: &mut [UnitState], rows: &[Row], p: &mut Partial, reduce: bool) {
-        prob.evaluate_chunk::<true>(c, rows, p, reduce)
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "fma")]
+        fn go(
+            prob: &Problem<'_>,
+            c: &mut [UnitState],
+            rows: &[Row],
+            p: &mut Partial,
+            reduce: bool,
+        ) {
+            prob.evaluate_chunk::<true>(c, rows, p, reduce)
+        }
+        debug_assert!(prob.fused);
+        // SAFETY: as in `trial_chunk_fused`.
+        unsafe { go(prob, c, rows, p, reduce) }
     }
-    debug_assert!(prob.fused);
-    // SAFETY: as in `trial_chunk_fused`.
-    unsafe { go(prob, c, rows, p, reduce) }
-}
-
-/// [`Problem::evaluate_chunk`] with fused multiply–add (the base architecture has it).
-#[cfg(not(target_arch = "x86_64"))]
-fn evaluate_chunk_fused(
-    prob: &Problem<'_>,
-    c: &mut [UnitState],
-    rows: &[Row],
-    p: &mut Partial,
-    reduce: bool,
-) {
+    #[cfg(not(target_arch = "x86_64"))]
     prob.evaluate_chunk::<true>(c, rows, p, reduce)
 }
 

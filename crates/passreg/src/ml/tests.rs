@@ -633,19 +633,25 @@ fn track_near_a_sensor_reaches_the_global_optimum() {
     }
 }
 
-/// The fixed-size kernels (units of 3, 4, 5 measurements) give bit-identical cost,
-/// gradients, position blocks and reduced system to the dynamic one.
-#[test]
-fn fixed_size_kernels_match_dynamic_kernel_bitwise() {
+/// Five sensors, 30 scans of the paper's track: scans 3j keep all five sensors, 3j + 1 drop
+/// one, 3j + 2 drop two (units of 5, 4 and 3 measurements).
+fn units_of_three_to_five() -> (Vec<Sensor>, Measurements) {
     let mut s = paper_sensors();
     s.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)));
     s.push(Sensor::from_degrees("E", -100.0, -50.0, 1.5, Some(-2.0)));
-    // Scans 3j keep all five sensors, 3j + 1 drop one, 3j + 2 drop two.
     let m = simulate(&s, &paper_targets()[..30], 1.0, 9, |_, k, i| match k % 3 {
         1 => i != k as usize % 5,
         2 => i > 1,
         _ => true,
     });
+    (s, m)
+}
+
+/// The fixed-size kernels (units of 3, 4, 5 measurements) give bit-identical cost,
+/// gradients, position blocks and reduced system to the dynamic one.
+#[test]
+fn fixed_size_kernels_match_dynamic_kernel_bitwise() {
+    let (s, m) = units_of_three_to_five();
     let prob = Problem::new(&s, &m, false);
     let mut rows = Row::table(&prob.table);
     for (i, r) in rows.iter_mut().enumerate() {
@@ -900,14 +906,7 @@ fn stored_back_substitution_matches_recomputed() {
 /// The fixed-size information kernels agree with the dynamic one to rounding.
 #[test]
 fn fixed_size_information_matches_dynamic() {
-    let mut s = paper_sensors();
-    s.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)));
-    s.push(Sensor::from_degrees("E", -100.0, -50.0, 1.5, Some(-2.0)));
-    let m = simulate(&s, &paper_targets()[..30], 1.0, 9, |_, k, i| match k % 3 {
-        1 => i != k as usize % 5,
-        2 => i > 1,
-        _ => true,
-    });
+    let (s, m) = units_of_three_to_five();
     let prob = Problem::new(&s, &m, false);
     for u in 0..m.n_units() {
         let st = UnitState {

@@ -52,7 +52,9 @@
 //!   (at a rate of a few percent with residuals of a degree); once a bias step is below
 //!   [`NEWTON_MAX_STEP_RAD`], the fast mode steps with the Newton blocks (where safely
 //!   positive definite) and converges quadratically (paper scenario: 9 iterations down to
-//!   6). The covariance is always formed from the Gauss–Newton (Fisher) information.
+//!   6, and to 5 with the stopping rule below). The covariance is always formed from the
+//!   Gauss–Newton (Fisher) information: by the trial predicted to be the last, else by one
+//!   more pass.
 //! * **Damping.** Nielsen's rule: a step is accepted when it lowers the cost (or, near
 //!   the optimum, when both the predicted and the actual change are below the rounding of
 //!   the summed cost, about 1e-13 of it); then `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the
@@ -350,7 +352,8 @@ impl UnitSums {
 
     /// The position block of the exact Hessian (halved) of the unit's cost,
     /// `Σ w_i (H_iᵀ H_i − r_i ∇²θ_i) = U − Q`, when it is safely positive definite
-    /// (determinant above `10⁻³` of `det U`), else the Gauss–Newton `U`. The residuals are
+    /// (determinant above [`NEWTON_MIN_DETERMINANT`] times `det U`), else the Gauss–Newton
+    /// `U`. The residuals are
     /// linear in β, so this is the only block in which Newton's method differs from
     /// Gauss–Newton: with it the iteration converges quadratically instead of at the
     /// linear rate `‖Q‖/‖U‖` (a few percent with residuals of a degree).
@@ -482,7 +485,8 @@ impl<'a> Problem<'a> {
     }
 
     /// Residuals of the unit at `st.x` and the biases whose `(cos β_i, sin β_i)` are `rot`
-    /// (see [`residual`]): stores `U` and `g_x` in `st`, writes
+    /// (see [`residual`]): stores the position block ([`UnitSums::block`]) and `g_x` in
+    /// `st`, writes
     /// `w_i r_i` of its measurements (in unit order) to `wr` and returns the unit's cost
     /// `Σ w_i r_i²`.
     #[inline(always)]
@@ -1522,8 +1526,9 @@ impl Estimator for MlEstimator {
             history.push(DVector::from_column_slice(&beta));
         }
 
-        // The covariance from the Fisher (Gauss–Newton) information at the estimate, which
-        // the last evaluation has formed if it used Gauss–Newton blocks in the fast mode.
+        // The covariance from the Fisher (Gauss–Newton) information at the estimate: formed
+        // by the last trial when it was predicted to be the last (`fisher_cur`), or by the
+        // last evaluation if it used Gauss–Newton blocks in the fast mode, else by a pass.
         if fisher_cur {
             s_cur.copy_from_slice(&s_fisher);
         } else if cur_newton || !fast {

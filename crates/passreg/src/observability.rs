@@ -40,6 +40,10 @@
 //!    four sensors two static targets at different places determine the biases (rank
 //!    2 + 2 = 4), and a static target beside a moving one does no harm.
 //!
+//! A target whose bearings alone prove that it moves (the trigonometry-free lower bound of
+//! `T²` in `motion_lower_bound` reaches the threshold, the usual case) skips the
+//! minimisation of `T²`: the outcome is the same at a fraction of the cost.
+//!
 //! Units whose position is `None` (skipped by the estimator) and units with fewer than two
 //! measurements take part in neither test.
 

@@ -7,10 +7,10 @@
 //! line endings, blanks around fields and quoted fields (`"a,b"`) are accepted. Such
 //! awkward but valid files give exactly the values of the clean file.
 //!
-//! Every problem in a file is an [`Error::Input`](crate::Error::Input) displayed as
+//! Every problem in a file is an [`Error::Input`] displayed as
 //! `file:line: field message`, with the 1-based physical line of the file, e.g.
 //! `measurements.csv:17: azimuth_deg "abc" is not a number`. A file that cannot be read
-//! is an [`Error::Io`](crate::Error::Io).
+//! is an [`Error::Io`].
 //!
 //! Writers write numbers so that the readers give back the same `f64` (see
 //! [`degrees_exact`]).

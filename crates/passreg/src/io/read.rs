@@ -13,7 +13,8 @@ use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
 const WHY_POSITION: &str = "a coordinate this large leaves no precision for the geometry";
-const WHY_ANGLE: &str = "an angle this large in degrees has lost its fractional precision";
+pub(super) const WHY_ANGLE: &str =
+    "an angle this large in degrees has lost its fractional precision";
 
 fn position(t: &Table<'_>, c: Col) -> Result<f64> {
     t.number(c, MAX_ABS_POSITION, WHY_POSITION)
@@ -95,14 +96,15 @@ fn pack(s: &str) -> Option<u64> {
 }
 
 /// Finds a sensor index by id: packed short ids compared as integers, else a map.
-struct SensorIndex<'s> {
+pub(super) struct SensorIndex<'s> {
     packed: Vec<u64>,
     map: HashMap<&'s str, u32>,
     next: usize,
 }
 
 impl<'s> SensorIndex<'s> {
-    fn new(sensors: &'s [Sensor]) -> Self {
+    /// The index of `sensors`.
+    pub(super) fn new(sensors: &'s [Sensor]) -> Self {
         SensorIndex {
             // u64::MAX never matches a packed id (its length byte would be 255).
             packed: sensors
@@ -118,8 +120,9 @@ impl<'s> SensorIndex<'s> {
         }
     }
 
+    /// The index of the sensor with this id, if any.
     #[inline]
-    fn get(&mut self, id: &str) -> Option<usize> {
+    pub(super) fn get(&mut self, id: &str) -> Option<usize> {
         let found = match pack(id) {
             Some(p) if self.packed.len() <= 16 => {
                 // Files usually cycle through the sensors: try the one after the last first;

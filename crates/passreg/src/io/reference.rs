@@ -5,70 +5,11 @@
 use std::collections::HashMap;
 
 use super::MAX_ABS_ANGLE_DEG;
+use super::read::{SensorIndex, WHY_ANGLE};
 use super::table::Table;
 use crate::error::{Error, Result};
 use crate::measurements::{Measurements, UnitKey};
 use crate::sensor::Sensor;
-
-const WHY_ANGLE: &str = "an angle this large in degrees has lost its fractional precision";
-
-/// Packs a text of at most 8 bytes into an integer (with its length), for fast equality.
-#[inline]
-fn pack(s: &str) -> Option<u64> {
-    let b = s.as_bytes();
-    if b.len() > 7 {
-        return None;
-    }
-    let mut w = [0u8; 8];
-    w[..b.len()].copy_from_slice(b);
-    w[7] = b.len() as u8;
-    Some(u64::from_le_bytes(w))
-}
-
-/// Finds a sensor index by id: packed short ids compared as integers, else a map.
-struct SensorIndex<'s> {
-    packed: Vec<u64>,
-    map: HashMap<&'s str, u32>,
-    next: usize,
-}
-
-impl<'s> SensorIndex<'s> {
-    fn new(sensors: &'s [Sensor]) -> Self {
-        SensorIndex {
-            // u64::MAX never matches a packed id (its length byte would be 255).
-            packed: sensors
-                .iter()
-                .map(|s| pack(&s.id).unwrap_or(u64::MAX))
-                .collect(),
-            map: sensors
-                .iter()
-                .enumerate()
-                .map(|(i, s)| (s.id.as_str(), i as u32))
-                .collect(),
-            next: 0,
-        }
-    }
-
-    #[inline]
-    fn get(&mut self, id: &str) -> Option<usize> {
-        let found = match pack(id) {
-            Some(p) if self.packed.len() <= 16 => {
-                // Files usually cycle through the sensors: try the one after the last first.
-                let n = self.packed.len();
-                if self.next < n && self.packed[self.next] == p {
-                    Some(self.next)
-                } else {
-                    self.packed.iter().position(|&q| q == p)
-                }
-            }
-            _ => self.map.get(id).map(|&i| i as usize),
-        };
-        if let Some(i) = found {
-            self.next = i + 1;
-        }
-        found
-    }
-}
 
 /// One measurement row before grouping: the sort key, its line and its azimuth.
 #[derive(Clone, Copy)]

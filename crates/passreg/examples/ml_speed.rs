@@ -123,7 +123,7 @@ fn main() {
             scans,
             t.elapsed().as_secs_f64(),
             e.iterations,
-            e.converged,
+            e.converged(),
             e.cost,
             e.bias_rad
                 .iter()

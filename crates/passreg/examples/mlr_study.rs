@@ -14,6 +14,7 @@
 //! number of iterations.
 
 use nalgebra::{DMatrix, DVector};
+use passreg::Config;
 use passreg::Point;
 use passreg::geometry::bearing_jacobian;
 use passreg::ml::MlEstimator;
@@ -107,8 +108,8 @@ fn study(scenario: &Scenario, runs: u64, seed: u64, epsilon_deg: f64, gamma_min_
                         errors[i].push((e.bias_rad[i] - truth[i]).to_degrees());
                     }
                     iterations.push(e.iterations);
-                    not_converged += usize::from(!e.converged);
-                    substituted += e.substituted_units.len();
+                    not_converged += usize::from(!e.converged());
+                    substituted += e.substituted_units().len();
                     for (o, v) in own_std.iter_mut().zip(e.std_rad().iter()) {
                         *o += v.to_degrees();
                     }

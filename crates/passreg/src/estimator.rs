@@ -2,10 +2,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::Point;
-use crate::measurements::Measurements;
-use crate::sensor::Sensor;
+use crate::measurements::{Measurements, check_observability_preconditions};
+use crate::sensor::{Sensor, validate_sensors};
 
 /// The estimation methods passreg implements.
 #[derive(
@@ -64,6 +64,69 @@ impl std::fmt::Display for Method {
     }
 }
 
+/// Why an iterative estimator stopped.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Termination {
+    /// The stopping rule was met: the estimate is a stationary point of the method.
+    Converged,
+    /// The iteration limit was reached before the stopping rule was met.
+    MaxIterations,
+    /// No acceptable step could be found (ML: the damping grew beyond its limit without
+    /// lowering the cost), before the stopping rule was met.
+    Stalled,
+}
+
+impl Termination {
+    /// True for [`Termination::Converged`].
+    pub fn is_converged(self) -> bool {
+        self == Termination::Converged
+    }
+
+    /// The name used in JSON and reports (`converged`, `max_iterations`, `stalled`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Termination::Converged => "converged",
+            Termination::MaxIterations => "max_iterations",
+            Termination::Stalled => "stalled",
+        }
+    }
+}
+
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What only MLR and the modified MLR report.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MlrDetails {
+    /// Indices of units whose reference point came from a substitute pair (modified MLR).
+    pub substituted_units: Vec<usize>,
+    /// Indices of units skipped because no usable pair existed.
+    pub skipped_units: Vec<usize>,
+}
+
+/// What only exact ML reports.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MlDetails {
+    /// Whether the estimate took two stages (reliable units first; see [`crate::ml`]).
+    pub two_stages: bool,
+}
+
+/// The per-method part of an [`Estimate`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum MethodDetails {
+    /// Exact maximum likelihood.
+    Ml(MlDetails),
+    /// MLR or the modified MLR.
+    Mlr(MlrDetails),
+}
+
 /// The result of a bias estimation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
@@ -75,8 +138,8 @@ pub struct Estimate {
     /// The estimator's own covariance of β̂, **radians²** (for ML the inverse of the
     /// Schur-reduced information at the estimate; for MLR `F⁻¹`).
     pub covariance_rad2: DMatrix<f64>,
-    /// Whether the stopping rule was met before the iteration limit.
-    pub converged: bool,
+    /// Why the iteration stopped.
+    pub termination: Termination,
     /// Number of iterations performed.
     pub iterations: usize,
     /// Number of units (target, scan) that contributed.
@@ -89,19 +152,40 @@ pub struct Estimate {
     /// β̂ (radians) before the first iteration and after each iteration: `history_rad[0]`
     /// is the start, the last entry equals `bias_rad`.
     pub history_rad: Vec<DVector<f64>>,
-    /// Indices of units whose reference point came from a substitute pair (modified MLR).
-    pub substituted_units: Vec<usize>,
-    /// Indices of units skipped because no usable pair existed (MLR, modified MLR).
-    pub skipped_units: Vec<usize>,
     /// Value of the objective at the estimate, when the method has one (ML: the weighted
     /// sum of squared residuals, dimensionless).
     pub cost: Option<f64>,
+    /// What only this method reports.
+    pub details: MethodDetails,
 }
 
 impl Estimate {
     /// Standard deviations of β̂ in **radians**: the square roots of the covariance diagonal.
     pub fn std_rad(&self) -> DVector<f64> {
         self.covariance_rad2.diagonal().map(|v| v.max(0.0).sqrt())
+    }
+
+    /// Whether the stopping rule was met ([`Termination::Converged`]).
+    pub fn converged(&self) -> bool {
+        self.termination.is_converged()
+    }
+
+    /// The units whose reference point came from a substitute pair (modified MLR; empty
+    /// for the other methods).
+    pub fn substituted_units(&self) -> &[usize] {
+        match &self.details {
+            MethodDetails::Mlr(d) => &d.substituted_units,
+            MethodDetails::Ml(_) => &[],
+        }
+    }
+
+    /// The units skipped for want of a usable reference pair (MLR, modified MLR; empty for
+    /// exact ML).
+    pub fn skipped_units(&self) -> &[usize] {
+        match &self.details {
+            MethodDetails::Mlr(d) => &d.skipped_units,
+            MethodDetails::Ml(_) => &[],
+        }
     }
 }
 
@@ -115,4 +199,23 @@ pub trait Estimator: Send + Sync {
     /// `sensors`). Fails with [`crate::Error::NotObservable`] when the data cannot
     /// determine the biases; never returns a non-finite number.
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate>;
+}
+
+/// The check every estimator makes of its input before any work: the measurements refer to
+/// exactly the sensors given, the sensors are valid ([`validate_sensors`]: unique ids,
+/// finite positions, σ > 0), and the data could determine biases at all
+/// ([`check_observability_preconditions`]: three or more sensors, a unit seen by three).
+pub fn check_inputs(sensors: &[Sensor], measurements: &Measurements) -> Result<()> {
+    if measurements.n_sensors() != sensors.len() {
+        return Err(Error::InvalidParameter {
+            name: "sensors".into(),
+            message: format!(
+                "the measurements refer to {} sensors but {} were given",
+                measurements.n_sensors(),
+                sensors.len()
+            ),
+        });
+    }
+    validate_sensors(sensors, "sensors")?;
+    check_observability_preconditions(measurements)
 }

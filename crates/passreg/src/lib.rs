@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod angle;
+pub mod config;
 pub mod crlb;
 pub mod error;
 pub mod estimator;
@@ -30,14 +31,16 @@ pub mod ml;
 pub mod mlr;
 pub mod montecarlo;
 pub mod observability;
+pub mod report;
 pub mod scenario;
 pub mod sensor;
 pub mod settings;
 pub mod simulation;
 pub mod trajectory;
 
+pub use config::Config;
 pub use error::{Error, Result};
-pub use estimator::{Estimate, Estimator, Method};
+pub use estimator::{Estimate, Estimator, Method, MethodDetails, Termination};
 pub use geometry::Point;
 pub use measurements::{Measurements, Record, Unit, UnitKey};
 pub use sensor::Sensor;

@@ -90,12 +90,15 @@ pub(crate) use schur::{
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector2};
 use rayon::prelude::*;
 
+use crate::config::{Config, invalid};
 use crate::crlb::covariance_from_information;
 use crate::error::{Error, Result};
-use crate::estimator::{Estimate, Estimator, Method};
+use crate::estimator::{
+    Estimate, Estimator, Method, MethodDetails, MlDetails, Termination, check_inputs,
+};
 use crate::geometry::{Point, SINGULAR_SIN, cross};
-use crate::measurements::{Measurements, check_observability_preconditions};
-use crate::sensor::{Sensor, validate_sensors};
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
 
 /// Units per chunk of work. Chunk boundaries depend only on this constant, never on the
 /// number of threads, which keeps parallel sums bit-identical to sequential ones.
@@ -128,7 +131,7 @@ const COST_ROUNDING: f64 = 1e-13;
 const MAX_DAMPING: f64 = 1e16;
 
 /// Configuration of the exact ML estimator. Build a validated [`MlEstimator`] with
-/// [`MlConfig::build`].
+/// [`Config::check`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct MlConfig {
     /// Largest number of Levenberg–Marquardt trial steps (default 100).
@@ -171,40 +174,35 @@ impl Default for MlConfig {
     }
 }
 
-impl MlConfig {
-    /// Checks every value: `max_iterations ≥ 1`, tolerances finite and ≥ 0,
-    /// `initial_damping` finite and > 0, `min_reciprocal_condition` in [0, 1).
-    pub fn check(&self) -> Result<()> {
-        let bad = |name: &str, message: &str| {
-            Err(Error::InvalidParameter {
-                name: name.into(),
-                message: message.into(),
-            })
-        };
+impl Config for MlConfig {
+    type Checked = MlEstimator;
+
+    /// Checks every value (`max_iterations ≥ 1`, tolerances finite and ≥ 0,
+    /// `initial_damping` finite and > 0, `min_reciprocal_condition` in [0, 1)) and returns
+    /// the estimator. Errors name the field.
+    fn check(&self) -> Result<MlEstimator> {
         if self.max_iterations == 0 {
-            return bad("max_iterations", "must be at least 1");
+            return Err(invalid("max_iterations", "must be at least 1"));
         }
         if !(self.cost_tolerance.is_finite() && self.cost_tolerance >= 0.0) {
-            return bad("cost_tolerance", "must be a finite number ≥ 0");
+            return Err(invalid("cost_tolerance", "must be a finite number ≥ 0"));
         }
         if !(self.step_tolerance_rad.is_finite() && self.step_tolerance_rad >= 0.0) {
-            return bad("step_tolerance_rad", "must be a finite number ≥ 0");
+            return Err(invalid("step_tolerance_rad", "must be a finite number ≥ 0"));
         }
         if !(self.initial_damping.is_finite() && self.initial_damping > 0.0) {
-            return bad("initial_damping", "must be a finite number > 0");
+            return Err(invalid("initial_damping", "must be a finite number > 0"));
         }
         if !(self.min_reciprocal_condition >= 0.0 && self.min_reciprocal_condition < 1.0) {
-            return bad("min_reciprocal_condition", "must be in [0, 1)");
+            return Err(invalid("min_reciprocal_condition", "must be in [0, 1)"));
         }
-        Ok(())
+        Ok(MlEstimator {
+            config: self.clone(),
+        })
     }
+}
 
-    /// Validates the configuration and returns the estimator.
-    pub fn build(self) -> Result<MlEstimator> {
-        self.check()?;
-        Ok(MlEstimator { config: self })
-    }
-
+impl MlConfig {
     /// Sets [`MlConfig::max_iterations`].
     pub fn max_iterations(mut self, v: usize) -> Self {
         self.max_iterations = v;
@@ -1182,19 +1180,8 @@ impl Estimator for MlEstimator {
     }
 
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        check_inputs(sensors, measurements)?;
         let n = sensors.len();
-        if measurements.n_sensors() != n {
-            return Err(Error::InvalidParameter {
-                name: "measurements".into(),
-                message: format!(
-                    "refer to {} sensors but {} were given",
-                    measurements.n_sensors(),
-                    n
-                ),
-            });
-        }
-        validate_sensors(sensors, "sensors")?;
-        check_observability_preconditions(measurements)?;
         let cfg = &self.config;
 
         // Units with at least three measurements; see the module docs for those with two.
@@ -1235,7 +1222,7 @@ impl Estimator for MlEstimator {
             if let Some(e1) = Some(measurements.subset(&chosen_units))
                 .filter(|_| !chosen.is_empty())
                 .and_then(|m| first.estimate(sensors, &m).ok())
-                .filter(|e| e.converged)
+                .filter(|e| e.converged())
             {
                 beta0.copy_from_slice(e1.bias_rad.as_slice());
                 // Reliable units go on from their first-stage positions (unit `sj` of the
@@ -1359,6 +1346,7 @@ impl Estimator for MlEstimator {
         covariance_from_information(&information(&s_cur), sensors, cfg.min_reciprocal_condition)?;
 
         // The first stage's iterations count as part of this estimate.
+        let two_stages = stage1.is_some();
         let (mut history, mut iterations) = match stage1 {
             Some(e1) => (e1.history_rad, e1.iterations),
             None => {
@@ -1371,6 +1359,7 @@ impl Estimator for MlEstimator {
         let mut lambda = cfg.initial_damping;
         let mut nu = 2.0;
         let mut converged = false;
+        let mut stalled = false;
         while iterations < max_iterations && !converged {
             iterations += 1;
             // The damped reduced system (A + λD) restricted to β.
@@ -1418,6 +1407,7 @@ impl Estimator for MlEstimator {
                 nu *= 2.0;
                 history.push(DVector::from_column_slice(&beta));
                 if lambda > MAX_DAMPING {
+                    stalled = true;
                     break;
                 }
                 continue;
@@ -1520,6 +1510,7 @@ impl Estimator for MlEstimator {
                 nu *= 2.0;
                 if lambda > MAX_DAMPING {
                     history.push(DVector::from_column_slice(&beta));
+                    stalled = true;
                     break;
                 }
             }
@@ -1566,15 +1557,20 @@ impl Estimator for MlEstimator {
             method: Method::Ml,
             bias_rad: DVector::from_column_slice(&beta),
             covariance_rad2,
-            converged,
+            termination: if converged {
+                Termination::Converged
+            } else if stalled {
+                Termination::Stalled
+            } else {
+                Termination::MaxIterations
+            },
             iterations,
             units_used: cur.len(),
             measurements_used,
             positions,
             history_rad: history,
-            substituted_units: Vec::new(),
-            skipped_units: Vec::new(),
             cost: Some(cost),
+            details: MethodDetails::Ml(MlDetails { two_stages }),
         })
     }
 }

@@ -378,11 +378,11 @@ fn keep(e: &Estimate, truth_rad: &DVector<f64>, history: bool) -> Kept {
         estimate_rad: e.bias_rad.clone(),
         var_rad2: e.covariance_rad2.diagonal(),
         nees,
-        converged: e.converged,
+        converged: e.converged(),
         iterations: e.iterations,
         units_used: e.units_used,
-        substituted: e.substituted_units.len(),
-        skipped: e.skipped_units.len(),
+        substituted: e.substituted_units().len(),
+        skipped: e.skipped_units().len(),
         history_err_rad: if history {
             e.history_rad
                 .iter()
@@ -941,14 +941,13 @@ mod tests {
                 history_rad: vec![DVector::zeros(n), &bias * 0.5, bias.clone()],
                 bias_rad: bias,
                 covariance_rad2: cov,
-                converged: true,
+                termination: crate::Termination::Converged,
                 iterations: 2,
                 units_used: m.n_units(),
                 measurements_used: m.len(),
                 positions: vec![None; m.n_units()],
-                substituted_units: Vec::new(),
-                skipped_units: Vec::new(),
                 cost: None,
+                details: crate::MethodDetails::Mlr(Default::default()),
             })
         }
     }

@@ -1,7 +1,8 @@
 //! Settings shared by the estimators, validated once, and the factory that builds an
 //! [`Estimator`] from a [`Method`] (used by the Monte Carlo engine and the command line).
 
-use crate::error::{Error, Result};
+use crate::config::Config;
+use crate::error::Result;
 use crate::estimator::{Estimator, Method};
 use crate::ml::MlConfig;
 use crate::mlr::MlrConfig;
@@ -10,7 +11,7 @@ use crate::mlr::MlrConfig;
 #[derive(Clone, Debug, PartialEq)]
 pub struct EstimatorSettings {
     /// MLR / modified MLR stopping threshold ε on `‖β̂_new − β̂‖` (radians, > 0). Default
-    /// 1e-3°; the paper uses 0.0107°.
+    /// [`crate::mlr::DEFAULT_EPSILON_DEG`]; the paper's scenario carries 0.0107°.
     pub epsilon_rad: f64,
     /// Iteration limit; `None` keeps each method's own default.
     pub max_iterations: Option<usize>,
@@ -22,12 +23,15 @@ pub struct EstimatorSettings {
 }
 
 impl Default for EstimatorSettings {
+    /// The defaults of [`MlrConfig::default`] (ε = 1e-3°, γ_min = 10°, the first two sensors
+    /// as primary pair) and each method's own iteration limit.
     fn default() -> Self {
+        let mlr = MlrConfig::default();
         EstimatorSettings {
-            epsilon_rad: 1e-3f64.to_radians(),
+            epsilon_rad: mlr.epsilon_rad,
             max_iterations: None,
-            min_crossing_rad: 10f64.to_radians(),
-            primary: None,
+            min_crossing_rad: mlr.min_crossing_rad,
+            primary: mlr.primary,
         }
     }
 }
@@ -43,68 +47,37 @@ impl EstimatorSettings {
         s
     }
 
-    /// Checks the values once, before any work: finite ε > 0, γ_min in [0°, 90°), at least
-    /// one iteration, two distinct primary sensors.
-    pub fn check(&self) -> Result<()> {
-        if !(self.epsilon_rad.is_finite() && self.epsilon_rad > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "--epsilon-deg".into(),
-                message: format!(
-                    "{} must be a finite number > 0",
-                    self.epsilon_rad.to_degrees()
-                ),
-            });
+    /// The configuration of exact ML with these settings.
+    pub fn ml_config(&self) -> MlConfig {
+        let mut config = MlConfig::default();
+        if let Some(n) = self.max_iterations {
+            config.max_iterations = n;
         }
-        if !(self.min_crossing_rad.is_finite()
-            && (0.0..std::f64::consts::FRAC_PI_2).contains(&self.min_crossing_rad))
-        {
-            return Err(Error::InvalidParameter {
-                name: "--min-crossing-deg".into(),
-                message: format!("{} must be in [0, 90)", self.min_crossing_rad.to_degrees()),
-            });
+        config
+    }
+
+    /// The configuration of MLR (`modified == false`) or the modified MLR with these
+    /// settings.
+    pub fn mlr_config(&self, modified: bool) -> MlrConfig {
+        let defaults = MlrConfig::default();
+        MlrConfig {
+            primary: self.primary,
+            epsilon_rad: self.epsilon_rad,
+            max_iterations: self.max_iterations.unwrap_or(defaults.max_iterations),
+            min_crossing_rad: self.min_crossing_rad,
+            modified,
         }
-        if self.max_iterations == Some(0) {
-            return Err(Error::InvalidParameter {
-                name: "--max-iterations".into(),
-                message: "must be at least 1".into(),
-            });
-        }
-        if let Some((a, b)) = self.primary
-            && a == b
-        {
-            return Err(Error::InvalidParameter {
-                name: "--primary".into(),
-                message: "the two sensors of the primary pair must differ".into(),
-            });
-        }
-        Ok(())
     }
 }
 
-/// Builds the estimator of `method` with `settings` (checked first).
+/// Builds the estimator of `method` with `settings`, validated by the method's own
+/// [`Config::check`] (errors name the configuration field).
 pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
-    settings.check()?;
-    match method {
-        Method::Mlr | Method::Mmlr => {
-            let config = MlrConfig {
-                primary: settings.primary,
-                epsilon_rad: settings.epsilon_rad,
-                max_iterations: settings
-                    .max_iterations
-                    .unwrap_or(crate::mlr::DEFAULT_MAX_ITERATIONS),
-                min_crossing_rad: settings.min_crossing_rad,
-                modified: method == Method::Mmlr,
-            };
-            Ok(Box::new(config.check()?))
-        }
-        Method::Ml => {
-            let mut config = MlConfig::default();
-            if let Some(n) = settings.max_iterations {
-                config = config.max_iterations(n);
-            }
-            Ok(Box::new(config.build()?))
-        }
-    }
+    Ok(match method {
+        Method::Ml => Box::new(settings.ml_config().check()?),
+        Method::Mlr => Box::new(settings.mlr_config(false).check()?),
+        Method::Mmlr => Box::new(settings.mlr_config(true).check()?),
+    })
 }
 
 /// Builds one estimator per method, in the given order (see [`build_estimator`]).
@@ -141,34 +114,61 @@ mod tests {
     }
 
     #[test]
-    fn settings_are_checked() {
-        assert!(EstimatorSettings::default().check().is_ok());
+    fn settings_are_checked_by_the_method_configs_with_field_names() {
         let bad = [
-            EstimatorSettings {
-                epsilon_rad: 0.0,
-                ..Default::default()
-            },
-            EstimatorSettings {
-                epsilon_rad: f64::NAN,
-                ..Default::default()
-            },
-            EstimatorSettings {
-                min_crossing_rad: 2.0,
-                ..Default::default()
-            },
-            EstimatorSettings {
+            (
+                EstimatorSettings {
+                    epsilon_rad: 0.0,
+                    ..Default::default()
+                },
+                "epsilon_rad",
+            ),
+            (
+                EstimatorSettings {
+                    epsilon_rad: f64::NAN,
+                    ..Default::default()
+                },
+                "epsilon_rad",
+            ),
+            (
+                EstimatorSettings {
+                    min_crossing_rad: 2.0,
+                    ..Default::default()
+                },
+                "min_crossing_rad",
+            ),
+            (
+                EstimatorSettings {
+                    max_iterations: Some(0),
+                    ..Default::default()
+                },
+                "max_iterations",
+            ),
+            (
+                EstimatorSettings {
+                    primary: Some((1, 1)),
+                    ..Default::default()
+                },
+                "primary",
+            ),
+        ];
+        for (s, field) in bad {
+            match build_estimator(Method::Mlr, &s) {
+                Err(crate::Error::InvalidParameter { name, .. }) => assert_eq!(name, field),
+                Err(e) => panic!("{e}"),
+                Ok(_) => panic!("{field} accepted"),
+            }
+        }
+        match build_estimator(
+            Method::Ml,
+            &EstimatorSettings {
                 max_iterations: Some(0),
                 ..Default::default()
             },
-            EstimatorSettings {
-                primary: Some((1, 1)),
-                ..Default::default()
-            },
-        ];
-        for s in bad {
-            assert!(build_estimator(Method::Mlr, &s).is_err());
-            let e = s.check().unwrap_err();
-            assert!(e.is_input_error(), "{e}");
+        ) {
+            Err(crate::Error::InvalidParameter { name, .. }) => assert_eq!(name, "max_iterations"),
+            Err(e) => panic!("{e}"),
+            Ok(_) => panic!("max_iterations 0 accepted"),
         }
     }
 }

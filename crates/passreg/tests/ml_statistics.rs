@@ -40,7 +40,7 @@ fn run(runs: u64, seed: u64) -> Stats {
     for r in 0..runs {
         let m = scenarios::simulate(&sensors, &points, seed, r);
         let e = ml.estimate(&sensors, &m).unwrap();
-        assert!(e.converged, "run {r}");
+        assert!(e.converged(), "run {r}");
         iterations.push(e.iterations);
         for (i, s) in sensors.iter().enumerate() {
             errors[i].push((e.bias_rad[i] - s.bias_rad.unwrap()).to_degrees());

@@ -3,6 +3,7 @@
 //! the same numbers to 1e-12°. `PASSREG_PRINT_GOLDEN=1 cargo test --test mlr_golden --
 //! --nocapture` prints the current values in the form of the table below.
 
+use passreg::Config;
 use passreg::mlr::MlrConfig;
 use passreg::scenario::{Scenario, load_scenario};
 use passreg::simulation::{run_rng, simulate_measurements};
@@ -59,8 +60,8 @@ fn mlr_estimates_are_the_recorded_ones() {
                 "    (&[{}], {}, {}, {}),",
                 b.join(", "),
                 e.iterations,
-                e.substituted_units.len(),
-                e.skipped_units.len()
+                e.substituted_units().len(),
+                e.skipped_units().len()
             );
             continue;
         }
@@ -72,8 +73,8 @@ fn mlr_estimates_are_the_recorded_ones() {
             );
         }
         assert_eq!(e.iterations, iterations, "case {case:?}");
-        assert_eq!(e.substituted_units.len(), substituted, "case {case:?}");
-        assert_eq!(e.skipped_units.len(), skipped, "case {case:?}");
+        assert_eq!(e.substituted_units().len(), substituted, "case {case:?}");
+        assert_eq!(e.skipped_units().len(), skipped, "case {case:?}");
     }
     if print {
         println!("]");

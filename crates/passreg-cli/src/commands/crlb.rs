@@ -3,25 +3,10 @@
 
 use std::fmt::Write as _;
 
-use serde::Serialize;
+use passreg::report::CrlbReport;
 
 use crate::cli::{CrlbArgs, Format};
 use crate::output::emit;
-
-/// One sensor's line of the report.
-#[derive(Debug, Serialize)]
-struct SensorReport {
-    id: String,
-    crlb_std_deg: f64,
-}
-
-/// The JSON report of interface.md.
-#[derive(Debug, Serialize)]
-struct Report {
-    sensors: Vec<SensorReport>,
-    covariance_deg2: Vec<Vec<f64>>,
-    units: usize,
-}
 
 /// Runs the command.
 pub fn run(args: CrlbArgs) -> anyhow::Result<()> {
@@ -39,25 +24,7 @@ pub fn run(args: CrlbArgs) -> anyhow::Result<()> {
             bound.dropped_at_sensor
         );
     }
-    let n = sensors.len();
-    let report = Report {
-        sensors: sensors
-            .iter()
-            .zip(bound.std_rad.iter())
-            .map(|(s, v)| SensorReport {
-                id: s.id.clone(),
-                crlb_std_deg: v.to_degrees(),
-            })
-            .collect(),
-        covariance_deg2: (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| bound.covariance_rad2[(i, j)].to_degrees().to_degrees())
-                    .collect()
-            })
-            .collect(),
-        units: bound.units,
-    };
+    let report = CrlbReport::new(&bound, &sensors);
     let body = match args.report.format {
         Format::Json => serde_json::to_string_pretty(&report)? + "\n",
         Format::Text => {

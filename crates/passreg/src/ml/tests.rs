@@ -141,7 +141,7 @@ fn noise_free_paper_recovers_truth() {
     let s = paper_sensors();
     let m = simulate(&s, &paper_targets(), 0.0, 1, |_, _, _| true);
     let e = MlEstimator::new().estimate(&s, &m).unwrap();
-    assert!(e.converged);
+    assert!(e.converged());
     let truth = true_bias(&s);
     assert!(
         (&e.bias_rad - &truth).amax() < 1e-9,
@@ -166,7 +166,7 @@ fn noisy_paper_matches_dense_reference() {
     for seed in 1..4 {
         let m = simulate(&s, &paper_targets(), 1.0, seed, |_, _, _| true);
         let e = MlEstimator::new().estimate(&s, &m).unwrap();
-        assert!(e.converged, "seed {seed}: {} iterations", e.iterations);
+        assert!(e.converged(), "seed {seed}: {} iterations", e.iterations);
         let start: Vec<Point> = (1..=100).map(paper_point).collect();
         let (b, cov) = dense_gauss_newton(&s, &m, &start, &true_bias(&s));
         assert!(
@@ -220,7 +220,7 @@ fn several_targets_dropped_measurements_match_reference() {
         });
         // Shift some azimuths by ±2π: wrapping must make this irrelevant.
         let e = MlEstimator::new().estimate(sens, &m).unwrap();
-        assert!(e.converged);
+        assert!(e.converged());
         let truth: Vec<Point> = (0..m.n_units())
             .map(|u| {
                 let key = m.unit_keys()[u];
@@ -288,11 +288,11 @@ fn same_result_on_one_or_two_threads_and_sequentially() {
     let m = simulate(&s, &targets, 1.0, 11, |_, k, i| (k + i as i64) % 7 != 0);
     let par = MlConfig::default()
         .parallel_threshold_units(0)
-        .build()
+        .check()
         .unwrap();
     let seq = MlConfig::default()
         .parallel_threshold_units(usize::MAX)
-        .build()
+        .check()
         .unwrap();
     let run = |threads: usize, est: &MlEstimator| {
         rayon::ThreadPoolBuilder::new()
@@ -306,7 +306,7 @@ fn same_result_on_one_or_two_threads_and_sequentially() {
     let c = run(2, &seq);
     assert_eq!(a, b);
     assert_eq!(a, c);
-    assert!(a.converged);
+    assert!(a.converged());
 }
 
 #[test]
@@ -360,7 +360,7 @@ fn not_observable_cases_are_errors() {
 
 #[test]
 fn config_is_validated() {
-    assert!(MlConfig::default().build().is_ok());
+    assert!(MlConfig::default().check().is_ok());
     for bad in [
         MlConfig::default().max_iterations(0),
         MlConfig::default().cost_tolerance(-1.0),
@@ -370,7 +370,7 @@ fn config_is_validated() {
             ..Default::default()
         },
     ] {
-        assert!(matches!(bad.build(), Err(Error::InvalidParameter { .. })));
+        assert!(matches!(bad.check(), Err(Error::InvalidParameter { .. })));
     }
 }
 
@@ -380,11 +380,11 @@ fn iteration_limit_reports_not_converged() {
     let m = simulate(&s, &paper_targets(), 1.0, 2, |_, _, _| true);
     let e = MlConfig::default()
         .max_iterations(1)
-        .build()
+        .check()
         .unwrap()
         .estimate(&s, &m)
         .unwrap();
-    assert!(!e.converged);
+    assert!(!e.converged());
     assert_eq!(e.iterations, 1);
     assert!(e.bias_rad.iter().all(|b| b.is_finite()));
 }
@@ -546,12 +546,12 @@ fn fast_and_fully_damped_modes_agree() {
     let s = paper_sensors();
     // Converged tightly, both land on the same point to well below 1e-9°.
     let tight = MlConfig::default().step_tolerance_rad(1e-13);
-    let fast = tight.clone().build().unwrap();
+    let fast = tight.clone().check().unwrap();
     let full = MlConfig {
         damp_positions: true,
         ..tight
     }
-    .build()
+    .check()
     .unwrap();
     for seed in 1..4 {
         let m = simulate(&s, &paper_targets(), 1.0, seed, |_, k, i| {
@@ -560,7 +560,7 @@ fn fast_and_fully_damped_modes_agree() {
         let a = fast.estimate(&s, &m).unwrap();
         let b = full.estimate(&s, &m).unwrap();
 
-        assert!(a.converged && b.converged);
+        assert!(a.converged() && b.converged());
         let d = (&a.bias_rad - &b.bias_rad).amax();
         assert!(
             d < 1e-9f64.to_radians(),
@@ -612,11 +612,11 @@ fn track_near_a_sensor_reaches_the_global_optimum() {
             damp_positions,
             ..Default::default()
         }
-        .build()
+        .check()
         .unwrap()
         .estimate(&sensors, &m)
         .unwrap();
-        assert!(e.converged, "{} iterations", e.iterations);
+        assert!(e.converged(), "{} iterations", e.iterations);
         assert!(
             (&e.bias_rad - true_bias(&sensors)).amax() < 1e-9,
             "{damp_positions}: error {:e} rad, cost {:?}, {} iterations",
@@ -730,7 +730,7 @@ proptest::proptest! {
         let m = simulate(&sensors, &targets, 0.0, seed, |_, _, _| true);
         match MlEstimator::new().estimate(&sensors, &m) {
             Ok(e) => {
-                proptest::prop_assert!(e.converged);
+                proptest::prop_assert!(e.converged());
                 let err = (&e.bias_rad - true_bias(&sensors)).amax();
                 proptest::prop_assert!(err < 1e-8, "bias error {err:e} rad");
                 proptest::prop_assert!(e.covariance_rad2.iter().all(|v| v.is_finite()));

@@ -25,7 +25,7 @@
 //!
 //! ```
 //! use passreg::mlr::MlrConfig;
-//! use passreg::{Estimator, Measurements, Point, Sensor, geometry::azimuth};
+//! use passreg::{Config, Estimator, Measurements, Point, Sensor, geometry::azimuth};
 //!
 //! let sensors = vec![
 //!     Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
@@ -44,9 +44,9 @@
 //!
 //! let mmlr = MlrConfig::modified().epsilon_rad(1e-12).max_iterations(500).check()?;
 //! let est = mmlr.estimate(&sensors, &m)?;
-//! assert!(est.converged);
+//! assert!(est.converged());
 //! assert!((est.bias_rad[1].to_degrees() - 7.0).abs() < 1e-6);
-//! assert!(!est.substituted_units.is_empty()); // the A–B blind spot around k = 30–36
+//! assert!(!est.substituted_units().is_empty()); // the A–B blind spot around k = 30–36
 //! # Ok::<(), passreg::Error>(())
 //! ```
 //!
@@ -76,10 +76,13 @@ mod tests;
 use nalgebra::{DMatrix, DVector};
 
 use crate::angle::rad_to_deg;
+use crate::config::{Config, invalid};
 use crate::error::{Error, Result};
-use crate::estimator::{Estimate, Estimator, Method};
+use crate::estimator::{
+    Estimate, Estimator, Method, MethodDetails, MlrDetails, Termination, check_inputs,
+};
 use crate::geometry::Point;
-use crate::measurements::{Measurements, check_observability_preconditions};
+use crate::measurements::Measurements;
 use crate::observability;
 use crate::sensor::Sensor;
 use linearise::{Settings, UnitStatus, UnitWork, accumulate, linearise_unit};
@@ -93,14 +96,14 @@ pub const DEFAULT_MIN_CROSSING_DEG: f64 = 10.0;
 /// Largest condition number of `F` accepted before the biases are declared not observable.
 pub const MAX_CONDITION_NUMBER: f64 = 1e12;
 
-/// The settings of MLR and the modified MLR, validated by [`MlrConfig::check`].
+/// The settings of MLR and the modified MLR, validated by [`Config::check`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct MlrConfig {
     /// The primary pair (a, b) as sensor indices; `None` means the first two sensors.
     pub primary: Option<(usize, usize)>,
     /// Stopping threshold ε on `‖β̂_new − β̂‖`, radians (> 0).
     pub epsilon_rad: f64,
-    /// Iteration limit (≥ 1); reaching it gives `converged: false`.
+    /// Iteration limit (≥ 1); reaching it gives [`Termination::MaxIterations`].
     pub max_iterations: usize,
     /// Smallest crossing angle γ_min of a usable pair, radians, in [0, π/2) (used by the
     /// modified MLR's blind-spot test).
@@ -169,19 +172,14 @@ impl MlrConfig {
         self
     }
 
-    /// Sets the primary pair from two sensor ids (the `--primary A,B` flag). Unknown or
-    /// repeated ids are an [`Error::InvalidParameter`] named `--primary` (exit status 2 at
-    /// the command line).
+    /// Sets the primary pair from two sensor ids. Unknown or repeated ids are an
+    /// [`Error::InvalidParameter`] named `primary`.
     pub fn primary_ids(self, sensors: &[Sensor], ids: &[impl AsRef<str>]) -> Result<Self> {
-        let invalid = |message: String| Error::InvalidParameter {
-            name: "--primary".into(),
-            message,
-        };
         if ids.len() != 2 {
-            return Err(invalid(format!(
-                "expected two sensor ids (e.g. A,B), got {}",
-                ids.len()
-            )));
+            return Err(invalid(
+                "primary",
+                format!("expected two sensor ids (e.g. A,B), got {}", ids.len()),
+            ));
         }
         let index = |id: &str| {
             sensors
@@ -189,48 +187,52 @@ impl MlrConfig {
                 .position(|s| s.id == id.trim())
                 .ok_or_else(|| {
                     let known: Vec<&str> = sensors.iter().map(|s| s.id.as_str()).collect();
-                    invalid(format!(
-                        "unknown sensor id \"{id}\" (the sensors are {})",
-                        known.join(", ")
-                    ))
+                    invalid(
+                        "primary",
+                        format!(
+                            "unknown sensor id \"{id}\" (the sensors are {})",
+                            known.join(", ")
+                        ),
+                    )
                 })
         };
         let a = index(ids[0].as_ref())?;
         let b = index(ids[1].as_ref())?;
         if a == b {
             return Err(invalid(
-                "the two sensors of the primary pair must differ".into(),
+                "primary",
+                "the two sensors of the primary pair must differ",
             ));
         }
         Ok(self.primary(a, b))
     }
+}
+
+impl Config for MlrConfig {
+    type Checked = MlrEstimator;
 
     /// Validates the settings once and builds the estimator. Errors are
-    /// [`Error::InvalidParameter`] named by the command-line flag (`--epsilon-deg`,
-    /// `--max-iterations`, `--min-crossing-deg`, `--primary`).
-    pub fn check(&self) -> Result<MlrEstimator> {
-        let invalid = |name: &str, message: String| Error::InvalidParameter {
-            name: name.into(),
-            message,
-        };
+    /// [`Error::InvalidParameter`] named by the field (`epsilon_rad`, `max_iterations`,
+    /// `min_crossing_rad`, `primary`).
+    fn check(&self) -> Result<MlrEstimator> {
         if !(self.epsilon_rad.is_finite() && self.epsilon_rad > 0.0) {
             return Err(invalid(
-                "--epsilon-deg",
+                "epsilon_rad",
                 format!(
-                    "must be a finite number > 0 (got {})",
+                    "must be a finite number > 0 (got {}°)",
                     rad_to_deg(self.epsilon_rad)
                 ),
             ));
         }
         if self.max_iterations == 0 {
-            return Err(invalid("--max-iterations", "must be at least 1".into()));
+            return Err(invalid("max_iterations", "must be at least 1"));
         }
         if !(self.min_crossing_rad.is_finite()
             && self.min_crossing_rad >= 0.0
             && self.min_crossing_rad < std::f64::consts::FRAC_PI_2)
         {
             return Err(invalid(
-                "--min-crossing-deg",
+                "min_crossing_rad",
                 format!(
                     "must be in [0, 90) degrees (got {})",
                     rad_to_deg(self.min_crossing_rad)
@@ -241,8 +243,8 @@ impl MlrConfig {
             && a == b
         {
             return Err(invalid(
-                "--primary",
-                "the two sensors of the primary pair must differ".into(),
+                "primary",
+                "the two sensors of the primary pair must differ",
             ));
         }
         Ok(MlrEstimator {
@@ -252,7 +254,7 @@ impl MlrConfig {
 }
 
 /// MLR or the modified MLR, with a validated configuration (build it with
-/// [`MlrConfig::check`]).
+/// [`Config::check`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MlrEstimator {
     config: MlrConfig,
@@ -282,13 +284,13 @@ impl MlrEstimator {
     fn settings(&self, n_sensors: usize) -> Result<Settings> {
         let primary = self.config.primary.unwrap_or((0, 1));
         if primary.0 >= n_sensors || primary.1 >= n_sensors {
-            return Err(Error::InvalidParameter {
-                name: "--primary".into(),
-                message: format!(
+            return Err(invalid(
+                "primary",
+                format!(
                     "sensor index {} out of range: there are {n_sensors} sensors",
                     primary.0.max(primary.1)
                 ),
-            });
+            ));
         }
         Ok(Settings {
             primary,
@@ -391,17 +393,8 @@ impl Estimator for MlrEstimator {
     }
 
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        check_inputs(sensors, measurements)?;
         let n = sensors.len();
-        if measurements.n_sensors() != n {
-            return Err(Error::InvalidParameter {
-                name: "sensors".into(),
-                message: format!(
-                    "the measurements refer to {} sensors but {n} were given",
-                    measurements.n_sensors()
-                ),
-            });
-        }
-        check_observability_preconditions(measurements)?;
         let settings = self.settings(n)?;
 
         let mut work = UnitWork::with_capacity(n);
@@ -461,15 +454,21 @@ impl Estimator for MlrEstimator {
             method: self.method(),
             bias_rad: beta,
             covariance_rad2: covariance,
-            converged,
+            termination: if converged {
+                Termination::Converged
+            } else {
+                Termination::MaxIterations
+            },
             iterations,
             units_used: last.units_used,
             measurements_used: last.measurements_used,
             positions,
             history_rad: history,
-            substituted_units: substituted,
-            skipped_units: skipped,
             cost: None,
+            details: MethodDetails::Mlr(MlrDetails {
+                substituted_units: substituted,
+                skipped_units: skipped,
+            }),
         })
     }
 }

@@ -122,7 +122,7 @@ fn settings(modified: bool) -> Settings {
 }
 
 #[test]
-fn config_defaults_and_validation_name_the_flag() {
+fn config_defaults_and_validation_name_the_field() {
     let c = MlrConfig::default();
     assert_eq!(c.primary, None);
     assert_eq!(c.max_iterations, 100);
@@ -140,23 +140,20 @@ fn config_defaults_and_validation_name_the_flag() {
         Err(Error::InvalidParameter { name, .. }) => name,
         other => panic!("expected InvalidParameter, got {other:?}"),
     };
-    assert_eq!(name(MlrConfig::mlr().epsilon_rad(0.0)), "--epsilon-deg");
-    assert_eq!(
-        name(MlrConfig::mlr().epsilon_rad(f64::NAN)),
-        "--epsilon-deg"
-    );
-    assert_eq!(name(MlrConfig::mlr().max_iterations(0)), "--max-iterations");
+    assert_eq!(name(MlrConfig::mlr().epsilon_rad(0.0)), "epsilon_rad");
+    assert_eq!(name(MlrConfig::mlr().epsilon_rad(f64::NAN)), "epsilon_rad");
+    assert_eq!(name(MlrConfig::mlr().max_iterations(0)), "max_iterations");
     assert_eq!(
         name(MlrConfig::mlr().min_crossing_rad(-0.1)),
-        "--min-crossing-deg"
+        "min_crossing_rad"
     );
     assert_eq!(
         name(MlrConfig::mlr().min_crossing_rad(deg_to_rad(90.0))),
-        "--min-crossing-deg"
+        "min_crossing_rad"
     );
-    assert_eq!(name(MlrConfig::mlr().primary(1, 1)), "--primary");
+    assert_eq!(name(MlrConfig::mlr().primary(1, 1)), "primary");
     let e = MlrConfig::mlr().epsilon_rad(-1.0).check().unwrap_err();
-    assert!(e.to_string().starts_with("invalid parameter --epsilon-deg"));
+    assert!(e.to_string().starts_with("invalid parameter epsilon_rad"));
 }
 
 #[test]
@@ -169,7 +166,7 @@ fn primary_pair_from_ids() {
         match MlrConfig::mlr().primary_ids(&s, bad) {
             Err(e @ Error::InvalidParameter { .. }) => {
                 assert!(
-                    e.to_string().starts_with("invalid parameter --primary"),
+                    e.to_string().starts_with("invalid parameter primary"),
                     "{e}"
                 );
                 assert!(e.is_input_error());
@@ -191,7 +188,7 @@ fn primary_out_of_range_is_an_error() {
     let e = MlrConfig::mlr().primary(0, 3).check().unwrap();
     assert!(matches!(
         e.estimate(&s, &m),
-        Err(Error::InvalidParameter { ref name, .. }) if name == "--primary"
+        Err(Error::InvalidParameter { ref name, .. }) if name == "primary"
     ));
 }
 
@@ -201,11 +198,11 @@ fn noise_free_paper_scenario_gives_true_biases() {
     let m = simulate(&s, &paper_trajectory(), None, |_, _| false);
     for modified in [false, true] {
         let est = tight(modified).estimate(&s, &m).unwrap();
-        assert!(est.converged, "modified={modified}");
+        assert!(est.converged(), "modified={modified}");
         for (b, t) in deg(&est.bias_rad).iter().zip(deg(&true_bias(&s))) {
             assert!((b - t).abs() < 1e-6, "modified={modified}: {b} vs {t}");
         }
-        assert_eq!(est.units_used + est.skipped_units.len(), 100);
+        assert_eq!(est.units_used + est.skipped_units().len(), 100);
         assert_eq!(est.history_rad.len(), est.iterations + 1);
         assert_eq!(est.history_rad[0], DVector::zeros(3));
         assert_eq!(est.history_rad.last().unwrap(), &est.bias_rad);
@@ -250,7 +247,7 @@ fn noise_free_four_sensors_with_missing_measurements_give_true_biases() {
     });
     for modified in [false, true] {
         let est = tight(modified).estimate(&s, &m).unwrap();
-        assert!(est.converged);
+        assert!(est.converged());
         for (b, t) in deg(&est.bias_rad).iter().zip(deg(&true_bias(&s))) {
             assert!((b - t).abs() < 1e-6, "modified={modified}: {b} vs {t}");
         }
@@ -259,12 +256,12 @@ fn noise_free_four_sensors_with_missing_measurements_give_true_biases() {
         if modified {
             // They are substituted, never skipped.
             for k in without_n {
-                assert!(est.substituted_units.contains(&k), "unit {k}");
+                assert!(est.substituted_units().contains(&k), "unit {k}");
             }
         } else {
             // Plain MLR skips the units without a primary sensor.
             for k in without_n {
-                assert!(est.skipped_units.contains(&k), "unit {k}");
+                assert!(est.skipped_units().contains(&k), "unit {k}");
                 assert_eq!(est.positions[k], None);
             }
         }
@@ -485,7 +482,7 @@ fn substituted_units_are_exactly_the_primary_blind_spots() {
         .unwrap()
         .estimate(&s, &m)
         .unwrap();
-    assert!(!est.substituted_units.is_empty());
+    assert!(!est.substituted_units().is_empty());
     for u in 0..m.n_units() {
         let unit_u = m.unit(u);
         let th = |i: usize| unit_u.azimuth_rad[i] - est.bias_rad[i];
@@ -497,12 +494,12 @@ fn substituted_units_are_exactly_the_primary_blind_spots() {
             deg_to_rad(10.0),
         )
         .is_err();
-        let listed = est.substituted_units.contains(&u) || est.skipped_units.contains(&u);
+        let listed = est.substituted_units().contains(&u) || est.skipped_units().contains(&u);
         assert_eq!(blind, listed, "unit {u}");
     }
     // Plain MLR substitutes nothing and (no exactly parallel pair) skips nothing.
     let plain = MlrConfig::mlr().check().unwrap().estimate(&s, &m).unwrap();
-    assert!(plain.substituted_units.is_empty() && plain.skipped_units.is_empty());
+    assert!(plain.substituted_units().is_empty() && plain.skipped_units().is_empty());
     assert_eq!(plain.units_used, 100);
     assert_eq!(plain.measurements_used, 300);
 }
@@ -518,7 +515,7 @@ fn iteration_limit_reports_not_converged() {
         .unwrap()
         .estimate(&s, &m)
         .unwrap();
-    assert!(!est.converged);
+    assert!(!est.converged());
     assert_eq!(est.iterations, 2);
     assert_eq!(est.history_rad.len(), 3);
 }
@@ -670,8 +667,12 @@ fn built_in_baseline_linger_breaks_mlr_and_not_the_modified_mlr() {
             .unwrap()
             .estimate(s, &m)
             .unwrap();
-        assert!(e.converged);
-        assert!(e.substituted_units.len() >= 30, "{:?}", e.substituted_units);
+        assert!(e.converged());
+        assert!(
+            e.substituted_units().len() >= 30,
+            "{:?}",
+            e.substituted_units()
+        );
         sq += (&e.bias_rad - &truth).map(|v| v * v / runs as f64);
     }
     assert!(

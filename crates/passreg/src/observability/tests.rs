@@ -1,4 +1,5 @@
 use super::*;
+use crate::config::Config;
 use crate::estimator::{Estimate, Estimator};
 use crate::ml::MlEstimator;
 use crate::mlr::MlrConfig;

@@ -165,8 +165,8 @@ fn example(
         registered.push(RegisteredTrack {
             method: method.name().into(),
             positions_km: e.positions.iter().map(|p| p.map(|p| [p.x, p.y])).collect(),
-            substituted_scans: scan_of(&e.substituted_units),
-            skipped_scans: scan_of(&e.skipped_units),
+            substituted_scans: scan_of(e.substituted_units()),
+            skipped_scans: scan_of(e.skipped_units()),
             bias_deg: e.bias_rad.iter().map(|b| b.to_degrees()).collect(),
         });
     }

@@ -23,6 +23,7 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 
 use crate::angle::wrap_pi;
+use crate::error::{Error, Result};
 use crate::geometry::azimuth;
 use crate::measurements::{Measurements, Record};
 use crate::scenario::Scenario;
@@ -125,6 +126,54 @@ pub fn simulate_measurements_with<R: Rng + ?Sized>(
     Measurements::from_records(n, &records).expect("scenario targets have unique ids")
 }
 
+/// Biased, noisy bearings of the points of `truth` by every sensor, for tests, examples and
+/// benchmarks that build their own trajectories ([`simulate_measurements`] simulates a
+/// scenario). For each point in order and each sensor in order one standard normal `e` is
+/// drawn; then, when `keep(point index, scan, sensor index)`, the measurement
+///
+/// ```text
+/// z = wrap( h_i(x) + β_i + noise_scale · σ_i · e )
+/// ```
+///
+/// is recorded (β_i = 0 for a sensor without a true bias; `noise_scale = 0` gives
+/// noise-free data, with the same draws). Fails when two points share (target, scan).
+pub fn simulate_trajectory<R: Rng + ?Sized>(
+    sensors: &[Sensor],
+    truth: &Trajectory,
+    noise_scale: f64,
+    rng: &mut R,
+    keep: impl Fn(usize, i64, usize) -> bool,
+) -> Result<Measurements> {
+    let mut records = Vec::with_capacity(truth.len() * sensors.len());
+    for (j, p) in truth.points.iter().enumerate() {
+        for (i, s) in sensors.iter().enumerate() {
+            let e: f64 = rng.sample(StandardNormal);
+            if !keep(j, p.scan, i) {
+                continue;
+            }
+            records.push(Record {
+                target: p.target.clone(),
+                scan: p.scan,
+                sensor: i,
+                azimuth_rad: wrap_pi(
+                    azimuth(&s.position, &p.position)
+                        + s.bias_rad.unwrap_or(0.0)
+                        + noise_scale * s.sigma_rad * e,
+                ),
+            });
+        }
+    }
+    Measurements::from_records(sensors.len(), &records).map_err(|d| {
+        let r = &records[d.second];
+        Error::input(
+            "trajectory",
+            None,
+            Some("scan"),
+            format!("repeats scan {} of target \"{}\"", r.scan, r.target),
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -221,5 +270,38 @@ mod tests {
         // D reports with probability 0.9 over 180 units: 162 expected, sd 4.
         assert!(counts[3] < units && counts[3] > 140, "{counts:?}");
         assert_eq!(m.targets(), &["T1".to_string(), "T2".to_string()]);
+    }
+
+    #[test]
+    fn trajectory_simulation_keeps_the_chosen_pairs_and_draws_for_all() {
+        let s = Scenario::paper();
+        let truth = s.truth();
+        let all = simulate_trajectory(&s.sensors, &truth, 1.0, &mut run_rng(3, 0), |_, _, _| true)
+            .unwrap();
+        let some = simulate_trajectory(&s.sensors, &truth, 1.0, &mut run_rng(3, 0), |j, _, i| {
+            (j + i) % 4 != 0
+        })
+        .unwrap();
+        assert_eq!(all.len(), 300);
+        assert_eq!(some.len(), 225);
+        // The same draws: a kept measurement equals its twin in the full data.
+        for u in some.units() {
+            let full = all.unit(all.find_unit("", u.key.scan).unwrap());
+            for (&i, &z) in u.sensors.iter().zip(u.azimuth_rad) {
+                assert_eq!(full.azimuth_of(i as usize), Some(z));
+            }
+        }
+        let quiet =
+            simulate_trajectory(&s.sensors, &truth, 0.0, &mut run_rng(3, 0), |_, _, _| true)
+                .unwrap();
+        let p = truth.points[4].position;
+        let z = quiet.unit(4).azimuth_rad[2];
+        let b = &s.sensors[2];
+        assert_eq!(z, wrap_pi(azimuth(&b.position, &p) + b.bias_rad.unwrap()));
+        let mut twice = truth.clone();
+        twice.points.push(truth.points[0].clone());
+        let e = simulate_trajectory(&s.sensors, &twice, 1.0, &mut run_rng(3, 0), |_, _, _| true)
+            .unwrap_err();
+        assert!(e.to_string().contains("repeats scan 1"), "{e}");
     }
 }

@@ -12,18 +12,14 @@
 //! observable, with three the geometry must change over the scans. A singular or
 //! ill-conditioned `J_β` is reported as [`Error::NotObservable`], never as numbers.
 
-use nalgebra::{DMatrix, DVector, Vector2};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 use crate::geometry::Point;
+use crate::information::{MIN_RECIPROCAL_CONDITION, bias_information, covariance_from_information};
 use crate::measurements::Measurements;
-use crate::ml::{SensorTable, inverse_psd, position_information, reduce_unit, symmetrize_upper};
 use crate::sensor::{Sensor, validate_sensors};
 use crate::trajectory::Trajectory;
-
-/// Default threshold on the reciprocal condition number of a (diagonally scaled)
-/// information matrix at or below which the biases count as not observable.
-pub const MIN_RECIPROCAL_CONDITION: f64 = 1e-12;
 
 /// The Cramér–Rao lower bound of the biases.
 #[derive(Clone, Debug, PartialEq)]
@@ -38,121 +34,6 @@ pub struct Crlb {
     /// Number of (unit, sensor) pairs left out because the true position coincides with the
     /// sensor, where the bearing is undefined (its Jacobian `1/r` is infinite).
     pub dropped_at_sensor: usize,
-}
-
-/// The bias information `J_β = Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` of units
-/// given as (true position, ascending indices of the reporting sensors). Units with fewer
-/// than two sensors add nothing. A unit whose bearing Jacobians are all parallel (target on
-/// the line of every sensor) uses the pseudo-inverse of `A_kᵀ W_k A_k`.
-///
-/// This is the low-level entry point for callers that already hold the true positions and
-/// measurement patterns (e.g. the Monte Carlo engine).
-pub fn bias_information<'a, I>(sensors: &[Sensor], units: I) -> DMatrix<f64>
-where
-    I: IntoIterator<Item = (Point, &'a [u32])>,
-{
-    let n = sensors.len();
-    let table = SensorTable::new(sensors);
-    let mut s = vec![0.0; n * n];
-    let mut rhs = vec![0.0; n];
-    let mut scratch = vec![(Vector2::zeros(), Vector2::zeros()); n];
-    let mut diag = vec![0.0; n];
-    for (x, idx) in units {
-        if idx.len() < 2 {
-            continue;
-        }
-        let u_inv = inverse_psd(position_information(&table, &x, idx));
-        reduce_unit(
-            &table,
-            &x,
-            idx,
-            &u_inv,
-            None,
-            &mut s,
-            &mut rhs,
-            &mut scratch,
-        );
-        for &i in idx {
-            diag[i as usize] += table.w[i as usize];
-        }
-    }
-    symmetrize_upper(&mut s, n);
-    let mut m = DMatrix::from_row_slice(n, n, &s);
-    for i in 0..n {
-        m[(i, i)] += diag[i];
-    }
-    m
-}
-
-/// Inverts a bias information matrix after checking that it determines the biases:
-/// every diagonal entry must be positive, and the reciprocal condition number of
-/// `D^{-1/2} J D^{-1/2}` (`D = diag J`, which makes the test independent of the σ's) must
-/// exceed `min_reciprocal_condition`. Otherwise [`Error::NotObservable`] with the condition
-/// number (infinite when a sensor has no information at all).
-pub fn covariance_from_information(
-    info: &DMatrix<f64>,
-    sensors: &[Sensor],
-    min_reciprocal_condition: f64,
-) -> Result<DMatrix<f64>> {
-    let n = info.nrows();
-    if n == 0 {
-        return Err(Error::NotObservable {
-            reason: "no sensors".into(),
-            condition_number: None,
-        });
-    }
-    if !info.iter().all(|v| v.is_finite()) {
-        return Err(Error::NotObservable {
-            reason: "the information matrix is not finite".into(),
-            condition_number: None,
-        });
-    }
-    let name = |i: usize| {
-        sensors
-            .get(i)
-            .map_or_else(|| format!("#{}", i + 1), |s| s.id.clone())
-    };
-    let blind: Vec<String> = (0..n)
-        .filter(|&i| info[(i, i)].is_nan() || info[(i, i)] <= 0.0)
-        .map(name)
-        .collect();
-    if !blind.is_empty() {
-        return Err(Error::NotObservable {
-            reason: format!(
-                "no information on sensor(s) {} (no unit is seen by three or more sensors including it)",
-                blind.join(", ")
-            ),
-            condition_number: Some(f64::INFINITY),
-        });
-    }
-    let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
-    let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
-    let eig = scaled.symmetric_eigenvalues();
-    let max = eig.max();
-    let min = eig.min();
-    let rcond = if max > 0.0 { min / max } else { 0.0 };
-    if rcond.is_nan() || rcond <= min_reciprocal_condition {
-        let cond = if min > 0.0 { max / min } else { f64::INFINITY };
-        return Err(Error::NotObservable {
-            reason: "the bias information is singular or ill-conditioned (too few sensors share \
-                     scans, the target does not move enough, or the sensors and target are \
-                     aligned)"
-                .into(),
-            condition_number: Some(cond),
-        });
-    }
-    let inv = scaled
-        .cholesky()
-        .map(|c| c.inverse())
-        .ok_or_else(|| Error::NotObservable {
-            reason: "the bias information is not positive definite".into(),
-            condition_number: Some(if min > 0.0 { max / min } else { f64::INFINITY }),
-        })?;
-    let mut cov = DMatrix::from_fn(n, n, |i, j| inv[(i, j)] * d[i] * d[j]);
-    // Symmetrise exactly.
-    let t = cov.transpose();
-    cov = (cov + t) * 0.5;
-    Ok(cov)
 }
 
 /// The CRLB of the biases of `sensors` for the true trajectory `truth`.

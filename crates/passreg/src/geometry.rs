@@ -41,9 +41,17 @@ pub fn cross(a: &Point, b: &Point) -> f64 {
 /// from `sensor` to `target`; equal to `u'(θ)ᵀ / r`.
 #[inline]
 pub fn bearing_jacobian(sensor: &Point, target: &Point) -> RowVector2<f64> {
-    let d = target - sensor;
-    let r2 = d.norm_squared();
-    RowVector2::new(d.y / r2, -d.x / r2)
+    let (hx, hy) = offset_jacobian(target.x - sensor.x, target.y - sensor.y);
+    RowVector2::new(hx, hy)
+}
+
+/// The bearing Jacobian `(Δy, −Δx) / r²` from the offset `(Δx, Δy)` of the target from the
+/// sensor, `r² = Δx² + Δy²`: the one place it is written (exact ML's kernels have the same
+/// formula with fused multiply–add, see `ml::kernel`).
+#[inline(always)]
+pub fn offset_jacobian(dx: f64, dy: f64) -> (f64, f64) {
+    let inv_r2 = 1.0 / (dx * dx + dy * dy);
+    (dy * inv_r2, -dx * inv_r2)
 }
 
 /// Right inverse of the bearing Jacobian, `H^{-R} = r·u'(θ)` (length unit per radian):

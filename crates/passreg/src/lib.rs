@@ -25,6 +25,7 @@ pub mod crlb;
 pub mod error;
 pub mod estimator;
 pub mod geometry;
+pub mod information;
 pub mod io;
 pub mod measurements;
 pub mod ml;

@@ -81,22 +81,19 @@
 //!   (`mul_add`); the fused ones run where the CPU has the instruction (detected once per
 //!   estimate), which makes them about 15 % faster and changes results in the last bits only.
 
-mod schur;
-
-pub(crate) use schur::{
-    SensorTable, inverse_psd, position_information, reduce_unit, symmetrize_upper,
-};
-
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector2};
 use rayon::prelude::*;
 
 use crate::config::{Config, invalid};
-use crate::crlb::covariance_from_information;
 use crate::error::{Error, Result};
 use crate::estimator::{
     Estimate, Estimator, Method, MethodDetails, MlDetails, Termination, check_inputs,
 };
 use crate::geometry::{Point, SINGULAR_SIN, cross};
+use crate::information::{
+    self as schur, MIN_RECIPROCAL_CONDITION, SensorTable, covariance_from_information, inverse_psd,
+    position_information, reduce_unit,
+};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 
@@ -168,7 +165,7 @@ impl Default for MlConfig {
             step_tolerance_rad: 1e-11,
             parallel_threshold_units: 16384,
             initial_damping: 1e-3,
-            min_reciprocal_condition: crate::crlb::MIN_RECIPROCAL_CONDITION,
+            min_reciprocal_condition: MIN_RECIPROCAL_CONDITION,
             damp_positions: false,
         }
     }
@@ -1543,8 +1540,8 @@ impl Estimator for MlEstimator {
         }
         // The rest of the observability check, on the information just formed: it is
         // `J_β` at these positions (units of two add nothing to it).
-        if cfg.min_reciprocal_condition < crate::crlb::MIN_RECIPROCAL_CONDITION {
-            covariance_from_information(&info, sensors, crate::crlb::MIN_RECIPROCAL_CONDITION)?;
+        if cfg.min_reciprocal_condition < MIN_RECIPROCAL_CONDITION {
+            covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
         }
         crate::observability::check_determined(
             sensors,

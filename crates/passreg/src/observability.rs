@@ -10,9 +10,9 @@
 //!    J_β = Σ_k ( W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k ),
 //!    ```
 //!
-//!    evaluated at the *estimated* positions `x̂_k` ([`crlb::bias_information`]), must pass
-//!    [`crlb::covariance_from_information`] with the normalised reciprocal-condition
-//!    threshold [`crlb::MIN_RECIPROCAL_CONDITION`]. Each unit adds rank `|S(k)| − 2`, so a
+//!    evaluated at the *estimated* positions `x̂_k` ([`bias_information`]), must pass
+//!    [`covariance_from_information`] with the normalised reciprocal-condition
+//!    threshold [`MIN_RECIPROCAL_CONDITION`]. Each unit adds rank `|S(k)| − 2`, so a
 //!    single scan of three sensors (rank 1 < 3) or two sensors at one place (their columns
 //!    coincide) fail here whatever the noise. MLR's own `F` cannot serve: it counts the
 //!    pseudo-ranges as information and is of full rank even from one unit.
@@ -50,11 +50,13 @@
 use nalgebra::{DMatrix, Matrix2};
 
 use crate::angle::wrap_pi;
-use crate::crlb::{self, MIN_RECIPROCAL_CONDITION};
 use crate::error::{Error, Result};
 use crate::geometry::{Point, azimuth};
+use crate::information::{
+    MIN_RECIPROCAL_CONDITION, SensorTable, bias_information, covariance_from_information,
+    inverse_psd, position_information, scaled_condition_number,
+};
 use crate::measurements::Measurements;
-use crate::ml::{SensorTable, inverse_psd, position_information};
 use crate::sensor::Sensor;
 
 /// Probability of the χ² quantile below which a target's motion counts as not measurable:
@@ -133,14 +135,14 @@ pub fn check_observable(
         });
     }
     let info = information(sensors, measurements, |u| positions[u]);
-    let covariance = crlb::covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
+    let covariance = covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
     check_determined(sensors, measurements, positions, &info, &covariance)?;
-    Ok(normalised_condition_number(&info))
+    Ok(scaled_condition_number(&info))
 }
 
 /// The tests of [`check_observable`] that follow its rank test, for an estimator that has
 /// already formed `info` (`J_β` at its estimate) and passed it through
-/// [`crlb::covariance_from_information`] (giving `covariance`) with at least the threshold
+/// [`covariance_from_information`] (giving `covariance`) with at least the threshold
 /// [`MIN_RECIPROCAL_CONDITION`]: no bias with a standard deviation above
 /// [`MAX_BIAS_STD_RAD`], and the motion test.
 pub(crate) fn check_determined(
@@ -163,7 +165,7 @@ pub(crate) fn check_determined(
                 sensors[i].id,
                 std.to_degrees()
             ),
-            condition_number: Some(normalised_condition_number(info)),
+            condition_number: Some(scaled_condition_number(info)),
         });
     }
 
@@ -185,7 +187,7 @@ pub(crate) fn check_determined(
         let t = measurements.unit_keys()[u].target as usize;
         positions[u].map(|x| centre[t].unwrap_or(x))
     });
-    match crlb::covariance_from_information(&at_rest, sensors, AT_REST_MIN_RECIPROCAL_CONDITION) {
+    match covariance_from_information(&at_rest, sensors, AT_REST_MIN_RECIPROCAL_CONDITION) {
         Ok(_) => Ok(()),
         Err(e) => {
             let condition_number = match e {
@@ -512,21 +514,11 @@ fn information(
     measurements: &Measurements,
     position: impl Fn(usize) -> Option<Point>,
 ) -> DMatrix<f64> {
-    crlb::bias_information(
+    bias_information(
         sensors,
         (0..measurements.n_units())
             .filter_map(|u| position(u).map(|x| (x, measurements.unit(u).sensors))),
     )
-}
-
-/// The condition number of `D^{-1/2} J D^{-1/2}` (`D = diag J`, positive).
-fn normalised_condition_number(info: &DMatrix<f64>) -> f64 {
-    let n = info.nrows();
-    let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
-    let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
-    let eig = scaled.symmetric_eigenvalues();
-    let (min, max) = (eig.min(), eig.max());
-    if min > 0.0 { max / min } else { f64::INFINITY }
 }
 
 fn target_name(label: &str) -> String {

@@ -1,4 +1,4 @@
-//! The Schur step shared by exact ML and the CRLB: eliminating one unit's 2×2 position
+//! The Schur step shared by exact ML, the CRLB and the observability check: eliminating one unit's 2×2 position
 //! block from the arrow-shaped normal equations (math.md §6–7).
 //!
 //! For a unit with reporting sensors `S(k)`, weights `w_i = 1/σ_i²` and bearing Jacobians
@@ -18,47 +18,8 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use crate::sensor::Sensor;
-
-/// Sensor positions and weights in flat arrays, for the hot loops.
-#[derive(Clone, Debug)]
-pub(crate) struct SensorTable {
-    /// Sensor x coordinates.
-    pub x: Vec<f64>,
-    /// Sensor y coordinates.
-    pub y: Vec<f64>,
-    /// Weights `1/σ_i²` (radians⁻²).
-    pub w: Vec<f64>,
-}
-
-impl SensorTable {
-    /// The table of `sensors`.
-    pub fn new(sensors: &[Sensor]) -> Self {
-        SensorTable {
-            x: sensors.iter().map(|s| s.position.x).collect(),
-            y: sensors.iter().map(|s| s.position.y).collect(),
-            w: sensors
-                .iter()
-                .map(|s| 1.0 / (s.sigma_rad * s.sigma_rad))
-                .collect(),
-        }
-    }
-
-    /// Number of sensors.
-    pub fn len(&self) -> usize {
-        self.w.len()
-    }
-
-    /// `p_i = w_i H_iᵀ = w_i (Δy, −Δx)ᵀ / r²` of sensor `i` for a target at `x`.
-    #[inline(always)]
-    pub fn weighted_jacobian(&self, i: usize, x: &Vector2<f64>) -> Vector2<f64> {
-        let dx = x.x - self.x[i];
-        let dy = x.y - self.y[i];
-        let s = self.w[i] / (dx * dx + dy * dy);
-        Vector2::new(dy * s, -dx * s)
-    }
-}
-
+use super::SensorTable;
+use crate::geometry::offset_jacobian;
 /// A symmetric 2×2 matrix `[[a, b], [b, c]]` stored as `[a, b, c]`.
 pub(crate) type Sym2 = [f64; 3];
 
@@ -155,10 +116,7 @@ pub(crate) fn position_information(table: &SensorTable, x: &Vector2<f64>, sensor
     let mut u = [0.0; 3];
     for &si in sensors {
         let i = si as usize;
-        let dx = x.x - table.x[i];
-        let dy = x.y - table.y[i];
-        let r2 = dx * dx + dy * dy;
-        let (hx, hy) = (dy / r2, -dx / r2);
+        let (hx, hy) = offset_jacobian(x.x - table.x[i], x.y - table.y[i]);
         let w = table.w[i];
         u[0] += w * hx * hx;
         u[1] += w * hx * hy;
@@ -180,6 +138,7 @@ pub(crate) fn symmetrize_upper(s: &mut [f64], n: usize) {
 mod tests {
     use super::*;
     use crate::geometry::Point;
+    use crate::sensor::Sensor;
     use approx::assert_abs_diff_eq;
     use nalgebra::{DMatrix, DVector};
 

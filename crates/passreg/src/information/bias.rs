@@ -1,0 +1,51 @@
+//! The bias information `J_β` of units at given positions (math.md §7).
+
+use nalgebra::{DMatrix, Vector2};
+
+use super::{SensorTable, inverse_psd, position_information, reduce_unit, symmetrize_upper};
+use crate::geometry::Point;
+use crate::sensor::Sensor;
+
+/// The bias information `J_β = Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` of units
+/// given as (true position, ascending indices of the reporting sensors). Units with fewer
+/// than two sensors add nothing. A unit whose bearing Jacobians are all parallel (target on
+/// the line of every sensor) uses the pseudo-inverse of `A_kᵀ W_k A_k`.
+///
+/// Evaluated at the true positions it is the information of the CRLB ([`crate::crlb`]); at
+/// estimated positions it is what the observability check and the diagnostics judge.
+pub fn bias_information<'a, I>(sensors: &[Sensor], units: I) -> DMatrix<f64>
+where
+    I: IntoIterator<Item = (Point, &'a [u32])>,
+{
+    let n = sensors.len();
+    let table = SensorTable::new(sensors);
+    let mut s = vec![0.0; n * n];
+    let mut rhs = vec![0.0; n];
+    let mut scratch = vec![(Vector2::zeros(), Vector2::zeros()); n];
+    let mut diag = vec![0.0; n];
+    for (x, idx) in units {
+        if idx.len() < 2 {
+            continue;
+        }
+        let u_inv = inverse_psd(position_information(&table, &x, idx));
+        reduce_unit(
+            &table,
+            &x,
+            idx,
+            &u_inv,
+            None,
+            &mut s,
+            &mut rhs,
+            &mut scratch,
+        );
+        for &i in idx {
+            diag[i as usize] += table.w[i as usize];
+        }
+    }
+    symmetrize_upper(&mut s, n);
+    let mut m = DMatrix::from_row_slice(n, n, &s);
+    for i in 0..n {
+        m[(i, i)] += diag[i];
+    }
+    m
+}

@@ -94,7 +94,7 @@ pub fn covariance_from_information(
 /// eigenvalues, infinite when it is singular, indefinite, or a diagonal entry of `J` is not
 /// positive.
 pub fn scaled_condition_number(info: &DMatrix<f64>) -> f64 {
-    if (0..info.nrows()).any(|i| !(info[(i, i)] > 0.0)) {
+    if (0..info.nrows()).any(|i| info[(i, i)].is_nan() || info[(i, i)] <= 0.0) {
         return f64::INFINITY;
     }
     let (scaled, _) = scale_to_unit_diagonal(info);

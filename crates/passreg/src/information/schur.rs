@@ -82,34 +82,6 @@ pub(crate) fn reduce_unit(
     }
 }
 
-/// [`reduce_unit`] with the `p_i = w_i H_iᵀ` already in `scratch[..].0` (in unit order);
-/// `n` is the number of sensors.
-#[inline]
-pub(crate) fn reduce_unit_with(
-    sensors: &[u32],
-    u_inv: &Matrix2<f64>,
-    g_x: &Vector2<f64>,
-    s: &mut [f64],
-    rhs: &mut [f64],
-    scratch: &mut [(Vector2<f64>, Vector2<f64>)],
-    n: usize,
-) {
-    let m = sensors.len();
-    let scratch = &mut scratch[..m];
-    for slot in scratch.iter_mut() {
-        slot.1 = u_inv * slot.0;
-    }
-    for a in 0..m {
-        let ia = sensors[a] as usize;
-        let ta = scratch[a].1;
-        let row = &mut s[ia * n..ia * n + n];
-        for b in a..m {
-            row[sensors[b] as usize] -= ta.dot(&scratch[b].0);
-        }
-        rhs[ia] -= ta.dot(g_x);
-    }
-}
-
 /// `Σ_i w_i H_iᵀ H_i` of a unit at `x`, as a [`Sym2`].
 #[inline]
 pub(crate) fn position_information(table: &SensorTable, x: &Vector2<f64>, sensors: &[u32]) -> Sym2 {

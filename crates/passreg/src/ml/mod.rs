@@ -1,0 +1,309 @@
+//! Exact maximum likelihood over all positions and biases: Levenberg–Marquardt with the
+//! per-unit Schur complement (math.md §6).
+//!
+//! The estimator minimises
+//!
+//! ```text
+//! J(x(1..K), β) = Σ_k Σ_{i ∈ S(k)} wrap(z_i(k) − β_i − h_i(x(k)))² / σ_i²
+//! ```
+//!
+//! jointly over the position `x(k)` of every unit (target, scan) and the `n` biases. Each
+//! Levenberg–Marquardt step solves the damped normal equations `(A + λ D) δ = g`
+//! (`A = JᵀWJ`, `D = diag(A)`, `g = JᵀW r`) through their arrow structure: each unit's
+//! 2×2 block is eliminated ([`schur`](self) step), the `n×n` reduced system is solved by
+//! Cholesky for `Δβ`, and `Δx(k) = U_k⁻¹ (g_x(k) − C_k Δβ)` is back-substituted. No matrix
+//! larger than `n×n` is formed; one step costs `O(K·n + n³)`.
+//!
+//! * **Start.** β = 0; each unit starts at the intersection of the pair of its bearing lines
+//!   with the widest crossing angle that meet in front of both sensors. A unit without such
+//!   a pair starts at the start of the nearest unit of the same target (previous scan first,
+//!   else the next); a target without any such pair has its units dropped. Units with fewer
+//!   than three measurements carry no information about β (a unit of two is fitted
+//!   exactly by the intersection of its bearing lines, whatever β, and adds information of
+//!   rank `2 − 2 = 0`), so they are left out of the iteration; the position reported for a
+//!   unit of two is the intersection of its bearing lines corrected by β̂ (when they meet in
+//!   front of both sensors). Leaving them out also keeps their positions, which run off to
+//!   infinity where the two lines become parallel, from stalling the iteration.
+//! * **Two stages when starts are unreliable.** A start is reliable when its relative
+//!   sensitivity to a bearing error, `κ = √(r_a² + r_b²) / (|sin γ| · min(r_a, r_b))`, is at
+//!   most [`START_MAX_SENSITIVITY`]. Where a track passes near one sensor on the line
+//!   towards the others, every pair is nearly anti-parallel with one short range: the
+//!   β = 0 intersection then lands hundreds of metres off or next to the sensor, where the
+//!   bearing Jacobian (`1/r`) is huge, and those few units drag the first steps into a
+//!   false minimum (a bias of tens of degrees with the units parked on a sensor). When the
+//!   unreliable starts hold more than [`UNRELIABLE_MAX_SHARE`] of the start information
+//!   (`Σ w_a/r_a² + w_b/r_b²` of the chosen pairs, which is what makes a unit near a sensor
+//!   dominate), the estimator first solves the reliable units alone (to a
+//!   bias step of [`STAGE1_STEP_TOLERANCE_RAD`]), then starts the other units from their
+//!   bearings corrected by that bias estimate, keeps the first-stage positions of the
+//!   reliable ones, and iterates on all to the configured tolerances (iterations and
+//!   history of both stages are reported together). If the first stage
+//!   fails or does not converge, the estimator starts from β = 0 as usual.
+//! * **The iteration** (two damping modes, Newton blocks near the optimum, Nielsen's
+//!   damping rule, the stopping rule and the [`Termination`](crate::Termination) reasons) is the solver's, over
+//!   any kind of nuisance block: see `solver.rs` ([`NEWTON_MAX_STEP_RAD`]).
+//!   ([`MlConfig::damp_positions`] starts in the mode that damps every block.)
+//! * **Covariance.** The inverse of the undamped Schur-reduced information
+//!   `Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` at the estimate; when it is singular or
+//!   ill-conditioned the estimator returns [`Error::NotObservable`] (also checked at the
+//!   start, before iterating).
+//! * **Speed and determinism.** Per-unit state lives in flat arrays allocated once per
+//!   estimate; residuals and the position blocks are evaluated once per trial step and
+//!   reused. Units are processed in fixed chunks of [`CHUNK_UNITS`]; above
+//!   [`MlConfig::parallel_threshold_units`] the chunks run on rayon's pool. Chunk results
+//!   are summed in chunk order, so the numbers do not depend on the number of threads.
+//!   The per-measurement kernels are compiled twice, with and without fused multiply–add
+//!   (`mul_add`); the fused ones run where the CPU has the instruction (detected once per
+//!   estimate), which makes them about 15 % faster and changes results in the last bits only.
+
+//!
+//! # Layout
+//!
+//! | file | what |
+//! |---|---|
+//! | `config.rs` | [`MlConfig`], checked by [`Config::check`](crate::Config::check) |
+//! | `block.rs` | the [`NuisanceBlocks`](block) trait: what the solver needs of a kind of nuisance unknown |
+//! | `unit_position.rs` | the per-unit position block and its kernels (fixed-size for 3–5 measurements, one code) |
+//! | `start.rs` | start positions and the two-stage decision |
+//! | `evaluate.rs` | passes over chunks of blocks, sequential or parallel, and the FMA dispatch |
+//! | `solver.rs` | the Levenberg–Marquardt state machine on the reduced bias system |
+//! | `residual.rs`, `fma.rs` | the residual without `atan2`, fused multiply–add |
+
+mod block;
+mod config;
+mod evaluate;
+mod fma;
+mod residual;
+mod solver;
+mod start;
+mod unit_position;
+
+pub use config::MlConfig;
+pub use solver::NEWTON_MAX_STEP_RAD;
+pub use start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY, UNRELIABLE_MAX_SHARE};
+pub use unit_position::CHUNK_UNITS;
+
+use nalgebra::{DVector, Vector2};
+
+use crate::error::{Error, Result};
+use crate::estimator::{Estimate, Estimator, Method, MethodDetails, MlDetails, check_inputs};
+use crate::geometry::Point;
+use crate::information::{MIN_RECIPROCAL_CONDITION, covariance_from_information};
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+use evaluate::Evaluator;
+use start::{Start, fill_missing_starts, needs_two_stages};
+use unit_position::{UnitPositions, UnitState};
+
+/// The exact maximum-likelihood estimator (method `ml`). See the [module](self) docs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MlEstimator {
+    config: MlConfig,
+}
+
+impl MlEstimator {
+    /// The estimator with [`MlConfig::default`].
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The estimator of a configuration that [`Config::check`](crate::Config::check) has
+    /// accepted.
+    pub(crate) fn with_config(config: MlConfig) -> Self {
+        MlEstimator { config }
+    }
+
+    /// Its configuration.
+    pub fn config(&self) -> &MlConfig {
+        &self.config
+    }
+
+    /// The first of two stages, when the units with unreliable starts weigh (see the module
+    /// docs): estimates the biases from the reliable units alone and, when that converges,
+    /// keeps their positions and starts the others from their bearings corrected by it.
+    /// Returns the first stage's estimate (its biases are the start of the second).
+    fn first_stage(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        blocks: &UnitPositions<'_>,
+        candidates: &[u32],
+        starts: &mut [Option<Start>],
+        parallel: bool,
+    ) -> Option<Estimate> {
+        let reliable = |s: &Option<Start>| s.is_some_and(|s| s.kappa <= START_MAX_SENSITIVITY);
+        let chosen: Vec<usize> = (0..candidates.len())
+            .filter(|&j| reliable(&starts[j]))
+            .collect();
+        if chosen.is_empty() {
+            return None;
+        }
+        let cfg = &self.config;
+        let first = MlEstimator::with_config(MlConfig {
+            step_tolerance_rad: cfg.step_tolerance_rad.max(STAGE1_STEP_TOLERANCE_RAD),
+            ..cfg.clone()
+        });
+        let chosen_units: Vec<u32> = chosen.iter().map(|&j| candidates[j]).collect();
+        let e1 = first
+            .estimate(sensors, &measurements.subset(&chosen_units))
+            .ok()
+            .filter(|e| e.converged())?;
+        // Reliable units go on from their first-stage positions (unit `sj` of the subset is
+        // candidate `chosen[sj]`), the others start from their bearings corrected by the
+        // first-stage biases.
+        let mut kept = vec![false; candidates.len()];
+        for (sj, &j) in chosen.iter().enumerate() {
+            if let Some(x) = e1.positions[sj] {
+                kept[j] = true;
+                starts[j] = Some(Start {
+                    x,
+                    kappa: 0.0,
+                    weight: 0.0,
+                });
+            }
+        }
+        let others: Vec<usize> = (0..candidates.len()).filter(|&j| !kept[j]).collect();
+        let other_units: Vec<u32> = others.iter().map(|&j| candidates[j]).collect();
+        let mut other_starts = vec![None; others.len()];
+        blocks.starts(
+            &other_units,
+            &mut other_starts,
+            Some(e1.bias_rad.as_slice()),
+            parallel,
+        );
+        for (&j, s) in others.iter().zip(other_starts) {
+            starts[j] = s;
+        }
+        Some(e1)
+    }
+}
+
+impl Estimator for MlEstimator {
+    fn method(&self) -> Method {
+        Method::Ml
+    }
+
+    fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        check_inputs(sensors, measurements)?;
+        let n = sensors.len();
+        let cfg = &self.config;
+
+        // Units with at least three measurements; see the module docs for those with two.
+        let offsets = measurements.offsets();
+        let candidates: Vec<u32> = (0..measurements.n_units())
+            .filter(|&u| offsets[u + 1] - offsets[u] >= 3)
+            .map(|u| u as u32)
+            .collect();
+        let parallel = candidates.len() >= cfg.parallel_threshold_units;
+        let blocks = UnitPositions::new(sensors, measurements, parallel);
+        let mut starts = vec![None; candidates.len()];
+        blocks.starts(&candidates, &mut starts, None, parallel);
+        // Units whose start is too sensitive to the (unknown) biases would lead the first
+        // steps astray: when they weigh, a first stage on the reliable units alone gives
+        // the biases every unit then starts from (see the module docs).
+        let stage1 = if needs_two_stages(&starts) {
+            self.first_stage(
+                sensors,
+                measurements,
+                &blocks,
+                &candidates,
+                &mut starts,
+                parallel,
+            )
+        } else {
+            None
+        };
+        let mut starts: Vec<Option<Point>> = starts.into_iter().map(|s| s.map(|s| s.x)).collect();
+        fill_missing_starts(measurements, &candidates, &mut starts);
+        let mut cur: Vec<UnitState> = candidates
+            .iter()
+            .zip(&starts)
+            .filter_map(|(&unit, s)| {
+                s.map(|x| UnitState {
+                    unit,
+                    x,
+                    ..Default::default()
+                })
+            })
+            .collect();
+        drop((starts, candidates));
+        blocks.assign_offsets(&mut cur);
+        let units_used = cur.len();
+        let measurements_used = cur.iter().map(|st| blocks.unit_range(st.unit).len()).sum();
+
+        let beta0 = match &stage1 {
+            Some(e1) => e1.bias_rad.as_slice().to_vec(),
+            None => vec![0.0; n],
+        };
+        let mut rows = blocks.rows();
+        for (r, b) in rows.iter_mut().zip(&beta0) {
+            (r.sb, r.cb) = b.sin_cos();
+        }
+        let two_stages = stage1.is_some();
+        // The first stage's iterations count as part of this estimate.
+        let (history, iterations) = match stage1 {
+            Some(e1) => (e1.history_rad, e1.iterations),
+            None => (Vec::new(), 0),
+        };
+        let mut ev = Evaluator::new(&blocks, &cur, n, units_used >= cfg.parallel_threshold_units);
+        let settings = solver::Settings {
+            max_iterations: cfg.max_iterations,
+            step_tolerance_rad: cfg.step_tolerance_rad,
+            cost_tolerance: cfg.cost_tolerance,
+            initial_damping: cfg.initial_damping,
+            fast: !cfg.damp_positions,
+        };
+        let solver = solver::Solver::new(&mut ev, cur, beta0, rows, settings, history, iterations)
+            .ok_or_else(|| Error::NotObservable {
+                reason: "the start positions give a non-finite cost".into(),
+                condition_number: None,
+            })?;
+        // Observability at the start, before any work.
+        covariance_from_information(&solver.information(), sensors, cfg.min_reciprocal_condition)?;
+        let sol = solver.run();
+
+        let info = sol.information;
+        let covariance_rad2 =
+            covariance_from_information(&info, sensors, cfg.min_reciprocal_condition)?;
+        let mut positions = vec![None; measurements.n_units()];
+        for st in &sol.states {
+            positions[st.unit as usize] = Some(st.x);
+        }
+        // Units of two measurements: the intersection of their bearing lines at β̂.
+        let mut dirs = vec![Vector2::zeros(); 2];
+        let rot: Vec<(f64, f64)> = sol.beta.iter().map(|b| b.sin_cos()).collect();
+        for (u, slot) in positions.iter_mut().enumerate() {
+            if offsets[u + 1] - offsets[u] == 2 {
+                *slot = blocks.start_of_corrected(u as u32, &rot, &mut dirs);
+            }
+        }
+        // The rest of the observability check, on the information just formed: it is
+        // `J_β` at these positions (units of two add nothing to it).
+        if cfg.min_reciprocal_condition < MIN_RECIPROCAL_CONDITION {
+            covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
+        }
+        crate::observability::check_determined(
+            sensors,
+            measurements,
+            &positions,
+            &info,
+            &covariance_rad2,
+        )?;
+        Ok(Estimate {
+            method: Method::Ml,
+            bias_rad: DVector::from_vec(sol.beta),
+            covariance_rad2,
+            termination: sol.termination,
+            iterations: sol.iterations,
+            units_used,
+            measurements_used,
+            positions,
+            history_rad: sol.history,
+            cost: Some(sol.cost),
+            details: MethodDetails::Ml(MlDetails { two_stages }),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,430 @@
+//! The Levenberg–Marquardt iteration on the reduced bias system (math.md §6), over any
+//! kind of nuisance block ([`NuisanceBlocks`]): a state machine whose
+//! [`Solver::next_iter`] takes one trial step and says when and why to stop
+//! ([`Termination`]).
+//!
+//! * **Two modes.** The iteration starts in a *fast mode* that damps only the bias block
+//!   (`D = diag` of the reduced matrix, nuisance blocks undamped): the reduced system of
+//!   the next step is then formed by the same pass that evaluates a trial point, and one
+//!   pass over the data per iteration suffices. After the first rejected step it switches
+//!   for good to Marquardt damping of every block (`D = diag(A)`), which needs a second pass
+//!   per iteration but controls blocks whose linearised step overshoots.
+//! * **Newton blocks near the optimum** (fast mode only): once a bias step is below
+//!   [`NEWTON_MAX_STEP_RAD`], evaluations store each block's exact Hessian where it is safely
+//!   positive definite, and the iteration converges quadratically. The covariance is always
+//!   formed from the Gauss–Newton (Fisher) information: by the trial predicted to be the
+//!   last (`s_k (s_k / s_{k−1})² ≤ FISHER_GUESS · tolerance`), else by one more pass.
+//! * **Damping.** Nielsen's rule: a step is accepted when it lowers the cost (or, near the
+//!   optimum, when both the predicted and the actual change are below the rounding of the
+//!   summed cost, about 1e-13 of it); then `λ ← λ · max(1/3, 1 − (2ρ − 1)³)` with the gain
+//!   ratio `ρ` = actual / predicted reduction; a rejected step multiplies `λ` by `ν` (2,
+//!   doubling on each rejection). Beyond [`MAX_DAMPING`] the iteration has
+//!   [`Termination::Stalled`].
+//! * **Stopping.** Converged when the step computed from the current point with
+//!   `λ ≤ 10⁻²` has `max_i |Δβ_i| ≤ step_tolerance_rad` (the step estimates the current
+//!   point's error; it is not taken), after an accepted, nearly undamped step that small or
+//!   with a relative cost decrease below `cost_tolerance`, and after a rejected step whose
+//!   bias step is already below the tolerance.
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+use super::block::{NuisanceBlocks, Row, Trial};
+use super::evaluate::Evaluator;
+use crate::estimator::Termination;
+
+/// Largest bias step (radians, 0.17°) after which the next evaluation stores Newton blocks.
+/// Far from the optimum the Newton Hessian of the joint problem can be indefinite (the
+/// reduced information is a small difference of large terms, and `Q` carries the whole
+/// bias error); on the paper's scenario, Newton blocks after the first Gauss–Newton step
+/// (bias errors of about 1°) were rejected, while from steps below 0.2–0.5° they converged
+/// quadratically (9 iterations down to 6). Newton blocks are used in the fast mode only: a
+/// rejected step returns to Gauss–Newton for the rest of the estimate.
+pub const NEWTON_MAX_STEP_RAD: f64 = 3e-3;
+
+/// Largest damping `λ` at which an accepted step may end the iteration.
+const CONVERGENCE_MAX_DAMPING: f64 = 1e-2;
+
+/// Relative rounding of the summed cost: changes below this fraction are noise.
+const COST_ROUNDING: f64 = 1e-13;
+
+/// Damping beyond which the iteration gives up (the cost cannot be lowered).
+pub const MAX_DAMPING: f64 = 1e16;
+
+/// Factor on the step tolerance under which the predicted next step marks a trial as
+/// probably the last (see the module docs).
+const FISHER_GUESS: f64 = 100.0;
+
+/// The settings of one solve.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Settings {
+    /// Most trial steps (on top of the iterations already counted).
+    pub max_iterations: usize,
+    /// Converged when a nearly undamped bias step is at most this (radians).
+    pub step_tolerance_rad: f64,
+    /// Converged when an accepted step lowers the cost by at most this fraction.
+    pub cost_tolerance: f64,
+    /// Initial damping `λ₀`.
+    pub initial_damping: f64,
+    /// Start in the fast mode (damp the biases only).
+    pub fast: bool,
+}
+
+/// What a solve gives.
+pub(crate) struct Solution<S> {
+    /// β̂, radians.
+    pub beta: Vec<f64>,
+    /// The cost at β̂ and the blocks' unknowns.
+    pub cost: f64,
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Iterations, those counted before the solve included.
+    pub iterations: usize,
+    /// β after each iteration, the start first.
+    pub history: Vec<DVector<f64>>,
+    /// The Gauss–Newton reduced information `V − Σ Cᵀ U⁻¹ C` at the solution.
+    pub information: DMatrix<f64>,
+    /// The blocks at the solution.
+    pub states: Vec<S>,
+}
+
+/// The iteration's state.
+pub(crate) struct Solver<'e, 'b, B: NuisanceBlocks> {
+    ev: &'e mut Evaluator<'b, B>,
+    settings: Settings,
+    n: usize,
+    /// `V = diag(Σ w_i)` over the blocks' measurements; constant.
+    v: Vec<f64>,
+    cur: Vec<B::State>,
+    trial: Vec<B::State>,
+    beta: Vec<f64>,
+    beta_trial: Vec<f64>,
+    rows: Vec<Row>,
+    rows_trial: Vec<Row>,
+    /// The undamped reduced system (upper triangle, without `V` and `g_β`) at the current
+    /// point, formed by the evaluation pass itself while the fast mode lasts.
+    s_cur: Vec<f64>,
+    rhs_cur: Vec<f64>,
+    s_trial: Vec<f64>,
+    rhs_trial: Vec<f64>,
+    gb: Vec<f64>,
+    gb_trial: Vec<f64>,
+    gb_scratch: Vec<f64>,
+    /// The Fisher information at `cur` when `fisher_cur`.
+    s_fisher: Vec<f64>,
+    dbeta: DVector<f64>,
+    system: DMatrix<f64>,
+    diag: Vec<f64>,
+    fast: bool,
+    use_newton: bool,
+    /// Whether `cur` holds Newton blocks.
+    cur_newton: bool,
+    fisher_cur: bool,
+    /// The last accepted bias step.
+    last_step: f64,
+    lambda: f64,
+    nu: f64,
+    cost: f64,
+    iterations: usize,
+    max_iterations: usize,
+    history: Vec<DVector<f64>>,
+}
+
+impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
+    /// Evaluates the blocks `states` at the biases `beta` (whose rows are `rows`) and
+    /// returns the solver ready to iterate; `history` and `iterations` carry what an
+    /// earlier stage did (empty and 0 otherwise). `None` when the start's cost is not
+    /// finite.
+    pub fn new(
+        ev: &'e mut Evaluator<'b, B>,
+        mut states: Vec<B::State>,
+        beta: Vec<f64>,
+        rows: Vec<Row>,
+        settings: Settings,
+        mut history: Vec<DVector<f64>>,
+        iterations: usize,
+    ) -> Option<Self> {
+        let n = beta.len();
+        let blocks = ev.blocks();
+        let mut v = vec![0.0; n];
+        for st in &states {
+            for &i in blocks.sensors(st) {
+                v[i as usize] += rows[i as usize].w;
+            }
+        }
+        ev.flags = Default::default();
+        ev.settle_all(&mut states, &rows, true);
+        let (mut s_cur, mut rhs_cur, mut gb) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
+        let cost = ev.sum(&mut s_cur, &mut rhs_cur, &mut gb, true).cost;
+        if !cost.is_finite() {
+            return None;
+        }
+        if history.is_empty() {
+            history.reserve(settings.max_iterations.min(32) + 1);
+            history.push(DVector::from_column_slice(&beta));
+        }
+        Some(Solver {
+            trial: states.clone(),
+            cur: states,
+            n,
+            v,
+            beta_trial: vec![0.0; n],
+            rows_trial: rows.clone(),
+            beta,
+            rows,
+            s_cur,
+            rhs_cur,
+            s_trial: vec![0.0; n * n],
+            rhs_trial: vec![0.0; n],
+            gb,
+            gb_trial: vec![0.0; n],
+            gb_scratch: vec![0.0; n],
+            s_fisher: vec![0.0; n * n],
+            dbeta: DVector::zeros(n),
+            system: DMatrix::zeros(n, n),
+            diag: vec![0.0; n],
+            fast: settings.fast,
+            use_newton: true,
+            cur_newton: false,
+            fisher_cur: false,
+            last_step: f64::INFINITY,
+            lambda: settings.initial_damping,
+            nu: 2.0,
+            cost,
+            max_iterations: iterations + settings.max_iterations,
+            iterations,
+            history,
+            settings,
+            ev,
+        })
+    }
+
+    /// `V + s` (the reduced information) from an undamped reduced system `s`.
+    fn information_of(&self, s_upper: &[f64]) -> DMatrix<f64> {
+        let n = self.n;
+        let mut m = DMatrix::from_fn(n, n, |i, j| s_upper[i.min(j) * n + i.max(j)]);
+        for i in 0..n {
+            m[(i, i)] += self.v[i];
+        }
+        m
+    }
+
+    /// The reduced information at the current point (before any iteration: at the start).
+    pub fn information(&self) -> DMatrix<f64> {
+        self.information_of(&self.s_cur)
+    }
+
+    /// Iterates until a [`Termination`] and returns the solution.
+    pub fn run(mut self) -> Solution<B::State> {
+        let termination = loop {
+            if self.iterations >= self.max_iterations {
+                break Termination::MaxIterations;
+            }
+            if let Some(t) = self.next_iter() {
+                break t;
+            }
+        };
+        let information = self.fisher_information();
+        Solution {
+            beta: self.beta,
+            cost: self.cost,
+            termination,
+            iterations: self.iterations,
+            history: self.history,
+            information,
+            states: self.cur,
+        }
+    }
+
+    /// One trial step; `Some` when the iteration ends.
+    pub fn next_iter(&mut self) -> Option<Termination> {
+        self.iterations += 1;
+        self.form_system();
+        if !self.solve_system() {
+            self.fast = false;
+            self.lambda *= self.nu;
+            self.nu *= 2.0;
+            self.history.push(DVector::from_column_slice(&self.beta));
+            return (self.lambda > MAX_DAMPING).then_some(Termination::Stalled);
+        }
+        let step = self.dbeta.amax();
+        let tolerance = self.settings.step_tolerance_rad;
+        // The step from the current point estimates its error: when it is within the
+        // tolerance (and nearly undamped) the current point is the estimate, and the
+        // step is not taken.
+        if self.lambda <= CONVERGENCE_MAX_DAMPING && step <= tolerance {
+            self.iterations -= 1;
+            return Some(Termination::Converged);
+        }
+        for i in 0..self.n {
+            self.beta_trial[i] = self.beta[i] + self.dbeta[i];
+            let (s, c) = self.beta_trial[i].sin_cos();
+            self.rows_trial[i].sb = s;
+            self.rows_trial[i].cb = c;
+        }
+        let newton = self.use_newton && self.fast && step <= NEWTON_MAX_STEP_RAD;
+        self.ev.flags.newton = newton;
+        // With Newton's quadratic convergence the next step is about `s_k (s_k / s_{k−1})²`:
+        // when that is near the tolerance this trial is likely the last, and it forms the
+        // Fisher information as well (a wrong guess costs only that extra work).
+        self.ev.flags.fisher =
+            newton && step * (step / self.last_step).powi(2) <= FISHER_GUESS * tolerance;
+        // In the fast mode `cur` was formed by a reducing pass (the start or an accepted
+        // fast trial), which stored what the undamped back-substitution needs.
+        let trial = Trial {
+            dbeta: self.dbeta.as_slice(),
+            rows: &self.rows_trial,
+            lambda: if self.fast { 0.0 } else { self.lambda },
+            reduce: self.fast,
+            stored: self.fast,
+        };
+        self.ev.trial_all(&mut self.cur, &mut self.trial, &trial);
+        let totals = self.ev.sum(
+            &mut self.s_trial,
+            &mut self.rhs_trial,
+            &mut self.gb_trial,
+            self.fast,
+        );
+        let mut pred = totals.pred;
+        for i in 0..self.n {
+            pred += self.dbeta[i] * self.gb[i]
+                + self.lambda * self.diag[i] * self.dbeta[i] * self.dbeta[i];
+        }
+        let cost_trial = totals.cost;
+        // Near the optimum a Gauss–Newton step changes the cost by less than the cost's own
+        // rounding: such a step is accepted when the cost stays within rounding.
+        let floor = COST_ROUNDING * self.cost;
+        let within_rounding = pred <= 10.0 * floor && cost_trial <= self.cost + floor;
+        let termination = if cost_trial.is_finite() && (cost_trial < self.cost || within_rounding) {
+            self.accept(cost_trial, pred, step)
+        } else {
+            self.reject(step)
+        };
+        self.history.push(DVector::from_column_slice(&self.beta));
+        termination
+    }
+
+    /// The damped reduced system `(A + λD)` restricted to β, into `system` and `dbeta`.
+    fn form_system(&mut self) {
+        let n = self.n;
+        let lambda = self.lambda;
+        if self.fast {
+            // Damping on the biases only: D = diag of the reduced matrix.
+            for i in 0..n {
+                for j in 0..n {
+                    self.system[(i, j)] = self.s_cur[i.min(j) * n + i.max(j)];
+                }
+                self.system[(i, i)] += self.v[i];
+                self.diag[i] = self.system[(i, i)];
+                self.system[(i, i)] *= 1.0 + lambda;
+                self.dbeta[i] = self.rhs_cur[i] + self.gb[i];
+            }
+        } else {
+            // Marquardt damping of every block: D = diag(A).
+            self.ev.reduce_damped_all(&mut self.cur, lambda);
+            self.ev.sum(
+                &mut self.s_trial,
+                &mut self.rhs_trial,
+                &mut self.gb_scratch,
+                true,
+            );
+            for i in 0..n {
+                for j in 0..n {
+                    self.system[(i, j)] = self.s_trial[i.min(j) * n + i.max(j)];
+                }
+                self.diag[i] = self.v[i];
+                self.system[(i, i)] += self.v[i] * (1.0 + lambda);
+                self.dbeta[i] = self.rhs_trial[i] + self.gb[i];
+            }
+        }
+    }
+
+    /// Solves `system · Δβ = dbeta` in place by Cholesky; false when the system is not
+    /// positive definite or the step is not finite.
+    fn solve_system(&mut self) -> bool {
+        let system = std::mem::replace(&mut self.system, DMatrix::zeros(0, 0));
+        match Cholesky::<f64, Dyn>::new(system) {
+            Some(ch) => {
+                ch.solve_mut(&mut self.dbeta);
+                self.system = ch.unpack();
+                self.dbeta.iter().all(|d| d.is_finite())
+            }
+            None => {
+                self.system = DMatrix::zeros(self.n, self.n);
+                false
+            }
+        }
+    }
+
+    /// Takes the trial point; `Some(Converged)` when the step was small enough.
+    fn accept(&mut self, cost_trial: f64, pred: f64, step: f64) -> Option<Termination> {
+        let gain = self.cost - cost_trial;
+        let rho = if pred > 0.0 && gain > 0.0 {
+            gain / pred
+        } else {
+            1.0
+        };
+        let lambda_used = self.lambda;
+        std::mem::swap(&mut self.cur, &mut self.trial);
+        std::mem::swap(&mut self.beta, &mut self.beta_trial);
+        std::mem::swap(&mut self.rows, &mut self.rows_trial);
+        std::mem::swap(&mut self.gb, &mut self.gb_trial);
+        if self.fast {
+            std::mem::swap(&mut self.s_cur, &mut self.s_trial);
+            std::mem::swap(&mut self.rhs_cur, &mut self.rhs_trial);
+        }
+        self.fisher_cur = self.ev.flags.fisher;
+        if self.fisher_cur {
+            self.ev.sum_fisher(&mut self.s_fisher);
+        }
+        self.last_step = step;
+        self.cur_newton = self.ev.flags.newton;
+        let old = self.cost;
+        self.cost = cost_trial;
+        self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+        self.lambda = self.lambda.max(1e-15);
+        self.nu = 2.0;
+        (lambda_used <= CONVERGENCE_MAX_DAMPING
+            && (step <= self.settings.step_tolerance_rad
+                || (gain > 0.0 && gain <= self.settings.cost_tolerance * old)))
+            .then_some(Termination::Converged)
+    }
+
+    /// Keeps the current point and damps more; from now on every block is damped and
+    /// Gauss–Newton blocks are used. `Some` when the step was already within the tolerance
+    /// (converged) or the damping has run out (stalled).
+    fn reject(&mut self, step: f64) -> Option<Termination> {
+        let converged = step <= self.settings.step_tolerance_rad;
+        self.fast = false;
+        self.fisher_cur = false;
+        self.use_newton = false;
+        self.ev.flags = Default::default();
+        if self.cur_newton {
+            self.ev.settle_all(&mut self.cur, &self.rows, false);
+            self.cur_newton = false;
+        }
+        self.lambda *= self.nu;
+        self.nu *= 2.0;
+        if self.lambda > MAX_DAMPING && !converged {
+            return Some(Termination::Stalled);
+        }
+        converged.then_some(Termination::Converged)
+    }
+
+    /// The Gauss–Newton (Fisher) reduced information at the current point: formed by the
+    /// last trial when it was predicted to be the last, or by the last evaluation if it used
+    /// Gauss–Newton blocks in the fast mode, else by one more pass.
+    fn fisher_information(&mut self) -> DMatrix<f64> {
+        if self.fisher_cur {
+            self.s_cur.copy_from_slice(&self.s_fisher);
+        } else if self.cur_newton || !self.fast {
+            self.ev.information_all(&mut self.cur);
+            self.ev.sum(
+                &mut self.s_cur,
+                &mut self.rhs_cur,
+                &mut self.gb_scratch,
+                true,
+            );
+        }
+        self.information_of(&self.s_cur)
+    }
+}

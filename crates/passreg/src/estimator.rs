@@ -116,6 +116,8 @@ pub struct MlrDetails {
 pub struct MlDetails {
     /// Whether the estimate took two stages (reliable units first; see [`crate::ml`]).
     pub two_stages: bool,
+    /// With a motion model: the clock offsets, the tracks and the rest (math.md §10).
+    pub motion: Option<Box<crate::ml::MotionDetails>>,
 }
 
 /// The per-method part of an [`Estimate`].

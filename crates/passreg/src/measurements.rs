@@ -5,16 +5,36 @@
 //! measurements `offsets[u] .. offsets[u + 1]` of the arrays `sensor` and `azimuth_rad`,
 //! sorted by sensor index. Units are sorted by (target, scan); targets keep the order in
 //! which they first appear in the input.
+//!
+//! **Timestamped data** (math.md §10): with a [`TimeAxis`] the scan of a [`UnitKey`] is the
+//! unit's time in integer nanoseconds since the axis's epoch (the earliest time of the
+//! input), so units still sort by time and equal times group exactly;
+//! [`Measurements::unit_time_s`] gives it in seconds.
 
 use crate::error::{Error, Result};
+use crate::time::{TimeAxis, TimeFormat, Timestamp};
 
 /// Identifies a unit: a target label (index into [`Measurements::targets`]) and a scan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct UnitKey {
     /// Index of the target in [`Measurements::targets`].
     pub target: u32,
-    /// Scan number.
+    /// Scan number; for timestamped data, nanoseconds since the epoch of the
+    /// [`TimeAxis`] (see [`Measurements::unit_time_s`]).
     pub scan: i64,
+}
+
+/// One timestamped measurement as read from a file, before grouping.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimedRecord {
+    /// Target label; `""` when the input has no `target` column.
+    pub target: String,
+    /// The time the sensor stamped on the row.
+    pub time: Timestamp,
+    /// Index of the sensor in the sensor list.
+    pub sensor: usize,
+    /// Reported azimuth, radians (any real value; wrapped by the estimators).
+    pub azimuth_rad: f64,
 }
 
 /// One measurement as read from a file, before grouping.
@@ -49,6 +69,7 @@ pub struct Measurements {
     offsets: Vec<usize>,
     sensor: Vec<u32>,
     azimuth_rad: Vec<f64>,
+    time: Option<TimeAxis>,
 }
 
 /// A borrowed view of one unit.
@@ -134,6 +155,7 @@ impl Measurements {
             offsets: vec![0],
             sensor: Vec::with_capacity(keyed.len()),
             azimuth_rad: Vec::with_capacity(keyed.len()),
+            time: None,
         };
         for (k, (key, s, i)) in keyed.iter().enumerate() {
             if k == 0 || keyed[k - 1].0 != *key {
@@ -170,6 +192,7 @@ impl Measurements {
             offsets,
             sensor,
             azimuth_rad,
+            time: None,
         }
     }
 
@@ -191,6 +214,91 @@ impl Measurements {
             }
         }
         Self::from_records(n_sensors, &records)
+    }
+
+    /// Groups timestamped records into units (math.md §10): the epoch of the time axis is
+    /// the earliest time, `format` how the input wrote its times. Without `tolerance_s`,
+    /// rows of one target with equal times form a unit; with it, a unit is the first row of
+    /// a target (in time order) and every later row within `tolerance_s` seconds of that
+    /// first row (not chained), keyed by that first row's time. Fails with the indices of
+    /// two records of one sensor in one unit.
+    pub fn from_timed_records(
+        n_sensors: usize,
+        records: &[TimedRecord],
+        format: TimeFormat,
+        tolerance_s: Option<f64>,
+    ) -> Result<Self, DuplicateRecord> {
+        let epoch = records.iter().map(|r| r.time).min().unwrap_or_default();
+        let axis = TimeAxis { epoch, format };
+        let key = |r: &TimedRecord| r.time.0 - epoch.0;
+        let mut plain: Vec<Record> = records
+            .iter()
+            .map(|r| Record {
+                target: r.target.clone(),
+                scan: key(r),
+                sensor: r.sensor,
+                azimuth_rad: r.azimuth_rad,
+            })
+            .collect();
+        if let Some(tol) = tolerance_s.filter(|&t| t > 0.0) {
+            let tol_ns = (tol * 1e9).round() as i64;
+            // Per target in time order (stable: equal times keep input order).
+            let mut order: Vec<usize> = (0..plain.len()).collect();
+            order.sort_by(|&a, &b| {
+                (plain[a].target.as_str(), plain[a].scan).cmp(&(plain[b].target.as_str(), plain[b].scan))
+            });
+            let mut start = 0usize;
+            let mut unit_rows: Vec<usize> = Vec::new();
+            for (k, &i) in order.iter().enumerate() {
+                let first = order[start];
+                let new_unit = k == 0
+                    || plain[i].target != plain[first].target
+                    || plain[i].scan - plain[first].scan > tol_ns;
+                if new_unit {
+                    start = k;
+                    unit_rows.clear();
+                }
+                let t0 = plain[order[start]].scan;
+                if let Some(&j) = unit_rows.iter().find(|&&j| plain[j].sensor == plain[i].sensor) {
+                    return Err(DuplicateRecord {
+                        first: j.min(i),
+                        second: j.max(i),
+                    });
+                }
+                unit_rows.push(i);
+                plain[i].scan = t0;
+            }
+        }
+        let mut m = Self::from_records(n_sensors, &plain)?;
+        m.time = Some(axis);
+        Ok(m)
+    }
+
+    /// The same measurements with times on `axis` (scans read as nanoseconds since its
+    /// epoch); for readers that build units themselves.
+    pub fn with_time_axis(mut self, axis: Option<TimeAxis>) -> Self {
+        self.time = axis;
+        self
+    }
+
+    /// The time axis of timestamped measurements; `None` for scans.
+    pub fn time_axis(&self) -> Option<TimeAxis> {
+        self.time
+    }
+
+    /// The time of unit `u` in seconds: for timestamped data, since the epoch of the
+    /// [`TimeAxis`]; for scans, `scan · scan_period_s` (math.md §10).
+    pub fn unit_time_s(&self, u: usize, scan_period_s: f64) -> f64 {
+        let k = self.units[u].scan;
+        match self.time {
+            Some(_) => k as f64 * 1e-9,
+            None => k as f64 * scan_period_s,
+        }
+    }
+
+    /// The stamped time of unit `u`, for timestamped data.
+    pub fn unit_timestamp(&self, u: usize) -> Option<Timestamp> {
+        self.time.map(|a| Timestamp(a.epoch.0 + self.units[u].scan))
     }
 
     /// Number of sensors the indices refer to.
@@ -279,6 +387,7 @@ impl Measurements {
             offsets: Vec::with_capacity(units.len() + 1),
             sensor: Vec::with_capacity(rows),
             azimuth_rad: Vec::with_capacity(rows),
+            time: self.time,
         };
         out.offsets.push(0);
         for &u in units {
@@ -302,6 +411,7 @@ impl Measurements {
             offsets: vec![0],
             sensor: Vec::new(),
             azimuth_rad: Vec::new(),
+            time: self.time,
         };
         let mut count = 0usize;
         for u in 0..self.units.len() {
@@ -376,6 +486,53 @@ mod tests {
         assert_eq!(m.unit(1).azimuth_of(2), None);
         assert!(!m.has_named_targets());
         assert_eq!(m.counts_per_sensor(), vec![2, 1, 1]);
+    }
+
+    fn timed(target: &str, t: &str, sensor: usize) -> TimedRecord {
+        TimedRecord {
+            target: target.into(),
+            time: Timestamp::parse(t).unwrap().0,
+            sensor,
+            azimuth_rad: 0.0,
+        }
+    }
+
+    #[test]
+    fn timed_records_group_by_equal_time_or_tolerance() {
+        let r = vec![
+            timed("a", "1765000000.125", 0),
+            timed("a", "1765000000.125", 1),
+            timed("a", "1765000000.126", 2),
+            timed("a", "1765000000.130", 0),
+            timed("b", "1765000000.126", 0),
+        ];
+        let m = Measurements::from_timed_records(3, &r, TimeFormat::Seconds, None).unwrap();
+        assert_eq!(m.n_units(), 4);
+        assert_eq!(m.time_axis().unwrap().epoch, r[0].time);
+        assert_eq!(m.unit_time_s(1, 1.0), 0.001);
+        assert_eq!(m.unit_timestamp(1), Some(r[2].time));
+        // Within 2 ms of the first row (not chained): rows 0, 1, 2 form a unit, row 3 not.
+        let m = Measurements::from_timed_records(3, &r, TimeFormat::Seconds, Some(0.002)).unwrap();
+        assert_eq!(m.n_units(), 3);
+        assert_eq!(m.unit(0).sensors, &[0, 1, 2]);
+        // Not chained: 0.000, 0.0015, 0.003 with a tolerance of 0.002 are two units.
+        let c = vec![
+            timed("", "0", 0),
+            timed("", "0.0015", 1),
+            timed("", "0.003", 2),
+        ];
+        let m = Measurements::from_timed_records(3, &c, TimeFormat::Seconds, Some(0.002)).unwrap();
+        assert_eq!(m.n_units(), 2);
+        // Two rows of one sensor in one unit: an error naming both.
+        let d = vec![timed("", "0", 0), timed("", "0.001", 1), timed("", "0.0015", 0)];
+        assert_eq!(
+            Measurements::from_timed_records(2, &d, TimeFormat::Seconds, Some(0.002)),
+            Err(DuplicateRecord { first: 0, second: 2 })
+        );
+        assert_eq!(
+            Measurements::from_timed_records(2, &[d[0].clone(), d[0].clone()], TimeFormat::Seconds, None),
+            Err(DuplicateRecord { first: 0, second: 1 })
+        );
     }
 
     #[test]

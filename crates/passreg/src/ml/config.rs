@@ -1,6 +1,7 @@
 //! The settings of exact ML, checked once by [`Config::check`].
 
 use super::MlEstimator;
+use super::motion::MotionConfig;
 use crate::config::{Config, invalid};
 use crate::error::Result;
 use crate::information::MIN_RECIPROCAL_CONDITION;
@@ -33,6 +34,9 @@ pub struct MlConfig {
     /// starting in the fast mode that damps only the biases (default false). Both reach the
     /// same optimum; the estimator switches to this mode by itself after a rejected step.
     pub damp_positions: bool,
+    /// The target motion model and its options (math.md §10; default: none, a free
+    /// position per unit).
+    pub motion: MotionConfig,
 }
 
 impl Default for MlConfig {
@@ -45,6 +49,7 @@ impl Default for MlConfig {
             initial_damping: 1e-3,
             min_reciprocal_condition: MIN_RECIPROCAL_CONDITION,
             damp_positions: false,
+            motion: MotionConfig::default(),
         }
     }
 }
@@ -71,6 +76,7 @@ impl Config for MlConfig {
         if !(self.min_reciprocal_condition >= 0.0 && self.min_reciprocal_condition < 1.0) {
             return Err(invalid("min_reciprocal_condition", "must be in [0, 1)"));
         }
+        self.motion.check()?;
         Ok(MlEstimator::with_config(self.clone()))
     }
 }
@@ -89,6 +95,11 @@ impl MlConfig {
     /// Sets [`MlConfig::step_tolerance_rad`].
     pub fn step_tolerance_rad(mut self, v: f64) -> Self {
         self.step_tolerance_rad = v;
+        self
+    }
+    /// Sets [`MlConfig::motion`].
+    pub fn motion(mut self, v: MotionConfig) -> Self {
+        self.motion = v;
         self
     }
     /// Sets [`MlConfig::parallel_threshold_units`].

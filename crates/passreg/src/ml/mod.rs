@@ -68,17 +68,27 @@
 //! | `evaluate.rs` | passes over chunks of blocks, sequential or parallel, and the FMA dispatch |
 //! | `solver.rs` | the Levenberg–Marquardt state machine on the reduced bias system |
 //! | `residual.rs`, `fma.rs` | the residual without `atan2`, fused multiply–add |
+//! | `motion.rs` | motion models (math.md §10): [`MotionConfig`], known tracks, [`MotionDetails`], the estimate |
+//! | `track.rs`, `track_ncv.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), 4×4 kernels |
+//! | `motion_start.rs`, `motion_tracks.rs` | the start of the tracks, the smoothed tracks with their stds |
 
 mod block;
 mod config;
 mod evaluate;
 mod fma;
+mod mat4;
+mod motion;
+mod motion_start;
+mod motion_tracks;
 mod residual;
 mod solver;
 mod start;
+mod track;
+mod track_ncv;
 mod unit_position;
 
 pub use config::MlConfig;
+pub use motion::{KnownPoint, KnownTracks, Motion, MotionConfig, MotionDetails, TimeKey, TrackPoint};
 pub use solver::NEWTON_MAX_STEP_RAD;
 pub use start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY, UNRELIABLE_MAX_SHARE};
 pub use unit_position::CHUNK_UNITS;
@@ -184,6 +194,9 @@ impl Estimator for MlEstimator {
     }
 
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        if self.config.motion.is_active() {
+            return motion::estimate(&self.config, sensors, measurements);
+        }
         check_inputs(sensors, measurements)?;
         let n = sensors.len();
         let cfg = &self.config;
@@ -300,7 +313,10 @@ impl Estimator for MlEstimator {
             positions,
             history_rad: sol.history,
             cost: Some(sol.cost),
-            details: MethodDetails::Ml(MlDetails { two_stages }),
+            details: MethodDetails::Ml(MlDetails {
+                two_stages,
+                motion: None,
+            }),
         })
     }
 }

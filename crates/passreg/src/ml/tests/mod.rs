@@ -21,6 +21,7 @@ use rand::rngs::ChaCha8Rng;
 
 mod estimates;
 mod kernels;
+mod motion;
 
 /// The rows of `blocks` at the biases `beta`.
 pub(super) fn rows_at(blocks: &UnitPositions<'_>, beta: &[f64]) -> Vec<Row> {

@@ -1,0 +1,553 @@
+//! Exact ML with a motion model (math.md §10): the options ([`MotionConfig`]), the known
+//! tracks, what a motion estimate reports beyond the biases ([`MotionDetails`]), and the
+//! estimate itself, which builds the track blocks (`track.rs`, `track_ncv.rs`), starts them
+//! (`motion_start.rs`) and runs the same Levenberg–Marquardt solver as the per-unit model.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::block::Row;
+use super::evaluate::Evaluator;
+use super::mat4::V4;
+use super::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
+use super::{MlConfig, MlEstimator, solver};
+use crate::config::invalid;
+use crate::error::{Error, Result};
+use crate::estimator::{Estimate, Estimator, Method, MethodDetails, MlDetails};
+use crate::geometry::Point;
+use crate::information::{SensorTable, covariance_from_information};
+use crate::measurements::Measurements;
+use crate::sensor::{Sensor, validate_sensors};
+use crate::time::Timestamp;
+
+/// The target motion model of exact ML.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Motion {
+    /// A free position per unit (target, scan): math.md §6.
+    #[default]
+    None,
+    /// Constant velocity: four unknowns per target.
+    Cv,
+    /// Near-constant velocity: a state per time with a white-noise-acceleration prior.
+    Ncv,
+}
+
+impl Motion {
+    /// The name on the command line and in JSON (`none`, `cv`, `ncv`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Motion::None => "none",
+            Motion::Cv => "cv",
+            Motion::Ncv => "ncv",
+        }
+    }
+}
+
+impl std::str::FromStr for Motion {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "none" => Ok(Motion::None),
+            "cv" => Ok(Motion::Cv),
+            "ncv" => Ok(Motion::Ncv),
+            other => Err(format!(
+                "unknown motion model \"{other}\" (expected none, cv or ncv)"
+            )),
+        }
+    }
+}
+
+/// When a point of a known track was taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum TimeKey {
+    /// A scan number (times `scan · scan_period_s`).
+    Scan(i64),
+    /// A time stamp.
+    Time(Timestamp),
+}
+
+/// One point of a known track.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KnownPoint {
+    /// The target label, as in the measurements.
+    pub target: String,
+    /// When (on the reference clock).
+    pub at: TimeKey,
+    /// Known position.
+    pub x: f64,
+    /// Known position.
+    pub y: f64,
+}
+
+/// Targets whose positions are known (math.md §10, "Known tracks").
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct KnownTracks {
+    /// The points, in any order.
+    pub points: Vec<KnownPoint>,
+}
+
+/// The motion options of exact ML (default: none, today's estimator).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionConfig {
+    /// The motion model of the targets that are not known.
+    pub motion: Motion,
+    /// NCV spectral density `q` of the white acceleration, length²/time³ (default 1).
+    pub process_noise: f64,
+    /// Seconds per scan when the measurements have scans (default 1).
+    pub scan_period_s: f64,
+    /// Also estimate each sensor's clock offset (CV and known tracks only).
+    pub estimate_time_offsets: bool,
+    /// The sensor whose clock is the reference (default the first).
+    pub time_reference: Option<String>,
+    /// Known tracks.
+    pub known_tracks: Option<KnownTracks>,
+    /// Also report the smoothed tracks with their standard deviations.
+    pub tracks: bool,
+}
+
+impl Default for MotionConfig {
+    fn default() -> Self {
+        MotionConfig {
+            motion: Motion::None,
+            process_noise: 1.0,
+            scan_period_s: 1.0,
+            estimate_time_offsets: false,
+            time_reference: None,
+            known_tracks: None,
+            tracks: false,
+        }
+    }
+}
+
+impl MotionConfig {
+    /// True when the estimate goes through the track blocks (a motion model or known
+    /// tracks).
+    pub fn is_active(&self) -> bool {
+        self.motion != Motion::None || self.known_tracks.is_some()
+    }
+
+    /// Checks every value; errors name the field (`process_noise`, `scan_period_s`,
+    /// `estimate_time_offsets`, `known_tracks`).
+    pub fn check(&self) -> Result<()> {
+        if !(self.process_noise.is_finite() && self.process_noise > 0.0) {
+            return Err(invalid("process_noise", "must be a finite number > 0"));
+        }
+        if !(self.scan_period_s.is_finite() && self.scan_period_s > 0.0) {
+            return Err(invalid("scan_period_s", "must be a finite number > 0"));
+        }
+        if self.estimate_time_offsets && self.motion == Motion::Ncv {
+            return Err(invalid(
+                "estimate_time_offsets",
+                "is implemented with motion cv (and known tracks) only: with ncv a row \
+                 taken at t − δ falls between the states, whose times and prior would move \
+                 with δ",
+            ));
+        }
+        if self.estimate_time_offsets && self.motion == Motion::None && self.known_tracks.is_none()
+        {
+            return Err(invalid(
+                "estimate_time_offsets",
+                "needs a motion model (cv) or known tracks to tie the clocks together",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The smoothed state of one target at one of its times.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackPoint {
+    /// The unit (target, time) in the input.
+    pub unit: usize,
+    /// Seconds on the measurements' time axis ([`Measurements::unit_time_s`]).
+    pub time_s: f64,
+    /// `(x, vx, y, vy)`.
+    pub state: [f64; 4],
+    /// Standard deviations of `(x, vx, y, vy)` (the biases' and offsets' uncertainty
+    /// included).
+    pub std: [f64; 4],
+}
+
+/// What an estimate with a motion model reports beyond the biases.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionDetails {
+    /// The model of the targets that are not known.
+    pub motion: Motion,
+    /// Clock offsets per sensor, seconds (`Some(0)` for the reference; `None` when not
+    /// estimated).
+    pub time_offset_s: Vec<Option<f64>>,
+    /// Their standard deviations (`Some(0)` for the reference).
+    pub time_offset_std_s: Vec<Option<f64>>,
+    /// The covariance of every global unknown (biases in radians, then offsets in
+    /// seconds, in sensor order without the reference).
+    pub covariance_global: DMatrix<f64>,
+    /// Unknowns of the targets (4 per CV target, 4 per NCV time beyond the prior's
+    /// equations: 4 per NCV target).
+    pub target_parameters: usize,
+    /// Targets used, and targets left out with too little data (fewer than two times or
+    /// five rows).
+    pub targets_used: usize,
+    /// See [`MotionDetails::targets_used`].
+    pub targets_dropped: usize,
+    /// The smoothed tracks, when asked for ([`MotionConfig::tracks`]).
+    pub tracks: Vec<TrackPoint>,
+}
+
+/// Fewest rows of a target with a motion model (four unknowns and one for the biases).
+const MIN_TARGET_ROWS: usize = 5;
+
+/// Linear interpolation of a known track (sorted by time) at `t`: `(x, y, vx, vy)`, or
+/// `None` outside its span.
+fn interpolate(track: &[(f64, f64, f64)], t: f64) -> Option<[f64; 4]> {
+    let k = track.partition_point(|p| p.0 < t);
+    if k < track.len() && track[k].0 == t {
+        let (a, b) = if k + 1 < track.len() {
+            (track[k], track[k + 1])
+        } else if k > 0 {
+            (track[k - 1], track[k])
+        } else {
+            return Some([track[k].1, track[k].2, 0.0, 0.0]);
+        };
+        let d = b.0 - a.0;
+        return Some([track[k].1, track[k].2, (b.1 - a.1) / d, (b.2 - a.2) / d]);
+    }
+    if k == 0 || k == track.len() {
+        return None;
+    }
+    let (a, b) = (track[k - 1], track[k]);
+    let d = b.0 - a.0;
+    let f = (t - a.0) / d;
+    Some([
+        a.1 + f * (b.1 - a.1),
+        a.2 + f * (b.2 - a.2),
+        (b.1 - a.1) / d,
+        (b.2 - a.2) / d,
+    ])
+}
+
+/// The blocks of `m` under `cfg` (targets with too little data left out), and the number
+/// of targets dropped.
+pub(crate) fn build_tracks<'a>(
+    cfg: &MotionConfig,
+    sensors: &[Sensor],
+    m: &'a Measurements,
+    offset_of: Vec<u32>,
+) -> Result<(Tracks<'a>, usize)> {
+    let n = sensors.len();
+    let ng = n + offset_of.iter().filter(|&&o| o != NO_OFFSET).count();
+    let times: Vec<f64> = (0..m.n_units())
+        .map(|u| m.unit_time_s(u, cfg.scan_period_s))
+        .collect();
+    let axis = m.time_axis();
+    // Known tracks by label: (time s, x, y) sorted.
+    let mut known_by: std::collections::HashMap<&str, Vec<(f64, f64, f64)>> = Default::default();
+    if let Some(k) = &cfg.known_tracks {
+        for p in &k.points {
+            let t = match (p.at, axis) {
+                (TimeKey::Scan(s), None) => s as f64 * cfg.scan_period_s,
+                (TimeKey::Time(ts), Some(a)) => a.seconds(ts),
+                (TimeKey::Scan(_), Some(_)) => {
+                    return Err(Error::input(
+                        "known_tracks",
+                        None,
+                        Some("scan"),
+                        "has scans but the measurements have times",
+                    ));
+                }
+                (TimeKey::Time(_), None) => {
+                    return Err(Error::input(
+                        "known_tracks",
+                        None,
+                        Some("time"),
+                        "has times but the measurements have scans",
+                    ));
+                }
+            };
+            known_by.entry(p.target.as_str()).or_default().push((t, p.x, p.y));
+        }
+        for v in known_by.values_mut() {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            v.dedup_by(|b, a| a.0 == b.0);
+        }
+    }
+    let mut known = vec![[0.0; 4]; if known_by.is_empty() { 0 } else { m.n_units() }];
+    let keys = m.unit_keys();
+    let offsets = m.offsets();
+    let mut targets = Vec::new();
+    let mut dropped = 0;
+    let mut u = 0;
+    while u < keys.len() {
+        let t = keys[u].target;
+        let mut end = u;
+        while end < keys.len() && keys[end].target == t {
+            end += 1;
+        }
+        let label = m.targets()[t as usize].as_str();
+        let (kind, units) = match known_by.get(label) {
+            Some(track) => {
+                // The units inside the known span (contiguous: units are in time order).
+                let inside: Vec<usize> = (u..end)
+                    .filter(|&k| match interpolate(track, times[k]) {
+                        Some(p) => {
+                            known[k] = p;
+                            true
+                        }
+                        None => false,
+                    })
+                    .collect();
+                match (inside.first(), inside.last()) {
+                    (Some(&a), Some(&b)) => (TrackKind::Known, a..b + 1),
+                    _ => (TrackKind::Known, u..u),
+                }
+            }
+            None => match cfg.motion {
+                Motion::Cv => (TrackKind::Cv, u..end),
+                Motion::Ncv => (
+                    TrackKind::Ncv {
+                        q: cfg.process_noise,
+                    },
+                    u..end,
+                ),
+                Motion::None => {
+                    return Err(invalid(
+                        "known_tracks",
+                        format!(
+                            "have no points of target \"{label}\": give a motion model (cv or \
+                             ncv) for the targets that are not known"
+                        ),
+                    ));
+                }
+            },
+        };
+        let rows = offsets[units.end] - offsets[units.start];
+        let enough = match kind {
+            TrackKind::Known => rows > 0,
+            _ => units.len() >= 2 && rows >= MIN_TARGET_ROWS,
+        };
+        if enough {
+            let t0 = units.clone().map(|k| times[k]).sum::<f64>() / units.len() as f64;
+            targets.push(TargetTrack { kind, units, t0 });
+        } else {
+            dropped += 1;
+        }
+        u = end;
+    }
+    let azimuths = m.azimuths_rad();
+    let trig = azimuths.iter().map(|&z| crate::angle::sin_cos(z)).collect();
+    Ok((
+        Tracks {
+            table: SensorTable::new(sensors),
+            n,
+            ng,
+            newton: ng == n,
+            offset_of,
+            offsets,
+            sensors: m.sensor_indices(),
+            trig,
+            times,
+            known,
+            targets,
+        },
+        dropped,
+    ))
+}
+
+/// Names of the global unknowns for the observability messages: the sensors, then
+/// "time offset of …".
+fn global_names(sensors: &[Sensor], offset_of: &[u32]) -> Vec<Sensor> {
+    let mut names = sensors.to_vec();
+    for (i, &o) in offset_of.iter().enumerate() {
+        if o != NO_OFFSET {
+            let mut s = sensors[i].clone();
+            s.id = format!("time offset of {}", sensors[i].id);
+            names.push(s);
+        }
+    }
+    names
+}
+
+/// Exact ML with the motion options of `cfg` (see the module docs).
+pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Result<Estimate> {
+    let mc = &cfg.motion;
+    mc.check()?;
+    if m.n_sensors() != sensors.len() {
+        return Err(invalid(
+            "sensors",
+            format!(
+                "the measurements refer to {} sensors but {} were given",
+                m.n_sensors(),
+                sensors.len()
+            ),
+        ));
+    }
+    validate_sensors(sensors, "sensors")?;
+    let n = sensors.len();
+    let reference = match &mc.time_reference {
+        Some(id) => sensors
+            .iter()
+            .position(|s| &s.id == id)
+            .ok_or_else(|| invalid("time_reference", format!("no sensor has the id \"{id}\"")))?,
+        None => 0,
+    };
+    let mut offset_of = vec![NO_OFFSET; n];
+    if mc.estimate_time_offsets {
+        let mut o = 0;
+        for (i, slot) in offset_of.iter_mut().enumerate() {
+            if i != reference {
+                *slot = o;
+                o += 1;
+            }
+        }
+    }
+    let (mut tracks, mut dropped) = build_tracks(mc, sensors, m, offset_of.clone())?;
+    // The start (math.md §10): β₀, then every target fitted alone at β₀; a target whose
+    // bearings do not determine its track is left out.
+    let beta0 = super::motion_start::start_biases(cfg, sensors, m, &tracks);
+    let mut starts = Vec::with_capacity(tracks.targets.len());
+    let mut kept = Vec::with_capacity(tracks.targets.len());
+    for j in 0..tracks.targets.len() {
+        match super::motion_start::start_state(&tracks, j, &beta0) {
+            Some(s) => {
+                starts.push(s);
+                kept.push(tracks.targets[j].clone());
+            }
+            None => dropped += 1,
+        }
+    }
+    tracks.targets = kept;
+    if tracks.targets.is_empty() {
+        return Err(Error::NotObservable {
+            reason: "no target has enough data for the motion model (at least two times and \
+                     five rows each)"
+                .into(),
+            condition_number: None,
+        });
+    }
+    let ng = tracks.ng;
+    let names = global_names(sensors, &offset_of);
+
+    let states: Vec<TrackState> = starts
+        .into_iter()
+        .enumerate()
+        .map(|(j, s)| tracks.state(j, s, vec![0.0; ng - n]))
+        .collect();
+    let mut global0 = beta0.clone();
+    global0.resize(ng, 0.0);
+    let mut rows: Vec<Row> = tracks.rows();
+    for (r, b) in rows.iter_mut().zip(&beta0) {
+        (r.sb, r.cb) = b.sin_cos();
+    }
+    let parallel = m.len() >= cfg.parallel_threshold_units && tracks.targets.len() > 1;
+    let mut ev = Evaluator::new(&tracks, &states, ng, parallel);
+    let settings = solver::Settings {
+        max_iterations: cfg.max_iterations,
+        step_tolerance_rad: cfg.step_tolerance_rad,
+        cost_tolerance: cfg.cost_tolerance,
+        initial_damping: cfg.initial_damping,
+        fast: !cfg.damp_positions,
+    };
+    let solver = solver::Solver::new(&mut ev, states, global0, rows, settings, Vec::new(), 0)
+        .ok_or_else(|| Error::NotObservable {
+            reason: "the start of the tracks gives a non-finite cost (a target's track is not \
+                     determined by its bearings)"
+                .into(),
+            condition_number: None,
+        })?;
+    covariance_from_information(&solver.information(), &names, cfg.min_reciprocal_condition)?;
+    let sol = solver.run();
+    let cov_g = covariance_from_information(&sol.information, &names, cfg.min_reciprocal_condition)?;
+    let covariance_rad2 = cov_g.view((0, 0), (n, n)).into_owned();
+
+    let mut time_offset_s = vec![None; n];
+    let mut time_offset_std_s = vec![None; n];
+    if mc.estimate_time_offsets {
+        for i in 0..n {
+            match offset_of[i] {
+                NO_OFFSET => {
+                    time_offset_s[i] = Some(0.0);
+                    time_offset_std_s[i] = Some(0.0);
+                }
+                o => {
+                    let g = n + o as usize;
+                    time_offset_s[i] = Some(sol.beta[g]);
+                    time_offset_std_s[i] = Some(cov_g[(g, g)].max(0.0).sqrt());
+                }
+            }
+        }
+    }
+    let mut positions: Vec<Option<Point>> = vec![None; m.n_units()];
+    let mut units_used = 0;
+    let mut measurements_used = 0;
+    let mut target_parameters = 0;
+    for st in &sol.states {
+        let tr = &tracks.targets[st.target as usize];
+        units_used += tr.units.len();
+        measurements_used += tracks.target_rows(st.target as usize).len();
+        if tr.kind != TrackKind::Known {
+            target_parameters += 4;
+        }
+        for (k, unit) in tr.units.clone().enumerate() {
+            positions[unit] = Some(match tr.kind {
+                TrackKind::Cv => {
+                    let s = st.s[0];
+                    let tau = tracks.times[unit] - tr.t0;
+                    Point::new(s[0] + s[1] * tau, s[2] + s[3] * tau)
+                }
+                TrackKind::Ncv { .. } => Point::new(st.s[k][0], st.s[k][2]),
+                TrackKind::Known => Point::new(tracks.known[unit][0], tracks.known[unit][1]),
+            });
+        }
+    }
+    let track_points = if mc.tracks {
+        super::motion_tracks::smoothed(&tracks, &sol.states, &cov_g)
+    } else {
+        Vec::new()
+    };
+    let bias: Vec<f64> = sol.beta[..n].to_vec();
+    Ok(Estimate {
+        method: Method::Ml,
+        bias_rad: DVector::from_vec(bias),
+        covariance_rad2,
+        termination: sol.termination,
+        iterations: sol.iterations,
+        units_used,
+        measurements_used,
+        positions,
+        history_rad: sol
+            .history
+            .iter()
+            .map(|h| h.rows(0, n).into_owned())
+            .collect(),
+        cost: Some(sol.cost),
+        details: MethodDetails::Ml(MlDetails {
+            two_stages: false,
+            motion: Some(Box::new(MotionDetails {
+                motion: mc.motion,
+                time_offset_s,
+                time_offset_std_s,
+                covariance_global: cov_g,
+                target_parameters,
+                targets_used: tracks.targets.len(),
+                targets_dropped: dropped,
+                tracks: track_points,
+            })),
+        }),
+    })
+}
+
+/// The per-scan estimate that gives the start biases where scans exist.
+pub(crate) fn per_scan_start(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Option<Vec<f64>> {
+    let plain = MlEstimator::with_config(MlConfig {
+        motion: MotionConfig::default(),
+        ..cfg.clone()
+    });
+    plain
+        .estimate(sensors, m)
+        .ok()
+        .filter(|e| e.converged())
+        .map(|e| e.bias_rad.as_slice().to_vec())
+}
+
+/// `V4` of a CV state at `tau` seconds from its reference time: `(x, vx, y, vy)`.
+pub(crate) fn cv_at(s: &V4, tau: f64) -> V4 {
+    [s[0] + s[1] * tau, s[1], s[2] + s[3] * tau, s[3]]
+}

@@ -1,0 +1,197 @@
+//! The smoothed tracks of an estimate with a motion model (math.md §10, "Tracks out"): the
+//! state of each target at each of its times with standard deviations from the marginal
+//! covariance of the joint estimate,
+//!
+//! ```text
+//! Cov(s_k) = [U⁻¹]_kk + (U⁻¹ C)_k Σ_g (U⁻¹ C)_kᵀ
+//! ```
+//!
+//! (`Σ_g` the covariance of the biases and offsets). For NCV the diagonal blocks of `U⁻¹`
+//! come from the backward selected-inversion recursion
+//! `Σ_kk = L_k⁻ᵀ (I + X_{k+1}ᵀ Σ_{k+1,k+1} X_{k+1}) L_k⁻¹` and `(U⁻¹C)_k` from
+//! `W_k = L_k⁻ᵀ (Y_k − X_{k+1}ᵀ W_{k+1})`; for CV the state maps to time `t` by
+//! `T(τ) = [[1, τ], [0, 1]]` per axis.
+
+use nalgebra::DMatrix;
+
+use super::block::{Flags, Row, Sums};
+use super::block::NuisanceBlocks;
+use super::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
+use super::motion::{TrackPoint, cv_at};
+use super::track::{TrackKind, TrackState, Tracks};
+
+/// `Aᵀ B A`-style products on 4×4 arrays.
+fn mat_mul(a: &M4, b: &M4) -> M4 {
+    let mut c = ZERO4;
+    for i in 0..4 {
+        for j in 0..4 {
+            c[i][j] = (0..4).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    c
+}
+
+fn transpose(a: &M4) -> M4 {
+    let mut t = ZERO4;
+    for i in 0..4 {
+        for j in 0..4 {
+            t[i][j] = a[j][i];
+        }
+    }
+    t
+}
+
+/// `L⁻¹` of a lower-triangular `L`.
+fn lower_inverse(l: &M4) -> M4 {
+    let mut inv = ZERO4;
+    for j in 0..4 {
+        let mut e = [0.0; 4];
+        e[j] = 1.0;
+        let col = solve_lower(l, &e);
+        for i in 0..4 {
+            inv[i][j] = col[i];
+        }
+    }
+    inv
+}
+
+/// `Σ + W Σ_g Wᵀ` with `W` given as one 4-vector per global unknown; the square roots of
+/// its diagonal.
+fn stds(sigma: &M4, w: &[V4], cov_g: &DMatrix<f64>) -> [f64; 4] {
+    let ng = w.len();
+    let mut out = [0.0; 4];
+    for a in 0..4 {
+        let mut v = sigma[a][a];
+        for i in 0..ng {
+            if w[i][a] == 0.0 {
+                continue;
+            }
+            for j in 0..ng {
+                v += w[i][a] * cov_g[(i, j)] * w[j][a];
+            }
+        }
+        out[a] = v.max(0.0).sqrt();
+    }
+    out
+}
+
+/// The smoothed tracks of every target at the solution `states`.
+pub(crate) fn smoothed(
+    tracks: &Tracks<'_>,
+    states: &[TrackState],
+    cov_g: &DMatrix<f64>,
+) -> Vec<TrackPoint> {
+    let ng = tracks.ng;
+    let mut out = Vec::new();
+    for st in states {
+        let tr = &tracks.targets[st.target as usize];
+        match tr.kind {
+            TrackKind::Known => {
+                for unit in tr.units.clone() {
+                    let p = tracks.known[unit];
+                    out.push(TrackPoint {
+                        unit,
+                        time_s: tracks.times[unit],
+                        state: [p[0], p[2], p[1], p[3]],
+                        std: [0.0; 4],
+                    });
+                }
+            }
+            TrackKind::Cv => {
+                // Gauss–Newton U and C at the solution (a settle without Newton blocks).
+                let mut s = st.clone();
+                let rows: Vec<Row> = (0..ng)
+                    .map(|i| Row {
+                        x: 0.0,
+                        y: 0.0,
+                        w: 0.0,
+                        cb: if i < tracks.n { st.rot[i].0 } else { 1.0 },
+                        sb: if i < tracks.n { st.rot[i].1 } else { 0.0 },
+                    })
+                    .collect();
+                let mut sums = Sums::new(ng);
+                let mut work = tracks.work(std::slice::from_ref(st));
+                tracks.settle::<false>(&mut s, &rows, Flags::default(), false, &mut work, &mut sums);
+                let Some(p) = inverse_spd(&s.u) else { continue };
+                let w: Vec<V4> = s.c.iter().map(|c| mul_vec(&p, c)).collect();
+                for unit in tr.units.clone() {
+                    let tau = tracks.times[unit] - tr.t0;
+                    let t: M4 = [
+                        [1.0, tau, 0.0, 0.0],
+                        [0.0, 1.0, 0.0, 0.0],
+                        [0.0, 0.0, 1.0, tau],
+                        [0.0, 0.0, 0.0, 1.0],
+                    ];
+                    let sigma = mat_mul(&mat_mul(&t, &p), &transpose(&t));
+                    let wt: Vec<V4> = w.iter().map(|c| mul_vec(&t, c)).collect();
+                    out.push(TrackPoint {
+                        unit,
+                        time_s: tracks.times[unit],
+                        state: cv_at(&st.s[0], tau),
+                        std: stds(&sigma, &wt, cov_g),
+                    });
+                }
+            }
+            TrackKind::Ncv { q } => {
+                let mut work = tracks.work(std::slice::from_ref(st));
+                let Some(y) = tracks.factors_ncv(st, q, &mut work) else {
+                    continue;
+                };
+                let t_count = tr.units.len();
+                let first = out.len();
+                out.resize(
+                    first + t_count,
+                    TrackPoint {
+                        unit: 0,
+                        time_s: 0.0,
+                        state: [0.0; 4],
+                        std: [0.0; 4],
+                    },
+                );
+                let mut sigma_next = ZERO4;
+                let mut w_next: Vec<V4> = vec![[0.0; 4]; ng];
+                let mut w_cur: Vec<V4> = vec![[0.0; 4]; ng];
+                for k in (0..t_count).rev() {
+                    let (l, _) = Tracks::factor_at(&work, k);
+                    let li = lower_inverse(l);
+                    let mut inner = ZERO4;
+                    for (a, row) in inner.iter_mut().enumerate() {
+                        row[a] = 1.0;
+                    }
+                    if k + 1 < t_count {
+                        let (_, x1) = Tracks::factor_at(&work, k + 1);
+                        let add = mat_mul(&mat_mul(&transpose(x1), &sigma_next), x1);
+                        for a in 0..4 {
+                            for b in 0..4 {
+                                inner[a][b] += add[a][b];
+                            }
+                        }
+                    }
+                    let sigma = mat_mul(&mat_mul(&transpose(&li), &inner), &li);
+                    for g in 0..ng {
+                        let mut b = y[k * ng + g];
+                        if k + 1 < t_count {
+                            let (_, x1) = Tracks::factor_at(&work, k + 1);
+                            for a in 0..4 {
+                                for r in 0..4 {
+                                    b[a] -= x1[r][a] * w_next[g][r];
+                                }
+                            }
+                        }
+                        w_cur[g] = solve_lower_t(l, &b);
+                    }
+                    let unit = tr.units.start + k;
+                    out[first + k] = TrackPoint {
+                        unit,
+                        time_s: tracks.times[unit],
+                        state: st.s[k],
+                        std: stds(&sigma, &w_cur, cov_g),
+                    };
+                    sigma_next = sigma;
+                    std::mem::swap(&mut w_next, &mut w_cur);
+                }
+            }
+        }
+    }
+    out
+}

@@ -22,6 +22,7 @@
 pub mod angle;
 pub mod config;
 pub mod crlb;
+pub mod crlb_motion;
 pub mod error;
 pub mod estimator;
 pub mod geometry;

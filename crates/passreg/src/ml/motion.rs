@@ -351,9 +351,92 @@ pub(crate) fn build_tracks<'a>(
     ))
 }
 
+/// The offset index of every sensor: none without offsets; else every sensor but the
+/// reference (the first, or [`MotionConfig::time_reference`]) in order.
+fn offsets_of(mc: &MotionConfig, sensors: &[Sensor]) -> Result<Vec<u32>> {
+    let reference = match &mc.time_reference {
+        Some(id) => sensors
+            .iter()
+            .position(|s| &s.id == id)
+            .ok_or_else(|| invalid("time_reference", format!("no sensor has the id \"{id}\"")))?,
+        None => 0,
+    };
+    let mut offset_of = vec![NO_OFFSET; sensors.len()];
+    if mc.estimate_time_offsets {
+        let mut o = 0;
+        for (i, slot) in offset_of.iter_mut().enumerate() {
+            if i != reference {
+                *slot = o;
+                o += 1;
+            }
+        }
+    }
+    Ok(offset_of)
+}
+
+/// The reduced information of every global unknown at the true positions `positions` (one
+/// per unit of `m`), for the bound (math.md §10): CV states are the least-squares
+/// constant-velocity fit of each target's positions, NCV states the positions themselves
+/// (velocities do not enter the information). Returns the information, the offset index of
+/// every sensor and the number of units used.
+pub(crate) fn information_at_truth(
+    sensors: &[Sensor],
+    m: &Measurements,
+    positions: &[Point],
+    cfg: &MotionConfig,
+) -> Result<(DMatrix<f64>, Vec<u32>, usize)> {
+    let offset_of = offsets_of(cfg, sensors)?;
+    let (tracks, _) = build_tracks(cfg, sensors, m, offset_of.clone())?;
+    let (n, ng) = (tracks.n, tracks.ng);
+    let mut sums = super::block::Sums::new(ng);
+    let mut v = vec![0.0; n];
+    let mut units = 0;
+    for (j, tr) in tracks.targets.iter().enumerate() {
+        units += tr.units.len();
+        let s: Vec<V4> = match tr.kind {
+            TrackKind::Known => Vec::new(),
+            TrackKind::Ncv { .. } => tr
+                .units
+                .clone()
+                .map(|u| [positions[u].x, 0.0, positions[u].y, 0.0])
+                .collect(),
+            TrackKind::Cv => {
+                // Least squares of x = x0 + vx τ (and y) over the target's times.
+                let k = tr.units.len() as f64;
+                let (mut st, mut stt, mut sx, mut sxt, mut sy, mut syt) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                for u in tr.units.clone() {
+                    let tau = tracks.times[u] - tr.t0;
+                    st += tau;
+                    stt += tau * tau;
+                    sx += positions[u].x;
+                    sxt += positions[u].x * tau;
+                    sy += positions[u].y;
+                    syt += positions[u].y * tau;
+                }
+                let det = k * stt - st * st;
+                let vx = (k * sxt - st * sx) / det;
+                let vy = (k * syt - st * sy) / det;
+                vec![[(sx - vx * st) / k, vx, (sy - vy * st) / k, vy]]
+            }
+        };
+        let st = tracks.state(j, s, vec![0.0; ng - n]);
+        for &i in super::block::NuisanceBlocks::sensors(&tracks, &st) {
+            v[i as usize] += tracks.table.w[i as usize];
+        }
+        let mut work = super::block::NuisanceBlocks::work(&tracks, std::slice::from_ref(&st));
+        super::block::NuisanceBlocks::information(&tracks, &st, &mut work, &mut sums);
+    }
+    let s = &sums.s;
+    let mut info = DMatrix::from_fn(ng, ng, |a, b| s[a.min(b) * ng + a.max(b)]);
+    for i in 0..n {
+        info[(i, i)] += v[i];
+    }
+    Ok((info, offset_of, units))
+}
+
 /// Names of the global unknowns for the observability messages: the sensors, then
 /// "time offset of …".
-fn global_names(sensors: &[Sensor], offset_of: &[u32]) -> Vec<Sensor> {
+pub(crate) fn global_names(sensors: &[Sensor], offset_of: &[u32]) -> Vec<Sensor> {
     let mut names = sensors.to_vec();
     for (i, &o) in offset_of.iter().enumerate() {
         if o != NO_OFFSET {
@@ -381,23 +464,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     }
     validate_sensors(sensors, "sensors")?;
     let n = sensors.len();
-    let reference = match &mc.time_reference {
-        Some(id) => sensors
-            .iter()
-            .position(|s| &s.id == id)
-            .ok_or_else(|| invalid("time_reference", format!("no sensor has the id \"{id}\"")))?,
-        None => 0,
-    };
-    let mut offset_of = vec![NO_OFFSET; n];
-    if mc.estimate_time_offsets {
-        let mut o = 0;
-        for (i, slot) in offset_of.iter_mut().enumerate() {
-            if i != reference {
-                *slot = o;
-                o += 1;
-            }
-        }
-    }
+    let offset_of = offsets_of(mc, sensors)?;
     let (mut tracks, mut dropped) = build_tracks(mc, sensors, m, offset_of.clone())?;
     // The start (math.md §10): β₀, then every target fitted alone at β₀; a target whose
     // bearings do not determine its track is left out.

@@ -165,7 +165,6 @@ mod tests {
     }
 
     fn assert_close(got: &[f64], want: [f64; 3]) {
-        eprintln!("bound {got:?}");
         for (g, w) in got.iter().zip(want) {
             assert!((g - w).abs() < 5e-5, "{got:?} vs {want:?}");
         }

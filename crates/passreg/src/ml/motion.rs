@@ -9,6 +9,7 @@ use super::block::Row;
 use super::evaluate::Evaluator;
 use super::mat4::V4;
 use super::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
+use super::track_ncv::group_states;
 use super::{MlConfig, MlEstimator, solver};
 use crate::config::invalid;
 use crate::error::{Error, Result};
@@ -190,6 +191,9 @@ pub struct MotionDetails {
     pub targets_dropped: usize,
     /// The smoothed tracks, when asked for ([`MotionConfig::tracks`]).
     pub tracks: Vec<TrackPoint>,
+    /// Per NCV target used: the first unit of each of its states (units closer in time
+    /// than the merge window share a state, `track_ncv.rs`); empty for the other targets.
+    pub ncv_states: Vec<Vec<usize>>,
 }
 
 /// Fewest rows of a target with a motion model (four unknowns and one for the biases).
@@ -325,7 +329,18 @@ pub(crate) fn build_tracks<'a>(
         };
         if enough {
             let t0 = units.clone().map(|k| times[k]).sum::<f64>() / units.len() as f64;
-            targets.push(TargetTrack { kind, units, t0 });
+            // NCV: one state per unit until the start merges close times (track_ncv.rs).
+            let (state_first, state_time) = match kind {
+                TrackKind::Ncv { .. } => group_states(&times[units.clone()], units.start, &[]),
+                _ => (Vec::new(), Vec::new()),
+            };
+            targets.push(TargetTrack {
+                kind,
+                units,
+                t0,
+                state_first,
+                state_time,
+            });
         } else {
             dropped += 1;
         }
@@ -386,20 +401,35 @@ pub(crate) fn information_at_truth(
     cfg: &MotionConfig,
 ) -> Result<(DMatrix<f64>, Vec<u32>, usize)> {
     let offset_of = offsets_of(cfg, sensors)?;
-    let (tracks, _) = build_tracks(cfg, sensors, m, offset_of.clone())?;
+    let (mut tracks, _) = build_tracks(cfg, sensors, m, offset_of.clone())?;
     let (n, ng) = (tracks.n, tracks.ng);
     let mut sums = super::block::Sums::new(ng);
     let mut v = vec![0.0; n];
     let mut units = 0;
-    for (j, tr) in tracks.targets.iter().enumerate() {
+    for j in 0..tracks.targets.len() {
+        let tr = tracks.targets[j].clone();
         units += tr.units.len();
         let s: Vec<V4> = match tr.kind {
             TrackKind::Known => Vec::new(),
-            TrackKind::Ncv { .. } => tr
-                .units
-                .clone()
-                .map(|u| [positions[u].x, 0.0, positions[u].y, 0.0])
-                .collect(),
+            TrackKind::Ncv { q } => {
+                super::motion_start::merge_ncv_states(&mut tracks, j, q, &|u| positions[u]);
+                let tr = &tracks.targets[j];
+                (0..tr.n_states())
+                    .map(|k| {
+                        let r = tr.state_units(k);
+                        let (a, b) = (r.start, r.end - 1);
+                        let p = positions[a];
+                        let (vx, vy) = if b > a {
+                            let d = tracks.times[b] - tracks.times[a];
+                            ((positions[b].x - p.x) / d, (positions[b].y - p.y) / d)
+                        } else {
+                            // A state of one unit: its velocity does not enter.
+                            (0.0, 0.0)
+                        };
+                        [p.x, vx, p.y, vy]
+                    })
+                    .collect()
+            }
             TrackKind::Cv => {
                 // Least squares of x = x0 + vx τ (and y) over the target's times.
                 let k = tr.units.len() as f64;
@@ -468,13 +498,27 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     let (mut tracks, mut dropped) = build_tracks(mc, sensors, m, offset_of.clone())?;
     // The start (math.md §10): β₀, then every target fitted alone at β₀; a target whose
     // bearings do not determine its track is left out.
-    let beta0 = super::motion_start::start_biases(cfg, sensors, m, &tracks);
+    let (mut beta0, mut start_positions) = super::motion_start::start_biases(cfg, sensors, m, &tracks);
+    if mc.motion == Motion::Ncv && start_positions.is_none() {
+        // No per-scan estimate: the CV estimate starts NCV (math.md §10, "Start").
+        if let Some((b, p)) = cv_start(cfg, sensors, m) {
+            beta0 = b;
+            start_positions = Some(p);
+        }
+    }
     let mut starts = Vec::with_capacity(tracks.targets.len());
     let mut kept = Vec::with_capacity(tracks.targets.len());
     for j in 0..tracks.targets.len() {
-        match super::motion_start::start_state(&tracks, j, &beta0) {
+        let from_positions = start_positions
+            .as_deref()
+            .and_then(|p| super::motion_start::start_from_positions(&mut tracks, j, p));
+        // Starts from the pseudo-linear fit are refined at β₀ before the joint iteration;
+        // those from an estimate's positions are already next to it.
+        let refine = from_positions.is_none();
+        let start = from_positions.or_else(|| super::motion_start::start_state(&mut tracks, j, &beta0));
+        match start {
             Some(s) => {
-                starts.push(s);
+                starts.push((s, refine));
                 kept.push(tracks.targets[j].clone());
             }
             None => dropped += 1,
@@ -492,10 +536,11 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     let ng = tracks.ng;
     let names = global_names(sensors, &offset_of);
 
+    let refine: Vec<bool> = starts.iter().map(|s| s.1).collect();
     let states: Vec<TrackState> = starts
         .into_iter()
         .enumerate()
-        .map(|(j, s)| tracks.state(j, s, vec![0.0; ng - n]))
+        .map(|(j, s)| tracks.state(j, s.0, vec![0.0; ng - n]))
         .collect();
     let mut global0 = beta0.clone();
     global0.resize(ng, 0.0);
@@ -504,6 +549,20 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         (r.sb, r.cb) = b.sin_cos();
     }
     let parallel = m.len() >= cfg.parallel_threshold_units && tracks.targets.len() > 1;
+    let mut states = states;
+    {
+        use rayon::prelude::*;
+        let go = |(st, &r): (&mut TrackState, &bool)| {
+            if r {
+                super::motion_start::refine_at_fixed_biases(&tracks, st, &rows)
+            }
+        };
+        if parallel {
+            states.par_iter_mut().zip(refine.par_iter()).for_each(go);
+        } else {
+            states.iter_mut().zip(refine.iter()).for_each(go);
+        }
+    }
     let mut ev = Evaluator::new(&tracks, &states, ng, parallel);
     let settings = solver::Settings {
         max_iterations: cfg.max_iterations,
@@ -559,7 +618,11 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
                     let tau = tracks.times[unit] - tr.t0;
                     Point::new(s[0] + s[1] * tau, s[2] + s[3] * tau)
                 }
-                TrackKind::Ncv { .. } => Point::new(st.s[k][0], st.s[k][2]),
+                TrackKind::Ncv { .. } => {
+                    let _ = k;
+                    let (sk, tau) = ncv_state_of(tr, &tracks.times, &st.s, unit);
+                    Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
+                }
                 TrackKind::Known => Point::new(tracks.known[unit][0], tracks.known[unit][1]),
             });
         }
@@ -596,13 +659,25 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
                 targets_used: tracks.targets.len(),
                 targets_dropped: dropped,
                 tracks: track_points,
+                ncv_states: sol
+                    .states
+                    .iter()
+                    .map(|st| {
+                        let f = &tracks.targets[st.target as usize].state_first;
+                        f.iter().take(f.len().saturating_sub(1)).map(|&u| u as usize).collect()
+                    })
+                    .collect(),
             })),
         }),
     })
 }
 
 /// The per-scan estimate that gives the start biases where scans exist.
-pub(crate) fn per_scan_start(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Option<Vec<f64>> {
+pub(crate) fn per_scan_start(
+    cfg: &MlConfig,
+    sensors: &[Sensor],
+    m: &Measurements,
+) -> Option<(Vec<f64>, Vec<Option<Point>>)> {
     let plain = MlEstimator::with_config(MlConfig {
         motion: MotionConfig::default(),
         ..cfg.clone()
@@ -611,7 +686,42 @@ pub(crate) fn per_scan_start(cfg: &MlConfig, sensors: &[Sensor], m: &Measurement
         .estimate(sensors, m)
         .ok()
         .filter(|e| e.converged())
-        .map(|e| e.bias_rad.as_slice().to_vec())
+        .map(|e| (e.bias_rad.as_slice().to_vec(), e.positions))
+}
+
+/// Largest `χ²/dof` of a CV estimate that starts an NCV one.
+const CV_START_MAX_CHI2: f64 = 3.0;
+
+/// The motion details of an estimate.
+fn motion_details_of(e: &Estimate) -> Option<&MotionDetails> {
+    match &e.details {
+        MethodDetails::Ml(d) => d.motion.as_deref(),
+        _ => None,
+    }
+}
+
+/// The CV estimate that starts an NCV one on data without scans: its biases and positions.
+fn cv_start(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Option<(Vec<f64>, Vec<Option<Point>>)> {
+    let cv = MlConfig {
+        motion: MotionConfig {
+            motion: Motion::Cv,
+            tracks: false,
+            ..cfg.motion.clone()
+        },
+        ..cfg.clone()
+    };
+    // Only a CV fit that explains the bearings (χ²/dof ≤ CV_START_MAX_CHI2): on a
+    // manoeuvring target it can fall into a false minimum (a track parked on a sensor).
+    let e = estimate(&cv, sensors, m).ok()?;
+    let dof = e.measurements_used as f64 - motion_details_of(&e)?.target_parameters as f64 - sensors.len() as f64;
+    (dof > 0.0 && e.cost? <= CV_START_MAX_CHI2 * dof)
+        .then(|| (e.bias_rad.as_slice().to_vec(), e.positions))
+}
+
+/// The NCV state holding `unit` and the unit's time after that state's.
+pub(crate) fn ncv_state_of(tr: &TargetTrack, times: &[f64], s: &[V4], unit: usize) -> (V4, f64) {
+    let k = tr.state_first.partition_point(|&f| f as usize <= unit) - 1;
+    (s[k], times[unit] - tr.state_time[k])
 }
 
 /// `V4` of a CV state at `tau` seconds from its reference time: `(x, vx, y, vy)`.

@@ -7,9 +7,10 @@
 //! by `w / ρ²` with the ranges `ρ` of the previous fit (twice).
 
 use super::MlConfig;
+use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
 use super::mat4::{M4, V4, ZERO4, cholesky, dot, inverse_spd, mul_vec, solve_lower, solve_lower_t};
-use super::track::{TrackKind, Tracks};
-use super::track_ncv::prior_blocks;
+use super::track::{TrackKind, TrackState, Tracks};
+use super::track_ncv::{group_states, merge_window, prior_blocks};
 use crate::angle::wrap_pi;
 use crate::geometry::azimuth;
 use crate::measurements::Measurements;
@@ -20,19 +21,24 @@ use crate::Point;
 const REWEIGHTS: usize = 2;
 
 /// β₀ per sensor: the circular mean of `z − h(p_known)` over the rows of known targets
-/// where a sensor has any; otherwise the per-scan estimate where scans exist and a unit is
-/// seen by three sensors; otherwise 0.
+/// where a sensor has any; otherwise the per-unit estimate where a unit (scan, or equal
+/// times) is seen by three sensors; otherwise 0. Also the per-unit positions, when that
+/// estimate was made.
 pub(crate) fn start_biases(
     cfg: &MlConfig,
     sensors: &[Sensor],
     m: &Measurements,
     tracks: &Tracks<'_>,
-) -> Vec<f64> {
+) -> (Vec<f64>, Option<Vec<Option<Point>>>) {
     let n = sensors.len();
-    let mut beta = if m.time_axis().is_none() && n >= 3 && m.units().any(|u| u.len() >= 3) {
-        super::motion::per_scan_start(cfg, sensors, m).unwrap_or_else(|| vec![0.0; n])
+    let scan = if n >= 3 && m.units().any(|u| u.len() >= 3) {
+        super::motion::per_scan_start(cfg, sensors, m)
     } else {
-        vec![0.0; n]
+        None
+    };
+    let (mut beta, positions) = match scan {
+        Some((b, p)) => (b, Some(p)),
+        None => (vec![0.0; n], None),
     };
     let mut sums = vec![(0.0f64, 0.0f64, 0usize); n];
     for tr in &tracks.targets {
@@ -56,100 +62,209 @@ pub(crate) fn start_biases(
             *b = s.0.atan2(s.1);
         }
     }
-    beta
+    (beta, positions)
 }
 
-/// The start of target `j` at the biases `beta`: CV one state, NCV one per time, known
-/// none; `None` when its pseudo-linear system is singular (its bearings do not determine
-/// its track).
-pub(crate) fn start_state(tracks: &Tracks<'_>, j: usize, beta: &[f64]) -> Option<Vec<V4>> {
+/// The NCV start of target `j` from positions of its units (a per-scan or CV estimate):
+/// the states merged by those positions, each at its first unit's position with the
+/// velocity of the positions around it. `None` for other kinds, or when a unit of the
+/// target has no position.
+pub(crate) fn start_from_positions(
+    tracks: &mut Tracks<'_>,
+    j: usize,
+    positions: &[Option<Point>],
+) -> Option<Vec<V4>> {
+    let tr = tracks.targets[j].clone();
+    let TrackKind::Ncv { q } = tr.kind else {
+        return None;
+    };
+    let pos: Vec<Point> = tr.units.clone().map(|u| positions[u]).collect::<Option<_>>()?;
+    let at = |u: usize| pos[u - tr.units.start];
+    merge_ncv_states(tracks, j, q, &at);
+    let times = &tracks.times;
     let tr = &tracks.targets[j];
-    // The pseudo-linear equation of every row: a = (cos θ, −sin θ), b = a · s_i.
-    let eq = |row: usize| {
-        let i = tracks.sensors[row] as usize;
-        let (sz, cz) = tracks.trig[row];
-        let (sb, cb) = beta[i].sin_cos();
-        // θ = z − β.
-        let (st, ct) = (sz * cb - cz * sb, cz * cb + sz * sb);
-        let (ax, ay) = (ct, -st);
-        (i, ax, ay, ax * tracks.table.x[i] + ay * tracks.table.y[i])
+    let velocity = |a: usize, b: usize| {
+        let d = times[b] - times[a];
+        Point::new((at(b).x - at(a).x) / d, (at(b).y - at(a).y) / d)
     };
-    let range = |i: usize, x: f64, y: f64| {
-        let r2 = (x - tracks.table.x[i]).powi(2) + (y - tracks.table.y[i]).powi(2);
-        r2.max(1e-12)
-    };
+    let (first, last) = (tr.units.start, tr.units.end - 1);
+    Some(
+        (0..tr.n_states())
+            .map(|k| {
+                let u = tr.state_units(k).start;
+                let v = if u < last {
+                    velocity(u, u + 1)
+                } else {
+                    velocity(first.max(u.saturating_sub(1)), u)
+                };
+                let p = at(u);
+                [p.x, v.x, p.y, v.y]
+            })
+            .collect(),
+    )
+}
+
+/// The pseudo-linear equation of a row at the biases `beta`: sensor, `a = (cos θ, −sin θ)`
+/// and `b = a · s_i` (`θ = z − β`).
+fn equation(tracks: &Tracks<'_>, beta: &[f64], row: usize) -> (usize, f64, f64, f64) {
+    let i = tracks.sensors[row] as usize;
+    let (sz, cz) = tracks.trig[row];
+    let (sb, cb) = beta[i].sin_cos();
+    let (st, ct) = (sz * cb - cz * sb, cz * cb + sz * sb);
+    let (ax, ay) = (ct, -st);
+    (i, ax, ay, ax * tracks.table.x[i] + ay * tracks.table.y[i])
+}
+
+/// The squared range of sensor `i` from `(x, y)` (at least 1e-12).
+fn range2(tracks: &Tracks<'_>, i: usize, x: f64, y: f64) -> f64 {
+    ((x - tracks.table.x[i]).powi(2) + (y - tracks.table.y[i]).powi(2)).max(1e-12)
+}
+
+/// The reweighted pseudo-linear constant-velocity fit of the units `units` around `t0`.
+fn cv_pseudo_linear(
+    tracks: &Tracks<'_>,
+    units: std::ops::Range<usize>,
+    t0: f64,
+    beta: &[f64],
+) -> Option<V4> {
+    let mut s: Option<V4> = None;
+    for _ in 0..=REWEIGHTS {
+        let mut u = ZERO4;
+        let mut g = [0.0; 4];
+        for unit in units.clone() {
+            let tau = tracks.times[unit] - t0;
+            for row in tracks.rows_of(unit) {
+                let (i, ax, ay, b) = equation(tracks, beta, row);
+                let w = tracks.table.w[i]
+                    / s.map_or(1.0, |s| range2(tracks, i, s[0] + s[1] * tau, s[2] + s[3] * tau));
+                let jac = [ax, tau * ax, ay, tau * ay];
+                for a in 0..4 {
+                    for c in 0..4 {
+                        u[a][c] += w * jac[a] * jac[c];
+                    }
+                    g[a] += w * jac[a] * b;
+                }
+            }
+        }
+        s = Some(mul_vec(&inverse_spd(&u)?, &g));
+    }
+    s
+}
+
+/// Groups NCV target `j`'s units into states by the merge window of each state's first
+/// unit, from its largest bearing information at the positions `pos(unit)` (see
+/// `track_ncv.rs`).
+pub(crate) fn merge_ncv_states(
+    tracks: &mut Tracks<'_>,
+    j: usize,
+    q: f64,
+    pos: &dyn Fn(usize) -> Point,
+) {
+    let units = tracks.targets[j].units.clone();
+    let windows: Vec<f64> = units
+        .clone()
+        .map(|unit| {
+            let p = pos(unit);
+            let i_max = tracks
+                .rows_of(unit)
+                .map(|row| {
+                    let i = tracks.sensors[row] as usize;
+                    tracks.table.w[i] / range2(tracks, i, p.x, p.y)
+                })
+                .fold(0.0, f64::max);
+            merge_window(q, i_max)
+        })
+        .collect();
+    let (first, times) = group_states(&tracks.times[units.clone()], units.start, &windows);
+    let tr = &mut tracks.targets[j];
+    tr.state_first = first;
+    tr.state_time = times;
+}
+
+/// The start of target `j` at the biases `beta`: CV one state, NCV one per state (after
+/// merging close times), known none; `None` when its pseudo-linear system is singular (its
+/// bearings do not determine its track).
+pub(crate) fn start_state(tracks: &mut Tracks<'_>, j: usize, beta: &[f64]) -> Option<Vec<V4>> {
+    let tr = tracks.targets[j].clone();
     match tr.kind {
         TrackKind::Known => Some(Vec::new()),
-        TrackKind::Cv => {
-            let mut s: Option<V4> = None;
-            for _ in 0..=REWEIGHTS {
-                let mut u = ZERO4;
-                let mut g = [0.0; 4];
-                for unit in tr.units.clone() {
-                    let tau = tracks.times[unit] - tr.t0;
-                    for row in tracks.rows_of(unit) {
-                        let (i, ax, ay, b) = eq(row);
-                        let w = tracks.table.w[i]
-                            / s.map_or(1.0, |s| range(i, s[0] + s[1] * tau, s[2] + s[3] * tau));
-                        let jac = [ax, tau * ax, ay, tau * ay];
-                        for a in 0..4 {
-                            for c in 0..4 {
-                                u[a][c] += w * jac[a] * jac[c];
-                            }
-                            g[a] += w * jac[a] * b;
-                        }
-                    }
-                }
-                s = Some(mul_vec(&inverse_spd(&u)?, &g));
-            }
-            s.map(|s| vec![s])
-        }
+        TrackKind::Cv => cv_pseudo_linear(tracks, tr.units.clone(), tr.t0, beta).map(|s| vec![s]),
         TrackKind::Ncv { q } => {
+            // Ranges for the merge window from a constant-velocity fit, then from the
+            // NCV fit itself (once more if that moves the window).
+            let cv = cv_pseudo_linear(tracks, tr.units.clone(), tr.t0, beta)?;
+            let times = tracks.times.clone();
+            merge_ncv_states(tracks, j, q, &|u| {
+                let tau = times[u] - tr.t0;
+                Point::new(cv[0] + cv[1] * tau, cv[2] + cv[3] * tau)
+            });
             let mut s: Option<Vec<V4>> = None;
             for _ in 0..=REWEIGHTS {
-                s = Some(ncv_pseudo_linear(tracks, j, q, &eq, s.as_deref(), &range)?);
+                s = Some(ncv_pseudo_linear(tracks, j, q, beta, s.as_deref())?);
+            }
+            let s = s?;
+            let before = tracks.targets[j].n_states();
+            let tj = tracks.targets[j].clone();
+            merge_ncv_states(tracks, j, q, &|u| {
+                let (sk, tau) = super::motion::ncv_state_of(&tj, &times, &s, u);
+                Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
+            });
+            if tracks.targets[j].n_states() == before && tracks.targets[j].state_first == tj.state_first {
+                return Some(s);
+            }
+            let mut s: Option<Vec<V4>> = None;
+            for _ in 0..=REWEIGHTS {
+                s = Some(ncv_pseudo_linear(tracks, j, q, beta, s.as_deref())?);
             }
             s
         }
     }
 }
 
-/// One weighted pseudo-linear NCV smoothing of target `j` (weights from `prev` when given).
+/// One weighted pseudo-linear NCV smoothing of target `j` over its states (weights from
+/// the states `prev` when given).
 fn ncv_pseudo_linear(
     tracks: &Tracks<'_>,
     j: usize,
     q: f64,
-    eq: &dyn Fn(usize) -> (usize, f64, f64, f64),
+    beta: &[f64],
     prev: Option<&[V4]>,
-    range: &dyn Fn(usize, f64, f64) -> f64,
 ) -> Option<Vec<V4>> {
     let tr = &tracks.targets[j];
-    let t_count = tr.units.len();
+    let t_count = tr.n_states();
     let mut ls: Vec<M4> = Vec::with_capacity(t_count);
     let mut xs: Vec<M4> = Vec::with_capacity(t_count);
     let mut ys: Vec<V4> = Vec::with_capacity(t_count);
-    for (k, unit) in tr.units.clone().enumerate() {
+    for k in 0..t_count {
+        let tk = tr.state_time[k];
         let mut u = ZERO4;
         let mut g = [0.0; 4];
-        for row in tracks.rows_of(unit) {
-            let (i, ax, ay, b) = eq(row);
-            let w = tracks.table.w[i] / prev.map_or(1.0, |p| range(i, p[k][0], p[k][2]));
-            u[0][0] += w * ax * ax;
-            u[0][2] += w * ax * ay;
-            u[2][0] += w * ax * ay;
-            u[2][2] += w * ay * ay;
-            g[0] += w * ax * b;
-            g[2] += w * ay * b;
+        for unit in tr.state_units(k) {
+            let tau = tracks.times[unit] - tk;
+            for row in tracks.rows_of(unit) {
+                let (i, ax, ay, b) = equation(tracks, beta, row);
+                let w = tracks.table.w[i]
+                    / prev.map_or(1.0, |p| {
+                        range2(tracks, i, p[k][0] + tau * p[k][1], p[k][2] + tau * p[k][3])
+                    });
+                let jac = [ax, tau * ax, ay, tau * ay];
+                for a in 0..4 {
+                    for c in 0..4 {
+                        u[a][c] += w * jac[a] * jac[c];
+                    }
+                    g[a] += w * jac[a] * b;
+                }
+            }
         }
         let mut bk = ZERO4;
         if k > 0 {
-            let d = tracks.times[unit] - tracks.times[unit - 1];
+            let d = tk - tr.state_time[k - 1];
             let (qi, _, qif) = prior_blocks(q, d);
             add(&mut u, &qi, 1.0);
             add(&mut bk, &qif, -1.0);
         }
         if k + 1 < t_count {
-            let d = tracks.times[unit + 1] - tracks.times[unit];
+            let d = tr.state_time[k + 1] - tk;
             let (_, ftqf, _) = prior_blocks(q, d);
             add(&mut u, &ftqf, 1.0);
         }
@@ -192,5 +307,56 @@ fn add(u: &mut M4, m: &[f64; 4], f: f64) {
         u[base][base + 1] += f * m[1];
         u[base + 1][base] += f * m[2];
         u[base + 1][base + 1] += f * m[3];
+    }
+}
+
+/// Most Gauss–Newton steps of a target alone at the start biases.
+const REFINE_STEPS: usize = 8;
+
+/// Levenberg–Marquardt on the target's own unknowns at the biases of `rows` (offsets
+/// zero), from its pseudo-linear start, while the cost falls by more than 1e-6 of itself
+/// (math.md §10, "Start"): the joint iteration then starts next to the targets' optimum for
+/// β₀, where its first steps are nearly linear.
+pub(crate) fn refine_at_fixed_biases(tracks: &Tracks<'_>, st: &mut TrackState, rows: &[Row]) {
+    if tracks.targets[st.target as usize].kind == TrackKind::Known {
+        return;
+    }
+    let ng = tracks.ng;
+    let zeros = vec![0.0; ng];
+    let mut work = tracks.work(std::slice::from_ref(st));
+    let mut sums = Sums::new(ng);
+    tracks.settle::<false>(st, rows, Flags::default(), false, &mut work, &mut sums);
+    let mut cost = sums.cost;
+    if !cost.is_finite() {
+        return;
+    }
+    let mut out = st.clone();
+    let mut lambda = 1e-3;
+    for _ in 0..REFINE_STEPS {
+        sums.clear();
+        tracks.reduce_damped(st, lambda, &mut work, &mut sums);
+        let trial = Trial {
+            dbeta: &zeros,
+            rows,
+            lambda,
+            reduce: false,
+            stored: false,
+        };
+        sums.clear();
+        tracks.trial::<false>(st, &mut out, &trial, Flags::default(), &mut work, &mut sums);
+        if sums.cost.is_finite() && sums.cost < cost {
+            let gain = cost - sums.cost;
+            std::mem::swap(st, &mut out);
+            cost = sums.cost;
+            lambda = (lambda / 3.0).max(1e-12);
+            if gain <= 1e-6 * cost {
+                break;
+            }
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e12 {
+                break;
+            }
+        }
     }
 }

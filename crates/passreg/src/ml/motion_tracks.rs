@@ -41,6 +41,16 @@ fn transpose(a: &M4) -> M4 {
     t
 }
 
+/// The constant-velocity transition over `τ`: `[[1, τ], [0, 1]]` per axis.
+fn transition(tau: f64) -> M4 {
+    [
+        [1.0, tau, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, tau],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+}
+
 /// `L⁻¹` of a lower-triangular `L`.
 fn lower_inverse(l: &M4) -> M4 {
     let mut inv = ZERO4;
@@ -116,12 +126,7 @@ pub(crate) fn smoothed(
                 let w: Vec<V4> = s.c.iter().map(|c| mul_vec(&p, c)).collect();
                 for unit in tr.units.clone() {
                     let tau = tracks.times[unit] - tr.t0;
-                    let t: M4 = [
-                        [1.0, tau, 0.0, 0.0],
-                        [0.0, 1.0, 0.0, 0.0],
-                        [0.0, 0.0, 1.0, tau],
-                        [0.0, 0.0, 0.0, 1.0],
-                    ];
+                    let t = transition(tau);
                     let sigma = mat_mul(&mat_mul(&t, &p), &transpose(&t));
                     let wt: Vec<V4> = w.iter().map(|c| mul_vec(&t, c)).collect();
                     out.push(TrackPoint {
@@ -137,10 +142,10 @@ pub(crate) fn smoothed(
                 let Some(y) = tracks.factors_ncv(st, q, &mut work) else {
                     continue;
                 };
-                let t_count = tr.units.len();
+                let t_count = tr.n_states();
                 let first = out.len();
                 out.resize(
-                    first + t_count,
+                    first + tr.units.len(),
                     TrackPoint {
                         unit: 0,
                         time_s: 0.0,
@@ -180,13 +185,19 @@ pub(crate) fn smoothed(
                         }
                         w_cur[g] = solve_lower_t(l, &b);
                     }
-                    let unit = tr.units.start + k;
-                    out[first + k] = TrackPoint {
-                        unit,
-                        time_s: tracks.times[unit],
-                        state: st.s[k],
-                        std: stds(&sigma, &w_cur, cov_g),
-                    };
+                    // Every unit of the state, at its time τ after the state's.
+                    for unit in tr.state_units(k) {
+                        let tau = tracks.times[unit] - tr.state_time[k];
+                        let t = transition(tau);
+                        let sig = mat_mul(&mat_mul(&t, &sigma), &transpose(&t));
+                        let wt: Vec<V4> = w_cur.iter().map(|c| mul_vec(&t, c)).collect();
+                        out[first + unit - tr.units.start] = TrackPoint {
+                            unit,
+                            time_s: tracks.times[unit],
+                            state: cv_at(&st.s[k], tau),
+                            std: stds(&sig, &wt, cov_g),
+                        };
+                    }
                     sigma_next = sigma;
                     std::mem::swap(&mut w_next, &mut w_cur);
                 }

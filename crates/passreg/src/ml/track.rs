@@ -50,6 +50,25 @@ pub(crate) struct TargetTrack {
     pub units: Range<usize>,
     /// CV reference time (the mean of its unit times), seconds.
     pub t0: f64,
+    /// NCV: the first unit of each state, then the end of the units (`states + 1`
+    /// entries); empty otherwise. A state holds the units within the merge window of its
+    /// first unit (see `track_ncv.rs`).
+    pub state_first: Vec<u32>,
+    /// NCV: the time of each state (its first unit's), seconds.
+    pub state_time: Vec<f64>,
+}
+
+impl TargetTrack {
+    /// Number of NCV states.
+    pub fn n_states(&self) -> usize {
+        self.state_time.len()
+    }
+
+    /// The units of NCV state `k`.
+    #[inline(always)]
+    pub fn state_units(&self, k: usize) -> Range<usize> {
+        self.state_first[k] as usize..self.state_first[k + 1] as usize
+    }
 }
 
 /// The track blocks of one estimate: sensors, the measurements' units and rows, times.
@@ -243,7 +262,7 @@ impl<'a> Tracks<'a> {
 
     /// Evaluates a CV or known target at its unknowns and the biases `rot` (see
     /// [`NuisanceBlocks::settle`]).
-    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn settle_cv<const F: bool>(
         &self,
         st: &mut TrackState,
@@ -379,6 +398,7 @@ impl<'a> Tracks<'a> {
     }
 
     /// The CV step for the bias step of `trial` and its predicted reduction.
+    #[inline(always)]
     fn step_cv(&self, st: &TrackState, trial: &Trial<'_>) -> Option<(V4, f64)> {
         let ng = self.ng;
         if trial.stored {
@@ -464,12 +484,7 @@ impl NuisanceBlocks for Tracks<'_> {
         let times = blocks
             .iter()
             .map(|st| {
-                let tr = &self.targets[st.target as usize];
-                if matches!(tr.kind, TrackKind::Ncv { .. }) {
-                    tr.units.len()
-                } else {
-                    0
-                }
+                self.targets[st.target as usize].n_states()
             })
             .max()
             .unwrap_or(0);
@@ -483,6 +498,7 @@ impl NuisanceBlocks for Tracks<'_> {
         &self.sensors[self.target_rows(st.target as usize)]
     }
 
+    #[inline(always)]
     fn settle<const F: bool>(
         &self,
         st: &mut TrackState,
@@ -498,6 +514,7 @@ impl NuisanceBlocks for Tracks<'_> {
         }
     }
 
+    #[inline(always)]
     fn trial<const F: bool>(
         &self,
         st: &TrackState,

@@ -16,11 +16,56 @@
 //! the same recursion, which costs a few flops per time instead of `4·n_g` doubles of
 //! memory). The trial's backward pass is `Δs_k = L_k⁻ᵀ (z_k − X_{k+1}ᵀ Δs_{k+1})` with
 //! `z_k = y_k − (Y Δβ)_k`, and its predicted reduction `Δsᵀ g = Σ z_kᵀ y_k`.
+//!
+//! **Merged times.** The prior's information over a step `Δ` grows as `12/(qΔ³)`; next to
+//! the bearings' information `I = w/ρ²` it makes the elimination lose `log10(12/(qΔ³I))`
+//! digits (`U_kk − X_k X_kᵀ` is a difference of such terms). Rows closer in time than the
+//! merge window `W = (12 / (q R I))^{1/3}` of the state's first unit (`I` its largest
+//! bearing information, [`MERGE_RATIO`] `= R`) therefore share one state: a row at `t_k + τ` (`0 ≤ τ < W`) sees `p_k + τ v_k` (Jacobian
+//! `[H_x, τ H_x, H_y, τ H_y]`). The process noise neglected over `τ`, `q τ³/3`, is
+//! `12/(3R)` = 4e-8 of the variance of a single bearing's position, `1/I`: nothing.
+//! Without close times (the paper: Δ = 1, q = 1) no state is merged. The iteration uses
+//! Gauss–Newton blocks (no Newton blocks for NCV).
 
 use super::block::{Flags, Row, Sums, Trial};
 use super::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
-use super::track::{NEWTON_MIN_DETERMINANT, TrackState, TrackWork, Tracks, bearing};
+use super::track::{TargetTrack, TrackState, TrackWork, Tracks, bearing};
 use crate::geometry::offset_jacobian;
+
+/// The largest ratio `R` of the prior's information over a step, `12/(qΔ³)`, to the
+/// largest bearing information `w/ρ²` of a target: closer times share a state (see the
+/// module docs). It keeps the elimination's cancellation to 8 digits of 16.
+pub const MERGE_RATIO: f64 = 1e8;
+
+/// The merge window `W = (12 / (q R I))^{1/3}` of a unit whose largest bearing
+/// information is `i` (rad⁻²/length²).
+pub(crate) fn merge_window(q: f64, i: f64) -> f64 {
+    if i > 0.0 && i.is_finite() {
+        (12.0 / (q * MERGE_RATIO * i)).cbrt()
+    } else {
+        0.0
+    }
+}
+
+/// Groups units of the given (ascending) times into states: a state is a unit and every
+/// later unit within that first unit's window `windows[k]` of it (not chained). Returns
+/// the first unit of each state (offset by `first`) and the end, and the state times.
+pub(crate) fn group_states(times: &[f64], first: usize, windows: &[f64]) -> (Vec<u32>, Vec<f64>) {
+    let mut starts = Vec::new();
+    let mut stimes = Vec::new();
+    let mut k = 0;
+    while k < times.len() {
+        starts.push((first + k) as u32);
+        stimes.push(times[k]);
+        let (t0, w) = (times[k], windows.get(k).copied().unwrap_or(0.0));
+        k += 1;
+        while k < times.len() && times[k] - t0 < w {
+            k += 1;
+        }
+    }
+    starts.push((first + times.len()) as u32);
+    (starts, stimes)
+}
 
 /// The factors and scratch of one target's elimination (sized for the largest NCV target
 /// of a chunk; a chunk is one target).
@@ -102,8 +147,6 @@ fn axes_mul(m: &[f64; 4], e: &V4) -> V4 {
 struct Pass {
     /// Residuals and gradient (false: the information only).
     residuals: bool,
-    /// Newton blocks where safe.
-    newton: bool,
     /// Marquardt damping of `U_kk`'s diagonal.
     lambda: f64,
     /// Keep `L`, `X`, `y` in the work buffers.
@@ -116,6 +159,7 @@ impl Tracks<'_> {
     /// (bearings and prior) and `g_β` into `cg`. False when a block is not positive
     /// definite.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn forward<const F: bool>(
         &self,
         st: &TrackState,
@@ -128,8 +172,8 @@ impl Tracks<'_> {
         mut y_all: Option<&mut Vec<V4>>,
     ) -> bool {
         let ng = self.ng;
-        let tr = &self.targets[st.target as usize];
-        let t_count = tr.units.len();
+        let tr: &TargetTrack = &self.targets[st.target as usize];
+        let t_count = tr.n_states();
         let NcvWork {
             l: ls,
             x: xs,
@@ -144,59 +188,56 @@ impl Tracks<'_> {
         let mut l_prev = ZERO4;
         let mut yv_prev: V4 = [0.0; 4];
         let mut cost = 0.0;
-        for (k, unit) in tr.units.clone().enumerate() {
+        for k in 0..t_count {
             let sk = st.s[k];
-            // Measurements at time k.
-            let (mut u00, mut u01, mut u11) = (0.0, 0.0, 0.0);
-            let (mut q00, mut q01) = (0.0, 0.0);
+            let tk = tr.state_time[k];
+            // The rows of state k.
+            let mut u = ZERO4;
             let mut g: V4 = [0.0; 4];
             for c in y_cur.iter_mut() {
                 *c = [0.0; 4];
             }
-            for row in self.rows_of(unit) {
-                let i = self.sensors[row] as usize;
-                let w = self.table.w[i];
-                let (r, hx, hy) = if pass.residuals {
-                    bearing::<F>(&self.table, i, self.trig[row], st.rot[i], sk[0], sk[2])
-                } else {
-                    let (hx, hy) = offset_jacobian(sk[0] - self.table.x[i], sk[2] - self.table.y[i]);
-                    (0.0, hx, hy)
-                };
-                let (whx, why) = (w * hx, w * hy);
-                u00 += whx * hx;
-                u01 += whx * hy;
-                u11 += why * hy;
-                y_cur[i][0] += whx;
-                y_cur[i][2] += why;
-                if pass.residuals {
-                    let wr = w * r;
-                    cost += wr * r;
-                    g[0] += wr * hx;
-                    g[2] += wr * hy;
-                    if let Some((_, gb)) = cg.as_mut() {
-                        gb[i] += wr;
+            for unit in tr.state_units(k) {
+                let tau = self.times[unit] - tk;
+                let (px, py) = (sk[0] + tau * sk[1], sk[2] + tau * sk[3]);
+                for row in self.rows_of(unit) {
+                    let i = self.sensors[row] as usize;
+                    let w = self.table.w[i];
+                    let (r, hx, hy) = if pass.residuals {
+                        bearing::<F>(&self.table, i, self.trig[row], st.rot[i], px, py)
+                    } else {
+                        let (hx, hy) = offset_jacobian(px - self.table.x[i], py - self.table.y[i]);
+                        (0.0, hx, hy)
+                    };
+                    let jac = [hx, tau * hx, hy, tau * hy];
+                    for a in 0..4 {
+                        let wa = w * jac[a];
+                        for b in a..4 {
+                            u[a][b] += wa * jac[b];
+                        }
+                        y_cur[i][a] += wa;
                     }
-                    if pass.newton {
-                        q00 += wr * 2.0 * hx * hy;
-                        q01 += wr * (hy * hy - hx * hx);
+                    if pass.residuals {
+                        let wr = w * r;
+                        cost += wr * r;
+                        for a in 0..4 {
+                            g[a] += wr * jac[a];
+                        }
+                        if let Some((_, gb)) = cg.as_mut() {
+                            gb[i] += wr;
+                        }
                     }
                 }
             }
-            if pass.newton {
-                let (a, b, c) = (u00 - q00, u01 - q01, u11 + q00);
-                if a > 0.0 && a * c - b * b > NEWTON_MIN_DETERMINANT * (u00 * u11 - u01 * u01) {
-                    (u00, u01, u11) = (a, b, c);
+            for a in 0..4 {
+                for b in 0..a {
+                    u[a][b] = u[b][a];
                 }
             }
-            let mut u = ZERO4;
-            u[0][0] = u00;
-            u[0][2] = u01;
-            u[2][0] = u01;
-            u[2][2] = u11;
             // The prior on both sides.
             let mut bk = ZERO4;
             if k > 0 {
-                let d = self.times[unit] - self.times[unit - 1];
+                let d = tk - tr.state_time[k - 1];
                 let (qi, _, qif) = prior_blocks(q, d);
                 add_axes(&mut u, &qi, 1.0);
                 add_axes(&mut bk, &qif, -1.0);
@@ -210,7 +251,7 @@ impl Tracks<'_> {
                 }
             }
             if k + 1 < t_count {
-                let d = self.times[unit + 1] - self.times[unit];
+                let d = tr.state_time[k + 1] - tk;
                 let (qi, ftqf, _) = prior_blocks(q, d);
                 add_axes(&mut u, &ftqf, 1.0);
                 if pass.residuals {
@@ -300,6 +341,7 @@ impl Tracks<'_> {
 
     /// [`NuisanceBlocks::settle`](super::block::NuisanceBlocks::settle) of an NCV target.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub(crate) fn settle_ncv<const F: bool>(
         &self,
         st: &mut TrackState,
@@ -317,10 +359,8 @@ impl Tracks<'_> {
             sums.cost += self.cost_ncv::<F>(st, q, &mut sums.gb);
             return;
         }
-        let newton = flags.newton && self.newton;
         let pass = Pass {
             residuals: true,
-            newton,
             lambda: 0.0,
             store: true,
         };
@@ -332,41 +372,36 @@ impl Tracks<'_> {
             return;
         }
         if flags.fisher {
-            if newton {
-                let gn = Pass {
-                    residuals: false,
-                    newton: false,
-                    lambda: 0.0,
-                    store: false,
-                };
-                if !self.forward::<F>(st, q, gn, &mut work.ncv, fisher, None, None, None) {
-                    *cost = f64::INFINITY;
-                }
-            } else {
-                // The step's block is the Gauss–Newton one: its reduction is the Fisher
-                // information (a chunk is one target, so `s` holds this target's alone).
-                for (f, v) in fisher.iter_mut().zip(s.iter()) {
-                    *f += v;
-                }
+            // The step's block is the Gauss–Newton one (NCV uses no Newton blocks): its
+            // reduction is the Fisher information (a chunk is one target, so `s` holds
+            // this target's alone).
+            for (f, v) in fisher.iter_mut().zip(s.iter()) {
+                *f += v;
             }
         }
     }
 
     /// The cost (bearings and prior) of an NCV target and its `g_β`, without elimination.
+    #[inline(always)]
     fn cost_ncv<const F: bool>(&self, st: &TrackState, q: f64, gb: &mut [f64]) -> f64 {
         let tr = &self.targets[st.target as usize];
         let mut cost = 0.0;
-        for (k, unit) in tr.units.clone().enumerate() {
+        for k in 0..tr.n_states() {
             let sk = st.s[k];
-            for row in self.rows_of(unit) {
-                let i = self.sensors[row] as usize;
-                let (r, _, _) = bearing::<F>(&self.table, i, self.trig[row], st.rot[i], sk[0], sk[2]);
-                let wr = self.table.w[i] * r;
-                cost += wr * r;
-                gb[i] += wr;
+            let tk = tr.state_time[k];
+            for unit in tr.state_units(k) {
+                let tau = self.times[unit] - tk;
+                let (px, py) = (sk[0] + tau * sk[1], sk[2] + tau * sk[3]);
+                for row in self.rows_of(unit) {
+                    let i = self.sensors[row] as usize;
+                    let (r, _, _) = bearing::<F>(&self.table, i, self.trig[row], st.rot[i], px, py);
+                    let wr = self.table.w[i] * r;
+                    cost += wr * r;
+                    gb[i] += wr;
+                }
             }
             if k > 0 {
-                let d = self.times[unit] - self.times[unit - 1];
+                let d = tk - tr.state_time[k - 1];
                 let (qi, _, _) = prior_blocks(q, d);
                 let e = innovation(&st.s[k - 1], &sk, d);
                 cost += dot(&e, &axes_mul(&qi, &e));
@@ -378,6 +413,7 @@ impl Tracks<'_> {
     /// The NCV trial step: the states of `out` from `st` and the bias step (forward
     /// recursion of `C Δβ`, backward substitution); adds the predicted reduction. False
     /// when no factorisation is at hand.
+    #[inline(always)]
     pub(crate) fn step_ncv(
         &self,
         st: &TrackState,
@@ -388,19 +424,26 @@ impl Tracks<'_> {
         sums: &mut Sums,
     ) -> bool {
         let tr = &self.targets[st.target as usize];
-        let t_count = tr.units.len();
+        let t_count = tr.n_states();
         let w = &mut work.ncv;
         let mut u_prev: V4 = [0.0; 4];
         let mut pred = 0.0;
-        for (k, unit) in tr.units.clone().enumerate() {
+        for k in 0..t_count {
             let sk = st.s[k];
+            let tk = tr.state_time[k];
             let mut c: V4 = [0.0; 4];
-            for row in self.rows_of(unit) {
-                let i = self.sensors[row] as usize;
-                let (hx, hy) = offset_jacobian(sk[0] - self.table.x[i], sk[2] - self.table.y[i]);
-                let wd = self.table.w[i] * trial.dbeta[i];
-                c[0] += wd * hx;
-                c[2] += wd * hy;
+            for unit in tr.state_units(k) {
+                let tau = self.times[unit] - tk;
+                let (px, py) = (sk[0] + tau * sk[1], sk[2] + tau * sk[3]);
+                for row in self.rows_of(unit) {
+                    let i = self.sensors[row] as usize;
+                    let (hx, hy) = offset_jacobian(px - self.table.x[i], py - self.table.y[i]);
+                    let wd = self.table.w[i] * trial.dbeta[i];
+                    c[0] += wd * hx;
+                    c[1] += wd * tau * hx;
+                    c[2] += wd * hy;
+                    c[3] += wd * tau * hy;
+                }
             }
             if k > 0 {
                 for a in 0..4 {
@@ -453,7 +496,6 @@ impl Tracks<'_> {
     ) {
         let pass = Pass {
             residuals: true,
-            newton: false,
             lambda,
             store: true,
         };
@@ -471,12 +513,11 @@ impl Tracks<'_> {
     pub(crate) fn factors_ncv(&self, st: &TrackState, q: f64, work: &mut TrackWork) -> Option<Vec<V4>> {
         let pass = Pass {
             residuals: false,
-            newton: false,
             lambda: 0.0,
             store: true,
         };
         let mut s = vec![0.0; self.ng * self.ng];
-        let mut y = Vec::with_capacity(self.targets[st.target as usize].units.len() * self.ng);
+        let mut y = Vec::with_capacity(self.targets[st.target as usize].n_states() * self.ng);
         self.forward::<false>(st, q, pass, &mut work.ncv, &mut s, None, None, Some(&mut y))
             .then_some(y)
     }
@@ -490,7 +531,6 @@ impl Tracks<'_> {
     pub(crate) fn information_ncv(&self, st: &TrackState, q: f64, work: &mut TrackWork, s: &mut [f64]) {
         let pass = Pass {
             residuals: false,
-            newton: false,
             lambda: 0.0,
             store: false,
         };

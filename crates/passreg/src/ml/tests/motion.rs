@@ -56,6 +56,9 @@ pub(super) struct Dense<'a> {
     pub q: f64,
     pub offset_of: Vec<Option<usize>>,
     pub scan_period: f64,
+    /// NCV: per target, the first unit of each state (the estimator's merged times); `None`
+    /// for a state per unit.
+    pub groups: Option<Vec<Vec<usize>>>,
 }
 
 impl Dense<'_> {
@@ -79,6 +82,14 @@ impl Dense<'_> {
         out
     }
 
+    /// The first unit of each state of target `t` (units `units`).
+    fn firsts(&self, t: usize, units: &std::ops::Range<usize>) -> Vec<usize> {
+        match (&self.groups, self.motion) {
+            (Some(g), Motion::Ncv) => g[t].clone(),
+            _ => units.clone().collect(),
+        }
+    }
+
     fn time(&self, u: usize) -> f64 {
         self.m.unit_time_s(u, self.scan_period)
     }
@@ -89,9 +100,15 @@ impl Dense<'_> {
         let mut res = Vec::new();
         let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
         let mut base = ng;
+        let mut ti = 0;
         for units in self.targets() {
             let t0 = units.clone().map(|u| self.time(u)).sum::<f64>() / units.len() as f64;
-            for (k, u) in units.clone().enumerate() {
+            let firsts = self.firsts(ti, &units);
+            ti += 1;
+            let state_of = |u: usize| firsts.partition_point(|&f| f <= u) - 1;
+            for u in units.clone() {
+                let k = state_of(u);
+                let tk = self.time(firsts[k]);
                 let unit = self.m.unit(u);
                 for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
                     let i = i as usize;
@@ -111,28 +128,28 @@ impl Dense<'_> {
                         }
                         _ => {
                             let b = base + 4 * k;
+                            let tau = self.time(u) - tk;
                             (
-                                Point::new(theta[b], theta[b + 2]),
+                                Point::new(theta[b] + tau * theta[b + 1], theta[b + 2] + tau * theta[b + 3]),
                                 (theta[b + 1], theta[b + 3]),
                                 [b, b + 1, b + 2, b + 3],
-                                0.0,
+                                tau,
                             )
                         }
                     };
                     let h = crate::geometry::bearing_jacobian(&s.position, &p);
                     res.push(sw * wrap_pi(z - theta[i] - azimuth(&s.position, &p)));
                     let mut row = vec![(i, -sw), (idx[0], -sw * h[0]), (idx[2], -sw * h[1])];
-                    if self.motion == Motion::Cv {
-                        row.push((idx[1], -sw * h[0] * tau));
-                        row.push((idx[3], -sw * h[1] * tau));
-                    }
+                    row.push((idx[1], -sw * h[0] * tau));
+                    row.push((idx[3], -sw * h[1] * tau));
                     if let Some(o) = self.offset_of[i] {
                         row.push((n + o, sw * (h[0] * v.0 + h[1] * v.1)));
                     }
                     rows.push(row);
                 }
-                if self.motion == Motion::Ncv && k + 1 < units.len() {
-                    let dt = self.time(u + 1) - self.time(u);
+                let last_of_state = k + 1 < firsts.len() && firsts[k + 1] == u + 1;
+                if self.motion == Motion::Ncv && last_of_state {
+                    let dt = self.time(u + 1) - tk;
                     let qm = Matrix2::new(dt.powi(3) / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * self.q;
                     let r = qm.try_inverse().unwrap().cholesky().unwrap().l().transpose();
                     for axis in 0..2 {
@@ -157,7 +174,7 @@ impl Dense<'_> {
             }
             base += match self.motion {
                 Motion::Cv => 4,
-                _ => 4 * units.len(),
+                _ => 4 * firsts.len(),
             };
         }
         if let Some(j) = jac {
@@ -234,7 +251,7 @@ pub(super) fn truth_start(
             theta.push(offsets[i]);
         }
     }
-    for (units, path) in d.targets().into_iter().zip(paths) {
+    for (ti, (units, path)) in d.targets().into_iter().zip(paths).enumerate() {
         let vel = |t: f64| {
             let (a, b) = (path(t - 1e-4), path(t + 1e-4));
             ((b.x - a.x) / 2e-4, (b.y - a.y) / 2e-4)
@@ -246,7 +263,7 @@ pub(super) fn truth_start(
                 theta.extend([p.x, v.0, p.y, v.1]);
             }
             _ => {
-                for u in units {
+                for u in d.firsts(ti, &units) {
                     let t = d.time(u);
                     let (p, v) = (path(t), vel(t));
                     theta.extend([p.x, v.0, p.y, v.1]);
@@ -343,6 +360,7 @@ fn cv_on_scans_matches_dense() {
         q: 1.0,
         offset_of: vec![None; 3],
         scan_period: 1.0,
+        groups: None,
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a, &b]));
     assert_matches_dense(&e, &dense, 3);
@@ -390,6 +408,7 @@ fn cv_on_asynchronous_data_matches_dense() {
         q: 1.0,
         offset_of: vec![None; 3],
         scan_period: 1.0,
+        groups: None,
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a, &b]));
     assert_matches_dense(&e, &dense, 3);
@@ -420,6 +439,7 @@ fn cv_with_clock_offsets_matches_dense() {
         q: 1.0,
         offset_of: vec![None, Some(0), Some(1)],
         scan_period: 1.0,
+        groups: None,
     };
     let dense = d.solve(truth_start(&d, &offsets, &[&a, &b, &c]));
     assert_matches_dense(&e, &dense, 3);
@@ -455,6 +475,7 @@ fn ncv_on_scans_matches_dense() {
         q,
         offset_of: vec![None; 3],
         scan_period: 1.0,
+        groups: None,
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a]));
     assert_matches_dense(&e, &dense, 3);
@@ -477,6 +498,9 @@ fn ncv_on_asynchronous_data_matches_dense() {
             ..Default::default()
         },
     );
+    // The estimator merged the times closer than its merge window: the same model here.
+    let groups = motion_details(&e).ncv_states.clone();
+    assert!(groups.iter().map(Vec::len).sum::<usize>() <= m.n_units());
     let d = Dense {
         sensors: &sensors,
         m: &m,
@@ -484,6 +508,7 @@ fn ncv_on_asynchronous_data_matches_dense() {
         q,
         offset_of: vec![None; 3],
         scan_period: 1.0,
+        groups: Some(groups),
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a, &b]));
     assert_matches_dense(&e, &dense, 3);

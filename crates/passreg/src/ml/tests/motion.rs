@@ -558,3 +558,108 @@ fn a_single_sensor_is_registered_by_a_known_track() {
     let std = e.std_rad()[0];
     assert!((std - sensors[0].sigma_rad / (m.len() as f64).sqrt()).abs() < 1e-12);
 }
+
+/// Randomized geometries, biases, tracks and schedules: every estimate that says
+/// `converged` is the dense reference's optimum (started from the truth) to 1e-9°, or one
+/// of lower cost; the others say they did not converge or are errors.
+#[test]
+fn random_cases_converged_means_right() {
+    let (agreed, flagged) = random_cases(8, 14.0);
+    assert!(agreed >= 6, "only {agreed} of 8 converged ({flagged} flagged)");
+}
+
+/// The larger run: `cargo test --release -p passreg --lib random_cases_many -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn random_cases_many() {
+    let (agreed, flagged) = random_cases(200, 25.0);
+    eprintln!("{agreed} converged and agreed with the dense reference, {flagged} flagged, of 200");
+    assert!(agreed >= 150);
+}
+
+/// `count` random cases over `horizon` seconds; returns (converged and right, flagged).
+fn random_cases(count: usize, horizon: f64) -> (usize, usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut agreed, mut flagged) = (0, 0);
+    for case in 0..count {
+        let n = 3 + case % 3;
+        let sensors: Vec<Sensor> = (0..n)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / n as f64 + rng.random_range(-0.3..0.3);
+                Sensor::from_degrees(
+                    format!("S{i}"),
+                    100.0 * a.cos(),
+                    100.0 * a.sin(),
+                    rng.random_range(0.3..1.0),
+                    Some(rng.random_range(-10.0..10.0)),
+                )
+            })
+            .collect();
+        let motion = if case % 2 == 0 { Motion::Cv } else { Motion::Ncv };
+        let offsets_on = motion == Motion::Cv && case % 4 == 0;
+        let offsets: Vec<f64> = (0..n)
+            .map(|i| if offsets_on && i > 0 { rng.random_range(-3.0..3.0) } else { 0.0 })
+            .collect();
+        let paths: Vec<Path> = (0..1 + case % 2)
+            .map(|_| {
+                straight(
+                    rng.random_range(-40.0..40.0),
+                    rng.random_range(-40.0..40.0),
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                )
+            })
+            .collect();
+        let periods: Vec<f64> = (0..n).map(|_| rng.random_range(0.8..1.6)).collect();
+        let phases: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..0.8)).collect();
+        let schedule = async_schedule(&periods, &phases, horizon);
+        let labels = ["p", "q"];
+        let named: Vec<(&str, &Path)> = paths.iter().enumerate().map(|(j, p)| (labels[j], p)).collect();
+        let m = timed(&sensors, &named, &schedule, &offsets, 1.0, 100 + case as u64);
+        let q = 0.2;
+        let cfg = MotionConfig {
+            motion,
+            process_noise: q,
+            estimate_time_offsets: offsets_on,
+            ..Default::default()
+        };
+        let e = match MlConfig::default().motion(cfg).check().unwrap().estimate(&sensors, &m) {
+            Ok(e) => e,
+            Err(Error::NotObservable { .. }) => {
+                flagged += 1;
+                continue;
+            }
+            Err(other) => panic!("case {case}: {other}"),
+        };
+        if !e.converged() {
+            flagged += 1;
+            continue;
+        }
+        let groups = motion_details(&e).ncv_states.clone();
+        let d = Dense {
+            sensors: &sensors,
+            m: &m,
+            motion,
+            q,
+            offset_of: (0..n)
+                .map(|i| (offsets_on && i > 0).then(|| i - 1))
+                .collect(),
+            scan_period: 1.0,
+            groups: (motion == Motion::Ncv).then_some(groups),
+        };
+        let path_refs: Vec<&Path> = paths.iter().collect();
+        let dense = d.solve(truth_start(&d, &offsets, &path_refs));
+        let worst = (0..n)
+            .map(|i| (e.bias_rad[i] - dense.0[i]).to_degrees().abs())
+            .fold(0.0, f64::max);
+        let cost = e.cost.unwrap();
+        assert!(
+            worst < 1e-9 || cost < dense.2 * (1.0 - 1e-12),
+            "case {case} ({motion:?}, offsets {offsets_on}): converged {worst:e}° from the \
+             reference, cost {cost} vs {}",
+            dense.2
+        );
+        agreed += 1;
+    }
+    (agreed, flagged)
+}

@@ -1,0 +1,343 @@
+//! From the raw TOML tables to the checked [`Scenario`]: every value in range, every key
+//! where its kind expects it, each problem an [`Error::Input`] naming file, line and key.
+//!
+//! One function per table (`[[sensors]]`, `[[targets]]`) and per kind of target motion, so
+//! that a new kind (a target in continuous time) or new sensor keys (an asynchronous
+//! sensor's period, phase, jitter, clock offset) add a function, not a branch in a long one.
+
+use std::ops::Range;
+
+use toml::Spanned;
+
+use super::motion::{Axis, Motion, Target};
+use super::raw::{Ctx, RawAxis, RawScenario, RawSensor, RawTarget};
+use super::{MAX_FIRST_SCAN, MAX_SCANS, Scenario};
+use crate::error::{Error, Result};
+use crate::geometry::Point;
+use crate::sensor::{Sensor, validate_sensors};
+
+impl RawScenario {
+    /// The checked scenario; `default_name` when the file has no `name`.
+    pub(super) fn into_scenario(
+        self,
+        text: &str,
+        file: &str,
+        default_name: &str,
+    ) -> Result<Scenario> {
+        let cx = Ctx { text, file };
+        let epsilon_rad = match &self.epsilon_deg {
+            Some(e) => {
+                let v = cx.finite(e, "epsilon_deg")?;
+                if v <= 0.0 {
+                    return Err(cx.err(e.span(), "epsilon_deg", "must be > 0"));
+                }
+                Some(v.to_radians())
+            }
+            None => None,
+        };
+        if self.sensors.is_empty() {
+            return Err(Error::input(
+                file,
+                None,
+                Some("sensors"),
+                "is missing: a scenario needs at least one [[sensors]] table",
+            ));
+        }
+        let mut sensors = Vec::with_capacity(self.sensors.len());
+        let mut detection_probability = Vec::with_capacity(self.sensors.len());
+        for s in &self.sensors {
+            let (sensor, pd) = s.get_ref().to_sensor(&cx, &sensors)?;
+            sensors.push(sensor);
+            detection_probability.push(pd);
+        }
+        validate_sensors(&sensors, file)?;
+
+        if self.targets.is_empty() {
+            return Err(Error::input(
+                file,
+                None,
+                Some("targets"),
+                "is missing: a scenario needs at least one [[targets]] table",
+            ));
+        }
+        let several = self.targets.len() > 1;
+        let mut targets: Vec<Target> = Vec::with_capacity(self.targets.len());
+        for t in &self.targets {
+            let target = t.get_ref().to_target(&cx, t.span(), several)?;
+            if let Some(j) = targets.iter().position(|o| o.id == target.id) {
+                let span = t.get_ref().id.as_ref().map_or(t.span(), |s| s.span());
+                return Err(cx.err(
+                    span,
+                    "id",
+                    format!("\"{}\" repeats target {}", target.id, j + 1),
+                ));
+            }
+            targets.push(target);
+        }
+        Ok(Scenario {
+            name: self
+                .name
+                .map(|n| n.trim().to_owned())
+                .filter(|n| !n.is_empty())
+                .unwrap_or_else(|| default_name.to_owned()),
+            description: self.description.unwrap_or_default().trim().to_owned(),
+            sensors,
+            detection_probability,
+            epsilon_rad,
+            targets,
+        })
+    }
+}
+
+impl RawSensor {
+    /// The sensor and its detection probability; `before` are the sensors already read
+    /// (for a repeated id).
+    fn to_sensor(&self, cx: &Ctx<'_>, before: &[Sensor]) -> Result<(Sensor, f64)> {
+        let id = self.id.get_ref().trim().to_owned();
+        if id.is_empty() {
+            return Err(cx.err(self.id.span(), "id", "is empty"));
+        }
+        if let Some(j) = before.iter().position(|o| o.id == id) {
+            return Err(cx.err(
+                self.id.span(),
+                "id",
+                format!("\"{id}\" repeats sensor {}", j + 1),
+            ));
+        }
+        let x = cx.finite(&self.x, "x")?;
+        let y = cx.finite(&self.y, "y")?;
+        let sigma = cx.finite(&self.sigma_deg, "sigma_deg")?;
+        if sigma <= 0.0 {
+            return Err(cx.err(self.sigma_deg.span(), "sigma_deg", "must be > 0"));
+        }
+        let bias = match &self.bias_deg {
+            Some(b) => cx.finite(b, "bias_deg")?,
+            None => 0.0,
+        };
+        let pd = match &self.detection_probability {
+            Some(p) => {
+                let v = cx.finite(p, "detection_probability")?;
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(cx.err(p.span(), "detection_probability", "must be in [0, 1]"));
+                }
+                v
+            }
+            None => 1.0,
+        };
+        Ok((Sensor::from_degrees(id, x, y, sigma, Some(bias)), pd))
+    }
+}
+
+/// The keys of each kind of target motion (besides `id`, `kind`, `first_scan`, `scans`).
+fn kind_keys(kind: &str) -> Option<&'static [&'static str]> {
+    match kind {
+        "parametric" => Some(&["x", "y"]),
+        "waypoints" => Some(&["waypoints", "speed"]),
+        "table" => Some(&["positions"]),
+        _ => None,
+    }
+}
+
+impl RawTarget {
+    /// The checked target; `span` is its table's, `several` whether the file has more
+    /// than one target (then every target needs an id).
+    fn to_target(&self, cx: &Ctx<'_>, span: Range<usize>, several: bool) -> Result<Target> {
+        let id = self
+            .id
+            .as_ref()
+            .map(|s| s.get_ref().trim().to_owned())
+            .unwrap_or_default();
+        if several && id.is_empty() {
+            let sp = self.id.as_ref().map_or(span.clone(), |s| s.span());
+            return Err(cx.err(
+                sp,
+                "id",
+                "is required (and must be unique) when there are several targets",
+            ));
+        }
+        let first_scan = self.first_scan.as_ref().map_or(1, |s| *s.get_ref());
+        if let Some(s) = &self.first_scan
+            && first_scan.unsigned_abs() > MAX_FIRST_SCAN
+        {
+            return Err(cx.err(
+                s.span(),
+                "first_scan",
+                format!("{first_scan} is out of range (at most {MAX_FIRST_SCAN} in magnitude)"),
+            ));
+        }
+        let scans = self.scans(cx)?;
+        let kind = self.kind.get_ref().as_str();
+        let Some(allowed) = kind_keys(kind) else {
+            return Err(cx.err(
+                self.kind.span(),
+                "kind",
+                format!("\"{kind}\" is not one of parametric, waypoints, table"),
+            ));
+        };
+        let present: [(&str, Option<Range<usize>>); 5] = [
+            ("x", self.x.as_ref().map(|v| v.span())),
+            ("y", self.y.as_ref().map(|v| v.span())),
+            ("waypoints", self.waypoints.as_ref().map(|v| v.span())),
+            ("speed", self.speed.as_ref().map(|v| v.span())),
+            ("positions", self.positions.as_ref().map(|v| v.span())),
+        ];
+        for (key, sp) in present {
+            if let Some(sp) = sp
+                && !allowed.contains(&key)
+            {
+                return Err(cx.err(sp, key, format!("is not a key of kind = \"{kind}\"")));
+            }
+        }
+        let kinded = Kinded {
+            cx,
+            raw: self,
+            span: span.clone(),
+            kind,
+        };
+        let (motion, positions) = match kind {
+            "parametric" => kinded.parametric(first_scan, scans)?,
+            "waypoints" => kinded.waypoints(scans)?,
+            _ => kinded.table(scans)?,
+        };
+        if positions
+            .iter()
+            .any(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
+            return Err(cx.err(span, "kind", "the motion gives a non-finite position"));
+        }
+        Ok(Target {
+            id,
+            first_scan,
+            motion,
+            positions,
+        })
+    }
+
+    /// The `scans` key, when given: in `1..=MAX_SCANS`.
+    fn scans(&self, cx: &Ctx<'_>) -> Result<Option<usize>> {
+        let Some(s) = &self.scans else {
+            return Ok(None);
+        };
+        let n = *s.get_ref();
+        if n < 1 {
+            return Err(cx.err(s.span(), "scans", format!("{n} must be at least 1")));
+        }
+        if n > MAX_SCANS as i64 {
+            return Err(cx.err(s.span(), "scans", format!("{n} is too many")));
+        }
+        Ok(Some(n as usize))
+    }
+}
+
+/// A target table of a known kind, for the kind's own checks.
+struct Kinded<'a> {
+    cx: &'a Ctx<'a>,
+    raw: &'a RawTarget,
+    /// The target's table.
+    span: Range<usize>,
+    kind: &'a str,
+}
+
+impl Kinded<'_> {
+    /// The error for a key that the kind needs.
+    fn missing(&self, key: &str) -> Error {
+        self.cx.err(
+            self.span.clone(),
+            key,
+            format!("is required by kind = \"{}\"", self.kind),
+        )
+    }
+
+    /// `kind = "parametric"`: `x`, `y` and `scans`.
+    fn parametric(&self, first_scan: i64, scans: Option<usize>) -> Result<(Motion, Vec<Point>)> {
+        let x = self.raw.x.as_ref().ok_or_else(|| self.missing("x"))?;
+        let y = self.raw.y.as_ref().ok_or_else(|| self.missing("y"))?;
+        let n = scans.ok_or_else(|| self.missing("scans"))?;
+        let (xa, ya) = (axis(self.cx, x, "x")?, axis(self.cx, y, "y")?);
+        let positions = Motion::sample_parametric(&xa, &ya, first_scan, n);
+        Ok((Motion::Parametric { x: xa, y: ya }, positions))
+    }
+
+    /// `kind = "waypoints"`: `waypoints` (two or more) and `speed` (> 0); `scans` optional.
+    fn waypoints(&self, scans: Option<usize>) -> Result<(Motion, Vec<Point>)> {
+        let cx = self.cx;
+        let w = self
+            .raw
+            .waypoints
+            .as_ref()
+            .ok_or_else(|| self.missing("waypoints"))?;
+        let sp = self
+            .raw
+            .speed
+            .as_ref()
+            .ok_or_else(|| self.missing("speed"))?;
+        let waypoints = cx.points(w, "waypoints")?;
+        if waypoints.len() < 2 {
+            return Err(cx.err(w.span(), "waypoints", "needs at least two points"));
+        }
+        let speed = cx.finite(sp, "speed")?;
+        if speed <= 0.0 {
+            return Err(cx.err(sp.span(), "speed", "must be > 0"));
+        }
+        let positions = Motion::sample_waypoints(&waypoints, speed, scans).map_err(|m| {
+            let s = self
+                .raw
+                .scans
+                .as_ref()
+                .map_or(self.span.clone(), |s| s.span());
+            cx.err(s, "scans", m)
+        })?;
+        Ok((Motion::Waypoints { waypoints, speed }, positions))
+    }
+
+    /// `kind = "table"`: `positions` (one or more); `scans`, when given, their number.
+    fn table(&self, scans: Option<usize>) -> Result<(Motion, Vec<Point>)> {
+        let cx = self.cx;
+        let p = self
+            .raw
+            .positions
+            .as_ref()
+            .ok_or_else(|| self.missing("positions"))?;
+        let positions = cx.points(p, "positions")?;
+        if positions.is_empty() {
+            return Err(cx.err(p.span(), "positions", "is empty"));
+        }
+        if let (Some(n), Some(s)) = (scans, &self.raw.scans)
+            && n != positions.len()
+        {
+            return Err(cx.err(
+                s.span(),
+                "scans",
+                format!("is {n} but positions has {} points", positions.len()),
+            ));
+        }
+        Ok((Motion::Table, positions))
+    }
+}
+
+/// A parametric coordinate with finite coefficients.
+fn axis(cx: &Ctx<'_>, a: &Spanned<RawAxis>, key: &str) -> Result<Axis> {
+    let r = a.get_ref();
+    for (name, v) in [
+        ("offset", r.offset),
+        ("rate", r.rate),
+        ("amplitude", r.amplitude),
+        ("omega_rad", r.omega_rad),
+        ("phase_rad", r.phase_rad),
+    ] {
+        if !v.is_finite() {
+            return Err(cx.err(
+                a.span(),
+                &format!("{key}.{name}"),
+                format!("{v} is not a finite number"),
+            ));
+        }
+    }
+    Ok(Axis {
+        offset: r.offset,
+        rate: r.rate,
+        amplitude: r.amplitude,
+        omega_rad: r.omega_rad,
+        phase_rad: r.phase_rad,
+    })
+}

@@ -20,33 +20,24 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use passreg::Estimator;
 use passreg::ml::MlEstimator;
-use passreg::{Trajectory, TrajectoryPoint};
+use passreg::scenario::Scenario;
 
 fn paper(c: &mut Criterion) {
-    let s = scenarios::sensors(3);
-    let m = scenarios::simulate(&s, &scenarios::paper_points(), 1, 0);
+    let paper = Scenario::paper();
+    let (s, truth) = (&paper.sensors, paper.truth());
+    let m = scenarios::simulate(s, &truth, 1, 0);
     let ml = MlEstimator::new();
     c.bench_function("ml/paper", |b| {
-        b.iter(|| ml.estimate(black_box(&s), black_box(&m)).unwrap())
+        b.iter(|| ml.estimate(black_box(s), black_box(&m)).unwrap())
     });
-    let truth = Trajectory {
-        points: scenarios::paper_points()
-            .into_iter()
-            .map(|(scan, position)| TrajectoryPoint {
-                target: String::new(),
-                scan,
-                position,
-            })
-            .collect(),
-    };
     c.bench_function("crlb/paper", |b| {
-        b.iter(|| passreg::crlb::crlb(black_box(&s), black_box(&truth), None).unwrap())
+        b.iter(|| passreg::crlb::crlb(black_box(s), black_box(&truth), None).unwrap())
     });
 }
 
 fn large(c: &mut Criterion) {
     let s = scenarios::sensors(4);
-    let m = scenarios::simulate(&s, &scenarios::long_points(200_000), 2, 0);
+    let m = scenarios::simulate(&s, &scenarios::long_truth(200_000), 2, 0);
     let ml = MlEstimator::new();
     let mut g = c.benchmark_group("ml");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
@@ -62,7 +53,7 @@ fn scaling(c: &mut Criterion) {
     let ml = MlEstimator::new();
     let mut g = c.benchmark_group("ml_scaling");
     for &scans in &[100usize, 1_000, 10_000, 100_000, 1_000_000] {
-        let m = scenarios::simulate(&s, &scenarios::long_points(scans), 3, 0);
+        let m = scenarios::simulate(&s, &scenarios::long_truth(scans), 3, 0);
         g.throughput(Throughput::Elements(m.len() as u64));
         if scans >= 100_000 {
             g.sample_size(10)

@@ -39,8 +39,9 @@ fn main() {
         .map(|i| args[i + 1].clone());
     let ml = MlEstimator::new();
 
-    let s3 = scenarios::sensors(3);
-    let paper = scenarios::simulate(&s3, &scenarios::paper_points(), 1, 0);
+    let scenario = passreg::scenario::Scenario::paper();
+    let s3 = &scenario.sensors;
+    let paper = scenarios::simulate(s3, &scenario.truth(), 1, 0);
     let reps = if args.iter().any(|a| a == "--callgrind") {
         50
     } else {
@@ -50,7 +51,7 @@ fn main() {
     let t = Instant::now();
     let c0 = thread_cpu_ns();
     for _ in 0..reps {
-        it += ml.estimate(&s3, &paper).unwrap().iterations;
+        it += ml.estimate(s3, &paper).unwrap().iterations;
     }
     let per = t.elapsed().as_secs_f64() / reps as f64;
     let cpu = c0
@@ -68,7 +69,7 @@ fn main() {
     }
     let s4 = scenarios::sensors(4);
     let t = Instant::now();
-    let big = scenarios::simulate(&s4, &scenarios::long_points(scans), 2, 0);
+    let big = scenarios::simulate(&s4, &scenarios::long_truth(scans), 2, 0);
     println!(
         "{} scans × 4 sensors simulated in {:.2} s",
         scans,

@@ -242,38 +242,16 @@ pub fn crlb(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Scenario;
     use crate::trajectory::TrajectoryPoint;
-
-    pub(crate) fn paper_sensors() -> Vec<Sensor> {
-        vec![
-            Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
-            Sensor::from_degrees("B", 80.0, 75.0, 1.0, Some(7.0)),
-            Sensor::from_degrees("C", 0.0, -200.0, 1.0, Some(-7.0)),
-        ]
-    }
-
-    pub(crate) fn paper_trajectory() -> Trajectory {
-        Trajectory {
-            points: (1..=100)
-                .map(|k| TrajectoryPoint {
-                    target: String::new(),
-                    scan: k,
-                    position: Point::new(
-                        130.0 + 150.0 * (0.06 * k as f64).sin(),
-                        30.0 - 5.0 * k as f64,
-                    ),
-                })
-                .collect(),
-        }
-    }
 
     #[test]
     fn a_target_on_a_sensor_drops_that_pair() {
-        let sensors = paper_sensors();
-        let mut truth = paper_trajectory();
-        let full = crlb(&sensors, &truth, None).unwrap();
+        let paper = Scenario::paper();
+        let (sensors, mut truth) = (&paper.sensors, paper.truth());
+        let full = crlb(sensors, &truth, None).unwrap();
         truth.points[10].position = sensors[2].position;
-        let c = crlb(&sensors, &truth, None).unwrap();
+        let c = crlb(sensors, &truth, None).unwrap();
         assert_eq!(c.dropped_at_sensor, 1);
         assert_eq!(c.units, 99);
         assert!(c.std_rad.iter().all(|v| v.is_finite()));
@@ -287,7 +265,8 @@ mod tests {
 
     #[test]
     fn golden_paper_crlb() {
-        let c = crlb(&paper_sensors(), &paper_trajectory(), None).unwrap();
+        let paper = Scenario::paper();
+        let c = crlb(&paper.sensors, &paper.truth(), None).unwrap();
         let std_deg: Vec<f64> = c.std_rad.iter().map(|v| v.to_degrees()).collect();
         let want = [0.1833, 0.1587, 0.2576];
         for (g, w) in std_deg.iter().zip(want) {
@@ -301,9 +280,14 @@ mod tests {
     /// vector (all positions and biases), restricted to the biases.
     #[test]
     fn matches_dense_fisher_information() {
-        let s = paper_sensors();
+        let s = Scenario::paper().sensors;
         let traj = Trajectory {
-            points: paper_trajectory().points.into_iter().step_by(10).collect(),
+            points: Scenario::paper()
+                .truth()
+                .points
+                .into_iter()
+                .step_by(10)
+                .collect(),
         };
         let k = traj.len();
         let p = 2 * k + 3;
@@ -339,7 +323,7 @@ mod tests {
                 })
                 .collect(),
         };
-        match crlb(&paper_sensors(), &traj, None) {
+        match crlb(&Scenario::paper().sensors, &traj, None) {
             Err(Error::NotObservable {
                 condition_number: Some(c),
                 ..
@@ -350,13 +334,13 @@ mod tests {
 
     #[test]
     fn two_sensors_or_missing_sensor_not_observable() {
-        let s = paper_sensors();
+        let s = Scenario::paper().sensors;
         assert!(matches!(
-            crlb(&s[..2], &paper_trajectory(), None),
+            crlb(&s[..2], &Scenario::paper().truth(), None),
             Err(Error::NotObservable { .. })
         ));
         // Measurements in which sensor C never reports.
-        let traj = paper_trajectory();
+        let traj = Scenario::paper().truth();
         let recs: Vec<crate::measurements::Record> = traj
             .points
             .iter()
@@ -376,8 +360,8 @@ mod tests {
 
     #[test]
     fn measured_pairs_restrict_the_bound() {
-        let s = paper_sensors();
-        let traj = paper_trajectory();
+        let paper = Scenario::paper();
+        let (s, traj) = (&paper.sensors, paper.truth());
         let mut recs = Vec::new();
         for p in &traj.points {
             for i in 0..3 {
@@ -394,8 +378,8 @@ mod tests {
             }
         }
         let m = Measurements::from_records(3, &recs).unwrap();
-        let full = crlb(&s, &traj, None).unwrap();
-        let part = crlb(&s, &traj, Some(&m)).unwrap();
+        let full = crlb(s, &traj, None).unwrap();
+        let part = crlb(s, &traj, Some(&m)).unwrap();
         assert_eq!(part.units, 100 - 33);
         for i in 0..3 {
             assert!(part.std_rad[i] > full.std_rad[i]);
@@ -404,7 +388,7 @@ mod tests {
         let short = Trajectory {
             points: traj.points[..50].to_vec(),
         };
-        let e = crlb(&s, &short, Some(&m)).unwrap_err();
+        let e = crlb(s, &short, Some(&m)).unwrap_err();
         assert!(e.to_string().contains("scan 51"), "{e}");
     }
 }

@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 use passreg::estimator::{Estimate, Method};
-use passreg::scenario::load_scenario;
+use passreg::scenario::{Scenario, load_scenario};
 use passreg::settings::{EstimatorSettings, build_estimator};
 use passreg::simulation::{run_rng, simulate};
 use passreg::{Measurements, Record, Sensor};
@@ -291,8 +291,7 @@ fn a_unit_with_one_measurement_is_the_same_as_no_unit() {
 #[test]
 fn dropping_a_scan_never_lowers_the_bound() {
     use passreg::crlb::crlb;
-    let sc = load_scenario("paper").unwrap();
-    let sim = simulate(&sc, &mut run_rng(5, 0));
+    let sim = simulate(&Scenario::paper(), &mut run_rng(5, 0));
     let full = crlb(&sim.sensors, &sim.truth, Some(&sim.measurements)).unwrap();
     let recs: Vec<Record> = records_of(&sim.measurements)
         .into_iter()

@@ -11,7 +11,7 @@ mod scenarios;
 use passreg::Estimator;
 use passreg::crlb::crlb;
 use passreg::ml::MlEstimator;
-use passreg::{Trajectory, TrajectoryPoint};
+use passreg::scenario::Scenario;
 
 struct Stats {
     mean_deg: Vec<f64>,
@@ -21,25 +21,15 @@ struct Stats {
 }
 
 fn run(runs: u64, seed: u64) -> Stats {
-    let sensors = scenarios::sensors(3);
-    let points = scenarios::paper_points();
-    let truth = Trajectory {
-        points: points
-            .iter()
-            .map(|&(scan, position)| TrajectoryPoint {
-                target: String::new(),
-                scan,
-                position,
-            })
-            .collect(),
-    };
-    let bound = crlb(&sensors, &truth, None).unwrap();
+    let paper = Scenario::paper();
+    let (sensors, truth) = (&paper.sensors, paper.truth());
+    let bound = crlb(sensors, &truth, None).unwrap();
     let ml = MlEstimator::new();
     let mut errors = vec![Vec::new(); 3];
     let mut iterations = Vec::new();
     for r in 0..runs {
-        let m = scenarios::simulate(&sensors, &points, seed, r);
-        let e = ml.estimate(&sensors, &m).unwrap();
+        let m = scenarios::simulate(sensors, &truth, seed, r);
+        let e = ml.estimate(sensors, &m).unwrap();
         assert!(e.converged(), "run {r}");
         iterations.push(e.iterations);
         for (i, s) in sensors.iter().enumerate() {

@@ -1,32 +1,22 @@
-//! Small simulators shared (through `#[path]`) by the ML statistics test, the ML examples
-//! and the ML benchmarks: the paper's scenario (math.md §8) and a long four-sensor track.
+//! Fixtures shared (through `#[path]`) by the ML statistics test, the ML examples and the
+//! ML benchmarks, on top of the library's own: the paper's scenario is
+//! [`Scenario::paper`] (math.md §8) and the simulator is
+//! [`passreg::simulation::simulate_trajectory`]; here are a fourth sensor and a long track
+//! for large problems.
 #![allow(dead_code)]
 
-use passreg::geometry::{Point, azimuth};
-use passreg::{Measurements, Record, Sensor};
-use rand::SeedableRng;
-use rand::rngs::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use passreg::geometry::Point;
+use passreg::scenario::Scenario;
+use passreg::simulation::{run_rng, simulate_trajectory};
+use passreg::{Measurements, Sensor, Trajectory, TrajectoryPoint};
 
 /// The paper's sensors A, B, C (σ = 0.5°, 1°, 1°; biases −4°, 7°, −7°), plus, when
 /// `n = 4`, a sensor D at (200, 100) with σ = 0.8° and bias 3°.
 pub fn sensors(n: usize) -> Vec<Sensor> {
-    let mut s = vec![
-        Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
-        Sensor::from_degrees("B", 80.0, 75.0, 1.0, Some(7.0)),
-        Sensor::from_degrees("C", 0.0, -200.0, 1.0, Some(-7.0)),
-        Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)),
-    ];
+    let mut s = Scenario::paper().sensors;
+    s.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(3.0)));
     s.truncate(n);
     s
-}
-
-/// The paper's trajectory: `x = 130 + 150 sin(0.06k)`, `y = 30 − 5k`.
-pub fn paper_point(k: i64) -> Point {
-    Point::new(
-        130.0 + 150.0 * (0.06 * k as f64).sin(),
-        30.0 - 5.0 * k as f64,
-    )
 }
 
 /// A long track for large problems: the paper's sine in x, a slow sweep in y between −150
@@ -40,33 +30,22 @@ pub fn long_point(k: i64) -> Point {
     )
 }
 
-/// Biased, noisy bearings of every sensor at every point (one unnamed target); run `run`
-/// of `seed` uses ChaCha8 stream `run`.
-pub fn simulate(sensors: &[Sensor], points: &[(i64, Point)], seed: u64, run: u64) -> Measurements {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(run);
-    let normal = Normal::new(0.0, 1.0).unwrap();
-    let mut recs = Vec::with_capacity(points.len() * sensors.len());
-    for &(scan, x) in points {
-        for (i, s) in sensors.iter().enumerate() {
-            let e: f64 = normal.sample(&mut rng);
-            recs.push(Record {
+/// Scans `1..=n` of the long track (one unnamed target).
+pub fn long_truth(n: usize) -> Trajectory {
+    Trajectory {
+        points: (1..=n as i64)
+            .map(|scan| TrajectoryPoint {
                 target: String::new(),
                 scan,
-                sensor: i,
-                azimuth_rad: azimuth(&s.position, &x) + s.bias_rad.unwrap() + s.sigma_rad * e,
-            });
-        }
+                position: long_point(scan),
+            })
+            .collect(),
     }
-    Measurements::from_records(sensors.len(), &recs).unwrap()
 }
 
-/// The paper's 100 scans.
-pub fn paper_points() -> Vec<(i64, Point)> {
-    (1..=100).map(|k| (k, paper_point(k))).collect()
-}
-
-/// `n` scans of the long track.
-pub fn long_points(n: usize) -> Vec<(i64, Point)> {
-    (1..=n as i64).map(|k| (k, long_point(k))).collect()
+/// Biased, noisy bearings of every sensor at every point of `truth`
+/// ([`simulate_trajectory`] with [`run_rng`]`(seed, run)`).
+pub fn simulate(sensors: &[Sensor], truth: &Trajectory, seed: u64, run: u64) -> Measurements {
+    simulate_trajectory(sensors, truth, 1.0, &mut run_rng(seed, run), |_, _, _| true)
+        .expect("one point per scan")
 }

@@ -2,11 +2,14 @@
 
 use std::ops::Range;
 
+use serde::{Deserialize, Serialize};
+
 use crate::error::{Error, Result};
 use crate::estimator::Estimator;
 
-/// Settings of a Monte Carlo experiment.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// Settings of a Monte Carlo experiment (serde-serialisable, for sending to the workers of
+/// a sweep along with the scenario and the estimator settings).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MonteCarloConfig {
     /// Number of runs, ≥ 1.
     pub runs: usize,

@@ -3,7 +3,13 @@
 //!
 //! ```text
 //! cargo run --release -p passreg --example mlr_study [-- [--seed N] [--min-crossing-deg G] [SCENARIO=RUNS ...]]
+//! cargo run --release -p passreg --example mlr_study -- --speed N      # N paper estimates of each MLR
 //! ```
+//!
+//! `--speed N` times N estimates of MLR and of the modified MLR (and exact ML with `--method ml`) on one simulated data set
+//! of the paper's scenario (`run_rng(seed, 0)`, ε = 0.0107°) and prints µs per estimate and
+//! the iterations; under `valgrind --tool=callgrind` (with `--method mlr` or `--method mmlr`
+//! or `--method ml` to time one of them) it gives repeatable instruction counts.
 //!
 //! `SCENARIO` is a built-in name, a TOML file, or `paper_then_linger` (built here). Defaults:
 //! `paper=100 baseline_linger=20 paper_then_linger=20`,
@@ -153,15 +159,50 @@ fn fmt(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
+/// `--speed`: `reps` estimates of each selected method on one paper data set.
+fn speed(reps: u32, seed: u64, methods: &[Method]) {
+    let scenario = Scenario::paper();
+    let m = simulate_measurements(&scenario, &mut run_rng(seed, 0));
+    for &method in methods {
+        let est: Box<dyn Estimator> = match MlrConfig::for_method(method) {
+            Some(config) => Box::new(config.epsilon_rad(0.0107f64.to_radians()).check().unwrap()),
+            None => Box::new(MlEstimator::new()),
+        };
+        let started = std::time::Instant::now();
+        let mut iterations = 0;
+        for _ in 0..reps {
+            iterations += est
+                .estimate(std::hint::black_box(&scenario.sensors), &m)
+                .unwrap()
+                .iterations;
+        }
+        let secs = started.elapsed().as_secs_f64();
+        println!(
+            "{:<13} {:.1} µs per estimate ({} iterations, {:.2} µs per iteration), {reps} estimates",
+            method.label(),
+            1e6 * secs / reps as f64,
+            iterations / reps as usize,
+            1e6 * secs / iterations as f64,
+        );
+    }
+}
+
 fn main() {
-    const USAGE: &str = "usage: mlr_study [--seed N] [--min-crossing-deg G] [SCENARIO=RUNS ...]";
+    const USAGE: &str = "usage: mlr_study [--seed N] [--min-crossing-deg G] [SCENARIO=RUNS ...] | --speed N [--method ml|mlr|mmlr]";
     let mut seed = 2007;
     let mut gamma_min_deg = 10.0;
     let mut studies: Vec<(String, u64)> = Vec::new();
+    let mut speed_reps = None;
+    let mut methods = vec![Method::Mlr, Method::Mmlr];
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--seed" => seed = args.next().and_then(|v| v.parse().ok()).expect(USAGE),
+            "--speed" => speed_reps = args.next().and_then(|v| v.parse().ok()),
+            "--method" => {
+                let m: Method = args.next().and_then(|v| v.parse().ok()).expect(USAGE);
+                methods = vec![m];
+            }
             "--min-crossing-deg" => {
                 gamma_min_deg = args.next().and_then(|v| v.parse().ok()).expect(USAGE)
             }
@@ -170,6 +211,10 @@ fn main() {
                 studies.push((name.to_owned(), runs.parse().expect(USAGE)));
             }
         }
+    }
+    if let Some(reps) = speed_reps {
+        speed(reps, seed, &methods);
+        return;
     }
     if studies.is_empty() {
         studies = vec![

@@ -102,15 +102,24 @@ pub fn triangulate(
     sensor_b: &Point,
     theta_b_rad: f64,
 ) -> Option<Triangulation> {
-    let ua = unit(theta_a_rad);
-    let ub = unit(theta_b_rad);
-    let det = cross(&ua, &ub);
+    triangulate_units(sensor_a, &unit(theta_a_rad), sensor_b, &unit(theta_b_rad))
+}
+
+/// [`triangulate`] with the bearings given by their unit vectors `ua = u(θ_a)`,
+/// `ub = u(θ_b)` (for callers that already hold the sines and cosines).
+pub fn triangulate_units(
+    sensor_a: &Point,
+    ua: &Point,
+    sensor_b: &Point,
+    ub: &Point,
+) -> Option<Triangulation> {
+    let det = cross(ua, ub);
     let d = sensor_b - sensor_a;
     if det.abs() < SINGULAR_SIN || !det.is_finite() || d.norm_squared() == 0.0 {
         return None;
     }
-    let range_a = cross(&d, &ub) / det;
-    let range_b = cross(&d, &ua) / det;
+    let range_a = cross(&d, ub) / det;
+    let range_b = cross(&d, ua) / det;
     Some(Triangulation {
         point: sensor_a + ua * range_a,
         range_a,
@@ -161,8 +170,16 @@ pub fn triangulation_jacobian(
     theta_a_rad: f64,
     theta_b_rad: f64,
 ) -> Matrix2<f64> {
-    let na = unit_derivative(theta_a_rad);
-    let nb = unit_derivative(theta_b_rad);
+    triangulation_jacobian_normals(
+        t,
+        &unit_derivative(theta_a_rad),
+        &unit_derivative(theta_b_rad),
+    )
+}
+
+/// [`triangulation_jacobian`] with the bearings given by their normals
+/// `na = u'(θ_a)`, `nb = u'(θ_b)`.
+pub fn triangulation_jacobian_normals(t: &Triangulation, na: &Point, nb: &Point) -> Matrix2<f64> {
     let n = Matrix2::new(na.x, na.y, nb.x, nb.y);
     // det N = na × nb = sin(θ_a − θ_b) as well; invert by hand (2×2).
     let det = n.m11 * n.m22 - n.m12 * n.m21;
@@ -179,7 +196,25 @@ pub fn triangulation_covariance(
     sigma_a_rad: f64,
     sigma_b_rad: f64,
 ) -> Matrix2<f64> {
-    let g = triangulation_jacobian(t, theta_a_rad, theta_b_rad);
+    triangulation_covariance_normals(
+        t,
+        &unit_derivative(theta_a_rad),
+        &unit_derivative(theta_b_rad),
+        sigma_a_rad,
+        sigma_b_rad,
+    )
+}
+
+/// [`triangulation_covariance`] with the bearings given by their normals
+/// `na = u'(θ_a)`, `nb = u'(θ_b)`.
+pub fn triangulation_covariance_normals(
+    t: &Triangulation,
+    na: &Point,
+    nb: &Point,
+    sigma_a_rad: f64,
+    sigma_b_rad: f64,
+) -> Matrix2<f64> {
+    let g = triangulation_jacobian_normals(t, na, nb);
     let s = Matrix2::new(
         sigma_a_rad * sigma_a_rad,
         0.0,

@@ -1,8 +1,22 @@
 //! One unit of MLR: measured positions on the bearing lines, their covariances, and the
 //! unit's contribution to the outer normal equations (math.md §4 steps 1–5).
 //!
-//! Everything is done with 2×2 blocks: the 2n×2n matrix `Ψ⁻¹` is never formed. With
-//! `W_i = R_xi⁻¹`, `S = Σ_l W_l` and `a_i = W_i Ω_i`,
+//! # One `sin_cos` per measurement
+//!
+//! Each corrected bearing `θ_i = wrap(z_i − β̂_i)` gets one `sin_cos`, shared by `u(θ_i)`,
+//! `u'(θ_i) = (cos θ_i, −sin θ_i)`, the triangulation of the reference pair and its
+//! covariance `P_T` (the code before issue 14 evaluated ten per unit of three). The
+//! floating-point operations that form `R_xi⁻¹`, `F` and `g` are otherwise those of that
+//! code, in the same order: the golden estimates of `tests/mlr_golden.rs` (1e-12°) depend on
+//! it, because the MLR iteration stopped at ε = 0.0107° amplifies rounding differences
+//! of its first iterations by 1e3–1e5 (measured: unit vectors by angle subtraction, or the
+//! closed form `P_T = p_a u_b u_bᵀ + p_b u_a u_aᵀ`, `p_a = σ_a² r_a² / D²`, moved those
+//! estimates by 3e-13 to 2.5e-11 rad, against a tolerance of 1.7e-14 rad).
+//!
+//! # The unit's normal equations with 2×2 blocks
+//!
+//! The 2m×2m matrix `Ψ⁻¹` is never formed. With `W_i = R_xi⁻¹`, `S = Σ_l W_l` and
+//! `a_i = W_i Ω_i`,
 //!
 //! ```text
 //! (Ωᵀ Ψ⁻¹ Ω)_ij = δ_ij Ω_iᵀ a_i − a_iᵀ S⁻¹ a_j
@@ -11,25 +25,37 @@
 
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 
-use super::reference::choose_reference;
+use super::reference::{Reference, choose_reference};
 use crate::angle::wrap_pi;
-use crate::geometry::{Point, triangulation_covariance, unit, unit_derivative};
-use crate::measurements::Unit;
+use crate::geometry::{Point, triangulation_covariance_normals};
+use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+
+/// The unit normal `u'(θ) = (cos θ, −sin θ)` of the bearing with unit vector `u`.
+#[inline]
+pub(crate) fn normal(u: &Point) -> Point {
+    Point::new(u.y, -u.x)
+}
 
 /// The linearisation of one measurement of a unit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct Slot {
     /// Sensor index.
     pub sensor: usize,
-    /// Corrected bearing `θ_i = z_i − β̂_i`, wrapped, radians.
-    pub theta_rad: f64,
+    /// Index of the measurement in the [`Measurements`] arrays.
+    pub measurement: usize,
+    /// `u(θ_i)` of the corrected bearing `θ_i = z_i − β̂_i`.
+    pub u: Point,
     /// Pseudo-range `r_i = |T − s_i|`.
     pub range: f64,
+    /// Pseudo-range variance `σ_r,i² = u(θ_i)ᵀ P_T u(θ_i)`.
+    pub var_range: f64,
+    /// Cross-range variance `r_i² σ_i²`.
+    pub var_normal: f64,
+    /// `P_T`, the covariance of the unit's reference point (the same for every slot).
+    pub p_t: Matrix2<f64>,
     /// Measured position `x_i = s_i + r_i u(θ_i)`.
     pub position: Point,
-    /// `R_xi = J_i diag(σ_r,i², σ_i²) J_iᵀ = σ_r,i² u uᵀ + r_i² σ_i² u' u'ᵀ`.
-    pub cov: Matrix2<f64>,
     /// `R_xi⁻¹ = u uᵀ / σ_r,i² + u' u'ᵀ / (r_i² σ_i²)` (the columns of `J_i` are orthogonal).
     pub info: Matrix2<f64>,
     /// `Ω_i = H_i^{-R} = r_i u'(θ_i)`.
@@ -38,15 +64,33 @@ pub(crate) struct Slot {
     pub weighted_omega: Vector2<f64>,
 }
 
+#[cfg(test)]
+impl Slot {
+    /// The corrected bearing `θ_i`, radians (for tests and reports; the iteration works
+    /// with `u`).
+    pub fn theta_rad(&self) -> f64 {
+        self.u.x.atan2(self.u.y)
+    }
+
+    /// `R_xi = J_i diag(σ_r,i², σ_i²) J_iᵀ = σ_r,i² u uᵀ + r_i² σ_i² u' u'ᵀ`.
+    pub fn cov(&self) -> Matrix2<f64> {
+        let n = normal(&self.u);
+        self.u * self.u.transpose() * self.var_range + n * n.transpose() * self.var_normal
+    }
+}
+
 /// Smallest ratio `r_i / σ_r,i` of a pseudo-range to its standard deviation for which a
 /// unit is linearised (see [`linearise_unit`]).
 pub(crate) const RESOLVED_RANGE: f64 = 1e-3;
 
-/// Buffers reused from unit to unit (no allocation per unit once grown).
+/// Buffers reused from unit to unit (no allocation per unit once grown), and the
+/// reference of the unit last linearised.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct UnitWork {
     /// The linearised measurements of the current unit.
     pub slots: Vec<Slot>,
+    /// The reference pair of the current unit (valid after [`UnitStatus::Used`]).
+    pub reference: Option<Reference>,
 }
 
 impl UnitWork {
@@ -54,6 +98,7 @@ impl UnitWork {
     pub fn with_capacity(n_sensors: usize) -> Self {
         UnitWork {
             slots: Vec::with_capacity(n_sensors),
+            ..Default::default()
         }
     }
 }
@@ -77,48 +122,85 @@ pub(crate) enum UnitStatus {
 pub(crate) struct Settings {
     pub primary: (usize, usize),
     pub modified: bool,
-    pub min_crossing_rad: f64,
+    /// `sin γ_min`: a pair crossing at less is in the blind spot.
+    pub min_sin_crossing: f64,
+}
+
+/// The measurements of one unit as the iteration sees them.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct UnitData<'a> {
+    /// Index of the unit's first measurement in the [`Measurements`] arrays.
+    pub first: usize,
+    /// Sensor indices, ascending.
+    pub sensors: &'a [u32],
+    /// Azimuths `z_i`, radians, parallel to `sensors`.
+    pub azimuth_rad: &'a [f64],
+    /// Per measurement of the data set: whether it takes part (`None`: all do).
+    pub used: Option<&'a [bool]>,
+}
+
+impl<'a> UnitData<'a> {
+    /// Unit `u` of `measurements`, with the optional mask of used measurements.
+    #[inline]
+    pub fn of(measurements: &'a Measurements, u: usize, used: Option<&'a [bool]>) -> Self {
+        let offsets = measurements.offsets();
+        let (first, end) = (offsets[u], offsets[u + 1]);
+        UnitData {
+            first,
+            sensors: &measurements.sensor_indices()[first..end],
+            azimuth_rad: &measurements.azimuths_rad()[first..end],
+            used,
+        }
+    }
 }
 
 /// Linearises one unit at the current bias estimate `beta` (math.md §4 steps 1–3),
-/// filling `work.slots`.
+/// filling `work`.
 pub(crate) fn linearise_unit(
     sensors: &[Sensor],
-    unit_k: &Unit<'_>,
+    unit_k: UnitData<'_>,
     beta: &DVector<f64>,
     settings: Settings,
     work: &mut UnitWork,
 ) -> UnitStatus {
     work.slots.clear();
-    if unit_k.len() < 3 {
-        return UnitStatus::TooFew;
-    }
-    for (&s, &z) in unit_k.sensors.iter().zip(unit_k.azimuth_rad) {
+    work.reference = None;
+    for (k, (&s, &z)) in unit_k.sensors.iter().zip(unit_k.azimuth_rad).enumerate() {
+        let measurement = unit_k.first + k;
+        if unit_k.used.is_some_and(|used| !used[measurement]) {
+            continue;
+        }
         let s = s as usize;
+        let (sin, cos) = wrap_pi(z - beta[s]).sin_cos();
         work.slots.push(Slot {
             sensor: s,
-            theta_rad: wrap_pi(z - beta[s]),
+            measurement,
+            u: Point::new(sin, cos),
             ..Slot::default()
         });
+    }
+    if work.slots.len() < 3 {
+        work.slots.clear();
+        return UnitStatus::TooFew;
     }
     let slots = &work.slots;
     let Some(reference) = choose_reference(
         sensors,
         |k| slots[k].sensor,
-        |k| slots[k].theta_rad,
+        |k| slots[k].u,
         slots.len(),
         settings.primary,
         settings.modified,
-        settings.min_crossing_rad,
+        settings.min_sin_crossing,
     ) else {
         work.slots.clear();
         return UnitStatus::Skipped;
     };
     let (fa, fb) = (&slots[reference.first], &slots[reference.second]);
-    let p_t = triangulation_covariance(
+    let p_t = triangulation_covariance_normals(
         &reference.triangulation,
-        fa.theta_rad,
-        fb.theta_rad,
+        &normal(&fa.u),
+        &normal(&fb.u),
         sensors[fa.sensor].sigma_rad,
         sensors[fb.sensor].sigma_rad,
     );
@@ -126,8 +208,8 @@ pub(crate) fn linearise_unit(
     for slot in work.slots.iter_mut() {
         let sensor = &sensors[slot.sensor];
         let r = (t - sensor.position).norm();
-        let u = unit(slot.theta_rad);
-        let du = unit_derivative(slot.theta_rad);
+        let u = slot.u;
+        let du = normal(&u);
         let var_r = u.dot(&(p_t * u));
         let var_n = r * r * sensor.sigma_rad * sensor.sigma_rad;
         // A reference point on top of a reporting sensor (its pseudo-range lost in the
@@ -145,11 +227,14 @@ pub(crate) fn linearise_unit(
             return UnitStatus::Skipped;
         }
         slot.range = r;
+        slot.var_range = var_r;
+        slot.var_normal = var_n;
+        slot.p_t = p_t;
         slot.position = sensor.position + u * r;
-        slot.cov = u * u.transpose() * var_r + du * du.transpose() * var_n;
         slot.info = u * u.transpose() / var_r + du * du.transpose() / var_n;
         slot.omega = du * r;
     }
+    work.reference = Some(reference);
     UnitStatus::Used {
         substituted: reference.substituted,
     }
@@ -157,7 +242,7 @@ pub(crate) fn linearise_unit(
 
 /// Inverse of a symmetric positive definite 2×2 matrix, `None` when it is not.
 #[inline]
-fn inverse_spd(m: &Matrix2<f64>) -> Option<Matrix2<f64>> {
+pub(crate) fn inverse_spd(m: &Matrix2<f64>) -> Option<Matrix2<f64>> {
     let det = m.m11 * m.m22 - m.m12 * m.m21;
     if !(det > 0.0 && m.m11 > 0.0 && det.is_finite()) {
         return None;
@@ -187,14 +272,16 @@ pub(crate) fn accumulate(
     let s_inv = inverse_spd(&s)?;
     let x_hat = s_inv * sx;
     let xbar_hat = s_inv * sxbar;
+    let n = f.nrows();
+    let f = f.as_mut_slice();
     for si in work.slots.iter() {
         let i = si.sensor;
         let xbar_i = si.position + si.omega * beta[i];
-        f[(i, i)] += si.omega.dot(&si.weighted_omega);
+        f[i + n * i] += si.omega.dot(&si.weighted_omega);
         g[i] += si.weighted_omega.dot(&(xbar_i - xbar_hat));
         let left = s_inv * si.weighted_omega;
         for sj in work.slots.iter() {
-            f[(i, sj.sensor)] -= left.dot(&sj.weighted_omega);
+            f[i + n * sj.sensor] -= left.dot(&sj.weighted_omega);
         }
     }
     Some(x_hat)

@@ -85,7 +85,7 @@ use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::observability;
 use crate::sensor::Sensor;
-use linearise::{Settings, UnitStatus, UnitWork, accumulate, linearise_unit};
+use linearise::{Settings, UnitData, UnitStatus, UnitWork, accumulate, linearise_unit};
 
 /// Default stopping threshold ε for real data, degrees.
 pub const DEFAULT_EPSILON_DEG: f64 = 1e-3;
@@ -260,10 +260,8 @@ pub struct MlrEstimator {
     config: MlrConfig,
 }
 
-/// What one pass over all units produced.
+/// What one pass over all units produced (besides `F` and `g`, kept in [`Workspace`]).
 struct Pass {
-    f: DMatrix<f64>,
-    g: DVector<f64>,
     units_used: usize,
     measurements_used: usize,
 }
@@ -273,6 +271,40 @@ struct Record<'a> {
     positions: &'a mut Vec<Option<Point>>,
     substituted: &'a mut Vec<usize>,
     skipped: &'a mut Vec<usize>,
+}
+
+/// Everything an estimate reuses from pass to pass: nothing is allocated per unit or per
+/// iteration.
+struct Workspace {
+    /// The current unit's linearisation.
+    unit: UnitWork,
+    /// `F = Σ_k Ω_kᵀ Ψ_k⁻¹ Ω_k` of the last pass.
+    f: DMatrix<f64>,
+    /// `g = Σ_k Ω_kᵀ Ψ_k⁻¹ X̄_0,k` of the last pass.
+    g: DVector<f64>,
+}
+
+impl Workspace {
+    fn new(n: usize) -> Self {
+        Workspace {
+            unit: UnitWork::with_capacity(n),
+            f: DMatrix::zeros(n, n),
+            g: DVector::zeros(n),
+        }
+    }
+
+    /// Solves `F β = g` in place (Cholesky; `g` becomes the solution), keeping the
+    /// buffers. [`Error::NotObservable`] when `F` is not positive definite.
+    fn solve_in_place(&mut self) -> Result<()> {
+        let f = std::mem::replace(&mut self.f, DMatrix::zeros(0, 0));
+        let chol = f.cholesky().ok_or_else(|| Error::NotObservable {
+            reason: "the MLR information matrix F is not positive definite".into(),
+            condition_number: None,
+        })?;
+        chol.solve_mut(&mut self.g);
+        self.f = chol.unpack();
+        Ok(())
+    }
 }
 
 impl MlrEstimator {
@@ -295,37 +327,36 @@ impl MlrEstimator {
         Ok(Settings {
             primary,
             modified: self.config.modified,
-            min_crossing_rad: self.config.min_crossing_rad,
+            min_sin_crossing: self.config.min_crossing_rad.sin(),
         })
     }
 
-    /// One pass over all units at `beta` (math.md §4 steps 1–5).
+    /// One pass over all units at `beta` (math.md §4 steps 1–5): `F` and `g` into `ws`.
     fn pass(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
         beta: &DVector<f64>,
         settings: Settings,
-        work: &mut UnitWork,
+        ws: &mut Workspace,
         mut record: Option<Record<'_>>,
     ) -> Pass {
-        let n = sensors.len();
+        ws.f.fill(0.0);
+        ws.g.fill(0.0);
         let mut pass = Pass {
-            f: DMatrix::zeros(n, n),
-            g: DVector::zeros(n),
             units_used: 0,
             measurements_used: 0,
         };
         for u in 0..measurements.n_units() {
-            let unit_u = measurements.unit(u);
-            let status = linearise_unit(sensors, &unit_u, beta, settings, work);
+            let unit_u = UnitData::of(measurements, u, None);
+            let status = linearise_unit(sensors, unit_u, beta, settings, &mut ws.unit);
             let position = match status {
-                UnitStatus::Used { .. } => accumulate(work, beta, &mut pass.f, &mut pass.g),
+                UnitStatus::Used { .. } => accumulate(&mut ws.unit, beta, &mut ws.f, &mut ws.g),
                 _ => None,
             };
             if position.is_some() {
                 pass.units_used += 1;
-                pass.measurements_used += unit_u.len();
+                pass.measurements_used += ws.unit.slots.len();
             }
             if let Some(rec) = record.as_mut() {
                 rec.positions.push(position);
@@ -342,24 +373,31 @@ impl MlrEstimator {
     }
 }
 
-/// Checks that `F` is well conditioned and returns its condition number (ratio of the
-/// extreme eigenvalues); [`Error::NotObservable`] otherwise, naming sensors without
-/// information.
-fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
+/// [`Error::NotObservable`] naming the sensors without information (an empty or non-finite
+/// diagonal entry of `F`).
+fn check_silent(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<()> {
     let silent: Vec<&str> = (0..f.nrows())
         .filter(|&i| f[(i, i)].is_nan() || f[(i, i)] <= 0.0)
         .map(|i| sensors[i].id.as_str())
         .collect();
-    if !silent.is_empty() {
-        return Err(Error::NotObservable {
-            reason: format!(
-                "sensor(s) {} have no measurement in a usable scan (one seen by three or \
-                 more sensors with a usable reference pair)",
-                silent.join(", ")
-            ),
-            condition_number: Some(f64::INFINITY),
-        });
+    if silent.is_empty() {
+        return Ok(());
     }
+    Err(Error::NotObservable {
+        reason: format!(
+            "sensor(s) {} have no measurement in a usable scan (one seen by three or \
+             more sensors with a usable reference pair)",
+            silent.join(", ")
+        ),
+        condition_number: Some(f64::INFINITY),
+    })
+}
+
+/// Checks that `F` is well conditioned and returns its condition number (ratio of the
+/// extreme eigenvalues); [`Error::NotObservable`] otherwise, naming sensors without
+/// information. Run once, on the final `F` (the iterations only need its Cholesky factor).
+fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
+    check_silent(f, sensors)?;
     let eig = f.clone().symmetric_eigen().eigenvalues;
     let max = eig.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let min = eig.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -371,16 +409,6 @@ fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
         });
     }
     Ok(cond)
-}
-
-/// Solves `F β = g` for symmetric positive definite `F` (Cholesky).
-fn solve(f: &DMatrix<f64>, g: &DVector<f64>, sensors: &[Sensor]) -> Result<DVector<f64>> {
-    let cond = check_information(f, sensors)?;
-    let chol = f.clone().cholesky().ok_or_else(|| Error::NotObservable {
-        reason: "the MLR information matrix F is not positive definite".into(),
-        condition_number: Some(cond),
-    })?;
-    Ok(chol.solve(g))
 }
 
 impl Estimator for MlrEstimator {
@@ -397,14 +425,17 @@ impl Estimator for MlrEstimator {
         let n = sensors.len();
         let settings = self.settings(n)?;
 
-        let mut work = UnitWork::with_capacity(n);
+        let mut ws = Workspace::new(n);
         let mut beta = DVector::zeros(n);
-        let mut history = vec![beta.clone()];
+        let mut history = Vec::with_capacity(self.config.max_iterations.min(64) + 1);
+        history.push(beta.clone());
         let mut converged = false;
         let mut iterations = 0;
         while iterations < self.config.max_iterations {
-            let pass = self.pass(sensors, measurements, &beta, settings, &mut work, None);
-            let next = solve(&pass.f, &pass.g, sensors)?;
+            self.pass(sensors, measurements, &beta, settings, &mut ws, None);
+            check_silent(&ws.f, sensors)?;
+            ws.solve_in_place()?;
+            let next = &ws.g;
             if !next.iter().all(|v| v.is_finite()) {
                 return Err(Error::NotObservable {
                     reason: "the MLR iteration diverged (non-finite bias)".into(),
@@ -412,8 +443,8 @@ impl Estimator for MlrEstimator {
                 });
             }
             iterations += 1;
-            let step = (&next - &beta).norm();
-            beta = next;
+            let step = (next - &beta).norm();
+            beta.copy_from(next);
             history.push(beta.clone());
             if step <= self.config.epsilon_rad {
                 converged = true;
@@ -429,7 +460,7 @@ impl Estimator for MlrEstimator {
             measurements,
             &beta,
             settings,
-            &mut work,
+            &mut ws,
             Some(Record {
                 positions: &mut positions,
                 substituted: &mut substituted,
@@ -439,16 +470,15 @@ impl Estimator for MlrEstimator {
         // MLR's F counts the pseudo-ranges as information (full rank even from one unit):
         // observability is judged on the exact J_β at the final positions.
         observability::check_observable(sensors, measurements, &positions)?;
-        let cond = check_information(&last.f, sensors)?;
-        let covariance = last
-            .f
-            .clone()
-            .cholesky()
-            .map(|c| c.inverse())
-            .ok_or_else(|| Error::NotObservable {
-                reason: "the MLR information matrix F is not positive definite".into(),
-                condition_number: Some(cond),
-            })?;
+        let cond = check_information(&ws.f, sensors)?;
+        let covariance =
+            ws.f.clone()
+                .cholesky()
+                .map(|c| c.inverse())
+                .ok_or_else(|| Error::NotObservable {
+                    reason: "the MLR information matrix F is not positive definite".into(),
+                    condition_number: Some(cond),
+                })?;
         let covariance = (&covariance + covariance.transpose()) * 0.5;
         Ok(Estimate {
             method: self.method(),

@@ -1,7 +1,7 @@
 //! The reference point of a unit: the triangulation that gives MLR its pseudo-ranges
 //! (math.md §4 step 2), and the modified MLR's blind-spot substitution (math.md §5).
 
-use crate::geometry::{Triangulation, classify_pair, triangulate};
+use crate::geometry::{Point, Triangulation, triangulate_units};
 use crate::sensor::Sensor;
 
 /// The pair that gave a unit its reference point, as indices into the unit's measurements.
@@ -17,46 +17,53 @@ pub(crate) struct Reference {
     pub substituted: bool,
 }
 
+/// `|sin γ|` of a triangulation, clamped to 1: the crossing angle
+/// `γ = asin |sin(θ_a − θ_b)|` without the `asin` (it is monotone on [0, 1]).
+#[inline]
+fn sin_crossing(t: &Triangulation) -> f64 {
+    t.sin_crossing.abs().min(1.0)
+}
+
+/// Whether a triangulation is usable, as [`crate::geometry::classify_pair`] decides with
+/// `min_crossing_rad = asin(min_sin_crossing)`: both ranges positive (the lines meet in
+/// front of both sensors) and a crossing angle of at least γ_min, compared by its sine.
+#[inline]
+pub(crate) fn usable(t: &Triangulation, min_sin_crossing: f64) -> bool {
+    t.range_a > 0.0 && t.range_b > 0.0 && sin_crossing(t) >= min_sin_crossing
+}
+
 /// Chooses the reference pair of one unit.
 ///
-/// `sensor_of[k]` and `theta_rad[k]` are the sensor index and corrected bearing of the
-/// unit's k-th measurement; `primary = (a, b)` are sensor indices.
+/// `sensor_of(k)` and `u_of(k)` are the sensor index and the unit vector `u(θ)` of the
+/// corrected bearing of the unit's k-th measurement; `primary = (a, b)` are sensor indices.
 ///
 /// * Plain MLR (`modified == false`): the primary pair, even in the blind spot; `None` when
 ///   a primary sensor did not report or the pair is exactly singular.
-/// * Modified MLR: the primary pair when it is not in the blind spot
-///   ([`classify_pair`] with `min_crossing_rad`); otherwise a with the partner c that is not
-///   in the blind spot with a and has the widest crossing angle. When a itself did not
-///   report, the usable pair of the unit with the widest crossing angle. `None` when no
-///   candidate is usable.
+/// * Modified MLR: the primary pair when it is not in the blind spot ([`usable`] with
+///   `min_sin_crossing = sin γ_min`); otherwise a with the partner c that is not in the
+///   blind spot with a and has the widest crossing angle. When a itself did not report,
+///   the usable pair of the unit with the widest crossing angle. `None` when no candidate
+///   is usable.
 pub(crate) fn choose_reference(
     sensors: &[Sensor],
     sensor_of: impl Fn(usize) -> usize,
-    theta_rad: impl Fn(usize) -> f64,
+    u_of: impl Fn(usize) -> Point,
     len: usize,
     primary: (usize, usize),
     modified: bool,
-    min_crossing_rad: f64,
+    min_sin_crossing: f64,
 ) -> Option<Reference> {
     let (a, b) = primary;
     let find = |s: usize| (0..len).find(|&k| sensor_of(k) == s);
     let ia = find(a);
     let ib = find(b);
     let pos = |k: usize| sensors[sensor_of(k)].position;
-    let classify = |i: usize, j: usize| {
-        classify_pair(
-            &pos(i),
-            theta_rad(i),
-            &pos(j),
-            theta_rad(j),
-            min_crossing_rad,
-        )
-        .ok()
-    };
+    let tri = |i: usize, j: usize| triangulate_units(&pos(i), &u_of(i), &pos(j), &u_of(j));
+    let classify = |i: usize, j: usize| tri(i, j).filter(|t| usable(t, min_sin_crossing));
 
     if !modified {
         let (ia, ib) = (ia?, ib?);
-        let t = triangulate(&pos(ia), theta_rad(ia), &pos(ib), theta_rad(ib))?;
+        let t = tri(ia, ib)?;
         return Some(Reference {
             first: ia,
             second: ib,
@@ -80,7 +87,7 @@ pub(crate) fn choose_reference(
     let mut best: Option<Reference> = None;
     let mut consider = |i: usize, j: usize| {
         if let Some(t) = classify(i, j)
-            && best.is_none_or(|r| t.crossing_angle_rad() > r.triangulation.crossing_angle_rad())
+            && best.is_none_or(|r| sin_crossing(&t) > sin_crossing(&r.triangulation))
         {
             best = Some(Reference {
                 first: i,

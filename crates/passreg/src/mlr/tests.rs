@@ -1,31 +1,26 @@
-//! Tests of MLR and the modified MLR.
+//! Tests of MLR and the modified MLR. The paper's sensors and trajectory are the shared
+//! fixture [`Scenario::paper`]; measurements of hand-built trajectories come from the one
+//! simulator, [`simulate_trajectory`].
 
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use proptest::prelude::*;
+use rand::RngExt;
 use rand::rngs::ChaCha8Rng;
-use rand::{RngExt, SeedableRng};
-use rand_distr::{Distribution, Normal};
 
-use super::linearise::{Settings, UnitStatus, UnitWork, accumulate, linearise_unit};
+use super::linearise::{Settings, UnitData, UnitStatus, UnitWork, accumulate, linearise_unit};
 use super::*;
 use crate::angle::deg_to_rad;
 use crate::geometry::{azimuth, bearing_jacobian, classify_pair, unit, unit_derivative};
+use crate::scenario::Scenario;
+use crate::simulation::{run_rng, simulate_trajectory};
+use crate::trajectory::{Trajectory, TrajectoryPoint};
 
 fn paper_sensors() -> Vec<Sensor> {
-    vec![
-        Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
-        Sensor::from_degrees("B", 80.0, 75.0, 1.0, Some(7.0)),
-        Sensor::from_degrees("C", 0.0, -200.0, 1.0, Some(-7.0)),
-    ]
+    Scenario::paper().sensors
 }
 
 fn paper_trajectory() -> Vec<Point> {
-    (1..=100)
-        .map(|k| {
-            let k = k as f64;
-            Point::new(130.0 + 150.0 * (0.06 * k).sin(), 30.0 - 5.0 * k)
-        })
-        .collect()
+    Scenario::paper().targets[0].positions.clone()
 }
 
 /// The paper's trajectory followed by `scans` scans sliding along the A–B baseline
@@ -47,34 +42,31 @@ fn true_bias(sensors: &[Sensor]) -> DVector<f64> {
     DVector::from_iterator(sensors.len(), sensors.iter().map(|s| s.bias_rad.unwrap()))
 }
 
-/// Biased bearings `z = h(x) + β + w` of every sensor at every point (one target), with
-/// `w ~ N(0, σ²)` from `rng`, or noise free when `rng` is `None`. `missing(k, i)` drops
-/// the measurement of sensor i at scan k.
+/// Biased bearings `z = h(x) + β + w` of every sensor at every point (one target, scans
+/// 1, 2, …) by [`simulate_trajectory`], with `w ~ N(0, σ²)` from `rng`, or noise free when
+/// `rng` is `None`. `missing(k, i)` drops the measurement of sensor i at point k.
 fn simulate(
     sensors: &[Sensor],
     points: &[Point],
-    mut rng: Option<&mut ChaCha8Rng>,
+    rng: Option<&mut ChaCha8Rng>,
     missing: impl Fn(usize, usize) -> bool,
 ) -> Measurements {
-    let mut units = Vec::new();
-    for (k, x) in points.iter().enumerate() {
-        let mut obs = Vec::new();
-        for (i, s) in sensors.iter().enumerate() {
-            if missing(k, i) {
-                continue;
-            }
-            let noise = match rng.as_deref_mut() {
-                Some(r) => Normal::new(0.0, s.sigma_rad).unwrap().sample(r),
-                None => 0.0,
-            };
-            obs.push((i, azimuth(&s.position, x) + s.bias_rad.unwrap() + noise));
-        }
-        units.push((k as i64 + 1, obs));
+    let truth = Trajectory {
+        points: points
+            .iter()
+            .enumerate()
+            .map(|(k, &position)| TrajectoryPoint {
+                target: String::new(),
+                scan: k as i64 + 1,
+                position,
+            })
+            .collect(),
+    };
+    let keep = |k: usize, _scan: i64, i: usize| !missing(k, i);
+    match rng {
+        Some(rng) => simulate_trajectory(sensors, &truth, 1.0, rng, keep),
+        None => simulate_trajectory(sensors, &truth, 0.0, &mut run_rng(0, 0), keep),
     }
-    Measurements::from_units(
-        sensors.len(),
-        units.iter().map(|(k, o)| ("", *k, o.as_slice())),
-    )
     .unwrap()
 }
 
@@ -117,7 +109,7 @@ fn settings(modified: bool) -> Settings {
     Settings {
         primary: (0, 1),
         modified,
-        min_crossing_rad: deg_to_rad(10.0),
+        min_sin_crossing: deg_to_rad(10.0).sin(),
     }
 }
 
@@ -305,11 +297,17 @@ fn noise_free_two_targets_give_true_biases() {
 /// Linearises unit `u` of the noisy paper scenario at a bias estimate off the truth.
 fn linearised_paper_unit(u: usize, seed: u64) -> (Vec<Sensor>, DVector<f64>, UnitWork) {
     let s = paper_sensors();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = run_rng(seed, 0);
     let m = simulate(&s, &paper_trajectory(), Some(&mut rng), |_, _| false);
     let beta = DVector::from_vec(vec![deg_to_rad(-3.0), deg_to_rad(6.0), deg_to_rad(-6.5)]);
     let mut work = UnitWork::with_capacity(3);
-    let st = linearise_unit(&s, &m.unit(u), &beta, settings(true), &mut work);
+    let st = linearise_unit(
+        &s,
+        UnitData::of(&m, u, None),
+        &beta,
+        settings(true),
+        &mut work,
+    );
     assert!(matches!(st, UnitStatus::Used { .. }));
     (s, beta, work)
 }
@@ -364,7 +362,7 @@ fn block_normal_equations_equal_the_dense_formulas() {
 
 #[test]
 fn psi_inverse_annihilates_a_common_position() {
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut rng = run_rng(3, 0);
     for u in [5, 33, 48, 70] {
         let (_, _, work) = linearised_paper_unit(u, 11);
         let psi = dense_psi_inv(&work);
@@ -400,8 +398,8 @@ proptest! {
             (i, azimuth(&q.position, &target) + deg_to_rad(jitter[i]))).collect();
         let m = Measurements::from_units(4, [("", 1, obs.as_slice())]).unwrap();
         let mut work = UnitWork::with_capacity(4);
-        let st = linearise_unit(&sensors, &m.unit(0), &DVector::zeros(4),
-            Settings { primary: (0, 1), modified: false, min_crossing_rad: 0.0 }, &mut work);
+        let st = linearise_unit(&sensors, UnitData::of(&m, 0, None), &DVector::zeros(4),
+            Settings { primary: (0, 1), modified: false, min_sin_crossing: 0.0 }, &mut work);
         prop_assume!(matches!(st, UnitStatus::Used { .. }));
         let psi = dense_psi_inv(&work);
         let ones = DVector::from_iterator(8, (0..8).map(|k| if k % 2 == 0 { x } else { y }));
@@ -422,7 +420,9 @@ fn omega_is_the_right_inverse_of_the_bearing_jacobian() {
         let h = bearing_jacobian(&s[slot.sensor].position, &slot.position);
         assert!(((h * slot.omega)[0] - 1.0).abs() < 1e-12);
         // x_i lies on the sensor's corrected bearing line at the pseudo-range.
-        assert!((azimuth(&s[slot.sensor].position, &slot.position) - slot.theta_rad).abs() < 1e-12);
+        assert!(
+            (azimuth(&s[slot.sensor].position, &slot.position) - slot.theta_rad()).abs() < 1e-12
+        );
         assert!(((slot.position - s[slot.sensor].position).norm() - slot.range).abs() < 1e-9);
     }
 }
@@ -432,16 +432,16 @@ fn measured_position_covariance_is_symmetric_positive_definite() {
     for u in [0, 32, 48, 75, 99] {
         let (s, _, work) = linearised_paper_unit(u, 9);
         for slot in &work.slots {
-            let c = slot.cov;
+            let c = slot.cov();
             assert!((c - c.transpose()).norm() < 1e-12 * c.norm());
             assert!(c.m11 > 0.0 && c.determinant() > 0.0);
             // R_x = J diag(σ_r², σ²) Jᵀ with J = [u, r u'] and info = R_x⁻¹.
             let j = Matrix2::from_columns(&[
-                unit(slot.theta_rad),
-                unit_derivative(slot.theta_rad) * slot.range,
+                unit(slot.theta_rad()),
+                unit_derivative(slot.theta_rad()) * slot.range,
             ]);
             let sigma = s[slot.sensor].sigma_rad;
-            let var_r = unit(slot.theta_rad).dot(&(c * unit(slot.theta_rad)));
+            let var_r = unit(slot.theta_rad()).dot(&(c * unit(slot.theta_rad())));
             let jc = j * Matrix2::new(var_r, 0.0, 0.0, sigma * sigma) * j.transpose();
             assert!((jc - c).norm() < 1e-9 * c.norm());
             assert!((slot.info * c - Matrix2::identity()).norm() < 1e-9);
@@ -452,7 +452,7 @@ fn measured_position_covariance_is_symmetric_positive_definite() {
 #[test]
 fn covariance_f_inverse_is_symmetric_positive_definite() {
     let s = paper_sensors();
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut rng = run_rng(1, 0);
     let m = simulate(&s, &paper_trajectory(), Some(&mut rng), |_, _| false);
     for modified in [false, true] {
         let c = MlrConfig {
@@ -474,7 +474,7 @@ fn covariance_f_inverse_is_symmetric_positive_definite() {
 #[test]
 fn substituted_units_are_exactly_the_primary_blind_spots() {
     let s = paper_sensors();
-    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut rng = run_rng(2, 0);
     let m = simulate(&s, &paper_trajectory(), Some(&mut rng), |_, _| false);
     let est = MlrConfig::modified()
         .epsilon_rad(deg_to_rad(0.0107))
@@ -566,8 +566,7 @@ fn monte_carlo(
         .check()
         .unwrap();
         for run in 0..runs {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(run);
+            let mut rng = run_rng(seed, run);
             let m = simulate(&s, points, Some(&mut rng), |_, _| false);
             let e = est.estimate(&s, &m).unwrap();
             for i in 0..3 {
@@ -705,11 +704,11 @@ fn substitute_partner_is_the_widest_usable_crossing() {
         choose_reference(
             &s,
             |k| present[k],
-            |k| theta[present[k]],
+            |k| unit(theta[present[k]]),
             present.len(),
             (0, 1),
             modified,
-            gamma,
+            gamma.sin(),
         )
     };
     let r = pick(&[0, 1, 2, 3], true).unwrap();

@@ -62,12 +62,17 @@
 //!   substituted.
 //! * A unit whose reference point falls exactly on a sensor (zero pseudo-range) is skipped.
 //! * After the last iteration one more pass at the returned `β̂` gives the positions
-//!   (Eq. 5), the covariance `F⁻¹` and the lists of substituted and skipped units, so that
-//!   all of them describe the estimate that is returned.
+//!   (Eq. 5), the covariance and the lists of substituted and skipped units, so that all of
+//!   them describe the estimate that is returned.
+//! * The covariance is not `F⁻¹` (which counts the pseudo-ranges as information: NEES
+//!   4.6 × n over 1000 paper runs) but the sandwich `A⁻¹ B A⁻ᵀ` of the estimating equation
+//!   `F(β)β − g(β) = 0` ([`covariance`], math.md §5a): NEES 1.01 × n (MLR) and 1.02 × n
+//!   (modified MLR) over the same runs.
 //! * Observability is judged by [`crate::observability::check_observable`] at the final
 //!   positions (exact `J_β` and the motion test of static targets), not by `F`: `F` counts
 //!   the pseudo-ranges as information and is of full rank even from a single unit.
 
+mod covariance;
 mod linearise;
 mod reference;
 #[cfg(test)]
@@ -85,6 +90,7 @@ use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::observability;
 use crate::sensor::Sensor;
+use covariance::Sandwich;
 use linearise::{Settings, UnitData, UnitStatus, UnitWork, accumulate, linearise_unit};
 
 /// Default stopping threshold ε for real data, degrees.
@@ -271,6 +277,8 @@ struct Record<'a> {
     positions: &'a mut Vec<Option<Point>>,
     substituted: &'a mut Vec<usize>,
     skipped: &'a mut Vec<usize>,
+    /// The sandwich covariance's sums ([`covariance`]).
+    sandwich: &'a mut Sandwich,
 }
 
 /// Everything an estimate reuses from pass to pass: nothing is allocated per unit or per
@@ -359,6 +367,9 @@ impl MlrEstimator {
                 pass.measurements_used += ws.unit.slots.len();
             }
             if let Some(rec) = record.as_mut() {
+                if let Some(x) = position {
+                    rec.sandwich.add_unit(sensors, &ws.unit, &x);
+                }
                 rec.positions.push(position);
                 match (status, position) {
                     (UnitStatus::Used { substituted: true }, Some(_)) => rec.substituted.push(u),
@@ -455,6 +466,7 @@ impl Estimator for MlrEstimator {
         let mut positions = Vec::with_capacity(measurements.n_units());
         let mut substituted = Vec::new();
         let mut skipped = Vec::new();
+        let mut sandwich = Sandwich::new(n);
         let last = self.pass(
             sensors,
             measurements,
@@ -465,21 +477,17 @@ impl Estimator for MlrEstimator {
                 positions: &mut positions,
                 substituted: &mut substituted,
                 skipped: &mut skipped,
+                sandwich: &mut sandwich,
             }),
         );
         // MLR's F counts the pseudo-ranges as information (full rank even from one unit):
         // observability is judged on the exact J_β at the final positions.
         observability::check_observable(sensors, measurements, &positions)?;
         let cond = check_information(&ws.f, sensors)?;
-        let covariance =
-            ws.f.clone()
-                .cholesky()
-                .map(|c| c.inverse())
-                .ok_or_else(|| Error::NotObservable {
-                    reason: "the MLR information matrix F is not positive definite".into(),
-                    condition_number: Some(cond),
-                })?;
-        let covariance = (&covariance + covariance.transpose()) * 0.5;
+        let covariance = sandwich.covariance().ok_or_else(|| Error::NotObservable {
+            reason: "the derivative of the MLR estimating equation is singular".into(),
+            condition_number: Some(cond),
+        })?;
         Ok(Estimate {
             method: self.method(),
             bias_rad: beta,

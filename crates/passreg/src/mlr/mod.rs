@@ -72,6 +72,7 @@
 //!   positions (exact `J_β` and the motion test of static targets), not by `F`: `F` counts
 //!   the pseudo-ranges as information and is of full rank even from a single unit.
 
+pub mod conditioning;
 mod covariance;
 mod linearise;
 mod reference;
@@ -279,6 +280,8 @@ struct Record<'a> {
     skipped: &'a mut Vec<usize>,
     /// The sandwich covariance's sums ([`covariance`]).
     sandwich: &'a mut Sandwich,
+    /// Used units whose reference pair is in the blind spot ([`conditioning`]).
+    blind_spots: &'a mut usize,
 }
 
 /// Everything an estimate reuses from pass to pass: nothing is allocated per unit or per
@@ -369,6 +372,11 @@ impl MlrEstimator {
             if let Some(rec) = record.as_mut() {
                 if let Some(x) = position {
                     rec.sandwich.add_unit(sensors, &ws.unit, &x);
+                    if let Some(r) = &ws.unit.reference
+                        && !reference::usable(&r.triangulation, settings.min_sin_crossing)
+                    {
+                        *rec.blind_spots += 1;
+                    }
                 }
                 rec.positions.push(position);
                 match (status, position) {
@@ -467,6 +475,7 @@ impl Estimator for MlrEstimator {
         let mut substituted = Vec::new();
         let mut skipped = Vec::new();
         let mut sandwich = Sandwich::new(n);
+        let mut blind_spots = 0;
         let last = self.pass(
             sensors,
             measurements,
@@ -478,11 +487,14 @@ impl Estimator for MlrEstimator {
                 substituted: &mut substituted,
                 skipped: &mut skipped,
                 sandwich: &mut sandwich,
+                blind_spots: &mut blind_spots,
             }),
         );
         // MLR's F counts the pseudo-ranges as information (full rank even from one unit):
         // observability is judged on the exact J_β at the final positions.
-        observability::check_observable(sensors, measurements, &positions)?;
+        let condition_number = observability::check_observable(sensors, measurements, &positions)?;
+        conditioning::check_condition_number(condition_number)?;
+        conditioning::check_blind_spots(blind_spots, last.units_used, condition_number)?;
         let cond = check_information(&ws.f, sensors)?;
         let covariance = sandwich.covariance().ok_or_else(|| Error::NotObservable {
             reason: "the derivative of the MLR estimating equation is singular".into(),

@@ -109,6 +109,10 @@ pub struct MlrDetails {
     pub substituted_units: Vec<usize>,
     /// Indices of units skipped because no usable pair existed.
     pub skipped_units: Vec<usize>,
+    /// With `robust`: the measurements the estimate down-weighted, as (unit index, sensor
+    /// index, weight); weight 0 means the measurement was left out (math.md §5c). Empty
+    /// otherwise.
+    pub downweighted: Vec<(usize, u32, f64)>,
 }
 
 /// What only exact ML reports.

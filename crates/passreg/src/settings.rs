@@ -20,6 +20,8 @@ pub struct EstimatorSettings {
     pub min_crossing_rad: f64,
     /// MLR's primary pair as sensor indices; `None`: the first two sensors.
     pub primary: Option<(usize, usize)>,
+    /// Outlier-resistant estimation (`--robust`); today used by MLR and the modified MLR.
+    pub robust: bool,
 }
 
 impl Default for EstimatorSettings {
@@ -32,6 +34,7 @@ impl Default for EstimatorSettings {
             max_iterations: None,
             min_crossing_rad: mlr.min_crossing_rad,
             primary: mlr.primary,
+            robust: mlr.robust,
         }
     }
 }
@@ -66,6 +69,7 @@ impl EstimatorSettings {
             max_iterations: self.max_iterations.unwrap_or(defaults.max_iterations),
             min_crossing_rad: self.min_crossing_rad,
             modified,
+            robust: self.robust,
         }
     }
 }

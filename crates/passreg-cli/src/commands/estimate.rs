@@ -25,6 +25,7 @@ fn estimator(args: &EstimateArgs, sensors: &[Sensor]) -> anyhow::Result<Box<dyn 
         max_iterations: args.max_iterations,
         min_crossing_rad: deg_to_rad(args.min_crossing_deg),
         primary,
+        ..EstimatorSettings::default()
     };
     Ok(build_estimator(args.method, &settings)?)
 }

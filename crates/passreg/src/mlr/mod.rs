@@ -76,6 +76,7 @@ pub mod conditioning;
 mod covariance;
 mod linearise;
 mod reference;
+pub mod robust;
 #[cfg(test)]
 mod tests;
 
@@ -117,6 +118,10 @@ pub struct MlrConfig {
     pub min_crossing_rad: f64,
     /// `true` for the modified MLR (blind-spot substitution, math.md §5), `false` for MLR.
     pub modified: bool,
+    /// Outlier-resistant estimation (math.md §5c, [`robust`]): units whose re-fitted
+    /// bearings are implausible are dropped (or, with four or more bearings, their worst
+    /// bearing) and the estimate is refitted. Default `false`.
+    pub robust: bool,
 }
 
 impl Default for MlrConfig {
@@ -128,6 +133,7 @@ impl Default for MlrConfig {
             max_iterations: DEFAULT_MAX_ITERATIONS,
             min_crossing_rad: DEFAULT_MIN_CROSSING_DEG.to_radians(),
             modified: false,
+            robust: false,
         }
     }
 }
@@ -170,6 +176,12 @@ impl MlrConfig {
     /// Sets the iteration limit.
     pub fn max_iterations(mut self, max_iterations: usize) -> Self {
         self.max_iterations = max_iterations;
+        self
+    }
+
+    /// Switches the outlier-resistant variant on or off.
+    pub fn robust(mut self, robust: bool) -> Self {
+        self.robust = robust;
         self
     }
 
@@ -350,6 +362,7 @@ impl MlrEstimator {
         beta: &DVector<f64>,
         settings: Settings,
         ws: &mut Workspace,
+        used: Option<&[bool]>,
         mut record: Option<Record<'_>>,
     ) -> Pass {
         ws.f.fill(0.0);
@@ -359,7 +372,7 @@ impl MlrEstimator {
             measurements_used: 0,
         };
         for u in 0..measurements.n_units() {
-            let unit_u = UnitData::of(measurements, u, None);
+            let unit_u = UnitData::of(measurements, u, used);
             let status = linearise_unit(sensors, unit_u, beta, settings, &mut ws.unit);
             let position = match status {
                 UnitStatus::Used { .. } => accumulate(&mut ws.unit, beta, &mut ws.f, &mut ws.g),
@@ -441,8 +454,26 @@ impl Estimator for MlrEstimator {
 
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
+        let settings = self.settings(sensors.len())?;
+        if self.config.robust {
+            robust::estimate(self, sensors, measurements, settings)
+        } else {
+            self.run(sensors, measurements, settings, None)
+        }
+    }
+}
+
+impl MlrEstimator {
+    /// The MLR iteration from `β̂ = 0` and the final pass, on the measurements `used`
+    /// (`None`: all).
+    fn run(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        settings: Settings,
+        used: Option<&[bool]>,
+    ) -> Result<Estimate> {
         let n = sensors.len();
-        let settings = self.settings(n)?;
 
         let mut ws = Workspace::new(n);
         let mut beta = DVector::zeros(n);
@@ -451,7 +482,7 @@ impl Estimator for MlrEstimator {
         let mut converged = false;
         let mut iterations = 0;
         while iterations < self.config.max_iterations {
-            self.pass(sensors, measurements, &beta, settings, &mut ws, None);
+            self.pass(sensors, measurements, &beta, settings, &mut ws, used, None);
             check_silent(&ws.f, sensors)?;
             ws.solve_in_place()?;
             let next = &ws.g;
@@ -482,6 +513,7 @@ impl Estimator for MlrEstimator {
             &beta,
             settings,
             &mut ws,
+            used,
             Some(Record {
                 positions: &mut positions,
                 substituted: &mut substituted,
@@ -518,6 +550,7 @@ impl Estimator for MlrEstimator {
             details: MethodDetails::Mlr(MlrDetails {
                 substituted_units: substituted,
                 skipped_units: skipped,
+                downweighted: Vec::new(),
             }),
         })
     }

@@ -21,12 +21,11 @@
 
 use crate::error::{Error, Result};
 
-/// Largest normalised condition number of `J_β` at the estimate accepted as an answer.
-///
-/// Provisional: the library-wide threshold will come from the shared information module
-/// (issue 10 item 6); this one catches the 1.6e10 of the collinear case while the paper
-/// (4.5), `baseline_linger` (12) and `four_sensors` (2.5) are far below.
-pub const MAX_CONDITION_NUMBER: f64 = 1e8;
+/// Largest normalised condition number of `J_β` at the estimate accepted as an answer:
+/// the library's [`crate::information::ILL_CONDITIONED`] (1e8; it catches the 1.6e10 of
+/// the collinear case while the paper (4.5), `baseline_linger` (12) and `four_sensors`
+/// (2.5) are far below). MLR refuses such an estimate, having no warnings to carry it.
+pub const MAX_CONDITION_NUMBER: f64 = crate::information::ILL_CONDITIONED;
 
 /// Largest fraction of the used units whose reference pair may be in the blind spot at the
 /// estimate (module docs).

@@ -198,14 +198,17 @@ mod tests {
     use crate::scenario::Scenario;
     use crate::simulation::{run_rng, simulate_measurements};
 
-    /// ψ_k and its Jacobian of unit `u` at `beta`, with the unit's azimuths shifted by `dz`.
+    /// ψ_k, G_k (row-major), the sensors, the unit's `F β − g` and `max |g|`.
+    type UnitPsi = (Vec<f64>, Vec<f64>, Vec<usize>, Vec<f64>, f64);
+
+    /// ψ_k and its Jacobian of unit `u` at `beta`.
     fn psi_of(
         sensors: &[Sensor],
         m: &Measurements,
         u: usize,
         beta: &DVector<f64>,
         modified: bool,
-    ) -> Option<(Vec<f64>, Vec<f64>, Vec<usize>, Vec<f64>, f64)> {
+    ) -> Option<UnitPsi> {
         let settings = Settings {
             primary: (0, 1),
             modified,

@@ -354,15 +354,15 @@ impl MlrEstimator {
         })
     }
 
-    /// One pass over all units at `beta` (math.md §4 steps 1–5): `F` and `g` into `ws`.
+    /// One pass over all units at `beta` (math.md §4 steps 1–5), on the measurements
+    /// `used` (`None`: all): `F` and `g` into `ws`.
     fn pass(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
         beta: &DVector<f64>,
-        settings: Settings,
+        (settings, used): (Settings, Option<&[bool]>),
         ws: &mut Workspace,
-        used: Option<&[bool]>,
         mut record: Option<Record<'_>>,
     ) -> Pass {
         ws.f.fill(0.0);
@@ -482,7 +482,14 @@ impl MlrEstimator {
         let mut converged = false;
         let mut iterations = 0;
         while iterations < self.config.max_iterations {
-            self.pass(sensors, measurements, &beta, settings, &mut ws, used, None);
+            self.pass(
+                sensors,
+                measurements,
+                &beta,
+                (settings, used),
+                &mut ws,
+                None,
+            );
             check_silent(&ws.f, sensors)?;
             ws.solve_in_place()?;
             let next = &ws.g;
@@ -511,9 +518,8 @@ impl MlrEstimator {
             sensors,
             measurements,
             &beta,
-            settings,
+            (settings, used),
             &mut ws,
-            used,
             Some(Record {
                 positions: &mut positions,
                 substituted: &mut substituted,

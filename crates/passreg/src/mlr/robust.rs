@@ -79,11 +79,14 @@ pub(crate) fn estimate(
     if let MethodDetails::Mlr(d) = &mut e.details {
         let offsets = measurements.offsets();
         for u in 0..measurements.n_units() {
-            for k in offsets[u]..offsets[u + 1] {
-                if !used[k] {
-                    d.downweighted
-                        .push((u, measurements.sensor_indices()[k], 0.0));
-                }
+            let first = offsets[u];
+            for (k, _) in used[first..offsets[u + 1]]
+                .iter()
+                .enumerate()
+                .filter(|(_, kept)| !**kept)
+            {
+                let sensor = measurements.sensor_indices()[first + k];
+                d.downweighted.push((u, sensor, 0.0));
             }
         }
     }
@@ -243,7 +246,8 @@ mod tests {
         let mut rng = run_rng(seed, 1_000_000);
         let mut replaced = Vec::new();
         let mut k = 0;
-        let units: Vec<(String, i64, Vec<(usize, f64)>)> = m
+        type Labelled = (String, i64, Vec<(usize, f64)>);
+        let units: Vec<Labelled> = m
             .units()
             .map(|u| {
                 let obs = u

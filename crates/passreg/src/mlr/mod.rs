@@ -62,14 +62,21 @@
 //!   substituted.
 //! * A unit whose reference point falls exactly on a sensor (zero pseudo-range) is skipped.
 //! * After the last iteration one more pass at the returned `β̂` gives the positions
-//!   (Eq. 5), the covariance `F⁻¹` and the lists of substituted and skipped units, so that
-//!   all of them describe the estimate that is returned.
+//!   (Eq. 5), the covariance and the lists of substituted and skipped units, so that all of
+//!   them describe the estimate that is returned.
+//! * The covariance is not `F⁻¹` (which counts the pseudo-ranges as information: NEES
+//!   4.6 × n over 1000 paper runs) but the sandwich `A⁻¹ B A⁻ᵀ` of the estimating equation
+//!   `F(β)β − g(β) = 0` ([`covariance`], math.md §5a): NEES 1.01 × n (MLR) and 1.02 × n
+//!   (modified MLR) over the same runs.
 //! * Observability is judged by [`crate::observability::check_observable`] at the final
 //!   positions (exact `J_β` and the motion test of static targets), not by `F`: `F` counts
 //!   the pseudo-ranges as information and is of full rank even from a single unit.
 
+pub mod conditioning;
+mod covariance;
 mod linearise;
 mod reference;
+pub mod robust;
 #[cfg(test)]
 mod tests;
 
@@ -85,7 +92,8 @@ use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::observability;
 use crate::sensor::Sensor;
-use linearise::{Settings, UnitStatus, UnitWork, accumulate, linearise_unit};
+use covariance::Sandwich;
+use linearise::{Settings, UnitData, UnitStatus, UnitWork, accumulate, linearise_unit};
 
 /// Default stopping threshold ε for real data, degrees.
 pub const DEFAULT_EPSILON_DEG: f64 = 1e-3;
@@ -110,6 +118,10 @@ pub struct MlrConfig {
     pub min_crossing_rad: f64,
     /// `true` for the modified MLR (blind-spot substitution, math.md §5), `false` for MLR.
     pub modified: bool,
+    /// Outlier-resistant estimation (math.md §5c, [`robust`]): units whose re-fitted
+    /// bearings are implausible are dropped (or, with four or more bearings, their worst
+    /// bearing) and the estimate is refitted. Default `false`.
+    pub robust: bool,
 }
 
 impl Default for MlrConfig {
@@ -121,6 +133,7 @@ impl Default for MlrConfig {
             max_iterations: DEFAULT_MAX_ITERATIONS,
             min_crossing_rad: DEFAULT_MIN_CROSSING_DEG.to_radians(),
             modified: false,
+            robust: false,
         }
     }
 }
@@ -163,6 +176,12 @@ impl MlrConfig {
     /// Sets the iteration limit.
     pub fn max_iterations(mut self, max_iterations: usize) -> Self {
         self.max_iterations = max_iterations;
+        self
+    }
+
+    /// Switches the outlier-resistant variant on or off.
+    pub fn robust(mut self, robust: bool) -> Self {
+        self.robust = robust;
         self
     }
 
@@ -260,10 +279,8 @@ pub struct MlrEstimator {
     config: MlrConfig,
 }
 
-/// What one pass over all units produced.
+/// What one pass over all units produced (besides `F` and `g`, kept in [`Workspace`]).
 struct Pass {
-    f: DMatrix<f64>,
-    g: DVector<f64>,
     units_used: usize,
     measurements_used: usize,
 }
@@ -273,6 +290,44 @@ struct Record<'a> {
     positions: &'a mut Vec<Option<Point>>,
     substituted: &'a mut Vec<usize>,
     skipped: &'a mut Vec<usize>,
+    /// The sandwich covariance's sums ([`covariance`]).
+    sandwich: &'a mut Sandwich,
+    /// Used units whose reference pair is in the blind spot ([`conditioning`]).
+    blind_spots: &'a mut usize,
+}
+
+/// Everything an estimate reuses from pass to pass: nothing is allocated per unit or per
+/// iteration.
+struct Workspace {
+    /// The current unit's linearisation.
+    unit: UnitWork,
+    /// `F = Σ_k Ω_kᵀ Ψ_k⁻¹ Ω_k` of the last pass.
+    f: DMatrix<f64>,
+    /// `g = Σ_k Ω_kᵀ Ψ_k⁻¹ X̄_0,k` of the last pass.
+    g: DVector<f64>,
+}
+
+impl Workspace {
+    fn new(n: usize) -> Self {
+        Workspace {
+            unit: UnitWork::with_capacity(n),
+            f: DMatrix::zeros(n, n),
+            g: DVector::zeros(n),
+        }
+    }
+
+    /// Solves `F β = g` in place (Cholesky; `g` becomes the solution), keeping the
+    /// buffers. [`Error::NotObservable`] when `F` is not positive definite.
+    fn solve_in_place(&mut self) -> Result<()> {
+        let f = std::mem::replace(&mut self.f, DMatrix::zeros(0, 0));
+        let chol = f.cholesky().ok_or_else(|| Error::NotObservable {
+            reason: "the MLR information matrix F is not positive definite".into(),
+            condition_number: None,
+        })?;
+        chol.solve_mut(&mut self.g);
+        self.f = chol.unpack();
+        Ok(())
+    }
 }
 
 impl MlrEstimator {
@@ -295,39 +350,47 @@ impl MlrEstimator {
         Ok(Settings {
             primary,
             modified: self.config.modified,
-            min_crossing_rad: self.config.min_crossing_rad,
+            min_sin_crossing: self.config.min_crossing_rad.sin(),
         })
     }
 
-    /// One pass over all units at `beta` (math.md §4 steps 1–5).
+    /// One pass over all units at `beta` (math.md §4 steps 1–5), on the measurements
+    /// `used` (`None`: all): `F` and `g` into `ws`.
     fn pass(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
         beta: &DVector<f64>,
-        settings: Settings,
-        work: &mut UnitWork,
+        (settings, used): (Settings, Option<&[bool]>),
+        ws: &mut Workspace,
         mut record: Option<Record<'_>>,
     ) -> Pass {
-        let n = sensors.len();
+        ws.f.fill(0.0);
+        ws.g.fill(0.0);
         let mut pass = Pass {
-            f: DMatrix::zeros(n, n),
-            g: DVector::zeros(n),
             units_used: 0,
             measurements_used: 0,
         };
         for u in 0..measurements.n_units() {
-            let unit_u = measurements.unit(u);
-            let status = linearise_unit(sensors, &unit_u, beta, settings, work);
+            let unit_u = UnitData::of(measurements, u, used);
+            let status = linearise_unit(sensors, unit_u, beta, settings, &mut ws.unit);
             let position = match status {
-                UnitStatus::Used { .. } => accumulate(work, beta, &mut pass.f, &mut pass.g),
+                UnitStatus::Used { .. } => accumulate(&mut ws.unit, beta, &mut ws.f, &mut ws.g),
                 _ => None,
             };
             if position.is_some() {
                 pass.units_used += 1;
-                pass.measurements_used += unit_u.len();
+                pass.measurements_used += ws.unit.slots.len();
             }
             if let Some(rec) = record.as_mut() {
+                if let Some(x) = position {
+                    rec.sandwich.add_unit(sensors, &ws.unit, &x);
+                    if let Some(r) = &ws.unit.reference
+                        && !reference::usable(&r.triangulation, settings.min_sin_crossing)
+                    {
+                        *rec.blind_spots += 1;
+                    }
+                }
                 rec.positions.push(position);
                 match (status, position) {
                     (UnitStatus::Used { substituted: true }, Some(_)) => rec.substituted.push(u),
@@ -342,24 +405,31 @@ impl MlrEstimator {
     }
 }
 
-/// Checks that `F` is well conditioned and returns its condition number (ratio of the
-/// extreme eigenvalues); [`Error::NotObservable`] otherwise, naming sensors without
-/// information.
-fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
+/// [`Error::NotObservable`] naming the sensors without information (an empty or non-finite
+/// diagonal entry of `F`).
+fn check_silent(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<()> {
     let silent: Vec<&str> = (0..f.nrows())
         .filter(|&i| f[(i, i)].is_nan() || f[(i, i)] <= 0.0)
         .map(|i| sensors[i].id.as_str())
         .collect();
-    if !silent.is_empty() {
-        return Err(Error::NotObservable {
-            reason: format!(
-                "sensor(s) {} have no measurement in a usable scan (one seen by three or \
-                 more sensors with a usable reference pair)",
-                silent.join(", ")
-            ),
-            condition_number: Some(f64::INFINITY),
-        });
+    if silent.is_empty() {
+        return Ok(());
     }
+    Err(Error::NotObservable {
+        reason: format!(
+            "sensor(s) {} have no measurement in a usable scan (one seen by three or \
+             more sensors with a usable reference pair)",
+            silent.join(", ")
+        ),
+        condition_number: Some(f64::INFINITY),
+    })
+}
+
+/// Checks that `F` is well conditioned and returns its condition number (ratio of the
+/// extreme eigenvalues); [`Error::NotObservable`] otherwise, naming sensors without
+/// information. Run once, on the final `F` (the iterations only need its Cholesky factor).
+fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
+    check_silent(f, sensors)?;
     let eig = f.clone().symmetric_eigen().eigenvalues;
     let max = eig.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let min = eig.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -373,16 +443,6 @@ fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
     Ok(cond)
 }
 
-/// Solves `F β = g` for symmetric positive definite `F` (Cholesky).
-fn solve(f: &DMatrix<f64>, g: &DVector<f64>, sensors: &[Sensor]) -> Result<DVector<f64>> {
-    let cond = check_information(f, sensors)?;
-    let chol = f.clone().cholesky().ok_or_else(|| Error::NotObservable {
-        reason: "the MLR information matrix F is not positive definite".into(),
-        condition_number: Some(cond),
-    })?;
-    Ok(chol.solve(g))
-}
-
 impl Estimator for MlrEstimator {
     fn method(&self) -> Method {
         if self.config.modified {
@@ -394,17 +454,45 @@ impl Estimator for MlrEstimator {
 
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
-        let n = sensors.len();
-        let settings = self.settings(n)?;
+        let settings = self.settings(sensors.len())?;
+        if self.config.robust {
+            robust::estimate(self, sensors, measurements, settings)
+        } else {
+            self.run(sensors, measurements, settings, None)
+        }
+    }
+}
 
-        let mut work = UnitWork::with_capacity(n);
+impl MlrEstimator {
+    /// The MLR iteration from `β̂ = 0` and the final pass, on the measurements `used`
+    /// (`None`: all).
+    fn run(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        settings: Settings,
+        used: Option<&[bool]>,
+    ) -> Result<Estimate> {
+        let n = sensors.len();
+
+        let mut ws = Workspace::new(n);
         let mut beta = DVector::zeros(n);
-        let mut history = vec![beta.clone()];
+        let mut history = Vec::with_capacity(self.config.max_iterations.min(64) + 1);
+        history.push(beta.clone());
         let mut converged = false;
         let mut iterations = 0;
         while iterations < self.config.max_iterations {
-            let pass = self.pass(sensors, measurements, &beta, settings, &mut work, None);
-            let next = solve(&pass.f, &pass.g, sensors)?;
+            self.pass(
+                sensors,
+                measurements,
+                &beta,
+                (settings, used),
+                &mut ws,
+                None,
+            );
+            check_silent(&ws.f, sensors)?;
+            ws.solve_in_place()?;
+            let next = &ws.g;
             if !next.iter().all(|v| v.is_finite()) {
                 return Err(Error::NotObservable {
                     reason: "the MLR iteration diverged (non-finite bias)".into(),
@@ -412,8 +500,8 @@ impl Estimator for MlrEstimator {
                 });
             }
             iterations += 1;
-            let step = (&next - &beta).norm();
-            beta = next;
+            let step = (next - &beta).norm();
+            beta.copy_from(next);
             history.push(beta.clone());
             if step <= self.config.epsilon_rad {
                 converged = true;
@@ -424,32 +512,32 @@ impl Estimator for MlrEstimator {
         let mut positions = Vec::with_capacity(measurements.n_units());
         let mut substituted = Vec::new();
         let mut skipped = Vec::new();
+        let mut sandwich = Sandwich::new(n);
+        let mut blind_spots = 0;
         let last = self.pass(
             sensors,
             measurements,
             &beta,
-            settings,
-            &mut work,
+            (settings, used),
+            &mut ws,
             Some(Record {
                 positions: &mut positions,
                 substituted: &mut substituted,
                 skipped: &mut skipped,
+                sandwich: &mut sandwich,
+                blind_spots: &mut blind_spots,
             }),
         );
         // MLR's F counts the pseudo-ranges as information (full rank even from one unit):
         // observability is judged on the exact J_β at the final positions.
-        observability::check_observable(sensors, measurements, &positions)?;
-        let cond = check_information(&last.f, sensors)?;
-        let covariance = last
-            .f
-            .clone()
-            .cholesky()
-            .map(|c| c.inverse())
-            .ok_or_else(|| Error::NotObservable {
-                reason: "the MLR information matrix F is not positive definite".into(),
-                condition_number: Some(cond),
-            })?;
-        let covariance = (&covariance + covariance.transpose()) * 0.5;
+        let condition_number = observability::check_observable(sensors, measurements, &positions)?;
+        conditioning::check_condition_number(condition_number)?;
+        conditioning::check_blind_spots(blind_spots, last.units_used, condition_number)?;
+        let cond = check_information(&ws.f, sensors)?;
+        let covariance = sandwich.covariance().ok_or_else(|| Error::NotObservable {
+            reason: "the derivative of the MLR estimating equation is singular".into(),
+            condition_number: Some(cond),
+        })?;
         Ok(Estimate {
             method: self.method(),
             bias_rad: beta,
@@ -468,6 +556,7 @@ impl Estimator for MlrEstimator {
             details: MethodDetails::Mlr(MlrDetails {
                 substituted_units: substituted,
                 skipped_units: skipped,
+                downweighted: Vec::new(),
             }),
         })
     }

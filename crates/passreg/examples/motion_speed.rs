@@ -16,9 +16,9 @@ mod timed;
 
 use std::time::Instant;
 
+use passreg::Estimator;
 use passreg::config::Config;
 use passreg::ml::{MlConfig, Motion, MotionConfig};
-use passreg::Estimator;
 
 fn rss_kb() -> (u64, u64) {
     let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
@@ -34,7 +34,10 @@ fn rss_kb() -> (u64, u64) {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let rows: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1_000_000);
+    let rows: usize = args
+        .get(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(1_000_000);
     let models: Vec<Motion> = match args.get(2).map(String::as_str) {
         Some("cv") if std::env::var("ONLY").is_ok() => vec![Motion::Cv],
         Some(m) => vec![m.parse().expect("cv or ncv")],
@@ -43,7 +46,12 @@ fn main() {
     let sensors = timed::sensors();
     let t = Instant::now();
     let m = timed::simulate(rows, 1);
-    println!("{} measurements in {} units, built in {:.2} s", m.len(), m.n_units(), t.elapsed().as_secs_f64());
+    println!(
+        "{} measurements in {} units, built in {:.2} s",
+        m.len(),
+        m.n_units(),
+        t.elapsed().as_secs_f64()
+    );
     for motion in models {
         let est = MlConfig::default()
             .motion(MotionConfig {

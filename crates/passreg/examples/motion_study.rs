@@ -30,7 +30,9 @@ use passreg::ml::{MlConfig, Motion, MotionConfig, MotionDetails};
 use passreg::scenario::Scenario;
 use passreg::simulation::{run_rng, simulate_trajectory};
 use passreg::time::{TimeFormat, Timestamp};
-use passreg::{Estimate, Estimator, Measurements, MethodDetails, Sensor, Trajectory, TrajectoryPoint};
+use passreg::{
+    Estimate, Estimator, Measurements, MethodDetails, Sensor, Trajectory, TrajectoryPoint,
+};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
@@ -47,9 +49,18 @@ struct Stats {
 fn stats(errors: &[(Vec<f64>, f64)]) -> Stats {
     let n = errors[0].0.len();
     let r = errors.len() as f64;
-    let mean: Vec<f64> = (0..n).map(|i| errors.iter().map(|e| e.0[i]).sum::<f64>() / r).collect();
+    let mean: Vec<f64> = (0..n)
+        .map(|i| errors.iter().map(|e| e.0[i]).sum::<f64>() / r)
+        .collect();
     let std = (0..n)
-        .map(|i| (errors.iter().map(|e| (e.0[i] - mean[i]).powi(2)).sum::<f64>() / (r - 1.0)).sqrt())
+        .map(|i| {
+            (errors
+                .iter()
+                .map(|e| (e.0[i] - mean[i]).powi(2))
+                .sum::<f64>()
+                / (r - 1.0))
+                .sqrt()
+        })
         .collect();
     let rmse = (0..n)
         .map(|i| (errors.iter().map(|e| e.0[i].powi(2)).sum::<f64>() / r).sqrt())
@@ -64,7 +75,12 @@ fn stats(errors: &[(Vec<f64>, f64)]) -> Stats {
 }
 
 fn show(name: &str, s: &Stats, bound: &[f64]) {
-    let f = |v: &[f64]| v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" / ");
+    let f = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.4}"))
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
     let ratio: Vec<f64> = s.rmse.iter().zip(bound).map(|(r, b)| r / b).collect();
     println!(
         "  {name:<28} runs {:>5}  mean {}  std {}  RMSE {}  bound {}  RMSE/bound {}  NEES {:.2}",
@@ -81,7 +97,9 @@ fn show(name: &str, s: &Stats, bound: &[f64]) {
 /// The bias errors (degrees) and NEES of an estimate.
 fn errors(e: &Estimate, sensors: &[Sensor]) -> (Vec<f64>, f64) {
     let n = sensors.len();
-    let err: Vec<f64> = (0..n).map(|i| e.bias_rad[i] - sensors[i].bias_rad.unwrap()).collect();
+    let err: Vec<f64> = (0..n)
+        .map(|i| e.bias_rad[i] - sensors[i].bias_rad.unwrap())
+        .collect();
     let d = DVector::from_vec(err.clone());
     let nees = e
         .covariance_rad2
@@ -144,10 +162,16 @@ fn ukf(sensors: &[Sensor], m: &Measurements, q: f64) -> Option<Vec<f64>> {
     for a in 0..first.len() {
         for b in a + 1..first.len() {
             let (ia, ib) = (first.sensors[a] as usize, first.sensors[b] as usize);
-            if let Some(t) = triangulate(&sensors[ia].position, first.azimuth_rad[a], &sensors[ib].position, first.azimuth_rad[b])
-                && t.range_a > 0.0
+            if let Some(t) = triangulate(
+                &sensors[ia].position,
+                first.azimuth_rad[a],
+                &sensors[ib].position,
+                first.azimuth_rad[b],
+            ) && t.range_a > 0.0
                 && t.range_b > 0.0
-                && best.as_ref().is_none_or(|bt| t.sin_crossing.abs() > bt.sin_crossing.abs())
+                && best
+                    .as_ref()
+                    .is_none_or(|bt| t.sin_crossing.abs() > bt.sin_crossing.abs())
             {
                 best = Some(t);
             }
@@ -231,7 +255,10 @@ fn ukf(sensors: &[Sensor], m: &Measurements, q: f64) -> Option<Vec<f64>> {
         let gain = &pxz * pzz.clone().try_inverse()?;
         let innov = DVector::from_iterator(
             k,
-            unit.azimuth_rad.iter().zip(zhat.iter()).map(|(z, zh)| wrap_pi(z - zh)),
+            unit.azimuth_rad
+                .iter()
+                .zip(zhat.iter())
+                .map(|(z, zh)| wrap_pi(z - zh)),
         );
         x += &gain * innov;
         p = &p - &gain * pzz * gain.transpose();
@@ -259,16 +286,36 @@ fn main() {
     let per: Vec<_> = (0..runs)
         .into_par_iter()
         .map(|r| {
-            let m = simulate_trajectory(&sensors, &straight, 1.0, &mut run_rng(seed, r), |_, _, _| true).unwrap();
-            let cv = estimator(Motion::Cv, 1.0, false).estimate(&sensors, &m).ok();
+            let m = simulate_trajectory(
+                &sensors,
+                &straight,
+                1.0,
+                &mut run_rng(seed, r),
+                |_, _, _| true,
+            )
+            .unwrap();
+            let cv = estimator(Motion::Cv, 1.0, false)
+                .estimate(&sensors, &m)
+                .ok();
             let none = passreg::ml::MlEstimator::new().estimate(&sensors, &m).ok();
-            (cv.filter(|e| e.converged()).map(|e| errors(&e, &sensors)), none.filter(|e| e.converged()).map(|e| errors(&e, &sensors)))
+            (
+                cv.filter(|e| e.converged()).map(|e| errors(&e, &sensors)),
+                none.filter(|e| e.converged()).map(|e| errors(&e, &sensors)),
+            )
         })
         .collect();
     let cv: Vec<_> = per.iter().filter_map(|p| p.0.clone()).collect();
     let none: Vec<_> = per.iter().filter_map(|p| p.1.clone()).collect();
-    show("ml --motion cv", &stats(&cv), &bound_deg(&sensors, &straight, Motion::Cv, 1.0));
-    show("ml (per scan)", &stats(&none), &bound_deg(&sensors, &straight, Motion::None, 1.0));
+    show(
+        "ml --motion cv",
+        &stats(&cv),
+        &bound_deg(&sensors, &straight, Motion::Cv, 1.0),
+    );
+    show(
+        "ml (per scan)",
+        &stats(&none),
+        &bound_deg(&sensors, &straight, Motion::None, 1.0),
+    );
 
     // 2. The paper's scenario with NCV q = 1, and the UKF.
     let paper = Scenario::paper().truth();
@@ -276,15 +323,29 @@ fn main() {
     let per: Vec<_> = (0..runs)
         .into_par_iter()
         .map(|r| {
-            let m = simulate_trajectory(&sensors, &paper, 1.0, &mut run_rng(seed + 1, r), |_, _, _| true).unwrap();
-            let ncv = estimator(Motion::Ncv, 1.0, false).estimate(&sensors, &m).ok();
+            let m = simulate_trajectory(
+                &sensors,
+                &paper,
+                1.0,
+                &mut run_rng(seed + 1, r),
+                |_, _, _| true,
+            )
+            .unwrap();
+            let ncv = estimator(Motion::Ncv, 1.0, false)
+                .estimate(&sensors, &m)
+                .ok();
             let u = ukf(&sensors, &m, 1.0).map(|b| {
                 (
-                    (0..3).map(|i| (b[i] - sensors[i].bias_rad.unwrap()).to_degrees()).collect::<Vec<_>>(),
+                    (0..3)
+                        .map(|i| (b[i] - sensors[i].bias_rad.unwrap()).to_degrees())
+                        .collect::<Vec<_>>(),
                     f64::NAN,
                 )
             });
-            (ncv.filter(|e| e.converged()).map(|e| errors(&e, &sensors)), u)
+            (
+                ncv.filter(|e| e.converged()).map(|e| errors(&e, &sensors)),
+                u,
+            )
         })
         .collect();
     let ncv: Vec<_> = per.iter().filter_map(|p| p.0.clone()).collect();
@@ -297,7 +358,9 @@ fn main() {
     let s4: Vec<Sensor> = timed::sensors().into_iter().take(4).collect();
     let offsets = [0.0, 2.0, -3.0, 4.5];
     let periods = [1.0, 1.3, 0.7, 1.7];
-    println!("3. four asynchronous sensors (periods {periods:?} s), five CV targets at 0.5 km/s, clock offsets {offsets:?} s");
+    println!(
+        "3. four asynchronous sensors (periods {periods:?} s), five CV targets at 0.5 km/s, clock offsets {offsets:?} s"
+    );
     let per: Vec<_> = (0..runs)
         .into_par_iter()
         .map(|r| {
@@ -313,22 +376,30 @@ fn main() {
                             target: format!("T{j}"),
                             time: Timestamp(timed::EPOCH_NS + (t * 1e9).round() as i64),
                             sensor: i,
-                            azimuth_rad: wrap_pi(azimuth(&s.position, &p) + s.bias_rad.unwrap() + s.sigma_rad * e),
+                            azimuth_rad: wrap_pi(
+                                azimuth(&s.position, &p) + s.bias_rad.unwrap() + s.sigma_rad * e,
+                            ),
                         });
                         t += periods[i];
                     }
                 }
             }
-            let m = Measurements::from_timed_records(4, &records, TimeFormat::Seconds, None).unwrap();
+            let m =
+                Measurements::from_timed_records(4, &records, TimeFormat::Seconds, None).unwrap();
             let e = estimator(Motion::Cv, 1.0, true).estimate(&s4, &m).ok()?;
             if !e.converged() {
                 return None;
             }
             let d = details(&e);
             let nees: f64 = (1..4)
-                .map(|i| ((d.time_offset_s[i].unwrap() - offsets[i]) / d.time_offset_std_s[i].unwrap()).powi(2))
+                .map(|i| {
+                    ((d.time_offset_s[i].unwrap() - offsets[i]) / d.time_offset_std_s[i].unwrap())
+                        .powi(2)
+                })
                 .sum();
-            let off: Vec<f64> = (1..4).map(|i| d.time_offset_s[i].unwrap() - offsets[i]).collect();
+            let off: Vec<f64> = (1..4)
+                .map(|i| d.time_offset_s[i].unwrap() - offsets[i])
+                .collect();
             let std: Vec<f64> = (1..4).map(|i| d.time_offset_std_s[i].unwrap()).collect();
             Some((errors(&e, &s4), nees, off, std))
         })
@@ -339,17 +410,28 @@ fn main() {
     let rms_off: Vec<f64> = (0..3)
         .map(|i| (ok.iter().map(|p| p.2[i].powi(2)).sum::<f64>() / ok.len() as f64).sqrt())
         .collect();
-    let mean_std: Vec<f64> = (0..3).map(|i| ok.iter().map(|p| p.3[i]).sum::<f64>() / ok.len() as f64).collect();
+    let mean_std: Vec<f64> = (0..3)
+        .map(|i| ok.iter().map(|p| p.3[i]).sum::<f64>() / ok.len() as f64)
+        .collect();
     let sb = stats(&bias);
     println!(
         "  biases: RMSE {:?}° (NEES of the biases {:.2} over 4)",
-        sb.rmse.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+        sb.rmse
+            .iter()
+            .map(|v| (v * 1e4).round() / 1e4)
+            .collect::<Vec<_>>(),
         sb.nees
     );
     println!(
         "  offsets of B, C, D: RMS error {:?} s, mean reported std {:?} s, NEES {:.2} over 3 ({} of {runs} runs converged)",
-        rms_off.iter().map(|v| (v * 1e5).round() / 1e5).collect::<Vec<_>>(),
-        mean_std.iter().map(|v| (v * 1e5).round() / 1e5).collect::<Vec<_>>(),
+        rms_off
+            .iter()
+            .map(|v| (v * 1e5).round() / 1e5)
+            .collect::<Vec<_>>(),
+        mean_std
+            .iter()
+            .map(|v| (v * 1e5).round() / 1e5)
+            .collect::<Vec<_>>(),
         nees,
         ok.len()
     );

@@ -13,6 +13,9 @@
 //! trajectories, their times on the given [`TimeAxis`] (scans in nanoseconds since its
 //! epoch, as [`Measurements`] keeps them).
 
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::DVector;
 
 use crate::crlb::Crlb;
@@ -116,9 +119,14 @@ pub fn crlb_motion(
     let info = crate::ml::information_at_truth(sensors, m, &positions, cfg)?;
     let ng = info.0.nrows();
     let names = crate::ml::global_names(sensors, &info.1);
-    let cov = covariance_from_information(&info.0, &names, crate::information::MIN_RECIPROCAL_CONDITION)?;
+    let cov = covariance_from_information(
+        &info.0,
+        &names,
+        crate::information::MIN_RECIPROCAL_CONDITION,
+    )?;
     let covariance_rad2 = cov.view((0, 0), (n, n)).into_owned();
-    let std_rad = DVector::from_iterator(n, (0..n).map(|i| covariance_rad2[(i, i)].max(0.0).sqrt()));
+    let std_rad =
+        DVector::from_iterator(n, (0..n).map(|i| covariance_rad2[(i, i)].max(0.0).sqrt()));
     let mut time_offset_std_s = vec![None; n];
     if cfg.estimate_time_offsets {
         for i in 0..n {

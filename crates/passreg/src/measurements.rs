@@ -245,7 +245,8 @@ impl Measurements {
             // Per target in time order (stable: equal times keep input order).
             let mut order: Vec<usize> = (0..plain.len()).collect();
             order.sort_by(|&a, &b| {
-                (plain[a].target.as_str(), plain[a].scan).cmp(&(plain[b].target.as_str(), plain[b].scan))
+                (plain[a].target.as_str(), plain[a].scan)
+                    .cmp(&(plain[b].target.as_str(), plain[b].scan))
             });
             let mut start = 0usize;
             let mut unit_rows: Vec<usize> = Vec::new();
@@ -259,7 +260,10 @@ impl Measurements {
                     unit_rows.clear();
                 }
                 let t0 = plain[order[start]].scan;
-                if let Some(&j) = unit_rows.iter().find(|&&j| plain[j].sensor == plain[i].sensor) {
+                if let Some(&j) = unit_rows
+                    .iter()
+                    .find(|&&j| plain[j].sensor == plain[i].sensor)
+                {
                     return Err(DuplicateRecord {
                         first: j.min(i),
                         second: j.max(i),
@@ -524,14 +528,29 @@ mod tests {
         let m = Measurements::from_timed_records(3, &c, TimeFormat::Seconds, Some(0.002)).unwrap();
         assert_eq!(m.n_units(), 2);
         // Two rows of one sensor in one unit: an error naming both.
-        let d = vec![timed("", "0", 0), timed("", "0.001", 1), timed("", "0.0015", 0)];
+        let d = vec![
+            timed("", "0", 0),
+            timed("", "0.001", 1),
+            timed("", "0.0015", 0),
+        ];
         assert_eq!(
             Measurements::from_timed_records(2, &d, TimeFormat::Seconds, Some(0.002)),
-            Err(DuplicateRecord { first: 0, second: 2 })
+            Err(DuplicateRecord {
+                first: 0,
+                second: 2
+            })
         );
         assert_eq!(
-            Measurements::from_timed_records(2, &[d[0].clone(), d[0].clone()], TimeFormat::Seconds, None),
-            Err(DuplicateRecord { first: 0, second: 1 })
+            Measurements::from_timed_records(
+                2,
+                &[d[0].clone(), d[0].clone()],
+                TimeFormat::Seconds,
+                None
+            ),
+            Err(DuplicateRecord {
+                first: 0,
+                second: 1
+            })
         );
     }
 

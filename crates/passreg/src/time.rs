@@ -57,7 +57,9 @@ impl Timestamp {
         if let Some(t) = parse_decimal_seconds(s) {
             return Ok((t, TimeFormat::Seconds));
         }
-        if s.bytes().all(|b| b.is_ascii_digit() || b"+-.eE".contains(&b)) {
+        if s.bytes()
+            .all(|b| b.is_ascii_digit() || b"+-.eE".contains(&b))
+        {
             return match s.parse::<f64>() {
                 Ok(v) => Timestamp::from_seconds(v)
                     .map(|t| (t, TimeFormat::Seconds))
@@ -202,7 +204,10 @@ mod tests {
         assert_eq!(Timestamp::parse("+3").unwrap().0.0, 3 * NANOS);
         assert_eq!(Timestamp::parse(".25").unwrap().0.0, 250_000_000);
         assert_eq!(Timestamp::parse("0.0000000015").unwrap().0.0, 2);
-        assert_eq!(Timestamp::parse("1.7e9").unwrap().0.0, 1_700_000_000 * NANOS);
+        assert_eq!(
+            Timestamp::parse("1.7e9").unwrap().0.0,
+            1_700_000_000 * NANOS
+        );
     }
 
     #[test]
@@ -222,24 +227,53 @@ mod tests {
 
     #[test]
     fn bad_times_are_errors() {
-        for bad in ["", "abc", "1.2.3", "2026-12-15T10:00:00", "12:00", "nan", "1e400"] {
+        for bad in [
+            "",
+            "abc",
+            "1.2.3",
+            "2026-12-15T10:00:00",
+            "12:00",
+            "nan",
+            "1e400",
+        ] {
             assert!(Timestamp::parse(bad).is_err(), "{bad}");
         }
     }
 
     #[test]
     fn seconds_round_trip() {
-        for ns in [0i64, 1, -1, 250_000_000, -250_000_000, -1_250_000_000, 1_765_000_000_125_000_000] {
+        for ns in [
+            0i64,
+            1,
+            -1,
+            250_000_000,
+            -250_000_000,
+            -1_250_000_000,
+            1_765_000_000_125_000_000,
+        ] {
             let t = Timestamp(ns);
-            assert_eq!(Timestamp::parse(&t.format(TimeFormat::Seconds)).unwrap().0, t, "{ns}");
+            assert_eq!(
+                Timestamp::parse(&t.format(TimeFormat::Seconds)).unwrap().0,
+                t,
+                "{ns}"
+            );
         }
         assert_eq!(Timestamp(-250_000_000).format(TimeFormat::Seconds), "-0.25");
-        assert_eq!(Timestamp(-1_250_000_000).format(TimeFormat::Seconds), "-1.25");
+        assert_eq!(
+            Timestamp(-1_250_000_000).format(TimeFormat::Seconds),
+            "-1.25"
+        );
         let axis = TimeAxis {
             epoch: Timestamp(1_765_000_000 * NANOS),
             format: TimeFormat::Seconds,
         };
-        assert_eq!(axis.seconds(Timestamp(1_765_000_000 * NANOS + 1_000_000)), 0.001);
-        assert_eq!(axis.timestamp(0.001), Timestamp(1_765_000_000 * NANOS + 1_000_000));
+        assert_eq!(
+            axis.seconds(Timestamp(1_765_000_000 * NANOS + 1_000_000)),
+            0.001
+        );
+        assert_eq!(
+            axis.timestamp(0.001),
+            Timestamp(1_765_000_000 * NANOS + 1_000_000)
+        );
     }
 }

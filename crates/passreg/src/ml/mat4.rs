@@ -4,6 +4,9 @@
 //! factor whose solves go through generic code paths the loop does not need (these are a
 //! handful of lines each and fully unrolled by the compiler).
 
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
 /// A 4×4 matrix, row-major.
 pub(crate) type M4 = [[f64; 4]; 4];
 /// A 4-vector.
@@ -22,7 +25,7 @@ pub(crate) fn cholesky(a: &M4) -> Option<M4> {
         for k in 0..j {
             d -= l[j][k] * l[j][k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return None;
         }
         let d = d.sqrt();

@@ -88,8 +88,10 @@ mod track_ncv;
 mod unit_position;
 
 pub use config::MlConfig;
+pub use motion::{
+    KnownPoint, KnownTracks, Motion, MotionConfig, MotionDetails, TimeKey, TrackPoint,
+};
 pub(crate) use motion::{global_names, information_at_truth};
-pub use motion::{KnownPoint, KnownTracks, Motion, MotionConfig, MotionDetails, TimeKey, TrackPoint};
 pub use solver::NEWTON_MAX_STEP_RAD;
 pub use start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY, UNRELIABLE_MAX_SHARE};
 pub use unit_position::CHUNK_UNITS;

@@ -3,6 +3,9 @@
 //! estimate itself, which builds the track blocks (`track.rs`, `track_ncv.rs`), starts them
 //! (`motion_start.rs`) and runs the same Levenberg–Marquardt solver as the per-unit model.
 
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{DMatrix, DVector};
 
 use super::block::Row;
@@ -13,7 +16,7 @@ use super::track_ncv::group_states;
 use super::{MlConfig, MlEstimator, solver};
 use crate::config::invalid;
 use crate::error::{Error, Result};
-use crate::estimator::{Estimate, Estimator, Method, MethodDetails, MlDetails};
+use crate::estimator::{Estimate, Estimator, Method, MethodDetails, MlDetails, Termination};
 use crate::geometry::Point;
 use crate::information::{SensorTable, covariance_from_information};
 use crate::measurements::Measurements;
@@ -196,6 +199,9 @@ pub struct MotionDetails {
     pub ncv_states: Vec<Vec<usize>>,
 }
 
+/// Most restarts of the solver from its own converged solution (see [`estimate`]).
+const MAX_RESTARTS: usize = 3;
+
 /// Fewest rows of a target with a motion model (four unknowns and one for the biases).
 const MIN_TARGET_ROWS: usize = 5;
 
@@ -266,7 +272,10 @@ pub(crate) fn build_tracks<'a>(
                     ));
                 }
             };
-            known_by.entry(p.target.as_str()).or_default().push((t, p.x, p.y));
+            known_by
+                .entry(p.target.as_str())
+                .or_default()
+                .push((t, p.x, p.y));
         }
         for v in known_by.values_mut() {
             v.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -433,7 +442,8 @@ pub(crate) fn information_at_truth(
             TrackKind::Cv => {
                 // Least squares of x = x0 + vx τ (and y) over the target's times.
                 let k = tr.units.len() as f64;
-                let (mut st, mut stt, mut sx, mut sxt, mut sy, mut syt) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                let (mut st, mut stt, mut sx, mut sxt, mut sy, mut syt) =
+                    (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
                 for u in tr.units.clone() {
                     let tau = tracks.times[u] - tr.t0;
                     st += tau;
@@ -498,7 +508,8 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     let (mut tracks, mut dropped) = build_tracks(mc, sensors, m, offset_of.clone())?;
     // The start (math.md §10): β₀, then every target fitted alone at β₀; a target whose
     // bearings do not determine its track is left out.
-    let (mut beta0, mut start_positions) = super::motion_start::start_biases(cfg, sensors, m, &tracks);
+    let (mut beta0, mut start_positions) =
+        super::motion_start::start_biases(cfg, sensors, m, &tracks);
     if mc.motion == Motion::Ncv && start_positions.is_none() {
         // No per-scan estimate: the CV estimate starts NCV (math.md §10, "Start").
         if let Some((b, p)) = cv_start(cfg, sensors, m) {
@@ -515,7 +526,8 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         // Starts from the pseudo-linear fit are refined at β₀ before the joint iteration;
         // those from an estimate's positions are already next to it.
         let refine = from_positions.is_none();
-        let start = from_positions.or_else(|| super::motion_start::start_state(&mut tracks, j, &beta0));
+        let start =
+            from_positions.or_else(|| super::motion_start::start_state(&mut tracks, j, &beta0));
         match start {
             Some(s) => {
                 starts.push((s, refine));
@@ -579,8 +591,42 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
             condition_number: None,
         })?;
     covariance_from_information(&solver.information(), &names, cfg.min_reciprocal_condition)?;
-    let sol = solver.run();
-    let cov_g = covariance_from_information(&sol.information, &names, cfg.min_reciprocal_condition)?;
+    let mut sol = solver.run();
+    // Restart from a converged solution in the fast mode: in the damped mode a weakly
+    // determined direction is damped by `λ·diag`, far above its curvature, and the step
+    // test can pass while that direction is still off (seen on random NCV cases at
+    // 1e-8°). The restart's first, undamped step checks the point; it converges at once
+    // where the point is right.
+    for _ in 0..MAX_RESTARTS {
+        if sol.termination != Termination::Converged {
+            break;
+        }
+        let before = sol.iterations;
+        let mut rows = tracks.rows();
+        for (r, b) in rows.iter_mut().zip(&sol.beta) {
+            (r.sb, r.cb) = b.sin_cos();
+        }
+        let Some(again) = solver::Solver::new(
+            &mut ev,
+            sol.states,
+            sol.beta,
+            rows,
+            settings,
+            sol.history,
+            sol.iterations,
+        ) else {
+            return Err(Error::NotObservable {
+                reason: "the estimate's tracks give a non-finite cost".into(),
+                condition_number: None,
+            });
+        };
+        sol = again.run();
+        if sol.iterations == before {
+            break;
+        }
+    }
+    let cov_g =
+        covariance_from_information(&sol.information, &names, cfg.min_reciprocal_condition)?;
     let covariance_rad2 = cov_g.view((0, 0), (n, n)).into_owned();
 
     let mut time_offset_s = vec![None; n];
@@ -664,7 +710,10 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
                     .iter()
                     .map(|st| {
                         let f = &tracks.targets[st.target as usize].state_first;
-                        f.iter().take(f.len().saturating_sub(1)).map(|&u| u as usize).collect()
+                        f.iter()
+                            .take(f.len().saturating_sub(1))
+                            .map(|&u| u as usize)
+                            .collect()
                     })
                     .collect(),
             })),
@@ -701,7 +750,11 @@ fn motion_details_of(e: &Estimate) -> Option<&MotionDetails> {
 }
 
 /// The CV estimate that starts an NCV one on data without scans: its biases and positions.
-fn cv_start(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Option<(Vec<f64>, Vec<Option<Point>>)> {
+fn cv_start(
+    cfg: &MlConfig,
+    sensors: &[Sensor],
+    m: &Measurements,
+) -> Option<(Vec<f64>, Vec<Option<Point>>)> {
     let cv = MlConfig {
         motion: MotionConfig {
             motion: Motion::Cv,
@@ -713,7 +766,9 @@ fn cv_start(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Option<(Vec
     // Only a CV fit that explains the bearings (χ²/dof ≤ CV_START_MAX_CHI2): on a
     // manoeuvring target it can fall into a false minimum (a track parked on a sensor).
     let e = estimate(&cv, sensors, m).ok()?;
-    let dof = e.measurements_used as f64 - motion_details_of(&e)?.target_parameters as f64 - sensors.len() as f64;
+    let dof = e.measurements_used as f64
+        - motion_details_of(&e)?.target_parameters as f64
+        - sensors.len() as f64;
     (dof > 0.0 && e.cost? <= CV_START_MAX_CHI2 * dof)
         .then(|| (e.bias_rad.as_slice().to_vec(), e.positions))
 }

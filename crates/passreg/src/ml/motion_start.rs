@@ -6,16 +6,19 @@
 //! prior for NCV. The equation's residual is `ρ sin(θ_true − θ)`, so the fit is reweighted
 //! by `w / ρ²` with the ranges `ρ` of the previous fit (twice).
 
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
 use super::MlConfig;
 use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
 use super::mat4::{M4, V4, ZERO4, cholesky, dot, inverse_spd, mul_vec, solve_lower, solve_lower_t};
 use super::track::{TrackKind, TrackState, Tracks};
 use super::track_ncv::{group_states, merge_window, prior_blocks};
+use crate::Point;
 use crate::angle::wrap_pi;
 use crate::geometry::azimuth;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
-use crate::Point;
 
 /// Reweighted fits after the first.
 const REWEIGHTS: usize = 2;
@@ -78,7 +81,11 @@ pub(crate) fn start_from_positions(
     let TrackKind::Ncv { q } = tr.kind else {
         return None;
     };
-    let pos: Vec<Point> = tr.units.clone().map(|u| positions[u]).collect::<Option<_>>()?;
+    let pos: Vec<Point> = tr
+        .units
+        .clone()
+        .map(|u| positions[u])
+        .collect::<Option<_>>()?;
     let at = |u: usize| pos[u - tr.units.start];
     merge_ncv_states(tracks, j, q, &at);
     let times = &tracks.times;
@@ -136,7 +143,9 @@ fn cv_pseudo_linear(
             for row in tracks.rows_of(unit) {
                 let (i, ax, ay, b) = equation(tracks, beta, row);
                 let w = tracks.table.w[i]
-                    / s.map_or(1.0, |s| range2(tracks, i, s[0] + s[1] * tau, s[2] + s[3] * tau));
+                    / s.map_or(1.0, |s| {
+                        range2(tracks, i, s[0] + s[1] * tau, s[2] + s[3] * tau)
+                    });
                 let jac = [ax, tau * ax, ay, tau * ay];
                 for a in 0..4 {
                     for c in 0..4 {
@@ -209,7 +218,9 @@ pub(crate) fn start_state(tracks: &mut Tracks<'_>, j: usize, beta: &[f64]) -> Op
                 let (sk, tau) = super::motion::ncv_state_of(&tj, &times, &s, u);
                 Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
             });
-            if tracks.targets[j].n_states() == before && tracks.targets[j].state_first == tj.state_first {
+            if tracks.targets[j].n_states() == before
+                && tracks.targets[j].state_first == tj.state_first
+            {
                 return Some(s);
             }
             let mut s: Option<Vec<V4>> = None;
@@ -297,7 +308,9 @@ fn ncv_pseudo_linear(
         }
         s[k] = solve_lower_t(&ls[k], &b);
     }
-    s.iter().all(|v| v.iter().all(|x| x.is_finite())).then_some(s)
+    s.iter()
+        .all(|v| v.iter().all(|x| x.is_finite()))
+        .then_some(s)
 }
 
 /// Adds a per-axis 2×2 block `m · f` to both axes of `u`.

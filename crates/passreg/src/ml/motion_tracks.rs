@@ -12,10 +12,13 @@
 //! `W_k = L_k⁻ᵀ (Y_k − X_{k+1}ᵀ W_{k+1})`; for CV the state maps to time `t` by
 //! `T(τ) = [[1, τ], [0, 1]]` per axis.
 
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::DMatrix;
 
-use super::block::{Flags, Row, Sums};
 use super::block::NuisanceBlocks;
+use super::block::{Flags, Row, Sums};
 use super::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
 use super::motion::{TrackPoint, cv_at};
 use super::track::{TrackKind, TrackState, Tracks};
@@ -121,7 +124,14 @@ pub(crate) fn smoothed(
                     .collect();
                 let mut sums = Sums::new(ng);
                 let mut work = tracks.work(std::slice::from_ref(st));
-                tracks.settle::<false>(&mut s, &rows, Flags::default(), false, &mut work, &mut sums);
+                tracks.settle::<false>(
+                    &mut s,
+                    &rows,
+                    Flags::default(),
+                    false,
+                    &mut work,
+                    &mut sums,
+                );
                 let Some(p) = inverse_spd(&s.u) else { continue };
                 let w: Vec<V4> = s.c.iter().map(|c| mul_vec(&p, c)).collect();
                 for unit in tr.units.clone() {

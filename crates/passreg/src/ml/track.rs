@@ -11,6 +11,9 @@
 //! diagonal `V` itself. The offsets at which a block was evaluated live in its state (the
 //! solver's rows carry only the biases' sines and cosines), updated by every trial step.
 
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
 use std::ops::Range;
 
 use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
@@ -483,9 +486,7 @@ impl NuisanceBlocks for Tracks<'_> {
     fn work(&self, blocks: &[TrackState]) -> TrackWork {
         let times = blocks
             .iter()
-            .map(|st| {
-                self.targets[st.target as usize].n_states()
-            })
+            .map(|st| self.targets[st.target as usize].n_states())
             .max()
             .unwrap_or(0);
         TrackWork {
@@ -527,8 +528,12 @@ impl NuisanceBlocks for Tracks<'_> {
         let n = self.n;
         out.target = st.target;
         out.delta.clear();
-        out.delta
-            .extend(st.delta.iter().enumerate().map(|(o, d)| d + trial.dbeta[n + o]));
+        out.delta.extend(
+            st.delta
+                .iter()
+                .enumerate()
+                .map(|(o, d)| d + trial.dbeta[n + o]),
+        );
         out.s.clear();
         match self.targets[st.target as usize].kind {
             TrackKind::Ncv { q } => {
@@ -540,7 +545,8 @@ impl NuisanceBlocks for Tracks<'_> {
             TrackKind::Cv => match self.step_cv(st, trial) {
                 Some((ds, pred)) => {
                     let s0 = st.s[0];
-                    out.s.push([s0[0] + ds[0], s0[1] + ds[1], s0[2] + ds[2], s0[3] + ds[3]]);
+                    out.s
+                        .push([s0[0] + ds[0], s0[1] + ds[1], s0[2] + ds[2], s0[3] + ds[3]]);
                     sums.pred += pred;
                 }
                 None => {

@@ -24,12 +24,17 @@
 //! bearing information, [`MERGE_RATIO`] `= R`) therefore share one state: a row at `t_k + τ` (`0 ≤ τ < W`) sees `p_k + τ v_k` (Jacobian
 //! `[H_x, τ H_x, H_y, τ H_y]`). The process noise neglected over `τ`, `q τ³/3`, is
 //! `12/(3R)` = 4e-8 of the variance of a single bearing's position, `1/I`: nothing.
-//! Without close times (the paper: Δ = 1, q = 1) no state is merged. The iteration uses
-//! Gauss–Newton blocks (no Newton blocks for NCV).
+//! Without close times (the paper: Δ = 1, q = 1) no state is merged. Near the optimum the
+//! states whose rows are all at the state's time use the exact Hessian's position block
+//! (Newton, where safely positive definite, as for a unit); merged states keep
+//! Gauss–Newton's.
+
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
 
 use super::block::{Flags, Row, Sums, Trial};
 use super::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
-use super::track::{TargetTrack, TrackState, TrackWork, Tracks, bearing};
+use super::track::{NEWTON_MIN_DETERMINANT, TargetTrack, TrackState, TrackWork, Tracks, bearing};
 use crate::geometry::offset_jacobian;
 
 /// The largest ratio `R` of the prior's information over a step, `12/(qΔ³)`, to the
@@ -147,6 +152,8 @@ fn axes_mul(m: &[f64; 4], e: &V4) -> V4 {
 struct Pass {
     /// Residuals and gradient (false: the information only).
     residuals: bool,
+    /// Newton blocks where safe (states whose rows are all at the state's time).
+    newton: bool,
     /// Marquardt damping of `U_kk`'s diagonal.
     lambda: f64,
     /// Keep `L`, `X`, `y` in the work buffers.
@@ -194,6 +201,7 @@ impl Tracks<'_> {
             // The rows of state k.
             let mut u = ZERO4;
             let mut g: V4 = [0.0; 4];
+            let (mut q00, mut q01, mut all_at_state) = (0.0, 0.0, true);
             for c in y_cur.iter_mut() {
                 *c = [0.0; 4];
             }
@@ -226,7 +234,21 @@ impl Tracks<'_> {
                         if let Some((_, gb)) = cg.as_mut() {
                             gb[i] += wr;
                         }
+                        if pass.newton {
+                            all_at_state &= tau == 0.0;
+                            q00 += wr * 2.0 * hx * hy;
+                            q01 += wr * (hy * hy - hx * hx);
+                        }
                     }
+                }
+            }
+            if pass.newton && all_at_state {
+                // The exact Hessian's position block U − Q (θ = atan2(Δx, Δy), q11 = −q00),
+                // when it stays safely positive definite, as for a unit (unit_position.rs).
+                let (a, b, c) = (u[0][0], u[0][2], u[2][2]);
+                let (an, bn, cn) = (a - q00, b - q01, c + q00);
+                if an > 0.0 && an * cn - bn * bn > NEWTON_MIN_DETERMINANT * (a * c - b * b) {
+                    (u[0][0], u[0][2], u[2][2]) = (an, bn, cn);
                 }
             }
             for a in 0..4 {
@@ -307,7 +329,11 @@ impl Tracks<'_> {
                         }
                     }
                 }
-                y_cur[a] = if c == [0.0; 4] { c } else { solve_lower(&lk, &c) };
+                y_cur[a] = if c == [0.0; 4] {
+                    c
+                } else {
+                    solve_lower(&lk, &c)
+                };
             }
             for a in 0..ng {
                 let ya = y_cur[a];
@@ -359,24 +385,51 @@ impl Tracks<'_> {
             sums.cost += self.cost_ncv::<F>(st, q, &mut sums.gb);
             return;
         }
+        let newton = flags.newton && self.newton;
         let pass = Pass {
             residuals: true,
+            newton,
             lambda: 0.0,
             store: true,
         };
         let Sums {
-            cost, s, rhs, gb, fisher, ..
+            cost,
+            s,
+            rhs,
+            gb,
+            fisher,
+            ..
         } = sums;
-        if !self.forward::<F>(st, q, pass, &mut work.ncv, s, Some(rhs), Some((cost, gb)), None) {
+        if !self.forward::<F>(
+            st,
+            q,
+            pass,
+            &mut work.ncv,
+            s,
+            Some(rhs),
+            Some((cost, gb)),
+            None,
+        ) {
             *cost = f64::INFINITY;
             return;
         }
         if flags.fisher {
-            // The step's block is the Gauss–Newton one (NCV uses no Newton blocks): its
-            // reduction is the Fisher information (a chunk is one target, so `s` holds
-            // this target's alone).
-            for (f, v) in fisher.iter_mut().zip(s.iter()) {
-                *f += v;
+            if newton {
+                let gn = Pass {
+                    residuals: false,
+                    newton: false,
+                    lambda: 0.0,
+                    store: false,
+                };
+                if !self.forward::<F>(st, q, gn, &mut work.ncv, fisher, None, None, None) {
+                    *cost = f64::INFINITY;
+                }
+            } else {
+                // The step's block is the Gauss–Newton one: its reduction is the Fisher
+                // information (a chunk is one target, so `s` holds this target's alone).
+                for (f, v) in fisher.iter_mut().zip(s.iter()) {
+                    *f += v;
+                }
             }
         }
     }
@@ -496,13 +549,23 @@ impl Tracks<'_> {
     ) {
         let pass = Pass {
             residuals: true,
+            newton: false,
             lambda,
             store: true,
         };
         let mut scratch = 0.0;
         let Sums { s, rhs, gb, .. } = sums;
         // g_β of this pass is not used (the solver sums it into scratch).
-        if !self.forward::<false>(st, q, pass, &mut work.ncv, s, Some(rhs), Some((&mut scratch, gb)), None) {
+        if !self.forward::<false>(
+            st,
+            q,
+            pass,
+            &mut work.ncv,
+            s,
+            Some(rhs),
+            Some((&mut scratch, gb)),
+            None,
+        ) {
             sums.cost = f64::INFINITY;
         }
     }
@@ -510,9 +573,15 @@ impl Tracks<'_> {
     /// The Gauss–Newton factors of an NCV target at `st`: `L_k`, `X_k` in `work` and every
     /// `Y_k` (4-vectors per global unknown, time-major) returned; `None` when not
     /// positive definite.
-    pub(crate) fn factors_ncv(&self, st: &TrackState, q: f64, work: &mut TrackWork) -> Option<Vec<V4>> {
+    pub(crate) fn factors_ncv(
+        &self,
+        st: &TrackState,
+        q: f64,
+        work: &mut TrackWork,
+    ) -> Option<Vec<V4>> {
         let pass = Pass {
             residuals: false,
+            newton: false,
             lambda: 0.0,
             store: true,
         };
@@ -528,9 +597,16 @@ impl Tracks<'_> {
     }
 
     /// The Gauss–Newton information of an NCV target (with the prior) into `s`.
-    pub(crate) fn information_ncv(&self, st: &TrackState, q: f64, work: &mut TrackWork, s: &mut [f64]) {
+    pub(crate) fn information_ncv(
+        &self,
+        st: &TrackState,
+        q: f64,
+        work: &mut TrackWork,
+        s: &mut [f64],
+    ) {
         let pass = Pass {
             residuals: false,
+            newton: false,
             lambda: 0.0,
             store: false,
         };

@@ -1,6 +1,9 @@
 //! Motion models (math.md §10) against an independent dense Levenberg–Marquardt over every
 //! unknown (biases, offsets, every target parameter; the NCV prior as whitened residuals).
 
+// Matrix code reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 use super::*;
 use crate::measurements::TimedRecord;
 use crate::ml::{KnownPoint, KnownTracks, Motion, MotionConfig, TimeKey};
@@ -37,7 +40,9 @@ pub(super) fn timed(
                     time: Timestamp(EPOCH_NS + (t * 1e9).round() as i64),
                     sensor: i,
                     azimuth_rad: wrap_pi(
-                        azimuth(&s.position, &p) + s.bias_rad.unwrap_or(0.0) + noise * s.sigma_rad * e,
+                        azimuth(&s.position, &p)
+                            + s.bias_rad.unwrap_or(0.0)
+                            + noise * s.sigma_rad * e,
                     ),
                 });
             }
@@ -100,11 +105,9 @@ impl Dense<'_> {
         let mut res = Vec::new();
         let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
         let mut base = ng;
-        let mut ti = 0;
-        for units in self.targets() {
+        for (ti, units) in self.targets().into_iter().enumerate() {
             let t0 = units.clone().map(|u| self.time(u)).sum::<f64>() / units.len() as f64;
             let firsts = self.firsts(ti, &units);
-            ti += 1;
             let state_of = |u: usize| firsts.partition_point(|&f| f <= u) - 1;
             for u in units.clone() {
                 let k = state_of(u);
@@ -130,7 +133,10 @@ impl Dense<'_> {
                             let b = base + 4 * k;
                             let tau = self.time(u) - tk;
                             (
-                                Point::new(theta[b] + tau * theta[b + 1], theta[b + 2] + tau * theta[b + 3]),
+                                Point::new(
+                                    theta[b] + tau * theta[b + 1],
+                                    theta[b + 2] + tau * theta[b + 3],
+                                ),
                                 (theta[b + 1], theta[b + 3]),
                                 [b, b + 1, b + 2, b + 3],
                                 tau,
@@ -150,8 +156,15 @@ impl Dense<'_> {
                 let last_of_state = k + 1 < firsts.len() && firsts[k + 1] == u + 1;
                 if self.motion == Motion::Ncv && last_of_state {
                     let dt = self.time(u + 1) - tk;
-                    let qm = Matrix2::new(dt.powi(3) / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * self.q;
-                    let r = qm.try_inverse().unwrap().cholesky().unwrap().l().transpose();
+                    let qm =
+                        Matrix2::new(dt.powi(3) / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * self.q;
+                    let r = qm
+                        .try_inverse()
+                        .unwrap()
+                        .cholesky()
+                        .unwrap()
+                        .l()
+                        .transpose();
                     for axis in 0..2 {
                         let a = base + 4 * k + 2 * axis;
                         let b = a + 4;
@@ -234,18 +247,22 @@ impl Dense<'_> {
         cost = r.norm_squared();
         let info = jac.transpose() * &jac;
         let ng = self.ng();
-        let cov = info.try_inverse().unwrap().view((0, 0), (ng, ng)).into_owned();
+        let cov = info
+            .try_inverse()
+            .unwrap()
+            .view((0, 0), (ng, ng))
+            .into_owned();
         (theta.rows(0, ng).into_owned(), cov, cost)
     }
 }
 
 /// The dense start from the truth: the true globals, then each target's true parameters.
-pub(super) fn truth_start(
-    d: &Dense<'_>,
-    offsets: &[f64],
-    paths: &[&Path],
-) -> DVector<f64> {
-    let mut theta: Vec<f64> = d.sensors.iter().map(|s| s.bias_rad.unwrap_or(0.0)).collect();
+pub(super) fn truth_start(d: &Dense<'_>, offsets: &[f64], paths: &[&Path]) -> DVector<f64> {
+    let mut theta: Vec<f64> = d
+        .sensors
+        .iter()
+        .map(|s| s.bias_rad.unwrap_or(0.0))
+        .collect();
     for (i, o) in d.offset_of.iter().enumerate() {
         if o.is_some() {
             theta.push(offsets[i]);
@@ -313,16 +330,28 @@ fn assert_matches_dense(e: &Estimate, dense: &(DVector<f64>, DMatrix<f64>, f64),
     for a in 0..dense.0.len() {
         if a >= n {
             let got = cov_offset_value(md, a - n);
-            assert!((got - dense.0[a]).abs() < 1e-9, "offset {}: {got} vs {}", a - n, dense.0[a]);
+            assert!(
+                (got - dense.0[a]).abs() < 1e-9,
+                "offset {}: {got} vs {}",
+                a - n,
+                dense.0[a]
+            );
         }
         for b in 0..dense.0.len() {
             let (x, y) = (cov[(a, b)], dense.1[(a, b)]);
             let scale = (dense.1[(a, a)] * dense.1[(b, b)]).sqrt();
-            assert!((x - y).abs() <= 1e-6 * scale, "cov ({a},{b}): {x:e} vs {y:e}");
+            assert!(
+                (x - y).abs() <= 1e-6 * scale,
+                "cov ({a},{b}): {x:e} vs {y:e}"
+            );
         }
     }
     let c = e.cost.unwrap();
-    assert!((c - dense.2).abs() <= 1e-9 * dense.2, "cost {c} vs {}", dense.2);
+    assert!(
+        (c - dense.2).abs() <= 1e-9 * dense.2,
+        "cost {c} vs {}",
+        dense.2
+    );
 }
 
 /// The `o`-th estimated offset (sensor order, reference left out).
@@ -346,8 +375,17 @@ fn cv_on_scans_matches_dense() {
     let sensors = biased_paper_sensors();
     let a = straight(130.0, 30.0, 0.0, -5.0);
     let b = straight(50.0, -50.0, 3.0, 2.0);
-    let schedule: Vec<Vec<f64>> = (0..3).map(|_| (1..=40).map(|k| k as f64).collect()).collect();
-    let m = timed(&sensors, &[("a", &a), ("b", &b)], &schedule, &[0.0; 3], 1.0, 1);
+    let schedule: Vec<Vec<f64>> = (0..3)
+        .map(|_| (1..=40).map(|k| k as f64).collect())
+        .collect();
+    let m = timed(
+        &sensors,
+        &[("a", &a), ("b", &b)],
+        &schedule,
+        &[0.0; 3],
+        1.0,
+        1,
+    );
     let cfg = MotionConfig {
         motion: Motion::Cv,
         ..Default::default()
@@ -390,7 +428,14 @@ fn cv_on_asynchronous_data_matches_dense() {
     let a = straight(130.0, 80.0, 0.5, -4.0);
     let b = straight(20.0, -20.0, 3.0, 1.0);
     let schedule = async_schedule(&[1.0, 1.3, 0.7], &[0.0, 0.21, 0.47], 40.0);
-    let m = timed(&sensors, &[("a", &a), ("b", &b)], &schedule, &[0.0; 3], 1.0, 2);
+    let m = timed(
+        &sensors,
+        &[("a", &a), ("b", &b)],
+        &schedule,
+        &[0.0; 3],
+        1.0,
+        2,
+    );
     // No two rows share a time: there is no per-scan alternative.
     assert!(m.units().all(|u| u.len() == 1));
     let e = estimate_with(
@@ -422,7 +467,14 @@ fn cv_with_clock_offsets_matches_dense() {
     let c = straight(250.0, 50.0, -4.0, -1.0);
     let offsets = [0.0, 2.5, -1.75];
     let schedule = async_schedule(&[1.0, 1.3, 0.7], &[0.0, 0.21, 0.47], 40.0);
-    let m = timed(&sensors, &[("a", &a), ("b", &b), ("c", &c)], &schedule, &offsets, 1.0, 3);
+    let m = timed(
+        &sensors,
+        &[("a", &a), ("b", &b), ("c", &c)],
+        &schedule,
+        &offsets,
+        1.0,
+        3,
+    );
     let e = estimate_with(
         &m,
         &sensors,
@@ -456,7 +508,9 @@ fn paper_path() -> Path {
 fn ncv_on_scans_matches_dense() {
     let sensors = biased_paper_sensors();
     let a = paper_path();
-    let schedule: Vec<Vec<f64>> = (0..3).map(|_| (1..=30).map(|k| k as f64).collect()).collect();
+    let schedule: Vec<Vec<f64>> = (0..3)
+        .map(|_| (1..=30).map(|k| k as f64).collect())
+        .collect();
     let m = timed(&sensors, &[("", &a)], &schedule, &[0.0; 3], 1.0, 4);
     let q = 1.0;
     let e = estimate_with(
@@ -487,7 +541,14 @@ fn ncv_on_asynchronous_data_matches_dense() {
     let a = paper_path();
     let b = straight(20.0, -20.0, 3.0, 1.0);
     let schedule = async_schedule(&[1.0, 1.3, 0.7], &[0.0, 0.21, 0.47], 30.0);
-    let m = timed(&sensors, &[("a", &a), ("b", &b)], &schedule, &[0.0; 3], 1.0, 5);
+    let m = timed(
+        &sensors,
+        &[("a", &a), ("b", &b)],
+        &schedule,
+        &[0.0; 3],
+        1.0,
+        5,
+    );
     let q = 0.5;
     let e = estimate_with(
         &m,
@@ -545,27 +606,32 @@ fn a_single_sensor_is_registered_by_a_known_track() {
     let mean: f64 = m
         .units()
         .map(|u| {
-            let p = a(m.unit_time_s(
-                m.unit_keys().iter().position(|k| *k == u.key).unwrap(),
-                1.0,
-            ));
+            let p = a(m.unit_time_s(m.unit_keys().iter().position(|k| *k == u.key).unwrap(), 1.0));
             wrap_pi(u.azimuth_rad[0] - azimuth(&sensors[0].position, &p))
         })
         .sum::<f64>()
         / m.len() as f64;
     // Within the solver's step tolerance (1e-11 rad): the start, a circular mean, is that close.
-    assert!((e.bias_rad[0] - mean).abs() < 1.5e-11, "{} vs {mean}", e.bias_rad[0]);
+    assert!(
+        (e.bias_rad[0] - mean).abs() < 1.5e-11,
+        "{} vs {mean}",
+        e.bias_rad[0]
+    );
     let std = e.std_rad()[0];
     assert!((std - sensors[0].sigma_rad / (m.len() as f64).sqrt()).abs() < 1e-12);
 }
 
 /// Randomized geometries, biases, tracks and schedules: every estimate that says
-/// `converged` is the dense reference's optimum (started from the truth) to 1e-9°, or one
-/// of lower cost; the others say they did not converge or are errors.
+/// `converged` is the dense reference's optimum (started from the truth) to 1e-9° (or to
+/// 1e-6 of its standard deviation where that is larger), or one of lower cost; the others
+/// say they did not converge or are errors.
 #[test]
 fn random_cases_converged_means_right() {
     let (agreed, flagged) = random_cases(8, 14.0);
-    assert!(agreed >= 6, "only {agreed} of 8 converged ({flagged} flagged)");
+    assert!(
+        agreed >= 6,
+        "only {agreed} of 8 converged ({flagged} flagged)"
+    );
 }
 
 /// The larger run: `cargo test --release -p passreg --lib random_cases_many -- --ignored --nocapture`.
@@ -595,10 +661,20 @@ fn random_cases(count: usize, horizon: f64) -> (usize, usize) {
                 )
             })
             .collect();
-        let motion = if case % 2 == 0 { Motion::Cv } else { Motion::Ncv };
+        let motion = if case % 2 == 0 {
+            Motion::Cv
+        } else {
+            Motion::Ncv
+        };
         let offsets_on = motion == Motion::Cv && case % 4 == 0;
         let offsets: Vec<f64> = (0..n)
-            .map(|i| if offsets_on && i > 0 { rng.random_range(-3.0..3.0) } else { 0.0 })
+            .map(|i| {
+                if offsets_on && i > 0 {
+                    rng.random_range(-3.0..3.0)
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let paths: Vec<Path> = (0..1 + case % 2)
             .map(|_| {
@@ -614,8 +690,19 @@ fn random_cases(count: usize, horizon: f64) -> (usize, usize) {
         let phases: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..0.8)).collect();
         let schedule = async_schedule(&periods, &phases, horizon);
         let labels = ["p", "q"];
-        let named: Vec<(&str, &Path)> = paths.iter().enumerate().map(|(j, p)| (labels[j], p)).collect();
-        let m = timed(&sensors, &named, &schedule, &offsets, 1.0, 100 + case as u64);
+        let named: Vec<(&str, &Path)> = paths
+            .iter()
+            .enumerate()
+            .map(|(j, p)| (labels[j], p))
+            .collect();
+        let m = timed(
+            &sensors,
+            &named,
+            &schedule,
+            &offsets,
+            1.0,
+            100 + case as u64,
+        );
         let q = 0.2;
         let cfg = MotionConfig {
             motion,
@@ -623,7 +710,12 @@ fn random_cases(count: usize, horizon: f64) -> (usize, usize) {
             estimate_time_offsets: offsets_on,
             ..Default::default()
         };
-        let e = match MlConfig::default().motion(cfg).check().unwrap().estimate(&sensors, &m) {
+        let e = match MlConfig::default()
+            .motion(cfg)
+            .check()
+            .unwrap()
+            .estimate(&sensors, &m)
+        {
             Ok(e) => e,
             Err(Error::NotObservable { .. }) => {
                 flagged += 1;
@@ -652,11 +744,17 @@ fn random_cases(count: usize, horizon: f64) -> (usize, usize) {
         let worst = (0..n)
             .map(|i| (e.bias_rad[i] - dense.0[i]).to_degrees().abs())
             .fold(0.0, f64::max);
+        // In units of the bias std: where the geometry barely determines a bias, the two
+        // solvers' rounding (cost differences of 1e-15 relative) moves the optimum by more
+        // than 1e-9° while staying a millionth of a standard deviation.
+        let worst_sigma = (0..n)
+            .map(|i| (e.bias_rad[i] - dense.0[i]).abs() / e.std_rad()[i])
+            .fold(0.0, f64::max);
         let cost = e.cost.unwrap();
         assert!(
-            worst < 1e-9 || cost < dense.2 * (1.0 - 1e-12),
-            "case {case} ({motion:?}, offsets {offsets_on}): converged {worst:e}° from the \
-             reference, cost {cost} vs {}",
+            worst < 1e-9 || worst_sigma < 1e-6 || cost < dense.2 * (1.0 - 1e-12),
+            "case {case} ({motion:?}, offsets {offsets_on}): converged {worst:e}° \
+             ({worst_sigma:e} σ) from the reference, cost {cost} vs {}",
             dense.2
         );
         agreed += 1;

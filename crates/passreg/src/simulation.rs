@@ -45,8 +45,13 @@ pub struct Simulated {
     pub sensors: Vec<Sensor>,
     /// The simulated measurements (sensor indices refer to `sensors`).
     pub measurements: Measurements,
-    /// The true positions of every target at every scan.
+    /// The true positions of every target at every scan; for an asynchronous scenario at
+    /// every (true) report time, `scan` in nanoseconds since [`Simulated::truth_time`]'s
+    /// epoch.
     pub truth: Trajectory,
+    /// The time axis of `truth` for an asynchronous scenario (its epoch the scenario's
+    /// start time); `None` for scans.
+    pub truth_time: Option<crate::time::TimeAxis>,
 }
 
 /// What [`simulate_measurements_with`] adds to the true azimuths.
@@ -73,15 +78,126 @@ impl Default for SimulationOptions {
 
 /// Simulates the scenario: sensors, measurements and truth (see the module docs).
 pub fn simulate<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Simulated {
+    if scenario.clocks.is_some() {
+        let (measurements, truth) =
+            simulate_asynchronous(scenario, rng, SimulationOptions::default());
+        return Simulated {
+            sensors: scenario.sensors.clone(),
+            measurements,
+            truth,
+            truth_time: Some(crate::time::TimeAxis {
+                epoch: scenario.start_time,
+                format: crate::time::TimeFormat::Seconds,
+            }),
+        };
+    }
     Simulated {
         sensors: scenario.sensors.clone(),
         measurements: simulate_measurements(scenario, rng),
         truth: scenario.truth(),
+        truth_time: None,
     }
+}
+
+/// Simulates an asynchronous scenario (math.md §10, [`crate::scenario`]): sensor `i`
+/// reports every target at the true times `phase + k·period + jitter·e` inside the
+/// target's span, with its detection probability, bias and noise, and stamps each row
+/// `clock_offset` later (times on the scenario's start time, rounded to the nanosecond).
+/// Returns the measurements and the truth at the true report times.
+pub fn simulate_asynchronous<R: Rng + ?Sized>(
+    scenario: &Scenario,
+    rng: &mut R,
+    options: SimulationOptions,
+) -> (Measurements, Trajectory) {
+    use crate::measurements::TimedRecord;
+    use crate::time::{TimeFormat, Timestamp};
+    let clocks = scenario.clocks.as_deref().unwrap_or(&[]);
+    let epoch = scenario.start_time.0;
+    let mut records = Vec::new();
+    let mut truth = Vec::new();
+    for target in &scenario.targets {
+        let Some((a, b)) = target.time_span() else {
+            continue;
+        };
+        let mut times: Vec<i64> = Vec::new();
+        for (i, (s, c)) in scenario.sensors.iter().zip(clocks).enumerate() {
+            let pd = scenario
+                .detection_probability
+                .get(i)
+                .copied()
+                .unwrap_or(1.0);
+            let first = ((a - c.phase_s) / c.period_s).ceil().max(0.0) as i64;
+            let mut k = first;
+            loop {
+                let nominal = c.phase_s + k as f64 * c.period_s;
+                if nominal > b {
+                    break;
+                }
+                k += 1;
+                let mut t = nominal;
+                if c.jitter_s > 0.0 {
+                    let e: f64 = rng.sample(StandardNormal);
+                    t += c.jitter_s * e;
+                }
+                if options.missed_detections && pd < 1.0 && !rng.random_bool(pd) {
+                    continue;
+                }
+                let Some(p) = target.position_at(t) else {
+                    continue;
+                };
+                let mut z = azimuth(&s.position, &p);
+                if options.bias {
+                    z += s.bias_rad.unwrap_or(0.0);
+                }
+                if options.noise {
+                    let w: f64 = rng.sample(StandardNormal);
+                    z += s.sigma_rad * w;
+                }
+                let true_ns = (t * 1e9).round() as i64;
+                times.push(true_ns);
+                records.push(TimedRecord {
+                    target: target.id.clone(),
+                    time: Timestamp(epoch + true_ns + (c.clock_offset_s * 1e9).round() as i64),
+                    sensor: i,
+                    azimuth_rad: wrap_pi(z),
+                });
+            }
+        }
+        times.sort_unstable();
+        times.dedup();
+        for ns in times {
+            if let Some(p) = target.position_at(ns as f64 * 1e-9) {
+                truth.push(crate::trajectory::TrajectoryPoint {
+                    target: target.id.clone(),
+                    scan: ns,
+                    position: p,
+                });
+            }
+        }
+    }
+    // Two rows of one sensor at one stamped time (a jitter that reorders reports) keep
+    // the first.
+    let m = loop {
+        match Measurements::from_timed_records(
+            scenario.sensors.len(),
+            &records,
+            TimeFormat::Seconds,
+            None,
+        ) {
+            Ok(m) => break m,
+            Err(d) => {
+                records.remove(d.second);
+            }
+        }
+    };
+    (m, Trajectory { points: truth })
 }
 
 /// Simulates the measurements only (what a Monte Carlo run needs).
 pub fn simulate_measurements<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Measurements {
+    if scenario.clocks.is_some() {
+        return simulate_asynchronous(scenario, rng, SimulationOptions::default()).0;
+    }
     simulate_measurements_with(scenario, rng, SimulationOptions::default())
 }
 

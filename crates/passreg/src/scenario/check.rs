@@ -11,10 +11,11 @@ use toml::Spanned;
 
 use super::motion::{Axis, Motion, Target};
 use super::raw::{Ctx, RawAxis, RawScenario, RawSensor, RawTarget};
-use super::{MAX_FIRST_SCAN, MAX_SCANS, Scenario};
+use super::{MAX_FIRST_SCAN, MAX_SCANS, Scenario, SensorClock};
 use crate::error::{Error, Result};
 use crate::geometry::Point;
 use crate::sensor::{Sensor, validate_sensors};
+use crate::time::Timestamp;
 
 impl RawScenario {
     /// The checked scenario; `default_name` when the file has no `name`.
@@ -45,11 +46,35 @@ impl RawScenario {
         }
         let mut sensors = Vec::with_capacity(self.sensors.len());
         let mut detection_probability = Vec::with_capacity(self.sensors.len());
+        let mut clocks = Vec::with_capacity(self.sensors.len());
         for s in &self.sensors {
             let (sensor, pd) = s.get_ref().to_sensor(&cx, &sensors)?;
             sensors.push(sensor);
             detection_probability.push(pd);
+            clocks.push(s.get_ref().clock(&cx)?);
         }
+        let asynchronous = clocks.iter().any(Option::is_some);
+        if asynchronous && let Some(j) = clocks.iter().position(Option::is_none) {
+            return Err(cx.err(
+                self.sensors[j].span(),
+                "period_s",
+                "is required on every sensor of an asynchronous scenario (another sensor has one)",
+            ));
+        }
+        let start_time = match &self.start_time {
+            None => Timestamp::default(),
+            Some(v) => {
+                let text = match v.get_ref() {
+                    toml::Value::String(t) => t.clone(),
+                    toml::Value::Integer(i) => i.to_string(),
+                    toml::Value::Float(f) => f.to_string(),
+                    other => other.to_string(),
+                };
+                Timestamp::parse(&text)
+                    .map_err(|m| cx.err(v.span(), "start_time", m))?
+                    .0
+            }
+        };
         validate_sensors(&sensors, file)?;
 
         if self.targets.is_empty() {
@@ -72,6 +97,14 @@ impl RawScenario {
                     format!("\"{}\" repeats target {}", target.id, j + 1),
                 ));
             }
+            if target.is_timed() != asynchronous {
+                let message = if asynchronous {
+                    "moves per scan, but the sensors report asynchronously: give it start_s and end_s (parametric) or speed_per_s (waypoints)"
+                } else {
+                    "moves in continuous time, so every sensor needs period_s"
+                };
+                return Err(cx.err(t.span(), "kind", message));
+            }
             targets.push(target);
         }
         Ok(Scenario {
@@ -85,11 +118,47 @@ impl RawScenario {
             detection_probability,
             epsilon_rad,
             targets,
+            clocks: asynchronous.then(|| clocks.into_iter().flatten().collect()),
+            start_time,
         })
     }
 }
 
 impl RawSensor {
+    /// The sensor's clock, when it has `period_s` (an asynchronous scenario); the other
+    /// clock keys need it.
+    fn clock(&self, cx: &Ctx<'_>) -> Result<Option<SensorClock>> {
+        let Some(p) = &self.period_s else {
+            for (key, v) in [
+                ("phase_s", &self.phase_s),
+                ("jitter_s", &self.jitter_s),
+                ("clock_offset_s", &self.clock_offset_s),
+            ] {
+                if let Some(v) = v {
+                    return Err(cx.err(v.span(), key, "needs period_s on the sensor"));
+                }
+            }
+            return Ok(None);
+        };
+        let period_s = cx.finite(p, "period_s")?;
+        if period_s <= 0.0 {
+            return Err(cx.err(p.span(), "period_s", "must be > 0"));
+        }
+        let get =
+            |v: &Option<Spanned<f64>>, key: &str| v.as_ref().map_or(Ok(0.0), |v| cx.finite(v, key));
+        let jitter_s = get(&self.jitter_s, "jitter_s")?;
+        if jitter_s < 0.0 {
+            let sp = self.jitter_s.as_ref().map(|v| v.span()).unwrap_or_default();
+            return Err(cx.err(sp, "jitter_s", "must be ≥ 0"));
+        }
+        Ok(Some(SensorClock {
+            period_s,
+            phase_s: get(&self.phase_s, "phase_s")?,
+            jitter_s,
+            clock_offset_s: get(&self.clock_offset_s, "clock_offset_s")?,
+        }))
+    }
+
     /// The sensor and its detection probability; `before` are the sensors already read
     /// (for a repeated id).
     fn to_sensor(&self, cx: &Ctx<'_>, before: &[Sensor]) -> Result<(Sensor, f64)> {
@@ -131,8 +200,8 @@ impl RawSensor {
 /// The keys of each kind of target motion (besides `id`, `kind`, `first_scan`, `scans`).
 fn kind_keys(kind: &str) -> Option<&'static [&'static str]> {
     match kind {
-        "parametric" => Some(&["x", "y"]),
-        "waypoints" => Some(&["waypoints", "speed"]),
+        "parametric" => Some(&["x", "y", "start_s", "end_s"]),
+        "waypoints" => Some(&["waypoints", "speed", "speed_per_s", "start_s"]),
         "table" => Some(&["positions"]),
         _ => None,
     }
@@ -174,12 +243,15 @@ impl RawTarget {
                 format!("\"{kind}\" is not one of parametric, waypoints, table"),
             ));
         };
-        let present: [(&str, Option<Range<usize>>); 5] = [
+        let present: [(&str, Option<Range<usize>>); 8] = [
             ("x", self.x.as_ref().map(|v| v.span())),
             ("y", self.y.as_ref().map(|v| v.span())),
             ("waypoints", self.waypoints.as_ref().map(|v| v.span())),
             ("speed", self.speed.as_ref().map(|v| v.span())),
             ("positions", self.positions.as_ref().map(|v| v.span())),
+            ("start_s", self.start_s.as_ref().map(|v| v.span())),
+            ("end_s", self.end_s.as_ref().map(|v| v.span())),
+            ("speed_per_s", self.speed_per_s.as_ref().map(|v| v.span())),
         ];
         for (key, sp) in present {
             if let Some(sp) = sp
@@ -194,10 +266,20 @@ impl RawTarget {
             span: span.clone(),
             kind,
         };
+        let timed = self.end_s.is_some() || self.speed_per_s.is_some();
         let (motion, positions) = match kind {
+            "parametric" if timed => kinded.time_parametric()?,
+            "waypoints" if timed => kinded.time_waypoints()?,
             "parametric" => kinded.parametric(first_scan, scans)?,
             "waypoints" => kinded.waypoints(scans)?,
             _ => kinded.table(scans)?,
+        };
+        // A target in continuous time: one position per whole second of its span.
+        let first_scan = match &motion {
+            Motion::TimeParametric { start_s, .. } | Motion::TimeWaypoints { start_s, .. } => {
+                start_s.ceil() as i64
+            }
+            _ => first_scan,
         };
         if positions
             .iter()
@@ -288,6 +370,127 @@ impl Kinded<'_> {
             cx.err(s, "scans", m)
         })?;
         Ok((Motion::Waypoints { waypoints, speed }, positions))
+    }
+
+    /// `start_s` (default 0), finite.
+    fn start_s(&self) -> Result<f64> {
+        self.raw
+            .start_s
+            .as_ref()
+            .map_or(Ok(0.0), |v| self.cx.finite(v, "start_s"))
+    }
+
+    /// No per-scan keys on a target in continuous time.
+    fn no_scan_keys(&self) -> Result<()> {
+        for (key, sp) in [
+            ("scans", self.raw.scans.as_ref().map(|v| v.span())),
+            ("first_scan", self.raw.first_scan.as_ref().map(|v| v.span())),
+            ("speed", self.raw.speed.as_ref().map(|v| v.span())),
+        ] {
+            if let Some(sp) = sp {
+                return Err(self.cx.err(
+                    sp,
+                    key,
+                    "is a per-scan key; this target moves in continuous time",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// One position per whole second of `[start, end]` (at least the start's), checked to
+    /// be at most [`MAX_SCANS`].
+    fn per_second(
+        &self,
+        start: f64,
+        end: f64,
+        at: impl Fn(f64) -> Option<Point>,
+    ) -> Result<Vec<Point>> {
+        let (a, b) = (start.ceil(), end.floor());
+        if b - a >= MAX_SCANS as f64 {
+            return Err(self
+                .cx
+                .err(self.span.clone(), "end_s", "spans too many seconds"));
+        }
+        let mut out: Vec<Point> = ((a as i64)..=(b as i64))
+            .filter_map(|k| at(k as f64))
+            .collect();
+        if out.is_empty() {
+            out.extend(at(start));
+        }
+        Ok(out)
+    }
+
+    /// `kind = "parametric"` in continuous time: `x`, `y` per second, `start_s`, `end_s`.
+    fn time_parametric(&self) -> Result<(Motion, Vec<Point>)> {
+        self.no_scan_keys()?;
+        let x = self.raw.x.as_ref().ok_or_else(|| self.missing("x"))?;
+        let y = self.raw.y.as_ref().ok_or_else(|| self.missing("y"))?;
+        let e = self
+            .raw
+            .end_s
+            .as_ref()
+            .ok_or_else(|| self.missing("end_s"))?;
+        let (xa, ya) = (axis(self.cx, x, "x")?, axis(self.cx, y, "y")?);
+        let start_s = self.start_s()?;
+        let end_s = self.cx.finite(e, "end_s")?;
+        if end_s <= start_s {
+            return Err(self.cx.err(
+                e.span(),
+                "end_s",
+                format!("must be after start_s ({start_s})"),
+            ));
+        }
+        let positions =
+            self.per_second(start_s, end_s, |t| Some(Point::new(xa.at(t), ya.at(t))))?;
+        Ok((
+            Motion::TimeParametric {
+                x: xa,
+                y: ya,
+                start_s,
+                end_s,
+            },
+            positions,
+        ))
+    }
+
+    /// `kind = "waypoints"` in continuous time: `waypoints`, `speed_per_s`, `start_s`.
+    fn time_waypoints(&self) -> Result<(Motion, Vec<Point>)> {
+        self.no_scan_keys()?;
+        let cx = self.cx;
+        let w = self
+            .raw
+            .waypoints
+            .as_ref()
+            .ok_or_else(|| self.missing("waypoints"))?;
+        let sp = self
+            .raw
+            .speed_per_s
+            .as_ref()
+            .ok_or_else(|| self.missing("speed_per_s"))?;
+        let waypoints = cx.points(w, "waypoints")?;
+        if waypoints.len() < 2 {
+            return Err(cx.err(w.span(), "waypoints", "needs at least two points"));
+        }
+        let speed_per_s = cx.finite(sp, "speed_per_s")?;
+        if speed_per_s <= 0.0 {
+            return Err(cx.err(sp.span(), "speed_per_s", "must be > 0"));
+        }
+        let start_s = self.start_s()?;
+        let motion = Motion::TimeWaypoints {
+            waypoints,
+            speed_per_s,
+            start_s,
+        };
+        let target = Target {
+            id: String::new(),
+            first_scan: 0,
+            motion: motion.clone(),
+            positions: Vec::new(),
+        };
+        let (a, b) = target.time_span().expect("a timed motion");
+        let positions = self.per_second(a, b, |t| target.position_at(t))?;
+        Ok((motion, positions))
     }
 
     /// `kind = "table"`: `positions` (one or more); `scans`, when given, their number.

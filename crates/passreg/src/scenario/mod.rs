@@ -42,9 +42,35 @@
 //! * `raw.rs`: the TOML tables as read, with spans for line numbers;
 //! * `check.rs`: raw tables → checked types, one function per table and per kind of motion.
 //!
-//! Targets in continuous time and asynchronous sensors (issue 11) extend `motion.rs` with
-//! time-based kinds, `raw.rs` with their optional keys and `check.rs` with their checks;
-//! the per-scan forms above keep their meaning.
+//! **Asynchronous scenarios** (issue 11, math.md §10; `scenarios/async_four.toml`): every
+//! sensor has its own clock and rate, every target moves in continuous time.
+//!
+//! ```toml
+//! start_time = "2026-12-15T10:00:00Z"  # optional: the time of t = 0 (ISO 8601 UTC or seconds)
+//!
+//! [[sensors]]                          # as above, plus
+//! period_s = 1.3                       # seconds between reports (required in an asynchronous scenario)
+//! phase_s = 0.2                        # time of the first report (default 0)
+//! jitter_s = 0.01                      # std of a Gaussian jitter of each report time (default 0)
+//! clock_offset_s = 2.0                 # the sensor's clock reads true time + this (default 0)
+//!
+//! [[targets]]
+//! kind = "parametric"                  # coefficients per second; start_s (default 0) and end_s make it continuous
+//! start_s = 0.0
+//! end_s = 300.0
+//! x = { offset = 20.0, rate = 0.3 }
+//! y = { offset = -40.0, rate = 0.1 }
+//!
+//! [[targets]]
+//! kind = "waypoints"                   # speed_per_s instead of speed: continuous time from start_s
+//! waypoints = [[0.0, 0.0], [50.0, 80.0]]
+//! speed_per_s = 0.25
+//! ```
+//!
+//! A sensor reports every target at `phase_s + k·period_s` (+ jitter) within the target's
+//! span, with its detection probability, and stamps the row `clock_offset_s` later; a
+//! scenario with `period_s` on a sensor needs it on every sensor and targets in continuous
+//! time only (and such targets need such sensors).
 
 mod check;
 mod motion;
@@ -57,6 +83,21 @@ use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
 pub use motion::{Axis, Motion, Target};
+
+use crate::time::Timestamp;
+
+/// The clock and reporting schedule of a sensor of an asynchronous scenario.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SensorClock {
+    /// Seconds between reports, > 0.
+    pub period_s: f64,
+    /// Time of the first report, seconds.
+    pub phase_s: f64,
+    /// Standard deviation of a Gaussian jitter of each report time, seconds (≥ 0).
+    pub jitter_s: f64,
+    /// The sensor's clock reads true time plus this, seconds.
+    pub clock_offset_s: f64,
+}
 
 /// The largest number of scans of one target a scenario may ask for.
 pub const MAX_SCANS: usize = 10_000_000;
@@ -87,6 +128,11 @@ pub struct Scenario {
     pub epsilon_rad: Option<f64>,
     /// The targets, at least one.
     pub targets: Vec<Target>,
+    /// The sensors' clocks, parallel to `sensors`, for an asynchronous scenario (targets in
+    /// continuous time); `None` for a per-scan one.
+    pub clocks: Option<Vec<SensorClock>>,
+    /// The time of t = 0 (asynchronous scenarios; default the Unix epoch).
+    pub start_time: Timestamp,
 }
 
 impl Scenario {
@@ -159,6 +205,8 @@ impl Scenario {
                 positions: Motion::sample_parametric(&x, &y, 1, 100),
                 motion: Motion::Parametric { x, y },
             }],
+            clocks: None,
+            start_time: Timestamp::default(),
         }
     }
 

@@ -1,8 +1,11 @@
 //! The motion of a target: the checked forms (parametric in the scan number, constant
 //! speed along waypoints, an explicit table) and their sampling into one position per scan.
 //!
-//! Targets in continuous time (issue 11: parametric in seconds, waypoints with a speed per
-//! second) will be further variants of [`Motion`], sampled at the times of their sensors.
+//! Targets in continuous time (issue 11, math.md §10: parametric in seconds, waypoints with
+//! a speed per second) are the variants [`Motion::TimeParametric`] and
+//! [`Motion::TimeWaypoints`], sampled at the times of their sensors by
+//! [`Target::position_at`]; their `positions` hold one sample per second (the whole
+//! seconds of their span, `first_scan` the first), for the per-scan consumers.
 
 use std::ops::Range;
 
@@ -23,6 +26,45 @@ pub struct Target {
 }
 
 impl Target {
+    /// Whether the target moves in continuous time.
+    pub fn is_timed(&self) -> bool {
+        matches!(
+            self.motion,
+            Motion::TimeParametric { .. } | Motion::TimeWaypoints { .. }
+        )
+    }
+
+    /// The time span `(start, end)` in seconds of a target in continuous time.
+    pub fn time_span(&self) -> Option<(f64, f64)> {
+        match &self.motion {
+            Motion::TimeParametric { start_s, end_s, .. } => Some((*start_s, *end_s)),
+            Motion::TimeWaypoints {
+                waypoints,
+                speed_per_s,
+                start_s,
+            } => Some((*start_s, start_s + path_length(waypoints) / speed_per_s)),
+            _ => None,
+        }
+    }
+
+    /// The position at `t` seconds of a target in continuous time; `None` outside its span
+    /// or for a per-scan target.
+    pub fn position_at(&self, t: f64) -> Option<Point> {
+        let (a, b) = self.time_span()?;
+        if !(a..=b).contains(&t) {
+            return None;
+        }
+        match &self.motion {
+            Motion::TimeParametric { x, y, .. } => Some(Point::new(x.at(t), y.at(t))),
+            Motion::TimeWaypoints {
+                waypoints,
+                speed_per_s,
+                start_s,
+            } => Some(point_at_arc(waypoints, (t - start_s) * speed_per_s)),
+            _ => None,
+        }
+    }
+
     /// The scan numbers of the target, in order.
     pub fn scans(&self) -> Range<i64> {
         self.first_scan..self.first_scan + self.positions.len() as i64
@@ -79,6 +121,28 @@ pub enum Motion {
     },
     /// One position per scan, given explicitly.
     Table,
+    /// In continuous time: `x(t) = x.at(t)`, `y(t) = y.at(t)` with `t` in seconds, for
+    /// `start_s ≤ t ≤ end_s`.
+    TimeParametric {
+        /// The x coordinate (coefficients per second).
+        x: Axis,
+        /// The y coordinate.
+        y: Axis,
+        /// First time, seconds after the scenario's start time.
+        start_s: f64,
+        /// Last time.
+        end_s: f64,
+    },
+    /// In continuous time: constant speed along a polyline, at its first waypoint at
+    /// `start_s` and at its last at `start_s + length / speed_per_s`.
+    TimeWaypoints {
+        /// The corners of the path, at least two.
+        waypoints: Vec<Point>,
+        /// Length units per second, > 0.
+        speed_per_s: f64,
+        /// The time at the first waypoint, seconds after the scenario's start time.
+        start_s: f64,
+    },
 }
 
 impl Motion {
@@ -140,4 +204,27 @@ impl Motion {
         }
         Ok(out)
     }
+}
+
+/// The length of a polyline.
+pub(super) fn path_length(waypoints: &[Point]) -> f64 {
+    waypoints.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+}
+
+/// The point at arc length `s` along a polyline (clamped to its ends).
+fn point_at_arc(waypoints: &[Point], s: f64) -> Point {
+    let mut start = 0.0;
+    for w in waypoints.windows(2) {
+        let len = (w[1] - w[0]).norm();
+        if s <= start + len {
+            let f = if len > 0.0 {
+                ((s - start) / len).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            return w[0] + (w[1] - w[0]) * f;
+        }
+        start += len;
+    }
+    *waypoints.last().expect("at least two waypoints")
 }

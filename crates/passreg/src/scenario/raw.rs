@@ -25,6 +25,8 @@ pub(super) struct RawScenario {
     pub(super) name: Option<String>,
     pub(super) description: Option<String>,
     pub(super) epsilon_deg: Option<Spanned<f64>>,
+    /// Time of t = 0 for asynchronous scenarios: ISO 8601 UTC text or seconds.
+    pub(super) start_time: Option<Spanned<toml::Value>>,
     #[serde(default)]
     pub(super) sensors: Vec<Spanned<RawSensor>>,
     #[serde(default)]
@@ -41,6 +43,10 @@ pub(super) struct RawSensor {
     pub(super) sigma_deg: Spanned<f64>,
     pub(super) bias_deg: Option<Spanned<f64>>,
     pub(super) detection_probability: Option<Spanned<f64>>,
+    pub(super) period_s: Option<Spanned<f64>>,
+    pub(super) phase_s: Option<Spanned<f64>>,
+    pub(super) jitter_s: Option<Spanned<f64>>,
+    pub(super) clock_offset_s: Option<Spanned<f64>>,
 }
 
 /// One `[[targets]]` table: the keys of every kind (which apply is checked later).
@@ -56,6 +62,9 @@ pub(super) struct RawTarget {
     pub(super) waypoints: Option<Spanned<Vec<[f64; 2]>>>,
     pub(super) speed: Option<Spanned<f64>>,
     pub(super) positions: Option<Spanned<Vec<[f64; 2]>>>,
+    pub(super) start_s: Option<Spanned<f64>>,
+    pub(super) end_s: Option<Spanned<f64>>,
+    pub(super) speed_per_s: Option<Spanned<f64>>,
 }
 
 /// An inline `{ offset = …, … }` table of a parametric coordinate.

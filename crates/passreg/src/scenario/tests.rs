@@ -244,3 +244,57 @@ fn unknown_built_in_or_missing_file_is_an_input_error() {
     let e = load_scenario("/nonexistent/x.toml").unwrap_err();
     assert!(e.is_input_error());
 }
+
+#[test]
+fn asynchronous_scenarios_are_read_and_checked() {
+    let s = load_scenario(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/async_four.toml"
+    ))
+    .unwrap();
+    let clocks = s.clocks.as_ref().unwrap();
+    assert_eq!(clocks.len(), 4);
+    assert_eq!(clocks[2].clock_offset_s, -3.0);
+    assert_eq!(
+        s.start_time,
+        crate::time::Timestamp::parse("2026-12-15T10:00:00Z")
+            .unwrap()
+            .0
+    );
+    let t1 = &s.targets[0];
+    assert!(t1.is_timed());
+    assert_eq!(t1.position_at(10.0), Some(Point::new(23.0, -27.5)));
+    assert_eq!(t1.position_at(301.0), None);
+    let t4 = &s.targets[3];
+    let (a, b) = t4.time_span().unwrap();
+    assert_eq!(a, 0.0);
+    assert!((b - (75f64.powi(2) + 90f64.powi(2)).sqrt() / 0.25).abs() < 1e-9);
+    assert_eq!(t4.position_at(0.0), Some(Point::new(-20.0, 120.0)));
+
+    let sensor = "[[sensors]]\nid = \"A\"\nx = 0.0\ny = 0.0\nsigma_deg = 1.0\n";
+    let clocked = "[[sensors]]\nid = \"B\"\nx = 1.0\ny = 0.0\nsigma_deg = 1.0\nperiod_s = 1.0\n";
+    let timed = "[[targets]]\nkind = \"parametric\"\nend_s = 10.0\nx = { rate = 1.0 }\ny = { offset = 5.0 }\n";
+    let scanned = "[[targets]]\nkind = \"parametric\"\nscans = 10\nx = { rate = 1.0 }\ny = { offset = 5.0 }\n";
+    // A period on one sensor only.
+    let e = parse(&format!("{sensor}{clocked}{timed}")).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("period_s is required on every sensor"),
+        "{e}"
+    );
+    // A target in continuous time with per-scan sensors, and the other way round.
+    let e = parse(&format!("{sensor}{timed}")).unwrap_err();
+    assert!(e.to_string().contains("every sensor needs period_s"), "{e}");
+    let e = parse(&format!("{clocked}{scanned}")).unwrap_err();
+    assert!(e.to_string().contains("moves per scan"), "{e}");
+    // Clock keys without a period; a bad period; a per-scan key on a timed target.
+    let e = parse(&format!("{}clock_offset_s = 1.0\n{scanned}", sensor)).unwrap_err();
+    assert!(e.to_string().contains("needs period_s"), "{e}");
+    let e = parse(&format!("{}{timed}", clocked.replace("1.0\n", "0.0\n"))).unwrap_err();
+    assert!(e.to_string().contains("must be > 0"), "{e}");
+    let e = parse(&format!("{clocked}{timed}scans = 3\n")).unwrap_err();
+    assert!(e.to_string().contains("per-scan key"), "{e}");
+    let e = parse(&format!("start_time = \"yesterday\"\n{clocked}{timed}")).unwrap_err();
+    assert!(e.to_string().contains("start_time"), "{e}");
+    assert!(parse(&format!("{clocked}{timed}")).is_ok());
+}

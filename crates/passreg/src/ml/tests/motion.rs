@@ -761,3 +761,44 @@ fn random_cases(count: usize, horizon: f64) -> (usize, usize) {
     }
     (agreed, flagged)
 }
+
+/// `scenarios/async_four.toml`: asynchronous sensors with clock offsets, simulated by the
+/// scenario machinery; CV with offsets recovers biases and offsets within a few of their
+/// reported standard deviations, and the per-unit estimator has nothing to work on.
+#[test]
+fn async_four_scenario_end_to_end() {
+    let s = crate::scenario::load_scenario(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/async_four.toml"
+    ))
+    .unwrap();
+    let clocks = s.clocks.clone().unwrap();
+    let sim = crate::simulation::simulate(&s, &mut crate::simulation::run_rng(1, 0));
+    let m = &sim.measurements;
+    assert!(m.time_axis().is_some());
+    assert!(
+        m.units().all(|u| u.len() <= 2),
+        "sensors should almost never share a time"
+    );
+    assert!(MlEstimator::new().estimate(&s.sensors, m).is_err());
+    let e = estimate_with(
+        m,
+        &s.sensors,
+        MotionConfig {
+            motion: Motion::Cv,
+            estimate_time_offsets: true,
+            ..Default::default()
+        },
+    );
+    assert!(e.converged());
+    let std = e.std_rad();
+    for (i, sensor) in s.sensors.iter().enumerate() {
+        let z = (e.bias_rad[i] - sensor.bias_rad.unwrap()) / std[i];
+        assert!(z.abs() < 4.0, "bias of {}: {z} σ", sensor.id);
+    }
+    let d = motion_details(&e);
+    for (i, c) in clocks.iter().enumerate().skip(1) {
+        let z = (d.time_offset_s[i].unwrap() - c.clock_offset_s) / d.time_offset_std_s[i].unwrap();
+        assert!(z.abs() < 4.0, "offset of {}: {z} σ", s.sensors[i].id);
+    }
+}

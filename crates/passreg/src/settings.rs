@@ -22,6 +22,8 @@ pub struct EstimatorSettings {
     pub primary: Option<(usize, usize)>,
     /// Outlier-resistant estimation (`--robust`); today used by MLR and the modified MLR.
     pub robust: bool,
+    /// The motion model of exact ML (`--motion` and its options; math.md §10).
+    pub motion: crate::ml::MotionConfig,
 }
 
 impl Default for EstimatorSettings {
@@ -35,6 +37,7 @@ impl Default for EstimatorSettings {
             min_crossing_rad: mlr.min_crossing_rad,
             primary: mlr.primary,
             robust: mlr.robust,
+            motion: crate::ml::MotionConfig::default(),
         }
     }
 }
@@ -56,6 +59,7 @@ impl EstimatorSettings {
         if let Some(n) = self.max_iterations {
             config.max_iterations = n;
         }
+        config.motion = self.motion.clone();
         config
     }
 

@@ -17,7 +17,19 @@ use std::fmt;
 const NANOS: i64 = 1_000_000_000;
 
 /// A point in time: integer nanoseconds since 1970-01-01T00:00:00Z (about ±292 years).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 pub struct Timestamp(pub i64);
 
 /// How a time was written.

@@ -37,6 +37,7 @@ pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
         scan_step: (args.scan_step > 0).then_some(args.scan_step),
         iteration_curve: true,
         keep_runs: false,
+        ..MonteCarloConfig::default()
     };
 
     let bar = if std::io::stderr().is_terminal() {

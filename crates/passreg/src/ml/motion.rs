@@ -24,7 +24,8 @@ use crate::sensor::{Sensor, validate_sensors};
 use crate::time::Timestamp;
 
 /// The target motion model of exact ML.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Motion {
     /// A free position per unit (target, scan): math.md §6.
     #[default]
@@ -61,7 +62,9 @@ impl std::str::FromStr for Motion {
 }
 
 /// When a point of a known track was taken.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum TimeKey {
     /// A scan number (times `scan · scan_period_s`).
     Scan(i64),
@@ -70,7 +73,7 @@ pub enum TimeKey {
 }
 
 /// One point of a known track.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KnownPoint {
     /// The target label, as in the measurements.
     pub target: String,
@@ -83,14 +86,15 @@ pub struct KnownPoint {
 }
 
 /// Targets whose positions are known (math.md §10, "Known tracks").
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KnownTracks {
     /// The points, in any order.
     pub points: Vec<KnownPoint>,
 }
 
 /// The motion options of exact ML (default: none, today's estimator).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct MotionConfig {
     /// The motion model of the targets that are not known.
     pub motion: Motion,

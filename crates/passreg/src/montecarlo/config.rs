@@ -9,7 +9,7 @@ use crate::estimator::Estimator;
 
 /// Settings of a Monte Carlo experiment (serde-serialisable, for sending to the workers of
 /// a sweep along with the scenario and the estimator settings).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MonteCarloConfig {
     /// Number of runs, ≥ 1.
     pub runs: usize,
@@ -22,6 +22,10 @@ pub struct MonteCarloConfig {
     pub iteration_curve: bool,
     /// Keep every run's estimates in [`super::MonteCarloReport::run_estimates`].
     pub keep_runs: bool,
+    /// The motion model whose bound the report carries (the one the ML estimator uses,
+    /// math.md §10); default none, the per-scan bound.
+    #[serde(default)]
+    pub motion: crate::ml::MotionConfig,
 }
 
 impl Default for MonteCarloConfig {
@@ -33,6 +37,7 @@ impl Default for MonteCarloConfig {
             scan_step: Some(10),
             iteration_curve: true,
             keep_runs: false,
+            motion: crate::ml::MotionConfig::default(),
         }
     }
 }

@@ -248,17 +248,21 @@ fn bounds(
     let sensors = &scenario.sensors;
     let truth = scenario.truth();
     let m = simulate_measurements(scenario, &mut run_rng(config.seed, 0));
-    let one =
-        |mk: &crate::measurements::Measurements, scans: usize| match bound(sensors, &truth, mk) {
-            Ok(c) => summarise_bound(scans, std::iter::once(Some(&c)), 1),
-            Err(e) => CrlbSummary {
-                scans,
-                std_deg: None,
-                covariance_deg2: None,
-                runs_used: 0,
-                note: Some(e.to_string()),
-            },
-        };
+    let one = |mk: &crate::measurements::Measurements, scans: usize| match bound(
+        sensors,
+        &truth,
+        mk,
+        &config.motion,
+    ) {
+        Ok(c) => summarise_bound(scans, std::iter::once(Some(&c)), 1),
+        Err(e) => CrlbSummary {
+            scans,
+            std_deg: None,
+            covariance_deg2: None,
+            runs_used: 0,
+            note: Some(e.to_string()),
+        },
+    };
     let full = one(&m, scenario.max_scans());
     let curve = ks.iter().map(|&k| one(&m.first_scans(k), k)).collect();
     crlb_s += t.elapsed().as_secs_f64();

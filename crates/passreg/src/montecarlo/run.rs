@@ -150,6 +150,8 @@ struct Setup<'a> {
     /// Whether each run needs its own bound (some detection probability below 1).
     per_run_bound: bool,
     history: bool,
+    /// The motion model of the bound.
+    motion: crate::ml::MotionConfig,
 }
 
 impl<'a> Setup<'a> {
@@ -159,9 +161,15 @@ impl<'a> Setup<'a> {
             seed: config.seed,
             truth: scenario.truth(),
             truth_rad: DVector::from_vec(scenario.true_biases_rad()),
-            ks: scan_curve_points(scenario.max_scans(), config.scan_step),
+            // No curve over scans for an asynchronous scenario (it has none).
+            ks: if scenario.clocks.is_some() {
+                Vec::new()
+            } else {
+                scan_curve_points(scenario.max_scans(), config.scan_step)
+            },
             per_run_bound: needs_per_run_bound(scenario),
             history: config.iteration_curve,
+            motion: config.motion.clone(),
         }
     }
 
@@ -183,14 +191,23 @@ impl<'a> Setup<'a> {
         let mut bounds = self
             .per_run_bound
             .then(|| Vec::with_capacity(self.ks.len() + 1));
-        let mut bound_of = |mk: &Measurements, bounds: &mut Option<Vec<_>>| {
+        let mut bound_of = |mk: &Measurements, truth: &Trajectory, bounds: &mut Option<Vec<_>>| {
             if let Some(b) = bounds.as_mut() {
                 let t = Instant::now();
-                b.push(bound(sensors, &self.truth, mk).ok().map(|c| rows(&c)));
+                b.push(
+                    bound(sensors, truth, mk, &self.motion)
+                        .ok()
+                        .map(|c| rows(&c)),
+                );
                 crlb_s += t.elapsed().as_secs_f64();
             }
         };
-        bound_of(&m, &mut bounds);
+        if self.scenario.clocks.is_some() {
+            let (mb, truth) = asynchronous_bound_data(self.scenario, self.seed, r);
+            bound_of(&mb, &truth, &mut bounds);
+        } else {
+            bound_of(&m, &self.truth, &mut bounds);
+        }
         // One shortened data set at a time.
         for &k in &self.ks {
             let mk = m.first_scans(k);
@@ -198,7 +215,7 @@ impl<'a> Setup<'a> {
                 let o = evaluate(e.as_ref(), sensors, &mk, &self.truth_rad, false);
                 run.scan_curve.push(o);
             }
-            bound_of(&mk, &mut bounds);
+            bound_of(&mk, &self.truth, &mut bounds);
         }
         RunResult {
             run: r,
@@ -212,19 +229,51 @@ impl<'a> Setup<'a> {
     }
 }
 
-/// True when the bound depends on the run: some sensor may miss a detection.
+/// True when the bound depends on the run: some sensor may miss a detection, or the
+/// scenario is asynchronous (its report times jitter).
 pub(super) fn needs_per_run_bound(scenario: &Scenario) -> bool {
-    scenario.detection_probability.iter().any(|&p| p < 1.0)
+    scenario.detection_probability.iter().any(|&p| p < 1.0) || scenario.clocks.is_some()
 }
 
 /// The Cramér–Rao bound (radians²) of the (unit, sensor) pairs of `m` at the true
-/// positions ([`crate::crlb::crlb`], math.md §7).
+/// positions ([`crate::crlb::crlb`], math.md §7), or with a motion model its bound
+/// ([`crate::crlb_motion::crlb_motion`], math.md §10).
 pub(super) fn bound(
     sensors: &[Sensor],
     truth: &Trajectory,
     m: &Measurements,
+    motion: &crate::ml::MotionConfig,
 ) -> Result<DMatrix<f64>> {
+    if motion.is_active() {
+        return crate::crlb_motion::crlb_motion(sensors, truth, m.time_axis(), Some(m), motion)
+            .map(|c| c.crlb.covariance_rad2);
+    }
     crate::crlb::crlb(sensors, truth, Some(m)).map(|c| c.covariance_rad2)
+}
+
+/// The data of one run of an asynchronous scenario for its bound: the same report times
+/// with the clock offsets left out (the rows stamped with their true times, which is what
+/// the bound's units need) and the truth at those times, on the measurements' own epoch.
+fn asynchronous_bound_data(scenario: &Scenario, seed: u64, r: u64) -> (Measurements, Trajectory) {
+    let mut s = scenario.clone();
+    if let Some(c) = s.clocks.as_mut() {
+        for clock in c.iter_mut() {
+            clock.clock_offset_s = 0.0;
+        }
+    }
+    let (m, mut truth) = crate::simulation::simulate_asynchronous(
+        &s,
+        &mut run_rng(seed, r),
+        crate::simulation::SimulationOptions::default(),
+    );
+    // The truth is on the scenario's start time; the measurements on their earliest time.
+    let shift = m
+        .time_axis()
+        .map_or(0, |a| scenario.start_time.0 - a.epoch.0);
+    for p in &mut truth.points {
+        p.scan += shift;
+    }
+    (m, truth)
 }
 
 /// A matrix as rows.

@@ -337,6 +337,7 @@ fn real_estimators_split_and_merge_identically() {
         scan_step: Some(30),
         iteration_curve: true,
         keep_runs: true,
+        ..Default::default()
     };
     let one_shot = untimed(run_monte_carlo(&s, &est, &cfg, None).unwrap());
     let mut results = run_range(&s, &est, &cfg, 3..5).unwrap();

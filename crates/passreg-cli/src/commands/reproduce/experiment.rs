@@ -97,6 +97,7 @@ pub fn run(
         scan_step: Some(config.scan_step),
         iteration_curve: true,
         keep_runs: false,
+        ..MonteCarloConfig::default()
     };
     let report = run_monte_carlo(scenario, estimators, &mc, Some(progress))?;
     let example_run = example(scenario, config, estimators)?;

@@ -802,3 +802,87 @@ fn async_four_scenario_end_to_end() {
         assert!(z.abs() < 4.0, "offset of {}: {z} σ", s.sensors[i].id);
     }
 }
+
+/// Monte Carlo with a motion model (the library side of `montecarlo --motion`): the paper's
+/// scenario with NCV q = 1 carries the NCV bound of math.md §9, and the estimates' RMSE is
+/// near it; the asynchronous scenario carries its per-run bound.
+#[test]
+fn monte_carlo_with_a_motion_model() {
+    use crate::montecarlo::{MonteCarloConfig, run_monte_carlo};
+    use crate::settings::{EstimatorSettings, build_estimators};
+    let motion = MotionConfig {
+        motion: Motion::Ncv,
+        process_noise: 1.0,
+        ..Default::default()
+    };
+    let s = Scenario::paper();
+    let settings = EstimatorSettings {
+        motion: motion.clone(),
+        ..EstimatorSettings::for_scenario(&s)
+    };
+    let est = build_estimators(&[crate::Method::Ml], &settings).unwrap();
+    let cfg = MonteCarloConfig {
+        runs: 80,
+        seed: 5,
+        scan_step: None,
+        iteration_curve: false,
+        motion,
+        ..Default::default()
+    };
+    let r = run_monte_carlo(&s, &est, &cfg, None).unwrap();
+    let bound = r.crlb.std_deg.clone().unwrap();
+    for (b, want) in bound.iter().zip([0.1830, 0.1570, 0.2536]) {
+        assert!((b - want).abs() < 1e-4, "{bound:?}");
+    }
+    let ml = &r.methods["ml"];
+    assert_eq!(ml.converged, 80);
+    for (sst, b) in ml.sensors.iter().zip(&bound) {
+        let ratio = sst.rmse_deg.unwrap() / b;
+        // 80 runs: the RMSE's relative sampling error is about 1/√160 = 8 %.
+        assert!(
+            (0.7..1.3).contains(&ratio),
+            "{}: RMSE / bound {ratio}",
+            sst.id
+        );
+    }
+
+    let a = crate::scenario::load_scenario(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/async_four.toml"
+    ))
+    .unwrap();
+    let motion = MotionConfig {
+        motion: Motion::Cv,
+        estimate_time_offsets: true,
+        ..Default::default()
+    };
+    let settings = EstimatorSettings {
+        motion: motion.clone(),
+        ..EstimatorSettings::default()
+    };
+    let est = build_estimators(&[crate::Method::Ml], &settings).unwrap();
+    let cfg = MonteCarloConfig {
+        runs: 20,
+        seed: 2,
+        scan_step: None,
+        iteration_curve: false,
+        motion,
+        ..Default::default()
+    };
+    let r = run_monte_carlo(&a, &est, &cfg, None).unwrap();
+    let bound = r
+        .crlb
+        .std_deg
+        .clone()
+        .expect("a bound for the asynchronous scenario");
+    let ml = &r.methods["ml"];
+    assert_eq!(ml.converged, 20);
+    for (sst, b) in ml.sensors.iter().zip(&bound) {
+        let ratio = sst.rmse_deg.unwrap() / b;
+        assert!(
+            (0.5..1.6).contains(&ratio),
+            "{}: RMSE / bound {ratio}",
+            sst.id
+        );
+    }
+}

@@ -295,7 +295,8 @@ impl Measurements {
     pub fn unit_time_s(&self, u: usize, scan_period_s: f64) -> f64 {
         let k = self.units[u].scan;
         match self.time {
-            Some(_) => k as f64 * 1e-9,
+            // As `TimeAxis::seconds`, so that times of other files on the same axis match.
+            Some(_) => k as f64 / 1e9,
             None => k as f64 * scan_period_s,
         }
     }

@@ -69,7 +69,7 @@
 //! | `solver.rs` | the Levenberg–Marquardt state machine on the reduced bias system |
 //! | `residual.rs`, `fma.rs` | the residual without `atan2`, fused multiply–add |
 //! | `motion.rs` | motion models (math.md §10): [`MotionConfig`], known tracks, [`MotionDetails`], the estimate |
-//! | `track.rs`, `track_ncv.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), 4×4 kernels |
+//! | `track.rs`, `track_ncv.rs`, `track_known.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), uncertain known positions, 4×4 kernels |
 //! | `motion_start.rs`, `motion_tracks.rs` | the start of the tracks, the smoothed tracks with their stds |
 
 mod block;
@@ -84,6 +84,7 @@ mod residual;
 mod solver;
 mod start;
 mod track;
+mod track_known;
 mod track_ncv;
 mod unit_position;
 

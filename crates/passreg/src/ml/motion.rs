@@ -83,6 +83,10 @@ pub struct KnownPoint {
     pub x: f64,
     /// Known position.
     pub y: f64,
+    /// Standard deviations of the known position in x and y (`std_x`, `std_y`), when it is
+    /// uncertain; `None`: exact.
+    #[serde(default)]
+    pub std: Option<(f64, f64)>,
 }
 
 /// Targets whose positions are known (math.md §10, "Known tracks").
@@ -254,6 +258,7 @@ pub(crate) fn build_tracks<'a>(
     let axis = m.time_axis();
     // Known tracks by label: (time s, x, y) sorted.
     let mut known_by: std::collections::HashMap<&str, Vec<(f64, f64, f64)>> = Default::default();
+    let mut std_by: std::collections::HashMap<&str, Vec<(f64, f64, f64)>> = Default::default();
     if let Some(k) = &cfg.known_tracks {
         for p in &k.points {
             let t = match (p.at, axis) {
@@ -280,13 +285,49 @@ pub(crate) fn build_tracks<'a>(
                 .entry(p.target.as_str())
                 .or_default()
                 .push((t, p.x, p.y));
+            if let Some((sx, sy)) = p.std {
+                if !(sx.is_finite() && sy.is_finite() && sx > 0.0 && sy > 0.0) {
+                    return Err(Error::input(
+                        "known_tracks",
+                        None,
+                        Some("std_x"),
+                        format!(
+                            "std_x, std_y ({sx}, {sy}) of target \"{}\" must be > 0",
+                            p.target
+                        ),
+                    ));
+                }
+                std_by
+                    .entry(p.target.as_str())
+                    .or_default()
+                    .push((t, sx, sy));
+            }
         }
-        for v in known_by.values_mut() {
+        for (label, v) in known_by.iter_mut() {
             v.sort_by(|a, b| a.0.total_cmp(&b.0));
             v.dedup_by(|b, a| a.0 == b.0);
+            if let Some(sv) = std_by.get_mut(label) {
+                sv.sort_by(|a, b| a.0.total_cmp(&b.0));
+                sv.dedup_by(|b, a| a.0 == b.0);
+                if sv.len() != v.len() {
+                    return Err(Error::input(
+                        "known_tracks",
+                        None,
+                        Some("std_x"),
+                        format!("target \"{label}\" has std_x, std_y on some points only"),
+                    ));
+                }
+            }
+        }
+        if cfg.estimate_time_offsets && !std_by.is_empty() {
+            return Err(invalid(
+                "estimate_time_offsets",
+                "is not implemented with uncertain known tracks (std_x, std_y)",
+            ));
         }
     }
     let mut known = vec![[0.0; 4]; if known_by.is_empty() { 0 } else { m.n_units() }];
+    let mut known_std = vec![[0.0; 2]; if std_by.is_empty() { 0 } else { m.n_units() }];
     let keys = m.unit_keys();
     let offsets = m.offsets();
     let mut targets = Vec::new();
@@ -311,9 +352,21 @@ pub(crate) fn build_tracks<'a>(
                         None => false,
                     })
                     .collect();
+                let kind = match std_by.get(label) {
+                    Some(sv) => {
+                        for &k in &inside {
+                            // The std interpolated like the position (x, y ← std_x, std_y).
+                            if let Some(v) = interpolate(sv, times[k]) {
+                                known_std[k] = [v[0], v[1]];
+                            }
+                        }
+                        TrackKind::KnownStd
+                    }
+                    None => TrackKind::Known,
+                };
                 match (inside.first(), inside.last()) {
-                    (Some(&a), Some(&b)) => (TrackKind::Known, a..b + 1),
-                    _ => (TrackKind::Known, u..u),
+                    (Some(&a), Some(&b)) => (kind, a..b + 1),
+                    _ => (kind, u..u),
                 }
             }
             None => match cfg.motion {
@@ -337,7 +390,7 @@ pub(crate) fn build_tracks<'a>(
         };
         let rows = offsets[units.end] - offsets[units.start];
         let enough = match kind {
-            TrackKind::Known => rows > 0,
+            TrackKind::Known | TrackKind::KnownStd => rows > 0,
             _ => units.len() >= 2 && rows >= MIN_TARGET_ROWS,
         };
         if enough {
@@ -373,6 +426,7 @@ pub(crate) fn build_tracks<'a>(
             trig,
             times,
             known,
+            known_std,
             targets,
         },
         dropped,
@@ -424,6 +478,11 @@ pub(crate) fn information_at_truth(
         units += tr.units.len();
         let s: Vec<V4> = match tr.kind {
             TrackKind::Known => Vec::new(),
+            TrackKind::KnownStd => tr
+                .units
+                .clone()
+                .map(|u| [positions[u].x, 0.0, positions[u].y, 0.0])
+                .collect(),
             TrackKind::Ncv { q } => {
                 super::motion_start::merge_ncv_states(&mut tracks, j, q, &|u| positions[u]);
                 let tr = &tracks.targets[j];
@@ -658,7 +717,8 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         let tr = &tracks.targets[st.target as usize];
         units_used += tr.units.len();
         measurements_used += tracks.target_rows(st.target as usize).len();
-        if tr.kind != TrackKind::Known {
+        // A known target's uncertain positions add as many prior equations as unknowns.
+        if !matches!(tr.kind, TrackKind::Known | TrackKind::KnownStd) {
             target_parameters += 4;
         }
         for (k, unit) in tr.units.clone().enumerate() {
@@ -674,6 +734,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
                     Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
                 }
                 TrackKind::Known => Point::new(tracks.known[unit][0], tracks.known[unit][1]),
+                TrackKind::KnownStd => Point::new(st.s[k][0], st.s[k][2]),
             });
         }
     }

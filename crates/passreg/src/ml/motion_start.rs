@@ -45,7 +45,7 @@ pub(crate) fn start_biases(
     };
     let mut sums = vec![(0.0f64, 0.0f64, 0usize); n];
     for tr in &tracks.targets {
-        if tr.kind != TrackKind::Known {
+        if !matches!(tr.kind, TrackKind::Known | TrackKind::KnownStd) {
             continue;
         }
         for unit in tr.units.clone() {
@@ -197,6 +197,15 @@ pub(crate) fn start_state(tracks: &mut Tracks<'_>, j: usize, beta: &[f64]) -> Op
     let tr = tracks.targets[j].clone();
     match tr.kind {
         TrackKind::Known => Some(Vec::new()),
+        TrackKind::KnownStd => Some(
+            tr.units
+                .clone()
+                .map(|u| {
+                    let k = tracks.known[u];
+                    [k[0], 0.0, k[1], 0.0]
+                })
+                .collect(),
+        ),
         TrackKind::Cv => cv_pseudo_linear(tracks, tr.units.clone(), tr.t0, beta).map(|s| vec![s]),
         TrackKind::Ncv { q } => {
             // Ranges for the merge window from a constant-velocity fit, then from the

@@ -110,6 +110,47 @@ pub(crate) fn smoothed(
                     });
                 }
             }
+            TrackKind::KnownStd => {
+                // Per unit: U⁻¹ + W Σ_g Wᵀ with W = U⁻¹ C (2-D; velocities the known ones).
+                for (k, unit) in tr.units.clone().enumerate() {
+                    let mut u = [0.0; 3];
+                    let [sx, sy] = tracks.known_std[unit];
+                    u[0] = 1.0 / (sx * sx);
+                    u[2] = 1.0 / (sy * sy);
+                    let (px, py) = (st.s[k][0], st.s[k][2]);
+                    let mut c: Vec<V4> = vec![[0.0; 4]; ng];
+                    for row in tracks.rows_of(unit) {
+                        let i = tracks.sensors[row] as usize;
+                        let (hx, hy) = crate::geometry::offset_jacobian(
+                            px - tracks.table.x[i],
+                            py - tracks.table.y[i],
+                        );
+                        let w = tracks.table.w[i];
+                        u[0] += w * hx * hx;
+                        u[1] += w * hx * hy;
+                        u[2] += w * hy * hy;
+                        c[i][0] += w * hx;
+                        c[i][2] += w * hy;
+                    }
+                    let det = u[0] * u[2] - u[1] * u[1];
+                    let mut sigma = ZERO4;
+                    sigma[0][0] = u[2] / det;
+                    sigma[0][2] = -u[1] / det;
+                    sigma[2][0] = -u[1] / det;
+                    sigma[2][2] = u[0] / det;
+                    let w: Vec<V4> = c.iter().map(|c| mul_vec(&sigma, c)).collect();
+                    let kn = tracks.known[unit];
+                    let mut std = stds(&sigma, &w, cov_g);
+                    std[1] = 0.0;
+                    std[3] = 0.0;
+                    out.push(TrackPoint {
+                        unit,
+                        time_s: tracks.times[unit],
+                        state: [px, kn[2], py, kn[3]],
+                        std,
+                    });
+                }
+            }
             TrackKind::Cv => {
                 // Gauss–Newton U and C at the solution (a settle without Newton blocks).
                 let mut s = st.clone();

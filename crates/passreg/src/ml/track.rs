@@ -42,6 +42,9 @@ pub(crate) enum TrackKind {
     },
     /// Positions known at every row's time ([`Tracks::known`]).
     Known,
+    /// Positions known with an uncertainty ([`Tracks::known_std`]): a 2-D position per
+    /// unit with the Gaussian prior `N(p_known, diag(std²))` (`track_known.rs`).
+    KnownStd,
 }
 
 /// One target of the estimate.
@@ -95,6 +98,8 @@ pub(crate) struct Tracks<'a> {
     /// For units of known targets: `(x, y, vx, vy)` of the known track at the unit's time
     /// (the velocity is the slope of the interpolated segment); empty arrays elsewhere.
     pub known: Vec<[f64; 4]>,
+    /// For units of uncertain known targets: `(std_x, std_y)`; empty when there are none.
+    pub known_std: Vec<[f64; 2]>,
     /// The targets (one block each).
     pub targets: Vec<TargetTrack>,
     /// Whether Newton blocks may be used (not with offsets, whose residuals are not linear).
@@ -511,6 +516,7 @@ impl NuisanceBlocks for Tracks<'_> {
     ) {
         match self.targets[st.target as usize].kind {
             TrackKind::Ncv { q } => self.settle_ncv::<F>(st, q, rows, flags, reduce, work, sums),
+            TrackKind::KnownStd => self.settle_known_std::<F>(st, rows, flags, reduce, sums),
             _ => self.settle_cv::<F>(st, rows, flags, reduce, sums),
         }
     }
@@ -556,6 +562,7 @@ impl NuisanceBlocks for Tracks<'_> {
                 }
             },
             TrackKind::Known => {}
+            TrackKind::KnownStd => self.step_known_std(st, trial, out, sums),
         }
         sums.pred += self.offset_damping_pred(st, trial);
         self.settle::<F>(out, trial.rows, flags, trial.reduce, work, sums);
@@ -579,12 +586,16 @@ impl NuisanceBlocks for Tracks<'_> {
                 self.add_direct(st, lambda, &mut sums.s);
             }
             TrackKind::Known => self.add_direct(st, lambda, &mut sums.s),
+            TrackKind::KnownStd => {
+                self.reduce_known_std(st, lambda, Some(&mut sums.rhs), &mut sums.s)
+            }
         }
     }
 
     fn information(&self, st: &TrackState, work: &mut TrackWork, sums: &mut Sums) {
         match self.targets[st.target as usize].kind {
             TrackKind::Ncv { q } => self.information_ncv(st, q, work, &mut sums.s),
+            TrackKind::KnownStd => self.reduce_known_std(st, 0.0, None, &mut sums.s),
             _ => self.information_cv(st, &mut sums.s),
         }
     }

@@ -590,6 +590,7 @@ fn a_single_sensor_is_registered_by_a_known_track() {
                 at: TimeKey::Time(Timestamp(EPOCH_NS + k * 1_000_000_000)),
                 x: p.x,
                 y: p.y,
+                std: None,
             }
         })
         .collect();
@@ -885,4 +886,114 @@ fn monte_carlo_with_a_motion_model() {
             sst.id
         );
     }
+}
+
+/// Known positions with an uncertainty (`std_x`, `std_y`): two sensors and a GPS-tracked
+/// target whose positions carry 0.3 km / 0.5 km errors, against a dense LM over the biases
+/// and every unit's position with the Gaussian prior as whitened residuals.
+#[test]
+fn uncertain_known_track_matches_dense() {
+    let sensors = vec![
+        Sensor::from_degrees("S", 0.0, 0.0, 0.5, Some(3.0)),
+        Sensor::from_degrees("R", 60.0, -10.0, 0.8, Some(-2.0)),
+    ];
+    let a = straight(40.0, 30.0, 0.8, -0.4);
+    let schedule = async_schedule(&[1.0, 1.5], &[0.0, 0.3], 40.0);
+    let m = timed(&sensors, &[("gps", &a)], &schedule, &[0.0; 2], 1.0, 9);
+    let (sx, sy) = (0.3, 0.5);
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    // The known points: the truth plus their own error, at every unit's time.
+    let known: Vec<(Point, Timestamp)> = (0..m.n_units())
+        .map(|u| {
+            let p = a(m.unit_time_s(u, 1.0));
+            let (ex, ey): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
+            (
+                Point::new(p.x + sx * ex, p.y + sy * ey),
+                m.unit_timestamp(u).unwrap(),
+            )
+        })
+        .collect();
+    let points = known
+        .iter()
+        .map(|(p, t)| KnownPoint {
+            target: "gps".into(),
+            at: TimeKey::Time(*t),
+            x: p.x,
+            y: p.y,
+            std: Some((sx, sy)),
+        })
+        .collect();
+    let e = estimate_with(
+        &m,
+        &sensors,
+        MotionConfig {
+            known_tracks: Some(KnownTracks { points }),
+            ..Default::default()
+        },
+    );
+    assert!(e.converged());
+    // Dense: θ = (β_S, β_R, p_1, …, p_T).
+    let n = 2;
+    let t_count = m.n_units();
+    let residuals = |th: &DVector<f64>, jac: &mut DMatrix<f64>| -> DVector<f64> {
+        let rows = m.len() + 2 * t_count;
+        *jac = DMatrix::zeros(rows, n + 2 * t_count);
+        let mut r = DVector::zeros(rows);
+        let mut row = 0;
+        for u in 0..t_count {
+            let unit = m.unit(u);
+            let p = Point::new(th[n + 2 * u], th[n + 2 * u + 1]);
+            for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+                let s = &sensors[i as usize];
+                let sw = 1.0 / s.sigma_rad;
+                let h = crate::geometry::bearing_jacobian(&s.position, &p);
+                r[row] = sw * wrap_pi(z - th[i as usize] - azimuth(&s.position, &p));
+                jac[(row, i as usize)] = -sw;
+                jac[(row, n + 2 * u)] = -sw * h[0];
+                jac[(row, n + 2 * u + 1)] = -sw * h[1];
+                row += 1;
+            }
+            r[row] = (p.x - known[u].0.x) / sx;
+            jac[(row, n + 2 * u)] = 1.0 / sx;
+            r[row + 1] = (p.y - known[u].0.y) / sy;
+            jac[(row + 1, n + 2 * u + 1)] = 1.0 / sy;
+            row += 2;
+        }
+        r
+    };
+    let mut th = DVector::zeros(n + 2 * t_count);
+    for i in 0..n {
+        th[i] = sensors[i].bias_rad.unwrap();
+    }
+    for u in 0..t_count {
+        th[n + 2 * u] = known[u].0.x;
+        th[n + 2 * u + 1] = known[u].0.y;
+    }
+    let mut jac = DMatrix::zeros(0, 0);
+    for _ in 0..40 {
+        let r = residuals(&th, &mut jac);
+        let step = (jac.transpose() * &jac)
+            .cholesky()
+            .unwrap()
+            .solve(&(-(jac.transpose() * r)));
+        th += &step;
+        if step.amax() < 1e-15 {
+            break;
+        }
+    }
+    let r = residuals(&th, &mut jac);
+    let cov = (jac.transpose() * &jac).try_inverse().unwrap();
+    assert!(e.positions.iter().all(Option::is_some));
+    for i in 0..n {
+        let d = (e.bias_rad[i] - th[i]).to_degrees().abs();
+        assert!(d < 1e-9, "bias {i}: {d:e}°");
+        let c = e.covariance_rad2[(i, i)];
+        assert!(
+            (c - cov[(i, i)]).abs() <= 1e-6 * cov[(i, i)],
+            "{c} vs {}",
+            cov[(i, i)]
+        );
+    }
+    assert!((e.cost.unwrap() - r.norm_squared()).abs() <= 1e-9 * r.norm_squared());
+    assert_eq!(motion_details(&e).target_parameters, 0);
 }

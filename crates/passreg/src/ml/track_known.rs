@@ -78,6 +78,7 @@ impl Tracks<'_> {
     }
 
     /// Adds `−Cᵀ U⁻¹ C` (and `−Cᵀ U⁻¹ g`) of unit `unit` at `st` into `s` (and `rhs`).
+    #[allow(clippy::too_many_arguments)]
     fn reduce_known_unit(
         &self,
         st: &TrackState,

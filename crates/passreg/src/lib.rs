@@ -37,6 +37,7 @@ pub mod scenario;
 pub mod sensor;
 pub mod settings;
 pub mod simulation;
+pub mod stats;
 pub mod trajectory;
 
 pub use config::Config;

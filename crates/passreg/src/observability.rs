@@ -58,6 +58,7 @@ use crate::information::{
 };
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+pub use crate::stats::{chi_square_quantile, normal_quantile};
 
 /// Probability of the χ² quantile below which a target's motion counts as not measurable:
 /// a static target is taken for a moving one in about one data set in a thousand.
@@ -443,70 +444,6 @@ const STEP_HALVINGS: usize = 10;
 const CLEARLY_MOVING: f64 = 4.0;
 /// Predicted relative decrease of `T²` below which the Gauss–Newton iteration stops.
 const RELATIVE_DECREASE: f64 = 1e-8;
-
-/// The `p` quantile of `χ²(dof)` by the Wilson–Hilferty approximation: `(χ²/ν)^{1/3}` is
-/// nearly normal with mean `1 − 2/(9ν)` and variance `2/(9ν)`, so
-///
-/// ```text
-/// χ²_p(ν) ≈ ν (1 − 2/(9ν) + z_p √(2/(9ν)))³,   z_p = Φ⁻¹(p).
-/// ```
-///
-/// At `p = 0.999` it is high by 2.3 % at `ν = 2` (14.13 instead of 13.82, erring towards
-/// "static"), 0.6 % at `ν = 10` and below 0.1 % from `ν = 50`. `dof > 0`, `0 < p < 1`.
-pub fn chi_square_quantile(p: f64, dof: f64) -> f64 {
-    let a = 2.0 / (9.0 * dof);
-    let c = 1.0 - a + normal_quantile(p) * a.sqrt();
-    dof * c.max(0.0).powi(3)
-}
-
-/// The standard normal quantile `Φ⁻¹(p)`, `0 < p < 1`, by Acklam's rational approximation
-/// (relative error below 1.2e-9).
-pub fn normal_quantile(p: f64) -> f64 {
-    const A: [f64; 6] = [
-        -3.969_683_028_665_376e1,
-        2.209_460_984_245_205e2,
-        -2.759_285_104_469_687e2,
-        1.383_577_518_672_69e2,
-        -3.066_479_806_614_716e1,
-        2.506_628_277_459_239,
-    ];
-    const B: [f64; 5] = [
-        -5.447_609_879_822_406e1,
-        1.615_858_368_580_409e2,
-        -1.556_989_798_598_866e2,
-        6.680_131_188_771_972e1,
-        -1.328_068_155_288_572e1,
-    ];
-    const C: [f64; 6] = [
-        -7.784_894_002_430_293e-3,
-        -3.223_964_580_411_365e-1,
-        -2.400_758_277_161_838,
-        -2.549_732_539_343_734,
-        4.374_664_141_464_968,
-        2.938_163_982_698_783,
-    ];
-    const D: [f64; 4] = [
-        7.784_695_709_041_462e-3,
-        3.224_671_290_700_398e-1,
-        2.445_134_137_142_996,
-        3.754_408_661_907_416,
-    ];
-    const LOW: f64 = 0.02425;
-    let tail = |q: f64| {
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
-    };
-    if p < LOW {
-        tail((-2.0 * p.ln()).sqrt())
-    } else if p > 1.0 - LOW {
-        -tail((-2.0 * (1.0 - p).ln()).sqrt())
-    } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
-    }
-}
 
 /// `J_β` of the units of `measurements` at the positions `position(u)`.
 fn information(

@@ -87,6 +87,9 @@ pub(crate) struct Flags {
     /// A reducing evaluation also forms the Gauss–Newton reduced information into
     /// [`Sums::fisher`] (for the covariance, without another pass).
     pub fisher: bool,
+    /// Variable projection: a block whose own unknowns are far from their optimum at the
+    /// biases of the evaluation is solved for them first (math.md §9).
+    pub project: bool,
 }
 
 /// The arguments of a trial step beyond the blocks.

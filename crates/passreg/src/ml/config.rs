@@ -33,6 +33,9 @@ pub struct MlConfig {
     /// starting in the fast mode that damps only the biases (default false). Both reach the
     /// same optimum; the estimator switches to this mode by itself after a rejected step.
     pub damp_positions: bool,
+    /// Where the iteration starts, radians, one per sensor (default `None`: from a bias-free
+    /// start, see the module docs). The units start at their bearings corrected by it.
+    pub initial_bias_rad: Option<Vec<f64>>,
 }
 
 impl Default for MlConfig {
@@ -45,6 +48,7 @@ impl Default for MlConfig {
             initial_damping: 1e-3,
             min_reciprocal_condition: MIN_RECIPROCAL_CONDITION,
             damp_positions: false,
+            initial_bias_rad: None,
         }
     }
 }
@@ -67,6 +71,11 @@ impl Config for MlConfig {
         }
         if !(self.initial_damping.is_finite() && self.initial_damping > 0.0) {
             return Err(invalid("initial_damping", "must be a finite number > 0"));
+        }
+        if let Some(b) = &self.initial_bias_rad
+            && !b.iter().all(|v| v.is_finite())
+        {
+            return Err(invalid("initial_bias_rad", "must be finite"));
         }
         if !(self.min_reciprocal_condition >= 0.0 && self.min_reciprocal_condition < 1.0) {
             return Err(invalid("min_reciprocal_condition", "must be in [0, 1)"));

@@ -196,8 +196,17 @@ impl Estimator for MlEstimator {
             .collect();
         let parallel = candidates.len() >= cfg.parallel_threshold_units;
         let blocks = UnitPositions::new(sensors, measurements, parallel);
+        if let Some(b) = &cfg.initial_bias_rad
+            && b.len() != n
+        {
+            return Err(crate::config::invalid(
+                "initial_bias_rad",
+                format!("has {} values for {n} sensors", b.len()),
+            ));
+        }
+        let initial = cfg.initial_bias_rad.as_deref();
         let mut starts = vec![None; candidates.len()];
-        blocks.starts(&candidates, &mut starts, None, parallel);
+        blocks.starts(&candidates, &mut starts, initial, parallel);
         // Units whose start is too sensitive to the (unknown) biases would lead the first
         // steps astray: when they weigh, a first stage on the reliable units alone gives
         // the biases every unit then starts from (see the module docs).
@@ -233,12 +242,9 @@ impl Estimator for MlEstimator {
 
         let beta0 = match &stage1 {
             Some(e1) => e1.bias_rad.as_slice().to_vec(),
-            None => vec![0.0; n],
+            None => initial.map_or_else(|| vec![0.0; n], <[f64]>::to_vec),
         };
-        let mut rows = blocks.rows();
-        for (r, b) in rows.iter_mut().zip(&beta0) {
-            (r.sb, r.cb) = b.sin_cos();
-        }
+        let rows = blocks.rows_at(&beta0);
         let two_stages = stage1.is_some();
         // The first stage's iterations count as part of this estimate.
         let (history, iterations) = match stage1 {
@@ -271,7 +277,7 @@ impl Estimator for MlEstimator {
         }
         // Units of two measurements: the intersection of their bearing lines at β̂.
         let mut dirs = vec![Vector2::zeros(); 2];
-        let rot: Vec<(f64, f64)> = sol.beta.iter().map(|b| b.sin_cos()).collect();
+        let rot = blocks.rows_at(&sol.beta);
         for (u, slot) in positions.iter_mut().enumerate() {
             if offsets[u + 1] - offsets[u] == 2 {
                 *slot = blocks.start_of_corrected(u as u32, &rot, &mut dirs);

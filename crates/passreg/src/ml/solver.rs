@@ -28,7 +28,7 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-use super::block::{NuisanceBlocks, Row, Trial};
+use super::block::{Flags, NuisanceBlocks, Row, Trial};
 use super::evaluate::Evaluator;
 use crate::estimator::Termination;
 
@@ -49,6 +49,13 @@ const COST_ROUNDING: f64 = 1e-13;
 
 /// Damping beyond which the iteration gives up (the cost cannot be lowered).
 pub const MAX_DAMPING: f64 = 1e16;
+
+/// Accepted steps in a row after which the mode that damps every block returns to the fast
+/// mode.
+const RETURN_AFTER: usize = 2;
+
+/// Largest bias step (radians) with which trials project the blocks.
+const PROJECT_MAX_STEP_RAD: f64 = 1e-2;
 
 /// Factor on the step tolerance under which the predicted next step marks a trial as
 /// probably the last (see the module docs).
@@ -124,6 +131,8 @@ pub(crate) struct Solver<'e, 'b, B: NuisanceBlocks> {
     lambda: f64,
     nu: f64,
     cost: f64,
+    /// Accepted steps since the last rejection.
+    accepted_in_row: usize,
     iterations: usize,
     max_iterations: usize,
     history: Vec<DVector<f64>>,
@@ -190,6 +199,7 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
             lambda: settings.initial_damping,
             nu: 2.0,
             cost,
+            accepted_in_row: 0,
             max_iterations: iterations + settings.max_iterations,
             iterations,
             history,
@@ -263,6 +273,7 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
         }
         let newton = self.use_newton && self.fast && step <= NEWTON_MAX_STEP_RAD;
         self.ev.flags.newton = newton;
+        self.ev.flags.project = step <= PROJECT_MAX_STEP_RAD;
         // With Newton's quadratic convergence the next step is about `s_k (s_k / s_{k−1})²`:
         // when that is near the tolerance this trial is likely the last, and it forms the
         // Fisher information as well (a wrong guess costs only that extra work).
@@ -294,7 +305,8 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
         // rounding: such a step is accepted when the cost stays within rounding.
         let floor = COST_ROUNDING * self.cost;
         let within_rounding = pred <= 10.0 * floor && cost_trial <= self.cost + floor;
-        let termination = if cost_trial.is_finite() && (cost_trial < self.cost || within_rounding) {
+        let accepted = cost_trial.is_finite() && (cost_trial < self.cost || within_rounding);
+        let termination = if accepted {
             self.accept(cost_trial, pred, step)
         } else {
             self.reject(step)
@@ -383,6 +395,25 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
         self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
         self.lambda = self.lambda.max(1e-15);
         self.nu = 2.0;
+        self.accepted_in_row += 1;
+        // Back to the fast mode once damping every block has made steady progress: the
+        // overshooting that forced it (a few blocks far from their linear regime, as a unit
+        // next to a sensor) is usually over after a few steps, and the fast mode's Newton
+        // blocks then converge quadratically.
+        if !self.fast
+            && self.settings.fast
+            && self.accepted_in_row >= RETURN_AFTER
+            && self.lambda <= CONVERGENCE_MAX_DAMPING
+        {
+            self.fast = true;
+            self.use_newton = true;
+            self.ev.flags = Flags::default();
+            self.ev.settle_all(&mut self.cur, &self.rows, true);
+            self.ev
+                .sum(&mut self.s_cur, &mut self.rhs_cur, &mut self.gb, true);
+            self.cur_newton = false;
+            self.fisher_cur = false;
+        }
         (lambda_used <= CONVERGENCE_MAX_DAMPING
             && (step <= self.settings.step_tolerance_rad
                 || (gain > 0.0 && gain <= self.settings.cost_tolerance * old)))
@@ -394,6 +425,7 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
     /// (converged) or the damping has run out (stalled).
     fn reject(&mut self, step: f64) -> Option<Termination> {
         let converged = step <= self.settings.step_tolerance_rad;
+        self.accepted_in_row = 0;
         self.fast = false;
         self.fisher_cur = false;
         self.use_newton = false;

@@ -5,6 +5,7 @@
 use nalgebra::Vector2;
 use rayon::prelude::*;
 
+use super::block::Row;
 use super::unit_position::{CHUNK_UNITS, UnitPositions};
 use crate::geometry::{Point, SINGULAR_SIN, cross};
 use crate::measurements::Measurements;
@@ -51,7 +52,7 @@ impl UnitPositions<'_> {
         parallel: bool,
     ) {
         let n = self.table.len();
-        let rot: Option<Vec<(f64, f64)>> = beta.map(|b| b.iter().map(|v| v.sin_cos()).collect());
+        let rot = beta.map(|b| self.rows_at(b));
         let rot = rot.as_deref();
         let go = |(o, us): (&mut [Option<Start>], &[u32])| {
             let mut dirs = vec![Vector2::zeros(); n];
@@ -78,15 +79,29 @@ impl UnitPositions<'_> {
         self.best_intersection(unit, None, dirs).map(|s| s.x)
     }
 
-    /// [`Self::start_of`] with the bearings corrected by the biases whose `(sin β_i, cos β_i)`
-    /// are `rot` (`z − β_i`).
+    /// [`Self::start_of`] with the bearings corrected by the biases of `rot` (`z − β_i`).
     pub fn start_of_corrected(
         &self,
         unit: u32,
-        rot: &[(f64, f64)],
+        rot: &[Row],
         dirs: &mut [Vector2<f64>],
     ) -> Option<Point> {
         self.best_intersection(unit, Some(rot), dirs).map(|s| s.x)
+    }
+
+    /// The start of `unit` with its bearings corrected by the biases of `rows`: the
+    /// intersection of its widest pair of lines meeting in front of both sensors, `None`
+    /// when there is none. `dirs` is scratch for units of more than five measurements (it is
+    /// grown when it is too short).
+    pub fn best_start(&self, unit: u32, rows: &[Row], dirs: &mut [Vector2<f64>]) -> Option<Point> {
+        let m = self.unit_range(unit).len();
+        if m > 5 && dirs.len() < m {
+            let mut big = vec![Vector2::zeros(); m];
+            return self
+                .best_intersection(unit, Some(rows), &mut big)
+                .map(|s| s.x);
+        }
+        self.best_intersection(unit, Some(rows), dirs).map(|s| s.x)
     }
 
     /// [`Self::best_intersection`] for a unit of exactly `M` measurements, in stack arrays
@@ -96,7 +111,7 @@ impl UnitPositions<'_> {
         &self,
         sens: &[u32],
         trig: &[(f64, f64)],
-        rot: Option<&[(f64, f64)]>,
+        rot: Option<&[Row]>,
     ) -> Option<Start> {
         let (Ok(sens), Ok(trig)) = (
             <&[u32; M]>::try_from(sens),
@@ -112,7 +127,7 @@ impl UnitPositions<'_> {
             (ux[k], uy[k]) = match rot {
                 None => (sz, cz),
                 Some(r) => {
-                    let (sb, cb) = r[i];
+                    let Row { sb, cb, .. } = r[i];
                     (sz * cb - cz * sb, cz * cb + sz * sb)
                 }
             };
@@ -147,7 +162,7 @@ impl UnitPositions<'_> {
     fn best_intersection(
         &self,
         unit: u32,
-        rot: Option<&[(f64, f64)]>,
+        rot: Option<&[Row]>,
         dirs: &mut [Vector2<f64>],
     ) -> Option<Start> {
         let r = self.unit_range(unit);
@@ -165,7 +180,7 @@ impl UnitPositions<'_> {
             *d = match rot {
                 None => Vector2::new(sz, cz),
                 Some(rot) => {
-                    let (sb, cb) = rot[i as usize];
+                    let Row { sb, cb, .. } = rot[i as usize];
                     Vector2::new(sz * cb - cz * sb, cz * cb + sz * sb)
                 }
             };

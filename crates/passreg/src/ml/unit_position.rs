@@ -28,6 +28,17 @@ pub const CHUNK_UNITS: usize = 1024;
 /// weak direction that `Q` could shrink to nothing, and its Newton step would overshoot.
 const NEWTON_MIN_DETERMINANT: f64 = 0.25;
 
+/// Newton decrement (predicted decrease of the cost, in squared normalised residuals) above
+/// which a unit's position is solved for at the biases of the evaluation (variable
+/// projection, see [`Flags::project`]).
+const PROJECT_DECREMENT: f64 = 1.0;
+/// The inner iteration of a projected unit stops when its decrement is below this.
+const PROJECT_TOLERANCE: f64 = 1e-10;
+/// Most inner steps of a projected unit.
+const PROJECT_STEPS: usize = 30;
+/// Most halvings of one inner step.
+const PROJECT_HALVINGS: usize = 20;
+
 /// The state of one unit in the iteration.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct UnitState {
@@ -153,6 +164,16 @@ impl UnitSums {
         }
     }
 
+    /// The decrease of the unit's cost that its own Gauss–Newton position step predicts,
+    /// `g_xᵀ U⁻¹ g_x = (u22 gx² − 2 u12 gx gy + u11 gy²) / det U` (the Newton decrement;
+    /// infinite for a singular `U`).
+    #[inline(always)]
+    pub fn decrement(&self) -> f64 {
+        let [a, b, c] = self.u;
+        let (gx, gy) = (self.g.x, self.g.y);
+        (c * gx * gx - 2.0 * b * gx * gy + a * gy * gy) / (a * c - b * b)
+    }
+
     /// The block the next step uses: [`UnitSums::newton`] or the Gauss–Newton `U`.
     #[inline(always)]
     fn block(&self, newton: bool) -> Sym2 {
@@ -219,6 +240,15 @@ impl<'a> UnitPositions<'a> {
             .collect()
     }
 
+    /// The sensors at the biases `beta`.
+    pub fn rows_at(&self, beta: &[f64]) -> Vec<Row> {
+        let mut rows = self.rows();
+        for (r, b) in rows.iter_mut().zip(beta) {
+            (r.sb, r.cb) = b.sin_cos();
+        }
+        rows
+    }
+
     /// Gives every state its offset in its chunk's `t` buffer; returns the number of
     /// measurements of each chunk.
     pub fn assign_offsets(&self, states: &mut [UnitState]) -> Vec<usize> {
@@ -262,15 +292,25 @@ impl<'a> UnitPositions<'a> {
             ty,
         } = buf;
         let (wrs, px, py, trig) = (&mut wrs[..m], &mut px[..m], &mut py[..m], &trig[..m]);
-        let mut acc = UnitSums::default();
-        let x = st.x;
-        for k in 0..m {
-            let (sz, cz) = trig[k];
-            let (wr, wh) = acc.add::<F>(&rows[sens[k] as usize], sz, cz, &x);
-            wrs[k] = wr;
-            px[k] = wh.x;
-            py[k] = wh.y;
-        }
+        // One pass, or two when the unit is projected (its new position evaluated by the
+        // same loop, so that the buffers stay the kernel's own).
+        let mut projected = false;
+        let acc = loop {
+            let mut acc = UnitSums::default();
+            let x = st.x;
+            for k in 0..m {
+                let (sz, cz) = trig[k];
+                let (wr, wh) = acc.add::<F>(&rows[sens[k] as usize], sz, cz, &x);
+                wrs[k] = wr;
+                px[k] = wh.x;
+                py[k] = wh.y;
+            }
+            if projected || !flags.project || !(acc.decrement() > PROJECT_DECREMENT) {
+                break acc;
+            }
+            st.x = self.project::<F>(st.unit, st.x, &sens[..m], trig, rows, acc);
+            projected = true;
+        };
         st.u = acc.block(flags.newton);
         st.g = acc.g;
         sums.cost += acc.cost;
@@ -334,6 +374,61 @@ impl<'a> UnitPositions<'a> {
                 }
             }
         }
+    }
+
+    /// Variable projection of one unit ([`Flags::project`]): its position `x` is far from
+    /// its optimum at the biases of `rows` (its own Gauss–Newton step would lower its cost by
+    /// more than [`PROJECT_DECREMENT`]; `acc` are its sums there), so it is solved for at
+    /// these biases, by Newton steps with halving, from the better of `x` and the
+    /// intersection of its bearing lines corrected by these biases (the linearised step may
+    /// have carried it into another basin, next to a sensor whose bearing then costs
+    /// nothing). Returns the new position. Rare, so kept out of the kernel.
+    #[cold]
+    #[inline(never)]
+    fn project<const F: bool>(
+        &self,
+        unit: u32,
+        mut x: Point,
+        sens: &[u32],
+        trig: &[(f64, f64)],
+        rows: &[Row],
+        mut acc: UnitSums,
+    ) -> Point {
+        let evaluate = |x: &Point| {
+            let mut sums = UnitSums::default();
+            for (&i, &(sz, cz)) in sens.iter().zip(trig) {
+                sums.add::<F>(&rows[i as usize], sz, cz, x);
+            }
+            sums
+        };
+        let mut dirs = [Vector2::zeros(); 0];
+        if let Some(start) = self.best_start(unit, rows, &mut dirs) {
+            let there = evaluate(&start);
+            if there.cost < acc.cost {
+                (x, acc) = (start, there);
+            }
+        }
+        for _ in 0..PROJECT_STEPS {
+            let step = inverse_psd(acc.newton()) * acc.g;
+            if !(step.dot(&acc.g) > PROJECT_TOLERANCE) {
+                break;
+            }
+            let mut t = 1.0;
+            let mut moved = false;
+            for _ in 0..PROJECT_HALVINGS {
+                let trial = x + step * t;
+                let next = evaluate(&trial);
+                if next.cost < acc.cost {
+                    (x, acc, moved) = (trial, next, true);
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !moved {
+                break;
+            }
+        }
+        x
     }
 
     /// The one kernel of [`NuisanceBlocks::information`]: `p_i = w_i H_iᵀ`, `U = Σ p_i H_i`

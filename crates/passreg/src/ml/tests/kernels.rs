@@ -168,6 +168,7 @@ fn stack_and_heap_kernels_match_bitwise() {
         let flags = Flags {
             newton: false,
             fisher: true,
+            project: false,
         };
         let run = |st: &mut UnitState, heap: bool, fused: bool| {
             let mut work = blocks.work(std::slice::from_ref(st));

@@ -120,6 +120,12 @@ pub struct MlrDetails {
 pub struct MlDetails {
     /// Whether the estimate took two stages (reliable units first; see [`crate::ml`]).
     pub two_stages: bool,
+    /// Whether the global search ran: the iteration from the usual start did not converge,
+    /// ended in an implausible fit, or at weakly determined biases (see [`crate::ml`]).
+    pub global_search: bool,
+    /// The scaled condition number of the reduced information at the estimate
+    /// ([`crate::information::scaled_condition_number`]).
+    pub condition_number: f64,
 }
 
 /// The per-method part of an [`Estimate`].
@@ -161,6 +167,10 @@ pub struct Estimate {
     pub cost: Option<f64>,
     /// What only this method reports.
     pub details: MethodDetails,
+    /// What the estimator found that a user must know to trust the estimate (in words; the
+    /// diagnostics report them with their own), e.g. that several optima explain the data
+    /// nearly equally well.
+    pub warnings: Vec<String>,
 }
 
 impl Estimate {

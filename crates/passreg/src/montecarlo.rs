@@ -948,6 +948,7 @@ mod tests {
                 positions: vec![None; m.n_units()],
                 cost: None,
                 details: crate::MethodDetails::Mlr(Default::default()),
+                warnings: Vec::new(),
             })
         }
     }

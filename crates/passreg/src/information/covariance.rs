@@ -22,16 +22,19 @@ pub const MIN_RECIPROCAL_CONDITION: f64 = 1e-12;
 /// biases count as not observable at all.
 pub const ILL_CONDITIONED: f64 = 1e8;
 
+/// [`covariance_from_information`] and the scaled condition number of the information
+/// ([`scaled_condition_number`]), from one eigen-decomposition.
+///
 /// Inverts a bias information matrix after checking that it determines the biases:
 /// every diagonal entry must be positive, and the reciprocal condition number of
 /// `D^{-1/2} J D^{-1/2}` (`D = diag J`, which makes the test independent of the σ's) must
 /// exceed `min_reciprocal_condition`. Otherwise [`Error::NotObservable`] with the condition
 /// number (infinite when a sensor has no information at all).
-pub fn covariance_from_information(
+pub fn covariance_with_condition(
     info: &DMatrix<f64>,
     sensors: &[Sensor],
     min_reciprocal_condition: f64,
-) -> Result<DMatrix<f64>> {
+) -> Result<(DMatrix<f64>, f64)> {
     let n = info.nrows();
     if n == 0 {
         return Err(Error::NotObservable {
@@ -87,7 +90,17 @@ pub fn covariance_from_information(
     // Symmetrise exactly.
     let t = cov.transpose();
     cov = (cov + t) * 0.5;
-    Ok(cov)
+    Ok((cov, condition_from(min, max)))
+}
+
+/// Inverts a bias information matrix after checking that it determines the biases (see
+/// [`covariance_with_condition`], which also returns the scaled condition number).
+pub fn covariance_from_information(
+    info: &DMatrix<f64>,
+    sensors: &[Sensor],
+    min_reciprocal_condition: f64,
+) -> Result<DMatrix<f64>> {
+    covariance_with_condition(info, sensors, min_reciprocal_condition).map(|(c, _)| c)
 }
 
 /// The condition number of `D^{-1/2} J D^{-1/2}` (`D = diag J`): the ratio of its extreme

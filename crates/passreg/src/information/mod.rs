@@ -16,7 +16,8 @@ mod table;
 
 pub use bias::bias_information;
 pub use covariance::{
-    ILL_CONDITIONED, MIN_RECIPROCAL_CONDITION, covariance_from_information, scaled_condition_number,
+    ILL_CONDITIONED, MIN_RECIPROCAL_CONDITION, covariance_from_information,
+    covariance_with_condition, scaled_condition_number,
 };
 pub(crate) use schur::{Sym2, inverse_psd, position_information, reduce_unit, symmetrize_upper};
 pub(crate) use table::SensorTable;

@@ -73,6 +73,7 @@ mod block;
 mod config;
 mod evaluate;
 mod fma;
+mod global;
 mod residual;
 mod solver;
 mod start;
@@ -122,6 +123,7 @@ impl MlEstimator {
     /// docs): estimates the biases from the reliable units alone and, when that converges,
     /// keeps their positions and starts the others from their bearings corrected by it.
     /// Returns the first stage's estimate (its biases are the start of the second).
+    #[allow(clippy::too_many_arguments)]
     fn first_stage(
         &self,
         sensors: &[Sensor],
@@ -129,6 +131,7 @@ impl MlEstimator {
         blocks: &UnitPositions<'_>,
         candidates: &[u32],
         starts: &mut [Option<Start>],
+        initial: Option<&[f64]>,
         parallel: bool,
     ) -> Option<Estimate> {
         let reliable = |s: &Option<Start>| s.is_some_and(|s| s.kappa <= START_MAX_SENSITIVITY);
@@ -145,7 +148,7 @@ impl MlEstimator {
         });
         let chosen_units: Vec<u32> = chosen.iter().map(|&j| candidates[j]).collect();
         let e1 = first
-            .estimate(sensors, &measurements.subset(&chosen_units))
+            .iterate(sensors, &measurements.subset(&chosen_units), initial)
             .ok()
             .filter(|e| e.converged())?;
         // Reliable units go on from their first-stage positions (unit `sj` of the subset is
@@ -183,8 +186,224 @@ impl Estimator for MlEstimator {
         Method::Ml
     }
 
+    /// The iteration from the configured start ([`MlConfig::initial_bias_rad`], else the
+    /// bias-free start), and, when that does not converge or its fit is implausible (χ²
+    /// p-value below [`GLOBAL_SEARCH_P_VALUE`]), the iteration from each candidate of the
+    /// global search ([`global`]): the estimate of lowest cost among those that converged
+    /// (else of lowest cost) is returned, its biases wrapped to (−π, π].
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
+        let initial = self.config.initial_bias_rad.as_deref();
+        let first = self.iterate(sensors, measurements, initial);
+        let needs_search = match &first {
+            Ok(e) => {
+                !e.converged()
+                    || !plausible(e)
+                    || (weakly_determined(e) && e.units_used <= WEAK_SEARCH_MAX_UNITS)
+            }
+            Err(e) => !matches!(e, Error::InvalidParameter { .. } | Error::Input { .. }),
+        };
+        if !needs_search {
+            return first.map(finish);
+        }
+        // The global search: candidates from the grid over two sensors' biases and, at a
+        // weakly determined estimate, starts along its least determined direction.
+        let blocks = UnitPositions::new(sensors, measurements, false);
+        let offsets = measurements.offsets();
+        let units: Vec<u32> = (0..measurements.n_units())
+            .filter(|&u| offsets[u + 1] - offsets[u] >= 3)
+            .map(|u| u as u32)
+            .collect();
+        let fallback = match &first {
+            Ok(e) => e.bias_rad.as_slice().to_vec(),
+            Err(_) => vec![0.0; sensors.len()],
+        };
+        let mut starts = blocks.bias_candidates(&units, &fallback);
+        if let Ok(e) = &first {
+            starts.extend(along_weakest_direction(e));
+        }
+        let mut found: Vec<Estimate> = first.iter().cloned().collect();
+        for start in starts {
+            if let Ok(e) = self.iterate(sensors, measurements, Some(&start)) {
+                found.push(e);
+            }
+        }
+        // The lowest cost among the estimates that converged (else among all); the first
+        // unless another is lower by more than rounding.
+        let cost = |e: &Estimate| e.cost.unwrap_or(f64::INFINITY);
+        let Some(mut best) = (0..found.len()).min_by(|&i, &j| {
+            let (a, b) = (&found[i], &found[j]);
+            b.converged().cmp(&a.converged()).then(
+                cost(a)
+                    .partial_cmp(&cost(b))
+                    .unwrap_or(std::cmp::Ordering::Equal),
+            )
+        }) else {
+            return first.map(finish);
+        };
+        if best != 0
+            && first.is_ok()
+            && found[0].converged() == found[best].converged()
+            && cost(&found[0]) <= cost(&found[best]) * (1.0 + 1e-9) + 1e-6
+        {
+            best = 0;
+        }
+        let mut best = found.swap_remove(best);
+        if let Some(rival) = found
+            .iter()
+            .filter(|e| e.converged() && distinct(e, &best))
+            .map(|e| e.cost.unwrap_or(f64::INFINITY))
+            .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
+            && best.converged()
+            && rival - best.cost.unwrap_or(0.0) < AMBIGUITY_CHI2
+        {
+            best.warnings.push(format!(
+                "several solutions explain the data nearly equally well (another set of biases \
+                 fits with a cost only {:.1} higher, χ² units): the geometry barely \
+                 determines the biases",
+                rival - best.cost.unwrap_or(0.0)
+            ));
+        }
+        if let MethodDetails::Ml(d) = &mut best.details {
+            d.global_search = true;
+        }
+        Ok(finish(best))
+    }
+}
+
+/// The estimate as returned: biases wrapped to (−π, π].
+fn finish(mut e: Estimate) -> Estimate {
+    e.bias_rad.apply(|b| *b = crate::angle::wrap_pi(*b));
+    e
+}
+
+/// Whether two estimates are different solutions: some bias differs by more than
+/// [`DISTINCT_MIN_DEG`] and a tenth of the larger of their standard deviations.
+fn distinct(a: &Estimate, b: &Estimate) -> bool {
+    let (sa, sb) = (a.std_rad(), b.std_rad());
+    (0..a.bias_rad.len()).any(|i| {
+        let apart = crate::angle::wrap_pi(a.bias_rad[i] - b.bias_rad[i]).abs();
+        apart > DISTINCT_MIN_DEG.to_radians().max(0.1 * sa[i].max(sb[i]))
+    })
+}
+
+/// See [`distinct`].
+pub const DISTINCT_MIN_DEG: f64 = 0.05;
+
+/// Whether the biases of `e` are weakly determined: the scaled condition number of their
+/// information exceeds [`WEAK_CONDITION`]. Such geometries (nearly collinear sensors, short
+/// tracks) can have several optima of similar cost, which the global search looks for.
+fn weakly_determined(e: &Estimate) -> bool {
+    match &e.details {
+        MethodDetails::Ml(d) => d.condition_number.is_nan() || d.condition_number > WEAK_CONDITION,
+        MethodDetails::Mlr(_) => false,
+    }
+}
+
+/// Starts `β̂ ± t v` along the least determined direction `v` of `e` (the eigenvector of
+/// its covariance with the largest eigenvalue, scaled to a largest component of 1), for
+/// `t` in [`WEAK_DIRECTION_STEPS_DEG`].
+fn along_weakest_direction(e: &Estimate) -> Vec<Vec<f64>> {
+    let eig = e.covariance_rad2.clone().symmetric_eigen();
+    let k = eig.eigenvalues.imax();
+    let v = eig.eigenvectors.column(k);
+    let scale = v.amax();
+    if scale.is_nan() || scale <= 0.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for t in WEAK_DIRECTION_STEPS_DEG {
+        for sign in [1.0, -1.0] {
+            let d = sign * t.to_radians() / scale;
+            out.push(
+                e.bias_rad
+                    .iter()
+                    .zip(v.iter())
+                    .map(|(b, vi)| b + d * vi)
+                    .collect(),
+            );
+        }
+    }
+    out
+}
+
+/// Scaled condition number of the bias information above which the estimator also runs
+/// the global search (the paper's scenario: 4.5; on random geometries of 3–6 sensors about
+/// a third exceed it).
+pub const WEAK_CONDITION: f64 = 15.0;
+
+/// Largest number of units for which weakly determined biases start the global search
+/// (above it only a fit that did not converge or is implausible does): the search iterates
+/// from up to nine more starts, which on large data sets costs more than it can find.
+pub const WEAK_SEARCH_MAX_UNITS: usize = 20_000;
+
+/// Distances along the least determined direction (degrees) of the global search's extra
+/// starts at a weakly determined estimate.
+pub const WEAK_DIRECTION_STEPS_DEG: [f64; 3] = [10.0, 20.0, 40.0];
+
+/// Another solution whose cost is within this many χ² units of the best makes the estimate
+/// ambiguous (a warning): the data prefer the best by a likelihood ratio below e^{4.5}.
+pub const AMBIGUITY_CHI2: f64 = 9.0;
+
+/// Whether the cost of `e` is plausible for its degrees of freedom
+/// (`measurements used − 2 · units used − n`): its χ² p-value is at least
+/// [`GLOBAL_SEARCH_P_VALUE`] (or there is no degree of freedom to judge by).
+fn plausible(e: &Estimate) -> bool {
+    let dof = e.measurements_used as f64 - 2.0 * e.units_used as f64 - e.bias_rad.len() as f64;
+    match e.cost {
+        Some(cost) if dof > 0.0 => crate::stats::chi_square_sf(cost, dof) >= GLOBAL_SEARCH_P_VALUE,
+        _ => true,
+    }
+}
+
+/// Number of units whose estimated position lies more than [`UNRESOLVED_SPREADS`] times
+/// the extent of the sensor field (the largest distance between two sensors) from its
+/// centre: their bearing lines are parallel to within about a thousandth of a radian, the
+/// position is not resolved, and the cost has flat directions in which the iteration can
+/// stop at different points.
+fn unresolved_units(sensors: &[Sensor], positions: &[Option<Point>]) -> usize {
+    let n = sensors.len() as f64;
+    let centre = sensors.iter().fold(Point::zeros(), |c, s| c + s.position) / n;
+    let spread = sensors
+        .iter()
+        .flat_map(|a| {
+            sensors
+                .iter()
+                .map(move |b| (a.position - b.position).norm())
+        })
+        .fold(0.0, f64::max);
+    positions
+        .iter()
+        .flatten()
+        .filter(|x| {
+            let d = (*x - centre).norm();
+            d.is_nan() || d > UNRESOLVED_SPREADS * spread
+        })
+        .count()
+}
+
+/// See [`unresolved_units`].
+pub const UNRESOLVED_SPREADS: f64 = 1000.0;
+
+/// Most rounds of moving units next to a sensor to a better minimum and iterating again
+/// (see `UnitPositions::polish`).
+const POLISH_ROUNDS: usize = 3;
+
+/// χ² p-value of a fit below which the estimator searches for a better optimum
+/// (see [`MlEstimator::estimate`](Estimator::estimate)): a fit that unlikely is a false
+/// minimum, or the noise in the sensor file is wrong (then the search finds nothing better
+/// and costs a few milliseconds).
+pub const GLOBAL_SEARCH_P_VALUE: f64 = 1e-3;
+
+impl MlEstimator {
+    /// The iteration from `initial` (radians; `None`: the bias-free start), with the first
+    /// stage of the module docs when unreliable starts weigh.
+    fn iterate(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        initial: Option<&[f64]>,
+    ) -> Result<Estimate> {
         let n = sensors.len();
         let cfg = &self.config;
 
@@ -196,7 +415,7 @@ impl Estimator for MlEstimator {
             .collect();
         let parallel = candidates.len() >= cfg.parallel_threshold_units;
         let blocks = UnitPositions::new(sensors, measurements, parallel);
-        if let Some(b) = &cfg.initial_bias_rad
+        if let Some(b) = initial
             && b.len() != n
         {
             return Err(crate::config::invalid(
@@ -204,7 +423,6 @@ impl Estimator for MlEstimator {
                 format!("has {} values for {n} sensors", b.len()),
             ));
         }
-        let initial = cfg.initial_bias_rad.as_deref();
         let mut starts = vec![None; candidates.len()];
         blocks.starts(&candidates, &mut starts, initial, parallel);
         // Units whose start is too sensitive to the (unknown) biases would lead the first
@@ -217,6 +435,7 @@ impl Estimator for MlEstimator {
                 &blocks,
                 &candidates,
                 &mut starts,
+                initial,
                 parallel,
             )
         } else {
@@ -231,6 +450,7 @@ impl Estimator for MlEstimator {
                 s.map(|x| UnitState {
                     unit,
                     x,
+                    anchor: x,
                     ..Default::default()
                 })
             })
@@ -266,11 +486,47 @@ impl Estimator for MlEstimator {
             })?;
         // Observability at the start, before any work.
         covariance_from_information(&solver.information(), sensors, cfg.min_reciprocal_condition)?;
-        let sol = solver.run();
+        let mut sol = solver.run();
+        // Units next to a sensor have several minima: move those that sit in a clearly worse
+        // one than another pair of their bearing lines leads to, and iterate again. Where no
+        // start was unreliable (one stage), the units started near their own minima.
+        let polish_rounds = POLISH_ROUNDS;
+        for _ in 0..polish_rounds {
+            if !sol.termination.is_converged() {
+                break;
+            }
+            let rows = blocks.rows_at(&sol.beta);
+            let mut states = sol.states;
+            if blocks.polish(&mut states, &rows) == 0 {
+                sol.states = states;
+                break;
+            }
+            let max_iterations = cfg.max_iterations.saturating_sub(sol.iterations).max(1);
+            let again = solver::Solver::new(
+                &mut ev,
+                states,
+                sol.beta,
+                rows,
+                solver::Settings {
+                    max_iterations,
+                    ..settings
+                },
+                sol.history,
+                sol.iterations,
+            )
+            .ok_or_else(|| Error::NotObservable {
+                reason: "the polished positions give a non-finite cost".into(),
+                condition_number: None,
+            })?;
+            sol = again.run();
+        }
 
         let info = sol.information;
-        let covariance_rad2 =
-            covariance_from_information(&info, sensors, cfg.min_reciprocal_condition)?;
+        let (covariance_rad2, condition_number) = crate::information::covariance_with_condition(
+            &info,
+            sensors,
+            cfg.min_reciprocal_condition,
+        )?;
         let mut positions = vec![None; measurements.n_units()];
         for st in &sol.states {
             positions[st.unit as usize] = Some(st.x);
@@ -295,6 +551,15 @@ impl Estimator for MlEstimator {
             &info,
             &covariance_rad2,
         )?;
+        let mut warnings = Vec::new();
+        let unresolved = unresolved_units(sensors, &positions);
+        if unresolved > 0 {
+            warnings.push(format!(
+                "{unresolved} unit(s) have no resolved position (their bearing lines are nearly \
+                 parallel: the estimate puts them more than {UNRESOLVED_SPREADS:.0} times the \
+                 extent of the sensor field away); the fit may have other optima"
+            ));
+        }
         Ok(Estimate {
             method: Method::Ml,
             bias_rad: DVector::from_vec(sol.beta),
@@ -306,7 +571,12 @@ impl Estimator for MlEstimator {
             positions,
             history_rad: sol.history,
             cost: Some(sol.cost),
-            details: MethodDetails::Ml(MlDetails { two_stages }),
+            warnings,
+            details: MethodDetails::Ml(MlDetails {
+                two_stages,
+                global_search: false,
+                condition_number,
+            }),
         })
     }
 }

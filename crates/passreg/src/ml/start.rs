@@ -89,21 +89,6 @@ impl UnitPositions<'_> {
         self.best_intersection(unit, Some(rot), dirs).map(|s| s.x)
     }
 
-    /// The start of `unit` with its bearings corrected by the biases of `rows`: the
-    /// intersection of its widest pair of lines meeting in front of both sensors, `None`
-    /// when there is none. `dirs` is scratch for units of more than five measurements (it is
-    /// grown when it is too short).
-    pub fn best_start(&self, unit: u32, rows: &[Row], dirs: &mut [Vector2<f64>]) -> Option<Point> {
-        let m = self.unit_range(unit).len();
-        if m > 5 && dirs.len() < m {
-            let mut big = vec![Vector2::zeros(); m];
-            return self
-                .best_intersection(unit, Some(rows), &mut big)
-                .map(|s| s.x);
-        }
-        self.best_intersection(unit, Some(rows), dirs).map(|s| s.x)
-    }
-
     /// [`Self::best_intersection`] for a unit of exactly `M` measurements, in stack arrays
     /// (the same arithmetic).
     #[inline(always)]

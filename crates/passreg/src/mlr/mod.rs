@@ -553,6 +553,7 @@ impl MlrEstimator {
             positions,
             history_rad: history,
             cost: None,
+            warnings: Vec::new(),
             details: MethodDetails::Mlr(MlrDetails {
                 substituted_units: substituted,
                 skipped_units: skipped,

@@ -1,0 +1,134 @@
+//! Exact ML finds the global optimum, or says it may not have: issue 10's cases (large
+//! biases, close passes) and a randomized sweep against the optimum started from the true
+//! biases (`examples/global_sweep.rs` runs the large version and prints its counts).
+
+#[path = "support/global.rs"]
+mod global;
+
+use global::{Outcome, case, judge};
+use passreg::Estimator;
+use passreg::geometry::Point;
+use passreg::ml::MlEstimator;
+use passreg::scenario::Scenario;
+use passreg::simulation::{run_rng, simulate_trajectory};
+use passreg::trajectory::{Trajectory, TrajectoryPoint};
+use passreg::{Measurements, Sensor};
+
+fn estimate_errors_deg(sensors: &[Sensor], m: &Measurements) -> (passreg::Estimate, Vec<f64>) {
+    let e = MlEstimator::new().estimate(sensors, m).unwrap();
+    let err = e
+        .bias_rad
+        .iter()
+        .zip(sensors)
+        .map(|(b, s)| passreg::angle::wrap_pi(b - s.bias_rad.unwrap()).to_degrees())
+        .collect();
+    (e, err)
+}
+
+/// Issue 10, case 1: north references off by up to 180° (before: not converged, errors of
+/// tens of degrees). Every estimate is now within 5 σ of the truth, converged.
+#[test]
+fn large_biases_are_found() {
+    let paper = Scenario::paper();
+    let truth = paper.truth();
+    let mut cases: Vec<Vec<Sensor>> = Vec::new();
+    let mut a178 = paper.sensors.clone();
+    a178[0].bias_rad = Some(178f64.to_radians());
+    cases.push(a178);
+    let mut five = paper.sensors.clone();
+    five.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, None));
+    five.push(Sensor::from_degrees("E", -100.0, -50.0, 1.5, None));
+    for s in five.iter_mut() {
+        s.bias_rad = Some(90f64.to_radians());
+    }
+    cases.push(five);
+    let mut four = paper.sensors.clone();
+    four.push(Sensor::from_degrees("D", 200.0, 100.0, 0.8, Some(-60.0)));
+    four[1].bias_rad = Some(45f64.to_radians());
+    cases.push(four);
+    for (c, sensors) in cases.iter().enumerate() {
+        for seed in 1..=3 {
+            let m =
+                simulate_trajectory(sensors, &truth, 1.0, &mut run_rng(seed, 0), |_, _, _| true)
+                    .unwrap();
+            let (e, err) = estimate_errors_deg(sensors, &m);
+            assert!(e.converged(), "case {c} seed {seed}: {:?}", e.termination);
+            for (i, (err, std)) in err.iter().zip(e.std_rad().iter()).enumerate() {
+                assert!(
+                    err.abs() < 5.0 * std.to_degrees(),
+                    "case {c} seed {seed} sensor {i}: error {err}° std {}°",
+                    std.to_degrees()
+                );
+            }
+            // Reported biases are wrapped to (−180°, 180°].
+            assert!(e.bias_rad.iter().all(|b| b.abs() <= std::f64::consts::PI));
+        }
+    }
+}
+
+/// Issue 10, case 3: a track passing 300 m from sensor C once per 100 scans. Before, the
+/// iteration count grew with the data (31, 64, 144 without converging for 10², 10³, 10⁴
+/// scans); now it stays bounded, at the lowest optimum found by any start.
+#[test]
+fn close_passes_converge_in_few_iterations() {
+    let paper = Scenario::paper();
+    for scans in [100usize, 1000, 10_000] {
+        let truth = Trajectory {
+            points: (1..=scans)
+                .map(|k| {
+                    let ph = 2.0 * std::f64::consts::PI * k as f64 / 100.0;
+                    TrajectoryPoint {
+                        target: String::new(),
+                        scan: k as i64,
+                        position: Point::new(
+                            150.0 * ph.sin() + 0.3,
+                            -200.0 + 150.0 * (1.0 - ph.cos()),
+                        ),
+                    }
+                })
+                .collect(),
+        };
+        let m = simulate_trajectory(
+            &paper.sensors,
+            &truth,
+            1.0,
+            &mut run_rng(1, 0),
+            |_, _, _| true,
+        )
+        .unwrap();
+        let (e, err) = estimate_errors_deg(&paper.sensors, &m);
+        assert!(e.converged(), "{scans} scans: {:?}", e.termination);
+        assert!(
+            e.iterations <= 40,
+            "{scans} scans: {} iterations",
+            e.iterations
+        );
+        for (err, std) in err.iter().zip(e.std_rad().iter()) {
+            assert!(err.abs() < 5.0 * std.to_degrees(), "{scans} scans: {err}°");
+        }
+    }
+}
+
+/// The randomized sweep in small: every estimate is at the truth-started optimum (or
+/// lower), or says it may not be; none is wrong without a flag.
+#[test]
+fn random_geometries_are_right_or_flagged() {
+    let cases: u64 = std::env::var("PASSREG_GLOBAL_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60);
+    let mut at = 0;
+    for (seed, max_bias) in [(11u64, 15.0), (12, 180.0)] {
+        for i in 0..cases {
+            let o = judge(&case(seed, i, max_bias));
+            assert_ne!(o, Outcome::WrongUnflagged, "seed {seed}, case {i}");
+            at += usize::from(o.at_optimum());
+        }
+    }
+    // ≥ 99 % in the large sweep; here a tolerance that still fails on a real regression.
+    assert!(
+        at as f64 >= 0.95 * (2 * cases) as f64,
+        "{at} of {}",
+        2 * cases
+    );
+}

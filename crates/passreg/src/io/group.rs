@@ -1,6 +1,6 @@
 //! Grouping the measurement rows of one target into units: compressed rows sorted by scan,
 //! each unit's measurements sorted by sensor index, with the first repeated (scan, sensor)
-//! found and reported with its lines.
+//! found and reported with its lines (a file's lines, or a table's rows: "line" below).
 //!
 //! Rows that come sorted by (scan, sensor), as written files do, go directly into the
 //! compressed rows. As soon as one row does not, the grouper keeps every row as it comes
@@ -29,8 +29,8 @@ pub(super) struct Row {
     pub scan: i64,
     /// Sensor index.
     pub sensor: u32,
-    /// Physical line of the file.
-    pub line: u32,
+    /// The row's line in a file, or its row in a table.
+    pub at: u32,
     /// Azimuth, radians.
     pub azimuth_rad: f64,
 }
@@ -42,7 +42,7 @@ pub(super) type Parts = (Vec<UnitKey>, Vec<usize>, Vec<u32>, Vec<f64>);
 #[derive(Default)]
 pub(super) struct Grouper {
     /// Line of the first row, if any.
-    pub first_line: Option<u32>,
+    pub first_at: Option<u32>,
     unsorted: bool,
     /// Sorted mode: the units so far (their target is set by the caller at the end).
     units: Vec<UnitKey>,
@@ -71,9 +71,9 @@ impl Grouper {
 
     /// Adds a row; in sorted mode a repeat of the previous (scan, sensor) is an error
     /// carrying the earlier line.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, r: Row) -> std::result::Result<(), u32> {
-        self.first_line.get_or_insert(r.line);
+        self.first_at.get_or_insert(r.at);
         if self.unsorted {
             self.scans.push(r.scan);
             self.push_measurement(r);
@@ -109,7 +109,7 @@ impl Grouper {
     fn push_measurement(&mut self, r: Row) {
         self.sensor.push(r.sensor);
         self.azimuth_rad.push(r.azimuth_rad);
-        self.lines.push(r.line);
+        self.lines.push(r.at);
     }
 
     /// Leaves sorted mode: the scans of the units so far are spelled out row by row (the
@@ -223,7 +223,7 @@ impl Grouper {
                     let later = Row {
                         scan: key.scan,
                         sensor: unit[j].sensor,
-                        line: self.lines[unit[j].row as usize],
+                        at: self.lines[unit[j].row as usize],
                         azimuth_rad: unit[j].azimuth_rad,
                     };
                     return Err((later, self.lines[unit[j - 1].row as usize]));
@@ -294,7 +294,7 @@ impl Grouper {
                 let later = Row {
                     scan: self.scans[second],
                     sensor: self.sensor[second],
-                    line: self.lines[second],
+                    at: self.lines[second],
                     azimuth_rad: self.azimuth_rad[second],
                 };
                 return Err((later, self.lines[first]));

@@ -1,5 +1,7 @@
 //! Reading and writing the CSV files of interface.md (sensors, measurements, trajectory),
-//! with validation once, at the edge, and errors that name file, line and field.
+//! with validation once, at the edge, and errors that name file, line and field; reading
+//! the same tables from in-memory columns ([`Columns`]: a DataFrame, NumPy arrays) with the
+//! same checks and messages, located by row.
 //!
 //! Files hold **degrees** (`sigma_deg`, `bias_deg`, `azimuth_deg`); the types hold radians.
 //! All files have a header row; columns may come in any order, extra columns are ignored,
@@ -12,19 +14,35 @@
 //! `measurements.csv:17: azimuth_deg "abc" is not a number`. A file that cannot be read
 //! is an [`Error::Io`].
 //!
+//! In-memory tables ([`sensors_from_columns`], [`measurements_from_columns`],
+//! [`trajectory_from_columns`]) take the same column names and give the same values and
+//! messages, located as `table row N` with N counted from 1 over the data rows, e.g.
+//! `measurements row 3: azimuth_deg "NaN" is not a finite number`.
+//!
 //! Writers write numbers so that the readers give back the same `f64` (see
 //! [`degrees_exact`]).
+//!
+//! Layout: `source` is a table of rows and cells, implemented by the CSV lexer (`table`)
+//! and by `columns`; `field` checks one cell (the one place of every field's rules and
+//! messages); `read` reads the three tables from any source; `group` groups measurement
+//! rows into units.
 
+mod columns;
+mod field;
 mod group;
-mod number;
 mod read;
+mod source;
 mod table;
 mod write;
 
 use std::path::Path;
 
+pub use columns::{Column, Columns};
 pub use read::{parse_measurements, parse_sensors, parse_trajectory};
 pub use write::{degrees_exact, write_measurements, write_sensors, write_trajectory};
+
+use columns::ColumnSource;
+use source::Origin;
 
 use crate::error::{Error, Result};
 use crate::measurements::Measurements;
@@ -59,14 +77,34 @@ pub fn read_sensors(path: &Path) -> Result<Vec<Sensor>> {
 pub fn read_measurements(path: &Path, sensors: &[Sensor]) -> Result<Measurements> {
     let name = path.display().to_string();
     let bytes = read_file(path)?;
-    let rows = read::measurement_rows(&bytes, &name, sensors)?;
+    let rows = read::measurement_rows(&mut table::Table::new(&bytes, &name)?, sensors)?;
     drop(bytes);
-    read::group_measurements(rows, &name, sensors)
+    read::group_measurements(rows, Origin::File(&name), sensors)
 }
 
 /// Reads and checks a trajectory file; see [`parse_trajectory`].
 pub fn read_trajectory(path: &Path) -> Result<Trajectory> {
     parse_trajectory(&read_file(path)?, &path.display().to_string())
+}
+
+/// Reads and checks sensors from in-memory columns `id`, `x`, `y`, `sigma_deg`, optional
+/// `bias_deg`: the checks and messages of [`parse_sensors`], located by row.
+pub fn sensors_from_columns(table: &Columns<'_>) -> Result<Vec<Sensor>> {
+    read::sensors(&mut ColumnSource::new(table)?)
+}
+
+/// Reads and checks measurements from in-memory columns `scan`, `sensor`, `azimuth_deg`,
+/// optional `target`, against the sensor list: the checks, grouping and messages of
+/// [`parse_measurements`], located by row (a repeat names both rows).
+pub fn measurements_from_columns(table: &Columns<'_>, sensors: &[Sensor]) -> Result<Measurements> {
+    let rows = read::measurement_rows(&mut ColumnSource::new(table)?, sensors)?;
+    read::group_measurements(rows, Origin::Table(table.name()), sensors)
+}
+
+/// Reads and checks a trajectory from in-memory columns `scan`, `x`, `y`, optional
+/// `target`: the checks, order and messages of [`parse_trajectory`], located by row.
+pub fn trajectory_from_columns(table: &Columns<'_>) -> Result<Trajectory> {
+    read::trajectory(&mut ColumnSource::new(table)?)
 }
 
 #[cfg(test)]

@@ -3,85 +3,59 @@
 
 use std::collections::HashMap;
 
+use super::field::{ANGLE, POSITION};
 use super::group::{Grouper, Parts, Row};
-use super::table::{Col, Table};
-use super::{MAX_ABS_ANGLE_DEG, MAX_ABS_POSITION, MAX_SIGMA_DEG, MIN_SIGMA_DEG};
-use crate::error::{Error, Result};
+use super::source::{Kind, Origin, Source};
+use super::table::Table;
+use crate::error::Result;
 use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
-const WHY_POSITION: &str = "a coordinate this large leaves no precision for the geometry";
-pub(super) const WHY_ANGLE: &str =
-    "an angle this large in degrees has lost its fractional precision";
-
-fn position(t: &Table<'_>, c: Col) -> Result<f64> {
-    t.number(c, MAX_ABS_POSITION, WHY_POSITION)
-}
-
 /// Parses a sensor file (`id`, `x`, `y`, `sigma_deg`, optional `bias_deg`).
 pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
-    let mut t = Table::new(bytes, file_name)?;
-    let id = t.column("id")?;
-    let x = t.column("x")?;
-    let y = t.column("y")?;
-    let sigma = t.column("sigma_deg")?;
-    let bias = t.optional_column("bias_deg");
+    sensors(&mut Table::new(bytes, file_name)?)
+}
+
+/// Reads and checks the sensors of any source (see [`parse_sensors`]).
+pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
+    let id = t.column("id", Kind::Text)?;
+    let x = t.column("x", Kind::Number)?;
+    let y = t.column("y", Kind::Number)?;
+    let sigma = t.column("sigma_deg", Kind::Number)?;
+    let bias = t.optional_column("bias_deg", Kind::Number);
     let mut sensors: Vec<Sensor> = Vec::new();
     let mut seen: HashMap<String, u64> = HashMap::new();
     while t.next_row()? {
-        let name = t.text(id)?;
-        if name.trim().is_empty() {
-            return Err(t.error(Some("id"), "is blank"));
-        }
-        if let Some(first) = seen.get(name) {
+        let name = t.sensor_id(id)?;
+        if let Some(&first) = seen.get(name) {
+            let place = t.origin().place(first);
             return Err(t.error(
                 Some("id"),
-                format!("\"{name}\" repeats the sensor of line {first}"),
+                format!("\"{name}\" repeats the sensor of {place}"),
             ));
         }
-        seen.insert(name.to_owned(), t.line_no());
-        let px = position(&t, x)?;
-        let py = position(&t, y)?;
-        let s = t.number(sigma, f64::MAX, "")?;
-        let raw = t.field(sigma.index);
-        if s <= 0.0 {
-            return Err(t.error(Some("sigma_deg"), format!("{raw} must be greater than 0")));
-        }
-        if s < MIN_SIGMA_DEG {
-            return Err(t.error(
-                Some("sigma_deg"),
-                format!(
-                    "{raw} is too small: it must be at least {MIN_SIGMA_DEG:e} (its inverse square would overflow the weights)"
-                ),
-            ));
-        }
-        if s > MAX_SIGMA_DEG {
-            return Err(t.error(
-                Some("sigma_deg"),
-                format!(
-                    "{raw} is too large: it must be at most {MAX_SIGMA_DEG} (a wider azimuth noise carries no information)"
-                ),
-            ));
-        }
+        seen.insert(name.to_owned(), t.at());
+        let px = t.number(x, POSITION)?;
+        let py = t.number(y, POSITION)?;
+        let s = t.sigma_deg(sigma)?;
         let b = match bias {
-            Some(c) => t.optional_number(c, MAX_ABS_ANGLE_DEG, WHY_ANGLE)?,
+            Some(c) => t.optional_number(c, ANGLE)?,
             None => None,
         };
         sensors.push(Sensor::from_degrees(name, px, py, s, b));
     }
     if sensors.is_empty() {
-        return Err(Error::input(
-            file_name,
+        let origin = t.origin();
+        return Err(origin.error(
             None,
             None,
-            "has no sensors: a header and nothing else",
+            format!("has no sensors: {}", origin.no_rows()),
         ));
     }
     Ok(sensors)
 }
-
 /// Packs a text of at most 8 bytes into an integer (with its length), for fast equality.
 #[inline]
 fn pack(s: &str) -> Option<u64> {
@@ -121,7 +95,7 @@ impl<'s> SensorIndex<'s> {
     }
 
     /// The index of the sensor with this id, if any.
-    #[inline]
+    #[inline(always)]
     pub(super) fn get(&mut self, id: &str) -> Option<usize> {
         let found = match pack(id) {
             Some(p) if self.packed.len() <= 16 => {
@@ -159,30 +133,27 @@ pub fn parse_measurements(
     file_name: &str,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
-    let rows = measurement_rows(bytes, file_name, sensors)?;
-    group_measurements(rows, file_name, sensors)
+    let rows = measurement_rows(&mut Table::new(bytes, file_name)?, sensors)?;
+    group_measurements(rows, Origin::File(file_name), sensors)
 }
 
-/// The rows of a measurement file, each target's grouper holding its rows (see
-/// [`parse_measurements`]); nothing in it borrows the file's bytes, which can be freed
-/// before the rows are grouped.
+/// The rows of a measurement table, each target's grouper holding its rows (see
+/// [`parse_measurements`]); nothing in it borrows the source, which (a file's bytes) can
+/// be freed before the rows are grouped.
 pub(super) struct MeasurementRows {
     groups: Vec<Grouper>,
     targets: Vec<String>,
 }
 
-/// Reads and checks every row of a measurement file (first part of
+/// Reads and checks every row of a measurement table (first part of
 /// [`parse_measurements`]).
-pub(super) fn measurement_rows(
-    bytes: &[u8],
-    file_name: &str,
-    sensors: &[Sensor],
-) -> Result<MeasurementRows> {
-    let mut t = Table::new(bytes, file_name)?;
-    let scan = t.column("scan")?;
-    let sensor = t.column("sensor")?;
-    let azimuth = t.column("azimuth_deg")?;
-    let target = t.optional_column("target");
+pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Result<MeasurementRows> {
+    // The unit's key. `time` (issue 11) would be a second, exclusive key column here, read
+    // by its own check of `field` into the same ordered key.
+    let scan = t.column("scan", Kind::Integer)?;
+    let sensor = t.column("sensor", Kind::Text)?;
+    let azimuth = t.column("azimuth_deg", Kind::Number)?;
+    let target = t.optional_column("target", Kind::Text);
     let mut index = SensorIndex::new(sensors);
     // One grouper per target (slot 0: the unnamed target, "" when there is no target
     // column): each target's rows usually come sorted even when targets interleave.
@@ -200,9 +171,9 @@ pub(super) fn measurement_rows(
                 format!("\"{id}\" is not the id of a sensor in the sensor file"),
             ));
         };
-        let a = t.number(azimuth, MAX_ABS_ANGLE_DEG, WHY_ANGLE)?;
+        let a = t.number(azimuth, ANGLE)?;
         if let Some(c) = target {
-            let label = t.field(c.index);
+            let label = t.label(c)?;
             if label != targets[last_target as usize] {
                 last_target = match target_index.get(label) {
                     Some(&i) => i,
@@ -219,23 +190,24 @@ pub(super) fn measurement_rows(
         let row = Row {
             scan: k,
             sensor: s as u32,
-            line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
+            at: u32::try_from(t.at()).unwrap_or(u32::MAX),
             azimuth_rad: a.to_radians(),
         };
         let g = &mut groups[last_target as usize];
         if !any {
-            // Room for all rows, from the file size and the length of the first row, so
-            // that the arrays are not grown (and their capacity doubled) on the way.
+            // Room for all rows, from the size of the table and (in a file) the length of
+            // the first row, so that the arrays are not grown (and their capacity doubled)
+            // on the way.
             g.reserve(t.rows_left_estimate());
             any = true;
         }
-        if let Err(first_line) = g.push(row) {
+        if let Err(first) = g.push(row) {
             return Err(duplicate(
-                file_name,
+                t.origin(),
                 sensors,
                 &targets[last_target as usize],
                 &row,
-                first_line,
+                first,
             ));
         }
     }
@@ -246,7 +218,7 @@ pub(super) fn measurement_rows(
 /// of [`parse_measurements`]).
 pub(super) fn group_measurements(
     rows: MeasurementRows,
-    file_name: &str,
+    origin: Origin<'_>,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
     let MeasurementRows {
@@ -255,24 +227,23 @@ pub(super) fn group_measurements(
     } = rows;
     // Targets in order of first appearance.
     let mut order: Vec<usize> = (0..groups.len())
-        .filter(|&i| groups[i].first_line.is_some())
+        .filter(|&i| groups[i].first_at.is_some())
         .collect();
     if order.is_empty() {
-        return Err(Error::input(
-            file_name,
+        return Err(origin.error(
             None,
             None,
-            "has no measurements: a header and nothing else",
+            format!("has no measurements: {}", origin.no_rows()),
         ));
     }
-    order.sort_by_key(|&i| groups[i].first_line);
+    order.sort_by_key(|&i| groups[i].first_at);
     let mut labels = Vec::with_capacity(order.len());
     let mut parts: Option<Parts> = None;
     for (new, &old) in order.iter().enumerate() {
         let g = std::mem::take(&mut groups[old]);
         let (mut units, offsets, sensor_of, azimuth_rad) = g
             .finish()
-            .map_err(|(r, first)| duplicate(file_name, sensors, &targets[old], &r, first))?;
+            .map_err(|(r, first)| duplicate(origin, sensors, &targets[old], &r, first))?;
         for u in &mut units {
             u.target = new as u32;
         }
@@ -307,20 +278,27 @@ pub(super) fn group_measurements(
     ))
 }
 
-/// The error for a row that repeats the (target, scan, sensor) of line `first_line`.
-fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_line: u32) -> Error {
+/// The error for a row that repeats the (target, scan, sensor) of row `first` (a line of a
+/// file, a row of a table).
+pub(super) fn duplicate(
+    origin: Origin<'_>,
+    sensors: &[Sensor],
+    label: &str,
+    r: &Row,
+    first: u32,
+) -> crate::Error {
     let unit = if label.is_empty() {
         format!("scan {}", r.scan)
     } else {
         format!("target \"{label}\" scan {}", r.scan)
     };
-    Error::input(
-        file_name,
-        Some(u64::from(r.line)),
+    origin.error(
+        Some(u64::from(r.at)),
         Some("sensor"),
         format!(
-            "\"{}\" at {unit} repeats line {first_line}: at most one row per target, scan and sensor",
-            sensors[r.sensor as usize].id
+            "\"{}\" at {unit} repeats {}: at most one row per target, scan and sensor",
+            sensors[r.sensor as usize].id,
+            origin.place(u64::from(first))
         ),
     )
 }
@@ -328,19 +306,26 @@ fn duplicate(file_name: &str, sensors: &[Sensor], label: &str, r: &Row, first_li
 /// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by
 /// target (in order of first appearance) and scan.
 pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
-    let mut t = Table::new(bytes, file_name)?;
-    let scan = t.column("scan")?;
-    let x = t.column("x")?;
-    let y = t.column("y")?;
-    let target = t.optional_column("target");
+    trajectory(&mut Table::new(bytes, file_name)?)
+}
+
+/// Reads and checks the trajectory of any source (see [`parse_trajectory`]).
+pub(super) fn trajectory(t: &mut impl Source) -> Result<Trajectory> {
+    let scan = t.column("scan", Kind::Integer)?;
+    let x = t.column("x", Kind::Number)?;
+    let y = t.column("y", Kind::Number)?;
+    let target = t.optional_column("target", Kind::Text);
     let mut targets: Vec<String> = Vec::new();
     let mut target_index: HashMap<String, usize> = HashMap::new();
     let mut rows: Vec<(u32, i64, u64, Point)> = Vec::new();
     while t.next_row()? {
         let k = t.integer(scan)?;
-        let px = position(&t, x)?;
-        let py = position(&t, y)?;
-        let label = target.map_or("", |c| t.field(c.index));
+        let px = t.number(x, POSITION)?;
+        let py = t.number(y, POSITION)?;
+        let label = match target {
+            Some(c) => t.label(c)?,
+            None => "",
+        };
         let ti = match target_index.get(label) {
             Some(&i) => i,
             None => {
@@ -349,14 +334,14 @@ pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
                 targets.len() - 1
             }
         };
-        rows.push((ti as u32, k, t.line_no(), Point::new(px, py)));
+        rows.push((ti as u32, k, t.at(), Point::new(px, py)));
     }
+    let origin = t.origin();
     if rows.is_empty() {
-        return Err(Error::input(
-            file_name,
+        return Err(origin.error(
             None,
             None,
-            "has no trajectory points: a header and nothing else",
+            format!("has no trajectory points: {}", origin.no_rows()),
         ));
     }
     rows.sort_by_key(|r| (r.0, r.1, r.2));
@@ -369,11 +354,13 @@ pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
             } else {
                 format!("{} of target \"{label}\"", w[1].1)
             };
-            return Err(Error::input(
-                file_name,
+            return Err(origin.error(
                 Some(second),
                 Some("scan"),
-                format!("{unit} repeats line {first}: one position per target and scan"),
+                format!(
+                    "{unit} repeats {}: one position per target and scan",
+                    origin.place(first)
+                ),
             ));
         }
     }

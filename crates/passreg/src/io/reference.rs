@@ -4,8 +4,9 @@
 
 use std::collections::HashMap;
 
-use super::MAX_ABS_ANGLE_DEG;
-use super::read::{SensorIndex, WHY_ANGLE};
+use super::field::ANGLE;
+use super::read::SensorIndex;
+use super::source::{Kind, Source};
 use super::table::Table;
 use crate::error::{Error, Result};
 use crate::measurements::{Measurements, UnitKey};
@@ -39,10 +40,10 @@ pub fn parse_measurements(
     sensors: &[Sensor],
 ) -> Result<Measurements> {
     let mut t = Table::new(bytes, file_name)?;
-    let scan = t.column("scan")?;
-    let sensor = t.column("sensor")?;
-    let azimuth = t.column("azimuth_deg")?;
-    let target = t.optional_column("target");
+    let scan = t.column("scan", Kind::Integer)?;
+    let sensor = t.column("sensor", Kind::Text)?;
+    let azimuth = t.column("azimuth_deg", Kind::Number)?;
+    let target = t.optional_column("target", Kind::Text);
     let mut index = SensorIndex::new(sensors);
     // A rough capacity from the file size: ~30 bytes a row.
     // One grouper per target (slot 0: the unnamed target, "" when there is no target
@@ -62,9 +63,9 @@ pub fn parse_measurements(
                 format!("\"{id}\" is not the id of a sensor in the sensor file"),
             ));
         };
-        let a = t.number(azimuth, MAX_ABS_ANGLE_DEG, WHY_ANGLE)?;
+        let a = t.number(azimuth, ANGLE)?;
         if let Some(c) = target {
-            let label = t.field(c.index);
+            let label = t.label(c)?;
             if label != targets[last_target as usize] {
                 last_target = match target_index.get(label) {
                     Some(&i) => i,
@@ -82,7 +83,7 @@ pub fn parse_measurements(
             target: last_target,
             scan: k,
             sensor: s as u32,
-            line: u32::try_from(t.line_no()).unwrap_or(u32::MAX),
+            line: u32::try_from(t.at()).unwrap_or(u32::MAX),
             azimuth_rad: a.to_radians(),
         };
         let g = &mut groups[last_target as usize];

@@ -5,17 +5,13 @@
 //!
 //! The whole file is checked as UTF-8 once; rows are then split into spans of the line
 //! (no allocation per field) unless a line contains a quote, when the unquoted fields are
-//! copied into one reused buffer.
+//! copied into one reused buffer. Numbers are read by the standard library's parser.
+//!
+//! Why not the `csv` crate: measured on `benches/read.rs`, see [`Table::advance`].
 
-use super::number::{fast_f64, fast_i64};
+use super::field::Cell;
+use super::source::{Col, Kind, Origin, Source};
 use crate::error::{Error, Result};
-
-/// A column of the header: its index and its name (for messages).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Col {
-    pub index: usize,
-    pub name: &'static str,
-}
 
 /// The rows of one CSV text, read one at a time.
 pub(crate) struct Table<'a> {
@@ -140,67 +136,6 @@ impl<'a> Table<'a> {
         self.header_line
     }
 
-    /// A required column; its absence is an error naming it.
-    pub fn column(&self, name: &'static str) -> Result<Col> {
-        self.optional_column(name).ok_or_else(|| {
-            Error::input(
-                self.file,
-                Some(self.header_line),
-                Some(name),
-                format!(
-                    "column is missing from the header (found: {})",
-                    self.header.join(", ")
-                ),
-            )
-        })
-    }
-
-    /// An optional column.
-    pub fn optional_column(&self, name: &'static str) -> Option<Col> {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .map(|index| Col { index, name })
-    }
-
-    /// Moves to the next data row; `Ok(false)` at the end of the file. A row whose number
-    /// of fields differs from the header's is an error.
-    pub fn next_row(&mut self) -> Result<bool> {
-        if !self.advance()? {
-            return Ok(false);
-        }
-        if self.spans.len() != self.header.len() {
-            return Err(self.error(
-                None,
-                format!(
-                    "row has {} fields but the header (line {}) has {}",
-                    self.spans.len(),
-                    self.header_line,
-                    self.header.len()
-                ),
-            ));
-        }
-        Ok(true)
-    }
-
-    /// Rows still to come, the current one included, estimated from the length of the
-    /// current row (files write later rows with longer scan numbers, not shorter), taken
-    /// as at least 20 bytes so that a very short first row cannot reserve several times
-    /// the file's size.
-    pub fn rows_left_estimate(&self) -> usize {
-        (self.text.len() - self.line_start) / (self.pos - self.line_start).max(20) + 1
-    }
-
-    /// Line number of the current row.
-    pub fn line_no(&self) -> u64 {
-        self.line_no
-    }
-
-    /// An input error at the current line.
-    pub fn error(&self, field: Option<&str>, message: impl Into<String>) -> Error {
-        Error::input(self.file, Some(self.line_no), field, message)
-    }
-
     /// The text of field `i` of the current row, without surrounding blanks or quotes.
     #[inline]
     pub fn field(&self, i: usize) -> &str {
@@ -210,67 +145,6 @@ impl<'a> Table<'a> {
         } else {
             &self.text[a..b]
         }
-    }
-
-    /// The text of a column; empty text is an error.
-    #[inline]
-    pub fn text(&self, c: Col) -> Result<&str> {
-        let s = self.field(c.index);
-        if s.is_empty() {
-            return Err(self.error(Some(c.name), "is empty"));
-        }
-        Ok(s)
-    }
-
-    /// A finite number with `|v| ≤ max_abs`; `why` explains the limit.
-    #[inline]
-    pub fn number(&self, c: Col, max_abs: f64, why: &str) -> Result<f64> {
-        let s = self.text(c)?;
-        let parsed = match fast_f64(s) {
-            Some(v) => Ok(v),
-            None => s.parse::<f64>(),
-        };
-        match parsed {
-            Ok(v) if v.is_finite() && v.abs() <= max_abs => Ok(v),
-            Ok(v) if v.is_finite() => Err(self.error(
-                Some(c.name),
-                format!(
-                    "{s} is out of range: |{}| must be at most {max_abs:e} ({why})",
-                    c.name
-                ),
-            )),
-            Ok(_) => Err(self.error(Some(c.name), format!("\"{s}\" is not a finite number"))),
-            Err(_) => Err(self.error(Some(c.name), format!("\"{s}\" is not a number"))),
-        }
-    }
-
-    /// An optional number: an empty field is `None`.
-    pub fn optional_number(&self, c: Col, max_abs: f64, why: &str) -> Result<Option<f64>> {
-        if self.field(c.index).is_empty() {
-            return Ok(None);
-        }
-        self.number(c, max_abs, why).map(Some)
-    }
-
-    /// An integer.
-    #[inline]
-    pub fn integer(&self, c: Col) -> Result<i64> {
-        let s = self.text(c)?;
-        if let Some(v) = fast_i64(s) {
-            return Ok(v);
-        }
-        s.parse::<i64>().map_err(|_| {
-            let why = match s.parse::<f64>() {
-                Ok(v) if v.is_finite() && v.fract() == 0.0 && v.abs() >= 9.2e18 => {
-                    "is out of range for an integer (at most 9223372036854775807 in size)"
-                }
-                Ok(v) if v.is_finite() && v.fract() == 0.0 => {
-                    "is not an integer: write it with digits only"
-                }
-                _ => "is not an integer",
-            };
-            self.error(Some(c.name), format!("\"{s}\" {why}"))
-        })
     }
 
     /// Reads the next non-blank, non-comment line and splits it: one pass over the bytes,
@@ -423,6 +297,68 @@ impl<'a> Table<'a> {
     }
 }
 
+impl Source for Table<'_> {
+    fn origin(&self) -> Origin<'_> {
+        Origin::File(self.file)
+    }
+
+    fn optional_column(&mut self, name: &'static str, _kind: Kind) -> Option<Col> {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .map(|index| Col { index, name })
+    }
+
+    fn missing_column(&self, name: &'static str) -> Error {
+        Error::input(
+            self.file,
+            Some(self.header_line),
+            Some(name),
+            format!(
+                "column is missing from the header (found: {})",
+                self.header.join(", ")
+            ),
+        )
+    }
+
+    /// Moves to the next data row; `Ok(false)` at the end of the file. A row whose number
+    /// of fields differs from the header's is an error.
+    fn next_row(&mut self) -> Result<bool> {
+        if !self.advance()? {
+            return Ok(false);
+        }
+        if self.spans.len() != self.header.len() {
+            return Err(self.error(
+                None,
+                format!(
+                    "row has {} fields but the header (line {}) has {}",
+                    self.spans.len(),
+                    self.header_line,
+                    self.header.len()
+                ),
+            ));
+        }
+        Ok(true)
+    }
+
+    #[inline]
+    fn cell(&self, c: Col) -> Cell<'_> {
+        Cell::Text(self.field(c.index))
+    }
+
+    /// The physical line of the current row.
+    fn at(&self) -> u64 {
+        self.line_no
+    }
+
+    /// Estimated from the length of the current row (files write later rows with longer
+    /// scan numbers, not shorter), taken as at least 20 bytes so that a very short first
+    /// row cannot reserve several times the file's size.
+    fn rows_left_estimate(&self) -> usize {
+        (self.text.len() - self.line_start) / (self.pos - self.line_start).max(20) + 1
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -435,7 +371,7 @@ mod tests {
         )];
         while t.next_row().unwrap() {
             out.push((
-                t.line_no(),
+                t.at(),
                 (0..t.header.len()).map(|i| t.field(i).to_owned()).collect(),
             ));
         }
@@ -511,7 +447,7 @@ mod tests {
             let width = t.header.len();
             loop {
                 match t.next_row() {
-                    Ok(true) => got.push((t.line_no(), (0..width).map(|i| t.field(i).to_owned()).collect())),
+                    Ok(true) => got.push((t.at(), (0..width).map(|i| t.field(i).to_owned()).collect())),
                     Ok(false) => break,
                     Err(e) => {
                         // A row of another width: the first such expected row.

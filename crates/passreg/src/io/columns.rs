@@ -72,10 +72,7 @@ impl Column<'_> {
 
     /// True for columns of text.
     fn is_text(&self) -> bool {
-        matches!(
-            self,
-            Column::Text(_) | Column::Str(_) | Column::OptText(_)
-        )
+        matches!(self, Column::Text(_) | Column::Str(_) | Column::OptText(_))
     }
 }
 
@@ -160,7 +157,10 @@ impl<'t> ColumnSource<'t> {
         let origin = Origin::Table(&table.name);
         let cols = &table.columns;
         for (i, (name, _)) in cols.iter().enumerate() {
-            if let Some(j) = cols[..i].iter().position(|(h, _)| !name.is_empty() && h == name) {
+            if let Some(j) = cols[..i]
+                .iter()
+                .position(|(h, _)| !name.is_empty() && h == name)
+            {
                 return Err(origin.error(
                     None,
                     Some(name),
@@ -225,7 +225,10 @@ impl Source for ColumnSource<'_> {
         self.origin().error(
             None,
             Some(name),
-            format!("column is missing from the table (found: {})", found.join(", ")),
+            format!(
+                "column is missing from the table (found: {})",
+                found.join(", ")
+            ),
         )
     }
 

@@ -82,7 +82,10 @@ pub(crate) fn text(cell: Cell<'_>) -> Checked<&str> {
         Cell::Text("") => Err("is empty".into()),
         Cell::Text(s) => Ok(s),
         // Sources give text fields as text (columns of numbers are converted first).
-        other => Err(format!("{} is a number where text is expected", other.shown())),
+        other => Err(format!(
+            "{} is a number where text is expected",
+            other.shown()
+        )),
     }
 }
 
@@ -164,15 +167,16 @@ pub(crate) fn sigma_deg(cell: Cell<'_>) -> Checked<f64> {
 pub(crate) fn integer(cell: Cell<'_>) -> Checked<i64> {
     match cell {
         Cell::Int(i) => Ok(i),
-        // -2^63 ≤ v < 2^63: exactly representable, converted without rounding.
-        Cell::Float(v) if v.fract() == 0.0 && (-9.223_372_036_854_775_808e18..9.223_372_036_854_775_808e18).contains(&v) => {
-            Ok(v as i64)
-        }
+        // -2^63 ≤ v < 2^63: an integer there converts without rounding.
+        Cell::Float(v) if v.fract() == 0.0 && (MIN_I64..-MIN_I64).contains(&v) => Ok(v as i64),
         Cell::Float(_) => integer_text(&cell.shown()),
         Cell::Text("") => Err("is empty".into()),
         Cell::Text(s) => integer_text(s),
     }
 }
+
+/// -2^63, exact.
+const MIN_I64: f64 = i64::MIN as f64;
 
 /// An integer written as text: digits with an optional sign.
 #[inline]
@@ -223,8 +227,11 @@ mod tests {
             integer(Cell::Text("2.0")),
             Err("\"2.0\" is not an integer: write it with digits only".into())
         );
-        assert_eq!(integer(Cell::Float(-9.223_372_036_854_775_808e18)), Ok(i64::MIN));
-        assert!(integer(Cell::Float(9.223_372_036_854_775_808e18)).is_err());
+        assert_eq!(integer(Cell::Float(MIN_I64)), Ok(i64::MIN));
+        assert_eq!(
+            integer(Cell::Float(-MIN_I64)),
+            Err("\"9.223372036854776e18\" is out of range for an integer (at most 9223372036854775807 in size)".into())
+        );
         assert_eq!(
             number(Cell::Float(f64::NAN), "azimuth_deg", ANGLE),
             Err("\"NaN\" is not a finite number".into())

@@ -28,6 +28,7 @@
 //! rows into units.
 
 mod columns;
+mod csv_table;
 mod field;
 mod group;
 mod read;

@@ -48,11 +48,7 @@ pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
     }
     if sensors.is_empty() {
         let origin = t.origin();
-        return Err(origin.error(
-            None,
-            None,
-            format!("has no sensors: {}", origin.no_rows()),
-        ));
+        return Err(origin.error(None, None, format!("has no sensors: {}", origin.no_rows())));
     }
     Ok(sensors)
 }
@@ -133,7 +129,14 @@ pub fn parse_measurements(
     file_name: &str,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
-    let rows = measurement_rows(&mut Table::new(bytes, file_name)?, sensors)?;
+    let rows = if std::env::var_os("PASSREG_CSV_CRATE").is_some() && !bytes.contains(&b'"') {
+        measurement_rows(
+            &mut super::csv_table::CsvTable::new(bytes, file_name)?,
+            sensors,
+        )?
+    } else {
+        measurement_rows(&mut Table::new(bytes, file_name)?, sensors)?
+    };
     group_measurements(rows, Origin::File(file_name), sensors)
 }
 

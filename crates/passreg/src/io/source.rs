@@ -129,8 +129,7 @@ pub(crate) trait Source {
 
     /// An optional number within `limit`: an empty cell is `None`.
     fn optional_number(&self, c: Col, limit: Limit) -> Result<Option<f64>> {
-        field::optional_number(self.cell(c), c.name, limit)
-            .map_err(|m| self.error(Some(c.name), m))
+        field::optional_number(self.cell(c), c.name, limit).map_err(|m| self.error(Some(c.name), m))
     }
 
     /// A noise standard deviation in degrees.

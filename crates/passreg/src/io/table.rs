@@ -136,6 +136,12 @@ impl<'a> Table<'a> {
         self.header_line
     }
 
+    /// EXPERIMENT: the text, the offset after the header line, the line number after it,
+    /// the header's width.
+    pub fn rest(&self) -> (&'a str, usize, u64, usize) {
+        (self.text, self.pos, self.lines_seen + 1, self.header.len())
+    }
+
     /// The text of field `i` of the current row, without surrounding blanks or quotes.
     #[inline]
     pub fn field(&self, i: usize) -> &str {

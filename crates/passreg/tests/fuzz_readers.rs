@@ -1,13 +1,15 @@
 //! Robustness of the CSV readers (issue 6): arbitrary bytes and mutations of valid files
 //! never panic and always give `Ok` or `Error::Input`; writing then reading valid data gives
-//! back identical values.
+//! back identical values; in-memory columns give the values and messages (located by row)
+//! of the same tables read from files.
 //!
 //! A few hundred cases run in `cargo test`; a longer run:
 //! `PASSREG_FUZZ_CASES=100000 cargo test -p passreg --release --test fuzz_readers`.
 
 use passreg::io::{
-    parse_measurements, parse_sensors, parse_trajectory, write_measurements, write_sensors,
-    write_trajectory,
+    Column, Columns, measurements_from_columns, parse_measurements, parse_sensors,
+    parse_trajectory, sensors_from_columns, trajectory_from_columns, write_measurements,
+    write_sensors, write_trajectory,
 };
 use passreg::{Error, Measurements, Record, Sensor, Trajectory, TrajectoryPoint};
 use proptest::prelude::*;
@@ -310,5 +312,298 @@ proptest! {
                 prop_assert!(a.target == b.target && a.scan == b.scan && a.sensor == b.sensor, "{}", e);
             }
         }
+    }
+}
+
+// ---- in-memory columns against the CSV readers ----------------------------------------------
+
+/// One generated cell: text, a real, an integer, or missing.
+#[derive(Clone, Debug)]
+enum Gen {
+    T(String),
+    F(f64),
+    I(i64),
+    Missing,
+}
+
+/// The text of a real as passreg writes it (the columns' rule for messages and ids).
+fn real_text(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-5..1e16).contains(&a) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// The CSV field whose value is the cell's (quoted when the text would not read back as
+/// it is; a NaN in a text column is a missing cell).
+fn csv_field(g: &Gen, text_field: bool) -> String {
+    match g {
+        Gen::T(s) => {
+            let quote =
+                s.contains([',', '"']) || s.starts_with('#') || s.trim_ascii().len() != s.len();
+            if quote {
+                format!("\"{}\"", s.replace('"', "\"\""))
+            } else {
+                s.clone()
+            }
+        }
+        Gen::F(v) if text_field && v.is_nan() => String::new(),
+        Gen::F(v) => real_text(*v),
+        Gen::I(i) => i.to_string(),
+        Gen::Missing => String::new(),
+    }
+}
+
+/// Owned storage of one generated column, of one kind.
+enum Store {
+    Text(Vec<Option<String>>),
+    F64(Vec<Option<f64>>),
+    I64(Vec<Option<i64>>),
+}
+
+impl Store {
+    fn of(cells: &[Gen]) -> Store {
+        if cells.iter().any(|g| matches!(g, Gen::F(_))) {
+            Store::F64(
+                cells
+                    .iter()
+                    .map(|g| if let Gen::F(v) = g { Some(*v) } else { None })
+                    .collect(),
+            )
+        } else if cells.iter().any(|g| matches!(g, Gen::I(_))) {
+            Store::I64(
+                cells
+                    .iter()
+                    .map(|g| if let Gen::I(v) = g { Some(*v) } else { None })
+                    .collect(),
+            )
+        } else {
+            Store::Text(
+                cells
+                    .iter()
+                    .map(|g| {
+                        if let Gen::T(s) = g {
+                            Some(s.clone())
+                        } else {
+                            None
+                        }
+                    })
+                    .collect(),
+            )
+        }
+    }
+
+    /// The column: the plain variant when nothing is missing.
+    fn column<'a>(
+        &'a self,
+        plain: &'a mut Vec<String>,
+        reals: &'a mut Vec<f64>,
+        ints: &'a mut Vec<i64>,
+    ) -> Column<'a> {
+        match self {
+            Store::Text(v) if v.iter().all(Option::is_some) => {
+                *plain = v.iter().flatten().cloned().collect();
+                Column::Text(plain)
+            }
+            Store::Text(v) => Column::OptText(v),
+            Store::F64(v) if v.iter().all(Option::is_some) => {
+                *reals = v.iter().flatten().copied().collect();
+                Column::F64(reals)
+            }
+            Store::F64(v) => Column::OptF64(v),
+            Store::I64(v) if v.iter().all(Option::is_some) => {
+                *ints = v.iter().flatten().copied().collect();
+                Column::I64(ints)
+            }
+            Store::I64(v) => Column::OptI64(v),
+        }
+    }
+}
+
+/// A CSV message located as the columns' message would be: the file's line L (the header
+/// at line 1, no blank lines) is the table's row L − 1.
+fn as_rows(message: &str, file: &str, table: &str) -> String {
+    let rest = &message[file.len()..];
+    let mut out = match rest.strip_prefix(':').and_then(|r| r.split_once(':')) {
+        Some((line, tail)) if line.parse::<u64>().is_ok() => {
+            format!("{table} row {}:{tail}", line.parse::<u64>().unwrap() - 1)
+        }
+        _ => format!("{table}{rest}"),
+    };
+    // "line N" of another row.
+    while let Some(at) = out.find("line ") {
+        let digits: String = out[at + 5..]
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect();
+        let n: u64 = digits.parse().unwrap();
+        out.replace_range(at..at + 5 + digits.len(), &format!("row {}", n - 1));
+    }
+    out.replace("a header and nothing else", "the table has no rows")
+}
+
+/// Text cells: valid and invalid numbers, ids, labels, blanks, quotes.
+fn text_cell() -> impl Strategy<Value = Gen> {
+    prop_oneof![
+        (-50i64..50).prop_map(|i| Gen::T(i.to_string())),
+        (-720f64..720.0).prop_map(|v| Gen::T(format!("{v}"))),
+        prop::sample::select(vec![
+            "",
+            " ",
+            "abc",
+            "NaN",
+            "inf",
+            "1e400",
+            "-2e9",
+            "1e13",
+            "1.5",
+            "2.0",
+            "+7",
+            " 4 ",
+            "1,5",
+            "\"q\"",
+            "#3",
+            "A",
+            "B",
+            "C",
+            "Z",
+            " A",
+            "A,B",
+            "t",
+            "u",
+            "0",
+            "-0",
+            "1e-20",
+            "400",
+            "99999999999999999999",
+        ])
+        .prop_map(|s| Gen::T(s.to_string())),
+        Just(Gen::Missing),
+    ]
+}
+
+/// Reals, with the awkward ones.
+fn real_cell() -> impl Strategy<Value = Gen> {
+    prop_oneof![
+        4 => (-720f64..720.0).prop_map(Gen::F),
+        1 => (-3i64..3).prop_map(|i| Gen::F(i as f64)),
+        1 => prop::sample::select(vec![f64::NAN, f64::INFINITY, -f64::INFINITY, 2e9, 1e13, 1e19, 2.5, -0.0, 0.0, 1e-300, 1e-20, 400.0])
+            .prop_map(Gen::F),
+        1 => Just(Gen::Missing),
+    ]
+}
+
+fn int_cell() -> impl Strategy<Value = Gen> {
+    prop_oneof![
+        6 => (-4i64..6).prop_map(Gen::I),
+        1 => prop::sample::select(vec![i64::MIN, i64::MAX, 1_000_000_007_000]).prop_map(Gen::I),
+        1 => Just(Gen::Missing),
+    ]
+}
+
+/// A column of `n` cells of one kind: text, reals or integers.
+fn column_cells(n: usize) -> impl Strategy<Value = Vec<Gen>> {
+    prop_oneof![
+        prop::collection::vec(text_cell(), n..=n),
+        prop::collection::vec(real_cell(), n..=n),
+        prop::collection::vec(int_cell(), n..=n),
+    ]
+}
+
+/// A table: the columns (in this order) and `0..rows` rows.
+fn table(names: &'static [&'static str], rows: usize) -> impl Strategy<Value = Vec<Vec<Gen>>> {
+    (0..rows)
+        .prop_flat_map(move |n| prop::collection::vec(column_cells(n), names.len()..=names.len()))
+}
+
+/// Reads one generated table both ways; the outcomes (values, or messages located by row)
+/// must agree.
+fn compare<T: PartialEq + std::fmt::Debug>(
+    names: &[&str],
+    cells: &[Vec<Gen>],
+    text_fields: &[&str],
+    table_name: &str,
+    from_csv: impl Fn(&[u8]) -> passreg::Result<T>,
+    from_columns: impl Fn(&Columns<'_>) -> passreg::Result<T>,
+) -> Result<(), TestCaseError> {
+    let rows = cells.first().map_or(0, Vec::len);
+    let mut text = names.join(",");
+    text.push('\n');
+    for r in 0..rows {
+        let fields: Vec<String> = names
+            .iter()
+            .zip(cells)
+            .map(|(name, col)| csv_field(&col[r], text_fields.contains(name)))
+            .collect();
+        text.push_str(&fields.join(","));
+        text.push('\n');
+    }
+    let stores: Vec<Store> = cells.iter().map(|c| Store::of(c)).collect();
+    let mut plain: Vec<Vec<String>> = vec![Vec::new(); names.len()];
+    let mut reals: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut ints: Vec<Vec<i64>> = vec![Vec::new(); names.len()];
+    let mut columns = Columns::new(table_name);
+    for ((((name, store), p), f), i) in names
+        .iter()
+        .zip(&stores)
+        .zip(&mut plain)
+        .zip(&mut reals)
+        .zip(&mut ints)
+    {
+        columns.push(name, store.column(p, f, i));
+    }
+    let file = "f.csv";
+    let a = from_csv(text.as_bytes()).map_err(|e| as_rows(&e.to_string(), file, table_name));
+    let b = from_columns(&columns).map_err(|e| e.to_string());
+    prop_assert_eq!(a, b, "CSV:\n{}", text);
+    Ok(())
+}
+
+const SENSOR_COLUMNS: &[&str] = &["id", "x", "y", "sigma_deg", "bias_deg"];
+const MEASUREMENT_COLUMNS: &[&str] = &["scan", "sensor", "azimuth_deg", "target"];
+const TRAJECTORY_COLUMNS: &[&str] = &["target", "scan", "x", "y"];
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    /// Sensor tables of text, real and integer columns: the same sensors, or the same
+    /// message at the same row, from a file and from columns.
+    #[test]
+    fn sensor_columns_read_like_the_file(cells in table(SENSOR_COLUMNS, 6)) {
+        compare(SENSOR_COLUMNS, &cells, &["id"], "sensors",
+            |b| parse_sensors(b, "f.csv"), sensors_from_columns)?;
+    }
+
+    /// Measurement tables (repeats, unknown sensors, several targets, rows in any order).
+    #[test]
+    fn measurement_columns_read_like_the_file(cells in table(MEASUREMENT_COLUMNS, 30)) {
+        let s = sensors();
+        compare(MEASUREMENT_COLUMNS, &cells, &["sensor", "target"], "measurements",
+            |b| parse_measurements(b, "f.csv", &s), |c| measurements_from_columns(c, &s))?;
+    }
+
+    /// Trajectory tables.
+    #[test]
+    fn trajectory_columns_read_like_the_file(cells in table(TRAJECTORY_COLUMNS, 12)) {
+        compare(TRAJECTORY_COLUMNS, &cells, &["target"], "trajectory",
+            |b| parse_trajectory(b, "f.csv"), trajectory_from_columns)?;
+    }
+
+    /// Valid measurement tables: typed columns of in-range values, mostly accepted.
+    #[test]
+    fn valid_measurement_columns_read_like_the_file(
+        rows in prop::collection::vec((0i64..8, 0usize..3, -720f64..720.0, 0usize..3), 1..40),
+    ) {
+        let s = sensors();
+        let cells = vec![
+            rows.iter().map(|r| Gen::I(r.0)).collect::<Vec<_>>(),
+            rows.iter().map(|r| Gen::T(s[r.1].id.clone())).collect(),
+            rows.iter().map(|r| Gen::F(r.2)).collect(),
+            rows.iter().map(|r| Gen::T(["", "t", "u v"][r.3].to_string())).collect(),
+        ];
+        compare(MEASUREMENT_COLUMNS, &cells, &["sensor", "target"], "measurements",
+            |b| parse_measurements(b, "f.csv", &s), |c| measurements_from_columns(c, &s))?;
     }
 }

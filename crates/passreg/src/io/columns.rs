@@ -7,10 +7,11 @@
 //! of a file and line: `measurements row 3: azimuth_deg "NaN" is not a finite number`.
 //!
 //! Column names are those of the CSV files; extra columns are ignored. A cell is read as
-//! the CSV field with the same text would be: text cells without surrounding ASCII blanks
-//! (and parsed when the field is a number), numbers as themselves, a missing cell (`None`)
-//! as an empty field. A column of numbers where text is expected (numeric sensor ids) reads
-//! as the numbers' text as passreg writes it (`7`, `2.5`); NaN there is a missing cell.
+//! the CSV field with the same value would be: a text cell as a quoted field (nothing
+//! trimmed; parsed when the field is a number), an empty text or a missing cell (`None`) as
+//! an empty field, a number as itself. A column of numbers where text is expected (numeric
+//! sensor ids) reads as the numbers' text as passreg writes it (`7`, `2.5`); NaN there is a
+//! missing cell.
 
 use std::borrow::Cow;
 
@@ -60,9 +61,9 @@ impl Column<'_> {
     #[inline]
     fn cell(&self, i: usize) -> Cell<'_> {
         match *self {
-            Column::Text(v) => Cell::Text(v[i].trim_ascii()),
-            Column::Str(v) => Cell::Text(v[i].trim_ascii()),
-            Column::OptText(v) => Cell::Text(v[i].as_deref().map_or("", str::trim_ascii)),
+            Column::Text(v) => Cell::Text(&v[i]),
+            Column::Str(v) => Cell::Text(v[i]),
+            Column::OptText(v) => Cell::Text(v[i].as_deref().unwrap_or("")),
             Column::F64(v) => Cell::Float(v[i]),
             Column::OptF64(v) => v[i].map_or(Cell::Text(""), Cell::Float),
             Column::I64(v) => Cell::Int(v[i]),

@@ -15,7 +15,8 @@ use super::{MAX_ABS_ANGLE_DEG, MAX_ABS_POSITION, MAX_SIGMA_DEG, MIN_SIGMA_DEG};
 /// One cell of a table row. An empty text is an empty (missing) cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Cell<'a> {
-    /// Text, without surrounding blanks (a CSV field, a string of a column).
+    /// Text: a CSV field without its surrounding blanks and quotes, a string of a column
+    /// as it is.
     Text(&'a str),
     /// A real number of a column.
     Float(f64),

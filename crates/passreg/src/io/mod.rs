@@ -109,6 +109,8 @@ pub fn trajectory_from_columns(table: &Columns<'_>) -> Result<Trajectory> {
 }
 
 #[cfg(test)]
+mod columns_tests;
+#[cfg(test)]
 mod reference;
 #[cfg(test)]
 mod tests;

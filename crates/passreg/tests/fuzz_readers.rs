@@ -365,6 +365,15 @@ enum Store {
 
 impl Store {
     fn of(cells: &[Gen]) -> Store {
+        let kinds = [
+            cells.iter().any(|g| matches!(g, Gen::T(_))),
+            cells.iter().any(|g| matches!(g, Gen::F(_))),
+            cells.iter().any(|g| matches!(g, Gen::I(_))),
+        ];
+        assert!(
+            kinds.iter().filter(|&&k| k).count() <= 1,
+            "one kind per column: {cells:?}"
+        );
         if cells.iter().any(|g| matches!(g, Gen::F(_))) {
             Store::F64(
                 cells
@@ -444,12 +453,46 @@ fn as_rows(message: &str, file: &str, table: &str) -> String {
     out.replace("a header and nothing else", "the table has no rows")
 }
 
-/// Text cells: valid and invalid numbers, ids, labels, blanks, quotes.
-fn text_cell() -> impl Strategy<Value = Gen> {
-    prop_oneof![
-        (-50i64..50).prop_map(|i| Gen::T(i.to_string())),
-        (-720f64..720.0).prop_map(|v| Gen::T(format!("{v}"))),
-        prop::sample::select(vec![
+/// What a column holds, for generating mostly plausible cells of any kind.
+#[derive(Clone, Copy, Debug)]
+enum Field {
+    /// Sensor ids (`id`, `sensor`).
+    Id,
+    /// Target labels.
+    Label,
+    /// `scan`.
+    Int,
+    /// A real number in `lo..hi`.
+    Real(f64, f64),
+}
+
+fn texts(v: &[&'static str]) -> impl Strategy<Value = Gen> + use<> {
+    prop::sample::select(v.to_vec()).prop_map(|s| Gen::T(s.to_string()))
+}
+
+/// Cells that a field accepts, as text, reals or integers (`kind` 0, 1, 2).
+fn good_cell(field: Field, kind: u8) -> BoxedStrategy<Gen> {
+    match (field, kind) {
+        (Field::Id, 0) => texts(&["A", "B", "C"]).boxed(),
+        (Field::Id | Field::Label, 1) => (0i64..3).prop_map(|i| Gen::F(i as f64)).boxed(),
+        (Field::Label, 0) => texts(&["", "t", "u v", "x,y", "\"q\""]).boxed(),
+        (Field::Id | Field::Label, _) => (0i64..3).prop_map(Gen::I).boxed(),
+        (Field::Int, 0) => (-3i64..6).prop_map(|i| Gen::T(i.to_string())).boxed(),
+        (Field::Int, 1) => (-3i64..6).prop_map(|i| Gen::F(i as f64)).boxed(),
+        (Field::Int, _) => (-3i64..6).prop_map(Gen::I).boxed(),
+        (Field::Real(lo, hi), 0) => (lo..hi).prop_map(|v| Gen::T(format!("{v}"))).boxed(),
+        (Field::Real(lo, hi), 1) => (lo..hi).prop_map(Gen::F).boxed(),
+        (Field::Real(lo, hi), _) => ((lo.ceil() as i64)
+            ..(hi.floor() as i64).max(lo.ceil() as i64 + 1))
+            .prop_map(Gen::I)
+            .boxed(),
+    }
+}
+
+/// Cells a field may refuse: bad numbers, blanks, quotes, unknown ids, extremes, missing.
+fn awkward_cell(kind: u8) -> BoxedStrategy<Gen> {
+    match kind {
+        0 => texts(&[
             "",
             " ",
             "abc",
@@ -465,57 +508,65 @@ fn text_cell() -> impl Strategy<Value = Gen> {
             "1,5",
             "\"q\"",
             "#3",
-            "A",
-            "B",
-            "C",
             "Z",
             " A",
             "A,B",
-            "t",
-            "u",
             "0",
             "-0",
             "1e-20",
             "400",
             "99999999999999999999",
         ])
-        .prop_map(|s| Gen::T(s.to_string())),
-        Just(Gen::Missing),
-    ]
+        .boxed(),
+        1 => prop::sample::select(vec![
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+            2e9,
+            1e13,
+            1e19,
+            2.5,
+            -0.0,
+            0.0,
+            1e-300,
+            1e-20,
+            400.0,
+        ])
+        .prop_map(Gen::F)
+        .boxed(),
+        _ => prop::sample::select(vec![
+            i64::MIN,
+            i64::MAX,
+            1_000_000_007_000,
+            0,
+            1_000_000_000_000,
+        ])
+        .prop_map(Gen::I)
+        .boxed(),
+    }
 }
 
-/// Reals, with the awkward ones.
-fn real_cell() -> impl Strategy<Value = Gen> {
-    prop_oneof![
-        4 => (-720f64..720.0).prop_map(Gen::F),
-        1 => (-3i64..3).prop_map(|i| Gen::F(i as f64)),
-        1 => prop::sample::select(vec![f64::NAN, f64::INFINITY, -f64::INFINITY, 2e9, 1e13, 1e19, 2.5, -0.0, 0.0, 1e-300, 1e-20, 400.0])
-            .prop_map(Gen::F),
-        1 => Just(Gen::Missing),
-    ]
+/// A column of `n` cells of one kind (text, reals or integers), with awkward cells at the
+/// rate `bad` (in 1/100).
+fn column_cells(field: Field, n: usize, bad: u32) -> impl Strategy<Value = Vec<Gen>> {
+    (0u8..3).prop_flat_map(move |kind| {
+        let cell = prop_oneof![
+            (100 - bad) => good_cell(field, kind),
+            bad => prop_oneof![3 => awkward_cell(kind), 1 => Just(Gen::Missing)],
+        ];
+        prop::collection::vec(cell, n..=n)
+    })
 }
 
-fn int_cell() -> impl Strategy<Value = Gen> {
-    prop_oneof![
-        6 => (-4i64..6).prop_map(Gen::I),
-        1 => prop::sample::select(vec![i64::MIN, i64::MAX, 1_000_000_007_000]).prop_map(Gen::I),
-        1 => Just(Gen::Missing),
-    ]
-}
-
-/// A column of `n` cells of one kind: text, reals or integers.
-fn column_cells(n: usize) -> impl Strategy<Value = Vec<Gen>> {
-    prop_oneof![
-        prop::collection::vec(text_cell(), n..=n),
-        prop::collection::vec(real_cell(), n..=n),
-        prop::collection::vec(int_cell(), n..=n),
-    ]
-}
-
-/// A table: the columns (in this order) and `0..rows` rows.
-fn table(names: &'static [&'static str], rows: usize) -> impl Strategy<Value = Vec<Vec<Gen>>> {
-    (0..rows)
-        .prop_flat_map(move |n| prop::collection::vec(column_cells(n), names.len()..=names.len()))
+/// A table of these fields (columns in this order) with `0..rows` rows, clean in about a
+/// third of the cases.
+fn table(fields: &'static [Field], rows: usize) -> impl Strategy<Value = Vec<Vec<Gen>>> {
+    (0..rows, prop::sample::select(vec![0u32, 1, 10])).prop_flat_map(move |(n, bad)| {
+        fields
+            .iter()
+            .map(|&f| column_cells(f, n, bad))
+            .collect::<Vec<_>>()
+    })
 }
 
 /// Reads one generated table both ways; the outcomes (values, or messages located by row)
@@ -562,8 +613,27 @@ fn compare<T: PartialEq + std::fmt::Debug>(
 }
 
 const SENSOR_COLUMNS: &[&str] = &["id", "x", "y", "sigma_deg", "bias_deg"];
+const SENSOR_FIELDS: &[Field] = &[
+    Field::Id,
+    Field::Real(-1e3, 1e3),
+    Field::Real(-1e3, 1e3),
+    Field::Real(0.01, 5.0),
+    Field::Real(-10.0, 10.0),
+];
 const MEASUREMENT_COLUMNS: &[&str] = &["scan", "sensor", "azimuth_deg", "target"];
+const MEASUREMENT_FIELDS: &[Field] = &[
+    Field::Int,
+    Field::Id,
+    Field::Real(-720.0, 720.0),
+    Field::Label,
+];
 const TRAJECTORY_COLUMNS: &[&str] = &["target", "scan", "x", "y"];
+const TRAJECTORY_FIELDS: &[Field] = &[
+    Field::Label,
+    Field::Int,
+    Field::Real(-1e3, 1e3),
+    Field::Real(-1e3, 1e3),
+];
 
 proptest! {
     #![proptest_config(config(256))]
@@ -571,14 +641,14 @@ proptest! {
     /// Sensor tables of text, real and integer columns: the same sensors, or the same
     /// message at the same row, from a file and from columns.
     #[test]
-    fn sensor_columns_read_like_the_file(cells in table(SENSOR_COLUMNS, 6)) {
+    fn sensor_columns_read_like_the_file(cells in table(SENSOR_FIELDS, 6)) {
         compare(SENSOR_COLUMNS, &cells, &["id"], "sensors",
             |b| parse_sensors(b, "f.csv"), sensors_from_columns)?;
     }
 
     /// Measurement tables (repeats, unknown sensors, several targets, rows in any order).
     #[test]
-    fn measurement_columns_read_like_the_file(cells in table(MEASUREMENT_COLUMNS, 30)) {
+    fn measurement_columns_read_like_the_file(cells in table(MEASUREMENT_FIELDS, 30)) {
         let s = sensors();
         compare(MEASUREMENT_COLUMNS, &cells, &["sensor", "target"], "measurements",
             |b| parse_measurements(b, "f.csv", &s), |c| measurements_from_columns(c, &s))?;
@@ -586,7 +656,7 @@ proptest! {
 
     /// Trajectory tables.
     #[test]
-    fn trajectory_columns_read_like_the_file(cells in table(TRAJECTORY_COLUMNS, 12)) {
+    fn trajectory_columns_read_like_the_file(cells in table(TRAJECTORY_FIELDS, 12)) {
         compare(TRAJECTORY_COLUMNS, &cells, &["target"], "trajectory",
             |b| parse_trajectory(b, "f.csv"), trajectory_from_columns)?;
     }

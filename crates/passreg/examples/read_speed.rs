@@ -1,6 +1,7 @@
 //! Reading speed of `measurements.csv` for profiling: builds the files of the read
 //! benchmark (`benches/read.rs`) and parses one case (or all three) `REPS` times, printing
-//! the throughput of the fastest. Under callgrind, with a smaller file:
+//! the throughput of the fastest; the case `columns` reads the same rows from in-memory
+//! columns. Under callgrind, with a smaller file:
 //!
 //! ```text
 //! cargo build --release -p passreg --example read_speed
@@ -13,7 +14,7 @@ mod measurement_files;
 use std::hint::black_box;
 use std::time::Instant;
 
-use passreg::io::parse_measurements;
+use passreg::io::{Column, Columns, measurements_from_columns, parse_measurements};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -39,6 +40,28 @@ fn main() {
             file.len() as f64 / 1e6,
             best * 1e3,
             file.len() as f64 / best / (1 << 20) as f64
+        );
+    }
+    if only.is_none_or(|o| o == "columns") {
+        let (scan, sensor, azimuth) = measurement_files::measurement_columns(scans);
+        let table = Columns::new("measurements")
+            .with("scan", Column::I64(&scan))
+            .with("sensor", Column::Text(&sensor))
+            .with("azimuth_deg", Column::F64(&azimuth));
+        let mut best = f64::INFINITY;
+        for _ in 0..reps {
+            let t = Instant::now();
+            let m = measurements_from_columns(black_box(&table), &sensors)
+                .expect("the generated columns are valid");
+            best = best.min(t.elapsed().as_secs_f64());
+            assert_eq!(m.len(), 4 * scans as usize);
+            drop(black_box(m));
+        }
+        println!(
+            "columns: {} rows, {:.3} ms for the fastest of {reps} reads, {:.1} ns per row",
+            scan.len(),
+            best * 1e3,
+            best * 1e9 / scan.len() as f64
         );
     }
 }

@@ -1,6 +1,7 @@
 //! Deterministic measurement files of `scans` scans × 4 sensors (`S1`..`S4`) for measuring
 //! the reader (`benches/read.rs`, `examples/read_speed.rs`): rows in file order with one
-//! target or two targets interleaved by scan, and the same rows shuffled.
+//! target or two targets interleaved by scan, and the same rows shuffled; and the same rows
+//! as in-memory columns.
 
 #![allow(dead_code)]
 
@@ -8,6 +9,30 @@ use std::fmt::Write as _;
 
 use passreg::Sensor;
 use passreg::io::parse_sensors;
+
+/// The azimuth of scan `k`, sensor `i` (0-based), degrees.
+fn azimuth_deg(k: i64, i: usize) -> f64 {
+    360.0 * ((k as f64 * 0.618_033_988_749_895 + i as f64 * 0.414_213_562) % 1.0) - 180.0
+}
+
+/// The rows of [`measurement_file`] without targets as columns: scan, sensor, azimuth_deg.
+pub fn measurement_columns(scans: i64) -> (Vec<i64>, Vec<String>, Vec<f64>) {
+    let ids = ["S1", "S2", "S3", "S4"];
+    let n = scans as usize * ids.len();
+    let (mut scan, mut sensor, mut azimuth) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    for k in 0..scans {
+        for (i, id) in ids.iter().enumerate() {
+            scan.push(k);
+            sensor.push(id.to_string());
+            azimuth.push(azimuth_deg(k, i));
+        }
+    }
+    (scan, sensor, azimuth)
+}
 
 /// A measurement file with realistic full-precision azimuths, rows sorted by scan.
 pub fn measurement_file(scans: i64, named_targets: bool) -> String {
@@ -20,9 +45,7 @@ pub fn measurement_file(scans: i64, named_targets: bool) -> String {
     let ids = ["S1", "S2", "S3", "S4"];
     for k in 0..scans {
         for (i, id) in ids.iter().enumerate() {
-            let az = 360.0 * ((k as f64 * 0.618_033_988_749_895 + i as f64 * 0.414_213_562) % 1.0)
-                - 180.0;
-            let _ = write!(s, "{k},{id},{az}");
+            let _ = write!(s, "{k},{id},{}", azimuth_deg(k, i));
             if named_targets {
                 let _ = write!(s, ",T{}", k % 2);
             }

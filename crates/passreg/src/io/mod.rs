@@ -28,7 +28,6 @@
 //! rows into units.
 
 mod columns;
-mod csv_table;
 mod field;
 mod group;
 mod read;

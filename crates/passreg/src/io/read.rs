@@ -129,14 +129,7 @@ pub fn parse_measurements(
     file_name: &str,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
-    let rows = if std::env::var_os("PASSREG_CSV_CRATE").is_some() && !bytes.contains(&b'"') {
-        measurement_rows(
-            &mut super::csv_table::CsvTable::new(bytes, file_name)?,
-            sensors,
-        )?
-    } else {
-        measurement_rows(&mut Table::new(bytes, file_name)?, sensors)?
-    };
+    let rows = measurement_rows(&mut Table::new(bytes, file_name)?, sensors)?;
     group_measurements(rows, Origin::File(file_name), sensors)
 }
 

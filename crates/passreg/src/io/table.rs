@@ -11,20 +11,27 @@
 //! into one reused buffer. Numbers are read by the standard library's parser.
 //!
 //! The `csv` crate and `f64::from_str` replaced a hand-written lexer (eight bytes at a
-//! time) and number parser (Clinger's fast path with a 128-bit fallback), ~1,000 lines,
-//! because those were not 1.5 times as fast on `benches/read.rs` (`cargo bench -p passreg
-//! --bench read`, 200,000 × 4 rows; 2-core machine shared with other builds, load 9–12):
+//! time) and number parser (Clinger's fast path with a 128-bit fallback), ~1,000 lines with
+//! their tests, because neither was 1.5 times as fast as the library on `benches/read.rs`
+//! (200,000 × 4 rows: one target, two targets, rows shuffled), each compared with
+//! everything else equal. Measured on the 2-core machine while other builds ran (load
+//! 7–12), so wall times are noisy; instruction counts are not:
 //!
-//! | | one target | two targets | shuffled |
+//! | `parse_measurements` | one target | two targets | shuffled |
 //! |---|---|---|---|
-//! | callgrind, 20,000 × 4 rows, hand-written lexer and parser | 82.2M instructions | 98.6M | 91.8M |
-//! | callgrind, hand-written lexer, std parser | 85.6M | 101.9M | 95.4M |
-//! | callgrind, `csv` + std parser (this reader) | 128.3M (1.40×) | 151.0M (1.40×) | 137.4M (1.36×) |
-//! | criterion, hand-written lexer, std parser | 134.6 MiB/s | 120.9 MiB/s | 81.1 MiB/s |
-//! | criterion, `csv` + std parser, same load | 106.9 MiB/s (1.26×) | 89.9 MiB/s (1.35×) | 55.6 MiB/s (1.46×) |
+//! | instructions (callgrind, 20,000 × 4 rows), own lexer + own parser (before) | 82.2M | 98.6M | 91.8M |
+//! | own lexer + std parser: the parser's share | 85.6M (1.04×) | 101.9M (1.03×) | 95.4M (1.04×) |
+//! | own lexer + std parser, with the columnar `Source` | 91.4M | 108.1M | 100.7M |
+//! | `csv` + std parser, with the columnar `Source` (this reader) | 136.3M (1.49×) | 160.0M (1.48×) | 145.3M (1.44×) |
+//! | fastest of 60 parses (`read_speed 200000 10`, 6 alternating rounds): own lexer | 56.0 ms | 66.3 ms | 89.3 ms |
+//! | the same, `csv` (this reader): 257, 238, 179 MiB/s | 84.2 ms (1.50×) | 100.4 ms (1.51×) | 121.0 ms (1.35×) |
+//! | criterion, alternating, a leaner `csv` adapter (commit ed118b3): own / `csv`, MiB/s | 134.6 / 106.9 (1.26×) | 120.9 / 89.9 (1.35×) | 81.1 / 55.6 (1.46×) |
 //!
-//! (callgrind: `valgrind --tool=callgrind target/release/examples/read_speed 20000 1 CASE`,
-//! inclusive count of `parse_measurements`; the idle figures are in the README.)
+//! Commands: `valgrind --tool=callgrind target/release/examples/read_speed 20000 1 CASE`
+//! (inclusive count of `parse_measurements`), `cargo run --release -p passreg --example
+//! read_speed -- 200000 10`, `cargo bench -p passreg --bench read`. The lexer before this
+//! change is commit 9763182's `io/table.rs`; outcomes (values and messages) of the two are
+//! identical on 100,000 fuzzed files × 3 readers.
 
 use super::field::Cell;
 use super::source::{Col, Kind, Origin, Source};

@@ -8,7 +8,9 @@ use super::field::{self, Cell, Limit};
 use crate::error::{Error, Result};
 
 /// What a reader expects in a column. Sources of typed columns convert columns of numbers
-/// read as [`Kind::Text`] (numeric sensor ids) to their text once.
+/// read as [`Kind::Text`] (numeric sensor ids) to their text once. The `time` column of
+/// issue 11 would be one more kind (seconds as a real, or ISO 8601 text), checked by its
+/// own function in `field` and read in place of `scan` as the unit's ordered key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Kind {
     /// Text: ids, sensor names, target labels.

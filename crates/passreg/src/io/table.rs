@@ -1,37 +1,37 @@
-//! The CSV files of interface.md as a [`Source`]: one header row, then rows of fields
-//! separated by `,`. Blank lines and lines whose first non-blank character is `#` are
-//! skipped; a UTF-8 byte-order mark, CRLF endings and blanks around fields are accepted; a
-//! field may be quoted (`"a,b"`, `""` for a quote inside), but not across lines.
+//! A small, fast CSV lexer for the files of interface.md: one header row, then rows of
+//! fields separated by `,`. Blank lines and lines whose first non-blank character is `#`
+//! are skipped; a UTF-8 byte-order mark, CRLF endings and blanks around fields are
+//! accepted; a field may be quoted (`"a,b"`, `""` for a quote inside), but not across lines.
 //!
-//! The whole file is checked as UTF-8 once. The `csv` crate splits the lines at their
-//! commas (quoting off, each line ended by `\n`), and a row's fields are spans of the line
-//! (no allocation per field); a line with a quote is split again by our quote rules
-//! ([`Table::split_quoted`]: they are not RFC 4180's, whose quoted fields run across
-//! lines and which reads `"a"b` or `a"b` without complaint), its unquoted fields copied
-//! into one reused buffer. Numbers are read by the standard library's parser.
+//! The whole file is checked as UTF-8 once; rows are then split into spans of the line
+//! (no allocation per field) unless a line contains a quote, when the unquoted fields are
+//! copied into one reused buffer. Numbers are read by the standard library's parser.
 //!
-//! The `csv` crate and `f64::from_str` replaced a hand-written lexer (eight bytes at a
-//! time) and number parser (Clinger's fast path with a 128-bit fallback), ~1,000 lines with
-//! their tests, because neither was 1.5 times as fast as the library on `benches/read.rs`
-//! (200,000 × 4 rows: one target, two targets, rows shuffled), each compared with
-//! everything else equal. Measured on the 2-core machine while other builds ran (load
-//! 7–12), so wall times are noisy; instruction counts are not:
+//! Why this lexer and not the `csv` crate, and why std's `f64::from_str` and no longer our
+//! own number parser (Clinger's fast path with a 128-bit fallback, 400 lines): each
+//! measured against its library replacement on `benches/read.rs` (200,000 × 4 rows), with
+//! everything else equal, on the 2-core machine while other builds ran (so wall times are
+//! noisy, instruction counts are not). Rule: keep our own only where it is at least 1.5
+//! times as fast.
 //!
 //! | `parse_measurements` | one target | two targets | shuffled |
 //! |---|---|---|---|
-//! | instructions (callgrind, 20,000 × 4 rows), own lexer + own parser (before) | 82.2M | 98.6M | 91.8M |
-//! | own lexer + std parser: the parser's share | 85.6M (1.04×) | 101.9M (1.03×) | 95.4M (1.04×) |
-//! | own lexer + std parser, with the columnar `Source` | 91.4M | 108.1M | 100.7M |
-//! | `csv` + std parser, with the columnar `Source` (this reader) | 136.3M (1.49×) | 160.0M (1.48×) | 145.3M (1.44×) |
-//! | fastest of 60 parses (`read_speed 200000 10`, 6 alternating rounds): own lexer | 56.0 ms | 66.3 ms | 89.3 ms |
-//! | the same, `csv` (this reader): 257, 238, 179 MiB/s | 84.2 ms (1.50×) | 100.4 ms (1.51×) | 121.0 ms (1.35×) |
-//! | criterion, alternating, a leaner `csv` adapter (commit ed118b3): own / `csv`, MiB/s | 134.6 / 106.9 (1.26×) | 120.9 / 89.9 (1.35×) | 81.1 / 55.6 (1.46×) |
+//! | instructions (callgrind, 20,000 × 4 rows): own lexer, own parser (before) | 82.2M | 98.6M | 91.8M |
+//! | own lexer, std parser: ours is 1.04× (parser deleted) | 85.6M | 101.9M | 95.4M |
+//! | own lexer, std parser, with the columnar `Source` (this reader) | 91.4M | 108.1M | 100.7M |
+//! | `csv` lexer (quoting off, our quote rules kept), std parser, `Source` | 136.3M (1.49×) | 160.0M (1.48×) | 145.3M (1.44×) |
+//! | fastest of 32 parses (`read_speed 200000 8`, 4 alternating rounds, load 4–5): this reader | 55.7 ms | 67.0 ms | 89.2 ms |
+//! | the same with the `csv` lexer | 85.2 ms (1.53×) | 101.1 ms (1.51×) | 122.1 ms (1.37×) |
+//! | criterion medians, best of two alternating runs at load 5, MiB/s: this reader / `csv` | 335 / 187 (1.79×) | 360 / 156 (2.31×) | 236 / 171 (1.38×) |
 //!
-//! Commands: `valgrind --tool=callgrind target/release/examples/read_speed 20000 1 CASE`
-//! (inclusive count of `parse_measurements`), `cargo run --release -p passreg --example
-//! read_speed -- 200000 10`, `cargo bench -p passreg --bench read`. The lexer before this
-//! change is commit 9763182's `io/table.rs`; outcomes (values and messages) of the two are
-//! identical on 100,000 fuzzed files × 3 readers.
+//! So the lexer stays: at least 1.5 times as fast on the two cases of rows in file order
+//! (as files are written), 1.4 times on shuffled rows, and with the `csv` lexer two
+//! targets read at about 150 MB/s, the README's floor. The `csv` version (commit 826e9df
+//! of this branch; its outcomes were identical to this reader's on 100,000 fuzzed files ×
+//! 3 readers) is one revert away. Commands: `valgrind --tool=callgrind
+//! target/release/examples/read_speed 20000 1 CASE` (inclusive count of
+//! `parse_measurements`), `cargo run --release -p passreg --example read_speed -- 200000
+//! 8`, `cargo bench -p passreg --bench read`.
 
 use super::field::Cell;
 use super::source::{Col, Kind, Origin, Source};
@@ -41,12 +41,6 @@ use crate::error::{Error, Result};
 pub(crate) struct Table<'a> {
     file: &'a str,
     text: &'a str,
-    /// The lines, split at their commas.
-    reader: csv::Reader<&'a [u8]>,
-    record: csv::ByteRecord,
-    /// Whether the text has a quote anywhere (else no line needs our quote rules).
-    quotes: bool,
-    /// Where the next record starts (before any empty lines) and lines before it.
     pos: usize,
     lines_seen: u64,
     header: Vec<String>,
@@ -62,6 +56,17 @@ pub(crate) struct Table<'a> {
 /// Physical line (1-based) of byte `offset` in `bytes`.
 fn line_of(bytes: &[u8], offset: usize) -> u64 {
     bytes[..offset].iter().filter(|&&b| b == b'\n').count() as u64 + 1
+}
+
+/// The high bit of every byte of `w` below `-` (0x2d): the bytes the lexer looks at
+/// (`,`, `"`, newline) are among them; digits, letters, `-`, `.` and UTF-8 bytes are not.
+/// The borrow of a marked byte can also mark a `-` just after it (a false candidate,
+/// skipped when the byte is looked at); no byte below `-` is ever missed.
+#[inline]
+fn below_minus(w: u64) -> u64 {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    w.wrapping_sub(ONES * 0x2d) & !w & HIGH
 }
 
 /// The span `a..e` of `b` without ASCII blanks at either end.
@@ -109,14 +114,6 @@ impl<'a> Table<'a> {
         let mut t = Table {
             file,
             text,
-            reader: csv::ReaderBuilder::new()
-                .has_headers(false)
-                .flexible(true)
-                .quoting(false)
-                .terminator(csv::Terminator::Any(b'\n'))
-                .from_reader(text.as_bytes()),
-            record: csv::ByteRecord::new(),
-            quotes: text.contains('"'),
             pos: 0,
             lines_seen: 0,
             header: Vec::new(),
@@ -174,66 +171,84 @@ impl<'a> Table<'a> {
         }
     }
 
-    /// Reads the next non-blank, non-comment line and splits it at its commas; a line with
-    /// a quote is split again by [`Self::split_quoted`].
+    /// Reads the next non-blank, non-comment line and splits it: one pass over the bytes,
+    /// eight at a time (only the bytes below `-` are looked at one by one), finds the end of
+    /// the line and the commas; a line with a quote is
+    /// split again by [`Self::split_quoted`].
     fn advance(&mut self) -> Result<bool> {
         let b = self.text.as_bytes();
-        loop {
-            // Reading from memory cannot fail, and every byte is data but `\n`.
-            let more = self
-                .reader
-                .read_byte_record(&mut self.record)
-                .map_err(|e| {
-                    Error::input(self.file, Some(self.lines_seen + 1), None, e.to_string())
-                })?;
-            if !more {
-                return Ok(false);
-            }
-            // `csv` skips empty lines and places a record before the ones it skipped: the
-            // record starts after the newlines that follow the previous one.
-            let mut start = self.pos;
-            while b.get(start) == Some(&b'\n') {
-                start += 1;
-            }
-            self.lines_seen += (start - self.pos) as u64 + 1;
-            self.pos = (self.reader.position().byte() as usize).min(b.len());
-            let end = if b[start..self.pos].last() == Some(&b'\n') {
-                self.pos - 1
-            } else {
-                self.pos
-            };
+        let n = b.len();
+        while self.pos < n {
+            let start = self.pos;
+            self.lines_seen += 1;
             let mut i = start;
-            while i < end && matches!(b[i], b' ' | b'\t' | b'\r') {
+            while i < n && matches!(b[i], b' ' | b'\t' | b'\r') {
                 i += 1;
             }
-            if i == end || b[i] == b'#' {
+            if i == n || b[i] == b'\n' || b[i] == b'#' {
+                self.pos = b[i..]
+                    .iter()
+                    .position(|&c| c == b'\n')
+                    .map_or(n, |k| i + k + 1);
                 continue;
             }
             self.spans.clear();
             self.in_scratch = false;
-            // With quoting off the record is the line without its commas: field k starts
-            // k bytes further into the line than into the record.
-            for k in 0..self.record.len() {
-                if let Some(r) = self.record.range(k) {
-                    self.spans
-                        .push(trim(b, start + r.start + k, start + r.end + k));
+            let mut field = start;
+            let mut quoted = false;
+            let mut end = n;
+            'line: {
+                while let Some(word) = b.get(i..i + 8) {
+                    let w = u64::from_le_bytes(word.try_into().unwrap_or([0; 8]));
+                    let mut special = below_minus(w);
+                    while special != 0 {
+                        let at = i + (special.trailing_zeros() / 8) as usize;
+                        match b[at] {
+                            b',' => {
+                                self.spans.push(trim(b, field, at));
+                                field = at + 1;
+                            }
+                            b'\n' => {
+                                end = at;
+                                break 'line;
+                            }
+                            b'"' => quoted = true,
+                            _ => {}
+                        }
+                        special &= special - 1;
+                    }
+                    i += 8;
+                }
+                while i < n {
+                    match b[i] {
+                        b',' => {
+                            self.spans.push(trim(b, field, i));
+                            field = i + 1;
+                        }
+                        b'\n' => {
+                            end = i;
+                            break;
+                        }
+                        b'"' => quoted = true,
+                        _ => {}
+                    }
+                    i += 1;
                 }
             }
+            self.spans.push(trim(b, field, end));
+            self.pos = if end < n { end + 1 } else { n };
             let line = &self.text[start..end];
             self.line = line.strip_suffix('\r').unwrap_or(line);
             self.line_start = start;
             self.line_no = self.lines_seen;
-            if self.quotes && self.line.contains('"') {
+            if quoted {
                 self.split_quoted()?;
             }
             return Ok(true);
         }
+        Ok(false)
     }
 
-    /// Splits the current line by the quote rules: a field may be quoted (blanks around
-    /// the quotes allowed, `""` for a quote inside); a quote that is not closed on the line,
-    /// text after a closing quote or a quote inside an unquoted field is an error naming the
-    /// field.
     fn split_quoted(&mut self) -> Result<()> {
         self.spans.clear();
         let line = self.line;

@@ -21,7 +21,9 @@
 
 pub mod angle;
 pub mod config;
+pub mod coverage;
 pub mod crlb;
+pub mod diagnostics;
 pub mod error;
 pub mod estimator;
 pub mod geometry;

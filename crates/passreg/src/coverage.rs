@@ -1,0 +1,386 @@
+//! Sensors with and without usable data, and estimating with those that have it.
+//!
+//! A sensor's measurement is *usable* when its unit (target, scan) holds at least three
+//! bearings of sensors that are themselves usable: a unit of fewer than three bearings
+//! carries no information on the biases (math.md §7: rank `|S(k)| − 2`). Usable sensors are
+//! found as a fixed point: start from every sensor, drop those without a unit of three or
+//! more bearings among the remaining sensors, repeat until none is dropped.
+//!
+//! [`estimate_covered`] estimates the biases of the usable sensors alone and reports the
+//! others as not estimated, instead of failing on a sensor file that lists a sensor the
+//! measurements never (usefully) mention; fewer than three usable sensors stays an
+//! [`Error::NotObservable`], and `strict` makes any sensor without usable data one.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+use crate::estimator::{Estimate, Method, MethodDetails};
+use crate::measurements::{Measurements, Record};
+use crate::sensor::Sensor;
+use crate::settings::{EstimatorSettings, build_estimator};
+
+/// For each sensor, whether it has usable data (see the module docs).
+pub fn sensors_with_data(measurements: &Measurements) -> Vec<bool> {
+    let n = measurements.n_sensors();
+    let mut keep = vec![true; n];
+    loop {
+        let mut has = vec![false; n];
+        for u in measurements.units() {
+            if u.sensors.iter().filter(|&&i| keep[i as usize]).count() >= 3 {
+                for &i in u.sensors {
+                    if keep[i as usize] {
+                        has[i as usize] = true;
+                    }
+                }
+            }
+        }
+        if has == keep {
+            return keep;
+        }
+        keep = has;
+    }
+}
+
+/// An estimate in which some sensors may have no usable data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoveredEstimate {
+    /// The estimate over **all** sensors, in sensor order. The entries of a sensor without
+    /// usable data are `NaN`: its bias, and its row and column of the covariance (it took
+    /// no part in the estimate; see [`CoveredEstimate::without_data`]). Unit indices
+    /// (`positions`, substituted and skipped units) refer to the full measurements.
+    pub estimate: Estimate,
+    /// The sensors without usable data, ascending.
+    pub without_data: Vec<usize>,
+}
+
+/// The ids of the sensors at `indices`, joined by ", ".
+pub fn sensor_names(sensors: &[Sensor], indices: &[usize]) -> String {
+    indices
+        .iter()
+        .map(|&i| sensors[i].id.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Estimates the biases with `method` and `settings` from the usable sensors (module
+/// docs). When every sensor has usable data this is exactly `build_estimator(method,
+/// settings)?.estimate(sensors, measurements)`. Otherwise the usable sensors and their
+/// measurements are estimated alone (MLR's primary pair, `settings.primary`, refers to
+/// the full sensor list and must be usable; without one the first two usable sensors are
+/// the pair) and the result is spread back over all sensors. Errors: fewer than three
+/// usable sensors, or `strict` and any sensor without usable data
+/// ([`Error::NotObservable`]); a primary sensor without usable data
+/// ([`Error::InvalidParameter`] `primary`); and whatever the estimator returns.
+pub fn estimate_covered(
+    method: Method,
+    settings: &EstimatorSettings,
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    strict: bool,
+) -> Result<CoveredEstimate> {
+    let keep = sensors_with_data(measurements);
+    let without: Vec<usize> = (0..keep.len()).filter(|&i| !keep[i]).collect();
+    if without.is_empty() || measurements.n_sensors() != sensors.len() {
+        let estimate = build_estimator(method, settings)?.estimate(sensors, measurements)?;
+        return Ok(CoveredEstimate {
+            estimate,
+            without_data: Vec::new(),
+        });
+    }
+    let why = "no measurement in a scan seen by three or more sensors";
+    let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+    if kept.len() < 3 {
+        return Err(Error::NotObservable {
+            reason: format!(
+                "{} sensor(s) with usable data{}; at least three are needed (sensor(s) {} have {why})",
+                kept.len(),
+                if kept.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", sensor_names(sensors, &kept))
+                },
+                sensor_names(sensors, &without)
+            ),
+            condition_number: None,
+        });
+    }
+    if strict {
+        return Err(Error::NotObservable {
+            reason: format!(
+                "sensor(s) {} have {why} (strict: every sensor must have usable data)",
+                sensor_names(sensors, &without)
+            ),
+            condition_number: None,
+        });
+    }
+    // Full index → subset index.
+    let mut index = vec![None; sensors.len()];
+    for (j, &i) in kept.iter().enumerate() {
+        index[i] = Some(j);
+    }
+    let mut sub_settings = settings.clone();
+    if let Some((a, b)) = settings.primary {
+        match (
+            index.get(a).copied().flatten(),
+            index.get(b).copied().flatten(),
+        ) {
+            (Some(a), Some(b)) => sub_settings.primary = Some((a, b)),
+            _ => {
+                let bad: Vec<usize> = [a, b].into_iter().filter(|&i| !keep[i]).collect();
+                return Err(Error::InvalidParameter {
+                    name: "primary".into(),
+                    message: format!(
+                        "sensor(s) {} of the primary pair have {why}",
+                        sensor_names(sensors, &bad)
+                    ),
+                });
+            }
+        }
+    }
+    let sub_sensors: Vec<Sensor> = kept.iter().map(|&i| sensors[i].clone()).collect();
+    // The usable rows, unit by unit; units left without rows are dropped, so keep the map
+    // from subset units back to full units.
+    let mut records = Vec::new();
+    let mut unit_of_sub = Vec::new();
+    for u in 0..measurements.n_units() {
+        let unit = measurements.unit(u);
+        let before = records.len();
+        for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+            if let Some(j) = index[i as usize] {
+                records.push(Record {
+                    target: measurements.target_label(unit.key).to_owned(),
+                    scan: unit.key.scan,
+                    sensor: j,
+                    azimuth_rad: z,
+                });
+            }
+        }
+        if records.len() > before {
+            unit_of_sub.push(u);
+        }
+    }
+    let sub = Measurements::from_records(kept.len(), &records)
+        .expect("a subset of unique (target, scan, sensor) rows is unique");
+    debug_assert_eq!(sub.n_units(), unit_of_sub.len());
+    let est = build_estimator(method, &sub_settings)?.estimate(&sub_sensors, &sub)?;
+
+    let n = sensors.len();
+    let mut bias_rad = DVector::from_element(n, f64::NAN);
+    let mut covariance_rad2 = DMatrix::from_element(n, n, f64::NAN);
+    for (a, &i) in kept.iter().enumerate() {
+        bias_rad[i] = est.bias_rad[a];
+        for (b, &j) in kept.iter().enumerate() {
+            covariance_rad2[(i, j)] = est.covariance_rad2[(a, b)];
+        }
+    }
+    let spread = |v: &DVector<f64>| {
+        let mut out = DVector::from_element(n, f64::NAN);
+        for (a, &i) in kept.iter().enumerate() {
+            out[i] = v[a];
+        }
+        out
+    };
+    let mut positions = vec![None; measurements.n_units()];
+    for (s, &u) in unit_of_sub.iter().enumerate() {
+        positions[u] = est.positions[s];
+    }
+    let details = match est.details {
+        MethodDetails::Mlr(mut d) => {
+            for u in d
+                .substituted_units
+                .iter_mut()
+                .chain(d.skipped_units.iter_mut())
+            {
+                *u = unit_of_sub[*u];
+            }
+            MethodDetails::Mlr(d)
+        }
+        other => other,
+    };
+    Ok(CoveredEstimate {
+        estimate: Estimate {
+            method: est.method,
+            bias_rad,
+            covariance_rad2,
+            termination: est.termination,
+            iterations: est.iterations,
+            units_used: est.units_used,
+            measurements_used: est.measurements_used,
+            positions,
+            history_rad: est.history_rad.iter().map(spread).collect(),
+            cost: est.cost,
+            details,
+        },
+        without_data: without,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Point, azimuth};
+
+    /// The paper's three sensors plus D, which reports only in units of two bearings, and
+    /// E, which never reports.
+    fn data() -> (Vec<Sensor>, Measurements) {
+        let sensors = vec![
+            Sensor::from_degrees("A", 300.0, -200.0, 0.5, Some(-4.0)),
+            Sensor::from_degrees("B", 80.0, 75.0, 1.0, Some(7.0)),
+            Sensor::from_degrees("C", 0.0, -200.0, 1.0, Some(-7.0)),
+            Sensor::from_degrees("D", 200.0, 200.0, 1.0, Some(2.0)),
+            Sensor::from_degrees("E", -100.0, 0.0, 1.0, Some(1.0)),
+        ];
+        let mut records = Vec::new();
+        for k in 1..=60i64 {
+            let x = Point::new(
+                130.0 + 150.0 * (0.06 * k as f64).sin(),
+                30.0 - 5.0 * k as f64,
+            );
+            for (i, s) in sensors.iter().enumerate().take(3) {
+                records.push(Record {
+                    target: String::new(),
+                    scan: k,
+                    sensor: i,
+                    azimuth_rad: azimuth(&s.position, &x) + s.bias_rad.unwrap(),
+                });
+            }
+            // D pairs with A on a second target.
+            for i in [0, 3] {
+                let y = x + Point::new(10.0, 10.0);
+                records.push(Record {
+                    target: "other".into(),
+                    scan: k,
+                    sensor: i,
+                    azimuth_rad: azimuth(&sensors[i].position, &y),
+                });
+            }
+        }
+        let m = Measurements::from_records(5, &records).unwrap();
+        (sensors, m)
+    }
+
+    #[test]
+    fn finds_sensors_without_usable_data() {
+        let (_, m) = data();
+        assert_eq!(sensors_with_data(&m), vec![true, true, true, false, false]);
+    }
+
+    #[test]
+    fn estimates_the_others_and_leaves_the_rest_nan() {
+        let (sensors, m) = data();
+        for method in Method::ALL {
+            let c = estimate_covered(method, &EstimatorSettings::default(), &sensors, &m, false)
+                .unwrap();
+            assert_eq!(c.without_data, vec![3, 4]);
+            let e = &c.estimate;
+            for i in 0..3 {
+                let want = sensors[i].bias_rad.unwrap();
+                assert!(
+                    (e.bias_rad[i] - want).abs() < 1e-4,
+                    "{method}: {}",
+                    e.bias_rad[i]
+                );
+                assert!(e.covariance_rad2[(i, i)] > 0.0);
+            }
+            for i in 3..5 {
+                assert!(e.bias_rad[i].is_nan());
+                assert!((0..5).all(|j| e.covariance_rad2[(i, j)].is_nan()));
+                assert!((0..5).all(|j| e.covariance_rad2[(j, i)].is_nan()));
+            }
+            assert_eq!(e.positions.len(), m.n_units());
+            // The units of the paper target are the used ones.
+            for u in 0..m.n_units() {
+                let named = m.target_label(m.unit(u).key) == "other";
+                if !named {
+                    assert!(e.positions[u].is_some(), "{method} unit {u}");
+                }
+            }
+            assert_eq!(e.units_used, 60);
+            assert_eq!(e.measurements_used, 180);
+        }
+    }
+
+    #[test]
+    fn strict_too_few_and_a_bad_primary_are_errors() {
+        let (sensors, m) = data();
+        let s = EstimatorSettings::default();
+        let e = estimate_covered(Method::Ml, &s, &sensors, &m, true).unwrap_err();
+        assert!(matches!(e, Error::NotObservable { .. }));
+        assert!(e.to_string().contains("D, E"), "{e}");
+        let primary = EstimatorSettings {
+            primary: Some((0, 3)),
+            ..s.clone()
+        };
+        match estimate_covered(Method::Mlr, &primary, &sensors, &m, false) {
+            Err(Error::InvalidParameter { name, message }) => {
+                assert_eq!(name, "primary");
+                assert!(message.contains('D'), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // A primary pair of usable sensors is remapped: (1, 2) stays B, C.
+        let bc = EstimatorSettings {
+            primary: Some((1, 2)),
+            ..s.clone()
+        };
+        assert!(estimate_covered(Method::Mlr, &bc, &sensors, &m, false).is_ok());
+        // Only A and D, E: two sensors with data are not enough.
+        let two = m.subset(&(0..m.n_units() as u32).collect::<Vec<_>>());
+        let keep: Vec<Record> = two
+            .units()
+            .flat_map(|u| {
+                let label = two.target_label(u.key).to_owned();
+                u.sensors
+                    .iter()
+                    .zip(u.azimuth_rad)
+                    .filter(|(i, _)| **i != 2)
+                    .map(move |(&i, &z)| Record {
+                        target: label.clone(),
+                        scan: u.key.scan,
+                        sensor: i as usize,
+                        azimuth_rad: z,
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let m2 = Measurements::from_records(5, &keep).unwrap();
+        let e = estimate_covered(Method::Ml, &s, &sensors, &m2, false).unwrap_err();
+        assert!(e.to_string().contains("at least three"), "{e}");
+    }
+
+    #[test]
+    fn full_coverage_is_the_plain_estimate() {
+        let (sensors, m) = data();
+        let sub = m.subset(
+            &(0..m.n_units() as u32)
+                .filter(|&u| m.target_label(m.unit(u as usize).key) != "other")
+                .collect::<Vec<_>>(),
+        );
+        let c = estimate_covered(
+            Method::Ml,
+            &EstimatorSettings::default(),
+            &sensors[..3],
+            &{
+                let recs: Vec<Record> = sub
+                    .units()
+                    .flat_map(|u| {
+                        u.sensors
+                            .iter()
+                            .zip(u.azimuth_rad)
+                            .map(move |(&i, &z)| Record {
+                                target: String::new(),
+                                scan: u.key.scan,
+                                sensor: i as usize,
+                                azimuth_rad: z,
+                            })
+                    })
+                    .collect();
+                Measurements::from_records(3, &recs).unwrap()
+            },
+            false,
+        )
+        .unwrap();
+        assert!(c.without_data.is_empty());
+        assert!(c.estimate.bias_rad.iter().all(|b| b.is_finite()));
+    }
+}

@@ -1,0 +1,614 @@
+//! Diagnostics of an estimate, for every method (math.md §10): how well the biases and
+//! the re-fitted positions explain the measurements, how well the geometry determines the
+//! biases, what was left out and why, and every warning a user should see.
+//!
+//! [`analyse`] evaluates, at the estimate's biases `β̂`:
+//!
+//! * each unit's position re-fitted to its bearings ([`refit`]: the exact-ML position for
+//!   `β̂`, so that the cost below means the same for exact ML and the MLRs);
+//! * the cost `Σ (r/σ)²` over the measurements the estimator used, its degrees of freedom
+//!   `dof = measurements used − 2 × units used − n` (`n` the sensors estimated) and the χ²
+//!   p-value `P(χ²_dof > cost)` ([`chi_square_p_value`]); a p-value below
+//!   [`P_VALUE_WARNING`] is a warning;
+//! * the scaled condition number of the bias information `J_β` at those positions
+//!   ([`uncertainty::scaled_condition_number`]); beyond [`CONDITION_WARNING`] a warning;
+//! * per sensor the residual RMS, plain and normalised, and with
+//!   [`DiagnosticsOptions::estimate_sigma`] its noise estimated from the residuals with
+//!   the degrees of freedom counted (math.md §10.4);
+//! * suspected outliers: normalised residuals `|r/σ|` above [`outlier_threshold`];
+//! * the units and measurements the estimator left out, grouped by reason;
+//! * units whose position is within [`NEAR_SENSOR_STDS`] standard deviations of a sensor
+//!   that reports them (a warning: the bearing of a target at a sensor is undefined);
+//! * the warnings, in words: these are what a front end prints, and nothing else.
+
+pub mod chi2;
+pub mod refit;
+pub mod uncertainty;
+
+pub use chi2::chi_square_p_value;
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use crate::angle::wrap_pi;
+use crate::coverage::sensor_names;
+use crate::crlb::bias_information;
+use crate::estimator::{Estimate, MethodDetails, Termination};
+use crate::geometry::azimuth;
+use crate::measurements::Measurements;
+use crate::observability::normal_quantile;
+use crate::sensor::Sensor;
+use refit::{UnitFit, refit_positions};
+
+/// p-value of the χ² test below which the fit is a warning: the residuals are larger than
+/// the σ's of the sensor file explain (a correct model gives such a p-value in one data
+/// set in a thousand).
+pub const P_VALUE_WARNING: f64 = 1e-3;
+
+/// Scaled condition number of the bias information beyond which an estimate is a warning
+/// ("the geometry barely determines the biases"). The error threshold, at which the biases
+/// count as not observable, is `1 / crlb::MIN_RECIPROCAL_CONDITION` = 1e12. Measured
+/// values: the paper's scenario 5.6, `four_sensors` 6.6, its blind-spot case
+/// `baseline_linger` 12; the first 5 scans of the paper 3.3e3; three collinear sensors and a
+/// target 2000 km away 1.6e10. At 1e8 the worst-determined combination of biases is known
+/// 1e4 times less well than the best, which no ordinary geometry does.
+///
+/// Provisional: the lead's `information` module will hold the thresholds.
+pub const CONDITION_WARNING: f64 = 1e8;
+
+/// Smallest threshold of the normalised residual `|r/σ|` of a suspected outlier.
+pub const OUTLIER_MIN_THRESHOLD: f64 = 4.0;
+
+/// Probability that a data set of correct measurements shows at least one suspected
+/// outlier (by the union bound over its measurements): see [`outlier_threshold`].
+pub const OUTLIER_FALSE_ALARM: f64 = 0.01;
+
+/// A unit is flagged when its position is closer to a sensor that reports it than this
+/// many standard deviations of the position (the largest, `√λ_max` of its covariance with
+/// the bias uncertainty): the data cannot tell on which side of that sensor the target
+/// was, and that sensor's bearing of it is ill-defined.
+pub const NEAR_SENSOR_STDS: f64 = 3.0;
+
+/// The threshold of the normalised residual for `n` measurements used:
+/// `max(4, Φ⁻¹(1 − 0.01 / (2n)))`, so that correct data of Gaussian noise flag a
+/// measurement with probability below [`OUTLIER_FALSE_ALARM`] whatever their number (4.2
+/// for 300 measurements, 5.7 for a million; residuals at the fit are smaller than the noise,
+/// which makes false alarms rarer still).
+pub fn outlier_threshold(n: usize) -> f64 {
+    if n == 0 {
+        return OUTLIER_MIN_THRESHOLD;
+    }
+    let q = normal_quantile(1.0 - OUTLIER_FALSE_ALARM / (2.0 * n as f64));
+    q.max(OUTLIER_MIN_THRESHOLD)
+}
+
+/// What [`analyse`] computes beyond the defaults.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DiagnosticsOptions {
+    /// Estimate each sensor's noise from the residuals (math.md §10.4).
+    pub estimate_sigma: bool,
+    /// Per measurement (in the order of the measurements), the weight a robust estimate
+    /// gave it; reported with the outliers.
+    pub weights: Option<Vec<f64>>,
+}
+
+/// Why a unit took no part in the estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum DropReason {
+    /// Fewer than three bearings: no information on the biases.
+    FewerThanThree,
+    /// MLR / modified MLR: no usable reference pair.
+    NoReferencePair,
+    /// Exact ML: no pair of its bearing lines meets in front of both sensors (no start).
+    NoIntersection,
+}
+
+impl DropReason {
+    /// The reason in words (plural: "units …").
+    pub fn text(self) -> &'static str {
+        match self {
+            DropReason::FewerThanThree => "units with fewer than three bearings",
+            DropReason::NoReferencePair => "units skipped: no usable reference pair",
+            DropReason::NoIntersection => {
+                "units without a pair of bearing lines that meet in front of both sensors"
+            }
+        }
+    }
+
+    /// The reason for one row of such a unit (for `--registered`'s `note`).
+    pub fn note(self) -> &'static str {
+        match self {
+            DropReason::FewerThanThree => "unit with fewer than three bearings",
+            DropReason::NoReferencePair => "unit skipped: no usable reference pair",
+            DropReason::NoIntersection => "unit whose bearing lines do not meet",
+        }
+    }
+}
+
+/// One unit of the analysis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitDiagnosis {
+    /// Its position re-fitted at `β̂` (units of two bearings too: the intersection of their
+    /// corrected lines); `None` when it cannot be fitted.
+    pub fit: Option<UnitFit>,
+    /// Whether the estimator used it.
+    pub used: bool,
+    /// Why not, when it did not.
+    pub dropped: Option<DropReason>,
+}
+
+/// Per-sensor residual statistics over the measurements used.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SensorResiduals {
+    /// Sensor id.
+    pub id: String,
+    /// Measurements of this sensor the estimate used.
+    pub measurements_used: usize,
+    /// `√(mean r²)`, degrees (`null` without measurements).
+    pub residual_rms_deg: Option<f64>,
+    /// `√(mean (r/σ)²)` (`null` without measurements); below 1 for correct σ, since the
+    /// fit absorbs part of the noise.
+    pub normalized_rms: Option<f64>,
+    /// With the noise estimate: the degrees of freedom of the sensor's residuals,
+    /// `Σ (1 − h_j)` over its measurements (math.md §10.4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual_dof: Option<f64>,
+}
+
+/// A suspected outlier.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Outlier {
+    /// The target, when the measurements name targets.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<String>,
+    /// The scan.
+    pub scan: i64,
+    /// The sensor id.
+    pub sensor: String,
+    /// `wrap(z − β̂ − h(x̂))`, degrees.
+    pub residual_deg: f64,
+    /// `residual / σ`.
+    pub normalized_residual: f64,
+    /// The weight a robust estimate gave the measurement.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weight: Option<f64>,
+}
+
+/// Units left out for one reason.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DroppedGroup {
+    /// The reason ([`DropReason::text`]).
+    pub reason: String,
+    /// Units.
+    pub units: usize,
+    /// Their measurements.
+    pub measurements: usize,
+}
+
+/// What the estimate left out.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Dropped {
+    /// Units left out.
+    pub units: usize,
+    /// Their measurements.
+    pub measurements: usize,
+    /// The reasons, one per group.
+    pub reasons: Vec<String>,
+    /// Units and measurements per reason.
+    pub details: Vec<DroppedGroup>,
+}
+
+/// A unit next to a sensor that reports it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NearSensor {
+    /// The target, when the measurements name targets.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<String>,
+    /// The scan.
+    pub scan: i64,
+    /// The sensor id.
+    pub sensor: String,
+    /// Distance of the re-fitted position from the sensor (length unit of the files).
+    pub distance: f64,
+    /// Largest standard deviation of the position (`null` when its covariance is
+    /// undefined, as at the sensor itself).
+    pub position_std: Option<f64>,
+}
+
+/// The `diagnostics` object of the estimate report (interface.md, "Diagnostics").
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Diagnostics {
+    /// Why the iteration stopped.
+    pub termination: Termination,
+    /// `Σ (r/σ)²` over the measurements used, at `β̂` and the re-fitted positions.
+    pub cost: f64,
+    /// `measurements used − 2 × units used − sensors estimated`.
+    pub dof: i64,
+    /// `P(χ²_dof > cost)`; `null` when `dof ≤ 0`.
+    pub chi2_p_value: Option<f64>,
+    /// Scaled condition number of `J_β` at the re-fitted positions (`null` when not
+    /// finite).
+    pub condition_number: Option<f64>,
+    /// Per sensor, in sensor order.
+    pub per_sensor: Vec<SensorResiduals>,
+    /// Suspected outliers, largest `|normalized_residual|` first.
+    pub outliers: Vec<Outlier>,
+    /// The threshold of `|normalized_residual|` used ([`outlier_threshold`]).
+    pub outlier_threshold: f64,
+    /// What was left out.
+    pub dropped: Dropped,
+    /// Units next to a reporting sensor ([`NEAR_SENSOR_STDS`]).
+    pub near_sensor: Vec<NearSensor>,
+    /// Every warning, in words.
+    pub warnings: Vec<String>,
+}
+
+/// Everything [`analyse`] computes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// The report's diagnostics.
+    pub diagnostics: Diagnostics,
+    /// Per unit, in unit order.
+    pub units: Vec<UnitDiagnosis>,
+    /// Per measurement (in the order of the measurements): `wrap(z − β̂ − h(x̂))` at the
+    /// re-fitted position, radians; `NaN` where the unit has no fit or the sensor no bias.
+    pub residual_rad: Vec<f64>,
+    /// Per sensor with [`DiagnosticsOptions::estimate_sigma`]: the noise estimated from
+    /// the residuals, radians (`None` for a sensor without residual degrees of freedom).
+    pub sigma_rad_estimated: Option<Vec<Option<f64>>>,
+    /// `J_β⁻¹` at the re-fitted positions (radians²; `NaN` rows and columns for sensors
+    /// without a bias, and everywhere when `J_β` cannot be inverted).
+    pub information_inverse_rad2: DMatrix<f64>,
+}
+
+/// The analysis of `estimate`, an estimate of the biases of `sensors` from
+/// `measurements` (module docs). Sensors whose bias is `NaN` (see
+/// [`crate::coverage::CoveredEstimate`]) count as not estimated: they are named in a
+/// warning and have no residuals.
+pub fn analyse(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    options: &DiagnosticsOptions,
+) -> Analysis {
+    let n = sensors.len();
+    let beta: Vec<f64> = estimate.bias_rad.iter().copied().collect();
+    let estimated: Vec<bool> = beta.iter().map(|b| b.is_finite()).collect();
+    let fits = refit_positions(sensors, measurements, &beta, Some(&estimate.positions));
+    let skipped: std::collections::HashSet<usize> = match &estimate.details {
+        MethodDetails::Mlr(d) => d.skipped_units.iter().copied().collect(),
+        MethodDetails::Ml(_) => Default::default(),
+    };
+    let is_mlr = matches!(estimate.details, MethodDetails::Mlr(_));
+    let units: Vec<UnitDiagnosis> = (0..measurements.n_units())
+        .map(|u| {
+            let unit = measurements.unit(u);
+            let used = estimate.positions.get(u).is_some_and(|p| p.is_some())
+                && unit.len() >= 3
+                && unit.sensors.iter().all(|&i| estimated[i as usize]);
+            let dropped = (!used).then(|| {
+                if unit
+                    .sensors
+                    .iter()
+                    .filter(|&&i| estimated[i as usize])
+                    .count()
+                    < 3
+                {
+                    DropReason::FewerThanThree
+                } else if is_mlr || skipped.contains(&u) {
+                    DropReason::NoReferencePair
+                } else {
+                    DropReason::NoIntersection
+                }
+            });
+            UnitDiagnosis {
+                fit: fits[u],
+                used,
+                dropped,
+            }
+        })
+        .collect();
+
+    // Residuals at the re-fitted positions.
+    let offsets = measurements.offsets();
+    let mut residual_rad = vec![f64::NAN; measurements.len()];
+    for (u, d) in units.iter().enumerate() {
+        let unit = measurements.unit(u);
+        let x = d.fit.map(|f| f.position).or(estimate.positions[u]);
+        if let Some(x) = x {
+            for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
+                let s = &sensors[i as usize];
+                residual_rad[offsets[u] + k] =
+                    wrap_pi(z - beta[i as usize] - azimuth(&s.position, &x));
+            }
+        }
+    }
+
+    // Cost, counts, per-sensor sums over the used measurements.
+    let mut cost = 0.0;
+    let (mut units_used, mut measurements_used) = (0usize, 0usize);
+    let mut count = vec![0usize; n];
+    let mut sum_r2 = vec![0.0; n];
+    for (u, d) in units.iter().enumerate() {
+        if !d.used {
+            continue;
+        }
+        units_used += 1;
+        let unit = measurements.unit(u);
+        measurements_used += unit.len();
+        for (k, &i) in unit.sensors.iter().enumerate() {
+            let r = residual_rad[offsets[u] + k];
+            let i = i as usize;
+            let w = 1.0 / sensors[i].sigma_rad.powi(2);
+            if r.is_finite() {
+                cost += w * r * r;
+                sum_r2[i] += r * r;
+            }
+            count[i] += 1;
+        }
+    }
+    let n_estimated = estimated.iter().filter(|&&e| e).count();
+    let dof = measurements_used as i64 - 2 * units_used as i64 - n_estimated as i64;
+    let chi2_p_value = chi_square_p_value(cost, dof as f64);
+
+    // J_β at the re-fitted positions of the used units, over the estimated sensors.
+    let info = bias_information(
+        sensors,
+        units
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.used)
+            .filter_map(|(u, d)| d.fit.map(|f| (f.position, measurements.unit(u).sensors))),
+    );
+    let kept: Vec<usize> = (0..n).filter(|&i| estimated[i]).collect();
+    let sub = DMatrix::from_fn(kept.len(), kept.len(), |a, b| info[(kept[a], kept[b])]);
+    let condition = uncertainty::scaled_condition_number(&sub);
+    let mut information_inverse_rad2 = DMatrix::from_element(n, n, f64::NAN);
+    if condition.is_finite()
+        && let Some(inv) = scaled_inverse(&sub)
+    {
+        for (a, &i) in kept.iter().enumerate() {
+            for (b, &j) in kept.iter().enumerate() {
+                information_inverse_rad2[(i, j)] = inv[(a, b)];
+            }
+        }
+    }
+
+    // The noise of each sensor from its residuals, with the leverages' degrees of freedom.
+    let mut residual_dof: Option<Vec<f64>> = None;
+    if options.estimate_sigma && information_inverse_rad2.iter().any(|v| v.is_finite()) {
+        let mut dof_i = vec![0.0; n];
+        let mut lev = Vec::new();
+        for (u, d) in units.iter().enumerate() {
+            let (true, Some(fit)) = (d.used, d.fit) else {
+                continue;
+            };
+            let unit = measurements.unit(u);
+            uncertainty::leverages(
+                sensors,
+                &unit,
+                &fit.position,
+                &information_inverse_rad2,
+                &mut lev,
+            );
+            for (&i, h) in unit.sensors.iter().zip(&lev) {
+                dof_i[i as usize] += 1.0 - h;
+            }
+        }
+        residual_dof = Some(dof_i);
+    }
+    let sigma_rad_estimated = options.estimate_sigma.then(|| {
+        (0..n)
+            .map(|i| {
+                let dof = residual_dof.as_ref()?[i];
+                (estimated[i] && dof > 0.0).then(|| (sum_r2[i] / dof).sqrt())
+            })
+            .collect()
+    });
+
+    let per_sensor = sensors
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let rms = (count[i] > 0).then(|| (sum_r2[i] / count[i] as f64).sqrt());
+            SensorResiduals {
+                id: s.id.clone(),
+                measurements_used: count[i],
+                residual_rms_deg: rms.map(f64::to_degrees),
+                normalized_rms: rms.map(|r| r / s.sigma_rad),
+                residual_dof: residual_dof.as_ref().map(|d| d[i]),
+            }
+        })
+        .collect();
+
+    // Suspected outliers.
+    let named = measurements.has_named_targets();
+    let target_of = |u: usize| {
+        named.then(|| {
+            measurements
+                .target_label(measurements.unit_keys()[u])
+                .to_owned()
+        })
+    };
+    let threshold = outlier_threshold(measurements_used);
+    let mut outliers = Vec::new();
+    for (u, d) in units.iter().enumerate() {
+        if !d.used {
+            continue;
+        }
+        let unit = measurements.unit(u);
+        for (k, &i) in unit.sensors.iter().enumerate() {
+            let j = offsets[u] + k;
+            let r = residual_rad[j];
+            let s = &sensors[i as usize];
+            let z = r / s.sigma_rad;
+            if z.abs() > threshold {
+                outliers.push(Outlier {
+                    target: target_of(u),
+                    scan: unit.key.scan,
+                    sensor: s.id.clone(),
+                    residual_deg: r.to_degrees(),
+                    normalized_residual: z,
+                    weight: options.weights.as_ref().and_then(|w| w.get(j).copied()),
+                });
+            }
+        }
+    }
+    outliers.sort_by(|a, b| {
+        b.normalized_residual
+            .abs()
+            .total_cmp(&a.normalized_residual.abs())
+    });
+
+    // What was left out.
+    let mut groups: std::collections::BTreeMap<DropReason, (usize, usize)> = Default::default();
+    for (u, d) in units.iter().enumerate() {
+        if let Some(r) = d.dropped {
+            let g = groups.entry(r).or_default();
+            g.0 += 1;
+            g.1 += measurements.unit(u).len();
+        }
+    }
+    let details: Vec<DroppedGroup> = groups
+        .iter()
+        .map(|(r, &(units, measurements))| DroppedGroup {
+            reason: r.text().into(),
+            units,
+            measurements,
+        })
+        .collect();
+    let dropped = Dropped {
+        units: details.iter().map(|g| g.units).sum(),
+        measurements: details.iter().map(|g| g.measurements).sum(),
+        reasons: details.iter().map(|g| g.reason.clone()).collect(),
+        details,
+    };
+
+    // Units next to a reporting sensor.
+    let mut near_sensor = Vec::new();
+    for (u, d) in units.iter().enumerate() {
+        let (true, Some(fit)) = (d.used, d.fit) else {
+            continue;
+        };
+        let unit = measurements.unit(u);
+        let cov = uncertainty::position_covariance(
+            sensors,
+            &unit,
+            &fit.position,
+            &estimate.covariance_rad2,
+        );
+        let std = cov.map(|c| c.symmetric_eigenvalues().max().max(0.0).sqrt());
+        for &i in unit.sensors {
+            let s = &sensors[i as usize];
+            let distance = (fit.position - s.position).norm();
+            let at = distance <= 1e-9 * (1.0 + s.position.norm());
+            if at || std.is_some_and(|sd| distance < NEAR_SENSOR_STDS * sd) {
+                near_sensor.push(NearSensor {
+                    target: target_of(u),
+                    scan: unit.key.scan,
+                    sensor: s.id.clone(),
+                    distance,
+                    position_std: std,
+                });
+            }
+        }
+    }
+
+    // The warnings.
+    let mut warnings = Vec::new();
+    if !estimate.termination.is_converged() {
+        warnings.push(format!(
+            "{} did not converge after {} iterations ({}); the estimate is printed as it stands",
+            estimate.method.label(),
+            estimate.iterations,
+            estimate.termination
+        ));
+    }
+    let without: Vec<usize> = (0..n).filter(|&i| !estimated[i]).collect();
+    if !without.is_empty() {
+        warnings.push(format!(
+            "sensor(s) {} have no usable measurement (none in a scan seen by three or more \
+             sensors): left out, their biases are not estimated",
+            sensor_names(sensors, &without)
+        ));
+    }
+    if let Some(p) = chi2_p_value
+        && p < P_VALUE_WARNING
+    {
+        warnings.push(format!(
+            "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
+             for {dof} degrees of freedom, p = {p:.1e}): outliers, a wrong sigma_deg, or a \
+             moving sensor (estimate-sigma estimates each sensor's noise from the residuals)"
+        ));
+    }
+    if !(condition <= CONDITION_WARNING) {
+        warnings.push(format!(
+            "the geometry barely determines the biases: condition number {} of the bias \
+             information (a warning beyond {CONDITION_WARNING:.0e}); the standard deviations \
+             and the biases may be far off",
+            if condition.is_finite() {
+                format!("{condition:.2e}")
+            } else {
+                "infinite".into()
+            }
+        ));
+    }
+    if let Some(first) = near_sensor.first() {
+        let units_near = {
+            let mut k: Vec<(Option<&String>, i64)> = near_sensor
+                .iter()
+                .map(|m| (m.target.as_ref(), m.scan))
+                .collect();
+            k.dedup();
+            k.len()
+        };
+        warnings.push(format!(
+            "{units_near} unit(s) lie closer to a sensor that reports them than {NEAR_SENSOR_STDS} \
+             standard deviations of their position (first: {}scan {}, {:.4} from {}): the \
+             bearing of a target at a sensor is undefined",
+            first
+                .target
+                .as_ref()
+                .map(|t| format!("target {t} "))
+                .unwrap_or_default(),
+            first.scan,
+            first.distance,
+            first.sensor
+        ));
+    }
+
+    Analysis {
+        diagnostics: Diagnostics {
+            termination: estimate.termination,
+            cost,
+            dof,
+            chi2_p_value,
+            condition_number: condition.is_finite().then_some(condition),
+            per_sensor,
+            outliers,
+            outlier_threshold: threshold,
+            dropped,
+            near_sensor,
+            warnings,
+        },
+        units,
+        residual_rad,
+        sigma_rad_estimated,
+        information_inverse_rad2,
+    }
+}
+
+/// `J⁻¹` through the scaled matrix `D^{-1/2} J D^{-1/2}` (Cholesky), or `None` when it is
+/// not positive definite.
+fn scaled_inverse(info: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = info.nrows();
+    let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
+    let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
+    let inv = scaled.cholesky()?.inverse();
+    Some(DMatrix::from_fn(n, n, |i, j| {
+        0.5 * (inv[(i, j)] + inv[(j, i)]) * d[i] * d[j]
+    }))
+}
+
+#[cfg(test)]
+mod tests;

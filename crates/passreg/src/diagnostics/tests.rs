@@ -1,0 +1,355 @@
+use super::*;
+use crate::config::Config;
+use crate::estimator::Estimator;
+use crate::geometry::Point;
+use crate::ml::MlConfig;
+use crate::mlr::MlrConfig;
+use crate::scenario::Scenario;
+use crate::simulation::{run_rng, simulate_trajectory};
+use crate::trajectory::{Trajectory, TrajectoryPoint};
+
+fn paper_data(seed: u64, noise_scale: f64) -> (Vec<Sensor>, Measurements) {
+    let s = Scenario::paper();
+    let m = simulate_trajectory(
+        &s.sensors,
+        &s.truth(),
+        noise_scale,
+        &mut run_rng(seed, 0),
+        |_, _, _| true,
+    )
+    .unwrap();
+    (s.sensors, m)
+}
+
+fn ml() -> Box<dyn Estimator> {
+    Box::new(MlConfig::default().check().unwrap())
+}
+
+fn mmlr() -> Box<dyn Estimator> {
+    Box::new(MlrConfig::modified().check().unwrap())
+}
+
+#[test]
+fn ml_cost_and_counts_are_the_estimators() {
+    let (sensors, m) = paper_data(3, 1.0);
+    let est = ml().estimate(&sensors, &m).unwrap();
+    let a = analyse(&sensors, &m, &est, &DiagnosticsOptions::default());
+    let d = &a.diagnostics;
+    let ml_cost = est.cost.unwrap();
+    assert!(
+        (d.cost - ml_cost).abs() <= 1e-9 * ml_cost,
+        "{} vs {ml_cost}",
+        d.cost
+    );
+    assert_eq!(d.dof, 300 - 200 - 3);
+    let p = d.chi2_p_value.unwrap();
+    assert!(p > P_VALUE_WARNING && p < 1.0, "{p}");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    assert!(d.outliers.is_empty());
+    assert_eq!(d.dropped, Dropped::default());
+    let c = d.condition_number.unwrap();
+    assert!(c > 1.0 && c < 100.0, "{c}");
+    assert_eq!(a.units.iter().filter(|u| u.used).count(), est.units_used);
+    let used: usize = d.per_sensor.iter().map(|s| s.measurements_used).sum();
+    assert_eq!(used, est.measurements_used);
+    // Σ_i (count_i · normalized_rms_i²) is the cost.
+    let sum: f64 = d
+        .per_sensor
+        .iter()
+        .map(|s| s.measurements_used as f64 * s.normalized_rms.unwrap().powi(2))
+        .sum();
+    assert!((sum - d.cost).abs() <= 1e-9 * d.cost);
+}
+
+/// The profiled exact-ML cost is smallest at ML's estimate: at the modified MLR's biases
+/// it is higher, and the MLR's units and measurements are its own.
+#[test]
+fn mlr_cost_is_the_profiled_ml_cost_at_its_biases() {
+    for seed in 1..4 {
+        let (sensors, m) = paper_data(seed, 1.0);
+        let e_ml = ml().estimate(&sensors, &m).unwrap();
+        let e_mlr = mmlr().estimate(&sensors, &m).unwrap();
+        let a_ml = analyse(&sensors, &m, &e_ml, &DiagnosticsOptions::default());
+        let a_mlr = analyse(&sensors, &m, &e_mlr, &DiagnosticsOptions::default());
+        assert!(a_mlr.diagnostics.cost >= a_ml.diagnostics.cost * (1.0 - 1e-12));
+        assert!(a_mlr.diagnostics.cost < 2.0 * a_ml.diagnostics.cost);
+        assert_eq!(
+            a_mlr.units.iter().filter(|u| u.used).count(),
+            e_mlr.units_used
+        );
+        assert_eq!(
+            a_mlr.diagnostics.dof,
+            e_mlr.measurements_used as i64 - 2 * e_mlr.units_used as i64 - 3
+        );
+        // Every cost is the sum of its units' re-fitted costs.
+        let sum: f64 = a_mlr
+            .units
+            .iter()
+            .filter(|u| u.used)
+            .map(|u| u.fit.unwrap().cost)
+            .sum();
+        assert!((sum - a_mlr.diagnostics.cost).abs() <= 1e-9 * sum);
+    }
+}
+
+/// Seven wild azimuths among the paper's 300: listed as outliers, and the χ² test warns.
+#[test]
+fn wild_azimuths_are_outliers_and_a_warning() {
+    let (sensors, m) = paper_data(5, 1.0);
+    let mut records = Vec::new();
+    for u in m.units() {
+        for (&i, &z) in u.sensors.iter().zip(u.azimuth_rad) {
+            let wild = u.key.scan % 14 == 0 && i == 1;
+            records.push(crate::measurements::Record {
+                target: String::new(),
+                scan: u.key.scan,
+                sensor: i as usize,
+                azimuth_rad: if wild { z + 0.5 } else { z },
+            });
+        }
+    }
+    let bad = Measurements::from_records(3, &records).unwrap();
+    let est = ml().estimate(&sensors, &bad).unwrap();
+    let d = analyse(&sensors, &bad, &est, &DiagnosticsOptions::default()).diagnostics;
+    assert!(d.chi2_p_value.unwrap() < 1e-6);
+    assert!(
+        d.warnings
+            .iter()
+            .any(|w| w.contains("larger than the noise")),
+        "{:?}",
+        d.warnings
+    );
+    assert!(!d.outliers.is_empty());
+    assert!(
+        d.outliers
+            .iter()
+            .all(|o| o.normalized_residual.abs() > d.outlier_threshold)
+    );
+    let mut flagged: Vec<i64> = d
+        .outliers
+        .iter()
+        .filter(|o| o.sensor == "B")
+        .map(|o| o.scan)
+        .collect();
+    flagged.sort();
+    flagged.dedup();
+    assert!(
+        flagged.iter().filter(|k| *k % 14 == 0).count() >= 5,
+        "{flagged:?}"
+    );
+    for w in d.outliers.windows(2) {
+        assert!(w[0].normalized_residual.abs() >= w[1].normalized_residual.abs());
+    }
+}
+
+#[test]
+fn outlier_threshold_grows_with_the_data() {
+    assert_eq!(outlier_threshold(10), OUTLIER_MIN_THRESHOLD);
+    assert!(
+        (outlier_threshold(300) - 4.15).abs() < 0.02,
+        "{}",
+        outlier_threshold(300)
+    );
+    assert!((outlier_threshold(1_000_000) - 5.73).abs() < 0.02);
+}
+
+/// With the noise twice what the sensor file says, the estimated σ is twice the file's
+/// (statistically: 2 × 400 scans), the p-value warns, and the degrees of freedom of the
+/// sensors add up to the test's.
+#[test]
+fn estimated_sigma_recovers_the_true_noise() {
+    let s = Scenario::paper();
+    let truth = Trajectory {
+        points: (1..=400)
+            .map(|k| TrajectoryPoint {
+                target: String::new(),
+                scan: k,
+                position: Point::new(
+                    130.0 + 150.0 * (0.015 * k as f64).sin(),
+                    30.0 - 1.25 * k as f64,
+                ),
+            })
+            .collect(),
+    };
+    for (scale, seed) in [(1.0, 7), (2.0, 8)] {
+        let m = simulate_trajectory(
+            &s.sensors,
+            &truth,
+            scale,
+            &mut run_rng(seed, 0),
+            |_, _, _| true,
+        )
+        .unwrap();
+        for est in [
+            ml().estimate(&s.sensors, &m).unwrap(),
+            mmlr().estimate(&s.sensors, &m).unwrap(),
+        ] {
+            let opts = DiagnosticsOptions {
+                estimate_sigma: true,
+                ..Default::default()
+            };
+            let a = analyse(&s.sensors, &m, &est, &opts);
+            let sigma = a.sigma_rad_estimated.unwrap();
+            for (i, sensor) in s.sensors.iter().enumerate() {
+                let ratio = sigma[i].unwrap() / sensor.sigma_rad;
+                // Each sensor has about 400 − 2·400/3 − 1 ≈ 133 degrees of freedom: a
+                // relative standard error of 6 %.
+                assert!(
+                    (ratio / scale - 1.0).abs() < 0.2,
+                    "{:?} scale {scale}: {ratio}",
+                    est.method
+                );
+            }
+            let dofs: f64 = a
+                .diagnostics
+                .per_sensor
+                .iter()
+                .map(|p| p.residual_dof.unwrap())
+                .sum();
+            assert!(
+                (dofs - a.diagnostics.dof as f64).abs() < 1e-6,
+                "{dofs} vs {}",
+                a.diagnostics.dof
+            );
+            let warns = a
+                .diagnostics
+                .warnings
+                .iter()
+                .any(|w| w.contains("larger than the noise"));
+            assert_eq!(warns, scale > 1.0, "{:?}", a.diagnostics.warnings);
+        }
+    }
+}
+
+/// Issue 10 case 6: three collinear sensors and a target 2000 km away. The scaled
+/// condition number is about 1.6e10, beyond the warning threshold, and the warning says so.
+#[test]
+fn ill_conditioning_is_named() {
+    const { assert!(1.6e10 > CONDITION_WARNING) };
+    let sensors = vec![
+        Sensor::from_degrees("A", 0.0, 0.0, 1.0, Some(1.0)),
+        Sensor::from_degrees("B", 50.0, 0.0, 1.0, Some(-2.0)),
+        Sensor::from_degrees("C", 100.0, 0.0, 1.0, Some(3.0)),
+    ];
+    let truth = Trajectory {
+        points: (1..=100)
+            .map(|k| TrajectoryPoint {
+                target: String::new(),
+                scan: k,
+                position: Point::new(-500.0 + 10.0 * k as f64, 2000.0),
+            })
+            .collect(),
+    };
+    let m = simulate_trajectory(&sensors, &truth, 0.0, &mut run_rng(1, 0), |_, _, _| true).unwrap();
+    let info = crate::crlb::bias_information(
+        &sensors,
+        truth.points.iter().map(|p| (p.position, &[0u32, 1, 2][..])),
+    );
+    let c = uncertainty::scaled_condition_number(&info);
+    assert!(c > CONDITION_WARNING, "{c:e}");
+    // An estimate at the truth (noise-free data): the diagnostics name the conditioning.
+    let est = Estimate {
+        method: crate::Method::Ml,
+        bias_rad: nalgebra::DVector::from_iterator(3, sensors.iter().map(|s| s.bias_rad.unwrap())),
+        covariance_rad2: DMatrix::identity(3, 3) * 1e-2,
+        termination: Termination::Converged,
+        iterations: 1,
+        units_used: 100,
+        measurements_used: 300,
+        positions: truth.points.iter().map(|p| Some(p.position)).collect(),
+        history_rad: vec![],
+        cost: Some(0.0),
+        details: MethodDetails::Ml(Default::default()),
+    };
+    let d = analyse(&sensors, &m, &est, &DiagnosticsOptions::default()).diagnostics;
+    let got = d.condition_number.unwrap();
+    assert!(
+        got > CONDITION_WARNING && (got / c - 1.0).abs() < 0.1,
+        "{got:e} vs {c:e}"
+    );
+    assert!(
+        d.warnings
+            .iter()
+            .any(|w| w.contains("barely determines") && w.contains("e10")),
+        "{:?}",
+        d.warnings
+    );
+}
+
+/// Units of two bearings are counted as dropped with their reason; a target passing next
+/// to a sensor is flagged.
+#[test]
+fn dropped_units_and_close_passes() {
+    let s = Scenario::paper();
+    let mut truth = s.truth();
+    // Scan 50 passes 50 m from C (at (0, −200)).
+    truth.points[49].position = Point::new(0.05, -200.0);
+    let m = simulate_trajectory(&s.sensors, &truth, 1.0, &mut run_rng(2, 0), |j, _, i| {
+        !(j % 10 == 3 && i == 2)
+    })
+    .unwrap();
+    let est = ml().estimate(&s.sensors, &m).unwrap();
+    let d = analyse(&s.sensors, &m, &est, &DiagnosticsOptions::default()).diagnostics;
+    assert_eq!(d.dropped.units, 10);
+    assert_eq!(d.dropped.measurements, 20);
+    assert_eq!(
+        d.dropped.reasons,
+        vec!["units with fewer than three bearings".to_string()]
+    );
+    assert_eq!(d.dof, 270 - 180 - 3);
+    assert!(
+        d.near_sensor
+            .iter()
+            .any(|n| n.scan == 50 && n.sensor == "C"),
+        "{:?}",
+        d.near_sensor
+    );
+    assert!(d.near_sensor.iter().all(|n| n.scan == 50));
+    assert!(
+        d.warnings.iter().any(|w| w.contains("closer to a sensor")),
+        "{:?}",
+        d.warnings
+    );
+}
+
+/// `--positions`' covariance against a Monte Carlo of exact ML: the spread of the
+/// estimated positions about the truth matches `U⁻¹ + U⁻¹ C P Cᵀ U⁻¹` (200 runs:
+/// variances within 30 %).
+#[test]
+fn position_covariance_matches_monte_carlo() {
+    let s = Scenario::paper();
+    let truth = s.truth();
+    let probe = [10usize, 35, 80];
+    let runs = 200;
+    let mut err: Vec<Vec<Point>> = vec![Vec::new(); probe.len()];
+    let mut predicted = vec![nalgebra::Matrix2::zeros(); probe.len()];
+    for r in 0..runs {
+        let m = simulate_trajectory(&s.sensors, &truth, 1.0, &mut run_rng(99, r), |_, _, _| true)
+            .unwrap();
+        let est = ml().estimate(&s.sensors, &m).unwrap();
+        for (k, &u) in probe.iter().enumerate() {
+            let x = est.positions[u].unwrap();
+            err[k].push(x - truth.points[u].position);
+            if r == 0 {
+                predicted[k] = uncertainty::position_covariance(
+                    &s.sensors,
+                    &m.unit(u),
+                    &x,
+                    &est.covariance_rad2,
+                )
+                .unwrap();
+            }
+        }
+    }
+    for k in 0..probe.len() {
+        let var_x = err[k].iter().map(|e| e.x * e.x).sum::<f64>() / runs as f64;
+        let var_y = err[k].iter().map(|e| e.y * e.y).sum::<f64>() / runs as f64;
+        for (got, want) in [(var_x, predicted[k][(0, 0)]), (var_y, predicted[k][(1, 1)])] {
+            assert!(
+                (got / want - 1.0).abs() < 0.3,
+                "unit {}: {got} vs {want}",
+                probe[k]
+            );
+        }
+    }
+}

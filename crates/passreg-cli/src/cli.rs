@@ -1,13 +1,26 @@
 //! Command-line arguments (clap derive). Angles on the command line are **degrees**.
+//! Defaults come from the library (`passreg::mlr::DEFAULT_*`, each method's config), never
+//! typed here a second time.
 
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// Registration of passive bearing-only sensors: exact ML, MLR and modified MLR.
+///
+/// Exit status: 0 success, 1 a failure that is not the input's fault, 2 bad input or
+/// biases the data cannot determine, 3 with --fail-on-warning an estimate that did not
+/// converge or carries a warning (see docs/exit-status.md).
 #[derive(Debug, Parser)]
-#[command(name = "passreg", version, about, long_about = None)]
+#[command(name = "passreg", version, about, long_about)]
 pub struct Cli {
+    /// Print no warnings and no progress on standard error (they stay in the JSON
+    /// report's `warnings`); errors are still printed.
+    #[arg(long, short, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Also print what is being done (files read and written, timings) on standard error.
+    #[arg(long, short, global = true)]
+    pub verbose: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -26,6 +39,11 @@ pub enum Command {
     Montecarlo(MontecarloArgs),
     /// Reproduce the paper's experiment: figures and table.
     Reproduce(ReproduceArgs),
+    /// Figures of your own data: the scene before and after registration, the residuals
+    /// of each sensor over the scans, a histogram of the normalised residuals.
+    Plot(PlotArgs),
+    /// Print a shell completion script (e.g. `passreg completions bash > ~/.local/share/bash-completion/completions/passreg`).
+    Completions(CompletionsArgs),
 }
 
 /// Report format.
@@ -38,22 +56,79 @@ pub enum Format {
     Json,
 }
 
+/// The estimation methods, with one line each for `--help`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// exact maximum likelihood over every position and bias (reaches the Cramér–Rao bound)
+    Ml,
+    /// Okello–Ristic MLR: reference point from the primary pair, pseudo-ranges
+    Mlr,
+    /// the paper's modified MLR: a substitute pair where the primary pair is in the blind spot
+    Mmlr,
+}
+
+impl From<MethodArg> for passreg::Method {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Ml => passreg::Method::Ml,
+            MethodArg::Mlr => passreg::Method::Mlr,
+            MethodArg::Mmlr => passreg::Method::Mmlr,
+        }
+    }
+}
+
+/// Shells of `passreg completions`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Shell {
+    /// Bash.
+    Bash,
+    /// Zsh.
+    Zsh,
+    /// Fish.
+    Fish,
+}
+
 /// Where and how a report is written.
 #[derive(Clone, Debug, Args)]
 pub struct ReportArgs {
     /// Report format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
-    /// Write the report to FILE (atomically) instead of standard output.
+    /// Write the report to FILE (atomically) instead of standard output; `-` is standard
+    /// output.
     #[arg(long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+}
+
+/// The help of `--scenario`: the built-in names come from the library.
+fn scenario_help() -> String {
+    format!(
+        "Built-in scenario ({}) or a TOML scenario file",
+        passreg::scenario::BUILT_IN.join(", ")
+    )
+}
+
+/// The help of the estimators' `--epsilon-deg`.
+fn epsilon_help() -> String {
+    "MLR / modified MLR stopping threshold ε on ‖β̂_new − β̂‖, degrees (the default is \
+     passreg::mlr::DEFAULT_EPSILON_DEG; the paper's scenario uses 0.0107°)"
+        .to_string()
+}
+
+/// The help of `--max-iterations`, with each method's own limit.
+fn max_iterations_help() -> String {
+    let s = passreg::settings::EstimatorSettings::default();
+    format!(
+        "Maximum number of iterations [default: each method's own: ml {}, mlr and mmlr {}]",
+        s.ml_config().max_iterations,
+        s.mlr_config(false).max_iterations
+    )
 }
 
 /// Arguments of `passreg simulate`.
 #[derive(Clone, Debug, Args)]
 pub struct SimulateArgs {
-    /// Built-in scenario name (`paper`) or a TOML scenario file.
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = "paper", help = scenario_help())]
     pub scenario: String,
     /// Seed of the ChaCha8 random stream.
     #[arg(long, default_value_t = 1)]
@@ -69,27 +144,45 @@ pub struct SimulateArgs {
 /// Arguments of `passreg estimate`.
 #[derive(Clone, Debug, Args)]
 pub struct EstimateArgs {
-    /// Sensor file (id, x, y, sigma_deg[, bias_deg]).
+    /// Sensor file (id, x, y, sigma_deg[, bias_deg]); `-` reads standard input.
     #[arg(long, value_name = "S.csv")]
     pub sensors: PathBuf,
-    /// Measurement file (scan, sensor, azimuth_deg[, target]).
+    /// Measurement file (scan, sensor, azimuth_deg[, target]); `-` reads standard input.
     #[arg(long, value_name = "M.csv")]
     pub measurements: PathBuf,
     /// Estimation method.
-    #[arg(long, default_value = "ml")]
-    pub method: passreg::Method,
-    /// MLR stopping threshold ε on ‖β̂_new − β̂‖, degrees.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, value_enum, default_value_t = MethodArg::Ml)]
+    pub method: MethodArg,
+    #[arg(long, default_value_t = passreg::mlr::DEFAULT_EPSILON_DEG, help = epsilon_help())]
     pub epsilon_deg: f64,
-    /// Maximum number of iterations.
-    #[arg(long)]
+    #[arg(long, help = max_iterations_help())]
     pub max_iterations: Option<usize>,
-    /// Smallest crossing angle γ_min of a usable pair (modified MLR), degrees.
-    #[arg(long, default_value_t = 10.0)]
+    /// Smallest crossing angle γ_min of a usable pair (modified MLR only), degrees.
+    #[arg(long, default_value_t = passreg::mlr::DEFAULT_MIN_CROSSING_DEG)]
     pub min_crossing_deg: f64,
-    /// The primary pair of MLR as two sensor ids, e.g. `A,B` (default: the first two sensors).
+    /// The primary pair of MLR / modified MLR as two sensor ids, e.g. `A,B` (default: the
+    /// first two sensors with usable data).
     #[arg(long, value_delimiter = ',', value_name = "A,B")]
     pub primary: Option<Vec<String>>,
+    /// Write every measurement row with azimuth_registered_deg, residual_deg,
+    /// normalized_residual, used and note to FILE (CSV; `-` is standard output).
+    #[arg(long, value_name = "FILE")]
+    pub registered: Option<PathBuf>,
+    /// Write every unit's estimated position and its 2×2 covariance to FILE (CSV: target,
+    /// scan, x, y, var_x, cov_xy, var_y, measurements, used; `-` is standard output).
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Also estimate each sensor's noise from the residuals (JSON `sigma_deg_estimated`).
+    #[arg(long)]
+    pub estimate_sigma: bool,
+    /// A sensor without usable data is an error (default: a warning, its bias not
+    /// estimated).
+    #[arg(long)]
+    pub strict: bool,
+    /// Write the full report, then exit with status 3 when the estimate did not converge or
+    /// carries a warning.
+    #[arg(long)]
+    pub fail_on_warning: bool,
     /// Report options.
     #[command(flatten)]
     pub report: ReportArgs,
@@ -98,15 +191,18 @@ pub struct EstimateArgs {
 /// Arguments of `passreg crlb`.
 #[derive(Clone, Debug, Args)]
 pub struct CrlbArgs {
-    /// Sensor file.
+    /// Sensor file; `-` reads standard input.
     #[arg(long, value_name = "S.csv")]
     pub sensors: PathBuf,
-    /// True trajectory file (scan, x, y[, target]).
+    /// True trajectory file (scan, x, y[, target]); `-` reads standard input.
     #[arg(long, value_name = "T.csv")]
     pub trajectory: PathBuf,
     /// Use only the (unit, sensor) pairs present in this measurement file.
     #[arg(long, value_name = "M.csv")]
     pub measurements: Option<PathBuf>,
+    /// Exit with status 3 after the report when it carries a warning.
+    #[arg(long)]
+    pub fail_on_warning: bool,
     /// Report options.
     #[command(flatten)]
     pub report: ReportArgs,
@@ -115,8 +211,7 @@ pub struct CrlbArgs {
 /// Arguments of `passreg montecarlo`.
 #[derive(Clone, Debug, Args)]
 pub struct MontecarloArgs {
-    /// Built-in scenario name (`paper`) or a TOML scenario file.
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = "paper", help = scenario_help())]
     pub scenario: String,
     /// Number of runs.
     #[arg(long, default_value_t = 100)]
@@ -125,13 +220,14 @@ pub struct MontecarloArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Estimators to run on every run's measurements.
-    #[arg(long, value_delimiter = ',', default_value = "ml,mlr,mmlr")]
-    pub methods: Vec<passreg::Method>,
-    /// MLR stopping threshold ε, degrees (default: the scenario's, else 1e-3).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "ml,mlr,mmlr")]
+    pub methods: Vec<MethodArg>,
+    /// MLR / modified MLR stopping threshold ε, degrees [default: the scenario's
+    /// epsilon_deg (the paper's 0.0107), else passreg::mlr::DEFAULT_EPSILON_DEG]
     #[arg(long)]
     pub epsilon_deg: Option<f64>,
     /// Smallest crossing angle γ_min of a usable pair (modified MLR), degrees.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = passreg::mlr::DEFAULT_MIN_CROSSING_DEG)]
     pub min_crossing_deg: f64,
     /// Step of the curves over the number of scans used (k = step, 2·step, …, N) in the
     /// JSON report, e.g. 10; 0 (the default) leaves them out: each point re-runs every
@@ -158,4 +254,36 @@ pub struct ReproduceArgs {
     /// Report format of what is printed.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// Also write the summary JSON (as `summary.json`) to FILE; `-` is standard output.
+    #[arg(long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+/// Arguments of `passreg plot`.
+#[derive(Clone, Debug, Args)]
+pub struct PlotArgs {
+    /// Sensor file; `-` reads standard input.
+    #[arg(long, value_name = "S.csv")]
+    pub sensors: PathBuf,
+    /// Measurement file; `-` reads standard input.
+    #[arg(long, value_name = "M.csv")]
+    pub measurements: PathBuf,
+    /// An estimate's JSON report (`passreg estimate --format json`) whose biases to use;
+    /// without it, the data are estimated first with --method.
+    #[arg(long, value_name = "EST.json")]
+    pub estimate: Option<PathBuf>,
+    /// Method of the estimate made without --estimate.
+    #[arg(long, value_enum, default_value_t = MethodArg::Ml)]
+    pub method: MethodArg,
+    /// Directory that receives scene, residuals and residual_histogram (PNG and SVG).
+    #[arg(long, value_name = "DIR")]
+    pub output_dir: PathBuf,
+}
+
+/// Arguments of `passreg completions`.
+#[derive(Clone, Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: Shell,
 }

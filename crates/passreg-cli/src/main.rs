@@ -1,24 +1,41 @@
 //! The `passreg` command line: turns arguments and files into library calls, and results
 //! into reports. All the mathematics lives in the `passreg` library crate.
+//!
+//! Exit status (docs/exit-status.md): 0 success (also when standard output is closed by
+//! its reader, e.g. `passreg … | head`), 1 a failure that is not the input's fault, 2 bad
+//! input, a bad flag or biases the data cannot determine, 3 with `--fail-on-warning` a
+//! result that did not converge or carries a warning.
 
 mod cli;
 mod commands;
 mod output;
 mod plots;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 
 fn main() {
-    let cli = cli::Cli::parse();
-    let result = match cli.command {
-        cli::Command::Simulate(args) => commands::simulate::run(args),
-        cli::Command::Estimate(args) => commands::estimate::run(args),
-        cli::Command::Crlb(args) => commands::crlb::run(args),
-        cli::Command::Montecarlo(args) => commands::montecarlo::run(args),
-        cli::Command::Reproduce(args) => commands::reproduce::run(args),
+    let matches = cli::Cli::command().get_matches();
+    let cli = cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    let sub = matches.subcommand().map(|(_, m)| m);
+    let ui = output::Ui {
+        quiet: cli.quiet,
+        verbose: cli.verbose,
     };
-    if let Err(err) = result {
-        eprintln!("passreg: error: {}", output::describe(&err));
-        std::process::exit(output::exit_code(&err));
+    let result = match cli.command {
+        cli::Command::Simulate(args) => commands::simulate::run(args, &ui),
+        cli::Command::Estimate(args) => commands::estimate::run(args, &ui, sub),
+        cli::Command::Crlb(args) => commands::crlb::run(args, &ui),
+        cli::Command::Montecarlo(args) => commands::montecarlo::run(args, &ui, sub),
+        cli::Command::Reproduce(args) => commands::reproduce::run(args, &ui),
+        cli::Command::Plot(args) => commands::plot::run(args, &ui),
+        cli::Command::Completions(args) => commands::completions::run(args),
+    };
+    match result {
+        Ok(code) => std::process::exit(code),
+        Err(err) if output::is_broken_pipe(&err) => std::process::exit(0),
+        Err(err) => {
+            eprintln!("passreg: error: {}", output::describe(&err));
+            std::process::exit(output::exit_code(&err));
+        }
     }
 }

@@ -1,31 +1,62 @@
 //! Results in the form of the interface contract (docs/spec/interface.md): the JSON of
-//! `estimate` and of `crlb`, in **degrees**. The command line and the Python package both
-//! serialise these types, so that they give the same keys and values for the same data.
-//! How a report is rendered as text is the front end's business.
+//! `estimate` and of `crlb`, in **degrees**, and the rows of `estimate --registered` and
+//! `--positions` ([`tables`]). The command line and the Python package both serialise
+//! these types, so that they give the same keys and values for the same data. How a report
+//! is rendered as text is the front end's business.
+//!
+//! Numbers a user gave in degrees are reported as given (`true_bias_deg` 3, not
+//! 3.0000000000000004: [`degrees_exact`]); `bias_deg` and `error_deg` are wrapped to
+//! (−180°, 180°] ([`wrap_deg`]). A sensor without usable data (see [`crate::coverage`]) has
+//! `bias_deg`, `std_deg` and its row and column of `covariance_deg2` `null`.
+
+pub mod tables;
 
 use nalgebra::DMatrix;
 use serde::Serialize;
 
 use crate::crlb::Crlb;
+use crate::diagnostics::{Analysis, CONDITION_WARNING, Diagnostics, DiagnosticsOptions, analyse};
 use crate::estimator::{Estimate, Method, MethodDetails};
+use crate::io::degrees_exact;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+use crate::settings::EstimatorSettings;
+
+/// Wraps an angle in degrees to (−180°, 180°]; values in range are returned unchanged.
+pub fn wrap_deg(d: f64) -> f64 {
+    if (d > -180.0 && d <= 180.0) || !d.is_finite() {
+        return d;
+    }
+    let mut w = d - 360.0 * ((d + 180.0) / 360.0).floor();
+    if w <= -180.0 {
+        w += 360.0;
+    } else if w > 180.0 {
+        w -= 360.0;
+    }
+    w
+}
 
 /// One sensor's line of an [`EstimateReport`].
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SensorEstimate {
     /// Sensor id.
     pub id: String,
-    /// Estimated bias β̂, degrees.
-    pub bias_deg: f64,
-    /// Its standard deviation from the estimator's covariance, degrees.
-    pub std_deg: f64,
-    /// The true bias from the sensor file, when it has one.
+    /// Estimated bias β̂, degrees, wrapped to (−180°, 180°]; `null` for a sensor without
+    /// usable data.
+    pub bias_deg: Option<f64>,
+    /// Its standard deviation from the estimator's covariance, degrees (`null` likewise).
+    pub std_deg: Option<f64>,
+    /// The true bias from the sensor file, when it has one, as written there.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub true_bias_deg: Option<f64>,
-    /// `bias_deg − true_bias_deg`, when the truth is known.
+    /// `bias_deg − true_bias_deg` wrapped to (−180°, 180°], when the truth is known
+    /// (`null` when the bias is not estimated).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub error_deg: Option<f64>,
+    pub error_deg: Option<Option<f64>>,
+    /// With the noise estimate: σ estimated from the residuals, degrees (`null` when the
+    /// sensor has no residual degrees of freedom).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_deg_estimated: Option<Option<f64>>,
 }
 
 /// Wall times of a command's phases, seconds (the only numbers that change between
@@ -38,7 +69,55 @@ pub struct EstimateTimings {
     pub solve_s: f64,
 }
 
-/// The JSON report of `estimate` (interface.md, "JSON of estimate").
+/// The settings an estimate used, those that apply to its method.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReportSettings {
+    /// MLR / modified MLR: the stopping threshold ε, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub epsilon_deg: Option<f64>,
+    /// The iteration limit.
+    pub max_iterations: usize,
+    /// Modified MLR: γ_min, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_crossing_deg: Option<f64>,
+    /// MLR / modified MLR: the primary pair (sensor ids).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub primary: Option<[String; 2]>,
+}
+
+impl ReportSettings {
+    /// The settings of `method` with `settings`; `estimated[i]` tells whether sensor `i`
+    /// took part (the default primary pair is the first two that did).
+    pub fn new(
+        method: Method,
+        settings: &EstimatorSettings,
+        sensors: &[Sensor],
+        estimated: &[bool],
+    ) -> Self {
+        let mlr = method != Method::Ml;
+        let primary = mlr.then(|| {
+            let (a, b) = settings.primary.unwrap_or_else(|| {
+                let mut it = (0..sensors.len()).filter(|&i| estimated[i]);
+                (it.next().unwrap_or(0), it.next().unwrap_or(1))
+            });
+            let id = |i: usize| sensors.get(i).map_or_else(String::new, |s| s.id.clone());
+            [id(a), id(b)]
+        });
+        ReportSettings {
+            epsilon_deg: mlr.then(|| degrees_exact(settings.epsilon_rad)),
+            max_iterations: if mlr {
+                settings.mlr_config(method == Method::Mmlr).max_iterations
+            } else {
+                settings.ml_config().max_iterations
+            },
+            min_crossing_deg: (method == Method::Mmlr)
+                .then(|| degrees_exact(settings.min_crossing_rad)),
+            primary,
+        }
+    }
+}
+
+/// The JSON report of `estimate` (interface.md, "JSON of estimate" and "Diagnostics").
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EstimateReport {
     /// The method.
@@ -49,12 +128,15 @@ pub struct EstimateReport {
     pub iterations: usize,
     /// Units (target, scan) used (named `scans_used` in the contract).
     pub scans_used: usize,
+    /// The same number under its proper name.
+    pub units_used: usize,
     /// Measurements used.
     pub measurements_used: usize,
     /// Every sensor, in the order of the sensor file.
     pub sensors: Vec<SensorEstimate>,
-    /// The estimator's covariance of β̂, degrees².
-    pub covariance_deg2: Vec<Vec<f64>>,
+    /// The estimator's covariance of β̂, degrees² (`null` rows and columns for sensors
+    /// without usable data).
+    pub covariance_deg2: Vec<Vec<Option<f64>>>,
     /// Timings.
     pub timings: EstimateTimings,
     /// MLR / modified MLR: the substituted units (see [`unit_list`]).
@@ -63,42 +145,82 @@ pub struct EstimateReport {
     /// MLR / modified MLR: the skipped units (see [`unit_list`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skipped_scans: Option<serde_json::Value>,
+    /// The settings used, when known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settings: Option<ReportSettings>,
+    /// The sensors without usable data (ids), when there are any.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sensors_without_data: Vec<String>,
+    /// The diagnostics (interface.md, "Diagnostics").
+    pub diagnostics: Diagnostics,
 }
 
 impl EstimateReport {
-    /// The report of `est`, an estimate of the biases of `sensors` from `measurements`.
+    /// The report of `est`, an estimate of the biases of `sensors` from `measurements`,
+    /// with the diagnostics of [`analyse`] at their default options and no settings.
     pub fn new(
         est: &Estimate,
         sensors: &[Sensor],
         measurements: &Measurements,
         timings: EstimateTimings,
     ) -> Self {
+        let analysis = analyse(sensors, measurements, est, &DiagnosticsOptions::default());
+        Self::with_analysis(est, sensors, measurements, timings, &analysis, None)
+    }
+
+    /// The report of `est` with a given `analysis` of it (e.g. with the noise estimate)
+    /// and the `settings` it was made with.
+    pub fn with_analysis(
+        est: &Estimate,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        timings: EstimateTimings,
+        analysis: &Analysis,
+        settings: Option<&EstimatorSettings>,
+    ) -> Self {
         let std = est.std_rad();
         let lists = matches!(est.details, MethodDetails::Mlr(_));
+        let estimated: Vec<bool> = est.bias_rad.iter().map(|b| b.is_finite()).collect();
+        let finite = |v: f64| v.is_finite().then_some(v);
         EstimateReport {
             method: est.method,
             converged: est.converged(),
             iterations: est.iterations,
             scans_used: est.units_used,
+            units_used: est.units_used,
             measurements_used: est.measurements_used,
             sensors: sensors
                 .iter()
                 .enumerate()
                 .map(|(i, s)| {
-                    let bias_deg = est.bias_rad[i].to_degrees();
+                    let bias_deg = finite(wrap_deg(est.bias_rad[i].to_degrees()));
+                    let true_bias_deg = s.bias_rad.map(degrees_exact);
                     SensorEstimate {
                         id: s.id.clone(),
                         bias_deg,
-                        std_deg: std[i].to_degrees(),
-                        true_bias_deg: s.bias_rad.map(f64::to_degrees),
-                        error_deg: s.bias_rad.map(|b| bias_deg - b.to_degrees()),
+                        std_deg: bias_deg.and(finite(std[i].to_degrees())),
+                        true_bias_deg,
+                        error_deg: true_bias_deg.map(|t| bias_deg.map(|b| wrap_deg(b - t))),
+                        sigma_deg_estimated: analysis
+                            .sigma_rad_estimated
+                            .as_ref()
+                            .map(|v| v[i].map(f64::to_degrees)),
                     }
                 })
                 .collect(),
-            covariance_deg2: matrix_deg2(&est.covariance_rad2),
+            covariance_deg2: matrix_deg2(&est.covariance_rad2)
+                .into_iter()
+                .map(|row| row.into_iter().map(finite).collect())
+                .collect(),
             timings,
             substituted_scans: lists.then(|| unit_list(measurements, est.substituted_units())),
             skipped_scans: lists.then(|| unit_list(measurements, est.skipped_units())),
+            settings: settings.map(|s| ReportSettings::new(est.method, s, sensors, &estimated)),
+            sensors_without_data: (0..sensors.len())
+                .filter(|&i| !estimated[i])
+                .map(|i| sensors[i].id.clone())
+                .collect(),
+            diagnostics: analysis.diagnostics.clone(),
         }
     }
 }
@@ -121,11 +243,45 @@ pub struct CrlbReport {
     pub covariance_deg2: Vec<Vec<f64>>,
     /// Units that carry information (seen by three or more sensors).
     pub units: usize,
+    /// Scaled condition number of the bias information `J_β` (that of
+    /// `D^{-1/2} J_β D^{-1/2}`, `D = diag J_β`), from the inverse of the bound; `null` when
+    /// it cannot be formed.
+    pub condition_number: Option<f64>,
+    /// (unit, sensor) pairs left out because the true position is at the sensor.
+    pub dropped_at_sensor: usize,
+    /// Every warning, in words.
+    pub warnings: Vec<String>,
 }
 
 impl CrlbReport {
     /// The report of `bound` for `sensors`.
     pub fn new(bound: &Crlb, sensors: &[Sensor]) -> Self {
+        let condition = bound
+            .covariance_rad2
+            .clone()
+            .try_inverse()
+            .map(|j| {
+                let j = (&j + j.transpose()) * 0.5;
+                crate::diagnostics::uncertainty::scaled_condition_number(&j)
+            })
+            .filter(|c| c.is_finite());
+        let mut warnings = Vec::new();
+        if bound.dropped_at_sensor > 0 {
+            warnings.push(format!(
+                "{} (scan, sensor) pair(s) left out: the true position is at the sensor, where \
+                 its bearing is undefined",
+                bound.dropped_at_sensor
+            ));
+        }
+        if let Some(c) = condition
+            && c > CONDITION_WARNING
+        {
+            warnings.push(format!(
+                "the geometry barely determines the biases: condition number {c:.2e} of the bias \
+                 information (a warning beyond {CONDITION_WARNING:.0e}); the bound is that of a \
+                 poor geometry"
+            ));
+        }
         CrlbReport {
             sensors: sensors
                 .iter()
@@ -137,6 +293,9 @@ impl CrlbReport {
                 .collect(),
             covariance_deg2: matrix_deg2(&bound.covariance_rad2),
             units: bound.units,
+            condition_number: condition,
+            dropped_at_sensor: bound.dropped_at_sensor,
+            warnings,
         }
     }
 }
@@ -167,4 +326,22 @@ pub fn unit_list(m: &Measurements, units: &[usize]) -> serde_json::Value {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_deg_keeps_values_in_range_and_wraps_the_rest() {
+        for d in [0.0, -4.0, 7.25, 180.0, -179.999, 3.0000000000000004] {
+            assert_eq!(wrap_deg(d), d);
+        }
+        assert_eq!(wrap_deg(-180.0), 180.0);
+        assert_eq!(wrap_deg(540.0), 180.0);
+        assert!((wrap_deg(804.0) - 84.0).abs() < 1e-12);
+        assert!((wrap_deg(1165.0) - 85.0).abs() < 1e-12);
+        assert!((wrap_deg(-190.0) - 170.0).abs() < 1e-12);
+        assert!(wrap_deg(f64::NAN).is_nan());
+    }
 }

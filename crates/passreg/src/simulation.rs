@@ -9,7 +9,8 @@
 //! A sensor with detection probability `p_i < 1` reports with probability `p_i` (one
 //! uniform draw per (target, scan, sensor), before the noise draw; no draw when `p_i = 1`).
 //! Draws are made in the order target, scan, sensor, so the same generator state gives the
-//! same data.
+//! same data. A target at a sensor's own position gets no bearing from that sensor
+//! ([`at_sensor`]).
 //!
 //! Random numbers: `rand` 0.10 with its `chacha` feature provides
 //! [`rand::rngs::ChaCha8Rng`]; the generator trait is [`rand::Rng`] (the old `RngCore`),
@@ -36,6 +37,13 @@ pub fn run_rng(seed: u64, run: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(run);
     rng
+}
+
+/// Whether `target` is at `sensor`'s own position (within `1e-9 · (1 + |sensor|)`, as
+/// [`crate::crlb::crlb`] judges it), where the bearing is undefined: such pairs are not
+/// simulated.
+pub fn at_sensor(sensor: &crate::geometry::Point, target: &crate::geometry::Point) -> bool {
+    (target - sensor).norm() <= 1e-9 * (1.0 + sensor.norm())
 }
 
 /// One simulated data set.
@@ -112,6 +120,11 @@ pub fn simulate_measurements_with<R: Rng + ?Sized>(
                 if options.noise {
                     let w: f64 = rng.sample(StandardNormal);
                     z += s.sigma_rad * w;
+                }
+                // No bearing of a target at the sensor itself (the draws are made all the
+                // same, so the other measurements do not change).
+                if at_sensor(&s.position, p) {
+                    continue;
                 }
                 records.push(Record {
                     target: target.id.clone(),

@@ -1,7 +1,9 @@
 //! One module per command.
 
+pub mod completions;
 pub mod crlb;
 pub mod estimate;
 pub mod montecarlo;
+pub mod plot;
 pub mod reproduce;
 pub mod simulate;

@@ -1,22 +1,22 @@
 //! `passreg montecarlo`: Monte Carlo runs of a scenario with several estimators, as a
 //! table or as JSON (the library's [`MonteCarloReport`] plus the settings used).
 
-use std::io::IsTerminal;
-
+use clap::ArgMatches;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
 use passreg::scenario::load_scenario;
 use passreg::settings::{EstimatorSettings, build_estimators};
 
+use super::estimate::given;
 use crate::cli::{Format, MontecarloArgs};
-use crate::output::{UsageError, emit};
+use crate::output::{Ui, UsageError, emit};
 
-/// Runs the command.
-pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
+/// Runs the command; returns the exit status.
+pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow::Result<i32> {
     if args.runs == 0 {
         return Err(UsageError("--runs must be at least 1".into()).into());
     }
-    let mut methods = args.methods.clone();
+    let mut methods: Vec<passreg::Method> = args.methods.iter().map(|&m| m.into()).collect();
     let mut seen = Vec::new();
     methods.retain(|m| {
         let new = !seen.contains(m);
@@ -39,7 +39,16 @@ pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
         keep_runs: false,
     };
 
-    let bar = if std::io::stderr().is_terminal() {
+    let mut warnings = Vec::new();
+    let has = |m: passreg::Method| methods.contains(&m);
+    if given(matches, "epsilon_deg") && !has(passreg::Method::Mlr) && !has(passreg::Method::Mmlr) {
+        warnings.push("--epsilon-deg applies to mlr and mmlr only, which --methods leaves out; ignored".to_string());
+    }
+    if given(matches, "min_crossing_deg") && !has(passreg::Method::Mmlr) {
+        warnings.push("--min-crossing-deg applies to mmlr only, which --methods leaves out; ignored".to_string());
+    }
+
+    let bar = if ui.progress() {
         let b = ProgressBar::with_draw_target(Some(args.runs as u64), ProgressDrawTarget::stderr());
         b.set_style(
             ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs ({eta})")
@@ -65,6 +74,29 @@ pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
         return Err(UsageError(format!("every estimate of every run failed: {why}")).into());
     }
 
+    for m in &methods {
+        let r = &report.methods[m.name()];
+        if r.failures > 0 {
+            warnings.push(format!(
+                "{}: {} of {} runs failed ({})",
+                m.name(),
+                r.failures,
+                report.runs,
+                r.failure_reasons
+                    .first()
+                    .map(|f| f.message.as_str())
+                    .unwrap_or("")
+            ));
+        }
+        if r.converged < r.estimates {
+            warnings.push(format!(
+                "{}: {} of {} estimates did not converge",
+                m.name(),
+                r.estimates - r.converged,
+                r.estimates
+            ));
+        }
+    }
     let text = match args.report.format {
         Format::Json => {
             let mut v = serde_json::to_value(&report)?;
@@ -74,34 +106,16 @@ pub fn run(args: MontecarloArgs) -> anyhow::Result<()> {
                 "min_crossing_deg": args.min_crossing_deg,
                 "scan_step": args.scan_step,
             });
+            v["warnings"] = serde_json::json!(warnings);
             serde_json::to_string_pretty(&v)? + "\n"
         }
         Format::Text => text_report(&report, &methods, epsilon_rad.to_degrees()),
     };
-    for m in &methods {
-        let r = &report.methods[m.name()];
-        if r.failures > 0 {
-            eprintln!(
-                "passreg: warning: {}: {} of {} runs failed ({})",
-                m.name(),
-                r.failures,
-                report.runs,
-                r.failure_reasons
-                    .first()
-                    .map(|f| f.message.as_str())
-                    .unwrap_or("")
-            );
-        }
-        if r.converged < r.estimates {
-            eprintln!(
-                "passreg: warning: {}: {} of {} estimates did not converge",
-                m.name(),
-                r.estimates - r.converged,
-                r.estimates
-            );
-        }
+    emit(&text, args.report.output.as_deref())?;
+    for w in &warnings {
+        ui.warn(w);
     }
-    emit(&text, args.report.output.as_deref())
+    Ok(0)
 }
 
 fn opt(v: Option<f64>, decimals: usize) -> String {
@@ -121,14 +135,14 @@ fn text_report(r: &MonteCarloReport, methods: &[passreg::Method], epsilon_deg: f
         s.push_str(&format!("CRLB: {note}\n"));
     }
     s.push_str(&format!(
-        "{:<6} {:<6} {:>9} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6} {:>6} {:>7} {:>9}\n",
+        "{:<6} {:<6} {:>9} {:>8} {:>8} {:>8} {:>9} {:>6} {:>6} {:>6} {:>7} {:>9}\n",
         "method",
         "sensor",
         "mean_err",
         "std",
         "rmse",
         "sqrtCRB",
-        "eff",
+        "std/√CRLB",
         "nees",
         "conv%",
         "fail",
@@ -144,7 +158,7 @@ fn text_report(r: &MonteCarloReport, methods: &[passreg::Method], epsilon_deg: f
         let t = &r.timings.methods[m.name()];
         for st in &mr.sensors {
             s.push_str(&format!(
-                "{:<6} {:<6} {:>9} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6.1} {:>6} {:>7} {:>9.1}\n",
+                "{:<6} {:<6} {:>9} {:>8} {:>8} {:>8} {:>9} {:>6} {:>6.1} {:>6} {:>7} {:>9.1}\n",
                 m.name(),
                 st.id,
                 opt(st.mean_error_deg, 4),

@@ -5,14 +5,37 @@ use anyhow::Context;
 use passreg::scenario::load_scenario;
 use passreg::simulation::{run_rng, simulate};
 
+use passreg::io::degrees_exact;
+use passreg::simulation::at_sensor;
+
 use crate::cli::{Format, SimulateArgs};
-use crate::output::{UsageError, emit, write_atomic};
+use crate::output::{Ui, UsageError, emit, write_atomic};
 
 /// Runs the command: simulate with ChaCha8 stream 0 of `--seed` (the data of Monte Carlo
-/// run 0 of the same seed), write the three files atomically, print a summary.
-pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+/// run 0 of the same seed), write the three files atomically, print a summary. Degree
+/// values print as the scenario gives them ([`degrees_exact`]); a target at a sensor's own
+/// position gets no bearing from it, with a warning.
+pub fn run(args: SimulateArgs, ui: &Ui) -> anyhow::Result<i32> {
     let scenario = load_scenario(&args.scenario)?;
     let sim = simulate(&scenario, &mut run_rng(args.seed, 0));
+    let at = sim
+        .truth
+        .points
+        .iter()
+        .map(|p| {
+            sim.sensors
+                .iter()
+                .filter(|s| at_sensor(&s.position, &p.position))
+                .count()
+        })
+        .sum::<usize>();
+    let mut warnings = Vec::new();
+    if at > 0 {
+        warnings.push(format!(
+            "{at} (target, scan, sensor) bearing(s) not written: the target is at the sensor's \
+             own position, where its bearing is undefined"
+        ));
+    }
 
     let dir = &args.output_dir;
     std::fs::create_dir_all(dir)
@@ -47,10 +70,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
                 "measurements": sim.measurements.len(),
                 "sensors": sim.sensors.iter().zip(&counts).map(|(s, &c)| serde_json::json!({
                     "id": s.id,
-                    "bias_deg": s.bias_rad.unwrap_or(0.0).to_degrees(),
-                    "sigma_deg": s.sigma_rad.to_degrees(),
+                    "bias_deg": degrees_exact(s.bias_rad.unwrap_or(0.0)),
+                    "sigma_deg": degrees_exact(s.sigma_rad),
                     "measurements": c,
                 })).collect::<Vec<_>>(),
+                "warnings": warnings,
             });
             serde_json::to_string_pretty(&v)? + "\n"
         }
@@ -72,8 +96,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
                 s.push_str(&format!(
                     "{:<10} {:>10.4} {:>10.4} {:>13}\n",
                     sensor.id,
-                    sensor.bias_rad.unwrap_or(0.0).to_degrees(),
-                    sensor.sigma_rad.to_degrees(),
+                    degrees_exact(sensor.bias_rad.unwrap_or(0.0)),
+                    degrees_exact(sensor.sigma_rad),
                     c
                 ));
             }
@@ -83,5 +107,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             s
         }
     };
-    emit(&report, args.report.output.as_deref())
+    emit(&report, args.report.output.as_deref())?;
+    for w in &warnings {
+        ui.warn(w);
+    }
+    Ok(0)
 }

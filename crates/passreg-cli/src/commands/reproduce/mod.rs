@@ -13,7 +13,6 @@ pub mod experiment;
 pub mod figures;
 pub mod summary;
 
-use std::io::IsTerminal;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -23,7 +22,7 @@ use passreg::scenario::load_scenario;
 use passreg::settings::{EstimatorSettings, build_estimator};
 
 use crate::cli::{Format, ReproduceArgs};
-use crate::output::{UsageError, emit, write_atomic};
+use crate::output::{Ui, UsageError, is_dash, write_atomic, write_stderr, write_stdout};
 
 /// The paper's stopping threshold ε = 0.001·‖β‖ = 0.0107° (used when the scenario does not
 /// give one).
@@ -41,8 +40,8 @@ pub const HARD_CASE: &str = "baseline_linger";
 /// Step of its curves over the number of scans.
 pub const HARD_CASE_SCAN_STEP: usize = 10;
 
-/// Runs the command.
-pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
+/// Runs the command; returns the exit status.
+pub fn run(args: ReproduceArgs, ui: &Ui) -> anyhow::Result<i32> {
     let start = Instant::now();
     if args.runs < 2 {
         return Err(UsageError(format!(
@@ -84,7 +83,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         ))
     })?;
 
-    let bar = if std::io::stderr().is_terminal() {
+    let bar = if ui.progress() {
         let b = ProgressBar::new(2 * args.runs as u64);
         b.set_style(
             ProgressStyle::with_template(
@@ -120,9 +119,28 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let json = summary::json(&rep, Some(&timings))?;
     let json_text = serde_json::to_string_pretty(&json)? + "\n";
     write_atomic(&args.output_dir.join("summary.json"), json_text.as_bytes())?;
+    // `--output FILE`: the summary JSON there too; `--output -`: on standard output, and
+    // the table on standard error.
+    let to_stdout = args.output.as_deref().is_some_and(is_dash);
+    if let Some(p) = args.output.as_deref().filter(|p| !is_dash(p)) {
+        write_atomic(p, json_text.as_bytes())?;
+        ui.info(&format!("wrote {}", p.display()));
+    }
+    if to_stdout {
+        write_stdout(json_text.as_bytes())?;
+    }
+    let emit = |text: &str| -> anyhow::Result<i32> {
+        if to_stdout {
+            write_stderr(text.as_bytes());
+        } else {
+            write_stdout(text.as_bytes())?;
+        }
+        Ok(0)
+    };
 
     match args.format {
-        Format::Json => emit(&json_text, None),
+        Format::Json if to_stdout => Ok(0),
+        Format::Json => emit(&json_text),
         Format::Text => {
             let mut out = format!(
                 "Reproduction of the paper's experiment: {} runs, seed {}, ε = {}°, γ_min = {}°\n\n",
@@ -149,7 +167,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
                 "Time: {:.2} s (experiment {:.2} s, figures {:.2} s)\n",
                 timings.total_s, timings.experiment_s, timings.figures_s
             ));
-            emit(&out, None)
+            emit(&out)
         }
     }
 }

@@ -1,0 +1,209 @@
+//! The text report of `estimate`: the biases, then the diagnostics, with long lists cut
+//! to their first few entries (the JSON report has them all).
+
+use std::fmt::Write as _;
+
+use passreg::report::EstimateReport;
+
+/// Entries of a list shown in text before it is summarised.
+pub const LIST_HEAD: usize = 10;
+
+/// `items` joined by spaces, the first [`LIST_HEAD`] of them and a count beyond.
+fn summarised(items: &[String]) -> String {
+    if items.is_empty() {
+        return "none".into();
+    }
+    let mut s = items[..items.len().min(LIST_HEAD)].join(" ");
+    if items.len() > LIST_HEAD {
+        let _ = write!(
+            s,
+            " … ({} in all; full list with --format json)",
+            items.len()
+        );
+    }
+    s
+}
+
+fn number(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "-".into(), |x| format!("{x:.decimals$}"))
+}
+
+fn unit_label(target: Option<&str>, scan: i64) -> String {
+    match target {
+        Some(t) => format!("{t}:{scan}"),
+        None => scan.to_string(),
+    }
+}
+
+/// The text report.
+pub fn render(r: &EstimateReport) -> String {
+    let mut out = String::new();
+    let d = &r.diagnostics;
+    let mut head = format!(
+        "method {} ({}), {}, {} iterations",
+        r.method.name(),
+        r.method.label(),
+        if r.converged {
+            "converged".to_string()
+        } else {
+            format!("NOT converged ({})", d.termination)
+        },
+        r.iterations
+    );
+    if let Some(s) = &r.settings
+        && let Some(e) = s.epsilon_deg
+    {
+        let _ = write!(head, ", epsilon {e} deg");
+    }
+    let _ = writeln!(out, "{head}");
+    let _ = writeln!(
+        out,
+        "{} units, {} measurements used",
+        r.units_used, r.measurements_used
+    );
+    let truth = r.sensors.iter().any(|s| s.true_bias_deg.is_some());
+    let sigma = r.sensors.iter().any(|s| s.sigma_deg_estimated.is_some());
+    let _ = write!(out, "{:<12} {:>12} {:>10}", "sensor", "bias_deg", "std_deg");
+    if truth {
+        let _ = write!(out, " {:>14} {:>10}", "true_bias_deg", "error_deg");
+    }
+    if sigma {
+        let _ = write!(out, " {:>20}", "sigma_deg_estimated");
+    }
+    out.push('\n');
+    for s in &r.sensors {
+        let _ = write!(
+            out,
+            "{:<12} {:>12} {:>10}",
+            s.id,
+            number(s.bias_deg, 4),
+            number(s.std_deg, 4)
+        );
+        if truth {
+            let _ = write!(
+                out,
+                " {:>14} {:>10}",
+                number(s.true_bias_deg, 4),
+                number(s.error_deg.flatten(), 4)
+            );
+        }
+        if sigma {
+            let _ = write!(out, " {:>20}", number(s.sigma_deg_estimated.flatten(), 4));
+        }
+        out.push('\n');
+    }
+    if !r.sensors_without_data.is_empty() {
+        let _ = writeln!(
+            out,
+            "not estimated (no usable data): {}",
+            r.sensors_without_data.join(", ")
+        );
+    }
+    for (name, list) in [
+        ("substituted units", &r.substituted_scans),
+        ("skipped units", &r.skipped_scans),
+    ] {
+        if let Some(serde_json::Value::Array(v)) = list {
+            let items: Vec<String> = v
+                .iter()
+                .map(|x| match x {
+                    serde_json::Value::Object(o) => {
+                        format!("{}:{}", o["target"].as_str().unwrap_or(""), o["scan"])
+                    }
+                    other => other.to_string(),
+                })
+                .collect();
+            let _ = writeln!(out, "{name} ({}): {}", items.len(), summarised(&items));
+        }
+    }
+
+    // Diagnostics.
+    let _ = writeln!(
+        out,
+        "fit: cost {:.2} for {} degrees of freedom, chi2 p-value {}; condition number {}",
+        d.cost,
+        d.dof,
+        d.chi2_p_value
+            .map_or_else(|| "-".into(), |p| format!("{p:.3}")),
+        d.condition_number
+            .map_or_else(|| "-".into(), |c| format!("{c:.3}")),
+    );
+    let _ = writeln!(
+        out,
+        "{:<12} {:>12} {:>14} {:>14}",
+        "residuals", "measurements", "rms_deg", "normalized_rms"
+    );
+    for s in &d.per_sensor {
+        let _ = writeln!(
+            out,
+            "{:<12} {:>12} {:>14} {:>14}",
+            s.id,
+            s.measurements_used,
+            number(s.residual_rms_deg, 4),
+            number(s.normalized_rms, 3)
+        );
+    }
+    let outliers: Vec<String> = d
+        .outliers
+        .iter()
+        .map(|o| {
+            format!(
+                "{}/{} {:+.2}σ",
+                unit_label(o.target.as_deref(), o.scan),
+                o.sensor,
+                o.normalized_residual
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "suspected outliers (|r/σ| > {:.2}, {}): {}",
+        d.outlier_threshold,
+        outliers.len(),
+        summarised(&outliers)
+    );
+    if d.dropped.units == 0 {
+        let _ = writeln!(out, "dropped: none");
+    } else {
+        let parts: Vec<String> = d
+            .dropped
+            .details
+            .iter()
+            .map(|g| format!("{} {} ({} measurements)", g.units, g.reason, g.measurements))
+            .collect();
+        let _ = writeln!(
+            out,
+            "dropped: {} units, {} measurements: {}",
+            d.dropped.units,
+            d.dropped.measurements,
+            parts.join("; ")
+        );
+    }
+    if !d.near_sensor.is_empty() {
+        let near: Vec<String> = d
+            .near_sensor
+            .iter()
+            .map(|n| format!("{}@{}", unit_label(n.target.as_deref(), n.scan), n.sensor))
+            .collect();
+        let _ = writeln!(
+            out,
+            "units next to a sensor ({}): {}",
+            near.len(),
+            summarised(&near)
+        );
+    }
+    if d.warnings.is_empty() {
+        let _ = writeln!(out, "warnings: none");
+    } else {
+        let _ = writeln!(out, "warnings ({}):", d.warnings.len());
+        for w in &d.warnings {
+            let _ = writeln!(out, "  - {w}");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "timings: read {:.6} s, solve {:.6} s",
+        r.timings.read_s, r.timings.solve_s
+    );
+    out
+}

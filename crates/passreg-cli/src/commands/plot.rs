@@ -1,0 +1,351 @@
+//! `passreg plot`: figures of the user's own data (PNG and SVG, the style of `reproduce`):
+//!
+//! - `scene`: the sensors, each unit's position fitted to its raw bearings (before
+//!   registration, β = 0) and to its registered bearings (after, β̂), the registered
+//!   positions joined per target;
+//! - `residuals`: per sensor, the residual of every measurement used over the scans, with
+//!   the ±3σ band of the sensor file and the suspected outliers marked;
+//! - `residual_histogram`: the normalised residuals against the normal law they follow at
+//!   the fit, `N(0, dof / measurements used)`.
+//!
+//! The biases come from `--estimate EST.json` (a report of `passreg estimate --format
+//! json`) or, without it, from an estimate made first.
+
+use std::path::Path;
+
+use anyhow::Context;
+use nalgebra::{DMatrix, DVector};
+use passreg::diagnostics::refit::refit_positions;
+use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
+use passreg::settings::EstimatorSettings;
+use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
+use serde_json::Value;
+
+use super::estimate::{estimate_and_analyse, read_inputs};
+use crate::cli::PlotArgs;
+use crate::output::{Ui, UsageError, emit, input_name, read_input};
+use crate::plots::histogram::{HistogramFigure, bin, plot_histogram};
+use crate::plots::panels::{Panel, PanelFigure, Reference, plot_panels};
+use crate::plots::scene::{SceneFigure, SensorMark, plot_scene};
+use crate::plots::{FigureFiles, Marker, Series, Xy, palette};
+
+/// The estimate of a JSON report: its biases (and covariance, when given) for `sensors`,
+/// the positions re-fitted at those biases.
+fn load_estimate(
+    path: &Path,
+    sensors: &[Sensor],
+    measurements: &Measurements,
+) -> anyhow::Result<Estimate> {
+    let name = input_name(path);
+    let bad = |what: String| UsageError(format!("{name}: {what}"));
+    let v: Value = serde_json::from_slice(&read_input(path)?)
+        .map_err(|e| bad(format!("not a JSON estimate report: {e}")))?;
+    let listed = v["sensors"]
+        .as_array()
+        .ok_or_else(|| bad("has no \"sensors\" list (expected passreg estimate --format json)".into()))?;
+    let n = sensors.len();
+    let mut bias = DVector::from_element(n, f64::NAN);
+    let mut index = vec![None; listed.len()];
+    for (k, e) in listed.iter().enumerate() {
+        let id = e["id"].as_str().ok_or_else(|| bad(format!("sensors[{k}] has no \"id\"")))?;
+        let i = sensors
+            .iter()
+            .position(|s| s.id == id)
+            .ok_or_else(|| bad(format!("sensor \"{id}\" is not in the sensor file")))?;
+        match &e["bias_deg"] {
+            Value::Null => {}
+            b => {
+                let d = b
+                    .as_f64()
+                    .filter(|d| d.is_finite())
+                    .ok_or_else(|| bad(format!("sensors[{k}].bias_deg is not a number")))?;
+                bias[i] = d.to_radians();
+            }
+        }
+        index[k] = Some(i);
+    }
+    if let Some(s) = sensors.iter().enumerate().find(|(i, _)| !index.contains(&Some(*i))) {
+        return Err(bad(format!("has no entry for sensor \"{}\" of the sensor file", s.1.id)).into());
+    }
+    let mut covariance = DMatrix::from_element(n, n, f64::NAN);
+    if let Some(rows) = v["covariance_deg2"].as_array() {
+        for (a, row) in rows.iter().enumerate() {
+            for (b, x) in row.as_array().into_iter().flatten().enumerate() {
+                if let (Some(Some(i)), Some(Some(j)), Some(x)) =
+                    (index.get(a), index.get(b), x.as_f64())
+                {
+                    covariance[(*i, *j)] = x.to_radians().to_radians();
+                }
+            }
+        }
+    }
+    let method: Method = v["method"]
+        .as_str()
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(Method::Ml);
+    let beta: Vec<f64> = bias.iter().copied().collect();
+    let positions: Vec<_> = refit_positions(sensors, measurements, &beta, None)
+        .into_iter()
+        .map(|f| f.map(|f| f.position))
+        .collect();
+    let used = (0..measurements.n_units())
+        .filter(|&u| {
+            let unit = measurements.unit(u);
+            positions[u].is_some()
+                && unit.len() >= 3
+                && unit.sensors.iter().all(|&i| beta[i as usize].is_finite())
+        })
+        .collect::<Vec<_>>();
+    Ok(Estimate {
+        method,
+        bias_rad: bias,
+        covariance_rad2: covariance,
+        termination: if v["converged"].as_bool() == Some(false) {
+            Termination::MaxIterations
+        } else {
+            Termination::Converged
+        },
+        iterations: v["iterations"].as_u64().unwrap_or(0) as usize,
+        units_used: used.len(),
+        measurements_used: used.iter().map(|&u| measurements.unit(u).len()).sum(),
+        positions,
+        history_rad: vec![],
+        cost: None,
+        details: if method == Method::Ml {
+            MethodDetails::Ml(Default::default())
+        } else {
+            MethodDetails::Mlr(Default::default())
+        },
+    })
+}
+
+/// Positions of every unit per target in unit order, a `NaN` point between targets (a
+/// break in a line).
+fn per_target(measurements: &Measurements, at: impl Fn(usize) -> Option<Xy>) -> Vec<Xy> {
+    let keys = measurements.unit_keys();
+    let mut out = Vec::new();
+    for u in 0..measurements.n_units() {
+        if u > 0 && keys[u].target != keys[u - 1].target {
+            out.push((f64::NAN, f64::NAN));
+        }
+        if let Some(p) = at(u) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+fn scene(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    analysis: &Analysis,
+    stem: &Path,
+) -> anyhow::Result<FigureFiles> {
+    let raw = refit_positions(sensors, measurements, &vec![0.0; sensors.len()], None);
+    let xy = |p: passreg::Point| (p.x, p.y);
+    let before: Vec<Xy> = raw.iter().flatten().map(|f| xy(f.position)).collect();
+    let after_at = |u: usize| analysis.units[u].fit.map(|f| xy(f.position));
+    let after: Vec<Xy> = (0..measurements.n_units()).filter_map(after_at).collect();
+    let fig = SceneFigure {
+        title: format!(
+            "Sensors and positions before and after registration ({})",
+            estimate.method.label()
+        ),
+        sensors: sensors
+            .iter()
+            .map(|s| SensorMark {
+                label: s.id.clone(),
+                position: xy(s.position),
+            })
+            .collect(),
+        baselines: vec![],
+        series: vec![
+            Series::markers(
+                "before registration (raw bearings)",
+                before,
+                palette::ORANGE,
+                Marker::Cross,
+            ),
+            Series::line(
+                "registered track",
+                per_target(measurements, after_at),
+                palette::SKY,
+                false,
+            ),
+            Series::markers(
+                "after registration (bearings − β̂)",
+                after,
+                palette::BLUE,
+                Marker::Dot,
+            ),
+        ],
+        annotations: vec![],
+    };
+    plot_scene(&fig, stem)
+}
+
+fn residuals(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    analysis: &Analysis,
+    stem: &Path,
+) -> anyhow::Result<FigureFiles> {
+    let threshold = analysis.diagnostics.outlier_threshold;
+    let offsets = measurements.offsets();
+    let mut points: Vec<(Vec<Xy>, Vec<Xy>)> = vec![(Vec::new(), Vec::new()); sensors.len()];
+    for (u, d) in analysis.units.iter().enumerate() {
+        if !d.used {
+            continue;
+        }
+        let unit = measurements.unit(u);
+        for (k, &i) in unit.sensors.iter().enumerate() {
+            let r = analysis.residual_rad[offsets[u] + k];
+            if !r.is_finite() {
+                continue;
+            }
+            let p = (unit.key.scan as f64, r.to_degrees());
+            let s = &sensors[i as usize];
+            if (r / s.sigma_rad).abs() > threshold {
+                points[i as usize].1.push(p);
+            } else {
+                points[i as usize].0.push(p);
+            }
+        }
+    }
+    let panels = sensors
+        .iter()
+        .zip(points)
+        .enumerate()
+        .filter(|(i, _)| estimate.bias_rad[*i].is_finite())
+        .map(|(_, (s, (inliers, outliers)))| {
+            let band = 3.0 * s.sigma_rad.to_degrees();
+            Panel {
+                title: format!("sensor {} (σ = {}°)", s.id, passreg::io::degrees_exact(s.sigma_rad)),
+                series: vec![
+                    Series::markers("residual", inliers, palette::BLUE, Marker::Dot),
+                    Series::markers(
+                        format!("suspected outlier (|r/σ| > {threshold:.1})"),
+                        outliers,
+                        palette::RED,
+                        Marker::Cross,
+                    ),
+                ],
+                references: vec![
+                    Reference {
+                        label: "±3σ".into(),
+                        y: band,
+                        color: palette::GREY,
+                    },
+                    Reference {
+                        label: "±3σ".into(),
+                        y: -band,
+                        color: palette::GREY,
+                    },
+                ],
+                y_range: None,
+                log_y: false,
+            }
+        })
+        .collect();
+    let fig = PanelFigure {
+        title: "Residuals after registration".into(),
+        x_label: "scan".into(),
+        y_label: "residual (deg)".into(),
+        panels,
+    };
+    plot_panels(&fig, stem)
+}
+
+fn histogram(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    analysis: &Analysis,
+    stem: &Path,
+) -> anyhow::Result<FigureFiles> {
+    let offsets = measurements.offsets();
+    let mut z = Vec::new();
+    for (u, d) in analysis.units.iter().enumerate() {
+        if d.used {
+            let unit = measurements.unit(u);
+            for (k, &i) in unit.sensors.iter().enumerate() {
+                z.push(analysis.residual_rad[offsets[u] + k] / sensors[i as usize].sigma_rad);
+            }
+        }
+    }
+    let half = (analysis.diagnostics.outlier_threshold + 1.0).ceil().max(5.0);
+    let width = 0.25;
+    let (bins, outside) = bin(&z, -half, half, width);
+    let n = z.len() as f64;
+    let var = (analysis.diagnostics.dof.max(1) as f64 / n.max(1.0)).min(1.0);
+    let sd = var.sqrt();
+    let curve: Vec<Xy> = (0..=400)
+        .map(|k| {
+            let x = -half + 2.0 * half * k as f64 / 400.0;
+            let density = (-0.5 * (x / sd).powi(2)).exp() / (sd * (2.0 * std::f64::consts::PI).sqrt());
+            (x, n * width * density)
+        })
+        .collect();
+    let fig = HistogramFigure {
+        title: "Normalised residuals r/σ".into(),
+        x_label: "normalised residual r/σ".into(),
+        y_label: "measurements".into(),
+        bins,
+        bar_label: format!("{} measurements used", z.len()),
+        bar_color: palette::SKY,
+        curves: vec![Series::line(
+            format!("expected at the fit: N(0, {var:.3}), dof / measurements"),
+            curve,
+            palette::BLACK,
+            false,
+        )],
+        note: (outside > 0).then(|| format!("{outside} beyond ±{half}")),
+    };
+    plot_histogram(&fig, stem)
+}
+
+/// Runs the command; returns the exit status.
+pub fn run(args: PlotArgs, ui: &Ui) -> anyhow::Result<i32> {
+    let (sensors, measurements) = read_inputs(&args.sensors, &args.measurements)?;
+    let (estimate, analysis) = match &args.estimate {
+        Some(p) => {
+            let est = load_estimate(p, &sensors, &measurements)?;
+            let a = analyse(&sensors, &measurements, &est, &DiagnosticsOptions::default());
+            (est, a)
+        }
+        None => {
+            let out = estimate_and_analyse(
+                args.method.into(),
+                EstimatorSettings::default(),
+                false,
+                false,
+                &sensors,
+                &measurements,
+                0.0,
+                Vec::new(),
+            )?;
+            (out.covered.estimate, out.analysis)
+        }
+    };
+    let dir = &args.output_dir;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| UsageError(format!("{}: cannot create directory: {e}", dir.display())))?;
+    let files = [
+        scene(&sensors, &measurements, &estimate, &analysis, &dir.join("scene"))
+            .context("drawing the scene")?,
+        residuals(&sensors, &measurements, &estimate, &analysis, &dir.join("residuals"))
+            .context("drawing the residuals")?,
+        histogram(&sensors, &measurements, &analysis, &dir.join("residual_histogram"))
+            .context("drawing the histogram")?,
+    ];
+    for w in &analysis.diagnostics.warnings {
+        ui.warn(w);
+    }
+    let mut out = String::new();
+    for f in &files {
+        out.push_str(&format!("wrote {}\nwrote {}\n", f.png.display(), f.svg.display()));
+    }
+    emit(&out, None)?;
+    Ok(0)
+}

@@ -1,0 +1,286 @@
+//! The per-row tables of `estimate`: `--registered` (every measurement with its
+//! registered azimuth and residual) and `--positions` (every unit's position with its
+//! covariance), as rows for any front end and as CSV (interface.md, "New options of
+//! estimate").
+
+use std::io::Write;
+
+use serde::Serialize;
+
+use super::wrap_deg;
+use crate::diagnostics::Analysis;
+use crate::diagnostics::uncertainty::position_covariance;
+use crate::estimator::Estimate;
+use crate::io::degrees_exact;
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+
+/// One measurement row of `--registered`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RegisteredRow {
+    /// The target (`""` for a single unnamed target).
+    pub target: String,
+    /// The scan.
+    pub scan: i64,
+    /// The sensor id.
+    pub sensor: String,
+    /// The azimuth as read, degrees.
+    pub azimuth_deg: f64,
+    /// `wrap(z − β̂)`, degrees in (−180°, 180°]; `None` when the sensor's bias is not
+    /// estimated.
+    pub azimuth_registered_deg: Option<f64>,
+    /// `wrap(z − β̂ − h(x̂))` at the unit's re-fitted position, degrees; `None` for rows
+    /// not used.
+    pub residual_deg: Option<f64>,
+    /// `residual / σ`; `None` for rows not used.
+    pub normalized_residual: Option<f64>,
+    /// Whether the estimate used the row.
+    pub used: bool,
+    /// Why it was not used, or `suspected outlier` for a used row beyond the outlier
+    /// threshold; empty otherwise.
+    pub note: String,
+}
+
+/// Every measurement of `measurements`, unit by unit (targets, then scans, then sensors
+/// in sensor order), with the registration of `estimate` and its `analysis`.
+pub fn registered_rows(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    analysis: &Analysis,
+) -> Vec<RegisteredRow> {
+    let offsets = measurements.offsets();
+    let threshold = analysis.diagnostics.outlier_threshold;
+    let mut rows = Vec::with_capacity(measurements.len());
+    for u in 0..measurements.n_units() {
+        let unit = measurements.unit(u);
+        let d = &analysis.units[u];
+        let target = measurements.target_label(unit.key).to_owned();
+        for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
+            let s = &sensors[i as usize];
+            let bias = estimate.bias_rad[i as usize];
+            let azimuth_deg = degrees_exact(z);
+            let r = analysis.residual_rad[offsets[u] + k];
+            let (residual_deg, normalized) = if d.used && r.is_finite() {
+                (Some(r.to_degrees()), Some(r / s.sigma_rad))
+            } else {
+                (None, None)
+            };
+            let note = if !bias.is_finite() {
+                "sensor without usable data: bias not estimated".to_string()
+            } else if let Some(why) = d.dropped {
+                why.note().to_string()
+            } else if normalized.is_some_and(|z| z.abs() > threshold) {
+                "suspected outlier".to_string()
+            } else {
+                String::new()
+            };
+            rows.push(RegisteredRow {
+                target: target.clone(),
+                scan: unit.key.scan,
+                sensor: s.id.clone(),
+                azimuth_deg,
+                azimuth_registered_deg: bias
+                    .is_finite()
+                    .then(|| wrap_deg(azimuth_deg - bias.to_degrees())),
+                residual_deg,
+                normalized_residual: normalized,
+                used: d.used,
+                note,
+            });
+        }
+    }
+    rows
+}
+
+/// One unit of `--positions`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PositionRow {
+    /// The target (`""` for a single unnamed target).
+    pub target: String,
+    /// The scan.
+    pub scan: i64,
+    /// The re-fitted position at `β̂` (the unit's exact-ML position for those biases);
+    /// `None` when the unit has none.
+    pub x: Option<f64>,
+    /// See `x`.
+    pub y: Option<f64>,
+    /// The position's covariance with the bias uncertainty included,
+    /// `U⁻¹ + U⁻¹ C P Cᵀ U⁻¹` (math.md §10.3), length unit².
+    pub var_x: Option<f64>,
+    /// See `var_x`.
+    pub cov_xy: Option<f64>,
+    /// See `var_x`.
+    pub var_y: Option<f64>,
+    /// Bearings of the unit.
+    pub measurements: usize,
+    /// Whether the estimate used the unit.
+    pub used: bool,
+}
+
+/// Every unit of `measurements` with its position at the estimate and the covariance of
+/// that position (`P` = the estimate's covariance of the biases).
+pub fn position_rows(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    analysis: &Analysis,
+) -> Vec<PositionRow> {
+    (0..measurements.n_units())
+        .map(|u| {
+            let unit = measurements.unit(u);
+            let d = &analysis.units[u];
+            let x = d.fit.map(|f| f.position);
+            let cov = x.and_then(|x| {
+                position_covariance(sensors, &unit, &x, &estimate.covariance_rad2)
+            });
+            PositionRow {
+                target: measurements.target_label(unit.key).to_owned(),
+                scan: unit.key.scan,
+                x: x.map(|p| p.x),
+                y: x.map(|p| p.y),
+                var_x: cov.map(|c| c[(0, 0)]),
+                cov_xy: cov.map(|c| c[(0, 1)]),
+                var_y: cov.map(|c| c[(1, 1)]),
+                measurements: unit.len(),
+                used: d.used,
+            }
+        })
+        .collect()
+}
+
+/// Appends a CSV text field, quoted when it would not read back as it is.
+fn push_text(buf: &mut String, s: &str) {
+    let quote = s.contains([',', '"', '\n', '\r'])
+        || s.starts_with('#')
+        || s.trim_ascii().len() != s.len();
+    if quote {
+        buf.push('"');
+        buf.push_str(&s.replace('"', "\"\""));
+        buf.push('"');
+    } else {
+        buf.push_str(s);
+    }
+}
+
+/// Appends a number (shortest round-trip form), or nothing for `None`.
+fn push_number(buf: &mut String, v: Option<f64>) {
+    if let Some(v) = v.filter(|v| v.is_finite()) {
+        buf.push_str(&v.to_string());
+    }
+}
+
+/// Writes `--registered`: `scan,sensor,azimuth_deg,azimuth_registered_deg,residual_deg,
+/// normalized_residual,used,note` (empty fields for `None`), after a first column `target`
+/// when a row names a target (as the measurement file does).
+pub fn write_registered(w: impl Write, rows: &[RegisteredRow]) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, w);
+    let named = rows.iter().any(|r| !r.target.is_empty());
+    if named {
+        w.write_all(b"target,")?;
+    }
+    w.write_all(
+        b"scan,sensor,azimuth_deg,azimuth_registered_deg,residual_deg,normalized_residual,used,note\n",
+    )?;
+    let mut buf = String::new();
+    for r in rows {
+        buf.clear();
+        if named {
+            push_text(&mut buf, &r.target);
+            buf.push(',');
+        }
+        buf.push_str(&format!("{},", r.scan));
+        push_text(&mut buf, &r.sensor);
+        buf.push(',');
+        push_number(&mut buf, Some(r.azimuth_deg));
+        buf.push(',');
+        push_number(&mut buf, r.azimuth_registered_deg);
+        buf.push(',');
+        push_number(&mut buf, r.residual_deg);
+        buf.push(',');
+        push_number(&mut buf, r.normalized_residual);
+        buf.push_str(if r.used { ",true," } else { ",false," });
+        push_text(&mut buf, &r.note);
+        buf.push('\n');
+        w.write_all(buf.as_bytes())?;
+    }
+    w.flush()
+}
+
+/// Writes `--positions`: `target,scan,x,y,var_x,cov_xy,var_y,measurements,used`.
+pub fn write_positions(w: impl Write, rows: &[PositionRow]) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, w);
+    w.write_all(b"target,scan,x,y,var_x,cov_xy,var_y,measurements,used\n")?;
+    let mut buf = String::new();
+    for r in rows {
+        buf.clear();
+        push_text(&mut buf, &r.target);
+        buf.push_str(&format!(",{}", r.scan));
+        for v in [r.x, r.y, r.var_x, r.cov_xy, r.var_y] {
+            buf.push(',');
+            push_number(&mut buf, v);
+        }
+        buf.push_str(&format!(",{},{}\n", r.measurements, r.used));
+        w.write_all(buf.as_bytes())?;
+    }
+    w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::diagnostics::{DiagnosticsOptions, analyse};
+    use crate::estimator::Estimator;
+    use crate::scenario::Scenario;
+    use crate::simulation::{run_rng, simulate_trajectory};
+
+    #[test]
+    fn rows_cover_every_measurement_and_unit() {
+        let s = Scenario::paper();
+        // Sensor C misses every fifth scan: those units have two bearings.
+        let m = simulate_trajectory(&s.sensors, &s.truth(), 1.0, &mut run_rng(4, 0), |j, _, i| {
+            !(j % 5 == 0 && i == 2)
+        })
+        .unwrap();
+        let est = crate::ml::MlConfig::default()
+            .check()
+            .unwrap()
+            .estimate(&s.sensors, &m)
+            .unwrap();
+        let a = analyse(&s.sensors, &m, &est, &DiagnosticsOptions::default());
+        let rows = registered_rows(&s.sensors, &m, &est, &a);
+        assert_eq!(rows.len(), m.len());
+        let used = rows.iter().filter(|r| r.used).count();
+        assert_eq!(used, est.measurements_used);
+        for r in &rows {
+            let reg = r.azimuth_registered_deg.unwrap();
+            let b = est.bias_rad[s.sensors.iter().position(|x| x.id == r.sensor).unwrap()];
+            assert!((wrap_deg(r.azimuth_deg - b.to_degrees()) - reg).abs() < 1e-12);
+            assert!(reg > -180.0 && reg <= 180.0);
+            assert_eq!(r.used, r.residual_deg.is_some());
+            if !r.used {
+                assert_eq!(r.note, "unit with fewer than three bearings");
+            }
+        }
+        let pos = position_rows(&s.sensors, &m, &est, &a);
+        assert_eq!(pos.len(), 100);
+        for (u, p) in pos.iter().enumerate() {
+            assert!(p.x.is_some() && p.var_x.unwrap() > 0.0 && p.var_y.unwrap() > 0.0);
+            assert!(p.cov_xy.unwrap().powi(2) < p.var_x.unwrap() * p.var_y.unwrap());
+            assert_eq!(p.used, u % 5 != 0);
+            let truth = s.truth().points[u].position;
+            let (dx, dy) = (p.x.unwrap() - truth.x, p.y.unwrap() - truth.y);
+            // Within 6 standard deviations of the truth.
+            assert!(dx * dx < 36.0 * p.var_x.unwrap() && dy * dy < 36.0 * p.var_y.unwrap());
+        }
+        let mut csv = Vec::new();
+        write_registered(&mut csv, &rows).unwrap();
+        let text = String::from_utf8(csv).unwrap();
+        assert_eq!(text.lines().count(), m.len() + 1);
+        assert!(text.lines().nth(1).unwrap().starts_with("1,A,"), "{}", text.lines().nth(1).unwrap());
+        let mut csv = Vec::new();
+        write_positions(&mut csv, &pos).unwrap();
+        assert_eq!(String::from_utf8(csv).unwrap().lines().count(), 101);
+    }
+}

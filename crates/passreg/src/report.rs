@@ -244,8 +244,9 @@ pub struct CrlbReport {
     /// Units that carry information (seen by three or more sensors).
     pub units: usize,
     /// Scaled condition number of the bias information `J_β` (that of
-    /// `D^{-1/2} J_β D^{-1/2}`, `D = diag J_β`), from the inverse of the bound; `null` when
+    /// `D^{-1/2} J_β D^{-1/2}`, `D = diag J_β`), from the inverse of the bound; absent when
     /// it cannot be formed.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub condition_number: Option<f64>,
     /// (unit, sensor) pairs left out because the true position is at the sensor.
     pub dropped_at_sensor: usize,

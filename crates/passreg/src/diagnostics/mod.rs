@@ -17,8 +17,8 @@
 //!   the degrees of freedom counted (math.md §10.4);
 //! * suspected outliers: normalised residuals `|r/σ|` above [`outlier_threshold`];
 //! * the units and measurements the estimator left out, grouped by reason;
-//! * units whose position is within [`NEAR_SENSOR_STDS`] standard deviations of a sensor
-//!   that reports them (a warning: the bearing of a target at a sensor is undefined);
+//! * units whose position is within [`NEAR_SENSOR_FRACTION`] of the sensor spread of a
+//!   sensor that reports them (a warning: the bearing of a target at a sensor is undefined);
 //! * the warnings, in words: these are what a front end prints, and nothing else.
 
 pub mod chi2;
@@ -48,10 +48,11 @@ pub const P_VALUE_WARNING: f64 = 1e-3;
 /// Scaled condition number of the bias information beyond which an estimate is a warning
 /// ("the geometry barely determines the biases"). The error threshold, at which the biases
 /// count as not observable, is `1 / crlb::MIN_RECIPROCAL_CONDITION` = 1e12. Measured
-/// values: the paper's scenario 5.6, `four_sensors` 6.6, its blind-spot case
-/// `baseline_linger` 12; the first 5 scans of the paper 3.3e3; three collinear sensors and a
-/// target 2000 km away 1.6e10. At 1e8 the worst-determined combination of biases is known
-/// 1e4 times less well than the best, which no ordinary geometry does.
+/// (`passreg crlb … --format json`, at the true positions): the paper's scenario 4.5,
+/// `four_sensors` 2.4, the blind-spot case `baseline_linger` 11.8, the paper's first 10
+/// scans 6.5e4 and first 5 scans 1.2e5; three collinear sensors 50 km apart and a target
+/// crossing 2000 km away (issue 10's case 6) 1.6e10–3.2e10. At 1e8 the worst-determined
+/// combination of biases is known 1e4 times less well than the best.
 ///
 /// Provisional: the lead's `information` module will hold the thresholds.
 pub const CONDITION_WARNING: f64 = 1e8;
@@ -63,11 +64,12 @@ pub const OUTLIER_MIN_THRESHOLD: f64 = 4.0;
 /// outlier (by the union bound over its measurements): see [`outlier_threshold`].
 pub const OUTLIER_FALSE_ALARM: f64 = 0.01;
 
-/// A unit is flagged when its position is closer to a sensor that reports it than this
-/// many standard deviations of the position (the largest, `√λ_max` of its covariance with
-/// the bias uncertainty): the data cannot tell on which side of that sensor the target
-/// was, and that sensor's bearing of it is ill-defined.
-pub const NEAR_SENSOR_STDS: f64 = 3.0;
+/// A unit used by the estimate is flagged, with a warning, when its re-fitted position is
+/// closer to a sensor that reports it than this fraction of the largest distance between
+/// two sensors (350 m in the paper's scenario, whose sensors are up to 350 km apart): the
+/// bearing of a target at its own sensor is undefined, and such a measurement is more
+/// likely the sensor's own platform, an echo or a wrong position than a target.
+pub const NEAR_SENSOR_FRACTION: f64 = 1e-3;
 
 /// The threshold of the normalised residual for `n` measurements used:
 /// `max(4, Φ⁻¹(1 − 0.01 / (2n)))`, so that correct data of Gaussian noise flag a
@@ -147,7 +149,7 @@ pub struct SensorResiduals {
     /// `√(mean r²)`, degrees (`null` without measurements).
     pub residual_rms_deg: Option<f64>,
     /// `√(mean (r/σ)²)` (`null` without measurements); below 1 for correct σ, since the
-    /// fit absorbs part of the noise.
+    /// fit absorbs part of the noise (on average `√(dof / measurements used)`).
     pub normalized_rms: Option<f64>,
     /// With the noise estimate: the degrees of freedom of the sensor's residuals,
     /// `Σ (1 − h_j)` over its measurements (math.md §10.4).
@@ -210,8 +212,9 @@ pub struct NearSensor {
     pub sensor: String,
     /// Distance of the re-fitted position from the sensor (length unit of the files).
     pub distance: f64,
-    /// Largest standard deviation of the position (`null` when its covariance is
+    /// Largest standard deviation of the position (absent when its covariance is
     /// undefined, as at the sensor itself).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub position_std: Option<f64>,
 }
 
@@ -224,10 +227,12 @@ pub struct Diagnostics {
     pub cost: f64,
     /// `measurements used − 2 × units used − sensors estimated`.
     pub dof: i64,
-    /// `P(χ²_dof > cost)`; `null` when `dof ≤ 0`.
+    /// `P(χ²_dof > cost)`; absent when `dof ≤ 0`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub chi2_p_value: Option<f64>,
-    /// Scaled condition number of `J_β` at the re-fitted positions (`null` when not
+    /// Scaled condition number of `J_β` at the re-fitted positions (absent when not
     /// finite).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub condition_number: Option<f64>,
     /// Per sensor, in sensor order.
     pub per_sensor: Vec<SensorResiduals>,
@@ -237,7 +242,7 @@ pub struct Diagnostics {
     pub outlier_threshold: f64,
     /// What was left out.
     pub dropped: Dropped,
-    /// Units next to a reporting sensor ([`NEAR_SENSOR_STDS`]).
+    /// Units next to a reporting sensor ([`NEAR_SENSOR_FRACTION`]).
     pub near_sensor: Vec<NearSensor>,
     /// Every warning, in words.
     pub warnings: Vec<String>,
@@ -485,30 +490,33 @@ pub fn analyse(
     };
 
     // Units next to a reporting sensor.
+    let spread = sensors
+        .iter()
+        .flat_map(|a| sensors.iter().map(move |b| (a.position - b.position).norm()))
+        .fold(0.0f64, f64::max);
+    let near = NEAR_SENSOR_FRACTION * spread;
     let mut near_sensor = Vec::new();
     for (u, d) in units.iter().enumerate() {
         let (true, Some(fit)) = (d.used, d.fit) else {
             continue;
         };
         let unit = measurements.unit(u);
-        let cov = uncertainty::position_covariance(
-            sensors,
-            &unit,
-            &fit.position,
-            &estimate.covariance_rad2,
-        );
-        let std = cov.map(|c| c.symmetric_eigenvalues().max().max(0.0).sqrt());
         for &i in unit.sensors {
             let s = &sensors[i as usize];
             let distance = (fit.position - s.position).norm();
-            let at = distance <= 1e-9 * (1.0 + s.position.norm());
-            if at || std.is_some_and(|sd| distance < NEAR_SENSOR_STDS * sd) {
+            if distance < near || distance <= 1e-9 * (1.0 + s.position.norm()) {
+                let cov = uncertainty::position_covariance(
+                    sensors,
+                    &unit,
+                    &fit.position,
+                    &estimate.covariance_rad2,
+                );
                 near_sensor.push(NearSensor {
                     target: target_of(u),
                     scan: unit.key.scan,
                     sensor: s.id.clone(),
                     distance,
-                    position_std: std,
+                    position_std: cov.map(|c| c.symmetric_eigenvalues().max().max(0.0).sqrt()),
                 });
             }
         }
@@ -535,10 +543,15 @@ pub fn analyse(
     if let Some(p) = chi2_p_value
         && p < P_VALUE_WARNING
     {
+        let p = if p > 0.0 {
+            format!("p = {p:.1e}")
+        } else {
+            "p < 1e-300".into()
+        };
         warnings.push(format!(
             "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
-             for {dof} degrees of freedom, p = {p:.1e}): outliers, a wrong sigma_deg, or a \
-             moving sensor (estimate-sigma estimates each sensor's noise from the residuals)"
+             for {dof} degrees of freedom, {p}): outliers, a wrong sigma_deg, or a moving \
+             sensor (estimate-sigma estimates each sensor's noise from the residuals)"
         ));
     }
     if !(condition <= CONDITION_WARNING) {
@@ -563,9 +576,10 @@ pub fn analyse(
             k.len()
         };
         warnings.push(format!(
-            "{units_near} unit(s) lie closer to a sensor that reports them than {NEAR_SENSOR_STDS} \
-             standard deviations of their position (first: {}scan {}, {:.4} from {}): the \
-             bearing of a target at a sensor is undefined",
+            "{units_near} unit(s) lie within {near:.4} of a sensor that reports them ({} of the \
+             largest distance between sensors; first: {}scan {}, {:.4} from {}): the bearing of \
+             a target at its own sensor is undefined; is it the sensor's own platform?",
+            NEAR_SENSOR_FRACTION,
             first
                 .target
                 .as_ref()

@@ -282,7 +282,7 @@ fn ill_conditioning_is_named() {
 fn dropped_units_and_close_passes() {
     let s = Scenario::paper();
     let mut truth = s.truth();
-    // Scan 50 passes 50 m from C (at (0, −200)).
+    // Scan 50 passes 50 m from C (at (0, −200)), within 1e-3 of the 350 km spread.
     truth.points[49].position = Point::new(0.05, -200.0);
     let m = simulate_trajectory(&s.sensors, &truth, 1.0, &mut run_rng(2, 0), |j, _, i| {
         !(j % 10 == 3 && i == 2)
@@ -306,7 +306,7 @@ fn dropped_units_and_close_passes() {
     );
     assert!(d.near_sensor.iter().all(|n| n.scan == 50));
     assert!(
-        d.warnings.iter().any(|w| w.contains("closer to a sensor")),
+        d.warnings.iter().any(|w| w.contains("of a sensor that reports them")),
         "{:?}",
         d.warnings
     );

@@ -170,7 +170,7 @@ pub fn at_most_one_dash<'a>(
         .collect();
     if dashes.len() > 1 {
         return Err(UsageError(format!(
-            "{} are all `-`: at most one {what} may be standard {}",
+            "{} are `-`: at most one {what} may be standard {}",
             dashes.join(" and "),
             if what == "input" { "input" } else { "output" }
         ))

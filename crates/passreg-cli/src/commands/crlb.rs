@@ -19,9 +19,12 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
             ("--measurements", args.measurements.as_deref()),
         ],
     )?;
-    let sensors = passreg::io::parse_sensors(&read_input(&args.sensors)?, &input_name(&args.sensors))?;
-    let truth =
-        passreg::io::parse_trajectory(&read_input(&args.trajectory)?, &input_name(&args.trajectory))?;
+    let sensors =
+        passreg::io::parse_sensors(&read_input(&args.sensors)?, &input_name(&args.sensors))?;
+    let truth = passreg::io::parse_trajectory(
+        &read_input(&args.trajectory)?,
+        &input_name(&args.trajectory),
+    )?;
     let measured = match &args.measurements {
         Some(p) => Some(passreg::io::parse_measurements(
             &read_input(p)?,

@@ -42,10 +42,16 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
     let mut warnings = Vec::new();
     let has = |m: passreg::Method| methods.contains(&m);
     if given(matches, "epsilon_deg") && !has(passreg::Method::Mlr) && !has(passreg::Method::Mmlr) {
-        warnings.push("--epsilon-deg applies to mlr and mmlr only, which --methods leaves out; ignored".to_string());
+        warnings.push(
+            "--epsilon-deg applies to mlr and mmlr only, which --methods leaves out; ignored"
+                .to_string(),
+        );
     }
     if given(matches, "min_crossing_deg") && !has(passreg::Method::Mmlr) {
-        warnings.push("--min-crossing-deg applies to mmlr only, which --methods leaves out; ignored".to_string());
+        warnings.push(
+            "--min-crossing-deg applies to mmlr only, which --methods leaves out; ignored"
+                .to_string(),
+        );
     }
 
     let bar = if ui.progress() {

@@ -15,6 +15,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use nalgebra::{DMatrix, DVector};
+use passreg::diagnostics::chi2::gamma_q;
 use passreg::diagnostics::refit::refit_positions;
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::settings::EstimatorSettings;
@@ -40,14 +41,16 @@ fn load_estimate(
     let bad = |what: String| UsageError(format!("{name}: {what}"));
     let v: Value = serde_json::from_slice(&read_input(path)?)
         .map_err(|e| bad(format!("not a JSON estimate report: {e}")))?;
-    let listed = v["sensors"]
-        .as_array()
-        .ok_or_else(|| bad("has no \"sensors\" list (expected passreg estimate --format json)".into()))?;
+    let listed = v["sensors"].as_array().ok_or_else(|| {
+        bad("has no \"sensors\" list (expected passreg estimate --format json)".into())
+    })?;
     let n = sensors.len();
     let mut bias = DVector::from_element(n, f64::NAN);
     let mut index = vec![None; listed.len()];
     for (k, e) in listed.iter().enumerate() {
-        let id = e["id"].as_str().ok_or_else(|| bad(format!("sensors[{k}] has no \"id\"")))?;
+        let id = e["id"]
+            .as_str()
+            .ok_or_else(|| bad(format!("sensors[{k}] has no \"id\"")))?;
         let i = sensors
             .iter()
             .position(|s| s.id == id)
@@ -64,8 +67,16 @@ fn load_estimate(
         }
         index[k] = Some(i);
     }
-    if let Some(s) = sensors.iter().enumerate().find(|(i, _)| !index.contains(&Some(*i))) {
-        return Err(bad(format!("has no entry for sensor \"{}\" of the sensor file", s.1.id)).into());
+    if let Some(s) = sensors
+        .iter()
+        .enumerate()
+        .find(|(i, _)| !index.contains(&Some(*i)))
+    {
+        return Err(bad(format!(
+            "has no entry for sensor \"{}\" of the sensor file",
+            s.1.id
+        ))
+        .into());
     }
     let mut covariance = DMatrix::from_element(n, n, f64::NAN);
     if let Some(rows) = v["covariance_deg2"].as_array() {
@@ -174,13 +185,14 @@ fn scene(
                 false,
             ),
             Series::markers(
-                "after registration (bearings − β̂)",
+                "after registration (bearings minus the estimated biases)",
                 after,
                 palette::BLUE,
                 Marker::Dot,
             ),
         ],
         annotations: vec![],
+        length_unit: None,
     };
     plot_scene(&fig, stem)
 }
@@ -222,7 +234,11 @@ fn residuals(
         .map(|(_, (s, (inliers, outliers)))| {
             let band = 3.0 * s.sigma_rad.to_degrees();
             Panel {
-                title: format!("sensor {} (σ = {}°)", s.id, passreg::io::degrees_exact(s.sigma_rad)),
+                title: format!(
+                    "sensor {} (σ = {}°)",
+                    s.id,
+                    passreg::io::degrees_exact(s.sigma_rad)
+                ),
                 series: vec![
                     Series::markers("residual", inliers, palette::BLUE, Marker::Dot),
                     Series::markers(
@@ -264,6 +280,7 @@ fn histogram(
     analysis: &Analysis,
     stem: &Path,
 ) -> anyhow::Result<FigureFiles> {
+    let leverage = analysis.leverage.as_deref().unwrap_or(&[]);
     let offsets = measurements.offsets();
     let mut z = Vec::new();
     for (u, d) in analysis.units.iter().enumerate() {
@@ -274,17 +291,39 @@ fn histogram(
             }
         }
     }
-    let half = (analysis.diagnostics.outlier_threshold + 1.0).ceil().max(5.0);
+    let half = (analysis.diagnostics.outlier_threshold + 1.0)
+        .ceil()
+        .max(5.0);
     let width = 0.25;
     let (bins, outside) = bin(&z, -half, half, width);
-    let n = z.len() as f64;
-    let var = (analysis.diagnostics.dof.max(1) as f64 / n.max(1.0)).min(1.0);
-    let sd = var.sqrt();
-    let curve: Vec<Xy> = (0..=400)
-        .map(|k| {
-            let x = -half + 2.0 * half * k as f64 / 400.0;
-            let density = (-0.5 * (x / sd).powi(2)).exp() / (sd * (2.0 * std::f64::consts::PI).sqrt());
-            (x, n * width * density)
+    // The expected counts: a used measurement's r/σ is N(0, 1 − h) with h its leverage, so
+    // the histogram follows the mixture of those normals (the spreads grouped in 200
+    // classes, which keeps the curve's cost independent of the data size).
+    let mut classes = vec![0.0f64; 201];
+    for &h in leverage {
+        if h.is_finite() {
+            let s = (1.0 - h).max(0.0).sqrt();
+            classes[(s * 200.0).round() as usize] += 1.0;
+        }
+    }
+    // Φ(x) = 1 − ½ Q(½, x²/2) for x ≥ 0.
+    let phi = |x: f64| {
+        let tail = 0.5 * gamma_q(0.5, 0.5 * x * x);
+        if x >= 0.0 { 1.0 - tail } else { tail }
+    };
+    let curve: Vec<Xy> = bins
+        .iter()
+        .map(|&(x0, x1, _)| {
+            let expected: f64 = classes
+                .iter()
+                .enumerate()
+                .filter(|(c, w)| **w > 0.0 && *c > 0)
+                .map(|(c, w)| {
+                    let s = c as f64 / 200.0;
+                    w * (phi(x1 / s) - phi(x0 / s))
+                })
+                .sum();
+            (0.5 * (x0 + x1), expected)
         })
         .collect();
     let fig = HistogramFigure {
@@ -294,11 +333,11 @@ fn histogram(
         bins,
         bar_label: format!("{} measurements used", z.len()),
         bar_color: palette::SKY,
-        curves: vec![Series::line(
-            format!("expected at the fit: N(0, {var:.3}), dof / measurements"),
+        curves: vec![Series::line_markers(
+            "expected count per bin (each r/σ normal with variance 1 − leverage)",
             curve,
             palette::BLACK,
-            false,
+            Marker::Dot,
         )],
         note: (outside > 0).then(|| format!("{outside} beyond ±{half}")),
     };
@@ -311,7 +350,11 @@ pub fn run(args: PlotArgs, ui: &Ui) -> anyhow::Result<i32> {
     let (estimate, analysis) = match &args.estimate {
         Some(p) => {
             let est = load_estimate(p, &sensors, &measurements)?;
-            let a = analyse(&sensors, &measurements, &est, &DiagnosticsOptions::default());
+            let options = DiagnosticsOptions {
+                estimate_sigma: true,
+                ..Default::default()
+            };
+            let a = analyse(&sensors, &measurements, &est, &options);
             (est, a)
         }
         None => {
@@ -319,7 +362,7 @@ pub fn run(args: PlotArgs, ui: &Ui) -> anyhow::Result<i32> {
                 args.method.into(),
                 EstimatorSettings::default(),
                 false,
-                false,
+                true,
                 &sensors,
                 &measurements,
                 0.0,
@@ -332,19 +375,40 @@ pub fn run(args: PlotArgs, ui: &Ui) -> anyhow::Result<i32> {
     std::fs::create_dir_all(dir)
         .map_err(|e| UsageError(format!("{}: cannot create directory: {e}", dir.display())))?;
     let files = [
-        scene(&sensors, &measurements, &estimate, &analysis, &dir.join("scene"))
-            .context("drawing the scene")?,
-        residuals(&sensors, &measurements, &estimate, &analysis, &dir.join("residuals"))
-            .context("drawing the residuals")?,
-        histogram(&sensors, &measurements, &analysis, &dir.join("residual_histogram"))
-            .context("drawing the histogram")?,
+        scene(
+            &sensors,
+            &measurements,
+            &estimate,
+            &analysis,
+            &dir.join("scene"),
+        )
+        .context("drawing the scene")?,
+        residuals(
+            &sensors,
+            &measurements,
+            &estimate,
+            &analysis,
+            &dir.join("residuals"),
+        )
+        .context("drawing the residuals")?,
+        histogram(
+            &sensors,
+            &measurements,
+            &analysis,
+            &dir.join("residual_histogram"),
+        )
+        .context("drawing the histogram")?,
     ];
     for w in &analysis.diagnostics.warnings {
         ui.warn(w);
     }
     let mut out = String::new();
     for f in &files {
-        out.push_str(&format!("wrote {}\nwrote {}\n", f.png.display(), f.svg.display()));
+        out.push_str(&format!(
+            "wrote {}\nwrote {}\n",
+            f.png.display(),
+            f.svg.display()
+        ));
     }
     emit(&out, None)?;
     Ok(0)

@@ -67,7 +67,11 @@ impl HistogramFigure {
             .bins
             .iter()
             .map(|b| b.2)
-            .chain(self.curves.iter().flat_map(|s| s.points.iter().map(|p| p.1)))
+            .chain(
+                self.curves
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|p| p.1)),
+            )
             .filter(|v| v.is_finite())
             .fold(0.0f64, f64::max);
         Bounds {
@@ -152,7 +156,10 @@ mod tests {
     fn bins_count_inside_and_outside() {
         let (bins, outside) = bin(&[-0.9, -0.1, 0.0, 0.2, 0.99, 5.0, f64::NAN], -1.0, 1.0, 0.5);
         assert_eq!(bins.len(), 4);
-        assert_eq!(bins.iter().map(|b| b.2).collect::<Vec<_>>(), vec![1.0, 1.0, 2.0, 1.0]);
+        assert_eq!(
+            bins.iter().map(|b| b.2).collect::<Vec<_>>(),
+            vec![1.0, 1.0, 2.0, 1.0]
+        );
         assert_eq!(outside, 2);
     }
 

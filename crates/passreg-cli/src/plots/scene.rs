@@ -47,6 +47,9 @@ pub struct SceneFigure {
     pub series: Vec<Series>,
     /// Small text labels at points (e.g. scan numbers along the trajectory).
     pub annotations: Vec<(Xy, String)>,
+    /// The length unit written on the axes (`Some("km")`), or none when the files do not
+    /// say.
+    pub length_unit: Option<String>,
 }
 
 /// Image size in pixels (PNG and SVG).
@@ -102,6 +105,13 @@ impl SceneFigure {
             x1: cx + hx,
             y0: cy - hy,
             y1: cy + hy,
+        }
+    }
+
+    fn axis_label(&self, name: &str) -> String {
+        match &self.length_unit {
+            Some(u) => format!("{name} ({u})"),
+            None => name.to_string(),
         }
     }
 
@@ -181,8 +191,8 @@ impl Figure for SceneFigure {
             .build_cartesian_2d(view.x0..view.x1, view.y0..view.y1)?;
         chart
             .configure_mesh()
-            .x_desc("x, east (km)")
-            .y_desc("y, north (km)")
+            .x_desc(self.axis_label("x, east"))
+            .y_desc(self.axis_label("y, north"))
             .label_style((FONT, text::TICKS))
             .axis_desc_style((FONT, text::AXIS))
             .x_label_formatter(&|v| super::tick_label(*v, view.x1 - view.x0))
@@ -299,6 +309,7 @@ mod tests {
                 Series::markers("plots", plots, palette::RED, Marker::Cross),
             ],
             annotations: vec![(truth[0], "k = 1".into()), (truth[49], "k = 50".into())],
+            length_unit: Some("km".into()),
         }
     }
 

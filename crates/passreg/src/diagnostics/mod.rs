@@ -264,6 +264,10 @@ pub struct Analysis {
     /// `J_β⁻¹` at the re-fitted positions (radians²; `NaN` rows and columns for sensors
     /// without a bias, and everywhere when `J_β` cannot be inverted).
     pub information_inverse_rad2: DMatrix<f64>,
+    /// With [`DiagnosticsOptions::estimate_sigma`]: per measurement (in the order of the
+    /// measurements) its leverage `h_j` (math.md §10.4; `NaN` for measurements not used).
+    /// A used measurement's normalised residual `r/σ` has variance `1 − h_j`.
+    pub leverage: Option<Vec<f64>>,
 }
 
 /// The analysis of `estimate`, an estimate of the biases of `sensors` from
@@ -381,8 +385,10 @@ pub fn analyse(
 
     // The noise of each sensor from its residuals, with the leverages' degrees of freedom.
     let mut residual_dof: Option<Vec<f64>> = None;
+    let mut leverage: Option<Vec<f64>> = None;
     if options.estimate_sigma && information_inverse_rad2.iter().any(|v| v.is_finite()) {
         let mut dof_i = vec![0.0; n];
+        let mut all = vec![f64::NAN; measurements.len()];
         let mut lev = Vec::new();
         for (u, d) in units.iter().enumerate() {
             let (true, Some(fit)) = (d.used, d.fit) else {
@@ -396,11 +402,13 @@ pub fn analyse(
                 &information_inverse_rad2,
                 &mut lev,
             );
-            for (&i, h) in unit.sensors.iter().zip(&lev) {
+            for (k, (&i, h)) in unit.sensors.iter().zip(&lev).enumerate() {
                 dof_i[i as usize] += 1.0 - h;
+                all[offsets[u] + k] = *h;
             }
         }
         residual_dof = Some(dof_i);
+        leverage = Some(all);
     }
     let sigma_rad_estimated = options.estimate_sigma.then(|| {
         (0..n)
@@ -492,7 +500,11 @@ pub fn analyse(
     // Units next to a reporting sensor.
     let spread = sensors
         .iter()
-        .flat_map(|a| sensors.iter().map(move |b| (a.position - b.position).norm()))
+        .flat_map(|a| {
+            sensors
+                .iter()
+                .map(move |b| (a.position - b.position).norm())
+        })
         .fold(0.0f64, f64::max);
     let near = NEAR_SENSOR_FRACTION * spread;
     let mut near_sensor = Vec::new();
@@ -609,6 +621,7 @@ pub fn analyse(
         residual_rad,
         sigma_rad_estimated,
         information_inverse_rad2,
+        leverage,
     }
 }
 

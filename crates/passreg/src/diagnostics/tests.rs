@@ -306,7 +306,9 @@ fn dropped_units_and_close_passes() {
     );
     assert!(d.near_sensor.iter().all(|n| n.scan == 50));
     assert!(
-        d.warnings.iter().any(|w| w.contains("of a sensor that reports them")),
+        d.warnings
+            .iter()
+            .any(|w| w.contains("of a sensor that reports them")),
         "{:?}",
         d.warnings
     );

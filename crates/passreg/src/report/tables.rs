@@ -131,9 +131,8 @@ pub fn position_rows(
             let unit = measurements.unit(u);
             let d = &analysis.units[u];
             let x = d.fit.map(|f| f.position);
-            let cov = x.and_then(|x| {
-                position_covariance(sensors, &unit, &x, &estimate.covariance_rad2)
-            });
+            let cov =
+                x.and_then(|x| position_covariance(sensors, &unit, &x, &estimate.covariance_rad2));
             PositionRow {
                 target: measurements.target_label(unit.key).to_owned(),
                 scan: unit.key.scan,
@@ -151,9 +150,8 @@ pub fn position_rows(
 
 /// Appends a CSV text field, quoted when it would not read back as it is.
 fn push_text(buf: &mut String, s: &str) {
-    let quote = s.contains([',', '"', '\n', '\r'])
-        || s.starts_with('#')
-        || s.trim_ascii().len() != s.len();
+    let quote =
+        s.contains([',', '"', '\n', '\r']) || s.starts_with('#') || s.trim_ascii().len() != s.len();
     if quote {
         buf.push('"');
         buf.push_str(&s.replace('"', "\"\""));
@@ -239,9 +237,13 @@ mod tests {
     fn rows_cover_every_measurement_and_unit() {
         let s = Scenario::paper();
         // Sensor C misses every fifth scan: those units have two bearings.
-        let m = simulate_trajectory(&s.sensors, &s.truth(), 1.0, &mut run_rng(4, 0), |j, _, i| {
-            !(j % 5 == 0 && i == 2)
-        })
+        let m = simulate_trajectory(
+            &s.sensors,
+            &s.truth(),
+            1.0,
+            &mut run_rng(4, 0),
+            |j, _, i| !(j % 5 == 0 && i == 2),
+        )
         .unwrap();
         let est = crate::ml::MlConfig::default()
             .check()
@@ -278,7 +280,11 @@ mod tests {
         write_registered(&mut csv, &rows).unwrap();
         let text = String::from_utf8(csv).unwrap();
         assert_eq!(text.lines().count(), m.len() + 1);
-        assert!(text.lines().nth(1).unwrap().starts_with("1,A,"), "{}", text.lines().nth(1).unwrap());
+        assert!(
+            text.lines().nth(1).unwrap().starts_with("1,A,"),
+            "{}",
+            text.lines().nth(1).unwrap()
+        );
         let mut csv = Vec::new();
         write_positions(&mut csv, &pos).unwrap();
         assert_eq!(String::from_utf8(csv).unwrap().lines().count(), 101);

@@ -72,10 +72,14 @@ pub fn read_inputs(
 ) -> anyhow::Result<(Vec<Sensor>, Measurements)> {
     at_most_one_dash(
         "input",
-        [("--sensors", Some(sensors)), ("--measurements", Some(measurements))],
+        [
+            ("--sensors", Some(sensors)),
+            ("--measurements", Some(measurements)),
+        ],
     )?;
     let s = passreg::io::parse_sensors(&read_input(sensors)?, &input_name(sensors))?;
-    let m = passreg::io::parse_measurements(&read_input(measurements)?, &input_name(measurements), &s)?;
+    let m =
+        passreg::io::parse_measurements(&read_input(measurements)?, &input_name(measurements), &s)?;
     Ok((s, m))
 }
 
@@ -211,9 +215,11 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
     for w in warnings {
         ui.warn(w);
     }
-    Ok(if args.fail_on_warning && (!report.converged || !warnings.is_empty()) {
-        EXIT_WARNING
-    } else {
-        0
-    })
+    Ok(
+        if args.fail_on_warning && (!report.converged || !warnings.is_empty()) {
+            EXIT_WARNING
+        } else {
+            0
+        },
+    )
 }

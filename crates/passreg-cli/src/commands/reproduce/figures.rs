@@ -109,6 +109,7 @@ pub fn fig1(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
             ),
         ],
         annotations: scan_annotations(rep),
+        length_unit: Some("km".into()),
     };
     plot_scene(&fig, &dir.join("fig1_unregistered"))
 }
@@ -162,6 +163,7 @@ pub fn fig3(rep: &Reproduction, dir: &Path) -> anyhow::Result<FigureFiles> {
         baselines: baselines(rep).into_iter().take(1).collect(),
         series,
         annotations: scan_annotations(rep),
+        length_unit: Some("km".into()),
     };
     plot_scene(&fig, &dir.join("fig3_registered"))
 }

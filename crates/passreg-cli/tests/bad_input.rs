@@ -3,10 +3,12 @@
 //! file; awkward but valid files give exactly the clean file's result; degenerate geometry
 //! gives "not observable" (exit 2) or a finite result, never a panic or a NaN.
 
-use std::path::{Path, PathBuf};
+mod util;
 
-use assert_cmd::Command;
+use std::path::Path;
+
 use serde_json::Value;
+use util::{azimuth_deg, passreg, run_json, write};
 
 /// A clean data set: four sensors, one target on a curved path, biased noisy azimuths.
 struct Clean {
@@ -33,10 +35,6 @@ fn target(k: usize) -> (f64, f64) {
     (5_000.0 + 200.0 * t, 8_000.0 + 150.0 * t + 2.0 * t * t)
 }
 
-fn azimuth_deg(p: (f64, f64), s: (f64, f64)) -> f64 {
-    (p.0 - s.0).atan2(p.1 - s.1).to_degrees()
-}
-
 fn clean() -> Clean {
     let mut sensors = String::from("id,x,y,sigma_deg\n");
     for (id, x, y, s, _) in SENSOR_POS {
@@ -48,7 +46,7 @@ fn clean() -> Clean {
         let p = target(k);
         trajectory.push_str(&format!("{k},{},{}\n", p.0, p.1));
         for (i, (id, x, y, _, b)) in SENSOR_POS.iter().enumerate() {
-            let z = azimuth_deg(p, (*x, *y)) + b + noise(k, i);
+            let z = azimuth_deg((*x, *y), p) + b + noise(k, i);
             measurements.push_str(&format!("{k},{id},{z}\n"));
         }
     }
@@ -57,16 +55,6 @@ fn clean() -> Clean {
         measurements,
         trajectory,
     }
-}
-
-fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).unwrap();
-    p
-}
-
-fn passreg() -> Command {
-    Command::cargo_bin("passreg").unwrap()
 }
 
 /// Runs `passreg <command> --format json --sensors S --<second> F --output out.json` in `dir`;
@@ -442,20 +430,6 @@ fn report(stdout: &str) -> Value {
     v
 }
 
-fn run_json(args: &[&str], files: &[(&str, &Path)]) -> (i32, String, String) {
-    let mut cmd = passreg();
-    cmd.args(args).args(["--format", "json"]);
-    for (flag, p) in files {
-        cmd.arg(flag).arg(p);
-    }
-    let o = cmd.output().unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
-
 /// Awkward spellings of a clean CSV text: CRLF, BOM, comments and blank lines, blanks
 /// around fields, quoted fields, an extra column, columns reversed.
 fn awkward_variants(text: &str) -> Vec<(&'static str, String)> {
@@ -638,7 +612,7 @@ fn scene(sensors: &[SensorAt], path: &[(f64, f64)]) -> (String, String, String) 
     for (k, p) in path.iter().enumerate() {
         t.push_str(&format!("{},{},{}\n", k + 1, p.0, p.1));
         for (i, (id, x, y)) in sensors.iter().enumerate() {
-            let z = azimuth_deg(*p, (*x, *y)) + noise(k, i);
+            let z = azimuth_deg((*x, *y), *p) + noise(k, i);
             m.push_str(&format!("{},{id},{z}\n", k + 1));
         }
     }

@@ -1,72 +1,10 @@
 //! `passreg estimate` and `passreg crlb` through the real binary.
 
+mod util;
+
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
-use serde_json::Value;
-
-const SENSORS: [(&str, f64, f64, f64, f64); 3] = [
-    ("A", 300.0, -200.0, 0.5, -4.0),
-    ("B", 80.0, 75.0, 1.0, 7.0),
-    ("C", 0.0, -200.0, 1.0, -7.0),
-];
-
-fn point(k: i64) -> (f64, f64) {
-    (
-        130.0 + 150.0 * (0.06 * k as f64).sin(),
-        30.0 - 5.0 * k as f64,
-    )
-}
-
-fn azimuth_deg(s: (f64, f64), p: (f64, f64)) -> f64 {
-    (p.0 - s.0).atan2(p.1 - s.1).to_degrees()
-}
-
-/// Writes the paper scenario: sensors (with `bias_deg` when `with_bias`), noise-free
-/// biased measurements (keeping `(scan, sensor)` when `keep` says so) and the trajectory.
-fn write_paper(dir: &Path, with_bias: bool, keep: impl Fn(i64, usize) -> bool) -> [PathBuf; 3] {
-    let mut s = String::from(if with_bias {
-        "id,x,y,sigma_deg,bias_deg\n"
-    } else {
-        "id,x,y,sigma_deg\n"
-    });
-    for (id, x, y, sig, b) in SENSORS {
-        let _ = write!(s, "{id},{x},{y},{sig}");
-        if with_bias {
-            let _ = write!(s, ",{b}");
-        }
-        s.push('\n');
-    }
-    let mut m = String::from("# paper scenario, noise free\nscan,sensor,azimuth_deg\n");
-    let mut t = String::from("scan,x,y\n");
-    for k in 1..=100 {
-        let p = point(k);
-        let _ = writeln!(t, "{k},{},{}", p.0, p.1);
-        for (i, (id, x, y, _, b)) in SENSORS.iter().enumerate() {
-            if keep(k, i) {
-                let _ = writeln!(m, "{k},{id},{}", azimuth_deg((*x, *y), p) + b);
-            }
-        }
-    }
-    let paths = [
-        dir.join("sensors.csv"),
-        dir.join("measurements.csv"),
-        dir.join("trajectory.csv"),
-    ];
-    std::fs::write(&paths[0], s).unwrap();
-    std::fs::write(&paths[1], m).unwrap();
-    std::fs::write(&paths[2], t).unwrap();
-    paths
-}
-
-fn passreg() -> Command {
-    Command::cargo_bin("passreg").unwrap()
-}
-
-fn json(out: &[u8]) -> Value {
-    serde_json::from_slice(out).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(out)))
-}
+use util::{PAPER_SENSORS as SENSORS, azimuth_deg, json, passreg, write_paper};
 
 #[test]
 fn crlb_golden_paper_values() {

@@ -1,53 +1,8 @@
 //! `passreg estimate --method mlr|mmlr` through the real binary.
 
-use std::path::{Path, PathBuf};
+mod util;
 
-use assert_cmd::Command;
-use serde_json::Value;
-
-/// Writes sensors.csv and measurements.csv of one simulated run of a built-in scenario.
-fn simulated_files(dir: &Path, scenario: &str, seed: u64) -> (PathBuf, PathBuf) {
-    let scenario = passreg::scenario::load_scenario(scenario).unwrap();
-    let m = passreg::simulation::simulate_measurements(
-        &scenario,
-        &mut passreg::simulation::run_rng(seed, 0),
-    );
-    let s = dir.join("sensors.csv");
-    let mpath = dir.join("measurements.csv");
-    passreg::io::write_sensors(std::fs::File::create(&s).unwrap(), &scenario.sensors).unwrap();
-    passreg::io::write_measurements(
-        std::fs::File::create(&mpath).unwrap(),
-        &scenario.sensors,
-        &m,
-    )
-    .unwrap();
-    (s, mpath)
-}
-
-fn estimate(s: &Path, m: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
-    Command::cargo_bin("passreg")
-        .unwrap()
-        .arg("estimate")
-        .arg("--sensors")
-        .arg(s)
-        .arg("--measurements")
-        .arg(m)
-        .args(extra)
-        .assert()
-}
-
-fn json(a: &assert_cmd::assert::Assert) -> Value {
-    serde_json::from_slice(&a.get_output().stdout).unwrap()
-}
-
-fn biases(v: &Value) -> Vec<f64> {
-    v["sensors"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s["bias_deg"].as_f64().unwrap())
-        .collect()
-}
+use util::{biases, estimate, json_of as json, simulated_files};
 
 #[test]
 fn modified_mlr_json_reports_blind_spot_scans() {

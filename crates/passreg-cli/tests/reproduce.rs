@@ -1,10 +1,12 @@
 //! `passreg reproduce` through the real binary: files, summary.json fields, determinism
 //! across thread counts.
 
+mod util;
+
 use std::path::Path;
 
-use assert_cmd::Command;
 use serde_json::Value;
+use util::passreg;
 
 const FIGURES: [&str; 6] = [
     "fig1_unregistered",
@@ -16,8 +18,7 @@ const FIGURES: [&str; 6] = [
 ];
 
 fn reproduce(dir: &Path, threads: &str, runs: &str, seed: &str) -> Value {
-    let out = Command::cargo_bin("passreg")
-        .unwrap()
+    let out = passreg()
         .env("RAYON_NUM_THREADS", threads)
         .args(["reproduce", "--runs", runs, "--seed", seed, "--output-dir"])
         .arg(dir)
@@ -103,8 +104,7 @@ fn same_seed_gives_the_same_summary_on_one_and_two_threads() {
 #[test]
 fn too_few_runs_is_a_usage_error() {
     let dir = tempfile::tempdir().unwrap();
-    Command::cargo_bin("passreg")
-        .unwrap()
+    passreg()
         .args(["reproduce", "--runs", "1", "--output-dir"])
         .arg(dir.path())
         .assert()

@@ -1,16 +1,10 @@
 //! Integration tests of `passreg simulate` and `passreg montecarlo` through the binary.
 
-use assert_cmd::Command;
+mod util;
+
 use predicates::prelude::*;
 use serde_json::Value;
-
-fn passreg() -> Command {
-    Command::cargo_bin("passreg").unwrap()
-}
-
-fn scenario_file(name: &str) -> String {
-    format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+use util::{passreg, scenario_file};
 
 #[test]
 fn simulate_writes_three_files() {

@@ -333,6 +333,17 @@ pub fn unit_list(m: &Measurements, units: &[usize]) -> serde_json::Value {
 mod tests {
     use super::*;
 
+    /// Degree values print as a person typed them (the conversion to radians is
+    /// many-to-one: −120 and −119.99999999999999 give the same radians).
+    #[test]
+    fn degrees_as_given() {
+        for d in [
+            -120.0, 3.0, 0.0107, -4.0, 7.0, 179.5, 0.5, 1e-3, 10.0, 33.3, -179.99999,
+        ] {
+            assert_eq!(degrees_exact(f64::to_radians(d)), d);
+        }
+    }
+
     #[test]
     fn wrap_deg_keeps_values_in_range_and_wraps_the_rest() {
         for d in [0.0, -4.0, 7.25, 180.0, -179.999, 3.0000000000000004] {

@@ -10,25 +10,38 @@ use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 
 /// The degree value `d` with `d.to_radians() == rad`, searched among the few `f64` next to
-/// `rad.to_degrees()`; when none exists (radian values not reachable from any `f64`
+/// `rad.to_degrees()`; of several such values (the conversion is many-to-one: −120 and
+/// −119.99999999999999 give the same radians) the one with the shortest decimal, which is
+/// the one a person typed; when none exists (radian values not reachable from any `f64`
 /// degree value), the nearest, which reads back within one unit in the last place.
 pub fn degrees_exact(rad: f64) -> f64 {
     let d = rad.to_degrees();
-    if !d.is_finite() || d.to_radians() == rad {
+    if !d.is_finite() {
         return d;
     }
-    let (mut up, mut down) = (d, d);
+    // The values within 8 steps of `d` that convert to `rad` (a contiguous run of one to
+    // three); of several, the shortest decimal, then the nearest to `d`.
+    let mut c = d;
     for _ in 0..8 {
-        up = up.next_up();
-        if up.to_radians() == rad {
-            return up;
-        }
-        down = down.next_down();
-        if down.to_radians() == rad {
-            return down;
-        }
+        c = c.next_down();
     }
-    d
+    let mut found = [0.0; 17];
+    let mut n = 0;
+    for _ in 0..17 {
+        if c.to_radians() == rad {
+            found[n] = c;
+            n += 1;
+        }
+        c = c.next_up();
+    }
+    match &found[..n] {
+        [] => d,
+        [one] => *one,
+        several => *several
+            .iter()
+            .min_by_key(|v| (format!("{v}").len(), (**v - d).abs().to_bits()))
+            .expect("several"),
+    }
 }
 
 /// Appends the shortest decimal that parses back to `v` (exponent form for very large or

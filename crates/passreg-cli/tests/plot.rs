@@ -1,0 +1,120 @@
+//! `passreg plot` through the binary: the three figures of the user's own data, PNG and SVG,
+//! decoded and checked for size and content; with and without `--estimate`.
+
+mod util;
+
+use util::{assert_figure, decode_png, passreg, stderr_of, stdout_of, write, write_paper};
+
+const FIGURES: [(&str, (u32, u32), &str); 3] = [
+    ("scene", (1000, 1000), "after registration"),
+    ("residuals", (1500, 600), "sensor C"),
+    ("residual_histogram", (1000, 700), "expected count per bin"),
+];
+
+#[test]
+fn plots_the_users_data_with_an_estimate_made_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m) = util::simulated_files(dir.path(), "paper", 4);
+    let out = dir.path().join("figures");
+    let a = passreg()
+        .args(["plot", "--sensors"])
+        .arg(&s)
+        .arg("--measurements")
+        .arg(&m)
+        .arg("--output-dir")
+        .arg(&out)
+        .assert()
+        .success();
+    let text = stdout_of(&a);
+    for (name, min, needle) in FIGURES {
+        let png = out.join(format!("{name}.png"));
+        assert!(text.contains(&png.display().to_string()), "{text}");
+        assert_figure(&png, min, needle);
+    }
+}
+
+#[test]
+fn plots_with_a_given_estimate_and_shows_the_registration() {
+    let dir = tempfile::tempdir().unwrap();
+    let [s, m, _] = write_paper(dir.path(), true, |_, _| true);
+    let est = dir.path().join("est.json");
+    passreg()
+        .args([
+            "estimate", "--method", "mmlr", "--format", "json", "--output",
+        ])
+        .arg(&est)
+        .arg("--sensors")
+        .arg(&s)
+        .arg("--measurements")
+        .arg(&m)
+        .assert()
+        .success();
+    let out = dir.path().join("figures");
+    passreg()
+        .args(["plot", "--sensors"])
+        .arg(&s)
+        .arg("--measurements")
+        .arg(&m)
+        .arg("--estimate")
+        .arg(&est)
+        .arg("--output-dir")
+        .arg(&out)
+        .assert()
+        .success();
+    for (name, min, needle) in FIGURES {
+        assert_figure(&out.join(format!("{name}.png")), min, needle);
+    }
+    let svg = std::fs::read_to_string(out.join("scene.svg")).unwrap();
+    assert!(
+        svg.contains("modified MLR"),
+        "the scene names the estimate's method"
+    );
+    // Biases of zero leave the raw positions where they are: the two scenes differ.
+    let zero = std::fs::read_to_string(&est)
+        .unwrap()
+        .replace("\"bias_deg\": -3.", "\"bias_deg\": 0.0, \"old\": -3.")
+        .replace("\"bias_deg\": 7.", "\"bias_deg\": 0.0, \"old\": 7.")
+        .replace("\"bias_deg\": -7.", "\"bias_deg\": 0.0, \"old\": -7.")
+        .replace("\"bias_deg\": -4.", "\"bias_deg\": 0.0, \"old\": -4.")
+        .replace("\"bias_deg\": 6.", "\"bias_deg\": 0.0, \"old\": 6.")
+        .replace("\"bias_deg\": -6.", "\"bias_deg\": 0.0, \"old\": -6.");
+    let zp = write(dir.path(), "zero.json", zero);
+    let out0 = dir.path().join("zero");
+    passreg()
+        .args(["plot", "--sensors"])
+        .arg(&s)
+        .arg("--measurements")
+        .arg(&m)
+        .arg("--estimate")
+        .arg(&zp)
+        .arg("--output-dir")
+        .arg(&out0)
+        .assert()
+        .success();
+    assert_ne!(
+        decode_png(&out.join("scene.png")).pixels,
+        decode_png(&out0.join("scene.png")).pixels
+    );
+    // A report that does not match the sensor file is bad input.
+    let bad = write(
+        dir.path(),
+        "bad.json",
+        r#"{"sensors": [{"id": "X", "bias_deg": 1}]}"#,
+    );
+    let a = passreg()
+        .args(["plot", "--sensors"])
+        .arg(&s)
+        .arg("--measurements")
+        .arg(&m)
+        .arg("--estimate")
+        .arg(&bad)
+        .arg("--output-dir")
+        .arg(dir.path().join("bad"))
+        .assert()
+        .code(2);
+    assert!(
+        stderr_of(&a).contains("bad.json: sensor \"X\" is not in the sensor file"),
+        "{}",
+        stderr_of(&a)
+    );
+}

@@ -123,8 +123,10 @@ pub fn render(r: &EstimateReport) -> String {
         "fit: cost {:.2} for {} degrees of freedom, chi2 p-value {}; condition number {}",
         d.cost,
         d.dof,
-        d.chi2_p_value
-            .map_or_else(|| "-".into(), |p| format!("{p:.3}")),
+        d.chi2_p_value.map_or_else(
+            || "-".into(),
+            |p| if p >= 1e-3 { format!("{p:.3}") } else { format!("{p:.1e}") }
+        ),
         d.condition_number
             .map_or_else(|| "-".into(), |c| format!("{c:.3}")),
     );

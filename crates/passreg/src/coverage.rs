@@ -193,6 +193,10 @@ pub fn estimate_covered(
             {
                 *u = unit_of_sub[*u];
             }
+            for (u, sensor, _) in d.downweighted.iter_mut() {
+                *u = unit_of_sub[*u];
+                *sensor = kept[*sensor as usize] as u32;
+            }
             MethodDetails::Mlr(d)
         }
         other => other,

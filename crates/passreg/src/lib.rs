@@ -27,6 +27,7 @@ pub mod diagnostics;
 pub mod error;
 pub mod estimator;
 pub mod geometry;
+pub mod information;
 pub mod io;
 pub mod measurements;
 pub mod ml;

@@ -263,7 +263,7 @@ impl CrlbReport {
             .try_inverse()
             .map(|j| {
                 let j = (&j + j.transpose()) * 0.5;
-                crate::diagnostics::uncertainty::scaled_condition_number(&j)
+                crate::information::scaled_condition_number(&j)
             })
             .filter(|c| c.is_finite());
         let mut warnings = Vec::new();

@@ -95,7 +95,7 @@ fn load_estimate(
         .and_then(|m| m.parse().ok())
         .unwrap_or(Method::Ml);
     let beta: Vec<f64> = bias.iter().copied().collect();
-    let positions: Vec<_> = refit_positions(sensors, measurements, &beta, None)
+    let positions: Vec<_> = refit_positions(sensors, measurements, &beta, None, None)
         .into_iter()
         .map(|f| f.map(|f| f.position))
         .collect();
@@ -153,7 +153,7 @@ fn scene(
     analysis: &Analysis,
     stem: &Path,
 ) -> anyhow::Result<FigureFiles> {
-    let raw = refit_positions(sensors, measurements, &vec![0.0; sensors.len()], None);
+    let raw = refit_positions(sensors, measurements, &vec![0.0; sensors.len()], None, None);
     let xy = |p: passreg::Point| (p.x, p.y);
     let before: Vec<Xy> = raw.iter().flatten().map(|f| xy(f.position)).collect();
     let after_at = |u: usize| analysis.units[u].fit.map(|f| xy(f.position));
@@ -219,7 +219,8 @@ fn residuals(
             }
             let p = (unit.key.scan as f64, r.to_degrees());
             let s = &sensors[i as usize];
-            if (r / s.sigma_rad).abs() > threshold {
+            let left_out = analysis.weight[offsets[u] + k] == 0.0;
+            if left_out || (r / s.sigma_rad).abs() > threshold {
                 points[i as usize].1.push(p);
             } else {
                 points[i as usize].0.push(p);
@@ -287,7 +288,9 @@ fn histogram(
         if d.used {
             let unit = measurements.unit(u);
             for (k, &i) in unit.sensors.iter().enumerate() {
-                z.push(analysis.residual_rad[offsets[u] + k] / sensors[i as usize].sigma_rad);
+                if analysis.weight[offsets[u] + k] > 0.0 {
+                    z.push(analysis.residual_rad[offsets[u] + k] / sensors[i as usize].sigma_rad);
+                }
             }
         }
     }

@@ -11,7 +11,7 @@
 //!   p-value `P(χ²_dof > cost)` ([`chi_square_p_value`]); a p-value below
 //!   [`P_VALUE_WARNING`] is a warning;
 //! * the scaled condition number of the bias information `J_β` at those positions
-//!   ([`uncertainty::scaled_condition_number`]); beyond [`CONDITION_WARNING`] a warning;
+//!   ([`crate::information::scaled_condition_number`]); beyond [`CONDITION_WARNING`] a warning;
 //! * per sensor the residual RMS, plain and normalised, and with
 //!   [`DiagnosticsOptions::estimate_sigma`] its noise estimated from the residuals with
 //!   the degrees of freedom counted (math.md §10.4);
@@ -32,9 +32,9 @@ use serde::Serialize;
 
 use crate::angle::wrap_pi;
 use crate::coverage::sensor_names;
-use crate::crlb::bias_information;
 use crate::estimator::{Estimate, MethodDetails, Termination};
 use crate::geometry::azimuth;
+use crate::information::bias_information;
 use crate::measurements::Measurements;
 use crate::observability::normal_quantile;
 use crate::sensor::Sensor;
@@ -46,16 +46,15 @@ use refit::{UnitFit, refit_positions};
 pub const P_VALUE_WARNING: f64 = 1e-3;
 
 /// Scaled condition number of the bias information beyond which an estimate is a warning
-/// ("the geometry barely determines the biases"). The error threshold, at which the biases
-/// count as not observable, is `1 / crlb::MIN_RECIPROCAL_CONDITION` = 1e12. Measured
+/// ("the geometry barely determines the biases"): the library's
+/// [`crate::information::ILL_CONDITIONED`]. The error threshold, at which the biases count
+/// as not observable, is `1 / information::MIN_RECIPROCAL_CONDITION` = 1e12. Measured
 /// (`passreg crlb … --format json`, at the true positions): the paper's scenario 4.5,
 /// `four_sensors` 2.4, the blind-spot case `baseline_linger` 11.8, the paper's first 10
 /// scans 6.5e4 and first 5 scans 1.2e5; three collinear sensors 50 km apart and a target
 /// crossing 2000 km away (issue 10's case 6) 1.6e10–3.2e10. At 1e8 the worst-determined
 /// combination of biases is known 1e4 times less well than the best.
-///
-/// Provisional: the lead's `information` module will hold the thresholds.
-pub const CONDITION_WARNING: f64 = 1e8;
+pub const CONDITION_WARNING: f64 = crate::information::ILL_CONDITIONED;
 
 /// Smallest threshold of the normalised residual `|r/σ|` of a suspected outlier.
 pub const OUTLIER_MIN_THRESHOLD: f64 = 4.0;
@@ -90,7 +89,8 @@ pub struct DiagnosticsOptions {
     /// Estimate each sensor's noise from the residuals (math.md §10.4).
     pub estimate_sigma: bool,
     /// Per measurement (in the order of the measurements), the weight a robust estimate
-    /// gave it; reported with the outliers.
+    /// gave it; reported with the outliers, and a weight of 0 leaves the measurement out of
+    /// the cost and the fit. (A robust MLR's `MlrDetails::downweighted` is read as well.)
     pub weights: Option<Vec<f64>>,
 }
 
@@ -103,6 +103,9 @@ pub enum DropReason {
     NoReferencePair,
     /// Exact ML: no pair of its bearing lines meets in front of both sensors (no start).
     NoIntersection,
+    /// A robust estimate left it out (measurements of weight 0; a unit with fewer than
+    /// three bearings left).
+    Downweighted,
 }
 
 impl DropReason {
@@ -114,6 +117,7 @@ impl DropReason {
             DropReason::NoIntersection => {
                 "units without a pair of bearing lines that meet in front of both sensors"
             }
+            DropReason::Downweighted => "units and measurements left out by the robust estimate",
         }
     }
 
@@ -123,6 +127,7 @@ impl DropReason {
             DropReason::FewerThanThree => "unit with fewer than three bearings",
             DropReason::NoReferencePair => "unit skipped: no usable reference pair",
             DropReason::NoIntersection => "unit whose bearing lines do not meet",
+            DropReason::Downweighted => "left out by the robust estimate",
         }
     }
 }
@@ -268,6 +273,9 @@ pub struct Analysis {
     /// measurements) its leverage `h_j` (math.md §10.4; `NaN` for measurements not used).
     /// A used measurement's normalised residual `r/σ` has variance `1 − h_j`.
     pub leverage: Option<Vec<f64>>,
+    /// Per measurement: the weight a robust estimate gave it (1 otherwise; 0 for a
+    /// measurement it left out, which takes no part in the cost and the fit).
+    pub weight: Vec<f64>,
 }
 
 /// The analysis of `estimate`, an estimate of the biases of `sensors` from
@@ -283,7 +291,44 @@ pub fn analyse(
     let n = sensors.len();
     let beta: Vec<f64> = estimate.bias_rad.iter().copied().collect();
     let estimated: Vec<bool> = beta.iter().map(|b| b.is_finite()).collect();
-    let fits = refit_positions(sensors, measurements, &beta, Some(&estimate.positions));
+    let offsets = measurements.offsets();
+    // Per measurement: the weight a robust estimate gave it (1 otherwise); weight 0 is a
+    // measurement the estimate left out.
+    let mut weight = match &options.weights {
+        Some(w) if w.len() == measurements.len() => w.clone(),
+        _ => vec![1.0; measurements.len()],
+    };
+    let mut robust = options.weights.is_some();
+    if let MethodDetails::Mlr(d) = &estimate.details {
+        for &(u, sensor, w) in &d.downweighted {
+            if let Some(k) = measurements
+                .unit(u)
+                .sensors
+                .iter()
+                .position(|&i| i == sensor)
+            {
+                weight[offsets[u] + k] = w;
+                robust = true;
+            }
+        }
+    }
+    let keep: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
+    let all_kept = keep.iter().all(|&k| k);
+    let mut fits = refit_positions(
+        sensors,
+        measurements,
+        &beta,
+        Some(&estimate.positions),
+        (!all_kept).then_some(keep.as_slice()),
+    );
+    if !all_kept {
+        // Units left out whole: fitted with all their bearings, to show their residuals.
+        for (u, fit) in fits.iter_mut().enumerate() {
+            if fit.is_none() && !keep[offsets[u]..offsets[u + 1]].iter().any(|&k| k) {
+                *fit = refit::fit_unit(sensors, &measurements.unit(u), &beta, None, None);
+            }
+        }
+    }
     let skipped: std::collections::HashSet<usize> = match &estimate.details {
         MethodDetails::Mlr(d) => d.skipped_units.iter().copied().collect(),
         MethodDetails::Ml(_) => Default::default(),
@@ -292,8 +337,10 @@ pub fn analyse(
     let units: Vec<UnitDiagnosis> = (0..measurements.n_units())
         .map(|u| {
             let unit = measurements.unit(u);
+            let kept = &keep[offsets[u]..offsets[u + 1]];
+            let taking_part = kept.iter().filter(|&&k| k).count();
             let used = estimate.positions.get(u).is_some_and(|p| p.is_some())
-                && unit.len() >= 3
+                && taking_part >= 3
                 && unit.sensors.iter().all(|&i| estimated[i as usize]);
             let dropped = (!used).then(|| {
                 if unit
@@ -304,6 +351,8 @@ pub fn analyse(
                     < 3
                 {
                     DropReason::FewerThanThree
+                } else if taking_part < 3 {
+                    DropReason::Downweighted
                 } else if is_mlr || skipped.contains(&u) {
                     DropReason::NoReferencePair
                 } else {
@@ -319,7 +368,6 @@ pub fn analyse(
         .collect();
 
     // Residuals at the re-fitted positions.
-    let offsets = measurements.offsets();
     let mut residual_rad = vec![f64::NAN; measurements.len()];
     for (u, d) in units.iter().enumerate() {
         let unit = measurements.unit(u);
@@ -344,8 +392,11 @@ pub fn analyse(
         }
         units_used += 1;
         let unit = measurements.unit(u);
-        measurements_used += unit.len();
         for (k, &i) in unit.sensors.iter().enumerate() {
+            if !keep[offsets[u] + k] {
+                continue;
+            }
+            measurements_used += 1;
             let r = residual_rad[offsets[u] + k];
             let i = i as usize;
             let w = 1.0 / sensors[i].sigma_rad.powi(2);
@@ -361,17 +412,41 @@ pub fn analyse(
     let chi2_p_value = chi_square_p_value(cost, dof as f64);
 
     // J_β at the re-fitted positions of the used units, over the estimated sensors.
+    let kept_sensors: Vec<Vec<u32>> = if all_kept {
+        Vec::new()
+    } else {
+        (0..measurements.n_units())
+            .map(|u| {
+                let unit = measurements.unit(u);
+                (unit.sensors.iter().zip(&keep[offsets[u]..offsets[u + 1]]))
+                    .filter(|(_, k)| **k)
+                    .map(|(&i, _)| i)
+                    .collect()
+            })
+            .collect()
+    };
+    let sensors_of = |u: usize| -> &[u32] {
+        if all_kept {
+            measurements.unit(u).sensors
+        } else {
+            &kept_sensors[u]
+        }
+    };
     let info = bias_information(
         sensors,
         units
             .iter()
             .enumerate()
             .filter(|(_, d)| d.used)
-            .filter_map(|(u, d)| d.fit.map(|f| (f.position, measurements.unit(u).sensors))),
+            .filter_map(|(u, d)| d.fit.map(|f| (f.position, sensors_of(u)))),
     );
     let kept: Vec<usize> = (0..n).filter(|&i| estimated[i]).collect();
     let sub = DMatrix::from_fn(kept.len(), kept.len(), |a, b| info[(kept[a], kept[b])]);
-    let condition = uncertainty::scaled_condition_number(&sub);
+    let condition = if kept.is_empty() {
+        f64::NAN
+    } else {
+        crate::information::scaled_condition_number(&sub)
+    };
     let mut information_inverse_rad2 = DMatrix::from_element(n, n, f64::NAN);
     if condition.is_finite()
         && let Some(inv) = scaled_inverse(&sub)
@@ -397,13 +472,14 @@ pub fn analyse(
             let unit = measurements.unit(u);
             uncertainty::leverages(
                 sensors,
-                &unit,
+                sensors_of(u),
                 &fit.position,
                 &information_inverse_rad2,
                 &mut lev,
             );
-            for (k, (&i, h)) in unit.sensors.iter().zip(&lev).enumerate() {
-                dof_i[i as usize] += 1.0 - h;
+            let kept = (0..unit.len()).filter(|&k| keep[offsets[u] + k]);
+            for (k, h) in kept.zip(&lev) {
+                dof_i[unit.sensors[k] as usize] += 1.0 - h;
                 all[offsets[u] + k] = *h;
             }
         }
@@ -446,23 +522,23 @@ pub fn analyse(
     let threshold = outlier_threshold(measurements_used);
     let mut outliers = Vec::new();
     for (u, d) in units.iter().enumerate() {
-        if !d.used {
-            continue;
-        }
         let unit = measurements.unit(u);
         for (k, &i) in unit.sensors.iter().enumerate() {
             let j = offsets[u] + k;
             let r = residual_rad[j];
             let s = &sensors[i as usize];
             let z = r / s.sigma_rad;
-            if z.abs() > threshold {
+            // Beyond the threshold in a used unit, or down-weighted by a robust estimate.
+            let listed = (d.used && keep[j] && z.abs() > threshold)
+                || (robust && weight[j] < 1.0 && z.is_finite());
+            if listed {
                 outliers.push(Outlier {
                     target: target_of(u),
                     scan: unit.key.scan,
                     sensor: s.id.clone(),
                     residual_deg: r.to_degrees(),
                     normalized_residual: z,
-                    weight: options.weights.as_ref().and_then(|w| w.get(j).copied()),
+                    weight: robust.then_some(weight[j]),
                 });
             }
         }
@@ -480,6 +556,15 @@ pub fn analyse(
             let g = groups.entry(r).or_default();
             g.0 += 1;
             g.1 += measurements.unit(u).len();
+        } else if d.used {
+            // Measurements a robust estimate left out of a unit it used.
+            let out = keep[offsets[u]..offsets[u + 1]]
+                .iter()
+                .filter(|&&k| !k)
+                .count();
+            if out > 0 {
+                groups.entry(DropReason::Downweighted).or_default().1 += out;
+            }
         }
     }
     let details: Vec<DroppedGroup> = groups
@@ -513,13 +598,13 @@ pub fn analyse(
             continue;
         };
         let unit = measurements.unit(u);
-        for &i in unit.sensors {
+        for &i in sensors_of(u) {
             let s = &sensors[i as usize];
             let distance = (fit.position - s.position).norm();
             if distance < near || distance <= 1e-9 * (1.0 + s.position.norm()) {
                 let cov = uncertainty::position_covariance(
                     sensors,
-                    &unit,
+                    sensors_of(u),
                     &fit.position,
                     &estimate.covariance_rad2,
                 );
@@ -622,6 +707,7 @@ pub fn analyse(
         sigma_rad_estimated,
         information_inverse_rad2,
         leverage,
+        weight,
     }
 }
 

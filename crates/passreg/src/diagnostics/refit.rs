@@ -56,6 +56,8 @@ struct Bearings<'a> {
     sensors: &'a [Sensor],
     unit: &'a Unit<'a>,
     bias_rad: &'a [f64],
+    /// Which of the unit's bearings take part (all when `None`).
+    keep: Option<&'a [bool]>,
 }
 
 impl Bearings<'_> {
@@ -64,7 +66,9 @@ impl Bearings<'_> {
             .sensors
             .iter()
             .zip(self.unit.azimuth_rad)
-            .map(|(&i, &z)| {
+            .enumerate()
+            .filter(|(k, _)| self.keep.is_none_or(|keep| keep[*k]))
+            .map(|(_, (&i, &z))| {
                 let s = &self.sensors[i as usize];
                 (
                     s.position,
@@ -169,17 +173,26 @@ impl Bearings<'_> {
 
 /// The position of `unit` that best fits its bearings corrected by `bias_rad` (one bias
 /// per sensor of `sensors`, radians), and its cost: see the module docs. `start` is an
-/// extra starting point (e.g. the estimator's position of the unit). `None` for a unit
-/// of fewer than two bearings, for one whose sensors include a bias that is not finite,
-/// and when no start exists (no pair of lines meets in front of both sensors and no
-/// `start`) or every start ends at a non-finite cost.
+/// extra starting point (e.g. the estimator's position of the unit); `keep`, when given,
+/// tells (in the unit's order) which bearings take part. `None` for a unit of fewer than
+/// two bearings taking part, for one whose sensors include a bias that is not finite, and
+/// when no start exists (no pair of lines meets in front of both sensors and no `start`)
+/// or every start ends at a non-finite cost.
 pub fn fit_unit(
     sensors: &[Sensor],
     unit: &Unit<'_>,
     bias_rad: &[f64],
     start: Option<Point>,
+    keep: Option<&[bool]>,
 ) -> Option<UnitFit> {
-    if unit.len() < 2
+    let b = Bearings {
+        sensors,
+        unit,
+        bias_rad,
+        keep,
+    };
+    let taking_part = keep.map_or(unit.len(), |k| k.iter().filter(|&&x| x).count());
+    if taking_part < 2
         || unit
             .sensors
             .iter()
@@ -187,11 +200,6 @@ pub fn fit_unit(
     {
         return None;
     }
-    let b = Bearings {
-        sensors,
-        unit,
-        bias_rad,
-    };
     let starts = [
         b.triangulation(),
         start.filter(|p| p.x.is_finite() && p.y.is_finite()),
@@ -206,19 +214,23 @@ pub fn fit_unit(
 
 /// [`fit_unit`] for every unit of `measurements` (in unit order; units run in parallel,
 /// each independently, so the result does not depend on the number of threads).
-/// `starts`, when given, holds one optional start per unit.
+/// `starts`, when given, holds one optional start per unit; `keep`, when given, one flag
+/// per measurement (in the order of the measurements).
 pub fn refit_positions(
     sensors: &[Sensor],
     measurements: &Measurements,
     bias_rad: &[f64],
     starts: Option<&[Option<Point>]>,
+    keep: Option<&[bool]>,
 ) -> Vec<Option<UnitFit>> {
+    let offsets = measurements.offsets();
     (0..measurements.n_units())
         .into_par_iter()
         .with_min_len(256)
         .map(|u| {
             let start = starts.and_then(|s| s.get(u).copied().flatten());
-            fit_unit(sensors, &measurements.unit(u), bias_rad, start)
+            let keep = keep.map(|k| &k[offsets[u]..offsets[u + 1]]);
+            fit_unit(sensors, &measurements.unit(u), bias_rad, start, keep)
         })
         .collect()
 }
@@ -309,12 +321,13 @@ mod tests {
                 })
                 .collect();
             let m = unit_of(n, &obs);
-            let fit = fit_unit(&sensors, &m.unit(0), &bias, None).unwrap();
+            let fit = fit_unit(&sensors, &m.unit(0), &bias, None, None).unwrap();
             assert!(fit.converged, "case {case}: {fit:?}");
             let b = Bearings {
                 sensors: &sensors,
                 unit: &m.unit(0),
                 bias_rad: &bias,
+                keep: None,
             };
             let (x_nm, f_nm) = nelder_mead(|x| b.cost(x), truth, 1.0);
             assert!(
@@ -360,12 +373,15 @@ mod tests {
             .map(|(i, s)| (i, azimuth(&s.position, &x) + bias[i]))
             .collect();
         let m = unit_of(2, &obs);
-        let fit = fit_unit(&sensors, &m.unit(0), &bias, None).unwrap();
+        let fit = fit_unit(&sensors, &m.unit(0), &bias, None, None).unwrap();
         assert!((fit.position - x).norm() < 1e-9, "{fit:?}");
         assert!(fit.cost < 1e-20);
         let one = unit_of(2, &obs[..1]);
-        assert_eq!(fit_unit(&sensors, &one.unit(0), &bias, None), None);
-        assert_eq!(fit_unit(&sensors, &m.unit(0), &[f64::NAN, 0.0], None), None);
+        assert_eq!(fit_unit(&sensors, &one.unit(0), &bias, None, None), None);
+        assert_eq!(
+            fit_unit(&sensors, &m.unit(0), &[f64::NAN, 0.0], None, None),
+            None
+        );
     }
 
     /// A given start is used as well: the fit keeps the lower of the two minima, and a
@@ -380,8 +396,15 @@ mod tests {
         // Three parallel bearings pointing north: no pair meets.
         let obs = [(0, 0.0), (1, 0.0), (2, 0.0)];
         let m = unit_of(3, &obs);
-        assert_eq!(fit_unit(&sensors, &m.unit(0), &[0.0; 3], None), None);
-        let fit = fit_unit(&sensors, &m.unit(0), &[0.0; 3], Some(Point::new(10.0, 1e3))).unwrap();
+        assert_eq!(fit_unit(&sensors, &m.unit(0), &[0.0; 3], None, None), None);
+        let fit = fit_unit(
+            &sensors,
+            &m.unit(0),
+            &[0.0; 3],
+            Some(Point::new(10.0, 1e3)),
+            None,
+        )
+        .unwrap();
         assert!(fit.cost.is_finite() && fit.position.y > 0.0);
     }
 
@@ -418,7 +441,7 @@ mod tests {
                 .map(|(k, o)| ("", k as i64, o.as_slice())),
         )
         .unwrap();
-        let fits = refit_positions(&sensors, &m, &[0.0; 3], None);
+        let fits = refit_positions(&sensors, &m, &[0.0; 3], None, None);
         assert_eq!(fits.len(), 40);
         for (f, x) in fits.iter().zip(&pts) {
             let f = f.unwrap();

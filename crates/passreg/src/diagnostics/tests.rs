@@ -241,11 +241,11 @@ fn ill_conditioning_is_named() {
             .collect(),
     };
     let m = simulate_trajectory(&sensors, &truth, 0.0, &mut run_rng(1, 0), |_, _, _| true).unwrap();
-    let info = crate::crlb::bias_information(
+    let info = crate::information::bias_information(
         &sensors,
         truth.points.iter().map(|p| (p.position, &[0u32, 1, 2][..])),
     );
-    let c = uncertainty::scaled_condition_number(&info);
+    let c = crate::information::scaled_condition_number(&info);
     assert!(c > CONDITION_WARNING, "{c:e}");
     // An estimate at the truth (noise-free data): the diagnostics name the conditioning.
     let est = Estimate {
@@ -335,7 +335,7 @@ fn position_covariance_matches_monte_carlo() {
             if r == 0 {
                 predicted[k] = uncertainty::position_covariance(
                     &s.sensors,
-                    &m.unit(u),
+                    m.unit(u).sensors,
                     &x,
                     &est.covariance_rad2,
                 )
@@ -354,4 +354,52 @@ fn position_covariance_matches_monte_carlo() {
             );
         }
     }
+}
+
+/// A robust MLR's left-out measurements take no part in the cost, the counts and the fit,
+/// and are listed with weight 0.
+#[test]
+fn robust_estimates_list_what_they_left_out() {
+    let (sensors, m) = paper_data(5, 1.0);
+    let mut records = Vec::new();
+    for u in m.units() {
+        for (&i, &z) in u.sensors.iter().zip(u.azimuth_rad) {
+            let wild = u.key.scan % 14 == 0 && i == 1;
+            records.push(crate::measurements::Record {
+                target: String::new(),
+                scan: u.key.scan,
+                sensor: i as usize,
+                azimuth_rad: if wild { z + 0.5 } else { z },
+            });
+        }
+    }
+    let bad = Measurements::from_records(3, &records).unwrap();
+    let est = MlrConfig::modified()
+        .robust(true)
+        .check()
+        .unwrap()
+        .estimate(&sensors, &bad)
+        .unwrap();
+    let MethodDetails::Mlr(details) = &est.details else {
+        unreachable!()
+    };
+    assert!(!details.downweighted.is_empty());
+    let a = analyse(&sensors, &bad, &est, &DiagnosticsOptions::default());
+    let d = &a.diagnostics;
+    let used: usize = d.per_sensor.iter().map(|s| s.measurements_used).sum();
+    assert_eq!(used, est.measurements_used);
+    assert_eq!(
+        d.dof,
+        est.measurements_used as i64 - 2 * est.units_used as i64 - 3
+    );
+    assert!(d.chi2_p_value.unwrap() > P_VALUE_WARNING, "{d:?}");
+    let zero = d.outliers.iter().filter(|o| o.weight == Some(0.0)).count();
+    assert_eq!(zero, details.downweighted.len());
+    assert!(d.outliers.iter().all(|o| o.weight.is_some()));
+    assert_eq!(a.weight.iter().filter(|&&w| w == 0.0).count(), zero);
+    let rows = crate::report::tables::registered_rows(&sensors, &bad, &est, &a);
+    assert_eq!(
+        rows.iter().filter(|r| r.used).count(),
+        est.measurements_used
+    );
 }

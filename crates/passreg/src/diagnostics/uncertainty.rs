@@ -21,18 +21,13 @@
 use nalgebra::{DMatrix, Matrix2};
 
 use crate::geometry::{Point, bearing_jacobian};
-use crate::measurements::Unit;
 use crate::sensor::Sensor;
 
-/// `U = Σ_{i∈S} w_i H_iᵀ H_i` of `unit` at `x`, or `None` when `x` is on a reporting
+/// `U = Σ_{i∈S} w_i H_iᵀ H_i` of a unit whose reporting sensors are `unit` at `x`, or `None` when `x` is on a reporting
 /// sensor or `U` is singular.
-pub fn position_information(
-    sensors: &[Sensor],
-    unit: &Unit<'_>,
-    x: &Point,
-) -> Option<Matrix2<f64>> {
+pub fn position_information(sensors: &[Sensor], unit: &[u32], x: &Point) -> Option<Matrix2<f64>> {
     let mut u = Matrix2::zeros();
-    for &i in unit.sensors {
+    for &i in unit {
         let s = &sensors[i as usize];
         let h = bearing_jacobian(&s.position, x);
         let w = 1.0 / (s.sigma_rad * s.sigma_rad);
@@ -47,7 +42,7 @@ pub fn position_information(
 /// singular or an entry of `P` the unit needs is not finite.
 pub fn position_covariance(
     sensors: &[Sensor],
-    unit: &Unit<'_>,
+    unit: &[u32],
     x: &Point,
     bias_cov: &DMatrix<f64>,
 ) -> Option<Matrix2<f64>> {
@@ -59,9 +54,9 @@ pub fn position_covariance(
         u_inv * h.transpose() / (s.sigma_rad * s.sigma_rad)
     };
     let mut bias_part = Matrix2::zeros();
-    for &i in unit.sensors {
+    for &i in unit {
         let ti = t(i);
-        for &l in unit.sensors {
+        for &l in unit {
             let p = bias_cov[(i as usize, l as usize)];
             if !p.is_finite() {
                 return None;
@@ -78,7 +73,7 @@ pub fn position_covariance(
 /// information `J_β` (radians²). Leaves `out` empty when `U` is singular.
 pub fn leverages(
     sensors: &[Sensor],
-    unit: &Unit<'_>,
+    unit: &[u32],
     x: &Point,
     bias_cov: &DMatrix<f64>,
     out: &mut Vec<f64>,
@@ -89,39 +84,20 @@ pub fn leverages(
     };
     let h = |i: u32| bearing_jacobian(&sensors[i as usize].position, x);
     let w = |i: u32| 1.0 / sensors[i as usize].sigma_rad.powi(2);
-    for &j in unit.sensors {
+    for &j in unit {
         let hj = h(j);
         let t = u_inv * hj.transpose();
         // g_l = w_l H_l U⁻¹ H_jᵀ; v = e_j − g (on the unit's sensors).
         let v = |l: u32| (if l == j { 1.0 } else { 0.0 }) - w(l) * (h(l) * t)[0];
         let mut quad = 0.0;
-        for &a in unit.sensors {
+        for &a in unit {
             let va = v(a);
-            for &b in unit.sensors {
+            for &b in unit {
                 quad += va * v(b) * bias_cov[(a as usize, b as usize)];
             }
         }
         out.push(w(j) * ((hj * t)[0] + quad));
     }
-}
-
-/// The condition number of `D^{-1/2} J D^{-1/2}` (`D = diag J`), the normalisation of
-/// [`crate::observability`] that makes it independent of the σ's and of the units of
-/// length; `f64::INFINITY` when a diagonal entry is not positive or the smallest
-/// eigenvalue is not, `NaN` for an empty or non-finite matrix.
-pub fn scaled_condition_number(info: &DMatrix<f64>) -> f64 {
-    let n = info.nrows();
-    if n == 0 || !info.iter().all(|v| v.is_finite()) {
-        return f64::NAN;
-    }
-    if (0..n).any(|i| info[(i, i)] <= 0.0) {
-        return f64::INFINITY;
-    }
-    let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
-    let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
-    let eig = scaled.symmetric_eigenvalues();
-    let (min, max) = (eig.min(), eig.max());
-    if min > 0.0 { max / min } else { f64::INFINITY }
 }
 
 #[cfg(test)]
@@ -197,14 +173,14 @@ mod tests {
         let mut total = 0.0;
         let mut lev = Vec::new();
         for (u, x) in pts.iter().enumerate() {
-            let c = position_covariance(&sensors, &m.unit(u), x, &p).unwrap();
+            let c = position_covariance(&sensors, m.unit(u).sensors, x, &p).unwrap();
             for a in 0..2 {
                 for b in 0..2 {
                     let want = f_inv[(2 * u + a, 2 * u + b)];
                     assert!((c[(a, b)] - want).abs() <= 1e-7 * want.abs().max(1e-3 * c.norm()));
                 }
             }
-            leverages(&sensors, &m.unit(u), x, &p, &mut lev);
+            leverages(&sensors, m.unit(u).sensors, x, &p, &mut lev);
             for (&i, &h) in m.unit(u).sensors.iter().zip(&lev) {
                 let s = &sensors[i as usize];
                 let hj = bearing_jacobian(&s.position, x);
@@ -219,18 +195,5 @@ mod tests {
             }
         }
         assert!((total - (2 * k + n) as f64).abs() < 1e-6, "{total}");
-    }
-
-    #[test]
-    fn scaled_condition_number_ignores_scale() {
-        let j = DMatrix::from_row_slice(2, 2, &[4.0, 1.0, 1.0, 1.0]);
-        let c = scaled_condition_number(&j);
-        // D^{-1/2} J D^{-1/2} = [[1, ½], [½, 1]]: eigenvalues 3/2 and 1/2.
-        assert!((c - 3.0).abs() < 1e-12);
-        assert!((scaled_condition_number(&(j * 1e6)) - 3.0).abs() < 1e-9);
-        let singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-        assert!(scaled_condition_number(&singular) > 1e15);
-        let blind = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.0]);
-        assert_eq!(scaled_condition_number(&blind), f64::INFINITY);
     }
 }

@@ -61,7 +61,9 @@ pub fn registered_rows(
             let bias = estimate.bias_rad[i as usize];
             let azimuth_deg = degrees_exact(z);
             let r = analysis.residual_rad[offsets[u] + k];
-            let (residual_deg, normalized) = if d.used && r.is_finite() {
+            let left_out = analysis.weight[offsets[u] + k] == 0.0;
+            let used = d.used && !left_out;
+            let (residual_deg, normalized) = if used && r.is_finite() {
                 (Some(r.to_degrees()), Some(r / s.sigma_rad))
             } else {
                 (None, None)
@@ -70,6 +72,8 @@ pub fn registered_rows(
                 "sensor without usable data: bias not estimated".to_string()
             } else if let Some(why) = d.dropped {
                 why.note().to_string()
+            } else if left_out {
+                "left out by the robust estimate".to_string()
             } else if normalized.is_some_and(|z| z.abs() > threshold) {
                 "suspected outlier".to_string()
             } else {
@@ -85,7 +89,7 @@ pub fn registered_rows(
                     .then(|| wrap_deg(azimuth_deg - bias.to_degrees())),
                 residual_deg,
                 normalized_residual: normalized,
-                used: d.used,
+                used,
                 note,
             });
         }
@@ -131,8 +135,9 @@ pub fn position_rows(
             let unit = measurements.unit(u);
             let d = &analysis.units[u];
             let x = d.fit.map(|f| f.position);
-            let cov =
-                x.and_then(|x| position_covariance(sensors, &unit, &x, &estimate.covariance_rad2));
+            let cov = x.and_then(|x| {
+                position_covariance(sensors, unit.sensors, &x, &estimate.covariance_rad2)
+            });
             PositionRow {
                 target: measurements.target_label(unit.key).to_owned(),
                 scan: unit.key.scan,

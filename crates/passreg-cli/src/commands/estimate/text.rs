@@ -125,7 +125,11 @@ pub fn render(r: &EstimateReport) -> String {
         d.dof,
         d.chi2_p_value.map_or_else(
             || "-".into(),
-            |p| if p >= 1e-3 { format!("{p:.3}") } else { format!("{p:.1e}") }
+            |p| if p >= 1e-3 {
+                format!("{p:.3}")
+            } else {
+                format!("{p:.1e}")
+            }
         ),
         d.condition_number
             .map_or_else(|| "-".into(), |c| format!("{c:.3}")),

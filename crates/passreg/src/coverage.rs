@@ -277,8 +277,8 @@ mod tests {
                 .unwrap();
             assert_eq!(c.without_data, vec![3, 4]);
             let e = &c.estimate;
-            for i in 0..3 {
-                let want = sensors[i].bias_rad.unwrap();
+            for (i, sensor) in sensors.iter().enumerate().take(3) {
+                let want = sensor.bias_rad.unwrap();
                 assert!(
                     (e.bias_rad[i] - want).abs() < 1e-4,
                     "{method}: {}",

@@ -18,7 +18,7 @@ const EPS: f64 = 1e-16;
 /// `(x − ½) ln x − x + ½ ln 2π + 1/(12x) − 1/(360x³) + 1/(1260x⁵) − 1/(1680x⁷) + 1/(1188x⁹)`
 /// at `x + k ≥ 15` (the next term is below 5e-16 there), shifted back by `ln Γ(x) = ln Γ(x + k) − ln(x (x+1) ⋯ (x+k−1))`.
 pub fn ln_gamma(x: f64) -> f64 {
-    if !(x > 0.0) {
+    if x.is_nan() || x <= 0.0 {
         return f64::NAN;
     }
     let mut shift = 0.0;
@@ -42,7 +42,7 @@ pub fn ln_gamma(x: f64) -> f64 {
 /// The regularised upper incomplete gamma function `Q(a, x)` for `a > 0`, `x ≥ 0`
 /// (NaN otherwise).
 pub fn gamma_q(a: f64, x: f64) -> f64 {
-    if !(a > 0.0) || !(x >= 0.0) || x.is_nan() {
+    if a.is_nan() || a <= 0.0 || x.is_nan() || x < 0.0 {
         return f64::NAN;
     }
     if x == 0.0 {
@@ -99,7 +99,7 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
 /// The probability that a χ² variable of `dof` degrees of freedom exceeds `chi2`:
 /// `Q(dof/2, chi2/2)`. `None` for `dof ≤ 0` or a negative or non-finite `chi2`.
 pub fn chi_square_p_value(chi2: f64, dof: f64) -> Option<f64> {
-    if !(dof > 0.0) || !(chi2 >= 0.0) || !chi2.is_finite() {
+    if dof.is_nan() || dof <= 0.0 || !chi2.is_finite() || chi2 < 0.0 {
         return None;
     }
     Some(gamma_q(0.5 * dof, 0.5 * chi2))

@@ -651,7 +651,7 @@ pub fn analyse(
              sensor (estimate-sigma estimates each sensor's noise from the residuals)"
         ));
     }
-    if !(condition <= CONDITION_WARNING) {
+    if condition.is_nan() || condition > CONDITION_WARNING {
         warnings.push(format!(
             "the geometry barely determines the biases: condition number {} of the bias \
              information (a warning beyond {CONDITION_WARNING:.0e}); the standard deviations \

@@ -52,9 +52,8 @@ pub fn registered_rows(
     let offsets = measurements.offsets();
     let threshold = analysis.diagnostics.outlier_threshold;
     let mut rows = Vec::with_capacity(measurements.len());
-    for u in 0..measurements.n_units() {
+    for (u, d) in analysis.units.iter().enumerate() {
         let unit = measurements.unit(u);
-        let d = &analysis.units[u];
         let target = measurements.target_label(unit.key).to_owned();
         for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
             let s = &sensors[i as usize];

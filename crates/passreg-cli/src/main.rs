@@ -27,7 +27,7 @@ fn main() {
         cli::Command::Crlb(args) => commands::crlb::run(args, &ui),
         cli::Command::Montecarlo(args) => commands::montecarlo::run(args, &ui, sub),
         cli::Command::Reproduce(args) => commands::reproduce::run(args, &ui),
-        cli::Command::Plot(args) => commands::plot::run(args, &ui),
+        cli::Command::Plot(args) => commands::plot::run(args, &ui, sub),
         cli::Command::Completions(args) => commands::completions::run(args),
     };
     match result {

@@ -348,8 +348,11 @@ fn histogram(
 }
 
 /// Runs the command; returns the exit status.
-pub fn run(args: PlotArgs, ui: &Ui) -> anyhow::Result<i32> {
+pub fn run(args: PlotArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyhow::Result<i32> {
     let (sensors, measurements) = read_inputs(&args.sensors, &args.measurements)?;
+    if args.estimate.is_some() && super::estimate::given(matches, "method") {
+        ui.warn("--method does not apply with --estimate (the report's biases are used); ignored");
+    }
     let (estimate, analysis) = match &args.estimate {
         Some(p) => {
             let est = load_estimate(p, &sensors, &measurements)?;

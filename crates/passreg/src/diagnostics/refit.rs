@@ -17,7 +17,8 @@
 //! step is tried again. It starts from the intersection of the pair of corrected bearing
 //! lines (`z − β`) with the widest crossing angle that meet in front of both sensors and,
 //! when a start is given (e.g. the estimator's own position), from that too; the lower of
-//! the two results is kept. It has converged when a step is at most [`STEP_TOLERANCE`]
+//! the two results is kept (the triangulation is not minimised when it lies within
+//! [`SAME_BASIN`] of the nearest range of a converged fit from the given start). It has converged when a step is at most [`STEP_TOLERANCE`]
 //! times the range of the nearest reporting sensor. Nothing is allocated per unit.
 
 use rayon::prelude::*;
@@ -36,6 +37,11 @@ pub const MAX_ITERATIONS: usize = 200;
 
 /// Damping beyond which no step is acceptable (the start is a minimum to rounding).
 const MAX_DAMPING: f64 = 1e16;
+
+/// A triangulated start within this fraction of the nearest range of a converged fit from
+/// the given start is in that fit's basin, and is not minimised again (a fifth of the
+/// work of the diagnostics at ML's estimate).
+pub const SAME_BASIN: f64 = 0.1;
 
 /// The re-fitted position of one unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,6 +82,13 @@ impl Bearings<'_> {
                     1.0 / (s.sigma_rad * s.sigma_rad),
                 )
             })
+    }
+
+    /// The range from `x` to the nearest bearing's sensor.
+    fn nearest_range(&self, x: &Point) -> f64 {
+        self.iter()
+            .map(|(s, _, _)| (x - s).norm())
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// `c_k(x)`.
@@ -200,16 +213,27 @@ pub fn fit_unit(
     {
         return None;
     }
-    let starts = [
-        b.triangulation(),
-        start.filter(|p| p.x.is_finite() && p.y.is_finite()),
-    ];
-    starts
-        .into_iter()
-        .flatten()
+    let finite = |fit: &UnitFit| fit.cost.is_finite();
+    let given = start
+        .filter(|p| p.x.is_finite() && p.y.is_finite())
         .map(|x| b.minimise(x))
-        .filter(|fit| fit.cost.is_finite())
-        .min_by(|p, q| p.cost.total_cmp(&q.cost))
+        .filter(finite);
+    let Some(tri) = b.triangulation() else {
+        return given;
+    };
+    // A triangulation close to a converged fit from the given start lies in its basin:
+    // minimising from it again would end at the same point.
+    if let Some(g) = given
+        && g.converged
+        && (tri - g.position).norm() <= SAME_BASIN * b.nearest_range(&g.position)
+    {
+        return Some(g);
+    }
+    let from_tri = Some(b.minimise(tri)).filter(finite);
+    match (given, from_tri) {
+        (Some(g), Some(t)) => Some(if t.cost < g.cost { t } else { g }),
+        (g, t) => g.or(t),
+    }
 }
 
 /// [`fit_unit`] for every unit of `measurements` (in unit order; units run in parallel,
@@ -406,6 +430,47 @@ mod tests {
         )
         .unwrap();
         assert!(fit.cost.is_finite() && fit.position.y > 0.0);
+    }
+
+    /// From the truth as the given start the fit is the same as from the triangulation
+    /// alone (random noisy units), and a start far off does not spoil it.
+    #[test]
+    fn given_starts_reach_the_same_minimum() {
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..200 {
+            let sensors: Vec<Sensor> = (0..4)
+                .map(|i| {
+                    let (x, y) = (
+                        rng.random_range(-100.0..100.0),
+                        rng.random_range(-100.0..100.0),
+                    );
+                    Sensor::from_degrees(format!("S{i}"), x, y, 1.0, None)
+                })
+                .collect();
+            let truth = Point::new(
+                rng.random_range(-150.0..150.0),
+                rng.random_range(-150.0..150.0),
+            );
+            if sensors.iter().any(|s| (s.position - truth).norm() < 10.0) {
+                continue;
+            }
+            let obs: Vec<(usize, f64)> = sensors
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    (
+                        i,
+                        azimuth(&s.position, &truth) + rng.random_range(-0.02..0.02),
+                    )
+                })
+                .collect();
+            let m = unit_of(4, &obs);
+            let a = fit_unit(&sensors, &m.unit(0), &[0.0; 4], None, None).unwrap();
+            for start in [truth, truth + Point::new(300.0, -200.0)] {
+                let b = fit_unit(&sensors, &m.unit(0), &[0.0; 4], Some(start), None).unwrap();
+                assert!(b.cost <= a.cost * (1.0 + 1e-9) + 1e-15, "{a:?} {b:?}");
+            }
+        }
     }
 
     #[test]

@@ -1,4 +1,5 @@
 use super::*;
+use crate::Termination;
 use crate::config::Config;
 use crate::estimator::Estimator;
 use crate::geometry::Point;

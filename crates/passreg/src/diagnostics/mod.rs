@@ -1,0 +1,572 @@
+//! Diagnostics of an estimate, for every method (math.md §10): how well the biases and
+//! the re-fitted positions explain the measurements, how well the geometry determines the
+//! biases, what was left out and why, and every warning a user should see.
+//!
+//! [`analyse`] evaluates, at the estimate's biases `β̂`:
+//!
+//! * each unit's position re-fitted to its bearings ([`refit`]: the exact-ML position for
+//!   `β̂`, so that the cost below means the same for exact ML and the MLRs);
+//! * the cost `Σ (r/σ)²` over the measurements the estimator used, its degrees of freedom
+//!   `dof = measurements used − 2 × units used − n` (`n` the sensors estimated) and the χ²
+//!   p-value `P(χ²_dof > cost)` ([`chi_square_p_value`]); a p-value below
+//!   [`P_VALUE_WARNING`] is a warning;
+//! * the scaled condition number of the bias information `J_β` at those positions
+//!   ([`crate::information::scaled_condition_number`]); beyond [`CONDITION_WARNING`] a warning;
+//! * per sensor the residual RMS, plain and normalised, and with
+//!   [`DiagnosticsOptions::estimate_sigma`] its noise estimated from the residuals with
+//!   the degrees of freedom counted (math.md §10.4);
+//! * suspected outliers: normalised residuals `|r/σ|` above [`outlier_threshold`];
+//! * the units and measurements the estimator left out, grouped by reason;
+//! * units whose position is within [`NEAR_SENSOR_FRACTION`] of the sensor spread of a
+//!   sensor that reports them (a warning: the bearing of a target at a sensor is undefined);
+//! * the warnings, in words: these are what a front end prints, and nothing else.
+
+pub mod chi2;
+mod findings;
+pub mod refit;
+pub mod uncertainty;
+
+pub use chi2::chi_square_p_value;
+pub use findings::{
+    Diagnostics, DropReason, Dropped, DroppedGroup, NearSensor, Outlier, SensorResiduals,
+    UnitDiagnosis,
+};
+
+use nalgebra::DMatrix;
+
+use crate::angle::wrap_pi;
+use crate::coverage::sensor_names;
+use crate::estimator::{Estimate, MethodDetails};
+use crate::geometry::azimuth;
+use crate::information::bias_information;
+use crate::measurements::Measurements;
+use crate::observability::normal_quantile;
+use crate::sensor::Sensor;
+use refit::refit_positions;
+
+/// p-value of the χ² test below which the fit is a warning: the residuals are larger than
+/// the σ's of the sensor file explain (a correct model gives such a p-value in one data
+/// set in a thousand).
+pub const P_VALUE_WARNING: f64 = 1e-3;
+
+/// Scaled condition number of the bias information beyond which an estimate is a warning
+/// ("the geometry barely determines the biases"): the library's
+/// [`crate::information::ILL_CONDITIONED`]. The error threshold, at which the biases count
+/// as not observable, is `1 / information::MIN_RECIPROCAL_CONDITION` = 1e12. Measured
+/// (`passreg crlb … --format json`, at the true positions): the paper's scenario 4.5,
+/// `four_sensors` 2.4, the blind-spot case `baseline_linger` 11.8, the paper's first 10
+/// scans 6.5e4 and first 5 scans 1.2e5; three collinear sensors 50 km apart and a target
+/// crossing 2000 km away (issue 10's case 6) 1.6e10–3.2e10. At 1e8 the worst-determined
+/// combination of biases is known 1e4 times less well than the best.
+pub const CONDITION_WARNING: f64 = crate::information::ILL_CONDITIONED;
+
+/// Smallest threshold of the normalised residual `|r/σ|` of a suspected outlier.
+pub const OUTLIER_MIN_THRESHOLD: f64 = 4.0;
+
+/// Probability that a data set of correct measurements shows at least one suspected
+/// outlier (by the union bound over its measurements): see [`outlier_threshold`].
+pub const OUTLIER_FALSE_ALARM: f64 = 0.01;
+
+/// A unit used by the estimate is flagged, with a warning, when its re-fitted position is
+/// closer to a sensor that reports it than this fraction of the largest distance between
+/// two sensors (350 m in the paper's scenario, whose sensors are up to 350 km apart): the
+/// bearing of a target at its own sensor is undefined, and such a measurement is more
+/// likely the sensor's own platform, an echo or a wrong position than a target.
+pub const NEAR_SENSOR_FRACTION: f64 = 1e-3;
+
+/// The threshold of the normalised residual for `n` measurements used:
+/// `max(4, Φ⁻¹(1 − 0.01 / (2n)))`, so that correct data of Gaussian noise flag a
+/// measurement with probability below [`OUTLIER_FALSE_ALARM`] whatever their number (4.2
+/// for 300 measurements, 5.7 for a million; residuals at the fit are smaller than the noise,
+/// which makes false alarms rarer still).
+pub fn outlier_threshold(n: usize) -> f64 {
+    if n == 0 {
+        return OUTLIER_MIN_THRESHOLD;
+    }
+    let q = normal_quantile(1.0 - OUTLIER_FALSE_ALARM / (2.0 * n as f64));
+    q.max(OUTLIER_MIN_THRESHOLD)
+}
+
+/// What [`analyse`] computes beyond the defaults.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DiagnosticsOptions {
+    /// Estimate each sensor's noise from the residuals (math.md §10.4).
+    pub estimate_sigma: bool,
+    /// Per measurement (in the order of the measurements), the weight a robust estimate
+    /// gave it; reported with the outliers, and a weight of 0 leaves the measurement out of
+    /// the cost and the fit. (A robust MLR's `MlrDetails::downweighted` is read as well.)
+    pub weights: Option<Vec<f64>>,
+}
+
+/// Everything [`analyse`] computes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// The report's diagnostics.
+    pub diagnostics: Diagnostics,
+    /// Per unit, in unit order.
+    pub units: Vec<UnitDiagnosis>,
+    /// Per measurement (in the order of the measurements): `wrap(z − β̂ − h(x̂))` at the
+    /// re-fitted position, radians; `NaN` where the unit has no fit or the sensor no bias.
+    pub residual_rad: Vec<f64>,
+    /// Per sensor with [`DiagnosticsOptions::estimate_sigma`]: the noise estimated from
+    /// the residuals, radians (`None` for a sensor without residual degrees of freedom).
+    pub sigma_rad_estimated: Option<Vec<Option<f64>>>,
+    /// `J_β⁻¹` at the re-fitted positions (radians²; `NaN` rows and columns for sensors
+    /// without a bias, and everywhere when `J_β` cannot be inverted).
+    pub information_inverse_rad2: DMatrix<f64>,
+    /// With [`DiagnosticsOptions::estimate_sigma`]: per measurement (in the order of the
+    /// measurements) its leverage `h_j` (math.md §10.4; `NaN` for measurements not used).
+    /// A used measurement's normalised residual `r/σ` has variance `1 − h_j`.
+    pub leverage: Option<Vec<f64>>,
+    /// Per measurement: the weight a robust estimate gave it (1 otherwise; 0 for a
+    /// measurement it left out, which takes no part in the cost and the fit).
+    pub weight: Vec<f64>,
+}
+
+/// The analysis of `estimate`, an estimate of the biases of `sensors` from
+/// `measurements` (module docs). Sensors whose bias is `NaN` (see
+/// [`crate::coverage::CoveredEstimate`]) count as not estimated: they are named in a
+/// warning and have no residuals.
+pub fn analyse(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    options: &DiagnosticsOptions,
+) -> Analysis {
+    let n = sensors.len();
+    let beta: Vec<f64> = estimate.bias_rad.iter().copied().collect();
+    let estimated: Vec<bool> = beta.iter().map(|b| b.is_finite()).collect();
+    let offsets = measurements.offsets();
+    // Per measurement: the weight a robust estimate gave it (1 otherwise); weight 0 is a
+    // measurement the estimate left out.
+    let mut weight = match &options.weights {
+        Some(w) if w.len() == measurements.len() => w.clone(),
+        _ => vec![1.0; measurements.len()],
+    };
+    let mut robust = options.weights.is_some();
+    if let MethodDetails::Mlr(d) = &estimate.details {
+        for &(u, sensor, w) in &d.downweighted {
+            if let Some(k) = measurements
+                .unit(u)
+                .sensors
+                .iter()
+                .position(|&i| i == sensor)
+            {
+                weight[offsets[u] + k] = w;
+                robust = true;
+            }
+        }
+    }
+    let keep: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
+    let all_kept = keep.iter().all(|&k| k);
+    let mut fits = refit_positions(
+        sensors,
+        measurements,
+        &beta,
+        Some(&estimate.positions),
+        (!all_kept).then_some(keep.as_slice()),
+    );
+    if !all_kept {
+        // Units left out whole: fitted with all their bearings, to show their residuals.
+        for (u, fit) in fits.iter_mut().enumerate() {
+            if fit.is_none() && !keep[offsets[u]..offsets[u + 1]].iter().any(|&k| k) {
+                *fit = refit::fit_unit(sensors, &measurements.unit(u), &beta, None, None);
+            }
+        }
+    }
+    let skipped: std::collections::HashSet<usize> = match &estimate.details {
+        MethodDetails::Mlr(d) => d.skipped_units.iter().copied().collect(),
+        MethodDetails::Ml(_) => Default::default(),
+    };
+    let is_mlr = matches!(estimate.details, MethodDetails::Mlr(_));
+    let units: Vec<UnitDiagnosis> = (0..measurements.n_units())
+        .map(|u| {
+            let unit = measurements.unit(u);
+            let kept = &keep[offsets[u]..offsets[u + 1]];
+            let taking_part = kept.iter().filter(|&&k| k).count();
+            let used = estimate.positions.get(u).is_some_and(|p| p.is_some())
+                && taking_part >= 3
+                && unit.sensors.iter().all(|&i| estimated[i as usize]);
+            let dropped = (!used).then(|| {
+                if unit
+                    .sensors
+                    .iter()
+                    .filter(|&&i| estimated[i as usize])
+                    .count()
+                    < 3
+                {
+                    DropReason::FewerThanThree
+                } else if taking_part < 3 {
+                    DropReason::Downweighted
+                } else if is_mlr || skipped.contains(&u) {
+                    DropReason::NoReferencePair
+                } else {
+                    DropReason::NoIntersection
+                }
+            });
+            UnitDiagnosis {
+                fit: fits[u],
+                used,
+                dropped,
+            }
+        })
+        .collect();
+
+    // Residuals at the re-fitted positions.
+    let mut residual_rad = vec![f64::NAN; measurements.len()];
+    for (u, d) in units.iter().enumerate() {
+        let unit = measurements.unit(u);
+        let x = d.fit.map(|f| f.position).or(estimate.positions[u]);
+        if let Some(x) = x {
+            for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
+                let s = &sensors[i as usize];
+                residual_rad[offsets[u] + k] =
+                    wrap_pi(z - beta[i as usize] - azimuth(&s.position, &x));
+            }
+        }
+    }
+
+    // Cost, counts, per-sensor sums over the used measurements.
+    let mut cost = 0.0;
+    let (mut units_used, mut measurements_used) = (0usize, 0usize);
+    let mut count = vec![0usize; n];
+    let mut sum_r2 = vec![0.0; n];
+    for (u, d) in units.iter().enumerate() {
+        if !d.used {
+            continue;
+        }
+        units_used += 1;
+        let unit = measurements.unit(u);
+        for (k, &i) in unit.sensors.iter().enumerate() {
+            if !keep[offsets[u] + k] {
+                continue;
+            }
+            measurements_used += 1;
+            let r = residual_rad[offsets[u] + k];
+            let i = i as usize;
+            let w = 1.0 / sensors[i].sigma_rad.powi(2);
+            if r.is_finite() {
+                cost += w * r * r;
+                sum_r2[i] += r * r;
+            }
+            count[i] += 1;
+        }
+    }
+    let n_estimated = estimated.iter().filter(|&&e| e).count();
+    let dof = measurements_used as i64 - 2 * units_used as i64 - n_estimated as i64;
+    let chi2_p_value = chi_square_p_value(cost, dof as f64);
+
+    // J_β at the re-fitted positions of the used units, over the estimated sensors.
+    let kept_sensors: Vec<Vec<u32>> = if all_kept {
+        Vec::new()
+    } else {
+        (0..measurements.n_units())
+            .map(|u| {
+                let unit = measurements.unit(u);
+                (unit.sensors.iter().zip(&keep[offsets[u]..offsets[u + 1]]))
+                    .filter(|(_, k)| **k)
+                    .map(|(&i, _)| i)
+                    .collect()
+            })
+            .collect()
+    };
+    let sensors_of = |u: usize| -> &[u32] {
+        if all_kept {
+            measurements.unit(u).sensors
+        } else {
+            &kept_sensors[u]
+        }
+    };
+    let info = bias_information(
+        sensors,
+        units
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.used)
+            .filter_map(|(u, d)| d.fit.map(|f| (f.position, sensors_of(u)))),
+    );
+    let kept: Vec<usize> = (0..n).filter(|&i| estimated[i]).collect();
+    let sub = DMatrix::from_fn(kept.len(), kept.len(), |a, b| info[(kept[a], kept[b])]);
+    let condition = if kept.is_empty() {
+        f64::NAN
+    } else {
+        crate::information::scaled_condition_number(&sub)
+    };
+    let mut information_inverse_rad2 = DMatrix::from_element(n, n, f64::NAN);
+    if condition.is_finite()
+        && let Some(inv) = scaled_inverse(&sub)
+    {
+        for (a, &i) in kept.iter().enumerate() {
+            for (b, &j) in kept.iter().enumerate() {
+                information_inverse_rad2[(i, j)] = inv[(a, b)];
+            }
+        }
+    }
+
+    // The noise of each sensor from its residuals, with the leverages' degrees of freedom.
+    let mut residual_dof: Option<Vec<f64>> = None;
+    let mut leverage: Option<Vec<f64>> = None;
+    if options.estimate_sigma && information_inverse_rad2.iter().any(|v| v.is_finite()) {
+        let mut dof_i = vec![0.0; n];
+        let mut all = vec![f64::NAN; measurements.len()];
+        let mut lev = Vec::new();
+        for (u, d) in units.iter().enumerate() {
+            let (true, Some(fit)) = (d.used, d.fit) else {
+                continue;
+            };
+            let unit = measurements.unit(u);
+            uncertainty::leverages(
+                sensors,
+                sensors_of(u),
+                &fit.position,
+                &information_inverse_rad2,
+                &mut lev,
+            );
+            let kept = (0..unit.len()).filter(|&k| keep[offsets[u] + k]);
+            for (k, h) in kept.zip(&lev) {
+                dof_i[unit.sensors[k] as usize] += 1.0 - h;
+                all[offsets[u] + k] = *h;
+            }
+        }
+        residual_dof = Some(dof_i);
+        leverage = Some(all);
+    }
+    let sigma_rad_estimated = options.estimate_sigma.then(|| {
+        (0..n)
+            .map(|i| {
+                let dof = residual_dof.as_ref()?[i];
+                (estimated[i] && dof > 0.0).then(|| (sum_r2[i] / dof).sqrt())
+            })
+            .collect()
+    });
+
+    let per_sensor = sensors
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let rms = (count[i] > 0).then(|| (sum_r2[i] / count[i] as f64).sqrt());
+            SensorResiduals {
+                id: s.id.clone(),
+                measurements_used: count[i],
+                residual_rms_deg: rms.map(f64::to_degrees),
+                normalized_rms: rms.map(|r| r / s.sigma_rad),
+                residual_dof: residual_dof.as_ref().map(|d| d[i]),
+            }
+        })
+        .collect();
+
+    // Suspected outliers.
+    let named = measurements.has_named_targets();
+    let target_of = |u: usize| {
+        named.then(|| {
+            measurements
+                .target_label(measurements.unit_keys()[u])
+                .to_owned()
+        })
+    };
+    let threshold = outlier_threshold(measurements_used);
+    let mut outliers = Vec::new();
+    for (u, d) in units.iter().enumerate() {
+        let unit = measurements.unit(u);
+        for (k, &i) in unit.sensors.iter().enumerate() {
+            let j = offsets[u] + k;
+            let r = residual_rad[j];
+            let s = &sensors[i as usize];
+            let z = r / s.sigma_rad;
+            // Beyond the threshold in a used unit, or down-weighted by a robust estimate.
+            let listed = (d.used && keep[j] && z.abs() > threshold)
+                || (robust && weight[j] < 1.0 && z.is_finite());
+            if listed {
+                outliers.push(Outlier {
+                    target: target_of(u),
+                    scan: unit.key.scan,
+                    sensor: s.id.clone(),
+                    residual_deg: r.to_degrees(),
+                    normalized_residual: z,
+                    weight: robust.then_some(weight[j]),
+                });
+            }
+        }
+    }
+    outliers.sort_by(|a, b| {
+        b.normalized_residual
+            .abs()
+            .total_cmp(&a.normalized_residual.abs())
+    });
+
+    // What was left out.
+    let mut groups: std::collections::BTreeMap<DropReason, (usize, usize)> = Default::default();
+    for (u, d) in units.iter().enumerate() {
+        if let Some(r) = d.dropped {
+            let g = groups.entry(r).or_default();
+            g.0 += 1;
+            g.1 += measurements.unit(u).len();
+        } else if d.used {
+            // Measurements a robust estimate left out of a unit it used.
+            let out = keep[offsets[u]..offsets[u + 1]]
+                .iter()
+                .filter(|&&k| !k)
+                .count();
+            if out > 0 {
+                groups.entry(DropReason::Downweighted).or_default().1 += out;
+            }
+        }
+    }
+    let details: Vec<DroppedGroup> = groups
+        .iter()
+        .map(|(r, &(units, measurements))| DroppedGroup {
+            reason: r.text().into(),
+            units,
+            measurements,
+        })
+        .collect();
+    let dropped = Dropped {
+        units: details.iter().map(|g| g.units).sum(),
+        measurements: details.iter().map(|g| g.measurements).sum(),
+        reasons: details.iter().map(|g| g.reason.clone()).collect(),
+        details,
+    };
+
+    // Units next to a reporting sensor.
+    let spread = sensors
+        .iter()
+        .flat_map(|a| {
+            sensors
+                .iter()
+                .map(move |b| (a.position - b.position).norm())
+        })
+        .fold(0.0f64, f64::max);
+    let near = NEAR_SENSOR_FRACTION * spread;
+    let mut near_sensor = Vec::new();
+    for (u, d) in units.iter().enumerate() {
+        let (true, Some(fit)) = (d.used, d.fit) else {
+            continue;
+        };
+        let unit = measurements.unit(u);
+        for &i in sensors_of(u) {
+            let s = &sensors[i as usize];
+            let distance = (fit.position - s.position).norm();
+            if distance < near || distance <= 1e-9 * (1.0 + s.position.norm()) {
+                let cov = uncertainty::position_covariance(
+                    sensors,
+                    sensors_of(u),
+                    &fit.position,
+                    &estimate.covariance_rad2,
+                );
+                near_sensor.push(NearSensor {
+                    target: target_of(u),
+                    scan: unit.key.scan,
+                    sensor: s.id.clone(),
+                    distance,
+                    position_std: cov.map(|c| c.symmetric_eigenvalues().max().max(0.0).sqrt()),
+                });
+            }
+        }
+    }
+
+    // The warnings.
+    let mut warnings = Vec::new();
+    if !estimate.termination.is_converged() {
+        warnings.push(format!(
+            "{} did not converge after {} iterations ({}); the estimate is printed as it stands",
+            estimate.method.label(),
+            estimate.iterations,
+            estimate.termination
+        ));
+    }
+    let without: Vec<usize> = (0..n).filter(|&i| !estimated[i]).collect();
+    if !without.is_empty() {
+        warnings.push(format!(
+            "sensor(s) {} have no usable measurement (none in a scan seen by three or more \
+             sensors): left out, their biases are not estimated",
+            sensor_names(sensors, &without)
+        ));
+    }
+    if let Some(p) = chi2_p_value
+        && p < P_VALUE_WARNING
+    {
+        let p = if p > 0.0 {
+            format!("p = {p:.1e}")
+        } else {
+            "p < 1e-300".into()
+        };
+        warnings.push(format!(
+            "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
+             for {dof} degrees of freedom, {p}): outliers, a wrong sigma_deg, or a moving \
+             sensor (estimate-sigma estimates each sensor's noise from the residuals)"
+        ));
+    }
+    if condition.is_nan() || condition > CONDITION_WARNING {
+        warnings.push(format!(
+            "the geometry barely determines the biases: condition number {} of the bias \
+             information (a warning beyond {CONDITION_WARNING:.0e}); the standard deviations \
+             and the biases may be far off",
+            if condition.is_finite() {
+                format!("{condition:.2e}")
+            } else {
+                "infinite".into()
+            }
+        ));
+    }
+    if let Some(first) = near_sensor.first() {
+        let units_near = {
+            let mut k: Vec<(Option<&String>, i64)> = near_sensor
+                .iter()
+                .map(|m| (m.target.as_ref(), m.scan))
+                .collect();
+            k.dedup();
+            k.len()
+        };
+        warnings.push(format!(
+            "{units_near} unit(s) lie within {near:.4} of a sensor that reports them ({} of the \
+             largest distance between sensors; first: {}scan {}, {:.4} from {}): the bearing of \
+             a target at its own sensor is undefined; is it the sensor's own platform?",
+            NEAR_SENSOR_FRACTION,
+            first
+                .target
+                .as_ref()
+                .map(|t| format!("target {t} "))
+                .unwrap_or_default(),
+            first.scan,
+            first.distance,
+            first.sensor
+        ));
+    }
+
+    Analysis {
+        diagnostics: Diagnostics {
+            termination: estimate.termination,
+            cost,
+            dof,
+            chi2_p_value,
+            condition_number: condition.is_finite().then_some(condition),
+            per_sensor,
+            outliers,
+            outlier_threshold: threshold,
+            dropped,
+            near_sensor,
+            warnings,
+        },
+        units,
+        residual_rad,
+        sigma_rad_estimated,
+        information_inverse_rad2,
+        leverage,
+        weight,
+    }
+}
+
+/// `J⁻¹` through the scaled matrix `D^{-1/2} J D^{-1/2}` (Cholesky), or `None` when it is
+/// not positive definite.
+fn scaled_inverse(info: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = info.nrows();
+    let d: Vec<f64> = (0..n).map(|i| 1.0 / info[(i, i)].sqrt()).collect();
+    let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
+    let inv = scaled.cholesky()?.inverse();
+    Some(DMatrix::from_fn(n, n, |i, j| {
+        0.5 * (inv[(i, j)] + inv[(j, i)]) * d[i] * d[j]
+    }))
+}
+
+#[cfg(test)]
+mod tests;

@@ -214,6 +214,7 @@ pub fn estimate_covered(
             history_rad: est.history_rad.iter().map(spread).collect(),
             cost: est.cost,
             details,
+            warnings: est.warnings.clone(),
         },
         without_data: without,
     })

@@ -46,7 +46,7 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
     if x < a + 1.0 {
         // P(a, x) = e^{−x} x^a / Γ(a + 1) Σ_k x^k / ((a + 1)…(a + k)).
         let (mut term, mut sum, mut ap) = (1.0 / a, 1.0 / a, a);
-        for _ in 0..10_000 {
+        for _ in 0..MAX_TERMS {
             ap += 1.0;
             term *= x / ap;
             sum += term;
@@ -61,7 +61,7 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
         let mut c = 1.0 / TINY;
         let mut d = 1.0 / b;
         let mut h = d;
-        for i in 1..10_000 {
+        for i in 1..MAX_TERMS {
             let an = -(i as f64) * (i as f64 - a);
             b += 2.0;
             d = an * d + b;
@@ -81,6 +81,20 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
         }
         log_prefactor.exp() * h
     }
+}
+
+/// Most terms of the series or the continued fraction of [`gamma_q`] (both need `O(√a)`
+/// terms: a few thousand for a million degrees of freedom).
+const MAX_TERMS: usize = 1_000_000;
+
+/// The p-value of a fit of cost `chi2` with `dof` degrees of freedom,
+/// [`chi_square_sf`]; `None` when there is no degree of freedom or the cost is not a finite
+/// number ≥ 0.
+pub fn chi_square_p_value(chi2: f64, dof: f64) -> Option<f64> {
+    if dof.is_nan() || dof <= 0.0 || !chi2.is_finite() || chi2 < 0.0 {
+        return None;
+    }
+    Some(chi_square_sf(chi2, dof))
 }
 
 /// The probability that a χ² variable with `dof` degrees of freedom exceeds `x`:

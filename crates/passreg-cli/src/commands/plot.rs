@@ -15,10 +15,10 @@ use std::path::Path;
 
 use anyhow::Context;
 use nalgebra::{DMatrix, DVector};
-use passreg::diagnostics::chi2::gamma_q;
 use passreg::diagnostics::refit::refit_positions;
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::settings::EstimatorSettings;
+use passreg::stats::gamma_q;
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
 use serde_json::Value;
 
@@ -127,6 +127,7 @@ fn load_estimate(
         } else {
             MethodDetails::Mlr(Default::default())
         },
+        warnings: Vec::new(),
     })
 }
 

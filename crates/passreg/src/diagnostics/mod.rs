@@ -21,12 +21,11 @@
 //!   sensor that reports them (a warning: the bearing of a target at a sensor is undefined);
 //! * the warnings, in words: these are what a front end prints, and nothing else.
 
-pub mod chi2;
 mod findings;
 pub mod refit;
 pub mod uncertainty;
 
-pub use chi2::chi_square_p_value;
+pub use crate::stats::chi_square_p_value;
 pub use findings::{
     Diagnostics, DropReason, Dropped, DroppedGroup, NearSensor, Outlier, SensorResiduals,
     UnitDiagnosis,
@@ -464,8 +463,8 @@ pub fn analyse(
         }
     }
 
-    // The warnings.
-    let mut warnings = Vec::new();
+    // The warnings: the estimator's own first, then those of the analysis.
+    let mut warnings = estimate.warnings.clone();
     if !estimate.termination.is_converged() {
         warnings.push(format!(
             "{} did not converge after {} iterations ({}); the estimate is printed as it stands",

@@ -261,6 +261,7 @@ fn ill_conditioning_is_named() {
         history_rad: vec![],
         cost: Some(0.0),
         details: MethodDetails::Ml(Default::default()),
+        warnings: Vec::new(),
     };
     let d = analyse(&sensors, &m, &est, &DiagnosticsOptions::default()).diagnostics;
     let got = d.condition_number.unwrap();

@@ -1,0 +1,183 @@
+"""passreg: registration of passive, bearing-only sensors.
+
+passreg estimates the constant azimuth biases of passive sensors from their bearings of
+common targets (exact maximum likelihood, the MLR of Okello and Ristic, and the modified
+MLR of Qi, Jing and Hu), computes the Cramér–Rao bound, simulates scenarios and runs Monte
+Carlo experiments. This package is a thin layer over the Rust library ``passreg``: the same
+numbers, the same checks and the same reports as the ``passreg`` command line.
+
+Conventions: azimuths are **degrees clockwise from north** (+y); a sensor with bias β
+reports ``z = true azimuth + β + noise``, and the registered azimuth is ``z − β̂``. Tables
+have the columns of the CSV files: sensors ``id, x, y, sigma_deg[, bias_deg]``,
+measurements ``scan, sensor, azimuth_deg[, target]``, trajectories ``scan, x, y[, target]``.
+
+Functions: :func:`estimate`, :func:`crlb`, :func:`simulate`, :func:`montecarlo`,
+:func:`sweep` (Dask), :func:`read_sensors`, :func:`read_measurements`,
+:func:`read_trajectory`; the Stone Soup converter is :mod:`passreg.stonesoup`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings as _warnings
+from typing import Any, Dict, NamedTuple, Optional, Sequence, Union
+
+from . import _passreg, _tables
+from ._passreg import InputError, Scenario
+from ._results import CrlbResult, EstimateResult
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "InputError",
+    "PassregWarning",
+    "Scenario",
+    "EstimateResult",
+    "CrlbResult",
+    "Simulation",
+    "estimate",
+    "crlb",
+    "simulate",
+    "montecarlo",
+    "sweep",
+    "read_sensors",
+    "read_measurements",
+    "read_trajectory",
+    "ESTIMATOR_OPTIONS",
+    "BUILT_IN_SCENARIOS",
+]
+
+#: The keyword options of :func:`estimate` (the options of ``passreg estimate``).
+ESTIMATOR_OPTIONS = tuple(_passreg.estimator_options())
+#: The names of the built-in scenarios.
+BUILT_IN_SCENARIOS = tuple(_passreg.BUILT_IN_SCENARIOS)
+
+Table = Any  # a path, a pandas DataFrame, or a mapping of column name to sequence
+ScenarioLike = Union[Scenario, str, "os.PathLike[str]"]
+
+_table_in = _tables.table_in
+
+
+class PassregWarning(UserWarning):
+    """A warning of passreg (an estimate that did not converge, a dropped pair, …)."""
+
+
+def _warn(messages: Sequence[str]) -> None:
+    for m in messages:
+        _warnings.warn(m, PassregWarning, stacklevel=3)
+
+
+def estimate(
+    sensors: Table, measurements: Table, method: str = "ml", **options: Any
+) -> EstimateResult:
+    """Estimates the sensor biases, as ``passreg estimate``.
+
+    ``sensors`` and ``measurements`` are paths, DataFrames or mappings of columns.
+    ``method`` is ``"ml"`` (exact maximum likelihood, the default), ``"mlr"`` or
+    ``"mmlr"`` (the modified MLR). ``options`` are the command line's options as
+    keywords (see :data:`ESTIMATOR_OPTIONS`): ``epsilon_deg`` (MLR stopping threshold,
+    default 1e-3), ``max_iterations``, ``min_crossing_deg`` (γ_min, default 10),
+    ``primary`` (MLR's primary pair: two sensor ids, or ``"A,B"``); ``None`` keeps a
+    default.
+
+    Raises :class:`InputError` (a ``ValueError``) for bad input, with the command line's
+    message; an estimate that did not converge is returned with a :class:`PassregWarning`.
+    The GIL is released while the library estimates.
+    """
+    native = _passreg.estimate(
+        _table_in(sensors, "sensors"),
+        _table_in(measurements, "measurements"),
+        method,
+        options or None,
+    )
+    if not native.converged:
+        _warn(native.warnings)
+    return EstimateResult(native)
+
+
+def crlb(sensors: Table, trajectory: Table, measurements: Optional[Table] = None) -> CrlbResult:
+    """The Cramér–Rao lower bound of the biases for a true trajectory, as ``passreg crlb``;
+    with ``measurements``, only the (unit, sensor) pairs that were measured count."""
+    native = _passreg.crlb(
+        _table_in(sensors, "sensors"),
+        _table_in(trajectory, "trajectory"),
+        None if measurements is None else _table_in(measurements, "measurements"),
+    )
+    _warn(native.warnings)
+    return CrlbResult(native)
+
+
+class Simulation(NamedTuple):
+    """The three tables of :func:`simulate` (as ``passreg simulate`` writes them)."""
+
+    sensors: Any
+    measurements: Any
+    trajectory: Any
+
+
+def simulate(scenario: ScenarioLike = "paper", seed: int = 1, frame: Optional[bool] = None) -> Simulation:
+    """One simulated data set of ``scenario`` (a :class:`Scenario`, a built-in name or a
+    TOML file) with ``seed``: the data of ``passreg simulate --seed`` (and of Monte Carlo
+    run 0 of that seed). Tables are DataFrames when pandas is installed (``frame``
+    ``None``), else dicts of NumPy arrays; ``frame=False`` forces dicts."""
+    s, m, t = _passreg.simulate(_scenario(scenario), seed)
+    return Simulation(
+        _tables.table_out(s, frame), _tables.table_out(m, frame), _tables.table_out(t, frame)
+    )
+
+
+def montecarlo(
+    scenario: ScenarioLike = "paper",
+    runs: int = 100,
+    seed: int = 1,
+    methods: Sequence[str] = ("ml", "mlr", "mmlr"),
+    scan_step: int = 0,
+    **options: Any,
+) -> Dict[str, Any]:
+    """Monte Carlo runs of a scenario with several estimators, as ``passreg montecarlo``:
+    the same summary as its JSON (per method and sensor ``mean_error_deg``, ``std_deg``,
+    ``rmse_deg``, ``crlb_std_deg``, efficiency, NEES, convergence; ``settings``; timings
+    apart under ``timings``). Run ``r`` uses ChaCha8 stream ``r`` of ``seed``. ``options``
+    as for :func:`estimate`; ``epsilon_deg`` defaults to the scenario's (the paper's
+    0.0107). ``scan_step`` > 0 adds the curves over the number of scans."""
+    if isinstance(methods, str):
+        methods = methods.split(",")
+    text = _passreg.montecarlo(
+        _scenario(scenario), runs, seed, list(methods), scan_step, options or None
+    )
+    return json.loads(text)
+
+
+def read_sensors(sensors: Table, frame: Optional[bool] = None) -> Any:
+    """A sensor table (a CSV file, DataFrame or mapping), checked by the library."""
+    return _tables.table_out(_passreg.read_sensors(_table_in(sensors, "sensors")), frame)
+
+
+def read_measurements(measurements: Table, sensors: Table, frame: Optional[bool] = None) -> Any:
+    """A measurement table checked against the sensors. Rows come out unit by unit
+    (targets in order of first appearance, scans ascending), sensors in sensor order."""
+    cols = _passreg.read_measurements(
+        _table_in(measurements, "measurements"), _table_in(sensors, "sensors")
+    )
+    return _tables.table_out(cols, frame)
+
+
+def read_trajectory(trajectory: Table, frame: Optional[bool] = None) -> Any:
+    """A trajectory table, checked by the library, sorted by target and scan."""
+    return _tables.table_out(_passreg.read_trajectory(_table_in(trajectory, "trajectory")), frame)
+
+
+def _scenario(s: Any) -> Any:
+    if isinstance(s, Scenario):
+        return s
+    if isinstance(s, (str, os.PathLike)):
+        return Scenario.load(os.fspath(s))
+    raise TypeError(f"scenario: expected a passreg.Scenario, a built-in name or a path, got {type(s).__name__}")
+
+
+def sweep(*args: Any, **kwargs: Any) -> Any:
+    """Monte Carlo sweeps on Dask; see the module passreg._sweep."""
+    from ._sweep import sweep as _sweep  # noqa: PLC0415 (imports dask)
+
+    return _sweep(*args, **kwargs)

@@ -1,0 +1,132 @@
+"""The results of :func:`passreg.estimate` and :func:`passreg.crlb`."""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Dict, List
+
+import numpy as np
+
+from . import _tables
+
+
+class EstimateResult:
+    """The result of :func:`passreg.estimate`.
+
+    ``to_dict()`` is the JSON of ``passreg estimate --format json`` for the same data, key
+    for key (``timings`` measured in this process: ``read_s`` the conversion or reading of
+    the inputs, ``solve_s`` the estimation alone).
+    """
+
+    __slots__ = ("_native", "_dict")
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+        self._dict: Any = None
+
+    def _d(self) -> Dict[str, Any]:
+        if self._dict is None:
+            self._dict = json.loads(self._native.json())
+        return self._dict
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The report as a dict: the command line's JSON (a new copy on every call)."""
+        return json.loads(self._native.json())
+
+    def to_json(self) -> str:
+        """The report as JSON text."""
+        return self._native.json()
+
+    @property
+    def bias_deg(self) -> Dict[str, float]:
+        """Sensor id → estimated bias β̂ in degrees (the registered azimuth is z − β̂)."""
+        return self._native.bias_deg()
+
+    @property
+    def std_deg(self) -> Dict[str, float]:
+        """Sensor id → standard deviation of β̂, degrees."""
+        return self._native.std_deg()
+
+    @property
+    def covariance_deg2(self) -> np.ndarray:
+        """Covariance of β̂, degrees², n × n in sensor order."""
+        return self._native.covariance_deg2()
+
+    @property
+    def converged(self) -> bool:
+        """Whether the estimator's stopping rule was met."""
+        return self._native.converged
+
+    @property
+    def method(self) -> str:
+        """The method (``ml``, ``mlr``, ``mmlr``)."""
+        return self._d()["method"]
+
+    @property
+    def iterations(self) -> int:
+        """Iterations performed."""
+        return self._d()["iterations"]
+
+    @property
+    def warnings(self) -> List[str]:
+        """The warnings of the estimate (also issued with :func:`warnings.warn`)."""
+        return self._native.warnings
+
+    def to_frame(self) -> Any:
+        """The sensors as a pandas DataFrame, one row per sensor (index ``id``): columns
+        ``bias_deg``, ``std_deg`` and, when the sensors carry true biases,
+        ``true_bias_deg`` and ``error_deg``."""
+        pd = _tables.pandas()
+        if pd is None:
+            raise ImportError("to_frame() needs pandas: pip install pandas")
+        return pd.DataFrame(self._d()["sensors"]).set_index("id")
+
+    def __repr__(self) -> str:
+        d = self._d()
+        state = "converged" if d["converged"] else "NOT converged"
+        biases = ", ".join(f"{s['id']}: {s['bias_deg']:.4f}" for s in d["sensors"])
+        return f"<passreg.EstimateResult {d['method']}, {state}, {d['iterations']} iterations; bias_deg {{{biases}}}>"
+
+
+class CrlbResult:
+    """The result of :func:`passreg.crlb`; ``to_dict()`` is the JSON of
+    ``passreg crlb --format json`` for the same data."""
+
+    __slots__ = ("_native",)
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The report as a dict: the command line's JSON."""
+        return json.loads(self._native.json())
+
+    def to_json(self) -> str:
+        """The report as JSON text."""
+        return self._native.json()
+
+    @property
+    def crlb_std_deg(self) -> Dict[str, float]:
+        """Sensor id → √CRLB of its bias, degrees."""
+        return self._native.crlb_std_deg()
+
+    @property
+    def covariance_deg2(self) -> np.ndarray:
+        """The bound, degrees², n × n in sensor order."""
+        return self._native.covariance_deg2()
+
+    @property
+    def warnings(self) -> List[str]:
+        """The warnings of the bound (also issued with :func:`warnings.warn`)."""
+        return self._native.warnings
+
+    def to_frame(self) -> Any:
+        """The sensors as a pandas DataFrame (index ``id``, column ``crlb_std_deg``)."""
+        pd = _tables.pandas()
+        if pd is None:
+            raise ImportError("to_frame() needs pandas: pip install pandas")
+        return pd.DataFrame(self.to_dict()["sensors"]).set_index("id")
+
+    def __repr__(self) -> str:
+        b = ", ".join(f"{k}: {v:.4f}" for k, v in self.crlb_std_deg.items())
+        return f"<passreg.CrlbResult crlb_std_deg {{{b}}}>"

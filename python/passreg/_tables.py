@@ -1,0 +1,71 @@
+"""Tables in and out of the native module.
+
+In: a path (``str`` or ``os.PathLike``: a CSV file read by the library), a pandas
+DataFrame, or a mapping of column name to sequence (list, tuple, NumPy array). DataFrames
+and mappings are handed to the library as columns; the library checks every value and
+names the row of a bad one (``measurements row 3: azimuth_deg NaN is not finite``).
+
+Out: columns as the native module returns them, as a pandas DataFrame when pandas is
+installed (``frame=None`` or ``True``), else as a dict of NumPy arrays (text columns as
+arrays of ``object``).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Dict, Mapping, Optional
+
+import numpy as np
+
+_pandas: Any = None
+_pandas_checked = False
+
+
+def pandas() -> Any:
+    """The pandas module, or None when it is not installed (imported on first use)."""
+    global _pandas, _pandas_checked
+    if not _pandas_checked:
+        try:
+            import pandas as pd  # noqa: PLC0415 (slow to import: only when needed)
+        except ImportError:
+            pd = None
+        _pandas, _pandas_checked = pd, True
+    return _pandas
+
+
+def _is_frame(obj: Any) -> bool:
+    return type(obj).__module__.split(".")[0] == "pandas" and hasattr(obj, "columns")
+
+
+def table_in(obj: Any, what: str) -> Any:
+    """``obj`` as the native module takes a table: a path string or a dict of columns."""
+    if isinstance(obj, (str, os.PathLike)):
+        return os.fspath(obj)
+    if _is_frame(obj):
+        return {str(c): obj[c].to_numpy() for c in obj.columns}
+    if isinstance(obj, dict):
+        return obj
+    if isinstance(obj, Mapping):
+        return dict(obj.items())
+    raise TypeError(
+        f"{what}: expected a path, a pandas DataFrame or a mapping of column name to "
+        f"sequence, got {type(obj).__name__}"
+    )
+
+
+def table_out(columns: Dict[str, Any], frame: Optional[bool] = None) -> Any:
+    """Columns as a DataFrame (``frame`` None: when pandas is installed) or a dict."""
+    pd = pandas() if frame is None or frame else None
+    if frame and pd is None:
+        raise ImportError("frame=True needs pandas: pip install pandas")
+    if pd is not None:
+        return pd.DataFrame(columns)
+    out = {}
+    for name, col in columns.items():
+        if isinstance(col, np.ndarray):
+            out[name] = col
+        else:
+            a = np.empty(len(col), dtype=object)
+            a[:] = col
+            out[name] = a
+    return out

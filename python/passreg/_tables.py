@@ -37,16 +37,54 @@ def _is_frame(obj: Any) -> bool:
     return type(obj).__module__.split(".")[0] == "pandas" and hasattr(obj, "columns")
 
 
+_INT64_MAX = np.iinfo(np.int64).max
+
+
+def column_in(v: Any) -> Any:
+    """A column as the native module takes it, with every value as it was: ``float64`` and
+    ``int64`` arrays (other numeric dtypes converted exactly), unicode arrays as their
+    UTF-32 code units (``("utf32", 2-D uint32 array)``), anything else as it is (the
+    native module reads it element by element)."""
+    if not isinstance(v, np.ndarray) or v.ndim != 1:
+        return v
+    k = v.dtype.kind
+    if k == "f":
+        if v.dtype.itemsize > 8:  # long double: not exactly a float64
+            return v.astype(object)
+        return np.ascontiguousarray(v, dtype=np.float64)
+    if k in "iu":
+        if k == "u" and v.dtype.itemsize == 8 and v.size and v.max() > _INT64_MAX:
+            return v.astype(object)
+        return np.ascontiguousarray(v, dtype=np.int64)
+    if k == "S":
+        v = np.char.decode(v, "utf-8")
+        k = "U"
+    if k in "Mm":
+        v = v.astype(str)
+        k = "U"
+    if k == "U":
+        a = np.ascontiguousarray(v, dtype=f"<U{max(1, v.dtype.itemsize // 4)}")
+        return ("utf32", a.view(np.uint32).reshape(a.size, -1))
+    if k == "b":
+        return v.astype(object)
+    return v
+
+
+def _series_in(s: Any) -> Any:
+    if isinstance(s.dtype, np.dtype):
+        return column_in(s.to_numpy())
+    # pandas extension dtypes (nullable integers, strings, categories): missing as None.
+    return column_in(s.to_numpy(dtype=object, na_value=None))
+
+
 def table_in(obj: Any, what: str) -> Any:
     """``obj`` as the native module takes a table: a path string or a dict of columns."""
     if isinstance(obj, (str, os.PathLike)):
         return os.fspath(obj)
     if _is_frame(obj):
-        return {str(c): obj[c].to_numpy() for c in obj.columns}
-    if isinstance(obj, dict):
-        return obj
+        return {str(c): _series_in(obj[c]) for c in obj.columns}
     if isinstance(obj, Mapping):
-        return dict(obj.items())
+        return {k: column_in(v) for k, v in obj.items()}
     raise TypeError(
         f"{what}: expected a path, a pandas DataFrame or a mapping of column name to "
         f"sequence, got {type(obj).__name__}"

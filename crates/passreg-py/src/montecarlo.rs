@@ -1,17 +1,112 @@
-//! `passreg.montecarlo`: the library's Monte Carlo engine with the settings of
-//! `passreg montecarlo`, reported as its JSON (the library's report plus the settings).
+//! Monte Carlo from Python: `passreg.montecarlo` (the library's engine with the settings of
+//! `passreg montecarlo`, reported as its JSON: the library's report plus the settings) and
+//! the two halves of `passreg.sweep` (a range of runs on a worker; the reduction of all the
+//! runs elsewhere, identical to one process).
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use passreg::montecarlo::{MonteCarloConfig, run_monte_carlo};
+use passreg::Estimator;
+use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
 use passreg::settings::{EstimatorSettings, build_estimators};
 
 use crate::errors::{input, to_py};
+use crate::scenario::PyScenario;
 use crate::{method, options, scenario_of};
 
-/// The Monte Carlo experiment; returns the command line's `montecarlo --format json` as
-/// text. `options` are the estimator keywords (`epsilon_deg` defaults to the scenario's).
+pub(crate) fn runtime(e: impl std::fmt::Display) -> PyErr {
+    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
+}
+
+/// One experiment's settings, from the arguments of `montecarlo` (the same for every call
+/// of a sweep, so that every worker runs the same estimators).
+pub(crate) struct Experiment {
+    pub(crate) scenario: Py<PyScenario>,
+    pub(crate) methods: Vec<passreg::Method>,
+    pub(crate) estimators: Vec<Box<dyn Estimator>>,
+    pub(crate) config: MonteCarloConfig,
+    epsilon_deg: f64,
+    min_crossing_deg: f64,
+    scan_step: usize,
+}
+
+impl Experiment {
+    pub(crate) fn new(
+        scenario: &Bound<'_, PyAny>,
+        runs: usize,
+        seed: u64,
+        methods: &[String],
+        scan_step: usize,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        if runs == 0 {
+            return Err(input("invalid parameter runs: must be at least 1"));
+        }
+        // As `passreg montecarlo`: each method once, in the order given.
+        let mut list = Vec::new();
+        for m in methods {
+            let m = method(m)?;
+            if !list.contains(&m) {
+                list.push(m);
+            }
+        }
+        let scenario = scenario_of(scenario)?;
+        let sc = &scenario.get().scenario;
+        let settings = options::apply(
+            "montecarlo",
+            EstimatorSettings::for_scenario(sc),
+            options,
+            &sc.sensors,
+        )?;
+        let estimators = build_estimators(&list, &settings).map_err(to_py)?;
+        // The settings block of the command line states γ_min as it was given.
+        let min_crossing_deg = match options.map(|o| o.get_item("min_crossing_deg")).transpose()? {
+            Some(Some(v)) if !v.is_none() => v.extract::<f64>()?,
+            _ => EstimatorSettings::default().min_crossing_rad.to_degrees(),
+        };
+        Ok(Experiment {
+            scenario,
+            methods: list,
+            estimators,
+            config: MonteCarloConfig {
+                runs,
+                seed,
+                scan_step: (scan_step > 0).then_some(scan_step),
+                iteration_curve: true,
+                keep_runs: false,
+            },
+            epsilon_deg: settings.epsilon_rad.to_degrees(),
+            min_crossing_deg,
+            scan_step,
+        })
+    }
+
+    /// The command line's JSON of `report`: the report and the settings used; an error
+    /// when every estimate of every run failed, as at the command line.
+    pub(crate) fn json(&self, report: &MonteCarloReport) -> PyResult<String> {
+        if report.methods.values().all(|m| m.estimates == 0) {
+            let why = report
+                .methods
+                .values()
+                .find_map(|m| m.failure_reasons.first())
+                .map(|f| f.message.clone())
+                .unwrap_or_default();
+            return Err(input(format!("every estimate of every run failed: {why}")));
+        }
+        let mut v = serde_json::to_value(report).map_err(runtime)?;
+        v["settings"] = serde_json::json!({
+            "methods": self.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
+            "epsilon_deg": self.epsilon_deg,
+            "min_crossing_deg": self.min_crossing_deg,
+            "scan_step": self.scan_step,
+        });
+        Ok(v.to_string())
+    }
+}
+
+/// The Monte Carlo experiment in this process; returns the command line's
+/// `montecarlo --format json` as text. `options` are the estimator keywords
+/// (`epsilon_deg` defaults to the scenario's).
 #[pyfunction]
 #[pyo3(signature = (scenario, runs, seed, methods, scan_step, options = None))]
 pub fn montecarlo(
@@ -23,58 +118,10 @@ pub fn montecarlo(
     scan_step: usize,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<String> {
-    if runs == 0 {
-        return Err(input("invalid parameter runs: must be at least 1"));
-    }
-    let mut list = Vec::new();
-    for m in &methods {
-        let m = method(m)?;
-        if !list.contains(&m) {
-            list.push(m);
-        }
-    }
-    let scenario = scenario_of(scenario)?;
-    let sc = &scenario.get().scenario;
-    let settings = options::apply(
-        "montecarlo",
-        EstimatorSettings::for_scenario(sc),
-        options,
-        &sc.sensors,
-    )?;
-    let estimators = build_estimators(&list, &settings).map_err(to_py)?;
-    let config = MonteCarloConfig {
-        runs,
-        seed,
-        scan_step: (scan_step > 0).then_some(scan_step),
-        iteration_curve: true,
-        keep_runs: false,
-    };
+    let e = Experiment::new(scenario, runs, seed, &methods, scan_step, options)?;
+    let sc = &e.scenario.get().scenario;
     let report = py
-        .detach(|| run_monte_carlo(sc, &estimators, &config, None))
+        .detach(|| run_monte_carlo(sc, &e.estimators, &e.config, None))
         .map_err(to_py)?;
-    if report.methods.values().all(|m| m.estimates == 0) {
-        let why = report
-            .methods
-            .values()
-            .find_map(|m| m.failure_reasons.first())
-            .map(|f| f.message.clone())
-            .unwrap_or_default();
-        return Err(input(format!("every estimate of every run failed: {why}")));
-    }
-    let min_crossing_deg = match options
-        .map(|o| o.get_item("min_crossing_deg"))
-        .transpose()?
-    {
-        Some(Some(v)) if !v.is_none() => v.extract::<f64>()?,
-        _ => EstimatorSettings::default().min_crossing_rad.to_degrees(),
-    };
-    let mut v = serde_json::to_value(&report)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    v["settings"] = serde_json::json!({
-        "methods": list.iter().map(|m| m.name()).collect::<Vec<_>>(),
-        "epsilon_deg": settings.epsilon_rad.to_degrees(),
-        "min_crossing_deg": min_crossing_deg,
-        "scan_step": scan_step,
-    });
-    Ok(v.to_string())
+    e.json(&report)
 }

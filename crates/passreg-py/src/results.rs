@@ -65,6 +65,13 @@ impl PyEstimate {
     fn warnings(&self) -> Vec<String> {
         self.warnings.clone()
     }
+
+    /// `(read_s, solve_s)`: the time taken by the inputs (reading files, or taking the
+    /// columns) and by the estimation alone, seconds.
+    #[getter]
+    fn timings(&self) -> (f64, f64) {
+        (self.report.timings.read_s, self.report.timings.solve_s)
+    }
 }
 
 /// The result of `passreg.crlb` (the native part).

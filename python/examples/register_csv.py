@@ -4,8 +4,8 @@
                                     [--trajectory T.csv] [--method ml|mlr|mmlr]
                                     [--output registered.png]
 
-Reads the sensor and measurement files with pandas, estimates the biases with passreg,
-and draws, for each sensor, its bearings before and after registration (z and z − β̂)
+Estimates the biases from the sensor and measurement files with passreg, reads the
+files with pandas for the plot, and draws, for each sensor, its bearings before and after registration (z and z − β̂)
 over the scans. With a trajectory file (the truth, as ``passreg simulate`` writes it) it
 draws the bearing errors instead (z − true azimuth), which centre on β before
 registration and on 0 after. Without files it simulates the paper's scenario (seed 7)
@@ -59,9 +59,9 @@ def main(argv=None) -> Path:
         args.sensors, args.measurements = files["sensors"], files["measurements"]
         args.trajectory = args.trajectory or files["trajectory"]
 
+    result = passreg.estimate(args.sensors, args.measurements, method=args.method)
     sensors = pd.read_csv(args.sensors)
     measurements = pd.read_csv(args.measurements)
-    result = passreg.estimate(sensors, measurements, method=args.method)
     print(result.to_frame().to_string(float_format=lambda v: f"{v:.4f}"))
 
     bias = result.bias_deg

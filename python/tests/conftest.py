@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+import passreg
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -72,3 +74,15 @@ def without_timings(d: dict) -> dict:
     d = dict(d)
     d.pop("timings", None)
     return d
+
+
+#: Tests of in-memory tables: they need the library's columnar reader (passreg::io::Columns).
+needs_columns = pytest.mark.skipif(
+    not passreg._passreg.COLUMNAR,
+    reason="in-memory tables wait for the library's columnar reader (reader branch, not on main yet)",
+)
+#: Tests of the Dask sweep: they need the split Monte Carlo (passreg::montecarlo::run_range).
+needs_sweep = pytest.mark.skipif(
+    not hasattr(passreg._passreg, "montecarlo_runs"),
+    reason="the sweep waits for the library's run_range/reduce (tidy branch, not on main yet)",
+)

@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 import passreg
-from conftest import without_timings
+from conftest import needs_columns, without_timings
+
+pytestmark = needs_columns
 
 
 def files_json(cli, f, method, *flags):
@@ -146,3 +148,4 @@ def test_columns_of_the_wrong_kind():
         passreg.estimate(dict(PAPER, x=3.0), meas())
     with pytest.raises(passreg.InputError, match="column names must be text"):
         passreg.estimate({**PAPER, 7: [1, 2, 3]}, meas())
+

@@ -191,5 +191,6 @@ fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(estimator_options, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo::montecarlo, m)?)?;
     m.add("BUILT_IN_SCENARIOS", passreg::scenario::BUILT_IN.to_vec())?;
+    m.add("COLUMNAR", columns::SUPPORTED)?;
     Ok(())
 }

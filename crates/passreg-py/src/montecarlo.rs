@@ -60,7 +60,10 @@ impl Experiment {
         )?;
         let estimators = build_estimators(&list, &settings).map_err(to_py)?;
         // The settings block of the command line states γ_min as it was given.
-        let min_crossing_deg = match options.map(|o| o.get_item("min_crossing_deg")).transpose()? {
+        let min_crossing_deg = match options
+            .map(|o| o.get_item("min_crossing_deg"))
+            .transpose()?
+        {
             Some(Some(v)) if !v.is_none() => v.extract::<f64>()?,
             _ => EstimatorSettings::default().min_crossing_rad.to_degrees(),
         };

@@ -8,6 +8,7 @@ _Table = Union[str, Dict[str, Any]]
 _Columns = Dict[str, Any]
 
 BUILT_IN_SCENARIOS: List[str]
+COLUMNAR: bool
 
 class InputError(ValueError): ...
 

@@ -38,6 +38,8 @@ def _is_frame(obj: Any) -> bool:
 
 
 _INT64_MAX = np.iinfo(np.int64).max
+# NumPy's dtypes of native float64, int64 and object arrays are these singletons.
+_AS_IS = (np.dtype(np.float64), np.dtype(np.int64), np.dtype(object))
 
 
 def column_in(v: Any) -> Any:
@@ -47,7 +49,10 @@ def column_in(v: Any) -> Any:
     native module reads it element by element)."""
     if not isinstance(v, np.ndarray) or v.ndim != 1:
         return v
-    k = v.dtype.kind
+    dt = v.dtype
+    if dt is _AS_IS[0] or dt is _AS_IS[1] or dt is _AS_IS[2]:
+        return v  # strided arrays are copied by the native module
+    k = dt.kind
     if k == "f":
         if v.dtype.itemsize > 8:  # long double: not exactly a float64
             return v.astype(object)

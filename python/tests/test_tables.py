@@ -36,7 +36,7 @@ def test_simulated_tables_estimate_as_the_cli_files(cli, data, scenario, method)
 @pytest.mark.parametrize(
     "form",
     ["lists", "tuples", "object arrays", "unicode arrays", "bytes arrays", "float32 scan", "pandas csv",
-     "int32 scan", "reordered columns", "extra column"],
+     "int32 scan", "reordered columns", "extra column", "strided arrays"],
 )
 def test_every_form_of_table_gives_the_same_estimate(cli, data, form):
     f = data["four_sensors"]
@@ -62,6 +62,9 @@ def test_every_form_of_table_gives_the_same_estimate(cli, data, form):
         s, m = pd.read_csv(f["sensors"]), pd.read_csv(f["measurements"])
     elif form == "reordered columns":
         s, m = dict(reversed(list(s.items()))), dict(reversed(list(m.items())))
+    elif form == "strided arrays":
+        m = {k: np.repeat(np.array(v, dtype=object if k in ("sensor", "target") else None), 2)[::2] for k, v in m.items()}
+        assert not m["azimuth_deg"].flags.c_contiguous and m["scan"].dtype == np.int64
     elif form == "extra column":
         m = dict(m, note=["x"] * len(m["scan"]))
     got = passreg.estimate(s, m, "mmlr")

@@ -232,10 +232,20 @@ fn values<'py>(name: &str, col: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
     {
         let dt = a.dtype();
         if dt.is_equiv_to(&dtype::<f64>(py)) {
-            return Ok(Values::F64(col.extract()?));
+            let a: PyReadonlyArray1<'py, f64> = col.extract()?;
+            return Ok(if a.is_contiguous() {
+                Values::F64(a)
+            } else {
+                Values::Reals(a.as_array().iter().copied().collect())
+            });
         }
         if dt.is_equiv_to(&dtype::<i64>(py)) {
-            return Ok(Values::I64(col.extract()?));
+            let a: PyReadonlyArray1<'py, i64> = col.extract()?;
+            return Ok(if a.is_contiguous() {
+                Values::I64(a)
+            } else {
+                Values::Integers(a.as_array().iter().copied().collect())
+            });
         }
         return sequence(name, col);
     }

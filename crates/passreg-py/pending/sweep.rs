@@ -4,6 +4,8 @@
 //! the experiment in one process. Runs travel as JSON (serde_json with `float_roundtrip`:
 //! every `f64` reads back bit for bit).
 
+use std::ops::Range;
+
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 

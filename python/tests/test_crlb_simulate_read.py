@@ -72,9 +72,11 @@ def test_read_gives_the_values_of_the_files(data):
     f = data["four_sensors"]
     s, m, t = read_files(f, frame=None)
     assert all(isinstance(x, pd.DataFrame) for x in (s, m, t))
-    raw = pd.read_csv(f["sensors"])
+    # pandas < 3 parses floats exactly only when asked to.
+    exact = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+    raw = pd.read_csv(f["sensors"], **exact)
     assert as_columns(s) == as_columns(raw)
-    raw_m = pd.read_csv(f["measurements"]).sort_values(["target", "scan"], kind="stable")
+    raw_m = pd.read_csv(f["measurements"], **exact).sort_values(["target", "scan"], kind="stable")
     # Units sorted by target in order of first appearance (T1 first in the file), then scan.
     assert as_columns(m)["azimuth_deg"] == raw_m["azimuth_deg"].tolist()
     assert len(t) == len(pd.read_csv(f["trajectory"]))

@@ -1,5 +1,7 @@
 """passreg.estimate against `passreg estimate --format json`, key for key."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -42,9 +44,19 @@ def test_to_dict_is_the_cli_json_for_paths(cli, data, scenario, method):
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.filterwarnings("ignore::passreg.PassregWarning")
 def test_every_cli_option_is_a_keyword(cli, data, method, options, flags):
+    """The same report as the command line, or the same refusal (the MLRs refuse some of
+    these settings on the blind-spot case: `biases not observable: …`)."""
     files = data["baseline_linger"]
+    p = cli.run("estimate", "--sensors", files["sensors"], "--measurements", files["measurements"],
+                "--method", method, *flags, "--format", "json", check=False)
+    if p.returncode == 2:
+        with pytest.raises(passreg.InputError) as e:
+            passreg.estimate(files["sensors"], files["measurements"], method, **options)
+        assert "passreg: error: " + str(e.value) == p.stderr.strip().splitlines()[-1]
+        return
+    assert p.returncode == 0, p.stderr
     r = passreg.estimate(files["sensors"], files["measurements"], method, **options)
-    assert without_timings(r.to_dict()) == without_timings(cli_estimate(cli, files, method, *flags))
+    assert without_timings(r.to_dict()) == without_timings(json.loads(p.stdout))
 
 
 def test_the_keywords_are_the_cli_options():

@@ -59,7 +59,8 @@ def test_every_form_of_table_gives_the_same_estimate(cli, data, form):
         m = dict(m, scan=np.array(m["scan"], dtype=np.int32))
     elif form == "pandas csv":
         pd = pytest.importorskip("pandas")
-        s, m = pd.read_csv(f["sensors"]), pd.read_csv(f["measurements"])
+        exact = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+        s, m = pd.read_csv(f["sensors"], **exact), pd.read_csv(f["measurements"], **exact)
     elif form == "reordered columns":
         s, m = dict(reversed(list(s.items()))), dict(reversed(list(m.items())))
     elif form == "strided arrays":

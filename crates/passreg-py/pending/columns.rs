@@ -105,7 +105,11 @@ fn kind(x: &Bound<'_, PyAny>) -> Kind {
         Kind::Real
     } else {
         // NumPy scalars (np.float64 is a float; np.int64 and others are not).
-        let name = x.get_type().name().map(|n| n.to_string()).unwrap_or_default();
+        let name = x
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_default();
         if name.starts_with("int") || name.starts_with("uint") {
             Kind::Integer
         } else if name.starts_with("float") {
@@ -123,8 +127,39 @@ fn text_of(x: &Bound<'_, PyAny>) -> PyResult<String> {
     }
 }
 
+/// A column of text only (the usual case of ids, sensors and targets), in one pass:
+/// `None` as soon as an element is not a string.
+fn all_text<'a, 'py: 'a>(
+    items: impl ExactSizeIterator<Item = Borrowed<'a, 'py, PyAny>>,
+) -> PyResult<Option<Values<'py>>> {
+    let mut interner: Interner<usize> = Interner::new();
+    let mut rows = Vec::with_capacity(items.len());
+    for x in items {
+        if !x.is_instance_of::<PyString>() {
+            return Ok(None);
+        }
+        rows.push(interner.get(x.as_ptr() as usize, || text_of(&x.to_owned()))?);
+    }
+    Ok(Some(Values::Text(interner.strings, rows)))
+}
+
 /// A sequence's values, element by element (see the module docs).
 fn sequence<'py>(name: &str, seq: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
+    let py = seq.py();
+    if let Ok(list) = seq.cast::<PyList>() {
+        let items: Vec<Bound<'py, PyAny>> = list.iter().collect();
+        if let Some(v) = all_text(items.iter().map(|x| x.as_borrowed()))? {
+            return Ok(v);
+        }
+    }
+    if let Ok(a) = seq.cast::<PyUntypedArray>()
+        && a.dtype().is_equiv_to(&dtype::<Py<PyAny>>(py))
+        && let Ok(a) = seq.extract::<PyReadonlyArray1<'py, Py<PyAny>>>()
+        && let Ok(slice) = a.as_slice()
+        && let Some(v) = all_text(slice.iter().map(|o| o.bind_borrowed(py)))?
+    {
+        return Ok(v);
+    }
     // An object array: its elements without Python's iteration protocol.
     let items: Vec<Bound<'py, PyAny>> = if let Ok(list) = seq.cast::<PyList>() {
         list.iter().collect()
@@ -136,15 +171,15 @@ fn sequence<'py>(name: &str, seq: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
         let py = seq.py();
         slice.iter().map(|o| o.bind(py).clone()).collect()
     } else {
-            seq.try_iter()
-                .map_err(|_| {
-                    input(format!(
-                        "column {name}: expected a sequence, got {}",
-                        type_name(seq)
-                    ))
-                })?
-                .collect::<PyResult<_>>()?
-        };
+        seq.try_iter()
+            .map_err(|_| {
+                input(format!(
+                    "column {name}: expected a sequence, got {}",
+                    type_name(seq)
+                ))
+            })?
+            .collect::<PyResult<_>>()?
+    };
     let (mut text, mut integer, mut real, mut other, mut missing) = (0, 0, 0, 0, 0);
     for x in &items {
         match kind(x) {
@@ -167,7 +202,13 @@ fn sequence<'py>(name: &str, seq: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
     if integer + missing == n && integer > 0 {
         let v: Option<Vec<Option<i64>>> = items
             .iter()
-            .map(|x| if x.is_none() { Some(None) } else { x.extract::<i64>().ok().map(Some) })
+            .map(|x| {
+                if x.is_none() {
+                    Some(None)
+                } else {
+                    x.extract::<i64>().ok().map(Some)
+                }
+            })
             .collect();
         if let Some(v) = v {
             return Ok(if missing == 0 {
@@ -180,7 +221,13 @@ fn sequence<'py>(name: &str, seq: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
     } else if integer + real + missing == n && integer + real > 0 {
         let v: Vec<Option<f64>> = items
             .iter()
-            .map(|x| if x.is_none() { Ok(None) } else { x.extract::<f64>().map(Some) })
+            .map(|x| {
+                if x.is_none() {
+                    Ok(None)
+                } else {
+                    x.extract::<f64>().map(Some)
+                }
+            })
             .collect::<PyResult<_>>()?;
         return Ok(if missing == 0 {
             Values::Reals(v.into_iter().map(Option::unwrap_or_default).collect())
@@ -192,7 +239,13 @@ fn sequence<'py>(name: &str, seq: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
     Ok(Values::OptText(
         items
             .iter()
-            .map(|x| if x.is_none() { Ok(None) } else { text_of(x).map(Some) })
+            .map(|x| {
+                if x.is_none() {
+                    Ok(None)
+                } else {
+                    text_of(x).map(Some)
+                }
+            })
             .collect::<PyResult<_>>()?,
     ))
 }
@@ -201,7 +254,9 @@ fn sequence<'py>(name: &str, seq: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
 fn utf32<'py>(name: &str, a: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
     let a: PyReadonlyArray2<'py, u32> = a.extract()?;
     let width = a.shape()[1];
-    let flat = a.as_slice().map_err(|e| input(format!("column {name}: {e}")))?;
+    let flat = a
+        .as_slice()
+        .map_err(|e| input(format!("column {name}: {e}")))?;
     let mut interner: Interner<&[u32]> = Interner::new();
     let mut rows = Vec::with_capacity(a.shape()[0]);
     for r in 0..a.shape()[0] {
@@ -220,7 +275,10 @@ fn utf32<'py>(name: &str, a: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
 }
 
 fn type_name(x: &Bound<'_, PyAny>) -> String {
-    x.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+    x.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default()
 }
 
 /// A Python column's values. NumPy arrays are told apart by their dtype (without failed
@@ -272,9 +330,12 @@ fn with_columns<T>(
     let mut names = Vec::with_capacity(dict.len());
     let mut owned = Vec::with_capacity(dict.len());
     for (k, v) in dict.iter() {
-        let name: String = k
-            .extract()
-            .map_err(|_| input(format!("{table}: column names must be text, got {}", type_name(&k))))?;
+        let name: String = k.extract().map_err(|_| {
+            input(format!(
+                "{table}: column names must be text, got {}",
+                type_name(&k)
+            ))
+        })?;
         owned.push(values(&name, &v)?);
         names.push(name);
     }
@@ -282,15 +343,23 @@ fn with_columns<T>(
     let views: Vec<Vec<&str>> = owned
         .iter()
         .map(|v| match v {
-            Values::Text(strings, rows) => rows.iter().map(|&i| strings[i as usize].as_str()).collect(),
+            Values::Text(strings, rows) => {
+                rows.iter().map(|&i| strings[i as usize].as_str()).collect()
+            }
             _ => Vec::new(),
         })
         .collect();
     let mut cols = Columns::new(table);
     for ((name, v), view) in names.iter().zip(&owned).zip(&views) {
         let c = match v {
-            Values::F64(a) => Column::F64(a.as_slice().map_err(|e| input(format!("{table} column {name}: {e}")))?),
-            Values::I64(a) => Column::I64(a.as_slice().map_err(|e| input(format!("{table} column {name}: {e}")))?),
+            Values::F64(a) => Column::F64(
+                a.as_slice()
+                    .map_err(|e| input(format!("{table} column {name}: {e}")))?,
+            ),
+            Values::I64(a) => Column::I64(
+                a.as_slice()
+                    .map_err(|e| input(format!("{table} column {name}: {e}")))?,
+            ),
             Values::Reals(v) => Column::F64(v),
             Values::Integers(v) => Column::I64(v),
             Values::OptReals(v) => Column::OptF64(v),

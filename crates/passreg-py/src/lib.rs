@@ -14,6 +14,7 @@ mod montecarlo;
 mod options;
 mod results;
 mod scenario;
+mod sweep;
 mod tables;
 
 use std::time::Instant;
@@ -190,6 +191,9 @@ fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(estimator_options, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo::montecarlo, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::montecarlo_check, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::montecarlo_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::montecarlo_reduce, m)?)?;
     m.add("BUILT_IN_SCENARIOS", passreg::scenario::BUILT_IN.to_vec())?;
     m.add("COLUMNAR", columns::SUPPORTED)?;
     Ok(())

@@ -10,6 +10,14 @@ difference: the binding's overhead (taking the columns through the library's che
 building the report, crossing into and out of Rust). Compare the per-call time with the
 library's criterion figure: `cargo bench -p passreg --bench ml -- ml/paper`. The best of
 `--repeats` loops is reported (the least disturbed by other work on the machine).
+
+For instruction counts, which other work on the machine does not disturb:
+
+    valgrind --tool=callgrind python python/benchmarks/overhead.py --only 50
+
+runs 50 estimates and nothing else; compare the inclusive cost of
+`_passreg::__pyfunction_estimate` with the library's `Estimator>::estimate` in
+`callgrind_annotate --inclusive=yes callgrind.out.*`.
 """
 
 import argparse
@@ -38,9 +46,14 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--calls", type=int, default=5000)
     p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--only", type=int, metavar="N", help="run N estimates, time nothing (for callgrind)")
     args = p.parse_args()
     sim = passreg.simulate("paper", seed=1, frame=False)
     sensors, measurements = sim.sensors, sim.measurements
+    if args.only:
+        for _ in range(args.only):
+            passreg.estimate(sensors, measurements)
+        return
     assert all(isinstance(v, np.ndarray) for v in measurements.values())
     variants = {"dict of NumPy arrays (object sensor column)": (sensors, measurements)}
     m_u = dict(measurements, sensor=measurements["sensor"].astype("U"))

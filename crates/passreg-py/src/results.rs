@@ -49,9 +49,16 @@ impl PyEstimate {
         Ok(d)
     }
 
-    /// The covariance of the biases, degrees², an n × n array in sensor order.
+    /// The covariance of the biases, degrees², an n × n array in sensor order (NaN in the
+    /// row and column of a sensor without usable data, `null` in the JSON).
     fn covariance_deg2<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix(py, &self.report.covariance_deg2)
+        let rows: Vec<Vec<f64>> = self
+            .report
+            .covariance_deg2
+            .iter()
+            .map(|r| r.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+            .collect();
+        matrix(py, &rows)
     }
 
     /// Whether the stopping rule was met.

@@ -1,4 +1,4 @@
-//! The bound on the biases (and clock offsets) with a motion model (math.md §10, "The
+//! The bound on the biases (and clock offsets) with a motion model (math.md §11, "The
 //! bound"): the inverse of the reduced information of the motion model's track blocks at
 //! the truth, the same expression the estimator's covariance is at its estimate.
 //!

@@ -21,8 +21,10 @@
 
 pub mod angle;
 pub mod config;
+pub mod coverage;
 pub mod crlb;
 pub mod crlb_motion;
+pub mod diagnostics;
 pub mod error;
 pub mod estimator;
 pub mod geometry;
@@ -39,6 +41,7 @@ pub mod sensor;
 pub mod settings;
 pub mod simulation;
 pub mod time;
+pub mod stats;
 pub mod trajectory;
 
 pub use config::Config;

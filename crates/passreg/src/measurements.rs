@@ -6,7 +6,7 @@
 //! sorted by sensor index. Units are sorted by (target, scan); targets keep the order in
 //! which they first appear in the input.
 //!
-//! **Timestamped data** (math.md §10): with a [`TimeAxis`] the scan of a [`UnitKey`] is the
+//! **Timestamped data** (math.md §11): with a [`TimeAxis`] the scan of a [`UnitKey`] is the
 //! unit's time in integer nanoseconds since the axis's epoch (the earliest time of the
 //! input), so units still sort by time and equal times group exactly;
 //! [`Measurements::unit_time_s`] gives it in seconds.
@@ -216,7 +216,7 @@ impl Measurements {
         Self::from_records(n_sensors, &records)
     }
 
-    /// Groups timestamped records into units (math.md §10): the epoch of the time axis is
+    /// Groups timestamped records into units (math.md §11): the epoch of the time axis is
     /// the earliest time, `format` how the input wrote its times. Without `tolerance_s`,
     /// rows of one target with equal times form a unit; with it, a unit is the first row of
     /// a target (in time order) and every later row within `tolerance_s` seconds of that
@@ -291,7 +291,7 @@ impl Measurements {
     }
 
     /// The time of unit `u` in seconds: for timestamped data, since the epoch of the
-    /// [`TimeAxis`]; for scans, `scan · scan_period_s` (math.md §10).
+    /// [`TimeAxis`]; for scans, `scan · scan_period_s` (math.md §11).
     pub fn unit_time_s(&self, u: usize, scan_period_s: f64) -> f64 {
         let k = self.units[u].scan;
         match self.time {

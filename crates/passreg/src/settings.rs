@@ -22,7 +22,7 @@ pub struct EstimatorSettings {
     pub primary: Option<(usize, usize)>,
     /// Outlier-resistant estimation (`--robust`); today used by MLR and the modified MLR.
     pub robust: bool,
-    /// The motion model of exact ML (`--motion` and its options; math.md §10).
+    /// The motion model of exact ML (`--motion` and its options; math.md §11).
     pub motion: crate::ml::MotionConfig,
 }
 

@@ -1,4 +1,4 @@
-//! Time values of timestamped measurements and trajectories (math.md §10): seconds as a
+//! Time values of timestamped measurements and trajectories (math.md §11): seconds as a
 //! real number or ISO 8601 UTC, kept exactly as integer nanoseconds since the Unix epoch.
 //!
 //! An epoch-sized time such as `1765000000.125` has only about 7 significant digits left

@@ -1,4 +1,4 @@
-//! 4×4 kernels of the motion models (math.md §10): a target state `(x, vx, y, vy)` has four
+//! 4×4 kernels of the motion models (math.md §11): a target state `(x, vx, y, vy)` has four
 //! unknowns. Written out on arrays because they sit in the per-time loop of the NCV
 //! elimination: nalgebra's `Cholesky<Matrix4>` allocates nothing either, but returns a
 //! factor whose solves go through generic code paths the loop does not need (these are a

@@ -1,4 +1,4 @@
-//! Exact ML with a motion model (math.md §10): the options ([`MotionConfig`]), the known
+//! Exact ML with a motion model (math.md §11): the options ([`MotionConfig`]), the known
 //! tracks, what a motion estimate reports beyond the biases ([`MotionDetails`]), and the
 //! estimate itself, which builds the track blocks (`track.rs`, `track_ncv.rs`), starts them
 //! (`motion_start.rs`) and runs the same Levenberg–Marquardt solver as the per-unit model.
@@ -89,7 +89,7 @@ pub struct KnownPoint {
     pub std: Option<(f64, f64)>,
 }
 
-/// Targets whose positions are known (math.md §10, "Known tracks").
+/// Targets whose positions are known (math.md §11, "Known tracks").
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KnownTracks {
     /// The points, in any order.
@@ -457,7 +457,7 @@ fn offsets_of(mc: &MotionConfig, sensors: &[Sensor]) -> Result<Vec<u32>> {
 }
 
 /// The reduced information of every global unknown at the true positions `positions` (one
-/// per unit of `m`), for the bound (math.md §10): CV states are the least-squares
+/// per unit of `m`), for the bound (math.md §11): CV states are the least-squares
 /// constant-velocity fit of each target's positions, NCV states the positions themselves
 /// (velocities do not enter the information). Returns the information, the offset index of
 /// every sensor and the number of units used.
@@ -569,12 +569,12 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     let n = sensors.len();
     let offset_of = offsets_of(mc, sensors)?;
     let (mut tracks, mut dropped) = build_tracks(mc, sensors, m, offset_of.clone())?;
-    // The start (math.md §10): β₀, then every target fitted alone at β₀; a target whose
+    // The start (math.md §11): β₀, then every target fitted alone at β₀; a target whose
     // bearings do not determine its track is left out.
     let (mut beta0, mut start_positions) =
         super::motion_start::start_biases(cfg, sensors, m, &tracks);
     if mc.motion == Motion::Ncv && start_positions.is_none() {
-        // No per-scan estimate: the CV estimate starts NCV (math.md §10, "Start").
+        // No per-scan estimate: the CV estimate starts NCV (math.md §11, "Start").
         if let Some((b, p)) = cv_start(cfg, sensors, m) {
             beta0 = b;
             start_positions = Some(p);
@@ -744,6 +744,13 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         Vec::new()
     };
     let bias: Vec<f64> = sol.beta[..n].to_vec();
+    let mut warnings = Vec::new();
+    if dropped > 0 {
+        warnings.push(format!(
+            "{dropped} target(s) left out: too little data for the motion model (at least two \
+             times and five rows each) or bearings that do not determine the track"
+        ));
+    }
     Ok(Estimate {
         method: Method::Ml,
         bias_rad: DVector::from_vec(bias),
@@ -759,8 +766,11 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
             .map(|h| h.rows(0, n).into_owned())
             .collect(),
         cost: Some(sol.cost),
+        warnings,
         details: MethodDetails::Ml(MlDetails {
             two_stages: false,
+            global_search: false,
+            condition_number: crate::information::scaled_condition_number(&sol.information),
             motion: Some(Box::new(MotionDetails {
                 motion: mc.motion,
                 time_offset_s,

@@ -1,4 +1,4 @@
-//! The start of an estimate with a motion model (math.md §10, "Start"): the biases β₀
+//! The start of an estimate with a motion model (math.md §11, "Start"): the biases β₀
 //! (from the rows of known targets, else from the per-scan estimator where scans exist,
 //! else zero) and each target fitted alone at β₀ by the pseudo-linear equations of its
 //! bearings, `(x − s_x) cos θ − (y − s_y) sin θ = 0` with `θ = z − β₀`, which are linear in
@@ -337,7 +337,7 @@ const REFINE_STEPS: usize = 8;
 
 /// Levenberg–Marquardt on the target's own unknowns at the biases of `rows` (offsets
 /// zero), from its pseudo-linear start, while the cost falls by more than 1e-6 of itself
-/// (math.md §10, "Start"): the joint iteration then starts next to the targets' optimum for
+/// (math.md §11, "Start"): the joint iteration then starts next to the targets' optimum for
 /// β₀, where its first steps are nearly linear.
 pub(crate) fn refine_at_fixed_biases(tracks: &Tracks<'_>, st: &mut TrackState, rows: &[Row]) {
     if tracks.targets[st.target as usize].kind == TrackKind::Known {

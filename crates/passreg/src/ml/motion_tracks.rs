@@ -1,4 +1,4 @@
-//! The smoothed tracks of an estimate with a motion model (math.md §10, "Tracks out"): the
+//! The smoothed tracks of an estimate with a motion model (math.md §11, "Tracks out"): the
 //! state of each target at each of its times with standard deviations from the marginal
 //! covariance of the joint estimate,
 //!

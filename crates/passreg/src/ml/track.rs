@@ -1,4 +1,4 @@
-//! A target's track as a nuisance block (math.md §10): the four constant-velocity unknowns
+//! A target's track as a nuisance block (math.md §11): the four constant-velocity unknowns
 //! of a target (`cv`), its states at its measurement times (`ncv`, in `track_ncv.rs`), or
 //! nothing at all for a target whose positions are known. One block is one target.
 //!
@@ -466,10 +466,7 @@ impl<'a> Tracks<'a> {
             })
             .collect();
         let mut sums = Sums::new(self.ng);
-        let flags = Flags {
-            newton: false,
-            fisher: false,
-        };
+        let flags = Flags::default();
         self.settle_cv::<false>(&mut st, &rows, flags, true, &mut sums);
         for (a, b) in s.iter_mut().zip(&sums.s) {
             *a += b;

@@ -1,4 +1,4 @@
-//! A known target whose positions are uncertain (math.md §10, "Known tracks"): per unit a
+//! A known target whose positions are uncertain (math.md §11, "Known tracks"): per unit a
 //! 2-D position `p_k` with the Gaussian prior `N(p_known, P⁻¹)`, `P = diag(1/std_x², 1/std_y²)`,
 //! eliminated per unit as in §6:
 //!

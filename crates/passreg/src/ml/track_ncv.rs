@@ -1,4 +1,4 @@
-//! The near-constant-velocity track (math.md §10): a state `(x, vx, y, vy)` per time of the
+//! The near-constant-velocity track (math.md §11): a state `(x, vx, y, vy)` per time of the
 //! target, the white-noise-acceleration prior between consecutive states, and the O(T)
 //! elimination of the block-tridiagonal target system by a forward block-Cholesky
 //! (information-filter) pass and a backward substitution.

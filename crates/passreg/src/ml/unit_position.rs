@@ -28,6 +28,39 @@ pub const CHUNK_UNITS: usize = 1024;
 /// weak direction that `Q` could shrink to nothing, and its Newton step would overshoot.
 const NEWTON_MIN_DETERMINANT: f64 = 0.25;
 
+/// Newton decrement (predicted decrease of the cost, in squared normalised residuals) above
+/// which a unit's position is solved for at the biases of the evaluation (variable
+/// projection, see [`Flags::project`]).
+const PROJECT_DECREMENT: f64 = 1.0;
+/// The inner iteration of a projected unit stops when its decrement is below this.
+const PROJECT_TOLERANCE: f64 = 1e-10;
+/// Most inner steps of a projected unit.
+const PROJECT_STEPS: usize = 30;
+/// Most halvings of one inner step.
+const PROJECT_HALVINGS: usize = 20;
+
+/// Whether a unit at `x` is much closer to one of its sensors than to another (the ratio
+/// of its nearest to its farthest range is below [`NEAR_RATIO`]): the units whose bearing
+/// residuals are far from linear on the scale of a bias step (a close pass).
+#[inline(always)]
+fn near_a_sensor(x: &Point, sens: &[u32], rows: &[Row]) -> bool {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for &i in sens {
+        let r = &rows[i as usize];
+        let d2 = (x.x - r.x) * (x.x - r.x) + (x.y - r.y) * (x.y - r.y);
+        lo = lo.min(d2);
+        hi = hi.max(d2);
+    }
+    lo < NEAR_RATIO * NEAR_RATIO * hi
+}
+
+/// See [`near_a_sensor`].
+const NEAR_RATIO: f64 = 0.05;
+
+/// Smallest decrease of a unit's cost (squared normalised residuals) for which the polish
+/// moves it to another minimum ([`UnitPositions::polish`]).
+const POLISH_GAIN: f64 = 1e-6;
+
 /// The state of one unit in the iteration.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct UnitState {
@@ -37,6 +70,8 @@ pub(crate) struct UnitState {
     pub t0: u32,
     /// Position estimate.
     pub x: Vector2<f64>,
+    /// The position before the last back-substitution (the previous iterate's).
+    pub anchor: Vector2<f64>,
     /// The undamped position block at `x` that the next step uses: the Gauss–Newton
     /// `U = Σ w H_iᵀ H_i`, or the Newton block `U − Q` ([`UnitSums::newton`]).
     pub u: Sym2,
@@ -153,6 +188,16 @@ impl UnitSums {
         }
     }
 
+    /// The decrease of the unit's cost that its own Gauss–Newton position step predicts,
+    /// `g_xᵀ U⁻¹ g_x = (u22 gx² − 2 u12 gx gy + u11 gy²) / det U` (the Newton decrement;
+    /// infinite for a singular `U`).
+    #[inline(always)]
+    pub fn decrement(&self) -> f64 {
+        let [a, b, c] = self.u;
+        let (gx, gy) = (self.g.x, self.g.y);
+        (c * gx * gx - 2.0 * b * gx * gy + a * gy * gy) / (a * c - b * b)
+    }
+
     /// The block the next step uses: [`UnitSums::newton`] or the Gauss–Newton `U`.
     #[inline(always)]
     fn block(&self, newton: bool) -> Sym2 {
@@ -219,6 +264,15 @@ impl<'a> UnitPositions<'a> {
             .collect()
     }
 
+    /// The sensors at the biases `beta`.
+    pub fn rows_at(&self, beta: &[f64]) -> Vec<Row> {
+        let mut rows = self.rows();
+        for (r, b) in rows.iter_mut().zip(beta) {
+            (r.sb, r.cb) = b.sin_cos();
+        }
+        rows
+    }
+
     /// Gives every state its offset in its chunk's `t` buffer; returns the number of
     /// measurements of each chunk.
     pub fn assign_offsets(&self, states: &mut [UnitState]) -> Vec<usize> {
@@ -262,15 +316,26 @@ impl<'a> UnitPositions<'a> {
             ty,
         } = buf;
         let (wrs, px, py, trig) = (&mut wrs[..m], &mut px[..m], &mut py[..m], &trig[..m]);
-        let mut acc = UnitSums::default();
-        let x = st.x;
-        for k in 0..m {
-            let (sz, cz) = trig[k];
-            let (wr, wh) = acc.add::<F>(&rows[sens[k] as usize], sz, cz, &x);
-            wrs[k] = wr;
-            px[k] = wh.x;
-            py[k] = wh.y;
-        }
+        // One pass, or two when the unit is projected (its new position evaluated by the
+        // same loop, so that the buffers stay the kernel's own).
+        let mut projected = false;
+        let acc = loop {
+            let mut acc = UnitSums::default();
+            let x = st.x;
+            for k in 0..m {
+                let (sz, cz) = trig[k];
+                let (wr, wh) = acc.add::<F>(&rows[sens[k] as usize], sz, cz, &x);
+                wrs[k] = wr;
+                px[k] = wh.x;
+                py[k] = wh.y;
+            }
+            let decrement = acc.decrement();
+            if projected || !flags.project || decrement.is_nan() || decrement <= PROJECT_DECREMENT {
+                break acc;
+            }
+            st.x = self.project::<F>(st.anchor, &sens[..m], trig, rows);
+            projected = true;
+        };
         st.u = acc.block(flags.newton);
         st.g = acc.g;
         sums.cost += acc.cost;
@@ -334,6 +399,135 @@ impl<'a> UnitPositions<'a> {
                 }
             }
         }
+    }
+
+    /// Variable projection of one unit ([`Flags::project`]): its position is far from its
+    /// optimum at the biases of `rows` (its own Gauss–Newton step would lower its cost by
+    /// more than [`PROJECT_DECREMENT`]), so it is solved for at these biases
+    /// ([`Self::descend`]) from where it was before the back-substitution (`anchor`, the
+    /// previous iterate's position): it follows its own minimum as the biases move, instead
+    /// of jumping with an overshot linear step. Returns the new position. Rare, so kept out
+    /// of the kernel.
+    #[cold]
+    #[inline(never)]
+    fn project<const F: bool>(
+        &self,
+        anchor: Point,
+        sens: &[u32],
+        trig: &[(f64, f64)],
+        rows: &[Row],
+    ) -> Point {
+        self.descend::<F>(anchor, sens, trig, rows).0
+    }
+
+    /// The unit's cost and sums at `x` and the biases of `rows`.
+    #[inline(always)]
+    fn sums<const F: bool>(x: &Point, sens: &[u32], trig: &[(f64, f64)], rows: &[Row]) -> UnitSums {
+        let mut sums = UnitSums::default();
+        for (&i, &(sz, cz)) in sens.iter().zip(trig) {
+            sums.add::<F>(&rows[i as usize], sz, cz, x);
+        }
+        sums
+    }
+
+    /// The unit's position solved for at the biases of `rows` from `x`: Newton steps (with
+    /// the block of [`UnitSums::newton`]) with halving, each within a trust region of a
+    /// quarter of the distance to the nearest of its sensors (so that no bearing turns by
+    /// more than about 14° in a step and the unit stays in its basin), until the predicted
+    /// decrease is below [`PROJECT_TOLERANCE`]. Returns the position and its sums.
+    fn descend<const F: bool>(
+        &self,
+        mut x: Point,
+        sens: &[u32],
+        trig: &[(f64, f64)],
+        rows: &[Row],
+    ) -> (Point, UnitSums) {
+        let mut acc = Self::sums::<F>(&x, sens, trig, rows);
+        for _ in 0..PROJECT_STEPS {
+            let step = inverse_psd(acc.newton()) * acc.g;
+            let decrease = step.dot(&acc.g);
+            if decrease.is_nan() || decrease <= PROJECT_TOLERANCE {
+                break;
+            }
+            let nearest = sens
+                .iter()
+                .map(|&i| {
+                    let r = &rows[i as usize];
+                    (x.x - r.x).hypot(x.y - r.y)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let length = step.norm();
+            let mut t = if length > 0.25 * nearest {
+                0.25 * nearest / length
+            } else {
+                1.0
+            };
+            let mut moved = false;
+            for _ in 0..PROJECT_HALVINGS {
+                let trial = x + step * t;
+                let next = Self::sums::<F>(&trial, sens, trig, rows);
+                if next.cost < acc.cost {
+                    (x, acc, moved) = (trial, next, true);
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !moved {
+                break;
+            }
+        }
+        (x, acc)
+    }
+
+    /// After convergence, at the biases of `rows`: every unit near a sensor
+    /// ([`near_a_sensor`]), whose cost is multimodal there, is solved for from the
+    /// intersection of each pair of its corrected bearing lines ([`Self::descend`]), and
+    /// moved to the lowest minimum found when that is lower than where it is by more than
+    /// [`POLISH_GAIN`]. Returns how many units moved (the solver then iterates again).
+    pub fn polish(&self, states: &mut [UnitState], rows: &[Row]) -> usize {
+        let mut moved = 0;
+        for st in states.iter_mut() {
+            let r = self.unit_range(st.unit);
+            let (sens, trig) = (&self.sensors[r.clone()], &self.trig[r]);
+            if !near_a_sensor(&st.x, sens, rows) {
+                continue;
+            }
+            let here = Self::sums::<false>(&st.x, sens, trig, rows).cost;
+            let mut best = (st.x, here);
+            let dir = |k: usize| {
+                let Row { sb, cb, .. } = rows[sens[k] as usize];
+                let (sz, cz) = trig[k];
+                (sz * cb - cz * sb, cz * cb + sz * sb)
+            };
+            for a in 0..sens.len() {
+                for b in a + 1..sens.len() {
+                    let (ra_, rb_) = (&rows[sens[a] as usize], &rows[sens[b] as usize]);
+                    let ua = Point::new(dir(a).0, dir(a).1);
+                    let ub = Point::new(dir(b).0, dir(b).1);
+                    let Some(t) = crate::geometry::triangulate_units(
+                        &Point::new(ra_.x, ra_.y),
+                        &ua,
+                        &Point::new(rb_.x, rb_.y),
+                        &ub,
+                    ) else {
+                        continue;
+                    };
+                    if !(t.range_a > 0.0 && t.range_b > 0.0) {
+                        continue;
+                    }
+                    let (x, acc) = self.descend::<false>(t.point, sens, trig, rows);
+                    if acc.cost < best.1 {
+                        best = (x, acc.cost);
+                    }
+                }
+            }
+            if best.1 < here - POLISH_GAIN {
+                st.x = best.0;
+                st.anchor = best.0;
+                moved += 1;
+            }
+        }
+        moved
     }
 
     /// The one kernel of [`NuisanceBlocks::information`]: `p_i = w_i H_iᵀ`, `U = Σ p_i H_i`
@@ -506,6 +700,7 @@ impl NuisanceBlocks for UnitPositions<'_> {
         out.unit = st.unit;
         out.t0 = st.t0;
         out.x = st.x + dx;
+        out.anchor = st.x;
         self.settle::<F>(out, trial.rows, flags, trial.reduce, work, sums);
     }
 

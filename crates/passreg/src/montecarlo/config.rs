@@ -23,7 +23,7 @@ pub struct MonteCarloConfig {
     /// Keep every run's estimates in [`super::MonteCarloReport::run_estimates`].
     pub keep_runs: bool,
     /// The motion model whose bound the report carries (the one the ML estimator uses,
-    /// math.md §10); default none, the per-scan bound.
+    /// math.md §11); default none, the per-scan bound.
     #[serde(default)]
     pub motion: crate::ml::MotionConfig,
 }

@@ -237,7 +237,7 @@ pub(super) fn needs_per_run_bound(scenario: &Scenario) -> bool {
 
 /// The Cramér–Rao bound (radians²) of the (unit, sensor) pairs of `m` at the true
 /// positions ([`crate::crlb::crlb`], math.md §7), or with a motion model its bound
-/// ([`crate::crlb_motion::crlb_motion`], math.md §10).
+/// ([`crate::crlb_motion::crlb_motion`], math.md §11).
 pub(super) fn bound(
     sensors: &[Sensor],
     truth: &Trajectory,

@@ -78,6 +78,7 @@ impl Estimator for Oracle {
             positions: vec![None; m.n_units()],
             cost: None,
             details: crate::MethodDetails::Mlr(Default::default()),
+            warnings: Vec::new(),
         })
     }
 }

@@ -42,7 +42,7 @@
 //! * `raw.rs`: the TOML tables as read, with spans for line numbers;
 //! * `check.rs`: raw tables → checked types, one function per table and per kind of motion.
 //!
-//! **Asynchronous scenarios** (issue 11, math.md §10; `scenarios/async_four.toml`): every
+//! **Asynchronous scenarios** (issue 11, math.md §11; `scenarios/async_four.toml`): every
 //! sensor has its own clock and rate, every target moves in continuous time.
 //!
 //! ```toml

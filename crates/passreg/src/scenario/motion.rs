@@ -1,7 +1,7 @@
 //! The motion of a target: the checked forms (parametric in the scan number, constant
 //! speed along waypoints, an explicit table) and their sampling into one position per scan.
 //!
-//! Targets in continuous time (issue 11, math.md §10: parametric in seconds, waypoints with
+//! Targets in continuous time (issue 11, math.md §11: parametric in seconds, waypoints with
 //! a speed per second) are the variants [`Motion::TimeParametric`] and
 //! [`Motion::TimeWaypoints`], sampled at the times of their sensors by
 //! [`Target::position_at`]; their `positions` hold one sample per second (the whole

@@ -1,5 +1,5 @@
 //! An asynchronous, timestamped data set for the motion-model benchmark and examples
-//! (math.md §10): five sensors with their own period, phase and jitter, ten targets at
+//! (math.md §11): five sensors with their own period, phase and jitter, ten targets at
 //! constant velocity, every sensor seeing every target.
 #![allow(dead_code)]
 

@@ -1,4 +1,4 @@
-//! Motion models (math.md §10) against an independent dense Levenberg–Marquardt over every
+//! Motion models (math.md §11) against an independent dense Levenberg–Marquardt over every
 //! unknown (biases, offsets, every target parameter; the NCV prior as whitened residuals).
 
 // Matrix code reads best with explicit indices.

@@ -40,8 +40,8 @@ pub mod scenario;
 pub mod sensor;
 pub mod settings;
 pub mod simulation;
-pub mod time;
 pub mod stats;
+pub mod time;
 pub mod trajectory;
 
 pub use config::Config;

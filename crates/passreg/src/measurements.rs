@@ -285,6 +285,20 @@ impl Measurements {
         self
     }
 
+    /// Measurements whose unit keys are times in nanoseconds since the Unix epoch, rebased
+    /// on their earliest time (the file's reference epoch, math.md §11).
+    pub(crate) fn into_timed(mut self, format: TimeFormat) -> Self {
+        let epoch = self.units.iter().map(|k| k.scan).min().unwrap_or(0);
+        for k in &mut self.units {
+            k.scan -= epoch;
+        }
+        self.time = Some(TimeAxis {
+            epoch: Timestamp(epoch),
+            format,
+        });
+        self
+    }
+
     /// The time axis of timestamped measurements; `None` for scans.
     pub fn time_axis(&self) -> Option<TimeAxis> {
         self.time

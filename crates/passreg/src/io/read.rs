@@ -139,14 +139,29 @@ pub fn parse_measurements(
 pub(super) struct MeasurementRows {
     groups: Vec<Grouper>,
     targets: Vec<String>,
+    /// With a `time` column: how its first row wrote the time.
+    time_format: Option<crate::time::TimeFormat>,
 }
 
 /// Reads and checks every row of a measurement table (first part of
 /// [`parse_measurements`]).
 pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Result<MeasurementRows> {
-    // The unit's key. `time` (issue 11) would be a second, exclusive key column here, read
-    // by its own check of `field` into the same ordered key.
-    let scan = t.column("scan", Kind::Integer)?;
+    // The unit's key: `scan`, or `time` (math.md §11: seconds or ISO 8601 UTC, kept as
+    // nanoseconds since the Unix epoch, then rebased on the file's earliest time).
+    let time = t.optional_column("time", Kind::Text);
+    let scan = match (t.optional_column("scan", Kind::Integer), time) {
+        (Some(_), Some(_)) => {
+            return Err(t.origin().error(
+                None,
+                Some("time"),
+                "and scan are both columns: a file has one or the other",
+            ));
+        }
+        (Some(s), None) => Some(s),
+        (None, Some(_)) => None,
+        (None, None) => return Err(t.missing_column("scan")),
+    };
+    let mut time_format = None;
     let sensor = t.column("sensor", Kind::Text)?;
     let azimuth = t.column("azimuth_deg", Kind::Number)?;
     let target = t.optional_column("target", Kind::Text);
@@ -159,7 +174,16 @@ pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Resul
     let mut last_target = 0u32;
     let mut any = false;
     while t.next_row()? {
-        let k = t.integer(scan)?;
+        let k = match (scan, time) {
+            (Some(c), _) => t.integer(c)?,
+            (None, Some(c)) => {
+                let (ts, format) = crate::time::Timestamp::parse(t.text(c)?)
+                    .map_err(|m| t.error(Some("time"), m))?;
+                time_format.get_or_insert(format);
+                ts.0
+            }
+            (None, None) => unreachable!("checked above"),
+        };
         let id = t.text(sensor)?;
         let Some(s) = index.get(id) else {
             return Err(t.error(
@@ -204,10 +228,15 @@ pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Resul
                 &targets[last_target as usize],
                 &row,
                 first,
+                time.is_some(),
             ));
         }
     }
-    Ok(MeasurementRows { groups, targets })
+    Ok(MeasurementRows {
+        groups,
+        targets,
+        time_format,
+    })
 }
 
 /// Groups the rows of every target into units and assembles the measurements (second part
@@ -220,6 +249,7 @@ pub(super) fn group_measurements(
     let MeasurementRows {
         mut groups,
         mut targets,
+        time_format,
     } = rows;
     // Targets in order of first appearance.
     let mut order: Vec<usize> = (0..groups.len())
@@ -239,7 +269,9 @@ pub(super) fn group_measurements(
         let g = std::mem::take(&mut groups[old]);
         let (mut units, offsets, sensor_of, azimuth_rad) = g
             .finish()
-            .map_err(|(r, first)| duplicate(origin, sensors, &targets[old], &r, first))?;
+            .map_err(|(r, first)| {
+                duplicate(origin, sensors, &targets[old], &r, first, time_format.is_some())
+            })?;
         for u in &mut units {
             u.target = new as u32;
         }
@@ -264,14 +296,18 @@ pub(super) fn group_measurements(
     offsets.shrink_to_fit();
     sensor_of.shrink_to_fit();
     azimuth_rad.shrink_to_fit();
-    Ok(Measurements::from_sorted_parts(
+    let m = Measurements::from_sorted_parts(
         sensors.len(),
         labels,
         units,
         offsets,
         sensor_of,
         azimuth_rad,
-    ))
+    );
+    Ok(match time_format {
+        Some(format) => m.into_timed(format),
+        None => m,
+    })
 }
 
 /// The error for a row that repeats the (target, scan, sensor) of row `first` (a line of a
@@ -282,11 +318,23 @@ pub(super) fn duplicate(
     label: &str,
     r: &Row,
     first: u32,
+    timed: bool,
 ) -> crate::Error {
     let unit = if label.is_empty() {
         format!("scan {}", r.scan)
     } else {
         format!("target \"{label}\" scan {}", r.scan)
+    };
+    // With a time column the key is a time (nanoseconds since the Unix epoch).
+    let unit = if timed {
+        let t = crate::time::Timestamp(r.scan);
+        if label.is_empty() {
+            format!("time {t}")
+        } else {
+            format!("target \"{label}\" time {t}")
+        }
+    } else {
+        unit
     };
     origin.error(
         Some(u64::from(r.at)),

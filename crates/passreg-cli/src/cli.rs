@@ -175,6 +175,11 @@ pub struct EstimateArgs {
     /// Also estimate each sensor's noise from the residuals (JSON `sigma_deg_estimated`).
     #[arg(long)]
     pub estimate_sigma: bool,
+    /// Outlier-resistant estimation, any method: units whose bearings do not fit are left
+    /// out (or their worst bearing) and the estimate is made again; what was left out is
+    /// listed with the outliers (weight 0).
+    #[arg(long)]
+    pub robust: bool,
     /// A sensor without usable data is an error (default: a warning, its bias not
     /// estimated).
     #[arg(long)]
@@ -234,6 +239,9 @@ pub struct MontecarloArgs {
     /// estimator on the shorter data, which costs about ten times the plain experiment.
     #[arg(long, default_value_t = 0)]
     pub scan_step: usize,
+    /// Outlier-resistant estimation for every method (see `estimate --help`).
+    #[arg(long)]
+    pub robust: bool,
     /// Report options.
     #[command(flatten)]
     pub report: ReportArgs,

@@ -297,3 +297,72 @@ fn not_converged_fails_on_warning_with_the_full_report() {
     // Clean and converged: exit 0 even with the flag.
     estimate(&s, &m, &["--fail-on-warning"]).success();
 }
+
+/// `--robust` (any method): the same seven wild azimuths are left out, listed with weight 0,
+/// the fit is plausible again, and the biases move back towards the clean estimate.
+#[test]
+fn robust_estimates_leave_the_wild_azimuths_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let [s, _, _] = write_paper(dir.path(), false, |_, _| true);
+    let mut clean = String::from("scan,sensor,azimuth_deg\n");
+    let mut wild = clean.clone();
+    for k in 1..=100 {
+        for (i, (id, x, y, _, b)) in PAPER_SENSORS.iter().enumerate() {
+            let noise = 0.3 * PAPER_SENSORS[i].3 * ((k * 37 + i as i64 * 11) % 17 - 8) as f64 / 8.0;
+            let z = azimuth_deg((*x, *y), paper_point(k)) + b + noise;
+            let w = if i == 1 && k % 14 == 0 { 25.0 } else { 0.0 };
+            let _ = writeln!(clean, "{k},{id},{z}");
+            let _ = writeln!(wild, "{k},{id},{}", z + w);
+        }
+    }
+    let clean = write(dir.path(), "clean.csv", clean);
+    let wild = write(dir.path(), "wild.csv", wild);
+    for method in ["ml", "mlr", "mmlr"] {
+        let reference =
+            json_of(&estimate(&s, &clean, &["--method", method, "--format", "json"]).success());
+        let plain =
+            json_of(&estimate(&s, &wild, &["--method", method, "--format", "json"]).success());
+        let a = estimate(
+            &s,
+            &wild,
+            &["--method", method, "--format", "json", "--robust"],
+        )
+        .success();
+        let v = json_of(&a);
+        let d = &v["diagnostics"];
+        assert_eq!(v["settings"]["robust"], true, "{method}");
+        assert!(plain["settings"].get("robust").is_none(), "{method}");
+        assert!(d["chi2_p_value"].as_f64().unwrap() > 1e-3, "{method}: {d}");
+        let mut left_out: Vec<i64> = d["outliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|o| o["weight"].as_f64() == Some(0.0))
+            .map(|o| o["scan"].as_i64().unwrap())
+            .collect();
+        // A unit of three bearings is left out whole (each of its bearings is listed).
+        left_out.sort_unstable();
+        left_out.dedup();
+        assert!(
+            (1..=100)
+                .filter(|k| k % 14 == 0)
+                .all(|k| left_out.contains(&k)),
+            "{method}: {left_out:?}"
+        );
+        assert!(left_out.len() <= 10, "{method}: {left_out:?}");
+        let error = |r: &Value| {
+            (0..3)
+                .map(|i| {
+                    let b = |v: &Value| v["sensors"][i]["bias_deg"].as_f64().unwrap();
+                    (b(r) - b(&reference)).abs()
+                })
+                .fold(0.0, f64::max)
+        };
+        assert!(
+            error(&v) < 0.25 * error(&plain),
+            "{method}: robust {} plain {}",
+            error(&v),
+            error(&plain)
+        );
+    }
+}

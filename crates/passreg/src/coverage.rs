@@ -199,7 +199,13 @@ pub fn estimate_covered(
             }
             MethodDetails::Mlr(d)
         }
-        other => other,
+        MethodDetails::Ml(mut d) => {
+            for (u, sensor, _) in d.downweighted.iter_mut() {
+                *u = unit_of_sub[*u];
+                *sensor = kept[*sensor as usize] as u32;
+            }
+            MethodDetails::Ml(d)
+        }
     };
     Ok(CoveredEstimate {
         estimate: Estimate {

@@ -126,6 +126,9 @@ pub struct MlDetails {
     /// The scaled condition number of the reduced information at the estimate
     /// ([`crate::information::scaled_condition_number`]).
     pub condition_number: f64,
+    /// The measurements a robust estimate left out (see [`crate::ml`]'s `robust.rs`), as
+    /// (unit index, sensor index, weight 0), sorted.
+    pub downweighted: Vec<(usize, u32, f64)>,
 }
 
 /// The per-method part of an [`Estimate`].
@@ -190,6 +193,15 @@ impl Estimate {
         match &self.details {
             MethodDetails::Mlr(d) => &d.substituted_units,
             MethodDetails::Ml(_) => &[],
+        }
+    }
+
+    /// The measurements a robust estimate down-weighted or left out: (unit index, sensor
+    /// index, weight), weight 0 for a measurement left out; empty without `robust`.
+    pub fn downweighted(&self) -> &[(usize, u32, f64)] {
+        match &self.details {
+            MethodDetails::Mlr(d) => &d.downweighted,
+            MethodDetails::Ml(d) => &d.downweighted,
         }
     }
 

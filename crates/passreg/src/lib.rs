@@ -35,6 +35,7 @@ pub mod mlr;
 pub mod montecarlo;
 pub mod observability;
 pub mod report;
+pub mod robust;
 pub mod scenario;
 pub mod sensor;
 pub mod settings;

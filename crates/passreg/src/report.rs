@@ -83,6 +83,9 @@ pub struct ReportSettings {
     /// MLR / modified MLR: the primary pair (sensor ids).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub primary: Option<[String; 2]>,
+    /// Whether the estimate was robust (`--robust`; stated only when it was).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub robust: bool,
 }
 
 impl ReportSettings {
@@ -113,6 +116,7 @@ impl ReportSettings {
             min_crossing_deg: (method == Method::Mmlr)
                 .then(|| degrees_exact(settings.min_crossing_rad)),
             primary,
+            robust: settings.robust,
         }
     }
 }

@@ -52,7 +52,10 @@ impl EstimatorSettings {
 
     /// The configuration of exact ML with these settings.
     pub fn ml_config(&self) -> MlConfig {
-        let mut config = MlConfig::default();
+        let mut config = MlConfig {
+            robust: self.robust,
+            ..MlConfig::default()
+        };
         if let Some(n) = self.max_iterations {
             config.max_iterations = n;
         }

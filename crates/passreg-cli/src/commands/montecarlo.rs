@@ -29,6 +29,7 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
         settings.epsilon_rad = e.to_radians();
     }
     settings.min_crossing_rad = args.min_crossing_deg.to_radians();
+    settings.robust = args.robust;
     let epsilon_rad = settings.epsilon_rad;
     let estimators = build_estimators(&methods, &settings)?;
     let config = MonteCarloConfig {

@@ -143,8 +143,8 @@ pub fn analyse(
         _ => vec![1.0; measurements.len()],
     };
     let mut robust = options.weights.is_some();
-    if let MethodDetails::Mlr(d) = &estimate.details {
-        for &(u, sensor, w) in &d.downweighted {
+    {
+        for &(u, sensor, w) in estimate.downweighted() {
             if let Some(k) = measurements
                 .unit(u)
                 .sensors

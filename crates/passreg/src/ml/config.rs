@@ -36,6 +36,10 @@ pub struct MlConfig {
     /// Where the iteration starts, radians, one per sensor (default `None`: from a bias-free
     /// start, see the module docs). The units start at their bearings corrected by it.
     pub initial_bias_rad: Option<Vec<f64>>,
+    /// Outlier-resistant estimation (default false): χ² gating of units with refits, the
+    /// measurements left out listed in [`MlDetails::downweighted`](crate::estimator::MlDetails)
+    /// (see `ml/robust.rs`).
+    pub robust: bool,
 }
 
 impl Default for MlConfig {
@@ -49,6 +53,7 @@ impl Default for MlConfig {
             min_reciprocal_condition: MIN_RECIPROCAL_CONDITION,
             damp_positions: false,
             initial_bias_rad: None,
+            robust: false,
         }
     }
 }

@@ -193,6 +193,19 @@ impl Estimator for MlEstimator {
     /// (else of lowest cost) is returned, its biases wrapped to (−π, π].
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
+        if self.config.robust {
+            let plain = |m: &Measurements, start: Option<&[f64]>| {
+                let cfg = MlConfig {
+                    robust: false,
+                    initial_bias_rad: start
+                        .map(<[f64]>::to_vec)
+                        .or_else(|| self.config.initial_bias_rad.clone()),
+                    ..self.config.clone()
+                };
+                crate::config::Config::check(&cfg)?.estimate(sensors, m)
+            };
+            return crate::robust::estimate_robust(sensors, measurements, plain);
+        }
         let initial = self.config.initial_bias_rad.as_deref();
         let first = self.iterate(sensors, measurements, initial);
         let needs_search = match &first {
@@ -576,6 +589,7 @@ impl MlEstimator {
                 two_stages,
                 global_search: false,
                 condition_number,
+                downweighted: Vec::new(),
             }),
         })
     }

@@ -76,7 +76,6 @@ pub mod conditioning;
 mod covariance;
 mod linearise;
 mod reference;
-pub mod robust;
 #[cfg(test)]
 mod tests;
 
@@ -118,9 +117,10 @@ pub struct MlrConfig {
     pub min_crossing_rad: f64,
     /// `true` for the modified MLR (blind-spot substitution, math.md §5), `false` for MLR.
     pub modified: bool,
-    /// Outlier-resistant estimation (math.md §5c, [`robust`]): units whose re-fitted
+    /// Outlier-resistant estimation ([`crate::robust`], math.md §9): units whose re-fitted
     /// bearings are implausible are dropped (or, with four or more bearings, their worst
-    /// bearing) and the estimate is refitted. Default `false`.
+    /// bearing) and the estimate is refitted, starting from what the robust exact ML left
+    /// out. Default `false`.
     pub robust: bool,
 }
 
@@ -456,7 +456,23 @@ impl Estimator for MlrEstimator {
         check_inputs(sensors, measurements)?;
         let settings = self.settings(sensors.len())?;
         if self.config.robust {
-            robust::estimate(self, sensors, measurements, settings)
+            let plain = MlrEstimator {
+                config: MlrConfig {
+                    robust: false,
+                    ..self.config.clone()
+                },
+            };
+            let ml = crate::ml::MlConfig {
+                robust: true,
+                ..Default::default()
+            };
+            let seed: std::collections::BTreeSet<(usize, u32)> = crate::config::Config::check(&ml)?
+                .estimate(sensors, measurements)
+                .map(|e| e.downweighted().iter().map(|&(u, i, _)| (u, i)).collect())
+                .unwrap_or_default();
+            crate::robust::estimate_robust_from(sensors, measurements, seed, |m, _| {
+                plain.estimate(sensors, m)
+            })
         } else {
             self.run(sensors, measurements, settings, None)
         }

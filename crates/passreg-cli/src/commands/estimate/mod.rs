@@ -62,7 +62,7 @@ fn settings(args: &EstimateArgs, sensors: &[Sensor]) -> anyhow::Result<Estimator
         max_iterations: args.max_iterations,
         min_crossing_rad: deg_to_rad(args.min_crossing_deg),
         primary,
-        ..EstimatorSettings::default()
+        robust: args.robust,
     })
 }
 

@@ -1,0 +1,398 @@
+//! Outlier-resistant estimation for every method (`robust` in each method's config,
+//! math.md §9 "Robustness"): χ² gating of units with refits.
+//!
+//! A unit of `m` bearings, its position re-fitted at the estimated biases
+//! ([`crate::diagnostics::refit`]: the exact-ML position, whatever the method), has the cost `c_k = Σ (r_i/σ_i)²`, which
+//! for clean data follows `χ²(m − 2)`. A bearing replaced by a wild value makes it huge. The
+//! gate of a round is
+//!
+//! ```text
+//! c_k > s · χ²_{0.999}(m − 2),   s = max(1, median_k(c_k / (m_k − 2)) / ν̃)
+//! ```
+//!
+//! (`ν̃ = 0.4549`, the median of `χ²(1)`, which makes `s` ≈ 1 on clean data and absorbs
+//! noise that is larger than the sensor file says), and `s` may only shrink from round to
+//! round, so the gate tightens as the fit sheds its outliers. A unit over the gate loses its
+//! worst bearing (largest `|r|/σ`) when it has four or more and the rest then passes the
+//! gate refitted; otherwise the whole unit is left out: with three bearings a unit has no
+//! redundancy left to tell which one is wrong, and the best an estimator can do is to drop
+//! that unit's information (at 5 % contamination 14 % of the units, about 1.08 × √CRLB).
+//! The method then estimates again without what was left out (exact ML from the last
+//! biases), until the set left out no longer changes ([`ROUNDS`] at most).
+//!
+//! On clean data about one unit in a thousand is left out (the 0.999 quantile): the loss of
+//! efficiency is of that order.
+
+use std::collections::BTreeSet;
+
+use crate::error::Result;
+use crate::estimator::{Estimate, MethodDetails};
+use crate::geometry::{Point, azimuth};
+use crate::measurements::{Measurements, Record};
+use crate::sensor::Sensor;
+use crate::stats::chi_square_quantile;
+
+/// Most rounds of gating and refitting.
+pub const ROUNDS: usize = 8;
+
+/// The probability of the χ² quantile of the gate.
+pub const GATE_PROBABILITY: f64 = 0.999;
+
+/// The median of `χ²(1)`.
+const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_7;
+
+/// The robust estimate of the module docs. `fit(m, start)` is the method's plain estimate
+/// of the measurements `m`, from the biases `start` where the method can use a start.
+/// The measurements left out are in the estimate's `downweighted` (weight 0).
+pub fn estimate_robust(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    fit: impl Fn(&Measurements, Option<&[f64]>) -> Result<Estimate>,
+) -> Result<Estimate> {
+    estimate_robust_from(sensors, measurements, BTreeSet::new(), fit)
+}
+
+/// [`estimate_robust`] with the measurements `dropped` (unit index, sensor index) left out
+/// from the start (e.g. those the robust exact ML left out, for the MLRs, whose first
+/// estimate an outlier can pull too far for the gate to recover).
+pub fn estimate_robust_from(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    mut dropped: BTreeSet<(usize, u32)>,
+    fit: impl Fn(&Measurements, Option<&[f64]>) -> Result<Estimate>,
+) -> Result<Estimate> {
+    let mut est = if dropped.is_empty() {
+        fit(measurements, None)?
+    } else {
+        let kept = without(measurements, &dropped);
+        map_back(fit(&kept, None)?, measurements, &kept)
+    };
+    let mut scale = f64::INFINITY;
+    for _ in 0..ROUNDS {
+        let (gated, s) = gate(sensors, measurements, &est, &dropped, scale);
+        scale = s;
+        if gated == dropped {
+            break;
+        }
+        dropped = gated;
+        let kept = without(measurements, &dropped);
+        let e = fit(&kept, Some(est.bias_rad.as_slice()))?;
+        est = map_back(e, measurements, &kept);
+    }
+    let left_out: Vec<(usize, u32, f64)> = dropped.iter().map(|&(u, i)| (u, i, 0.0)).collect();
+    match &mut est.details {
+        MethodDetails::Ml(d) => d.downweighted = left_out,
+        MethodDetails::Mlr(d) => d.downweighted = left_out,
+    }
+    Ok(est)
+}
+
+/// The measurements left out by the gate at `est` (unit index, sensor index), and the scale
+/// of this round (the smaller of `scale` and the data's).
+fn gate(
+    sensors: &[Sensor],
+    m: &Measurements,
+    est: &Estimate,
+    dropped: &BTreeSet<(usize, u32)>,
+    scale: f64,
+) -> (BTreeSet<(usize, u32)>, f64) {
+    // Normalised residuals of every used unit, its position re-fitted at the estimated
+    // biases, with what is left out excluded.
+    let beta: Vec<f64> = est.bias_rad.iter().copied().collect();
+    let offsets = m.offsets();
+    let keep: Vec<bool> = (0..m.n_units())
+        .flat_map(|u| {
+            let unit = m.unit(u);
+            unit.sensors
+                .iter()
+                .map(move |&i| !dropped.contains(&(u, i)))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    debug_assert_eq!(keep.len(), offsets[m.n_units()]);
+    let fits = crate::diagnostics::refit::refit_positions(
+        sensors,
+        m,
+        &beta,
+        Some(&est.positions),
+        Some(&keep),
+    );
+    let mut units: Vec<(usize, Vec<(u32, f64)>)> = Vec::new();
+    for (u, unit) in m.units().enumerate() {
+        let Some(x): Option<Point> = fits[u].as_ref().map(|f| f.position) else {
+            continue;
+        };
+        let terms: Vec<(u32, f64)> = unit
+            .sensors
+            .iter()
+            .zip(unit.azimuth_rad)
+            .filter(|(i, _)| !dropped.contains(&(u, **i)))
+            .map(|(&i, &z)| {
+                let s = &sensors[i as usize];
+                let r =
+                    crate::angle::wrap_pi(z - est.bias_rad[i as usize] - azimuth(&s.position, &x));
+                (i, r / s.sigma_rad)
+            })
+            .collect();
+        if terms.len() >= 3 {
+            units.push((u, terms));
+        }
+    }
+    // The robust scale: the median of the cost per degree of freedom over ν̃.
+    let mut per_dof: Vec<f64> = units
+        .iter()
+        .map(|(_, t)| t.iter().map(|(_, r)| r * r).sum::<f64>() / (t.len() - 2) as f64)
+        .collect();
+    per_dof.sort_by(f64::total_cmp);
+    let median = per_dof.get(per_dof.len() / 2).copied().unwrap_or(1.0);
+    let scale = scale.min((median / MEDIAN_CHI2_1).max(1.0));
+    let limit = |dof: usize| scale * chi_square_quantile(GATE_PROBABILITY, dof as f64);
+    // Units dropped whole keep that status (their positions were not refitted).
+    let mut out: BTreeSet<(usize, u32)> = BTreeSet::new();
+    let used: BTreeSet<usize> = units.iter().map(|(u, _)| *u).collect();
+    for &(u, i) in dropped {
+        if !used.contains(&u) {
+            out.insert((u, i));
+        }
+    }
+    for (u, terms) in &units {
+        // What the gate left out of this unit before stays out.
+        for &(du, di) in dropped {
+            if du == *u {
+                out.insert((du, di));
+            }
+        }
+        let cost: f64 = terms.iter().map(|(_, r)| r * r).sum();
+        if cost <= limit(terms.len() - 2) {
+            continue;
+        }
+        let worst = terms
+            .iter()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .map(|&(i, _)| i)
+            .unwrap_or(0);
+        let rest: Vec<(u32, f64)> = terms.iter().copied().filter(|(i, _)| *i != worst).collect();
+        if rest.len() >= 3 && refit_passes(sensors, m, *u, &rest, est, limit(rest.len() - 2)) {
+            out.insert((*u, worst));
+        } else {
+            for &(i, _) in terms {
+                out.insert((*u, i));
+            }
+        }
+    }
+    (out, scale)
+}
+
+/// Whether unit `u` without its worst bearing, refitted at the biases of `est`, passes the
+/// gate `limit`.
+fn refit_passes(
+    sensors: &[Sensor],
+    m: &Measurements,
+    u: usize,
+    rest: &[(u32, f64)],
+    est: &Estimate,
+    limit: f64,
+) -> bool {
+    let unit = m.unit(u);
+    let keep: Vec<bool> = unit
+        .sensors
+        .iter()
+        .map(|i| rest.iter().any(|(j, _)| j == i))
+        .collect();
+    let beta: Vec<f64> = est.bias_rad.iter().copied().collect();
+    crate::diagnostics::refit::fit_unit(sensors, &unit, &beta, est.positions[u], Some(&keep))
+        .is_some_and(|fit| fit.cost <= limit)
+}
+
+/// The measurements without the rows of `dropped` (units that lose every row disappear).
+fn without(m: &Measurements, dropped: &BTreeSet<(usize, u32)>) -> Measurements {
+    let mut records = Vec::with_capacity(m.len());
+    for (u, unit) in m.units().enumerate() {
+        for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+            if !dropped.contains(&(u, i)) {
+                records.push(Record {
+                    target: m.target_label(unit.key).to_owned(),
+                    scan: unit.key.scan,
+                    sensor: i as usize,
+                    azimuth_rad: z,
+                });
+            }
+        }
+    }
+    // The rows of `m` are unique per (target, scan, sensor), so are any of them.
+    Measurements::from_records(m.n_sensors(), &records).expect("rows of valid measurements")
+}
+
+/// The estimate `e` of `kept` (a subset of the units of `m`) with its per-unit results
+/// indexed by the units of `m`.
+fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -> Estimate {
+    let mut positions = vec![None; m.n_units()];
+    for (j, key) in kept.unit_keys().iter().enumerate() {
+        if let Some(u) = m.find_unit(kept.target_label(*key), key.scan) {
+            positions[u] = e.positions[j];
+        }
+    }
+    e.positions = positions;
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::RngExt;
+
+    use super::*;
+    use crate::angle::wrap_pi;
+    use crate::estimator::Method;
+    use crate::scenario::Scenario;
+    use crate::settings::{EstimatorSettings, build_estimator};
+    use crate::simulation::{run_rng, simulate_measurements};
+
+    /// `m` with a fraction `p` of its azimuths replaced by uniform values in (−π, π], and
+    /// the indices replaced.
+    pub(crate) fn contaminate(m: &Measurements, p: f64, seed: u64) -> (Measurements, Vec<usize>) {
+        let mut rng = run_rng(seed, 1_000_000);
+        let mut replaced = Vec::new();
+        let mut k = 0;
+        type Labelled = (String, i64, Vec<(usize, f64)>);
+        let units: Vec<Labelled> = m
+            .units()
+            .map(|u| {
+                let obs = u
+                    .sensors
+                    .iter()
+                    .zip(u.azimuth_rad)
+                    .map(|(&s, &z)| {
+                        let z = if rng.random_bool(p) {
+                            replaced.push(k);
+                            rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
+                        } else {
+                            z
+                        };
+                        k += 1;
+                        (s as usize, z)
+                    })
+                    .collect();
+                (m.target_label(u.key).to_owned(), u.key.scan, obs)
+            })
+            .collect();
+        let out = Measurements::from_units(
+            m.n_sensors(),
+            units.iter().map(|(t, s, o)| (t.as_str(), *s, o.as_slice())),
+        )
+        .unwrap();
+        (out, replaced)
+    }
+
+    /// Per method (exact ML, MLR, modified MLR): the pooled RMSE `sqrt(mean Σ_i e_i² / n)`
+    /// in degrees over `runs` paper data sets, (plain on clean data, robust on clean data,
+    /// robust on data with a fraction `p` of outliers), on the same noise.
+    fn study(runs: u64, p: f64) -> [(f64, f64, f64); 3] {
+        let scenario = Scenario::paper();
+        let truth = scenario.true_biases_rad();
+        let mut out = [(0.0, 0.0, 0.0); 3];
+        for (o, method) in out.iter_mut().zip(Method::ALL) {
+            let settings = EstimatorSettings::for_scenario(&scenario);
+            let plain = build_estimator(method, &settings).unwrap();
+            let robust = build_estimator(
+                method,
+                &EstimatorSettings {
+                    robust: true,
+                    ..settings
+                },
+            )
+            .unwrap();
+            let sq = |e: &Estimate| {
+                e.bias_rad
+                    .iter()
+                    .zip(&truth)
+                    .map(|(b, t)| wrap_pi(b - t).to_degrees().powi(2))
+                    .sum::<f64>()
+                    / truth.len() as f64
+            };
+            for run in 0..runs {
+                let m = simulate_measurements(&scenario, &mut run_rng(21, run));
+                let (bad, _) = contaminate(&m, p, run);
+                o.0 += sq(&plain.estimate(&scenario.sensors, &m).unwrap());
+                o.1 += sq(&robust.estimate(&scenario.sensors, &m).unwrap());
+                o.2 += sq(&robust.estimate(&scenario.sensors, &bad).unwrap());
+            }
+            *o = (
+                (o.0 / runs as f64).sqrt(),
+                (o.1 / runs as f64).sqrt(),
+                (o.2 / runs as f64).sqrt(),
+            );
+        }
+        out
+    }
+
+    /// Issue 10 item 4, small version (the full one is `examples/robust_study.rs`): on
+    /// clean data the robust variant costs at most 5 %, and with 5 % outliers every robust
+    /// method stays within 1.3 × its clean RMSE.
+    #[test]
+    fn robust_estimates_resist_five_percent_outliers() {
+        for (method, (clean, robust_clean, robust_bad)) in Method::ALL.iter().zip(study(12, 0.05)) {
+            assert!(
+                robust_clean <= 1.05 * clean,
+                "{method}: {robust_clean} vs {clean}"
+            );
+            assert!(
+                robust_bad <= 1.3 * clean,
+                "{method}: {robust_bad} vs {clean}"
+            );
+        }
+    }
+
+    /// Without the robust variant the same outliers ruin the estimate (the test above can
+    /// fail), and the robust one lists the outliers it left out.
+    #[test]
+    fn outliers_ruin_plain_estimates_and_are_listed_by_the_robust_ones() {
+        let scenario = Scenario::paper();
+        let m = simulate_measurements(&scenario, &mut run_rng(21, 0));
+        let (bad, replaced) = contaminate(&m, 0.05, 0);
+        assert!(replaced.len() >= 5, "{}", replaced.len());
+        let truth = scenario.true_biases_rad();
+        let worst = |e: &Estimate| {
+            e.bias_rad
+                .iter()
+                .zip(&truth)
+                .fold(0.0f64, |a, (b, t)| a.max((b - t).abs().to_degrees()))
+        };
+        for method in Method::ALL {
+            let settings = EstimatorSettings::default();
+            let plain = build_estimator(method, &settings).unwrap();
+            let plain_err = plain.estimate(&scenario.sensors, &bad).map(|e| worst(&e));
+            assert!(
+                plain_err.as_ref().is_err() || *plain_err.as_ref().unwrap() > 1.0,
+                "{method}: {plain_err:?}"
+            );
+            let e = build_estimator(
+                method,
+                &EstimatorSettings {
+                    robust: true,
+                    ..settings
+                },
+            )
+            .unwrap()
+            .estimate(&scenario.sensors, &bad)
+            .unwrap();
+            assert!(worst(&e) < 0.8, "{method}: {}", worst(&e));
+            let offsets = bad.offsets();
+            let listed_unit = |k: usize| {
+                let u = offsets.partition_point(|&o| o <= k) - 1;
+                e.downweighted().iter().any(|&(v, _, w)| v == u && w == 0.0)
+            };
+            // Every unit holding an outlier that moved its bearing by more than 15° is left out.
+            for &k in &replaced {
+                let moved = wrap_pi(bad.azimuths_rad()[k] - m.azimuths_rad()[k]).abs();
+                if moved > 15f64.to_radians() {
+                    assert!(
+                        listed_unit(k),
+                        "measurement {k} (moved {:.1}°)",
+                        moved.to_degrees()
+                    );
+                }
+            }
+            assert!(e.units_used < 100 && e.units_used >= 80, "{}", e.units_used);
+        }
+    }
+}

@@ -40,6 +40,10 @@ pub struct MlConfig {
     /// Where the iteration starts, radians, one per sensor (default `None`: from a bias-free
     /// start, see the module docs). The units start at their bearings corrected by it.
     pub initial_bias_rad: Option<Vec<f64>>,
+    /// Outlier-resistant estimation (default false): χ² gating of units with refits, the
+    /// measurements left out listed in [`MlDetails::downweighted`](crate::estimator::MlDetails)
+    /// (see `ml/robust.rs`).
+    pub robust: bool,
 }
 
 impl Default for MlConfig {
@@ -54,6 +58,7 @@ impl Default for MlConfig {
             damp_positions: false,
             motion: MotionConfig::default(),
             initial_bias_rad: None,
+            robust: false,
         }
     }
 }

@@ -771,6 +771,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
             two_stages: false,
             global_search: false,
             condition_number: crate::information::scaled_condition_number(&sol.information),
+            downweighted: Vec::new(),
             motion: Some(Box::new(MotionDetails {
                 motion: mc.motion,
                 time_offset_s,

@@ -267,11 +267,16 @@ pub(super) fn group_measurements(
     let mut parts: Option<Parts> = None;
     for (new, &old) in order.iter().enumerate() {
         let g = std::mem::take(&mut groups[old]);
-        let (mut units, offsets, sensor_of, azimuth_rad) = g
-            .finish()
-            .map_err(|(r, first)| {
-                duplicate(origin, sensors, &targets[old], &r, first, time_format.is_some())
-            })?;
+        let (mut units, offsets, sensor_of, azimuth_rad) = g.finish().map_err(|(r, first)| {
+            duplicate(
+                origin,
+                sensors,
+                &targets[old],
+                &r,
+                first,
+                time_format.is_some(),
+            )
+        })?;
         for u in &mut units {
             u.target = new as u32;
         }

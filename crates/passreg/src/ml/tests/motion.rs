@@ -213,7 +213,10 @@ impl Dense<'_> {
             for i in 0..am.nrows() {
                 am[(i, i)] *= 1.0 + mu;
             }
-            let step = scaled_solve(&am, &g);
+            let Some(step) = scaled_solve(&am, &g) else {
+                mu *= 10.0;
+                continue;
+            };
             let trial = &theta + &step;
             let mut jt = DMatrix::zeros(0, 0);
             let rt = self.residuals(&trial, Some(&mut jt));
@@ -237,7 +240,11 @@ impl Dense<'_> {
         for _ in 0..30 {
             let a = jac.transpose() * &jac;
             let g = -(jac.transpose() * &r);
-            let step = scaled_solve(&a, &g);
+            // Undamped, the matrix of a barely determined bias may lose definiteness to
+            // rounding: then the LM iterate is the answer.
+            let Some(step) = scaled_solve(&a, &g) else {
+                break;
+            };
             theta += &step;
             r = self.residuals(&theta, Some(&mut jac));
             if step.amax() <= 1e-16 * (1.0 + theta.amax()) {
@@ -258,11 +265,12 @@ impl Dense<'_> {
 
 /// `A x = g` by Cholesky of `A` scaled to unit diagonal (the unknowns' scales differ by
 /// orders of magnitude: radians, seconds, kilometres, kilometres per second).
-fn scaled_solve(a: &DMatrix<f64>, g: &DVector<f64>) -> DVector<f64> {
+/// `None` when the scaled matrix is not numerically positive definite.
+fn scaled_solve(a: &DMatrix<f64>, g: &DVector<f64>) -> Option<DVector<f64>> {
     let d = a.diagonal().map(|v| 1.0 / v.sqrt());
     let scaled = DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * d[i] * d[j]);
-    let y = scaled.cholesky().unwrap().solve(&g.component_mul(&d));
-    y.component_mul(&d)
+    let y = scaled.cholesky()?.solve(&g.component_mul(&d));
+    Some(y.component_mul(&d))
 }
 
 /// The dense start from the truth: the true globals, then each target's true parameters.
@@ -1014,7 +1022,8 @@ fn uncertain_known_track_matches_dense() {
 fn the_reader_takes_a_time_column() {
     use crate::io::parse_measurements;
     let sensors = paper_sensors();
-    let seconds = "time,sensor,azimuth_deg\n1765792800.125,A,10\n1765792800.125,B,20\n1765792801.126,A,11\n";
+    let seconds =
+        "time,sensor,azimuth_deg\n1765792800.125,A,10\n1765792800.125,B,20\n1765792801.126,A,11\n";
     let iso = "time,sensor,azimuth_deg\n2025-12-15T10:00:00.125Z,A,10\n2025-12-15T10:00:00.125Z,B,20\n2025-12-15T10:00:01.126Z,A,11\n";
     let a = parse_measurements(seconds.as_bytes(), "m.csv", &sensors).unwrap();
     let b = parse_measurements(iso.as_bytes(), "m.csv", &sensors).unwrap();
@@ -1025,12 +1034,24 @@ fn the_reader_takes_a_time_column() {
     assert_eq!(a.unit_keys(), b.unit_keys());
     assert_eq!(b.time_axis().unwrap().format, TimeFormat::Iso);
     let bad = "time,sensor,azimuth_deg\n1765792800.125,A,10\nyesterday,B,20\n";
-    let e = parse_measurements(bad.as_bytes(), "m.csv", &sensors).unwrap_err().to_string();
-    assert!(e.starts_with("m.csv:3: time \"yesterday\" is not a time"), "{e}");
+    let e = parse_measurements(bad.as_bytes(), "m.csv", &sensors)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("m.csv:3: time \"yesterday\" is not a time"),
+        "{e}"
+    );
     let both = "time,scan,sensor,azimuth_deg\n1,1,A,10\n";
-    let e = parse_measurements(both.as_bytes(), "m.csv", &sensors).unwrap_err().to_string();
+    let e = parse_measurements(both.as_bytes(), "m.csv", &sensors)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("one or the other"), "{e}");
     let dup = "time,sensor,azimuth_deg\n5.5,A,10\n5.500,A,11\n";
-    let e = parse_measurements(dup.as_bytes(), "m.csv", &sensors).unwrap_err().to_string();
-    assert!(e.contains("m.csv:3") && e.contains("time 5.5") && e.contains("line 2"), "{e}");
+    let e = parse_measurements(dup.as_bytes(), "m.csv", &sensors)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("m.csv:3") && e.contains("time 5.5") && e.contains("line 2"),
+        "{e}"
+    );
 }

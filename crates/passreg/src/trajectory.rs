@@ -48,3 +48,15 @@ impl Trajectory {
         self.points.is_empty()
     }
 }
+
+impl Trajectory {
+    /// The trajectory of a timestamped file on time axis `from`, moved onto axis `to`
+    /// (another file's: its scans, nanoseconds since `to`'s epoch, then match that file's).
+    pub fn rebased(mut self, from: crate::time::TimeAxis, to: crate::time::TimeAxis) -> Self {
+        let shift = from.epoch.0 - to.epoch.0;
+        for p in &mut self.points {
+            p.scan += shift;
+        }
+        self
+    }
+}

@@ -38,8 +38,13 @@ mod write;
 use std::path::Path;
 
 pub use columns::{Column, Columns};
-pub use read::{parse_measurements, parse_sensors, parse_trajectory};
-pub use write::{degrees_exact, write_measurements, write_sensors, write_trajectory};
+pub use read::{
+    ReadOptions, parse_measurements, parse_measurements_with, parse_sensors, parse_trajectory,
+    parse_trajectory_timed,
+};
+pub use write::{
+    degrees_exact, write_measurements, write_sensors, write_trajectory, write_trajectory_timed,
+};
 
 use columns::ColumnSource;
 use source::Origin;
@@ -47,6 +52,7 @@ use source::Origin;
 use crate::error::{Error, Result};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+use crate::time::TimeAxis;
 use crate::trajectory::Trajectory;
 
 /// Largest accepted `|x|`, `|y|` of a sensor or trajectory point: beyond it the bearing
@@ -75,9 +81,18 @@ pub fn read_sensors(path: &Path) -> Result<Vec<Sensor>> {
 /// Reads and checks a measurement file against the sensor list; see [`parse_measurements`].
 /// The file's bytes are freed once its rows are read, before they are grouped into units.
 pub fn read_measurements(path: &Path, sensors: &[Sensor]) -> Result<Measurements> {
+    read_measurements_with(path, sensors, &ReadOptions::default())
+}
+
+/// [`read_measurements`] with options (the grouping of timestamped rows).
+pub fn read_measurements_with(
+    path: &Path,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> Result<Measurements> {
     let name = path.display().to_string();
     let bytes = read_file(path)?;
-    let rows = read::measurement_rows(&mut table::Table::new(&bytes, &name)?, sensors)?;
+    let rows = read::measurement_rows(&mut table::Table::new(&bytes, &name)?, sensors, options)?;
     drop(bytes);
     read::group_measurements(rows, Origin::File(&name), sensors)
 }
@@ -85,6 +100,11 @@ pub fn read_measurements(path: &Path, sensors: &[Sensor]) -> Result<Measurements
 /// Reads and checks a trajectory file; see [`parse_trajectory`].
 pub fn read_trajectory(path: &Path) -> Result<Trajectory> {
     parse_trajectory(&read_file(path)?, &path.display().to_string())
+}
+
+/// Reads and checks a trajectory file with its time axis; see [`parse_trajectory_timed`].
+pub fn read_trajectory_timed(path: &Path) -> Result<(Trajectory, Option<TimeAxis>)> {
+    parse_trajectory_timed(&read_file(path)?, &path.display().to_string())
 }
 
 /// Reads and checks sensors from in-memory columns `id`, `x`, `y`, `sigma_deg`, optional
@@ -97,14 +117,23 @@ pub fn sensors_from_columns(table: &Columns<'_>) -> Result<Vec<Sensor>> {
 /// optional `target`, against the sensor list: the checks, grouping and messages of
 /// [`parse_measurements`], located by row (a repeat names both rows).
 pub fn measurements_from_columns(table: &Columns<'_>, sensors: &[Sensor]) -> Result<Measurements> {
-    let rows = read::measurement_rows(&mut ColumnSource::new(table)?, sensors)?;
+    measurements_from_columns_with(table, sensors, &ReadOptions::default())
+}
+
+/// [`measurements_from_columns`] with options (the grouping of timestamped rows).
+pub fn measurements_from_columns_with(
+    table: &Columns<'_>,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> Result<Measurements> {
+    let rows = read::measurement_rows(&mut ColumnSource::new(table)?, sensors, options)?;
     read::group_measurements(rows, Origin::Table(table.name()), sensors)
 }
 
 /// Reads and checks a trajectory from in-memory columns `scan`, `x`, `y`, optional
 /// `target`: the checks, order and messages of [`parse_trajectory`], located by row.
 pub fn trajectory_from_columns(table: &Columns<'_>) -> Result<Trajectory> {
-    read::trajectory(&mut ColumnSource::new(table)?)
+    read::trajectory(&mut ColumnSource::new(table)?).map(|t| t.0)
 }
 
 #[cfg(test)]

@@ -129,8 +129,43 @@ pub fn parse_measurements(
     file_name: &str,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
-    let rows = measurement_rows(&mut Table::new(bytes, file_name)?, sensors)?;
+    parse_measurements_with(bytes, file_name, sensors, &ReadOptions::default())
+}
+
+/// [`parse_measurements`] with options (the grouping of timestamped rows).
+pub fn parse_measurements_with(
+    bytes: &[u8],
+    file_name: &str,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> Result<Measurements> {
+    let rows = measurement_rows(&mut Table::new(bytes, file_name)?, sensors, options)?;
     group_measurements(rows, Origin::File(file_name), sensors)
+}
+
+/// How measurement rows are grouped into units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    /// With a `time` column (math.md §11): a unit is the first row of a target and every
+    /// later row within this many seconds of that first row (not chained), keyed by that
+    /// first row's time; `None` (the default): rows of one target with equal times form a
+    /// unit. Ignored for a `scan` column.
+    pub time_tolerance_s: Option<f64>,
+}
+
+impl ReadOptions {
+    /// Checks the options; the error names the field (`time_tolerance_s`).
+    pub fn check(&self) -> Result<()> {
+        if let Some(t) = self.time_tolerance_s
+            && !(t.is_finite() && (0.0..=1e9).contains(&t))
+        {
+            return Err(crate::config::invalid(
+                "time_tolerance_s",
+                format!("must be a number of seconds in [0, 1e9], not {t}"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The rows of a measurement table, each target's grouper holding its rows (see
@@ -141,11 +176,18 @@ pub(super) struct MeasurementRows {
     targets: Vec<String>,
     /// With a `time` column: how its first row wrote the time.
     time_format: Option<crate::time::TimeFormat>,
+    /// With a time tolerance: the tolerance in nanoseconds (the message of a repeat).
+    tolerance_ns: Option<i64>,
 }
 
 /// Reads and checks every row of a measurement table (first part of
 /// [`parse_measurements`]).
-pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Result<MeasurementRows> {
+pub(super) fn measurement_rows(
+    t: &mut impl Source,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> Result<MeasurementRows> {
+    options.check()?;
     // The unit's key: `scan`, or `time` (math.md §11: seconds or ISO 8601 UTC, kept as
     // nanoseconds since the Unix epoch, then rebased on the file's earliest time).
     let time = t.optional_column("time", Kind::Text);
@@ -162,6 +204,13 @@ pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Resul
         (None, None) => return Err(t.missing_column("scan")),
     };
     let mut time_format = None;
+    let tolerance_ns = options
+        .time_tolerance_s
+        .filter(|_| time.is_some())
+        .map(|s| (s * 1e9).round() as i64);
+    // With a tolerance the units are known only once a target's rows are sorted by time:
+    // the rows wait here, per target, and go to the groupers at the end.
+    let mut waiting: Vec<Vec<Row>> = vec![Vec::new()];
     let sensor = t.column("sensor", Kind::Text)?;
     let azimuth = t.column("azimuth_deg", Kind::Number)?;
     let target = t.optional_column("target", Kind::Text);
@@ -200,6 +249,9 @@ pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Resul
                     None => {
                         targets.push(label.to_owned());
                         groups.push(Grouper::default());
+                        if tolerance_ns.is_some() {
+                            waiting.push(Vec::new());
+                        }
                         let i = (targets.len() - 1) as u32;
                         target_index.insert(label.to_owned(), i);
                         i
@@ -213,6 +265,10 @@ pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Resul
             at: u32::try_from(t.at()).unwrap_or(u32::MAX),
             azimuth_rad: a.to_radians(),
         };
+        if tolerance_ns.is_some() {
+            waiting[last_target as usize].push(row);
+            continue;
+        }
         let g = &mut groups[last_target as usize];
         if !any {
             // Room for all rows, from the size of the table and (in a file) the length of
@@ -228,14 +284,46 @@ pub(super) fn measurement_rows(t: &mut impl Source, sensors: &[Sensor]) -> Resul
                 &targets[last_target as usize],
                 &row,
                 first,
-                time.is_some(),
+                time_format.map(|f| (f, None)),
             ));
+        }
+    }
+    if let Some(tol) = tolerance_ns {
+        for (j, rows) in waiting.iter_mut().enumerate() {
+            // In time order (ties in file order), each row takes the time of its unit's
+            // first row: a later row more than `tol` after that first row opens a unit.
+            rows.sort_unstable_by_key(|r| (r.scan, r.at));
+            let mut first = i64::MIN;
+            for r in rows.iter_mut() {
+                if first == i64::MIN || r.scan - first > tol {
+                    first = r.scan;
+                }
+                r.scan = first;
+            }
+            // Sorted by (unit, sensor, line): a repeat is the next row, named with both
+            // lines.
+            rows.sort_unstable_by_key(|r| (r.scan, r.sensor, r.at));
+            let g = &mut groups[j];
+            g.reserve(rows.len());
+            for r in rows.iter() {
+                if let Err(line) = g.push(*r) {
+                    return Err(duplicate(
+                        t.origin(),
+                        sensors,
+                        &targets[j],
+                        r,
+                        line,
+                        time_format.map(|f| (f, Some(tol))),
+                    ));
+                }
+            }
         }
     }
     Ok(MeasurementRows {
         groups,
         targets,
         time_format,
+        tolerance_ns,
     })
 }
 
@@ -250,6 +338,7 @@ pub(super) fn group_measurements(
         mut groups,
         mut targets,
         time_format,
+        tolerance_ns,
     } = rows;
     // Targets in order of first appearance.
     let mut order: Vec<usize> = (0..groups.len())
@@ -274,7 +363,7 @@ pub(super) fn group_measurements(
                 &targets[old],
                 &r,
                 first,
-                time_format.is_some(),
+                time_format.map(|f| (f, tolerance_ns)),
             )
         })?;
         for u in &mut units {
@@ -316,51 +405,79 @@ pub(super) fn group_measurements(
 }
 
 /// The error for a row that repeats the (target, scan, sensor) of row `first` (a line of a
-/// file, a row of a table).
+/// file, a row of a table). `timed`: the time format of a `time` column, with the
+/// grouping tolerance in nanoseconds (the row's key is then its unit's first time).
 pub(super) fn duplicate(
     origin: Origin<'_>,
     sensors: &[Sensor],
     label: &str,
     r: &Row,
     first: u32,
-    timed: bool,
+    timed: Option<(crate::time::TimeFormat, Option<i64>)>,
 ) -> crate::Error {
-    let unit = if label.is_empty() {
-        format!("scan {}", r.scan)
+    let of_target = if label.is_empty() {
+        String::new()
     } else {
-        format!("target \"{label}\" scan {}", r.scan)
+        format!("target \"{label}\" ")
     };
-    // With a time column the key is a time (nanoseconds since the Unix epoch).
-    let unit = if timed {
-        let t = crate::time::Timestamp(r.scan);
-        if label.is_empty() {
-            format!("time {t}")
-        } else {
-            format!("target \"{label}\" time {t}")
-        }
-    } else {
-        unit
-    };
-    origin.error(
-        Some(u64::from(r.at)),
-        Some("sensor"),
-        format!(
-            "\"{}\" at {unit} repeats {}: at most one row per target, scan and sensor",
-            sensors[r.sensor as usize].id,
-            origin.place(u64::from(first))
+    let id = &sensors[r.sensor as usize].id;
+    let place = origin.place(u64::from(first));
+    let message = match timed {
+        None => format!(
+            "\"{id}\" at {of_target}scan {} repeats {place}: at most one row per target, scan \
+             and sensor",
+            r.scan
         ),
-    )
+        Some((format, None)) => format!(
+            "\"{id}\" at {of_target}time {} repeats {place}: at most one row per target, time \
+             and sensor",
+            crate::time::Timestamp(r.scan).format(format)
+        ),
+        Some((format, Some(tol))) => format!(
+            "\"{id}\" in the unit of {of_target}from time {} (rows within {} s of its first) \
+             repeats {place}: at most one row of a sensor per unit",
+            crate::time::Timestamp(r.scan).format(format),
+            tol as f64 * 1e-9
+        ),
+    };
+    origin.error(Some(u64::from(r.at)), Some("sensor"), message)
 }
 
-/// Parses a trajectory file (`scan`, `x`, `y`, optional `target`). Points come out sorted by
-/// target (in order of first appearance) and scan.
+/// Parses a trajectory file (`scan` or `time`, `x`, `y`, optional `target`). Points come
+/// out sorted by target (in order of first appearance) and scan. With a `time` column the
+/// scans are the times in nanoseconds since the file's earliest time (see
+/// [`parse_trajectory_timed`] for that time axis).
 pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
+    trajectory(&mut Table::new(bytes, file_name)?).map(|t| t.0)
+}
+
+/// [`parse_trajectory`] with the file's time axis (`None` for a `scan` column): a point's
+/// time is `axis.epoch + scan` nanoseconds (math.md §11).
+pub fn parse_trajectory_timed(
+    bytes: &[u8],
+    file_name: &str,
+) -> Result<(Trajectory, Option<crate::time::TimeAxis>)> {
     trajectory(&mut Table::new(bytes, file_name)?)
 }
 
-/// Reads and checks the trajectory of any source (see [`parse_trajectory`]).
-pub(super) fn trajectory(t: &mut impl Source) -> Result<Trajectory> {
-    let scan = t.column("scan", Kind::Integer)?;
+/// Reads and checks the trajectory of any source (see [`parse_trajectory_timed`]).
+pub(super) fn trajectory(
+    t: &mut impl Source,
+) -> Result<(Trajectory, Option<crate::time::TimeAxis>)> {
+    let time = t.optional_column("time", Kind::Text);
+    let scan = match (t.optional_column("scan", Kind::Integer), time) {
+        (Some(_), Some(_)) => {
+            return Err(t.origin().error(
+                None,
+                Some("time"),
+                "and scan are both columns: a file has one or the other",
+            ));
+        }
+        (s, _) if s.is_some() || time.is_some() => s,
+        _ => return Err(t.missing_column("scan")),
+    };
+    let key = if time.is_some() { "time" } else { "scan" };
+    let mut time_format = None;
     let x = t.column("x", Kind::Number)?;
     let y = t.column("y", Kind::Number)?;
     let target = t.optional_column("target", Kind::Text);
@@ -368,7 +485,16 @@ pub(super) fn trajectory(t: &mut impl Source) -> Result<Trajectory> {
     let mut target_index: HashMap<String, usize> = HashMap::new();
     let mut rows: Vec<(u32, i64, u64, Point)> = Vec::new();
     while t.next_row()? {
-        let k = t.integer(scan)?;
+        let k = match (scan, time) {
+            (Some(c), _) => t.integer(c)?,
+            (None, Some(c)) => {
+                let (ts, format) = crate::time::Timestamp::parse(t.text(c)?)
+                    .map_err(|m| t.error(Some("time"), m))?;
+                time_format.get_or_insert(format);
+                ts.0
+            }
+            (None, None) => unreachable!("a key column was found above"),
+        };
         let px = t.number(x, POSITION)?;
         let py = t.number(y, POSITION)?;
         let label = match target {
@@ -398,29 +524,46 @@ pub(super) fn trajectory(t: &mut impl Source) -> Result<Trajectory> {
         if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
             let (first, second) = (w[0].2.min(w[1].2), w[0].2.max(w[1].2));
             let label = &targets[w[1].0 as usize];
+            let at = match time_format {
+                Some(f) => crate::time::Timestamp(w[1].1).format(f),
+                None => w[1].1.to_string(),
+            };
             let unit = if label.is_empty() {
-                format!("{}", w[1].1)
+                at
             } else {
-                format!("{} of target \"{label}\"", w[1].1)
+                format!("{at} of target \"{label}\"")
             };
             return Err(origin.error(
                 Some(second),
-                Some("scan"),
+                Some(key),
                 format!(
-                    "{unit} repeats {}: one position per target and scan",
+                    "{unit} repeats {}: one position per target and {key}",
                     origin.place(first)
                 ),
             ));
         }
     }
-    Ok(Trajectory {
-        points: rows
-            .into_iter()
-            .map(|(ti, scan, _, position)| TrajectoryPoint {
-                target: targets[ti as usize].clone(),
-                scan,
-                position,
-            })
-            .collect(),
-    })
+    // Times relative to the earliest (math.md §11).
+    let axis = time_format.map(|format| crate::time::TimeAxis {
+        epoch: crate::time::Timestamp(rows.iter().map(|r| r.1).min().unwrap_or(0)),
+        format,
+    });
+    if let Some(a) = axis {
+        for r in &mut rows {
+            r.1 -= a.epoch.0;
+        }
+    }
+    Ok((
+        Trajectory {
+            points: rows
+                .into_iter()
+                .map(|(ti, scan, _, position)| TrajectoryPoint {
+                    target: targets[ti as usize].clone(),
+                    scan,
+                    position,
+                })
+                .collect(),
+        },
+        axis,
+    ))
 }

@@ -567,3 +567,73 @@ fn reading_a_file_equals_parsing_its_bytes() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `time` with a tolerance: a unit is a target's first row and every later row within the
+/// tolerance of it (not chained), in any row order; a repeat in a unit names both lines.
+#[test]
+fn time_tolerance_groups_from_the_first_row_of_a_unit() {
+    let s = sensors();
+    let opts = ReadOptions {
+        time_tolerance_s: Some(0.002),
+    };
+    // 0.000, 0.0015, 0.003 (not chained: two units), shuffled, two targets.
+    let text = "time,sensor,azimuth_deg,target\n1765000000.003,C,3,p\n1765000000.000,A,1,p\n\
+                1765000000.0015,B,2,p\n1765000000.001,A,4,q\n1765000000.0025,B,5,q\n";
+    let m = parse_measurements_with(text.as_bytes(), "m.csv", &s, &opts).unwrap();
+    assert_eq!(m.n_units(), 3);
+    assert_eq!(m.unit(0).len(), 2);
+    assert_eq!(m.unit(1).len(), 1);
+    assert_eq!(
+        m.unit_timestamp(1)
+            .unwrap()
+            .format(crate::time::TimeFormat::Seconds),
+        "1765000000.003"
+    );
+    // q: 0.001 and 0.0025 are 1.5 ms apart: one unit.
+    assert_eq!(m.unit(2).len(), 2);
+    // Without the tolerance every time is its own unit.
+    let exact = parse_measurements(text.as_bytes(), "m.csv", &s).unwrap();
+    assert_eq!(exact.n_units(), 5);
+    let dup = "time,sensor,azimuth_deg\n2026-12-15T10:00:00.000Z,A,1\n2026-12-15T10:00:00.001Z,B,2\n\
+               2026-12-15T10:00:00.0015Z,A,3\n";
+    let e = parse_measurements_with(dup.as_bytes(), "m.csv", &s, &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("m.csv:4: sensor \"A\" in the unit of from time 2026-12-15T10:00:00Z")
+            && e.contains("repeats line 2"),
+        "{e}"
+    );
+    let bad = ReadOptions {
+        time_tolerance_s: Some(-1.0),
+    };
+    assert!(parse_measurements_with(dup.as_bytes(), "m.csv", &s, &bad).is_err());
+}
+
+/// A trajectory with `time`: seconds or ISO, rebased on its earliest time; a repeat names
+/// both lines in the file's format; written back the same.
+#[test]
+fn trajectory_with_a_time_column() {
+    let text = "time,x,y\n2026-12-15T10:00:01.5Z,1,2\n2026-12-15T10:00:00Z,3,4\n";
+    let (t, axis) = parse_trajectory_timed(text.as_bytes(), "t.csv").unwrap();
+    let axis = axis.unwrap();
+    assert_eq!(axis.format, crate::time::TimeFormat::Iso);
+    assert_eq!(t.points[0].scan, 0);
+    assert_eq!(t.points[1].scan, 1_500_000_000);
+    let mut out = Vec::new();
+    write_trajectory_timed(&mut out, &t, Some(axis)).unwrap();
+    let out = String::from_utf8(out).unwrap();
+    assert_eq!(
+        out,
+        "time,x,y\n2026-12-15T10:00:00Z,3,4\n2026-12-15T10:00:01.5Z,1,2\n"
+    );
+    let e = t_err("time,x,y\n5.25,1,2\n5.250,1,2\n");
+    assert!(
+        e.starts_with(
+            "trajectory.csv:3: time 5.25 repeats line 2: one position per target and time"
+        ),
+        "{e}"
+    );
+    assert!(t_err("time,scan,x,y\n1,1,1,1\n").contains("one or the other"));
+    assert!(t_err("time,x,y\nnoon,1,1\n").starts_with("trajectory.csv:2: time \"noon\""));
+}

@@ -7,6 +7,7 @@ use std::io::{BufWriter, Write};
 
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+use crate::time::{TimeAxis, Timestamp};
 use crate::trajectory::Trajectory;
 
 /// The degree value `d` with `d.to_radians() == rad`, searched among the few `f64` next to
@@ -110,7 +111,9 @@ pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
 }
 
 /// Writes a measurement file: `scan,sensor,azimuth_deg`, and `target` when
-/// [`Measurements::has_named_targets`]. Rows come unit by unit, sensors ascending.
+/// [`Measurements::has_named_targets`]. Rows come unit by unit, sensors ascending. For
+/// timestamped measurements ([`Measurements::time_axis`]) the first column is `time`,
+/// written in the axis's format (seconds or ISO 8601 UTC), exact to the nanosecond.
 pub fn write_measurements(
     w: impl Write,
     sensors: &[Sensor],
@@ -128,10 +131,12 @@ pub fn write_measurements(
     }
     let mut w = BufWriter::with_capacity(1 << 16, w);
     let named = m.has_named_targets();
+    let axis = m.time_axis();
+    w.write_all(if axis.is_some() { b"time" } else { b"scan" })?;
     w.write_all(if named {
-        b"scan,sensor,azimuth_deg,target\n"
+        b",sensor,azimuth_deg,target\n"
     } else {
-        b"scan,sensor,azimuth_deg\n"
+        b",sensor,azimuth_deg\n"
     })?;
     let mut ids = Vec::with_capacity(sensors.len());
     for s in sensors {
@@ -149,7 +154,15 @@ pub fn write_measurements(
     for u in m.units() {
         for (&s, &a) in u.sensors.iter().zip(u.azimuth_rad) {
             buf.clear();
-            let _ = write!(buf, "{},", u.key.scan);
+            match axis {
+                Some(a) => {
+                    buf.push_str(&Timestamp(a.epoch.0 + u.key.scan).format(a.format));
+                    buf.push(',');
+                }
+                None => {
+                    let _ = write!(buf, "{},", u.key.scan);
+                }
+            }
             buf.push_str(&ids[s as usize]);
             buf.push(',');
             push_f64(&mut buf, degrees_exact(a));
@@ -166,17 +179,32 @@ pub fn write_measurements(
 
 /// Writes a trajectory file: `scan,x,y`, and `target` when any point has a label.
 pub fn write_trajectory(w: impl Write, t: &Trajectory) -> std::io::Result<()> {
+    write_trajectory_timed(w, t, None)
+}
+
+/// Writes a trajectory file as [`write_trajectory`]; with a time axis the first column
+/// is `time` (a point's time is `axis.epoch + scan` nanoseconds), in the axis's format.
+pub fn write_trajectory_timed(
+    w: impl Write,
+    t: &Trajectory,
+    axis: Option<TimeAxis>,
+) -> std::io::Result<()> {
     let mut w = BufWriter::new(w);
     let named = t.points.iter().any(|p| !p.target.is_empty());
-    w.write_all(if named {
-        b"scan,x,y,target\n"
-    } else {
-        b"scan,x,y\n"
-    })?;
+    w.write_all(if axis.is_some() { b"time" } else { b"scan" })?;
+    w.write_all(if named { b",x,y,target\n" } else { b",x,y\n" })?;
     let mut buf = String::new();
     for p in &t.points {
         buf.clear();
-        let _ = write!(buf, "{},", p.scan);
+        match axis {
+            Some(a) => {
+                buf.push_str(&Timestamp(a.epoch.0 + p.scan).format(a.format));
+                buf.push(',');
+            }
+            None => {
+                let _ = write!(buf, "{},", p.scan);
+            }
+        }
         push_f64(&mut buf, p.position.x);
         buf.push(',');
         push_f64(&mut buf, p.position.y);

@@ -9,7 +9,9 @@
 //! [`estimate_covered`] estimates the biases of the usable sensors alone and reports the
 //! others as not estimated, instead of failing on a sensor file that lists a sensor the
 //! measurements never (usefully) mention; fewer than three usable sensors stays an
-//! [`Error::NotObservable`], and `strict` makes any sensor without usable data one.
+//! [`Error::NotObservable`], and `strict` makes any sensor without usable data one. With a
+//! motion model (exact ML, math.md §11) units need not have three bearings, and every
+//! sensor takes part.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -78,6 +80,15 @@ pub fn estimate_covered(
     measurements: &Measurements,
     strict: bool,
 ) -> Result<CoveredEstimate> {
+    // With a motion model a unit needs no three bearings (a target's track ties its units
+    // together): every sensor takes part, and one the data cannot determine is an error.
+    if settings.motion.is_active() && method == Method::Ml {
+        let estimate = build_estimator(method, settings)?.estimate(sensors, measurements)?;
+        return Ok(CoveredEstimate {
+            estimate,
+            without_data: Vec::new(),
+        });
+    }
     let keep = sensors_with_data(measurements);
     let without: Vec<usize> = (0..keep.len()).filter(|&i| !keep[i]).collect();
     if without.is_empty() || measurements.n_sensors() != sensors.len() {

@@ -49,6 +49,6 @@ pub use config::Config;
 pub use error::{Error, Result};
 pub use estimator::{Estimate, Estimator, Method, MethodDetails, Termination};
 pub use geometry::Point;
-pub use measurements::{Measurements, Record, Unit, UnitKey};
+pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;
 pub use trajectory::{Trajectory, TrajectoryPoint};

@@ -24,6 +24,38 @@ pub struct UnitKey {
     pub scan: i64,
 }
 
+/// Where a unit is, as reports name it: its scan, or for timestamped data its time in the
+/// format of the input (seconds or ISO 8601 UTC). Serialised as `"scan": 17` or
+/// `"time": "1765000000.125"` (flattened into a report row).
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+pub enum UnitAt {
+    /// A scan number.
+    #[serde(rename = "scan")]
+    Scan(i64),
+    /// A time, as written in the input's format.
+    #[serde(rename = "time")]
+    Time(String),
+}
+
+impl UnitAt {
+    /// The column name: `scan` or `time`.
+    pub fn key(&self) -> &'static str {
+        match self {
+            UnitAt::Scan(_) => "scan",
+            UnitAt::Time(_) => "time",
+        }
+    }
+}
+
+impl std::fmt::Display for UnitAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            UnitAt::Scan(k) => write!(f, "{k}"),
+            UnitAt::Time(t) => f.write_str(t),
+        }
+    }
+}
+
 /// One timestamped measurement as read from a file, before grouping.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimedRecord {
@@ -312,6 +344,14 @@ impl Measurements {
             // As `TimeAxis::seconds`, so that times of other files on the same axis match.
             Some(_) => k as f64 / 1e9,
             None => k as f64 * scan_period_s,
+        }
+    }
+
+    /// Where unit `u` is, as reports name it ([`UnitAt`]).
+    pub fn unit_at(&self, u: usize) -> UnitAt {
+        match self.time {
+            Some(a) => UnitAt::Time(Timestamp(a.epoch.0 + self.units[u].scan).format(a.format)),
+            None => UnitAt::Scan(self.units[u].scan),
         }
     }
 

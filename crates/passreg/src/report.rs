@@ -317,17 +317,23 @@ pub fn matrix_deg2(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 }
 
 /// Units as a JSON list: scan numbers, or `{"target", "scan"}` objects when the
-/// measurements name their targets.
+/// measurements name their targets (times, and `{"target", "time"}`, for timestamped
+/// data).
 pub fn unit_list(m: &Measurements, units: &[usize]) -> serde_json::Value {
     let keys = m.unit_keys();
     units
         .iter()
         .map(|&u| {
             let key = keys[u];
+            let at = m.unit_at(u);
+            let value = match &at {
+                crate::measurements::UnitAt::Scan(k) => serde_json::json!(k),
+                crate::measurements::UnitAt::Time(t) => serde_json::json!(t),
+            };
             if m.has_named_targets() {
-                serde_json::json!({"target": m.target_label(key), "scan": key.scan})
+                serde_json::json!({"target": m.target_label(key), at.key(): value})
             } else {
-                serde_json::json!(key.scan)
+                value
             }
         })
         .collect()

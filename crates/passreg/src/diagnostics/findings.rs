@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::refit::UnitFit;
 use crate::estimator::Termination;
+use crate::measurements::UnitAt;
 
 /// Why a unit took no part in the estimate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -19,6 +20,9 @@ pub enum DropReason {
     /// A robust estimate left it out (measurements of weight 0; a unit with fewer than
     /// three bearings left).
     Downweighted,
+    /// With a motion model: its target was left out (too little data for the model, or
+    /// bearings that do not determine the track).
+    TargetLeftOut,
 }
 
 impl DropReason {
@@ -31,6 +35,9 @@ impl DropReason {
                 "units without a pair of bearing lines that meet in front of both sensors"
             }
             DropReason::Downweighted => "units and measurements left out by the robust estimate",
+            DropReason::TargetLeftOut => {
+                "units of targets left out: too little data for the motion model"
+            }
         }
     }
 
@@ -41,6 +48,7 @@ impl DropReason {
             DropReason::NoReferencePair => "unit skipped: no usable reference pair",
             DropReason::NoIntersection => "unit whose bearing lines do not meet",
             DropReason::Downweighted => "left out by the robust estimate",
+            DropReason::TargetLeftOut => "target left out: too little data for the motion model",
         }
     }
 }
@@ -81,8 +89,9 @@ pub struct Outlier {
     /// The target, when the measurements name targets.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<String>,
-    /// The scan.
-    pub scan: i64,
+    /// The unit's scan, or time for timestamped data.
+    #[serde(flatten)]
+    pub at: UnitAt,
     /// The sensor id.
     pub sensor: String,
     /// `wrap(z − β̂ − h(x̂))`, degrees.
@@ -124,8 +133,9 @@ pub struct NearSensor {
     /// The target, when the measurements name targets.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<String>,
-    /// The scan.
-    pub scan: i64,
+    /// The unit's scan, or time for timestamped data.
+    #[serde(flatten)]
+    pub at: UnitAt,
     /// The sensor id.
     pub sensor: String,
     /// Distance of the re-fitted position from the sensor (length unit of the files).

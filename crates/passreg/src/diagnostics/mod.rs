@@ -20,8 +20,13 @@
 //! * units whose position is within [`NEAR_SENSOR_FRACTION`] of the sensor spread of a
 //!   sensor that reports them (a warning: the bearing of a target at a sensor is undefined);
 //! * the warnings, in words: these are what a front end prints, and nothing else.
+//!
+//! An estimate with a motion model (math.md §11) is analysed at its own tracks instead
+//! (`motion.rs`): the residuals are the estimator's, at each row's position on its
+//! target's track; `dof` = measurements − target parameters − sensors − offsets.
 
 mod findings;
+mod motion;
 pub mod refit;
 pub mod uncertainty;
 
@@ -132,6 +137,11 @@ pub fn analyse(
     estimate: &Estimate,
     options: &DiagnosticsOptions,
 ) -> Analysis {
+    if let MethodDetails::Ml(d) = &estimate.details
+        && let Some(md) = d.motion.as_deref()
+    {
+        return motion::analyse_motion(sensors, measurements, estimate, d, md);
+    }
     let n = sensors.len();
     let beta: Vec<f64> = estimate.bias_rad.iter().copied().collect();
     let estimated: Vec<bool> = beta.iter().map(|b| b.is_finite()).collect();
@@ -378,7 +388,7 @@ pub fn analyse(
             if listed {
                 outliers.push(Outlier {
                     target: target_of(u),
-                    scan: unit.key.scan,
+                    at: measurements.unit_at(u),
                     sensor: s.id.clone(),
                     residual_deg: r.to_degrees(),
                     normalized_residual: z,
@@ -441,7 +451,6 @@ pub fn analyse(
         let (true, Some(fit)) = (d.used, d.fit) else {
             continue;
         };
-        let unit = measurements.unit(u);
         for &i in sensors_of(u) {
             let s = &sensors[i as usize];
             let distance = (fit.position - s.position).norm();
@@ -454,7 +463,7 @@ pub fn analyse(
                 );
                 near_sensor.push(NearSensor {
                     target: target_of(u),
-                    scan: unit.key.scan,
+                    at: measurements.unit_at(u),
                     sensor: s.id.clone(),
                     distance,
                     position_std: cov.map(|c| c.symmetric_eigenvalues().max().max(0.0).sqrt()),
@@ -509,16 +518,16 @@ pub fn analyse(
     }
     if let Some(first) = near_sensor.first() {
         let units_near = {
-            let mut k: Vec<(Option<&String>, i64)> = near_sensor
+            let mut k: Vec<(Option<&String>, &crate::measurements::UnitAt)> = near_sensor
                 .iter()
-                .map(|m| (m.target.as_ref(), m.scan))
+                .map(|m| (m.target.as_ref(), &m.at))
                 .collect();
             k.dedup();
             k.len()
         };
         warnings.push(format!(
             "{units_near} unit(s) lie within {near:.4} of a sensor that reports them ({} of the \
-             largest distance between sensors; first: {}scan {}, {:.4} from {}): the bearing of \
+             largest distance between sensors; first: {}{} {}, {:.4} from {}): the bearing of \
              a target at its own sensor is undefined; is it the sensor's own platform?",
             NEAR_SENSOR_FRACTION,
             first
@@ -526,7 +535,8 @@ pub fn analyse(
                 .as_ref()
                 .map(|t| format!("target {t} "))
                 .unwrap_or_default(),
-            first.scan,
+            first.at.key(),
+            first.at,
             first.distance,
             first.sensor
         ));

@@ -130,7 +130,10 @@ fn wild_azimuths_are_outliers_and_a_warning() {
         .outliers
         .iter()
         .filter(|o| o.sensor == "B")
-        .map(|o| o.scan)
+        .map(|o| match o.at {
+            crate::measurements::UnitAt::Scan(k) => k,
+            _ => unreachable!(),
+        })
         .collect();
     flagged.sort();
     flagged.dedup();
@@ -302,11 +305,15 @@ fn dropped_units_and_close_passes() {
     assert!(
         d.near_sensor
             .iter()
-            .any(|n| n.scan == 50 && n.sensor == "C"),
+            .any(|n| n.at == crate::measurements::UnitAt::Scan(50) && n.sensor == "C"),
         "{:?}",
         d.near_sensor
     );
-    assert!(d.near_sensor.iter().all(|n| n.scan == 50));
+    assert!(
+        d.near_sensor
+            .iter()
+            .all(|n| n.at == crate::measurements::UnitAt::Scan(50))
+    );
     assert!(
         d.warnings
             .iter()

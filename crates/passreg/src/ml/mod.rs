@@ -70,6 +70,7 @@
 //! | `residual.rs`, `fma.rs` | the residual without `atan2`, fused multiply–add |
 //! | `motion.rs` | motion models (math.md §11): [`MotionConfig`], known tracks, [`MotionDetails`], the estimate |
 //! | `track.rs`, `track_ncv.rs`, `track_known.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), uncertain known positions, 4×4 kernels |
+//! | `motion_residuals.rs` | every row's residual at a motion estimate (for the diagnostics) |
 //! | `motion_start.rs`, `motion_tracks.rs` | the start of the tracks, the smoothed tracks with their stds |
 
 mod block;
@@ -79,6 +80,7 @@ mod fma;
 mod global;
 mod mat4;
 mod motion;
+mod motion_residuals;
 mod motion_start;
 mod motion_tracks;
 mod residual;

@@ -202,6 +202,10 @@ pub struct MotionDetails {
     pub targets_dropped: usize,
     /// The smoothed tracks, when asked for ([`MotionConfig::tracks`]).
     pub tracks: Vec<TrackPoint>,
+    /// Per measurement row (in the order of the measurements): its residual at the
+    /// estimate, `wrap(z − β_i − h_i(p(t − δ_i)))`, radians; `NaN` for rows of targets left
+    /// out (`motion_residuals.rs`).
+    pub residual_rad: Vec<f64>,
     /// Per NCV target used: the first unit of each of its states (units closer in time
     /// than the merge window share a state, `track_ncv.rs`); empty for the other targets.
     pub ncv_states: Vec<Vec<usize>>,
@@ -743,6 +747,13 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     } else {
         Vec::new()
     };
+    let residual_rad = super::motion_residuals::row_residuals(
+        &tracks,
+        &sol.states,
+        sol.beta.as_slice(),
+        sensors,
+        m,
+    );
     let bias: Vec<f64> = sol.beta[..n].to_vec();
     let mut warnings = Vec::new();
     if dropped > 0 {
@@ -781,6 +792,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
                 targets_used: tracks.targets.len(),
                 targets_dropped: dropped,
                 tracks: track_points,
+                residual_rad,
                 ncv_states: sol
                     .states
                     .iter()

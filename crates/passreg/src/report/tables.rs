@@ -12,7 +12,7 @@ use crate::diagnostics::Analysis;
 use crate::diagnostics::uncertainty::position_covariance;
 use crate::estimator::Estimate;
 use crate::io::degrees_exact;
-use crate::measurements::Measurements;
+use crate::measurements::{Measurements, UnitAt};
 use crate::sensor::Sensor;
 
 /// One measurement row of `--registered`.
@@ -20,8 +20,9 @@ use crate::sensor::Sensor;
 pub struct RegisteredRow {
     /// The target (`""` for a single unnamed target).
     pub target: String,
-    /// The scan.
-    pub scan: i64,
+    /// The unit's scan, or time for timestamped data.
+    #[serde(flatten)]
+    pub at: UnitAt,
     /// The sensor id.
     pub sensor: String,
     /// The azimuth as read, degrees.
@@ -80,7 +81,7 @@ pub fn registered_rows(
             };
             rows.push(RegisteredRow {
                 target: target.clone(),
-                scan: unit.key.scan,
+                at: measurements.unit_at(u),
                 sensor: s.id.clone(),
                 azimuth_deg,
                 azimuth_registered_deg: bias
@@ -101,8 +102,9 @@ pub fn registered_rows(
 pub struct PositionRow {
     /// The target (`""` for a single unnamed target).
     pub target: String,
-    /// The scan.
-    pub scan: i64,
+    /// The unit's scan, or time for timestamped data.
+    #[serde(flatten)]
+    pub at: UnitAt,
     /// The re-fitted position at `β̂` (the unit's exact-ML position for those biases);
     /// `None` when the unit has none.
     pub x: Option<f64>,
@@ -139,7 +141,7 @@ pub fn position_rows(
             });
             PositionRow {
                 target: measurements.target_label(unit.key).to_owned(),
-                scan: unit.key.scan,
+                at: measurements.unit_at(u),
                 x: x.map(|p| p.x),
                 y: x.map(|p| p.y),
                 var_x: cov.map(|c| c[(0, 0)]),
@@ -172,7 +174,7 @@ fn push_number(buf: &mut String, v: Option<f64>) {
     }
 }
 
-/// Writes `--registered`: `scan,sensor,azimuth_deg,azimuth_registered_deg,residual_deg,
+/// Writes `--registered` (`time` in place of `scan` for timestamped data): `scan,sensor,azimuth_deg,azimuth_registered_deg,residual_deg,
 /// normalized_residual,used,note` (empty fields for `None`), after a first column `target`
 /// when a row names a target (as the measurement file does).
 pub fn write_registered(w: impl Write, rows: &[RegisteredRow]) -> std::io::Result<()> {
@@ -181,8 +183,9 @@ pub fn write_registered(w: impl Write, rows: &[RegisteredRow]) -> std::io::Resul
     if named {
         w.write_all(b"target,")?;
     }
+    w.write_all(rows.first().map_or("scan", |r| r.at.key()).as_bytes())?;
     w.write_all(
-        b"scan,sensor,azimuth_deg,azimuth_registered_deg,residual_deg,normalized_residual,used,note\n",
+        b",sensor,azimuth_deg,azimuth_registered_deg,residual_deg,normalized_residual,used,note\n",
     )?;
     let mut buf = String::new();
     for r in rows {
@@ -191,7 +194,7 @@ pub fn write_registered(w: impl Write, rows: &[RegisteredRow]) -> std::io::Resul
             push_text(&mut buf, &r.target);
             buf.push(',');
         }
-        buf.push_str(&format!("{},", r.scan));
+        buf.push_str(&format!("{},", r.at));
         push_text(&mut buf, &r.sensor);
         buf.push(',');
         push_number(&mut buf, Some(r.azimuth_deg));
@@ -209,15 +212,16 @@ pub fn write_registered(w: impl Write, rows: &[RegisteredRow]) -> std::io::Resul
     w.flush()
 }
 
-/// Writes `--positions`: `target,scan,x,y,var_x,cov_xy,var_y,measurements,used`.
+/// Writes `--positions`: `target,scan,x,y` (`time` in place of `scan` for timestamped data),,var_x,cov_xy,var_y,measurements,used`.
 pub fn write_positions(w: impl Write, rows: &[PositionRow]) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::with_capacity(1 << 16, w);
-    w.write_all(b"target,scan,x,y,var_x,cov_xy,var_y,measurements,used\n")?;
+    let key = rows.first().map_or("scan", |r| r.at.key());
+    w.write_all(format!("target,{key},x,y,var_x,cov_xy,var_y,measurements,used\n").as_bytes())?;
     let mut buf = String::new();
     for r in rows {
         buf.clear();
         push_text(&mut buf, &r.target);
-        buf.push_str(&format!(",{}", r.scan));
+        buf.push_str(&format!(",{}", r.at));
         for v in [r.x, r.y, r.var_x, r.cov_xy, r.var_y] {
             buf.push(',');
             push_number(&mut buf, v);

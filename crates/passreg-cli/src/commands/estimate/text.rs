@@ -28,10 +28,10 @@ fn number(v: Option<f64>, decimals: usize) -> String {
     v.map_or_else(|| "-".into(), |x| format!("{x:.decimals$}"))
 }
 
-fn unit_label(target: Option<&str>, scan: i64) -> String {
+fn unit_label(target: Option<&str>, at: &passreg::UnitAt) -> String {
     match target {
-        Some(t) => format!("{t}:{scan}"),
-        None => scan.to_string(),
+        Some(t) => format!("{t}:{at}"),
+        None => at.to_string(),
     }
 }
 
@@ -108,7 +108,11 @@ pub fn render(r: &EstimateReport) -> String {
                 .iter()
                 .map(|x| match x {
                     serde_json::Value::Object(o) => {
-                        format!("{}:{}", o["target"].as_str().unwrap_or(""), o["scan"])
+                        format!(
+                            "{}:{}",
+                            o["target"].as_str().unwrap_or(""),
+                            o.get("time").unwrap_or(&o["scan"])
+                        )
                     }
                     other => other.to_string(),
                 })
@@ -155,7 +159,7 @@ pub fn render(r: &EstimateReport) -> String {
         .map(|o| {
             format!(
                 "{}/{} {:+.2}σ",
-                unit_label(o.target.as_deref(), o.scan),
+                unit_label(o.target.as_deref(), &o.at),
                 o.sensor,
                 o.normalized_residual
             )
@@ -189,7 +193,7 @@ pub fn render(r: &EstimateReport) -> String {
         let near: Vec<String> = d
             .near_sensor
             .iter()
-            .map(|n| format!("{}@{}", unit_label(n.target.as_deref(), n.scan), n.sensor))
+            .map(|n| format!("{}@{}", unit_label(n.target.as_deref(), &n.at), n.sensor))
             .collect();
         let _ = writeln!(
             out,

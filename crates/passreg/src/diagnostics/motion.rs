@@ -1,0 +1,251 @@
+//! The diagnostics of an estimate with a motion model (math.md §10 at the tracks of §11):
+//! the residuals are the estimator's own, each row against its target's position at the
+//! row's true time ([`MotionDetails::residual_rad`]); the cost is the estimator's (for NCV
+//! the posterior cost `Φ` with the prior's terms); `dof` = measurements used − target
+//! parameters − sensors estimated − clock offsets estimated; the condition number is that
+//! of the information of every global unknown (biases and offsets). A unit is used when its
+//! target is; units of targets left out are listed as dropped. No noise estimate (its
+//! leverages would need the track blocks): [`DiagnosticsOptions::estimate_sigma`] is not
+//! available with a motion model.
+
+use nalgebra::DMatrix;
+
+use super::{
+    Analysis, CONDITION_WARNING, Diagnostics, DropReason, Dropped, DroppedGroup,
+    NEAR_SENSOR_FRACTION, NearSensor, Outlier, P_VALUE_WARNING, SensorResiduals, UnitDiagnosis,
+    chi_square_p_value, outlier_threshold,
+};
+use crate::estimator::{Estimate, MlDetails};
+use crate::measurements::Measurements;
+use crate::ml::MotionDetails;
+use crate::sensor::Sensor;
+
+/// The analysis of `estimate`, made with a motion model (module docs).
+pub(super) fn analyse_motion(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    ml: &MlDetails,
+    md: &MotionDetails,
+) -> Analysis {
+    let n = sensors.len();
+    let offsets = measurements.offsets();
+    let residual_rad = if md.residual_rad.len() == measurements.len() {
+        md.residual_rad.clone()
+    } else {
+        vec![f64::NAN; measurements.len()]
+    };
+    let units: Vec<UnitDiagnosis> = (0..measurements.n_units())
+        .map(|u| {
+            let used = estimate.positions.get(u).is_some_and(|p| p.is_some());
+            UnitDiagnosis {
+                fit: None,
+                used,
+                dropped: (!used).then_some(DropReason::TargetLeftOut),
+            }
+        })
+        .collect();
+    let mut count = vec![0usize; n];
+    let mut sum_r2 = vec![0.0; n];
+    let mut measurements_used = 0usize;
+    for (u, d) in units.iter().enumerate() {
+        if !d.used {
+            continue;
+        }
+        for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
+            let r = residual_rad[offsets[u] + k];
+            if r.is_finite() {
+                sum_r2[i as usize] += r * r;
+            }
+            count[i as usize] += 1;
+            measurements_used += 1;
+        }
+    }
+    let cost = estimate.cost.unwrap_or(f64::NAN);
+    let n_offsets = md
+        .time_offset_s
+        .iter()
+        .filter(|o| o.is_some())
+        .count()
+        .saturating_sub(1);
+    let dof = measurements_used as i64 - md.target_parameters as i64 - n as i64 - n_offsets as i64;
+    let chi2_p_value = chi_square_p_value(cost, dof as f64);
+    let condition = ml.condition_number;
+
+    let per_sensor = sensors
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let rms = (count[i] > 0).then(|| (sum_r2[i] / count[i] as f64).sqrt());
+            SensorResiduals {
+                id: s.id.clone(),
+                measurements_used: count[i],
+                residual_rms_deg: rms.map(f64::to_degrees),
+                normalized_rms: rms.map(|r| r / s.sigma_rad),
+                residual_dof: None,
+            }
+        })
+        .collect();
+
+    let named = measurements.has_named_targets();
+    let target_of = |u: usize| {
+        named.then(|| {
+            measurements
+                .target_label(measurements.unit_keys()[u])
+                .to_owned()
+        })
+    };
+    let threshold = outlier_threshold(measurements_used);
+    let mut outliers = Vec::new();
+    for (u, d) in units.iter().enumerate() {
+        if !d.used {
+            continue;
+        }
+        for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
+            let r = residual_rad[offsets[u] + k];
+            let s = &sensors[i as usize];
+            let z = r / s.sigma_rad;
+            if z.abs() > threshold {
+                outliers.push(Outlier {
+                    target: target_of(u),
+                    at: measurements.unit_at(u),
+                    sensor: s.id.clone(),
+                    residual_deg: r.to_degrees(),
+                    normalized_residual: z,
+                    weight: None,
+                });
+            }
+        }
+    }
+    outliers.sort_by(|a, b| {
+        b.normalized_residual
+            .abs()
+            .total_cmp(&a.normalized_residual.abs())
+    });
+
+    let left_out: Vec<usize> = (0..units.len()).filter(|&u| !units[u].used).collect();
+    let dropped_measurements: usize = left_out.iter().map(|&u| measurements.unit(u).len()).sum();
+    let details: Vec<DroppedGroup> = if left_out.is_empty() {
+        Vec::new()
+    } else {
+        vec![DroppedGroup {
+            reason: DropReason::TargetLeftOut.text().into(),
+            units: left_out.len(),
+            measurements: dropped_measurements,
+        }]
+    };
+    let dropped = Dropped {
+        units: left_out.len(),
+        measurements: dropped_measurements,
+        reasons: details.iter().map(|g| g.reason.clone()).collect(),
+        details,
+    };
+
+    // Track positions next to a sensor that reports them.
+    let spread = sensors
+        .iter()
+        .flat_map(|a| {
+            sensors
+                .iter()
+                .map(move |b| (a.position - b.position).norm())
+        })
+        .fold(0.0f64, f64::max);
+    let near = NEAR_SENSOR_FRACTION * spread;
+    let mut near_sensor = Vec::new();
+    for (u, p) in estimate.positions.iter().enumerate() {
+        let Some(p) = p else { continue };
+        for &i in measurements.unit(u).sensors {
+            let s = &sensors[i as usize];
+            let distance = (p - s.position).norm();
+            if distance < near {
+                near_sensor.push(NearSensor {
+                    target: target_of(u),
+                    at: measurements.unit_at(u),
+                    sensor: s.id.clone(),
+                    distance,
+                    position_std: None,
+                });
+            }
+        }
+    }
+
+    let mut warnings = estimate.warnings.clone();
+    if !estimate.termination.is_converged() {
+        warnings.push(format!(
+            "{} did not converge after {} iterations ({}); the estimate is printed as it stands",
+            estimate.method.label(),
+            estimate.iterations,
+            estimate.termination
+        ));
+    }
+    if let Some(p) = chi2_p_value
+        && p < P_VALUE_WARNING
+    {
+        let p = if p > 0.0 {
+            format!("p = {p:.1e}")
+        } else {
+            "p < 1e-300".into()
+        };
+        warnings.push(format!(
+            "the residuals are larger than the noise in the sensor file and the motion model \
+             explain (χ² = {cost:.1} for {dof} degrees of freedom, {p}): outliers, a wrong \
+             sigma_deg, a manoeuvring target (motion {}; with ncv a larger process-noise), or \
+             clock offsets",
+            md.motion.name()
+        ));
+    }
+    if !condition.is_finite() || condition > CONDITION_WARNING {
+        warnings.push(format!(
+            "the geometry barely determines the biases (and offsets): condition number {} of \
+             their information (a warning beyond {CONDITION_WARNING:.0e}); the standard \
+             deviations and the biases may be far off",
+            if condition.is_finite() {
+                format!("{condition:.2e}")
+            } else {
+                "infinite".into()
+            }
+        ));
+    }
+    if let Some(first) = near_sensor.first() {
+        warnings.push(format!(
+            "{} track position(s) lie within {near:.4} of a sensor that reports them (first: \
+             {}{} {}, {:.4} from {}): the bearing of a target at its own sensor is undefined",
+            near_sensor.len(),
+            first
+                .target
+                .as_ref()
+                .map(|t| format!("target {t} "))
+                .unwrap_or_default(),
+            first.at.key(),
+            first.at,
+            first.distance,
+            first.sensor
+        ));
+    }
+
+    Analysis {
+        diagnostics: Diagnostics {
+            termination: estimate.termination,
+            cost,
+            dof,
+            chi2_p_value,
+            condition_number: condition.is_finite().then_some(condition),
+            per_sensor,
+            outliers,
+            outlier_threshold: threshold,
+            dropped,
+            near_sensor,
+            warnings,
+        },
+        units,
+        residual_rad,
+        sigma_rad_estimated: None,
+        information_inverse_rad2: if estimate.covariance_rad2.nrows() == n {
+            estimate.covariance_rad2.clone()
+        } else {
+            DMatrix::from_element(n, n, f64::NAN)
+        },
+        leverage: None,
+        weight: vec![1.0; measurements.len()],
+    }
+}

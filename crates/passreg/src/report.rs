@@ -57,6 +57,13 @@ pub struct SensorEstimate {
     /// sensor has no residual degrees of freedom).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sigma_deg_estimated: Option<Option<f64>>,
+    /// With clock offsets estimated (math.md §11): the sensor's offset `δ_i`, seconds (0
+    /// for the reference sensor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_offset_s: Option<f64>,
+    /// Its standard deviation, seconds (0 for the reference).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_offset_std_s: Option<f64>,
 }
 
 /// Wall times of a command's phases, seconds (the only numbers that change between
@@ -86,6 +93,68 @@ pub struct ReportSettings {
     /// Whether the estimate was robust (`--robust`; stated only when it was).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub robust: bool,
+    /// The motion settings of exact ML with a motion model or known tracks (math.md §11);
+    /// absent without.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motion: Option<MotionSettings>,
+    /// The grouping tolerance of timestamped rows into units, seconds (`--time-tolerance`),
+    /// when one was used; set by the front end that read the file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_tolerance_s: Option<f64>,
+}
+
+/// The motion settings of an estimate (the `settings.motion` object).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MotionSettings {
+    /// `none`, `cv` or `ncv` (`none` with known tracks alone).
+    pub model: crate::ml::Motion,
+    /// NCV: the process noise `q`, length²/time³.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub process_noise: Option<f64>,
+    /// Seconds per scan, for measurements with scans.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scan_period_s: Option<f64>,
+    /// Whether clock offsets were estimated.
+    pub estimate_time_offsets: bool,
+    /// With offsets: the id of the reference sensor (its offset is 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_reference: Option<String>,
+    /// With known tracks: how many targets are known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub known_targets: Option<usize>,
+}
+
+impl MotionSettings {
+    /// The motion settings of `settings` for `measurements` (`None` without a motion model
+    /// or known tracks).
+    pub fn new(
+        settings: &crate::ml::MotionConfig,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+    ) -> Option<Self> {
+        settings.is_active().then(|| MotionSettings {
+            model: settings.motion,
+            process_noise: (settings.motion == crate::ml::Motion::Ncv)
+                .then_some(settings.process_noise),
+            scan_period_s: measurements
+                .time_axis()
+                .is_none()
+                .then_some(settings.scan_period_s),
+            estimate_time_offsets: settings.estimate_time_offsets,
+            time_reference: settings.estimate_time_offsets.then(|| {
+                settings
+                    .time_reference
+                    .clone()
+                    .unwrap_or_else(|| sensors.first().map(|s| s.id.clone()).unwrap_or_default())
+            }),
+            known_targets: settings.known_tracks.as_ref().map(|k| {
+                let mut t: Vec<&str> = k.points.iter().map(|p| p.target.as_str()).collect();
+                t.sort_unstable();
+                t.dedup();
+                t.len()
+            }),
+        })
+    }
 }
 
 impl ReportSettings {
@@ -117,6 +186,8 @@ impl ReportSettings {
                 .then(|| degrees_exact(settings.min_crossing_rad)),
             primary,
             robust: settings.robust,
+            motion: None,
+            time_tolerance_s: None,
         }
     }
 }
@@ -186,6 +257,10 @@ impl EstimateReport {
         let lists = matches!(est.details, MethodDetails::Mlr(_));
         let estimated: Vec<bool> = est.bias_rad.iter().map(|b| b.is_finite()).collect();
         let finite = |v: f64| v.is_finite().then_some(v);
+        let motion = match &est.details {
+            MethodDetails::Ml(d) => d.motion.as_deref(),
+            MethodDetails::Mlr(_) => None,
+        };
         EstimateReport {
             method: est.method,
             converged: est.converged(),
@@ -209,6 +284,8 @@ impl EstimateReport {
                             .sigma_rad_estimated
                             .as_ref()
                             .map(|v| v[i].map(f64::to_degrees)),
+                        time_offset_s: motion.and_then(|m| m.time_offset_s[i]),
+                        time_offset_std_s: motion.and_then(|m| m.time_offset_std_s[i]),
                     }
                 })
                 .collect(),
@@ -219,7 +296,13 @@ impl EstimateReport {
             timings,
             substituted_scans: lists.then(|| unit_list(measurements, est.substituted_units())),
             skipped_scans: lists.then(|| unit_list(measurements, est.skipped_units())),
-            settings: settings.map(|s| ReportSettings::new(est.method, s, sensors, &estimated)),
+            settings: settings.map(|s| {
+                let mut r = ReportSettings::new(est.method, s, sensors, &estimated);
+                if est.method == Method::Ml {
+                    r.motion = MotionSettings::new(&s.motion, sensors, measurements);
+                }
+                r
+            }),
             sensors_without_data: (0..sensors.len())
                 .filter(|&i| !estimated[i])
                 .map(|i| sensors[i].id.clone())

@@ -39,8 +39,8 @@ use std::path::Path;
 
 pub use columns::{Column, Columns};
 pub use read::{
-    ReadOptions, parse_measurements, parse_measurements_with, parse_sensors, parse_trajectory,
-    parse_trajectory_timed,
+    ReadOptions, parse_known_tracks, parse_measurements, parse_measurements_with, parse_sensors,
+    parse_trajectory, parse_trajectory_timed,
 };
 pub use write::{
     degrees_exact, write_measurements, write_sensors, write_trajectory, write_trajectory_timed,

@@ -91,6 +91,13 @@ impl Config for MlConfig {
             return Err(invalid("min_reciprocal_condition", "must be in [0, 1)"));
         }
         self.motion.check()?;
+        if self.robust && self.motion.is_active() {
+            return Err(invalid(
+                "robust",
+                "is not implemented with a motion model or known tracks (the robust estimate \
+                 gates units of three or more bearings of one time)",
+            ));
+        }
         Ok(MlEstimator::with_config(self.clone()))
     }
 }

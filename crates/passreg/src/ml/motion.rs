@@ -63,7 +63,7 @@ impl std::str::FromStr for Motion {
 
 /// When a point of a known track was taken.
 #[derive(
-    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
 )]
 pub enum TimeKey {
     /// A scan number (times `scan · scan_period_s`).

@@ -154,6 +154,86 @@ pub fn position_rows(
         .collect()
 }
 
+/// One point of a smoothed track (`--tracks`): a target's state at one of its times.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrackRow {
+    /// The target (`""` for a single unnamed target).
+    pub target: String,
+    /// The time: for timestamped data as the measurement file wrote it (seconds or ISO
+    /// 8601 UTC), for scans `scan · scan_period_s` in seconds.
+    pub time: String,
+    /// Position.
+    pub x: f64,
+    /// See `x`.
+    pub y: f64,
+    /// Velocity, length unit per second.
+    pub vx: f64,
+    /// See `vx`.
+    pub vy: f64,
+    /// Standard deviations from the marginal covariance of the joint estimate (the biases'
+    /// and offsets' uncertainty included; math.md §11, "Tracks out"); 0 for exactly known
+    /// tracks.
+    pub std_x: f64,
+    /// See `std_x`.
+    pub std_y: f64,
+    /// See `std_x`.
+    pub std_vx: f64,
+    /// See `std_x`.
+    pub std_vy: f64,
+}
+
+/// The smoothed tracks of an estimate made with a motion model and
+/// [`crate::ml::MotionConfig::tracks`], in the order of the measurements' units; empty
+/// for any other estimate.
+pub fn track_rows(measurements: &Measurements, estimate: &Estimate) -> Vec<TrackRow> {
+    let motion = match &estimate.details {
+        crate::estimator::MethodDetails::Ml(d) => d.motion.as_deref(),
+        crate::estimator::MethodDetails::Mlr(_) => None,
+    };
+    let Some(md) = motion else {
+        return Vec::new();
+    };
+    let keys = measurements.unit_keys();
+    md.tracks
+        .iter()
+        .map(|p| TrackRow {
+            target: measurements.target_label(keys[p.unit]).to_owned(),
+            time: match measurements.unit_at(p.unit) {
+                UnitAt::Time(t) => t,
+                UnitAt::Scan(_) => p.time_s.to_string(),
+            },
+            x: p.state[0],
+            y: p.state[2],
+            vx: p.state[1],
+            vy: p.state[3],
+            std_x: p.std[0],
+            std_y: p.std[2],
+            std_vx: p.std[1],
+            std_vy: p.std[3],
+        })
+        .collect()
+}
+
+/// Writes `--tracks`: `target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy`.
+pub fn write_tracks(w: impl Write, rows: &[TrackRow]) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, w);
+    w.write_all(b"target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy\n")?;
+    let mut buf = String::new();
+    for r in rows {
+        buf.clear();
+        push_text(&mut buf, &r.target);
+        buf.push(',');
+        buf.push_str(&r.time);
+        for v in [r.x, r.y, r.vx, r.vy, r.std_x, r.std_y, r.std_vx, r.std_vy] {
+            buf.push(',');
+            push_number(&mut buf, Some(v));
+        }
+        buf.push('\n');
+        w.write_all(buf.as_bytes())?;
+    }
+    w.flush()
+}
+
 /// Appends a CSV text field, quoted when it would not read back as it is.
 fn push_text(buf: &mut String, s: &str) {
     let quote =

@@ -77,6 +77,70 @@ impl From<MethodArg> for passreg::Method {
     }
 }
 
+/// Target motion models of exact ML (math.md §11), with one line each for `--help`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum MotionArg {
+    /// a free position per unit (target, scan or time): today's estimator
+    #[default]
+    None,
+    /// constant velocity: four unknowns per target
+    Cv,
+    /// near-constant velocity: a state per time with a white-acceleration prior (--process-noise)
+    Ncv,
+}
+
+impl From<MotionArg> for passreg::ml::Motion {
+    fn from(m: MotionArg) -> Self {
+        match m {
+            MotionArg::None => passreg::ml::Motion::None,
+            MotionArg::Cv => passreg::ml::Motion::Cv,
+            MotionArg::Ncv => passreg::ml::Motion::Ncv,
+        }
+    }
+}
+
+/// How `simulate` writes times.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum TimeFormatArg {
+    /// seconds as a real number (1765000000.125)
+    #[default]
+    Seconds,
+    /// ISO 8601 UTC (2026-12-15T10:00:00.125Z)
+    Iso,
+}
+
+impl From<TimeFormatArg> for passreg::time::TimeFormat {
+    fn from(f: TimeFormatArg) -> Self {
+        match f {
+            TimeFormatArg::Seconds => passreg::time::TimeFormat::Seconds,
+            TimeFormatArg::Iso => passreg::time::TimeFormat::Iso,
+        }
+    }
+}
+
+/// The motion options of `estimate`, `crlb` and `montecarlo` (math.md §11).
+#[derive(Clone, Debug, Args)]
+pub struct MotionArgs {
+    /// Target motion model of exact ML.
+    #[arg(long, value_enum, default_value_t = MotionArg::None)]
+    pub motion: MotionArg,
+    /// NCV white-acceleration spectral density q, length²/time³ (scene units: km²/s³ for
+    /// positions in km); required with --motion ncv [no default]
+    #[arg(long, value_name = "Q")]
+    pub process_noise: Option<f64>,
+    /// With a `scan` column and a motion model: seconds per scan [default: 1]
+    #[arg(long, value_name = "S")]
+    pub scan_period: Option<f64>,
+    /// Also estimate each sensor's clock offset (--motion cv, or known tracks; JSON
+    /// time_offset_s, time_offset_std_s per sensor)
+    #[arg(long)]
+    pub estimate_time_offsets: bool,
+    /// With --estimate-time-offsets: the sensor whose clock is the reference (offset 0)
+    /// [default: the first sensor]
+    #[arg(long, value_name = "ID")]
+    pub time_reference: Option<String>,
+}
+
 /// Shells of `passreg completions`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Shell {
@@ -136,6 +200,9 @@ pub struct SimulateArgs {
     /// Directory that receives sensors.csv, measurements.csv and trajectory.csv.
     #[arg(long, value_name = "DIR")]
     pub output_dir: PathBuf,
+    /// How times are written, for scenarios in continuous time (asynchronous sensors)
+    #[arg(long, value_enum, default_value_t = TimeFormatArg::Seconds)]
+    pub time_format: TimeFormatArg,
     /// Report options.
     #[command(flatten)]
     pub report: ReportArgs,
@@ -147,7 +214,8 @@ pub struct EstimateArgs {
     /// Sensor file (id, x, y, sigma_deg[, bias_deg]); `-` reads standard input.
     #[arg(long, value_name = "S.csv")]
     pub sensors: PathBuf,
-    /// Measurement file (scan, sensor, azimuth_deg[, target]); `-` reads standard input.
+    /// Measurement file (scan or time, sensor, azimuth_deg[, target]); `-` reads standard
+    /// input.
     #[arg(long, value_name = "M.csv")]
     pub measurements: PathBuf,
     /// Estimation method.
@@ -172,6 +240,21 @@ pub struct EstimateArgs {
     /// scan, x, y, var_x, cov_xy, var_y, measurements, used; `-` is standard output).
     #[arg(long, value_name = "FILE")]
     pub positions: Option<PathBuf>,
+    /// Motion options.
+    #[command(flatten)]
+    pub motion: MotionArgs,
+    /// Without a motion model: rows of one target within S seconds of a unit's first row
+    /// form that unit (a `time` column) [default: equal times only]
+    #[arg(long, value_name = "S")]
+    pub time_tolerance: Option<f64>,
+    /// Targets with known positions: CSV target, scan or time, x, y[, std_x, std_y]
+    /// (`-` reads standard input)
+    #[arg(long, value_name = "FILE.csv")]
+    pub known_tracks: Option<PathBuf>,
+    /// With a motion model: write the smoothed tracks to FILE (CSV: target, time, x, y,
+    /// vx, vy, std_x, std_y, std_vx, std_vy; `-` is standard output)
+    #[arg(long, value_name = "FILE")]
+    pub tracks: Option<PathBuf>,
     /// Also estimate each sensor's noise from the residuals (JSON `sigma_deg_estimated`).
     #[arg(long)]
     pub estimate_sigma: bool,
@@ -199,12 +282,16 @@ pub struct CrlbArgs {
     /// Sensor file; `-` reads standard input.
     #[arg(long, value_name = "S.csv")]
     pub sensors: PathBuf,
-    /// True trajectory file (scan, x, y[, target]); `-` reads standard input.
+    /// True trajectory file (scan or time, x, y[, target]); `-` reads standard input.
     #[arg(long, value_name = "T.csv")]
     pub trajectory: PathBuf,
     /// Use only the (unit, sensor) pairs present in this measurement file.
     #[arg(long, value_name = "M.csv")]
     pub measurements: Option<PathBuf>,
+    /// Motion options: the bound of the motion model (the trajectory's times, or its scans
+    /// times --scan-period).
+    #[command(flatten)]
+    pub motion: MotionArgs,
     /// Exit with status 3 after the report when it carries a warning.
     #[arg(long)]
     pub fail_on_warning: bool,
@@ -242,6 +329,9 @@ pub struct MontecarloArgs {
     /// Outlier-resistant estimation for every method (see `estimate --help`).
     #[arg(long)]
     pub robust: bool,
+    /// Motion options of exact ML and of the bound.
+    #[command(flatten)]
+    pub motion: MotionArgs,
     /// Report options.
     #[command(flatten)]
     pub report: ReportArgs,

@@ -8,6 +8,7 @@
 
 mod cli;
 mod commands;
+mod motion;
 mod output;
 mod plots;
 
@@ -24,7 +25,7 @@ fn main() {
     let result = match cli.command {
         cli::Command::Simulate(args) => commands::simulate::run(args, &ui),
         cli::Command::Estimate(args) => commands::estimate::run(args, &ui, sub),
-        cli::Command::Crlb(args) => commands::crlb::run(args, &ui),
+        cli::Command::Crlb(args) => commands::crlb::run(args, &ui, sub),
         cli::Command::Montecarlo(args) => commands::montecarlo::run(args, &ui, sub),
         cli::Command::Reproduce(args) => commands::reproduce::run(args, &ui),
         cli::Command::Plot(args) => commands::plot::run(args, &ui, sub),

@@ -71,6 +71,8 @@ pub fn flag_of(field: &str) -> String {
     match field {
         "epsilon_rad" => "--epsilon-deg".into(),
         "min_crossing_rad" => "--min-crossing-deg".into(),
+        "scan_period_s" => "--scan-period".into(),
+        "time_tolerance_s" => "--time-tolerance".into(),
         other => format!("--{}", other.replace('_', "-")),
     }
 }

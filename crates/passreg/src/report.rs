@@ -132,21 +132,27 @@ impl MotionSettings {
         sensors: &[Sensor],
         measurements: &Measurements,
     ) -> Option<Self> {
+        let mut s = Self::for_config(settings, measurements.time_axis().is_some())?;
+        if settings.estimate_time_offsets && s.time_reference.is_none() {
+            s.time_reference = sensors.first().map(|s| s.id.clone());
+        }
+        Some(s)
+    }
+
+    /// The motion settings of `settings` for data with times (`timed`) or scans, the
+    /// reference sensor named only when `settings` names it (`None` without a motion model
+    /// or known tracks).
+    pub fn for_config(settings: &crate::ml::MotionConfig, timed: bool) -> Option<Self> {
         settings.is_active().then(|| MotionSettings {
             model: settings.motion,
             process_noise: (settings.motion == crate::ml::Motion::Ncv)
                 .then_some(settings.process_noise),
-            scan_period_s: measurements
-                .time_axis()
-                .is_none()
-                .then_some(settings.scan_period_s),
+            scan_period_s: (!timed).then_some(settings.scan_period_s),
             estimate_time_offsets: settings.estimate_time_offsets,
-            time_reference: settings.estimate_time_offsets.then(|| {
-                settings
-                    .time_reference
-                    .clone()
-                    .unwrap_or_else(|| sensors.first().map(|s| s.id.clone()).unwrap_or_default())
-            }),
+            time_reference: settings
+                .time_reference
+                .clone()
+                .filter(|_| settings.estimate_time_offsets),
             known_targets: settings.known_tracks.as_ref().map(|k| {
                 let mut t: Vec<&str> = k.points.iter().map(|p| p.target.as_str()).collect();
                 t.sort_unstable();
@@ -319,6 +325,10 @@ pub struct SensorBound {
     pub id: String,
     /// `√CRLB_ii`, degrees.
     pub crlb_std_deg: f64,
+    /// With a motion model and clock offsets (math.md §11): the bound on the sensor's
+    /// clock offset, seconds (0 for the reference sensor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_offset_crlb_std_s: Option<f64>,
 }
 
 /// The JSON report of `crlb` (interface.md, "JSON of crlb").
@@ -377,6 +387,7 @@ impl CrlbReport {
                 .map(|(s, v)| SensorBound {
                     id: s.id.clone(),
                     crlb_std_deg: v.to_degrees(),
+                    time_offset_crlb_std_s: None,
                 })
                 .collect(),
             covariance_deg2: matrix_deg2(&bound.covariance_rad2),
@@ -385,6 +396,29 @@ impl CrlbReport {
             dropped_at_sensor: bound.dropped_at_sensor,
             warnings,
         }
+    }
+}
+
+impl CrlbReport {
+    /// The report of a bound with a motion model (math.md §11, "The bound"): the biases'
+    /// bound, each sensor's clock-offset bound when offsets are estimated, and the scaled
+    /// condition number of the information of every global unknown (biases and offsets).
+    pub fn motion(bound: &crate::crlb_motion::MotionCrlb, sensors: &[Sensor]) -> Self {
+        let mut r = CrlbReport::new(&bound.crlb, sensors);
+        for (s, o) in r.sensors.iter_mut().zip(&bound.time_offset_std_s) {
+            s.time_offset_crlb_std_s = *o;
+        }
+        let c = bound.condition_number;
+        r.condition_number = c.is_finite().then_some(c);
+        r.warnings.retain(|w| !w.starts_with("the geometry barely"));
+        if !c.is_finite() || c > CONDITION_WARNING {
+            r.warnings.push(format!(
+                "the geometry barely determines the biases (and offsets): condition number \
+                 {c:.2e} of their information (a warning beyond {CONDITION_WARNING:.0e}); the \
+                 bound is that of a poor geometry"
+            ));
+        }
+        r
     }
 }
 

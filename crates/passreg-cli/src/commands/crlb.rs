@@ -1,16 +1,19 @@
 //! `passreg crlb`: the Cramér–Rao lower bound of the biases for a true trajectory
 //! (interface.md, "JSON of crlb"), with the scaled condition number of the bias information
-//! and a warning (exit 0) when the geometry barely determines the biases.
+//! and a warning (exit 0) when the geometry barely determines the biases. With
+//! `--motion cv|ncv` the bound of the motion model ([`passreg::crlb_motion`]), with the
+//! clock offsets' bound under `--estimate-time-offsets`.
 
 use std::fmt::Write as _;
 
+use passreg::ml::Motion;
 use passreg::report::CrlbReport;
 
 use crate::cli::{CrlbArgs, Format};
-use crate::output::{EXIT_WARNING, Ui, at_most_one_dash, emit, input_name, read_input};
+use crate::output::{EXIT_WARNING, Ui, UsageError, at_most_one_dash, emit, input_name, read_input};
 
 /// Runs the command; returns the exit status.
-pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
+pub fn run(args: CrlbArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyhow::Result<i32> {
     at_most_one_dash(
         "input",
         [
@@ -21,7 +24,7 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
     )?;
     let sensors =
         passreg::io::parse_sensors(&read_input(&args.sensors)?, &input_name(&args.sensors))?;
-    let truth = passreg::io::parse_trajectory(
+    let (truth, truth_axis) = passreg::io::parse_trajectory_timed(
         &read_input(&args.trajectory)?,
         &input_name(&args.trajectory),
     )?;
@@ -33,23 +36,86 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
         )?),
         None => None,
     };
-    let bound = passreg::crlb::crlb(&sensors, &truth, measured.as_ref())?;
-    let report = CrlbReport::new(&bound, &sensors);
+    let measured_axis = measured.as_ref().and_then(|m| m.time_axis());
+    if measured.is_some() && truth_axis.is_some() != measured_axis.is_some() {
+        return Err(UsageError(format!(
+            "{} has {} but {} has {}: both must have scans or both times",
+            input_name(&args.trajectory),
+            if truth_axis.is_some() {
+                "times"
+            } else {
+                "scans"
+            },
+            input_name(args.measurements.as_deref().unwrap_or("-".as_ref())),
+            if measured_axis.is_some() {
+                "times"
+            } else {
+                "scans"
+            },
+        ))
+        .into());
+    }
+    let (motion, warnings) =
+        crate::motion::motion_config(&args.motion, matches, truth_axis.is_some(), false)?;
+    let mut report = if motion.motion == Motion::None {
+        if motion.estimate_time_offsets {
+            return Err(UsageError(
+                "--estimate-time-offsets needs a motion model (--motion cv) to tie the clocks \
+                 together"
+                    .into(),
+            )
+            .into());
+        }
+        // Timestamped files keyed on one time axis (the measurements').
+        let truth = match (truth_axis, measured_axis) {
+            (Some(from), Some(to)) => truth.rebased(from, to),
+            _ => truth,
+        };
+        let bound = passreg::crlb::crlb(&sensors, &truth, measured.as_ref())?;
+        CrlbReport::new(&bound, &sensors)
+    } else {
+        let bound = passreg::crlb_motion::crlb_motion(
+            &sensors,
+            &truth,
+            truth_axis,
+            measured.as_ref(),
+            &motion,
+        )?;
+        CrlbReport::motion(&bound, &sensors)
+    };
+    report.warnings.splice(0..0, warnings);
     let body = match args.report.format {
         Format::Json => serde_json::to_string_pretty(&report)? + "\n",
         Format::Text => {
             let mut out = String::new();
+            let model = if motion.motion == Motion::None {
+                String::new()
+            } else {
+                format!(" with motion {}", motion.motion.name())
+            };
             let _ = writeln!(
                 out,
-                "Cramér–Rao lower bound of the biases over {} units; condition number {}",
+                "Cramér–Rao lower bound of the biases{model} over {} units; condition number {}",
                 report.units,
                 report
                     .condition_number
                     .map_or_else(|| "-".into(), |c| format!("{c:.3}"))
             );
-            let _ = writeln!(out, "{:<12} {:>14}", "sensor", "crlb_std_deg");
+            let offsets = report
+                .sensors
+                .iter()
+                .any(|s| s.time_offset_crlb_std_s.is_some());
+            let _ = write!(out, "{:<12} {:>14}", "sensor", "crlb_std_deg");
+            if offsets {
+                let _ = write!(out, " {:>22}", "time_offset_crlb_std_s");
+            }
+            out.push('\n');
             for s in &report.sensors {
-                let _ = writeln!(out, "{:<12} {:>14.4}", s.id, s.crlb_std_deg);
+                let _ = write!(out, "{:<12} {:>14.4}", s.id, s.crlb_std_deg);
+                if let Some(o) = s.time_offset_crlb_std_s {
+                    let _ = write!(out, " {o:>22.6}");
+                }
+                out.push('\n');
             }
             for w in &report.warnings {
                 let _ = writeln!(out, "warning: {w}");

@@ -30,6 +30,11 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
     }
     settings.min_crossing_rad = args.min_crossing_deg.to_radians();
     settings.robust = args.robust;
+    // The motion model of exact ML and of the bound (math.md §11).
+    let timed = scenario.clocks.is_some();
+    let (motion, motion_warnings) =
+        crate::motion::motion_config(&args.motion, matches, timed, false)?;
+    settings.motion = motion.clone();
     let epsilon_rad = settings.epsilon_rad;
     let estimators = build_estimators(&methods, &settings)?;
     let config = MonteCarloConfig {
@@ -38,10 +43,19 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
         scan_step: (args.scan_step > 0).then_some(args.scan_step),
         iteration_curve: true,
         keep_runs: false,
-        ..MonteCarloConfig::default()
+        motion: motion.clone(),
     };
 
-    let mut warnings = Vec::new();
+    let mut warnings = motion_warnings;
+    if motion.motion != passreg::ml::Motion::None
+        && methods.iter().any(|&m| m != passreg::Method::Ml)
+    {
+        warnings.push(format!(
+            "--motion {} applies to ml only; mlr and mmlr estimate with a free position per \
+             scan",
+            motion.motion.name()
+        ));
+    }
     let has = |m: passreg::Method| methods.contains(&m);
     if given(matches, "epsilon_deg") && !has(passreg::Method::Mlr) && !has(passreg::Method::Mmlr) {
         warnings.push(
@@ -113,6 +127,7 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
                 "epsilon_deg": epsilon_rad.to_degrees(),
                 "min_crossing_deg": args.min_crossing_deg,
                 "scan_step": args.scan_step,
+                "motion": passreg::report::MotionSettings::for_config(&motion, timed),
             });
             v["warnings"] = serde_json::json!(warnings);
             serde_json::to_string_pretty(&v)? + "\n"

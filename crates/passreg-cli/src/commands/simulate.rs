@@ -17,7 +17,8 @@ use crate::output::{Ui, UsageError, emit, write_atomic};
 /// position gets no bearing from it, with a warning.
 pub fn run(args: SimulateArgs, ui: &Ui) -> anyhow::Result<i32> {
     let scenario = load_scenario(&args.scenario)?;
-    let sim = simulate(&scenario, &mut run_rng(args.seed, 0));
+    let mut sim = simulate(&scenario, &mut run_rng(args.seed, 0));
+    let format: passreg::time::TimeFormat = args.time_format.into();
     let at = sim
         .truth
         .points
@@ -30,6 +31,26 @@ pub fn run(args: SimulateArgs, ui: &Ui) -> anyhow::Result<i32> {
         })
         .sum::<usize>();
     let mut warnings = Vec::new();
+    // Times in the format asked for (scenarios in continuous time); scans stay scans.
+    match sim.measurements.time_axis() {
+        Some(axis) => {
+            sim = passreg::simulation::Simulated {
+                measurements: sim
+                    .measurements
+                    .with_time_axis(Some(passreg::time::TimeAxis { format, ..axis })),
+                truth_time: sim
+                    .truth_time
+                    .map(|a| passreg::time::TimeAxis { format, ..a }),
+                ..sim
+            };
+        }
+        None if format != passreg::time::TimeFormat::Seconds => warnings.push(format!(
+            "--time-format applies to scenarios in continuous time; scenario {} has scans; \
+             ignored",
+            scenario.name
+        )),
+        None => {}
+    }
     if at > 0 {
         warnings.push(format!(
             "{at} (target, scan, sensor) bearing(s) not written: the target is at the sensor's \
@@ -46,7 +67,7 @@ pub fn run(args: SimulateArgs, ui: &Ui) -> anyhow::Result<i32> {
     passreg::io::write_measurements(&mut measurements, &sim.sensors, &sim.measurements)
         .context("formatting measurements.csv")?;
     let mut trajectory = Vec::new();
-    passreg::io::write_trajectory(&mut trajectory, &sim.truth)
+    passreg::io::write_trajectory_timed(&mut trajectory, &sim.truth, sim.truth_time)
         .context("formatting trajectory.csv")?;
     let files = [
         ("sensors.csv", sensors),

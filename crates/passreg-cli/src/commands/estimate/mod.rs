@@ -14,15 +14,19 @@ use passreg::Method;
 use passreg::angle::deg_to_rad;
 use passreg::coverage::{CoveredEstimate, estimate_covered};
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
+use passreg::io::ReadOptions;
+use passreg::ml::Motion;
 use passreg::mlr::MlrConfig;
-use passreg::report::tables::{position_rows, registered_rows, write_positions, write_registered};
+use passreg::report::tables::{
+    position_rows, registered_rows, track_rows, write_positions, write_registered, write_tracks,
+};
 use passreg::report::{EstimateReport, EstimateTimings};
 use passreg::settings::EstimatorSettings;
 use passreg::{Measurements, Sensor};
 
 use crate::cli::{EstimateArgs, Format};
 use crate::output::{
-    EXIT_WARNING, Ui, at_most_one_dash, input_name, is_dash, read_input, write_atomic,
+    EXIT_WARNING, Ui, UsageError, at_most_one_dash, input_name, is_dash, read_input, write_atomic,
     write_stderr, write_stdout,
 };
 
@@ -48,11 +52,24 @@ pub fn inapplicable(method: Method, matches: Option<&ArgMatches>) -> Vec<String>
     check("epsilon_deg", "--epsilon-deg", &[Method::Mlr, Method::Mmlr]);
     check("primary", "--primary", &[Method::Mlr, Method::Mmlr]);
     check("min_crossing_deg", "--min-crossing-deg", &[Method::Mmlr]);
+    for (id, flag) in [
+        ("process_noise", "--process-noise"),
+        ("scan_period", "--scan-period"),
+        ("estimate_time_offsets", "--estimate-time-offsets"),
+        ("time_reference", "--time-reference"),
+    ] {
+        check(id, flag, &[Method::Ml]);
+    }
     out
 }
 
-/// The estimator settings of the arguments (`sensors` resolves the `--primary` ids).
-fn settings(args: &EstimateArgs, sensors: &[Sensor]) -> anyhow::Result<EstimatorSettings> {
+/// The estimator settings of the arguments (`sensors` resolves the `--primary` ids;
+/// `motion` is the motion configuration of the motion options).
+fn settings(
+    args: &EstimateArgs,
+    sensors: &[Sensor],
+    motion: passreg::ml::MotionConfig,
+) -> anyhow::Result<EstimatorSettings> {
     let primary = match &args.primary {
         Some(ids) => MlrConfig::default().primary_ids(sensors, ids)?.primary,
         None => None,
@@ -63,6 +80,7 @@ fn settings(args: &EstimateArgs, sensors: &[Sensor]) -> anyhow::Result<Estimator
         min_crossing_rad: deg_to_rad(args.min_crossing_deg),
         primary,
         robust: args.robust,
+        motion,
         ..EstimatorSettings::default()
     })
 }
@@ -79,9 +97,22 @@ pub fn read_inputs(
             ("--measurements", Some(measurements)),
         ],
     )?;
+    read_inputs_with(sensors, measurements, &ReadOptions::default())
+}
+
+/// [`read_inputs`] with the grouping options of timestamped rows.
+pub fn read_inputs_with(
+    sensors: &std::path::Path,
+    measurements: &std::path::Path,
+    options: &ReadOptions,
+) -> anyhow::Result<(Vec<Sensor>, Measurements)> {
     let s = passreg::io::parse_sensors(&read_input(sensors)?, &input_name(sensors))?;
-    let m =
-        passreg::io::parse_measurements(&read_input(measurements)?, &input_name(measurements), &s)?;
+    let m = passreg::io::parse_measurements_with(
+        &read_input(measurements)?,
+        &input_name(measurements),
+        &s,
+        options,
+    )?;
     Ok((s, m))
 }
 
@@ -152,13 +183,100 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
             ("--output", args.report.output.as_deref()),
             ("--registered", args.registered.as_deref()),
             ("--positions", args.positions.as_deref()),
+            ("--tracks", args.tracks.as_deref()),
         ],
     )?;
-    let t0 = Instant::now();
-    let (sensors, measurements) = read_inputs(&args.sensors, &args.measurements)?;
-    // Check the settings before the work (bad flags are errors that name the flag).
+    at_most_one_dash(
+        "input",
+        [
+            ("--sensors", Some(args.sensors.as_path())),
+            ("--measurements", Some(args.measurements.as_path())),
+            ("--known-tracks", args.known_tracks.as_deref()),
+        ],
+    )?;
     let method: Method = args.method.into();
-    let settings = settings(&args, &sensors)?;
+    let motion_model: Motion = args.motion.motion.into();
+    let known = args.known_tracks.is_some();
+    let active = motion_model != Motion::None || known;
+    if active && method != Method::Ml {
+        return Err(UsageError(format!(
+            "{} is implemented for --method ml only (exact ML over the tracks), not --method {}",
+            if motion_model != Motion::None {
+                format!("--motion {}", motion_model.name())
+            } else {
+                "--known-tracks".to_string()
+            },
+            method.name()
+        ))
+        .into());
+    }
+    if active {
+        for (flag, on) in [
+            ("--positions", args.positions.is_some()),
+            ("--estimate-sigma", args.estimate_sigma),
+        ] {
+            if on {
+                let why = if flag == "--positions" {
+                    "the positions are the tracks: use --tracks"
+                } else {
+                    "the noise estimate is implemented for the per-unit model only"
+                };
+                return Err(UsageError(format!(
+                    "{flag} does not apply with a motion model or known tracks ({why})"
+                ))
+                .into());
+            }
+        }
+    } else if args.tracks.is_some() {
+        return Err(UsageError(
+            "--tracks needs a motion model (--motion cv or ncv) or known tracks: without one \
+             there are no tracks (--positions writes the per-unit positions)"
+                .into(),
+        )
+        .into());
+    }
+    let mut warnings = inapplicable(method, matches);
+    // Units of rows within a tolerance: only without a motion model (a motion model keeps
+    // every row at its own time).
+    let tolerance = match args.time_tolerance {
+        Some(_) if active => {
+            warnings.push(
+                "--time-tolerance applies without a motion model (with one every row keeps its \
+                 own time); ignored"
+                    .into(),
+            );
+            None
+        }
+        t => t,
+    };
+    let read_options = ReadOptions {
+        time_tolerance_s: tolerance,
+    };
+    read_options.check()?;
+    let t0 = Instant::now();
+    let (sensors, measurements) =
+        read_inputs_with(&args.sensors, &args.measurements, &read_options)?;
+    let timed = measurements.time_axis().is_some();
+    if tolerance.is_some() && !timed {
+        warnings.push(
+            "--time-tolerance applies to a time column; the measurements have scans; ignored"
+                .into(),
+        );
+    }
+    let (mut motion, motion_warnings) =
+        crate::motion::motion_config(&args.motion, matches, timed, known)?;
+    if method == Method::Ml {
+        warnings.extend(motion_warnings);
+    }
+    if let Some(p) = &args.known_tracks {
+        motion.known_tracks = Some(passreg::io::parse_known_tracks(
+            &read_input(p)?,
+            &input_name(p),
+        )?);
+    }
+    motion.tracks = args.tracks.is_some();
+    // Check the settings before the work (bad flags are errors that name the flag).
+    let settings = settings(&args, &sensors, motion)?;
     passreg::settings::build_estimator(method, &settings)?;
     let read_s = t0.elapsed().as_secs_f64();
     ui.info(&format!(
@@ -176,7 +294,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
         &sensors,
         &measurements,
         read_s,
-        inapplicable(method, matches),
+        warnings,
     )?;
     ui.info(&format!(
         "estimated in {:.3} s, diagnostics in {:.3} s",
@@ -184,7 +302,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
         t.elapsed().as_secs_f64() - out.timings.solve_s
     ));
     let est = &out.covered.estimate;
-    let report = EstimateReport::with_analysis(
+    let mut report = EstimateReport::with_analysis(
         est,
         &sensors,
         &measurements,
@@ -192,6 +310,11 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
         &out.analysis,
         Some(&out.settings),
     );
+    if let Some(s) = report.settings.as_mut()
+        && timed
+    {
+        s.time_tolerance_s = tolerance;
+    }
     if let Some(p) = &args.registered {
         let rows = registered_rows(&sensors, &measurements, est, &out.analysis);
         write_table(p, |b| write_registered(b, &rows), ui)?;
@@ -200,12 +323,16 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
         let rows = position_rows(&sensors, &measurements, est, &out.analysis);
         write_table(p, |b| write_positions(b, &rows), ui)?;
     }
+    if let Some(p) = &args.tracks {
+        let rows = track_rows(&measurements, est);
+        write_table(p, |b| write_tracks(b, &rows), ui)?;
+    }
     let body = match args.report.format {
         Format::Json => serde_json::to_string_pretty(&report)? + "\n",
         Format::Text => text::render(&report),
     };
     // A table on standard output sends the text report to standard error.
-    let table_on_stdout = [&args.registered, &args.positions]
+    let table_on_stdout = [&args.registered, &args.positions, &args.tracks]
         .iter()
         .any(|p| p.as_deref().is_some_and(is_dash));
     match &args.report.output {

@@ -55,6 +55,15 @@ pub fn render(r: &EstimateReport) -> String {
     {
         let _ = write!(head, ", epsilon {e} deg");
     }
+    if let Some(m) = r.settings.as_ref().and_then(|s| s.motion.as_ref()) {
+        let _ = write!(head, ", motion {}", m.model.name());
+        if let Some(q) = m.process_noise {
+            let _ = write!(head, " (process noise {q})");
+        }
+        if let Some(k) = m.known_targets {
+            let _ = write!(head, ", {k} known track(s)");
+        }
+    }
     let _ = writeln!(out, "{head}");
     let _ = writeln!(
         out,
@@ -63,7 +72,11 @@ pub fn render(r: &EstimateReport) -> String {
     );
     let truth = r.sensors.iter().any(|s| s.true_bias_deg.is_some());
     let sigma = r.sensors.iter().any(|s| s.sigma_deg_estimated.is_some());
+    let offsets = r.sensors.iter().any(|s| s.time_offset_s.is_some());
     let _ = write!(out, "{:<12} {:>12} {:>10}", "sensor", "bias_deg", "std_deg");
+    if offsets {
+        let _ = write!(out, " {:>14} {:>17}", "time_offset_s", "time_offset_std_s");
+    }
     if truth {
         let _ = write!(out, " {:>14} {:>10}", "true_bias_deg", "error_deg");
     }
@@ -79,6 +92,14 @@ pub fn render(r: &EstimateReport) -> String {
             number(s.bias_deg, 4),
             number(s.std_deg, 4)
         );
+        if offsets {
+            let _ = write!(
+                out,
+                " {:>14} {:>17}",
+                number(s.time_offset_s, 6),
+                number(s.time_offset_std_s, 6)
+            );
+        }
         if truth {
             let _ = write!(
                 out,

@@ -70,7 +70,7 @@ pub fn crlb(
             }
             let index = truth.index();
             units_in.reserve(m.n_units());
-            for u in m.units() {
+            for (ui, u) in m.units().enumerate() {
                 let label = m.target_label(u.key);
                 let x = index.get(&(label, u.key.scan)).ok_or_else(|| {
                     let what = if label.is_empty() {
@@ -78,13 +78,15 @@ pub fn crlb(
                     } else {
                         format!("target \"{label}\" ")
                     };
+                    // Timestamped measurements name the unit by its time.
+                    let at = m.unit_at(ui);
                     Error::input(
                         "trajectory",
                         None,
-                        Some("scan"),
+                        Some(at.key()),
                         format!(
-                            "has no point for {what}scan {} of the measurements",
-                            u.key.scan
+                            "has no point for {what}{} {at} of the measurements",
+                            at.key()
                         ),
                     )
                 })?;

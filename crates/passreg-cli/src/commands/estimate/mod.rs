@@ -81,7 +81,6 @@ fn settings(
         primary,
         robust: args.robust,
         motion,
-        ..EstimatorSettings::default()
     })
 }
 

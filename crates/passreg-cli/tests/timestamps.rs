@@ -113,13 +113,16 @@ fn reports_name_units_by_time_in_the_files_format() {
         let reg = std::fs::read_to_string(&reg).unwrap();
         assert!(reg.starts_with("time,sensor,azimuth_deg,"), "{reg}");
         assert!(
-            reg.lines().any(|l| l.starts_with(&format!("{want},B,"))
-                && l.ends_with("suspected outlier")),
+            reg.lines()
+                .any(|l| l.starts_with(&format!("{want},B,")) && l.ends_with("suspected outlier")),
             "{reg}"
         );
         let pos = std::fs::read_to_string(&pos).unwrap();
         assert!(pos.starts_with("target,time,x,y,"), "{pos}");
-        assert!(pos.lines().any(|l| l.starts_with(&format!(",{want},"))), "{pos}");
+        assert!(
+            pos.lines().any(|l| l.starts_with(&format!(",{want},"))),
+            "{pos}"
+        );
         // Text names it the same way.
         let text = stdout_of(&estimate(&s, &m, &[]).success());
         assert!(text.contains(&format!("{want}/B")), "{text}");
@@ -135,9 +138,8 @@ fn time_tolerance_groups_the_rows_of_a_scan() {
     // Without a tolerance no time has three bearings: the biases are not determined.
     let a = estimate(&s, &m, &[]).code(2);
     assert!(stderr_of(&a).contains("error"), "{}", stderr_of(&a));
-    let v = json_of(
-        &estimate(&s, &m, &["--format", "json", "--time-tolerance", "0.005"]).success(),
-    );
+    let v =
+        json_of(&estimate(&s, &m, &["--format", "json", "--time-tolerance", "0.005"]).success());
     for (g, w) in biases(&v).iter().zip(&want) {
         assert!((g - w).abs() < 1e-9, "{g} vs {w}");
     }
@@ -148,7 +150,11 @@ fn time_tolerance_groups_the_rows_of_a_scan() {
     assert!(stderr_of(&a).contains("error"));
     // Negative tolerance: an error naming the flag.
     let a = estimate(&s, &m, &["--time-tolerance=-1"]).code(2);
-    assert!(stderr_of(&a).contains("--time-tolerance"), "{}", stderr_of(&a));
+    assert!(
+        stderr_of(&a).contains("--time-tolerance"),
+        "{}",
+        stderr_of(&a)
+    );
     // On scans it warns.
     let [s2, m2, _] = write_paper(dir.path(), true, |_, _| true);
     let a = estimate(&s2, &m2, &["--format", "json", "--time-tolerance", "0.5"]).success();
@@ -185,7 +191,10 @@ fn bad_times_are_errors_naming_file_line_and_field() {
         (
             "time,sensor,azimuth_deg\n5.000,A,1\n5.001,B,2\n5.002,A,3\n",
             &["--time-tolerance", "0.01"],
-            &["m.csv:4: sensor \"A\" in the unit of from time 5", "repeats line 2"],
+            &[
+                "m.csv:4: sensor \"A\" in the unit of from time 5",
+                "repeats line 2",
+            ],
         ),
     ];
     for (text, extra, needles) in cases {

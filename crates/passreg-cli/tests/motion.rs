@@ -1,0 +1,569 @@
+//! Motion models through the real binary (issue 11, math.md §11): `estimate --motion`,
+//! its options, `--tracks`, `--known-tracks`, `crlb --motion`, `montecarlo --motion` and
+//! `simulate --time-format`.
+
+mod util;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use util::{
+    PAPER_SENSORS, azimuth_deg, biases, estimate, json_of, passreg, scenario_file, stderr_of,
+    stdout_of, write, write_paper,
+};
+
+/// `passreg simulate` of `scenarios/async_four.toml` into `dir` (seed 1).
+fn async_four(dir: &Path, format: &str) -> (PathBuf, PathBuf, PathBuf) {
+    passreg()
+        .args(["simulate", "--seed", "1", "--scenario"])
+        .arg(scenario_file("async_four.toml"))
+        .arg("--output-dir")
+        .arg(dir)
+        .args(["--time-format", format])
+        .assert()
+        .success();
+    (
+        dir.join("sensors.csv"),
+        dir.join("measurements.csv"),
+        dir.join("trajectory.csv"),
+    )
+}
+
+#[test]
+fn simulate_writes_times_in_the_format_asked_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, m, t) = async_four(dir.path(), "iso");
+    let m = std::fs::read_to_string(m).unwrap();
+    let t = std::fs::read_to_string(t).unwrap();
+    assert!(
+        m.starts_with("time,sensor,azimuth_deg,target\n2026-12-15T"),
+        "{}",
+        &m[..80]
+    );
+    assert!(
+        m.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .ends_with('Z')
+    );
+    assert!(
+        t.starts_with("time,x,y,target\n2026-12-15T"),
+        "{}",
+        &t[..80]
+    );
+    let (_, m, _) = async_four(dir.path(), "seconds");
+    let m = std::fs::read_to_string(m).unwrap();
+    let first: f64 = m
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((1.79e9..1.8e9).contains(&first), "{first}");
+    // A scenario of scans keeps its scans, with a warning.
+    let a = passreg()
+        .args(["simulate", "--time-format", "iso", "--output-dir"])
+        .arg(dir.path().join("paper"))
+        .assert()
+        .success();
+    assert!(stderr_of(&a).contains("--time-format applies to scenarios in continuous time"));
+    let m = std::fs::read_to_string(dir.path().join("paper/measurements.csv")).unwrap();
+    assert!(m.starts_with("scan,"));
+}
+
+#[test]
+fn cv_with_clock_offsets_on_asynchronous_sensors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m, _) = async_four(dir.path(), "iso");
+    // The per-unit model has nothing to work on (no time seen by three sensors).
+    estimate(&s, &m, &[]).code(2);
+    let a = estimate(
+        &s,
+        &m,
+        &[
+            "--format",
+            "json",
+            "--motion",
+            "cv",
+            "--estimate-time-offsets",
+        ],
+    )
+    .success();
+    let v = json_of(&a);
+    assert_eq!(v["converged"], true);
+    let motion = &v["settings"]["motion"];
+    assert_eq!(motion["model"], "cv");
+    assert_eq!(motion["estimate_time_offsets"], true);
+    assert_eq!(motion["time_reference"], "A");
+    assert!(motion.get("scan_period_s").is_none() && motion.get("process_noise").is_none());
+    let truth_offset = [0.0, 2.0, -3.0, 4.5];
+    let truth_bias = [-4.0, 7.0, -7.0, 3.0];
+    for (i, s) in v["sensors"].as_array().unwrap().iter().enumerate() {
+        let o = s["time_offset_s"].as_f64().unwrap();
+        let so = s["time_offset_std_s"].as_f64().unwrap();
+        if i == 0 {
+            assert_eq!((o, so), (0.0, 0.0));
+        } else {
+            assert!(so > 0.0 && (o - truth_offset[i]).abs() < 4.0 * so, "{s}");
+        }
+        let b = s["bias_deg"].as_f64().unwrap();
+        let sb = s["std_deg"].as_f64().unwrap();
+        assert!((b - truth_bias[i]).abs() < 4.0 * sb, "{s}");
+    }
+    // dof = measurements − 4 per target − biases − offsets.
+    let d = &v["diagnostics"];
+    let used = v["measurements_used"].as_i64().unwrap();
+    assert_eq!(d["dof"].as_i64().unwrap(), used - 16 - 4 - 3);
+    let p = d["chi2_p_value"].as_f64().unwrap();
+    assert!(p > 1e-3, "{d}");
+    assert!(d["per_sensor"][2]["measurements_used"].as_i64().unwrap() > 0);
+    // Another reference sensor: B's offset is 0, A's the negative of B's above.
+    let w = json_of(
+        &estimate(
+            &s,
+            &m,
+            &[
+                "--format",
+                "json",
+                "--motion",
+                "cv",
+                "--estimate-time-offsets",
+                "--time-reference",
+                "B",
+            ],
+        )
+        .success(),
+    );
+    assert_eq!(w["sensors"][1]["time_offset_s"], 0.0);
+    let a_off = w["sensors"][0]["time_offset_s"].as_f64().unwrap();
+    let b_off = v["sensors"][1]["time_offset_s"].as_f64().unwrap();
+    assert!((a_off + b_off).abs() < 1e-6, "{a_off} {b_off}");
+    // Text shows the offsets.
+    let text =
+        stdout_of(&estimate(&s, &m, &["--motion", "cv", "--estimate-time-offsets"]).success());
+    assert!(
+        text.contains("time_offset_s") && text.contains("motion cv"),
+        "{text}"
+    );
+}
+
+#[test]
+fn tracks_are_written_per_target_and_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m, _) = async_four(dir.path(), "seconds");
+    let tracks = dir.path().join("tracks.csv");
+    let a = estimate(
+        &s,
+        &m,
+        &[
+            "--format",
+            "json",
+            "--motion",
+            "ncv",
+            "--process-noise",
+            "0.001",
+            "--tracks",
+            tracks.to_str().unwrap(),
+        ],
+    )
+    .success();
+    let v = json_of(&a);
+    assert_eq!(v["settings"]["motion"]["model"], "ncv");
+    assert_eq!(v["settings"]["motion"]["process_noise"], 0.001);
+    let text = std::fs::read_to_string(&tracks).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len() as u64, v["units_used"].as_u64().unwrap());
+    // Straight targets at 0.25–0.5 km/s: every smoothed speed is near that, every std > 0.
+    for r in &rows {
+        let f = |k: usize| r[k].parse::<f64>().unwrap();
+        let speed = f(4).hypot(f(5));
+        assert!((0.1..0.7).contains(&speed), "{r:?}");
+        assert!((6..10).all(|k| f(k) > 0.0), "{r:?}");
+        assert!(r[1].parse::<f64>().unwrap() > 1.7e9, "{r:?}");
+    }
+    assert!(rows.iter().any(|r| r[0] == "T4"));
+    // `-`: the tracks on standard output, the report on standard error.
+    let a = estimate(&s, &m, &["--motion", "cv", "--tracks", "-"]).success();
+    assert!(stdout_of(&a).starts_with("target,time,x,y,vx,vy,"));
+    assert!(stderr_of(&a).contains("method ml"));
+    let a = estimate(
+        &s,
+        &m,
+        &["--motion", "cv", "--tracks", "-", "--registered", "-"],
+    )
+    .code(2);
+    assert!(
+        stderr_of(&a).contains("at most one output"),
+        "{}",
+        stderr_of(&a)
+    );
+    // No motion model, no tracks.
+    let [ps, pm, _] = write_paper(dir.path(), true, |_, _| true);
+    let a = estimate(&ps, &pm, &["--tracks", "-"]).code(2);
+    assert!(stderr_of(&a).contains("--tracks needs a motion model"));
+}
+
+#[test]
+fn options_that_do_not_apply_are_errors_or_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let [s, m, _] = write_paper(dir.path(), true, |_, _| true);
+    let err = |extra: &[&str], needle: &str| {
+        let a = estimate(&s, &m, extra).code(2);
+        let e = stderr_of(&a);
+        assert!(e.contains(needle), "{extra:?}: {needle:?} not in {e}");
+        assert!(!e.contains("panicked"));
+    };
+    err(&["--motion", "ncv"], "--motion ncv needs --process-noise");
+    err(
+        &["--motion", "ncv", "--process-noise", "0"],
+        "invalid parameter --process-noise",
+    );
+    err(
+        &["--motion", "cv", "--scan-period", "0"],
+        "invalid parameter --scan-period",
+    );
+    err(
+        &[
+            "--motion",
+            "ncv",
+            "--process-noise",
+            "1",
+            "--estimate-time-offsets",
+        ],
+        "invalid parameter --estimate-time-offsets",
+    );
+    err(&["--estimate-time-offsets"], "--estimate-time-offsets");
+    err(
+        &["--motion", "cv", "--robust"],
+        "invalid parameter --robust",
+    );
+    err(&["--motion", "cv", "--method", "mmlr"], "--method ml only");
+    err(&["--motion", "cv", "--positions", "p.csv"], "use --tracks");
+    err(&["--motion", "cv", "--estimate-sigma"], "--estimate-sigma");
+    err(
+        &[
+            "--motion",
+            "cv",
+            "--estimate-time-offsets",
+            "--time-reference",
+            "Z",
+        ],
+        "time-reference",
+    );
+    let warned = |extra: &[&str], needle: &str| {
+        let mut args = vec!["--format", "json"];
+        args.extend_from_slice(extra);
+        let a = estimate(&s, &m, &args).success();
+        let v = json_of(&a);
+        let w: Vec<String> = v["diagnostics"]["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_str().unwrap().to_owned())
+            .collect();
+        assert!(
+            w.iter().any(|x| x.contains(needle)),
+            "{needle:?} not in {w:?}"
+        );
+        assert!(stderr_of(&a).contains(needle));
+        v
+    };
+    warned(
+        &["--motion", "cv", "--process-noise", "2"],
+        "--process-noise applies to --motion ncv only",
+    );
+    warned(
+        &["--scan-period", "2"],
+        "--scan-period applies with a motion model",
+    );
+    warned(
+        &["--time-reference", "B"],
+        "--time-reference applies with --estimate-time-offsets",
+    );
+    warned(
+        &["--method", "mlr", "--process-noise", "2"],
+        "--process-noise does not apply to --method mlr",
+    );
+    // --scan-period is used: 2 s per scan halves the velocities, the biases stay.
+    let one = json_of(
+        &estimate(
+            &s,
+            &m,
+            &[
+                "--format",
+                "json",
+                "--motion",
+                "ncv",
+                "--process-noise",
+                "1",
+            ],
+        )
+        .success(),
+    );
+    assert_eq!(one["settings"]["motion"]["scan_period_s"], 1.0);
+    let two = json_of(
+        &estimate(
+            &s,
+            &m,
+            &[
+                "--format",
+                "json",
+                "--motion",
+                "ncv",
+                "--process-noise",
+                "0.125",
+                "--scan-period",
+                "2",
+            ],
+        )
+        .success(),
+    );
+    // q·P³ is what the scan-time prior sees: q = 1 at P = 1 equals q = 1/8 at P = 2.
+    for (a, b) in biases(&one).iter().zip(biases(&two)) {
+        assert!((a - b).abs() < 1e-7, "{a} {b}");
+    }
+}
+
+#[test]
+fn motion_none_is_todays_estimator() {
+    let dir = tempfile::tempdir().unwrap();
+    let [s, m, _] = write_paper(dir.path(), true, |k, i| !(k % 7 == 0 && i == 1));
+    let strip = |mut v: serde_json::Value| {
+        v["timings"] = serde_json::Value::Null;
+        v
+    };
+    let plain = strip(json_of(&estimate(&s, &m, &["--format", "json"]).success()));
+    let none = strip(json_of(
+        &estimate(&s, &m, &["--format", "json", "--motion", "none"]).success(),
+    ));
+    assert_eq!(plain, none);
+    assert!(plain["settings"].get("motion").is_none());
+    assert!(plain["sensors"][0].get("time_offset_s").is_none());
+}
+
+#[test]
+fn ncv_on_the_papers_scans_is_within_its_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m) = util::simulated_files(dir.path(), "paper", 3);
+    let v = json_of(
+        &estimate(
+            &s,
+            &m,
+            &[
+                "--format",
+                "json",
+                "--motion",
+                "ncv",
+                "--process-noise",
+                "1",
+            ],
+        )
+        .success(),
+    );
+    assert_eq!(v["converged"], true);
+    let truth = [-4.0, 7.0, -7.0];
+    for (i, sv) in v["sensors"].as_array().unwrap().iter().enumerate() {
+        let (b, sd) = (
+            sv["bias_deg"].as_f64().unwrap(),
+            sv["std_deg"].as_f64().unwrap(),
+        );
+        assert!((b - truth[i]).abs() < 4.0 * sd, "{sv}");
+        // The reported std is near the NCV bound (0.183, 0.157, 0.254).
+        let bound = [0.1830, 0.1570, 0.2536][i];
+        assert!((sd / bound - 1.0).abs() < 0.2, "{sd} vs {bound}");
+    }
+    // NCV reports the posterior cost: dof counts 4 per target.
+    let d = &v["diagnostics"];
+    assert_eq!(d["dof"], 300 - 4 - 3);
+}
+
+#[test]
+fn a_known_track_registers_a_single_sensor() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write(
+        dir.path(),
+        "s.csv",
+        "id,x,y,sigma_deg,bias_deg\nA,300,-200,0.5,-4\n",
+    );
+    let (x, y) = (PAPER_SENSORS[0].1, PAPER_SENSORS[0].2);
+    let mut known = String::from("target,time,x,y\n");
+    let mut known_std = String::from("target,time,x,y,std_x,std_y\n");
+    let mut meas = String::from("time,sensor,azimuth_deg,target\n");
+    for k in 0..=40 {
+        let p = (100.0 + 2.0 * k as f64, 50.0 - 3.0 * k as f64);
+        let t = format!("2026-12-15T10:00:{k:02}Z");
+        let _ = writeln!(known, "cal,{t},{},{}", p.0, p.1);
+        let _ = writeln!(known_std, "cal,{t},{},{},0.01,0.01", p.0, p.1);
+        if k % 2 == 1 {
+            let _ = writeln!(meas, "{t},A,{},cal", azimuth_deg((x, y), p) - 4.0);
+        }
+    }
+    let m = write(dir.path(), "m.csv", meas);
+    let kt = write(dir.path(), "known.csv", known);
+    let ks = write(dir.path(), "known_std.csv", known_std);
+    let v = json_of(
+        &estimate(
+            &s,
+            &m,
+            &["--format", "json", "--known-tracks", kt.to_str().unwrap()],
+        )
+        .success(),
+    );
+    assert!(
+        (v["sensors"][0]["bias_deg"].as_f64().unwrap() + 4.0).abs() < 1e-9,
+        "{v}"
+    );
+    assert_eq!(v["settings"]["motion"]["known_targets"], 1);
+    assert_eq!(v["settings"]["motion"]["model"], "none");
+    let w = json_of(
+        &estimate(
+            &s,
+            &m,
+            &["--format", "json", "--known-tracks", ks.to_str().unwrap()],
+        )
+        .success(),
+    );
+    let b = w["sensors"][0]["bias_deg"].as_f64().unwrap();
+    let sd = w["sensors"][0]["std_deg"].as_f64().unwrap();
+    assert!(
+        (b + 4.0).abs() < 1e-6 && sd > v["sensors"][0]["std_deg"].as_f64().unwrap(),
+        "{w}"
+    );
+    // Bad known tracks: errors naming file, line and field.
+    let bad = write(
+        dir.path(),
+        "bad.csv",
+        "target,time,x,y,std_x,std_y\ncal,2026-12-15T10:00:00Z,1,2,0,1\n",
+    );
+    let a = estimate(&s, &m, &["--known-tracks", bad.to_str().unwrap()]).code(2);
+    assert!(
+        stderr_of(&a).contains("bad.csv:2: std_x"),
+        "{}",
+        stderr_of(&a)
+    );
+    let bad = write(
+        dir.path(),
+        "bad2.csv",
+        "target,time,x,y,std_x\ncal,1,1,2,1\n",
+    );
+    let a = estimate(&s, &m, &["--known-tracks", bad.to_str().unwrap()]).code(2);
+    assert!(
+        stderr_of(&a).contains("std_x is a column but std_y is not"),
+        "{}",
+        stderr_of(&a)
+    );
+}
+
+#[test]
+fn crlb_with_a_motion_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let [s, _, t] = write_paper(dir.path(), false, |_, _| true);
+    let v = json_of(
+        &passreg()
+            .args([
+                "crlb",
+                "--format",
+                "json",
+                "--motion",
+                "ncv",
+                "--process-noise",
+                "1",
+                "--sensors",
+            ])
+            .arg(&s)
+            .arg("--trajectory")
+            .arg(&t)
+            .assert()
+            .success(),
+    );
+    // math.md §9's independent reference values.
+    for (i, w) in [0.1830, 0.1570, 0.2536].iter().enumerate() {
+        let got = v["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        assert!((got - w).abs() < 5e-5, "{got} vs {w}");
+    }
+    assert!(v["condition_number"].as_f64().unwrap() > 1.0);
+    let a = passreg()
+        .args(["crlb", "--motion", "ncv", "--sensors"])
+        .arg(&s)
+        .arg("--trajectory")
+        .arg(&t)
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("--process-noise"));
+    // Asynchronous trajectory with times: the offsets' bound (0 for the reference).
+    let (s, _, t) = async_four(dir.path(), "iso");
+    let v = json_of(
+        &passreg()
+            .args([
+                "crlb",
+                "--format",
+                "json",
+                "--motion",
+                "cv",
+                "--estimate-time-offsets",
+                "--sensors",
+            ])
+            .arg(&s)
+            .arg("--trajectory")
+            .arg(&t)
+            .assert()
+            .success(),
+    );
+    assert_eq!(v["sensors"][0]["time_offset_crlb_std_s"], 0.0);
+    for i in 1..4 {
+        let o = v["sensors"][i]["time_offset_crlb_std_s"].as_f64().unwrap();
+        assert!(o > 0.0 && o < 1.0, "{o}");
+    }
+}
+
+#[test]
+fn montecarlo_with_a_motion_model() {
+    let v = json_of(
+        &passreg()
+            .args([
+                "montecarlo",
+                "--format",
+                "json",
+                "--runs",
+                "4",
+                "--methods",
+                "ml",
+                "--motion",
+                "ncv",
+                "--process-noise",
+                "1",
+            ])
+            .assert()
+            .success(),
+    );
+    assert_eq!(v["settings"]["motion"]["model"], "ncv");
+    for (i, w) in [0.1830, 0.1570, 0.2536].iter().enumerate() {
+        let got = v["crlb"]["std_deg"][i].as_f64().unwrap();
+        assert!((got - w).abs() < 5e-5, "{got} vs {w}");
+    }
+    assert_eq!(v["methods"]["ml"]["estimates"], 4);
+    let a = passreg()
+        .args([
+            "montecarlo",
+            "--runs",
+            "2",
+            "--motion",
+            "ncv",
+            "--process-noise",
+            "1",
+        ])
+        .assert()
+        .success();
+    assert!(stderr_of(&a).contains("--motion ncv applies to ml only"));
+}

@@ -6,6 +6,16 @@
 //! cargo run --release -p passreg --example motion_speed -- 1000000 ncv
 //! ```
 //!
+//! With `write DIR` in place of the model it writes the data set as `DIR/sensors.csv`
+//! and `DIR/measurements.csv` instead (times in seconds at epoch size), for timing the
+//! command line:
+//!
+//! ```text
+//! cargo run --release -p passreg --example motion_speed -- 1000000 write /tmp/async1e6
+//! time passreg estimate --sensors /tmp/async1e6/sensors.csv \
+//!     --measurements /tmp/async1e6/measurements.csv --motion ncv --process-noise 1e-6
+//! ```
+//!
 //! Prints the wall time of the estimate alone (the data are built first), its iterations,
 //! the biases' errors against their standard deviations, and the memory of the estimate
 //! beyond its input (peak resident size during the estimate minus the resident size before
@@ -40,12 +50,30 @@ fn main() {
         .unwrap_or(1_000_000);
     let models: Vec<Motion> = match args.get(2).map(String::as_str) {
         Some("cv") if std::env::var("ONLY").is_ok() => vec![Motion::Cv],
+        Some("write") => Vec::new(),
         Some(m) => vec![m.parse().expect("cv or ncv")],
         None => vec![Motion::Cv, Motion::Ncv],
     };
     let sensors = timed::sensors();
     let t = Instant::now();
     let m = timed::simulate(rows, 1);
+    if args.get(2).map(String::as_str) == Some("write") {
+        let dir = std::path::PathBuf::from(args.get(3).expect("write DIR"));
+        std::fs::create_dir_all(&dir).unwrap();
+        passreg::io::write_sensors(
+            std::fs::File::create(dir.join("sensors.csv")).unwrap(),
+            &sensors,
+        )
+        .unwrap();
+        passreg::io::write_measurements(
+            std::fs::File::create(dir.join("measurements.csv")).unwrap(),
+            &sensors,
+            &m,
+        )
+        .unwrap();
+        println!("wrote {} measurements to {}", m.len(), dir.display());
+        return;
+    }
     println!(
         "{} measurements in {} units, built in {:.2} s",
         m.len(),

@@ -21,7 +21,7 @@ pub enum DropReason {
     /// three bearings left).
     Downweighted,
     /// With a motion model: its target was left out (too little data for the model, or
-    /// bearings that do not determine the track).
+    /// bearings that do not determine the track), or its time is outside a known track.
     TargetLeftOut,
 }
 
@@ -36,7 +36,8 @@ impl DropReason {
             }
             DropReason::Downweighted => "units and measurements left out by the robust estimate",
             DropReason::TargetLeftOut => {
-                "units of targets left out: too little data for the motion model"
+                "units left out by the motion model: a target with too little data for it, \
+                 or times outside a known track"
             }
         }
     }
@@ -48,7 +49,9 @@ impl DropReason {
             DropReason::NoReferencePair => "unit skipped: no usable reference pair",
             DropReason::NoIntersection => "unit whose bearing lines do not meet",
             DropReason::Downweighted => "left out by the robust estimate",
-            DropReason::TargetLeftOut => "target left out: too little data for the motion model",
+            DropReason::TargetLeftOut => {
+                "left out by the motion model: too little data, or outside a known track"
+            }
         }
     }
 }

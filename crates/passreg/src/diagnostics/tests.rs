@@ -412,3 +412,64 @@ fn robust_estimates_list_what_they_left_out() {
         est.measurements_used
     );
 }
+
+/// A motion estimate is analysed at its own tracks: the residuals reproduce the
+/// estimator's cost (CV with clock offsets: `Σ (r/σ)²` is the cost; NCV: the cost adds the
+/// prior's terms), `dof` counts 4 per target and the offsets, and every row is used.
+#[test]
+fn motion_estimates_are_analysed_at_their_tracks() {
+    use crate::config::Config;
+    use crate::ml::{MlConfig, Motion, MotionConfig};
+    let s = crate::scenario::load_scenario(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/async_four.toml"
+    ))
+    .unwrap();
+    let sim = crate::simulation::simulate(&s, &mut crate::simulation::run_rng(2, 0));
+    let m = &sim.measurements;
+    for (motion, offsets) in [(Motion::Cv, true), (Motion::Ncv, false)] {
+        let e = MlConfig::default()
+            .motion(MotionConfig {
+                motion,
+                process_noise: 1e-4,
+                estimate_time_offsets: offsets,
+                ..Default::default()
+            })
+            .check()
+            .unwrap()
+            .estimate(&s.sensors, m)
+            .unwrap();
+        let a = analyse(&s.sensors, m, &e, &DiagnosticsOptions::default());
+        let d = &a.diagnostics;
+        let mut chi2 = 0.0;
+        for u in 0..m.n_units() {
+            let unit = m.unit(u);
+            for (k, &i) in unit.sensors.iter().enumerate() {
+                let r = a.residual_rad[m.offsets()[u] + k];
+                assert!(r.is_finite());
+                chi2 += (r / s.sensors[i as usize].sigma_rad).powi(2);
+            }
+        }
+        let cost = e.cost.unwrap();
+        assert_eq!(d.cost, cost);
+        let n_offsets = if offsets { 3 } else { 0 };
+        assert_eq!(d.dof, m.len() as i64 - 16 - 4 - n_offsets);
+        if motion == Motion::Cv {
+            assert!((chi2 - cost).abs() <= 1e-9 * cost, "{chi2} vs {cost}");
+        } else {
+            assert!(chi2 < cost, "{chi2} vs {cost}");
+        }
+        let used: usize = d.per_sensor.iter().map(|p| p.measurements_used).sum();
+        assert_eq!(used, m.len());
+        // CV with offsets is the true model; NCV without them leaves the clock offsets (2 to
+        // 4.5 s at 0.25–0.5 km/s) in the residuals, and says so.
+        let p = d.chi2_p_value.unwrap();
+        if offsets {
+            assert!(p > 1e-3, "{motion:?}: {:?}", d.warnings);
+        } else {
+            assert!(p < 1e-6 && d.warnings.iter().any(|w| w.contains("clock offsets")));
+        }
+        assert_eq!(d.dropped.units, 0);
+        assert!(a.units.iter().all(|u| u.used));
+    }
+}

@@ -207,6 +207,7 @@ fn residuals(
 ) -> anyhow::Result<FigureFiles> {
     let threshold = analysis.diagnostics.outlier_threshold;
     let offsets = measurements.offsets();
+    let timed = measurements.time_axis().is_some();
     let mut points: Vec<(Vec<Xy>, Vec<Xy>)> = vec![(Vec::new(), Vec::new()); sensors.len()];
     for (u, d) in analysis.units.iter().enumerate() {
         if !d.used {
@@ -218,7 +219,13 @@ fn residuals(
             if !r.is_finite() {
                 continue;
             }
-            let p = (unit.key.scan as f64, r.to_degrees());
+            // Timestamped data: seconds since the file's earliest time.
+            let x = if timed {
+                measurements.unit_time_s(u, 1.0)
+            } else {
+                unit.key.scan as f64
+            };
+            let p = (x, r.to_degrees());
             let s = &sensors[i as usize];
             let left_out = analysis.weight[offsets[u] + k] == 0.0;
             if left_out || (r / s.sigma_rad).abs() > threshold {
@@ -269,7 +276,11 @@ fn residuals(
         .collect();
     let fig = PanelFigure {
         title: "Residuals after registration".into(),
-        x_label: "scan".into(),
+        x_label: if measurements.time_axis().is_some() {
+            "time since the first row (s)".into()
+        } else {
+            "scan".into()
+        },
         y_label: "residual (deg)".into(),
         panels,
     };

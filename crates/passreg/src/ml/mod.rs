@@ -62,7 +62,7 @@
 //! | file | what |
 //! |---|---|
 //! | `config.rs` | [`MlConfig`], checked by [`Config::check`](crate::Config::check) |
-//! | `block.rs` | the [`NuisanceBlocks`](block) trait: what the solver needs of a kind of nuisance unknown |
+//! | `block.rs` | the `NuisanceBlocks` trait: what the solver needs of a kind of nuisance unknown |
 //! | `unit_position.rs` | the per-unit position block and its kernels (fixed-size for 3–5 measurements, one code) |
 //! | `start.rs` | start positions and the two-stage decision |
 //! | `evaluate.rs` | passes over chunks of blocks, sequential or parallel, and the FMA dispatch |
@@ -74,6 +74,7 @@ mod config;
 mod evaluate;
 mod fma;
 mod global;
+mod projection;
 mod residual;
 mod solver;
 mod start;
@@ -189,7 +190,7 @@ impl Estimator for MlEstimator {
     /// The iteration from the configured start ([`MlConfig::initial_bias_rad`], else the
     /// bias-free start), and, when that does not converge or its fit is implausible (χ²
     /// p-value below [`GLOBAL_SEARCH_P_VALUE`]), the iteration from each candidate of the
-    /// global search ([`global`]): the estimate of lowest cost among those that converged
+    /// global search (`global.rs`): the estimate of lowest cost among those that converged
     /// (else of lowest cost) is returned, its biases wrapped to (−π, π].
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
@@ -300,7 +301,7 @@ fn distinct(a: &Estimate, b: &Estimate) -> bool {
     })
 }
 
-/// See [`distinct`].
+/// How far apart two estimates must be to be distinct rivals (see `distinct`).
 pub const DISTINCT_MIN_DEG: f64 = 0.05;
 
 /// Whether the biases of `e` are weakly determined: the scaled condition number of their
@@ -395,7 +396,7 @@ fn unresolved_units(sensors: &[Sensor], positions: &[Option<Point>]) -> usize {
         .count()
 }
 
-/// See [`unresolved_units`].
+/// See `unresolved_units`.
 pub const UNRESOLVED_SPREADS: f64 = 1000.0;
 
 /// Most rounds of moving units next to a sensor to a better minimum and iterating again

@@ -79,7 +79,7 @@ impl UnitPositions<'_> {
         self.best_intersection(unit, None, dirs).map(|s| s.x)
     }
 
-    /// [`Self::start_of`] with the bearings corrected by the biases of `rot` (`z − β_i`).
+    /// `start_of` with the bearings corrected by the biases of `rot` (`z − β_i`).
     pub fn start_of_corrected(
         &self,
         unit: u32,

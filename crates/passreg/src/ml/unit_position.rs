@@ -13,6 +13,7 @@ use nalgebra::Vector2;
 
 use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
 use super::fma::mul_add;
+use super::projection::PROJECT_DECREMENT;
 use super::residual::residual;
 use crate::geometry::Point;
 use crate::information::{SensorTable, Sym2, inverse_psd, reduce_unit};
@@ -27,39 +28,6 @@ pub const CHUNK_UNITS: usize = 1024;
 /// [`UnitSums::newton`]): a unit seen along nearly parallel lines (the blind spot) has a
 /// weak direction that `Q` could shrink to nothing, and its Newton step would overshoot.
 const NEWTON_MIN_DETERMINANT: f64 = 0.25;
-
-/// Newton decrement (predicted decrease of the cost, in squared normalised residuals) above
-/// which a unit's position is solved for at the biases of the evaluation (variable
-/// projection, see [`Flags::project`]).
-const PROJECT_DECREMENT: f64 = 1.0;
-/// The inner iteration of a projected unit stops when its decrement is below this.
-const PROJECT_TOLERANCE: f64 = 1e-10;
-/// Most inner steps of a projected unit.
-const PROJECT_STEPS: usize = 30;
-/// Most halvings of one inner step.
-const PROJECT_HALVINGS: usize = 20;
-
-/// Whether a unit at `x` is much closer to one of its sensors than to another (the ratio
-/// of its nearest to its farthest range is below [`NEAR_RATIO`]): the units whose bearing
-/// residuals are far from linear on the scale of a bias step (a close pass).
-#[inline(always)]
-fn near_a_sensor(x: &Point, sens: &[u32], rows: &[Row]) -> bool {
-    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-    for &i in sens {
-        let r = &rows[i as usize];
-        let d2 = (x.x - r.x) * (x.x - r.x) + (x.y - r.y) * (x.y - r.y);
-        lo = lo.min(d2);
-        hi = hi.max(d2);
-    }
-    lo < NEAR_RATIO * NEAR_RATIO * hi
-}
-
-/// See [`near_a_sensor`].
-const NEAR_RATIO: f64 = 0.05;
-
-/// Smallest decrease of a unit's cost (squared normalised residuals) for which the polish
-/// moves it to another minimum ([`UnitPositions::polish`]).
-const POLISH_GAIN: f64 = 1e-6;
 
 /// The state of one unit in the iteration.
 #[derive(Clone, Copy, Debug, Default)]
@@ -399,135 +367,6 @@ impl<'a> UnitPositions<'a> {
                 }
             }
         }
-    }
-
-    /// Variable projection of one unit ([`Flags::project`]): its position is far from its
-    /// optimum at the biases of `rows` (its own Gauss–Newton step would lower its cost by
-    /// more than [`PROJECT_DECREMENT`]), so it is solved for at these biases
-    /// ([`Self::descend`]) from where it was before the back-substitution (`anchor`, the
-    /// previous iterate's position): it follows its own minimum as the biases move, instead
-    /// of jumping with an overshot linear step. Returns the new position. Rare, so kept out
-    /// of the kernel.
-    #[cold]
-    #[inline(never)]
-    fn project<const F: bool>(
-        &self,
-        anchor: Point,
-        sens: &[u32],
-        trig: &[(f64, f64)],
-        rows: &[Row],
-    ) -> Point {
-        self.descend::<F>(anchor, sens, trig, rows).0
-    }
-
-    /// The unit's cost and sums at `x` and the biases of `rows`.
-    #[inline(always)]
-    fn sums<const F: bool>(x: &Point, sens: &[u32], trig: &[(f64, f64)], rows: &[Row]) -> UnitSums {
-        let mut sums = UnitSums::default();
-        for (&i, &(sz, cz)) in sens.iter().zip(trig) {
-            sums.add::<F>(&rows[i as usize], sz, cz, x);
-        }
-        sums
-    }
-
-    /// The unit's position solved for at the biases of `rows` from `x`: Newton steps (with
-    /// the block of [`UnitSums::newton`]) with halving, each within a trust region of a
-    /// quarter of the distance to the nearest of its sensors (so that no bearing turns by
-    /// more than about 14° in a step and the unit stays in its basin), until the predicted
-    /// decrease is below [`PROJECT_TOLERANCE`]. Returns the position and its sums.
-    fn descend<const F: bool>(
-        &self,
-        mut x: Point,
-        sens: &[u32],
-        trig: &[(f64, f64)],
-        rows: &[Row],
-    ) -> (Point, UnitSums) {
-        let mut acc = Self::sums::<F>(&x, sens, trig, rows);
-        for _ in 0..PROJECT_STEPS {
-            let step = inverse_psd(acc.newton()) * acc.g;
-            let decrease = step.dot(&acc.g);
-            if decrease.is_nan() || decrease <= PROJECT_TOLERANCE {
-                break;
-            }
-            let nearest = sens
-                .iter()
-                .map(|&i| {
-                    let r = &rows[i as usize];
-                    (x.x - r.x).hypot(x.y - r.y)
-                })
-                .fold(f64::INFINITY, f64::min);
-            let length = step.norm();
-            let mut t = if length > 0.25 * nearest {
-                0.25 * nearest / length
-            } else {
-                1.0
-            };
-            let mut moved = false;
-            for _ in 0..PROJECT_HALVINGS {
-                let trial = x + step * t;
-                let next = Self::sums::<F>(&trial, sens, trig, rows);
-                if next.cost < acc.cost {
-                    (x, acc, moved) = (trial, next, true);
-                    break;
-                }
-                t *= 0.5;
-            }
-            if !moved {
-                break;
-            }
-        }
-        (x, acc)
-    }
-
-    /// After convergence, at the biases of `rows`: every unit near a sensor
-    /// ([`near_a_sensor`]), whose cost is multimodal there, is solved for from the
-    /// intersection of each pair of its corrected bearing lines ([`Self::descend`]), and
-    /// moved to the lowest minimum found when that is lower than where it is by more than
-    /// [`POLISH_GAIN`]. Returns how many units moved (the solver then iterates again).
-    pub fn polish(&self, states: &mut [UnitState], rows: &[Row]) -> usize {
-        let mut moved = 0;
-        for st in states.iter_mut() {
-            let r = self.unit_range(st.unit);
-            let (sens, trig) = (&self.sensors[r.clone()], &self.trig[r]);
-            if !near_a_sensor(&st.x, sens, rows) {
-                continue;
-            }
-            let here = Self::sums::<false>(&st.x, sens, trig, rows).cost;
-            let mut best = (st.x, here);
-            let dir = |k: usize| {
-                let Row { sb, cb, .. } = rows[sens[k] as usize];
-                let (sz, cz) = trig[k];
-                (sz * cb - cz * sb, cz * cb + sz * sb)
-            };
-            for a in 0..sens.len() {
-                for b in a + 1..sens.len() {
-                    let (ra_, rb_) = (&rows[sens[a] as usize], &rows[sens[b] as usize]);
-                    let ua = Point::new(dir(a).0, dir(a).1);
-                    let ub = Point::new(dir(b).0, dir(b).1);
-                    let Some(t) = crate::geometry::triangulate_units(
-                        &Point::new(ra_.x, ra_.y),
-                        &ua,
-                        &Point::new(rb_.x, rb_.y),
-                        &ub,
-                    ) else {
-                        continue;
-                    };
-                    if !(t.range_a > 0.0 && t.range_b > 0.0) {
-                        continue;
-                    }
-                    let (x, acc) = self.descend::<false>(t.point, sens, trig, rows);
-                    if acc.cost < best.1 {
-                        best = (x, acc.cost);
-                    }
-                }
-            }
-            if best.1 < here - POLISH_GAIN {
-                st.x = best.0;
-                st.anchor = best.0;
-                moved += 1;
-            }
-        }
-        moved
     }
 
     /// The one kernel of [`NuisanceBlocks::information`]: `p_i = w_i H_iᵀ`, `U = Σ p_i H_i`

@@ -66,7 +66,7 @@
 //!   them describe the estimate that is returned.
 //! * The covariance is not `F⁻¹` (which counts the pseudo-ranges as information: NEES
 //!   4.6 × n over 1000 paper runs) but the sandwich `A⁻¹ B A⁻ᵀ` of the estimating equation
-//!   `F(β)β − g(β) = 0` ([`covariance`], math.md §5a): NEES 1.01 × n (MLR) and 1.02 × n
+//!   `F(β)β − g(β) = 0` (`covariance.rs`, math.md §5a): NEES 1.01 × n (MLR) and 1.02 × n
 //!   (modified MLR) over the same runs.
 //! * Observability is judged by [`crate::observability::check_observable`] at the final
 //!   positions (exact `J_β` and the motion test of static targets), not by `F`: `F` counts

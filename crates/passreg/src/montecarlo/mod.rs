@@ -18,7 +18,7 @@
 //!    any range of runs, in parallel with rayon (the current pool: wrap the call in
 //!    `ThreadPool::install` to choose the threads);
 //! 2. **reduce** the runs `0..runs`, **in run order**, into the [`MonteCarloReport`]:
-//!    [`reduce`]`(scenario, config, &results)`.
+//!    [`reduce()`]`(scenario, config, &results)`.
 //!
 //! The report, apart from [`MonteCarloReport::timings`], is therefore identical on 1 or
 //! many threads, and whichever way the runs were split into ranges.
@@ -95,7 +95,7 @@ pub use run::{Fit, MethodRun, Outcome, RunResult, run_range, run_range_with_prog
 
 /// Runs the experiment: `config.runs` simulations of `scenario`, each estimated by every
 /// estimator in `estimators` (their methods must differ), reduced into the report:
-/// [`run_range`] over `0..config.runs`, then [`reduce`]. See the module docs.
+/// [`run_range`] over `0..config.runs`, then [`reduce()`]. See the module docs.
 pub fn run_monte_carlo(
     scenario: &Scenario,
     estimators: &[Box<dyn Estimator>],

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::estimator::Method;
 
-/// The result of [`super::run_monte_carlo`] (or of [`super::reduce`]). Degrees throughout.
+/// The result of [`super::run_monte_carlo`] (or of [`super::reduce()`]). Degrees throughout.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MonteCarloReport {
     /// The scenario's name.
@@ -210,10 +210,10 @@ pub struct RunEstimate {
 /// Times of the experiment, seconds. Not deterministic: compare reports without them.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Timings {
-    /// Wall time of the whole experiment ([`super::run_monte_carlo`]; [`super::reduce`]
+    /// Wall time of the whole experiment ([`super::run_monte_carlo`]; [`super::reduce()`]
     /// alone gives the time of the reduction: a sweep sets its own).
     pub total_s: f64,
-    /// Worker threads of the rayon pool (of the reduction, for [`super::reduce`] alone).
+    /// Worker threads of the rayon pool (of the reduction, for [`super::reduce()`] alone).
     pub threads: usize,
     /// Simulation time summed over runs (CPU seconds).
     pub simulate_s: f64,

@@ -2,7 +2,7 @@
 //! the first `k` scans of the curve), then keep what the reduction needs, in radians.
 //!
 //! A [`RunResult`] is self-contained and serde-serialisable, so that runs computed on
-//! other workers (or machines) can be collected and reduced elsewhere ([`super::reduce`]).
+//! other workers (or machines) can be collected and reduced elsewhere ([`super::reduce()`]).
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -102,7 +102,7 @@ pub struct Fit {
 /// Runs `runs` (a range of run indices within `0..config.runs`) of the experiment: every
 /// estimator on every run's simulated data. In parallel on the current rayon pool; the
 /// results come back in run order, each the same whichever thread or process computed it.
-/// The [`super::reduce`] of the runs `0..config.runs`, gathered from any number of calls,
+/// The [`super::reduce()`] of the runs `0..config.runs`, gathered from any number of calls,
 /// is the report of [`super::run_monte_carlo`].
 pub fn run_range(
     scenario: &Scenario,

@@ -132,3 +132,27 @@ fn random_geometries_are_right_or_flagged() {
         2 * cases
     );
 }
+
+/// The five cases of the 10,000-case sweep (seed 11, ±15°) that were wrong without a flag
+/// before the restart after a slow convergence and the search over three pairs: a unit in
+/// a worse minimum of its own (cases 963, 5625), a grid on a pair of nearby sensors that
+/// missed the basin (1309, 7036), and a far target seen by two nearby sensors (2575); and
+/// the two of the ±180° sweep (seed 12), where a better solution found by the search was
+/// itself weakly determined and its own least determined direction held the optimum
+/// (1217, 1675).
+#[test]
+fn the_sweeps_former_failures_are_right_or_flagged() {
+    let cases = [
+        (11u64, 963u64, 15.0),
+        (11, 1309, 15.0),
+        (11, 2575, 15.0),
+        (11, 5625, 15.0),
+        (11, 7036, 15.0),
+        (12, 1217, 180.0),
+        (12, 1675, 180.0),
+    ];
+    for (seed, i, range) in cases {
+        let o = judge(&case(seed, i, range));
+        assert_ne!(o, Outcome::WrongUnflagged, "seed {seed}, case {i}");
+    }
+}

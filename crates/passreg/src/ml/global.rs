@@ -35,6 +35,9 @@ pub const SAMPLE_UNITS: usize = 256;
 /// Number of candidates returned.
 pub const CANDIDATES: usize = 3;
 
+/// Pairs of sensors searched (see `searched_pairs`).
+pub const SEARCHED_PAIRS: usize = 3;
+
 /// Candidates differ in `β_a` or `β_b` by more than this, degrees.
 pub const DISTINCT_DEG: f64 = 15.0;
 
@@ -67,10 +70,21 @@ impl UnitPositions<'_> {
     /// when no two sensors share three or more units. Sensors that never share a unit with
     /// the searched pair keep their values from `fallback`.
     pub fn bias_candidates(&self, units: &[u32], fallback: &[f64]) -> Vec<Vec<f64>> {
+        self.searched_pairs(units)
+            .into_iter()
+            .flat_map(|(a, b)| self.pair_candidates(units, a, b, fallback))
+            .collect()
+    }
+
+    /// The candidates of the grid search over the biases of `a` and `b`.
+    fn pair_candidates(
+        &self,
+        units: &[u32],
+        a: usize,
+        b: usize,
+        fallback: &[f64],
+    ) -> Vec<Vec<f64>> {
         let n = self.table.len();
-        let Some((a, b)) = self.searched_pair(units) else {
-            return Vec::new();
-        };
         // The units holding both a and b (and another sensor), sampled.
         let shared: Vec<u32> = units
             .iter()
@@ -125,9 +139,11 @@ impl UnitPositions<'_> {
         search.candidates(fallback)
     }
 
-    /// The pair of sensors that shares the most units of three or more bearings (ties: the
-    /// longer baseline), when it shares at least three.
-    fn searched_pair(&self, units: &[u32]) -> Option<(usize, usize)> {
+    /// The [`SEARCHED_PAIRS`] pairs of sensors that share the most units of three or more
+    /// bearings (ties: the longer baseline), each sharing at least three, best first. One
+    /// pair is not enough: a pair of nearby sensors triangulates poorly at range, and its
+    /// grid can miss the basin that another pair's finds.
+    fn searched_pairs(&self, units: &[u32]) -> Vec<(usize, usize)> {
         let n = self.table.len();
         let mut count = vec![0usize; n * n];
         for &u in units {
@@ -143,17 +159,22 @@ impl UnitPositions<'_> {
         }
         let t = &self.table;
         let baseline = |i: usize, j: usize| (t.x[i] - t.x[j]).hypot(t.y[i] - t.y[j]);
-        let mut best: Option<(usize, f64, usize, usize)> = None;
+        let mut pairs: Vec<(usize, f64, usize, usize)> = Vec::new();
         for i in 0..n {
             for j in i + 1..n {
-                let c = count[i * n + j];
-                let key = (c, baseline(i, j));
-                if c >= 3 && best.is_none_or(|(bc, bl, ..)| key > (bc, bl)) {
-                    best = Some((c, key.1, i, j));
+                // Units list their sensors in any order: count both triangles.
+                let c = count[i * n + j] + count[j * n + i];
+                if c >= 3 {
+                    pairs.push((c, baseline(i, j), i, j));
                 }
             }
         }
-        best.map(|(.., i, j)| (i, j))
+        pairs.sort_by(|p, q| q.0.cmp(&p.0).then(q.1.total_cmp(&p.1)));
+        pairs
+            .into_iter()
+            .take(SEARCHED_PAIRS)
+            .map(|(.., i, j)| (i, j))
+            .collect()
     }
 }
 

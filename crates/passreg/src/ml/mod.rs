@@ -104,6 +104,41 @@ pub struct MlEstimator {
 }
 
 impl MlEstimator {
+    /// [`Self::iterate`], and when it converged only slowly (more than
+    /// [`RESTART_AFTER_ITERATIONS`] iterations), which can drag units into worse minima of
+    /// their own, on data of up to [`WEAK_SEARCH_MAX_UNITS`] units (beyond, a unit's pull on
+    /// the biases is small and a second solve costly), once more from the biases reached with every unit's position
+    /// triangulated afresh; the lower cost is kept (the iterations of both are counted).
+    fn iterate_restarted(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        initial: Option<&[f64]>,
+    ) -> Result<Estimate> {
+        let first = self.iterate(sensors, measurements, initial)?;
+        if !first.converged()
+            || first.iterations <= RESTART_AFTER_ITERATIONS
+            || first.units_used > WEAK_SEARCH_MAX_UNITS
+        {
+            return Ok(first);
+        }
+        let beta: Vec<f64> = first.bias_rad.iter().copied().collect();
+        match self.iterate(sensors, measurements, Some(&beta)) {
+            Ok(again)
+                if again.converged()
+                    && again.cost.unwrap_or(f64::INFINITY)
+                        < first.cost.unwrap_or(f64::INFINITY) - 1e-6 =>
+            {
+                let iterations = first.iterations + again.iterations;
+                Ok(Estimate {
+                    iterations,
+                    ..again
+                })
+            }
+            _ => Ok(first),
+        }
+    }
+
     /// The estimator with [`MlConfig::default`].
     pub fn new() -> Self {
         Self::default()
@@ -208,7 +243,7 @@ impl Estimator for MlEstimator {
             return crate::robust::estimate_robust(sensors, measurements, plain);
         }
         let initial = self.config.initial_bias_rad.as_deref();
-        let first = self.iterate(sensors, measurements, initial);
+        let first = self.iterate_restarted(sensors, measurements, initial);
         let needs_search = match &first {
             Ok(e) => {
                 !e.converged()
@@ -242,25 +277,40 @@ impl Estimator for MlEstimator {
                 found.push(e);
             }
         }
-        // The lowest cost among the estimates that converged (else among all); the first
-        // unless another is lower by more than rounding.
-        let cost = |e: &Estimate| e.cost.unwrap_or(f64::INFINITY);
-        let Some(mut best) = (0..found.len()).min_by(|&i, &j| {
-            let (a, b) = (&found[i], &found[j]);
-            b.converged().cmp(&a.converged()).then(
-                cost(a)
-                    .partial_cmp(&cost(b))
-                    .unwrap_or(std::cmp::Ordering::Equal),
-            )
-        }) else {
+        let mut best = lowest(&found, first.is_ok());
+        // A better solution that is itself weakly determined: its own least determined
+        // direction is searched as well (once).
+        if let Some(b) = best
+            && b != 0
+            && weakly_determined(&found[b])
+        {
+            let more = along_weakest_direction(&found[b]);
+            for start in more {
+                if let Ok(e) = self.iterate(sensors, measurements, Some(&start)) {
+                    found.push(e);
+                }
+            }
+            best = lowest(&found, first.is_ok());
+        }
+        let Some(best) = best else {
             return first.map(finish);
         };
-        if best != 0
-            && first.is_ok()
-            && found[0].converged() == found[best].converged()
-            && cost(&found[0]) <= cost(&found[best]) * (1.0 + 1e-9) + 1e-6
-        {
-            best = 0;
+        // The winner, when it came slowly from a candidate, is restarted as the first was.
+        if best != 0 || first.is_err() {
+            let start: Vec<f64> = found[best].bias_rad.iter().copied().collect();
+            if found[best].converged()
+                && found[best].iterations > RESTART_AFTER_ITERATIONS
+                && found[best].units_used <= WEAK_SEARCH_MAX_UNITS
+                && let Ok(again) = self.iterate(sensors, measurements, Some(&start))
+                && again.converged()
+                && again.cost.unwrap_or(f64::INFINITY)
+                    < found[best].cost.unwrap_or(f64::INFINITY) - 1e-6
+            {
+                found[best] = Estimate {
+                    iterations: found[best].iterations + again.iterations,
+                    ..again
+                };
+            }
         }
         let mut best = found.swap_remove(best);
         if let Some(rival) = found
@@ -283,6 +333,29 @@ impl Estimator for MlEstimator {
         }
         Ok(finish(best))
     }
+}
+
+/// The index of the estimate of lowest cost among those that converged (else among all);
+/// with `first_ok`, the first (the iteration from the usual start) unless another is lower
+/// by more than rounding.
+fn lowest(found: &[Estimate], first_ok: bool) -> Option<usize> {
+    let cost = |e: &Estimate| e.cost.unwrap_or(f64::INFINITY);
+    let best = (0..found.len()).min_by(|&i, &j| {
+        let (a, b) = (&found[i], &found[j]);
+        b.converged().cmp(&a.converged()).then(
+            cost(a)
+                .partial_cmp(&cost(b))
+                .unwrap_or(std::cmp::Ordering::Equal),
+        )
+    })?;
+    if best != 0
+        && first_ok
+        && found[0].converged() == found[best].converged()
+        && cost(&found[0]) <= cost(&found[best]) * (1.0 + 1e-9) + 1e-6
+    {
+        return Some(0);
+    }
+    Some(best)
 }
 
 /// The estimate as returned: biases wrapped to (−π, π].
@@ -345,6 +418,10 @@ fn along_weakest_direction(e: &Estimate) -> Vec<Vec<f64>> {
 /// the global search (the paper's scenario: 4.5; on random geometries of 3–6 sensors about
 /// a third exceed it).
 pub const WEAK_CONDITION: f64 = 15.0;
+
+/// A converged iteration (of up to [`WEAK_SEARCH_MAX_UNITS`] units) that took more than this many iterations is started again from
+/// its biases with fresh positions (see [`MlEstimator::estimate`][Estimator::estimate]).
+pub const RESTART_AFTER_ITERATIONS: usize = 15;
 
 /// Largest number of units for which weakly determined biases start the global search
 /// (above it only a fit that did not converge or is implausible does): the search iterates

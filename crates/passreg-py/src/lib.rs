@@ -9,28 +9,29 @@
 //! ([`Python::detach`]), so that Python threads can run estimates side by side.
 
 mod columns;
+mod crlb;
 mod errors;
+mod estimate;
 mod montecarlo;
 mod options;
-mod results;
 mod scenario;
 mod sweep;
 mod tables;
-
-use std::time::Instant;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use passreg::Method;
-use passreg::report::{CrlbReport, EstimateReport, EstimateTimings};
-use passreg::settings::{EstimatorSettings, build_estimator};
 use passreg::simulation::{run_rng, simulate as simulate_scenario};
 
-use errors::{InputError, input, to_py};
-use results::{PyCrlb, PyEstimate};
+use errors::{InputError, input};
 use scenario::PyScenario;
 use tables::Table;
+
+/// A failure that is not the input's fault, as a `RuntimeError`.
+pub(crate) fn runtime(e: impl std::fmt::Display) -> PyErr {
+    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
+}
 
 /// A method name (`ml`, `mlr`, `mmlr`) as a [`Method`].
 pub(crate) fn method(name: &str) -> PyResult<Method> {
@@ -53,79 +54,6 @@ pub(crate) fn scenario_of(ob: &Bound<'_, PyAny>) -> PyResult<Py<PyScenario>> {
         ))
     })?;
     Py::new(ob.py(), PyScenario::load(path)?)
-}
-
-/// Estimates the biases (the native part of `passreg.estimate`): the steps of
-/// `passreg estimate`, in its order, so that the first error is the same.
-#[pyfunction]
-#[pyo3(signature = (sensors, measurements, method_name, options = None))]
-fn estimate(
-    py: Python<'_>,
-    sensors: Table<'_>,
-    measurements: Table<'_>,
-    method_name: &str,
-    options: Option<&Bound<'_, PyDict>>,
-) -> PyResult<PyEstimate> {
-    let t0 = Instant::now();
-    let method = method(method_name)?;
-    let sensors = tables::sensors(&sensors)?;
-    let settings = options::apply("estimate", EstimatorSettings::default(), options, &sensors)?;
-    let estimator = build_estimator(method, &settings).map_err(to_py)?;
-    let measurements = tables::measurements(&measurements, &sensors)?;
-    let read_s = t0.elapsed().as_secs_f64();
-    let (result, solve_s) = py.detach(|| {
-        let t1 = Instant::now();
-        let r = estimator.estimate(&sensors, &measurements);
-        (r, t1.elapsed().as_secs_f64())
-    });
-    let result = result.map_err(to_py)?;
-    let mut warnings = Vec::new();
-    if !result.converged() {
-        warnings.push(format!(
-            "{} did not converge after {} iterations; the estimate is returned as it stands",
-            result.method.label(),
-            result.iterations
-        ));
-    }
-    let report = EstimateReport::new(
-        &result,
-        &sensors,
-        &measurements,
-        EstimateTimings { read_s, solve_s },
-    );
-    Ok(PyEstimate { report, warnings })
-}
-
-/// The Cramér–Rao lower bound of the biases (the native part of `passreg.crlb`).
-#[pyfunction]
-#[pyo3(signature = (sensors, trajectory, measurements = None))]
-fn crlb(
-    py: Python<'_>,
-    sensors: Table<'_>,
-    trajectory: Table<'_>,
-    measurements: Option<Table<'_>>,
-) -> PyResult<PyCrlb> {
-    let sensors = tables::sensors(&sensors)?;
-    let truth = tables::trajectory(&trajectory)?;
-    let measured = match &measurements {
-        Some(m) => Some(tables::measurements(m, &sensors)?),
-        None => None,
-    };
-    let bound = py
-        .detach(|| passreg::crlb::crlb(&sensors, &truth, measured.as_ref()))
-        .map_err(to_py)?;
-    let mut warnings = Vec::new();
-    if bound.dropped_at_sensor > 0 {
-        warnings.push(format!(
-            "{} (scan, sensor) pair(s) left out: the true position is at the sensor, where its \
-             bearing is undefined",
-            bound.dropped_at_sensor
-        ));
-    }
-    Ok(PyCrlb {
-        report: CrlbReport::new(&bound, &sensors),
-        warnings,
-    })
 }
 
 /// One simulated data set of a scenario: ChaCha8 stream 0 of `seed` (the data of
@@ -170,10 +98,17 @@ fn read_trajectory<'py>(py: Python<'py>, trajectory: Table<'py>) -> PyResult<Bou
     tables::trajectory_columns(py, &tables::trajectory(&trajectory)?)
 }
 
-/// The estimator keywords (`estimate(**options)`), in order.
+/// The keywords of `estimate(**options)`, in order (`montecarlo` and `sweep` take those
+/// of [`estimator_settings`]).
 #[pyfunction]
 fn estimator_options() -> Vec<&'static str> {
-    options::ESTIMATOR.iter().map(|k| k.name).collect()
+    options::keywords(true).map(|k| k.name).collect()
+}
+
+/// The keywords of `montecarlo(**options)` and `sweep(**options)`: the estimator settings.
+#[pyfunction]
+fn estimator_settings() -> Vec<&'static str> {
+    options::keywords(false).map(|k| k.name).collect()
 }
 
 /// The module.
@@ -181,15 +116,16 @@ fn estimator_options() -> Vec<&'static str> {
 fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", m.py().get_type::<InputError>())?;
     m.add_class::<PyScenario>()?;
-    m.add_class::<PyEstimate>()?;
-    m.add_class::<PyCrlb>()?;
-    m.add_function(wrap_pyfunction!(estimate, m)?)?;
-    m.add_function(wrap_pyfunction!(crlb, m)?)?;
+    m.add_class::<estimate::PyEstimate>()?;
+    m.add_class::<crlb::PyCrlb>()?;
+    m.add_function(wrap_pyfunction!(estimate::estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(crlb::crlb, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(read_sensors, m)?)?;
     m.add_function(wrap_pyfunction!(read_measurements, m)?)?;
     m.add_function(wrap_pyfunction!(read_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(estimator_options, m)?)?;
+    m.add_function(wrap_pyfunction!(estimator_settings, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo::montecarlo, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::montecarlo_check, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::montecarlo_runs, m)?)?;

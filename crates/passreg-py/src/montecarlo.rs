@@ -6,17 +6,14 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use passreg::Estimator;
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
 use passreg::settings::{EstimatorSettings, build_estimators};
+use passreg::Estimator;
 
 use crate::errors::{input, to_py};
+use crate::options::{KEYWORDS, Options, check_robust};
 use crate::scenario::PyScenario;
-use crate::{method, options, scenario_of};
-
-pub(crate) fn runtime(e: impl std::fmt::Display) -> PyErr {
-    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
-}
+use crate::{method, runtime, scenario_of};
 
 /// One experiment's settings, from the arguments of `montecarlo` (the same for every call
 /// of a sweep, so that every worker runs the same estimators).
@@ -28,6 +25,8 @@ pub(crate) struct Experiment {
     epsilon_deg: f64,
     min_crossing_deg: f64,
     scan_step: usize,
+    /// The warnings for keywords that none of the methods uses.
+    inapplicable: Vec<String>,
 }
 
 impl Experiment {
@@ -39,6 +38,7 @@ impl Experiment {
         scan_step: usize,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let options = Options::parse("montecarlo", options)?;
         if runs == 0 {
             return Err(input("invalid parameter runs: must be at least 1"));
         }
@@ -52,21 +52,28 @@ impl Experiment {
         }
         let scenario = scenario_of(scenario)?;
         let sc = &scenario.get().scenario;
-        let settings = options::apply(
-            "montecarlo",
-            EstimatorSettings::for_scenario(sc),
-            options,
-            &sc.sensors,
-        )?;
+        let settings = options.settings(EstimatorSettings::for_scenario(sc), &sc.sensors)?;
         let estimators = build_estimators(&list, &settings).map_err(to_py)?;
+        check_robust(&list, &settings)?;
         // The settings block of the command line states γ_min as it was given.
-        let min_crossing_deg = match options
-            .map(|o| o.get_item("min_crossing_deg"))
-            .transpose()?
-        {
-            Some(Some(v)) if !v.is_none() => v.extract::<f64>()?,
-            _ => EstimatorSettings::default().min_crossing_rad.to_degrees(),
-        };
+        let min_crossing_deg = options
+            .min_crossing_deg
+            .unwrap_or(passreg::mlr::DEFAULT_MIN_CROSSING_DEG);
+        let inapplicable = KEYWORDS
+            .iter()
+            .filter(|k| options.given(k.name))
+            .filter_map(|k| {
+                let used_by = k.used_by?;
+                (!used_by.iter().any(|m| list.contains(m))).then(|| {
+                    let names: Vec<&str> = used_by.iter().map(|m| m.name()).collect();
+                    format!(
+                        "{} applies to {} only, which methods leaves out; ignored",
+                        k.name,
+                        names.join(" and ")
+                    )
+                })
+            })
+            .collect();
         Ok(Experiment {
             scenario,
             methods: list,
@@ -81,6 +88,7 @@ impl Experiment {
             epsilon_deg: settings.epsilon_rad.to_degrees(),
             min_crossing_deg,
             scan_step,
+            inapplicable,
         })
     }
 
@@ -97,13 +105,45 @@ impl Experiment {
             return Err(input(format!("every estimate of every run failed: {why}")));
         }
         let mut v = serde_json::to_value(report).map_err(runtime)?;
+        let warnings = self.warnings(report);
         v["settings"] = serde_json::json!({
             "methods": self.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
             "epsilon_deg": self.epsilon_deg,
             "min_crossing_deg": self.min_crossing_deg,
             "scan_step": self.scan_step,
         });
+        v["warnings"] = serde_json::json!(warnings);
         Ok(v.to_string())
+    }
+
+    /// The warnings of `passreg montecarlo`: keywords no method uses, then per method its
+    /// failed runs and the estimates that did not converge.
+    fn warnings(&self, report: &MonteCarloReport) -> Vec<String> {
+        let mut out = self.inapplicable.clone();
+        for m in &self.methods {
+            let r = &report.methods[m.name()];
+            if r.failures > 0 {
+                out.push(format!(
+                    "{}: {} of {} runs failed ({})",
+                    m.name(),
+                    r.failures,
+                    report.runs,
+                    r.failure_reasons
+                        .first()
+                        .map(|f| f.message.as_str())
+                        .unwrap_or("")
+                ));
+            }
+            if r.converged < r.estimates {
+                out.push(format!(
+                    "{}: {} of {} estimates did not converge",
+                    m.name(),
+                    r.estimates - r.converged,
+                    r.estimates
+                ));
+            }
+        }
+        out
     }
 }
 

@@ -1,117 +1,258 @@
-//! The keyword options of `estimate` and `montecarlo`: one row per option, holding the
-//! keyword (the command-line flag without `--`, with `_` for `-`), the library field it
-//! sets (so that a library error about that field names the keyword) and how it sets it.
-//! Adding an option of the command line is adding one row to [`ESTIMATOR`].
+//! The keyword options of `estimate`, `montecarlo` and `sweep`: the command line's flags
+//! without `--`, with `_` for `-` ([`KEYWORDS`]). They are taken in two steps, as the
+//! command line takes its flags: [`Options::parse`] checks the keywords and the types of
+//! their values before any table is read (an unknown keyword is a `TypeError`, a value of
+//! the wrong type an `InputError` naming the keyword), and [`Options::settings`] turns
+//! them into the library's [`EstimatorSettings`] once the sensors are known (the primary
+//! pair is given by sensor ids), for the library to check.
 
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use passreg::Sensor;
 use passreg::angle::deg_to_rad;
 use passreg::mlr::MlrConfig;
 use passreg::settings::EstimatorSettings;
+use passreg::{Method, Sensor};
 
 use crate::errors::{InputError, input, to_py};
 
-/// Sets one option from its Python value (never `None`: `None` keeps the default). A
-/// value of the wrong type fails here and becomes an `InputError` naming the keyword.
-type Apply = fn(&mut EstimatorSettings, &Bound<'_, PyAny>, &[Sensor]) -> PyResult<()>;
+/// Which functions take a keyword.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// `estimate`, `montecarlo` and `sweep` (an estimator setting).
+    Estimator,
+    /// `estimate` alone (what is computed or refused besides the estimate).
+    Estimate,
+}
 
 /// One keyword option.
 pub struct Keyword {
-    /// The Python keyword.
+    /// The Python keyword (the command line's flag without `--`, `_` for `-`).
     pub name: &'static str,
-    /// The library configuration field it sets (`Error::InvalidParameter::name`).
+    /// The library field it sets (`Error::InvalidParameter::name`), when it sets one.
     pub field: &'static str,
-    /// How.
-    pub apply: Apply,
+    /// The methods it applies to (`None`: every method). Given for another method, it is
+    /// ignored with a warning, as at the command line.
+    pub used_by: Option<&'static [Method]>,
+    /// The functions that take it.
+    pub scope: Scope,
 }
 
-/// `keyword!(name, field, |settings, value, sensors| statement)`: one [`Keyword`].
-macro_rules! keyword {
-    ($name:literal, $field:literal, |$s:ident, $v:ident, $sensors:pat_param| $body:expr) => {
-        Keyword {
-            name: $name,
-            field: $field,
-            apply: |$s, $v, $sensors| {
-                $body;
-                Ok(())
-            },
-        }
-    };
-}
+const MLRS: &[Method] = &[Method::Mlr, Method::Mmlr];
 
-/// The estimator options of `passreg estimate` (and of `montecarlo`), in the order of
-/// `passreg estimate --help`.
-pub const ESTIMATOR: &[Keyword] = &[
-    keyword!("epsilon_deg", "epsilon_rad", |s, v, _| s.epsilon_rad =
-        deg_to_rad(v.extract()?)),
-    keyword!("max_iterations", "max_iterations", |s, v, _| s
-        .max_iterations =
-        Some(v.extract()?)),
-    keyword!("min_crossing_deg", "min_crossing_rad", |s, v, _| s
-        .min_crossing_rad =
-        deg_to_rad(v.extract()?)),
-    keyword!("primary", "primary", |s, v, sensors| s.primary =
-        primary(v, sensors)?),
+/// Every keyword, in the order of `passreg estimate --help` (`robust`, which the command
+/// line does not have yet, after the estimator settings).
+pub const KEYWORDS: &[Keyword] = &[
+    Keyword {
+        name: "epsilon_deg",
+        field: "epsilon_rad",
+        used_by: Some(MLRS),
+        scope: Scope::Estimator,
+    },
+    Keyword {
+        name: "max_iterations",
+        field: "max_iterations",
+        used_by: None,
+        scope: Scope::Estimator,
+    },
+    Keyword {
+        name: "min_crossing_deg",
+        field: "min_crossing_rad",
+        used_by: Some(&[Method::Mmlr]),
+        scope: Scope::Estimator,
+    },
+    Keyword {
+        name: "primary",
+        field: "primary",
+        used_by: Some(MLRS),
+        scope: Scope::Estimator,
+    },
+    Keyword {
+        name: "robust",
+        field: "robust",
+        used_by: None,
+        scope: Scope::Estimator,
+    },
+    Keyword {
+        name: "estimate_sigma",
+        field: "estimate_sigma",
+        used_by: None,
+        scope: Scope::Estimate,
+    },
+    Keyword {
+        name: "strict",
+        field: "strict",
+        used_by: None,
+        scope: Scope::Estimate,
+    },
 ];
+
+/// The keywords a function takes (`estimate` takes every one).
+pub fn keywords(estimate: bool) -> impl Iterator<Item = &'static Keyword> {
+    KEYWORDS
+        .iter()
+        .filter(move |k| estimate || k.scope == Scope::Estimator)
+}
 
 /// The keyword of a library field (`epsilon_rad` → `epsilon_deg`); other names as they are.
 pub fn keyword_of(field: &str) -> &str {
-    ESTIMATOR
+    KEYWORDS
         .iter()
         .find(|k| k.field == field)
         .map_or(field, |k| k.name)
 }
 
-/// The primary pair: two sensor ids, as a sequence or as the command line's `"A,B"`,
-/// resolved by the library against the sensor list.
-fn primary(v: &Bound<'_, PyAny>, sensors: &[Sensor]) -> PyResult<Option<(usize, usize)>> {
-    let ids: Vec<String> = match v.extract::<String>() {
-        Ok(text) => text.split(',').map(str::to_owned).collect(),
-        Err(_) => v.extract()?,
-    };
-    Ok(MlrConfig::default()
-        .primary_ids(sensors, &ids)
-        .map_err(to_py)?
-        .primary)
+/// The options of one call, typed (`None` / `false`: not given, or given as `None`).
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    pub epsilon_deg: Option<f64>,
+    pub max_iterations: Option<usize>,
+    pub min_crossing_deg: Option<f64>,
+    /// The primary pair as the ids given (resolved against the sensors by the library).
+    pub primary: Option<Vec<String>>,
+    pub robust: bool,
+    pub estimate_sigma: bool,
+    pub strict: bool,
+    /// The keywords given a value other than `None`, in the order given.
+    given: Vec<&'static str>,
 }
 
-/// `settings` with every option of `options` applied (keywords whose value is `None` keep
-/// their default). An unknown keyword is a `TypeError`, as for any Python function; a value
-/// of the wrong type an `InputError` naming the keyword.
-pub fn apply(
-    function: &str,
-    mut settings: EstimatorSettings,
-    options: Option<&Bound<'_, PyDict>>,
-    sensors: &[Sensor],
-) -> PyResult<EstimatorSettings> {
-    let Some(options) = options else {
-        return Ok(settings);
-    };
-    for (key, v) in options.iter() {
-        let key: String = key.extract()?;
-        let Some(k) = ESTIMATOR.iter().find(|k| k.name == key) else {
-            let known: Vec<&str> = ESTIMATOR.iter().map(|k| k.name).collect();
-            return Err(PyTypeError::new_err(format!(
-                "{function}() got an unexpected keyword argument '{key}' (the options are {})",
-                known.join(", ")
-            )));
-        };
-        if v.is_none() {
-            continue;
-        }
-        (k.apply)(&mut settings, &v, sensors).map_err(|e| {
-            if e.is_instance_of::<InputError>(v.py()) {
-                e
-            } else {
-                let shown = v.repr().map(|r| r.to_string()).unwrap_or_default();
-                input(format!(
-                    "invalid parameter {key}: {shown} is not a valid value ({e})"
-                ))
-            }
-        })?;
+/// The primary pair: two sensor ids, as a sequence or as the command line's `"A,B"`.
+fn primary_ids(v: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    match v.extract::<String>() {
+        Ok(text) => Ok(text.split(',').map(str::to_owned).collect()),
+        Err(_) => v.extract(),
     }
-    Ok(settings)
+}
+
+impl Options {
+    /// The options of `options` for `function` (`"estimate"` takes every keyword, the
+    /// others the estimator settings). Keywords whose value is `None` keep their default.
+    pub fn parse(function: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut o = Options::default();
+        let Some(options) = options else {
+            return Ok(o);
+        };
+        let estimate = function == "estimate";
+        for (key, v) in options.iter() {
+            let key: String = key.extract()?;
+            let Some(k) = keywords(estimate).find(|k| k.name == key) else {
+                let known: Vec<&str> = keywords(estimate).map(|k| k.name).collect();
+                return Err(PyTypeError::new_err(format!(
+                    "{function}() got an unexpected keyword argument '{key}' (the options are {})",
+                    known.join(", ")
+                )));
+            };
+            if v.is_none() {
+                continue;
+            }
+            o.set(k.name, &v).map_err(|e| {
+                if e.is_instance_of::<InputError>(v.py()) {
+                    e
+                } else {
+                    let shown = v.repr().map(|r| r.to_string()).unwrap_or_default();
+                    input(format!(
+                        "invalid parameter {key}: {shown} is not a valid value ({e})"
+                    ))
+                }
+            })?;
+            o.given.push(k.name);
+        }
+        Ok(o)
+    }
+
+    fn set(&mut self, name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        match name {
+            "epsilon_deg" => self.epsilon_deg = Some(v.extract()?),
+            "max_iterations" => self.max_iterations = Some(v.extract()?),
+            "min_crossing_deg" => self.min_crossing_deg = Some(v.extract()?),
+            "primary" => self.primary = Some(primary_ids(v)?),
+            "robust" => self.robust = v.extract()?,
+            "estimate_sigma" => self.estimate_sigma = v.extract()?,
+            "strict" => self.strict = v.extract()?,
+            other => unreachable!("keyword {other} without a setter"),
+        }
+        Ok(())
+    }
+
+    /// Whether the keyword `name` was given (a value other than `None`).
+    pub fn given(&self, name: &str) -> bool {
+        self.given.contains(&name)
+    }
+
+    /// `base` with the options applied; `sensors` resolve the primary pair's ids. The
+    /// values are checked later, by the library ([`passreg::settings::build_estimator`]).
+    pub fn settings(
+        &self,
+        mut base: EstimatorSettings,
+        sensors: &[Sensor],
+    ) -> PyResult<EstimatorSettings> {
+        if let Some(e) = self.epsilon_deg {
+            base.epsilon_rad = deg_to_rad(e);
+        }
+        if let Some(n) = self.max_iterations {
+            base.max_iterations = Some(n);
+        }
+        if let Some(g) = self.min_crossing_deg {
+            base.min_crossing_rad = deg_to_rad(g);
+        }
+        if let Some(ids) = &self.primary {
+            base.primary = MlrConfig::default()
+                .primary_ids(sensors, ids)
+                .map_err(to_py)?
+                .primary;
+        }
+        base.robust = self.robust;
+        Ok(base)
+    }
+
+    /// The warnings of `estimate` for keywords given that `method` does not use (the
+    /// command line's, with keywords for flags).
+    pub fn inapplicable(&self, method: Method) -> Vec<String> {
+        KEYWORDS
+            .iter()
+            .filter(|k| self.given(k.name))
+            .filter(|k| k.used_by.is_some_and(|m| !m.contains(&method)))
+            .map(|k| {
+                format!(
+                    "{} does not apply to method {} ({}); ignored",
+                    k.name,
+                    method.name(),
+                    method.label()
+                )
+            })
+            .collect()
+    }
+}
+
+/// Refuses `robust` for a method that would ignore it: one whose configuration the
+/// setting does not change (today exact ML; MLR and the modified MLR have a robust
+/// variant). A library whose ML configuration takes the setting is accepted as it is.
+pub fn check_robust(methods: &[Method], settings: &EstimatorSettings) -> PyResult<()> {
+    if !settings.robust {
+        return Ok(());
+    }
+    let plain = EstimatorSettings {
+        robust: false,
+        ..settings.clone()
+    };
+    for &m in methods {
+        let ignored = match m {
+            Method::Ml => settings.ml_config() == plain.ml_config(),
+            Method::Mlr | Method::Mmlr => {
+                let modified = m == Method::Mmlr;
+                settings.mlr_config(modified) == plain.mlr_config(modified)
+            }
+        };
+        if ignored {
+            return Err(input(format!(
+                "invalid parameter robust: method {} ({}) has no robust variant in this version \
+                 of passreg (mlr and mmlr have one); leave robust out or choose another method",
+                m.name(),
+                m.label()
+            )));
+        }
+    }
+    Ok(())
 }

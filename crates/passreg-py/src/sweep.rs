@@ -12,7 +12,8 @@ use pyo3::types::PyDict;
 use passreg::montecarlo::{MonteCarloReport, RunResult, reduce, run_range};
 
 use crate::errors::to_py;
-use crate::montecarlo::{Experiment, runtime};
+use crate::montecarlo::Experiment;
+use crate::runtime;
 
 /// Checks the arguments of an experiment (what [`montecarlo_runs`] would refuse), so that
 /// a sweep fails before it sends any task.

@@ -45,11 +45,14 @@ __all__ = [
     "read_measurements",
     "read_trajectory",
     "ESTIMATOR_OPTIONS",
+    "ESTIMATOR_SETTINGS",
     "BUILT_IN_SCENARIOS",
 ]
 
 #: The keyword options of :func:`estimate` (the options of ``passreg estimate``).
 ESTIMATOR_OPTIONS = tuple(_passreg.estimator_options())
+#: The keyword options of :func:`montecarlo` and :func:`sweep` (the estimator settings).
+ESTIMATOR_SETTINGS = tuple(_passreg.estimator_settings())
 #: The names of the built-in scenarios.
 BUILT_IN_SCENARIOS = tuple(_passreg.BUILT_IN_SCENARIOS)
 
@@ -60,7 +63,7 @@ _table_in = _tables.table_in
 
 
 class PassregWarning(UserWarning):
-    """A warning of passreg (an estimate that did not converge, a dropped pair, …)."""
+    """A warning of passreg (an estimate that did not converge, an ignored option, …)."""
 
 
 def _warn(messages: Sequence[str]) -> None:
@@ -76,14 +79,25 @@ def estimate(
     ``sensors`` and ``measurements`` are paths, DataFrames or mappings of columns.
     ``method`` is ``"ml"`` (exact maximum likelihood, the default), ``"mlr"`` or
     ``"mmlr"`` (the modified MLR). ``options`` are the command line's options as
-    keywords (see :data:`ESTIMATOR_OPTIONS`): ``epsilon_deg`` (MLR stopping threshold,
-    default 1e-3), ``max_iterations``, ``min_crossing_deg`` (γ_min, default 10),
-    ``primary`` (MLR's primary pair: two sensor ids, or ``"A,B"``); ``None`` keeps a
-    default.
+    keywords (see :data:`ESTIMATOR_OPTIONS`; ``None`` keeps a default):
+
+    - ``epsilon_deg``: the MLRs' stopping threshold ε (default 1e-3);
+    - ``max_iterations``: the iteration limit;
+    - ``min_crossing_deg``: the modified MLR's γ_min (default 10);
+    - ``primary``: the MLRs' primary pair, two sensor ids (``["A", "B"]`` or ``"A,B"``);
+    - ``estimate_sigma``: also estimate each sensor's noise from the residuals;
+    - ``robust``: outlier-resistant estimation, any method (units whose bearings do not
+      fit are left out, or their worst bearing, and the estimate is made again);
+    - ``strict``: a sensor without usable data is an error (default: a warning).
+
+    A keyword that ``method`` does not use is ignored with a warning, as at the command
+    line (``epsilon_deg does not apply to method "ml" (exact ML); ignored``).
 
     Raises :class:`InputError` (a ``ValueError``) for bad input, with the command line's
-    message; an estimate that did not converge is returned with a :class:`PassregWarning`.
-    The GIL is released while the library estimates.
+    message (an option named by its keyword); an unknown keyword is a ``TypeError``. Every
+    warning of the estimate (what the command line prints on standard error, e.g. an
+    estimate that did not converge) is issued as a :class:`PassregWarning` and kept in
+    :attr:`EstimateResult.warnings`. The GIL is released while the library estimates.
     """
     native = _passreg.estimate(
         _table_in(sensors, "sensors"),
@@ -91,8 +105,7 @@ def estimate(
         method,
         options or None,
     )
-    if not native.converged:
-        _warn(native.warnings)
+    _warn(native.warnings)
     return EstimateResult(native)
 
 
@@ -138,9 +151,14 @@ def montecarlo(
     """Monte Carlo runs of a scenario with several estimators, as ``passreg montecarlo``:
     the same summary as its JSON (per method and sensor ``mean_error_deg``, ``std_deg``,
     ``rmse_deg``, ``crlb_std_deg``, efficiency, NEES, convergence; ``settings``; timings
-    apart under ``timings``). Run ``r`` uses ChaCha8 stream ``r`` of ``seed``. ``options``
-    as for :func:`estimate`; ``epsilon_deg`` defaults to the scenario's (the paper's
-    0.0107). ``scan_step`` > 0 adds the curves over the number of scans."""
+    apart under ``timings``; the warnings under ``warnings``). Run ``r`` uses ChaCha8
+    stream ``r`` of ``seed``. ``options`` are the estimator keywords of :func:`estimate`
+    (:data:`ESTIMATOR_SETTINGS`: ``epsilon_deg``, ``max_iterations``,
+    ``min_crossing_deg``, ``primary``, ``robust``); ``epsilon_deg`` defaults to the
+    scenario's (the paper's 0.0107), ``robust=True`` is ``passreg montecarlo --robust``.
+    A keyword that none of ``methods`` uses is ignored with a warning in the summary
+    (``min_crossing_deg applies to mmlr only, which methods leaves out; ignored``).
+    ``scan_step`` > 0 adds the curves over the number of scans."""
     if isinstance(methods, str):
         methods = methods.split(",")
     text = _passreg.montecarlo(

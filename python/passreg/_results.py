@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 
@@ -60,17 +60,40 @@ class EstimateResult:
     @property
     def method(self) -> str:
         """The method (``ml``, ``mlr``, ``mmlr``)."""
-        return self._d()["method"]
+        return self._native.method
 
     @property
     def iterations(self) -> int:
         """Iterations performed."""
-        return self._d()["iterations"]
+        return self._native.iterations
 
     @property
     def warnings(self) -> List[str]:
-        """The warnings of the estimate (also issued with :func:`warnings.warn`)."""
+        """The warnings of the estimate, what the command line prints on standard error
+        (the report's ``diagnostics.warnings``; also issued as
+        :class:`passreg.PassregWarning`)."""
         return self._native.warnings
+
+    @property
+    def sensors_without_data(self) -> List[str]:
+        """The ids of the sensors without usable data (their biases are NaN here and
+        ``null`` in the report), in sensor order."""
+        return self._native.sensors_without_data
+
+    def registered(self, frame: Optional[bool] = None) -> Any:
+        """Every measurement with its registration: the table of the command line's
+        ``--registered`` (``target`` first when the measurements name targets, then
+        ``scan, sensor, azimuth_deg, azimuth_registered_deg, residual_deg,
+        normalized_residual, used, note``; NaN where the file has an empty field), as a
+        DataFrame when pandas is installed (``frame`` ``None``), else a dict of arrays."""
+        return _tables.table_out(self._native.registered_columns(), frame)
+
+    def positions(self, frame: Optional[bool] = None) -> Any:
+        """Every unit's position at the estimate and its covariance: the table of the
+        command line's ``--positions`` (``target, scan, x, y, var_x, cov_xy, var_y,
+        measurements, used``; NaN where the file has an empty field), as for
+        :meth:`registered`."""
+        return _tables.table_out(self._native.position_columns(), frame)
 
     def to_frame(self) -> Any:
         """The sensors as a pandas DataFrame, one row per sensor (index ``id``): columns
@@ -116,8 +139,15 @@ class CrlbResult:
         return self._native.covariance_deg2()
 
     @property
+    def condition_number(self) -> Optional[float]:
+        """The scaled condition number of the bias information (the report's
+        ``condition_number``; ``None`` when it cannot be formed)."""
+        return self._native.condition_number
+
+    @property
     def warnings(self) -> List[str]:
-        """The warnings of the bound (also issued with :func:`warnings.warn`)."""
+        """The warnings of the bound (the report's ``warnings``; also issued as
+        :class:`passreg.PassregWarning`)."""
         return self._native.warnings
 
     def to_frame(self) -> Any:

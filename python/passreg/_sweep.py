@@ -54,7 +54,9 @@ def sweep(
     ``client`` is a ``distributed.Client``; ``None`` uses the current Dask client if there
     is one, else runs the chunks in this process. ``chunk_runs`` is the number of runs per
     task (default: the runs spread over about four tasks per worker thread, at most 1000
-    runs a task). ``options`` are the estimator keywords of :func:`passreg.estimate`.
+    runs a task). ``options`` are the estimator keywords of :func:`passreg.montecarlo`
+    (:data:`passreg.ESTIMATOR_SETTINGS`, ``robust`` among them), the same for every
+    scenario.
     """
     from . import _scenario  # noqa: PLC0415
 

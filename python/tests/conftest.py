@@ -1,8 +1,10 @@
 """Shared fixtures: the release `passreg` binary the results are compared with, and data
 files written by it."""
 
+import copy
 import json
 import os
+import re
 import subprocess
 from pathlib import Path
 
@@ -74,6 +76,41 @@ def without_timings(d: dict) -> dict:
     d = dict(d)
     d.pop("timings", None)
     return d
+
+
+# The command line's flags that Python takes as keywords of the same name (`--epsilon-deg`
+# is `epsilon_deg`): the options of estimate, montecarlo and sweep, and `--methods`.
+# `--method ml` is `method "ml"`. Any other flag is left as it is, so that a message
+# naming it differs from Python's.
+_KEYWORD_FLAGS = sorted(
+    {*passreg.ESTIMATOR_OPTIONS, *passreg.ESTIMATOR_SETTINGS, "methods"}, key=len, reverse=True
+)
+_FLAG = re.compile(
+    r"--method ([a-z]+)\b|--(" + "|".join(k.replace("_", "-") for k in _KEYWORD_FLAGS) + r")(?![\w-])"
+)
+
+
+def python_names(message: str) -> str:
+    """A message of the command line (a warning, an error) with its flags named as the
+    Python package names them: `--epsilon-deg does not apply to --method ml (exact ML);
+    ignored` is `epsilon_deg does not apply to method "ml" (exact ML); ignored`."""
+    return _FLAG.sub(
+        lambda m: f'method "{m.group(1)}"' if m.group(1) else m.group(2).replace("-", "_"), message
+    )
+
+
+def as_python(report: dict) -> dict:
+    """A JSON report of the command line as the Python package gives it: timings left out
+    (measured in each process) and the flags in its warnings (`diagnostics.warnings` of
+    estimate, `warnings` of montecarlo) named as keywords (:func:`python_names`). Nothing
+    else changes, so that a comparison with it is key for key."""
+    r = copy.deepcopy(without_timings(report))
+    if isinstance(r.get("warnings"), list):
+        r["warnings"] = [python_names(w) for w in r["warnings"]]
+    diagnostics = r.get("diagnostics")
+    if isinstance(diagnostics, dict) and isinstance(diagnostics.get("warnings"), list):
+        diagnostics["warnings"] = [python_names(w) for w in diagnostics["warnings"]]
+    return r
 
 
 #: Tests of in-memory tables: they need the library's columnar reader (passreg::io::Columns).

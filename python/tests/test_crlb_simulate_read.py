@@ -134,4 +134,9 @@ def test_the_stubs_name_what_the_native_module_has():
         assert hasattr(_passreg, name), name
     public = {n for n in dir(_passreg) if not n.startswith("_")}
     assert public <= names, public - names
+    # The classes' own members too, both ways.
+    for c in (n for n in stub.body if isinstance(n, ast.ClassDef)):
+        declared = {f.name for f in c.body if isinstance(f, ast.FunctionDef)}
+        native = {n for n in vars(getattr(_passreg, c.name)) if not n.startswith("_")}
+        assert declared == native, (c.name, declared ^ native)
     assert (Path(passreg.__file__).parent / "py.typed").exists()

@@ -8,6 +8,7 @@ import textwrap
 import pytest
 
 import passreg
+from conftest import python_names
 
 PAPER_SENSORS = "id,x,y,sigma_deg,bias_deg\nA,300,-200,0.5,-4\nB,80,75,1,7\nC,0,-200,1,-7\n"
 
@@ -81,13 +82,13 @@ def test_bad_option_values_name_the_keyword(cli, data, options, flags, message):
     # The same complaint as the command line's, with the keyword for the flag.
     expected = cli.error("estimate", "--sensors", files["sensors"], "--measurements",
                          files["measurements"], "--method", "mlr", *flags)
-    flag = "--" + message.split()[2].rstrip(":").replace("_", "-")
-    assert str(e.value) == expected.replace(flag, message.split()[2].rstrip(":"))
+    assert str(e.value) == python_names(expected)
 
 
 @pytest.mark.parametrize(
     "options",
-    [{"epsilon_deg": "small"}, {"max_iterations": -1}, {"max_iterations": 2.5}, {"primary": 3}],
+    [{"epsilon_deg": "small"}, {"max_iterations": -1}, {"max_iterations": 2.5}, {"primary": 3},
+     {"robust": "yes"}, {"strict": 1}],
 )
 def test_options_of_the_wrong_type_are_input_errors(data, options):
     files = data["paper"]

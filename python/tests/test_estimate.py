@@ -1,12 +1,15 @@
 """passreg.estimate against `passreg estimate --format json`, key for key."""
 
+import csv
 import json
+import re
+import warnings
 
 import numpy as np
 import pytest
 
 import passreg
-from conftest import without_timings
+from conftest import as_python, python_names, without_timings
 
 METHODS = ["ml", "mlr", "mmlr"]
 
@@ -22,12 +25,17 @@ def cli_estimate(cli, files, method, *flags):
 @pytest.mark.parametrize("method", METHODS)
 def test_to_dict_is_the_cli_json_for_paths(cli, data, scenario, method):
     files = data[scenario]
-    r = passreg.estimate(files["sensors"], str(files["measurements"]), method=method)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = passreg.estimate(files["sensors"], str(files["measurements"]), method=method)
+    # Every warning of the estimate (e.g. an implausible fit of an MLR on the blind-spot
+    # case) is issued, as the command line prints it.
+    assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == r.warnings
     expected = cli_estimate(cli, files, method)
     got = r.to_dict()
     assert set(got) == set(expected)
     assert set(got["timings"]) == set(expected["timings"]) == {"read_s", "solve_s"}
-    assert without_timings(got) == without_timings(expected)
+    assert without_timings(got) == as_python(expected)
 
 
 @pytest.mark.parametrize(
@@ -38,29 +46,83 @@ def test_to_dict_is_the_cli_json_for_paths(cli, data, scenario, method):
         ({"min_crossing_deg": 25.0}, ["--min-crossing-deg", "25"]),
         ({"primary": ["B", "C"]}, ["--primary", "B,C"]),
         ({"primary": "A,C", "epsilon_deg": 1e-4}, ["--primary", "A,C", "--epsilon-deg", "1e-4"]),
-        ({"epsilon_deg": None, "primary": None}, []),
+        # Given in another order than the command line warns about them.
+        ({"min_crossing_deg": 20.0, "primary": "B,C"}, ["--min-crossing-deg", "20", "--primary", "B,C"]),
+        ({"estimate_sigma": True}, ["--estimate-sigma"]),
+        ({"robust": True}, ["--robust"]),
+        ({"strict": True}, ["--strict"]),
+        ({"epsilon_deg": None, "primary": None, "robust": False, "strict": False}, []),
     ],
 )
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.filterwarnings("ignore::passreg.PassregWarning")
 def test_every_cli_option_is_a_keyword(cli, data, method, options, flags):
     """The same report as the command line, or the same refusal (the MLRs refuse some of
-    these settings on the blind-spot case: `biases not observable: …`)."""
+    these settings on the blind-spot case: `biases not observable: …`), with the flags
+    named by their keywords."""
     files = data["baseline_linger"]
     p = cli.run("estimate", "--sensors", files["sensors"], "--measurements", files["measurements"],
                 "--method", method, *flags, "--format", "json", check=False)
     if p.returncode == 2:
         with pytest.raises(passreg.InputError) as e:
             passreg.estimate(files["sensors"], files["measurements"], method, **options)
-        assert "passreg: error: " + str(e.value) == p.stderr.strip().splitlines()[-1]
+        assert "passreg: error: " + str(e.value) == python_names(p.stderr.strip().splitlines()[-1])
         return
     assert p.returncode == 0, p.stderr
     r = passreg.estimate(files["sensors"], files["measurements"], method, **options)
-    assert without_timings(r.to_dict()) == without_timings(json.loads(p.stdout))
+    assert without_timings(r.to_dict()) == as_python(json.loads(p.stdout))
 
 
-def test_the_keywords_are_the_cli_options():
-    assert passreg.ESTIMATOR_OPTIONS == ("epsilon_deg", "max_iterations", "min_crossing_deg", "primary")
+def test_the_keywords_are_the_cli_options(cli):
+    """`passreg.estimate` takes every option of `passreg estimate --help` as a keyword, in
+    its order, but those that are arguments, methods of the result, or about the process."""
+    flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("estimate", "--help").stdout, re.M)
+    options = [f.replace("-", "_") for f in flags]
+    arguments = {"sensors", "measurements", "method"}
+    result_methods = {"registered", "positions"}  # EstimateResult.registered(), .positions()
+    process = {"fail_on_warning", "format", "output", "quiet", "verbose", "help"}
+    assert arguments | result_methods | process <= set(options)
+    assert all(callable(getattr(passreg.EstimateResult, m)) for m in result_methods)
+    keywords = tuple(o for o in options if o not in arguments | result_methods | process)
+    assert passreg.ESTIMATOR_OPTIONS == keywords
+    assert "robust" in keywords and "epsilon_deg" in keywords
+    # montecarlo and sweep take every estimator option of `passreg montecarlo` (and also
+    # max_iterations and primary, which the command line's montecarlo does not have).
+    flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("montecarlo", "--help").stdout, re.M)
+    mc = {f.replace("-", "_") for f in flags}
+    mc -= {"scenario", "runs", "seed", "methods", "scan_step", "format", "output", "quiet", "verbose", "help"}
+    assert mc == {"epsilon_deg", "min_crossing_deg", "robust"}
+    assert mc <= set(passreg.ESTIMATOR_SETTINGS) <= set(passreg.ESTIMATOR_OPTIONS)
+    assert set(passreg.ESTIMATOR_OPTIONS) - set(passreg.ESTIMATOR_SETTINGS) == {"estimate_sigma", "strict"}
+
+
+def test_the_flag_translation_keeps_real_differences(cli, data):
+    """The tests compare with the command line through conftest.as_python, which names its
+    flags by their keywords in the warnings: it translates exactly the command line's
+    messages into Python's, and nothing else, so that a real difference still shows."""
+    assert (python_names("--epsilon-deg does not apply to --method ml (exact ML); ignored")
+            == 'epsilon_deg does not apply to method "ml" (exact ML); ignored')
+    assert (python_names("--min-crossing-deg applies to mmlr only, which --methods leaves out; ignored")
+            == "min_crossing_deg applies to mmlr only, which methods leaves out; ignored")
+    # Flags that are not keywords, and near misses, stay as they are.
+    for text in ["--registered FILE", "--epsilon-degrees 3", "--format json", "epsilon-deg"]:
+        assert python_names(text) == text
+    # One real case: the command line ignoring --primary, Python ignoring epsilon_deg.
+    files = data["paper"]
+    raw = cli_estimate(cli, files, "ml", "--primary", "A,B")
+    frozen = json.dumps(raw, sort_keys=True)
+    expected = as_python(raw)
+    assert json.dumps(raw, sort_keys=True) == frozen  # the CLI's report is not changed
+    with pytest.warns(passreg.PassregWarning):
+        got = without_timings(passreg.estimate(files["sensors"], files["measurements"], "ml",
+                                               epsilon_deg=0.01).to_dict())
+    assert got != expected
+    assert expected["diagnostics"]["warnings"] == ['primary does not apply to method "ml" (exact ML); ignored']
+    assert got["diagnostics"]["warnings"] == ['epsilon_deg does not apply to method "ml" (exact ML); ignored']
+    # Only the warnings differ: as_python leaves the rest of the report as it was.
+    for d in (got, expected, raw):
+        d["diagnostics"]["warnings"] = []
+    assert got == expected == without_timings(raw)
 
 
 def test_accessors_agree_with_the_report(data):
@@ -97,13 +159,30 @@ def test_to_frame_has_one_row_per_sensor(data):
 
 
 def test_not_converged_warns_and_matches_the_cli(cli, data):
+    """Every warning of the estimate is issued, in the report's order, the first being the
+    estimator's own; they are the command line's."""
     files = data["paper"]
-    with pytest.warns(passreg.PassregWarning, match="did not converge after 2 iterations"):
+    with pytest.warns(passreg.PassregWarning) as caught:
         r = passreg.estimate(files["sensors"], files["measurements"], "mlr", max_iterations=2)
-    assert r.converged is False and len(r.warnings) == 1
+    assert r.converged is False
+    assert r.warnings[0].startswith("MLR did not converge after 2 iterations")
+    assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == r.warnings
     expected = cli_estimate(cli, files, "mlr", "--max-iterations", "2")
     assert expected["converged"] is False
-    assert without_timings(r.to_dict()) == without_timings(expected)
+    assert r.warnings == as_python(expected)["diagnostics"]["warnings"]
+    assert without_timings(r.to_dict()) == as_python(expected)
+
+
+def test_a_keyword_the_method_ignores_warns_by_its_name(data):
+    files = data["paper"]
+    with pytest.warns(passreg.PassregWarning) as caught:
+        r = passreg.estimate(files["sensors"], files["measurements"], "ml", min_crossing_deg=20.0,
+                             epsilon_deg=0.01, primary="A,B")
+    assert r.converged is True
+    names = ["epsilon_deg", "primary", "min_crossing_deg"]
+    assert r.warnings == [f'{k} does not apply to method "ml" (exact ML); ignored' for k in names]
+    assert [str(w.message) for w in caught] == r.warnings
+    assert set(r.to_dict()["settings"]) == {"max_iterations"}  # what ML used, nothing ignored
 
 
 def test_timings_are_measured(data):
@@ -117,3 +196,76 @@ def test_path_like_and_str_paths_agree(data):
     a = passreg.estimate(files["sensors"], files["measurements"]).to_dict()
     b = passreg.estimate(str(files["sensors"]), str(files["measurements"])).to_dict()
     assert without_timings(a) == without_timings(b)
+
+
+def with_wild_azimuths(src, dst, sensor="B", every=14, offset_deg=25.0):
+    """Copies the measurement file `src` to `dst` with `offset_deg` added to `sensor`'s
+    azimuth in every `every`-th scan; returns the scans changed."""
+    with open(src, newline="") as f:
+        reader = csv.DictReader(f)
+        fields, rows = reader.fieldnames, list(reader)
+    changed = set()
+    for row in rows:
+        if row["sensor"] == sensor and int(row["scan"]) % every == 0:
+            row["azimuth_deg"] = repr(float(row["azimuth_deg"]) + offset_deg)
+            changed.add(int(row["scan"]))
+    with open(dst, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+    return changed
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.filterwarnings("ignore::passreg.PassregWarning")
+def test_robust_leaves_wild_azimuths_out_as_the_cli(cli, data, tmp_path, method):
+    """`robust=True` is `--robust`: on data with wild azimuths (sensor B 25° off in every
+    14th scan) it changes the estimate, back towards the estimate from the clean data,
+    and the report is the command line's key for key."""
+    files = data["paper"]
+    wild = tmp_path / "wild.csv"
+    changed = with_wild_azimuths(files["measurements"], wild)
+    assert len(changed) >= 5
+    clean = passreg.estimate(files["sensors"], files["measurements"], method)
+    plain = passreg.estimate(files["sensors"], wild, method)
+    robust = passreg.estimate(files["sensors"], wild, method, robust=True)
+
+    def error(r):
+        return max(abs(r.bias_deg[k] - clean.bias_deg[k]) for k in clean.bias_deg)
+
+    assert error(plain) > 0.1  # the wild azimuths pull the plain estimate away ...
+    assert error(robust) < 0.25 * error(plain)  # ... the robust one much less
+    d = robust.to_dict()
+    assert d["settings"]["robust"] is True and "robust" not in plain.to_dict()["settings"]
+    left_out = {o["scan"] for o in d["diagnostics"]["outliers"] if o.get("weight") == 0}
+    assert changed <= left_out
+    expected = cli_estimate(cli, {"sensors": files["sensors"], "measurements": wild}, method, "--robust")
+    assert without_timings(d) == as_python(expected)
+
+
+@pytest.mark.parametrize("scenario, method", [("four_sensors", "mmlr"), ("paper", "ml")])
+def test_registered_and_positions_are_the_cli_tables(cli, data, tmp_path, scenario, method):
+    """`registered()` and `positions()` are the files of `--registered` and `--positions`,
+    value for value (the files' numbers are shortest round-trip decimals; an empty field
+    is NaN here)."""
+    pd = pytest.importorskip("pandas")
+    files = data[scenario]
+    reg, pos = tmp_path / "registered.csv", tmp_path / "positions.csv"
+    cli.run("estimate", "--sensors", files["sensors"], "--measurements", files["measurements"],
+            "--method", method, "--registered", reg, "--positions", pos, "--quiet")
+    r = passreg.estimate(files["sensors"], files["measurements"], method)
+    for got, path in [(r.registered(), reg), (r.positions(), pos)]:
+        expected = pd.read_csv(path, keep_default_na=False, na_values={
+            c: [""] for c in pd.read_csv(path, nrows=0).columns if c not in ("target", "sensor", "note")
+        })
+        assert list(got.columns) == list(expected.columns)
+        assert len(got) == len(expected) > 0
+        for c in expected.columns:
+            a, b = got[c].to_numpy(), expected[c].to_numpy()
+            if a.dtype.kind == "f":
+                assert np.array_equal(a, b.astype(float), equal_nan=True), c
+            else:
+                assert [str(v) for v in a] == [str(v) for v in b], c
+    d = r.registered(frame=False)
+    assert isinstance(d["residual_deg"], np.ndarray) and d["used"].dtype == np.bool_
+    assert r.sensors_without_data == []

@@ -3,7 +3,7 @@
 import pytest
 
 import passreg
-from conftest import without_timings
+from conftest import as_python, without_timings
 
 
 @pytest.mark.parametrize(
@@ -13,13 +13,16 @@ from conftest import without_timings
         ("four_sensors", {"methods": ["mmlr", "ml"], "epsilon_deg": 0.01}, ["--methods", "mmlr,ml", "--epsilon-deg", "0.01"]),
         ("paper", {"methods": "ml,mlr", "scan_step": 25, "min_crossing_deg": 12.5},
          ["--methods", "ml,mlr", "--scan-step", "25", "--min-crossing-deg", "12.5"]),
+        ("paper", {"methods": ["ml"], "epsilon_deg": 0.01, "min_crossing_deg": 12.5},
+         ["--methods", "ml", "--epsilon-deg", "0.01", "--min-crossing-deg", "12.5"]),
+        ("four_sensors", {"methods": ["ml", "mmlr"], "robust": True}, ["--methods", "ml,mmlr", "--robust"]),
     ],
 )
 def test_montecarlo_is_the_cli_summary(cli, scenario, kwargs, flags):
     got = passreg.montecarlo(scenario, runs=12, seed=5, **kwargs)
     expected = cli.json("montecarlo", "--scenario", scenario, "--runs", "12", "--seed", "5", *flags)
     assert set(got) == set(expected)
-    assert without_timings(got) == without_timings(expected)
+    assert without_timings(got) == as_python(expected)
     assert got["runs"] == 12 and got["seed"] == 5
 
 
@@ -29,4 +32,23 @@ def test_montecarlo_of_a_scenario_file(cli):
     path = ROOT / "scenarios" / "baseline_linger.toml"
     got = passreg.montecarlo(path, runs=6, seed=2, methods=["mmlr"])
     expected = cli.json("montecarlo", "--scenario", path, "--runs", "6", "--seed", "2", "--methods", "mmlr")
-    assert without_timings(got) == without_timings(expected)
+    assert without_timings(got) == as_python(expected)
+
+
+def test_robust_changes_the_experiment():
+    """robust=True reaches the estimators (the same as `--robust` is checked above): on
+    four_sensors with seed 5 the robust estimation leaves a few units out."""
+    plain = passreg.montecarlo("four_sensors", runs=12, seed=5, methods=["ml", "mmlr"])
+    robust = passreg.montecarlo("four_sensors", runs=12, seed=5, methods=["ml", "mmlr"], robust=True)
+    for m in ("ml", "mmlr"):
+        assert robust["methods"][m] != plain["methods"][m], m
+
+
+def test_ignored_keywords_are_named_in_the_warnings():
+    got = passreg.montecarlo("paper", runs=2, seed=1, methods=["ml"], min_crossing_deg=12.5,
+                             primary="A,B", epsilon_deg=0.01)
+    assert got["warnings"][:3] == [
+        "epsilon_deg applies to mlr and mmlr only, which methods leaves out; ignored",
+        "primary applies to mlr and mmlr only, which methods leaves out; ignored",
+        "min_crossing_deg applies to mmlr only, which methods leaves out; ignored",
+    ]

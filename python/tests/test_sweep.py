@@ -61,6 +61,13 @@ def test_sweep_without_dask_runs_in_process(monkeypatch):
     one = passreg.montecarlo("paper", runs=7, seed=2, methods=["mlr"])
     (local,) = passreg.sweep(["paper"], 7, 2, ["mlr"], chunk_runs=3)
     assert without_timings(local) == without_timings(one)
+    # robust reaches every chunk: the sweep is the robust experiment, not the plain one
+    # (on four_sensors, seed 5, the robust estimation leaves a few units out).
+    plain = passreg.montecarlo("four_sensors", runs=12, seed=5, methods=["ml"])
+    robust = passreg.montecarlo("four_sensors", runs=12, seed=5, methods=["ml"], robust=True)
+    assert without_timings(robust) != without_timings(plain)
+    (local,) = passreg.sweep(["four_sensors"], 12, 5, ["ml"], chunk_runs=5, robust=True)
+    assert without_timings(local) == without_timings(robust)
 
 
 def test_sweep_checks_before_sending(client):

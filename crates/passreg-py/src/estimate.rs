@@ -23,7 +23,7 @@ use passreg::settings::{EstimatorSettings, build_estimator};
 use passreg::{Measurements, Sensor};
 
 use crate::errors::to_py;
-use crate::options::{Options, check_robust};
+use crate::options::Options;
 use crate::tables::{self, Table};
 use crate::{method, runtime};
 
@@ -44,22 +44,23 @@ pub fn estimate(
     let measurements = tables::measurements(&measurements, &sensors)?;
     let settings = options.settings(EstimatorSettings::default(), &sensors)?;
     build_estimator(method, &settings).map_err(to_py)?;
-    check_robust(&[method], &settings)?;
     let read_s = t0.elapsed().as_secs_f64();
     let warnings = options.inapplicable(method);
-    let (covered, analysis, solve_s) = py.detach(|| {
-        let t = Instant::now();
-        let covered = estimate_covered(method, &settings, &sensors, &measurements, options.strict)?;
-        let solve_s = t.elapsed().as_secs_f64();
-        let diagnostics = DiagnosticsOptions {
-            estimate_sigma: options.estimate_sigma,
-            ..Default::default()
-        };
-        let mut analysis = analyse(&sensors, &measurements, &covered.estimate, &diagnostics);
-        analysis.diagnostics.warnings.splice(0..0, warnings);
-        Ok::<_, passreg::Error>((covered, analysis, solve_s))
-    })
-    .map_err(to_py)?;
+    let (covered, analysis, solve_s) = py
+        .detach(|| {
+            let t = Instant::now();
+            let covered =
+                estimate_covered(method, &settings, &sensors, &measurements, options.strict)?;
+            let solve_s = t.elapsed().as_secs_f64();
+            let diagnostics = DiagnosticsOptions {
+                estimate_sigma: options.estimate_sigma,
+                ..Default::default()
+            };
+            let mut analysis = analyse(&sensors, &measurements, &covered.estimate, &diagnostics);
+            analysis.diagnostics.warnings.splice(0..0, warnings);
+            Ok::<_, passreg::Error>((covered, analysis, solve_s))
+        })
+        .map_err(to_py)?;
     Ok(PyEstimate {
         sensors,
         measurements,
@@ -118,11 +119,6 @@ impl PyEstimate {
     /// The report as JSON text: the command line's `estimate --format json`.
     fn json(&self) -> PyResult<String> {
         serde_json::to_string(self.report()).map_err(runtime)
-    }
-
-    /// The diagnostics of the report as JSON text (its `diagnostics` key).
-    fn diagnostics_json(&self) -> PyResult<String> {
-        serde_json::to_string(&self.analysis.diagnostics).map_err(runtime)
     }
 
     /// Sensor id → estimated bias, degrees wrapped to (−180°, 180°] (the report's
@@ -221,10 +217,7 @@ impl PyEstimate {
             "sensor",
             PyList::new(py, rows.iter().map(|r| r.sensor.as_str()))?,
         )?;
-        d.set_item(
-            "azimuth_deg",
-            array(py, rows.iter().map(|r| r.azimuth_deg)),
-        )?;
+        d.set_item("azimuth_deg", array(py, rows.iter().map(|r| r.azimuth_deg)))?;
         d.set_item(
             "azimuth_registered_deg",
             array(py, rows.iter().map(|r| nan(r.azimuth_registered_deg))),
@@ -238,7 +231,10 @@ impl PyEstimate {
             array(py, rows.iter().map(|r| nan(r.normalized_residual))),
         )?;
         d.set_item("used", array(py, rows.iter().map(|r| r.used)))?;
-        d.set_item("note", PyList::new(py, rows.iter().map(|r| r.note.as_str()))?)?;
+        d.set_item(
+            "note",
+            PyList::new(py, rows.iter().map(|r| r.note.as_str()))?,
+        )?;
         Ok(d)
     }
 

@@ -6,12 +6,12 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use passreg::Estimator;
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
 use passreg::settings::{EstimatorSettings, build_estimators};
-use passreg::Estimator;
 
 use crate::errors::{input, to_py};
-use crate::options::{KEYWORDS, Options, check_robust};
+use crate::options::Options;
 use crate::scenario::PyScenario;
 use crate::{method, runtime, scenario_of};
 
@@ -54,26 +54,11 @@ impl Experiment {
         let sc = &scenario.get().scenario;
         let settings = options.settings(EstimatorSettings::for_scenario(sc), &sc.sensors)?;
         let estimators = build_estimators(&list, &settings).map_err(to_py)?;
-        check_robust(&list, &settings)?;
         // The settings block of the command line states γ_min as it was given.
         let min_crossing_deg = options
             .min_crossing_deg
             .unwrap_or(passreg::mlr::DEFAULT_MIN_CROSSING_DEG);
-        let inapplicable = KEYWORDS
-            .iter()
-            .filter(|k| options.given(k.name))
-            .filter_map(|k| {
-                let used_by = k.used_by?;
-                (!used_by.iter().any(|m| list.contains(m))).then(|| {
-                    let names: Vec<&str> = used_by.iter().map(|m| m.name()).collect();
-                    format!(
-                        "{} applies to {} only, which methods leaves out; ignored",
-                        k.name,
-                        names.join(" and ")
-                    )
-                })
-            })
-            .collect();
+        let inapplicable = options.unused_by_any(&list);
         Ok(Experiment {
             scenario,
             methods: list,

@@ -4,7 +4,10 @@
 //! their values before any table is read (an unknown keyword is a `TypeError`, a value of
 //! the wrong type an `InputError` naming the keyword), and [`Options::settings`] turns
 //! them into the library's [`EstimatorSettings`] once the sensors are known (the primary
-//! pair is given by sensor ids), for the library to check.
+//! pair is given by sensor ids), for the library to check. A keyword that the method (or
+//! every method of a Monte Carlo experiment) does not use is ignored with the command
+//! line's warning, naming the keyword as typed ([`Options::inapplicable`],
+//! [`Options::unused_by_any`]).
 
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -41,8 +44,9 @@ pub struct Keyword {
 
 const MLRS: &[Method] = &[Method::Mlr, Method::Mmlr];
 
-/// Every keyword, in the order of `passreg estimate --help` (`robust`, which the command
-/// line does not have yet, after the estimator settings).
+/// Every keyword, in the order of `passreg estimate --help` (whose `--registered` and
+/// `--positions` are methods of the result in Python, and whose `--fail-on-warning`,
+/// `--format`, `--output` and `--quiet` are about the process and its files).
 pub const KEYWORDS: &[Keyword] = &[
     Keyword {
         name: "epsilon_deg",
@@ -69,16 +73,16 @@ pub const KEYWORDS: &[Keyword] = &[
         scope: Scope::Estimator,
     },
     Keyword {
-        name: "robust",
-        field: "robust",
-        used_by: None,
-        scope: Scope::Estimator,
-    },
-    Keyword {
         name: "estimate_sigma",
         field: "estimate_sigma",
         used_by: None,
         scope: Scope::Estimate,
+    },
+    Keyword {
+        name: "robust",
+        field: "robust",
+        used_by: None,
+        scope: Scope::Estimator,
     },
     Keyword {
         name: "strict",
@@ -207,52 +211,51 @@ impl Options {
         Ok(base)
     }
 
-    /// The warnings of `estimate` for keywords given that `method` does not use (the
-    /// command line's, with keywords for flags).
-    pub fn inapplicable(&self, method: Method) -> Vec<String> {
-        KEYWORDS
+    /// The keywords given that apply to some methods only, in the order of the command
+    /// line's warnings about them ([`WARNING_ORDER`]).
+    fn given_restricted(&self) -> impl Iterator<Item = (&'static str, &'static [Method])> + '_ {
+        WARNING_ORDER
             .iter()
-            .filter(|k| self.given(k.name))
-            .filter(|k| k.used_by.is_some_and(|m| !m.contains(&method)))
-            .map(|k| {
+            .filter(|&&n| self.given(n))
+            .filter_map(|&n| KEYWORDS.iter().find(|k| k.name == n))
+            .filter_map(|k| Some((k.name, k.used_by?)))
+    }
+
+    /// The warnings of `estimate` for keywords given that `method` does not use: the
+    /// command line's, naming what the user typed (`epsilon_deg does not apply to method
+    /// "ml" (exact ML); ignored` for `--epsilon-deg does not apply to --method ml (exact
+    /// ML); ignored`).
+    pub fn inapplicable(&self, method: Method) -> Vec<String> {
+        self.given_restricted()
+            .filter(|(_, used_by)| !used_by.contains(&method))
+            .map(|(name, _)| {
                 format!(
-                    "{} does not apply to method {} ({}); ignored",
-                    k.name,
+                    "{name} does not apply to method \"{}\" ({}); ignored",
                     method.name(),
                     method.label()
                 )
             })
             .collect()
     }
+
+    /// The warnings of `montecarlo` and `sweep` for keywords given that none of `methods`
+    /// uses: the command line's, naming what the user typed (`min_crossing_deg applies to
+    /// mmlr only, which methods leaves out; ignored`).
+    pub fn unused_by_any(&self, methods: &[Method]) -> Vec<String> {
+        self.given_restricted()
+            .filter(|(_, used_by)| !used_by.iter().any(|m| methods.contains(m)))
+            .map(|(name, used_by)| {
+                let names: Vec<&str> = used_by.iter().map(|m| m.name()).collect();
+                format!(
+                    "{name} applies to {} only, which methods leaves out; ignored",
+                    names.join(" and ")
+                )
+            })
+            .collect()
+    }
 }
 
-/// Refuses `robust` for a method that would ignore it: one whose configuration the
-/// setting does not change (today exact ML; MLR and the modified MLR have a robust
-/// variant). A library whose ML configuration takes the setting is accepted as it is.
-pub fn check_robust(methods: &[Method], settings: &EstimatorSettings) -> PyResult<()> {
-    if !settings.robust {
-        return Ok(());
-    }
-    let plain = EstimatorSettings {
-        robust: false,
-        ..settings.clone()
-    };
-    for &m in methods {
-        let ignored = match m {
-            Method::Ml => settings.ml_config() == plain.ml_config(),
-            Method::Mlr | Method::Mmlr => {
-                let modified = m == Method::Mmlr;
-                settings.mlr_config(modified) == plain.mlr_config(modified)
-            }
-        };
-        if ignored {
-            return Err(input(format!(
-                "invalid parameter robust: method {} ({}) has no robust variant in this version \
-                 of passreg (mlr and mmlr have one); leave robust out or choose another method",
-                m.name(),
-                m.label()
-            )));
-        }
-    }
-    Ok(())
-}
+/// The keywords that apply to some methods only, in the order in which the command line
+/// warns about them (`passreg estimate`: `--epsilon-deg`, `--primary`,
+/// `--min-crossing-deg`), so that the warnings come in the same order.
+const WARNING_ORDER: [&str; 3] = ["epsilon_deg", "primary", "min_crossing_deg"];

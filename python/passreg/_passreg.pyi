@@ -8,7 +8,6 @@ _Table = Union[str, Dict[str, Any]]
 _Columns = Dict[str, Any]
 
 BUILT_IN_SCENARIOS: List[str]
-COLUMNAR: bool
 
 class InputError(ValueError): ...
 

@@ -111,15 +111,3 @@ def as_python(report: dict) -> dict:
     if isinstance(diagnostics, dict) and isinstance(diagnostics.get("warnings"), list):
         diagnostics["warnings"] = [python_names(w) for w in diagnostics["warnings"]]
     return r
-
-
-#: Tests of in-memory tables: they need the library's columnar reader (passreg::io::Columns).
-needs_columns = pytest.mark.skipif(
-    not passreg._passreg.COLUMNAR,
-    reason="in-memory tables wait for the library's columnar reader (reader branch, not on main yet)",
-)
-#: Tests of the Dask sweep: they need the split Monte Carlo (passreg::montecarlo::run_range).
-needs_sweep = pytest.mark.skipif(
-    not hasattr(passreg._passreg, "montecarlo_runs"),
-    reason="the sweep waits for the library's run_range/reduce (tidy branch, not on main yet)",
-)

@@ -129,8 +129,7 @@ def test_the_stubs_name_what_the_native_module_has():
     stub = ast.parse((Path(passreg.__file__).parent / "_passreg.pyi").read_text())
     names = {n.name for n in stub.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
     names |= {t.id for n in stub.body if isinstance(n, ast.AnnAssign) for t in [n.target]}
-    pending = {"montecarlo_check", "montecarlo_runs", "montecarlo_reduce"}
-    for name in names - (pending if not hasattr(_passreg, "montecarlo_runs") else set()):
+    for name in names:
         assert hasattr(_passreg, name), name
     public = {n for n in dir(_passreg) if not n.startswith("_")}
     assert public <= names, public - names

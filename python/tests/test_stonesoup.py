@@ -16,7 +16,6 @@ from stonesoup.types.detection import Detection, TrueDetection  # noqa: E402
 from stonesoup.types.groundtruth import GroundTruthPath, GroundTruthState  # noqa: E402
 
 import passreg  # noqa: E402
-from conftest import needs_columns  # noqa: E402
 from passreg import stonesoup as ss  # noqa: E402
 
 START = datetime.datetime(2026, 12, 15, 10, 0, 0)
@@ -90,7 +89,6 @@ def test_tables_follow_passreg_conventions():
         assert -180 < az <= 180
 
 
-@needs_columns
 def test_registration_recovers_the_north_errors_and_corrects_the_detections():
     path = truth()
     dets = detections(path, noise=False)
@@ -109,7 +107,6 @@ def test_registration_recovers_the_north_errors_and_corrects_the_detections():
             assert type(d.state_vector[0, 0]).__name__ == "Bearing"
 
 
-@needs_columns
 def test_noisy_detections_give_the_estimate_of_their_tables():
     path = truth()
     dets = detections(path, noise=True, seed=4, true_detections=True)

@@ -4,10 +4,9 @@ passreg.montecarlo in one process, for one seed."""
 import pytest
 
 import passreg
-from conftest import ROOT, needs_sweep, without_timings
+from conftest import ROOT, without_timings
 
 distributed = pytest.importorskip("distributed")
-pytestmark = needs_sweep
 
 
 def noisier_paper(sigma_scale: float) -> passreg.Scenario:

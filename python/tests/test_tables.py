@@ -5,9 +5,7 @@ import numpy as np
 import pytest
 
 import passreg
-from conftest import needs_columns, without_timings
-
-pytestmark = needs_columns
+from conftest import without_timings
 
 
 def files_json(cli, f, method, *flags):

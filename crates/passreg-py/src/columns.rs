@@ -28,9 +28,6 @@ use passreg::{Measurements, Sensor, Trajectory};
 
 use crate::errors::{input, to_py};
 
-/// Whether in-memory tables are supported (`passreg._passreg.COLUMNAR`).
-pub const SUPPORTED: bool = true;
-
 /// A column's values, owned or borrowed from NumPy, for as long as the [`Columns`] view.
 enum Values<'py> {
     F64(PyReadonlyArray1<'py, f64>),

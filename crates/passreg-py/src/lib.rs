@@ -131,6 +131,5 @@ fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::montecarlo_runs, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::montecarlo_reduce, m)?)?;
     m.add("BUILT_IN_SCENARIOS", passreg::scenario::BUILT_IN.to_vec())?;
-    m.add("COLUMNAR", columns::SUPPORTED)?;
     Ok(())
 }

@@ -66,9 +66,11 @@ class PassregWarning(UserWarning):
     """A warning of passreg (an estimate that did not converge, an ignored option, …)."""
 
 
-def _warn(messages: Sequence[str]) -> None:
+def _warn(messages: Sequence[str], stacklevel: int = 3) -> None:
+    """Issues each message as a :class:`PassregWarning`, pointing at the caller of the
+    public function (``stacklevel`` counts this function and the public one)."""
     for m in messages:
-        _warnings.warn(m, PassregWarning, stacklevel=3)
+        _warnings.warn(m, PassregWarning, stacklevel=stacklevel)
 
 
 def estimate(
@@ -156,15 +158,19 @@ def montecarlo(
     (:data:`ESTIMATOR_SETTINGS`: ``epsilon_deg``, ``max_iterations``,
     ``min_crossing_deg``, ``primary``, ``robust``); ``epsilon_deg`` defaults to the
     scenario's (the paper's 0.0107), ``robust=True`` is ``passreg montecarlo --robust``.
-    A keyword that none of ``methods`` uses is ignored with a warning in the summary
-    (``min_crossing_deg applies to mmlr only, which methods leaves out; ignored``).
+    A keyword that none of ``methods`` uses is ignored with a warning
+    (``min_crossing_deg applies to mmlr only, which methods leaves out; ignored``); the
+    summary's warnings (what the command line prints on standard error, failed runs and
+    estimates that did not converge among them) are issued as :class:`PassregWarning`.
     ``scan_step`` > 0 adds the curves over the number of scans."""
     if isinstance(methods, str):
         methods = methods.split(",")
     text = _passreg.montecarlo(
         _scenario(scenario), runs, seed, list(methods), scan_step, options or None
     )
-    return json.loads(text)
+    report = json.loads(text)
+    _warn(report["warnings"])
+    return report
 
 
 def read_sensors(sensors: Table, frame: Optional[bool] = None) -> Any:

@@ -56,9 +56,10 @@ def sweep(
     task (default: the runs spread over about four tasks per worker thread, at most 1000
     runs a task). ``options`` are the estimator keywords of :func:`passreg.montecarlo`
     (:data:`passreg.ESTIMATOR_SETTINGS`, ``robust`` among them), the same for every
-    scenario.
+    scenario. Every summary's warnings are issued as :class:`passreg.PassregWarning`, as
+    by :func:`passreg.montecarlo`.
     """
-    from . import _scenario  # noqa: PLC0415
+    from . import _scenario, _warn  # noqa: PLC0415
 
     labels = None
     if isinstance(scenarios, Mapping):
@@ -101,6 +102,8 @@ def sweep(
         json.loads(_passreg.montecarlo_reduce(s, runs, seed, methods, scan_step, per[i], opts))
         for i, s in enumerate(items)
     ]
+    for r in reports:
+        _warn(r["warnings"], stacklevel=4)  # _warn, this sweep, passreg.sweep
     if labels is not None:
         return dict(zip(labels, reports))
     return reports

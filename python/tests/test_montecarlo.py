@@ -1,5 +1,7 @@
 """passreg.montecarlo against `passreg montecarlo --format json`."""
 
+import warnings
+
 import pytest
 
 import passreg
@@ -19,7 +21,11 @@ from conftest import as_python, without_timings
     ],
 )
 def test_montecarlo_is_the_cli_summary(cli, scenario, kwargs, flags):
-    got = passreg.montecarlo(scenario, runs=12, seed=5, **kwargs)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        got = passreg.montecarlo(scenario, runs=12, seed=5, **kwargs)
+    # The summary's warnings, what the command line prints on standard error, are issued.
+    assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == got["warnings"]
     expected = cli.json("montecarlo", "--scenario", scenario, "--runs", "12", "--seed", "5", *flags)
     assert set(got) == set(expected)
     assert without_timings(got) == as_python(expected)
@@ -45,8 +51,10 @@ def test_robust_changes_the_experiment():
 
 
 def test_ignored_keywords_are_named_in_the_warnings():
-    got = passreg.montecarlo("paper", runs=2, seed=1, methods=["ml"], min_crossing_deg=12.5,
-                             primary="A,B", epsilon_deg=0.01)
+    with pytest.warns(passreg.PassregWarning) as caught:
+        got = passreg.montecarlo("paper", runs=2, seed=1, methods=["ml"], min_crossing_deg=12.5,
+                                 primary="A,B", epsilon_deg=0.01)
+    assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == got["warnings"]
     assert got["warnings"][:3] == [
         "epsilon_deg applies to mlr and mmlr only, which methods leaves out; ignored",
         "primary applies to mlr and mmlr only, which methods leaves out; ignored",

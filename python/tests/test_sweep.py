@@ -67,6 +67,9 @@ def test_sweep_without_dask_runs_in_process(monkeypatch):
     assert without_timings(robust) != without_timings(plain)
     (local,) = passreg.sweep(["four_sensors"], 12, 5, ["ml"], chunk_runs=5, robust=True)
     assert without_timings(local) == without_timings(robust)
+    # The summaries' warnings are issued, as by passreg.montecarlo.
+    with pytest.warns(passreg.PassregWarning, match="^epsilon_deg applies to mlr and mmlr only"):
+        passreg.sweep(["paper"], 2, 1, ["ml"], chunk_runs=1, epsilon_deg=0.01)
 
 
 def test_sweep_checks_before_sending(client):

@@ -18,12 +18,19 @@ use crate::{method, runtime, scenario_of};
 /// One experiment's settings, from the arguments of `montecarlo` (the same for every call
 /// of a sweep, so that every worker runs the same estimators).
 pub(crate) struct Experiment {
+    /// The scenario simulated.
     pub(crate) scenario: Py<PyScenario>,
+    /// The methods, each once, in the order given.
     pub(crate) methods: Vec<passreg::Method>,
+    /// Their estimators, with the settings of the keywords.
     pub(crate) estimators: Vec<Box<dyn Estimator>>,
+    /// Runs, seed, curves.
     pub(crate) config: MonteCarloConfig,
+    /// The settings block's `epsilon_deg` (the one used, degrees).
     epsilon_deg: f64,
+    /// The settings block's `min_crossing_deg` (as given, or the default).
     min_crossing_deg: f64,
+    /// The settings block's `scan_step` (0: no curves).
     scan_step: usize,
     /// The warnings for keywords that none of the methods uses.
     inapplicable: Vec<String>,

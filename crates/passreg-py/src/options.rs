@@ -110,13 +110,20 @@ pub fn keyword_of(field: &str) -> &str {
 /// The options of one call, typed (`None` / `false`: not given, or given as `None`).
 #[derive(Clone, Debug, Default)]
 pub struct Options {
+    /// `epsilon_deg`: the MLRs' stopping threshold ε, degrees.
     pub epsilon_deg: Option<f64>,
+    /// `max_iterations`: the iteration limit.
     pub max_iterations: Option<usize>,
+    /// `min_crossing_deg`: the modified MLR's γ_min, degrees.
     pub min_crossing_deg: Option<f64>,
-    /// The primary pair as the ids given (resolved against the sensors by the library).
+    /// `primary`: the MLRs' primary pair as the ids given (resolved against the sensors
+    /// by the library).
     pub primary: Option<Vec<String>>,
+    /// `robust`: outlier-resistant estimation ([`EstimatorSettings::robust`]).
     pub robust: bool,
+    /// `estimate_sigma`: also estimate each sensor's noise from the residuals.
     pub estimate_sigma: bool,
+    /// `strict`: a sensor without usable data is an error.
     pub strict: bool,
     /// The keywords given a value other than `None`, in the order given.
     given: Vec<&'static str>,

@@ -1,6 +1,7 @@
 """passreg.estimate against `passreg estimate --format json`, key for key."""
 
 import csv
+import inspect
 import json
 import re
 import warnings
@@ -90,8 +91,10 @@ def test_the_keywords_are_the_cli_options(cli):
     # max_iterations and primary, which the command line's montecarlo does not have).
     flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("montecarlo", "--help").stdout, re.M)
     mc = {f.replace("-", "_") for f in flags}
-    mc -= {"scenario", "runs", "seed", "methods", "scan_step", "format", "output", "quiet", "verbose", "help"}
-    assert mc == {"epsilon_deg", "min_crossing_deg", "robust"}
+    arguments = {"scenario", "runs", "seed", "methods", "scan_step"}
+    assert arguments <= set(inspect.signature(passreg.montecarlo).parameters)
+    mc -= arguments | {"format", "output", "quiet", "verbose", "help"}
+    assert {"epsilon_deg", "min_crossing_deg", "robust"} <= mc
     assert mc <= set(passreg.ESTIMATOR_SETTINGS) <= set(passreg.ESTIMATOR_OPTIONS)
     assert set(passreg.ESTIMATOR_OPTIONS) - set(passreg.ESTIMATOR_SETTINGS) == {"estimate_sigma", "strict"}
 

@@ -57,7 +57,7 @@ pub fn montecarlo_runs(
 
 /// Reduces the results of every run (`parts`: the texts of [`montecarlo_runs`] for chunks
 /// that cover `0..runs`, in run order) into the command line's JSON, identical (timings
-/// aside) to [`montecarlo`] with the same arguments.
+/// aside) to [`montecarlo`](crate::montecarlo::montecarlo) with the same arguments.
 #[pyfunction]
 #[pyo3(signature = (scenario, runs, seed, methods, scan_step, parts, options = None))]
 #[allow(clippy::too_many_arguments)]

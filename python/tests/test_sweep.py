@@ -4,10 +4,9 @@ passreg.montecarlo in one process, for one seed."""
 import pytest
 
 import passreg
-from conftest import ROOT, needs_sweep, without_timings
+from conftest import ROOT, without_timings
 
 distributed = pytest.importorskip("distributed")
-pytestmark = needs_sweep
 
 
 def noisier_paper(sigma_scale: float) -> passreg.Scenario:
@@ -61,6 +60,16 @@ def test_sweep_without_dask_runs_in_process(monkeypatch):
     one = passreg.montecarlo("paper", runs=7, seed=2, methods=["mlr"])
     (local,) = passreg.sweep(["paper"], 7, 2, ["mlr"], chunk_runs=3)
     assert without_timings(local) == without_timings(one)
+    # robust reaches every chunk: the sweep is the robust experiment, not the plain one
+    # (on four_sensors, seed 5, the robust estimation leaves a few units out).
+    plain = passreg.montecarlo("four_sensors", runs=12, seed=5, methods=["ml"])
+    robust = passreg.montecarlo("four_sensors", runs=12, seed=5, methods=["ml"], robust=True)
+    assert without_timings(robust) != without_timings(plain)
+    (local,) = passreg.sweep(["four_sensors"], 12, 5, ["ml"], chunk_runs=5, robust=True)
+    assert without_timings(local) == without_timings(robust)
+    # The summaries' warnings are issued, as by passreg.montecarlo.
+    with pytest.warns(passreg.PassregWarning, match="^epsilon_deg applies to mlr and mmlr only"):
+        passreg.sweep(["paper"], 2, 1, ["ml"], chunk_runs=1, epsilon_deg=0.01)
 
 
 def test_sweep_checks_before_sending(client):

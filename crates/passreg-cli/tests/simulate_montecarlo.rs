@@ -188,6 +188,20 @@ fn montecarlo_json_contract_and_determinism() {
     assert_eq!(one, two);
 }
 
+/// `--robust`: stated in the settings, and the same numbers on one thread and on two.
+#[test]
+fn montecarlo_robust_is_stated_and_deterministic() {
+    let plain = montecarlo_json("2", &["--methods", "ml"]);
+    assert!(plain["settings"].get("robust").is_none());
+    let mut one = montecarlo_json("1", &["--methods", "ml", "--robust"]);
+    let mut two = montecarlo_json("2", &["--methods", "ml", "--robust"]);
+    assert_eq!(one["settings"]["robust"], true);
+    assert_eq!(one["methods"]["ml"]["convergence_rate"], 1.0);
+    one.as_object_mut().unwrap().remove("timings");
+    two.as_object_mut().unwrap().remove("timings");
+    assert_eq!(one, two);
+}
+
 #[test]
 fn montecarlo_text_table_and_method_selection() {
     passreg()

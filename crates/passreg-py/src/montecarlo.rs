@@ -8,6 +8,7 @@ use pyo3::types::PyDict;
 
 use passreg::Estimator;
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
+use passreg::report::MonteCarloSettings;
 use passreg::settings::{EstimatorSettings, build_estimators};
 
 use crate::errors::{input, to_py};
@@ -26,12 +27,8 @@ pub(crate) struct Experiment {
     pub(crate) estimators: Vec<Box<dyn Estimator>>,
     /// Runs, seed, curves.
     pub(crate) config: MonteCarloConfig,
-    /// The settings block's `epsilon_deg` (the one used, degrees).
-    epsilon_deg: f64,
-    /// The settings block's `min_crossing_deg` (as given, or the default).
-    min_crossing_deg: f64,
-    /// The settings block's `scan_step` (0: no curves).
-    scan_step: usize,
+    /// The settings block of the JSON.
+    settings: MonteCarloSettings,
     /// The warnings for keywords that none of the methods uses.
     inapplicable: Vec<String>,
 }
@@ -66,6 +63,7 @@ impl Experiment {
             .min_crossing_deg
             .unwrap_or(passreg::mlr::DEFAULT_MIN_CROSSING_DEG);
         let inapplicable = options.unused_by_any(&list);
+        let block = MonteCarloSettings::new(&list, &settings, min_crossing_deg, scan_step);
         Ok(Experiment {
             scenario,
             methods: list,
@@ -77,9 +75,7 @@ impl Experiment {
                 iteration_curve: true,
                 keep_runs: false,
             },
-            epsilon_deg: settings.epsilon_rad.to_degrees(),
-            min_crossing_deg,
-            scan_step,
+            settings: block,
             inapplicable,
         })
     }
@@ -98,12 +94,7 @@ impl Experiment {
         }
         let mut v = serde_json::to_value(report).map_err(runtime)?;
         let warnings = self.warnings(report);
-        v["settings"] = serde_json::json!({
-            "methods": self.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
-            "epsilon_deg": self.epsilon_deg,
-            "min_crossing_deg": self.min_crossing_deg,
-            "scan_step": self.scan_step,
-        });
+        v["settings"] = serde_json::to_value(&self.settings).map_err(runtime)?;
         v["warnings"] = serde_json::json!(warnings);
         Ok(v.to_string())
     }

@@ -121,6 +121,40 @@ impl ReportSettings {
     }
 }
 
+/// The settings block of the `montecarlo` JSON (the command line's and Python's).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MonteCarloSettings {
+    /// The methods, in the order run.
+    pub methods: Vec<&'static str>,
+    /// The MLRs' ε used, degrees.
+    pub epsilon_deg: f64,
+    /// γ_min as given (or the default), degrees.
+    pub min_crossing_deg: f64,
+    /// Scans between the points of the accuracy curves (0: none).
+    pub scan_step: usize,
+    /// Whether every method was robust (stated only when it was).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub robust: bool,
+}
+
+impl MonteCarloSettings {
+    /// The block for `methods` run with `settings`, γ_min as given.
+    pub fn new(
+        methods: &[Method],
+        settings: &EstimatorSettings,
+        min_crossing_deg: f64,
+        scan_step: usize,
+    ) -> Self {
+        MonteCarloSettings {
+            methods: methods.iter().map(|m| m.name()).collect(),
+            epsilon_deg: settings.epsilon_rad.to_degrees(),
+            min_crossing_deg,
+            scan_step,
+            robust: settings.robust,
+        }
+    }
+}
+
 /// The JSON report of `estimate` (interface.md, "JSON of estimate" and "Diagnostics").
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EstimateReport {

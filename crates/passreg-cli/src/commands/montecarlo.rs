@@ -4,6 +4,7 @@
 use clap::ArgMatches;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
+use passreg::report::MonteCarloSettings;
 use passreg::scenario::load_scenario;
 use passreg::settings::{EstimatorSettings, build_estimators};
 
@@ -107,12 +108,12 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
     let text = match args.report.format {
         Format::Json => {
             let mut v = serde_json::to_value(&report)?;
-            v["settings"] = serde_json::json!({
-                "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
-                "epsilon_deg": epsilon_rad.to_degrees(),
-                "min_crossing_deg": args.min_crossing_deg,
-                "scan_step": args.scan_step,
-            });
+            v["settings"] = serde_json::to_value(MonteCarloSettings::new(
+                &methods,
+                &settings,
+                args.min_crossing_deg,
+                args.scan_step,
+            ))?;
             v["warnings"] = serde_json::json!(warnings);
             serde_json::to_string_pretty(&v)? + "\n"
         }

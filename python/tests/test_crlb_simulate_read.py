@@ -129,9 +129,13 @@ def test_the_stubs_name_what_the_native_module_has():
     stub = ast.parse((Path(passreg.__file__).parent / "_passreg.pyi").read_text())
     names = {n.name for n in stub.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
     names |= {t.id for n in stub.body if isinstance(n, ast.AnnAssign) for t in [n.target]}
-    pending = {"montecarlo_check", "montecarlo_runs", "montecarlo_reduce"}
-    for name in names - (pending if not hasattr(_passreg, "montecarlo_runs") else set()):
+    for name in names:
         assert hasattr(_passreg, name), name
     public = {n for n in dir(_passreg) if not n.startswith("_")}
     assert public <= names, public - names
+    # The classes' own members too, both ways.
+    for c in (n for n in stub.body if isinstance(n, ast.ClassDef)):
+        declared = {f.name for f in c.body if isinstance(f, ast.FunctionDef)}
+        native = {n for n in vars(getattr(_passreg, c.name)) if not n.startswith("_")}
+        assert declared == native, (c.name, declared ^ native)
     assert (Path(passreg.__file__).parent / "py.typed").exists()

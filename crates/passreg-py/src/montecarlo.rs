@@ -8,26 +8,29 @@ use pyo3::types::PyDict;
 
 use passreg::Estimator;
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
+use passreg::report::MonteCarloSettings;
 use passreg::settings::{EstimatorSettings, build_estimators};
 
 use crate::errors::{input, to_py};
+use crate::options::Options;
 use crate::scenario::PyScenario;
-use crate::{method, options, scenario_of};
-
-pub(crate) fn runtime(e: impl std::fmt::Display) -> PyErr {
-    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
-}
+use crate::{method, runtime, scenario_of};
 
 /// One experiment's settings, from the arguments of `montecarlo` (the same for every call
 /// of a sweep, so that every worker runs the same estimators).
 pub(crate) struct Experiment {
+    /// The scenario simulated.
     pub(crate) scenario: Py<PyScenario>,
+    /// The methods, each once, in the order given.
     pub(crate) methods: Vec<passreg::Method>,
+    /// Their estimators, with the settings of the keywords.
     pub(crate) estimators: Vec<Box<dyn Estimator>>,
+    /// Runs, seed, curves.
     pub(crate) config: MonteCarloConfig,
-    epsilon_deg: f64,
-    min_crossing_deg: f64,
-    scan_step: usize,
+    /// The settings block of the JSON.
+    settings: MonteCarloSettings,
+    /// The warnings for keywords that none of the methods uses.
+    inapplicable: Vec<String>,
 }
 
 impl Experiment {
@@ -39,6 +42,7 @@ impl Experiment {
         scan_step: usize,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let options = Options::parse("montecarlo", options)?;
         if runs == 0 {
             return Err(input("invalid parameter runs: must be at least 1"));
         }
@@ -52,21 +56,14 @@ impl Experiment {
         }
         let scenario = scenario_of(scenario)?;
         let sc = &scenario.get().scenario;
-        let settings = options::apply(
-            "montecarlo",
-            EstimatorSettings::for_scenario(sc),
-            options,
-            &sc.sensors,
-        )?;
+        let settings = options.settings(EstimatorSettings::for_scenario(sc), &sc.sensors)?;
         let estimators = build_estimators(&list, &settings).map_err(to_py)?;
         // The settings block of the command line states γ_min as it was given.
-        let min_crossing_deg = match options
-            .map(|o| o.get_item("min_crossing_deg"))
-            .transpose()?
-        {
-            Some(Some(v)) if !v.is_none() => v.extract::<f64>()?,
-            _ => EstimatorSettings::default().min_crossing_rad.to_degrees(),
-        };
+        let min_crossing_deg = options
+            .min_crossing_deg
+            .unwrap_or(passreg::mlr::DEFAULT_MIN_CROSSING_DEG);
+        let inapplicable = options.unused_by_any(&list);
+        let block = MonteCarloSettings::new(&list, &settings, min_crossing_deg, scan_step);
         Ok(Experiment {
             scenario,
             methods: list,
@@ -79,9 +76,8 @@ impl Experiment {
                 keep_runs: false,
                 ..MonteCarloConfig::default()
             },
-            epsilon_deg: settings.epsilon_rad.to_degrees(),
-            min_crossing_deg,
-            scan_step,
+            settings: block,
+            inapplicable,
         })
     }
 
@@ -98,13 +94,40 @@ impl Experiment {
             return Err(input(format!("every estimate of every run failed: {why}")));
         }
         let mut v = serde_json::to_value(report).map_err(runtime)?;
-        v["settings"] = serde_json::json!({
-            "methods": self.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
-            "epsilon_deg": self.epsilon_deg,
-            "min_crossing_deg": self.min_crossing_deg,
-            "scan_step": self.scan_step,
-        });
+        let warnings = self.warnings(report);
+        v["settings"] = serde_json::to_value(&self.settings).map_err(runtime)?;
+        v["warnings"] = serde_json::json!(warnings);
         Ok(v.to_string())
+    }
+
+    /// The warnings of `passreg montecarlo`: keywords no method uses, then per method its
+    /// failed runs and the estimates that did not converge.
+    fn warnings(&self, report: &MonteCarloReport) -> Vec<String> {
+        let mut out = self.inapplicable.clone();
+        for m in &self.methods {
+            let r = &report.methods[m.name()];
+            if r.failures > 0 {
+                out.push(format!(
+                    "{}: {} of {} runs failed ({})",
+                    m.name(),
+                    r.failures,
+                    report.runs,
+                    r.failure_reasons
+                        .first()
+                        .map(|f| f.message.as_str())
+                        .unwrap_or("")
+                ));
+            }
+            if r.converged < r.estimates {
+                out.push(format!(
+                    "{}: {} of {} estimates did not converge",
+                    m.name(),
+                    r.estimates - r.converged,
+                    r.estimates
+                ));
+            }
+        }
+        out
     }
 }
 

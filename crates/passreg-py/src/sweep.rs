@@ -12,7 +12,8 @@ use pyo3::types::PyDict;
 use passreg::montecarlo::{MonteCarloReport, RunResult, reduce, run_range};
 
 use crate::errors::to_py;
-use crate::montecarlo::{Experiment, runtime};
+use crate::montecarlo::Experiment;
+use crate::runtime;
 
 /// Checks the arguments of an experiment (what [`montecarlo_runs`] would refuse), so that
 /// a sweep fails before it sends any task.
@@ -56,7 +57,7 @@ pub fn montecarlo_runs(
 
 /// Reduces the results of every run (`parts`: the texts of [`montecarlo_runs`] for chunks
 /// that cover `0..runs`, in run order) into the command line's JSON, identical (timings
-/// aside) to [`montecarlo`] with the same arguments.
+/// aside) to [`montecarlo`](crate::montecarlo::montecarlo) with the same arguments.
 #[pyfunction]
 #[pyo3(signature = (scenario, runs, seed, methods, scan_step, parts, options = None))]
 #[allow(clippy::too_many_arguments)]

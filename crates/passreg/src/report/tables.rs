@@ -20,7 +20,11 @@ use crate::sensor::Sensor;
 pub struct RegisteredRow {
     /// The target (`""` for a single unnamed target).
     pub target: String,
-    /// The unit's scan, or time for timestamped data.
+    /// The unit's key: its scan, or for timestamped data its time in nanoseconds since
+    /// the measurements' time axis epoch (reports write [`Self::at`]).
+    #[serde(skip)]
+    pub scan: i64,
+    /// The unit's scan, or time for timestamped data (in the file's format).
     #[serde(flatten)]
     pub at: UnitAt,
     /// The sensor id.
@@ -81,6 +85,7 @@ pub fn registered_rows(
             };
             rows.push(RegisteredRow {
                 target: target.clone(),
+                scan: unit.key.scan,
                 at: measurements.unit_at(u),
                 sensor: s.id.clone(),
                 azimuth_deg,
@@ -102,7 +107,11 @@ pub fn registered_rows(
 pub struct PositionRow {
     /// The target (`""` for a single unnamed target).
     pub target: String,
-    /// The unit's scan, or time for timestamped data.
+    /// The unit's key: its scan, or for timestamped data its time in nanoseconds since
+    /// the measurements' time axis epoch (reports write [`Self::at`]).
+    #[serde(skip)]
+    pub scan: i64,
+    /// The unit's scan, or time for timestamped data (in the file's format).
     #[serde(flatten)]
     pub at: UnitAt,
     /// The re-fitted position at `β̂` (the unit's exact-ML position for those biases);
@@ -141,6 +150,7 @@ pub fn position_rows(
             });
             PositionRow {
                 target: measurements.target_label(unit.key).to_owned(),
+                scan: unit.key.scan,
                 at: measurements.unit_at(u),
                 x: x.map(|p| p.x),
                 y: x.map(|p| p.y),

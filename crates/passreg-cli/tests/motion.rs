@@ -193,6 +193,31 @@ fn tracks_are_written_per_target_and_time() {
         assert!(r[1].parse::<f64>().unwrap() > 1.7e9, "{r:?}");
     }
     assert!(rows.iter().any(|r| r[0] == "T4"));
+    // --registered: every row with its residual at the tracks, named by its time.
+    let reg = dir.path().join("registered.csv");
+    estimate(
+        &s,
+        &m,
+        &["--motion", "cv", "--registered", reg.to_str().unwrap()],
+    )
+    .success();
+    let reg = std::fs::read_to_string(&reg).unwrap();
+    assert!(
+        reg.starts_with("target,time,sensor,azimuth_deg,"),
+        "{}",
+        &reg[..80]
+    );
+    let body: Vec<&str> = reg.lines().skip(1).collect();
+    assert_eq!(body.len() as u64, v["measurements_used"].as_u64().unwrap());
+    for l in &body {
+        // target,time,sensor,azimuth_deg,azimuth_registered_deg,residual_deg,
+        // normalized_residual,used,note
+        let f: Vec<&str> = l.split(',').collect();
+        assert!(
+            f[5].parse::<f64>().unwrap().abs() < 10.0 && f[7] == "true",
+            "{l}"
+        );
+    }
     // `-`: the tracks on standard output, the report on standard error.
     let a = estimate(&s, &m, &["--motion", "cv", "--tracks", "-"]).success();
     assert!(stdout_of(&a).starts_with("target,time,x,y,vx,vy,"));
@@ -295,6 +320,16 @@ fn options_that_do_not_apply_are_errors_or_warnings() {
         &["--method", "mlr", "--process-noise", "2"],
         "--process-noise does not apply to --method mlr",
     );
+    // Tracks of scan data: the time is scan · scan period.
+    let a = estimate(
+        &s,
+        &m,
+        &["--motion", "cv", "--scan-period", "0.5", "--tracks", "-"],
+    )
+    .success();
+    let out = stdout_of(&a);
+    let second = out.lines().nth(1).unwrap();
+    assert!(second.starts_with(",0.5,"), "{second}");
     // --scan-period is used: 2 s per scan halves the velocities, the biases stay.
     let one = json_of(
         &estimate(

@@ -24,12 +24,13 @@
 //!
 //! Layout: `source` is a table of rows and cells, implemented by the CSV lexer (`table`)
 //! and by `columns`; `field` checks one cell (the one place of every field's rules and
-//! messages); `read` reads the three tables from any source; `group` groups measurement
-//! rows into units.
+//! messages); `read` reads the three tables from any source; `known` the known tracks;
+//! `group` groups measurement rows into units.
 
 mod columns;
 mod field;
 mod group;
+mod known;
 mod read;
 mod source;
 mod table;
@@ -38,9 +39,10 @@ mod write;
 use std::path::Path;
 
 pub use columns::{Column, Columns};
+pub use known::parse_known_tracks;
 pub use read::{
-    ReadOptions, parse_known_tracks, parse_measurements, parse_measurements_with, parse_sensors,
-    parse_trajectory, parse_trajectory_timed,
+    ReadOptions, parse_measurements, parse_measurements_with, parse_sensors, parse_trajectory,
+    parse_trajectory_timed,
 };
 pub use write::{
     degrees_exact, write_measurements, write_sensors, write_trajectory, write_trajectory_timed,

@@ -602,3 +602,51 @@ fn montecarlo_with_a_motion_model() {
         .success();
     assert!(stderr_of(&a).contains("--motion ncv applies to ml only"));
 }
+
+/// `crlb --motion cv --measurements` on asynchronous times: the bound of the pairs
+/// measured, which a noise-free CV estimate's reported standard deviations reproduce
+/// (its covariance is the same expression at an estimate that is the truth).
+#[test]
+fn crlb_of_the_measured_times_matches_a_noise_free_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let [s, _, _] = write_paper(dir.path(), true, |_, _| true);
+    let mut traj = String::from("time,x,y\n");
+    let mut meas = String::from("time,sensor,azimuth_deg\n");
+    for k in 1..=50 {
+        for (i, (id, x, y, _, b)) in PAPER_SENSORS.iter().enumerate() {
+            let t = k as f64 + 0.3 * i as f64;
+            let p = (130.0 + 0.5 * t, 30.0 - 5.0 * t);
+            let stamp = format!("{:.1}", 1_765_000_000.0 + t);
+            let _ = writeln!(traj, "{stamp},{},{}", p.0, p.1);
+            let _ = writeln!(meas, "{stamp},{id},{}", azimuth_deg((*x, *y), p) + b);
+        }
+    }
+    let t = write(dir.path(), "t.csv", traj);
+    let m = write(dir.path(), "m.csv", meas);
+    let crlb = |extra: &[&str]| {
+        json_of(
+            &passreg()
+                .args(["crlb", "--format", "json", "--motion", "cv", "--sensors"])
+                .arg(&s)
+                .arg("--trajectory")
+                .arg(&t)
+                .args(extra)
+                .assert()
+                .success(),
+        )
+    };
+    let measured = crlb(&["--measurements", m.to_str().unwrap()]);
+    let every = crlb(&[]);
+    let e = json_of(&estimate(&s, &m, &["--format", "json", "--motion", "cv"]).success());
+    for i in 0..3 {
+        let b = measured["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        let all = every["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        let sd = e["sensors"][i]["std_deg"].as_f64().unwrap();
+        assert!((sd - b).abs() < 1e-6 * b, "{sd} vs {b}");
+        // Every sensor at every time: three times the rows, a tighter bound.
+        assert!(all < 0.8 * b, "{all} vs {b}");
+        let truth = PAPER_SENSORS[i].4;
+        assert!((e["sensors"][i]["bias_deg"].as_f64().unwrap() - truth).abs() < 1e-8);
+    }
+    assert_eq!(measured["units"], 150);
+}

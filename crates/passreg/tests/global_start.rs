@@ -156,3 +156,38 @@ fn the_sweeps_former_failures_are_right_or_flagged() {
         assert_ne!(o, Outcome::WrongUnflagged, "seed {seed}, case {i}");
     }
 }
+
+/// Beyond 20,000 units the global search runs on a sample of the units: a north reference
+/// off by 178° on 25,000 scans of the paper's track is found all the same.
+#[test]
+fn large_data_with_a_large_bias_is_found() {
+    let paper = Scenario::paper();
+    let mut sensors = paper.sensors.clone();
+    sensors[0].bias_rad = Some(178f64.to_radians());
+    let truth = Trajectory {
+        points: (1..=25_000)
+            .map(|k| TrajectoryPoint {
+                target: String::new(),
+                scan: k,
+                position: Point::new(
+                    130.0 + 150.0 * (0.06 * k as f64).sin(),
+                    30.0 - 5.0 * (k % 100) as f64,
+                ),
+            })
+            .collect(),
+    };
+    let m = simulate_trajectory(&sensors, &truth, 1.0, &mut run_rng(4, 0), |_, _, _| true).unwrap();
+    let (e, err) = estimate_errors_deg(&sensors, &m);
+    assert!(e.converged(), "{:?}", e.termination);
+    let passreg::MethodDetails::Ml(d) = &e.details else {
+        panic!("not an ML estimate")
+    };
+    assert!(d.global_search && e.units_used == 25_000);
+    for (err, std) in err.iter().zip(e.std_rad().iter()) {
+        assert!(
+            err.abs() < 5.0 * std.to_degrees(),
+            "{err}° ({:?})",
+            e.bias_rad
+        );
+    }
+}

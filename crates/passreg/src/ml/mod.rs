@@ -104,6 +104,63 @@ pub struct MlEstimator {
 }
 
 impl MlEstimator {
+    /// The global search on large data: made on [`WEAK_SEARCH_MAX_UNITS`] units spread over
+    /// the data (a low-discrepancy choice, free of aliasing with periodic tracks), whose
+    /// answer starts the iteration on all of them; the lower cost of that and `first` (the
+    /// iteration from the usual start) is kept, and when the sample's answer is in the basin
+    /// of `first` already, `first` is. The cost stays a few plain estimates instead of one
+    /// per candidate.
+    fn search_on_sample(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        first: Result<Estimate>,
+    ) -> Result<Estimate> {
+        let n = measurements.n_units();
+        let mut pick: Vec<u32> = (0..WEAK_SEARCH_MAX_UNITS)
+            .map(|j| {
+                let f = (j as f64 * 0.618_033_988_749_894_9).fract();
+                ((f * n as f64) as usize).min(n - 1) as u32
+            })
+            .collect();
+        pick.sort_unstable();
+        pick.dedup();
+        let sample = measurements.subset(&pick);
+        let in_basin_of_first = |s: &Estimate| {
+            // Within three of the sample's standard deviations of a converged `first`.
+            first.as_ref().is_ok_and(|f| {
+                f.converged()
+                    && (0..s.bias_rad.len()).all(|i| {
+                        crate::angle::wrap_pi(s.bias_rad[i] - f.bias_rad[i]).abs()
+                            < 3.0 * s.std_rad()[i]
+                    })
+            })
+        };
+        let from_sample = match self.estimate(sensors, &sample) {
+            Ok(s) if !in_basin_of_first(&s) => {
+                let start: Vec<f64> = s.bias_rad.iter().copied().collect();
+                self.iterate(sensors, measurements, Some(&start)).ok()
+            }
+            _ => None,
+        };
+        let mut found: Vec<Estimate> = Vec::new();
+        let first_ok = first.is_ok();
+        let first_err = first.as_ref().err().map(ToString::to_string);
+        found.extend(first);
+        found.extend(from_sample);
+        let Some(best) = lowest(&found, first_ok) else {
+            return Err(Error::NotObservable {
+                reason: first_err.unwrap_or_else(|| "no start converged".into()),
+                condition_number: None,
+            });
+        };
+        let mut best = found.swap_remove(best);
+        if let MethodDetails::Ml(d) = &mut best.details {
+            d.global_search = true;
+        }
+        Ok(best)
+    }
+
     /// [`Self::iterate`], and when it converged only slowly (more than
     /// [`RESTART_AFTER_ITERATIONS`] iterations), which can drag units into worse minima of
     /// their own, on data of up to [`WEAK_SEARCH_MAX_UNITS`] units (beyond, a unit's pull on
@@ -254,6 +311,13 @@ impl Estimator for MlEstimator {
         };
         if !needs_search {
             return first.map(finish);
+        }
+        if measurements.n_units() > WEAK_SEARCH_MAX_UNITS {
+            return Ok(finish(self.search_on_sample(
+                sensors,
+                measurements,
+                first,
+            )?));
         }
         // The global search: candidates from the grid over two sensors' biases and, at a
         // weakly determined estimate, starts along its least determined direction.

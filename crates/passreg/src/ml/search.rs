@@ -1,0 +1,313 @@
+//! The global search of exact ML (math.md §9, "Global start"): when the iteration from the
+//! usual start is doubtful (not converged, an implausible fit, weakly determined biases),
+//! the candidates of the grid search (`global.rs`) and of the least determined direction
+//! are iterated and the lowest cost wins; a distinct rival of nearly the same cost is a
+//! warning. Slow convergences are restarted from their biases with fresh positions, and
+//! on large data the search runs on a sample of the units.
+
+use super::unit_position::UnitPositions;
+use super::{MlEstimator, finish};
+use crate::error::{Error, Result};
+use crate::estimator::{Estimate, Estimator, MethodDetails};
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+
+impl MlEstimator {
+    /// The global search after a doubtful `first` (see the module docs); the estimate is
+    /// returned wrapped.
+    pub(super) fn global_search(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        first: Result<Estimate>,
+    ) -> Result<Estimate> {
+        if measurements.n_units() > WEAK_SEARCH_MAX_UNITS {
+            return Ok(finish(self.search_on_sample(
+                sensors,
+                measurements,
+                first,
+            )?));
+        }
+        // The global search: candidates from the grid over two sensors' biases and, at a
+        // weakly determined estimate, starts along its least determined direction.
+        let blocks = UnitPositions::new(sensors, measurements, false);
+        let offsets = measurements.offsets();
+        let units: Vec<u32> = (0..measurements.n_units())
+            .filter(|&u| offsets[u + 1] - offsets[u] >= 3)
+            .map(|u| u as u32)
+            .collect();
+        let fallback = match &first {
+            Ok(e) => e.bias_rad.as_slice().to_vec(),
+            Err(_) => vec![0.0; sensors.len()],
+        };
+        let mut starts = blocks.bias_candidates(&units, &fallback);
+        if let Ok(e) = &first {
+            starts.extend(along_weakest_direction(e));
+        }
+        let mut found: Vec<Estimate> = first.iter().cloned().collect();
+        for start in starts {
+            if let Ok(e) = self.iterate(sensors, measurements, Some(&start)) {
+                found.push(e);
+            }
+        }
+        let mut best = lowest(&found, first.is_ok());
+        // A better solution that is itself weakly determined: its own least determined
+        // direction is searched as well (once).
+        if let Some(b) = best
+            && b != 0
+            && weakly_determined(&found[b])
+        {
+            let more = along_weakest_direction(&found[b]);
+            for start in more {
+                if let Ok(e) = self.iterate(sensors, measurements, Some(&start)) {
+                    found.push(e);
+                }
+            }
+            best = lowest(&found, first.is_ok());
+        }
+        let Some(best) = best else {
+            return first.map(finish);
+        };
+        // The winner, when it came slowly from a candidate, is restarted as the first was.
+        if best != 0 || first.is_err() {
+            let start: Vec<f64> = found[best].bias_rad.iter().copied().collect();
+            if found[best].converged()
+                && found[best].iterations > RESTART_AFTER_ITERATIONS
+                && found[best].units_used <= WEAK_SEARCH_MAX_UNITS
+                && let Ok(again) = self.iterate(sensors, measurements, Some(&start))
+                && again.converged()
+                && again.cost.unwrap_or(f64::INFINITY)
+                    < found[best].cost.unwrap_or(f64::INFINITY) - 1e-6
+            {
+                found[best] = Estimate {
+                    iterations: found[best].iterations + again.iterations,
+                    ..again
+                };
+            }
+        }
+        let mut best = found.swap_remove(best);
+        if let Some(rival) = found
+            .iter()
+            .filter(|e| e.converged() && distinct(e, &best))
+            .map(|e| e.cost.unwrap_or(f64::INFINITY))
+            .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
+            && best.converged()
+            && rival - best.cost.unwrap_or(0.0) < AMBIGUITY_CHI2
+        {
+            best.warnings.push(format!(
+                "several solutions explain the data nearly equally well (another set of biases \
+                 fits with a cost only {:.1} higher, χ² units): the geometry barely \
+                 determines the biases",
+                rival - best.cost.unwrap_or(0.0)
+            ));
+        }
+        if let MethodDetails::Ml(d) = &mut best.details {
+            d.global_search = true;
+        }
+        Ok(finish(best))
+    }
+
+    /// The global search on large data: made on [`WEAK_SEARCH_MAX_UNITS`] units spread over
+    /// the data (a low-discrepancy choice, free of aliasing with periodic tracks), whose
+    /// answer starts the iteration on all of them; the lower cost of that and `first` (the
+    /// iteration from the usual start) is kept, and when the sample's answer is in the basin
+    /// of `first` already, `first` is. The cost stays a few plain estimates instead of one
+    /// per candidate.
+    fn search_on_sample(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        first: Result<Estimate>,
+    ) -> Result<Estimate> {
+        let n = measurements.n_units();
+        let mut pick: Vec<u32> = (0..WEAK_SEARCH_MAX_UNITS)
+            .map(|j| {
+                let f = (j as f64 * 0.618_033_988_749_894_9).fract();
+                ((f * n as f64) as usize).min(n - 1) as u32
+            })
+            .collect();
+        pick.sort_unstable();
+        pick.dedup();
+        let sample = measurements.subset(&pick);
+        let in_basin_of_first = |s: &Estimate| {
+            // Within three of the sample's standard deviations of a converged `first`.
+            first.as_ref().is_ok_and(|f| {
+                f.converged()
+                    && (0..s.bias_rad.len()).all(|i| {
+                        crate::angle::wrap_pi(s.bias_rad[i] - f.bias_rad[i]).abs()
+                            < 3.0 * s.std_rad()[i]
+                    })
+            })
+        };
+        let from_sample = match self.estimate(sensors, &sample) {
+            Ok(s) if !in_basin_of_first(&s) => {
+                let start: Vec<f64> = s.bias_rad.iter().copied().collect();
+                self.iterate(sensors, measurements, Some(&start)).ok()
+            }
+            _ => None,
+        };
+        let mut found: Vec<Estimate> = Vec::new();
+        let first_ok = first.is_ok();
+        let first_err = first.as_ref().err().map(ToString::to_string);
+        found.extend(first);
+        found.extend(from_sample);
+        let Some(best) = lowest(&found, first_ok) else {
+            return Err(Error::NotObservable {
+                reason: first_err.unwrap_or_else(|| "no start converged".into()),
+                condition_number: None,
+            });
+        };
+        let mut best = found.swap_remove(best);
+        if let MethodDetails::Ml(d) = &mut best.details {
+            d.global_search = true;
+        }
+        Ok(best)
+    }
+
+    /// [`Self::iterate`], and when it converged only slowly (more than
+    /// [`RESTART_AFTER_ITERATIONS`] iterations), which can drag units into worse minima of
+    /// their own, on data of up to [`WEAK_SEARCH_MAX_UNITS`] units (beyond, a unit's pull on
+    /// the biases is small and a second solve costly), once more from the biases reached with every unit's position
+    /// triangulated afresh; the lower cost is kept (the iterations of both are counted).
+    pub(super) fn iterate_restarted(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        initial: Option<&[f64]>,
+    ) -> Result<Estimate> {
+        let first = self.iterate(sensors, measurements, initial)?;
+        if !first.converged()
+            || first.iterations <= RESTART_AFTER_ITERATIONS
+            || first.units_used > WEAK_SEARCH_MAX_UNITS
+        {
+            return Ok(first);
+        }
+        let beta: Vec<f64> = first.bias_rad.iter().copied().collect();
+        match self.iterate(sensors, measurements, Some(&beta)) {
+            Ok(again)
+                if again.converged()
+                    && again.cost.unwrap_or(f64::INFINITY)
+                        < first.cost.unwrap_or(f64::INFINITY) - 1e-6 =>
+            {
+                let iterations = first.iterations + again.iterations;
+                Ok(Estimate {
+                    iterations,
+                    ..again
+                })
+            }
+            _ => Ok(first),
+        }
+    }
+}
+
+/// The index of the estimate of lowest cost among those that converged (else among all);
+/// with `first_ok`, the first (the iteration from the usual start) unless another is lower
+/// by more than rounding.
+fn lowest(found: &[Estimate], first_ok: bool) -> Option<usize> {
+    let cost = |e: &Estimate| e.cost.unwrap_or(f64::INFINITY);
+    let best = (0..found.len()).min_by(|&i, &j| {
+        let (a, b) = (&found[i], &found[j]);
+        b.converged().cmp(&a.converged()).then(
+            cost(a)
+                .partial_cmp(&cost(b))
+                .unwrap_or(std::cmp::Ordering::Equal),
+        )
+    })?;
+    if best != 0
+        && first_ok
+        && found[0].converged() == found[best].converged()
+        && cost(&found[0]) <= cost(&found[best]) * (1.0 + 1e-9) + 1e-6
+    {
+        return Some(0);
+    }
+    Some(best)
+}
+
+/// Whether two estimates are different solutions: some bias differs by more than
+/// [`DISTINCT_MIN_DEG`] and a tenth of the larger of their standard deviations.
+fn distinct(a: &Estimate, b: &Estimate) -> bool {
+    let (sa, sb) = (a.std_rad(), b.std_rad());
+    (0..a.bias_rad.len()).any(|i| {
+        let apart = crate::angle::wrap_pi(a.bias_rad[i] - b.bias_rad[i]).abs();
+        apart > DISTINCT_MIN_DEG.to_radians().max(0.1 * sa[i].max(sb[i]))
+    })
+}
+
+/// How far apart two estimates must be to be distinct rivals (see `distinct`).
+pub const DISTINCT_MIN_DEG: f64 = 0.05;
+
+/// Whether the biases of `e` are weakly determined: the scaled condition number of their
+/// information exceeds [`WEAK_CONDITION`]. Such geometries (nearly collinear sensors, short
+/// tracks) can have several optima of similar cost, which the global search looks for.
+pub(super) fn weakly_determined(e: &Estimate) -> bool {
+    match &e.details {
+        MethodDetails::Ml(d) => d.condition_number.is_nan() || d.condition_number > WEAK_CONDITION,
+        MethodDetails::Mlr(_) => false,
+    }
+}
+
+/// Starts `β̂ ± t v` along the least determined direction `v` of `e` (the eigenvector of
+/// its covariance with the largest eigenvalue, scaled to a largest component of 1), for
+/// `t` in [`WEAK_DIRECTION_STEPS_DEG`].
+fn along_weakest_direction(e: &Estimate) -> Vec<Vec<f64>> {
+    let eig = e.covariance_rad2.clone().symmetric_eigen();
+    let k = eig.eigenvalues.imax();
+    let v = eig.eigenvectors.column(k);
+    let scale = v.amax();
+    if scale.is_nan() || scale <= 0.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for t in WEAK_DIRECTION_STEPS_DEG {
+        for sign in [1.0, -1.0] {
+            let d = sign * t.to_radians() / scale;
+            out.push(
+                e.bias_rad
+                    .iter()
+                    .zip(v.iter())
+                    .map(|(b, vi)| b + d * vi)
+                    .collect(),
+            );
+        }
+    }
+    out
+}
+
+/// Scaled condition number of the bias information above which the estimator also runs
+/// the global search (the paper's scenario: 4.5; on random geometries of 3–6 sensors about
+/// a third exceed it).
+pub const WEAK_CONDITION: f64 = 15.0;
+
+/// A converged iteration (of up to [`WEAK_SEARCH_MAX_UNITS`] units) that took more than this many iterations is started again from
+/// its biases with fresh positions (see [`MlEstimator::estimate`][Estimator::estimate]).
+pub const RESTART_AFTER_ITERATIONS: usize = 15;
+
+/// Largest number of units for which weakly determined biases start the global search
+/// (above it only a fit that did not converge or is implausible does): the search iterates
+/// from up to nine more starts, which on large data sets costs more than it can find.
+pub const WEAK_SEARCH_MAX_UNITS: usize = 20_000;
+
+/// Distances along the least determined direction (degrees) of the global search's extra
+/// starts at a weakly determined estimate.
+pub const WEAK_DIRECTION_STEPS_DEG: [f64; 3] = [10.0, 20.0, 40.0];
+
+/// Another solution whose cost is within this many χ² units of the best makes the estimate
+/// ambiguous (a warning): the data prefer the best by a likelihood ratio below e^{4.5}.
+pub const AMBIGUITY_CHI2: f64 = 9.0;
+
+/// Whether the cost of `e` is plausible for its degrees of freedom
+/// (`measurements used − 2 · units used − n`): its χ² p-value is at least
+/// [`GLOBAL_SEARCH_P_VALUE`] (or there is no degree of freedom to judge by).
+pub(super) fn plausible(e: &Estimate) -> bool {
+    let dof = e.measurements_used as f64 - 2.0 * e.units_used as f64 - e.bias_rad.len() as f64;
+    match e.cost {
+        Some(cost) if dof > 0.0 => crate::stats::chi_square_sf(cost, dof) >= GLOBAL_SEARCH_P_VALUE,
+        _ => true,
+    }
+}
+
+/// χ² p-value of a fit below which the estimator searches for a better optimum
+/// (see [`MlEstimator::estimate`](Estimator::estimate)): a fit that unlikely is a false
+/// minimum, or the noise in the sensor file is wrong (then the search finds nothing better
+/// and costs a few milliseconds).
+pub const GLOBAL_SEARCH_P_VALUE: f64 = 1e-3;

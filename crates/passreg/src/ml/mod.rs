@@ -197,10 +197,12 @@ impl Estimator for MlEstimator {
     }
 
     /// The iteration from the configured start ([`MlConfig::initial_bias_rad`], else the
-    /// bias-free start), and, when that does not converge or its fit is implausible (χ²
-    /// p-value below [`GLOBAL_SEARCH_P_VALUE`]), the iteration from each candidate of the
-    /// global search (`global.rs`): the estimate of lowest cost among those that converged
-    /// (else of lowest cost) is returned, its biases wrapped to (−π, π].
+    /// bias-free start; restarted once when it converged slowly), and, when that does not
+    /// converge, its fit is implausible (χ² p-value below [`GLOBAL_SEARCH_P_VALUE`]) or its
+    /// biases are weakly determined ([`WEAK_CONDITION`]), the global search (`search.rs`):
+    /// the estimate of lowest cost among those that converged (else of lowest cost) is
+    /// returned, its biases wrapped to (−π, π]. With `robust`, the robust estimation of
+    /// [`crate::robust`] around it.
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
         if self.config.robust {

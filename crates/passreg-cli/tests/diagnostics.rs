@@ -244,7 +244,11 @@ fn ill_conditioning_is_named_by_crlb_and_estimate() {
             Some(0) => {
                 let v = util::json(&out.stdout);
                 let w = warnings_of(&v);
-                assert!(!w.is_empty(), "{method}: {v}");
+                // No std of tens of degrees as if it were an answer.
+                assert!(
+                    w.iter().any(|w| w.contains("barely determine")),
+                    "{method}: {w:?}"
+                );
                 assert_eq!(warning_lines(&err), w);
             }
             Some(2) => assert!(

@@ -59,6 +59,11 @@ pub const P_VALUE_WARNING: f64 = 1e-3;
 /// combination of biases is known 1e4 times less well than the best.
 pub const CONDITION_WARNING: f64 = crate::information::ILL_CONDITIONED;
 
+/// A bias standard deviation (degrees) beyond which an estimate is a warning ("the data
+/// barely determine the biases"): the paper's scenario has 0.16–0.26°; three collinear
+/// sensors and a target 2000 km away (issue 10's case 6) about 100°.
+pub const LARGE_STD_DEG: f64 = 10.0;
+
 /// Smallest threshold of the normalised residual `|r/σ|` of a suspected outlier.
 pub const OUTLIER_MIN_THRESHOLD: f64 = 4.0;
 
@@ -505,6 +510,22 @@ pub fn analyse(
             } else {
                 "infinite".into()
             }
+        ));
+    }
+    // A standard deviation of tens of degrees is no answer, whatever the condition number
+    // (which is scale-free: it does not see that every bias is poorly known).
+    let std = estimate.std_rad();
+    if let Some((i, worst)) = (0..n)
+        .filter(|&i| estimated[i] && std[i].is_finite())
+        .map(|i| (i, std[i].to_degrees()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        && worst > LARGE_STD_DEG
+    {
+        warnings.push(format!(
+            "the data barely determine the biases: the standard deviation of sensor {}'s \
+             bias is {worst:.1}° (a warning beyond {LARGE_STD_DEG}°); the estimate says little \
+             about the biases",
+            sensors[i].id
         ));
     }
     if let Some(first) = near_sensor.first() {

@@ -290,6 +290,8 @@ pub(super) fn measurement_rows(
     }
     if let Some(tol) = tolerance_ns {
         for (j, rows) in waiting.iter_mut().enumerate() {
+            // The target's first line, for the order of the targets (first appearance).
+            let first_line = rows.iter().map(|r| r.at).min();
             // In time order (ties in file order), each row takes the time of its unit's
             // first row: a later row more than `tol` after that first row opens a unit.
             rows.sort_unstable_by_key(|r| (r.scan, r.at));
@@ -316,6 +318,9 @@ pub(super) fn measurement_rows(
                         time_format.map(|f| (f, Some(tol))),
                     ));
                 }
+            }
+            if first_line.is_some() {
+                g.first_at = first_line;
             }
         }
     }

@@ -591,6 +591,10 @@ fn time_tolerance_groups_from_the_first_row_of_a_unit() {
     );
     // q: 0.001 and 0.0025 are 1.5 ms apart: one unit.
     assert_eq!(m.unit(2).len(), 2);
+    // Targets in order of first appearance, not of their earliest time.
+    let late = "time,sensor,azimuth_deg,target\n9,A,1,q\n1,B,2,p\n5,A,3,q\n";
+    let m = parse_measurements_with(late.as_bytes(), "m.csv", &s, &opts).unwrap();
+    assert_eq!(m.targets(), ["q", "p"]);
     // Without the tolerance every time is its own unit.
     let exact = parse_measurements(text.as_bytes(), "m.csv", &s).unwrap();
     assert_eq!(exact.n_units(), 5);

@@ -68,24 +68,9 @@ impl MlEstimator {
         let Some(best) = best else {
             return first.map(finish);
         };
-        // The winner, when it came slowly from a candidate, is restarted as the first was.
-        if best != 0 || first.is_err() {
-            let start: Vec<f64> = found[best].bias_rad.iter().copied().collect();
-            if found[best].converged()
-                && found[best].iterations > RESTART_AFTER_ITERATIONS
-                && found[best].units_used <= WEAK_SEARCH_MAX_UNITS
-                && let Ok(again) = self.iterate(sensors, measurements, Some(&start))
-                && again.converged()
-                && again.cost.unwrap_or(f64::INFINITY)
-                    < found[best].cost.unwrap_or(f64::INFINITY) - 1e-6
-            {
-                found[best] = Estimate {
-                    iterations: found[best].iterations + again.iterations,
-                    ..again
-                };
-            }
-        }
-        let mut best = found.swap_remove(best);
+        // The winner, when it came slowly, is restarted as the first was.
+        let best = found.swap_remove(best);
+        let mut best = self.restarted(sensors, measurements, best);
         if let Some(rival) = found
             .iter()
             .filter(|e| e.converged() && distinct(e, &best))
@@ -164,6 +149,43 @@ impl MlEstimator {
         Ok(best)
     }
 
+    /// `e`, started again from its biases with fresh positions while its last iteration
+    /// was slow (more than [`RESTART_AFTER_ITERATIONS`] iterations; data of up to
+    /// [`WEAK_SEARCH_MAX_UNITS`] units) and the restart lowers the cost, at most
+    /// [`RESTARTS`] times (the iterations of every run are counted).
+    fn restarted(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        mut e: Estimate,
+    ) -> Estimate {
+        let mut last_run = e.iterations;
+        for _ in 0..RESTARTS {
+            if !e.converged()
+                || last_run <= RESTART_AFTER_ITERATIONS
+                || e.units_used > WEAK_SEARCH_MAX_UNITS
+            {
+                break;
+            }
+            let beta: Vec<f64> = e.bias_rad.iter().copied().collect();
+            match self.iterate(sensors, measurements, Some(&beta)) {
+                Ok(again)
+                    if again.converged()
+                        && again.cost.unwrap_or(f64::INFINITY)
+                            < e.cost.unwrap_or(f64::INFINITY) - 1e-6 =>
+                {
+                    last_run = again.iterations;
+                    e = Estimate {
+                        iterations: e.iterations + again.iterations,
+                        ..again
+                    };
+                }
+                _ => break,
+            }
+        }
+        e
+    }
+
     /// [`Self::iterate`], and when it converged only slowly (more than
     /// [`RESTART_AFTER_ITERATIONS`] iterations), which can drag units into worse minima of
     /// their own, on data of up to [`WEAK_SEARCH_MAX_UNITS`] units (beyond, a unit's pull on
@@ -176,27 +198,7 @@ impl MlEstimator {
         initial: Option<&[f64]>,
     ) -> Result<Estimate> {
         let first = self.iterate(sensors, measurements, initial)?;
-        if !first.converged()
-            || first.iterations <= RESTART_AFTER_ITERATIONS
-            || first.units_used > WEAK_SEARCH_MAX_UNITS
-        {
-            return Ok(first);
-        }
-        let beta: Vec<f64> = first.bias_rad.iter().copied().collect();
-        match self.iterate(sensors, measurements, Some(&beta)) {
-            Ok(again)
-                if again.converged()
-                    && again.cost.unwrap_or(f64::INFINITY)
-                        < first.cost.unwrap_or(f64::INFINITY) - 1e-6 =>
-            {
-                let iterations = first.iterations + again.iterations;
-                Ok(Estimate {
-                    iterations,
-                    ..again
-                })
-            }
-            _ => Ok(first),
-        }
+        Ok(self.restarted(sensors, measurements, first))
     }
 }
 
@@ -282,6 +284,9 @@ pub const WEAK_CONDITION: f64 = 15.0;
 /// its biases with fresh positions (see [`MlEstimator::estimate`][Estimator::estimate]).
 pub const RESTART_AFTER_ITERATIONS: usize = 15;
 
+/// Most restarts of one slow iteration (see `restarted`).
+pub const RESTARTS: usize = 3;
+
 /// Largest number of units for which weakly determined biases start the global search
 /// (above it only a fit that did not converge or is implausible does): the search iterates
 /// from up to nine more starts, which on large data sets costs more than it can find.
@@ -289,7 +294,7 @@ pub const WEAK_SEARCH_MAX_UNITS: usize = 20_000;
 
 /// Distances along the least determined direction (degrees) of the global search's extra
 /// starts at a weakly determined estimate.
-pub const WEAK_DIRECTION_STEPS_DEG: [f64; 3] = [10.0, 20.0, 40.0];
+pub const WEAK_DIRECTION_STEPS_DEG: [f64; 4] = [10.0, 20.0, 40.0, 80.0];
 
 /// Another solution whose cost is within this many χ² units of the best makes the estimate
 /// ambiguous (a warning): the data prefer the best by a likelihood ratio below e^{4.5}.

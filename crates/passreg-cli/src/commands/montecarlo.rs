@@ -87,39 +87,10 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
     let report = run_monte_carlo(&scenario, &estimators, &config, Some(&tick));
     bar.finish_and_clear();
     let report = report?;
-    if report.methods.values().all(|m| m.estimates == 0) {
-        let why = report
-            .methods
-            .values()
-            .find_map(|m| m.failure_reasons.first())
-            .map(|f| f.message.clone())
-            .unwrap_or_default();
+    if let Some(why) = report.every_estimate_failed() {
         return Err(UsageError(format!("every estimate of every run failed: {why}")).into());
     }
-
-    for m in &methods {
-        let r = &report.methods[m.name()];
-        if r.failures > 0 {
-            warnings.push(format!(
-                "{}: {} of {} runs failed ({})",
-                m.name(),
-                r.failures,
-                report.runs,
-                r.failure_reasons
-                    .first()
-                    .map(|f| f.message.as_str())
-                    .unwrap_or("")
-            ));
-        }
-        if r.converged < r.estimates {
-            warnings.push(format!(
-                "{}: {} of {} estimates did not converge",
-                m.name(),
-                r.estimates - r.converged,
-                r.estimates
-            ));
-        }
-    }
+    warnings.extend(report.warnings(&methods));
     let text = match args.report.format {
         Format::Json => {
             let mut v = serde_json::to_value(&report)?;

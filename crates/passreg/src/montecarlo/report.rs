@@ -31,6 +31,52 @@ pub struct MonteCarloReport {
     pub timings: Timings,
 }
 
+impl MonteCarloReport {
+    /// When no run of any method gave an estimate: the first failure's message (the
+    /// experiment then has no result to report).
+    pub fn every_estimate_failed(&self) -> Option<String> {
+        self.methods.values().all(|m| m.estimates == 0).then(|| {
+            self.methods
+                .values()
+                .find_map(|m| m.failure_reasons.first())
+                .map(|f| f.message.clone())
+                .unwrap_or_default()
+        })
+    }
+
+    /// The warnings of the experiment, per method in the order of `methods`: its failed
+    /// runs (with the first reason) and its estimates that did not converge.
+    pub fn warnings(&self, methods: &[Method]) -> Vec<String> {
+        let mut out = Vec::new();
+        for m in methods {
+            let Some(r) = self.methods.get(m.name()) else {
+                continue;
+            };
+            if r.failures > 0 {
+                out.push(format!(
+                    "{}: {} of {} runs failed ({})",
+                    m.name(),
+                    r.failures,
+                    self.runs,
+                    r.failure_reasons
+                        .first()
+                        .map(|f| f.message.as_str())
+                        .unwrap_or("")
+                ));
+            }
+            if r.converged < r.estimates {
+                out.push(format!(
+                    "{}: {} of {} estimates did not converge",
+                    m.name(),
+                    r.estimates - r.converged,
+                    r.estimates
+                ));
+            }
+        }
+        out
+    }
+}
+
 /// A sensor and its true values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorTruth {

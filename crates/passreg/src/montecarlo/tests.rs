@@ -387,6 +387,15 @@ fn failed_runs_keep_the_estimator_error() {
     let report = reduce(&s, &cfg, &results).unwrap();
     assert_eq!(report.methods["mlr"].failures, failed.len());
     assert_eq!(report.methods["mlr"].failure_reasons[0].count, failed.len());
+    // The warnings name the failed runs with their reason; ML, whose runs all worked, has none.
+    assert_eq!(
+        report.warnings(&[Method::Ml, Method::Mlr]),
+        vec![format!(
+            "mlr: {} of 20 runs failed (biases not observable: test failure)",
+            failed.len()
+        )]
+    );
+    assert_eq!(report.every_estimate_failed(), None);
 }
 
 #[test]

@@ -521,22 +521,7 @@ pub fn analyse(
             }
         ));
     }
-    // A standard deviation of tens of degrees is no answer, whatever the condition number
-    // (which is scale-free: it does not see that every bias is poorly known).
-    let std = estimate.std_rad();
-    if let Some((i, worst)) = (0..n)
-        .filter(|&i| estimated[i] && std[i].is_finite())
-        .map(|i| (i, std[i].to_degrees()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        && worst > LARGE_STD_DEG
-    {
-        warnings.push(format!(
-            "the data barely determine the biases: the standard deviation of sensor {}'s \
-             bias is {worst:.1}° (a warning beyond {LARGE_STD_DEG}°); the estimate says little \
-             about the biases",
-            sensors[i].id
-        ));
-    }
+    warnings.extend(large_std_warning(sensors, estimate, &estimated));
     if let Some(first) = near_sensor.first() {
         let units_near = {
             let mut k: Vec<(Option<&String>, &crate::measurements::UnitAt)> = near_sensor
@@ -584,6 +569,29 @@ pub fn analyse(
         leverage,
         weight,
     }
+}
+
+/// The warning for a bias standard deviation beyond [`LARGE_STD_DEG`] among the sensors
+/// `estimated`: a std of tens of degrees is no answer, whatever the condition number (which
+/// is scale-free: it does not see that every bias is poorly known).
+fn large_std_warning(
+    sensors: &[Sensor],
+    estimate: &Estimate,
+    estimated: &[bool],
+) -> Option<String> {
+    let std = estimate.std_rad();
+    let (i, worst) = (0..sensors.len())
+        .filter(|&i| estimated[i] && std[i].is_finite())
+        .map(|i| (i, std[i].to_degrees()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    (worst > LARGE_STD_DEG).then(|| {
+        format!(
+            "the data barely determine the biases: the standard deviation of sensor {}'s \
+             bias is {worst:.1}° (a warning beyond {LARGE_STD_DEG}°); the estimate says little \
+             about the biases",
+            sensors[i].id
+        )
+    })
 }
 
 /// `J⁻¹` through the scaled matrix `D^{-1/2} J D^{-1/2}` (Cholesky), or `None` when it is

@@ -11,7 +11,7 @@
 use nalgebra::DMatrix;
 
 use super::{
-    Analysis, CONDITION_WARNING, Diagnostics, DropReason, Dropped, DroppedGroup, LARGE_STD_DEG,
+    Analysis, CONDITION_WARNING, Diagnostics, DropReason, Dropped, DroppedGroup,
     NEAR_SENSOR_FRACTION, NearSensor, Outlier, P_VALUE_WARNING, SensorResiduals, UnitDiagnosis,
     chi_square_p_value, outlier_threshold,
 };
@@ -206,20 +206,7 @@ pub(super) fn analyse_motion(
             }
         ));
     }
-    let std = estimate.std_rad();
-    if let Some((i, worst)) = (0..n)
-        .filter(|&i| std[i].is_finite())
-        .map(|i| (i, std[i].to_degrees()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        && worst > LARGE_STD_DEG
-    {
-        warnings.push(format!(
-            "the data barely determine the biases: the standard deviation of sensor {}'s \
-             bias is {worst:.1}° (a warning beyond {LARGE_STD_DEG}°); the estimate says little \
-             about the biases",
-            sensors[i].id
-        ));
-    }
+    warnings.extend(super::large_std_warning(sensors, estimate, &vec![true; n]));
     if let Some(first) = near_sensor.first() {
         warnings.push(format!(
             "{} track position(s) lie within {near:.4} of a sensor that reports them (first: \

@@ -5,7 +5,8 @@
 //! parameters − sensors estimated − clock offsets estimated; the condition number is that
 //! of the information of every global unknown (biases and offsets). A unit is used when its
 //! target is; units of targets left out are listed as dropped. No noise estimate (its
-//! leverages would need the track blocks): [`DiagnosticsOptions::estimate_sigma`] is not
+//! leverages would need the track blocks):
+//! [`DiagnosticsOptions::estimate_sigma`](super::DiagnosticsOptions::estimate_sigma) is not
 //! available with a motion model.
 
 use nalgebra::DMatrix;

@@ -71,7 +71,11 @@
 //! | `projection.rs` | variable projection of units near a sensor, and their polish after convergence |
 //! | `search.rs` | the global search: when it runs, its candidates, the choice, restarts, large data |
 //! | `global.rs` | the grid over two sensors' biases that gives the candidates |
-//! | `motion.rs` | motion models (math.md §11): [`MotionConfig`], known tracks, [`MotionDetails`], the estimate |
+//! | `motion.rs` | motion models (math.md §11): [`MotionConfig`], known tracks, [`MotionDetails`] |
+//! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
+//! | `motion_estimate.rs` | the estimate with a motion model: starts, the solver and its restarts, the covariance |
+//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`] |
+//! | `motion_information.rs` | the information at the truth, for the bound with a motion model |
 //! | `track.rs`, `track_ncv.rs`, `track_known.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), uncertain known positions, 4×4 kernels |
 //! | `motion_residuals.rs` | every row's residual at a motion estimate (for the diagnostics) |
 //! | `motion_start.rs`, `motion_tracks.rs` | the start of the tracks, the smoothed tracks with their stds |
@@ -83,7 +87,11 @@ mod fma;
 mod global;
 mod mat4;
 mod motion;
+mod motion_build;
+mod motion_estimate;
+mod motion_information;
 mod motion_residuals;
+mod motion_result;
 mod motion_start;
 mod motion_tracks;
 mod projection;
@@ -100,7 +108,8 @@ pub use config::MlConfig;
 pub use motion::{
     KnownPoint, KnownTracks, Motion, MotionConfig, MotionDetails, TimeKey, TrackPoint,
 };
-pub(crate) use motion::{global_names, information_at_truth};
+pub(crate) use motion_build::global_names;
+pub(crate) use motion_information::information_at_truth;
 pub use search::{
     AMBIGUITY_CHI2, DISTINCT_MIN_DEG, GLOBAL_SEARCH_P_VALUE, RESTART_AFTER_ITERATIONS,
     WEAK_CONDITION, WEAK_DIRECTION_STEPS_DEG, WEAK_SEARCH_MAX_UNITS,
@@ -221,7 +230,7 @@ impl Estimator for MlEstimator {
     /// [`crate::robust`] around it.
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         if self.config.motion.is_active() {
-            return motion::estimate(&self.config, sensors, measurements);
+            return motion_estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
         if self.config.robust {

@@ -4,7 +4,7 @@
 //! as the solver evaluates it. The diagnostics (outliers, per-sensor residuals,
 //! `--registered`) read these instead of re-fitting a position per unit.
 
-use super::motion::ncv_state_of;
+use super::motion_result::ncv_state_of;
 use super::track::{NO_OFFSET, TrackKind, TrackState, Tracks};
 use crate::angle::wrap_pi;
 use crate::geometry::{Point, azimuth};

@@ -35,7 +35,7 @@ pub(crate) fn start_biases(
 ) -> (Vec<f64>, Option<Vec<Option<Point>>>) {
     let n = sensors.len();
     let scan = if n >= 3 && m.units().any(|u| u.len() >= 3) {
-        super::motion::per_scan_start(cfg, sensors, m)
+        super::motion_estimate::per_scan_start(cfg, sensors, m)
     } else {
         None
     };
@@ -224,7 +224,7 @@ pub(crate) fn start_state(tracks: &mut Tracks<'_>, j: usize, beta: &[f64]) -> Op
             let before = tracks.targets[j].n_states();
             let tj = tracks.targets[j].clone();
             merge_ncv_states(tracks, j, q, &|u| {
-                let (sk, tau) = super::motion::ncv_state_of(&tj, &times, &s, u);
+                let (sk, tau) = super::motion_result::ncv_state_of(&tj, &times, &s, u);
                 Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
             });
             if tracks.targets[j].n_states() == before

@@ -1,5 +1,7 @@
 //! Tests of the exact ML estimator: shared fixtures and an independent dense Newton solver
-//! here, the estimates in `estimates.rs`, the kernels and starts in `kernels.rs`.
+//! here, the estimates in `estimates.rs`, the kernels and starts in `kernels.rs`, the motion
+//! models in `motion.rs` and `motion_end_to_end.rs` (their dense reference and fixtures in
+//! `motion_reference.rs`).
 
 use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
 use super::evaluate::Evaluator;
@@ -22,6 +24,8 @@ use rand::rngs::ChaCha8Rng;
 mod estimates;
 mod kernels;
 mod motion;
+mod motion_end_to_end;
+mod motion_reference;
 
 /// The rows of `blocks` at the biases `beta`.
 pub(super) fn rows_at(blocks: &UnitPositions<'_>, beta: &[f64]) -> Vec<Row> {

@@ -1,0 +1,218 @@
+//! The estimate of exact ML with a motion model (math.md §11): the checks, the track blocks,
+//! the start (β₀ from the per-scan estimate, or for NCV without scans from a CV estimate;
+//! math.md §11 "Start"), the Levenberg–Marquardt solver over the track blocks with its
+//! restarts, and the covariance of the global unknowns; `motion_result.rs` turns the
+//! solution into the [`Estimate`].
+
+use super::block::Row;
+use super::evaluate::Evaluator;
+use super::motion::{Motion, MotionConfig, MotionDetails};
+use super::motion_build::{build_tracks, global_names, offsets_of};
+use super::track::TrackState;
+use super::{MlConfig, MlEstimator, solver};
+use crate::config::invalid;
+use crate::error::{Error, Result};
+use crate::estimator::{Estimate, Estimator, MethodDetails, Termination};
+use crate::geometry::Point;
+use crate::information::covariance_from_information;
+use crate::measurements::Measurements;
+use crate::sensor::{Sensor, validate_sensors};
+
+/// Most restarts of the solver from its own converged solution (see [`estimate`]).
+const MAX_RESTARTS: usize = 3;
+
+/// Exact ML with the motion options of `cfg` (see the module docs).
+pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Result<Estimate> {
+    let mc = &cfg.motion;
+    mc.check()?;
+    if m.n_sensors() != sensors.len() {
+        return Err(invalid(
+            "sensors",
+            format!(
+                "the measurements refer to {} sensors but {} were given",
+                m.n_sensors(),
+                sensors.len()
+            ),
+        ));
+    }
+    validate_sensors(sensors, "sensors")?;
+    let n = sensors.len();
+    let offset_of = offsets_of(mc, sensors)?;
+    let (mut tracks, mut dropped) = build_tracks(mc, sensors, m, offset_of.clone())?;
+    // The start (math.md §11): β₀, then every target fitted alone at β₀; a target whose
+    // bearings do not determine its track is left out.
+    let (mut beta0, mut start_positions) =
+        super::motion_start::start_biases(cfg, sensors, m, &tracks);
+    if mc.motion == Motion::Ncv && start_positions.is_none() {
+        // No per-scan estimate: the CV estimate starts NCV (math.md §11, "Start").
+        if let Some((b, p)) = cv_start(cfg, sensors, m) {
+            beta0 = b;
+            start_positions = Some(p);
+        }
+    }
+    let mut starts = Vec::with_capacity(tracks.targets.len());
+    let mut kept = Vec::with_capacity(tracks.targets.len());
+    for j in 0..tracks.targets.len() {
+        let from_positions = start_positions
+            .as_deref()
+            .and_then(|p| super::motion_start::start_from_positions(&mut tracks, j, p));
+        // Starts from the pseudo-linear fit are refined at β₀ before the joint iteration;
+        // those from an estimate's positions are already next to it.
+        let refine = from_positions.is_none();
+        let start =
+            from_positions.or_else(|| super::motion_start::start_state(&mut tracks, j, &beta0));
+        match start {
+            Some(s) => {
+                starts.push((s, refine));
+                kept.push(tracks.targets[j].clone());
+            }
+            None => dropped += 1,
+        }
+    }
+    tracks.targets = kept;
+    if tracks.targets.is_empty() {
+        return Err(Error::NotObservable {
+            reason: "no target has enough data for the motion model (at least two times and \
+                     five rows each)"
+                .into(),
+            condition_number: None,
+        });
+    }
+    let ng = tracks.ng;
+    let names = global_names(sensors, &offset_of);
+
+    let refine: Vec<bool> = starts.iter().map(|s| s.1).collect();
+    let states: Vec<TrackState> = starts
+        .into_iter()
+        .enumerate()
+        .map(|(j, s)| tracks.state(j, s.0, vec![0.0; ng - n]))
+        .collect();
+    let mut global0 = beta0.clone();
+    global0.resize(ng, 0.0);
+    let mut rows: Vec<Row> = tracks.rows();
+    for (r, b) in rows.iter_mut().zip(&beta0) {
+        (r.sb, r.cb) = b.sin_cos();
+    }
+    let parallel = m.len() >= cfg.parallel_threshold_units && tracks.targets.len() > 1;
+    let mut states = states;
+    {
+        use rayon::prelude::*;
+        let go = |(st, &r): (&mut TrackState, &bool)| {
+            if r {
+                super::motion_start::refine_at_fixed_biases(&tracks, st, &rows)
+            }
+        };
+        if parallel {
+            states.par_iter_mut().zip(refine.par_iter()).for_each(go);
+        } else {
+            states.iter_mut().zip(refine.iter()).for_each(go);
+        }
+    }
+    let mut ev = Evaluator::new(&tracks, &states, ng, parallel);
+    let settings = solver::Settings {
+        max_iterations: cfg.max_iterations,
+        step_tolerance_rad: cfg.step_tolerance_rad,
+        cost_tolerance: cfg.cost_tolerance,
+        initial_damping: cfg.initial_damping,
+        fast: !cfg.damp_positions,
+    };
+    let solver = solver::Solver::new(&mut ev, states, global0, rows, settings, Vec::new(), 0)
+        .ok_or_else(|| Error::NotObservable {
+            reason: "the start of the tracks gives a non-finite cost (a target's track is not \
+                     determined by its bearings)"
+                .into(),
+            condition_number: None,
+        })?;
+    covariance_from_information(&solver.information(), &names, cfg.min_reciprocal_condition)?;
+    let mut sol = solver.run();
+    // Restart from a converged solution in the fast mode: in the damped mode a weakly
+    // determined direction is damped by `λ·diag`, far above its curvature, and the step
+    // test can pass while that direction is still off (seen on random NCV cases at
+    // 1e-8°). The restart's first, undamped step checks the point; it converges at once
+    // where the point is right.
+    for _ in 0..MAX_RESTARTS {
+        if sol.termination != Termination::Converged {
+            break;
+        }
+        let before = sol.iterations;
+        let mut rows = tracks.rows();
+        for (r, b) in rows.iter_mut().zip(&sol.beta) {
+            (r.sb, r.cb) = b.sin_cos();
+        }
+        let Some(again) = solver::Solver::new(
+            &mut ev,
+            sol.states,
+            sol.beta,
+            rows,
+            settings,
+            sol.history,
+            sol.iterations,
+        ) else {
+            return Err(Error::NotObservable {
+                reason: "the estimate's tracks give a non-finite cost".into(),
+                condition_number: None,
+            });
+        };
+        sol = again.run();
+        if sol.iterations == before {
+            break;
+        }
+    }
+    let cov_g =
+        covariance_from_information(&sol.information, &names, cfg.min_reciprocal_condition)?;
+    Ok(super::motion_result::estimate_of(
+        mc, sensors, m, &tracks, sol, cov_g, &offset_of, dropped,
+    ))
+}
+
+/// The per-scan estimate that gives the start biases where scans exist.
+pub(crate) fn per_scan_start(
+    cfg: &MlConfig,
+    sensors: &[Sensor],
+    m: &Measurements,
+) -> Option<(Vec<f64>, Vec<Option<Point>>)> {
+    let plain = MlEstimator::with_config(MlConfig {
+        motion: MotionConfig::default(),
+        ..cfg.clone()
+    });
+    plain
+        .estimate(sensors, m)
+        .ok()
+        .filter(|e| e.converged())
+        .map(|e| (e.bias_rad.as_slice().to_vec(), e.positions))
+}
+
+/// Largest `χ²/dof` of a CV estimate that starts an NCV one.
+const CV_START_MAX_CHI2: f64 = 3.0;
+
+/// The motion details of an estimate.
+fn motion_details_of(e: &Estimate) -> Option<&MotionDetails> {
+    match &e.details {
+        MethodDetails::Ml(d) => d.motion.as_deref(),
+        _ => None,
+    }
+}
+
+/// The CV estimate that starts an NCV one on data without scans: its biases and positions.
+fn cv_start(
+    cfg: &MlConfig,
+    sensors: &[Sensor],
+    m: &Measurements,
+) -> Option<(Vec<f64>, Vec<Option<Point>>)> {
+    let cv = MlConfig {
+        motion: MotionConfig {
+            motion: Motion::Cv,
+            tracks: false,
+            ..cfg.motion.clone()
+        },
+        ..cfg.clone()
+    };
+    // Only a CV fit that explains the bearings (χ²/dof ≤ CV_START_MAX_CHI2): on a
+    // manoeuvring target it can fall into a false minimum (a track parked on a sensor).
+    let e = estimate(&cv, sensors, m).ok()?;
+    let dof = e.measurements_used as f64
+        - motion_details_of(&e)?.target_parameters as f64
+        - sensors.len() as f64;
+    (dof > 0.0 && e.cost? <= CV_START_MAX_CHI2 * dof)
+        .then(|| (e.bias_rad.as_slice().to_vec(), e.positions))
+}

@@ -1,0 +1,98 @@
+//! The reduced information of the global unknowns at the truth, for the bound of a motion
+//! model (math.md §11, "The bound"): the same track blocks as the estimate, at states fitted
+//! to the true positions.
+
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::DMatrix;
+
+use super::mat4::V4;
+use super::motion::MotionConfig;
+use super::motion_build::{build_tracks, offsets_of};
+use super::track::TrackKind;
+use crate::error::Result;
+use crate::geometry::Point;
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+
+/// The reduced information of every global unknown at the true positions `positions` (one
+/// per unit of `m`), for the bound (math.md §11): CV states are the least-squares
+/// constant-velocity fit of each target's positions, NCV states the positions themselves
+/// (velocities do not enter the information). Returns the information, the offset index of
+/// every sensor and the number of units used.
+pub(crate) fn information_at_truth(
+    sensors: &[Sensor],
+    m: &Measurements,
+    positions: &[Point],
+    cfg: &MotionConfig,
+) -> Result<(DMatrix<f64>, Vec<u32>, usize)> {
+    let offset_of = offsets_of(cfg, sensors)?;
+    let (mut tracks, _) = build_tracks(cfg, sensors, m, offset_of.clone())?;
+    let (n, ng) = (tracks.n, tracks.ng);
+    let mut sums = super::block::Sums::new(ng);
+    let mut v = vec![0.0; n];
+    let mut units = 0;
+    for j in 0..tracks.targets.len() {
+        let tr = tracks.targets[j].clone();
+        units += tr.units.len();
+        let s: Vec<V4> = match tr.kind {
+            TrackKind::Known => Vec::new(),
+            TrackKind::KnownStd => tr
+                .units
+                .clone()
+                .map(|u| [positions[u].x, 0.0, positions[u].y, 0.0])
+                .collect(),
+            TrackKind::Ncv { q } => {
+                super::motion_start::merge_ncv_states(&mut tracks, j, q, &|u| positions[u]);
+                let tr = &tracks.targets[j];
+                (0..tr.n_states())
+                    .map(|k| {
+                        let r = tr.state_units(k);
+                        let (a, b) = (r.start, r.end - 1);
+                        let p = positions[a];
+                        let (vx, vy) = if b > a {
+                            let d = tracks.times[b] - tracks.times[a];
+                            ((positions[b].x - p.x) / d, (positions[b].y - p.y) / d)
+                        } else {
+                            // A state of one unit: its velocity does not enter.
+                            (0.0, 0.0)
+                        };
+                        [p.x, vx, p.y, vy]
+                    })
+                    .collect()
+            }
+            TrackKind::Cv => {
+                // Least squares of x = x0 + vx τ (and y) over the target's times.
+                let k = tr.units.len() as f64;
+                let (mut st, mut stt, mut sx, mut sxt, mut sy, mut syt) =
+                    (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                for u in tr.units.clone() {
+                    let tau = tracks.times[u] - tr.t0;
+                    st += tau;
+                    stt += tau * tau;
+                    sx += positions[u].x;
+                    sxt += positions[u].x * tau;
+                    sy += positions[u].y;
+                    syt += positions[u].y * tau;
+                }
+                let det = k * stt - st * st;
+                let vx = (k * sxt - st * sx) / det;
+                let vy = (k * syt - st * sy) / det;
+                vec![[(sx - vx * st) / k, vx, (sy - vy * st) / k, vy]]
+            }
+        };
+        let st = tracks.state(j, s, vec![0.0; ng - n]);
+        for &i in super::block::NuisanceBlocks::sensors(&tracks, &st) {
+            v[i as usize] += tracks.table.w[i as usize];
+        }
+        let mut work = super::block::NuisanceBlocks::work(&tracks, std::slice::from_ref(&st));
+        super::block::NuisanceBlocks::information(&tracks, &st, &mut work, &mut sums);
+    }
+    let s = &sums.s;
+    let mut info = DMatrix::from_fn(ng, ng, |a, b| s[a.min(b) * ng + a.max(b)]);
+    for i in 0..n {
+        info[(i, i)] += v[i];
+    }
+    Ok((info, offset_of, units))
+}

@@ -1,0 +1,160 @@
+//! The [`Estimate`] of exact ML with a motion model from the solver's solution (math.md
+//! §11): the biases and their covariance, the clock offsets with their standard deviations
+//! ("Clock offsets"), every unit's position on its target's track, the smoothed tracks
+//! ("Tracks out", `motion_tracks.rs`), every row's residual (`motion_residuals.rs`) and the
+//! [`MotionDetails`]; and the position of a CV or NCV state at a time.
+
+// Matrix kernels read best with explicit indices (rows, columns, sensors).
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{DMatrix, DVector};
+
+use super::mat4::V4;
+use super::motion::{MotionConfig, MotionDetails};
+use super::solver::Solution;
+use super::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
+use crate::estimator::{Estimate, Method, MethodDetails, MlDetails};
+use crate::geometry::Point;
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+
+/// The estimate at the solution `sol` of the blocks `tracks`, with `cov_g` the covariance of
+/// every global unknown (biases, then offsets), `offset_of` the offset index of every
+/// sensor and `dropped` the targets left out.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn estimate_of(
+    mc: &MotionConfig,
+    sensors: &[Sensor],
+    m: &Measurements,
+    tracks: &Tracks<'_>,
+    sol: Solution<TrackState>,
+    cov_g: DMatrix<f64>,
+    offset_of: &[u32],
+    dropped: usize,
+) -> Estimate {
+    let n = sensors.len();
+    let covariance_rad2 = cov_g.view((0, 0), (n, n)).into_owned();
+
+    let mut time_offset_s = vec![None; n];
+    let mut time_offset_std_s = vec![None; n];
+    if mc.estimate_time_offsets {
+        for i in 0..n {
+            match offset_of[i] {
+                NO_OFFSET => {
+                    time_offset_s[i] = Some(0.0);
+                    time_offset_std_s[i] = Some(0.0);
+                }
+                o => {
+                    let g = n + o as usize;
+                    time_offset_s[i] = Some(sol.beta[g]);
+                    time_offset_std_s[i] = Some(cov_g[(g, g)].max(0.0).sqrt());
+                }
+            }
+        }
+    }
+    let mut positions: Vec<Option<Point>> = vec![None; m.n_units()];
+    let mut units_used = 0;
+    let mut measurements_used = 0;
+    let mut target_parameters = 0;
+    for st in &sol.states {
+        let tr = &tracks.targets[st.target as usize];
+        units_used += tr.units.len();
+        measurements_used += tracks.target_rows(st.target as usize).len();
+        // A known target's uncertain positions add as many prior equations as unknowns.
+        if !matches!(tr.kind, TrackKind::Known | TrackKind::KnownStd) {
+            target_parameters += 4;
+        }
+        for (k, unit) in tr.units.clone().enumerate() {
+            positions[unit] = Some(match tr.kind {
+                TrackKind::Cv => {
+                    let s = st.s[0];
+                    let tau = tracks.times[unit] - tr.t0;
+                    Point::new(s[0] + s[1] * tau, s[2] + s[3] * tau)
+                }
+                TrackKind::Ncv { .. } => {
+                    let _ = k;
+                    let (sk, tau) = ncv_state_of(tr, &tracks.times, &st.s, unit);
+                    Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
+                }
+                TrackKind::Known => Point::new(tracks.known[unit][0], tracks.known[unit][1]),
+                TrackKind::KnownStd => Point::new(st.s[k][0], st.s[k][2]),
+            });
+        }
+    }
+    let track_points = if mc.tracks {
+        super::motion_tracks::smoothed(tracks, &sol.states, &cov_g)
+    } else {
+        Vec::new()
+    };
+    let residual_rad = super::motion_residuals::row_residuals(
+        tracks,
+        &sol.states,
+        sol.beta.as_slice(),
+        sensors,
+        m,
+    );
+    let bias: Vec<f64> = sol.beta[..n].to_vec();
+    let mut warnings = Vec::new();
+    if dropped > 0 {
+        warnings.push(format!(
+            "{dropped} target(s) left out: too little data for the motion model (at least two \
+             times and five rows each) or bearings that do not determine the track"
+        ));
+    }
+    Estimate {
+        method: Method::Ml,
+        bias_rad: DVector::from_vec(bias),
+        covariance_rad2,
+        termination: sol.termination,
+        iterations: sol.iterations,
+        units_used,
+        measurements_used,
+        positions,
+        history_rad: sol
+            .history
+            .iter()
+            .map(|h| h.rows(0, n).into_owned())
+            .collect(),
+        cost: Some(sol.cost),
+        warnings,
+        details: MethodDetails::Ml(MlDetails {
+            two_stages: false,
+            global_search: false,
+            condition_number: crate::information::scaled_condition_number(&sol.information),
+            downweighted: Vec::new(),
+            motion: Some(Box::new(MotionDetails {
+                motion: mc.motion,
+                time_offset_s,
+                time_offset_std_s,
+                covariance_global: cov_g,
+                target_parameters,
+                targets_used: tracks.targets.len(),
+                targets_dropped: dropped,
+                tracks: track_points,
+                residual_rad,
+                ncv_states: sol
+                    .states
+                    .iter()
+                    .map(|st| {
+                        let f = &tracks.targets[st.target as usize].state_first;
+                        f.iter()
+                            .take(f.len().saturating_sub(1))
+                            .map(|&u| u as usize)
+                            .collect()
+                    })
+                    .collect(),
+            })),
+        }),
+    }
+}
+
+/// The NCV state holding `unit` and the unit's time after that state's.
+pub(crate) fn ncv_state_of(tr: &TargetTrack, times: &[f64], s: &[V4], unit: usize) -> (V4, f64) {
+    let k = tr.state_first.partition_point(|&f| f as usize <= unit) - 1;
+    (s[k], times[unit] - tr.state_time[k])
+}
+
+/// `V4` of a CV state at `tau` seconds from its reference time: `(x, vx, y, vy)`.
+pub(crate) fn cv_at(s: &V4, tau: f64) -> V4 {
+    [s[0] + s[1] * tau, s[1], s[2] + s[3] * tau, s[3]]
+}

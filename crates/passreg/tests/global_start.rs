@@ -139,7 +139,9 @@ fn random_geometries_are_right_or_flagged() {
 /// missed the basin (1309, 7036), and a far target seen by two nearby sensors (2575); and
 /// the two of the ±180° sweep (seed 12), where a better solution found by the search was
 /// itself weakly determined and its own least determined direction held the optimum
-/// (1217, 1675); and seed 13's case 8139, where a restart needed a second restart.
+/// (1217, 1675); and seed 13's case 8139, where a restart needed a second restart, and
+/// 1455, three nearly collinear sensors with a rival 40–80° away that the search misses
+/// (now a warning: the geometry determines the biases poorly).
 #[test]
 fn the_sweeps_former_failures_are_right_or_flagged() {
     let cases = [
@@ -151,6 +153,7 @@ fn the_sweeps_former_failures_are_right_or_flagged() {
         (12, 1217, 180.0),
         (12, 1675, 180.0),
         (13, 8139, 180.0),
+        (13, 1455, 180.0),
     ];
     for (seed, i, range) in cases {
         let o = judge(&case(seed, i, range));

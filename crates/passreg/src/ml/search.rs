@@ -85,6 +85,18 @@ impl MlEstimator {
                  determines the biases",
                 rival - best.cost.unwrap_or(0.0)
             ));
+        } else if let MethodDetails::Ml(d) = &best.details
+            && best.converged()
+            && d.condition_number > POORLY_DETERMINED
+        {
+            best.warnings.push(format!(
+                "the geometry determines the biases poorly (condition number {:.0} of their \
+                 information, beyond {POORLY_DETERMINED:.0}): the search found no other \
+                 solution, but along the least determined combination of biases the cost is \
+                 nearly flat and one may exist; more targets, or sensors spread wider, would \
+                 settle it",
+                d.condition_number
+            ));
         }
         if let MethodDetails::Ml(d) = &mut best.details {
             d.global_search = true;
@@ -283,6 +295,13 @@ pub const WEAK_CONDITION: f64 = 15.0;
 /// A converged iteration (of up to [`WEAK_SEARCH_MAX_UNITS`] units) that took more than this many iterations is started again from
 /// its biases with fresh positions (see [`MlEstimator::estimate`][Estimator::estimate]).
 pub const RESTART_AFTER_ITERATIONS: usize = 15;
+
+/// Scaled condition number beyond which a searched estimate without a rival is still a
+/// warning: the least determined combination of biases is known ten times less well than
+/// the best, and its cost can be flat enough for the search to miss another minimum (one
+/// case in 10,000 of the ±180° sweep had a rival 40–80° away at a cost 4.7 higher). The
+/// paper's scenario is at 4.5, `baseline_linger` at 11.8.
+pub const POORLY_DETERMINED: f64 = 100.0;
 
 /// Most restarts of one slow iteration (see `restarted`).
 pub const RESTARTS: usize = 3;

@@ -9,7 +9,10 @@ numbers, the same checks and the same reports as the ``passreg`` command line.
 Conventions: azimuths are **degrees clockwise from north** (+y); a sensor with bias β
 reports ``z = true azimuth + β + noise``, and the registered azimuth is ``z − β̂``. Tables
 have the columns of the CSV files: sensors ``id, x, y, sigma_deg[, bias_deg]``,
-measurements ``scan, sensor, azimuth_deg[, target]``, trajectories ``scan, x, y[, target]``.
+measurements ``scan, sensor, azimuth_deg[, target]``, trajectories ``scan, x, y[, target]``;
+measurements and trajectories may have ``time`` in place of ``scan`` (seconds as numbers
+or text, ISO 8601 UTC text such as ``2026-12-15T10:00:00.125Z``, or datetimes), known
+tracks ``target, scan|time, x, y[, std_x, std_y]``.
 
 Functions: :func:`estimate`, :func:`crlb`, :func:`simulate`, :func:`montecarlo`,
 :func:`sweep` (Dask), :func:`read_sensors`, :func:`read_measurements`,
@@ -46,13 +49,17 @@ __all__ = [
     "read_trajectory",
     "ESTIMATOR_OPTIONS",
     "ESTIMATOR_SETTINGS",
+    "MOTION_OPTIONS",
     "BUILT_IN_SCENARIOS",
 ]
 
 #: The keyword options of :func:`estimate` (the options of ``passreg estimate``).
 ESTIMATOR_OPTIONS = tuple(_passreg.estimator_options())
-#: The keyword options of :func:`montecarlo` and :func:`sweep` (the estimator settings).
+#: The keyword options of :func:`montecarlo` and :func:`sweep` (the estimator settings and
+#: the motion options).
 ESTIMATOR_SETTINGS = tuple(_passreg.estimator_settings())
+#: The keyword options of :func:`crlb` (the motion options, as ``passreg crlb`` has them).
+MOTION_OPTIONS = tuple(_passreg.motion_options())
 #: The names of the built-in scenarios.
 BUILT_IN_SCENARIOS = tuple(_passreg.BUILT_IN_SCENARIOS)
 
@@ -87,13 +94,39 @@ def estimate(
     - ``max_iterations``: the iteration limit;
     - ``min_crossing_deg``: the modified MLR's γ_min (default 10);
     - ``primary``: the MLRs' primary pair, two sensor ids (``["A", "B"]`` or ``"A,B"``);
-    - ``estimate_sigma``: also estimate each sensor's noise from the residuals;
+    - ``motion``: the target motion model of exact ML: ``"none"`` (the default, a free
+      position per unit), ``"cv"`` (constant velocity, four unknowns per target) or
+      ``"ncv"`` (near-constant velocity, needs ``process_noise``); ``method="ml"`` only;
+    - ``process_noise``: the ``ncv`` white-acceleration spectral density q,
+      length²/time³ in the units of the tables (km²/s³ for positions in km);
+    - ``scan_period``: with a ``scan`` column and a motion model, seconds per scan
+      (default 1);
+    - ``estimate_time_offsets``: also estimate each sensor's clock offset (``motion="cv"``
+      or known tracks; the report's ``time_offset_s``, ``time_offset_std_s``);
+    - ``time_reference``: with ``estimate_time_offsets``, the sensor whose clock is the
+      reference (default the first);
+    - ``time_tolerance``: without a motion model, rows of one target within this many
+      seconds of a unit's first row form that unit (a ``time`` column; default: equal
+      times only);
+    - ``known_tracks``: targets with known positions, a table (path, DataFrame or
+      mapping) ``target, scan|time, x, y[, std_x, std_y]``; ``method="ml"`` only;
+    - ``estimate_sigma``: also estimate each sensor's noise from the residuals (not with
+      a motion model or known tracks);
     - ``robust``: outlier-resistant estimation, any method (units whose bearings do not
-      fit are left out, or their worst bearing, and the estimate is made again);
+      fit are left out, or their worst bearing, and the estimate is made again; not with
+      a motion model or known tracks);
     - ``strict``: a sensor without usable data is an error (default: a warning).
 
-    A keyword that ``method`` does not use is ignored with a warning, as at the command
-    line (``epsilon_deg does not apply to method "ml" (exact ML); ignored``).
+    A keyword that ``method`` does not use, or that does not apply to the data, is
+    ignored with the command line's warning (``epsilon_deg does not apply to method "ml"
+    (exact ML); ignored``, ``process_noise applies to motion ncv only (not motion cv);
+    ignored``); the combinations the command line refuses raise :class:`InputError`
+    (``motion``/``known_tracks`` with another method than ``"ml"``, ``motion="ncv"``
+    without ``process_noise``, ``estimate_sigma`` or ``robust`` with a motion model,
+    ``estimate_time_offsets`` without ``motion="cv"`` or known tracks). With a motion
+    model or known tracks the result's :meth:`EstimateResult.tracks` are the smoothed
+    tracks (``--tracks``) and :meth:`EstimateResult.positions` is refused, as
+    ``--positions`` is.
 
     Raises :class:`InputError` (a ``ValueError``) for bad input, with the command line's
     message (an option named by its keyword); an unknown keyword is a ``TypeError``. Every
@@ -101,6 +134,8 @@ def estimate(
     estimate that did not converge) is issued as a :class:`PassregWarning` and kept in
     :attr:`EstimateResult.warnings`. The GIL is released while the library estimates.
     """
+    if options.get("known_tracks") is not None:
+        options["known_tracks"] = _table_in(options["known_tracks"], "known_tracks")
     native = _passreg.estimate(
         _table_in(sensors, "sensors"),
         _table_in(measurements, "measurements"),
@@ -111,13 +146,25 @@ def estimate(
     return EstimateResult(native)
 
 
-def crlb(sensors: Table, trajectory: Table, measurements: Optional[Table] = None) -> CrlbResult:
+def crlb(
+    sensors: Table, trajectory: Table, measurements: Optional[Table] = None, **options: Any
+) -> CrlbResult:
     """The Cramér–Rao lower bound of the biases for a true trajectory, as ``passreg crlb``;
-    with ``measurements``, only the (unit, sensor) pairs that were measured count."""
+    with ``measurements``, only the (unit, sensor) pairs that were measured count (the
+    trajectory and the measurements both have scans or both times).
+
+    ``options`` are the motion keywords of :func:`estimate` (:data:`MOTION_OPTIONS`:
+    ``motion``, ``process_noise``, ``scan_period``, ``estimate_time_offsets``,
+    ``time_reference``): with ``motion="cv"`` or ``"ncv"`` the bound of that motion model
+    (over the trajectory's times, or its scans times ``scan_period``), with
+    ``estimate_time_offsets`` also the bound of each clock offset
+    (:attr:`CrlbResult.time_offset_crlb_std_s`). Warnings (keywords that do not apply, a
+    geometry that barely determines the biases) are issued as :class:`PassregWarning`."""
     native = _passreg.crlb(
         _table_in(sensors, "sensors"),
         _table_in(trajectory, "trajectory"),
         None if measurements is None else _table_in(measurements, "measurements"),
+        options or None,
     )
     _warn(native.warnings)
     return CrlbResult(native)
@@ -131,12 +178,26 @@ class Simulation(NamedTuple):
     trajectory: Any
 
 
-def simulate(scenario: ScenarioLike = "paper", seed: int = 1, frame: Optional[bool] = None) -> Simulation:
+def simulate(
+    scenario: ScenarioLike = "paper",
+    seed: int = 1,
+    frame: Optional[bool] = None,
+    time_format: str = "seconds",
+) -> Simulation:
     """One simulated data set of ``scenario`` (a :class:`Scenario`, a built-in name or a
     TOML file) with ``seed``: the data of ``passreg simulate --seed`` (and of Monte Carlo
     run 0 of that seed). Tables are DataFrames when pandas is installed (``frame``
-    ``None``), else dicts of NumPy arrays; ``frame=False`` forces dicts."""
-    s, m, t = _passreg.simulate(_scenario(scenario), seed)
+    ``None``), else dicts of NumPy arrays; ``frame=False`` forces dicts.
+
+    A scenario in continuous time (asynchronous sensors, e.g. ``scenarios/async_four.toml``)
+    gives measurements and a trajectory with a ``time`` column instead of ``scan``: text
+    written as ``passreg simulate --time-format`` writes it, ``time_format="seconds"``
+    (the default, ``"1765792800.21"``) or ``"iso"`` (``"2026-12-15T10:00:00.21Z"``), so
+    that no time is rounded (``df.time.astype(float)`` or ``pandas.to_datetime(df.time)``
+    convert it). The command line's warnings (``time_format`` for a scenario of scans, a
+    target at a sensor's own position) are issued as :class:`PassregWarning`."""
+    s, m, t, warnings = _passreg.simulate(_scenario(scenario), seed, time_format)
+    _warn(warnings)
     return Simulation(
         _tables.table_out(s, frame), _tables.table_out(m, frame), _tables.table_out(t, frame)
     )
@@ -156,10 +217,13 @@ def montecarlo(
     apart under ``timings``; the warnings under ``warnings``). Run ``r`` uses ChaCha8
     stream ``r`` of ``seed``. ``options`` are the estimator keywords of :func:`estimate`
     (:data:`ESTIMATOR_SETTINGS`: ``epsilon_deg``, ``max_iterations``,
-    ``min_crossing_deg``, ``primary``, ``robust``); ``epsilon_deg`` defaults to the
-    scenario's (the paper's 0.0107), ``robust=True`` is ``passreg montecarlo --robust``.
-    A keyword that none of ``methods`` uses is ignored with a warning
-    (``min_crossing_deg applies to mmlr only, which methods leaves out; ignored``); the
+    ``min_crossing_deg``, ``primary``, ``robust`` and the motion keywords ``motion``,
+    ``process_noise``, ``scan_period``, ``estimate_time_offsets``, ``time_reference``,
+    which set exact ML's motion model and the bound's, as ``passreg montecarlo
+    --motion``); ``epsilon_deg`` defaults to the scenario's (the paper's 0.0107),
+    ``robust=True`` is ``passreg montecarlo --robust``. A keyword that does not apply is
+    ignored with a warning (``min_crossing_deg applies to mmlr only, which methods leaves
+    out; ignored``, ``motion ncv applies to ml only; …``); the
     summary's warnings (what the command line prints on standard error, failed runs and
     estimates that did not converge among them) are issued as :class:`PassregWarning`.
     ``scan_step`` > 0 adds the curves over the number of scans."""

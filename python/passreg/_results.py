@@ -53,6 +53,19 @@ class EstimateResult:
         return self._native.covariance_deg2()
 
     @property
+    def time_offset_s(self) -> Dict[str, Optional[float]]:
+        """Sensor id → estimated clock offset δ̂ in seconds (0 for the reference sensor),
+        with ``estimate_time_offsets``; ``None`` when not estimated (the report's
+        ``time_offset_s``)."""
+        return {s["id"]: s.get("time_offset_s") for s in self._d()["sensors"]}
+
+    @property
+    def time_offset_std_s(self) -> Dict[str, Optional[float]]:
+        """Sensor id → standard deviation of δ̂, seconds (0 for the reference; ``None``
+        when not estimated)."""
+        return {s["id"]: s.get("time_offset_std_s") for s in self._d()["sensors"]}
+
+    @property
     def converged(self) -> bool:
         """Whether the estimator's stopping rule was met."""
         return self._native.converged
@@ -84,16 +97,30 @@ class EstimateResult:
         """Every measurement with its registration: the table of the command line's
         ``--registered`` (``target`` first when the measurements name targets, then
         ``scan, sensor, azimuth_deg, azimuth_registered_deg, residual_deg,
-        normalized_residual, used, note``; NaN where the file has an empty field), as a
-        DataFrame when pandas is installed (``frame`` ``None``), else a dict of arrays."""
+        normalized_residual, used, note``; NaN where the file has an empty field; ``time``
+        in place of ``scan`` for timestamped measurements, as text in the file's format),
+        as a DataFrame when pandas is installed (``frame`` ``None``), else a dict of
+        arrays."""
         return _tables.table_out(self._native.registered_columns(), frame)
 
     def positions(self, frame: Optional[bool] = None) -> Any:
         """Every unit's position at the estimate and its covariance: the table of the
         command line's ``--positions`` (``target, scan, x, y, var_x, cov_xy, var_y,
-        measurements, used``; NaN where the file has an empty field), as for
-        :meth:`registered`."""
+        measurements, used``; NaN where the file has an empty field; ``time`` as in
+        :meth:`registered`), as for :meth:`registered`. With a motion model or known tracks
+        the positions are the tracks (:meth:`tracks`): :class:`passreg.InputError`, as
+        ``--positions`` is then at the command line."""
         return _tables.table_out(self._native.position_columns(), frame)
+
+    def tracks(self, frame: Optional[bool] = None) -> Any:
+        """The smoothed tracks of an estimate with a motion model or known tracks: the
+        table of the command line's ``--tracks`` (``target, time, x, y, vx, vy, std_x,
+        std_y, std_vx, std_vy``, one row per target and time; ``time`` as text in the
+        measurements' format, for scans ``scan · scan_period`` seconds; the standard
+        deviations include the biases' and offsets' uncertainty), as for
+        :meth:`registered`. Without a motion model or known tracks
+        :class:`passreg.InputError`, as ``--tracks`` is then at the command line."""
+        return _tables.table_out(self._native.track_columns(), frame)
 
     def to_frame(self) -> Any:
         """The sensors as a pandas DataFrame, one row per sensor (index ``id``): columns
@@ -137,6 +164,13 @@ class CrlbResult:
     def covariance_deg2(self) -> np.ndarray:
         """The bound, degrees², n × n in sensor order."""
         return self._native.covariance_deg2()
+
+    @property
+    def time_offset_crlb_std_s(self) -> Dict[str, Optional[float]]:
+        """Sensor id → the bound of the standard deviation of its clock offset, seconds
+        (0 for the reference), with ``estimate_time_offsets``; ``None`` without (the
+        report's ``time_offset_crlb_std_s``)."""
+        return self._native.time_offset_crlb_std_s()
 
     @property
     def condition_number(self) -> Optional[float]:

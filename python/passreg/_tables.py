@@ -4,6 +4,8 @@ In: a path (``str`` or ``os.PathLike``: a CSV file read by the library), a panda
 DataFrame, or a mapping of column name to sequence (list, tuple, NumPy array). DataFrames
 and mappings are handed to the library as columns; the library checks every value and
 names the row of a bad one (``measurements row 3: azimuth_deg NaN is not finite``).
+Datetimes (``datetime64``, naive ones taken as UTC, or pandas datetimes with a time zone)
+become ISO 8601 UTC text, which the library reads to the nanosecond.
 
 Out: columns as the native module returns them, as a pandas DataFrame when pandas is
 installed (``frame=None`` or ``True``), else as a dict of NumPy arrays (text columns as
@@ -64,7 +66,11 @@ def column_in(v: Any) -> Any:
     if k == "S":
         v = np.char.decode(v, "utf-8")
         k = "U"
-    if k in "Mm":
+    if k == "M":
+        # Datetimes (naive: UTC) as ISO 8601 UTC text, which the library reads exactly.
+        v = np.datetime_as_string(v, unit="auto", timezone="UTC")
+        k = "U"
+    if k == "m":
         v = v.astype(str)
         k = "U"
     if k == "U":
@@ -78,6 +84,9 @@ def column_in(v: Any) -> Any:
 def _series_in(s: Any) -> Any:
     if isinstance(s.dtype, np.dtype):
         return column_in(s.to_numpy())
+    if getattr(s.dtype, "tz", None) is not None:
+        # Datetimes with a time zone: the same instants in UTC (missing ones as None).
+        return column_in(s.dt.tz_convert("UTC").dt.tz_localize(None).to_numpy())
     # pandas extension dtypes (nullable integers, strings, categories): missing as None.
     return column_in(s.to_numpy(dtype=object, na_value=None))
 

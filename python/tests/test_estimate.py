@@ -80,23 +80,34 @@ def test_the_keywords_are_the_cli_options(cli):
     flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("estimate", "--help").stdout, re.M)
     options = [f.replace("-", "_") for f in flags]
     arguments = {"sensors", "measurements", "method"}
-    result_methods = {"registered", "positions"}  # EstimateResult.registered(), .positions()
+    # EstimateResult.registered(), .positions(), .tracks()
+    result_methods = {"registered", "positions", "tracks"}
     process = {"fail_on_warning", "format", "output", "quiet", "verbose", "help"}
     assert arguments | result_methods | process <= set(options)
     assert all(callable(getattr(passreg.EstimateResult, m)) for m in result_methods)
     keywords = tuple(o for o in options if o not in arguments | result_methods | process)
     assert passreg.ESTIMATOR_OPTIONS == keywords
     assert "robust" in keywords and "epsilon_deg" in keywords
-    # montecarlo and sweep take every estimator option of `passreg montecarlo` (and also
-    # max_iterations and primary, which the command line's montecarlo does not have).
+    # montecarlo and sweep take every estimator option of `passreg montecarlo`, its motion
+    # options included (and also max_iterations and primary, which the command line's
+    # montecarlo does not have).
     flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("montecarlo", "--help").stdout, re.M)
     mc = {f.replace("-", "_") for f in flags}
     arguments = {"scenario", "runs", "seed", "methods", "scan_step"}
     assert arguments <= set(inspect.signature(passreg.montecarlo).parameters)
     mc -= arguments | {"format", "output", "quiet", "verbose", "help"}
-    assert {"epsilon_deg", "min_crossing_deg", "robust"} <= mc
+    assert {"epsilon_deg", "min_crossing_deg", "robust", "motion", "process_noise"} <= mc
     assert mc <= set(passreg.ESTIMATOR_SETTINGS) <= set(passreg.ESTIMATOR_OPTIONS)
-    assert set(passreg.ESTIMATOR_OPTIONS) - set(passreg.ESTIMATOR_SETTINGS) == {"estimate_sigma", "strict"}
+    # What only estimate takes: how the measurements are read and what else is computed.
+    assert set(passreg.ESTIMATOR_OPTIONS) - set(passreg.ESTIMATOR_SETTINGS) == {
+        "estimate_sigma", "strict", "time_tolerance", "known_tracks"}
+    # crlb takes the motion options of `passreg crlb`, and only those.
+    flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("crlb", "--help").stdout, re.M)
+    bound = {f.replace("-", "_") for f in flags}
+    bound -= {"sensors", "trajectory", "measurements", "fail_on_warning", "format", "output",
+              "quiet", "verbose", "help"}
+    assert set(passreg.MOTION_OPTIONS) == bound
+    assert set(passreg.MOTION_OPTIONS) <= set(passreg.ESTIMATOR_SETTINGS)
 
 
 def test_the_flag_translation_keeps_real_differences(cli, data):

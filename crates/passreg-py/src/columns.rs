@@ -23,7 +23,9 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
-use passreg::io::{Column, Columns};
+use passreg::io::{Column, Columns, ReadOptions};
+use passreg::ml::KnownTracks;
+use passreg::time::{TimeAxis, Timestamp};
 use passreg::{Measurements, Sensor, Trajectory};
 
 use crate::errors::{input, to_py};
@@ -374,14 +376,168 @@ pub fn sensors(c: &Bound<'_, PyDict>) -> PyResult<Vec<Sensor>> {
     with_columns("sensors", c, passreg::io::sensors_from_columns)
 }
 
-/// The measurements of a table given as columns, checked against `sensors`.
-pub fn measurements(c: &Bound<'_, PyDict>, sensors: &[Sensor]) -> PyResult<Measurements> {
+/// The measurements of a table given as columns, checked against `sensors`, grouped with
+/// `options`.
+pub fn measurements(
+    c: &Bound<'_, PyDict>,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> PyResult<Measurements> {
     with_columns("measurements", c, |cols| {
-        passreg::io::measurements_from_columns(cols, sensors)
+        passreg::io::measurements_from_columns_with(cols, sensors, options)
     })
 }
 
-/// The trajectory of a table given as columns.
-pub fn trajectory(c: &Bound<'_, PyDict>) -> PyResult<Trajectory> {
-    with_columns("trajectory", c, passreg::io::trajectory_from_columns)
+/// The trajectory of a table given as columns, with its time axis for a `time` column.
+///
+/// The library's columnar reader checks the table and gives the points (with a `time`
+/// column their keys are nanoseconds since the earliest time) but not the time axis,
+/// which is found here as its file reader finds it
+/// ([`passreg::io::parse_trajectory_timed`]): the epoch is the earliest time, the format
+/// that of the first row, each cell's text being the one the reader parsed.
+pub fn trajectory(c: &Bound<'_, PyDict>) -> PyResult<(Trajectory, Option<TimeAxis>)> {
+    with_columns("trajectory", c, |cols| {
+        let t = passreg::io::trajectory_from_columns(cols)?;
+        Ok((t, time_axis(cols)))
+    })
+}
+
+/// The time axis of a checked table's `time` column (see [`trajectory`]).
+fn time_axis(cols: &Columns<'_>) -> Option<TimeAxis> {
+    let (_, col) = cols.columns().iter().find(|(name, _)| *name == "time")?;
+    let mut epoch: Option<Timestamp> = None;
+    let mut format = None;
+    for i in 0..col.len() {
+        let Ok((t, f)) = Timestamp::parse(&cell_text(col, i, true)) else {
+            continue;
+        };
+        format.get_or_insert(f);
+        epoch = Some(epoch.map_or(t, |e: Timestamp| if t.0 < e.0 { t } else { e }));
+    }
+    Some(TimeAxis {
+        epoch: epoch?,
+        format: format?,
+    })
+}
+
+/// The text of row `i` of a column as the library's columnar reader reads the cell: text
+/// as it is, an empty string for a missing cell, numbers as passreg writes them (the
+/// shortest text that reads back to the same `f64`, in exponent form outside
+/// [1e-5, 1e16): `passreg::io`'s `real_text`). `nan_empty`: NaN is a missing cell (a column
+/// the reader takes as text) rather than `NaN` (a column of numbers, where the reader
+/// refuses NaN).
+fn cell_text(col: &Column<'_>, i: usize, nan_empty: bool) -> String {
+    let real = |v: f64| {
+        let a = v.abs();
+        if v.is_nan() && nan_empty {
+            String::new()
+        } else if a == 0.0 || (1e-5..1e16).contains(&a) || !v.is_finite() {
+            format!("{v}")
+        } else {
+            format!("{v:e}")
+        }
+    };
+    match col {
+        Column::Text(v) => v[i].clone(),
+        Column::Str(v) => v[i].to_owned(),
+        Column::OptText(v) => v[i].clone().unwrap_or_default(),
+        Column::F64(v) => real(v[i]),
+        Column::OptF64(v) => v[i].map(real).unwrap_or_default(),
+        Column::I64(v) => v[i].to_string(),
+        Column::OptI64(v) => v[i].map(|x| x.to_string()).unwrap_or_default(),
+    }
+}
+
+/// The known tracks of a table given as columns (`target`, `scan` or `time`, `x`, `y`,
+/// optional `std_x`, `std_y`).
+///
+/// The library reads known tracks from CSV only ([`passreg::io::parse_known_tracks`]; its
+/// reader of any source is private to `passreg::io`), so the columns are written as the
+/// CSV text the columnar reader would see (text cells quoted, nothing trimmed; numbers as
+/// [`cell_text`]) and read by it; its messages are then located by row as for other
+/// tables: `known_tracks row 3: x "abc" is not a number` for line 4 of that text (the
+/// header is line 1). A library function reading known tracks from [`Columns`] would make
+/// this detour unnecessary.
+pub fn known_tracks(c: &Bound<'_, PyDict>) -> PyResult<KnownTracks> {
+    const NAME: &str = "known_tracks";
+    with_columns(NAME, c, |cols| {
+        let columns = cols.columns();
+        let rows = columns.first().map_or(0, |(_, c)| c.len());
+        if let Some((name, col)) = columns.iter().find(|(_, c)| c.len() != rows) {
+            return Err(passreg::Error::input(
+                NAME,
+                None,
+                Some(name),
+                format!(
+                    "column has {} rows but {} has {rows}: the columns of a table have one length",
+                    col.len(),
+                    columns[0].0
+                ),
+            ));
+        }
+        let mut csv = String::new();
+        let quoted = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+        let header: Vec<String> = columns.iter().map(|(n, _)| quoted(n)).collect();
+        csv.push_str(&header.join(","));
+        csv.push('\n');
+        for i in 0..rows {
+            for (k, (name, col)) in columns.iter().enumerate() {
+                if k > 0 {
+                    csv.push(',');
+                }
+                match col {
+                    Column::Text(_) | Column::Str(_) | Column::OptText(_) => {
+                        if let Column::OptText(v) = col
+                            && v[i].is_none()
+                        {
+                            continue;
+                        }
+                        csv.push_str(&quoted(&cell_text(col, i, true)));
+                    }
+                    _ => {
+                        let text_column = matches!(*name, "time" | "target");
+                        csv.push_str(&cell_text(col, i, text_column));
+                    }
+                }
+            }
+            csv.push('\n');
+        }
+        passreg::io::parse_known_tracks(csv.as_bytes(), NAME).map_err(|e| located_by_row(e, NAME))
+    })
+}
+
+/// An error of the CSV reader on the text of [`known_tracks`], located as the columnar
+/// reader locates its errors: line `l` > 1 is row `l − 1`, the header line the table, and
+/// `line N` in a message (a repeated point) `row N − 1`.
+fn located_by_row(e: passreg::Error, name: &str) -> passreg::Error {
+    let passreg::Error::Input { location, message } = e else {
+        return e;
+    };
+    let mut words: Vec<String> = Vec::new();
+    let mut it = message.split(' ').peekable();
+    while let Some(w) = it.next() {
+        if w == "line"
+            && let Some(n) = it.peek().and_then(|n| {
+                let digits = n.trim_end_matches(|c: char| !c.is_ascii_digit());
+                digits.parse::<u64>().ok().map(|v| (v, &n[digits.len()..]))
+            })
+        {
+            words.push(format!("row {}{}", n.0.saturating_sub(1), n.1));
+            it.next();
+            continue;
+        }
+        words.push(w.to_owned());
+    }
+    let message = words
+        .join(" ")
+        .replace("from the header", "from the table")
+        .replace("in the header", "in the table")
+        .replace("a header and nothing else", "the table has no rows");
+    let field = location.field.as_deref();
+    match location.line {
+        Some(l) if l > 1 => {
+            passreg::Error::input(format!("{name} row {}", l - 1), None, field, message)
+        }
+        _ => passreg::Error::input(name, None, field, message),
+    }
 }

@@ -1,38 +1,87 @@
 //! `passreg.crlb` (the native part): the Cramér–Rao lower bound of the biases, reported
-//! as `passreg crlb --format json` ([`passreg::report::CrlbReport`], warnings included).
+//! as `passreg crlb --format json` ([`passreg::report::CrlbReport`], warnings included),
+//! in the steps of `passreg crlb`: the tables (a trajectory and measurements with times
+//! or with scans, not one of each), the motion keywords (`passreg-cli/src/motion.rs`),
+//! then the bound of the per-unit model ([`passreg::crlb::crlb`]) or of the motion model
+//! ([`passreg::crlb_motion::crlb_motion`], math.md §11).
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use passreg::io::ReadOptions;
+use passreg::ml::Motion;
 use passreg::report::CrlbReport;
 
-use crate::errors::to_py;
+use crate::errors::{input, to_py};
+use crate::options::Options;
 use crate::runtime;
 use crate::tables::{self, Table};
 
 /// The bound of `sensors` for the true `trajectory`; with `measurements`, only the
-/// (unit, sensor) pairs that were measured count.
+/// (unit, sensor) pairs that were measured count. `options` are the motion keywords.
 #[pyfunction]
-#[pyo3(signature = (sensors, trajectory, measurements = None))]
+#[pyo3(signature = (sensors, trajectory, measurements = None, options = None))]
 pub fn crlb(
     py: Python<'_>,
     sensors: Table<'_>,
     trajectory: Table<'_>,
     measurements: Option<Table<'_>>,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyCrlb> {
+    let options = Options::parse("crlb", options)?;
     let sensors = tables::sensors(&sensors)?;
-    let truth = tables::trajectory(&trajectory)?;
+    let (truth, truth_axis) = tables::trajectory(&trajectory)?;
     let measured = match &measurements {
-        Some(m) => Some(tables::measurements(m, &sensors)?),
+        Some(m) => Some(tables::measurements(m, &sensors, &ReadOptions::default())?),
         None => None,
     };
-    let bound = py
-        .detach(|| passreg::crlb::crlb(&sensors, &truth, measured.as_ref()))
-        .map_err(to_py)?;
-    Ok(PyCrlb {
-        report: CrlbReport::new(&bound, &sensors),
-    })
+    let measured_axis = measured.as_ref().and_then(|m| m.time_axis());
+    if let Some(m) = &measurements
+        && truth_axis.is_some() != measured_axis.is_some()
+    {
+        let has = |timed: bool| if timed { "times" } else { "scans" };
+        return Err(input(format!(
+            "{} has {} but {} has {}: both must have scans or both times",
+            tables::name_of(&trajectory, "trajectory"),
+            has(truth_axis.is_some()),
+            tables::name_of(m, "measurements"),
+            has(measured_axis.is_some()),
+        )));
+    }
+    let (motion, warnings) = options.motion_config(truth_axis.is_some(), false)?;
+    let mut report = if motion.motion == Motion::None {
+        if motion.estimate_time_offsets {
+            return Err(input(
+                "estimate_time_offsets needs a motion model (motion cv) to tie the clocks \
+                 together",
+            ));
+        }
+        // Timestamped tables keyed on one time axis (the measurements').
+        let truth = match (truth_axis, measured_axis) {
+            (Some(from), Some(to)) => truth.rebased(from, to),
+            _ => truth,
+        };
+        let bound = py
+            .detach(|| passreg::crlb::crlb(&sensors, &truth, measured.as_ref()))
+            .map_err(to_py)?;
+        CrlbReport::new(&bound, &sensors)
+    } else {
+        let bound = py
+            .detach(|| {
+                passreg::crlb_motion::crlb_motion(
+                    &sensors,
+                    &truth,
+                    truth_axis,
+                    measured.as_ref(),
+                    &motion,
+                )
+            })
+            .map_err(to_py)?;
+        CrlbReport::motion(&bound, &sensors)
+    };
+    report.warnings.splice(0..0, warnings);
+    Ok(PyCrlb { report })
 }
 
 /// The result of `passreg.crlb` (the native part; `passreg.CrlbResult` wraps it).
@@ -53,6 +102,17 @@ impl PyCrlb {
         let d = PyDict::new(py);
         for s in &self.report.sensors {
             d.set_item(&s.id, s.crlb_std_deg)?;
+        }
+        Ok(d)
+    }
+
+    /// Sensor id → the bound of its clock offset's standard deviation, seconds (0 for the
+    /// reference; `None` without `estimate_time_offsets`): the report's
+    /// `time_offset_crlb_std_s`.
+    fn time_offset_crlb_std_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for s in &self.report.sensors {
+            d.set_item(&s.id, s.time_offset_crlb_std_s)?;
         }
         Ok(d)
     }

@@ -1,12 +1,15 @@
 //! `passreg.estimate` (the native part): the steps of `passreg estimate`, in its order, so
 //! that the first error is the same: the keywords and the types of their values, the
-//! method, the sensor table, the measurement table, the settings (checked by the
-//! library); then the estimate over the sensors with usable data
+//! method, what a motion model (or known tracks) refuses, the time tolerance, the sensor
+//! table, the measurement table, the motion configuration, the known tracks, the settings
+//! (checked by the library); then the estimate over the sensors with usable data
 //! ([`passreg::coverage::estimate_covered`]) and its analysis
-//! ([`passreg::diagnostics::analyse`]), with the warnings for keywords the method does
-//! not use first in the diagnostics' warnings. The result keeps the estimate, its analysis
-//! and the tables, so that the report, the registered measurements and the positions are
-//! built when asked for.
+//! ([`passreg::diagnostics::analyse`]), with the command line's warnings (keywords the
+//! method does not use, motion keywords that do not apply) first in the diagnostics'
+//! warnings. The result keeps the estimate, its analysis and the tables, so that the
+//! report, the registered measurements, the positions and the tracks are built when asked
+//! for. With a motion model the smoothed tracks are always computed (the command line
+//! computes them for `--tracks` only; they change nothing else).
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -17,13 +20,15 @@ use pyo3::types::{PyDict, PyList};
 
 use passreg::coverage::{CoveredEstimate, estimate_covered};
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
-use passreg::report::tables::{position_rows, registered_rows};
+use passreg::io::ReadOptions;
+use passreg::ml::Motion;
+use passreg::report::tables::{TrackRow, position_rows, registered_rows, track_rows};
 use passreg::report::{EstimateReport, EstimateTimings, matrix_deg2, wrap_deg};
 use passreg::settings::{EstimatorSettings, build_estimator};
-use passreg::{Measurements, Sensor};
+use passreg::{Measurements, Method, Sensor, UnitAt};
 
-use crate::errors::to_py;
-use crate::options::Options;
+use crate::errors::{input, to_py};
+use crate::options::{Options, known_tracks_table};
 use crate::tables::{self, Table};
 use crate::{method, runtime};
 
@@ -38,14 +43,66 @@ pub fn estimate(
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyEstimate> {
     let t0 = Instant::now();
-    let options = Options::parse("estimate", options)?;
+    let parsed = Options::parse("estimate", options)?;
+    let known = known_tracks_table(options)?;
+    let options = parsed;
     let method = method(method_name)?;
+    let model = options.motion_model();
+    let active = model != Motion::None || known.is_some();
+    if active && method != Method::Ml {
+        return Err(input(format!(
+            "{} is implemented for method \"ml\" only (exact ML over the tracks), not method \"{}\"",
+            if model != Motion::None {
+                format!("motion {}", model.name())
+            } else {
+                "known_tracks".to_string()
+            },
+            method.name()
+        )));
+    }
+    if active && options.estimate_sigma {
+        return Err(input(
+            "estimate_sigma does not apply with a motion model or known tracks (the noise \
+             estimate is implemented for the per-unit model only)",
+        ));
+    }
+    let mut warnings = options.inapplicable(method);
+    // Units of rows within a tolerance: only without a motion model (a motion model keeps
+    // every row at its own time).
+    let tolerance = match options.time_tolerance {
+        Some(_) if active => {
+            warnings.push(
+                "time_tolerance applies without a motion model (with one every row keeps its \
+                 own time); ignored"
+                    .into(),
+            );
+            None
+        }
+        t => t,
+    };
+    let read_options = ReadOptions {
+        time_tolerance_s: tolerance,
+    };
+    read_options.check().map_err(to_py)?;
     let sensors = tables::sensors(&sensors)?;
-    let measurements = tables::measurements(&measurements, &sensors)?;
-    let settings = options.settings(EstimatorSettings::default(), &sensors)?;
+    let measurements = tables::measurements(&measurements, &sensors, &read_options)?;
+    let timed = measurements.time_axis().is_some();
+    if tolerance.is_some() && !timed {
+        warnings.push(
+            "time_tolerance applies to a time column; the measurements have scans; ignored".into(),
+        );
+    }
+    let (mut motion, motion_warnings) = options.motion_config(timed, known.is_some())?;
+    if method == Method::Ml {
+        warnings.extend(motion_warnings);
+    }
+    if let Some(k) = &known {
+        motion.known_tracks = Some(tables::known_tracks(k)?);
+    }
+    motion.tracks = motion.is_active();
+    let settings = options.settings(EstimatorSettings::default(), &sensors, motion)?;
     build_estimator(method, &settings).map_err(to_py)?;
     let read_s = t0.elapsed().as_secs_f64();
-    let warnings = options.inapplicable(method);
     let (covered, analysis, solve_s) = py
         .detach(|| {
             let t = Instant::now();
@@ -67,6 +124,7 @@ pub fn estimate(
         covered,
         analysis,
         settings,
+        time_tolerance_s: tolerance.filter(|_| timed),
         timings: EstimateTimings { read_s, solve_s },
         report: OnceLock::new(),
     })
@@ -80,6 +138,9 @@ pub struct PyEstimate {
     covered: CoveredEstimate,
     analysis: Analysis,
     settings: EstimatorSettings,
+    /// The time tolerance that grouped timestamped rows (the report's
+    /// `settings.time_tolerance_s`).
+    time_tolerance_s: Option<f64>,
     timings: EstimateTimings,
     /// The report, built on first use.
     report: OnceLock<EstimateReport>,
@@ -89,15 +150,24 @@ impl PyEstimate {
     /// The command line's report of this estimate.
     fn report(&self) -> &EstimateReport {
         self.report.get_or_init(|| {
-            EstimateReport::with_analysis(
+            let mut r = EstimateReport::with_analysis(
                 &self.covered.estimate,
                 &self.sensors,
                 &self.measurements,
                 self.timings.clone(),
                 &self.analysis,
                 Some(&self.settings),
-            )
+            );
+            if let Some(s) = r.settings.as_mut() {
+                s.time_tolerance_s = self.time_tolerance_s;
+            }
+            r
         })
+    }
+
+    /// Whether the estimate went through the track blocks (a motion model or known tracks).
+    fn tracked(&self) -> bool {
+        self.settings.motion.is_active()
     }
 
     /// Sensor id → `f(i)`, in sensor order.
@@ -212,7 +282,7 @@ impl PyEstimate {
                 PyList::new(py, rows.iter().map(|r| r.target.as_str()))?,
             )?;
         }
-        d.set_item("scan", array(py, rows.iter().map(|r| r.scan)))?;
+        key_column(py, &d, rows.iter().map(|r| (&r.at, r.scan)))?;
         d.set_item(
             "sensor",
             PyList::new(py, rows.iter().map(|r| r.sensor.as_str()))?,
@@ -239,8 +309,16 @@ impl PyEstimate {
     }
 
     /// Every unit's position at the estimate and its covariance, as columns: the command
-    /// line's `--positions` table (empty fields there are NaN here).
+    /// line's `--positions` table (empty fields there are NaN here). With a motion model
+    /// or known tracks an `InputError`, as `--positions` is at the command line: the
+    /// positions are the tracks ([`PyEstimate::track_columns`]).
     fn position_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        if self.tracked() {
+            return Err(input(
+                "positions() does not apply with a motion model or known tracks (the \
+                 positions are the tracks: use tracks())",
+            ));
+        }
         let rows = position_rows(
             &self.sensors,
             &self.measurements,
@@ -253,7 +331,7 @@ impl PyEstimate {
             "target",
             PyList::new(py, rows.iter().map(|r| r.target.as_str()))?,
         )?;
-        d.set_item("scan", array(py, rows.iter().map(|r| r.scan)))?;
+        key_column(py, &d, rows.iter().map(|r| (&r.at, r.scan)))?;
         d.set_item("x", array(py, rows.iter().map(|r| nan(r.x))))?;
         d.set_item("y", array(py, rows.iter().map(|r| nan(r.y))))?;
         d.set_item("var_x", array(py, rows.iter().map(|r| nan(r.var_x))))?;
@@ -265,6 +343,68 @@ impl PyEstimate {
         )?;
         d.set_item("used", array(py, rows.iter().map(|r| r.used)))?;
         Ok(d)
+    }
+
+    /// The smoothed tracks, as columns: the command line's `--tracks` table (`target`,
+    /// `time` as text, `x`, `y`, `vx`, `vy`, `std_x`, `std_y`, `std_vx`, `std_vy`; for
+    /// scans `time` is `scan · scan_period` seconds). Without a motion model or known
+    /// tracks an `InputError`, as `--tracks` is at the command line.
+    fn track_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        if !self.tracked() {
+            return Err(input(
+                "tracks() needs a motion model (motion \"cv\" or \"ncv\") or known tracks: \
+                 without one there are no tracks (positions() gives the per-unit positions)",
+            ));
+        }
+        let rows = track_rows(&self.measurements, &self.covered.estimate);
+        let d = PyDict::new(py);
+        d.set_item(
+            "target",
+            PyList::new(py, rows.iter().map(|r| r.target.as_str()))?,
+        )?;
+        d.set_item(
+            "time",
+            PyList::new(py, rows.iter().map(|r| r.time.as_str()))?,
+        )?;
+        let columns: [(&str, TrackField); 8] = [
+            ("x", |r| r.x),
+            ("y", |r| r.y),
+            ("vx", |r| r.vx),
+            ("vy", |r| r.vy),
+            ("std_x", |r| r.std_x),
+            ("std_y", |r| r.std_y),
+            ("std_vx", |r| r.std_vx),
+            ("std_vy", |r| r.std_vy),
+        ];
+        for (name, f) in columns {
+            d.set_item(name, array(py, rows.iter().map(f)))?;
+        }
+        Ok(d)
+    }
+}
+
+/// A number of a row of the tracks.
+type TrackField = fn(&TrackRow) -> f64;
+
+/// The unit key column of a table of rows (`at`, `scan`): `scan` (integers) or, for
+/// timestamped data, `time` (the text the command line writes).
+fn key_column<'a, 'py>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    rows: impl ExactSizeIterator<Item = (&'a UnitAt, i64)> + Clone,
+) -> PyResult<()> {
+    let timed = rows
+        .clone()
+        .next()
+        .is_some_and(|(at, _)| matches!(at, UnitAt::Time(_)));
+    if timed {
+        let text = rows.map(|(at, _)| match at {
+            UnitAt::Time(t) => t.as_str(),
+            UnitAt::Scan(_) => "",
+        });
+        d.set_item("time", PyList::new(py, text)?)
+    } else {
+        d.set_item("scan", array(py, rows.map(|(_, scan)| scan)))
     }
 }
 

@@ -22,7 +22,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use passreg::Method;
-use passreg::simulation::{run_rng, simulate as simulate_scenario};
+use passreg::io::ReadOptions;
+use passreg::simulation::{at_sensor, run_rng, simulate as simulate_scenario};
+use passreg::time::{TimeAxis, TimeFormat};
 
 use errors::{InputError, input};
 use scenario::PyScenario;
@@ -57,20 +59,74 @@ pub(crate) fn scenario_of(ob: &Bound<'_, PyAny>) -> PyResult<Py<PyScenario>> {
 }
 
 /// One simulated data set of a scenario: ChaCha8 stream 0 of `seed` (the data of
-/// `passreg simulate --seed` and of Monte Carlo run 0), as three column dicts.
+/// `passreg simulate --seed` and of Monte Carlo run 0), as three column dicts, and the
+/// warnings of `passreg simulate`. `time_format` (`seconds`, `iso`) is how the times of a
+/// scenario in continuous time are written (scans stay scans, with a warning).
 #[pyfunction]
+#[pyo3(signature = (scenario, seed, time_format = "seconds"))]
+#[allow(clippy::type_complexity)]
 fn simulate<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     seed: u64,
-) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    time_format: &str,
+) -> PyResult<(
+    Bound<'py, PyDict>,
+    Bound<'py, PyDict>,
+    Bound<'py, PyDict>,
+    Vec<String>,
+)> {
+    let format = match time_format {
+        "seconds" => TimeFormat::Seconds,
+        "iso" => TimeFormat::Iso,
+        other => {
+            return Err(input(format!(
+                "invalid parameter time_format: \"{other}\" (expected seconds or iso)"
+            )));
+        }
+    };
     let scenario = scenario_of(scenario)?;
     let sc = &scenario.get().scenario;
-    let sim = py.detach(|| simulate_scenario(sc, &mut run_rng(seed, 0)));
+    let mut sim = py.detach(|| simulate_scenario(sc, &mut run_rng(seed, 0)));
+    // As `passreg simulate`: times in the format asked for; a target at a sensor's own
+    // position gets no bearing from it.
+    let mut warnings = Vec::new();
+    match sim.measurements.time_axis() {
+        Some(axis) => {
+            sim.measurements = sim
+                .measurements
+                .with_time_axis(Some(TimeAxis { format, ..axis }));
+            sim.truth_time = sim.truth_time.map(|a| TimeAxis { format, ..a });
+        }
+        None if format != TimeFormat::Seconds => warnings.push(format!(
+            "time_format applies to scenarios in continuous time; scenario {} has scans; \
+             ignored",
+            sc.name
+        )),
+        None => {}
+    }
+    let at = sim
+        .truth
+        .points
+        .iter()
+        .map(|p| {
+            sim.sensors
+                .iter()
+                .filter(|s| at_sensor(&s.position, &p.position))
+                .count()
+        })
+        .sum::<usize>();
+    if at > 0 {
+        warnings.push(format!(
+            "{at} (target, scan, sensor) bearing(s) not written: the target is at the sensor's \
+             own position, where its bearing is undefined"
+        ));
+    }
     Ok((
         tables::sensor_columns(py, &sim.sensors)?,
         tables::measurement_columns(py, &sim.sensors, &sim.measurements)?,
-        tables::trajectory_columns(py, &sim.truth)?,
+        tables::trajectory_columns(py, &sim.truth, sim.truth_time)?,
+        warnings,
     ))
 }
 
@@ -88,27 +144,35 @@ fn read_measurements<'py>(
     sensors: Table<'py>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sensors = tables::sensors(&sensors)?;
-    let m = tables::measurements(&measurements, &sensors)?;
+    let m = tables::measurements(&measurements, &sensors, &ReadOptions::default())?;
     tables::measurement_columns(py, &sensors, &m)
 }
 
 /// The trajectory of a table, as columns.
 #[pyfunction]
 fn read_trajectory<'py>(py: Python<'py>, trajectory: Table<'py>) -> PyResult<Bound<'py, PyDict>> {
-    tables::trajectory_columns(py, &tables::trajectory(&trajectory)?)
+    let (t, axis) = tables::trajectory(&trajectory)?;
+    tables::trajectory_columns(py, &t, axis)
 }
 
 /// The keywords of `estimate(**options)`, in order (`montecarlo` and `sweep` take those
-/// of [`estimator_settings`]).
+/// of [`estimator_settings`], `crlb` those of [`motion_options`]).
 #[pyfunction]
 fn estimator_options() -> Vec<&'static str> {
-    options::keywords(true).map(|k| k.name).collect()
+    options::keywords("estimate").map(|k| k.name).collect()
 }
 
-/// The keywords of `montecarlo(**options)` and `sweep(**options)`: the estimator settings.
+/// The keywords of `montecarlo(**options)` and `sweep(**options)`: the estimator settings
+/// and the motion options.
 #[pyfunction]
 fn estimator_settings() -> Vec<&'static str> {
-    options::keywords(false).map(|k| k.name).collect()
+    options::keywords("montecarlo").map(|k| k.name).collect()
+}
+
+/// The keywords of `crlb(**options)`: the motion options.
+#[pyfunction]
+fn motion_options() -> Vec<&'static str> {
+    options::keywords("crlb").map(|k| k.name).collect()
 }
 
 /// The module.
@@ -126,6 +190,7 @@ fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(estimator_options, m)?)?;
     m.add_function(wrap_pyfunction!(estimator_settings, m)?)?;
+    m.add_function(wrap_pyfunction!(motion_options, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo::montecarlo, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::montecarlo_check, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::montecarlo_runs, m)?)?;

@@ -6,10 +6,11 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use passreg::Estimator;
+use passreg::ml::Motion;
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
 use passreg::report::MonteCarloSettings;
 use passreg::settings::{EstimatorSettings, build_estimators};
+use passreg::{Estimator, Method};
 
 use crate::errors::{input, to_py};
 use crate::options::Options;
@@ -22,14 +23,15 @@ pub(crate) struct Experiment {
     /// The scenario simulated.
     pub(crate) scenario: Py<PyScenario>,
     /// The methods, each once, in the order given.
-    pub(crate) methods: Vec<passreg::Method>,
+    pub(crate) methods: Vec<Method>,
     /// Their estimators, with the settings of the keywords.
     pub(crate) estimators: Vec<Box<dyn Estimator>>,
     /// Runs, seed, curves.
     pub(crate) config: MonteCarloConfig,
     /// The settings block of the JSON.
     settings: MonteCarloSettings,
-    /// The warnings for keywords that none of the methods uses.
+    /// The warnings for keywords that do not apply (motion keywords, keywords that none
+    /// of the methods uses), in the command line's order.
     inapplicable: Vec<String>,
 }
 
@@ -56,14 +58,29 @@ impl Experiment {
         }
         let scenario = scenario_of(scenario)?;
         let sc = &scenario.get().scenario;
-        let settings = options.settings(EstimatorSettings::for_scenario(sc), &sc.sensors)?;
+        // The motion model of exact ML and of the bound (math.md §11).
+        let timed = sc.clocks.is_some();
+        let (motion, mut inapplicable) = options.motion_config(timed, false)?;
+        if motion.motion != Motion::None && list.iter().any(|&m| m != Method::Ml) {
+            inapplicable.push(format!(
+                "motion {} applies to ml only; mlr and mmlr estimate with a free position per \
+                 scan",
+                motion.motion.name()
+            ));
+        }
+        let settings = options.settings(
+            EstimatorSettings::for_scenario(sc),
+            &sc.sensors,
+            motion.clone(),
+        )?;
         let estimators = build_estimators(&list, &settings).map_err(to_py)?;
         // The settings block of the command line states γ_min as it was given.
         let min_crossing_deg = options
             .min_crossing_deg
             .unwrap_or(passreg::mlr::DEFAULT_MIN_CROSSING_DEG);
-        let inapplicable = options.unused_by_any(&list);
-        let block = MonteCarloSettings::new(&list, &settings, min_crossing_deg, scan_step);
+        inapplicable.extend(options.unused_by_any(&list));
+        let block = MonteCarloSettings::new(&list, &settings, min_crossing_deg, scan_step)
+            .with_time(&settings, timed);
         Ok(Experiment {
             scenario,
             methods: list,
@@ -74,7 +91,7 @@ impl Experiment {
                 scan_step: (scan_step > 0).then_some(scan_step),
                 iteration_curve: true,
                 keep_runs: false,
-                ..MonteCarloConfig::default()
+                motion,
             },
             settings: block,
             inapplicable,

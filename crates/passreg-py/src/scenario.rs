@@ -84,7 +84,7 @@ impl PyScenario {
 
     /// The true trajectory, as columns.
     fn trajectory_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        trajectory_columns(py, &self.scenario.truth())
+        trajectory_columns(py, &self.scenario.truth(), None)
     }
 
     fn __repr__(&self) -> String {

@@ -1,7 +1,9 @@
 //! Tables in and out. In: a path (read by `passreg::io`, errors as `file:line: field …`)
 //! or the columns of an in-memory table. Out: the library's sensors, measurements and
 //! trajectories as columns (a dict of name → list or NumPy array), angles written as by
-//! `passreg::io`'s writers, so that a table read back gives the same `f64`.
+//! `passreg::io`'s writers, so that a table read back gives the same `f64`, and times
+//! (`time` in place of `scan`, math.md §11) as the text the writers write (seconds or ISO
+//! 8601 UTC, in the input's format), so that none is rounded.
 
 use std::path::PathBuf;
 
@@ -9,7 +11,9 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
-use passreg::io::degrees_exact;
+use passreg::io::{ReadOptions, degrees_exact};
+use passreg::ml::KnownTracks;
+use passreg::time::{TimeAxis, Timestamp};
 use passreg::{Measurements, Sensor, Trajectory};
 
 use crate::errors::to_py;
@@ -41,20 +45,56 @@ pub fn sensors(table: &Table<'_>) -> PyResult<Vec<Sensor>> {
     }
 }
 
-/// The measurements of a table, checked against `sensors`.
-pub fn measurements(table: &Table<'_>, sensors: &[Sensor]) -> PyResult<Measurements> {
+/// The measurements of a table, checked against `sensors`, rows grouped into units with
+/// `options` (the time tolerance of a `time` column).
+pub fn measurements(
+    table: &Table<'_>,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> PyResult<Measurements> {
     match table {
-        Table::Path(p) => passreg::io::read_measurements(p, sensors).map_err(to_py),
-        Table::Columns(c) => crate::columns::measurements(c, sensors),
+        Table::Path(p) => passreg::io::read_measurements_with(p, sensors, options).map_err(to_py),
+        Table::Columns(c) => crate::columns::measurements(c, sensors, options),
     }
 }
 
-/// The trajectory of a table.
-pub fn trajectory(table: &Table<'_>) -> PyResult<Trajectory> {
+/// The trajectory of a table, with its time axis for a `time` column (`None` for scans).
+pub fn trajectory(table: &Table<'_>) -> PyResult<(Trajectory, Option<TimeAxis>)> {
     match table {
-        Table::Path(p) => passreg::io::read_trajectory(p).map_err(to_py),
+        Table::Path(p) => passreg::io::read_trajectory_timed(p).map_err(to_py),
         Table::Columns(c) => crate::columns::trajectory(c),
     }
+}
+
+/// The known tracks of a table (`--known-tracks`: `target`, `scan` or `time`, `x`, `y`,
+/// optional `std_x`, `std_y`), read by the library's reader.
+pub fn known_tracks(table: &Table<'_>) -> PyResult<KnownTracks> {
+    match table {
+        Table::Path(p) => {
+            let bytes = std::fs::read(p).map_err(|source| {
+                to_py(passreg::Error::Io {
+                    path: p.clone(),
+                    source,
+                })
+            })?;
+            passreg::io::parse_known_tracks(&bytes, &p.display().to_string()).map_err(to_py)
+        }
+        Table::Columns(c) => crate::columns::known_tracks(c),
+    }
+}
+
+/// How messages name a table: a file by its path, columns by `name`.
+pub fn name_of(table: &Table<'_>, name: &str) -> String {
+    match table {
+        Table::Path(p) => p.display().to_string(),
+        Table::Columns(_) => name.to_owned(),
+    }
+}
+
+/// The text of the time `key` nanoseconds after the epoch of `axis`, in its format (as
+/// `passreg::io`'s writers write it).
+pub fn time_text(axis: TimeAxis, key: i64) -> String {
+    Timestamp(axis.epoch.0 + key).format(axis.format)
 }
 
 /// Sensors as columns `id`, `x`, `y`, `sigma_deg` and, when any sensor has one,
@@ -78,9 +118,10 @@ pub fn sensor_columns<'py>(py: Python<'py>, sensors: &[Sensor]) -> PyResult<Boun
     Ok(d)
 }
 
-/// Measurements as columns `scan`, `sensor`, `azimuth_deg` and, when the measurements
-/// name their targets, `target`: one row per measurement, unit by unit (targets in order
-/// of first appearance, scans ascending), sensors in sensor-list order within a unit.
+/// Measurements as columns `scan` (or `time`, as text, for timestamped measurements),
+/// `sensor`, `azimuth_deg` and, when the measurements name their targets, `target`: one
+/// row per measurement, unit by unit (targets in order of first appearance, scans or
+/// times ascending), sensors in sensor-list order within a unit.
 pub fn measurement_columns<'py>(
     py: Python<'py>,
     sensors: &[Sensor],
@@ -95,9 +136,16 @@ pub fn measurement_columns<'py>(
         m.targets().iter().map(|t| PyString::new(py, t)).collect();
     let mut sensor = Vec::with_capacity(n);
     let mut target = Vec::with_capacity(if m.has_named_targets() { n } else { 0 });
+    let axis = m.time_axis();
+    let mut time = Vec::with_capacity(if axis.is_some() { n } else { 0 });
     for u in m.units() {
+        // One string object per unit, shared by its rows.
+        let at = axis.map(|a| PyString::new(py, &time_text(a, u.key.scan)));
         for (&s, &a) in u.sensors.iter().zip(u.azimuth_rad) {
-            scan.push(u.key.scan);
+            match &at {
+                Some(t) => time.push(t.clone()),
+                None => scan.push(u.key.scan),
+            }
             sensor.push(ids[s as usize].clone());
             azimuth.push(degrees_exact(a));
             if m.has_named_targets() {
@@ -106,7 +154,11 @@ pub fn measurement_columns<'py>(
         }
     }
     let d = PyDict::new(py);
-    d.set_item("scan", PyArray1::from_vec(py, scan))?;
+    if axis.is_some() {
+        d.set_item("time", PyList::new(py, time)?)?;
+    } else {
+        d.set_item("scan", PyArray1::from_vec(py, scan))?;
+    }
     d.set_item("sensor", PyList::new(py, sensor)?)?;
     d.set_item("azimuth_deg", PyArray1::from_vec(py, azimuth))?;
     if m.has_named_targets() {
@@ -115,14 +167,25 @@ pub fn measurement_columns<'py>(
     Ok(d)
 }
 
-/// A trajectory as columns `scan`, `x`, `y` and, when any point has a label, `target`.
-pub fn trajectory_columns<'py>(py: Python<'py>, t: &Trajectory) -> PyResult<Bound<'py, PyDict>> {
+/// A trajectory as columns `scan` (or, on the time axis `axis`, `time` as text), `x`, `y`
+/// and, when any point has a label, `target`.
+pub fn trajectory_columns<'py>(
+    py: Python<'py>,
+    t: &Trajectory,
+    axis: Option<TimeAxis>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let points = &t.points;
-    d.set_item(
-        "scan",
-        PyArray1::from_vec(py, points.iter().map(|p| p.scan).collect::<Vec<i64>>()),
-    )?;
+    match axis {
+        Some(a) => d.set_item(
+            "time",
+            PyList::new(py, points.iter().map(|p| time_text(a, p.scan)))?,
+        )?,
+        None => d.set_item(
+            "scan",
+            PyArray1::from_vec(py, points.iter().map(|p| p.scan).collect::<Vec<i64>>()),
+        )?,
+    }
     d.set_item(
         "x",
         PyArray1::from_vec(

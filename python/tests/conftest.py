@@ -83,7 +83,7 @@ def without_timings(d: dict) -> dict:
 # `--method ml` is `method "ml"`. Any other flag is left as it is, so that a message
 # naming it differs from Python's.
 _KEYWORD_FLAGS = sorted(
-    {*passreg.ESTIMATOR_OPTIONS, *passreg.ESTIMATOR_SETTINGS, "methods"}, key=len, reverse=True
+    {*passreg.ESTIMATOR_OPTIONS, *passreg.ESTIMATOR_SETTINGS, "methods", "time_format"}, key=len, reverse=True
 )
 _FLAG = re.compile(
     r"--method ([a-z]+)\b|--(" + "|".join(k.replace("_", "-") for k in _KEYWORD_FLAGS) + r")(?![\w-])"

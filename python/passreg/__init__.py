@@ -192,8 +192,8 @@ def simulate(
     A scenario in continuous time (asynchronous sensors, e.g. ``scenarios/async_four.toml``)
     gives measurements and a trajectory with a ``time`` column instead of ``scan``: text
     written as ``passreg simulate --time-format`` writes it, ``time_format="seconds"``
-    (the default, ``"1765792800.21"``) or ``"iso"`` (``"2026-12-15T10:00:00.21Z"``), so
-    that no time is rounded (``df.time.astype(float)`` or ``pandas.to_datetime(df.time)``
+    (the default, ``"1797328797.475620235"``) or ``"iso"``
+    (``"2026-12-15T09:59:57.475620235Z"``), so that no time is rounded (``df.time.astype(float)`` or ``pandas.to_datetime(df.time)``
     convert it). The command line's warnings (``time_format`` for a scenario of scans, a
     target at a sensor's own position) are issued as :class:`PassregWarning`."""
     s, m, t, warnings = _passreg.simulate(_scenario(scenario), seed, time_format)

@@ -55,9 +55,9 @@ def sweep(
     is one, else runs the chunks in this process. ``chunk_runs`` is the number of runs per
     task (default: the runs spread over about four tasks per worker thread, at most 1000
     runs a task). ``options`` are the estimator keywords of :func:`passreg.montecarlo`
-    (:data:`passreg.ESTIMATOR_SETTINGS`, ``robust`` among them), the same for every
-    scenario. Every summary's warnings are issued as :class:`passreg.PassregWarning`, as
-    by :func:`passreg.montecarlo`.
+    (:data:`passreg.ESTIMATOR_SETTINGS`, ``robust`` and the motion keywords among them),
+    the same for every scenario. Every summary's warnings are issued as
+    :class:`passreg.PassregWarning`, as by :func:`passreg.montecarlo`.
     """
     from . import _scenario, _warn  # noqa: PLC0415
 

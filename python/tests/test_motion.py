@@ -176,10 +176,12 @@ def test_time_tolerance_groups_a_float_time_column_as_the_cli(cli, data, tmp_pat
     frame, path = paper_with_times(files, tmp_path)
     assert frame.time.dtype == np.float64
     timed = {"sensors": files["sensors"], "measurements": path}
-    expected = cli_estimate(cli, timed, "--time-tolerance", "0.005")
+    positions = tmp_path / "positions.csv"
+    expected = cli_estimate(cli, timed, "--time-tolerance", "0.005", "--positions", positions)
     for m in [frame, path, {k: frame[k].to_numpy() for k in frame}]:
         r = passreg.estimate(files["sensors"], m, time_tolerance=0.005)
         same_report(r, expected)
+        same_table(r.positions(), positions)
     d = r.to_dict()
     assert d["settings"]["time_tolerance_s"] == 0.005 and d["units_used"] == 100
     # The same biases as the scans, the units named by their first time.

@@ -418,3 +418,19 @@ def test_simulate_time_format_of_a_scenario_of_scans_warns_as_the_cli(cli, tmp_p
     assert "scan" in sim.measurements
     with pytest.raises(passreg.InputError, match="time_format"):
         passreg.simulate("paper", time_format="hours")
+
+
+def test_the_true_trajectory_as_known_tracks_of_scans_is_the_cli_json(cli, data):
+    files = data["paper"]
+    expected = cli_estimate(cli, files, "--known-tracks", files["trajectory"])
+    sim = passreg.simulate("paper", seed=files["seed"])
+    for known in [files["trajectory"], sim.trajectory]:
+        same_report(passreg.estimate(sim.sensors, sim.measurements, known_tracks=known), expected)
+    for bad, message in [
+        (sim.trajectory.iloc[:0], "known_tracks: has no known track points: the table has no rows"),
+        (sim.trajectory.drop(columns="x"), "known_tracks: x column is missing from the table (found: scan, y)"),
+        (sim.trajectory.assign(x="abc"), 'known_tracks row 1: x "abc" is not a number'),
+    ]:
+        with pytest.raises(passreg.InputError) as e:
+            passreg.estimate(sim.sensors, sim.measurements, known_tracks=bad)
+        assert str(e.value) == message

@@ -13,6 +13,10 @@
 //!
 //! Text is stored once per distinct string (sensor ids and target labels repeat): the
 //! same Python object, or the same UTF-32 code units, map to one Rust string.
+//!
+//! Two tables need a step of their own, because the library's columnar API lacks them: the
+//! time axis of a trajectory with a `time` column ([`trajectory`]) and known tracks
+//! ([`known_tracks`], read through the library's CSV reader).
 
 use std::collections::HashMap;
 

@@ -1,13 +1,15 @@
-//! The keyword options of `estimate`, `montecarlo` and `sweep`: the command line's flags
-//! without `--`, with `_` for `-` ([`KEYWORDS`]). They are taken in two steps, as the
+//! The keyword options of `estimate`, `montecarlo`, `sweep` and `crlb`: the command line's
+//! flags without `--`, with `_` for `-` ([`KEYWORDS`]). They are taken in steps, as the
 //! command line takes its flags: [`Options::parse`] checks the keywords and the types of
 //! their values before any table is read (an unknown keyword is a `TypeError`, a value of
-//! the wrong type an `InputError` naming the keyword), and [`Options::settings`] turns
-//! them into the library's [`EstimatorSettings`] once the sensors are known (the primary
-//! pair is given by sensor ids), for the library to check. A keyword that the method (or
-//! every method of a Monte Carlo experiment) does not use is ignored with the command
-//! line's warning, naming the keyword as typed ([`Options::inapplicable`],
-//! [`Options::unused_by_any`]).
+//! the wrong type an `InputError` naming the keyword); [`Options::motion_config`] turns
+//! the motion keywords into the library's [`MotionConfig`] once it is known whether the
+//! data have times (math.md §11; the command line's `motion.rs`, its refusals and
+//! warnings); [`Options::settings`] turns them all into the library's
+//! [`EstimatorSettings`] once the sensors are known (the primary pair is given by sensor
+//! ids), for the library to check. A keyword that the method (or every method of a Monte
+//! Carlo experiment) does not use is ignored with the command line's warning, naming the
+//! keyword as typed ([`Options::inapplicable`], [`Options::unused_by_any`]).
 
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;

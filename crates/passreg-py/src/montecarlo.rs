@@ -101,50 +101,17 @@ impl Experiment {
     /// The command line's JSON of `report`: the report and the settings used; an error
     /// when every estimate of every run failed, as at the command line.
     pub(crate) fn json(&self, report: &MonteCarloReport) -> PyResult<String> {
-        if report.methods.values().all(|m| m.estimates == 0) {
-            let why = report
-                .methods
-                .values()
-                .find_map(|m| m.failure_reasons.first())
-                .map(|f| f.message.clone())
-                .unwrap_or_default();
+        if let Some(why) = report.every_estimate_failed() {
             return Err(input(format!("every estimate of every run failed: {why}")));
         }
         let mut v = serde_json::to_value(report).map_err(runtime)?;
-        let warnings = self.warnings(report);
+        // As `passreg montecarlo`: keywords that do not apply, then per method its failed
+        // runs and the estimates that did not converge.
+        let mut warnings = self.inapplicable.clone();
+        warnings.extend(report.warnings(&self.methods));
         v["settings"] = serde_json::to_value(&self.settings).map_err(runtime)?;
         v["warnings"] = serde_json::json!(warnings);
         Ok(v.to_string())
-    }
-
-    /// The warnings of `passreg montecarlo`: keywords no method uses, then per method its
-    /// failed runs and the estimates that did not converge.
-    fn warnings(&self, report: &MonteCarloReport) -> Vec<String> {
-        let mut out = self.inapplicable.clone();
-        for m in &self.methods {
-            let r = &report.methods[m.name()];
-            if r.failures > 0 {
-                out.push(format!(
-                    "{}: {} of {} runs failed ({})",
-                    m.name(),
-                    r.failures,
-                    report.runs,
-                    r.failure_reasons
-                        .first()
-                        .map(|f| f.message.as_str())
-                        .unwrap_or("")
-                ));
-            }
-            if r.converged < r.estimates {
-                out.push(format!(
-                    "{}: {} of {} estimates did not converge",
-                    m.name(),
-                    r.estimates - r.converged,
-                    r.estimates
-                ));
-            }
-        }
-        out
     }
 }
 

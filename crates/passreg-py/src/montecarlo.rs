@@ -6,10 +6,11 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use passreg::Estimator;
+use passreg::ml::Motion;
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
 use passreg::report::MonteCarloSettings;
 use passreg::settings::{EstimatorSettings, build_estimators};
+use passreg::{Estimator, Method};
 
 use crate::errors::{input, to_py};
 use crate::options::Options;
@@ -22,14 +23,15 @@ pub(crate) struct Experiment {
     /// The scenario simulated.
     pub(crate) scenario: Py<PyScenario>,
     /// The methods, each once, in the order given.
-    pub(crate) methods: Vec<passreg::Method>,
+    pub(crate) methods: Vec<Method>,
     /// Their estimators, with the settings of the keywords.
     pub(crate) estimators: Vec<Box<dyn Estimator>>,
     /// Runs, seed, curves.
     pub(crate) config: MonteCarloConfig,
     /// The settings block of the JSON.
     settings: MonteCarloSettings,
-    /// The warnings for keywords that none of the methods uses.
+    /// The warnings for keywords that do not apply (motion keywords, keywords that none
+    /// of the methods uses), in the command line's order.
     inapplicable: Vec<String>,
 }
 
@@ -56,14 +58,29 @@ impl Experiment {
         }
         let scenario = scenario_of(scenario)?;
         let sc = &scenario.get().scenario;
-        let settings = options.settings(EstimatorSettings::for_scenario(sc), &sc.sensors)?;
+        // The motion model of exact ML and of the bound (math.md §11).
+        let timed = sc.clocks.is_some();
+        let (motion, mut inapplicable) = options.motion_config(timed, false)?;
+        if motion.motion != Motion::None && list.iter().any(|&m| m != Method::Ml) {
+            inapplicable.push(format!(
+                "motion {} applies to ml only; mlr and mmlr estimate with a free position per \
+                 scan",
+                motion.motion.name()
+            ));
+        }
+        let settings = options.settings(
+            EstimatorSettings::for_scenario(sc),
+            &sc.sensors,
+            motion.clone(),
+        )?;
         let estimators = build_estimators(&list, &settings).map_err(to_py)?;
         // The settings block of the command line states γ_min as it was given.
         let min_crossing_deg = options
             .min_crossing_deg
             .unwrap_or(passreg::mlr::DEFAULT_MIN_CROSSING_DEG);
-        let inapplicable = options.unused_by_any(&list);
-        let block = MonteCarloSettings::new(&list, &settings, min_crossing_deg, scan_step);
+        inapplicable.extend(options.unused_by_any(&list));
+        let block = MonteCarloSettings::new(&list, &settings, min_crossing_deg, scan_step)
+            .with_time(&settings, timed);
         Ok(Experiment {
             scenario,
             methods: list,
@@ -74,7 +91,7 @@ impl Experiment {
                 scan_step: (scan_step > 0).then_some(scan_step),
                 iteration_curve: true,
                 keep_runs: false,
-                ..MonteCarloConfig::default()
+                motion,
             },
             settings: block,
             inapplicable,
@@ -84,50 +101,17 @@ impl Experiment {
     /// The command line's JSON of `report`: the report and the settings used; an error
     /// when every estimate of every run failed, as at the command line.
     pub(crate) fn json(&self, report: &MonteCarloReport) -> PyResult<String> {
-        if report.methods.values().all(|m| m.estimates == 0) {
-            let why = report
-                .methods
-                .values()
-                .find_map(|m| m.failure_reasons.first())
-                .map(|f| f.message.clone())
-                .unwrap_or_default();
+        if let Some(why) = report.every_estimate_failed() {
             return Err(input(format!("every estimate of every run failed: {why}")));
         }
         let mut v = serde_json::to_value(report).map_err(runtime)?;
-        let warnings = self.warnings(report);
+        // As `passreg montecarlo`: keywords that do not apply, then per method its failed
+        // runs and the estimates that did not converge.
+        let mut warnings = self.inapplicable.clone();
+        warnings.extend(report.warnings(&self.methods));
         v["settings"] = serde_json::to_value(&self.settings).map_err(runtime)?;
         v["warnings"] = serde_json::json!(warnings);
         Ok(v.to_string())
-    }
-
-    /// The warnings of `passreg montecarlo`: keywords no method uses, then per method its
-    /// failed runs and the estimates that did not converge.
-    fn warnings(&self, report: &MonteCarloReport) -> Vec<String> {
-        let mut out = self.inapplicable.clone();
-        for m in &self.methods {
-            let r = &report.methods[m.name()];
-            if r.failures > 0 {
-                out.push(format!(
-                    "{}: {} of {} runs failed ({})",
-                    m.name(),
-                    r.failures,
-                    report.runs,
-                    r.failure_reasons
-                        .first()
-                        .map(|f| f.message.as_str())
-                        .unwrap_or("")
-                ));
-            }
-            if r.converged < r.estimates {
-                out.push(format!(
-                    "{}: {} of {} estimates did not converge",
-                    m.name(),
-                    r.estimates - r.converged,
-                    r.estimates
-                ));
-            }
-        }
-        out
     }
 }
 

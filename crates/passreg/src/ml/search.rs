@@ -87,11 +87,12 @@ impl MlEstimator {
             ));
         } else if let MethodDetails::Ml(d) = &best.details
             && best.converged()
+            && d.condition_number.is_finite()
             && d.condition_number > POORLY_DETERMINED
         {
             best.warnings.push(format!(
-                "the geometry determines the biases poorly (condition number {:.0} of their \
-                 information, beyond {POORLY_DETERMINED:.0}): the search found no other \
+                "the geometry determines the biases poorly (scaled condition number {:.0}, \
+                 beyond {POORLY_DETERMINED:.0}): the search found no other \
                  solution, but along the least determined combination of biases the cost is \
                  nearly flat and one may exist; more targets, or sensors spread wider, would \
                  settle it",

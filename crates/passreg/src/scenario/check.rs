@@ -340,27 +340,35 @@ impl Kinded<'_> {
         Ok((Motion::Parametric { x: xa, y: ya }, positions))
     }
 
-    /// `kind = "waypoints"`: `waypoints` (two or more) and `speed` (> 0); `scans` optional.
-    fn waypoints(&self, scans: Option<usize>) -> Result<(Motion, Vec<Point>)> {
+    /// `waypoints` (two or more) and the speed under `key` (finite, > 0), both required:
+    /// the checks shared by the per-scan and the continuous-time waypoints.
+    fn waypoints_and_speed(
+        &self,
+        speed: Option<&Spanned<f64>>,
+        key: &str,
+    ) -> Result<(Vec<Point>, f64)> {
         let cx = self.cx;
         let w = self
             .raw
             .waypoints
             .as_ref()
             .ok_or_else(|| self.missing("waypoints"))?;
-        let sp = self
-            .raw
-            .speed
-            .as_ref()
-            .ok_or_else(|| self.missing("speed"))?;
+        let sp = speed.ok_or_else(|| self.missing(key))?;
         let waypoints = cx.points(w, "waypoints")?;
         if waypoints.len() < 2 {
             return Err(cx.err(w.span(), "waypoints", "needs at least two points"));
         }
-        let speed = cx.finite(sp, "speed")?;
+        let speed = cx.finite(sp, key)?;
         if speed <= 0.0 {
-            return Err(cx.err(sp.span(), "speed", "must be > 0"));
+            return Err(cx.err(sp.span(), key, "must be > 0"));
         }
+        Ok((waypoints, speed))
+    }
+
+    /// `kind = "waypoints"`: `waypoints` (two or more) and `speed` (> 0); `scans` optional.
+    fn waypoints(&self, scans: Option<usize>) -> Result<(Motion, Vec<Point>)> {
+        let cx = self.cx;
+        let (waypoints, speed) = self.waypoints_and_speed(self.raw.speed.as_ref(), "speed")?;
         let positions = Motion::sample_waypoints(&waypoints, speed, scans).map_err(|m| {
             let s = self
                 .raw
@@ -457,25 +465,8 @@ impl Kinded<'_> {
     /// `kind = "waypoints"` in continuous time: `waypoints`, `speed_per_s`, `start_s`.
     fn time_waypoints(&self) -> Result<(Motion, Vec<Point>)> {
         self.no_scan_keys()?;
-        let cx = self.cx;
-        let w = self
-            .raw
-            .waypoints
-            .as_ref()
-            .ok_or_else(|| self.missing("waypoints"))?;
-        let sp = self
-            .raw
-            .speed_per_s
-            .as_ref()
-            .ok_or_else(|| self.missing("speed_per_s"))?;
-        let waypoints = cx.points(w, "waypoints")?;
-        if waypoints.len() < 2 {
-            return Err(cx.err(w.span(), "waypoints", "needs at least two points"));
-        }
-        let speed_per_s = cx.finite(sp, "speed_per_s")?;
-        if speed_per_s <= 0.0 {
-            return Err(cx.err(sp.span(), "speed_per_s", "must be > 0"));
-        }
+        let (waypoints, speed_per_s) =
+            self.waypoints_and_speed(self.raw.speed_per_s.as_ref(), "speed_per_s")?;
         let start_s = self.start_s()?;
         let motion = Motion::TimeWaypoints {
             waypoints,

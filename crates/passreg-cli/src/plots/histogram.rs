@@ -7,8 +7,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{
-    Bounds, FONT, Figure, FigureFiles, LegendEntry, Rgb, Series, draw_legend, draw_series,
-    legend_height, rgb, text,
+    Bounds, FONT, Figure, FigureFiles, LegendEntry, Rgb, Series, draw_series, rgb, text,
+    titled_with_legend,
 };
 
 /// Everything a histogram figure shows.
@@ -98,14 +98,7 @@ impl Figure for HistogramFigure {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let root = root
-            .margin(10, 0, 0, 0)
-            .titled(&self.title, (FONT, text::TITLE))?;
-        let (w, _) = root.dim_in_pixel();
-        let entries = self.legend();
-        let lh = legend_height(&root, &entries, w as i32 - 20);
-        let (legend_area, body) = root.split_vertically(lh);
-        draw_legend(&legend_area, &entries)?;
+        let body = titled_with_legend(root, &self.title, &self.legend())?;
         let b = self.bounds();
         let mut chart = ChartBuilder::on(&body)
             .margin(16)

@@ -445,6 +445,23 @@ fn legend_layout<DB: DrawingBackend>(
     out
 }
 
+/// The figure's frame: `title` on top of `root`, then the legend strip of `entries`;
+/// returns the area left for the plot (the layout of the panel and histogram figures).
+pub(crate) fn titled_with_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    entries: &[LegendEntry],
+) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let root = root
+        .margin(10, 0, 0, 0)
+        .titled(title, (FONT, text::TITLE))?;
+    let (w, _) = root.dim_in_pixel();
+    let lh = legend_height(&root, entries, w as i32 - 20);
+    let (legend_area, body) = root.split_vertically(lh);
+    draw_legend(&legend_area, entries)?;
+    Ok(body)
+}
+
 /// Height in pixels of the legend strip for `entries` in `width` pixels.
 pub(crate) fn legend_height<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,

@@ -9,8 +9,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
-    Bounds, Draw, FONT, Figure, FigureFiles, LegendEntry, Rgb, Series, draw_legend, draw_series,
-    legend_height, rgb, text,
+    Bounds, Draw, FONT, Figure, FigureFiles, LegendEntry, Rgb, Series, draw_series, rgb, text,
+    titled_with_legend,
 };
 
 /// A horizontal reference line (a true value, zero, …), dashed.
@@ -237,14 +237,7 @@ impl Figure for PanelFigure {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let root = root
-            .margin(10, 0, 0, 0)
-            .titled(&self.title, (FONT, text::TITLE))?;
-        let (w, _) = root.dim_in_pixel();
-        let entries = self.legend();
-        let lh = legend_height(&root, &entries, w as i32 - 20);
-        let (legend_area, body) = root.split_vertically(lh);
-        draw_legend(&legend_area, &entries)?;
+        let body = titled_with_legend(root, &self.title, &self.legend())?;
 
         let (x0, x1) = self.x_range();
         let areas = body.split_evenly((1, self.panels.len().max(1)));

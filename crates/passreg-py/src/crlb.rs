@@ -80,7 +80,11 @@ pub fn crlb(
             .map_err(to_py)?;
         CrlbReport::motion(&bound, &sensors)
     };
-    report.warnings.splice(0..0, warnings);
+    // The notices about keywords first.
+    let notices = warnings
+        .into_iter()
+        .map(|m| passreg::Warning::new(passreg::WarningCode::OptionNotApplicable, m));
+    report.warnings.splice(0..0, notices);
     Ok(PyCrlb { report })
 }
 
@@ -132,7 +136,17 @@ impl PyCrlb {
 
     /// The warnings of the bound (the report's `warnings`).
     #[getter]
-    fn warnings(&self) -> Vec<String> {
-        self.report.warnings.clone()
+    fn warnings(&self) -> Vec<&str> {
+        passreg::warning::messages(&self.report.warnings)
+    }
+
+    /// The codes of the warnings, in the same order (the report's `warning_codes`).
+    #[getter]
+    fn warning_codes(&self) -> Vec<&'static str> {
+        self.report
+            .warnings
+            .iter()
+            .map(|w| w.code().as_str())
+            .collect()
     }
 }

@@ -114,7 +114,10 @@ pub fn estimate(
                 ..Default::default()
             };
             let mut analysis = analyse(&sensors, &measurements, &covered.estimate, &diagnostics);
-            analysis.diagnostics.warnings.splice(0..0, warnings);
+            let notices = warnings
+                .into_iter()
+                .map(|m| passreg::Warning::new(passreg::WarningCode::OptionNotApplicable, m));
+            analysis.diagnostics.warnings.splice(0..0, notices);
             Ok::<_, passreg::Error>((covered, analysis, solve_s))
         })
         .map_err(to_py)?;
@@ -253,8 +256,16 @@ impl PyEstimate {
     /// The warnings of the estimate (the report's `diagnostics.warnings`: what the
     /// command line prints on standard error).
     #[getter]
-    fn warnings(&self) -> Vec<String> {
-        self.analysis.diagnostics.warnings.clone()
+    fn warnings(&self) -> Vec<&str> {
+        passreg::warning::messages(&self.analysis.diagnostics.warnings)
+    }
+
+    /// The codes of the warnings, in the same order (the report's
+    /// `diagnostics.warning_codes`).
+    #[getter]
+    fn warning_codes(&self) -> Vec<&'static str> {
+        let w = &self.analysis.diagnostics.warnings;
+        w.iter().map(|w| w.code().as_str()).collect()
     }
 
     /// `(read_s, solve_s)`: the time taken by the inputs (reading files, or taking the

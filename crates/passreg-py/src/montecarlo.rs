@@ -107,10 +107,16 @@ impl Experiment {
         let mut v = serde_json::to_value(report).map_err(runtime)?;
         // As `passreg montecarlo`: keywords that do not apply, then per method its failed
         // runs and the estimates that did not converge.
-        let mut warnings = self.inapplicable.clone();
+        let mut warnings: Vec<passreg::Warning> = self
+            .inapplicable
+            .iter()
+            .cloned()
+            .map(|m| passreg::Warning::new(passreg::WarningCode::OptionNotApplicable, m))
+            .collect();
         warnings.extend(report.warnings(&self.methods));
         v["settings"] = serde_json::to_value(&self.settings).map_err(runtime)?;
-        v["warnings"] = serde_json::json!(warnings);
+        v["warnings"] = serde_json::json!(passreg::warning::messages(&warnings));
+        v["warning_codes"] = serde_json::json!(passreg::warning::codes(&warnings));
         Ok(v.to_string())
     }
 }

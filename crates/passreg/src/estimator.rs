@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::geometry::Point;
 use crate::measurements::{Measurements, check_observability_preconditions};
 use crate::sensor::{Sensor, validate_sensors};
+use crate::warning::Warning;
 
 /// The estimation methods passreg implements.
 #[derive(
@@ -172,10 +173,10 @@ pub struct Estimate {
     pub cost: Option<f64>,
     /// What only this method reports.
     pub details: MethodDetails,
-    /// What the estimator found that a user must know to trust the estimate (in words; the
+    /// What the estimator found that a user must know to trust the estimate (the
     /// diagnostics report them with their own), e.g. that several optima explain the data
-    /// nearly equally well.
-    pub warnings: Vec<String>,
+    /// nearly equally well ([`crate::warning::WarningCode::SeveralSolutions`]).
+    pub warnings: Vec<Warning>,
 }
 
 impl Estimate {

@@ -44,6 +44,7 @@ pub mod simulation;
 pub mod stats;
 pub mod time;
 pub mod trajectory;
+pub mod warning;
 
 pub use config::Config;
 pub use error::{Error, Result};
@@ -52,3 +53,4 @@ pub use geometry::Point;
 pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;
 pub use trajectory::{Trajectory, TrajectoryPoint};
+pub use warning::{Warning, WarningCode};

@@ -21,6 +21,7 @@ use crate::io::degrees_exact;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::settings::EstimatorSettings;
+use crate::warning::{Warning, WarningCode};
 
 /// Wraps an angle in degrees to (−180°, 180°]; values in range are returned unchanged.
 pub fn wrap_deg(d: f64) -> f64 {
@@ -392,8 +393,10 @@ pub struct CrlbReport {
     pub condition_number: Option<f64>,
     /// (unit, sensor) pairs left out because the true position is at the sensor.
     pub dropped_at_sensor: usize,
-    /// Every warning, in words.
-    pub warnings: Vec<String>,
+    /// Every warning. In the JSON the messages are `warnings` and their codes
+    /// `warning_codes`, in the same order.
+    #[serde(flatten, with = "crate::warning::messages_and_codes")]
+    pub warnings: Vec<Warning>,
 }
 
 impl CrlbReport {
@@ -410,20 +413,23 @@ impl CrlbReport {
             .filter(|c| c.is_finite());
         let mut warnings = Vec::new();
         if bound.dropped_at_sensor > 0 {
-            warnings.push(format!(
-                "{} (scan, sensor) pair(s) left out: the true position is at the sensor, where \
+            warnings.push(Warning::new(
+                WarningCode::TruthAtSensor,
+                format!(
+                    "{} (scan, sensor) pair(s) left out: the true position is at the sensor, where \
                  its bearing is undefined",
-                bound.dropped_at_sensor
+                    bound.dropped_at_sensor
+                ),
             ));
         }
         if let Some(c) = condition
             && c > CONDITION_WARNING
         {
-            warnings.push(format!(
+            warnings.push(Warning::new(WarningCode::PoorGeometry, format!(
                 "the geometry barely determines the biases: condition number {c:.2e} of the bias \
                  information (a warning beyond {CONDITION_WARNING:.0e}); the bound is that of a \
                  poor geometry"
-            ));
+            )));
         }
         CrlbReport {
             sensors: sensors
@@ -455,12 +461,15 @@ impl CrlbReport {
         }
         let c = bound.condition_number;
         r.condition_number = c.is_finite().then_some(c);
-        r.warnings.retain(|w| !w.starts_with("the geometry barely"));
+        r.warnings.retain(|w| w.code() != WarningCode::PoorGeometry);
         if !c.is_finite() || c > CONDITION_WARNING {
-            r.warnings.push(format!(
-                "the geometry barely determines the biases (and offsets): condition number \
+            r.warnings.push(Warning::new(
+                WarningCode::PoorGeometry,
+                format!(
+                    "the geometry barely determines the biases (and offsets): condition number \
                  {c:.2e} of their information (a warning beyond {CONDITION_WARNING:.0e}); the \
                  bound is that of a poor geometry"
+                ),
             ));
         }
         r

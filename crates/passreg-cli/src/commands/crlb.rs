@@ -10,7 +10,10 @@ use passreg::ml::Motion;
 use passreg::report::CrlbReport;
 
 use crate::cli::{CrlbArgs, Format};
-use crate::output::{EXIT_WARNING, Ui, UsageError, at_most_one_dash, emit, input_name, read_input};
+use crate::output::{
+    EXIT_WARNING, Ui, UsageError, at_most_one_dash, emit, input_name, option_not_applicable,
+    read_input,
+};
 
 /// Runs the command; returns the exit status.
 pub fn run(args: CrlbArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyhow::Result<i32> {
@@ -83,7 +86,9 @@ pub fn run(args: CrlbArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyho
         )?;
         CrlbReport::motion(&bound, &sensors)
     };
-    report.warnings.splice(0..0, warnings);
+    report
+        .warnings
+        .splice(0..0, warnings.into_iter().map(option_not_applicable));
     let body = match args.report.format {
         Format::Json => serde_json::to_string_pretty(&report)? + "\n",
         Format::Text => {
@@ -125,7 +130,7 @@ pub fn run(args: CrlbArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyho
     };
     emit(&body, args.report.output.as_deref())?;
     for w in &report.warnings {
-        ui.warn(w);
+        ui.warn(w.message());
     }
     Ok(if args.fail_on_warning && !report.warnings.is_empty() {
         EXIT_WARNING

@@ -10,7 +10,9 @@ use passreg::settings::{EstimatorSettings, build_estimators};
 
 use super::estimate::given;
 use crate::cli::{Format, MontecarloArgs};
-use crate::output::{Ui, UsageError, emit};
+use passreg::Warning;
+
+use crate::output::{Ui, UsageError, emit, option_not_applicable};
 
 /// Runs the command; returns the exit status.
 pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow::Result<i32> {
@@ -48,6 +50,7 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
     };
 
     let mut warnings = motion_warnings;
+
     if motion.motion != passreg::ml::Motion::None
         && methods.iter().any(|&m| m != passreg::Method::Ml)
     {
@@ -90,6 +93,8 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
     if let Some(why) = report.every_estimate_failed() {
         return Err(UsageError(format!("every estimate of every run failed: {why}")).into());
     }
+    // The notices about options first, then those of the experiment.
+    let mut warnings: Vec<Warning> = warnings.into_iter().map(option_not_applicable).collect();
     warnings.extend(report.warnings(&methods));
     let text = match args.report.format {
         Format::Json => {
@@ -98,14 +103,15 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
                 MonteCarloSettings::new(&methods, &settings, args.min_crossing_deg, args.scan_step)
                     .with_time(&settings, timed),
             )?;
-            v["warnings"] = serde_json::json!(warnings);
+            v["warnings"] = serde_json::json!(passreg::warning::messages(&warnings));
+            v["warning_codes"] = serde_json::json!(passreg::warning::codes(&warnings));
             serde_json::to_string_pretty(&v)? + "\n"
         }
         Format::Text => text_report(&report, &methods, epsilon_rad.to_degrees()),
     };
     emit(&text, args.report.output.as_deref())?;
     for w in &warnings {
-        ui.warn(w);
+        ui.warn(w.message());
     }
     Ok(0)
 }

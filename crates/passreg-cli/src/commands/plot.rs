@@ -418,7 +418,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyho
         .context("drawing the histogram")?,
     ];
     for w in &analysis.diagnostics.warnings {
-        ui.warn(w);
+        ui.warn(w.message());
     }
     let mut out = String::new();
     for f in &files {

@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::refit::UnitFit;
 use crate::estimator::Termination;
 use crate::measurements::UnitAt;
+use crate::warning::Warning;
 
 /// Why a unit took no part in the estimate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -175,6 +176,8 @@ pub struct Diagnostics {
     pub dropped: Dropped,
     /// Units next to a reporting sensor ([`super::NEAR_SENSOR_FRACTION`]).
     pub near_sensor: Vec<NearSensor>,
-    /// Every warning, in words.
-    pub warnings: Vec<String>,
+    /// Every warning: the estimator's first, then those of the analysis. In the JSON the
+    /// messages are `warnings` and their codes `warning_codes`, in the same order.
+    #[serde(flatten, with = "crate::warning::messages_and_codes")]
+    pub warnings: Vec<Warning>,
 }

@@ -46,6 +46,7 @@ use crate::information::bias_information;
 use crate::measurements::Measurements;
 use crate::observability::normal_quantile;
 use crate::sensor::Sensor;
+use crate::warning::{Warning, WarningCode};
 use refit::refit_positions;
 
 /// p-value of the χ² test below which the fit is a warning: the residuals are larger than
@@ -480,19 +481,26 @@ pub fn analyse(
     // The warnings: the estimator's own first, then those of the analysis.
     let mut warnings = estimate.warnings.clone();
     if !estimate.termination.is_converged() {
-        warnings.push(format!(
-            "{} did not converge after {} iterations ({}); the estimate is printed as it stands",
-            estimate.method.label(),
-            estimate.iterations,
-            estimate.termination
+        warnings.push(Warning::new(
+            WarningCode::NotConverged,
+            format!(
+                "{} did not converge after {} iterations ({}); the estimate is printed as it \
+                 stands",
+                estimate.method.label(),
+                estimate.iterations,
+                estimate.termination
+            ),
         ));
     }
     let without: Vec<usize> = (0..n).filter(|&i| !estimated[i]).collect();
     if !without.is_empty() {
-        warnings.push(format!(
-            "sensor(s) {} have no usable measurement (none in a scan seen by three or more \
+        warnings.push(Warning::new(
+            WarningCode::SensorWithoutData,
+            format!(
+                "sensor(s) {} have no usable measurement (none in a scan seen by three or more \
              sensors): left out, their biases are not estimated",
-            sensor_names(sensors, &without)
+                sensor_names(sensors, &without)
+            ),
         ));
     }
     if let Some(p) = chi2_p_value
@@ -503,22 +511,25 @@ pub fn analyse(
         } else {
             "p < 1e-300".into()
         };
-        warnings.push(format!(
+        warnings.push(Warning::new(WarningCode::Chi2High, format!(
             "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
              for {dof} degrees of freedom, {p}): outliers, a wrong sigma_deg, or a moving \
              sensor (estimate-sigma estimates each sensor's noise from the residuals)"
-        ));
+        )));
     }
     if condition.is_nan() || condition > CONDITION_WARNING {
-        warnings.push(format!(
-            "the geometry barely determines the biases: condition number {} of the bias \
+        warnings.push(Warning::new(
+            WarningCode::PoorGeometry,
+            format!(
+                "the geometry barely determines the biases: condition number {} of the bias \
              information (a warning beyond {CONDITION_WARNING:.0e}); the standard deviations \
              and the biases may be far off",
-            if condition.is_finite() {
-                format!("{condition:.2e}")
-            } else {
-                "infinite".into()
-            }
+                if condition.is_finite() {
+                    format!("{condition:.2e}")
+                } else {
+                    "infinite".into()
+                }
+            ),
         ));
     }
     warnings.extend(large_std_warning(sensors, estimate, &estimated));
@@ -531,7 +542,7 @@ pub fn analyse(
             k.dedup();
             k.len()
         };
-        warnings.push(format!(
+        warnings.push(Warning::new(WarningCode::NearSensor, format!(
             "{units_near} unit(s) lie within {near:.4} of a sensor that reports them ({} of the \
              largest distance between sensors; first: {}{} {}, {:.4} from {}): the bearing of \
              a target at its own sensor is undefined; is it the sensor's own platform?",
@@ -545,7 +556,7 @@ pub fn analyse(
             first.at,
             first.distance,
             first.sensor
-        ));
+        )));
     }
 
     Analysis {
@@ -578,18 +589,21 @@ fn large_std_warning(
     sensors: &[Sensor],
     estimate: &Estimate,
     estimated: &[bool],
-) -> Option<String> {
+) -> Option<Warning> {
     let std = estimate.std_rad();
     let (i, worst) = (0..sensors.len())
         .filter(|&i| estimated[i] && std[i].is_finite())
         .map(|i| (i, std[i].to_degrees()))
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     (worst > LARGE_STD_DEG).then(|| {
-        format!(
-            "the data barely determine the biases: the standard deviation of sensor {}'s \
+        Warning::new(
+            WarningCode::LargeStd,
+            format!(
+                "the data barely determine the biases: the standard deviation of sensor {}'s \
              bias is {worst:.1}° (a warning beyond {LARGE_STD_DEG}°); the estimate says little \
              about the biases",
-            sensors[i].id
+                sensors[i].id
+            ),
         )
     })
 }

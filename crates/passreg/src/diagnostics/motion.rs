@@ -20,6 +20,7 @@ use crate::estimator::{Estimate, MlDetails};
 use crate::measurements::Measurements;
 use crate::ml::MotionDetails;
 use crate::sensor::Sensor;
+use crate::warning::{Warning, WarningCode};
 
 /// The analysis of `estimate`, made with a motion model (module docs).
 pub(super) fn analyse_motion(
@@ -172,11 +173,15 @@ pub(super) fn analyse_motion(
 
     let mut warnings = estimate.warnings.clone();
     if !estimate.termination.is_converged() {
-        warnings.push(format!(
-            "{} did not converge after {} iterations ({}); the estimate is printed as it stands",
-            estimate.method.label(),
-            estimate.iterations,
-            estimate.termination
+        warnings.push(Warning::new(
+            WarningCode::NotConverged,
+            format!(
+                "{} did not converge after {} iterations ({}); the estimate is printed as it \
+                 stands",
+                estimate.method.label(),
+                estimate.iterations,
+                estimate.termination
+            ),
         ));
     }
     if let Some(p) = chi2_p_value
@@ -187,41 +192,50 @@ pub(super) fn analyse_motion(
         } else {
             "p < 1e-300".into()
         };
-        warnings.push(format!(
-            "the residuals are larger than the noise in the sensor file and the motion model \
+        warnings.push(Warning::new(
+            WarningCode::Chi2High,
+            format!(
+                "the residuals are larger than the noise in the sensor file and the motion model \
              explain (χ² = {cost:.1} for {dof} degrees of freedom, {p}): outliers, a wrong \
              sigma_deg, a manoeuvring target (motion {}; with ncv a larger process-noise), or \
              clock offsets",
-            md.motion.name()
+                md.motion.name()
+            ),
         ));
     }
     if !condition.is_finite() || condition > CONDITION_WARNING {
-        warnings.push(format!(
-            "the geometry barely determines the biases (and offsets): condition number {} of \
+        warnings.push(Warning::new(
+            WarningCode::PoorGeometry,
+            format!(
+                "the geometry barely determines the biases (and offsets): condition number {} of \
              their information (a warning beyond {CONDITION_WARNING:.0e}); the standard \
              deviations and the biases may be far off",
-            if condition.is_finite() {
-                format!("{condition:.2e}")
-            } else {
-                "infinite".into()
-            }
+                if condition.is_finite() {
+                    format!("{condition:.2e}")
+                } else {
+                    "infinite".into()
+                }
+            ),
         ));
     }
     warnings.extend(super::large_std_warning(sensors, estimate, &vec![true; n]));
     if let Some(first) = near_sensor.first() {
-        warnings.push(format!(
-            "{} track position(s) lie within {near:.4} of a sensor that reports them (first: \
+        warnings.push(Warning::new(
+            WarningCode::NearSensor,
+            format!(
+                "{} track position(s) lie within {near:.4} of a sensor that reports them (first: \
              {}{} {}, {:.4} from {}): the bearing of a target at its own sensor is undefined",
-            near_sensor.len(),
-            first
-                .target
-                .as_ref()
-                .map(|t| format!("target {t} "))
-                .unwrap_or_default(),
-            first.at.key(),
-            first.at,
-            first.distance,
-            first.sensor
+                near_sensor.len(),
+                first
+                    .target
+                    .as_ref()
+                    .map(|t| format!("target {t} "))
+                    .unwrap_or_default(),
+                first.at.key(),
+                first.at,
+                first.distance,
+                first.sensor
+            ),
         ));
     }
 

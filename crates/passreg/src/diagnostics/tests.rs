@@ -114,9 +114,7 @@ fn wild_azimuths_are_outliers_and_a_warning() {
     let d = analyse(&sensors, &bad, &est, &DiagnosticsOptions::default()).diagnostics;
     assert!(d.chi2_p_value.unwrap() < 1e-6);
     assert!(
-        d.warnings
-            .iter()
-            .any(|w| w.contains("larger than the noise")),
+        d.warnings.iter().any(|w| w.code() == WarningCode::Chi2High),
         "{:?}",
         d.warnings
     );
@@ -219,7 +217,7 @@ fn estimated_sigma_recovers_the_true_noise() {
                 .diagnostics
                 .warnings
                 .iter()
-                .any(|w| w.contains("larger than the noise"));
+                .any(|w| w.code() == WarningCode::Chi2High);
             assert_eq!(warns, scale > 1.0, "{:?}", a.diagnostics.warnings);
         }
     }
@@ -275,7 +273,7 @@ fn ill_conditioning_is_named() {
     assert!(
         d.warnings
             .iter()
-            .any(|w| w.contains("barely determines") && w.contains("e10")),
+            .any(|w| w.code() == WarningCode::PoorGeometry && w.message().contains("e10")),
         "{:?}",
         d.warnings
     );
@@ -317,7 +315,7 @@ fn dropped_units_and_close_passes() {
     assert!(
         d.warnings
             .iter()
-            .any(|w| w.contains("of a sensor that reports them")),
+            .any(|w| w.code() == WarningCode::NearSensor),
         "{:?}",
         d.warnings
     );
@@ -467,7 +465,11 @@ fn motion_estimates_are_analysed_at_their_tracks() {
         if offsets {
             assert!(p > 1e-3, "{motion:?}: {:?}", d.warnings);
         } else {
-            assert!(p < 1e-6 && d.warnings.iter().any(|w| w.contains("clock offsets")));
+            assert!(
+                p < 1e-6
+                    && d.warnings.iter().any(|w| w.code() == WarningCode::Chi2High
+                        && w.message().contains("clock offsets"))
+            );
         }
         assert_eq!(d.dropped.units, 0);
         assert!(a.units.iter().all(|u| u.used));

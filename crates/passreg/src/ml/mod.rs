@@ -127,6 +127,7 @@ use crate::geometry::Point;
 use crate::information::{MIN_RECIPROCAL_CONDITION, covariance_from_information};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+use crate::warning::{Warning, WarningCode};
 use evaluate::Evaluator;
 use search::{plausible, weakly_determined};
 use start::{Start, fill_missing_starts, needs_two_stages};
@@ -462,11 +463,11 @@ impl MlEstimator {
         let mut warnings = Vec::new();
         let unresolved = unresolved_units(sensors, &positions);
         if unresolved > 0 {
-            warnings.push(format!(
+            warnings.push(Warning::new(WarningCode::UnresolvedUnits, format!(
                 "{unresolved} unit(s) have no resolved position (their bearing lines are nearly \
                  parallel: the estimate puts them more than {UNRESOLVED_SPREADS:.0} times the \
                  extent of the sensor field away); the fit may have other optima"
-            ));
+            )));
         }
         Ok(Estimate {
             method: Method::Ml,

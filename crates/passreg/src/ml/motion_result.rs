@@ -17,6 +17,7 @@ use crate::estimator::{Estimate, Method, MethodDetails, MlDetails};
 use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+use crate::warning::{Warning, WarningCode};
 
 /// The estimate at the solution `sol` of the blocks `tracks`, with `cov_g` the covariance of
 /// every global unknown (biases, then offsets), `offset_of` the offset index of every
@@ -96,9 +97,12 @@ pub(crate) fn estimate_of(
     let bias: Vec<f64> = sol.beta[..n].to_vec();
     let mut warnings = Vec::new();
     if dropped > 0 {
-        warnings.push(format!(
-            "{dropped} target(s) left out: too little data for the motion model (at least two \
+        warnings.push(Warning::new(
+            WarningCode::TargetsLeftOut,
+            format!(
+                "{dropped} target(s) left out: too little data for the motion model (at least two \
              times and five rows each) or bearings that do not determine the track"
+            ),
         ));
     }
     Estimate {

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, MethodDetails};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
+use crate::warning::{Warning, WarningCode};
 
 impl MlEstimator {
     /// The global search after a doubtful `first` (see the module docs); the estimate is
@@ -79,24 +80,30 @@ impl MlEstimator {
             && best.converged()
             && rival - best.cost.unwrap_or(0.0) < AMBIGUITY_CHI2
         {
-            best.warnings.push(format!(
-                "several solutions explain the data nearly equally well (another set of biases \
+            best.warnings.push(Warning::new(
+                WarningCode::SeveralSolutions,
+                format!(
+                    "several solutions explain the data nearly equally well (another set of biases \
                  fits with a cost only {:.1} higher, χ² units): the geometry barely \
                  determines the biases",
-                rival - best.cost.unwrap_or(0.0)
+                    rival - best.cost.unwrap_or(0.0)
+                ),
             ));
         } else if let MethodDetails::Ml(d) = &best.details
             && best.converged()
             && d.condition_number.is_finite()
             && d.condition_number > POORLY_DETERMINED
         {
-            best.warnings.push(format!(
-                "the geometry determines the biases poorly (scaled condition number {:.0}, \
+            best.warnings.push(Warning::new(
+                WarningCode::PoorlyDetermined,
+                format!(
+                    "the geometry determines the biases poorly (scaled condition number {:.0}, \
                  beyond {POORLY_DETERMINED:.0}): the search found no other \
                  solution, but along the least determined combination of biases the cost is \
                  nearly flat and one may exist; more targets, or sensors spread wider, would \
                  settle it",
-                d.condition_number
+                    d.condition_number
+                ),
             ));
         }
         if let MethodDetails::Ml(d) = &mut best.details {

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::estimator::Method;
+use crate::warning::{Warning, WarningCode};
 
 /// The result of [`super::run_monte_carlo`] (or of [`super::reduce()`]). Degrees throughout.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -46,30 +47,36 @@ impl MonteCarloReport {
 
     /// The warnings of the experiment, per method in the order of `methods`: its failed
     /// runs (with the first reason) and its estimates that did not converge.
-    pub fn warnings(&self, methods: &[Method]) -> Vec<String> {
+    pub fn warnings(&self, methods: &[Method]) -> Vec<Warning> {
         let mut out = Vec::new();
         for m in methods {
             let Some(r) = self.methods.get(m.name()) else {
                 continue;
             };
             if r.failures > 0 {
-                out.push(format!(
-                    "{}: {} of {} runs failed ({})",
-                    m.name(),
-                    r.failures,
-                    self.runs,
-                    r.failure_reasons
-                        .first()
-                        .map(|f| f.message.as_str())
-                        .unwrap_or("")
+                out.push(Warning::new(
+                    WarningCode::RunsFailed,
+                    format!(
+                        "{}: {} of {} runs failed ({})",
+                        m.name(),
+                        r.failures,
+                        self.runs,
+                        r.failure_reasons
+                            .first()
+                            .map(|f| f.message.as_str())
+                            .unwrap_or("")
+                    ),
                 ));
             }
             if r.converged < r.estimates {
-                out.push(format!(
-                    "{}: {} of {} estimates did not converge",
-                    m.name(),
-                    r.estimates - r.converged,
-                    r.estimates
+                out.push(Warning::new(
+                    WarningCode::NotConverged,
+                    format!(
+                        "{}: {} of {} estimates did not converge",
+                        m.name(),
+                        r.estimates - r.converged,
+                        r.estimates
+                    ),
                 ));
             }
         }

@@ -390,9 +390,12 @@ fn failed_runs_keep_the_estimator_error() {
     // The warnings name the failed runs with their reason; ML, whose runs all worked, has none.
     assert_eq!(
         report.warnings(&[Method::Ml, Method::Mlr]),
-        vec![format!(
-            "mlr: {} of 20 runs failed (biases not observable: test failure)",
-            failed.len()
+        vec![crate::warning::Warning::new(
+            crate::warning::WarningCode::RunsFailed,
+            format!(
+                "mlr: {} of 20 runs failed (biases not observable: test failure)",
+                failed.len()
+            )
         )]
     );
     assert_eq!(report.every_estimate_failed(), None);

@@ -26,8 +26,8 @@ use passreg::{Measurements, Sensor};
 
 use crate::cli::{EstimateArgs, Format};
 use crate::output::{
-    EXIT_WARNING, Ui, UsageError, at_most_one_dash, input_name, is_dash, read_input, write_atomic,
-    write_stderr, write_stdout,
+    EXIT_WARNING, Ui, UsageError, at_most_one_dash, input_name, is_dash, option_not_applicable,
+    read_input, write_atomic, write_stderr, write_stdout,
 };
 
 /// Whether the option `id` was given on the command line (not its default).
@@ -165,7 +165,10 @@ pub fn estimate_and_analyse(
         ..Default::default()
     };
     let mut analysis = analyse(sensors, measurements, &covered.estimate, &options);
-    analysis.diagnostics.warnings.splice(0..0, warnings);
+    analysis
+        .diagnostics
+        .warnings
+        .splice(0..0, warnings.into_iter().map(option_not_applicable));
     Ok(Outcome {
         covered,
         analysis,
@@ -341,7 +344,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
     }
     let warnings = &report.diagnostics.warnings;
     for w in warnings {
-        ui.warn(w);
+        ui.warn(w.message());
     }
     Ok(
         if args.fail_on_warning && (!report.converged || !warnings.is_empty()) {

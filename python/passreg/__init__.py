@@ -70,14 +70,26 @@ _table_in = _tables.table_in
 
 
 class PassregWarning(UserWarning):
-    """A warning of passreg (an estimate that did not converge, an ignored option, …)."""
+    """A warning of passreg (an estimate that did not converge, an ignored option, …).
+
+    ``str(w)`` is the message, in words; :attr:`code` is its stable code (lower snake case,
+    e.g. ``"chi2_high"``, ``"option_not_applicable"``; the table is docs/warnings.md).
+    Match the code, not the message, which may be reworded."""
+
+    def __init__(self, message: str, code: Optional[str] = None) -> None:
+        super().__init__(message)
+        #: The warning's stable code (``None`` only for a warning raised by hand).
+        self.code = code
 
 
-def _warn(messages: Sequence[str], stacklevel: int = 3) -> None:
-    """Issues each message as a :class:`PassregWarning`, pointing at the caller of the
-    public function (``stacklevel`` counts this function and the public one)."""
-    for m in messages:
-        _warnings.warn(m, PassregWarning, stacklevel=stacklevel)
+def _warn(
+    messages: Sequence[str], codes: Sequence[Optional[str]], stacklevel: int = 3
+) -> None:
+    """Issues each message with its code as a :class:`PassregWarning`, pointing at the
+    caller of the public function (``stacklevel`` counts this function and the public
+    one)."""
+    for m, c in zip(messages, codes):
+        _warnings.warn(PassregWarning(m, c), stacklevel=stacklevel)
 
 
 def estimate(
@@ -142,7 +154,7 @@ def estimate(
         method,
         options or None,
     )
-    _warn(native.warnings)
+    _warn(native.warnings, native.warning_codes)
     return EstimateResult(native)
 
 
@@ -166,7 +178,7 @@ def crlb(
         None if measurements is None else _table_in(measurements, "measurements"),
         options or None,
     )
-    _warn(native.warnings)
+    _warn(native.warnings, native.warning_codes)
     return CrlbResult(native)
 
 
@@ -197,7 +209,7 @@ def simulate(
     convert it). The command line's warnings (``time_format`` for a scenario of scans, a
     target at a sensor's own position) are issued as :class:`PassregWarning`."""
     s, m, t, warnings = _passreg.simulate(_scenario(scenario), seed, time_format)
-    _warn(warnings)
+    _warn([m for _, m in warnings], [c for c, _ in warnings])
     return Simulation(
         _tables.table_out(s, frame), _tables.table_out(m, frame), _tables.table_out(t, frame)
     )
@@ -233,7 +245,7 @@ def montecarlo(
         _scenario(scenario), runs, seed, list(methods), scan_step, options or None
     )
     report = json.loads(text)
-    _warn(report["warnings"])
+    _warn(report["warnings"], report["warning_codes"])
     return report
 
 

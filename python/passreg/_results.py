@@ -88,6 +88,12 @@ class EstimateResult:
         return self._native.warnings
 
     @property
+    def warning_codes(self) -> List[str]:
+        """The stable codes of :attr:`warnings`, in the same order (the report's
+        ``diagnostics.warning_codes``; docs/warnings.md)."""
+        return self._native.warning_codes
+
+    @property
     def sensors_without_data(self) -> List[str]:
         """The ids of the sensors without usable data (their biases are NaN here and
         ``null`` in the report), in sensor order."""
@@ -183,6 +189,12 @@ class CrlbResult:
         """The warnings of the bound (the report's ``warnings``; also issued as
         :class:`passreg.PassregWarning`)."""
         return self._native.warnings
+
+    @property
+    def warning_codes(self) -> List[str]:
+        """The stable codes of :attr:`warnings`, in the same order (the report's
+        ``warning_codes``; docs/warnings.md)."""
+        return self._native.warning_codes
 
     def to_frame(self) -> Any:
         """The sensors as a pandas DataFrame (index ``id``, column ``crlb_std_deg``)."""

@@ -103,7 +103,7 @@ def sweep(
         for i, s in enumerate(items)
     ]
     for r in reports:
-        _warn(r["warnings"], stacklevel=4)  # _warn, this sweep, passreg.sweep
+        _warn(r["warnings"], r["warning_codes"], stacklevel=4)  # _warn, this sweep, passreg.sweep
     if labels is not None:
         return dict(zip(labels, reports))
     return reports

@@ -31,7 +31,10 @@ def test_to_dict_is_the_cli_json_for_paths(cli, data, scenario, method):
         r = passreg.estimate(files["sensors"], str(files["measurements"]), method=method)
     # Every warning of the estimate (e.g. an implausible fit of an MLR on the blind-spot
     # case) is issued, as the command line prints it.
-    assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == r.warnings
+    ours = [w.message for w in caught if w.category is passreg.PassregWarning]
+    assert [str(w) for w in ours] == r.warnings
+    # Each carries its stable code, the report's warning_codes.
+    assert [w.code for w in ours] == r.warning_codes == r.to_dict()["diagnostics"]["warning_codes"]
     expected = cli_estimate(cli, files, method)
     got = r.to_dict()
     assert set(got) == set(expected)
@@ -179,7 +182,8 @@ def test_not_converged_warns_and_matches_the_cli(cli, data):
     with pytest.warns(passreg.PassregWarning) as caught:
         r = passreg.estimate(files["sensors"], files["measurements"], "mlr", max_iterations=2)
     assert r.converged is False
-    assert r.warnings[0].startswith("MLR did not converge after 2 iterations")
+    assert r.warning_codes[0] == "not_converged"
+    assert caught[0].message.code == "not_converged"
     assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == r.warnings
     expected = cli_estimate(cli, files, "mlr", "--max-iterations", "2")
     assert expected["converged"] is False
@@ -196,6 +200,7 @@ def test_a_keyword_the_method_ignores_warns_by_its_name(data):
     names = ["epsilon_deg", "primary", "min_crossing_deg"]
     assert r.warnings == [f'{k} does not apply to method "ml" (exact ML); ignored' for k in names]
     assert [str(w.message) for w in caught] == r.warnings
+    assert {w.message.code for w in caught} == {"option_not_applicable"}
     assert set(r.to_dict()["settings"]) == {"max_iterations"}  # what ML used, nothing ignored
 
 

@@ -25,7 +25,9 @@ def test_montecarlo_is_the_cli_summary(cli, scenario, kwargs, flags):
         warnings.simplefilter("always")
         got = passreg.montecarlo(scenario, runs=12, seed=5, **kwargs)
     # The summary's warnings, what the command line prints on standard error, are issued.
-    assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == got["warnings"]
+    ours = [w.message for w in caught if w.category is passreg.PassregWarning]
+    assert [str(w) for w in ours] == got["warnings"]
+    assert [w.code for w in ours] == got["warning_codes"]
     expected = cli.json("montecarlo", "--scenario", scenario, "--runs", "12", "--seed", "5", *flags)
     assert set(got) == set(expected)
     assert without_timings(got) == as_python(expected)

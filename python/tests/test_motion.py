@@ -365,8 +365,10 @@ def test_crlb_refuses_as_the_cli(cli, data, async_four):
     # A keyword that does not apply: the command line's warning.
     args, options, flags = cases[2]
     expected = cli.json("crlb", "--sensors", args[0], "--trajectory", args[1], *flags)
-    with pytest.warns(passreg.PassregWarning, match="scan_period applies to a scan column"):
+    with pytest.warns(passreg.PassregWarning, match="scan_period") as caught:
         b = passreg.crlb(*args, **options)
+    assert caught[0].message.code == "option_not_applicable"
+    assert b.warning_codes[0] == "option_not_applicable"
     assert b.to_dict() == as_python(expected)
 
 
@@ -415,6 +417,7 @@ def test_simulate_time_format_of_a_scenario_of_scans_warns_as_the_cli(cli, tmp_p
     with pytest.warns(passreg.PassregWarning) as caught:
         sim = passreg.simulate("paper", time_format="iso")
     assert [str(w.message) for w in caught] == [python_names(warning)]
+    assert [w.message.code for w in caught] == ["option_not_applicable"]
     assert "scan" in sim.measurements
     with pytest.raises(passreg.InputError, match="time_format"):
         passreg.simulate("paper", time_format="hours")

@@ -845,8 +845,12 @@ fn crlb_leaves_out_a_target_on_a_sensor_with_a_warning() {
     let tp = write(dir.path(), "trajectory.csv", t.as_bytes());
     let (code, out, err) = run_json(&["crlb"], &[("--sensors", &sp), ("--trajectory", &tp)]);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("1 (scan, sensor) pair(s) left out"), "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(util::warning_codes(&v), ["truth_at_sensor"], "{err}");
+    assert!(
+        v["warnings"][0].as_str().unwrap().starts_with("1 "),
+        "{err}"
+    );
     assert_eq!(v["units"], 29);
     for s in v["sensors"].as_array().unwrap() {
         assert!(s["crlb_std_deg"].as_f64().unwrap().is_finite());

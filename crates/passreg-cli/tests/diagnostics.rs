@@ -99,9 +99,7 @@ fn wild_azimuths_are_listed_and_warned_about() {
         assert!(d["chi2_p_value"].as_f64().unwrap() < 1e-3, "{method}: {d}");
         let warnings = warnings_of(&v);
         assert!(
-            warnings.iter().any(|w| w
-                .contains("the residuals are larger than the noise in the sensor file explains")
-                && w.contains("outliers, a wrong sigma_deg, or a moving sensor")),
+            util::warning_codes(d).contains(&"chi2_high".to_string()),
             "{warnings:?}"
         );
         assert_eq!(warning_lines(&stderr_of(&a)), warnings);
@@ -175,7 +173,7 @@ fn estimate_sigma_reports_the_noise_of_the_residuals() {
             .unwrap();
     }
     assert!((dof - v["diagnostics"]["dof"].as_f64().unwrap()).abs() < 1e-6);
-    assert!(warnings_of(&v).iter().any(|w| w.contains("estimate-sigma")));
+    assert!(util::warning_codes(&v["diagnostics"]).contains(&"chi2_high".to_string()));
     // Without the flag the key is absent.
     let v = json_of(&estimate(&sp, &mp, &["--format", "json"]).success());
     assert!(v["sensors"][0].get("sigma_deg_estimated").is_none());
@@ -225,9 +223,10 @@ fn ill_conditioning_is_named_by_crlb_and_estimate() {
     assert!(c > 1e10, "{c:e}");
     let err = stderr_of(&a);
     assert!(
-        err.contains("barely determines the biases") && err.contains("e10"),
+        util::warning_codes(&v).contains(&"poor_geometry".to_string()),
         "{err}"
     );
+    assert!(err.contains("e10"), "the figure is named: {err}");
     assert_eq!(warning_lines(&err), warnings_of_crlb(&v));
     util::passreg()
         .args(["crlb", "--fail-on-warning", "--sensors"])
@@ -245,8 +244,11 @@ fn ill_conditioning_is_named_by_crlb_and_estimate() {
                 let v = util::json(&out.stdout);
                 let w = warnings_of(&v);
                 // No std of tens of degrees as if it were an answer.
+                let codes = util::warning_codes(&v["diagnostics"]);
                 assert!(
-                    w.iter().any(|w| w.contains("barely determine")),
+                    codes
+                        .iter()
+                        .any(|c| c == "poor_geometry" || c == "large_std"),
                     "{method}: {w:?}"
                 );
                 assert_eq!(warning_lines(&err), w);
@@ -293,10 +295,12 @@ fn not_converged_fails_on_warning_with_the_full_report() {
     assert_eq!(v["diagnostics"]["termination"], "max_iterations");
     assert_eq!(v["sensors"].as_array().unwrap().len(), 3);
     let w = warnings_of(&v);
-    assert!(
-        w[0].contains("did not converge after 2 iterations"),
+    assert_eq!(
+        util::warning_codes(&v["diagnostics"])[0],
+        "not_converged",
         "{w:?}"
     );
+    assert!(w[0].contains("after 2 iterations"), "{w:?}");
     assert_eq!(warning_lines(&stderr_of(&a)), w);
     // Clean and converged: exit 0 even with the flag.
     estimate(&s, &m, &["--fail-on-warning"]).success();

@@ -156,7 +156,12 @@ fn not_converged_still_prints_with_a_warning() {
     assert_eq!(v["converged"], false);
     assert_eq!(v["iterations"], 1);
     let err = String::from_utf8_lossy(&out.get_output().stderr);
-    assert!(err.contains("warning") && err.contains("converge"), "{err}");
+    assert_eq!(
+        util::warning_codes(&v["diagnostics"]),
+        ["not_converged"],
+        "{err}"
+    );
+    assert!(err.contains("passreg: warning: "), "{err}");
 }
 
 #[test]

@@ -125,7 +125,10 @@ fn not_converged_still_prints_with_a_warning() {
     assert_eq!(v["converged"], false);
     assert_eq!(v["iterations"], 2);
     let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
-    assert!(err.to_lowercase().contains("converge"), "{err}");
+    assert!(
+        util::warning_codes(&v["diagnostics"]).contains(&"not_converged".to_string()),
+        "{err}"
+    );
 }
 
 #[test]

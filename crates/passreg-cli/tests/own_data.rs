@@ -207,8 +207,11 @@ fn sensors_without_usable_data() {
         assert!(sensors[3]["error_deg"].is_null() && sensors[3]["true_bias_deg"] == 2.0);
         assert_eq!(v["sensors_without_data"], serde_json::json!(["D", "E"]));
         let err = stderr_of(&a);
+        let codes = util::warning_codes(&v["diagnostics"]);
+        let k = codes.iter().position(|c| c == "sensor_without_data");
+        let w = k.map(|k| v["diagnostics"]["warnings"][k].as_str().unwrap().to_owned());
         assert!(
-            err.contains("warning: sensor(s) D, E have no usable measurement"),
+            w.is_some_and(|w| w.contains("D, E") && err.contains(&w)),
             "{err}"
         );
         assert_eq!(v["diagnostics"]["per_sensor"][3]["measurements_used"], 0);

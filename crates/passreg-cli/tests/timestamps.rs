@@ -158,11 +158,13 @@ fn time_tolerance_groups_the_rows_of_a_scan() {
     // On scans it warns.
     let [s2, m2, _] = write_paper(dir.path(), true, |_, _| true);
     let a = estimate(&s2, &m2, &["--format", "json", "--time-tolerance", "0.5"]).success();
+    let d = &json_of(&a)["diagnostics"];
+    assert_eq!(util::warning_codes(d)[0], "option_not_applicable");
     assert!(
-        json_of(&a)["diagnostics"]["warnings"][0]
+        d["warnings"][0]
             .as_str()
             .unwrap()
-            .contains("--time-tolerance applies to a time column"),
+            .contains("--time-tolerance"),
         "{}",
         stderr_of(&a)
     );

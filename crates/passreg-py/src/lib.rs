@@ -25,6 +25,7 @@ use passreg::Method;
 use passreg::io::ReadOptions;
 use passreg::simulation::{at_sensor, run_rng, simulate as simulate_scenario};
 use passreg::time::{TimeAxis, TimeFormat};
+use passreg::warning::WarningCode;
 
 use errors::{InputError, input};
 use scenario::PyScenario;
@@ -60,8 +61,9 @@ pub(crate) fn scenario_of(ob: &Bound<'_, PyAny>) -> PyResult<Py<PyScenario>> {
 
 /// One simulated data set of a scenario: ChaCha8 stream 0 of `seed` (the data of
 /// `passreg simulate --seed` and of Monte Carlo run 0), as three column dicts, and the
-/// warnings of `passreg simulate`. `time_format` (`seconds`, `iso`) is how the times of a
-/// scenario in continuous time are written (scans stay scans, with a warning).
+/// warnings of `passreg simulate` as (code, message) pairs. `time_format` (`seconds`,
+/// `iso`) is how the times of a scenario in continuous time are written (scans stay scans,
+/// with a warning).
 #[pyfunction]
 #[pyo3(signature = (scenario, seed, time_format = "seconds"))]
 #[allow(clippy::type_complexity)]
@@ -74,7 +76,7 @@ fn simulate<'py>(
     Bound<'py, PyDict>,
     Bound<'py, PyDict>,
     Bound<'py, PyDict>,
-    Vec<String>,
+    Vec<(&'static str, String)>,
 )> {
     let format = match time_format {
         "seconds" => TimeFormat::Seconds,
@@ -98,10 +100,13 @@ fn simulate<'py>(
                 .with_time_axis(Some(TimeAxis { format, ..axis }));
             sim.truth_time = sim.truth_time.map(|a| TimeAxis { format, ..a });
         }
-        None if format != TimeFormat::Seconds => warnings.push(format!(
-            "time_format applies to scenarios in continuous time; scenario {} has scans; \
-             ignored",
-            sc.name
+        None if format != TimeFormat::Seconds => warnings.push((
+            WarningCode::OptionNotApplicable,
+            format!(
+                "time_format applies to scenarios in continuous time; scenario {} has scans; \
+                 ignored",
+                sc.name
+            ),
         )),
         None => {}
     }
@@ -117,16 +122,19 @@ fn simulate<'py>(
         })
         .sum::<usize>();
     if at > 0 {
-        warnings.push(format!(
-            "{at} (target, scan, sensor) bearing(s) not written: the target is at the sensor's \
-             own position, where its bearing is undefined"
+        warnings.push((
+            WarningCode::TruthAtSensor,
+            format!(
+                "{at} (target, scan, sensor) bearing(s) not written: the target is at the \
+                 sensor's own position, where its bearing is undefined"
+            ),
         ));
     }
     Ok((
         tables::sensor_columns(py, &sim.sensors)?,
         tables::measurement_columns(py, &sim.sensors, &sim.measurements)?,
         tables::trajectory_columns(py, &sim.truth, sim.truth_time)?,
-        warnings,
+        warnings.into_iter().map(|(c, m)| (c.as_str(), m)).collect(),
     ))
 }
 

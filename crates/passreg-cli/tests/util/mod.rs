@@ -25,6 +25,20 @@ pub fn json_of(a: &assert_cmd::assert::Assert) -> Value {
     json(&a.get_output().stdout)
 }
 
+/// The warning codes of a report part that holds `warnings` and `warning_codes` (an
+/// estimate's `diagnostics`, a bound's or a Monte Carlo summary's top level), checked to
+/// pair one to one with the messages.
+pub fn warning_codes(v: &Value) -> Vec<String> {
+    let codes: Vec<String> = v["warning_codes"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no warning_codes in {v}"))
+        .iter()
+        .map(|c| c.as_str().unwrap().to_owned())
+        .collect();
+    assert_eq!(codes.len(), v["warnings"].as_array().unwrap().len(), "{v}");
+    codes
+}
+
 /// Standard output of an assertion, as text.
 pub fn stdout_of(a: &assert_cmd::assert::Assert) -> String {
     String::from_utf8_lossy(&a.get_output().stdout).into_owned()

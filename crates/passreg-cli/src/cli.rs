@@ -185,7 +185,7 @@ fn max_iterations_help() -> String {
     format!(
         "Maximum number of iterations [default: each method's own: ml {}, mlr and mmlr {}]",
         s.ml_config().max_iterations,
-        s.mlr_config(false).max_iterations
+        s.mlr_config(passreg::mlr::MlrVariant::Plain).max_iterations
     )
 }
 

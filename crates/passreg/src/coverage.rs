@@ -204,16 +204,16 @@ pub fn estimate_covered(
             {
                 *u = unit_of_sub[*u];
             }
-            for (u, sensor, _) in d.downweighted.iter_mut() {
-                *u = unit_of_sub[*u];
-                *sensor = kept[*sensor as usize] as u32;
+            for w in d.downweighted.iter_mut() {
+                w.unit = unit_of_sub[w.unit];
+                w.sensor = kept[w.sensor as usize] as u32;
             }
             MethodDetails::Mlr(d)
         }
         MethodDetails::Ml(mut d) => {
-            for (u, sensor, _) in d.downweighted.iter_mut() {
-                *u = unit_of_sub[*u];
-                *sensor = kept[*sensor as usize] as u32;
+            for w in d.downweighted.iter_mut() {
+                w.unit = unit_of_sub[w.unit];
+                w.sensor = kept[w.sensor as usize] as u32;
             }
             MethodDetails::Ml(d)
         }

@@ -103,6 +103,28 @@ impl std::fmt::Display for Termination {
     }
 }
 
+/// A measurement that a robust estimate down-weighted or left out (math.md §5c).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Downweighted {
+    /// Index of its unit in the measurements.
+    pub unit: usize,
+    /// Index of its sensor in the sensor list.
+    pub sensor: u32,
+    /// Its weight in the estimate, in `[0, 1)`; 0: left out.
+    pub weight: f64,
+}
+
+impl Downweighted {
+    /// The measurement of `sensor` in `unit`, left out (weight 0).
+    pub fn left_out(unit: usize, sensor: u32) -> Self {
+        Downweighted {
+            unit,
+            sensor,
+            weight: 0.0,
+        }
+    }
+}
+
 /// What only MLR and the modified MLR report.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MlrDetails {
@@ -110,10 +132,9 @@ pub struct MlrDetails {
     pub substituted_units: Vec<usize>,
     /// Indices of units skipped because no usable pair existed.
     pub skipped_units: Vec<usize>,
-    /// With `robust`: the measurements the estimate down-weighted, as (unit index, sensor
-    /// index, weight); weight 0 means the measurement was left out (math.md §5c). Empty
-    /// otherwise.
-    pub downweighted: Vec<(usize, u32, f64)>,
+    /// With `robust`: the measurements the estimate down-weighted or left out (math.md
+    /// §5c). Empty otherwise.
+    pub downweighted: Vec<Downweighted>,
 }
 
 /// What only exact ML reports.
@@ -129,9 +150,9 @@ pub struct MlDetails {
     /// The scaled condition number of the reduced information at the estimate
     /// ([`crate::information::scaled_condition_number`]).
     pub condition_number: f64,
-    /// The measurements a robust estimate left out (see [`crate::ml`]'s `robust.rs`), as
-    /// (unit index, sensor index, weight 0), sorted.
-    pub downweighted: Vec<(usize, u32, f64)>,
+    /// The measurements a robust estimate left out (see [`crate::robust`]), weight 0,
+    /// sorted by unit and sensor.
+    pub downweighted: Vec<Downweighted>,
 }
 
 /// The per-method part of an [`Estimate`].
@@ -199,9 +220,9 @@ impl Estimate {
         }
     }
 
-    /// The measurements a robust estimate down-weighted or left out: (unit index, sensor
-    /// index, weight), weight 0 for a measurement left out; empty without `robust`.
-    pub fn downweighted(&self) -> &[(usize, u32, f64)] {
+    /// The measurements a robust estimate down-weighted or left out (weight 0); empty
+    /// without `robust`.
+    pub fn downweighted(&self) -> &[Downweighted] {
         match &self.details {
             MethodDetails::Mlr(d) => &d.downweighted,
             MethodDetails::Ml(d) => &d.downweighted,

@@ -48,7 +48,7 @@ pub mod warning;
 
 pub use config::Config;
 pub use error::{Error, Result};
-pub use estimator::{Estimate, Estimator, Method, MethodDetails, Termination};
+pub use estimator::{Downweighted, Estimate, Estimator, Method, MethodDetails, Termination};
 pub use geometry::Point;
 pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;

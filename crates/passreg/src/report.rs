@@ -185,7 +185,9 @@ impl ReportSettings {
         ReportSettings {
             epsilon_deg: mlr.then(|| degrees_exact(settings.epsilon_rad)),
             max_iterations: if mlr {
-                settings.mlr_config(method == Method::Mmlr).max_iterations
+                settings
+                    .mlr_config(crate::mlr::MlrVariant::Plain)
+                    .max_iterations
             } else {
                 settings.ml_config().max_iterations
             },

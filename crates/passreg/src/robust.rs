@@ -26,7 +26,7 @@
 use std::collections::BTreeSet;
 
 use crate::error::Result;
-use crate::estimator::{Estimate, MethodDetails};
+use crate::estimator::{Downweighted, Estimate, MethodDetails};
 use crate::geometry::{Point, azimuth};
 use crate::measurements::{Measurements, Record};
 use crate::sensor::Sensor;
@@ -79,7 +79,10 @@ pub fn estimate_robust_from(
         let e = fit(&kept, Some(est.bias_rad.as_slice()))?;
         est = map_back(e, measurements, &kept);
     }
-    let left_out: Vec<(usize, u32, f64)> = dropped.iter().map(|&(u, i)| (u, i, 0.0)).collect();
+    let left_out: Vec<Downweighted> = dropped
+        .iter()
+        .map(|&(u, i)| Downweighted::left_out(u, i))
+        .collect();
     match &mut est.details {
         MethodDetails::Ml(d) => d.downweighted = left_out,
         MethodDetails::Mlr(d) => d.downweighted = left_out,
@@ -379,7 +382,9 @@ mod tests {
             let offsets = bad.offsets();
             let listed_unit = |k: usize| {
                 let u = offsets.partition_point(|&o| o <= k) - 1;
-                e.downweighted().iter().any(|&(v, _, w)| v == u && w == 0.0)
+                e.downweighted()
+                    .iter()
+                    .any(|d| d.unit == u && d.weight == 0.0)
             };
             // Every unit holding an outlier that moved its bearing by more than 15° is left out.
             for &k in &replaced {

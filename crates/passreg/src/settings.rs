@@ -5,7 +5,7 @@ use crate::config::Config;
 use crate::error::Result;
 use crate::estimator::{Estimator, Method};
 use crate::ml::MlConfig;
-use crate::mlr::MlrConfig;
+use crate::mlr::{MlrConfig, MlrVariant};
 
 /// Estimator settings common to the methods, in **radians** (each method uses what it needs).
 #[derive(Clone, Debug, PartialEq)]
@@ -66,16 +66,15 @@ impl EstimatorSettings {
         config
     }
 
-    /// The configuration of MLR (`modified == false`) or the modified MLR with these
-    /// settings.
-    pub fn mlr_config(&self, modified: bool) -> MlrConfig {
+    /// The configuration of `variant` (MLR or the modified MLR) with these settings.
+    pub fn mlr_config(&self, variant: MlrVariant) -> MlrConfig {
         let defaults = MlrConfig::default();
         MlrConfig {
             primary: self.primary,
             epsilon_rad: self.epsilon_rad,
             max_iterations: self.max_iterations.unwrap_or(defaults.max_iterations),
             min_crossing_rad: self.min_crossing_rad,
-            modified,
+            variant,
             robust: self.robust,
         }
     }
@@ -86,8 +85,8 @@ impl EstimatorSettings {
 pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
     Ok(match method {
         Method::Ml => Box::new(settings.ml_config().check()?),
-        Method::Mlr => Box::new(settings.mlr_config(false).check()?),
-        Method::Mmlr => Box::new(settings.mlr_config(true).check()?),
+        Method::Mlr => Box::new(settings.mlr_config(MlrVariant::Plain).check()?),
+        Method::Mmlr => Box::new(settings.mlr_config(MlrVariant::Modified).check()?),
     })
 }
 

@@ -160,7 +160,12 @@ pub fn analyse(
     };
     let mut robust = options.weights.is_some();
     {
-        for &(u, sensor, w) in estimate.downweighted() {
+        for &crate::estimator::Downweighted {
+            unit: u,
+            sensor,
+            weight: w,
+        } in estimate.downweighted()
+        {
             if let Some(k) = measurements
                 .unit(u)
                 .sensors

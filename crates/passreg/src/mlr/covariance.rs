@@ -194,6 +194,7 @@ mod tests {
     use super::*;
     use crate::angle::deg_to_rad;
     use crate::measurements::Measurements;
+    use crate::mlr::MlrVariant;
     use crate::mlr::linearise::{Settings, UnitData, UnitStatus, accumulate, linearise_unit};
     use crate::scenario::Scenario;
     use crate::simulation::{run_rng, simulate_measurements};
@@ -207,11 +208,11 @@ mod tests {
         m: &Measurements,
         u: usize,
         beta: &DVector<f64>,
-        modified: bool,
+        variant: MlrVariant,
     ) -> Option<UnitPsi> {
         let settings = Settings {
             primary: (0, 1),
-            modified,
+            variant,
             min_sin_crossing: deg_to_rad(10.0).sin(),
         };
         let n = sensors.len();
@@ -249,9 +250,9 @@ mod tests {
         let m = simulate_measurements(&scenario, &mut run_rng(4, 0));
         let beta = DVector::from_vec(vec![deg_to_rad(-3.5), deg_to_rad(6.0), deg_to_rad(-7.5)]);
         let mut checked = 0;
-        for modified in [false, true] {
+        for variant in [MlrVariant::Plain, MlrVariant::Modified] {
             for u in (0..100).step_by(3) {
-                let Some((psi, jac, sensors_of, fbg, g_scale)) = psi_of(s, &m, u, &beta, modified)
+                let Some((psi, jac, sensors_of, fbg, g_scale)) = psi_of(s, &m, u, &beta, variant)
                 else {
                     continue;
                 };
@@ -269,8 +270,8 @@ mod tests {
                     let mut minus = beta.clone();
                     minus[sl] += h;
                     let (Some(p), Some(q)) = (
-                        psi_of(s, &m, u, &plus, modified),
-                        psi_of(s, &m, u, &minus, modified),
+                        psi_of(s, &m, u, &plus, variant),
+                        psi_of(s, &m, u, &minus, variant),
                     ) else {
                         continue;
                     };
@@ -279,7 +280,7 @@ mod tests {
                         let fd = (p.0[i] - q.0[i]) / (2.0 * h);
                         assert!(
                             (jac[i * k + l] - fd).abs() <= 1e-5 * jscale,
-                            "unit {u} modified {modified}: G[{i}][{l}] = {} vs {fd}",
+                            "unit {u} {variant:?}: G[{i}][{l}] = {} vs {fd}",
                             jac[i * k + l]
                         );
                     }

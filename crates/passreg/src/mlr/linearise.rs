@@ -121,7 +121,7 @@ pub(crate) enum UnitStatus {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Settings {
     pub primary: (usize, usize),
-    pub modified: bool,
+    pub variant: super::MlrVariant,
     /// `sin γ_min`: a pair crossing at less is in the blind spot.
     pub min_sin_crossing: f64,
 }
@@ -190,7 +190,7 @@ pub(crate) fn linearise_unit(
         |k| slots[k].u,
         slots.len(),
         settings.primary,
-        settings.modified,
+        settings.variant,
         settings.min_sin_crossing,
     ) else {
         work.slots.clear();

@@ -103,6 +103,28 @@ pub const DEFAULT_MIN_CROSSING_DEG: f64 = 10.0;
 /// Largest condition number of `F` accepted before the biases are declared not observable.
 pub const MAX_CONDITION_NUMBER: f64 = 1e12;
 
+/// Which of the two MLRs: they differ in the reference point of a unit (math.md §4–5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum MlrVariant {
+    /// MLR (Okello and Ristic): the reference point of every unit is the triangulation of
+    /// the primary pair; units without both primary bearings are skipped.
+    #[default]
+    Plain,
+    /// The modified MLR (Qi, Jing and Hu): a unit whose primary pair crosses in the blind
+    /// spot (or lacks a bearing) takes the usable pair with the widest crossing angle.
+    Modified,
+}
+
+impl MlrVariant {
+    /// The [`Method`] of this variant (`Mlr`, `Mmlr`).
+    pub fn method(self) -> Method {
+        match self {
+            MlrVariant::Plain => Method::Mlr,
+            MlrVariant::Modified => Method::Mmlr,
+        }
+    }
+}
+
 /// The settings of MLR and the modified MLR, validated by [`Config::check`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct MlrConfig {
@@ -115,8 +137,8 @@ pub struct MlrConfig {
     /// Smallest crossing angle γ_min of a usable pair, radians, in [0, π/2) (used by the
     /// modified MLR's blind-spot test).
     pub min_crossing_rad: f64,
-    /// `true` for the modified MLR (blind-spot substitution, math.md §5), `false` for MLR.
-    pub modified: bool,
+    /// MLR or the modified MLR (blind-spot substitution, math.md §5).
+    pub variant: MlrVariant,
     /// Outlier-resistant estimation ([`crate::robust`], math.md §9): units whose re-fitted
     /// bearings are implausible are dropped (or, with four or more bearings, their worst
     /// bearing) and the estimate is refitted, starting from what the robust exact ML left
@@ -132,7 +154,7 @@ impl Default for MlrConfig {
             epsilon_rad: DEFAULT_EPSILON_DEG.to_radians(),
             max_iterations: DEFAULT_MAX_ITERATIONS,
             min_crossing_rad: DEFAULT_MIN_CROSSING_DEG.to_radians(),
-            modified: false,
+            variant: MlrVariant::Plain,
             robust: false,
         }
     }
@@ -147,7 +169,7 @@ impl MlrConfig {
     /// The modified MLR with the default settings.
     pub fn modified() -> Self {
         MlrConfig {
-            modified: true,
+            variant: MlrVariant::Modified,
             ..Self::default()
         }
     }
@@ -349,7 +371,7 @@ impl MlrEstimator {
         }
         Ok(Settings {
             primary,
-            modified: self.config.modified,
+            variant: self.config.variant,
             min_sin_crossing: self.config.min_crossing_rad.sin(),
         })
     }
@@ -445,11 +467,7 @@ fn check_information(f: &DMatrix<f64>, sensors: &[Sensor]) -> Result<f64> {
 
 impl Estimator for MlrEstimator {
     fn method(&self) -> Method {
-        if self.config.modified {
-            Method::Mmlr
-        } else {
-            Method::Mlr
-        }
+        self.config.variant.method()
     }
 
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
@@ -468,7 +486,12 @@ impl Estimator for MlrEstimator {
             };
             let seed: std::collections::BTreeSet<(usize, u32)> = crate::config::Config::check(&ml)?
                 .estimate(sensors, measurements)
-                .map(|e| e.downweighted().iter().map(|&(u, i, _)| (u, i)).collect())
+                .map(|e| {
+                    e.downweighted()
+                        .iter()
+                        .map(|d| (d.unit, d.sensor))
+                        .collect()
+                })
                 .unwrap_or_default();
             crate::robust::estimate_robust_from(sensors, measurements, seed, |m, _| {
                 plain.estimate(sensors, m)

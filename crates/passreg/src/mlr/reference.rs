@@ -1,6 +1,7 @@
 //! The reference point of a unit: the triangulation that gives MLR its pseudo-ranges
 //! (math.md §4 step 2), and the modified MLR's blind-spot substitution (math.md §5).
 
+use super::MlrVariant;
 use crate::geometry::{Point, Triangulation, triangulate_units};
 use crate::sensor::Sensor;
 
@@ -37,7 +38,7 @@ pub(crate) fn usable(t: &Triangulation, min_sin_crossing: f64) -> bool {
 /// `sensor_of(k)` and `u_of(k)` are the sensor index and the unit vector `u(θ)` of the
 /// corrected bearing of the unit's k-th measurement; `primary = (a, b)` are sensor indices.
 ///
-/// * Plain MLR (`modified == false`): the primary pair, even in the blind spot; `None` when
+/// * Plain MLR ([`MlrVariant::Plain`]): the primary pair, even in the blind spot; `None` when
 ///   a primary sensor did not report or the pair is exactly singular.
 /// * Modified MLR: the primary pair when it is not in the blind spot ([`usable`] with
 ///   `min_sin_crossing = sin γ_min`); otherwise a with the partner c that is not in the
@@ -50,7 +51,7 @@ pub(crate) fn choose_reference(
     u_of: impl Fn(usize) -> Point,
     len: usize,
     primary: (usize, usize),
-    modified: bool,
+    variant: MlrVariant,
     min_sin_crossing: f64,
 ) -> Option<Reference> {
     let (a, b) = primary;
@@ -61,7 +62,7 @@ pub(crate) fn choose_reference(
     let tri = |i: usize, j: usize| triangulate_units(&pos(i), &u_of(i), &pos(j), &u_of(j));
     let classify = |i: usize, j: usize| tri(i, j).filter(|t| usable(t, min_sin_crossing));
 
-    if !modified {
+    if variant == MlrVariant::Plain {
         let (ia, ib) = (ia?, ib?);
         let t = tri(ia, ib)?;
         return Some(Reference {

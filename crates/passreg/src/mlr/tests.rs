@@ -96,19 +96,18 @@ fn deg(v: &DVector<f64>) -> Vec<f64> {
     v.iter().map(|x| x.to_degrees()).collect()
 }
 
-fn tight(modified: bool) -> MlrEstimator {
-    let c = if modified {
-        MlrConfig::modified()
-    } else {
-        MlrConfig::mlr()
+fn tight(variant: MlrVariant) -> MlrEstimator {
+    let c = MlrConfig {
+        variant,
+        ..MlrConfig::default()
     };
     c.epsilon_rad(1e-12).max_iterations(500).check().unwrap()
 }
 
-fn settings(modified: bool) -> Settings {
+fn settings(variant: MlrVariant) -> Settings {
     Settings {
         primary: (0, 1),
-        modified,
+        variant,
         min_sin_crossing: deg_to_rad(10.0).sin(),
     }
 }
@@ -120,7 +119,8 @@ fn config_defaults_and_validation_name_the_field() {
     assert_eq!(c.max_iterations, 100);
     assert!((c.epsilon_rad - deg_to_rad(1e-3)).abs() < 1e-18);
     assert!((c.min_crossing_rad - deg_to_rad(10.0)).abs() < 1e-15);
-    assert!(!c.modified && MlrConfig::modified().modified);
+    assert_eq!(c.variant, MlrVariant::Plain);
+    assert_eq!(MlrConfig::modified().variant, MlrVariant::Modified);
     assert_eq!(MlrConfig::mlr().check().unwrap().method(), Method::Mlr);
     assert_eq!(
         MlrConfig::modified().check().unwrap().method(),
@@ -153,7 +153,7 @@ fn primary_pair_from_ids() {
     let s = paper_sensors();
     let c = MlrConfig::modified().primary_ids(&s, &["C", "A"]).unwrap();
     assert_eq!(c.primary, Some((2, 0)));
-    assert!(c.modified);
+    assert_eq!(c.variant, MlrVariant::Modified);
     for bad in [&["A", "X"][..], &["B", "B"], &["A"]] {
         match MlrConfig::mlr().primary_ids(&s, bad) {
             Err(e @ Error::InvalidParameter { .. }) => {
@@ -188,11 +188,11 @@ fn primary_out_of_range_is_an_error() {
 fn noise_free_paper_scenario_gives_true_biases() {
     let s = paper_sensors();
     let m = simulate(&s, &paper_trajectory(), None, |_, _| false);
-    for modified in [false, true] {
-        let est = tight(modified).estimate(&s, &m).unwrap();
-        assert!(est.converged(), "modified={modified}");
+    for variant in [MlrVariant::Plain, MlrVariant::Modified] {
+        let est = tight(variant).estimate(&s, &m).unwrap();
+        assert!(est.converged(), "{variant:?}");
         for (b, t) in deg(&est.bias_rad).iter().zip(deg(&true_bias(&s))) {
-            assert!((b - t).abs() < 1e-6, "modified={modified}: {b} vs {t}");
+            assert!((b - t).abs() < 1e-6, "{variant:?}: {b} vs {t}");
         }
         assert_eq!(est.units_used + est.skipped_units().len(), 100);
         assert_eq!(est.history_rad.len(), est.iterations + 1);
@@ -237,15 +237,15 @@ fn noise_free_four_sensors_with_missing_measurements_give_true_biases() {
     let m = simulate(&s, &x, None, |k, i| {
         (i == 0 && k % 7 == 3) || (i == 3 && k % 5 == 1)
     });
-    for modified in [false, true] {
-        let est = tight(modified).estimate(&s, &m).unwrap();
+    for variant in [MlrVariant::Plain, MlrVariant::Modified] {
+        let est = tight(variant).estimate(&s, &m).unwrap();
         assert!(est.converged());
         for (b, t) in deg(&est.bias_rad).iter().zip(deg(&true_bias(&s))) {
-            assert!((b - t).abs() < 1e-6, "modified={modified}: {b} vs {t}");
+            assert!((b - t).abs() < 1e-6, "{variant:?}: {b} vs {t}");
         }
         // Units where N is missing (and three sensors remain).
         let without_n = (0..80).filter(|k| k % 7 == 3 && k % 5 != 1);
-        if modified {
+        if variant == MlrVariant::Modified {
             // They are substituted, never skipped.
             for k in without_n {
                 assert!(est.substituted_units().contains(&k), "unit {k}");
@@ -288,7 +288,7 @@ fn noise_free_two_targets_give_true_biases() {
     )
     .unwrap();
     assert_eq!(m.n_units(), 120);
-    let est = tight(true).estimate(&s, &m).unwrap();
+    let est = tight(MlrVariant::Modified).estimate(&s, &m).unwrap();
     for (b, t) in deg(&est.bias_rad).iter().zip(deg(&true_bias(&s))) {
         assert!((b - t).abs() < 1e-6, "{b} vs {t}");
     }
@@ -305,7 +305,7 @@ fn linearised_paper_unit(u: usize, seed: u64) -> (Vec<Sensor>, DVector<f64>, Uni
         &s,
         UnitData::of(&m, u, None),
         &beta,
-        settings(true),
+        settings(MlrVariant::Modified),
         &mut work,
     );
     assert!(matches!(st, UnitStatus::Used { .. }));
@@ -399,7 +399,7 @@ proptest! {
         let m = Measurements::from_units(4, [("", 1, obs.as_slice())]).unwrap();
         let mut work = UnitWork::with_capacity(4);
         let st = linearise_unit(&sensors, UnitData::of(&m, 0, None), &DVector::zeros(4),
-            Settings { primary: (0, 1), modified: false, min_sin_crossing: 0.0 }, &mut work);
+            Settings { primary: (0, 1), variant: MlrVariant::Plain, min_sin_crossing: 0.0 }, &mut work);
         prop_assume!(matches!(st, UnitStatus::Used { .. }));
         let psi = dense_psi_inv(&work);
         let ones = DVector::from_iterator(8, (0..8).map(|k| if k % 2 == 0 { x } else { y }));
@@ -454,9 +454,9 @@ fn covariance_f_inverse_is_symmetric_positive_definite() {
     let s = paper_sensors();
     let mut rng = run_rng(1, 0);
     let m = simulate(&s, &paper_trajectory(), Some(&mut rng), |_, _| false);
-    for modified in [false, true] {
+    for variant in [MlrVariant::Plain, MlrVariant::Modified] {
         let c = MlrConfig {
-            modified,
+            variant,
             ..MlrConfig::default()
         }
         .check()
@@ -526,13 +526,13 @@ fn unobservable_inputs_are_errors() {
     // Only the primary pair reports: no unit with three sensors.
     let m = simulate(&s, &paper_trajectory(), None, |_, i| i == 2);
     assert!(matches!(
-        tight(true).estimate(&s, &m),
+        tight(MlrVariant::Modified).estimate(&s, &m),
         Err(Error::NotObservable { .. })
     ));
     // Four sensors, one never reports: F has an empty row.
     let s4 = four_sensors();
     let m = simulate(&s4, &four_sensor_trajectory(), None, |_, i| i == 3);
-    match tight(false).estimate(&s4, &m) {
+    match tight(MlrVariant::Plain).estimate(&s4, &m) {
         Err(Error::NotObservable {
             reason,
             condition_number,
@@ -555,11 +555,14 @@ fn monte_carlo(
     let s = paper_sensors();
     let truth = true_bias(&s);
     let mut out: [(Vec<f64>, Vec<f64>, Vec<usize>); 2] = Default::default();
-    for (o, modified) in out.iter_mut().zip([false, true]) {
+    for (o, variant) in out
+        .iter_mut()
+        .zip([MlrVariant::Plain, MlrVariant::Modified])
+    {
         o.0 = vec![0.0; 3];
         o.1 = vec![0.0; 3];
         let est = MlrConfig {
-            modified,
+            variant,
             ..MlrConfig::default()
         }
         .epsilon_rad(deg_to_rad(epsilon_deg))
@@ -700,18 +703,18 @@ fn substitute_partner_is_the_widest_usable_crossing() {
     let theta: Vec<f64> = s.iter().map(|q| azimuth(&q.position, &x)).collect();
     let gamma = deg_to_rad(10.0);
     assert!(classify_pair(&n_pos, theta[0], &e_pos, theta[1], gamma).is_err());
-    let pick = |present: &[usize], modified: bool| {
+    let pick = |present: &[usize], variant: MlrVariant| {
         choose_reference(
             &s,
             |k| present[k],
             |k| unit(theta[present[k]]),
             present.len(),
             (0, 1),
-            modified,
+            variant,
             gamma.sin(),
         )
     };
-    let r = pick(&[0, 1, 2, 3], true).unwrap();
+    let r = pick(&[0, 1, 2, 3], MlrVariant::Modified).unwrap();
     assert!(r.substituted);
     assert_eq!(r.first, 0);
     let widest = [2, 3]
@@ -723,12 +726,12 @@ fn substitute_partner_is_the_widest_usable_crossing() {
     assert_eq!(r.second, widest);
     assert!((r.triangulation.point - x).norm() < 1e-9);
     // Plain MLR keeps the primary pair.
-    let p = pick(&[0, 1, 2, 3], false).unwrap();
+    let p = pick(&[0, 1, 2, 3], MlrVariant::Plain).unwrap();
     assert!(!p.substituted && (p.first, p.second) == (0, 1));
     // Without N (slot indices now refer to [E, S, W]) the best pair of the unit is used.
-    let r = pick(&[1, 2, 3], true).unwrap();
+    let r = pick(&[1, 2, 3], MlrVariant::Modified).unwrap();
     assert!(r.substituted);
-    assert!(pick(&[1, 2, 3], false).is_none());
+    assert!(pick(&[1, 2, 3], MlrVariant::Plain).is_none());
     // Only a partner in the blind spot with N: skipped.
-    assert!(pick(&[0, 1], true).is_none());
+    assert!(pick(&[0, 1], MlrVariant::Modified).is_none());
 }

@@ -36,6 +36,7 @@ pub mod mlr;
 pub mod montecarlo;
 pub mod observability;
 pub mod report;
+pub mod request;
 pub mod robust;
 pub mod scenario;
 pub mod sensor;

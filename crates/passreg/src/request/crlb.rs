@@ -1,0 +1,79 @@
+//! The `crlb` request: the bound of the per-unit model ([`crate::crlb::crlb`]) or of a
+//! motion model ([`crate::crlb_motion::crlb_motion`], math.md §11) for a true trajectory,
+//! with the checks of the command: a trajectory and measurements with times or with scans,
+//! not one of each; clock offsets only with a motion model.
+
+use crate::measurements::Measurements;
+use crate::ml::Motion;
+use crate::report::CrlbReport;
+use crate::sensor::Sensor;
+use crate::time::TimeAxis;
+use crate::trajectory::Trajectory;
+
+use super::motion::MotionOptions;
+use super::notice::{RequestError, messages};
+use super::option::Spelling;
+
+/// The inputs of a bound: the sensors, the true trajectory (with its time axis, for
+/// times), the measurements whose (unit, sensor) pairs count (when given), and the names
+/// the errors give the trajectory and the measurements.
+#[derive(Clone, Copy, Debug)]
+pub struct CrlbInputs<'a> {
+    /// The sensors.
+    pub sensors: &'a [Sensor],
+    /// The true trajectory.
+    pub truth: &'a Trajectory,
+    /// Its time axis, for a trajectory with times.
+    pub truth_axis: Option<TimeAxis>,
+    /// The measurements, when only their pairs count.
+    pub measured: Option<&'a Measurements>,
+    /// The trajectory's name (a file name, or the front end's name of a table).
+    pub trajectory_name: &'a str,
+    /// The measurements' name.
+    pub measurements_name: &'a str,
+}
+
+/// The report of the bound of `inputs` with the motion options `motion`; the notices for
+/// options that do not apply, spelled as `s` spells them, come first in its warnings.
+pub fn crlb_report(
+    inputs: CrlbInputs<'_>,
+    motion: &MotionOptions,
+    s: Spelling,
+) -> Result<CrlbReport, RequestError> {
+    let CrlbInputs {
+        sensors,
+        truth,
+        truth_axis,
+        measured,
+        ..
+    } = inputs;
+    let measured_axis = measured.and_then(|m| m.time_axis());
+    if measured.is_some() && truth_axis.is_some() != measured_axis.is_some() {
+        return Err(RequestError::AxesDiffer {
+            trajectory: inputs.trajectory_name.to_string(),
+            trajectory_timed: truth_axis.is_some(),
+            measurements: inputs.measurements_name.to_string(),
+        });
+    }
+    let (config, notices) = motion.resolve(truth_axis.is_some(), false)?;
+    let mut report = if config.motion == Motion::None {
+        if config.estimate_time_offsets {
+            return Err(RequestError::OffsetsNeedMotion);
+        }
+        // Timestamped inputs keyed on one time axis (the measurements').
+        let rebased;
+        let truth = match (truth_axis, measured_axis) {
+            (Some(from), Some(to)) => {
+                rebased = truth.clone().rebased(from, to);
+                &rebased
+            }
+            _ => truth,
+        };
+        CrlbReport::new(&crate::crlb::crlb(sensors, truth, measured)?, sensors)
+    } else {
+        let bound = crate::crlb_motion::crlb_motion(sensors, truth, truth_axis, measured, &config)?;
+        CrlbReport::motion(&bound, sensors)
+    };
+    report.warnings.splice(0..0, messages(&notices, s));
+    Ok(report)
+}

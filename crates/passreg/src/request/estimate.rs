@@ -1,0 +1,400 @@
+//! The options of the estimators ([`EstimatorOptions`], shared by `estimate` and
+//! `montecarlo`) and the `estimate` request ([`EstimateRequest`]), resolved in the steps
+//! of the command so that the first error is the same at every front end:
+//!
+//! 1. [`EstimateRequest::plan`], before any file is read: a motion model or known tracks
+//!    with a method other than exact ML, the outputs that do not apply with (or without)
+//!    one, the options the method does not use, the time tolerance with a motion model,
+//!    NCV without its process noise; the result says how to read the measurements;
+//! 2. [`EstimatePlan::resolve`], once the sensors and the measurements are read: the time
+//!    tolerance on scans, the motion options that do not apply to the data, the primary
+//!    pair by sensor ids, and the settings checked by the method's configuration;
+//! 3. [`ResolvedEstimate::run`]: the estimate over the sensors with usable data and its
+//!    analysis, the notices first in the diagnostics' warnings.
+
+use std::time::Instant;
+
+use crate::angle::deg_to_rad;
+use crate::coverage::{CoveredEstimate, estimate_covered};
+use crate::diagnostics::{Analysis, DiagnosticsOptions, analyse};
+use crate::error::Result;
+use crate::estimator::Method;
+use crate::io::ReadOptions;
+use crate::measurements::Measurements;
+use crate::ml::{KnownTracks, Motion, MotionConfig};
+use crate::mlr::MlrConfig;
+use crate::report::{EstimateReport, EstimateTimings};
+use crate::sensor::Sensor;
+use crate::settings::{EstimatorSettings, build_estimator};
+
+use super::motion::MotionOptions;
+use super::notice::{Notice, NoticeKind, RequestError, messages};
+use super::option::{OptionId, Spelling};
+
+/// The estimator options as given (`None` / `false`: not given).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EstimatorOptions {
+    /// The MLRs' stopping threshold ε, degrees.
+    pub epsilon_deg: Option<f64>,
+    /// The iteration limit.
+    pub max_iterations: Option<usize>,
+    /// The modified MLR's γ_min, degrees.
+    pub min_crossing_deg: Option<f64>,
+    /// The MLRs' primary pair as two sensor ids.
+    pub primary: Option<Vec<String>>,
+    /// Outlier-resistant estimation.
+    pub robust: bool,
+    /// The motion options of exact ML.
+    pub motion: MotionOptions,
+}
+
+/// The options that apply to some methods only, in the order of the notices of `estimate`
+/// (`--epsilon-deg`, `--primary`, `--min-crossing-deg`, then exact ML's motion options).
+const METHOD_OPTIONS: [OptionId; 7] = [
+    OptionId::EpsilonDeg,
+    OptionId::Primary,
+    OptionId::MinCrossingDeg,
+    OptionId::ProcessNoise,
+    OptionId::ScanPeriod,
+    OptionId::EstimateTimeOffsets,
+    OptionId::TimeReference,
+];
+
+/// The options of which a Monte Carlo experiment says that none of its methods uses them,
+/// in its order (the motion options apply to exact ML and to the bound: never ignored).
+const EXPERIMENT_OPTIONS: [OptionId; 3] = [
+    OptionId::EpsilonDeg,
+    OptionId::Primary,
+    OptionId::MinCrossingDeg,
+];
+
+impl EstimatorOptions {
+    /// The options of `montecarlo`: the estimator settings and the motion options, in the
+    /// order of `passreg estimate --help`.
+    pub const OPTIONS: [OptionId; 10] = [
+        OptionId::EpsilonDeg,
+        OptionId::MaxIterations,
+        OptionId::MinCrossingDeg,
+        OptionId::Primary,
+        OptionId::Motion,
+        OptionId::ProcessNoise,
+        OptionId::ScanPeriod,
+        OptionId::EstimateTimeOffsets,
+        OptionId::TimeReference,
+        OptionId::Robust,
+    ];
+
+    /// Whether the option `id` was given.
+    pub fn given(&self, id: OptionId) -> bool {
+        match id {
+            OptionId::EpsilonDeg => self.epsilon_deg.is_some(),
+            OptionId::MaxIterations => self.max_iterations.is_some(),
+            OptionId::MinCrossingDeg => self.min_crossing_deg.is_some(),
+            OptionId::Primary => self.primary.is_some(),
+            OptionId::Robust => self.robust,
+            other => self.motion.given(other),
+        }
+    }
+
+    /// The notices for the options given that `method` does not use.
+    pub fn not_for_method(&self, method: Method) -> Vec<Notice> {
+        METHOD_OPTIONS
+            .into_iter()
+            .filter(|&id| self.given(id))
+            .filter(|id| id.used_by().is_some_and(|m| !m.contains(&method)))
+            .map(|id| Notice::new(id, NoticeKind::NotForMethod(method)))
+            .collect()
+    }
+
+    /// The notices for the options given that none of `methods` uses (a Monte Carlo
+    /// experiment).
+    pub fn left_out_by(&self, methods: &[Method]) -> Vec<Notice> {
+        EXPERIMENT_OPTIONS
+            .into_iter()
+            .filter(|&id| self.given(id))
+            .filter(|id| {
+                id.used_by()
+                    .is_some_and(|m| !m.iter().any(|m| methods.contains(m)))
+            })
+            .map(|id| Notice::new(id, NoticeKind::LeftOutByMethods))
+            .collect()
+    }
+
+    /// `base` with the options applied and `motion` the motion configuration; `sensors`
+    /// resolve the primary pair's ids (an error names `primary`). The values are checked
+    /// by the methods' configurations ([`build_estimator`]), not here.
+    pub fn settings(
+        &self,
+        mut base: EstimatorSettings,
+        sensors: &[Sensor],
+        motion: MotionConfig,
+    ) -> Result<EstimatorSettings> {
+        if let Some(e) = self.epsilon_deg {
+            base.epsilon_rad = deg_to_rad(e);
+        }
+        if let Some(n) = self.max_iterations {
+            base.max_iterations = Some(n);
+        }
+        if let Some(g) = self.min_crossing_deg {
+            base.min_crossing_rad = deg_to_rad(g);
+        }
+        if let Some(ids) = &self.primary {
+            base.primary = MlrConfig::default().primary_ids(sensors, ids)?.primary;
+        }
+        base.robust = self.robust;
+        base.motion = motion;
+        Ok(base)
+    }
+}
+
+/// The `estimate` request as given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EstimateRequest {
+    /// The method.
+    pub method: Method,
+    /// The estimator options.
+    pub options: EstimatorOptions,
+    /// Without a motion model: rows of one target within this many seconds of a unit's
+    /// first row form that unit.
+    pub time_tolerance: Option<f64>,
+    /// Whether known tracks are given (read by the front end).
+    pub known_tracks: bool,
+    /// Whether the per-unit positions are asked for (the command line's `--positions`).
+    pub positions: bool,
+    /// Whether the smoothed tracks are asked for (the command line's `--tracks`).
+    pub tracks: bool,
+    /// Also estimate each sensor's noise from the residuals.
+    pub estimate_sigma: bool,
+    /// A sensor without usable data is an error.
+    pub strict: bool,
+}
+
+impl EstimateRequest {
+    /// The options of `estimate` that are not an output or about the process, in the
+    /// order of `passreg estimate --help` (Python's keywords).
+    pub const OPTIONS: [OptionId; 14] = [
+        OptionId::EpsilonDeg,
+        OptionId::MaxIterations,
+        OptionId::MinCrossingDeg,
+        OptionId::Primary,
+        OptionId::Motion,
+        OptionId::ProcessNoise,
+        OptionId::ScanPeriod,
+        OptionId::EstimateTimeOffsets,
+        OptionId::TimeReference,
+        OptionId::TimeTolerance,
+        OptionId::KnownTracks,
+        OptionId::EstimateSigma,
+        OptionId::Robust,
+        OptionId::Strict,
+    ];
+
+    /// The request of `method` with every option at its default.
+    pub fn new(method: Method) -> Self {
+        EstimateRequest {
+            method,
+            options: EstimatorOptions::default(),
+            time_tolerance: None,
+            known_tracks: false,
+            positions: false,
+            tracks: false,
+            estimate_sigma: false,
+            strict: false,
+        }
+    }
+
+    /// Step 1 (module docs): what the options refuse whatever the data, and how to read
+    /// the measurements.
+    pub fn plan(&self) -> std::result::Result<EstimatePlan<'_>, RequestError> {
+        let method = self.method;
+        let model = self.options.motion.model();
+        let active = model != Motion::None || self.known_tracks;
+        if active && method != Method::Ml {
+            return Err(RequestError::MlOnly {
+                option: if model != Motion::None {
+                    OptionId::Motion
+                } else {
+                    OptionId::KnownTracks
+                },
+                motion: model,
+                method,
+            });
+        }
+        if active {
+            if self.positions {
+                return Err(RequestError::NotWithMotion(OptionId::Positions));
+            }
+            if self.estimate_sigma {
+                return Err(RequestError::NotWithMotion(OptionId::EstimateSigma));
+            }
+        } else if self.tracks {
+            return Err(RequestError::TracksNeedMotion);
+        }
+        let mut notices = self.options.not_for_method(method);
+        // Units of rows within a tolerance: only without a motion model (a motion model
+        // keeps every row at its own time).
+        let tolerance = match self.time_tolerance {
+            Some(_) if active => {
+                notices.push(Notice::new(
+                    OptionId::TimeTolerance,
+                    NoticeKind::NotWithMotion,
+                ));
+                None
+            }
+            t => t,
+        };
+        let read_options = ReadOptions {
+            time_tolerance_s: tolerance,
+        };
+        read_options.check()?;
+        self.options.motion.check()?;
+        Ok(EstimatePlan {
+            request: self,
+            read_options,
+            notices,
+        })
+    }
+}
+
+/// An `estimate` request past step 1: how to read the measurements.
+#[derive(Clone, Debug)]
+pub struct EstimatePlan<'a> {
+    request: &'a EstimateRequest,
+    /// How to read the measurements (the time tolerance, when it applies).
+    pub read_options: ReadOptions,
+    notices: Vec<Notice>,
+}
+
+impl EstimatePlan<'_> {
+    /// The notices so far (options the method does not use, the time tolerance with a
+    /// motion model).
+    pub fn notices(&self) -> &[Notice] {
+        &self.notices
+    }
+
+    /// Step 2 (module docs): the settings for the `sensors` and `measurements` read, with
+    /// the known tracks (when given), and every notice.
+    pub fn resolve(
+        self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        known_tracks: Option<KnownTracks>,
+    ) -> std::result::Result<ResolvedEstimate, RequestError> {
+        let r = self.request;
+        let mut notices = self.notices;
+        let timed = measurements.time_axis().is_some();
+        let tolerance = self.read_options.time_tolerance_s;
+        if tolerance.is_some() && !timed {
+            notices.push(Notice::new(OptionId::TimeTolerance, NoticeKind::NeedsTimes));
+        }
+        let (mut motion, motion_notices) = r.options.motion.resolve(timed, r.known_tracks)?;
+        // For another method the motion options are ignored as options it does not use.
+        if r.method == Method::Ml {
+            notices.extend(motion_notices);
+        }
+        motion.known_tracks = known_tracks;
+        motion.tracks = r.tracks;
+        let settings = r
+            .options
+            .settings(EstimatorSettings::default(), sensors, motion)?;
+        build_estimator(r.method, &settings)?;
+        Ok(ResolvedEstimate {
+            method: r.method,
+            settings,
+            strict: r.strict,
+            estimate_sigma: r.estimate_sigma,
+            time_tolerance_s: tolerance.filter(|_| timed),
+            notices,
+        })
+    }
+}
+
+/// An `estimate` request resolved: what to run.
+#[derive(Clone, Debug)]
+pub struct ResolvedEstimate {
+    /// The method.
+    pub method: Method,
+    /// The settings, checked.
+    pub settings: EstimatorSettings,
+    /// A sensor without usable data is an error.
+    pub strict: bool,
+    /// Also estimate each sensor's noise.
+    pub estimate_sigma: bool,
+    /// The time tolerance that grouped timestamped rows into units (the report's
+    /// `settings.time_tolerance_s`).
+    pub time_tolerance_s: Option<f64>,
+    /// The options given that do not apply.
+    pub notices: Vec<Notice>,
+}
+
+impl ResolvedEstimate {
+    /// Step 3 (module docs): the estimate and its analysis, the notices spelled as `s`
+    /// spells them first in the diagnostics' warnings. `read_s`: the seconds taken by the
+    /// inputs.
+    pub fn run(
+        self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        read_s: f64,
+        s: Spelling,
+    ) -> Result<Outcome> {
+        let t = Instant::now();
+        let covered = estimate_covered(
+            self.method,
+            &self.settings,
+            sensors,
+            measurements,
+            self.strict,
+        )?;
+        let solve_s = t.elapsed().as_secs_f64();
+        let options = DiagnosticsOptions {
+            estimate_sigma: self.estimate_sigma,
+            ..Default::default()
+        };
+        let mut analysis = analyse(sensors, measurements, &covered.estimate, &options);
+        analysis
+            .diagnostics
+            .warnings
+            .splice(0..0, messages(&self.notices, s));
+        Ok(Outcome {
+            covered,
+            analysis,
+            settings: self.settings,
+            time_tolerance_s: self.time_tolerance_s,
+            timings: EstimateTimings { read_s, solve_s },
+        })
+    }
+}
+
+/// An estimate and its analysis, with the settings it was made with.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The estimate over all sensors.
+    pub covered: CoveredEstimate,
+    /// Its analysis (the notices first in its warnings).
+    pub analysis: Analysis,
+    /// The settings used.
+    pub settings: EstimatorSettings,
+    /// The time tolerance that grouped timestamped rows.
+    pub time_tolerance_s: Option<f64>,
+    /// Seconds reading and estimating.
+    pub timings: EstimateTimings,
+}
+
+impl Outcome {
+    /// The report of the estimate (interface.md, "JSON of estimate").
+    pub fn report(&self, sensors: &[Sensor], measurements: &Measurements) -> EstimateReport {
+        let mut r = EstimateReport::with_analysis(
+            &self.covered.estimate,
+            sensors,
+            measurements,
+            self.timings.clone(),
+            &self.analysis,
+            Some(&self.settings),
+        );
+        if let Some(s) = r.settings.as_mut() {
+            s.time_tolerance_s = self.time_tolerance_s;
+        }
+        r
+    }
+}

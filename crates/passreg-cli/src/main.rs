@@ -8,16 +8,17 @@
 
 mod cli;
 mod commands;
-mod motion;
 mod output;
 mod plots;
+mod request;
 
 use clap::{CommandFactory, FromArgMatches};
 
 fn main() {
     let matches = cli::Cli::command().get_matches();
     let cli = cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
-    let sub = matches.subcommand().map(|(_, m)| m);
+    // Clap requires a subcommand: these are its arguments.
+    let sub = matches.subcommand().map_or(&matches, |(_, m)| m);
     let ui = output::Ui {
         quiet: cli.quiet,
         verbose: cli.verbose,
@@ -25,7 +26,7 @@ fn main() {
     let result = match cli.command {
         cli::Command::Simulate(args) => commands::simulate::run(args, &ui),
         cli::Command::Estimate(args) => commands::estimate::run(args, &ui, sub),
-        cli::Command::Crlb(args) => commands::crlb::run(args, &ui, sub),
+        cli::Command::Crlb(args) => commands::crlb::run(args, &ui),
         cli::Command::Montecarlo(args) => commands::montecarlo::run(args, &ui, sub),
         cli::Command::Reproduce(args) => commands::reproduce::run(args, &ui),
         cli::Command::Plot(args) => commands::plot::run(args, &ui, sub),

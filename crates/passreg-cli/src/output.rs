@@ -65,28 +65,14 @@ pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
     })
 }
 
-/// The command-line flag of a library configuration field (the library names fields, the
-/// command line its flags): `epsilon_rad` is `--epsilon-deg`, and so on.
-pub fn flag_of(field: &str) -> String {
-    match field {
-        "epsilon_rad" => "--epsilon-deg".into(),
-        "min_crossing_rad" => "--min-crossing-deg".into(),
-        "scan_period_s" => "--scan-period".into(),
-        "time_tolerance_s" => "--time-tolerance".into(),
-        other => format!("--{}", other.replace('_', "-")),
-    }
-}
-
 /// One line describing the error and its causes; a library parameter error names the
-/// flag ([`flag_of`]) rather than the configuration field.
+/// flag rather than the configuration field ([`passreg::request::describe`]).
 pub fn describe(err: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for cause in err.chain() {
         let s = match cause.downcast_ref::<passreg::Error>() {
-            Some(passreg::Error::InvalidParameter { name, message }) => {
-                format!("invalid parameter {}: {message}", flag_of(name))
-            }
-            _ => cause.to_string(),
+            Some(e) => passreg::request::describe(e, crate::request::SPELLING),
+            None => cause.to_string(),
         };
         if !parts.iter().any(|p| p.contains(&s)) {
             parts.push(s);

@@ -118,3 +118,45 @@ fn plots_with_a_given_estimate_and_shows_the_registration() {
         stderr_of(&a)
     );
 }
+
+/// The reports written before the report types could be read back (tests/data/
+/// before-deserialize/README.md).
+fn old_report(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/before-deserialize")
+        .join(name)
+}
+
+#[test]
+fn reads_reports_written_before_the_report_types_were_deserialisable() {
+    for name in ["mmlr.json", "ml.json", "async/cv.json"] {
+        let text = std::fs::read_to_string(old_report(name)).unwrap();
+        let report: passreg::report::EstimateReport =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Every field is read: written again, the report is the same JSON.
+        let again = serde_json::to_value(&report).unwrap();
+        let original: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(again, original, "{name}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["mmlr.json", "ml.json"] {
+        let out = dir.path().join(name);
+        let a = passreg()
+            .args(["plot", "--sensors"])
+            .arg(old_report("sensors.csv"))
+            .arg("--measurements")
+            .arg(old_report("measurements.csv"))
+            .arg("--estimate")
+            .arg(old_report(name))
+            .arg("--output-dir")
+            .arg(&out)
+            .assert()
+            .success();
+        assert!(stdout_of(&a).contains("scene.png"));
+        for (figure, min, needle) in FIGURES {
+            assert_figure(&out.join(format!("{figure}.png")), min, needle);
+        }
+    }
+    let svg = std::fs::read_to_string(dir.path().join("mmlr.json/scene.svg")).unwrap();
+    assert!(svg.contains("modified MLR"), "the method is read");
+}

@@ -27,7 +27,9 @@ pub struct UnitKey {
 /// Where a unit is, as reports name it: its scan, or for timestamped data its time in the
 /// format of the input (seconds or ISO 8601 UTC). Serialised as `"scan": 17` or
 /// `"time": "1765000000.125"` (flattened into a report row).
-#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[derive(
+    Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum UnitAt {
     /// A scan number.
     #[serde(rename = "scan")]

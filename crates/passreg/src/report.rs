@@ -12,7 +12,7 @@
 pub mod tables;
 
 use nalgebra::DMatrix;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::crlb::Crlb;
 use crate::diagnostics::{Analysis, CONDITION_WARNING, Diagnostics, DiagnosticsOptions, analyse};
@@ -21,6 +21,12 @@ use crate::io::degrees_exact;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::settings::EstimatorSettings;
+
+/// A field that may be absent or `null`: absent is `None`, `null` is `Some(None)` (serde
+/// reads both as `None` otherwise).
+fn present<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>, D::Error> {
+    Option::<f64>::deserialize(d).map(Some)
+}
 
 /// Wraps an angle in degrees to (−180°, 180°]; values in range are returned unchanged.
 pub fn wrap_deg(d: f64) -> f64 {
@@ -37,7 +43,7 @@ pub fn wrap_deg(d: f64) -> f64 {
 }
 
 /// One sensor's line of an [`EstimateReport`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorEstimate {
     /// Sensor id.
     pub id: String,
@@ -51,11 +57,19 @@ pub struct SensorEstimate {
     pub true_bias_deg: Option<f64>,
     /// `bias_deg − true_bias_deg` wrapped to (−180°, 180°], when the truth is known
     /// (`null` when the bias is not estimated).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
     pub error_deg: Option<Option<f64>>,
     /// With the noise estimate: σ estimated from the residuals, degrees (`null` when the
     /// sensor has no residual degrees of freedom).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
     pub sigma_deg_estimated: Option<Option<f64>>,
     /// With clock offsets estimated (math.md §11): the sensor's offset `δ_i`, seconds (0
     /// for the reference sensor).
@@ -68,7 +82,7 @@ pub struct SensorEstimate {
 
 /// Wall times of a command's phases, seconds (the only numbers that change between
 /// identical runs).
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EstimateTimings {
     /// Reading the input files.
     pub read_s: f64,
@@ -77,7 +91,7 @@ pub struct EstimateTimings {
 }
 
 /// The settings an estimate used, those that apply to its method.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReportSettings {
     /// MLR / modified MLR: the stopping threshold ε, degrees.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -91,7 +105,7 @@ pub struct ReportSettings {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub primary: Option<[String; 2]>,
     /// Whether the estimate was robust (`--robust`; stated only when it was).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub robust: bool,
     /// The motion settings of exact ML with a motion model or known tracks (math.md §11);
     /// absent without.
@@ -104,7 +118,7 @@ pub struct ReportSettings {
 }
 
 /// The motion settings of an estimate (the `settings.motion` object).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MotionSettings {
     /// `none`, `cv` or `ncv` (`none` with known tracks alone).
     pub model: crate::ml::Motion,
@@ -199,10 +213,10 @@ impl ReportSettings {
 }
 
 /// The settings block of the `montecarlo` JSON (the command line's and Python's).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MonteCarloSettings {
     /// The methods, in the order run.
-    pub methods: Vec<&'static str>,
+    pub methods: Vec<Method>,
     /// The MLRs' ε used, degrees.
     pub epsilon_deg: f64,
     /// γ_min as given (or the default), degrees.
@@ -210,7 +224,7 @@ pub struct MonteCarloSettings {
     /// Scans between the points of the accuracy curves (0: none).
     pub scan_step: usize,
     /// Whether every method was robust (stated only when it was).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub robust: bool,
     /// The motion settings of exact ML and of the bound (absent without a motion model).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -226,7 +240,7 @@ impl MonteCarloSettings {
         scan_step: usize,
     ) -> Self {
         MonteCarloSettings {
-            methods: methods.iter().map(|m| m.name()).collect(),
+            methods: methods.to_vec(),
             epsilon_deg: settings.epsilon_rad.to_degrees(),
             min_crossing_deg,
             scan_step,
@@ -244,7 +258,7 @@ impl MonteCarloSettings {
 }
 
 /// The JSON report of `estimate` (interface.md, "JSON of estimate" and "Diagnostics").
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EstimateReport {
     /// The method.
     pub method: Method,
@@ -275,7 +289,7 @@ pub struct EstimateReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub settings: Option<ReportSettings>,
     /// The sensors without usable data (ids), when there are any.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sensors_without_data: Vec<String>,
     /// The diagnostics (interface.md, "Diagnostics").
     pub diagnostics: Diagnostics,
@@ -363,8 +377,30 @@ impl EstimateReport {
     }
 }
 
+/// The biases of an estimate report as another command reads them back (`passreg plot
+/// --estimate`): every report of `estimate`, of this version or an earlier one, has them;
+/// of the other fields only those used are read, and they may be absent (a report cut
+/// down by hand still gives its biases).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct ReportedBiases {
+    /// The method (absent: exact ML).
+    #[serde(default)]
+    pub method: Option<Method>,
+    /// Whether the stopping rule was met (absent: yes).
+    #[serde(default)]
+    pub converged: Option<bool>,
+    /// Iterations performed (absent: 0).
+    #[serde(default)]
+    pub iterations: Option<usize>,
+    /// Every sensor's bias (`null` for a sensor without usable data).
+    pub sensors: Vec<SensorEstimate>,
+    /// The covariance of the biases, degrees², in the order of `sensors` (absent: unknown).
+    #[serde(default)]
+    pub covariance_deg2: Option<Vec<Vec<Option<f64>>>>,
+}
+
 /// One sensor's line of a [`CrlbReport`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorBound {
     /// Sensor id.
     pub id: String,
@@ -377,7 +413,7 @@ pub struct SensorBound {
 }
 
 /// The JSON report of `crlb` (interface.md, "JSON of crlb").
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CrlbReport {
     /// Every sensor, in the order of the sensor file.
     pub sensors: Vec<SensorBound>,
@@ -527,5 +563,57 @@ mod tests {
         assert!((wrap_deg(1165.0) - 85.0).abs() < 1e-12);
         assert!((wrap_deg(-190.0) - 170.0).abs() < 1e-12);
         assert!(wrap_deg(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn reports_read_back_as_they_were_written() {
+        let scenario = crate::scenario::Scenario::paper();
+        let sim = crate::simulation::simulate(&scenario, &mut crate::simulation::run_rng(1, 0));
+        let settings = EstimatorSettings::for_scenario(&scenario);
+        for method in Method::ALL {
+            let est = crate::settings::build_estimator(method, &settings)
+                .unwrap()
+                .estimate(&sim.sensors, &sim.measurements)
+                .unwrap();
+            let options = DiagnosticsOptions {
+                estimate_sigma: true,
+                ..Default::default()
+            };
+            let analysis = analyse(&sim.sensors, &sim.measurements, &est, &options);
+            let report = EstimateReport::with_analysis(
+                &est,
+                &sim.sensors,
+                &sim.measurements,
+                EstimateTimings::default(),
+                &analysis,
+                Some(&settings),
+            );
+            let text = serde_json::to_string(&report).unwrap();
+            let back: EstimateReport = serde_json::from_str(&text).unwrap();
+            assert_eq!(back, report, "{method}");
+            let biases: ReportedBiases = serde_json::from_str(&text).unwrap();
+            assert_eq!(biases.method, Some(method));
+            assert_eq!(biases.sensors, report.sensors);
+        }
+        // `null` and absent stay apart.
+        let s: SensorEstimate = serde_json::from_str(
+            r#"{"id": "A", "bias_deg": null, "std_deg": null, "error_deg": null}"#,
+        )
+        .unwrap();
+        assert_eq!(s.error_deg, Some(None));
+        assert_eq!(s.sigma_deg_estimated, None);
+        // A report cut down by hand still gives its biases.
+        let cut: ReportedBiases =
+            serde_json::from_str(r#"{"sensors": [{"id": "X", "bias_deg": 1}]}"#).unwrap();
+        assert_eq!(cut.sensors[0].bias_deg, Some(1.0));
+        assert_eq!(
+            (cut.method, cut.converged, cut.covariance_deg2),
+            (None, None, None)
+        );
+        let bound = crate::crlb::crlb(&sim.sensors, &sim.truth, None).unwrap();
+        let crlb = CrlbReport::new(&bound, &sim.sensors);
+        let back: CrlbReport =
+            serde_json::from_str(&serde_json::to_string(&crlb).unwrap()).unwrap();
+        assert_eq!(back, crlb);
     }
 }

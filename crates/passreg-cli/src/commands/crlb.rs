@@ -6,14 +6,14 @@
 
 use std::fmt::Write as _;
 
-use passreg::ml::Motion;
-use passreg::report::CrlbReport;
+use passreg::request::crlb::{CrlbInputs, crlb_report};
 
 use crate::cli::{CrlbArgs, Format};
-use crate::output::{EXIT_WARNING, Ui, UsageError, at_most_one_dash, emit, input_name, read_input};
+use crate::output::{EXIT_WARNING, Ui, at_most_one_dash, emit, input_name, read_input};
+use crate::request::{SPELLING, motion_options, refused};
 
 /// Runs the command; returns the exit status.
-pub fn run(args: CrlbArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyhow::Result<i32> {
+pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
     at_most_one_dash(
         "input",
         [
@@ -36,62 +36,23 @@ pub fn run(args: CrlbArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyho
         )?),
         None => None,
     };
-    let measured_axis = measured.as_ref().and_then(|m| m.time_axis());
-    if measured.is_some() && truth_axis.is_some() != measured_axis.is_some() {
-        return Err(UsageError(format!(
-            "{} has {} but {} has {}: both must have scans or both times",
-            input_name(&args.trajectory),
-            if truth_axis.is_some() {
-                "times"
-            } else {
-                "scans"
-            },
-            input_name(args.measurements.as_deref().unwrap_or("-".as_ref())),
-            if measured_axis.is_some() {
-                "times"
-            } else {
-                "scans"
-            },
-        ))
-        .into());
-    }
-    let (motion, warnings) =
-        crate::motion::motion_config(&args.motion, matches, truth_axis.is_some(), false)?;
-    let mut report = if motion.motion == Motion::None {
-        if motion.estimate_time_offsets {
-            return Err(UsageError(
-                "--estimate-time-offsets needs a motion model (--motion cv) to tie the clocks \
-                 together"
-                    .into(),
-            )
-            .into());
-        }
-        // Timestamped files keyed on one time axis (the measurements').
-        let truth = match (truth_axis, measured_axis) {
-            (Some(from), Some(to)) => truth.rebased(from, to),
-            _ => truth,
-        };
-        let bound = passreg::crlb::crlb(&sensors, &truth, measured.as_ref())?;
-        CrlbReport::new(&bound, &sensors)
-    } else {
-        let bound = passreg::crlb_motion::crlb_motion(
-            &sensors,
-            &truth,
-            truth_axis,
-            measured.as_ref(),
-            &motion,
-        )?;
-        CrlbReport::motion(&bound, &sensors)
+    let inputs = CrlbInputs {
+        sensors: &sensors,
+        truth: &truth,
+        truth_axis,
+        measured: measured.as_ref(),
+        trajectory_name: &input_name(&args.trajectory),
+        measurements_name: &input_name(args.measurements.as_deref().unwrap_or("-".as_ref())),
     };
-    report.warnings.splice(0..0, warnings);
+    let motion = motion_options(&args.motion);
+    let report = crlb_report(inputs, &motion, SPELLING).map_err(refused)?;
     let body = match args.report.format {
         Format::Json => serde_json::to_string_pretty(&report)? + "\n",
         Format::Text => {
             let mut out = String::new();
-            let model = if motion.motion == Motion::None {
-                String::new()
-            } else {
-                format!(" with motion {}", motion.motion.name())
+            let model = match motion.model() {
+                passreg::ml::Motion::None => String::new(),
+                m => format!(" with motion {}", m.name()),
             };
             let _ = writeln!(
                 out,

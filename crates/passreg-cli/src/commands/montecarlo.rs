@@ -3,74 +3,19 @@
 
 use clap::ArgMatches;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
-use passreg::report::MonteCarloSettings;
+use passreg::montecarlo::{MonteCarloReport, run_monte_carlo};
 use passreg::scenario::load_scenario;
-use passreg::settings::{EstimatorSettings, build_estimators};
 
-use super::estimate::given;
 use crate::cli::{Format, MontecarloArgs};
-use crate::output::{Ui, UsageError, emit};
+use crate::output::{Ui, emit};
+use crate::request::{SPELLING, montecarlo_request, refused};
 
 /// Runs the command; returns the exit status.
-pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow::Result<i32> {
-    if args.runs == 0 {
-        return Err(UsageError("--runs must be at least 1".into()).into());
-    }
-    let mut methods: Vec<passreg::Method> = args.methods.iter().map(|&m| m.into()).collect();
-    let mut seen = Vec::new();
-    methods.retain(|m| {
-        let new = !seen.contains(m);
-        seen.push(*m);
-        new
-    });
+pub fn run(args: MontecarloArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<i32> {
+    let request = montecarlo_request(&args, matches);
+    request.check().map_err(refused)?;
     let scenario = load_scenario(&args.scenario)?;
-    let mut settings = EstimatorSettings::for_scenario(&scenario);
-    if let Some(e) = args.epsilon_deg {
-        settings.epsilon_rad = e.to_radians();
-    }
-    settings.min_crossing_rad = args.min_crossing_deg.to_radians();
-    settings.robust = args.robust;
-    // The motion model of exact ML and of the bound (math.md §11).
-    let timed = scenario.clocks.is_some();
-    let (motion, motion_warnings) =
-        crate::motion::motion_config(&args.motion, matches, timed, false)?;
-    settings.motion = motion.clone();
-    let epsilon_rad = settings.epsilon_rad;
-    let estimators = build_estimators(&methods, &settings)?;
-    let config = MonteCarloConfig {
-        runs: args.runs,
-        seed: args.seed,
-        scan_step: (args.scan_step > 0).then_some(args.scan_step),
-        iteration_curve: true,
-        keep_runs: false,
-        motion: motion.clone(),
-    };
-
-    let mut warnings = motion_warnings;
-    if motion.motion != passreg::ml::Motion::None
-        && methods.iter().any(|&m| m != passreg::Method::Ml)
-    {
-        warnings.push(format!(
-            "--motion {} applies to ml only; mlr and mmlr estimate with a free position per \
-             scan",
-            motion.motion.name()
-        ));
-    }
-    let has = |m: passreg::Method| methods.contains(&m);
-    if given(matches, "epsilon_deg") && !has(passreg::Method::Mlr) && !has(passreg::Method::Mmlr) {
-        warnings.push(
-            "--epsilon-deg applies to mlr and mmlr only, which --methods leaves out; ignored"
-                .to_string(),
-        );
-    }
-    if given(matches, "min_crossing_deg") && !has(passreg::Method::Mmlr) {
-        warnings.push(
-            "--min-crossing-deg applies to mmlr only, which --methods leaves out; ignored"
-                .to_string(),
-        );
-    }
-
+    let experiment = request.resolve(&scenario).map_err(refused)?;
     let bar = if ui.progress() {
         let b = ProgressBar::with_draw_target(Some(args.runs as u64), ProgressDrawTarget::stderr());
         b.set_style(
@@ -84,24 +29,16 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
         ProgressBar::hidden()
     };
     let tick = |_: usize| bar.inc(1);
-    let report = run_monte_carlo(&scenario, &estimators, &config, Some(&tick));
+    let e = &experiment;
+    let report = run_monte_carlo(&scenario, &e.estimators, &e.config, Some(&tick));
     bar.finish_and_clear();
     let report = report?;
-    if let Some(why) = report.every_estimate_failed() {
-        return Err(UsageError(format!("every estimate of every run failed: {why}")).into());
-    }
-    warnings.extend(report.warnings(&methods));
+    // The JSON, or for the text its check that some estimate succeeded.
+    let json = e.json(&report, SPELLING).map_err(refused)?;
+    let warnings = e.warnings(&report, SPELLING);
     let text = match args.report.format {
-        Format::Json => {
-            let mut v = serde_json::to_value(&report)?;
-            v["settings"] = serde_json::to_value(
-                MonteCarloSettings::new(&methods, &settings, args.min_crossing_deg, args.scan_step)
-                    .with_time(&settings, timed),
-            )?;
-            v["warnings"] = serde_json::json!(warnings);
-            serde_json::to_string_pretty(&v)? + "\n"
-        }
-        Format::Text => text_report(&report, &methods, epsilon_rad.to_degrees()),
+        Format::Json => serde_json::to_string_pretty(&json)? + "\n",
+        Format::Text => text_report(&report, &e.methods, e.settings.epsilon_rad.to_degrees()),
     };
     emit(&text, args.report.output.as_deref())?;
     for w in &warnings {

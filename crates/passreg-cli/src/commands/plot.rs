@@ -17,21 +17,22 @@ use anyhow::Context;
 use nalgebra::{DMatrix, DVector};
 use passreg::diagnostics::refit::refit_positions;
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
-use passreg::settings::EstimatorSettings;
+use passreg::report::ReportedBiases;
+use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId};
 use passreg::stats::gamma_q;
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
-use serde_json::Value;
 
-use super::estimate::{estimate_and_analyse, read_inputs};
+use super::estimate::read_inputs;
 use crate::cli::PlotArgs;
 use crate::output::{Ui, UsageError, emit, input_name, read_input};
 use crate::plots::histogram::{HistogramFigure, bin, plot_histogram};
 use crate::plots::panels::{Panel, PanelFigure, Reference, plot_panels};
 use crate::plots::scene::{SceneFigure, SensorMark, plot_scene};
 use crate::plots::{FigureFiles, Marker, Series, Xy, palette};
+use crate::request::{SPELLING, given, refused};
 
-/// The estimate of a JSON report: its biases (and covariance, when given) for `sensors`,
-/// the positions re-fitted at those biases.
+/// The estimate of a JSON report ([`ReportedBiases`]): its biases (and covariance, when
+/// given) for `sensors`, the positions re-fitted at those biases.
 fn load_estimate(
     path: &Path,
     sensors: &[Sensor],
@@ -39,39 +40,25 @@ fn load_estimate(
 ) -> anyhow::Result<Estimate> {
     let name = input_name(path);
     let bad = |what: String| UsageError(format!("{name}: {what}"));
-    let v: Value = serde_json::from_slice(&read_input(path)?)
-        .map_err(|e| bad(format!("not a JSON estimate report: {e}")))?;
-    let listed = v["sensors"].as_array().ok_or_else(|| {
-        bad("has no \"sensors\" list (expected passreg estimate --format json)".into())
+    let report: ReportedBiases = serde_json::from_slice(&read_input(path)?).map_err(|e| {
+        bad(format!(
+            "not a JSON estimate report (expected passreg estimate --format json): {e}"
+        ))
     })?;
     let n = sensors.len();
     let mut bias = DVector::from_element(n, f64::NAN);
-    let mut index = vec![None; listed.len()];
-    for (k, e) in listed.iter().enumerate() {
-        let id = e["id"]
-            .as_str()
-            .ok_or_else(|| bad(format!("sensors[{k}] has no \"id\"")))?;
+    let mut index = Vec::with_capacity(report.sensors.len());
+    for e in &report.sensors {
         let i = sensors
             .iter()
-            .position(|s| s.id == id)
-            .ok_or_else(|| bad(format!("sensor \"{id}\" is not in the sensor file")))?;
-        match &e["bias_deg"] {
-            Value::Null => {}
-            b => {
-                let d = b
-                    .as_f64()
-                    .filter(|d| d.is_finite())
-                    .ok_or_else(|| bad(format!("sensors[{k}].bias_deg is not a number")))?;
-                bias[i] = d.to_radians();
-            }
+            .position(|s| s.id == e.id)
+            .ok_or_else(|| bad(format!("sensor \"{}\" is not in the sensor file", e.id)))?;
+        if let Some(d) = e.bias_deg {
+            bias[i] = d.to_radians();
         }
-        index[k] = Some(i);
+        index.push(i);
     }
-    if let Some(s) = sensors
-        .iter()
-        .enumerate()
-        .find(|(i, _)| !index.contains(&Some(*i)))
-    {
+    if let Some(s) = sensors.iter().enumerate().find(|(i, _)| !index.contains(i)) {
         return Err(bad(format!(
             "has no entry for sensor \"{}\" of the sensor file",
             s.1.id
@@ -79,21 +66,14 @@ fn load_estimate(
         .into());
     }
     let mut covariance = DMatrix::from_element(n, n, f64::NAN);
-    if let Some(rows) = v["covariance_deg2"].as_array() {
-        for (a, row) in rows.iter().enumerate() {
-            for (b, x) in row.as_array().into_iter().flatten().enumerate() {
-                if let (Some(Some(i)), Some(Some(j)), Some(x)) =
-                    (index.get(a), index.get(b), x.as_f64())
-                {
-                    covariance[(*i, *j)] = x.to_radians().to_radians();
-                }
+    for (a, row) in report.covariance_deg2.iter().flatten().enumerate() {
+        for (b, x) in row.iter().enumerate() {
+            if let (Some(&i), Some(&j), Some(x)) = (index.get(a), index.get(b), x) {
+                covariance[(i, j)] = x.to_radians().to_radians();
             }
         }
     }
-    let method: Method = v["method"]
-        .as_str()
-        .and_then(|m| m.parse().ok())
-        .unwrap_or(Method::Ml);
+    let method = report.method.unwrap_or(Method::Ml);
     let beta: Vec<f64> = bias.iter().copied().collect();
     let positions: Vec<_> = refit_positions(sensors, measurements, &beta, None, None)
         .into_iter()
@@ -111,12 +91,12 @@ fn load_estimate(
         method,
         bias_rad: bias,
         covariance_rad2: covariance,
-        termination: if v["converged"].as_bool() == Some(false) {
+        termination: if report.converged == Some(false) {
             Termination::MaxIterations
         } else {
             Termination::Converged
         },
-        iterations: v["iterations"].as_u64().unwrap_or(0) as usize,
+        iterations: report.iterations.unwrap_or(0),
         units_used: used.len(),
         measurements_used: used.iter().map(|&u| measurements.unit(u).len()).sum(),
         positions,
@@ -360,10 +340,11 @@ fn histogram(
 }
 
 /// Runs the command; returns the exit status.
-pub fn run(args: PlotArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyhow::Result<i32> {
+pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Result<i32> {
     let (sensors, measurements) = read_inputs(&args.sensors, &args.measurements)?;
-    if args.estimate.is_some() && super::estimate::given(matches, "method") {
-        ui.warn("--method does not apply with --estimate (the report's biases are used); ignored");
+    if args.estimate.is_some() && given(matches, "method") {
+        let notice = Notice::new(OptionId::Method, NoticeKind::NotWith(OptionId::Estimate));
+        ui.warn(&notice.message(SPELLING));
     }
     let (estimate, analysis) = match &args.estimate {
         Some(p) => {
@@ -376,16 +357,15 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyho
             (est, a)
         }
         None => {
-            let out = estimate_and_analyse(
-                args.method.into(),
-                EstimatorSettings::default(),
-                false,
-                true,
-                &sensors,
-                &measurements,
-                0.0,
-                Vec::new(),
-            )?;
+            let request = EstimateRequest {
+                estimate_sigma: true,
+                ..EstimateRequest::new(args.method.into())
+            };
+            let out = request
+                .plan()
+                .and_then(|p| p.resolve(&sensors, &measurements, None))
+                .map_err(refused)?
+                .run(&sensors, &measurements, 0.0, SPELLING)?;
             (out.covered.estimate, out.analysis)
         }
     };

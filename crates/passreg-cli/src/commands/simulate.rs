@@ -2,14 +2,13 @@
 //! interface.md (`sensors.csv` with `bias_deg`, `measurements.csv`, `trajectory.csv`).
 
 use anyhow::Context;
-use passreg::scenario::load_scenario;
-use passreg::simulation::{run_rng, simulate};
-
 use passreg::io::degrees_exact;
-use passreg::simulation::at_sensor;
+use passreg::request::simulate::simulation;
+use passreg::scenario::load_scenario;
 
 use crate::cli::{Format, SimulateArgs};
 use crate::output::{Ui, UsageError, emit, write_atomic};
+use crate::request::SPELLING;
 
 /// Runs the command: simulate with ChaCha8 stream 0 of `--seed` (the data of Monte Carlo
 /// run 0 of the same seed), write the three files atomically, print a summary. Degree
@@ -17,46 +16,8 @@ use crate::output::{Ui, UsageError, emit, write_atomic};
 /// position gets no bearing from it, with a warning.
 pub fn run(args: SimulateArgs, ui: &Ui) -> anyhow::Result<i32> {
     let scenario = load_scenario(&args.scenario)?;
-    let mut sim = simulate(&scenario, &mut run_rng(args.seed, 0));
-    let format: passreg::time::TimeFormat = args.time_format.into();
-    let at = sim
-        .truth
-        .points
-        .iter()
-        .map(|p| {
-            sim.sensors
-                .iter()
-                .filter(|s| at_sensor(&s.position, &p.position))
-                .count()
-        })
-        .sum::<usize>();
-    let mut warnings = Vec::new();
-    // Times in the format asked for (scenarios in continuous time); scans stay scans.
-    match sim.measurements.time_axis() {
-        Some(axis) => {
-            sim = passreg::simulation::Simulated {
-                measurements: sim
-                    .measurements
-                    .with_time_axis(Some(passreg::time::TimeAxis { format, ..axis })),
-                truth_time: sim
-                    .truth_time
-                    .map(|a| passreg::time::TimeAxis { format, ..a }),
-                ..sim
-            };
-        }
-        None if format != passreg::time::TimeFormat::Seconds => warnings.push(format!(
-            "--time-format applies to scenarios in continuous time; scenario {} has scans; \
-             ignored",
-            scenario.name
-        )),
-        None => {}
-    }
-    if at > 0 {
-        warnings.push(format!(
-            "{at} (target, scan, sensor) bearing(s) not written: the target is at the sensor's \
-             own position, where its bearing is undefined"
-        ));
-    }
+    let out = simulation(&scenario, args.seed, args.time_format.into(), SPELLING);
+    let (sim, warnings) = (out.simulated, out.warnings);
 
     let dir = &args.output_dir;
     std::fs::create_dir_all(dir)

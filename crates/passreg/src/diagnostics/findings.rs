@@ -2,7 +2,7 @@
 //! the reasons units are left out, per-sensor residuals, suspected outliers, units next
 //! to a sensor and the `diagnostics` object itself.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::refit::UnitFit;
 use crate::estimator::Termination;
@@ -69,7 +69,7 @@ pub struct UnitDiagnosis {
 }
 
 /// Per-sensor residual statistics over the measurements used.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorResiduals {
     /// Sensor id.
     pub id: String,
@@ -87,7 +87,7 @@ pub struct SensorResiduals {
 }
 
 /// A suspected outlier.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outlier {
     /// The target, when the measurements name targets.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -107,7 +107,7 @@ pub struct Outlier {
 }
 
 /// Units left out for one reason.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DroppedGroup {
     /// The reason ([`DropReason::text`]).
     pub reason: String,
@@ -118,7 +118,7 @@ pub struct DroppedGroup {
 }
 
 /// What the estimate left out.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Dropped {
     /// Units left out.
     pub units: usize,
@@ -131,7 +131,7 @@ pub struct Dropped {
 }
 
 /// A unit next to a sensor that reports it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NearSensor {
     /// The target, when the measurements name targets.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -150,7 +150,7 @@ pub struct NearSensor {
 }
 
 /// The `diagnostics` object of the estimate report (interface.md, "Diagnostics").
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Diagnostics {
     /// Why the iteration stopped.
     pub termination: Termination,

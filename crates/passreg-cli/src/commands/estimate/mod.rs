@@ -10,79 +10,18 @@ mod text;
 use std::time::Instant;
 
 use clap::ArgMatches;
-use passreg::Method;
-use passreg::angle::deg_to_rad;
-use passreg::coverage::{CoveredEstimate, estimate_covered};
-use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::io::ReadOptions;
-use passreg::ml::Motion;
-use passreg::mlr::MlrConfig;
 use passreg::report::tables::{
     position_rows, registered_rows, track_rows, write_positions, write_registered, write_tracks,
 };
-use passreg::report::{EstimateReport, EstimateTimings};
-use passreg::settings::EstimatorSettings;
 use passreg::{Measurements, Sensor};
 
 use crate::cli::{EstimateArgs, Format};
 use crate::output::{
-    EXIT_WARNING, Ui, UsageError, at_most_one_dash, input_name, is_dash, read_input, write_atomic,
+    EXIT_WARNING, Ui, at_most_one_dash, input_name, is_dash, read_input, write_atomic,
     write_stderr, write_stdout,
 };
-
-/// Whether the option `id` was given on the command line (not its default).
-pub fn given(matches: Option<&ArgMatches>, id: &str) -> bool {
-    matches
-        .and_then(|m| m.value_source(id))
-        .is_some_and(|s| s == clap::parser::ValueSource::CommandLine)
-}
-
-/// The warnings for options given that `method` does not use.
-pub fn inapplicable(method: Method, matches: Option<&ArgMatches>) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut check = |id: &str, flag: &str, used_by: &[Method]| {
-        if given(matches, id) && !used_by.contains(&method) {
-            out.push(format!(
-                "{flag} does not apply to --method {} ({}); ignored",
-                method.name(),
-                method.label()
-            ));
-        }
-    };
-    check("epsilon_deg", "--epsilon-deg", &[Method::Mlr, Method::Mmlr]);
-    check("primary", "--primary", &[Method::Mlr, Method::Mmlr]);
-    check("min_crossing_deg", "--min-crossing-deg", &[Method::Mmlr]);
-    for (id, flag) in [
-        ("process_noise", "--process-noise"),
-        ("scan_period", "--scan-period"),
-        ("estimate_time_offsets", "--estimate-time-offsets"),
-        ("time_reference", "--time-reference"),
-    ] {
-        check(id, flag, &[Method::Ml]);
-    }
-    out
-}
-
-/// The estimator settings of the arguments (`sensors` resolves the `--primary` ids;
-/// `motion` is the motion configuration of the motion options).
-fn settings(
-    args: &EstimateArgs,
-    sensors: &[Sensor],
-    motion: passreg::ml::MotionConfig,
-) -> anyhow::Result<EstimatorSettings> {
-    let primary = match &args.primary {
-        Some(ids) => MlrConfig::default().primary_ids(sensors, ids)?.primary,
-        None => None,
-    };
-    Ok(EstimatorSettings {
-        epsilon_rad: deg_to_rad(args.epsilon_deg),
-        max_iterations: args.max_iterations,
-        min_crossing_rad: deg_to_rad(args.min_crossing_deg),
-        primary,
-        robust: args.robust,
-        motion,
-    })
-}
+use crate::request::{SPELLING, estimate_request, refused};
 
 /// Reads the sensor and measurement files (either may be `-`).
 pub fn read_inputs(
@@ -132,50 +71,8 @@ fn write_table(
     }
 }
 
-/// The estimate and its analysis, with the warnings of the command line added.
-pub struct Outcome {
-    /// The estimate over all sensors.
-    pub covered: CoveredEstimate,
-    /// Its analysis.
-    pub analysis: Analysis,
-    /// The settings used.
-    pub settings: EstimatorSettings,
-    /// Seconds reading and estimating.
-    pub timings: EstimateTimings,
-}
-
-/// Estimates and analyses: what `estimate` and `plot` share. `warnings` (those of the
-/// command line) come first in the analysis's warnings.
-#[allow(clippy::too_many_arguments)]
-pub fn estimate_and_analyse(
-    method: Method,
-    settings: EstimatorSettings,
-    strict: bool,
-    estimate_sigma: bool,
-    sensors: &[Sensor],
-    measurements: &Measurements,
-    read_s: f64,
-    warnings: Vec<String>,
-) -> anyhow::Result<Outcome> {
-    let t = Instant::now();
-    let covered = estimate_covered(method, &settings, sensors, measurements, strict)?;
-    let solve_s = t.elapsed().as_secs_f64();
-    let options = DiagnosticsOptions {
-        estimate_sigma,
-        ..Default::default()
-    };
-    let mut analysis = analyse(sensors, measurements, &covered.estimate, &options);
-    analysis.diagnostics.warnings.splice(0..0, warnings);
-    Ok(Outcome {
-        covered,
-        analysis,
-        settings,
-        timings: EstimateTimings { read_s, solve_s },
-    })
-}
-
 /// Runs the command; returns the exit status.
-pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow::Result<i32> {
+pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<i32> {
     at_most_one_dash(
         "output",
         [
@@ -193,90 +90,22 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
             ("--known-tracks", args.known_tracks.as_deref()),
         ],
     )?;
-    let method: Method = args.method.into();
-    let motion_model: Motion = args.motion.motion.into();
-    let known = args.known_tracks.is_some();
-    let active = motion_model != Motion::None || known;
-    if active && method != Method::Ml {
-        return Err(UsageError(format!(
-            "{} is implemented for --method ml only (exact ML over the tracks), not --method {}",
-            if motion_model != Motion::None {
-                format!("--motion {}", motion_model.name())
-            } else {
-                "--known-tracks".to_string()
-            },
-            method.name()
-        ))
-        .into());
-    }
-    if active {
-        for (flag, on) in [
-            ("--positions", args.positions.is_some()),
-            ("--estimate-sigma", args.estimate_sigma),
-        ] {
-            if on {
-                let why = if flag == "--positions" {
-                    "the positions are the tracks: use --tracks"
-                } else {
-                    "the noise estimate is implemented for the per-unit model only"
-                };
-                return Err(UsageError(format!(
-                    "{flag} does not apply with a motion model or known tracks ({why})"
-                ))
-                .into());
-            }
-        }
-    } else if args.tracks.is_some() {
-        return Err(UsageError(
-            "--tracks needs a motion model (--motion cv or ncv) or known tracks: without one \
-             there are no tracks (--positions writes the per-unit positions)"
-                .into(),
-        )
-        .into());
-    }
-    let mut warnings = inapplicable(method, matches);
-    // Units of rows within a tolerance: only without a motion model (a motion model keeps
-    // every row at its own time).
-    let tolerance = match args.time_tolerance {
-        Some(_) if active => {
-            warnings.push(
-                "--time-tolerance applies without a motion model (with one every row keeps its \
-                 own time); ignored"
-                    .into(),
-            );
-            None
-        }
-        t => t,
-    };
-    let read_options = ReadOptions {
-        time_tolerance_s: tolerance,
-    };
-    read_options.check()?;
+    let request = estimate_request(&args, matches);
+    let plan = request.plan().map_err(refused)?;
     let t0 = Instant::now();
     let (sensors, measurements) =
-        read_inputs_with(&args.sensors, &args.measurements, &read_options)?;
-    let timed = measurements.time_axis().is_some();
-    if tolerance.is_some() && !timed {
-        warnings.push(
-            "--time-tolerance applies to a time column; the measurements have scans; ignored"
-                .into(),
-        );
-    }
-    let (mut motion, motion_warnings) =
-        crate::motion::motion_config(&args.motion, matches, timed, known)?;
-    if method == Method::Ml {
-        warnings.extend(motion_warnings);
-    }
-    if let Some(p) = &args.known_tracks {
-        motion.known_tracks = Some(passreg::io::parse_known_tracks(
+        read_inputs_with(&args.sensors, &args.measurements, &plan.read_options)?;
+    let known = match &args.known_tracks {
+        Some(p) => Some(passreg::io::parse_known_tracks(
             &read_input(p)?,
             &input_name(p),
-        )?);
-    }
-    motion.tracks = args.tracks.is_some();
+        )?),
+        None => None,
+    };
     // Check the settings before the work (bad flags are errors that name the flag).
-    let settings = settings(&args, &sensors, motion)?;
-    passreg::settings::build_estimator(method, &settings)?;
+    let resolved = plan
+        .resolve(&sensors, &measurements, known)
+        .map_err(refused)?;
     let read_s = t0.elapsed().as_secs_f64();
     ui.info(&format!(
         "read {} sensors, {} measurements in {} units ({read_s:.3} s)",
@@ -285,35 +114,14 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyhow:
         measurements.n_units()
     ));
     let t = Instant::now();
-    let out = estimate_and_analyse(
-        method,
-        settings,
-        args.strict,
-        args.estimate_sigma,
-        &sensors,
-        &measurements,
-        read_s,
-        warnings,
-    )?;
+    let out = resolved.run(&sensors, &measurements, read_s, SPELLING)?;
     ui.info(&format!(
         "estimated in {:.3} s, diagnostics in {:.3} s",
         out.timings.solve_s,
         t.elapsed().as_secs_f64() - out.timings.solve_s
     ));
     let est = &out.covered.estimate;
-    let mut report = EstimateReport::with_analysis(
-        est,
-        &sensors,
-        &measurements,
-        out.timings.clone(),
-        &out.analysis,
-        Some(&out.settings),
-    );
-    if let Some(s) = report.settings.as_mut()
-        && timed
-    {
-        s.time_tolerance_s = tolerance;
-    }
+    let report = out.report(&sensors, &measurements);
     if let Some(p) = &args.registered {
         let rows = registered_rows(&sensors, &measurements, est, &out.analysis);
         write_table(p, |b| write_registered(b, &rows), ui)?;

@@ -1,20 +1,19 @@
 //! `passreg.crlb` (the native part): the Cramér–Rao lower bound of the biases, reported
 //! as `passreg crlb --format json` ([`passreg::report::CrlbReport`], warnings included),
-//! in the steps of `passreg crlb`: the tables (a trajectory and measurements with times
-//! or with scans, not one of each), the motion keywords (`passreg-cli/src/motion.rs`),
-//! then the bound of the per-unit model ([`passreg::crlb::crlb`]) or of the motion model
-//! ([`passreg::crlb_motion::crlb_motion`], math.md §11).
+//! in the steps of `passreg crlb`: the tables, then the library's request
+//! ([`passreg::request::crlb`]: a trajectory and measurements with times or with scans,
+//! not one of each; the motion keywords; the bound of the per-unit or the motion model).
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use passreg::io::ReadOptions;
-use passreg::ml::Motion;
 use passreg::report::CrlbReport;
+use passreg::request::crlb::{CrlbInputs, CrlbOutcome, crlb_report};
 
-use crate::errors::{input, to_py};
-use crate::options::Options;
+use crate::errors::{SPELLING, refused};
+use crate::options;
 use crate::runtime;
 use crate::tables::{self, Table};
 
@@ -29,72 +28,52 @@ pub fn crlb(
     measurements: Option<Table<'_>>,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyCrlb> {
-    let options = Options::parse("crlb", options)?;
+    let motion = options::parse("crlb", options)?.options.motion;
     let sensors = tables::sensors(&sensors)?;
     let (truth, truth_axis) = tables::trajectory(&trajectory)?;
     let measured = match &measurements {
         Some(m) => Some(tables::measurements(m, &sensors, &ReadOptions::default())?),
         None => None,
     };
-    let measured_axis = measured.as_ref().and_then(|m| m.time_axis());
-    if let Some(m) = &measurements
-        && truth_axis.is_some() != measured_axis.is_some()
-    {
-        let has = |timed: bool| if timed { "times" } else { "scans" };
-        return Err(input(format!(
-            "{} has {} but {} has {}: both must have scans or both times",
-            tables::name_of(&trajectory, "trajectory"),
-            has(truth_axis.is_some()),
-            tables::name_of(m, "measurements"),
-            has(measured_axis.is_some()),
-        )));
-    }
-    let (motion, warnings) = options.motion_config(truth_axis.is_some(), false)?;
-    let mut report = if motion.motion == Motion::None {
-        if motion.estimate_time_offsets {
-            return Err(input(
-                "estimate_time_offsets needs a motion model (motion cv) to tie the clocks \
-                 together",
-            ));
-        }
-        // Timestamped tables keyed on one time axis (the measurements').
-        let truth = match (truth_axis, measured_axis) {
-            (Some(from), Some(to)) => truth.rebased(from, to),
-            _ => truth,
-        };
-        let bound = py
-            .detach(|| passreg::crlb::crlb(&sensors, &truth, measured.as_ref()))
-            .map_err(to_py)?;
-        CrlbReport::new(&bound, &sensors)
-    } else {
-        let bound = py
-            .detach(|| {
-                passreg::crlb_motion::crlb_motion(
-                    &sensors,
-                    &truth,
-                    truth_axis,
-                    measured.as_ref(),
-                    &motion,
-                )
-            })
-            .map_err(to_py)?;
-        CrlbReport::motion(&bound, &sensors)
+    let trajectory_name = tables::name_of(&trajectory, "trajectory");
+    let measurements_name = measurements.as_ref().map_or_else(
+        || "measurements".into(),
+        |m| tables::name_of(m, "measurements"),
+    );
+    let inputs = CrlbInputs {
+        sensors: &sensors,
+        truth: &truth,
+        truth_axis,
+        measured: measured.as_ref(),
+        trajectory_name: &trajectory_name,
+        measurements_name: &measurements_name,
     };
-    report.warnings.splice(0..0, warnings);
-    Ok(PyCrlb { report })
+    let outcome = py
+        .detach(|| crlb_report(inputs, &motion))
+        .map_err(refused)?;
+    Ok(PyCrlb {
+        report: outcome.report(SPELLING),
+        outcome,
+    })
 }
 
 /// The result of `passreg.crlb` (the native part; `passreg.CrlbResult` wraps it).
 #[pyclass(module = "passreg._passreg", frozen, name = "Crlb")]
 pub struct PyCrlb {
+    /// The report, the keywords named as Python names them.
     report: CrlbReport,
+    outcome: CrlbOutcome,
 }
 
 #[pymethods]
 impl PyCrlb {
-    /// The report as JSON text: the command line's `crlb --format json`.
-    fn json(&self) -> PyResult<String> {
-        serde_json::to_string(&self.report).map_err(runtime)
+    /// The report as JSON text: the command line's `crlb --format json`, the options in its
+    /// warnings named as `spelling` names them (`"keyword"` or `"flag"`, see
+    /// `Estimate.json`).
+    #[pyo3(signature = (spelling = "keyword"))]
+    fn json(&self, spelling: &str) -> PyResult<String> {
+        let report = self.outcome.report(crate::spelling(spelling)?);
+        serde_json::to_string(&report).map_err(runtime)
     }
 
     /// Sensor id → `√CRLB_ii`, degrees.

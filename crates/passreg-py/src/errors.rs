@@ -1,43 +1,48 @@
 //! Library errors as Python exceptions: bad input (everything the command line answers with
 //! exit status 2) is `passreg.InputError`, a `ValueError`; anything else a `RuntimeError`.
-//! The message is the command line's, with a configuration field named by its keyword.
+//! The message is the library's, the options named as Python names them (by keyword:
+//! [`SPELLING`]); an `InputError` about one option carries its keyword as `.option`.
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::options::keyword_of;
+use passreg::request::{RequestError, Spelling};
+
+/// How Python spells the options: as keywords.
+pub const SPELLING: Spelling = Spelling::Keyword;
 
 pyo3::create_exception!(
     passreg,
     InputError,
     PyValueError,
     "Bad input: a table, file, scenario or option that passreg cannot use. The message names \
-     the file and line (or, for an in-memory table, the row) and the field."
+     the file and line (or, for an in-memory table, the row) and the field; `option` is the \
+     keyword of the option at fault, when one is (else `None`)."
 );
-
-/// The message of `err`, as the command line prints it after `passreg: error: `, with a
-/// library configuration field named by its Python keyword (`epsilon_rad` is
-/// `epsilon_deg`).
-pub fn describe(err: &passreg::Error) -> String {
-    match err {
-        passreg::Error::InvalidParameter { name, message } => {
-            format!("invalid parameter {}: {message}", keyword_of(name))
-        }
-        other => other.to_string(),
-    }
-}
 
 /// The Python exception of a library error.
 pub fn to_py(err: passreg::Error) -> PyErr {
-    let message = describe(&err);
-    if err.is_input_error() {
-        InputError::new_err(message)
-    } else {
-        PyRuntimeError::new_err(message)
-    }
+    refused(RequestError::Library(err))
 }
 
-/// An `InputError` with this message.
+/// The Python exception of a refused request: an `InputError` whose `option` is the
+/// keyword of the option at fault (a `RuntimeError` for a library error that is not the
+/// input's fault).
+pub fn refused(err: RequestError) -> PyErr {
+    let message = err.message(SPELLING);
+    if !err.is_input_error() {
+        return PyRuntimeError::new_err(message);
+    }
+    let option = err.option().map(|o| SPELLING.option(o));
+    Python::attach(|py| {
+        let e = InputError::new_err(message);
+        // Setting an attribute of a fresh exception cannot fail.
+        let _ = e.value(py).setattr("option", option);
+        e
+    })
+}
+
+/// An `InputError` with this message (about no one option).
 pub fn input(message: impl Into<String>) -> PyErr {
     InputError::new_err(message.into())
 }

@@ -1,15 +1,14 @@
-//! `passreg.estimate` (the native part): the steps of `passreg estimate`, in its order, so
-//! that the first error is the same: the keywords and the types of their values, the
-//! method, what a motion model (or known tracks) refuses, the time tolerance, the sensor
-//! table, the measurement table, the motion configuration, the known tracks, the settings
-//! (checked by the library); then the estimate over the sensors with usable data
-//! ([`passreg::coverage::estimate_covered`]) and its analysis
-//! ([`passreg::diagnostics::analyse`]), with the command line's warnings (keywords the
-//! method does not use, motion keywords that do not apply) first in the diagnostics'
-//! warnings. The result keeps the estimate, its analysis and the tables, so that the
-//! report, the registered measurements, the positions and the tracks are built when asked
-//! for. With a motion model the smoothed tracks are always computed (the command line
-//! computes them for `--tracks` only; they change nothing else).
+//! `passreg.estimate` (the native part): the keywords parsed into the library's request
+//! ([`passreg::request::EstimateRequest`]) and resolved in the steps of `passreg estimate`,
+//! so that the first error is the same: the keywords and the types of their values, the
+//! method, what the options refuse whatever the data, the sensor table, the measurement
+//! table, the known tracks, the settings (checked by the library); then the estimate over
+//! the sensors with usable data and its analysis. The library's notices for the keywords
+//! that do not apply come first in the warnings. The result keeps the estimate, its
+//! analysis and the tables, so that the report, the registered measurements, the positions
+//! and the tracks are built when asked for. With a motion model the smoothed tracks are
+//! always computed (the command line computes them for `--tracks` only; they change
+//! nothing else).
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -18,17 +17,13 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use passreg::coverage::{CoveredEstimate, estimate_covered};
-use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
-use passreg::io::ReadOptions;
-use passreg::ml::Motion;
 use passreg::report::tables::{TrackRow, position_rows, registered_rows, track_rows};
-use passreg::report::{EstimateReport, EstimateTimings, matrix_deg2, wrap_deg};
-use passreg::settings::{EstimatorSettings, build_estimator};
-use passreg::{Measurements, Method, Sensor, UnitAt};
+use passreg::report::{EstimateReport, matrix_deg2, wrap_deg};
+use passreg::request::{OptionId, Outcome, RequestError};
+use passreg::{Measurements, Sensor, UnitAt};
 
-use crate::errors::{input, to_py};
-use crate::options::{Options, known_tracks_table};
+use crate::errors::{SPELLING, refused, to_py};
+use crate::options::{self, known_tracks_table};
 use crate::tables::{self, Table};
 use crate::{method, runtime};
 
@@ -43,89 +38,29 @@ pub fn estimate(
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyEstimate> {
     let t0 = Instant::now();
-    let parsed = Options::parse("estimate", options)?;
+    let mut request = options::parse("estimate", options)?;
     let known = known_tracks_table(options)?;
-    let options = parsed;
-    let method = method(method_name)?;
-    let model = options.motion_model();
-    let active = model != Motion::None || known.is_some();
-    if active && method != Method::Ml {
-        return Err(input(format!(
-            "{} is implemented for method \"ml\" only (exact ML over the tracks), not method \"{}\"",
-            if model != Motion::None {
-                format!("motion {}", model.name())
-            } else {
-                "known_tracks".to_string()
-            },
-            method.name()
-        )));
-    }
-    if active && options.estimate_sigma {
-        return Err(input(
-            "estimate_sigma does not apply with a motion model or known tracks (the noise \
-             estimate is implemented for the per-unit model only)",
-        ));
-    }
-    let mut warnings = options.inapplicable(method);
-    // Units of rows within a tolerance: only without a motion model (a motion model keeps
-    // every row at its own time).
-    let tolerance = match options.time_tolerance {
-        Some(_) if active => {
-            warnings.push(
-                "time_tolerance applies without a motion model (with one every row keeps its \
-                 own time); ignored"
-                    .into(),
-            );
-            None
-        }
-        t => t,
-    };
-    let read_options = ReadOptions {
-        time_tolerance_s: tolerance,
-    };
-    read_options.check().map_err(to_py)?;
+    request.method = method(method_name)?;
+    let plan = request.plan().map_err(refused)?;
     let sensors = tables::sensors(&sensors)?;
-    let measurements = tables::measurements(&measurements, &sensors, &read_options)?;
-    let timed = measurements.time_axis().is_some();
-    if tolerance.is_some() && !timed {
-        warnings.push(
-            "time_tolerance applies to a time column; the measurements have scans; ignored".into(),
-        );
-    }
-    let (mut motion, motion_warnings) = options.motion_config(timed, known.is_some())?;
-    if method == Method::Ml {
-        warnings.extend(motion_warnings);
-    }
-    if let Some(k) = &known {
-        motion.known_tracks = Some(tables::known_tracks(k)?);
-    }
+    let measurements = tables::measurements(&measurements, &sensors, &plan.read_options)?;
+    let known = match &known {
+        Some(k) => Some(tables::known_tracks(k)?),
+        None => None,
+    };
+    let mut resolved = plan
+        .resolve(&sensors, &measurements, known)
+        .map_err(refused)?;
+    let motion = &mut resolved.settings.motion;
     motion.tracks = motion.is_active();
-    let settings = options.settings(EstimatorSettings::default(), &sensors, motion)?;
-    build_estimator(method, &settings).map_err(to_py)?;
     let read_s = t0.elapsed().as_secs_f64();
-    let (covered, analysis, solve_s) = py
-        .detach(|| {
-            let t = Instant::now();
-            let covered =
-                estimate_covered(method, &settings, &sensors, &measurements, options.strict)?;
-            let solve_s = t.elapsed().as_secs_f64();
-            let diagnostics = DiagnosticsOptions {
-                estimate_sigma: options.estimate_sigma,
-                ..Default::default()
-            };
-            let mut analysis = analyse(&sensors, &measurements, &covered.estimate, &diagnostics);
-            analysis.diagnostics.warnings.splice(0..0, warnings);
-            Ok::<_, passreg::Error>((covered, analysis, solve_s))
-        })
+    let outcome = py
+        .detach(|| resolved.run(&sensors, &measurements, read_s))
         .map_err(to_py)?;
     Ok(PyEstimate {
         sensors,
         measurements,
-        covered,
-        analysis,
-        settings,
-        time_tolerance_s: tolerance.filter(|_| timed),
-        timings: EstimateTimings { read_s, solve_s },
+        outcome,
         report: OnceLock::new(),
     })
 }
@@ -135,39 +70,23 @@ pub fn estimate(
 pub struct PyEstimate {
     sensors: Vec<Sensor>,
     measurements: Measurements,
-    covered: CoveredEstimate,
-    analysis: Analysis,
-    settings: EstimatorSettings,
-    /// The time tolerance that grouped timestamped rows (the report's
-    /// `settings.time_tolerance_s`).
-    time_tolerance_s: Option<f64>,
-    timings: EstimateTimings,
+    outcome: Outcome,
     /// The report, built on first use.
     report: OnceLock<EstimateReport>,
 }
 
 impl PyEstimate {
-    /// The command line's report of this estimate.
+    /// The report of this estimate, the keywords named as Python names them.
     fn report(&self) -> &EstimateReport {
         self.report.get_or_init(|| {
-            let mut r = EstimateReport::with_analysis(
-                &self.covered.estimate,
-                &self.sensors,
-                &self.measurements,
-                self.timings.clone(),
-                &self.analysis,
-                Some(&self.settings),
-            );
-            if let Some(s) = r.settings.as_mut() {
-                s.time_tolerance_s = self.time_tolerance_s;
-            }
-            r
+            self.outcome
+                .report(&self.sensors, &self.measurements, SPELLING)
         })
     }
 
     /// Whether the estimate went through the track blocks (a motion model or known tracks).
     fn tracked(&self) -> bool {
-        self.settings.motion.is_active()
+        self.outcome.settings.motion.is_active()
     }
 
     /// Sensor id → `f(i)`, in sensor order.
@@ -186,15 +105,24 @@ impl PyEstimate {
 
 #[pymethods]
 impl PyEstimate {
-    /// The report as JSON text: the command line's `estimate --format json`.
-    fn json(&self) -> PyResult<String> {
-        serde_json::to_string(self.report()).map_err(runtime)
+    /// The report as JSON text: the command line's `estimate --format json`, the options in
+    /// its warnings named as `spelling` names them: `"keyword"` (Python's) or `"flag"` (the
+    /// command line's: the very report of `passreg estimate`).
+    #[pyo3(signature = (spelling = "keyword"))]
+    fn json(&self, spelling: &str) -> PyResult<String> {
+        let s = crate::spelling(spelling)?;
+        if s == SPELLING {
+            serde_json::to_string(self.report()).map_err(runtime)
+        } else {
+            let r = self.outcome.report(&self.sensors, &self.measurements, s);
+            serde_json::to_string(&r).map_err(runtime)
+        }
     }
 
     /// Sensor id → estimated bias, degrees wrapped to (−180°, 180°] (the report's
     /// `bias_deg`), in sensor order; NaN for a sensor without usable data.
     fn bias_deg<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let b = &self.covered.estimate.bias_rad;
+        let b = &self.outcome.covered.estimate.bias_rad;
         self.per_sensor(py, |i| wrap_deg(b[i].to_degrees()))
     }
 
@@ -212,7 +140,7 @@ impl PyEstimate {
     /// The covariance of the biases, degrees², an n × n array in sensor order (NaN in the
     /// row and column of a sensor without usable data, `null` in the JSON).
     fn covariance_deg2<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let rows = matrix_deg2(&self.covered.estimate.covariance_rad2);
+        let rows = matrix_deg2(&self.outcome.covered.estimate.covariance_rad2);
         let n = rows.len();
         let flat: Vec<f64> = rows
             .into_iter()
@@ -225,7 +153,8 @@ impl PyEstimate {
     /// The ids of the sensors without usable data (not estimated), in sensor order.
     #[getter]
     fn sensors_without_data(&self) -> Vec<String> {
-        self.covered
+        self.outcome
+            .covered
             .without_data
             .iter()
             .map(|&i| self.sensors[i].id.clone())
@@ -235,33 +164,33 @@ impl PyEstimate {
     /// The method's name (`ml`, `mlr`, `mmlr`).
     #[getter]
     fn method(&self) -> &'static str {
-        self.covered.estimate.method.name()
+        self.outcome.covered.estimate.method.name()
     }
 
     /// Iterations performed.
     #[getter]
     fn iterations(&self) -> usize {
-        self.covered.estimate.iterations
+        self.outcome.covered.estimate.iterations
     }
 
     /// Whether the stopping rule was met.
     #[getter]
     fn converged(&self) -> bool {
-        self.covered.estimate.converged()
+        self.outcome.covered.estimate.converged()
     }
 
     /// The warnings of the estimate (the report's `diagnostics.warnings`: what the
     /// command line prints on standard error).
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.analysis.diagnostics.warnings.clone()
+        self.outcome.warnings(SPELLING)
     }
 
     /// `(read_s, solve_s)`: the time taken by the inputs (reading files, or taking the
     /// columns) and by the estimation alone, seconds.
     #[getter]
     fn timings(&self) -> (f64, f64) {
-        (self.timings.read_s, self.timings.solve_s)
+        (self.outcome.timings.read_s, self.outcome.timings.solve_s)
     }
 
     /// Every measurement with its registration, as columns: the command line's
@@ -271,8 +200,8 @@ impl PyEstimate {
         let rows = registered_rows(
             &self.sensors,
             &self.measurements,
-            &self.covered.estimate,
-            &self.analysis,
+            &self.outcome.covered.estimate,
+            &self.outcome.analysis,
         );
         let d = PyDict::new(py);
         let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
@@ -314,16 +243,13 @@ impl PyEstimate {
     /// positions are the tracks ([`PyEstimate::track_columns`]).
     fn position_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         if self.tracked() {
-            return Err(input(
-                "positions() does not apply with a motion model or known tracks (the \
-                 positions are the tracks: use tracks())",
-            ));
+            return Err(refused(RequestError::NotWithMotion(OptionId::Positions)));
         }
         let rows = position_rows(
             &self.sensors,
             &self.measurements,
-            &self.covered.estimate,
-            &self.analysis,
+            &self.outcome.covered.estimate,
+            &self.outcome.analysis,
         );
         let d = PyDict::new(py);
         let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
@@ -351,12 +277,9 @@ impl PyEstimate {
     /// tracks an `InputError`, as `--tracks` is at the command line.
     fn track_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         if !self.tracked() {
-            return Err(input(
-                "tracks() needs a motion model (motion \"cv\" or \"ncv\") or known tracks: \
-                 without one there are no tracks (positions() gives the per-unit positions)",
-            ));
+            return Err(refused(RequestError::TracksNeedMotion));
         }
-        let rows = track_rows(&self.measurements, &self.covered.estimate);
+        let rows = track_rows(&self.measurements, &self.outcome.covered.estimate);
         let d = PyDict::new(py);
         d.set_item(
             "target",

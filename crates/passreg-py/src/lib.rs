@@ -23,10 +23,11 @@ use pyo3::types::PyDict;
 
 use passreg::Method;
 use passreg::io::ReadOptions;
-use passreg::simulation::{at_sensor, run_rng, simulate as simulate_scenario};
-use passreg::time::{TimeAxis, TimeFormat};
+use passreg::request::Spelling;
+use passreg::request::simulate::simulation;
+use passreg::time::TimeFormat;
 
-use errors::{InputError, input};
+use errors::{InputError, SPELLING, input};
 use scenario::PyScenario;
 use tables::Table;
 
@@ -39,6 +40,17 @@ pub(crate) fn runtime(e: impl std::fmt::Display) -> PyErr {
 pub(crate) fn method(name: &str) -> PyResult<Method> {
     name.parse::<Method>()
         .map_err(|e| input(format!("invalid parameter method: {e}")))
+}
+
+/// A spelling of the options by name: `keyword` (Python's) or `flag` (the command line's).
+pub(crate) fn spelling(name: &str) -> PyResult<Spelling> {
+    match name {
+        "keyword" => Ok(Spelling::Keyword),
+        "flag" => Ok(Spelling::Flag),
+        other => Err(input(format!(
+            "invalid parameter spelling: \"{other}\" (expected keyword or flag)"
+        ))),
+    }
 }
 
 /// A scenario argument: a `Scenario`, a built-in name or the path of a TOML file.
@@ -87,41 +99,8 @@ fn simulate<'py>(
     };
     let scenario = scenario_of(scenario)?;
     let sc = &scenario.get().scenario;
-    let mut sim = py.detach(|| simulate_scenario(sc, &mut run_rng(seed, 0)));
-    // As `passreg simulate`: times in the format asked for; a target at a sensor's own
-    // position gets no bearing from it.
-    let mut warnings = Vec::new();
-    match sim.measurements.time_axis() {
-        Some(axis) => {
-            sim.measurements = sim
-                .measurements
-                .with_time_axis(Some(TimeAxis { format, ..axis }));
-            sim.truth_time = sim.truth_time.map(|a| TimeAxis { format, ..a });
-        }
-        None if format != TimeFormat::Seconds => warnings.push(format!(
-            "time_format applies to scenarios in continuous time; scenario {} has scans; \
-             ignored",
-            sc.name
-        )),
-        None => {}
-    }
-    let at = sim
-        .truth
-        .points
-        .iter()
-        .map(|p| {
-            sim.sensors
-                .iter()
-                .filter(|s| at_sensor(&s.position, &p.position))
-                .count()
-        })
-        .sum::<usize>();
-    if at > 0 {
-        warnings.push(format!(
-            "{at} (target, scan, sensor) bearing(s) not written: the target is at the sensor's \
-             own position, where its bearing is undefined"
-        ));
-    }
+    let out = py.detach(|| simulation(sc, seed, format, SPELLING));
+    let (sim, warnings) = (out.simulated, out.warnings);
     Ok((
         tables::sensor_columns(py, &sim.sensors)?,
         tables::measurement_columns(py, &sim.sensors, &sim.measurements)?,
@@ -158,27 +137,30 @@ fn read_trajectory<'py>(py: Python<'py>, trajectory: Table<'py>) -> PyResult<Bou
 /// The keywords of `estimate(**options)`, in order (`montecarlo` and `sweep` take those
 /// of [`estimator_settings`], `crlb` those of [`motion_options`]).
 #[pyfunction]
-fn estimator_options() -> Vec<&'static str> {
-    options::keywords("estimate").map(|k| k.name).collect()
+fn estimator_options() -> Vec<String> {
+    options::keyword_names("estimate")
 }
 
 /// The keywords of `montecarlo(**options)` and `sweep(**options)`: the estimator settings
 /// and the motion options.
 #[pyfunction]
-fn estimator_settings() -> Vec<&'static str> {
-    options::keywords("montecarlo").map(|k| k.name).collect()
+fn estimator_settings() -> Vec<String> {
+    options::keyword_names("montecarlo")
 }
 
 /// The keywords of `crlb(**options)`: the motion options.
 #[pyfunction]
-fn motion_options() -> Vec<&'static str> {
-    options::keywords("crlb").map(|k| k.name).collect()
+fn motion_options() -> Vec<String> {
+    options::keyword_names("crlb")
 }
 
 /// The module.
 #[pymodule]
 fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("InputError", m.py().get_type::<InputError>())?;
+    let input_error = m.py().get_type::<InputError>();
+    // The keyword of the option at fault; `None` unless an error is about one.
+    input_error.setattr("option", m.py().None())?;
+    m.add("InputError", input_error)?;
     m.add_class::<PyScenario>()?;
     m.add_class::<estimate::PyEstimate>()?;
     m.add_class::<crlb::PyCrlb>()?;

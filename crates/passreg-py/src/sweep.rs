@@ -50,7 +50,7 @@ pub fn montecarlo_runs(
     let sc = &e.scenario.get().scenario;
     let range: Range<u64> = start as u64..end as u64;
     let results = py
-        .detach(|| run_range(sc, &e.estimators, &e.config, range))
+        .detach(|| run_range(sc, &e.resolved.estimators, &e.resolved.config, range))
         .map_err(to_py)?;
     serde_json::to_string(&results).map_err(runtime)
 }
@@ -59,7 +59,7 @@ pub fn montecarlo_runs(
 /// that cover `0..runs`, in run order) into the command line's JSON, identical (timings
 /// aside) to [`montecarlo`](crate::montecarlo::montecarlo) with the same arguments.
 #[pyfunction]
-#[pyo3(signature = (scenario, runs, seed, methods, scan_step, parts, options = None))]
+#[pyo3(signature = (scenario, runs, seed, methods, scan_step, parts, options = None, spelling = "keyword"))]
 #[allow(clippy::too_many_arguments)]
 pub fn montecarlo_reduce(
     py: Python<'_>,
@@ -70,6 +70,7 @@ pub fn montecarlo_reduce(
     scan_step: usize,
     parts: Vec<String>,
     options: Option<&Bound<'_, PyDict>>,
+    spelling: &str,
 ) -> PyResult<String> {
     let e = Experiment::new(scenario, runs, seed, &methods, scan_step, options)?;
     let sc = &e.scenario.get().scenario;
@@ -79,7 +80,7 @@ pub fn montecarlo_reduce(
             let chunk: Vec<RunResult> = serde_json::from_str(p).map_err(runtime)?;
             results.extend(chunk);
         }
-        reduce(sc, &e.config, &results).map_err(to_py)
+        reduce(sc, &e.resolved.config, &results).map_err(to_py)
     })?;
-    e.json(&report)
+    e.json(&report, spelling)
 }

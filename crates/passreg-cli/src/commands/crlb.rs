@@ -45,7 +45,9 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
         measurements_name: &input_name(args.measurements.as_deref().unwrap_or("-".as_ref())),
     };
     let motion = motion_options(&args.motion);
-    let report = crlb_report(inputs, &motion, SPELLING).map_err(refused)?;
+    let report = crlb_report(inputs, &motion)
+        .map_err(refused)?
+        .report(SPELLING);
     let body = match args.report.format {
         Format::Json => serde_json::to_string_pretty(&report)? + "\n",
         Format::Text => {

@@ -365,8 +365,11 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
                 .plan()
                 .and_then(|p| p.resolve(&sensors, &measurements, None))
                 .map_err(refused)?
-                .run(&sensors, &measurements, 0.0, SPELLING)?;
-            (out.covered.estimate, out.analysis)
+                .run(&sensors, &measurements, 0.0)?;
+            let warnings = out.warnings(SPELLING);
+            let mut analysis = out.analysis;
+            analysis.diagnostics.warnings = warnings;
+            (out.covered.estimate, analysis)
         }
     };
     let dir = &args.output_dir;

@@ -11,7 +11,7 @@ use crate::time::TimeAxis;
 use crate::trajectory::Trajectory;
 
 use super::motion::MotionOptions;
-use super::notice::{RequestError, messages};
+use super::notice::{Notice, RequestError, messages};
 use super::option::Spelling;
 
 /// The inputs of a bound: the sensors, the true trajectory (with its time axis, for
@@ -33,13 +33,29 @@ pub struct CrlbInputs<'a> {
     pub measurements_name: &'a str,
 }
 
-/// The report of the bound of `inputs` with the motion options `motion`; the notices for
-/// options that do not apply, spelled as `s` spells them, come first in its warnings.
+/// A bound's report and the notices for the motion options that do not apply.
+#[derive(Clone, Debug)]
+pub struct CrlbOutcome {
+    /// The report of the bound (its own warnings).
+    pub report: CrlbReport,
+    /// The options given that do not apply.
+    pub notices: Vec<Notice>,
+}
+
+impl CrlbOutcome {
+    /// The report with the notices, spelled as `s` spells them, first in its warnings.
+    pub fn report(&self, s: Spelling) -> CrlbReport {
+        let mut r = self.report.clone();
+        r.warnings.splice(0..0, messages(&self.notices, s));
+        r
+    }
+}
+
+/// The bound of `inputs` with the motion options `motion`.
 pub fn crlb_report(
     inputs: CrlbInputs<'_>,
     motion: &MotionOptions,
-    s: Spelling,
-) -> Result<CrlbReport, RequestError> {
+) -> Result<CrlbOutcome, RequestError> {
     let CrlbInputs {
         sensors,
         truth,
@@ -56,7 +72,7 @@ pub fn crlb_report(
         });
     }
     let (config, notices) = motion.resolve(truth_axis.is_some(), false)?;
-    let mut report = if config.motion == Motion::None {
+    let report = if config.motion == Motion::None {
         if config.estimate_time_offsets {
             return Err(RequestError::OffsetsNeedMotion);
         }
@@ -74,6 +90,5 @@ pub fn crlb_report(
         let bound = crate::crlb_motion::crlb_motion(sensors, truth, truth_axis, measured, &config)?;
         CrlbReport::motion(&bound, sensors)
     };
-    report.warnings.splice(0..0, messages(&notices, s));
-    Ok(report)
+    Ok(CrlbOutcome { report, notices })
 }

@@ -10,7 +10,7 @@
 //!    tolerance on scans, the motion options that do not apply to the data, the primary
 //!    pair by sensor ids, and the settings checked by the method's configuration;
 //! 3. [`ResolvedEstimate::run`]: the estimate over the sensors with usable data and its
-//!    analysis, the notices first in the diagnostics' warnings.
+//!    analysis; its report has the notices first in the diagnostics' warnings.
 
 use std::time::Instant;
 
@@ -328,15 +328,13 @@ pub struct ResolvedEstimate {
 }
 
 impl ResolvedEstimate {
-    /// Step 3 (module docs): the estimate and its analysis, the notices spelled as `s`
-    /// spells them first in the diagnostics' warnings. `read_s`: the seconds taken by the
-    /// inputs.
+    /// Step 3 (module docs): the estimate and its analysis. `read_s`: the seconds taken by
+    /// the inputs.
     pub fn run(
         self,
         sensors: &[Sensor],
         measurements: &Measurements,
         read_s: f64,
-        s: Spelling,
     ) -> Result<Outcome> {
         let t = Instant::now();
         let covered = estimate_covered(
@@ -351,17 +349,14 @@ impl ResolvedEstimate {
             estimate_sigma: self.estimate_sigma,
             ..Default::default()
         };
-        let mut analysis = analyse(sensors, measurements, &covered.estimate, &options);
-        analysis
-            .diagnostics
-            .warnings
-            .splice(0..0, messages(&self.notices, s));
+        let analysis = analyse(sensors, measurements, &covered.estimate, &options);
         Ok(Outcome {
             covered,
             analysis,
             settings: self.settings,
             time_tolerance_s: self.time_tolerance_s,
             timings: EstimateTimings { read_s, solve_s },
+            notices: self.notices,
         })
     }
 }
@@ -371,7 +366,7 @@ impl ResolvedEstimate {
 pub struct Outcome {
     /// The estimate over all sensors.
     pub covered: CoveredEstimate,
-    /// Its analysis (the notices first in its warnings).
+    /// Its analysis.
     pub analysis: Analysis,
     /// The settings used.
     pub settings: EstimatorSettings,
@@ -379,11 +374,26 @@ pub struct Outcome {
     pub time_tolerance_s: Option<f64>,
     /// Seconds reading and estimating.
     pub timings: EstimateTimings,
+    /// The options given that do not apply.
+    pub notices: Vec<Notice>,
 }
 
 impl Outcome {
-    /// The report of the estimate (interface.md, "JSON of estimate").
-    pub fn report(&self, sensors: &[Sensor], measurements: &Measurements) -> EstimateReport {
+    /// Every warning: the notices spelled as `s` spells them, then the analysis's.
+    pub fn warnings(&self, s: Spelling) -> Vec<String> {
+        let mut w = messages(&self.notices, s);
+        w.extend(self.analysis.diagnostics.warnings.iter().cloned());
+        w
+    }
+
+    /// The report of the estimate (interface.md, "JSON of estimate"), its warnings
+    /// [`Outcome::warnings`].
+    pub fn report(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        s: Spelling,
+    ) -> EstimateReport {
         let mut r = EstimateReport::with_analysis(
             &self.covered.estimate,
             sensors,
@@ -392,9 +402,10 @@ impl Outcome {
             &self.analysis,
             Some(&self.settings),
         );
-        if let Some(s) = r.settings.as_mut() {
-            s.time_tolerance_s = self.time_tolerance_s;
+        if let Some(settings) = r.settings.as_mut() {
+            settings.time_tolerance_s = self.time_tolerance_s;
         }
+        r.diagnostics.warnings = self.warnings(s);
         r
     }
 }

@@ -264,14 +264,13 @@ fn the_estimate_steps_resolve_the_settings_and_the_time_tolerance() {
         resolved.notices[0].message(F),
         "--time-tolerance applies to a time column; the measurements have scans; ignored"
     );
-    let out = resolved
-        .run(&sim.sensors, &sim.measurements, 0.0, Spelling::Keyword)
-        .unwrap();
+    let out = resolved.run(&sim.sensors, &sim.measurements, 0.0).unwrap();
     assert_eq!(
-        out.analysis.diagnostics.warnings[0],
+        out.warnings(K)[0],
         "time_tolerance applies to a time column; the measurements have scans; ignored"
     );
-    let report = out.report(&sim.sensors, &sim.measurements);
+    let report = out.report(&sim.sensors, &sim.measurements, F);
+    assert_eq!(report.diagnostics.warnings, out.warnings(F));
     assert_eq!(
         report.settings.unwrap().primary,
         Some(["B".into(), "C".into()])

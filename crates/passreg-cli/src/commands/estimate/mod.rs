@@ -114,14 +114,14 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
         measurements.n_units()
     ));
     let t = Instant::now();
-    let out = resolved.run(&sensors, &measurements, read_s, SPELLING)?;
+    let out = resolved.run(&sensors, &measurements, read_s)?;
     ui.info(&format!(
         "estimated in {:.3} s, diagnostics in {:.3} s",
         out.timings.solve_s,
         t.elapsed().as_secs_f64() - out.timings.solve_s
     ));
     let est = &out.covered.estimate;
-    let report = out.report(&sensors, &measurements);
+    let report = out.report(&sensors, &measurements, SPELLING);
     if let Some(p) = &args.registered {
         let rows = registered_rows(&sensors, &measurements, est, &out.analysis);
         write_table(p, |b| write_registered(b, &rows), ui)?;

@@ -1,10 +1,8 @@
 """Shared fixtures: the release `passreg` binary the results are compared with, and data
 files written by it."""
 
-import copy
 import json
 import os
-import re
 import subprocess
 from pathlib import Path
 
@@ -78,36 +76,29 @@ def without_timings(d: dict) -> dict:
     return d
 
 
-# The command line's flags that Python takes as keywords of the same name (`--epsilon-deg`
-# is `epsilon_deg`): the options of estimate, montecarlo and sweep, and `--methods`.
-# `--method ml` is `method "ml"`. Any other flag is left as it is, so that a message
-# naming it differs from Python's.
-_KEYWORD_FLAGS = sorted(
-    {*passreg.ESTIMATOR_OPTIONS, *passreg.ESTIMATOR_SETTINGS, "methods", "time_format"}, key=len, reverse=True
-)
-_FLAG = re.compile(
-    r"--method ([a-z]+)\b|--(" + "|".join(k.replace("_", "-") for k in _KEYWORD_FLAGS) + r")(?![\w-])"
-)
+def flag_spelled(result) -> dict:
+    """The report of a result (`passreg.estimate`, `passreg.crlb`) with the options in its
+    warnings named as the command line names them, timings left out: the library words the
+    warnings for either front end, so this is the command line's JSON for the same data."""
+    return without_timings(json.loads(result._native.json("flag")))
 
 
-def python_names(message: str) -> str:
-    """A message of the command line (a warning, an error) with its flags named as the
-    Python package names them: `--epsilon-deg does not apply to --method ml (exact ML);
-    ignored` is `epsilon_deg does not apply to method "ml" (exact ML); ignored`."""
-    return _FLAG.sub(
-        lambda m: f'method "{m.group(1)}"' if m.group(1) else m.group(2).replace("-", "_"), message
-    )
+def montecarlo_flag_spelled(scenario, runs: int, seed: int, methods, scan_step: int = 0, **options) -> dict:
+    """`passreg.montecarlo`'s summary with its warnings worded for the command line (see
+    :func:`flag_spelled`), timings left out."""
+    if isinstance(methods, str):
+        methods = methods.split(",")
+    text = passreg._passreg.montecarlo(str(scenario), runs, seed, list(methods), scan_step,
+                                       options or None, spelling="flag")
+    return without_timings(json.loads(text))
 
 
-def as_python(report: dict) -> dict:
-    """A JSON report of the command line as the Python package gives it: timings left out
-    (measured in each process) and the flags in its warnings (`diagnostics.warnings` of
-    estimate, `warnings` of montecarlo) named as keywords (:func:`python_names`). Nothing
-    else changes, so that a comparison with it is key for key."""
-    r = copy.deepcopy(without_timings(report))
-    if isinstance(r.get("warnings"), list):
-        r["warnings"] = [python_names(w) for w in r["warnings"]]
-    diagnostics = r.get("diagnostics")
-    if isinstance(diagnostics, dict) and isinstance(diagnostics.get("warnings"), list):
-        diagnostics["warnings"] = [python_names(w) for w in diagnostics["warnings"]]
-    return r
+def refused_alike(error, cli_message: str, option) -> None:
+    """Python refused what the command line refused (`cli_message`, exit status 2), for the
+    same option: `error.option` is its keyword (named in the message), or `None` and the
+    message is the command line's to the letter."""
+    assert error.option == option, (error.option, str(error))
+    if option is None:
+        assert str(error) == cli_message
+    else:
+        assert option in str(error) and cli_message

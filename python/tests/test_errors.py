@@ -8,7 +8,7 @@ import textwrap
 import pytest
 
 import passreg
-from conftest import python_names
+from conftest import refused_alike
 
 PAPER_SENSORS = "id,x,y,sigma_deg,bias_deg\nA,300,-200,0.5,-4\nB,80,75,1,7\nC,0,-200,1,-7\n"
 
@@ -79,10 +79,12 @@ def test_bad_option_values_name_the_keyword(cli, data, options, flags, message):
     files = data["paper"]
     with pytest.raises(passreg.InputError, match="^" + message) as e:
         passreg.estimate(files["sensors"], files["measurements"], "mlr", **options)
-    # The same complaint as the command line's, with the keyword for the flag.
+    # The same complaint as the command line's, about the same option.
     expected = cli.error("estimate", "--sensors", files["sensors"], "--measurements",
                          files["measurements"], "--method", "mlr", *flags)
-    assert str(e.value) == python_names(expected)
+    refused_alike(e.value, expected, next(iter(options)))
+    assert expected.startswith("invalid parameter " + flags[0] + ": ")
+    assert expected.removeprefix("invalid parameter " + flags[0]) == str(e.value).removeprefix(message[:-2])
 
 
 @pytest.mark.parametrize(
@@ -121,7 +123,7 @@ def test_scenario_errors(tmp_path):
         passreg.simulate(bad)
     with pytest.raises(passreg.InputError, match="<scenario s>"):
         passreg.Scenario.from_toml("name = 3", "s")
-    with pytest.raises(passreg.InputError, match="runs: must be at least 1"):
+    with pytest.raises(passreg.InputError, match="^runs must be at least 1$"):
         passreg.montecarlo("paper", runs=0)
     with pytest.raises(TypeError):
         passreg.simulate(42)

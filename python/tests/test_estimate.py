@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import passreg
-from conftest import as_python, python_names, without_timings
+from conftest import flag_spelled, without_timings
 
 METHODS = ["ml", "mlr", "mmlr"]
 
@@ -36,7 +36,7 @@ def test_to_dict_is_the_cli_json_for_paths(cli, data, scenario, method):
     got = r.to_dict()
     assert set(got) == set(expected)
     assert set(got["timings"]) == set(expected["timings"]) == {"read_s", "solve_s"}
-    assert without_timings(got) == as_python(expected)
+    assert flag_spelled(r) == without_timings(expected)
 
 
 @pytest.mark.parametrize(
@@ -67,11 +67,13 @@ def test_every_cli_option_is_a_keyword(cli, data, method, options, flags):
     if p.returncode == 2:
         with pytest.raises(passreg.InputError) as e:
             passreg.estimate(files["sensors"], files["measurements"], method, **options)
-        assert "passreg: error: " + str(e.value) == python_names(p.stderr.strip().splitlines()[-1])
+        # Biases the data cannot determine: no option at fault, the same message.
+        assert e.value.option is None
+        assert "passreg: error: " + str(e.value) == p.stderr.strip().splitlines()[-1]
         return
     assert p.returncode == 0, p.stderr
     r = passreg.estimate(files["sensors"], files["measurements"], method, **options)
-    assert without_timings(r.to_dict()) == as_python(json.loads(p.stdout))
+    assert flag_spelled(r) == without_timings(json.loads(p.stdout))
 
 
 def test_the_keywords_are_the_cli_options(cli):
@@ -110,33 +112,26 @@ def test_the_keywords_are_the_cli_options(cli):
     assert set(passreg.MOTION_OPTIONS) <= set(passreg.ESTIMATOR_SETTINGS)
 
 
-def test_the_flag_translation_keeps_real_differences(cli, data):
-    """The tests compare with the command line through conftest.as_python, which names its
-    flags by their keywords in the warnings: it translates exactly the command line's
-    messages into Python's, and nothing else, so that a real difference still shows."""
-    assert (python_names("--epsilon-deg does not apply to --method ml (exact ML); ignored")
-            == 'epsilon_deg does not apply to method "ml" (exact ML); ignored')
-    assert (python_names("--min-crossing-deg applies to mmlr only, which --methods leaves out; ignored")
-            == "min_crossing_deg applies to mmlr only, which methods leaves out; ignored")
-    # Flags that are not keywords, and near misses, stay as they are.
-    for text in ["--registered FILE", "--epsilon-degrees 3", "--format json", "epsilon-deg"]:
-        assert python_names(text) == text
-    # One real case: the command line ignoring --primary, Python ignoring epsilon_deg.
+def test_the_two_spellings_differ_in_the_warnings_only(cli, data):
+    """The library words a warning for each front end, naming the option as it is typed
+    there; the rest of the report is the same, and a real difference still shows."""
     files = data["paper"]
     raw = cli_estimate(cli, files, "ml", "--primary", "A,B")
-    frozen = json.dumps(raw, sort_keys=True)
-    expected = as_python(raw)
-    assert json.dumps(raw, sort_keys=True) == frozen  # the CLI's report is not changed
     with pytest.warns(passreg.PassregWarning):
-        got = without_timings(passreg.estimate(files["sensors"], files["measurements"], "ml",
-                                               epsilon_deg=0.01).to_dict())
-    assert got != expected
-    assert expected["diagnostics"]["warnings"] == ['primary does not apply to method "ml" (exact ML); ignored']
-    assert got["diagnostics"]["warnings"] == ['epsilon_deg does not apply to method "ml" (exact ML); ignored']
-    # Only the warnings differ: as_python leaves the rest of the report as it was.
-    for d in (got, expected, raw):
-        d["diagnostics"]["warnings"] = []
-    assert got == expected == without_timings(raw)
+        r = passreg.estimate(files["sensors"], files["measurements"], "ml", primary="A,B")
+    assert raw["diagnostics"]["warnings"] == ["--primary does not apply to --method ml (exact ML); ignored"]
+    assert r.warnings == ['primary does not apply to method "ml" (exact ML); ignored']
+    assert flag_spelled(r) == without_timings(raw)
+    got = without_timings(r.to_dict())
+    assert got != without_timings(raw)
+    got["diagnostics"]["warnings"] = raw["diagnostics"]["warnings"]
+    assert got == without_timings(raw)
+    # Another option ignored: another warning, the command line's for its own flag.
+    with pytest.warns(passreg.PassregWarning):
+        other = passreg.estimate(files["sensors"], files["measurements"], "ml", epsilon_deg=0.01)
+    assert flag_spelled(other)["diagnostics"]["warnings"] == [
+        "--epsilon-deg does not apply to --method ml (exact ML); ignored"]
+    assert flag_spelled(other) != without_timings(raw)
 
 
 def test_accessors_agree_with_the_report(data):
@@ -183,8 +178,7 @@ def test_not_converged_warns_and_matches_the_cli(cli, data):
     assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == r.warnings
     expected = cli_estimate(cli, files, "mlr", "--max-iterations", "2")
     assert expected["converged"] is False
-    assert r.warnings == as_python(expected)["diagnostics"]["warnings"]
-    assert without_timings(r.to_dict()) == as_python(expected)
+    assert flag_spelled(r) == without_timings(expected)
 
 
 def test_a_keyword_the_method_ignores_warns_by_its_name(data):
@@ -254,7 +248,7 @@ def test_robust_leaves_wild_azimuths_out_as_the_cli(cli, data, tmp_path, method)
     left_out = {o["scan"] for o in d["diagnostics"]["outliers"] if o.get("weight") == 0}
     assert changed <= left_out
     expected = cli_estimate(cli, {"sensors": files["sensors"], "measurements": wild}, method, "--robust")
-    assert without_timings(d) == as_python(expected)
+    assert flag_spelled(robust) == without_timings(expected)
 
 
 @pytest.mark.parametrize("scenario, method", [("four_sensors", "mmlr"), ("paper", "ml")])

@@ -5,7 +5,7 @@ import warnings
 import pytest
 
 import passreg
-from conftest import as_python, without_timings
+from conftest import montecarlo_flag_spelled, without_timings
 
 
 @pytest.mark.parametrize(
@@ -28,7 +28,14 @@ def test_montecarlo_is_the_cli_summary(cli, scenario, kwargs, flags):
     assert [str(w.message) for w in caught if w.category is passreg.PassregWarning] == got["warnings"]
     expected = cli.json("montecarlo", "--scenario", scenario, "--runs", "12", "--seed", "5", *flags)
     assert set(got) == set(expected)
-    assert without_timings(got) == as_python(expected)
+    k = dict(kwargs)
+    flagged = montecarlo_flag_spelled(scenario, 12, 5, k.pop("methods", ["ml", "mlr", "mmlr"]),
+                                      k.pop("scan_step", 0), **k)
+    assert flagged == without_timings(expected)
+    # Python's summary is the same but for the keywords named in its warnings.
+    assert len(got["warnings"]) == len(expected["warnings"])
+    assert {k: v for k, v in without_timings(got).items() if k != "warnings"} == {
+        k: v for k, v in flagged.items() if k != "warnings"}
     assert got["runs"] == 12 and got["seed"] == 5
 
 
@@ -38,7 +45,7 @@ def test_montecarlo_of_a_scenario_file(cli):
     path = ROOT / "scenarios" / "baseline_linger.toml"
     got = passreg.montecarlo(path, runs=6, seed=2, methods=["mmlr"])
     expected = cli.json("montecarlo", "--scenario", path, "--runs", "6", "--seed", "2", "--methods", "mmlr")
-    assert without_timings(got) == as_python(expected)
+    assert without_timings(got) == without_timings(expected)  # no warning to word
 
 
 def test_robust_changes_the_experiment():

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 import passreg
-from conftest import ROOT, as_python, python_names, without_timings
+from conftest import ROOT, flag_spelled, montecarlo_flag_spelled, refused_alike, without_timings
 
 ASYNC = ROOT / "scenarios" / "async_four.toml"
 
@@ -34,7 +34,7 @@ def cli_estimate(cli, files, *flags):
 
 
 def same_report(r, expected):
-    assert without_timings(r.to_dict()) == as_python(expected)
+    assert flag_spelled(r) == without_timings(expected)
 
 
 def csv_columns(path):
@@ -138,7 +138,7 @@ def test_keywords_that_do_not_apply_warn_as_the_cli(cli, data, options, flags):
 def test_motion_none_is_todays_estimator(cli, data):
     files = data["paper"]
     expected = cli_estimate(cli, files)
-    assert as_python(cli_estimate(cli, files, "--motion", "none")) == as_python(expected)
+    assert without_timings(cli_estimate(cli, files, "--motion", "none")) == without_timings(expected)
     r = passreg.estimate(files["sensors"], files["measurements"], motion="none",
                          estimate_time_offsets=False, process_noise=None)
     same_report(r, expected)
@@ -191,7 +191,7 @@ def test_time_tolerance_groups_a_float_time_column_as_the_cli(cli, data, tmp_pat
     # Without the tolerance the rows of a scan are three units of one bearing each.
     with pytest.raises(passreg.InputError) as e:
         passreg.estimate(files["sensors"], frame)
-    assert str(e.value) == python_names(cli.error("estimate", "--sensors", files["sensors"], "--measurements", path))
+    refused_alike(e.value, cli.error("estimate", "--sensors", files["sensors"], "--measurements", path), None)
 
 
 @pytest.mark.filterwarnings("ignore::passreg.PassregWarning")  # cv without offsets fits badly
@@ -217,28 +217,37 @@ def test_time_columns_of_every_kind_give_the_same_estimate(async_four):
 
 
 @pytest.mark.parametrize(
-    "options, flags",
+    "options, flags, option",
     [
-        ({"motion": "ncv"}, ["--motion", "ncv"]),
-        ({"motion": "ncv", "process_noise": 0.0}, ["--motion", "ncv", "--process-noise", "0"]),
-        ({"motion": "cv", "scan_period": 0.0}, ["--motion", "cv", "--scan-period", "0"]),
+        ({"motion": "ncv"}, ["--motion", "ncv"], "process_noise"),
+        ({"motion": "ncv", "process_noise": 0.0}, ["--motion", "ncv", "--process-noise", "0"], "process_noise"),
+        ({"motion": "cv", "scan_period": 0.0}, ["--motion", "cv", "--scan-period", "0"], "scan_period"),
         ({"motion": "ncv", "process_noise": 1.0, "estimate_time_offsets": True},
-         ["--motion", "ncv", "--process-noise", "1", "--estimate-time-offsets"]),
-        ({"estimate_time_offsets": True}, ["--estimate-time-offsets"]),
-        ({"motion": "cv", "robust": True}, ["--motion", "cv", "--robust"]),
-        ({"motion": "cv", "method": "mmlr"}, ["--motion", "cv", "--method", "mmlr"]),
-        ({"motion": "cv", "estimate_sigma": True}, ["--motion", "cv", "--estimate-sigma"]),
+         ["--motion", "ncv", "--process-noise", "1", "--estimate-time-offsets"], "estimate_time_offsets"),
+        ({"estimate_time_offsets": True}, ["--estimate-time-offsets"], "estimate_time_offsets"),
+        ({"motion": "cv", "robust": True}, ["--motion", "cv", "--robust"], "robust"),
+        ({"motion": "cv", "method": "mmlr"}, ["--motion", "cv", "--method", "mmlr"], "motion"),
+        ({"motion": "cv", "estimate_sigma": True}, ["--motion", "cv", "--estimate-sigma"], "estimate_sigma"),
         ({"motion": "cv", "estimate_time_offsets": True, "time_reference": "Z"},
-         ["--motion", "cv", "--estimate-time-offsets", "--time-reference", "Z"]),
-        ({"time_tolerance": -1.0}, ["--time-tolerance=-1"]),
+         ["--motion", "cv", "--estimate-time-offsets", "--time-reference", "Z"], "time_reference"),
+        ({"time_tolerance": -1.0}, ["--time-tolerance=-1"], "time_tolerance"),
     ],
 )
-def test_refused_combinations_are_input_errors_with_the_cli_message(cli, data, options, flags):
+def test_refused_combinations_are_input_errors_about_the_same_option(cli, data, options, flags, option):
     files = data["paper"]
     message = cli.error("estimate", "--sensors", files["sensors"], "--measurements", files["measurements"], *flags)
     with pytest.raises(passreg.InputError) as e:
         passreg.estimate(files["sensors"], files["measurements"], **options)
-    assert str(e.value) == python_names(message)
+    refused_alike(e.value, message, option)
+
+
+def test_a_refusal_is_worded_for_python():
+    """The library words the refusal for each front end: Python names its keywords."""
+    with pytest.raises(passreg.InputError) as e:
+        passreg.estimate(ROOT / "no.csv", ROOT / "no.csv", "mmlr", motion="cv")
+    assert str(e.value) == ('motion cv is implemented for method "ml" only (exact ML over the tracks), '
+                            'not method "mmlr"')
+    assert e.value.option == "motion"
 
 
 @pytest.mark.filterwarnings("ignore::passreg.PassregWarning")  # the paper's target is not cv
@@ -318,9 +327,9 @@ def test_bad_known_tracks_name_the_row_or_the_file(cli, calibration, tmp_path):
         passreg.estimate(c["sensors"], c["measurements"], known_tracks=c["known"].assign(std_x=1.0))
     with pytest.raises(passreg.InputError) as e:
         passreg.estimate(c["sensors"], c["measurements"], method="mlr", known_tracks=c["known"])
-    assert str(e.value) == python_names(cli.error(
+    refused_alike(e.value, cli.error(
         "estimate", "--sensors", c["sensors"], "--measurements", c["measurements"], "--method", "mlr",
-        "--known-tracks", c["dir"] / "known.csv"))
+        "--known-tracks", c["dir"] / "known.csv"), "known_tracks")
 
 
 # ---- crlb, montecarlo, sweep, simulate ----------------------------------------------------
@@ -331,14 +340,14 @@ def test_crlb_with_a_motion_model_is_the_cli_json(cli, data, async_four):
     expected = cli.json("crlb", "--sensors", paper["sensors"], "--trajectory", paper["trajectory"],
                         "--motion", "ncv", "--process-noise", "1")
     b = passreg.crlb(paper["sensors"], paper["trajectory"], motion="ncv", process_noise=1.0)
-    assert b.to_dict() == as_python(expected)
+    assert flag_spelled(b) == expected
     assert list(b.crlb_std_deg.values()) == pytest.approx([0.1830, 0.1570, 0.2536], abs=5e-5)
     files = async_four["iso"]
     expected = cli.json("crlb", "--sensors", files["sensors"], "--trajectory", files["trajectory"],
                         "--motion", "cv", "--estimate-time-offsets")
     sim = passreg.simulate(ASYNC, seed=1, time_format="iso")
     b = passreg.crlb(sim.sensors, sim.trajectory, motion="cv", estimate_time_offsets=True)
-    assert b.to_dict() == as_python(expected)
+    assert flag_spelled(b) == expected
     offsets = b.time_offset_crlb_std_s
     assert offsets["A"] == 0.0 and all(0.0 < offsets[s] < 1.0 for s in "BCD")
 
@@ -346,16 +355,17 @@ def test_crlb_with_a_motion_model_is_the_cli_json(cli, data, async_four):
 def test_crlb_refuses_as_the_cli(cli, data, async_four):
     paper, timed = data["paper"], async_four["seconds"]
     cases = [
-        ([paper["sensors"], paper["trajectory"]], {"motion": "ncv"}, ["--motion", "ncv"]),
-        ([paper["sensors"], paper["trajectory"]], {"estimate_time_offsets": True}, ["--estimate-time-offsets"]),
+        ([paper["sensors"], paper["trajectory"]], {"motion": "ncv"}, ["--motion", "ncv"], "process_noise"),
+        ([paper["sensors"], paper["trajectory"]], {"estimate_time_offsets": True}, ["--estimate-time-offsets"],
+         "estimate_time_offsets"),
         ([timed["sensors"], timed["trajectory"]], {"motion": "cv", "scan_period": 2.0},
-         ["--motion", "cv", "--scan-period", "2"]),
+         ["--motion", "cv", "--scan-period", "2"], None),
     ]
-    for args, options, flags in cases[:2]:
+    for args, options, flags, option in cases[:2]:
         message = cli.error("crlb", "--sensors", args[0], "--trajectory", args[1], *flags)
         with pytest.raises(passreg.InputError) as e:
             passreg.crlb(*args, **options)
-        assert str(e.value) == python_names(message)
+        refused_alike(e.value, message, option)
     # A trajectory with times and measurements with scans.
     message = cli.error("crlb", "--sensors", timed["sensors"], "--trajectory", timed["trajectory"],
                         "--measurements", paper["measurements"])
@@ -363,11 +373,11 @@ def test_crlb_refuses_as_the_cli(cli, data, async_four):
         passreg.crlb(timed["sensors"], timed["trajectory"], paper["measurements"])
     assert str(e.value) == message
     # A keyword that does not apply: the command line's warning.
-    args, options, flags = cases[2]
+    args, options, flags, _ = cases[2]
     expected = cli.json("crlb", "--sensors", args[0], "--trajectory", args[1], *flags)
     with pytest.warns(passreg.PassregWarning, match="scan_period applies to a scan column"):
         b = passreg.crlb(*args, **options)
-    assert b.to_dict() == as_python(expected)
+    assert flag_spelled(b) == expected
 
 
 @pytest.mark.parametrize(
@@ -385,7 +395,9 @@ def test_montecarlo_and_sweep_with_a_motion_model_are_the_cli_summary(cli, scena
     assert expected["warnings"], "each case warns (motion for mlr, scan_period on times)"
     with pytest.warns(passreg.PassregWarning):
         got = passreg.montecarlo(scenario, runs=3, seed=5, **kwargs)
-    assert without_timings(got) == as_python(expected)
+    k = dict(kwargs)
+    assert montecarlo_flag_spelled(scenario, 3, 5, k.pop("methods"), **k) == without_timings(expected)
+    assert len(got["warnings"]) == len(expected["warnings"])
     with pytest.warns(passreg.PassregWarning):
         swept = passreg.sweep({"s": scenario}, runs=3, seed=5, chunk_runs=2, **kwargs)
     assert without_timings(swept["s"]) == without_timings(got)
@@ -395,7 +407,7 @@ def test_montecarlo_refuses_offsets_without_a_motion_model(cli):
     message = cli.error("montecarlo", "--runs", 1, "--estimate-time-offsets")
     with pytest.raises(passreg.InputError) as e:
         passreg.montecarlo("paper", runs=1, estimate_time_offsets=True)
-    assert str(e.value) == python_names(message)
+    refused_alike(e.value, message, "estimate_time_offsets")
 
 
 @pytest.mark.parametrize("fmt", ["seconds", "iso"])
@@ -414,7 +426,9 @@ def test_simulate_time_format_of_a_scenario_of_scans_warns_as_the_cli(cli, tmp_p
     warning = p.stderr.strip().removeprefix("passreg: warning: ")
     with pytest.warns(passreg.PassregWarning) as caught:
         sim = passreg.simulate("paper", time_format="iso")
-    assert [str(w.message) for w in caught] == [python_names(warning)]
+    assert warning == "--time-format applies to scenarios in continuous time; scenario paper has scans; ignored"
+    assert [str(w.message) for w in caught] == [
+        "time_format applies to scenarios in continuous time; scenario paper has scans; ignored"]
     assert "scan" in sim.measurements
     with pytest.raises(passreg.InputError, match="time_format"):
         passreg.simulate("paper", time_format="hours")

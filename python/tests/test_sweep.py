@@ -73,7 +73,7 @@ def test_sweep_without_dask_runs_in_process(monkeypatch):
 
 
 def test_sweep_checks_before_sending(client):
-    with pytest.raises(passreg.InputError, match="runs: must be at least 1"):
+    with pytest.raises(passreg.InputError, match="^runs must be at least 1$"):
         passreg.sweep(["paper"], 0, client=client)
     with pytest.raises(passreg.InputError, match="epsilon_deg"):
         passreg.sweep(["paper"], 5, client=client, epsilon_deg=-1.0)

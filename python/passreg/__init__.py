@@ -129,7 +129,8 @@ def estimate(
     ``--positions`` is.
 
     Raises :class:`InputError` (a ``ValueError``) for bad input, with the command line's
-    message (an option named by its keyword); an unknown keyword is a ``TypeError``. Every
+    message (an option named by its keyword; ``error.option`` is the keyword of the option
+    at fault, ``None`` when none is); an unknown keyword is a ``TypeError``. Every
     warning of the estimate (what the command line prints on standard error, e.g. an
     estimate that did not converge) is issued as a :class:`PassregWarning` and kept in
     :attr:`EstimateResult.warnings`. The GIL is released while the library estimates.

@@ -34,8 +34,13 @@ pub fn refused(err: RequestError) -> PyErr {
         return PyRuntimeError::new_err(message);
     }
     let option = err.option().map(|o| SPELLING.option(o));
+    input_about(option, message)
+}
+
+/// An `InputError` with this message about the option of keyword `option` (its `option`).
+pub fn input_about(option: Option<String>, message: impl Into<String>) -> PyErr {
     Python::attach(|py| {
-        let e = InputError::new_err(message);
+        let e = InputError::new_err(message.into());
         // Setting an attribute of a fresh exception cannot fail.
         let _ = e.value(py).setattr("option", option);
         e

@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use passreg::Method;
 use passreg::request::{EstimateRequest, EstimatorOptions, MotionOptions, OptionId};
 
-use crate::errors::{InputError, SPELLING, input};
+use crate::errors::{InputError, SPELLING, input_about};
 use crate::tables::Table;
 
 /// The options `function` takes, in order: `estimate` every option of `passreg estimate`
@@ -20,7 +20,7 @@ use crate::tables::Table;
 /// settings and the motion options; `crlb` the motion options.
 pub fn keywords(function: &str) -> &'static [OptionId] {
     match function {
-        "estimate" => &EstimateRequest::OPTIONS,
+        "estimate" => EstimateRequest::OPTIONS,
         "crlb" => &MotionOptions::OPTIONS,
         _ => &EstimatorOptions::OPTIONS,
     }
@@ -82,9 +82,10 @@ pub fn parse(function: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Es
                 e
             } else {
                 let shown = v.repr().map(|r| r.to_string()).unwrap_or_default();
-                input(format!(
-                    "invalid parameter {key}: {shown} is not a valid value ({e})"
-                ))
+                input_about(
+                    Some(key.clone()),
+                    format!("invalid parameter {key}: {shown} is not a valid value ({e})"),
+                )
             }
         })?;
     }
@@ -103,7 +104,12 @@ fn set(r: &mut EstimateRequest, id: OptionId, v: &Bound<'_, PyAny>) -> PyResult<
             let text: String = v.extract()?;
             o.motion.motion = Some(
                 text.parse()
-                    .map_err(|e| input(format!("invalid parameter motion: {e}")))?,
+                    .map_err(|e| {
+                        input_about(
+                            Some(SPELLING.option(id)),
+                            format!("invalid parameter motion: {e}"),
+                        )
+                    })?,
             );
         }
         OptionId::ProcessNoise => o.motion.process_noise = Some(v.extract()?),

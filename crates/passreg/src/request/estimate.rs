@@ -171,23 +171,9 @@ pub struct EstimateRequest {
 
 impl EstimateRequest {
     /// The options of `estimate` that are not an output or about the process, in the
-    /// order of `passreg estimate --help` (Python's keywords).
-    pub const OPTIONS: [OptionId; 14] = [
-        OptionId::EpsilonDeg,
-        OptionId::MaxIterations,
-        OptionId::MinCrossingDeg,
-        OptionId::Primary,
-        OptionId::Motion,
-        OptionId::ProcessNoise,
-        OptionId::ScanPeriod,
-        OptionId::EstimateTimeOffsets,
-        OptionId::TimeReference,
-        OptionId::TimeTolerance,
-        OptionId::KnownTracks,
-        OptionId::EstimateSigma,
-        OptionId::Robust,
-        OptionId::Strict,
-    ];
+    /// order of `passreg estimate --help` (Python's keywords): those of [`OptionId::ALL`]
+    /// from `epsilon_deg` to `strict`.
+    pub const OPTIONS: &'static [OptionId] = OptionId::ALL.split_at(2).1.split_at(14).0;
 
     /// The request of `method` with every option at its default.
     pub fn new(method: Method) -> Self {

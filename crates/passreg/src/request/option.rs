@@ -57,7 +57,8 @@ pub enum OptionId {
 const MLRS: &[Method] = &[Method::Mlr, Method::Mmlr];
 
 impl OptionId {
-    /// Every option.
+    /// Every option; those of `estimate` ([`super::EstimateRequest::OPTIONS`]) from
+    /// `epsilon_deg` to `strict`, in the order of its `--help`.
     pub const ALL: [OptionId; 21] = [
         OptionId::Method,
         OptionId::Methods,

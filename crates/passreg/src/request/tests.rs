@@ -303,3 +303,20 @@ fn simulate_warns_of_a_time_format_for_scans() {
     let s = simulate::simulation(&scenario, 1, crate::time::TimeFormat::Seconds, K);
     assert!(s.warnings.is_empty());
 }
+
+#[test]
+fn the_option_lists_are_those_of_each_command() {
+    let names = |l: &[OptionId]| l.iter().map(|o| o.name()).collect::<Vec<_>>().join(" ");
+    assert_eq!(
+        names(EstimateRequest::OPTIONS),
+        "epsilon_deg max_iterations min_crossing_deg primary motion process_noise \
+         scan_period estimate_time_offsets time_reference time_tolerance known_tracks \
+         estimate_sigma robust strict"
+    );
+    assert!(
+        EstimatorOptions::OPTIONS
+            .iter()
+            .chain(&MotionOptions::OPTIONS)
+            .all(|o| EstimateRequest::OPTIONS.contains(o))
+    );
+}

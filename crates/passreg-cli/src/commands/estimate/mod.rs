@@ -2,8 +2,10 @@
 //! sensors that have usable data ([`passreg::coverage::estimate_covered`]), analyses the
 //! estimate ([`passreg::diagnostics::analyse`]) and reports it (interface.md, "JSON of
 //! estimate", "Diagnostics"), with the registered measurements and the positions on
-//! request. Every warning is printed on standard error (unless `--quiet`) and is in the
-//! report's `diagnostics.warnings`.
+//! request. The arguments are the library's request ([`passreg::request::EstimateRequest`]:
+//! what applies, what is refused, the notices for options ignored). Every warning is
+//! printed on standard error (unless `--quiet`) and is in the report's
+//! `diagnostics.warnings`.
 
 mod text;
 

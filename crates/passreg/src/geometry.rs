@@ -46,12 +46,12 @@ pub fn bearing_jacobian(sensor: &Point, target: &Point) -> RowVector2<f64> {
 }
 
 /// The bearing Jacobian `(Δy, −Δx) / r²` from the offset `(Δx, Δy)` of the target from the
-/// sensor, `r² = Δx² + Δy²`: the one place it is written (exact ML's kernels have the same
-/// formula with fused multiply–add, see `ml::kernel`).
+/// sensor, `r² = Δx² + Δy²`: the planar azimuth model's
+/// ([`PlanarAzimuth::offset_jacobian`](crate::measurement_model::PlanarAzimuth::offset_jacobian),
+/// without fused multiply–add).
 #[inline(always)]
 pub fn offset_jacobian(dx: f64, dy: f64) -> (f64, f64) {
-    let inv_r2 = 1.0 / (dx * dx + dy * dy);
-    (dy * inv_r2, -dx * inv_r2)
+    crate::measurement_model::PlanarAzimuth::offset_jacobian::<false>(dx, dy)
 }
 
 /// Right inverse of the bearing Jacobian, `H^{-R} = r·u'(θ)` (length unit per radian):

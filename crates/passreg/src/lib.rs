@@ -15,7 +15,7 @@
 //! Three estimators share the [`Estimator`] trait: exact maximum likelihood, the MLR of
 //! Okello and Ristic, and the modified MLR of Qi, Jing and Hu that survives the blind spot.
 // `unsafe` is denied everywhere but in `ml`'s two calls of its kernels compiled for fused
-// multiply–add, made only after run-time detection of the instruction (see `ml::mul_add`).
+// multiply–add, made only after run-time detection of the instruction (see `measurement_model::fma`).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -30,6 +30,7 @@ pub mod estimator;
 pub mod geometry;
 pub mod information;
 pub mod io;
+pub mod measurement_model;
 pub mod measurements;
 pub mod ml;
 pub mod mlr;

@@ -19,5 +19,7 @@ pub use covariance::{
     ILL_CONDITIONED, MIN_RECIPROCAL_CONDITION, covariance_from_information,
     covariance_with_condition, scaled_condition_number,
 };
-pub(crate) use schur::{Sym2, inverse_psd, position_information, reduce_unit, symmetrize_upper};
+pub(crate) use schur::{
+    Sym2, inverse_psd, position_information, reduce_unit, reduce_unit_with, symmetrize_upper,
+};
 pub(crate) use table::SensorTable;

@@ -62,9 +62,34 @@ pub(crate) fn reduce_unit(
     rhs: &mut [f64],
     scratch: &mut [(Vector2<f64>, Vector2<f64>)],
 ) {
-    let n = table.len();
+    reduce_unit_with(
+        table.len(),
+        |i| table.weighted_jacobian(i, x),
+        sensors,
+        u_inv,
+        g_x,
+        s,
+        rhs,
+        scratch,
+    )
+}
+
+/// [`reduce_unit`] for `n` sensors whose `p_i = w_i H_iᵀ` at the unit's position are
+/// `p_of(i)` (any measurement model's).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn reduce_unit_with(
+    n: usize,
+    p_of: impl Fn(usize) -> Vector2<f64>,
+    sensors: &[u32],
+    u_inv: &Matrix2<f64>,
+    g_x: Option<&Vector2<f64>>,
+    s: &mut [f64],
+    rhs: &mut [f64],
+    scratch: &mut [(Vector2<f64>, Vector2<f64>)],
+) {
     for (slot, &si) in scratch.iter_mut().zip(sensors) {
-        let p = table.weighted_jacobian(si as usize, x);
+        let p = p_of(si as usize);
         *slot = (p, u_inv * p);
     }
     let m = sensors.len();

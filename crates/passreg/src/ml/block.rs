@@ -19,23 +19,16 @@
 //! ```
 //!
 //! and, given the bias step, the back-substitution `Δx = (U + λ D_U)⁻¹ (g_x − C Δβ)`. The
-//! diagonal `V = diag(Σ w_i)` does not depend on the point; the solver adds it.
+//! diagonal `V = diag(Σ w_i)` does not depend on the point; the bias block adds it
+//! ([`super::globals`]). The measurements are evaluated through the blocks' measurement
+//! model ([`crate::measurement_model`]), whose rows the solver passes in.
 
-/// One sensor as the kernels read it: position, weight `1/σ²` and `(cos β, sin β)` of the
-/// bias at which residuals are evaluated.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Row {
-    /// Sensor x.
-    pub x: f64,
-    /// Sensor y.
-    pub y: f64,
-    /// Weight `1/σ²`, radians⁻².
-    pub w: f64,
-    /// `cos β`.
-    pub cb: f64,
-    /// `sin β`.
-    pub sb: f64,
-}
+use crate::measurement_model::MeasurementModel;
+
+/// What the kernels of block kind `B` hold per sensor: its measurement model's row
+/// ([`MeasurementModel::Row`]; the planar azimuth's holds position, weight and the sine and
+/// cosine of the bias).
+pub(crate) type RowOf<B> = <<B as NuisanceBlocks>::Model as MeasurementModel>::Row;
 
 /// The sums one chunk of blocks adds to the reduced system, summed over chunks in chunk
 /// order (so the result does not depend on the number of threads).
@@ -92,13 +85,13 @@ pub(crate) struct Flags {
     pub project: bool,
 }
 
-/// The arguments of a trial step beyond the blocks.
+/// The arguments of a trial step beyond the blocks (`R`: the model's rows).
 #[derive(Clone, Copy)]
-pub(crate) struct Trial<'a> {
-    /// The bias step `Δβ`.
+pub(crate) struct Trial<'a, R> {
+    /// The step `Δβ` of every global unknown.
     pub dbeta: &'a [f64],
-    /// The sensors at the trial biases `β + Δβ`.
-    pub rows: &'a [Row],
+    /// The sensors at the trial globals `β + Δβ`.
+    pub rows: &'a [R],
     /// Damping of the nuisance blocks (`0` in the fast mode).
     pub lambda: f64,
     /// Also form the undamped reduced system at the trial point.
@@ -113,6 +106,8 @@ pub(crate) struct Trial<'a> {
 /// Blocks are processed in chunks; each chunk has its own [`NuisanceBlocks::Work`] buffers
 /// and [`Sums`]. `F` selects kernels with fused multiply–add (see [`super::fma`]).
 pub(crate) trait NuisanceBlocks: Sync {
+    /// The measurement model of the blocks' measurements.
+    type Model: MeasurementModel;
     /// The unknowns of one block and what its last evaluation stored.
     type State: Clone + Send + Sync;
     /// Per-chunk buffers beyond the shared sums.
@@ -133,7 +128,7 @@ pub(crate) trait NuisanceBlocks: Sync {
     fn settle<const F: bool>(
         &self,
         st: &mut Self::State,
-        rows: &[Row],
+        rows: &[RowOf<Self>],
         flags: Flags,
         reduce: bool,
         work: &mut Self::Work,
@@ -147,7 +142,7 @@ pub(crate) trait NuisanceBlocks: Sync {
         &self,
         st: &Self::State,
         out: &mut Self::State,
-        trial: &Trial<'_>,
+        trial: &Trial<'_, RowOf<Self>>,
         flags: Flags,
         work: &mut Self::Work,
         sums: &mut Sums,

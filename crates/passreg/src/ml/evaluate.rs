@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
+use super::block::{Flags, NuisanceBlocks, RowOf, Sums, Trial};
 use super::fma::cpu_has_fma;
 
 /// One chunk's buffers and sums.
@@ -25,11 +25,11 @@ pub(crate) struct Totals {
 }
 
 /// What a pass does to each block.
-enum Op<'a> {
+enum Op<'a, R> {
     /// [`NuisanceBlocks::settle`] in place.
-    Settle { rows: &'a [Row], reduce: bool },
+    Settle { rows: &'a [R], reduce: bool },
     /// [`NuisanceBlocks::trial`] from the current blocks into the output blocks.
-    Trial(&'a Trial<'a>),
+    Trial(&'a Trial<'a, R>),
 }
 
 /// Runs passes of one block kind over its blocks.
@@ -69,12 +69,17 @@ impl<'b, B: NuisanceBlocks> Evaluator<'b, B> {
 
     /// Settles every block in place at the biases of `rows` (see
     /// [`NuisanceBlocks::settle`]).
-    pub fn settle_all(&mut self, states: &mut [B::State], rows: &[Row], reduce: bool) {
+    pub fn settle_all(&mut self, states: &mut [B::State], rows: &[RowOf<B>], reduce: bool) {
         self.run_op(&Op::Settle { rows, reduce }, states, &mut []);
     }
 
     /// Takes the trial step of `trial` from `cur` into `out` (see [`NuisanceBlocks::trial`]).
-    pub fn trial_all(&mut self, cur: &mut [B::State], out: &mut [B::State], trial: &Trial<'_>) {
+    pub fn trial_all(
+        &mut self,
+        cur: &mut [B::State],
+        out: &mut [B::State],
+        trial: &Trial<'_, RowOf<B>>,
+    ) {
         self.run_op(&Op::Trial(trial), cur, out);
     }
 
@@ -139,7 +144,7 @@ impl<'b, B: NuisanceBlocks> Evaluator<'b, B> {
         }
     }
 
-    fn run_op(&mut self, op: &Op<'_>, cur: &mut [B::State], out: &mut [B::State]) {
+    fn run_op(&mut self, op: &Op<'_, RowOf<B>>, cur: &mut [B::State], out: &mut [B::State]) {
         let (blocks, flags, fused) = (self.blocks, self.flags, self.fused);
         self.for_chunks(cur, out, |cur, out, c| {
             if fused {
@@ -192,7 +197,7 @@ impl<'b, B: NuisanceBlocks> Evaluator<'b, B> {
 #[inline(always)]
 fn run_chunk<B: NuisanceBlocks, const F: bool>(
     blocks: &B,
-    op: &Op<'_>,
+    op: &Op<'_, RowOf<B>>,
     flags: Flags,
     cur: &mut [B::State],
     out: &mut [B::State],
@@ -219,7 +224,7 @@ fn run_chunk<B: NuisanceBlocks, const F: bool>(
 #[allow(unsafe_code)]
 fn run_fused<B: NuisanceBlocks>(
     blocks: &B,
-    op: &Op<'_>,
+    op: &Op<'_, RowOf<B>>,
     flags: Flags,
     cur: &mut [B::State],
     out: &mut [B::State],
@@ -230,7 +235,7 @@ fn run_fused<B: NuisanceBlocks>(
         #[target_feature(enable = "fma")]
         fn go<B: NuisanceBlocks>(
             blocks: &B,
-            op: &Op<'_>,
+            op: &Op<'_, RowOf<B>>,
             flags: Flags,
             cur: &mut [B::State],
             out: &mut [B::State],

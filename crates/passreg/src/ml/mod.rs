@@ -67,7 +67,8 @@
 //! | `start.rs` | start positions and the two-stage decision |
 //! | `evaluate.rs` | passes over chunks of blocks, sequential or parallel, and the FMA dispatch |
 //! | `solver.rs` | the Levenberg–Marquardt state machine on the reduced bias system |
-//! | `residual.rs`, `fma.rs` | the residual without `atan2`, fused multiply–add |
+//! | `globals.rs` | the global unknowns as blocks (`GlobalBlock`): azimuth biases, clock offsets; their tolerances, scales, `V`, prior |
+//! | `fma.rs` | the run-time detection of fused multiply–add (the residual and `mul_add` are [`crate::measurement_model`]'s) |
 //! | `projection.rs` | variable projection of units near a sensor, and their polish after convergence |
 //! | `search.rs` | the global search: when it runs, its candidates, the choice, restarts, large data |
 //! | `global.rs` | the grid over two sensors' biases that gives the candidates |
@@ -85,6 +86,7 @@ mod config;
 mod evaluate;
 mod fma;
 mod global;
+mod globals;
 mod mat4;
 mod motion;
 mod motion_build;
@@ -95,7 +97,6 @@ mod motion_result;
 mod motion_start;
 mod motion_tracks;
 mod projection;
-mod residual;
 mod search;
 mod solver;
 mod start;
@@ -125,9 +126,11 @@ use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, Method, MethodDetails, MlDetails, check_inputs};
 use crate::geometry::Point;
 use crate::information::{MIN_RECIPROCAL_CONDITION, covariance_from_information};
+use crate::measurement_model::{MeasurementModel, PlanarAzimuth};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use evaluate::Evaluator;
+use globals::{AzimuthBiases, Globals};
 use search::{plausible, weakly_determined};
 use start::{Start, fill_missing_starts, needs_two_stages};
 use unit_position::{UnitPositions, UnitState};
@@ -160,11 +163,11 @@ impl MlEstimator {
     /// keeps their positions and starts the others from their bearings corrected by it.
     /// Returns the first stage's estimate (its biases are the start of the second).
     #[allow(clippy::too_many_arguments)]
-    fn first_stage(
+    fn first_stage<M: MeasurementModel>(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
-        blocks: &UnitPositions<'_>,
+        blocks: &UnitPositions<'_, M>,
         candidates: &[u32],
         starts: &mut [Option<Start>],
         initial: Option<&[f64]>,
@@ -184,7 +187,12 @@ impl MlEstimator {
         });
         let chosen_units: Vec<u32> = chosen.iter().map(|&j| candidates[j]).collect();
         let e1 = first
-            .iterate(sensors, &measurements.subset(&chosen_units), initial)
+            .iterate_with(
+                blocks.model,
+                sensors,
+                &measurements.subset(&chosen_units),
+                initial,
+            )
             .ok()
             .filter(|e| e.converged())?;
         // Reliable units go on from their first-stage positions (unit `sj` of the subset is
@@ -312,6 +320,17 @@ impl MlEstimator {
         measurements: &Measurements,
         initial: Option<&[f64]>,
     ) -> Result<Estimate> {
+        self.iterate_with(PlanarAzimuth, sensors, measurements, initial)
+    }
+
+    /// [`Self::iterate`] with the measurement model `model`.
+    fn iterate_with<M: MeasurementModel>(
+        &self,
+        model: M,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        initial: Option<&[f64]>,
+    ) -> Result<Estimate> {
         let n = sensors.len();
         let cfg = &self.config;
 
@@ -322,7 +341,7 @@ impl MlEstimator {
             .map(|u| u as u32)
             .collect();
         let parallel = candidates.len() >= cfg.parallel_threshold_units;
-        let blocks = UnitPositions::new(sensors, measurements, parallel);
+        let blocks = UnitPositions::with_model(model, sensors, measurements, parallel);
         if let Some(b) = initial
             && b.len() != n
         {
@@ -380,18 +399,21 @@ impl MlEstimator {
             None => (Vec::new(), 0),
         };
         let mut ev = Evaluator::new(&blocks, &cur, n, units_used >= cfg.parallel_threshold_units);
+        let biases = AzimuthBiases::new(sensors, cfg.step_tolerance_rad);
+        let globals = Globals::new(vec![&biases]);
         let settings = solver::Settings {
             max_iterations: cfg.max_iterations,
-            step_tolerance_rad: cfg.step_tolerance_rad,
             cost_tolerance: cfg.cost_tolerance,
             initial_damping: cfg.initial_damping,
             fast: !cfg.damp_positions,
         };
-        let solver = solver::Solver::new(&mut ev, cur, beta0, rows, settings, history, iterations)
-            .ok_or_else(|| Error::NotObservable {
-                reason: "the start positions give a non-finite cost".into(),
-                condition_number: None,
-            })?;
+        let solver = solver::Solver::new(
+            &mut ev, &globals, cur, beta0, rows, settings, history, iterations,
+        )
+        .ok_or_else(|| Error::NotObservable {
+            reason: "the start positions give a non-finite cost".into(),
+            condition_number: None,
+        })?;
         // Observability at the start, before any work.
         covariance_from_information(&solver.information(), sensors, cfg.min_reciprocal_condition)?;
         let mut sol = solver.run();
@@ -412,6 +434,7 @@ impl MlEstimator {
             let max_iterations = cfg.max_iterations.saturating_sub(sol.iterations).max(1);
             let again = solver::Solver::new(
                 &mut ev,
+                &globals,
                 states,
                 sol.beta,
                 rows,

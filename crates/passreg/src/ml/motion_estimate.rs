@@ -4,8 +4,8 @@
 //! restarts, and the covariance of the global unknowns; `motion_result.rs` turns the
 //! solution into the [`Estimate`].
 
-use super::block::Row;
 use super::evaluate::Evaluator;
+use super::globals::{AzimuthBiases, ClockOffsets, Globals, MAX_BEARING_RATE};
 use super::motion::{Motion, MotionConfig, MotionDetails};
 use super::motion_build::{build_tracks, global_names, offsets_of};
 use super::track::TrackState;
@@ -89,10 +89,19 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         .collect();
     let mut global0 = beta0.clone();
     global0.resize(ng, 0.0);
-    let mut rows: Vec<Row> = tracks.rows();
-    for (r, b) in rows.iter_mut().zip(&beta0) {
-        (r.sb, r.cb) = b.sin_cos();
+    let biases = AzimuthBiases::new(sensors, cfg.step_tolerance_rad);
+    let clocks = ClockOffsets {
+        names: names[n..].iter().map(|s| s.id.clone()).collect(),
+        tolerance_s: cfg.step_tolerance_rad / MAX_BEARING_RATE,
+    };
+    let globals = Globals::new(vec![&biases, &clocks]);
+    // The covariance's labels are the blocks' names.
+    let mut names = names;
+    for (s, name) in names.iter_mut().zip(globals.names()) {
+        s.id = name;
     }
+    let mut rows = tracks.rows();
+    globals.apply(&global0, &mut rows);
     let parallel = m.len() >= cfg.parallel_threshold_units && tracks.targets.len() > 1;
     let mut states = states;
     {
@@ -111,18 +120,26 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     let mut ev = Evaluator::new(&tracks, &states, ng, parallel);
     let settings = solver::Settings {
         max_iterations: cfg.max_iterations,
-        step_tolerance_rad: cfg.step_tolerance_rad,
         cost_tolerance: cfg.cost_tolerance,
         initial_damping: cfg.initial_damping,
         fast: !cfg.damp_positions,
     };
-    let solver = solver::Solver::new(&mut ev, states, global0, rows, settings, Vec::new(), 0)
-        .ok_or_else(|| Error::NotObservable {
-            reason: "the start of the tracks gives a non-finite cost (a target's track is not \
+    let solver = solver::Solver::new(
+        &mut ev,
+        &globals,
+        states,
+        global0,
+        rows,
+        settings,
+        Vec::new(),
+        0,
+    )
+    .ok_or_else(|| Error::NotObservable {
+        reason: "the start of the tracks gives a non-finite cost (a target's track is not \
                      determined by its bearings)"
-                .into(),
-            condition_number: None,
-        })?;
+            .into(),
+        condition_number: None,
+    })?;
     covariance_from_information(&solver.information(), &names, cfg.min_reciprocal_condition)?;
     let mut sol = solver.run();
     // Restart from a converged solution in the fast mode: in the damped mode a weakly
@@ -135,12 +152,10 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
             break;
         }
         let before = sol.iterations;
-        let mut rows = tracks.rows();
-        for (r, b) in rows.iter_mut().zip(&sol.beta) {
-            (r.sb, r.cb) = b.sin_cos();
-        }
+        let rows = tracks.rows();
         let Some(again) = solver::Solver::new(
             &mut ev,
+            &globals,
             sol.states,
             sol.beta,
             rows,

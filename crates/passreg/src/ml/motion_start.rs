@@ -10,13 +10,14 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::MlConfig;
-use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
+use super::block::{Flags, NuisanceBlocks, Sums, Trial};
 use super::mat4::{M4, V4, ZERO4, cholesky, dot, inverse_spd, mul_vec, solve_lower, solve_lower_t};
 use super::track::{TrackKind, TrackState, Tracks};
 use super::track_ncv::{group_states, merge_window, prior_blocks};
 use crate::Point;
 use crate::angle::wrap_pi;
 use crate::geometry::azimuth;
+use crate::measurement_model::AzimuthRow;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 
@@ -339,7 +340,11 @@ const REFINE_STEPS: usize = 8;
 /// zero), from its pseudo-linear start, while the cost falls by more than 1e-6 of itself
 /// (math.md §11, "Start"): the joint iteration then starts next to the targets' optimum for
 /// β₀, where its first steps are nearly linear.
-pub(crate) fn refine_at_fixed_biases(tracks: &Tracks<'_>, st: &mut TrackState, rows: &[Row]) {
+pub(crate) fn refine_at_fixed_biases(
+    tracks: &Tracks<'_>,
+    st: &mut TrackState,
+    rows: &[AzimuthRow],
+) {
     if tracks.targets[st.target as usize].kind == TrackKind::Known {
         return;
     }

@@ -18,11 +18,12 @@
 use nalgebra::DMatrix;
 
 use super::block::NuisanceBlocks;
-use super::block::{Flags, Row, Sums};
+use super::block::{Flags, Sums};
 use super::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
 use super::motion::TrackPoint;
 use super::motion_result::cv_at;
 use super::track::{TrackKind, TrackState, Tracks};
+use crate::measurement_model::AzimuthRow;
 
 /// `Aᵀ B A`-style products on 4×4 arrays.
 fn mat_mul(a: &M4, b: &M4) -> M4 {
@@ -155,13 +156,13 @@ pub(crate) fn smoothed(
             TrackKind::Cv => {
                 // Gauss–Newton U and C at the solution (a settle without Newton blocks).
                 let mut s = st.clone();
-                let rows: Vec<Row> = (0..ng)
-                    .map(|i| Row {
+                let rows: Vec<AzimuthRow> = (0..tracks.n)
+                    .map(|i| AzimuthRow {
                         x: 0.0,
                         y: 0.0,
                         w: 0.0,
-                        cb: if i < tracks.n { st.rot[i].0 } else { 1.0 },
-                        sb: if i < tracks.n { st.rot[i].1 } else { 0.0 },
+                        cb: st.rot[i].0,
+                        sb: st.rot[i].1,
                     })
                     .collect();
                 let mut sums = Sums::new(ng);

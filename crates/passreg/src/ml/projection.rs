@@ -5,10 +5,10 @@
 //! intersection ([`UnitPositions::polish`]). Rare, so kept out of the kernels of
 //! [`super::unit_position`].
 
-use super::block::Row;
 use super::unit_position::{UnitPositions, UnitState, UnitSums};
 use crate::geometry::Point;
 use crate::information::inverse_psd;
+use crate::measurement_model::MeasurementModel;
 
 /// Newton decrement (predicted decrease of the cost, in squared normalised residuals) above
 /// which a unit's position is solved for at the biases of the evaluation (variable
@@ -25,10 +25,10 @@ const PROJECT_HALVINGS: usize = 20;
 /// of its nearest to its farthest range is below [`NEAR_RATIO`]): the units whose bearing
 /// residuals are far from linear on the scale of a bias step (a close pass).
 #[inline(always)]
-fn near_a_sensor(x: &Point, sens: &[u32], rows: &[Row]) -> bool {
+fn near_a_sensor<M: MeasurementModel>(x: &Point, sens: &[u32], rows: &[M::Row]) -> bool {
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     for &i in sens {
-        let r = &rows[i as usize];
+        let r = M::origin(&rows[i as usize]);
         let d2 = (x.x - r.x) * (x.x - r.x) + (x.y - r.y) * (x.y - r.y);
         lo = lo.min(d2);
         hi = hi.max(d2);
@@ -43,7 +43,7 @@ const NEAR_RATIO: f64 = 0.05;
 /// moves it to another minimum ([`UnitPositions::polish`]).
 const POLISH_GAIN: f64 = 1e-6;
 
-impl UnitPositions<'_> {
+impl<M: MeasurementModel> UnitPositions<'_, M> {
     /// Variable projection of one unit ([`super::block::Flags::project`]): its position is far from its
     /// optimum at the biases of `rows` (its own Gauss–Newton step would lower its cost by
     /// more than [`PROJECT_DECREMENT`]), so it is solved for at these biases
@@ -57,18 +57,18 @@ impl UnitPositions<'_> {
         &self,
         anchor: Point,
         sens: &[u32],
-        trig: &[(f64, f64)],
-        rows: &[Row],
+        trig: &[M::Obs],
+        rows: &[M::Row],
     ) -> Point {
         self.descend::<F>(anchor, sens, trig, rows).0
     }
 
     /// The unit's cost and sums at `x` and the biases of `rows`.
     #[inline(always)]
-    fn sums<const F: bool>(x: &Point, sens: &[u32], trig: &[(f64, f64)], rows: &[Row]) -> UnitSums {
+    fn sums<const F: bool>(x: &Point, sens: &[u32], trig: &[M::Obs], rows: &[M::Row]) -> UnitSums {
         let mut sums = UnitSums::default();
-        for (&i, &(sz, cz)) in sens.iter().zip(trig) {
-            sums.add::<F>(&rows[i as usize], sz, cz, x);
+        for (&i, &obs) in sens.iter().zip(trig) {
+            sums.add::<M, F>(&rows[i as usize], obs, x);
         }
         sums
     }
@@ -82,8 +82,8 @@ impl UnitPositions<'_> {
         &self,
         mut x: Point,
         sens: &[u32],
-        trig: &[(f64, f64)],
-        rows: &[Row],
+        trig: &[M::Obs],
+        rows: &[M::Row],
     ) -> (Point, UnitSums) {
         let mut acc = Self::sums::<F>(&x, sens, trig, rows);
         for _ in 0..PROJECT_STEPS {
@@ -95,7 +95,7 @@ impl UnitPositions<'_> {
             let nearest = sens
                 .iter()
                 .map(|&i| {
-                    let r = &rows[i as usize];
+                    let r = M::origin(&rows[i as usize]);
                     (x.x - r.x).hypot(x.y - r.y)
                 })
                 .fold(f64::INFINITY, f64::min);
@@ -127,30 +127,25 @@ impl UnitPositions<'_> {
     /// intersection of each pair of its corrected bearing lines ([`Self::descend`]), and
     /// moved to the lowest minimum found when that is lower than where it is by more than
     /// [`POLISH_GAIN`]. Returns how many units moved (the solver then iterates again).
-    pub fn polish(&self, states: &mut [UnitState], rows: &[Row]) -> usize {
+    pub fn polish(&self, states: &mut [UnitState], rows: &[M::Row]) -> usize {
         let mut moved = 0;
         for st in states.iter_mut() {
             let r = self.unit_range(st.unit);
             let (sens, trig) = (&self.sensors[r.clone()], &self.trig[r]);
-            if !near_a_sensor(&st.x, sens, rows) {
+            if !near_a_sensor::<M>(&st.x, sens, rows) {
                 continue;
             }
             let here = Self::sums::<false>(&st.x, sens, trig, rows).cost;
             let mut best = (st.x, here);
-            let dir = |k: usize| {
-                let Row { sb, cb, .. } = rows[sens[k] as usize];
-                let (sz, cz) = trig[k];
-                (sz * cb - cz * sb, cz * cb + sz * sb)
-            };
+            let dir = |k: usize| M::direction(&rows[sens[k] as usize], trig[k], true);
             for a in 0..sens.len() {
                 for b in a + 1..sens.len() {
                     let (ra_, rb_) = (&rows[sens[a] as usize], &rows[sens[b] as usize]);
-                    let ua = Point::new(dir(a).0, dir(a).1);
-                    let ub = Point::new(dir(b).0, dir(b).1);
+                    let (ua, ub) = (dir(a), dir(b));
                     let Some(t) = crate::geometry::triangulate_units(
-                        &Point::new(ra_.x, ra_.y),
+                        &M::origin(ra_),
                         &ua,
-                        &Point::new(rb_.x, rb_.y),
+                        &M::origin(rb_),
                         &ub,
                     ) else {
                         continue;

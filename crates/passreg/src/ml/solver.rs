@@ -21,15 +21,24 @@
 //!   doubling on each rejection). Beyond [`MAX_DAMPING`] the iteration has
 //!   [`Termination::Stalled`].
 //! * **Stopping.** Converged when the step computed from the current point with
-//!   `λ ≤ 10⁻²` has `max_i |Δβ_i| ≤ step_tolerance_rad` (the step estimates the current
-//!   point's error; it is not taken), after an accepted, nearly undamped step that small or
-//!   with a relative cost decrease below `cost_tolerance`, and after a rejected step whose
-//!   bias step is already below the tolerance.
+//!   `λ ≤ 10⁻²` has every component within its global block's own tolerance
+//!   ([`Globals::within_tolerance`]: radians for the biases, seconds for clock offsets; the
+//!   step estimates the current point's error; it is not taken), after an accepted, nearly
+//!   undamped step that small or with a relative cost decrease below `cost_tolerance`, and
+//!   after a rejected step already within the tolerances. The heuristics that need one step
+//!   size (Newton blocks, projection, the Fisher guess) use the step in radians of bearing,
+//!   `max_k |Δ_k| · scale_k` ([`Globals::scaled_step`]), and the smallest tolerance in the
+//!   same unit.
+//! * **Globals.** The global unknowns are the blocks of [`Globals`]: they write their values
+//!   into the rows the kernels read, give the point-independent part of the reduced matrix
+//!   (the biases' `V`) and, when they have one, a quadratic prior added to the cost and the
+//!   reduced system.
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-use super::block::{Flags, NuisanceBlocks, Row, Trial};
+use super::block::{Flags, NuisanceBlocks, RowOf, Trial};
 use super::evaluate::Evaluator;
+use super::globals::Globals;
 use crate::estimator::Termination;
 
 /// Largest bias step (radians, 0.17°) after which the next evaluation stores Newton blocks.
@@ -66,8 +75,6 @@ const FISHER_GUESS: f64 = 100.0;
 pub(crate) struct Settings {
     /// Most trial steps (on top of the iterations already counted).
     pub max_iterations: usize,
-    /// Converged when a nearly undamped bias step is at most this (radians).
-    pub step_tolerance_rad: f64,
     /// Converged when an accepted step lowers the cost by at most this fraction.
     pub cost_tolerance: f64,
     /// Initial damping `λ₀`.
@@ -95,18 +102,25 @@ pub(crate) struct Solution<S> {
 }
 
 /// The iteration's state.
-pub(crate) struct Solver<'e, 'b, B: NuisanceBlocks> {
+pub(crate) struct Solver<'e, 'b, 'g, B: NuisanceBlocks> {
     ev: &'e mut Evaluator<'b, B>,
+    globals: &'g Globals<'g, B::Model>,
     settings: Settings,
     n: usize,
-    /// `V = diag(Σ w_i)` over the blocks' measurements; constant.
+    /// The globals' point-independent diagonal (the biases' `V = diag(Σ w_i)` over the
+    /// blocks' measurements); constant.
     v: Vec<f64>,
+    /// Whether a global block has a prior; then its half Hessian at the current and the
+    /// trial point (row-major `n×n`), else empty.
+    has_prior: bool,
+    prior_h: Vec<f64>,
+    prior_h_trial: Vec<f64>,
     cur: Vec<B::State>,
     trial: Vec<B::State>,
     beta: Vec<f64>,
     beta_trial: Vec<f64>,
-    rows: Vec<Row>,
-    rows_trial: Vec<Row>,
+    rows: Vec<RowOf<B>>,
+    rows_trial: Vec<RowOf<B>>,
     /// The undamped reduced system (upper triangle, without `V` and `g_β`) at the current
     /// point, formed by the evaluation pass itself while the fast mode lasts.
     s_cur: Vec<f64>,
@@ -138,32 +152,43 @@ pub(crate) struct Solver<'e, 'b, B: NuisanceBlocks> {
     history: Vec<DVector<f64>>,
 }
 
-impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
-    /// Evaluates the blocks `states` at the biases `beta` (whose rows are `rows`) and
-    /// returns the solver ready to iterate; `history` and `iterations` carry what an
-    /// earlier stage did (empty and 0 otherwise). `None` when the start's cost is not
-    /// finite.
+impl<'e, 'b, 'g, B: NuisanceBlocks> Solver<'e, 'b, 'g, B> {
+    /// Evaluates the blocks `states` at the globals `beta` (laid out as `globals`, whose
+    /// values are written into `rows`) and returns the solver ready to iterate; `history`
+    /// and `iterations` carry what an earlier stage did (empty and 0 otherwise). `None`
+    /// when the start's cost is not finite.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         ev: &'e mut Evaluator<'b, B>,
+        globals: &'g Globals<'g, B::Model>,
         mut states: Vec<B::State>,
         beta: Vec<f64>,
-        rows: Vec<Row>,
+        mut rows: Vec<RowOf<B>>,
         settings: Settings,
         mut history: Vec<DVector<f64>>,
         iterations: usize,
     ) -> Option<Self> {
         let n = beta.len();
+        debug_assert_eq!(n, globals.dim());
+        globals.apply(&beta, &mut rows);
         let blocks = ev.blocks();
-        let mut v = vec![0.0; n];
-        for st in &states {
-            for &i in blocks.sensors(st) {
-                v[i as usize] += rows[i as usize].w;
-            }
-        }
+        let v = globals.constant_diagonal(
+            || {
+                states
+                    .iter()
+                    .flat_map(|st| blocks.sensors(st).iter().copied())
+            },
+            &rows,
+        );
         ev.flags = Default::default();
         ev.settle_all(&mut states, &rows, true);
         let (mut s_cur, mut rhs_cur, mut gb) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
-        let cost = ev.sum(&mut s_cur, &mut rhs_cur, &mut gb, true).cost;
+        let mut cost = ev.sum(&mut s_cur, &mut rhs_cur, &mut gb, true).cost;
+        let has_prior = globals.has_prior(&beta);
+        let mut prior_h = vec![0.0; if has_prior { n * n } else { 0 }];
+        if has_prior {
+            cost += globals.prior(&beta, &mut gb, &mut prior_h).unwrap_or(0.0);
+        }
         if !cost.is_finite() {
             return None;
         }
@@ -176,6 +201,9 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
             cur: states,
             n,
             v,
+            has_prior,
+            prior_h_trial: prior_h.clone(),
+            prior_h,
             beta_trial: vec![0.0; n],
             rows_trial: rows.clone(),
             beta,
@@ -204,18 +232,50 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
             iterations,
             history,
             settings,
+            globals,
             ev,
         })
     }
 
-    /// `V + s` (the reduced information) from an undamped reduced system `s`.
+    /// `V + s` (the reduced information) from an undamped reduced system `s`, plus the
+    /// priors' half Hessian.
     fn information_of(&self, s_upper: &[f64]) -> DMatrix<f64> {
         let n = self.n;
         let mut m = DMatrix::from_fn(n, n, |i, j| s_upper[i.min(j) * n + i.max(j)]);
         for i in 0..n {
             m[(i, i)] += self.v[i];
         }
+        if self.has_prior {
+            m += DMatrix::from_row_slice(n, n, &self.prior_h);
+        }
         m
+    }
+
+    /// Adds the priors at the trial point to its cost and gradient.
+    fn add_prior_trial(&mut self, cost: &mut f64) {
+        if self.has_prior {
+            self.prior_h_trial.fill(0.0);
+            *cost += self
+                .globals
+                .prior(
+                    &self.beta_trial,
+                    &mut self.gb_trial,
+                    &mut self.prior_h_trial,
+                )
+                .unwrap_or(0.0);
+        }
+    }
+
+    /// The priors' half Hessian added to `system` (no-op without a prior).
+    fn add_prior_system(&mut self) {
+        if self.has_prior {
+            let n = self.n;
+            for i in 0..n {
+                for j in 0..n {
+                    self.system[(i, j)] += self.prior_h[i * n + j];
+                }
+            }
+        }
     }
 
     /// The reduced information at the current point (before any iteration: at the start).
@@ -256,21 +316,20 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
             self.history.push(DVector::from_column_slice(&self.beta));
             return (self.lambda > MAX_DAMPING).then_some(Termination::Stalled);
         }
-        let step = self.dbeta.amax();
-        let tolerance = self.settings.step_tolerance_rad;
+        let step = self.globals.scaled_step(self.dbeta.as_slice());
+        let tolerance = self.globals.scaled_tolerance();
+        let within = self.globals.within_tolerance(self.dbeta.as_slice());
         // The step from the current point estimates its error: when it is within the
         // tolerance (and nearly undamped) the current point is the estimate, and the
         // step is not taken.
-        if self.lambda <= CONVERGENCE_MAX_DAMPING && step <= tolerance {
+        if self.lambda <= CONVERGENCE_MAX_DAMPING && within {
             self.iterations -= 1;
             return Some(Termination::Converged);
         }
         for i in 0..self.n {
             self.beta_trial[i] = self.beta[i] + self.dbeta[i];
-            let (s, c) = self.beta_trial[i].sin_cos();
-            self.rows_trial[i].sb = s;
-            self.rows_trial[i].cb = c;
         }
+        self.globals.apply(&self.beta_trial, &mut self.rows_trial);
         let newton = self.use_newton && self.fast && step <= NEWTON_MAX_STEP_RAD;
         self.ev.flags.newton = newton;
         self.ev.flags.project = step <= PROJECT_MAX_STEP_RAD;
@@ -300,16 +359,17 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
             pred += self.dbeta[i] * self.gb[i]
                 + self.lambda * self.diag[i] * self.dbeta[i] * self.dbeta[i];
         }
-        let cost_trial = totals.cost;
+        let mut cost_trial = totals.cost;
+        self.add_prior_trial(&mut cost_trial);
         // Near the optimum a Gauss–Newton step changes the cost by less than the cost's own
         // rounding: such a step is accepted when the cost stays within rounding.
         let floor = COST_ROUNDING * self.cost;
         let within_rounding = pred <= 10.0 * floor && cost_trial <= self.cost + floor;
         let accepted = cost_trial.is_finite() && (cost_trial < self.cost || within_rounding);
         let termination = if accepted {
-            self.accept(cost_trial, pred, step)
+            self.accept(cost_trial, pred, step, within)
         } else {
-            self.reject(step)
+            self.reject(within)
         };
         self.history.push(DVector::from_column_slice(&self.beta));
         termination
@@ -330,6 +390,14 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
                 self.system[(i, i)] *= 1.0 + lambda;
                 self.dbeta[i] = self.rhs_cur[i] + self.gb[i];
             }
+            if self.has_prior {
+                // Damped with the rest of the bias block's diagonal.
+                for i in 0..n {
+                    self.diag[i] += self.prior_h[i * n + i];
+                    self.system[(i, i)] += lambda * self.prior_h[i * n + i];
+                }
+                self.add_prior_system();
+            }
         } else {
             // Marquardt damping of every block: D = diag(A).
             self.ev.reduce_damped_all(&mut self.cur, lambda);
@@ -347,6 +415,7 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
                 self.system[(i, i)] += self.v[i] * (1.0 + lambda);
                 self.dbeta[i] = self.rhs_trial[i] + self.gb[i];
             }
+            self.add_prior_system();
         }
     }
 
@@ -367,8 +436,15 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
         }
     }
 
-    /// Takes the trial point; `Some(Converged)` when the step was small enough.
-    fn accept(&mut self, cost_trial: f64, pred: f64, step: f64) -> Option<Termination> {
+    /// Takes the trial point; `Some(Converged)` when the step was small enough (`within`
+    /// the tolerances).
+    fn accept(
+        &mut self,
+        cost_trial: f64,
+        pred: f64,
+        step: f64,
+        within: bool,
+    ) -> Option<Termination> {
         let gain = self.cost - cost_trial;
         let rho = if pred > 0.0 && gain > 0.0 {
             gain / pred
@@ -380,6 +456,7 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
         std::mem::swap(&mut self.beta, &mut self.beta_trial);
         std::mem::swap(&mut self.rows, &mut self.rows_trial);
         std::mem::swap(&mut self.gb, &mut self.gb_trial);
+        std::mem::swap(&mut self.prior_h, &mut self.prior_h_trial);
         if self.fast {
             std::mem::swap(&mut self.s_cur, &mut self.s_trial);
             std::mem::swap(&mut self.rhs_cur, &mut self.rhs_trial);
@@ -411,20 +488,24 @@ impl<'e, 'b, B: NuisanceBlocks> Solver<'e, 'b, B> {
             self.ev.settle_all(&mut self.cur, &self.rows, true);
             self.ev
                 .sum(&mut self.s_cur, &mut self.rhs_cur, &mut self.gb, true);
+            if self.has_prior {
+                self.prior_h.fill(0.0);
+                self.globals
+                    .prior(&self.beta, &mut self.gb, &mut self.prior_h);
+            }
             self.cur_newton = false;
             self.fisher_cur = false;
         }
         (lambda_used <= CONVERGENCE_MAX_DAMPING
-            && (step <= self.settings.step_tolerance_rad
-                || (gain > 0.0 && gain <= self.settings.cost_tolerance * old)))
+            && (within || (gain > 0.0 && gain <= self.settings.cost_tolerance * old)))
             .then_some(Termination::Converged)
     }
 
     /// Keeps the current point and damps more; from now on every block is damped and
-    /// Gauss–Newton blocks are used. `Some` when the step was already within the tolerance
-    /// (converged) or the damping has run out (stalled).
-    fn reject(&mut self, step: f64) -> Option<Termination> {
-        let converged = step <= self.settings.step_tolerance_rad;
+    /// Gauss–Newton blocks are used. `Some` when the step was already `within` the
+    /// tolerances (converged) or the damping has run out (stalled).
+    fn reject(&mut self, within: bool) -> Option<Termination> {
+        let converged = within;
         self.accepted_in_row = 0;
         self.fast = false;
         self.fisher_cur = false;

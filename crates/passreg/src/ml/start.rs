@@ -5,9 +5,9 @@
 use nalgebra::Vector2;
 use rayon::prelude::*;
 
-use super::block::Row;
 use super::unit_position::{CHUNK_UNITS, UnitPositions};
 use crate::geometry::{Point, SINGULAR_SIN, cross};
+use crate::measurement_model::MeasurementModel;
 use crate::measurements::Measurements;
 
 /// Largest relative sensitivity `κ = √(r_a² + r_b²) / (|sin γ| · min(r_a, r_b))` of a
@@ -39,7 +39,7 @@ pub(super) struct Start {
     pub weight: f64,
 }
 
-impl UnitPositions<'_> {
+impl<Mm: MeasurementModel> UnitPositions<'_, Mm> {
     /// Start positions of the given units (`None` when no pair of bearing lines meets in
     /// front of both sensors).
     /// With `beta`, the bearings are corrected by it (`z − β_i`). Each start comes with
@@ -51,7 +51,7 @@ impl UnitPositions<'_> {
         beta: Option<&[f64]>,
         parallel: bool,
     ) {
-        let n = self.table.len();
+        let n = self.base.len();
         let rot = beta.map(|b| self.rows_at(b));
         let rot = rot.as_deref();
         let go = |(o, us): (&mut [Option<Start>], &[u32])| {
@@ -83,7 +83,7 @@ impl UnitPositions<'_> {
     pub fn start_of_corrected(
         &self,
         unit: u32,
-        rot: &[Row],
+        rot: &[Mm::Row],
         dirs: &mut [Vector2<f64>],
     ) -> Option<Point> {
         self.best_intersection(unit, Some(rot), dirs).map(|s| s.x)
@@ -95,28 +95,22 @@ impl UnitPositions<'_> {
     fn best_intersection_fixed<const M: usize>(
         &self,
         sens: &[u32],
-        trig: &[(f64, f64)],
-        rot: Option<&[Row]>,
+        trig: &[Mm::Obs],
+        rot: Option<&[Mm::Row]>,
     ) -> Option<Start> {
-        let (Ok(sens), Ok(trig)) = (
-            <&[u32; M]>::try_from(sens),
-            <&[(f64, f64); M]>::try_from(trig),
-        ) else {
+        let (Ok(sens), Ok(trig)) = (<&[u32; M]>::try_from(sens), <&[Mm::Obs; M]>::try_from(trig))
+        else {
             unreachable!("best_intersection_fixed called with a unit of another size")
         };
-        let t = &self.table;
+        let base = &self.base;
         let (mut ux, mut uy, mut sx, mut sy) = ([0.0; M], [0.0; M], [0.0; M], [0.0; M]);
         for k in 0..M {
             let i = sens[k] as usize;
-            let (sz, cz) = trig[k];
-            (ux[k], uy[k]) = match rot {
-                None => (sz, cz),
-                Some(r) => {
-                    let Row { sb, cb, .. } = r[i];
-                    (sz * cb - cz * sb, cz * cb + sz * sb)
-                }
-            };
-            (sx[k], sy[k]) = (t.x[i], t.y[i]);
+            let row = rot.map_or(&base[i], |r| &r[i]);
+            let u = Mm::direction(row, trig[k], rot.is_some());
+            (ux[k], uy[k]) = (u.x, u.y);
+            let o = Mm::origin(&base[i]);
+            (sx[k], sy[k]) = (o.x, o.y);
         }
         let mut best: Option<(f64, usize, f64, f64)> = None;
         for a in 0..M {
@@ -139,7 +133,8 @@ impl UnitPositions<'_> {
             Start {
                 x: Point::new(sx[a] + ux[a] * ra, sy[a] + uy[a] * ra),
                 kappa: (ra * ra + rb * rb).sqrt() / (q * ra.min(rb)),
-                weight: t.w[sens[a] as usize] / (ra * ra) + t.w[sens[b] as usize] / (rb * rb),
+                weight: Mm::weight(&base[sens[a] as usize]) / (ra * ra)
+                    + Mm::weight(&base[sens[b] as usize]) / (rb * rb),
             }
         })
     }
@@ -147,7 +142,7 @@ impl UnitPositions<'_> {
     fn best_intersection(
         &self,
         unit: u32,
-        rot: Option<&[Row]>,
+        rot: Option<&[Mm::Row]>,
         dirs: &mut [Vector2<f64>],
     ) -> Option<Start> {
         let r = self.unit_range(unit);
@@ -161,16 +156,12 @@ impl UnitPositions<'_> {
             _ => {}
         }
         // u(z − β) from the stored sin z, cos z (angle subtraction), without new sines.
-        for ((d, &(sz, cz)), &i) in dirs.iter_mut().zip(trig).zip(sens) {
-            *d = match rot {
-                None => Vector2::new(sz, cz),
-                Some(rot) => {
-                    let Row { sb, cb, .. } = rot[i as usize];
-                    Vector2::new(sz * cb - cz * sb, cz * cb + sz * sb)
-                }
-            };
+        let base = &self.base;
+        for ((d, &obs), &i) in dirs.iter_mut().zip(trig).zip(sens) {
+            let i = i as usize;
+            let row = rot.map_or(&base[i], |r| &r[i]);
+            *d = Mm::direction(row, obs, rot.is_some());
         }
-        let t = &self.table;
         // The widest pair so far: |sin γ|, intersection, ranges, sensors.
         struct Pair {
             q: f64,
@@ -183,14 +174,14 @@ impl UnitPositions<'_> {
         let mut best: Option<Pair> = None;
         for a in 0..sens.len() {
             let ia = sens[a] as usize;
-            let sa = Point::new(t.x[ia], t.y[ia]);
+            let sa = Mm::origin(&base[ia]);
             for b in a + 1..sens.len() {
                 let ib = sens[b] as usize;
                 let det = cross(&dirs[a], &dirs[b]);
                 if det.abs() < SINGULAR_SIN || best.as_ref().is_some_and(|p| p.q >= det.abs()) {
                     continue;
                 }
-                let d = Point::new(t.x[ib], t.y[ib]) - sa;
+                let d = Mm::origin(&base[ib]) - sa;
                 let ra = cross(&d, &dirs[b]) / det;
                 let rb = cross(&d, &dirs[a]) / det;
                 if ra > 0.0 && rb > 0.0 && ra.is_finite() && rb.is_finite() {
@@ -209,7 +200,8 @@ impl UnitPositions<'_> {
         best.map(|p| Start {
             x: p.x,
             kappa: (p.ra * p.ra + p.rb * p.rb).sqrt() / (p.q * p.ra.min(p.rb)),
-            weight: t.w[p.ia] / (p.ra * p.ra) + t.w[p.ib] / (p.rb * p.rb),
+            weight: Mm::weight(&base[p.ia]) / (p.ra * p.ra)
+                + Mm::weight(&base[p.ib]) / (p.rb * p.rb),
         })
     }
 }

@@ -16,12 +16,12 @@
 
 use std::ops::Range;
 
-use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
-use super::fma::mul_add;
+use super::block::{Flags, NuisanceBlocks, Sums, Trial};
 use super::mat4::{M4, V4, ZERO4, dot, inverse_spd, mul_vec};
-use super::residual::residual;
 use super::track_ncv::NcvWork;
 use crate::information::SensorTable;
+use crate::measurement_model::fma::mul_add;
+use crate::measurement_model::{AzimuthRow, MeasurementModel, PlanarAzimuth};
 
 /// No offset index: the sensor's clock is the reference (or offsets are not estimated).
 pub(crate) const NO_OFFSET: u32 = u32::MAX;
@@ -140,7 +140,9 @@ pub(crate) struct TrackWork {
     pub ncv: NcvWork,
 }
 
-/// One row evaluated at a position: residual and bearing Jacobian `(hx, hy)`.
+/// One row evaluated at a position by the planar azimuth model
+/// ([`MeasurementModel::evaluate`]): residual and bearing Jacobian `(hx, hy)`; `rot` is
+/// `(cos β, sin β)` of the sensor's bias.
 #[inline(always)]
 pub(crate) fn bearing<const F: bool>(
     table: &SensorTable,
@@ -150,11 +152,15 @@ pub(crate) fn bearing<const F: bool>(
     px: f64,
     py: f64,
 ) -> (f64, f64, f64) {
-    let dx = px - table.x[i];
-    let dy = py - table.y[i];
-    let r = residual::<F>(trig.0, trig.1, rot, dx, dy);
-    let inv_r2 = 1.0 / mul_add::<F>(dx, dx, dy * dy);
-    (r, dy * inv_r2, -dx * inv_r2)
+    let row = AzimuthRow {
+        x: table.x[i],
+        y: table.y[i],
+        w: table.w[i],
+        cb: rot.0,
+        sb: rot.1,
+    };
+    let e = PlanarAzimuth::evaluate::<F>(&row, trig, px, py);
+    (e.r, e.hx, e.hy)
 }
 
 /// Adds `w·x·xᵀ` to the upper triangle of `u`.
@@ -191,13 +197,14 @@ impl<'a> Tracks<'a> {
         self.offsets[u.start]..self.offsets[u.end]
     }
 
-    /// The sensors at β = 0 for `ng` globals (the rows past `n` are unused placeholders).
-    pub fn rows(&self) -> Vec<Row> {
-        (0..self.ng)
-            .map(|i| Row {
-                x: if i < self.n { self.table.x[i] } else { 0.0 },
-                y: if i < self.n { self.table.y[i] } else { 0.0 },
-                w: if i < self.n { self.table.w[i] } else { 0.0 },
+    /// The `n` sensors at β = 0 (the clock offsets are read from the blocks' states and
+    /// the steps, not from rows).
+    pub fn rows(&self) -> Vec<AzimuthRow> {
+        (0..self.n)
+            .map(|i| AzimuthRow {
+                x: self.table.x[i],
+                y: self.table.y[i],
+                w: self.table.w[i],
                 cb: 1.0,
                 sb: 0.0,
             })
@@ -274,7 +281,7 @@ impl<'a> Tracks<'a> {
     fn settle_cv<const F: bool>(
         &self,
         st: &mut TrackState,
-        rows: &[Row],
+        rows: &[AzimuthRow],
         flags: Flags,
         reduce: bool,
         sums: &mut Sums,
@@ -407,7 +414,7 @@ impl<'a> Tracks<'a> {
 
     /// The CV step for the bias step of `trial` and its predicted reduction.
     #[inline(always)]
-    fn step_cv(&self, st: &TrackState, trial: &Trial<'_>) -> Option<(V4, f64)> {
+    fn step_cv(&self, st: &TrackState, trial: &Trial<'_, AzimuthRow>) -> Option<(V4, f64)> {
         let ng = self.ng;
         if trial.stored {
             let mut ds = st.ug;
@@ -443,7 +450,7 @@ impl<'a> Tracks<'a> {
 
     /// The predicted reduction from damping the offsets' direct diagonal (the solver's
     /// damping covers the biases only in the fully damped mode).
-    fn offset_damping_pred(&self, st: &TrackState, trial: &Trial<'_>) -> f64 {
+    fn offset_damping_pred(&self, st: &TrackState, trial: &Trial<'_, AzimuthRow>) -> f64 {
         if trial.stored || trial.lambda == 0.0 {
             return 0.0;
         }
@@ -456,8 +463,8 @@ impl<'a> Tracks<'a> {
     /// The Gauss–Newton information of a CV or known target at `st` into `s`.
     fn information_cv(&self, st: &TrackState, s: &mut [f64]) {
         let mut st = st.clone();
-        let rows: Vec<Row> = (0..self.n)
-            .map(|i| Row {
+        let rows: Vec<AzimuthRow> = (0..self.n)
+            .map(|i| AzimuthRow {
                 x: self.table.x[i],
                 y: self.table.y[i],
                 w: self.table.w[i],
@@ -481,6 +488,7 @@ fn det4(a: &M4) -> Option<f64> {
 }
 
 impl NuisanceBlocks for Tracks<'_> {
+    type Model = PlanarAzimuth;
     type State = TrackState;
     type Work = TrackWork;
     const CHUNK: usize = 1;
@@ -505,7 +513,7 @@ impl NuisanceBlocks for Tracks<'_> {
     fn settle<const F: bool>(
         &self,
         st: &mut TrackState,
-        rows: &[Row],
+        rows: &[AzimuthRow],
         flags: Flags,
         reduce: bool,
         work: &mut TrackWork,
@@ -523,7 +531,7 @@ impl NuisanceBlocks for Tracks<'_> {
         &self,
         st: &TrackState,
         out: &mut TrackState,
-        trial: &Trial<'_>,
+        trial: &Trial<'_, AzimuthRow>,
         flags: Flags,
         work: &mut TrackWork,
         sums: &mut Sums,

@@ -13,9 +13,10 @@
 // Matrix kernels read best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use super::block::{Flags, Row, Sums, Trial};
+use super::block::{Flags, Sums, Trial};
 use super::track::{TrackState, Tracks, bearing};
 use crate::geometry::offset_jacobian;
+use crate::measurement_model::AzimuthRow;
 
 /// One unit's block at the state: `U` (upper triangle `[u00, u01, u11]`), `g`, cost.
 struct UnitBlock {
@@ -117,7 +118,7 @@ impl Tracks<'_> {
     pub(crate) fn settle_known_std<const F: bool>(
         &self,
         st: &mut TrackState,
-        rows: &[Row],
+        rows: &[AzimuthRow],
         flags: Flags,
         reduce: bool,
         sums: &mut Sums,
@@ -160,7 +161,7 @@ impl Tracks<'_> {
     pub(crate) fn step_known_std(
         &self,
         st: &TrackState,
-        trial: &Trial<'_>,
+        trial: &Trial<'_, AzimuthRow>,
         out: &mut TrackState,
         sums: &mut Sums,
     ) {

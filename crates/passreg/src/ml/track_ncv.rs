@@ -32,10 +32,11 @@
 // Matrix kernels read best with explicit indices (rows, columns, sensors).
 #![allow(clippy::needless_range_loop)]
 
-use super::block::{Flags, Row, Sums, Trial};
+use super::block::{Flags, Sums, Trial};
 use super::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
 use super::track::{NEWTON_MIN_DETERMINANT, TargetTrack, TrackState, TrackWork, Tracks, bearing};
 use crate::geometry::offset_jacobian;
+use crate::measurement_model::AzimuthRow;
 
 /// The largest ratio `R` of the prior's information over a step, `12/(qΔ³)`, to the
 /// largest bearing information `w/ρ²` of a target: closer times share a state (see the
@@ -372,7 +373,7 @@ impl Tracks<'_> {
         &self,
         st: &mut TrackState,
         q: f64,
-        rows: &[Row],
+        rows: &[AzimuthRow],
         flags: Flags,
         reduce: bool,
         work: &mut TrackWork,
@@ -471,7 +472,7 @@ impl Tracks<'_> {
         &self,
         st: &TrackState,
         _q: f64,
-        trial: &Trial<'_>,
+        trial: &Trial<'_, AzimuthRow>,
         out: &mut TrackState,
         work: &mut TrackWork,
         sums: &mut Sums,

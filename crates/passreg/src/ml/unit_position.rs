@@ -1,9 +1,9 @@
 //! The nuisance block of the per-scan model: the 2-D position `x(k)` of one unit (target,
 //! scan), eliminated by the Schur step of math.md §6 ([`crate::information`]).
 //!
-//! For a unit with reporting sensors `S(k)`, the bearing Jacobians are
-//! `H_i = (Δy, −Δx)/r²` (one FMA-aware copy here; the plain one is
-//! [`crate::geometry::offset_jacobian`]), `p_i = w_i H_iᵀ`, `U = Σ p_i H_i`,
+//! For a unit with reporting sensors `S(k)`, the measurement Jacobians `H_i` (the
+//! blocks' [`MeasurementModel`]: for the planar azimuth `(Δy, −Δx)/r²`), `p_i = w_i H_iᵀ`,
+//! `U = Σ p_i H_i`,
 //! `g_x = Σ w_i r_i H_iᵀ`, and the unit adds `−p_iᵀ U⁻¹ p_j` and `−p_iᵀ U⁻¹ g_x` to the
 //! reduced system. Units of 3–5 measurements keep their per-measurement values in stack
 //! arrays and larger ones in the chunk's buffers; both run the same kernel
@@ -11,12 +11,12 @@
 
 use nalgebra::Vector2;
 
-use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
-use super::fma::mul_add;
+use super::block::{Flags, NuisanceBlocks, Sums, Trial};
 use super::projection::PROJECT_DECREMENT;
-use super::residual::residual;
 use crate::geometry::Point;
-use crate::information::{SensorTable, Sym2, inverse_psd, reduce_unit};
+use crate::information::{SensorTable, Sym2, inverse_psd, reduce_unit_with};
+use crate::measurement_model::fma::mul_add;
+use crate::measurement_model::{MeasurementModel, PlanarAzimuth};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 
@@ -106,23 +106,19 @@ pub(crate) struct UnitSums {
 }
 
 impl UnitSums {
-    /// Adds the measurement of the sensor of `row` (its azimuth's sine and cosine `sz`, `cz`)
-    /// at position `x`; returns `w·r` and `w·Hᵀ`, with `H = (Δy, −Δx)/r²`.
-    /// With `F`, products are accumulated by fused multiply–add.
+    /// Adds the measurement `obs` of the sensor of `row` at position `x`; returns `w·r` and
+    /// `w·Hᵀ` ([`MeasurementModel::evaluate`]). With `F`, products are accumulated by fused
+    /// multiply–add.
     #[inline(always)]
-    pub fn add<const F: bool>(
+    pub fn add<M: MeasurementModel, const F: bool>(
         &mut self,
-        row: &Row,
-        sz: f64,
-        cz: f64,
+        row: &M::Row,
+        obs: M::Obs,
         x: &Point,
     ) -> (f64, Vector2<f64>) {
-        let dx = x.x - row.x;
-        let dy = x.y - row.y;
-        let r = residual::<F>(sz, cz, (row.cb, row.sb), dx, dy);
-        let inv_r2 = 1.0 / mul_add::<F>(dx, dx, dy * dy);
-        let (hx, hy) = (dy * inv_r2, -dx * inv_r2);
-        let w = row.w;
+        let e = M::evaluate::<F>(row, obs, x.x, x.y);
+        let (r, hx, hy) = (e.r, e.hx, e.hy);
+        let w = M::weight(row);
         let wr = w * r;
         let (whx, why) = (w * hx, w * hy);
         self.cost = mul_add::<F>(wr, r, self.cost);
@@ -131,9 +127,10 @@ impl UnitSums {
         self.u[2] = mul_add::<F>(why, hy, self.u[2]);
         self.g.x = mul_add::<F>(wr, hx, self.g.x);
         self.g.y = mul_add::<F>(wr, hy, self.g.y);
-        // ∇²θ = [[2 hx hy, hy² − hx²], [hy² − hx², −2 hx hy]] (θ = atan2(Δx, Δy)).
-        self.q[0] = mul_add::<F>(wr, 2.0 * hx * hy, self.q[0]);
-        self.q[1] = mul_add::<F>(wr, mul_add::<F>(hy, hy, -hx * hx), self.q[1]);
+        // ∇²h (for θ = atan2(Δx, Δy): [[2 hx hy, hy² − hx²], [hy² − hx², −2 hx hy]]).
+        let (c11, c12) = M::curvature::<F>(hx, hy);
+        self.q[0] = mul_add::<F>(wr, c11, self.q[0]);
+        self.q[1] = mul_add::<F>(wr, c12, self.q[1]);
         (wr, Vector2::new(whx, why))
     }
 
@@ -174,37 +171,51 @@ impl UnitSums {
 }
 
 /// The per-unit position blocks of one data set: the sensors, the units' measurement
-/// ranges and the sines and cosines of every azimuth (computed once per estimate).
-pub(crate) struct UnitPositions<'a> {
+/// ranges and every measurement prepared by the model `M` (for the planar azimuth its sine
+/// and cosine, computed once per estimate).
+pub(crate) struct UnitPositions<'a, M: MeasurementModel = PlanarAzimuth> {
+    /// The measurement model.
+    pub model: M,
     /// The sensors.
     pub table: SensorTable,
+    /// The model's rows of the sensors at zero bias.
+    pub base: Vec<M::Row>,
     /// CSR offsets of the units ([`Measurements::offsets`]).
     pub offsets: &'a [usize],
     /// Sensor index of every measurement.
     pub sensors: &'a [u32],
-    /// `(sin z, cos z)` of every measurement.
-    pub trig: Vec<(f64, f64)>,
+    /// Every measurement prepared by the model (`(sin z, cos z)` for the azimuth).
+    pub trig: Vec<M::Obs>,
 }
 
 impl<'a> UnitPositions<'a> {
-    /// The blocks of `m`; with `parallel`, the sines and cosines are computed on rayon's
-    /// pool.
+    /// The planar-azimuth blocks of `m` (see [`UnitPositions::with_model`]).
     pub fn new(sensors: &[Sensor], m: &'a Measurements, parallel: bool) -> Self {
+        Self::with_model(PlanarAzimuth, sensors, m, parallel)
+    }
+}
+
+impl<'a, M: MeasurementModel> UnitPositions<'a, M> {
+    /// The blocks of `m` with the measurement model `model`; with `parallel`, the
+    /// measurements are prepared on rayon's pool.
+    pub fn with_model(model: M, sensors: &[Sensor], m: &'a Measurements, parallel: bool) -> Self {
         use rayon::prelude::*;
         let azimuths = m.azimuths_rad();
-        let trig: Vec<(f64, f64)> = if parallel {
+        let trig: Vec<M::Obs> = if parallel {
             let mut trig = Vec::new();
             azimuths
                 .par_iter()
                 .with_min_len(1 << 14)
-                .map(|&z| crate::angle::sin_cos(z))
+                .map(|&z| model.observe(z))
                 .collect_into_vec(&mut trig);
             trig
         } else {
-            azimuths.iter().map(|&z| crate::angle::sin_cos(z)).collect()
+            azimuths.iter().map(|&z| model.observe(z)).collect()
         };
         UnitPositions {
+            model,
             table: SensorTable::new(sensors),
+            base: sensors.iter().map(|s| model.row(s)).collect(),
             offsets: m.offsets(),
             sensors: m.sensor_indices(),
             trig,
@@ -219,24 +230,15 @@ impl<'a> UnitPositions<'a> {
     }
 
     /// The sensors at β = 0.
-    pub fn rows(&self) -> Vec<Row> {
-        let t = &self.table;
-        (0..t.len())
-            .map(|i| Row {
-                x: t.x[i],
-                y: t.y[i],
-                w: t.w[i],
-                cb: 1.0,
-                sb: 0.0,
-            })
-            .collect()
+    pub fn rows(&self) -> Vec<M::Row> {
+        self.base.clone()
     }
 
-    /// The sensors at the biases `beta`.
-    pub fn rows_at(&self, beta: &[f64]) -> Vec<Row> {
+    /// The sensors at the biases `beta` ([`MeasurementModel::set_bias`]).
+    pub fn rows_at(&self, beta: &[f64]) -> Vec<M::Row> {
         let mut rows = self.rows();
-        for (r, b) in rows.iter_mut().zip(beta) {
-            (r.sb, r.cb) = b.sin_cos();
+        for (r, &b) in rows.iter_mut().zip(beta) {
+            M::set_bias(r, b);
         }
         rows
     }
@@ -267,8 +269,8 @@ impl<'a> UnitPositions<'a> {
         &self,
         st: &mut UnitState,
         sens: &[u32],
-        trig: &[(f64, f64)],
-        rows: &[Row],
+        trig: &[M::Obs],
+        rows: &[M::Row],
         flags: Flags,
         reduce: bool,
         buf: Buffers<'_>,
@@ -291,8 +293,7 @@ impl<'a> UnitPositions<'a> {
             let mut acc = UnitSums::default();
             let x = st.x;
             for k in 0..m {
-                let (sz, cz) = trig[k];
-                let (wr, wh) = acc.add::<F>(&rows[sens[k] as usize], sz, cz, &x);
+                let (wr, wh) = acc.add::<M, F>(&rows[sens[k] as usize], trig[k], &x);
                 wrs[k] = wr;
                 px[k] = wh.x;
                 py[k] = wh.y;
@@ -380,22 +381,22 @@ impl<'a> UnitPositions<'a> {
         py: &mut [f64],
         s: &mut [f64],
     ) {
-        let t = &self.table;
         let m = sens.len();
         let (px, py) = (&mut px[..m], &mut py[..m]);
         let mut u = [0.0; 3];
         for k in 0..m {
-            let i = sens[k] as usize;
-            let (hx, hy) = crate::geometry::offset_jacobian(x.x - t.x[i], x.y - t.y[i]);
-            px[k] = t.w[i] * hx;
-            py[k] = t.w[i] * hy;
+            let row = &self.base[sens[k] as usize];
+            let (hx, hy) = M::jacobian(row, x.x, x.y);
+            let w = M::weight(row);
+            px[k] = w * hx;
+            py[k] = w * hy;
             u[0] += px[k] * hx;
             u[1] += px[k] * hy;
             u[2] += py[k] * hy;
         }
         let u_inv = inverse_psd(u);
         let (i11, i12, i22) = (u_inv.m11, u_inv.m12, u_inv.m22);
-        let n = t.len();
+        let n = self.base.len();
         let s = &mut s[..n * n];
         for a in 0..m {
             let (tx, ty) = (i11 * px[a] + i12 * py[a], i12 * px[a] + i22 * py[a]);
@@ -412,7 +413,7 @@ impl<'a> UnitPositions<'a> {
     fn position_step(
         &self,
         st: &UnitState,
-        trial: &Trial<'_>,
+        trial: &Trial<'_, M::Row>,
         t: &[(f64, f64)],
     ) -> (Vector2<f64>, f64) {
         let range = self.unit_range(st.unit);
@@ -435,7 +436,7 @@ impl<'a> UnitPositions<'a> {
             let mut rhs = st.g;
             for k in range {
                 let i = self.sensors[k] as usize;
-                rhs -= self.table.weighted_jacobian(i, &st.x) * trial.dbeta[i];
+                rhs -= self.weighted_jacobian(i, &st.x) * trial.dbeta[i];
             }
             let dx = u_inv * rhs;
             (
@@ -443,6 +444,17 @@ impl<'a> UnitPositions<'a> {
                 dx.dot(&st.g) + lambda * (a * dx.x * dx.x + c * dx.y * dx.y),
             )
         }
+    }
+}
+
+impl<M: MeasurementModel> UnitPositions<'_, M> {
+    /// `p_i = w_i H_iᵀ` of sensor `i` for a unit at `x` ([`MeasurementModel::jacobian`]).
+    #[inline(always)]
+    pub fn weighted_jacobian(&self, i: usize, x: &Point) -> Vector2<f64> {
+        let row = &self.base[i];
+        let (hx, hy) = M::jacobian(row, x.x, x.y);
+        let w = M::weight(row);
+        Vector2::new(w * hx, w * hy)
     }
 }
 
@@ -455,7 +467,8 @@ fn fixed<T, const M: usize>(v: &[T]) -> &[T; M] {
     }
 }
 
-impl NuisanceBlocks for UnitPositions<'_> {
+impl<M: MeasurementModel> NuisanceBlocks for UnitPositions<'_, M> {
+    type Model = M;
     type State = UnitState;
     type Work = UnitWork;
     const CHUNK: usize = CHUNK_UNITS;
@@ -481,7 +494,7 @@ impl NuisanceBlocks for UnitPositions<'_> {
     fn settle<const F: bool>(
         &self,
         st: &mut UnitState,
-        rows: &[Row],
+        rows: &[M::Row],
         flags: Flags,
         reduce: bool,
         work: &mut UnitWork,
@@ -529,7 +542,7 @@ impl NuisanceBlocks for UnitPositions<'_> {
         &self,
         st: &UnitState,
         out: &mut UnitState,
-        trial: &Trial<'_>,
+        trial: &Trial<'_, M::Row>,
         flags: Flags,
         work: &mut UnitWork,
         sums: &mut Sums,
@@ -546,9 +559,9 @@ impl NuisanceBlocks for UnitPositions<'_> {
     fn reduce_damped(&self, st: &UnitState, lambda: f64, work: &mut UnitWork, sums: &mut Sums) {
         let [a, b, c] = st.u;
         let u_inv = inverse_psd([a * (1.0 + lambda), b, c * (1.0 + lambda)]);
-        reduce_unit(
-            &self.table,
-            &st.x,
+        reduce_unit_with(
+            self.base.len(),
+            |i| self.weighted_jacobian(i, &st.x),
             self.sensors(st),
             &u_inv,
             Some(&st.g),
@@ -581,14 +594,14 @@ impl NuisanceBlocks for UnitPositions<'_> {
 }
 
 #[cfg(test)]
-impl UnitPositions<'_> {
+impl<M: MeasurementModel> UnitPositions<'_, M> {
     /// [`NuisanceBlocks::settle`] through the heap buffers whatever the unit's size (to
     /// check the stack kernels against).
     #[allow(clippy::too_many_arguments)]
     pub fn settle_on_heap<const F: bool>(
         &self,
         st: &mut UnitState,
-        rows: &[Row],
+        rows: &[M::Row],
         flags: Flags,
         reduce: bool,
         work: &mut UnitWork,

@@ -420,7 +420,7 @@ fn optimum_unchanged_by_the_speed_work() {
     }
 }
 
-fn golden_case(case: usize) -> (Vec<Sensor>, Measurements) {
+pub(super) fn golden_case(case: usize) -> (Vec<Sensor>, Measurements) {
     if case < 3 {
         let s = paper_sensors();
         let m = simulate(&s, &paper_targets(), 1.0, case as u64 + 11, |_, _, _| true);

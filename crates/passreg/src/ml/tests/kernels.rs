@@ -243,7 +243,7 @@ fn newton_block_is_the_hessian_of_the_unit_cost() {
         let mut acc = UnitSums::default();
         for (i, &zi) in z.iter().enumerate() {
             let (sz, cz) = zi.sin_cos();
-            acc.add::<false>(&rows[i], sz, cz, x);
+            acc.add::<PlanarAzimuth, false>(&rows[i], (sz, cz), x);
         }
         acc
     };

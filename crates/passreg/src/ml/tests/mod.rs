@@ -3,9 +3,8 @@
 //! models in `motion.rs` and `motion_end_to_end.rs` (their dense reference and fixtures in
 //! `motion_reference.rs`).
 
-use super::block::{Flags, NuisanceBlocks, Row, Sums, Trial};
+use super::block::{Flags, NuisanceBlocks, Sums, Trial};
 use super::evaluate::Evaluator;
-use super::residual::residual;
 use super::start::{Start, needs_two_stages};
 use super::unit_position::{UnitPositions, UnitState, UnitSums};
 use super::*;
@@ -13,6 +12,8 @@ use crate::angle::wrap_pi;
 use crate::config::Config;
 use crate::geometry::azimuth;
 use crate::information::SensorTable;
+use crate::measurement_model::series::residual;
+use crate::measurement_model::{AzimuthRow as Row, PlanarAzimuth};
 use crate::measurements::Record;
 use crate::scenario::Scenario;
 use crate::simulation::simulate_trajectory;
@@ -23,9 +24,11 @@ use rand::rngs::ChaCha8Rng;
 
 mod estimates;
 mod kernels;
+mod models;
 mod motion;
 mod motion_end_to_end;
 mod motion_reference;
+mod priors;
 
 /// The rows of `blocks` at the biases `beta`.
 pub(super) fn rows_at(blocks: &UnitPositions<'_>, beta: &[f64]) -> Vec<Row> {

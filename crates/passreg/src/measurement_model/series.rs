@@ -1,5 +1,6 @@
 //! The bearing residual `wrap(z − β − h(x))` without `atan2` in the common case: the hot
-//! loop's one transcendental function, by rotation identities and the series of `atan`.
+//! loop's one transcendental function, by rotation identities and the series of `atan`
+//! (the arithmetic of [`super::PlanarAzimuth`]).
 
 use super::fma::mul_add;
 
@@ -21,7 +22,7 @@ const SERIES_LIMIT: f64 = 0.1;
 /// `atan c + atan((|t| − c)/(1 + |t| c))` with `c = k/8` the nearest eighth (the second term
 /// by the same series, `|u| ≤ 1/16`); otherwise libm's `atan2`.
 #[inline(always)]
-pub(super) fn residual<const F: bool>(sz: f64, cz: f64, rot: (f64, f64), dx: f64, dy: f64) -> f64 {
+pub(crate) fn residual<const F: bool>(sz: f64, cz: f64, rot: (f64, f64), dx: f64, dy: f64) -> f64 {
     let (cb, sb) = rot;
     let szp = mul_add::<F>(sz, cb, -cz * sb);
     let czp = mul_add::<F>(cz, cb, sz * sb);
@@ -62,7 +63,7 @@ const ATAN_EIGHTHS: [f64; 9] = [
 /// `atan t` for `|t| ≤ 0.1`: `t Σ_k (−1)^k t^{2k} / (2k + 1)`, `k = 0..8` (Horner; the
 /// truncation is below 1e-19 relative).
 #[inline(always)]
-pub(super) fn atan_series<const F: bool>(t: f64) -> f64 {
+pub(crate) fn atan_series<const F: bool>(t: f64) -> f64 {
     let t2 = t * t;
     let p = 1.0 / 17.0;
     let p = mul_add::<F>(t2, p, -1.0 / 15.0);

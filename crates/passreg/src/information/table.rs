@@ -2,7 +2,7 @@
 
 use nalgebra::Vector2;
 
-use crate::geometry::offset_jacobian;
+use crate::measurement_model::PlanarAzimuth;
 use crate::sensor::Sensor;
 
 /// Sensor positions and weights in flat arrays, for the hot loops.
@@ -34,11 +34,11 @@ impl SensorTable {
         self.w.len()
     }
 
-    /// `p_i = w_i H_iᵀ = w_i (Δy, −Δx)ᵀ / r²` of sensor `i` for a target at `x`
-    /// ([`offset_jacobian`]).
+    /// `p_i = w_i H_iᵀ = w_i (Δy, −Δx)ᵀ / r²` of sensor `i` for a target at `x` (the planar
+    /// azimuth's Jacobian, [`PlanarAzimuth::offset_jacobian`]).
     #[inline(always)]
     pub fn weighted_jacobian(&self, i: usize, x: &Vector2<f64>) -> Vector2<f64> {
-        let (hx, hy) = offset_jacobian(x.x - self.x[i], x.y - self.y[i]);
+        let (hx, hy) = PlanarAzimuth::offset_jacobian::<false>(x.x - self.x[i], x.y - self.y[i]);
         Vector2::new(self.w[i] * hx, self.w[i] * hy)
     }
 }

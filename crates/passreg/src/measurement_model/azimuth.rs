@@ -1,10 +1,10 @@
 //! The planar azimuth (math.md §2): `h(x) = atan2(x − s_x, y − s_y)`, clockwise from north,
 //! the measurement model of every estimator.
 
+use super::Point;
 use super::fma::mul_add;
 use super::series::residual;
 use super::{Evaluation, MeasurementModel};
-use crate::geometry::Point;
 use crate::sensor::Sensor;
 
 /// The planar azimuth `θ = atan2(Δx, Δy)` with `H = (Δy, −Δx)/r²` and
@@ -38,6 +38,14 @@ impl PlanarAzimuth {
     pub fn offset_jacobian<const F: bool>(dx: f64, dy: f64) -> (f64, f64) {
         let inv_r2 = 1.0 / mul_add::<F>(dx, dx, dy * dy);
         (dy * inv_r2, -dx * inv_r2)
+    }
+
+    /// The unit vector `u(θ) = (sin θ, cos θ)` along the azimuth `θ` (radians): the line of
+    /// position of a corrected azimuth `θ = z − β` (the MLRs' triangulation).
+    #[inline(always)]
+    pub fn unit_vector(theta_rad: f64) -> Point {
+        let (s, c) = theta_rad.sin_cos();
+        Point::new(s, c)
     }
 
     /// The unit vector `u(θ) = (sin θ, cos θ)` of an azimuth given by its sine and cosine,

@@ -34,7 +34,11 @@ pub(crate) mod series;
 
 pub use azimuth::{AzimuthRow, PlanarAzimuth};
 
-use crate::geometry::Point;
+use nalgebra::Vector2;
+
+/// A point of the plane (the same type as [`crate::geometry::Point`], named here so that
+/// the models sit below the geometry).
+type Point = Vector2<f64>;
 use crate::sensor::Sensor;
 
 /// A residual and the measurement's Jacobian `H = ∂h/∂x = (hx, hy)` at one position.

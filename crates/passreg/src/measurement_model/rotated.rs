@@ -6,10 +6,10 @@
 //! estimate with it on azimuths turned by `−α` equals the planar one only if the kernels
 //! reach the measurement through the trait alone.
 
+use super::Point;
 use super::azimuth::PlanarAzimuth;
 use super::series::residual;
 use super::{Evaluation, MeasurementModel};
-use crate::geometry::Point;
 use crate::sensor::Sensor;
 
 /// The azimuth in a frame turned clockwise by `alpha_rad` (see the module docs).

@@ -28,6 +28,7 @@ use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use super::reference::{Reference, choose_reference};
 use crate::angle::wrap_pi;
 use crate::geometry::{Point, triangulation_covariance_normals};
+use crate::measurement_model::PlanarAzimuth;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 
@@ -171,11 +172,11 @@ pub(crate) fn linearise_unit(
             continue;
         }
         let s = s as usize;
-        let (sin, cos) = wrap_pi(z - beta[s]).sin_cos();
         work.slots.push(Slot {
             sensor: s,
             measurement,
-            u: Point::new(sin, cos),
+            // The line of position of the corrected azimuth (the measurement model's).
+            u: PlanarAzimuth::unit_vector(wrap_pi(z - beta[s])),
             ..Slot::default()
         });
     }

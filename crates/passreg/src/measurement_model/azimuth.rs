@@ -10,7 +10,7 @@ use crate::sensor::Sensor;
 /// The planar azimuth `θ = atan2(Δx, Δy)` with `H = (Δy, −Δx)/r²` and
 /// `∇²θ = [[2 hx hy, hy² − hx²], [hy² − hx², −2 hx hy]]`; its residual is evaluated
 /// without `atan2` from the sines and cosines of the azimuth and the bias
-/// ([`super::series::residual`]).
+/// (`series.rs`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlanarAzimuth;
 

@@ -18,13 +18,18 @@
 //! functions are associated functions on the model's [`MeasurementModel::Row`] (what a
 //! kernel holds per sensor, bias included), marked `#[inline(always)]` in the
 //! implementations and monomorphised into each kernel, so that the planar azimuth keeps
-//! its pre-rotated `atan` series ([`series`]), the fixed-size kernels of 3–5 measurements
-//! and the variants with fused multiply–add (`F`, [`fma::mul_add`]) exactly as before.
+//! its pre-rotated `atan` series (`series.rs`), the fixed-size kernels of 3–5 measurements
+//! and the variants with fused multiply–add (`F`, `fma::mul_add`) exactly as before.
 //! A model with parameters keeps them in its rows.
 //!
 //! [`PlanarAzimuth`] (math.md §2) is the model of the estimators; a second, test-only
 //! model (the azimuth in a rotated frame, `rotated.rs`) checks that an estimate depends on
 //! the model only through this trait.
+
+/// `docs/extending.md`, whose Rust snippet (a measurement model) runs as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../../../../docs/extending.md")]
+struct ExtendingDoc;
 
 mod azimuth;
 pub(crate) mod fma;
@@ -84,7 +89,7 @@ pub trait MeasurementModel: Copy + Send + Sync + std::fmt::Debug + 'static {
 
     /// The residual `wrap(z − β − h(x))` and `H = ∂h/∂x` of the measurement `obs` of the
     /// row's sensor at the position `(x, y)` and the row's bias; `F`: products by fused
-    /// multiply–add ([`fma::mul_add`]).
+    /// multiply–add (`fma::mul_add`).
     fn evaluate<const F: bool>(row: &Self::Row, obs: Self::Obs, x: f64, y: f64) -> Evaluation;
 
     /// `H = ∂h/∂x` at `(x, y)` without fused multiply–add (the information, the bound).

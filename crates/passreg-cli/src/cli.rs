@@ -89,12 +89,12 @@ pub enum MotionArg {
     Ncv,
 }
 
-impl From<MotionArg> for passreg::ml::Motion {
+impl From<MotionArg> for passreg::motion::Motion {
     fn from(m: MotionArg) -> Self {
         match m {
-            MotionArg::None => passreg::ml::Motion::None,
-            MotionArg::Cv => passreg::ml::Motion::Cv,
-            MotionArg::Ncv => passreg::ml::Motion::Ncv,
+            MotionArg::None => passreg::motion::Motion::None,
+            MotionArg::Cv => passreg::motion::Motion::Cv,
+            MotionArg::Ncv => passreg::motion::Motion::Ncv,
         }
     }
 }

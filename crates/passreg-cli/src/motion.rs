@@ -3,7 +3,7 @@
 //! [`MotionConfig`], with a warning for each option given that does not apply.
 
 use clap::ArgMatches;
-use passreg::ml::{Motion, MotionConfig};
+use passreg::motion::{Motion, MotionConfig};
 
 use crate::cli::MotionArgs;
 use crate::commands::estimate::given;

@@ -28,7 +28,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use passreg::io::{Column, Columns, ReadOptions};
-use passreg::ml::KnownTracks;
+use passreg::motion::KnownTracks;
 use passreg::time::{TimeAxis, Timestamp};
 use passreg::{Measurements, Sensor, Trajectory};
 

@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use passreg::io::ReadOptions;
-use passreg::ml::Motion;
+use passreg::motion::Motion;
 use passreg::report::CrlbReport;
 
 use crate::errors::{input, to_py};

@@ -21,7 +21,7 @@ use pyo3::types::{PyDict, PyList};
 use passreg::coverage::{CoveredEstimate, estimate_covered};
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::io::ReadOptions;
-use passreg::ml::Motion;
+use passreg::motion::Motion;
 use passreg::report::tables::{TrackRow, position_rows, registered_rows, track_rows};
 use passreg::report::{EstimateReport, EstimateTimings, matrix_deg2, wrap_deg};
 use passreg::settings::{EstimatorSettings, build_estimator};

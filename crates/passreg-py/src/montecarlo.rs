@@ -6,8 +6,8 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use passreg::ml::Motion;
 use passreg::montecarlo::{MonteCarloConfig, MonteCarloReport, run_monte_carlo};
+use passreg::motion::Motion;
 use passreg::report::MonteCarloSettings;
 use passreg::settings::{EstimatorSettings, build_estimators};
 use passreg::{Estimator, Method};

@@ -16,8 +16,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict};
 
 use passreg::angle::deg_to_rad;
-use passreg::ml::{Motion, MotionConfig};
 use passreg::mlr::MlrConfig;
+use passreg::motion::{Motion, MotionConfig};
 use passreg::settings::EstimatorSettings;
 use passreg::{Method, Sensor};
 

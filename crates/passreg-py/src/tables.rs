@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
 use passreg::io::{ReadOptions, degrees_exact};
-use passreg::ml::KnownTracks;
+use passreg::motion::KnownTracks;
 use passreg::time::{TimeAxis, Timestamp};
 use passreg::{Measurements, Sensor, Trajectory};
 

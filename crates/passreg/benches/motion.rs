@@ -20,7 +20,8 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use passreg::Estimator;
 use passreg::config::Config;
-use passreg::ml::{MlConfig, Motion, MotionConfig};
+use passreg::ml::MlConfig;
+use passreg::motion::{Motion, MotionConfig};
 
 fn motion(c: &mut Criterion) {
     let sensors = timed::sensors();

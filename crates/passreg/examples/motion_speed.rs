@@ -28,7 +28,8 @@ use std::time::Instant;
 
 use passreg::Estimator;
 use passreg::config::Config;
-use passreg::ml::{MlConfig, Motion, MotionConfig};
+use passreg::ml::MlConfig;
+use passreg::motion::{Motion, MotionConfig};
 
 fn rss_kb() -> (u64, u64) {
     let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();

@@ -22,7 +22,7 @@ use crate::crlb::Crlb;
 use crate::error::{Error, Result};
 use crate::information::covariance_from_information;
 use crate::measurements::{Measurements, Record};
-use crate::ml::MotionConfig;
+use crate::motion::MotionConfig;
 use crate::sensor::{Sensor, validate_sensors};
 use crate::time::TimeAxis;
 use crate::trajectory::Trajectory;
@@ -152,7 +152,7 @@ pub fn crlb_motion(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ml::Motion;
+    use crate::motion::Motion;
     use crate::scenario::Scenario;
     use crate::trajectory::TrajectoryPoint;
 

@@ -121,7 +121,7 @@ pub struct MlDetails {
     /// Whether the estimate took two stages (reliable units first; see [`crate::ml`]).
     pub two_stages: bool,
     /// With a motion model: the clock offsets, the tracks and the rest (math.md §11).
-    pub motion: Option<Box<crate::ml::MotionDetails>>,
+    pub motion: Option<Box<crate::motion::MotionDetails>>,
     /// Whether the global search ran: the iteration from the usual start did not converge,
     /// ended in an implausible fit, or at weakly determined biases (see [`crate::ml`]).
     pub global_search: bool,

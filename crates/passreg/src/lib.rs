@@ -34,6 +34,7 @@ pub mod measurements;
 pub mod ml;
 pub mod mlr;
 pub mod montecarlo;
+pub mod motion;
 pub mod observability;
 pub mod report;
 pub mod robust;

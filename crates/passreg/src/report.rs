@@ -107,7 +107,7 @@ pub struct ReportSettings {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MotionSettings {
     /// `none`, `cv` or `ncv` (`none` with known tracks alone).
-    pub model: crate::ml::Motion,
+    pub model: crate::motion::Motion,
     /// NCV: the process noise `q`, length²/time³.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub process_noise: Option<f64>,
@@ -128,7 +128,7 @@ impl MotionSettings {
     /// The motion settings of `settings` for `measurements` (`None` without a motion model
     /// or known tracks).
     pub fn new(
-        settings: &crate::ml::MotionConfig,
+        settings: &crate::motion::MotionConfig,
         sensors: &[Sensor],
         measurements: &Measurements,
     ) -> Option<Self> {
@@ -142,10 +142,10 @@ impl MotionSettings {
     /// The motion settings of `settings` for data with times (`timed`) or scans, the
     /// reference sensor named only when `settings` names it (`None` without a motion model
     /// or known tracks).
-    pub fn for_config(settings: &crate::ml::MotionConfig, timed: bool) -> Option<Self> {
+    pub fn for_config(settings: &crate::motion::MotionConfig, timed: bool) -> Option<Self> {
         settings.is_active().then(|| MotionSettings {
             model: settings.motion,
-            process_noise: (settings.motion == crate::ml::Motion::Ncv)
+            process_noise: (settings.motion == crate::motion::Motion::Ncv)
                 .then_some(settings.process_noise),
             scan_period_s: (!timed).then_some(settings.scan_period_s),
             estimate_time_offsets: settings.estimate_time_offsets,

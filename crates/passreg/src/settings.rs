@@ -23,7 +23,7 @@ pub struct EstimatorSettings {
     /// Outlier-resistant estimation (`--robust`); today used by MLR and the modified MLR.
     pub robust: bool,
     /// The motion model of exact ML (`--motion` and its options; math.md §11).
-    pub motion: crate::ml::MotionConfig,
+    pub motion: crate::motion::MotionConfig,
 }
 
 impl Default for EstimatorSettings {
@@ -37,7 +37,7 @@ impl Default for EstimatorSettings {
             min_crossing_rad: mlr.min_crossing_rad,
             primary: mlr.primary,
             robust: mlr.robust,
-            motion: crate::ml::MotionConfig::default(),
+            motion: crate::motion::MotionConfig::default(),
         }
     }
 }

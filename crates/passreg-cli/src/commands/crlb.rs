@@ -6,7 +6,7 @@
 
 use std::fmt::Write as _;
 
-use passreg::ml::Motion;
+use passreg::motion::Motion;
 use passreg::report::CrlbReport;
 
 use crate::cli::{CrlbArgs, Format};

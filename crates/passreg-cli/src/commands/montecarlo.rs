@@ -48,7 +48,7 @@ pub fn run(args: MontecarloArgs, ui: &Ui, matches: Option<&ArgMatches>) -> anyho
     };
 
     let mut warnings = motion_warnings;
-    if motion.motion != passreg::ml::Motion::None
+    if motion.motion != passreg::motion::Motion::None
         && methods.iter().any(|&m| m != passreg::Method::Ml)
     {
         warnings.push(format!(

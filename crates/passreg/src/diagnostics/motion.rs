@@ -18,7 +18,7 @@ use super::{
 };
 use crate::estimator::{Estimate, MlDetails};
 use crate::measurements::Measurements;
-use crate::ml::MotionDetails;
+use crate::motion::MotionDetails;
 use crate::sensor::Sensor;
 
 /// The analysis of `estimate`, made with a motion model (module docs).

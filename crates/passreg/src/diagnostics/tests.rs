@@ -419,7 +419,8 @@ fn robust_estimates_list_what_they_left_out() {
 #[test]
 fn motion_estimates_are_analysed_at_their_tracks() {
     use crate::config::Config;
-    use crate::ml::{MlConfig, Motion, MotionConfig};
+    use crate::ml::MlConfig;
+    use crate::motion::{Motion, MotionConfig};
     let s = crate::scenario::load_scenario(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/async_four.toml"

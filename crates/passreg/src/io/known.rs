@@ -12,13 +12,13 @@ use crate::error::Result;
 /// optional `target` (default the single unnamed target), optional `std_x`, `std_y`
 /// (both or neither; > 0: an uncertain known position). Times are exact (nanoseconds since
 /// the Unix epoch); they match the measurements' times on the reference clock.
-pub fn parse_known_tracks(bytes: &[u8], file_name: &str) -> Result<crate::ml::KnownTracks> {
+pub fn parse_known_tracks(bytes: &[u8], file_name: &str) -> Result<crate::motion::KnownTracks> {
     known_tracks(&mut Table::new(bytes, file_name)?)
 }
 
 /// Reads and checks the known tracks of any source (see [`parse_known_tracks`]).
-pub(super) fn known_tracks(t: &mut impl Source) -> Result<crate::ml::KnownTracks> {
-    use crate::ml::{KnownPoint, TimeKey};
+pub(super) fn known_tracks(t: &mut impl Source) -> Result<crate::motion::KnownTracks> {
+    use crate::motion::{KnownPoint, TimeKey};
     let time = t.optional_column("time", Kind::Text);
     let scan = t.optional_column("scan", Kind::Integer);
     match (scan, time) {
@@ -107,13 +107,13 @@ pub(super) fn known_tracks(t: &mut impl Source) -> Result<crate::ml::KnownTracks
             format!("has no known track points: {}", origin.no_rows()),
         ));
     }
-    Ok(crate::ml::KnownTracks { points })
+    Ok(crate::motion::KnownTracks { points })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ml::TimeKey;
+    use crate::motion::TimeKey;
 
     fn err(text: &str) -> String {
         parse_known_tracks(text.as_bytes(), "k.csv")

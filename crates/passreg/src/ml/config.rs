@@ -1,10 +1,10 @@
 //! The settings of exact ML, checked once by [`Config::check`].
 
 use super::MlEstimator;
-use super::motion::MotionConfig;
 use crate::config::{Config, invalid};
 use crate::error::Result;
 use crate::information::MIN_RECIPROCAL_CONDITION;
+use crate::motion::MotionConfig;
 
 /// Configuration of the exact ML estimator. Build a validated [`MlEstimator`] with
 /// [`Config::check`].

@@ -71,10 +71,9 @@
 //! | `projection.rs` | variable projection of units near a sensor, and their polish after convergence |
 //! | `search.rs` | the global search: when it runs, its candidates, the choice, restarts, large data |
 //! | `global.rs` | the grid over two sensors' biases that gives the candidates |
-//! | `motion.rs` | motion models (math.md §11): [`MotionConfig`], known tracks, [`MotionDetails`] |
-//! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
+//! //! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
 //! | `motion_estimate.rs` | the estimate with a motion model: starts, the solver and its restarts, the covariance |
-//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`] |
+//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`](crate::motion::MotionDetails) |
 //! | `motion_information.rs` | the information at the truth, for the bound with a motion model |
 //! | `track.rs`, `track_ncv.rs`, `track_known.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), uncertain known positions, 4×4 kernels |
 //! | `motion_residuals.rs` | every row's residual at a motion estimate (for the diagnostics) |
@@ -86,7 +85,6 @@ mod evaluate;
 mod fma;
 mod global;
 mod mat4;
-mod motion;
 mod motion_build;
 mod motion_estimate;
 mod motion_information;
@@ -105,9 +103,6 @@ mod track_ncv;
 mod unit_position;
 
 pub use config::MlConfig;
-pub use motion::{
-    KnownPoint, KnownTracks, Motion, MotionConfig, MotionDetails, TimeKey, TrackPoint,
-};
 pub(crate) use motion_build::global_names;
 pub(crate) use motion_information::information_at_truth;
 pub use search::{

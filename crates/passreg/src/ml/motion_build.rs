@@ -4,13 +4,13 @@
 //! target's times), the targets with too little data left out, and the index of every
 //! sensor's clock offset ("Clock offsets").
 
-use super::motion::{Motion, MotionConfig, TimeKey};
 use super::track::{NO_OFFSET, TargetTrack, TrackKind, Tracks};
 use super::track_ncv::group_states;
 use crate::config::invalid;
 use crate::error::{Error, Result};
 use crate::information::SensorTable;
 use crate::measurements::Measurements;
+use crate::motion::{Motion, MotionConfig, TimeKey};
 use crate::sensor::Sensor;
 
 /// Fewest rows of a target with a motion model (four unknowns and one for the biases).

@@ -6,7 +6,6 @@
 
 use super::block::Row;
 use super::evaluate::Evaluator;
-use super::motion::{Motion, MotionConfig, MotionDetails};
 use super::motion_build::{build_tracks, global_names, offsets_of};
 use super::track::TrackState;
 use super::{MlConfig, MlEstimator, solver};
@@ -16,6 +15,7 @@ use crate::estimator::{Estimate, Estimator, MethodDetails, Termination};
 use crate::geometry::Point;
 use crate::information::covariance_from_information;
 use crate::measurements::Measurements;
+use crate::motion::{Motion, MotionConfig, MotionDetails};
 use crate::sensor::{Sensor, validate_sensors};
 
 /// Most restarts of the solver from its own converged solution (see [`estimate`]).

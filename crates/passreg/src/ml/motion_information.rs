@@ -8,12 +8,12 @@
 use nalgebra::DMatrix;
 
 use super::mat4::V4;
-use super::motion::MotionConfig;
 use super::motion_build::{build_tracks, offsets_of};
 use super::track::TrackKind;
 use crate::error::Result;
 use crate::geometry::Point;
 use crate::measurements::Measurements;
+use crate::motion::MotionConfig;
 use crate::sensor::Sensor;
 
 /// The reduced information of every global unknown at the true positions `positions` (one

@@ -10,12 +10,12 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::mat4::V4;
-use super::motion::{MotionConfig, MotionDetails};
 use super::solver::Solution;
 use super::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
 use crate::estimator::{Estimate, Method, MethodDetails, MlDetails};
 use crate::geometry::Point;
 use crate::measurements::Measurements;
+use crate::motion::{MotionConfig, MotionDetails};
 use crate::sensor::Sensor;
 
 /// The estimate at the solution `sol` of the blocks `tracks`, with `cov_g` the covariance of

@@ -20,9 +20,9 @@ use nalgebra::DMatrix;
 use super::block::NuisanceBlocks;
 use super::block::{Flags, Row, Sums};
 use super::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
-use super::motion::TrackPoint;
 use super::motion_result::cv_at;
 use super::track::{TrackKind, TrackState, Tracks};
+use crate::motion::TrackPoint;
 
 /// `Aᵀ B A`-style products on 4×4 arrays.
 fn mat_mul(a: &M4, b: &M4) -> M4 {

@@ -25,7 +25,7 @@ pub struct MonteCarloConfig {
     /// The motion model whose bound the report carries (the one the ML estimator uses,
     /// math.md §11); default none, the per-scan bound.
     #[serde(default)]
-    pub motion: crate::ml::MotionConfig,
+    pub motion: crate::motion::MotionConfig,
 }
 
 impl Default for MonteCarloConfig {
@@ -37,7 +37,7 @@ impl Default for MonteCarloConfig {
             scan_step: Some(10),
             iteration_curve: true,
             keep_runs: false,
-            motion: crate::ml::MotionConfig::default(),
+            motion: crate::motion::MotionConfig::default(),
         }
     }
 }

@@ -151,7 +151,7 @@ struct Setup<'a> {
     per_run_bound: bool,
     history: bool,
     /// The motion model of the bound.
-    motion: crate::ml::MotionConfig,
+    motion: crate::motion::MotionConfig,
 }
 
 impl<'a> Setup<'a> {
@@ -242,7 +242,7 @@ pub(super) fn bound(
     sensors: &[Sensor],
     truth: &Trajectory,
     m: &Measurements,
-    motion: &crate::ml::MotionConfig,
+    motion: &crate::motion::MotionConfig,
 ) -> Result<DMatrix<f64>> {
     if motion.is_active() {
         return crate::crlb_motion::crlb_motion(sensors, truth, m.time_axis(), Some(m), motion)

@@ -193,7 +193,7 @@ pub struct TrackRow {
 }
 
 /// The smoothed tracks of an estimate made with a motion model and
-/// [`crate::ml::MotionConfig::tracks`], in the order of the measurements' units; empty
+/// [`crate::motion::MotionConfig::tracks`], in the order of the measurements' units; empty
 /// for any other estimate.
 pub fn track_rows(measurements: &Measurements, estimate: &Estimate) -> Vec<TrackRow> {
     let motion = match &estimate.details {

@@ -15,8 +15,8 @@ use passreg::angle::deg_to_rad;
 use passreg::coverage::{CoveredEstimate, estimate_covered};
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::io::ReadOptions;
-use passreg::ml::Motion;
 use passreg::mlr::MlrConfig;
+use passreg::motion::Motion;
 use passreg::report::tables::{
     position_rows, registered_rows, track_rows, write_positions, write_registered, write_tracks,
 };
@@ -68,7 +68,7 @@ pub fn inapplicable(method: Method, matches: Option<&ArgMatches>) -> Vec<String>
 fn settings(
     args: &EstimateArgs,
     sensors: &[Sensor],
-    motion: passreg::ml::MotionConfig,
+    motion: passreg::motion::MotionConfig,
 ) -> anyhow::Result<EstimatorSettings> {
     let primary = match &args.primary {
         Some(ids) => MlrConfig::default().primary_ids(sensors, ids)?.primary,

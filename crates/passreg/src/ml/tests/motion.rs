@@ -7,7 +7,7 @@
 
 use super::motion_reference::*;
 use super::*;
-use crate::ml::{KnownPoint, KnownTracks, Motion, MotionConfig, TimeKey};
+use crate::motion::{KnownPoint, KnownTracks, Motion, MotionConfig, TimeKey};
 use crate::time::Timestamp;
 use rand::RngExt;
 use rand_distr::StandardNormal;

@@ -4,7 +4,7 @@
 
 use super::motion_reference::*;
 use super::*;
-use crate::ml::{Motion, MotionConfig};
+use crate::motion::{Motion, MotionConfig};
 use crate::time::TimeFormat;
 
 /// `scenarios/async_four.toml`: asynchronous sensors with clock offsets, simulated by the

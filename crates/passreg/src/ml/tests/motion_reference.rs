@@ -8,7 +8,7 @@
 
 use super::*;
 use crate::measurements::TimedRecord;
-use crate::ml::{Motion, MotionConfig};
+use crate::motion::{Motion, MotionConfig};
 use crate::time::{TimeFormat, Timestamp};
 use nalgebra::Matrix2;
 use rand::RngExt;
@@ -331,7 +331,7 @@ pub(super) fn estimate_with(
         .unwrap()
 }
 
-pub(super) fn motion_details(e: &Estimate) -> &crate::ml::MotionDetails {
+pub(super) fn motion_details(e: &Estimate) -> &crate::motion::MotionDetails {
     match &e.details {
         MethodDetails::Ml(d) => d.motion.as_deref().unwrap(),
         _ => panic!("not ML"),
@@ -382,7 +382,7 @@ pub(super) fn assert_matches_dense(
 }
 
 /// The `o`-th estimated offset (sensor order, reference left out).
-pub(super) fn cov_offset_value(md: &crate::ml::MotionDetails, o: usize) -> f64 {
+pub(super) fn cov_offset_value(md: &crate::motion::MotionDetails, o: usize) -> f64 {
     let mut k = 0;
     for (v, s) in md.time_offset_s.iter().zip(&md.time_offset_std_s) {
         if let (Some(v), Some(s)) = (v, s)

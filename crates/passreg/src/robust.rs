@@ -2,7 +2,7 @@
 //! math.md §9 "Robustness"): χ² gating of units with refits.
 //!
 //! A unit of `m` bearings, its position re-fitted at the estimated biases
-//! ([`crate::diagnostics::refit`]: the exact-ML position, whatever the method), has the cost `c_k = Σ (r_i/σ_i)²`, which
+//! ([`crate::fit`]: the exact-ML position, whatever the method), has the cost `c_k = Σ (r_i/σ_i)²`, which
 //! for clean data follows `χ²(m − 2)`. A bearing replaced by a wild value makes it huge. The
 //! gate of a round is
 //!
@@ -110,13 +110,7 @@ fn gate(
         })
         .collect();
     debug_assert_eq!(keep.len(), offsets[m.n_units()]);
-    let fits = crate::diagnostics::refit::refit_positions(
-        sensors,
-        m,
-        &beta,
-        Some(&est.positions),
-        Some(&keep),
-    );
+    let fits = crate::fit::refit_positions(sensors, m, &beta, Some(&est.positions), Some(&keep));
     let mut units: Vec<(usize, Vec<(u32, f64)>)> = Vec::new();
     for (u, unit) in m.units().enumerate() {
         let Some(x): Option<Point> = fits[u].as_ref().map(|f| f.position) else {
@@ -200,7 +194,7 @@ fn refit_passes(
         .map(|i| rest.iter().any(|(j, _)| j == i))
         .collect();
     let beta: Vec<f64> = est.bias_rad.iter().copied().collect();
-    crate::diagnostics::refit::fit_unit(sensors, &unit, &beta, est.positions[u], Some(&keep))
+    crate::fit::fit_unit(sensors, &unit, &beta, est.positions[u], Some(&keep))
         .is_some_and(|fit| fit.cost <= limit)
 }
 

@@ -15,8 +15,8 @@ use std::path::Path;
 
 use anyhow::Context;
 use nalgebra::{DMatrix, DVector};
-use passreg::diagnostics::refit::refit_positions;
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
+use passreg::fit::refit_positions;
 use passreg::settings::EstimatorSettings;
 use passreg::stats::gamma_q;
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};

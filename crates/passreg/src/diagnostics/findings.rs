@@ -4,8 +4,8 @@
 
 use serde::Serialize;
 
-use super::refit::UnitFit;
 use crate::estimator::Termination;
+use crate::fit::UnitFit;
 use crate::measurements::UnitAt;
 
 /// Why a unit took no part in the estimate.

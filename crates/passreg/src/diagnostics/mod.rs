@@ -4,7 +4,7 @@
 //!
 //! [`analyse`] evaluates, at the estimate's biases `β̂`:
 //!
-//! * each unit's position re-fitted to its bearings ([`refit`]: the exact-ML position for
+//! * each unit's position re-fitted to its bearings ([`crate::fit`]: the exact-ML position for
 //!   `β̂`, so that the cost below means the same for exact ML and the MLRs);
 //! * the cost `Σ (r/σ)²` over the measurements the estimator used, its degrees of freedom
 //!   `dof = measurements used − 2 × units used − n` (`n` the sensors estimated) and the χ²
@@ -27,7 +27,6 @@
 
 mod findings;
 mod motion;
-pub mod refit;
 pub mod uncertainty;
 
 pub use crate::stats::chi_square_p_value;
@@ -41,12 +40,12 @@ use nalgebra::DMatrix;
 use crate::angle::wrap_pi;
 use crate::coverage::sensor_names;
 use crate::estimator::{Estimate, MethodDetails};
+use crate::fit::refit_positions;
 use crate::geometry::azimuth;
 use crate::information::bias_information;
 use crate::measurements::Measurements;
 use crate::observability::normal_quantile;
 use crate::sensor::Sensor;
-use refit::refit_positions;
 
 /// p-value of the χ² test below which the fit is a warning: the residuals are larger than
 /// the σ's of the sensor file explain (a correct model gives such a p-value in one data
@@ -184,7 +183,7 @@ pub fn analyse(
         // Units left out whole: fitted with all their bearings, to show their residuals.
         for (u, fit) in fits.iter_mut().enumerate() {
             if fit.is_none() && !keep[offsets[u]..offsets[u + 1]].iter().any(|&k| k) {
-                *fit = refit::fit_unit(sensors, &measurements.unit(u), &beta, None, None);
+                *fit = crate::fit::fit_unit(sensors, &measurements.unit(u), &beta, None, None);
             }
         }
     }

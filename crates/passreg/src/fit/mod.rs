@@ -7,8 +7,9 @@
 //!
 //! and its cost `c_k(x̂_k(β))`. Summed over the units, `Σ_k c_k(x̂_k(β))` is the exact-ML
 //! cost profiled over the positions: at ML's own estimate it is ML's cost, and at the
-//! MLRs' biases it is the cost the χ² test of [`super`] needs so that the test means the
-//! same for every method.
+//! MLRs' biases it is the cost the χ² test of the diagnostics needs so that the test means
+//! the same for every method. Robust estimation gates units on it too; this module is below
+//! both and imports no estimator.
 //!
 //! The minimisation is a 2-D Levenberg–Marquardt iteration: with `r_i` the wrapped
 //! residuals, `H_i = (Δy, −Δx)/ρ²` the bearing Jacobians (`ρ` the range) and

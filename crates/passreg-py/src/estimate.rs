@@ -3,7 +3,7 @@
 //! method, what a motion model (or known tracks) refuses, the time tolerance, the sensor
 //! table, the measurement table, the motion configuration, the known tracks, the settings
 //! (checked by the library); then the estimate over the sensors with usable data
-//! ([`passreg::coverage::estimate_covered`]) and its analysis
+//! ([`passreg::settings::estimate_covered`]) and its analysis
 //! ([`passreg::diagnostics::analyse`]), with the command line's warnings (keywords the
 //! method does not use, motion keywords that do not apply) first in the diagnostics'
 //! warnings. The result keeps the estimate, its analysis and the tables, so that the
@@ -18,13 +18,13 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use passreg::coverage::{CoveredEstimate, estimate_covered};
+use passreg::coverage::CoveredEstimate;
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::io::ReadOptions;
 use passreg::motion::Motion;
 use passreg::report::tables::{TrackRow, position_rows, registered_rows, track_rows};
 use passreg::report::{EstimateReport, EstimateTimings, matrix_deg2, wrap_deg};
-use passreg::settings::{EstimatorSettings, build_estimator};
+use passreg::settings::{EstimatorSettings, build_estimator, estimate_covered};
 use passreg::{Measurements, Method, Sensor, UnitAt};
 
 use crate::errors::{input, to_py};

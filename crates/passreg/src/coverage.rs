@@ -6,20 +6,20 @@
 //! found as a fixed point: start from every sensor, drop those without a unit of three or
 //! more bearings among the remaining sensors, repeat until none is dropped.
 //!
-//! [`estimate_covered`] estimates the biases of the usable sensors alone and reports the
-//! others as not estimated, instead of failing on a sensor file that lists a sensor the
+//! [`estimate_usable`] runs an estimate on the usable sensors alone and reports the others
+//! as not estimated, instead of failing on a sensor file that lists a sensor the
 //! measurements never (usefully) mention; fewer than three usable sensors stays an
-//! [`Error::NotObservable`], and `strict` makes any sensor without usable data one. With a
-//! motion model (exact ML, math.md §11) units need not have three bearings, and every
-//! sensor takes part.
+//! [`Error::NotObservable`], and `strict` makes any sensor without usable data one. It
+//! takes the estimate as a function and builds no estimator: the settings factory composes
+//! it with a method ([`crate::settings::estimate_covered`]; with a motion model, exact ML,
+//! math.md §11, units need not have three bearings, and every sensor takes part).
 
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
-use crate::estimator::{Estimate, Method, MethodDetails};
+use crate::estimator::{Estimate, MethodDetails};
 use crate::measurements::{Measurements, Record};
 use crate::sensor::Sensor;
-use crate::settings::{EstimatorSettings, build_estimator};
 
 /// For each sensor, whether it has usable data (see the module docs).
 pub fn sensors_with_data(measurements: &Measurements) -> Vec<bool> {
@@ -64,35 +64,27 @@ pub fn sensor_names(sensors: &[Sensor], indices: &[usize]) -> String {
         .join(", ")
 }
 
-/// Estimates the biases with `method` and `settings` from the usable sensors (module
-/// docs). When every sensor has usable data this is exactly `build_estimator(method,
-/// settings)?.estimate(sensors, measurements)`. Otherwise the usable sensors and their
-/// measurements are estimated alone (MLR's primary pair, `settings.primary`, refers to
-/// the full sensor list and must be usable; without one the first two usable sensors are
-/// the pair) and the result is spread back over all sensors. Errors: fewer than three
-/// usable sensors, or `strict` and any sensor without usable data
-/// ([`Error::NotObservable`]); a primary sensor without usable data
-/// ([`Error::InvalidParameter`] `primary`); and whatever the estimator returns.
-pub fn estimate_covered(
-    method: Method,
-    settings: &EstimatorSettings,
+/// Estimates the biases with `estimate` from the usable sensors (module docs).
+/// `estimate(sensors, measurements, primary)` is the method's estimate, `primary` its
+/// primary pair (MLR) as indices into the sensors it is given. When every sensor has usable
+/// data this is exactly `estimate(sensors, measurements, primary)`. Otherwise the usable
+/// sensors and their measurements are estimated alone (`primary` refers to the full sensor
+/// list and must be usable; it is passed on as indices into the usable sensors) and the
+/// result is spread back over all sensors. Errors: fewer than three usable sensors, or
+/// `strict` and any sensor without usable data ([`Error::NotObservable`]); a primary sensor
+/// without usable data ([`Error::InvalidParameter`] `primary`); and whatever the estimate
+/// returns.
+pub fn estimate_usable(
     sensors: &[Sensor],
     measurements: &Measurements,
     strict: bool,
+    primary: Option<(usize, usize)>,
+    estimate: impl FnOnce(&[Sensor], &Measurements, Option<(usize, usize)>) -> Result<Estimate>,
 ) -> Result<CoveredEstimate> {
-    // With a motion model a unit needs no three bearings (a target's track ties its units
-    // together): every sensor takes part, and one the data cannot determine is an error.
-    if settings.motion.is_active() && method == Method::Ml {
-        let estimate = build_estimator(method, settings)?.estimate(sensors, measurements)?;
-        return Ok(CoveredEstimate {
-            estimate,
-            without_data: Vec::new(),
-        });
-    }
     let keep = sensors_with_data(measurements);
     let without: Vec<usize> = (0..keep.len()).filter(|&i| !keep[i]).collect();
     if without.is_empty() || measurements.n_sensors() != sensors.len() {
-        let estimate = build_estimator(method, settings)?.estimate(sensors, measurements)?;
+        let estimate = estimate(sensors, measurements, primary)?;
         return Ok(CoveredEstimate {
             estimate,
             without_data: Vec::new(),
@@ -129,13 +121,13 @@ pub fn estimate_covered(
     for (j, &i) in kept.iter().enumerate() {
         index[i] = Some(j);
     }
-    let mut sub_settings = settings.clone();
-    if let Some((a, b)) = settings.primary {
+    let mut sub_primary = None;
+    if let Some((a, b)) = primary {
         match (
             index.get(a).copied().flatten(),
             index.get(b).copied().flatten(),
         ) {
-            (Some(a), Some(b)) => sub_settings.primary = Some((a, b)),
+            (Some(a), Some(b)) => sub_primary = Some((a, b)),
             _ => {
                 let bad: Vec<usize> = [a, b].into_iter().filter(|&i| !keep[i]).collect();
                 return Err(Error::InvalidParameter {
@@ -173,7 +165,7 @@ pub fn estimate_covered(
     let sub = Measurements::from_records(kept.len(), &records)
         .expect("a subset of unique (target, scan, sensor) rows is unique");
     debug_assert_eq!(sub.n_units(), unit_of_sub.len());
-    let est = build_estimator(method, &sub_settings)?.estimate(&sub_sensors, &sub)?;
+    let est = estimate(&sub_sensors, &sub, sub_primary)?;
 
     let n = sensors.len();
     let mut bias_rad = DVector::from_element(n, f64::NAN);
@@ -240,7 +232,9 @@ pub fn estimate_covered(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimator::Method;
     use crate::geometry::{Point, azimuth};
+    use crate::settings::{EstimatorSettings, estimate_covered};
 
     /// The paper's three sensors plus D, which reports only in units of two bearings, and
     /// E, which never reports.

@@ -227,6 +227,20 @@ pub trait Estimator: Send + Sync {
     /// `sensors`). Fails with [`crate::Error::NotObservable`] when the data cannot
     /// determine the biases; never returns a non-finite number.
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate>;
+
+    /// [`Estimator::estimate`] starting from the biases `start_rad` (radians, one per
+    /// sensor; `None`: the method's own start). Methods that cannot use a start (the MLRs
+    /// start from `β = 0`) ignore it, which is the default; exact ML starts its iteration
+    /// there (the robust estimate of [`crate::robust`] re-estimates from its last biases).
+    fn estimate_from(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        start_rad: Option<&[f64]>,
+    ) -> Result<Estimate> {
+        let _ = start_rad;
+        self.estimate(sensors, measurements)
+    }
 }
 
 /// The check every estimator makes of its input before any work: the measurements refer to

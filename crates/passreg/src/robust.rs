@@ -1,5 +1,5 @@
-//! Outlier-resistant estimation for every method (`robust` in each method's config,
-//! math.md §9 "Robustness"): χ² gating of units with refits.
+//! Outlier-resistant estimation for every method (math.md §9 "Robustness"): χ² gating of
+//! units with refits, as a decorator [`Robust`] around any [`Estimator`].
 //!
 //! A unit of `m` bearings, its position re-fitted at the estimated biases
 //! ([`crate::fit`]: the exact-ML position, whatever the method), has the cost `c_k = Σ (r_i/σ_i)²`, which
@@ -17,8 +17,14 @@
 //! gate refitted; otherwise the whole unit is left out: with three bearings a unit has no
 //! redundancy left to tell which one is wrong, and the best an estimator can do is to drop
 //! that unit's information (at 5 % contamination 14 % of the units, about 1.08 × √CRLB).
-//! The method then estimates again without what was left out (exact ML from the last
-//! biases), until the set left out no longer changes ([`ROUNDS`] at most).
+//! The wrapped method then estimates again without what was left out (from the last biases,
+//! where it can use a start: [`Estimator::estimate_from`]), until the set left out no longer
+//! changes ([`ROUNDS`] at most).
+//!
+//! A *seed* ([`Robust::seeded`]) is a second estimator whose robust estimate gives the
+//! measurements left out from the start: the MLRs, whose first estimate an outlier can pull
+//! too far for the gate to recover, start from what the robust exact ML left out (the
+//! settings factory, [`crate::settings::build_estimator`], composes it).
 //!
 //! On clean data about one unit in a thousand is left out (the 0.999 quantile): the loss of
 //! efficiency is of that order.
@@ -26,7 +32,7 @@
 use std::collections::BTreeSet;
 
 use crate::error::Result;
-use crate::estimator::{Estimate, MethodDetails};
+use crate::estimator::{Estimate, Estimator, Method, MethodDetails, check_inputs};
 use crate::geometry::{Point, azimuth};
 use crate::measurements::{Measurements, Record};
 use crate::sensor::Sensor;
@@ -41,21 +47,70 @@ pub const GATE_PROBABILITY: f64 = 0.999;
 /// The median of `χ²(1)`.
 const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_7;
 
-/// The robust estimate of the module docs. `fit(m, start)` is the method's plain estimate
-/// of the measurements `m`, from the biases `start` where the method can use a start.
-/// The measurements left out are in the estimate's `downweighted` (weight 0).
-pub fn estimate_robust(
-    sensors: &[Sensor],
-    measurements: &Measurements,
-    fit: impl Fn(&Measurements, Option<&[f64]>) -> Result<Estimate>,
-) -> Result<Estimate> {
-    estimate_robust_from(sensors, measurements, BTreeSet::new(), fit)
+/// The robust estimate of the module docs around the estimator `E`. The measurements left
+/// out are in the estimate's `downweighted` (weight 0).
+pub struct Robust<E> {
+    inner: E,
+    seed: Option<Box<dyn Estimator>>,
 }
 
-/// [`estimate_robust`] with the measurements `dropped` (unit index, sensor index) left out
-/// from the start (e.g. those the robust exact ML left out, for the MLRs, whose first
-/// estimate an outlier can pull too far for the gate to recover).
-pub fn estimate_robust_from(
+impl<E: Estimator> Robust<E> {
+    /// `inner` made robust, without a seed: the gate starts from `inner`'s estimate of all
+    /// the measurements.
+    pub fn new(inner: E) -> Self {
+        Robust { inner, seed: None }
+    }
+
+    /// The same, with the measurements that `seed`'s estimate left out (its
+    /// [`Estimate::downweighted`]) left out from the start; none when `seed` fails.
+    pub fn seeded(self, seed: impl Estimator + 'static) -> Self {
+        Robust {
+            seed: Some(Box::new(seed)),
+            ..self
+        }
+    }
+
+    /// The estimator it wraps.
+    pub fn inner(&self) -> &E {
+        &self.inner
+    }
+}
+
+impl<E: std::fmt::Debug> std::fmt::Debug for Robust<E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Robust")
+            .field("inner", &self.inner)
+            .field("seed", &self.seed.as_ref().map(|s| s.method()))
+            .finish()
+    }
+}
+
+impl<E: Estimator> Estimator for Robust<E> {
+    /// The method of the estimator it wraps.
+    fn method(&self) -> Method {
+        self.inner.method()
+    }
+
+    /// The robust estimate of the module docs.
+    fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        check_inputs(sensors, measurements)?;
+        let seed: BTreeSet<(usize, u32)> = match &self.seed {
+            Some(s) => s
+                .estimate(sensors, measurements)
+                .map(|e| e.downweighted().iter().map(|&(u, i, _)| (u, i)).collect())
+                .unwrap_or_default(),
+            None => BTreeSet::new(),
+        };
+        estimate_robust_from(sensors, measurements, seed, |m, start| {
+            self.inner.estimate_from(sensors, m, start)
+        })
+    }
+}
+
+/// The rounds of the module docs, with the measurements `dropped` (unit index, sensor
+/// index) left out from the start. `fit(m, start)` is the method's plain estimate of the
+/// measurements `m`, from the biases `start` where the method can use a start.
+fn estimate_robust_from(
     sensors: &[Sensor],
     measurements: &Measurements,
     mut dropped: BTreeSet<(usize, u32)>,

@@ -1,11 +1,17 @@
 //! Settings shared by the estimators, validated once, and the factory that builds an
 //! [`Estimator`] from a [`Method`] (used by the Monte Carlo engine and the command line).
+//! The factory composes robust estimation ([`Robust`]) around the method: for the MLRs
+//! seeded by the robust exact ML (see [`build_estimator`]).
 
-use crate::config::Config;
+use crate::config::{Config, invalid};
+use crate::coverage::{CoveredEstimate, estimate_usable};
 use crate::error::Result;
 use crate::estimator::{Estimator, Method};
-use crate::ml::MlConfig;
+use crate::measurements::Measurements;
+use crate::ml::{MlConfig, MlEstimator};
 use crate::mlr::MlrConfig;
+use crate::robust::Robust;
+use crate::sensor::Sensor;
 
 /// Estimator settings common to the methods, in **radians** (each method uses what it needs).
 #[derive(Clone, Debug, PartialEq)]
@@ -20,7 +26,7 @@ pub struct EstimatorSettings {
     pub min_crossing_rad: f64,
     /// MLR's primary pair as sensor indices; `None`: the first two sensors.
     pub primary: Option<(usize, usize)>,
-    /// Outlier-resistant estimation (`--robust`); today used by MLR and the modified MLR.
+    /// Outlier-resistant estimation (`--robust`): the method wrapped in [`Robust`].
     pub robust: bool,
     /// The motion model of exact ML (`--motion` and its options; math.md §11).
     pub motion: crate::motion::MotionConfig,
@@ -36,7 +42,7 @@ impl Default for EstimatorSettings {
             max_iterations: None,
             min_crossing_rad: mlr.min_crossing_rad,
             primary: mlr.primary,
-            robust: mlr.robust,
+            robust: false,
             motion: crate::motion::MotionConfig::default(),
         }
     }
@@ -53,12 +59,10 @@ impl EstimatorSettings {
         s
     }
 
-    /// The configuration of exact ML with these settings.
+    /// The configuration of exact ML with these settings (robust estimation wraps the
+    /// estimator: [`build_estimator`]).
     pub fn ml_config(&self) -> MlConfig {
-        let mut config = MlConfig {
-            robust: self.robust,
-            ..MlConfig::default()
-        };
+        let mut config = MlConfig::default();
         if let Some(n) = self.max_iterations {
             config.max_iterations = n;
         }
@@ -67,7 +71,7 @@ impl EstimatorSettings {
     }
 
     /// The configuration of MLR (`modified == false`) or the modified MLR with these
-    /// settings.
+    /// settings (robust estimation wraps the estimator: [`build_estimator`]).
     pub fn mlr_config(&self, modified: bool) -> MlrConfig {
         let defaults = MlrConfig::default();
         MlrConfig {
@@ -76,19 +80,77 @@ impl EstimatorSettings {
             max_iterations: self.max_iterations.unwrap_or(defaults.max_iterations),
             min_crossing_rad: self.min_crossing_rad,
             modified,
-            robust: self.robust,
         }
     }
 }
 
 /// Builds the estimator of `method` with `settings`, validated by the method's own
-/// [`Config::check`] (errors name the configuration field).
+/// [`Config::check`] (errors name the configuration field). With `settings.robust` the
+/// method is wrapped in [`Robust`]; the MLRs' gate starts from what the robust exact ML
+/// (default settings) left out, since an outlier can pull their first estimate too far for
+/// the gate to recover. Robust estimation with a motion model or known tracks is an error
+/// named `robust` (the gate works on units of three or more bearings of one time).
 pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
+    let robust = settings.robust;
     Ok(match method {
-        Method::Ml => Box::new(settings.ml_config().check()?),
-        Method::Mlr => Box::new(settings.mlr_config(false).check()?),
-        Method::Mmlr => Box::new(settings.mlr_config(true).check()?),
+        Method::Ml => {
+            let ml = settings.ml_config().check()?;
+            if !robust {
+                return Ok(Box::new(ml));
+            }
+            if settings.motion.is_active() {
+                return Err(invalid(
+                    "robust",
+                    "is not implemented with a motion model or known tracks (the robust \
+                     estimate gates units of three or more bearings of one time)",
+                ));
+            }
+            Box::new(Robust::new(ml))
+        }
+        Method::Mlr | Method::Mmlr => {
+            let mlr = settings.mlr_config(method == Method::Mmlr).check()?;
+            if !robust {
+                return Ok(Box::new(mlr));
+            }
+            Box::new(Robust::new(mlr).seeded(Robust::new(MlEstimator::new())))
+        }
     })
+}
+
+/// Estimates the biases with `method` and `settings` from the sensors with usable data
+/// ([`estimate_usable`]: the others are reported as not estimated; `strict` makes them an
+/// error). When every sensor has usable data this is exactly `build_estimator(method,
+/// settings)?.estimate(sensors, measurements)`; `settings.primary` refers to the full
+/// sensor list. With a motion model (exact ML, math.md §11) a unit needs no three bearings
+/// (a target's track ties its units together): every sensor takes part, and one the data
+/// cannot determine is an error.
+pub fn estimate_covered(
+    method: Method,
+    settings: &EstimatorSettings,
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    strict: bool,
+) -> Result<CoveredEstimate> {
+    if settings.motion.is_active() && method == Method::Ml {
+        let estimate = build_estimator(method, settings)?.estimate(sensors, measurements)?;
+        return Ok(CoveredEstimate {
+            estimate,
+            without_data: Vec::new(),
+        });
+    }
+    estimate_usable(
+        sensors,
+        measurements,
+        strict,
+        settings.primary,
+        |sensors, measurements, primary| {
+            let settings = EstimatorSettings {
+                primary,
+                ..settings.clone()
+            };
+            build_estimator(method, &settings)?.estimate(sensors, measurements)
+        },
+    )
 }
 
 /// Builds one estimator per method, in the given order (see [`build_estimator`]).

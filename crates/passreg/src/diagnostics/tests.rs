@@ -383,9 +383,11 @@ fn robust_estimates_list_what_they_left_out() {
         }
     }
     let bad = Measurements::from_records(3, &records).unwrap();
-    let est = MlrConfig::modified()
-        .robust(true)
-        .check()
+    let robust = crate::settings::EstimatorSettings {
+        robust: true,
+        ..Default::default()
+    };
+    let est = crate::settings::build_estimator(crate::Method::Mmlr, &robust)
         .unwrap()
         .estimate(&sensors, &bad)
         .unwrap();

@@ -40,10 +40,6 @@ pub struct MlConfig {
     /// Where the iteration starts, radians, one per sensor (default `None`: from a bias-free
     /// start, see the module docs). The units start at their bearings corrected by it.
     pub initial_bias_rad: Option<Vec<f64>>,
-    /// Outlier-resistant estimation (default false): χ² gating of units with refits, the
-    /// measurements left out listed in [`MlDetails::downweighted`](crate::estimator::MlDetails)
-    /// (see `ml/robust.rs`).
-    pub robust: bool,
 }
 
 impl Default for MlConfig {
@@ -58,7 +54,6 @@ impl Default for MlConfig {
             damp_positions: false,
             motion: MotionConfig::default(),
             initial_bias_rad: None,
-            robust: false,
         }
     }
 }
@@ -91,13 +86,6 @@ impl Config for MlConfig {
             return Err(invalid("min_reciprocal_condition", "must be in [0, 1)"));
         }
         self.motion.check()?;
-        if self.robust && self.motion.is_active() {
-            return Err(invalid(
-                "robust",
-                "is not implemented with a motion model or known tracks (the robust estimate \
-                 gates units of three or more bearings of one time)",
-            ));
-        }
         Ok(MlEstimator::with_config(self.clone()))
     }
 }

@@ -222,26 +222,13 @@ impl Estimator for MlEstimator {
     /// converge, its fit is implausible (χ² p-value below [`GLOBAL_SEARCH_P_VALUE`]) or its
     /// biases are weakly determined ([`WEAK_CONDITION`]), the global search (`search.rs`):
     /// the estimate of lowest cost among those that converged (else of lowest cost) is
-    /// returned, its biases wrapped to (−π, π]. With `robust`, the robust estimation of
-    /// [`crate::robust`] around it.
+    /// returned, its biases wrapped to (−π, π]. (Robust estimation wraps it:
+    /// [`crate::robust::Robust`].)
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         if self.config.motion.is_active() {
             return motion_estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
-        if self.config.robust {
-            let plain = |m: &Measurements, start: Option<&[f64]>| {
-                let cfg = MlConfig {
-                    robust: false,
-                    initial_bias_rad: start
-                        .map(<[f64]>::to_vec)
-                        .or_else(|| self.config.initial_bias_rad.clone()),
-                    ..self.config.clone()
-                };
-                crate::config::Config::check(&cfg)?.estimate(sensors, m)
-            };
-            return crate::robust::estimate_robust(sensors, measurements, plain);
-        }
         let initial = self.config.initial_bias_rad.as_deref();
         let first = self.iterate_restarted(sensors, measurements, initial);
         let needs_search = match &first {
@@ -256,6 +243,24 @@ impl Estimator for MlEstimator {
             return first.map(finish);
         }
         self.global_search(sensors, measurements, first)
+    }
+
+    /// The estimate of [`MlEstimator::estimate`] with the iteration started at `start_rad`
+    /// instead of [`MlConfig::initial_bias_rad`] (when given).
+    fn estimate_from(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        start_rad: Option<&[f64]>,
+    ) -> Result<Estimate> {
+        let Some(start) = start_rad else {
+            return self.estimate(sensors, measurements);
+        };
+        let cfg = MlConfig {
+            initial_bias_rad: Some(start.to_vec()),
+            ..self.config.clone()
+        };
+        crate::config::Config::check(&cfg)?.estimate(sensors, measurements)
     }
 }
 

@@ -117,11 +117,6 @@ pub struct MlrConfig {
     pub min_crossing_rad: f64,
     /// `true` for the modified MLR (blind-spot substitution, math.md §5), `false` for MLR.
     pub modified: bool,
-    /// Outlier-resistant estimation ([`crate::robust`], math.md §9): units whose re-fitted
-    /// bearings are implausible are dropped (or, with four or more bearings, their worst
-    /// bearing) and the estimate is refitted, starting from what the robust exact ML left
-    /// out. Default `false`.
-    pub robust: bool,
 }
 
 impl Default for MlrConfig {
@@ -133,7 +128,6 @@ impl Default for MlrConfig {
             max_iterations: DEFAULT_MAX_ITERATIONS,
             min_crossing_rad: DEFAULT_MIN_CROSSING_DEG.to_radians(),
             modified: false,
-            robust: false,
         }
     }
 }
@@ -176,12 +170,6 @@ impl MlrConfig {
     /// Sets the iteration limit.
     pub fn max_iterations(mut self, max_iterations: usize) -> Self {
         self.max_iterations = max_iterations;
-        self
-    }
-
-    /// Switches the outlier-resistant variant on or off.
-    pub fn robust(mut self, robust: bool) -> Self {
-        self.robust = robust;
         self
     }
 
@@ -455,27 +443,7 @@ impl Estimator for MlrEstimator {
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
         let settings = self.settings(sensors.len())?;
-        if self.config.robust {
-            let plain = MlrEstimator {
-                config: MlrConfig {
-                    robust: false,
-                    ..self.config.clone()
-                },
-            };
-            let ml = crate::ml::MlConfig {
-                robust: true,
-                ..Default::default()
-            };
-            let seed: std::collections::BTreeSet<(usize, u32)> = crate::config::Config::check(&ml)?
-                .estimate(sensors, measurements)
-                .map(|e| e.downweighted().iter().map(|&(u, i, _)| (u, i)).collect())
-                .unwrap_or_default();
-            crate::robust::estimate_robust_from(sensors, measurements, seed, |m, _| {
-                plain.estimate(sensors, m)
-            })
-        } else {
-            self.run(sensors, measurements, settings, None)
-        }
+        self.run(sensors, measurements, settings, None)
     }
 }
 

@@ -1,5 +1,5 @@
 //! `passreg estimate`: reads a sensor and a measurement file, estimates the biases with the
-//! sensors that have usable data ([`passreg::coverage::estimate_covered`]), analyses the
+//! sensors that have usable data ([`passreg::settings::estimate_covered`]), analyses the
 //! estimate ([`passreg::diagnostics::analyse`]) and reports it (interface.md, "JSON of
 //! estimate", "Diagnostics"), with the registered measurements and the positions on
 //! request. Every warning is printed on standard error (unless `--quiet`) and is in the
@@ -12,7 +12,7 @@ use std::time::Instant;
 use clap::ArgMatches;
 use passreg::Method;
 use passreg::angle::deg_to_rad;
-use passreg::coverage::{CoveredEstimate, estimate_covered};
+use passreg::coverage::CoveredEstimate;
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::io::ReadOptions;
 use passreg::mlr::MlrConfig;
@@ -21,7 +21,7 @@ use passreg::report::tables::{
     position_rows, registered_rows, track_rows, write_positions, write_registered, write_tracks,
 };
 use passreg::report::{EstimateReport, EstimateTimings};
-use passreg::settings::EstimatorSettings;
+use passreg::settings::{EstimatorSettings, estimate_covered};
 use passreg::{Measurements, Sensor};
 
 use crate::cli::{EstimateArgs, Format};

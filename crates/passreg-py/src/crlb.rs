@@ -2,8 +2,8 @@
 //! as `passreg crlb --format json` ([`passreg::report::CrlbReport`], warnings included),
 //! in the steps of `passreg crlb`: the tables (a trajectory and measurements with times
 //! or with scans, not one of each), the motion keywords (`passreg-cli/src/motion.rs`),
-//! then the bound of the per-unit model ([`passreg::crlb::crlb`]) or of the motion model
-//! ([`passreg::crlb_motion::crlb_motion`], math.md §11).
+//! then the bound ([`passreg::bound::bound`]: of the per-unit model, or of the motion model,
+//! math.md §11).
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -50,36 +50,20 @@ pub fn crlb(
         )));
     }
     let (motion, warnings) = options.motion_config(truth_axis.is_some(), false)?;
-    let mut report = if motion.motion == Motion::None {
-        if motion.estimate_time_offsets {
-            return Err(input(
-                "estimate_time_offsets needs a motion model (motion cv) to tie the clocks \
-                 together",
-            ));
-        }
-        // Timestamped tables keyed on one time axis (the measurements').
-        let truth = match (truth_axis, measured_axis) {
-            (Some(from), Some(to)) => truth.rebased(from, to),
-            _ => truth,
-        };
-        let bound = py
-            .detach(|| passreg::crlb::crlb(&sensors, &truth, measured.as_ref()))
-            .map_err(to_py)?;
-        CrlbReport::new(&bound, &sensors)
-    } else {
-        let bound = py
-            .detach(|| {
-                passreg::crlb_motion::crlb_motion(
-                    &sensors,
-                    &truth,
-                    truth_axis,
-                    measured.as_ref(),
-                    &motion,
-                )
-            })
-            .map_err(to_py)?;
-        CrlbReport::motion(&bound, &sensors)
+    if motion.motion == Motion::None && motion.estimate_time_offsets {
+        return Err(input(
+            "estimate_time_offsets needs a motion model (motion cv) to tie the clocks together",
+        ));
+    }
+    let options = passreg::bound::BoundOptions {
+        measured: measured.as_ref(),
+        motion: Some(&motion),
+        time: truth_axis,
     };
+    let bound = py
+        .detach(|| passreg::bound::bound(&sensors, &truth, &options))
+        .map_err(to_py)?;
+    let mut report = CrlbReport::of(&bound, &sensors);
     report.warnings.splice(0..0, warnings);
     Ok(PyCrlb { report })
 }

@@ -31,7 +31,9 @@ fn paper(c: &mut Criterion) {
         b.iter(|| ml.estimate(black_box(s), black_box(&m)).unwrap())
     });
     c.bench_function("crlb/paper", |b| {
-        b.iter(|| passreg::crlb::crlb(black_box(s), black_box(&truth), None).unwrap())
+        b.iter(|| {
+            passreg::bound::bound(black_box(s), black_box(&truth), &Default::default()).unwrap()
+        })
     });
 }
 

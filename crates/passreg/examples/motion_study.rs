@@ -22,8 +22,8 @@ mod timed;
 
 use nalgebra::{DMatrix, DVector};
 use passreg::angle::wrap_pi;
+use passreg::bound::{BoundOptions, bound};
 use passreg::config::Config;
-use passreg::crlb_motion::crlb_motion;
 use passreg::geometry::{Point, azimuth, triangulate};
 use passreg::measurements::TimedRecord;
 use passreg::ml::MlConfig;
@@ -140,11 +140,11 @@ fn bound_deg(sensors: &[Sensor], truth: &Trajectory, motion: Motion, q: f64) -> 
         process_noise: q,
         ..Default::default()
     };
-    if motion == Motion::None {
-        let b = passreg::crlb::crlb(sensors, truth, None).unwrap();
-        return b.std_rad.iter().map(|v| v.to_degrees()).collect();
-    }
-    let b = crlb_motion(sensors, truth, None, None, &cfg).unwrap();
+    let options = BoundOptions {
+        motion: Some(&cfg),
+        ..Default::default()
+    };
+    let b = bound(sensors, truth, &options).unwrap();
     b.crlb.std_rad.iter().map(|v| v.to_degrees()).collect()
 }
 

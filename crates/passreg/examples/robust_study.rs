@@ -6,7 +6,7 @@
 //! cargo run --release -p passreg --example robust_study -- [RUNS] [SEED]
 //! ```
 
-use passreg::crlb::crlb;
+use passreg::bound::bound;
 use passreg::scenario::Scenario;
 use passreg::settings::{EstimatorSettings, build_estimator};
 use passreg::simulation::{run_rng, simulate_measurements};
@@ -41,8 +41,8 @@ fn main() {
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1);
     let scenario = Scenario::paper();
     let truth: Vec<f64> = scenario.true_biases_rad();
-    let bound = crlb(&scenario.sensors, &scenario.truth(), None).unwrap();
-    let root_crlb: Vec<f64> = bound.std_rad.iter().map(|v| v.to_degrees()).collect();
+    let bound = bound(&scenario.sensors, &scenario.truth(), &Default::default()).unwrap();
+    let root_crlb: Vec<f64> = bound.crlb.std_rad.iter().map(|v| v.to_degrees()).collect();
     println!(
         "paper scenario, {runs} runs, seed {seed}; √CRLB {:.4} {:.4} {:.4}°",
         root_crlb[0], root_crlb[1], root_crlb[2]

@@ -20,10 +20,9 @@
 #![warn(missing_docs)]
 
 pub mod angle;
+pub mod bound;
 pub mod config;
 pub mod coverage;
-pub mod crlb;
-pub mod crlb_motion;
 pub mod diagnostics;
 pub mod error;
 pub mod estimator;

@@ -14,7 +14,7 @@ pub mod tables;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use crate::crlb::Crlb;
+use crate::bound::{Bound, Crlb, MotionCrlb};
 use crate::diagnostics::{Analysis, CONDITION_WARNING, Diagnostics, DiagnosticsOptions, analyse};
 use crate::estimator::{Estimate, Method, MethodDetails};
 use crate::io::degrees_exact;
@@ -445,11 +445,20 @@ impl CrlbReport {
 }
 
 impl CrlbReport {
+    /// The report of [`crate::bound::bound`]'s result: [`CrlbReport::new`], or with a
+    /// motion model [`CrlbReport::motion`].
+    pub fn of(bound: &Bound, sensors: &[Sensor]) -> Self {
+        match &bound.motion {
+            None => CrlbReport::new(&bound.crlb, sensors),
+            Some(m) => CrlbReport::motion(&bound.crlb, m, sensors),
+        }
+    }
+
     /// The report of a bound with a motion model (math.md §11, "The bound"): the biases'
     /// bound, each sensor's clock-offset bound when offsets are estimated, and the scaled
     /// condition number of the information of every global unknown (biases and offsets).
-    pub fn motion(bound: &crate::crlb_motion::MotionCrlb, sensors: &[Sensor]) -> Self {
-        let mut r = CrlbReport::new(&bound.crlb, sensors);
+    pub fn motion(crlb: &Crlb, bound: &MotionCrlb, sensors: &[Sensor]) -> Self {
+        let mut r = CrlbReport::new(crlb, sensors);
         for (s, o) in r.sensors.iter_mut().zip(&bound.time_offset_std_s) {
             s.time_offset_crlb_std_s = *o;
         }

@@ -40,7 +40,7 @@ pub fn run_rng(seed: u64, run: u64) -> ChaCha8Rng {
 }
 
 /// Whether `target` is at `sensor`'s own position (within `1e-9 · (1 + |sensor|)`, as
-/// [`crate::crlb::crlb`] judges it), where the bearing is undefined: such pairs are not
+/// [`crate::bound::bound`] judges it), where the bearing is undefined: such pairs are not
 /// simulated.
 pub fn at_sensor(sensor: &crate::geometry::Point, target: &crate::geometry::Point) -> bool {
     (target - sensor).norm() <= 1e-9 * (1.0 + sensor.norm())

@@ -290,15 +290,22 @@ fn a_unit_with_one_measurement_is_the_same_as_no_unit() {
 
 #[test]
 fn dropping_a_scan_never_lowers_the_bound() {
-    use passreg::crlb::crlb;
+    use passreg::bound::{BoundOptions, bound};
     let sim = simulate(&Scenario::paper(), &mut run_rng(5, 0));
-    let full = crlb(&sim.sensors, &sim.truth, Some(&sim.measurements)).unwrap();
+    let crlb = |m| {
+        let options = BoundOptions {
+            measured: Some(m),
+            ..Default::default()
+        };
+        bound(&sim.sensors, &sim.truth, &options).unwrap().crlb
+    };
+    let full = crlb(&sim.measurements);
     let recs: Vec<Record> = records_of(&sim.measurements)
         .into_iter()
         .filter(|r| r.scan != 40)
         .collect();
     let m = Measurements::from_records(sim.sensors.len(), &recs).unwrap();
-    let less = crlb(&sim.sensors, &sim.truth, Some(&m)).unwrap();
+    let less = crlb(&m);
     for i in 0..sim.sensors.len() {
         assert!(
             less.std_rad[i] >= full.std_rad[i] * (1.0 - 1e-12),

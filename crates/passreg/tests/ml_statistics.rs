@@ -9,7 +9,7 @@
 mod scenarios;
 
 use passreg::Estimator;
-use passreg::crlb::crlb;
+use passreg::bound::bound;
 use passreg::ml::MlEstimator;
 use passreg::scenario::Scenario;
 
@@ -23,7 +23,7 @@ struct Stats {
 fn run(runs: u64, seed: u64) -> Stats {
     let paper = Scenario::paper();
     let (sensors, truth) = (&paper.sensors, paper.truth());
-    let bound = crlb(sensors, &truth, None).unwrap();
+    let bound = bound(sensors, &truth, &Default::default()).unwrap().crlb;
     let ml = MlEstimator::new();
     let mut errors = vec![Vec::new(); 3];
     let mut iterations = Vec::new();

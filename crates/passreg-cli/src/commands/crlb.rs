@@ -1,7 +1,7 @@
 //! `passreg crlb`: the Cramér–Rao lower bound of the biases for a true trajectory
 //! (interface.md, "JSON of crlb"), with the scaled condition number of the bias information
 //! and a warning (exit 0) when the geometry barely determines the biases. With
-//! `--motion cv|ncv` the bound of the motion model ([`passreg::crlb_motion`]), with the
+//! `--motion cv|ncv` the bound of the motion model ([`passreg::bound`]), with the
 //! clock offsets' bound under `--estimate-time-offsets`.
 
 use std::fmt::Write as _;
@@ -57,32 +57,23 @@ pub fn run(args: CrlbArgs, ui: &Ui, matches: Option<&clap::ArgMatches>) -> anyho
     }
     let (motion, warnings) =
         crate::motion::motion_config(&args.motion, matches, truth_axis.is_some(), false)?;
-    let mut report = if motion.motion == Motion::None {
-        if motion.estimate_time_offsets {
-            return Err(UsageError(
-                "--estimate-time-offsets needs a motion model (--motion cv) to tie the clocks \
-                 together"
-                    .into(),
-            )
-            .into());
-        }
-        // Timestamped files keyed on one time axis (the measurements').
-        let truth = match (truth_axis, measured_axis) {
-            (Some(from), Some(to)) => truth.rebased(from, to),
-            _ => truth,
-        };
-        let bound = passreg::crlb::crlb(&sensors, &truth, measured.as_ref())?;
-        CrlbReport::new(&bound, &sensors)
-    } else {
-        let bound = passreg::crlb_motion::crlb_motion(
-            &sensors,
-            &truth,
-            truth_axis,
-            measured.as_ref(),
-            &motion,
-        )?;
-        CrlbReport::motion(&bound, &sensors)
+    if motion.motion == Motion::None && motion.estimate_time_offsets {
+        return Err(UsageError(
+            "--estimate-time-offsets needs a motion model (--motion cv) to tie the clocks \
+             together"
+                .into(),
+        )
+        .into());
+    }
+    let options = passreg::bound::BoundOptions {
+        measured: measured.as_ref(),
+        motion: Some(&motion),
+        time: truth_axis,
     };
+    let mut report = CrlbReport::of(
+        &passreg::bound::bound(&sensors, &truth, &options)?,
+        &sensors,
+    );
     report.warnings.splice(0..0, warnings);
     let body = match args.report.format {
         Format::Json => serde_json::to_string_pretty(&report)? + "\n",

@@ -236,19 +236,19 @@ pub(super) fn needs_per_run_bound(scenario: &Scenario) -> bool {
 }
 
 /// The Cramér–Rao bound (radians²) of the (unit, sensor) pairs of `m` at the true
-/// positions ([`crate::crlb::crlb`], math.md §7), or with a motion model its bound
-/// ([`crate::crlb_motion::crlb_motion`], math.md §11).
+/// positions ([`crate::bound::bound`]: math.md §7, or with a motion model §11).
 pub(super) fn bound(
     sensors: &[Sensor],
     truth: &Trajectory,
     m: &Measurements,
     motion: &crate::motion::MotionConfig,
 ) -> Result<DMatrix<f64>> {
-    if motion.is_active() {
-        return crate::crlb_motion::crlb_motion(sensors, truth, m.time_axis(), Some(m), motion)
-            .map(|c| c.crlb.covariance_rad2);
-    }
-    crate::crlb::crlb(sensors, truth, Some(m)).map(|c| c.covariance_rad2)
+    let options = crate::bound::BoundOptions {
+        measured: Some(m),
+        motion: Some(motion),
+        time: m.time_axis(),
+    };
+    crate::bound::bound(sensors, truth, &options).map(|b| b.crlb.covariance_rad2)
 }
 
 /// The data of one run of an asynchronous scenario for its bound: the same report times

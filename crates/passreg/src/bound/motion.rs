@@ -18,7 +18,7 @@
 
 use nalgebra::DVector;
 
-use crate::crlb::Crlb;
+use super::Crlb;
 use crate::error::{Error, Result};
 use crate::information::covariance_from_information;
 use crate::measurements::{Measurements, Record};
@@ -27,11 +27,9 @@ use crate::sensor::{Sensor, validate_sensors};
 use crate::time::TimeAxis;
 use crate::trajectory::Trajectory;
 
-/// The bound with a motion model.
+/// What the bound with a motion model gives beyond the biases' bound.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotionCrlb {
-    /// The bound on the biases (`units`: units used; `dropped_at_sensor`: 0).
-    pub crlb: Crlb,
     /// The bound on each sensor's clock offset, seconds (`Some(0)` for the reference,
     /// `None` when offsets are not estimated).
     pub time_offset_std_s: Vec<Option<f64>>,
@@ -40,17 +38,18 @@ pub struct MotionCrlb {
 }
 
 /// The bound of `sensors` for the truth `truth` under the motion options `cfg`
-/// (`cfg.motion` must be `cv` or `ncv`). Without `measured`, every sensor sees every
-/// trajectory point; with it, only the measured (unit, sensor) pairs count, matched to
-/// trajectory points by (target, scan or time). `time` is the trajectory's time axis when
-/// it has times.
-pub fn crlb_motion(
+/// (`cfg.motion` must be `cv` or `ncv`): the biases' bound (`units`: units used;
+/// `dropped_at_sensor`: 0) and what it gives beyond. Without `measured`, every sensor sees
+/// every trajectory point; with it, only the measured (unit, sensor) pairs count, matched
+/// to trajectory points by (target, scan or time). `time` is the trajectory's time axis
+/// when it has times.
+pub(super) fn crlb_motion(
     sensors: &[Sensor],
     truth: &Trajectory,
     time: Option<TimeAxis>,
     measured: Option<&Measurements>,
     cfg: &MotionConfig,
-) -> Result<MotionCrlb> {
+) -> Result<(Crlb, MotionCrlb)> {
     validate_sensors(sensors, "sensors")?;
     cfg.check()?;
     let n = sensors.len();
@@ -137,16 +136,19 @@ pub fn crlb_motion(
         }
     }
     debug_assert_eq!(ng, cov.nrows());
-    Ok(MotionCrlb {
-        crlb: Crlb {
-            covariance_rad2,
-            std_rad,
-            units: info.2,
-            dropped_at_sensor: 0,
+    let crlb = Crlb {
+        covariance_rad2,
+        std_rad,
+        units: info.2,
+        dropped_at_sensor: 0,
+    };
+    Ok((
+        crlb,
+        MotionCrlb {
+            time_offset_std_s,
+            condition_number: crate::information::scaled_condition_number(&info.0),
         },
-        time_offset_std_s,
-        condition_number: crate::information::scaled_condition_number(&info.0),
-    })
+    ))
 }
 
 #[cfg(test)]
@@ -165,7 +167,7 @@ mod tests {
         };
         crlb_motion(&s.sensors, truth, None, None, &cfg)
             .unwrap()
-            .crlb
+            .0
             .std_rad
             .iter()
             .map(|v| v.to_degrees())

@@ -41,7 +41,7 @@ pub struct Crlb {
 /// Without `measured`, every sensor sees every trajectory point. With `measured`, only the
 /// (unit, sensor) pairs that were measured count; units are matched to trajectory points by
 /// (target label, scan), and a measured unit without a trajectory point is an error.
-pub fn crlb(
+pub(super) fn crlb(
     sensors: &[Sensor],
     truth: &Trajectory,
     measured: Option<&Measurements>,

@@ -52,3 +52,10 @@ pub use geometry::Point;
 pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;
 pub use trajectory::{Trajectory, TrajectoryPoint};
+
+// The Rust examples of the README and the guide, compiled and run as doc tests (the
+// command-line examples are run by `crates/passreg-cli/tests/docs.rs`).
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+#[doc = include_str!("../../../docs/guide.md")]
+struct DocExamples;

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 
 /// The programs besides `passreg` that the examples run, found on `PATH` (a case with a
 /// program not found is skipped by trycmd, so a machine without them still tests the rest).
-const TOOLS: [&str; 2] = ["head", "sed"];
+const TOOLS: [&str; 3] = ["grep", "head", "sed"];
 
 fn on_path(tool: &str) -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;

@@ -57,5 +57,7 @@ pub use trajectory::{Trajectory, TrajectoryPoint};
 // command-line examples are run by `crates/passreg-cli/tests/docs.rs`).
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
+struct ReadmeExamples;
+#[cfg(doctest)]
 #[doc = include_str!("../../../docs/guide.md")]
-struct DocExamples;
+struct GuideExamples;

@@ -1,13 +1,15 @@
 //! The command-line examples of the docs, run as they are written.
 //!
-//! Every ```` ```console ```` block of the README and of the guides is a trycmd case: each
-//! `$ passreg …` line runs the binary built by this package, and the lines after it are its
-//! standard output and standard error as the docs show them (`[..]` stands for the timings,
-//! the only part that varies). The docs are reached through the symbolic links in
-//! `tests/cmd/` (`readme.md` → `README.md`, …); the `NAME.out/` beside a link makes trycmd
-//! run that file's commands in one fresh sandbox directory, so the example data are made by
-//! the `passreg simulate` commands of the example itself; a `NAME.in/` holds the input files
-//! a page ships (the bad files of `docs/bad-input.md`).
+//! Every ```` ```console ```` block of `README.md`, `docs/guide.md` and `docs/bad-input.md`
+//! is a trycmd case: each `$ passreg …` line runs the binary built by this package, and the
+//! lines after it are its standard output and standard error as the docs show them (`[..]`
+//! stands for the parts that vary from run to run: timings and the number of threads). The
+//! docs are reached through the symbolic links in `tests/cmd/` (`readme.md` → `README.md`,
+//! …); the `NAME.out/` beside a link makes trycmd run that file's commands in one fresh
+//! sandbox directory, so the example data are made by the `passreg simulate` commands of
+//! the example itself; a `NAME.in/` holds the input files a page ships (the bad files of
+//! `docs/bad-input.md`). A block that must not run is marked `console,ignore`; blocks in
+//! other languages (`sh`, `text`, …) are not run.
 //!
 //! After a deliberate change of the output: `TRYCMD=overwrite cargo test -p passreg-cli
 //! --test docs` rewrites the docs' blocks in place.

@@ -20,13 +20,13 @@
 #![warn(missing_docs)]
 
 pub mod angle;
+pub mod bound;
 pub mod config;
 pub mod coverage;
-pub mod crlb;
-pub mod crlb_motion;
 pub mod diagnostics;
 pub mod error;
 pub mod estimator;
+pub mod fit;
 pub mod geometry;
 pub mod information;
 pub mod io;
@@ -35,6 +35,7 @@ pub mod measurements;
 pub mod ml;
 pub mod mlr;
 pub mod montecarlo;
+pub mod motion;
 pub mod observability;
 pub mod report;
 pub mod robust;
@@ -53,3 +54,12 @@ pub use geometry::Point;
 pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;
 pub use trajectory::{Trajectory, TrajectoryPoint};
+
+// The Rust examples of the README and the guide, compiled and run as doc tests (the
+// command-line examples are run by `crates/passreg-cli/tests/docs.rs`).
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeExamples;
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/guide.md")]
+struct GuideExamples;

@@ -14,7 +14,7 @@ pub mod tables;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use crate::crlb::Crlb;
+use crate::bound::{Bound, Crlb, MotionCrlb};
 use crate::diagnostics::{Analysis, CONDITION_WARNING, Diagnostics, DiagnosticsOptions, analyse};
 use crate::estimator::{Estimate, Method, MethodDetails};
 use crate::io::degrees_exact;
@@ -107,7 +107,7 @@ pub struct ReportSettings {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MotionSettings {
     /// `none`, `cv` or `ncv` (`none` with known tracks alone).
-    pub model: crate::ml::Motion,
+    pub model: crate::motion::Motion,
     /// NCV: the process noise `q`, length²/time³.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub process_noise: Option<f64>,
@@ -128,7 +128,7 @@ impl MotionSettings {
     /// The motion settings of `settings` for `measurements` (`None` without a motion model
     /// or known tracks).
     pub fn new(
-        settings: &crate::ml::MotionConfig,
+        settings: &crate::motion::MotionConfig,
         sensors: &[Sensor],
         measurements: &Measurements,
     ) -> Option<Self> {
@@ -142,10 +142,10 @@ impl MotionSettings {
     /// The motion settings of `settings` for data with times (`timed`) or scans, the
     /// reference sensor named only when `settings` names it (`None` without a motion model
     /// or known tracks).
-    pub fn for_config(settings: &crate::ml::MotionConfig, timed: bool) -> Option<Self> {
+    pub fn for_config(settings: &crate::motion::MotionConfig, timed: bool) -> Option<Self> {
         settings.is_active().then(|| MotionSettings {
             model: settings.motion,
-            process_noise: (settings.motion == crate::ml::Motion::Ncv)
+            process_noise: (settings.motion == crate::motion::Motion::Ncv)
                 .then_some(settings.process_noise),
             scan_period_s: (!timed).then_some(settings.scan_period_s),
             estimate_time_offsets: settings.estimate_time_offsets,
@@ -445,11 +445,20 @@ impl CrlbReport {
 }
 
 impl CrlbReport {
+    /// The report of [`crate::bound::bound`]'s result: [`CrlbReport::new`], or with a
+    /// motion model [`CrlbReport::motion`].
+    pub fn of(bound: &Bound, sensors: &[Sensor]) -> Self {
+        match &bound.motion {
+            None => CrlbReport::new(&bound.crlb, sensors),
+            Some(m) => CrlbReport::motion(&bound.crlb, m, sensors),
+        }
+    }
+
     /// The report of a bound with a motion model (math.md §11, "The bound"): the biases'
     /// bound, each sensor's clock-offset bound when offsets are estimated, and the scaled
     /// condition number of the information of every global unknown (biases and offsets).
-    pub fn motion(bound: &crate::crlb_motion::MotionCrlb, sensors: &[Sensor]) -> Self {
-        let mut r = CrlbReport::new(&bound.crlb, sensors);
+    pub fn motion(crlb: &Crlb, bound: &MotionCrlb, sensors: &[Sensor]) -> Self {
+        let mut r = CrlbReport::new(crlb, sensors);
         for (s, o) in r.sensors.iter_mut().zip(&bound.time_offset_std_s) {
             s.time_offset_crlb_std_s = *o;
         }

@@ -72,10 +72,9 @@
 //! | `projection.rs` | variable projection of units near a sensor, and their polish after convergence |
 //! | `search.rs` | the global search: when it runs, its candidates, the choice, restarts, large data |
 //! | `global.rs` | the grid over two sensors' biases that gives the candidates |
-//! | `motion.rs` | motion models (math.md §11): [`MotionConfig`], known tracks, [`MotionDetails`] |
-//! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
+//! //! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
 //! | `motion_estimate.rs` | the estimate with a motion model: starts, the solver and its restarts, the covariance |
-//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`] |
+//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`](crate::motion::MotionDetails) |
 //! | `motion_information.rs` | the information at the truth, for the bound with a motion model |
 //! | `track.rs`, `track_ncv.rs`, `track_known.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), uncertain known positions, 4×4 kernels |
 //! | `motion_residuals.rs` | every row's residual at a motion estimate (for the diagnostics) |
@@ -88,7 +87,6 @@ mod fma;
 mod global;
 mod globals;
 mod mat4;
-mod motion;
 mod motion_build;
 mod motion_estimate;
 mod motion_information;
@@ -106,9 +104,6 @@ mod track_ncv;
 mod unit_position;
 
 pub use config::MlConfig;
-pub use motion::{
-    KnownPoint, KnownTracks, Motion, MotionConfig, MotionDetails, TimeKey, TrackPoint,
-};
 pub(crate) use motion_build::global_names;
 pub(crate) use motion_information::information_at_truth;
 pub use search::{
@@ -235,26 +230,13 @@ impl Estimator for MlEstimator {
     /// converge, its fit is implausible (χ² p-value below [`GLOBAL_SEARCH_P_VALUE`]) or its
     /// biases are weakly determined ([`WEAK_CONDITION`]), the global search (`search.rs`):
     /// the estimate of lowest cost among those that converged (else of lowest cost) is
-    /// returned, its biases wrapped to (−π, π]. With `robust`, the robust estimation of
-    /// [`crate::robust`] around it.
+    /// returned, its biases wrapped to (−π, π]. (Robust estimation wraps it:
+    /// [`crate::robust::Robust`].)
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         if self.config.motion.is_active() {
             return motion_estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
-        if self.config.robust {
-            let plain = |m: &Measurements, start: Option<&[f64]>| {
-                let cfg = MlConfig {
-                    robust: false,
-                    initial_bias_rad: start
-                        .map(<[f64]>::to_vec)
-                        .or_else(|| self.config.initial_bias_rad.clone()),
-                    ..self.config.clone()
-                };
-                crate::config::Config::check(&cfg)?.estimate(sensors, m)
-            };
-            return crate::robust::estimate_robust(sensors, measurements, plain);
-        }
         let initial = self.config.initial_bias_rad.as_deref();
         let first = self.iterate_restarted(sensors, measurements, initial);
         let needs_search = match &first {
@@ -269,6 +251,24 @@ impl Estimator for MlEstimator {
             return first.map(finish);
         }
         self.global_search(sensors, measurements, first)
+    }
+
+    /// The estimate of [`MlEstimator::estimate`] with the iteration started at `start_rad`
+    /// instead of [`MlConfig::initial_bias_rad`] (when given).
+    fn estimate_from(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        start_rad: Option<&[f64]>,
+    ) -> Result<Estimate> {
+        let Some(start) = start_rad else {
+            return self.estimate(sensors, measurements);
+        };
+        let cfg = MlConfig {
+            initial_bias_rad: Some(start.to_vec()),
+            ..self.config.clone()
+        };
+        crate::config::Config::check(&cfg)?.estimate(sensors, measurements)
     }
 }
 

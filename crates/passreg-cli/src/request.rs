@@ -33,7 +33,7 @@ pub fn refused(e: RequestError) -> anyhow::Error {
 /// The motion options given.
 pub fn motion_options(args: &MotionArgs) -> MotionOptions {
     MotionOptions {
-        motion: Some(args.motion.into()).filter(|m| *m != passreg::ml::Motion::None),
+        motion: Some(args.motion.into()).filter(|m| *m != passreg::motion::Motion::None),
         process_noise: args.process_noise,
         scan_period: args.scan_period,
         estimate_time_offsets: args.estimate_time_offsets,

@@ -15,25 +15,27 @@
 //! Three estimators share the [`Estimator`] trait: exact maximum likelihood, the MLR of
 //! Okello and Ristic, and the modified MLR of Qi, Jing and Hu that survives the blind spot.
 // `unsafe` is denied everywhere but in `ml`'s two calls of its kernels compiled for fused
-// multiply–add, made only after run-time detection of the instruction (see `ml::mul_add`).
+// multiply–add, made only after run-time detection of the instruction (see `measurement_model::fma`).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod angle;
+pub mod bound;
 pub mod config;
 pub mod coverage;
-pub mod crlb;
-pub mod crlb_motion;
 pub mod diagnostics;
 pub mod error;
 pub mod estimator;
+pub mod fit;
 pub mod geometry;
 pub mod information;
 pub mod io;
+pub mod measurement_model;
 pub mod measurements;
 pub mod ml;
 pub mod mlr;
 pub mod montecarlo;
+pub mod motion;
 pub mod observability;
 pub mod report;
 pub mod request;
@@ -53,3 +55,12 @@ pub use geometry::Point;
 pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;
 pub use trajectory::{Trajectory, TrajectoryPoint};
+
+// The Rust examples of the README and the guide, compiled and run as doc tests (the
+// command-line examples are run by `crates/passreg-cli/tests/docs.rs`).
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeExamples;
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/guide.md")]
+struct GuideExamples;

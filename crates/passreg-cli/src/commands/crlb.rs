@@ -53,7 +53,7 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
         Format::Text => {
             let mut out = String::new();
             let model = match motion.model() {
-                passreg::ml::Motion::None => String::new(),
+                passreg::motion::Motion::None => String::new(),
                 m => format!(" with motion {}", m.name()),
             };
             let _ = writeln!(

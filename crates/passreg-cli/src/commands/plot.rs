@@ -15,8 +15,8 @@ use std::path::Path;
 
 use anyhow::Context;
 use nalgebra::{DMatrix, DVector};
-use passreg::diagnostics::refit::refit_positions;
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
+use passreg::fit::refit_positions;
 use passreg::report::ReportedBiases;
 use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId};
 use passreg::stats::gamma_q;

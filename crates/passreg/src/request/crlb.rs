@@ -1,10 +1,11 @@
-//! The `crlb` request: the bound of the per-unit model ([`crate::crlb::crlb`]) or of a
-//! motion model ([`crate::crlb_motion::crlb_motion`], math.md §11) for a true trajectory,
+//! The `crlb` request: the bound of the per-unit model or of a motion model
+//! ([`crate::bound::bound`], math.md §11) for a true trajectory,
 //! with the checks of the command: a trajectory and measurements with times or with scans,
 //! not one of each; clock offsets only with a motion model.
 
 use crate::measurements::Measurements;
-use crate::ml::Motion;
+use crate::bound::{BoundOptions, bound};
+use crate::motion::Motion;
 use crate::report::CrlbReport;
 use crate::sensor::Sensor;
 use crate::time::TimeAxis;
@@ -72,23 +73,14 @@ pub fn crlb_report(
         });
     }
     let (config, notices) = motion.resolve(truth_axis.is_some(), false)?;
-    let report = if config.motion == Motion::None {
-        if config.estimate_time_offsets {
-            return Err(RequestError::OffsetsNeedMotion);
-        }
-        // Timestamped inputs keyed on one time axis (the measurements').
-        let rebased;
-        let truth = match (truth_axis, measured_axis) {
-            (Some(from), Some(to)) => {
-                rebased = truth.clone().rebased(from, to);
-                &rebased
-            }
-            _ => truth,
-        };
-        CrlbReport::new(&crate::crlb::crlb(sensors, truth, measured)?, sensors)
-    } else {
-        let bound = crate::crlb_motion::crlb_motion(sensors, truth, truth_axis, measured, &config)?;
-        CrlbReport::motion(&bound, sensors)
+    if config.motion == Motion::None && config.estimate_time_offsets {
+        return Err(RequestError::OffsetsNeedMotion);
+    }
+    let options = BoundOptions {
+        measured,
+        motion: Some(&config),
+        time: truth_axis,
     };
+    let report = CrlbReport::of(&bound(sensors, truth, &options)?, sensors);
     Ok(CrlbOutcome { report, notices })
 }

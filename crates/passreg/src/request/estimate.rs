@@ -15,7 +15,8 @@
 use std::time::Instant;
 
 use crate::angle::deg_to_rad;
-use crate::coverage::{CoveredEstimate, estimate_covered};
+use crate::coverage::CoveredEstimate;
+use crate::settings::estimate_covered;
 use crate::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use crate::error::Result;
 use crate::estimator::Method;

@@ -3,7 +3,7 @@
 //! settings block of the JSON and the notices; and the JSON of the report with them.
 
 use crate::estimator::{Estimator, Method};
-use crate::ml::Motion;
+use crate::motion::Motion;
 use crate::montecarlo::{MonteCarloConfig, MonteCarloReport};
 use crate::report::MonteCarloSettings;
 use crate::scenario::Scenario;

@@ -5,7 +5,7 @@
 
 use crate::error::Error;
 use crate::estimator::Method;
-use crate::ml::Motion;
+use crate::motion::Motion;
 
 use super::option::{OptionId, Spelling};
 

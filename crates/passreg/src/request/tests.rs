@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::estimator::Method;
-use crate::ml::Motion;
+use crate::motion::Motion;
 
 const F: Spelling = Spelling::Flag;
 const K: Spelling = Spelling::Keyword;

@@ -1,5 +1,5 @@
 //! `passreg estimate`: reads a sensor and a measurement file, estimates the biases with the
-//! sensors that have usable data ([`passreg::coverage::estimate_covered`]), analyses the
+//! sensors that have usable data ([`passreg::settings::estimate_covered`]), analyses the
 //! estimate ([`passreg::diagnostics::analyse`]) and reports it (interface.md, "JSON of
 //! estimate", "Diagnostics"), with the registered measurements and the positions on
 //! request. The arguments are the library's request ([`passreg::request::EstimateRequest`]:

@@ -2,10 +2,10 @@
 //! the reasons units are left out, per-sensor residuals, suspected outliers, units next
 //! to a sensor and the `diagnostics` object itself.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use super::refit::UnitFit;
 use crate::estimator::Termination;
+use crate::fit::UnitFit;
 use crate::measurements::UnitAt;
 use crate::warning::Warning;
 
@@ -70,7 +70,7 @@ pub struct UnitDiagnosis {
 }
 
 /// Per-sensor residual statistics over the measurements used.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorResiduals {
     /// Sensor id.
     pub id: String,
@@ -88,7 +88,7 @@ pub struct SensorResiduals {
 }
 
 /// A suspected outlier.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outlier {
     /// The target, when the measurements name targets.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -108,7 +108,7 @@ pub struct Outlier {
 }
 
 /// Units left out for one reason.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DroppedGroup {
     /// The reason ([`DropReason::text`]).
     pub reason: String,
@@ -119,7 +119,7 @@ pub struct DroppedGroup {
 }
 
 /// What the estimate left out.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Dropped {
     /// Units left out.
     pub units: usize,
@@ -132,7 +132,7 @@ pub struct Dropped {
 }
 
 /// A unit next to a sensor that reports it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NearSensor {
     /// The target, when the measurements name targets.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -151,7 +151,7 @@ pub struct NearSensor {
 }
 
 /// The `diagnostics` object of the estimate report (interface.md, "Diagnostics").
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Diagnostics {
     /// Why the iteration stopped.
     pub termination: Termination,

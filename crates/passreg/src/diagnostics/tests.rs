@@ -381,9 +381,11 @@ fn robust_estimates_list_what_they_left_out() {
         }
     }
     let bad = Measurements::from_records(3, &records).unwrap();
-    let est = MlrConfig::modified()
-        .robust(true)
-        .check()
+    let robust = crate::settings::EstimatorSettings {
+        robust: true,
+        ..Default::default()
+    };
+    let est = crate::settings::build_estimator(crate::Method::Mmlr, &robust)
         .unwrap()
         .estimate(&sensors, &bad)
         .unwrap();
@@ -417,7 +419,8 @@ fn robust_estimates_list_what_they_left_out() {
 #[test]
 fn motion_estimates_are_analysed_at_their_tracks() {
     use crate::config::Config;
-    use crate::ml::{MlConfig, Motion, MotionConfig};
+    use crate::ml::MlConfig;
+    use crate::motion::{Motion, MotionConfig};
     let s = crate::scenario::load_scenario(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/async_four.toml"

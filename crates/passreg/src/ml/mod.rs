@@ -67,14 +67,14 @@
 //! | `start.rs` | start positions and the two-stage decision |
 //! | `evaluate.rs` | passes over chunks of blocks, sequential or parallel, and the FMA dispatch |
 //! | `solver.rs` | the Levenberg–Marquardt state machine on the reduced bias system |
-//! | `residual.rs`, `fma.rs` | the residual without `atan2`, fused multiply–add |
+//! | `globals.rs` | the global unknowns as blocks (`GlobalBlock`): azimuth biases, clock offsets; their tolerances, scales, `V`, prior |
+//! | `fma.rs` | the run-time detection of fused multiply–add (the residual and `mul_add` are [`crate::measurement_model`]'s) |
 //! | `projection.rs` | variable projection of units near a sensor, and their polish after convergence |
 //! | `search.rs` | the global search: when it runs, its candidates, the choice, restarts, large data |
 //! | `global.rs` | the grid over two sensors' biases that gives the candidates |
-//! | `motion.rs` | motion models (math.md §11): [`MotionConfig`], known tracks, [`MotionDetails`] |
-//! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
+//! //! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
 //! | `motion_estimate.rs` | the estimate with a motion model: starts, the solver and its restarts, the covariance |
-//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`] |
+//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`](crate::motion::MotionDetails) |
 //! | `motion_information.rs` | the information at the truth, for the bound with a motion model |
 //! | `track.rs`, `track_ncv.rs`, `track_known.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), uncertain known positions, 4×4 kernels |
 //! | `motion_residuals.rs` | every row's residual at a motion estimate (for the diagnostics) |
@@ -85,8 +85,8 @@ mod config;
 mod evaluate;
 mod fma;
 mod global;
+mod globals;
 mod mat4;
-mod motion;
 mod motion_build;
 mod motion_estimate;
 mod motion_information;
@@ -95,7 +95,6 @@ mod motion_result;
 mod motion_start;
 mod motion_tracks;
 mod projection;
-mod residual;
 mod search;
 mod solver;
 mod start;
@@ -105,9 +104,6 @@ mod track_ncv;
 mod unit_position;
 
 pub use config::MlConfig;
-pub use motion::{
-    KnownPoint, KnownTracks, Motion, MotionConfig, MotionDetails, TimeKey, TrackPoint,
-};
 pub(crate) use motion_build::global_names;
 pub(crate) use motion_information::information_at_truth;
 pub use search::{
@@ -125,10 +121,12 @@ use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, Method, MethodDetails, MlDetails, check_inputs};
 use crate::geometry::Point;
 use crate::information::{MIN_RECIPROCAL_CONDITION, covariance_from_information};
+use crate::measurement_model::{MeasurementModel, PlanarAzimuth};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
 use evaluate::Evaluator;
+use globals::{AzimuthBiases, Globals};
 use search::{plausible, weakly_determined};
 use start::{Start, fill_missing_starts, needs_two_stages};
 use unit_position::{UnitPositions, UnitState};
@@ -161,11 +159,11 @@ impl MlEstimator {
     /// keeps their positions and starts the others from their bearings corrected by it.
     /// Returns the first stage's estimate (its biases are the start of the second).
     #[allow(clippy::too_many_arguments)]
-    fn first_stage(
+    fn first_stage<M: MeasurementModel>(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
-        blocks: &UnitPositions<'_>,
+        blocks: &UnitPositions<'_, M>,
         candidates: &[u32],
         starts: &mut [Option<Start>],
         initial: Option<&[f64]>,
@@ -185,7 +183,12 @@ impl MlEstimator {
         });
         let chosen_units: Vec<u32> = chosen.iter().map(|&j| candidates[j]).collect();
         let e1 = first
-            .iterate(sensors, &measurements.subset(&chosen_units), initial)
+            .iterate_with(
+                blocks.model,
+                sensors,
+                &measurements.subset(&chosen_units),
+                initial,
+            )
             .ok()
             .filter(|e| e.converged())?;
         // Reliable units go on from their first-stage positions (unit `sj` of the subset is
@@ -228,26 +231,13 @@ impl Estimator for MlEstimator {
     /// converge, its fit is implausible (χ² p-value below [`GLOBAL_SEARCH_P_VALUE`]) or its
     /// biases are weakly determined ([`WEAK_CONDITION`]), the global search (`search.rs`):
     /// the estimate of lowest cost among those that converged (else of lowest cost) is
-    /// returned, its biases wrapped to (−π, π]. With `robust`, the robust estimation of
-    /// [`crate::robust`] around it.
+    /// returned, its biases wrapped to (−π, π]. (Robust estimation wraps it:
+    /// [`crate::robust::Robust`].)
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         if self.config.motion.is_active() {
             return motion_estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
-        if self.config.robust {
-            let plain = |m: &Measurements, start: Option<&[f64]>| {
-                let cfg = MlConfig {
-                    robust: false,
-                    initial_bias_rad: start
-                        .map(<[f64]>::to_vec)
-                        .or_else(|| self.config.initial_bias_rad.clone()),
-                    ..self.config.clone()
-                };
-                crate::config::Config::check(&cfg)?.estimate(sensors, m)
-            };
-            return crate::robust::estimate_robust(sensors, measurements, plain);
-        }
         let initial = self.config.initial_bias_rad.as_deref();
         let first = self.iterate_restarted(sensors, measurements, initial);
         let needs_search = match &first {
@@ -262,6 +252,24 @@ impl Estimator for MlEstimator {
             return first.map(finish);
         }
         self.global_search(sensors, measurements, first)
+    }
+
+    /// The estimate of [`MlEstimator::estimate`] with the iteration started at `start_rad`
+    /// instead of [`MlConfig::initial_bias_rad`] (when given).
+    fn estimate_from(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        start_rad: Option<&[f64]>,
+    ) -> Result<Estimate> {
+        let Some(start) = start_rad else {
+            return self.estimate(sensors, measurements);
+        };
+        let cfg = MlConfig {
+            initial_bias_rad: Some(start.to_vec()),
+            ..self.config.clone()
+        };
+        crate::config::Config::check(&cfg)?.estimate(sensors, measurements)
     }
 }
 
@@ -313,6 +321,17 @@ impl MlEstimator {
         measurements: &Measurements,
         initial: Option<&[f64]>,
     ) -> Result<Estimate> {
+        self.iterate_with(PlanarAzimuth, sensors, measurements, initial)
+    }
+
+    /// [`Self::iterate`] with the measurement model `model`.
+    fn iterate_with<M: MeasurementModel>(
+        &self,
+        model: M,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        initial: Option<&[f64]>,
+    ) -> Result<Estimate> {
         let n = sensors.len();
         let cfg = &self.config;
 
@@ -323,7 +342,7 @@ impl MlEstimator {
             .map(|u| u as u32)
             .collect();
         let parallel = candidates.len() >= cfg.parallel_threshold_units;
-        let blocks = UnitPositions::new(sensors, measurements, parallel);
+        let blocks = UnitPositions::with_model(model, sensors, measurements, parallel);
         if let Some(b) = initial
             && b.len() != n
         {
@@ -381,18 +400,21 @@ impl MlEstimator {
             None => (Vec::new(), 0),
         };
         let mut ev = Evaluator::new(&blocks, &cur, n, units_used >= cfg.parallel_threshold_units);
+        let biases = AzimuthBiases::new(sensors, cfg.step_tolerance_rad);
+        let globals = Globals::new(vec![&biases]);
         let settings = solver::Settings {
             max_iterations: cfg.max_iterations,
-            step_tolerance_rad: cfg.step_tolerance_rad,
             cost_tolerance: cfg.cost_tolerance,
             initial_damping: cfg.initial_damping,
             fast: !cfg.damp_positions,
         };
-        let solver = solver::Solver::new(&mut ev, cur, beta0, rows, settings, history, iterations)
-            .ok_or_else(|| Error::NotObservable {
-                reason: "the start positions give a non-finite cost".into(),
-                condition_number: None,
-            })?;
+        let solver = solver::Solver::new(
+            &mut ev, &globals, cur, beta0, rows, settings, history, iterations,
+        )
+        .ok_or_else(|| Error::NotObservable {
+            reason: "the start positions give a non-finite cost".into(),
+            condition_number: None,
+        })?;
         // Observability at the start, before any work.
         covariance_from_information(&solver.information(), sensors, cfg.min_reciprocal_condition)?;
         let mut sol = solver.run();
@@ -413,6 +435,7 @@ impl MlEstimator {
             let max_iterations = cfg.max_iterations.saturating_sub(sol.iterations).max(1);
             let again = solver::Solver::new(
                 &mut ev,
+                &globals,
                 states,
                 sol.beta,
                 rows,

@@ -139,11 +139,6 @@ pub struct MlrConfig {
     pub min_crossing_rad: f64,
     /// MLR or the modified MLR (blind-spot substitution, math.md §5).
     pub variant: MlrVariant,
-    /// Outlier-resistant estimation ([`crate::robust`], math.md §9): units whose re-fitted
-    /// bearings are implausible are dropped (or, with four or more bearings, their worst
-    /// bearing) and the estimate is refitted, starting from what the robust exact ML left
-    /// out. Default `false`.
-    pub robust: bool,
 }
 
 impl Default for MlrConfig {
@@ -155,7 +150,6 @@ impl Default for MlrConfig {
             max_iterations: DEFAULT_MAX_ITERATIONS,
             min_crossing_rad: DEFAULT_MIN_CROSSING_DEG.to_radians(),
             variant: MlrVariant::Plain,
-            robust: false,
         }
     }
 }
@@ -198,12 +192,6 @@ impl MlrConfig {
     /// Sets the iteration limit.
     pub fn max_iterations(mut self, max_iterations: usize) -> Self {
         self.max_iterations = max_iterations;
-        self
-    }
-
-    /// Switches the outlier-resistant variant on or off.
-    pub fn robust(mut self, robust: bool) -> Self {
-        self.robust = robust;
         self
     }
 
@@ -473,32 +461,7 @@ impl Estimator for MlrEstimator {
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         check_inputs(sensors, measurements)?;
         let settings = self.settings(sensors.len())?;
-        if self.config.robust {
-            let plain = MlrEstimator {
-                config: MlrConfig {
-                    robust: false,
-                    ..self.config.clone()
-                },
-            };
-            let ml = crate::ml::MlConfig {
-                robust: true,
-                ..Default::default()
-            };
-            let seed: std::collections::BTreeSet<(usize, u32)> = crate::config::Config::check(&ml)?
-                .estimate(sensors, measurements)
-                .map(|e| {
-                    e.downweighted()
-                        .iter()
-                        .map(|d| (d.unit, d.sensor))
-                        .collect()
-                })
-                .unwrap_or_default();
-            crate::robust::estimate_robust_from(sensors, measurements, seed, |m, _| {
-                plain.estimate(sensors, m)
-            })
-        } else {
-            self.run(sensors, measurements, settings, None)
-        }
+        self.run(sensors, measurements, settings, None)
     }
 }
 

@@ -1,0 +1,86 @@
+//! The `crlb` request: the bound of the per-unit model or of a motion model
+//! ([`crate::bound::bound`], math.md §11) for a true trajectory,
+//! with the checks of the command: a trajectory and measurements with times or with scans,
+//! not one of each; clock offsets only with a motion model.
+
+use crate::measurements::Measurements;
+use crate::bound::{BoundOptions, bound};
+use crate::motion::Motion;
+use crate::report::CrlbReport;
+use crate::sensor::Sensor;
+use crate::time::TimeAxis;
+use crate::trajectory::Trajectory;
+
+use super::motion::MotionOptions;
+use super::notice::{Notice, RequestError, warnings};
+use super::option::Spelling;
+
+/// The inputs of a bound: the sensors, the true trajectory (with its time axis, for
+/// times), the measurements whose (unit, sensor) pairs count (when given), and the names
+/// the errors give the trajectory and the measurements.
+#[derive(Clone, Copy, Debug)]
+pub struct CrlbInputs<'a> {
+    /// The sensors.
+    pub sensors: &'a [Sensor],
+    /// The true trajectory.
+    pub truth: &'a Trajectory,
+    /// Its time axis, for a trajectory with times.
+    pub truth_axis: Option<TimeAxis>,
+    /// The measurements, when only their pairs count.
+    pub measured: Option<&'a Measurements>,
+    /// The trajectory's name (a file name, or the front end's name of a table).
+    pub trajectory_name: &'a str,
+    /// The measurements' name.
+    pub measurements_name: &'a str,
+}
+
+/// A bound's report and the notices for the motion options that do not apply.
+#[derive(Clone, Debug)]
+pub struct CrlbOutcome {
+    /// The report of the bound (its own warnings).
+    pub report: CrlbReport,
+    /// The options given that do not apply.
+    pub notices: Vec<Notice>,
+}
+
+impl CrlbOutcome {
+    /// The report with the notices, spelled as `s` spells them, first in its warnings.
+    pub fn report(&self, s: Spelling) -> CrlbReport {
+        let mut r = self.report.clone();
+        r.warnings.splice(0..0, warnings(&self.notices, s));
+        r
+    }
+}
+
+/// The bound of `inputs` with the motion options `motion`.
+pub fn crlb_report(
+    inputs: CrlbInputs<'_>,
+    motion: &MotionOptions,
+) -> Result<CrlbOutcome, RequestError> {
+    let CrlbInputs {
+        sensors,
+        truth,
+        truth_axis,
+        measured,
+        ..
+    } = inputs;
+    let measured_axis = measured.and_then(|m| m.time_axis());
+    if measured.is_some() && truth_axis.is_some() != measured_axis.is_some() {
+        return Err(RequestError::AxesDiffer {
+            trajectory: inputs.trajectory_name.to_string(),
+            trajectory_timed: truth_axis.is_some(),
+            measurements: inputs.measurements_name.to_string(),
+        });
+    }
+    let (config, notices) = motion.resolve(truth_axis.is_some(), false)?;
+    if config.motion == Motion::None && config.estimate_time_offsets {
+        return Err(RequestError::OffsetsNeedMotion);
+    }
+    let options = BoundOptions {
+        measured,
+        motion: Some(&config),
+        time: truth_axis,
+    };
+    let report = CrlbReport::of(&bound(sensors, truth, &options)?, sensors);
+    Ok(CrlbOutcome { report, notices })
+}

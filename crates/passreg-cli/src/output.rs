@@ -90,12 +90,6 @@ pub struct Ui {
     pub verbose: bool,
 }
 
-/// The warning of the command line's notice `message` about an option that does not apply
-/// (ignored).
-pub fn option_not_applicable(message: String) -> passreg::Warning {
-    passreg::Warning::new(passreg::WarningCode::OptionNotApplicable, message)
-}
-
 impl Ui {
     /// Prints `passreg: warning: {message}` unless quiet.
     pub fn warn(&self, message: &str) {

@@ -102,15 +102,12 @@ fn set(r: &mut EstimateRequest, id: OptionId, v: &Bound<'_, PyAny>) -> PyResult<
         OptionId::Primary => o.primary = Some(primary_ids(v)?),
         OptionId::Motion => {
             let text: String = v.extract()?;
-            o.motion.motion = Some(
-                text.parse()
-                    .map_err(|e| {
-                        input_about(
-                            Some(SPELLING.option(id)),
-                            format!("invalid parameter motion: {e}"),
-                        )
-                    })?,
-            );
+            o.motion.motion = Some(text.parse().map_err(|e| {
+                input_about(
+                    Some(SPELLING.option(id)),
+                    format!("invalid parameter motion: {e}"),
+                )
+            })?);
         }
         OptionId::ProcessNoise => o.motion.process_noise = Some(v.extract()?),
         OptionId::ScanPeriod => o.motion.scan_period = Some(v.extract()?),

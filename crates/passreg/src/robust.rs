@@ -97,7 +97,12 @@ impl<E: Estimator> Estimator for Robust<E> {
         let seed: BTreeSet<(usize, u32)> = match &self.seed {
             Some(s) => s
                 .estimate(sensors, measurements)
-                .map(|e| e.downweighted().iter().map(|&(u, i, _)| (u, i)).collect())
+                .map(|e| {
+                    e.downweighted()
+                        .iter()
+                        .map(|d| (d.unit, d.sensor))
+                        .collect()
+                })
                 .unwrap_or_default(),
             None => BTreeSet::new(),
         };

@@ -3,8 +3,8 @@
 //! with the checks of the command: a trajectory and measurements with times or with scans,
 //! not one of each; clock offsets only with a motion model.
 
-use crate::measurements::Measurements;
 use crate::bound::{BoundOptions, bound};
+use crate::measurements::Measurements;
 use crate::motion::Motion;
 use crate::report::CrlbReport;
 use crate::sensor::Sensor;

@@ -16,16 +16,16 @@ use std::time::Instant;
 
 use crate::angle::deg_to_rad;
 use crate::coverage::CoveredEstimate;
-use crate::settings::estimate_covered;
 use crate::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use crate::error::Result;
 use crate::estimator::Method;
 use crate::io::ReadOptions;
 use crate::measurements::Measurements;
-use crate::ml::{KnownTracks, Motion, MotionConfig};
 use crate::mlr::MlrConfig;
+use crate::motion::{KnownTracks, Motion, MotionConfig};
 use crate::report::{EstimateReport, EstimateTimings};
 use crate::sensor::Sensor;
+use crate::settings::estimate_covered;
 use crate::settings::{EstimatorSettings, build_estimator};
 
 use super::motion::MotionOptions;

@@ -3,8 +3,8 @@
 //! settings block of the JSON and the notices; and the JSON of the report with them.
 
 use crate::estimator::{Estimator, Method};
-use crate::motion::Motion;
 use crate::montecarlo::{MonteCarloConfig, MonteCarloReport};
+use crate::motion::Motion;
 use crate::report::MonteCarloSettings;
 use crate::scenario::Scenario;
 use crate::settings::{EstimatorSettings, build_estimators};

@@ -2,7 +2,7 @@
 //! their resolution into the library's [`MotionConfig`] with a notice for each option
 //! given that does not apply.
 
-use crate::ml::{Motion, MotionConfig};
+use crate::motion::{Motion, MotionConfig};
 
 use super::notice::{Notice, NoticeKind, RequestError};
 use super::option::OptionId;

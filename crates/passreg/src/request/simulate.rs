@@ -4,9 +4,9 @@
 //! because a target is at a sensor's own position.
 
 use crate::scenario::Scenario;
-use crate::warning::{Warning, WarningCode};
 use crate::simulation::{Simulated, at_sensor, run_rng, simulate};
 use crate::time::{TimeAxis, TimeFormat};
+use crate::warning::{Warning, WarningCode};
 
 use super::notice::{Notice, NoticeKind};
 use super::option::{OptionId, Spelling};

@@ -266,7 +266,7 @@ fn the_estimate_steps_resolve_the_settings_and_the_time_tolerance() {
     );
     let out = resolved.run(&sim.sensors, &sim.measurements, 0.0).unwrap();
     assert_eq!(
-        out.warnings(K)[0],
+        out.warnings(K)[0].message(),
         "time_tolerance applies to a time column; the measurements have scans; ignored"
     );
     let report = out.report(&sim.sensors, &sim.measurements, F);
@@ -294,12 +294,13 @@ fn simulate_warns_of_a_time_format_for_scans() {
     let scenario = crate::scenario::Scenario::paper();
     let s = simulate::simulation(&scenario, 1, crate::time::TimeFormat::Iso, F);
     assert_eq!(
-        s.warnings,
+        crate::warning::messages(&s.warnings),
         [
             "--time-format applies to scenarios in continuous time; scenario paper has scans; \
           ignored"
         ]
     );
+    assert_eq!(s.warnings[0].code().as_str(), "option_not_applicable");
     let s = simulate::simulation(&scenario, 1, crate::time::TimeFormat::Seconds, K);
     assert!(s.warnings.is_empty());
 }

@@ -147,18 +147,122 @@ pub fn analyse(
     {
         return motion::analyse_motion(sensors, measurements, estimate, d, md);
     }
-    let n = sensors.len();
-    let beta: Vec<f64> = estimate.bias_rad.iter().copied().collect();
-    let estimated: Vec<bool> = beta.iter().map(|b| b.is_finite()).collect();
-    let offsets = measurements.offsets();
-    // Per measurement: the weight a robust estimate gave it (1 otherwise); weight 0 is a
-    // measurement the estimate left out.
-    let mut weight = match &options.weights {
-        Some(w) if w.len() == measurements.len() => w.clone(),
-        _ => vec![1.0; measurements.len()],
+    let pass = Pass::new(sensors, measurements, estimate, options);
+    let units = pass.unit_diagnoses(pass.fits());
+    let residual_rad = pass.residuals(&units);
+    let sums = pass.sums(&units, &residual_rad);
+    let n_estimated = pass.estimated.iter().filter(|&&e| e).count();
+    let dof = sums.measurements_used as i64 - 2 * sums.units_used as i64 - n_estimated as i64;
+    let chi2_p_value = chi_square_p_value(sums.cost, dof as f64);
+    let (condition, information_inverse_rad2) = pass.information_inverse(&units);
+    let (residual_dof, leverage) = if options.estimate_sigma {
+        pass.leverages(&units, &information_inverse_rad2)
+    } else {
+        (None, None)
     };
-    let mut robust = options.weights.is_some();
-    {
+    let sigma_rad_estimated = options.estimate_sigma.then(|| {
+        (0..sensors.len())
+            .map(|i| {
+                let dof = residual_dof.as_ref()?[i];
+                (pass.estimated[i] && dof > 0.0).then(|| (sums.sum_r2[i] / dof).sqrt())
+            })
+            .collect()
+    });
+    let per_sensor = pass.per_sensor(&sums, residual_dof.as_deref());
+    let threshold = outlier_threshold(sums.measurements_used);
+    let outliers = pass.outliers(&units, &residual_rad, threshold);
+    let dropped = pass.dropped(&units);
+    let (near, near_sensor) = pass.near_sensor(&units);
+    let warnings = pass.warnings(&Findings {
+        cost: sums.cost,
+        dof,
+        chi2_p_value,
+        condition,
+        near,
+        near_sensor: &near_sensor,
+    });
+    Analysis {
+        diagnostics: Diagnostics {
+            termination: estimate.termination,
+            cost: sums.cost,
+            dof,
+            chi2_p_value,
+            condition_number: condition.is_finite().then_some(condition),
+            per_sensor,
+            outliers,
+            outlier_threshold: threshold,
+            dropped,
+            near_sensor,
+            warnings,
+        },
+        units,
+        residual_rad,
+        sigma_rad_estimated,
+        information_inverse_rad2,
+        leverage,
+        weight: pass.weight,
+    }
+}
+
+/// The inputs of one [`analyse`] and what every step reads of them: the biases, which
+/// sensors have one, and the weight of every measurement (which ones take part).
+struct Pass<'a> {
+    sensors: &'a [Sensor],
+    measurements: &'a Measurements,
+    estimate: &'a Estimate,
+    offsets: &'a [usize],
+    /// `β̂` per sensor, radians (`NaN` for a sensor not estimated).
+    beta: Vec<f64>,
+    /// Per sensor: whether its bias is estimated.
+    estimated: Vec<bool>,
+    /// Per measurement: the weight a robust estimate gave it (1 otherwise); weight 0 is a
+    /// measurement the estimate left out.
+    weight: Vec<f64>,
+    /// Whether the estimate was robust (weights given or down-weighted measurements).
+    robust: bool,
+    /// Per measurement: whether it takes part (weight above 0).
+    keep: Vec<bool>,
+    all_kept: bool,
+    /// Per unit, the sensors of its measurements that take part (empty when all do).
+    kept_sensors: Vec<Vec<u32>>,
+}
+
+/// The sums over the used measurements of [`analyse`].
+struct Sums {
+    cost: f64,
+    units_used: usize,
+    measurements_used: usize,
+    /// Per sensor: measurements used.
+    count: Vec<usize>,
+    /// Per sensor: `Σ r²` (radians²) over its used measurements with a finite residual.
+    sum_r2: Vec<f64>,
+}
+
+/// What the warnings of [`analyse`] are about, beyond its inputs.
+struct Findings<'a> {
+    cost: f64,
+    dof: i64,
+    chi2_p_value: Option<f64>,
+    condition: f64,
+    near: f64,
+    near_sensor: &'a [NearSensor],
+}
+
+impl<'a> Pass<'a> {
+    fn new(
+        sensors: &'a [Sensor],
+        measurements: &'a Measurements,
+        estimate: &'a Estimate,
+        options: &DiagnosticsOptions,
+    ) -> Self {
+        let beta: Vec<f64> = estimate.bias_rad.iter().copied().collect();
+        let estimated: Vec<bool> = beta.iter().map(|b| b.is_finite()).collect();
+        let offsets = measurements.offsets();
+        let mut weight = match &options.weights {
+            Some(w) if w.len() == measurements.len() => w.clone(),
+            _ => vec![1.0; measurements.len()],
+        };
+        let mut robust = options.weights.is_some();
         for &crate::estimator::Downweighted {
             unit: u,
             sensor,
@@ -175,158 +279,218 @@ pub fn analyse(
                 robust = true;
             }
         }
-    }
-    let keep: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
-    let all_kept = keep.iter().all(|&k| k);
-    let mut fits = refit_positions(
-        sensors,
-        measurements,
-        &beta,
-        Some(&estimate.positions),
-        (!all_kept).then_some(keep.as_slice()),
-    );
-    if !all_kept {
-        // Units left out whole: fitted with all their bearings, to show their residuals.
-        for (u, fit) in fits.iter_mut().enumerate() {
-            if fit.is_none() && !keep[offsets[u]..offsets[u + 1]].iter().any(|&k| k) {
-                *fit = crate::fit::fit_unit(sensors, &measurements.unit(u), &beta, None, None);
-            }
+        let keep: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
+        let all_kept = keep.iter().all(|&k| k);
+        let kept_sensors: Vec<Vec<u32>> = if all_kept {
+            Vec::new()
+        } else {
+            (0..measurements.n_units())
+                .map(|u| {
+                    let unit = measurements.unit(u);
+                    (unit.sensors.iter().zip(&keep[offsets[u]..offsets[u + 1]]))
+                        .filter(|(_, k)| **k)
+                        .map(|(&i, _)| i)
+                        .collect()
+                })
+                .collect()
+        };
+        Pass {
+            sensors,
+            measurements,
+            estimate,
+            offsets,
+            beta,
+            estimated,
+            weight,
+            robust,
+            keep,
+            all_kept,
+            kept_sensors,
         }
     }
-    let skipped: std::collections::HashSet<usize> = match &estimate.details {
-        MethodDetails::Mlr(d) => d.skipped_units.iter().copied().collect(),
-        MethodDetails::Ml(_) => Default::default(),
-    };
-    let is_mlr = matches!(estimate.details, MethodDetails::Mlr(_));
-    let units: Vec<UnitDiagnosis> = (0..measurements.n_units())
-        .map(|u| {
-            let unit = measurements.unit(u);
-            let kept = &keep[offsets[u]..offsets[u + 1]];
-            let taking_part = kept.iter().filter(|&&k| k).count();
-            let used = estimate.positions.get(u).is_some_and(|p| p.is_some())
-                && taking_part >= 3
-                && unit.sensors.iter().all(|&i| estimated[i as usize]);
-            let dropped = (!used).then(|| {
-                if unit
-                    .sensors
-                    .iter()
-                    .filter(|&&i| estimated[i as usize])
-                    .count()
-                    < 3
-                {
-                    DropReason::FewerThanThree
-                } else if taking_part < 3 {
-                    DropReason::Downweighted
-                } else if is_mlr || skipped.contains(&u) {
-                    DropReason::NoReferencePair
-                } else {
-                    DropReason::NoIntersection
+
+    /// The sensors of unit `u`'s measurements that take part.
+    fn sensors_of(&self, u: usize) -> &[u32] {
+        if self.all_kept {
+            self.measurements.unit(u).sensors
+        } else {
+            &self.kept_sensors[u]
+        }
+    }
+
+    /// Every unit's position re-fitted at `β̂` to the measurements that take part; units
+    /// left out whole are fitted with all their bearings, to show their residuals.
+    fn fits(&self) -> Vec<Option<crate::fit::UnitFit>> {
+        let (sensors, measurements, offsets, keep) =
+            (self.sensors, self.measurements, self.offsets, &self.keep);
+        let mut fits = refit_positions(
+            sensors,
+            measurements,
+            &self.beta,
+            Some(&self.estimate.positions),
+            (!self.all_kept).then_some(keep.as_slice()),
+        );
+        if !self.all_kept {
+            for (u, fit) in fits.iter_mut().enumerate() {
+                if fit.is_none() && !keep[offsets[u]..offsets[u + 1]].iter().any(|&k| k) {
+                    *fit = crate::fit::fit_unit(
+                        sensors,
+                        &measurements.unit(u),
+                        &self.beta,
+                        None,
+                        None,
+                    );
                 }
-            });
-            UnitDiagnosis {
-                fit: fits[u],
-                used,
-                dropped,
-            }
-        })
-        .collect();
-
-    // Residuals at the re-fitted positions.
-    let mut residual_rad = vec![f64::NAN; measurements.len()];
-    for (u, d) in units.iter().enumerate() {
-        let unit = measurements.unit(u);
-        let x = d.fit.map(|f| f.position).or(estimate.positions[u]);
-        if let Some(x) = x {
-            for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
-                let s = &sensors[i as usize];
-                residual_rad[offsets[u] + k] =
-                    wrap_pi(z - beta[i as usize] - azimuth(&s.position, &x));
             }
         }
+        fits
     }
 
-    // Cost, counts, per-sensor sums over the used measurements.
-    let mut cost = 0.0;
-    let (mut units_used, mut measurements_used) = (0usize, 0usize);
-    let mut count = vec![0usize; n];
-    let mut sum_r2 = vec![0.0; n];
-    for (u, d) in units.iter().enumerate() {
-        if !d.used {
-            continue;
-        }
-        units_used += 1;
-        let unit = measurements.unit(u);
-        for (k, &i) in unit.sensors.iter().enumerate() {
-            if !keep[offsets[u] + k] {
-                continue;
-            }
-            measurements_used += 1;
-            let r = residual_rad[offsets[u] + k];
-            let i = i as usize;
-            let w = 1.0 / sensors[i].sigma_rad.powi(2);
-            if r.is_finite() {
-                cost += w * r * r;
-                sum_r2[i] += r * r;
-            }
-            count[i] += 1;
-        }
-    }
-    let n_estimated = estimated.iter().filter(|&&e| e).count();
-    let dof = measurements_used as i64 - 2 * units_used as i64 - n_estimated as i64;
-    let chi2_p_value = chi_square_p_value(cost, dof as f64);
-
-    // J_β at the re-fitted positions of the used units, over the estimated sensors.
-    let kept_sensors: Vec<Vec<u32>> = if all_kept {
-        Vec::new()
-    } else {
+    /// Per unit: its fit, whether the estimator used it, and why not.
+    fn unit_diagnoses(&self, fits: Vec<Option<crate::fit::UnitFit>>) -> Vec<UnitDiagnosis> {
+        let (measurements, estimate, offsets) = (self.measurements, self.estimate, self.offsets);
+        let (keep, estimated) = (&self.keep, &self.estimated);
+        let skipped: std::collections::HashSet<usize> = match &estimate.details {
+            MethodDetails::Mlr(d) => d.skipped_units.iter().copied().collect(),
+            MethodDetails::Ml(_) => Default::default(),
+        };
+        let is_mlr = matches!(estimate.details, MethodDetails::Mlr(_));
         (0..measurements.n_units())
             .map(|u| {
                 let unit = measurements.unit(u);
-                (unit.sensors.iter().zip(&keep[offsets[u]..offsets[u + 1]]))
-                    .filter(|(_, k)| **k)
-                    .map(|(&i, _)| i)
-                    .collect()
+                let kept = &keep[offsets[u]..offsets[u + 1]];
+                let taking_part = kept.iter().filter(|&&k| k).count();
+                let used = estimate.positions.get(u).is_some_and(|p| p.is_some())
+                    && taking_part >= 3
+                    && unit.sensors.iter().all(|&i| estimated[i as usize]);
+                let dropped = (!used).then(|| {
+                    if unit
+                        .sensors
+                        .iter()
+                        .filter(|&&i| estimated[i as usize])
+                        .count()
+                        < 3
+                    {
+                        DropReason::FewerThanThree
+                    } else if taking_part < 3 {
+                        DropReason::Downweighted
+                    } else if is_mlr || skipped.contains(&u) {
+                        DropReason::NoReferencePair
+                    } else {
+                        DropReason::NoIntersection
+                    }
+                });
+                UnitDiagnosis {
+                    fit: fits[u],
+                    used,
+                    dropped,
+                }
             })
             .collect()
-    };
-    let sensors_of = |u: usize| -> &[u32] {
-        if all_kept {
-            measurements.unit(u).sensors
-        } else {
-            &kept_sensors[u]
-        }
-    };
-    let info = bias_information(
-        sensors,
-        units
-            .iter()
-            .enumerate()
-            .filter(|(_, d)| d.used)
-            .filter_map(|(u, d)| d.fit.map(|f| (f.position, sensors_of(u)))),
-    );
-    let kept: Vec<usize> = (0..n).filter(|&i| estimated[i]).collect();
-    let sub = DMatrix::from_fn(kept.len(), kept.len(), |a, b| info[(kept[a], kept[b])]);
-    let condition = if kept.is_empty() {
-        f64::NAN
-    } else {
-        crate::information::scaled_condition_number(&sub)
-    };
-    let mut information_inverse_rad2 = DMatrix::from_element(n, n, f64::NAN);
-    if condition.is_finite()
-        && let Some(inv) = scaled_inverse(&sub)
-    {
-        for (a, &i) in kept.iter().enumerate() {
-            for (b, &j) in kept.iter().enumerate() {
-                information_inverse_rad2[(i, j)] = inv[(a, b)];
+    }
+
+    /// Per measurement: its residual at the re-fitted position (the estimate's where the
+    /// unit has no fit), radians.
+    fn residuals(&self, units: &[UnitDiagnosis]) -> Vec<f64> {
+        let (sensors, measurements, offsets) = (self.sensors, self.measurements, self.offsets);
+        let mut residual_rad = vec![f64::NAN; measurements.len()];
+        for (u, d) in units.iter().enumerate() {
+            let unit = measurements.unit(u);
+            let x = d.fit.map(|f| f.position).or(self.estimate.positions[u]);
+            if let Some(x) = x {
+                for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
+                    let s = &sensors[i as usize];
+                    residual_rad[offsets[u] + k] =
+                        wrap_pi(z - self.beta[i as usize] - azimuth(&s.position, &x));
+                }
             }
+        }
+        residual_rad
+    }
+
+    /// Cost, counts, per-sensor sums over the used measurements.
+    fn sums(&self, units: &[UnitDiagnosis], residual_rad: &[f64]) -> Sums {
+        let (sensors, measurements, offsets) = (self.sensors, self.measurements, self.offsets);
+        let n = sensors.len();
+        let mut cost = 0.0;
+        let (mut units_used, mut measurements_used) = (0usize, 0usize);
+        let mut count = vec![0usize; n];
+        let mut sum_r2 = vec![0.0; n];
+        for (u, d) in units.iter().enumerate() {
+            if !d.used {
+                continue;
+            }
+            units_used += 1;
+            let unit = measurements.unit(u);
+            for (k, &i) in unit.sensors.iter().enumerate() {
+                if !self.keep[offsets[u] + k] {
+                    continue;
+                }
+                measurements_used += 1;
+                let r = residual_rad[offsets[u] + k];
+                let i = i as usize;
+                let w = 1.0 / sensors[i].sigma_rad.powi(2);
+                if r.is_finite() {
+                    cost += w * r * r;
+                    sum_r2[i] += r * r;
+                }
+                count[i] += 1;
+            }
+        }
+        Sums {
+            cost,
+            units_used,
+            measurements_used,
+            count,
+            sum_r2,
         }
     }
 
-    // The noise of each sensor from its residuals, with the leverages' degrees of freedom.
-    let mut residual_dof: Option<Vec<f64>> = None;
-    let mut leverage: Option<Vec<f64>> = None;
-    if options.estimate_sigma && information_inverse_rad2.iter().any(|v| v.is_finite()) {
-        let mut dof_i = vec![0.0; n];
+    /// The scaled condition number of `J_β` at the re-fitted positions of the used units,
+    /// over the estimated sensors, and its inverse (`NaN` where not estimated or singular).
+    fn information_inverse(&self, units: &[UnitDiagnosis]) -> (f64, DMatrix<f64>) {
+        let n = self.sensors.len();
+        let info = bias_information(
+            self.sensors,
+            units
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| d.used)
+                .filter_map(|(u, d)| d.fit.map(|f| (f.position, self.sensors_of(u)))),
+        );
+        let kept: Vec<usize> = (0..n).filter(|&i| self.estimated[i]).collect();
+        let sub = DMatrix::from_fn(kept.len(), kept.len(), |a, b| info[(kept[a], kept[b])]);
+        let condition = if kept.is_empty() {
+            f64::NAN
+        } else {
+            crate::information::scaled_condition_number(&sub)
+        };
+        let mut information_inverse_rad2 = DMatrix::from_element(n, n, f64::NAN);
+        if condition.is_finite()
+            && let Some(inv) = scaled_inverse(&sub)
+        {
+            for (a, &i) in kept.iter().enumerate() {
+                for (b, &j) in kept.iter().enumerate() {
+                    information_inverse_rad2[(i, j)] = inv[(a, b)];
+                }
+            }
+        }
+        (condition, information_inverse_rad2)
+    }
+
+    /// The residual degrees of freedom of each sensor and each used measurement's leverage
+    /// (both `None` when `J_β⁻¹` is `NaN` throughout).
+    #[allow(clippy::type_complexity)]
+    fn leverages(
+        &self,
+        units: &[UnitDiagnosis],
+        information_inverse_rad2: &DMatrix<f64>,
+    ) -> (Option<Vec<f64>>, Option<Vec<f64>>) {
+        if !information_inverse_rad2.iter().any(|v| v.is_finite()) {
+            return (None, None);
+        }
+        let (measurements, offsets) = (self.measurements, self.offsets);
+        let mut dof_i = vec![0.0; self.sensors.len()];
         let mut all = vec![f64::NAN; measurements.len()];
         let mut lev = Vec::new();
         for (u, d) in units.iter().enumerate() {
@@ -335,254 +499,247 @@ pub fn analyse(
             };
             let unit = measurements.unit(u);
             uncertainty::leverages(
-                sensors,
-                sensors_of(u),
+                self.sensors,
+                self.sensors_of(u),
                 &fit.position,
-                &information_inverse_rad2,
+                information_inverse_rad2,
                 &mut lev,
             );
-            let kept = (0..unit.len()).filter(|&k| keep[offsets[u] + k]);
+            let kept = (0..unit.len()).filter(|&k| self.keep[offsets[u] + k]);
             for (k, h) in kept.zip(&lev) {
                 dof_i[unit.sensors[k] as usize] += 1.0 - h;
                 all[offsets[u] + k] = *h;
             }
         }
-        residual_dof = Some(dof_i);
-        leverage = Some(all);
+        (Some(dof_i), Some(all))
     }
-    let sigma_rad_estimated = options.estimate_sigma.then(|| {
-        (0..n)
-            .map(|i| {
-                let dof = residual_dof.as_ref()?[i];
-                (estimated[i] && dof > 0.0).then(|| (sum_r2[i] / dof).sqrt())
+
+    /// Per sensor: the residual statistics.
+    fn per_sensor(&self, sums: &Sums, residual_dof: Option<&[f64]>) -> Vec<SensorResiduals> {
+        self.sensors
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let rms =
+                    (sums.count[i] > 0).then(|| (sums.sum_r2[i] / sums.count[i] as f64).sqrt());
+                SensorResiduals {
+                    id: s.id.clone(),
+                    measurements_used: sums.count[i],
+                    residual_rms_deg: rms.map(f64::to_degrees),
+                    normalized_rms: rms.map(|r| r / s.sigma_rad),
+                    residual_dof: residual_dof.map(|d| d[i]),
+                }
             })
             .collect()
-    });
+    }
 
-    let per_sensor = sensors
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let rms = (count[i] > 0).then(|| (sum_r2[i] / count[i] as f64).sqrt());
-            SensorResiduals {
-                id: s.id.clone(),
-                measurements_used: count[i],
-                residual_rms_deg: rms.map(f64::to_degrees),
-                normalized_rms: rms.map(|r| r / s.sigma_rad),
-                residual_dof: residual_dof.as_ref().map(|d| d[i]),
-            }
-        })
-        .collect();
+    /// Unit `u`'s target label, when the measurements name their targets.
+    fn target_of(&self, u: usize) -> Option<String> {
+        let m = self.measurements;
+        m.has_named_targets()
+            .then(|| m.target_label(m.unit_keys()[u]).to_owned())
+    }
 
-    // Suspected outliers.
-    let named = measurements.has_named_targets();
-    let target_of = |u: usize| {
-        named.then(|| {
-            measurements
-                .target_label(measurements.unit_keys()[u])
-                .to_owned()
-        })
-    };
-    let threshold = outlier_threshold(measurements_used);
-    let mut outliers = Vec::new();
-    for (u, d) in units.iter().enumerate() {
-        let unit = measurements.unit(u);
-        for (k, &i) in unit.sensors.iter().enumerate() {
-            let j = offsets[u] + k;
-            let r = residual_rad[j];
-            let s = &sensors[i as usize];
-            let z = r / s.sigma_rad;
-            // Beyond the threshold in a used unit, or down-weighted by a robust estimate.
-            let listed = (d.used && keep[j] && z.abs() > threshold)
-                || (robust && weight[j] < 1.0 && z.is_finite());
-            if listed {
-                outliers.push(Outlier {
-                    target: target_of(u),
-                    at: measurements.unit_at(u),
-                    sensor: s.id.clone(),
-                    residual_deg: r.to_degrees(),
-                    normalized_residual: z,
-                    weight: robust.then_some(weight[j]),
-                });
+    /// Suspected outliers, largest normalised residual first: beyond `threshold` in a used
+    /// unit, or down-weighted by a robust estimate.
+    fn outliers(
+        &self,
+        units: &[UnitDiagnosis],
+        residual_rad: &[f64],
+        threshold: f64,
+    ) -> Vec<Outlier> {
+        let (measurements, offsets) = (self.measurements, self.offsets);
+        let mut outliers = Vec::new();
+        for (u, d) in units.iter().enumerate() {
+            let unit = measurements.unit(u);
+            for (k, &i) in unit.sensors.iter().enumerate() {
+                let j = offsets[u] + k;
+                let r = residual_rad[j];
+                let s = &self.sensors[i as usize];
+                let z = r / s.sigma_rad;
+                let listed = (d.used && self.keep[j] && z.abs() > threshold)
+                    || (self.robust && self.weight[j] < 1.0 && z.is_finite());
+                if listed {
+                    outliers.push(Outlier {
+                        target: self.target_of(u),
+                        at: measurements.unit_at(u),
+                        sensor: s.id.clone(),
+                        residual_deg: r.to_degrees(),
+                        normalized_residual: z,
+                        weight: self.robust.then_some(self.weight[j]),
+                    });
+                }
             }
         }
+        outliers.sort_by(|a, b| {
+            b.normalized_residual
+                .abs()
+                .total_cmp(&a.normalized_residual.abs())
+        });
+        outliers
     }
-    outliers.sort_by(|a, b| {
-        b.normalized_residual
-            .abs()
-            .total_cmp(&a.normalized_residual.abs())
-    });
 
-    // What was left out.
-    let mut groups: std::collections::BTreeMap<DropReason, (usize, usize)> = Default::default();
-    for (u, d) in units.iter().enumerate() {
-        if let Some(r) = d.dropped {
-            let g = groups.entry(r).or_default();
-            g.0 += 1;
-            g.1 += measurements.unit(u).len();
-        } else if d.used {
-            // Measurements a robust estimate left out of a unit it used.
-            let out = keep[offsets[u]..offsets[u + 1]]
-                .iter()
-                .filter(|&&k| !k)
-                .count();
-            if out > 0 {
-                groups.entry(DropReason::Downweighted).or_default().1 += out;
+    /// What was left out, grouped by reason.
+    fn dropped(&self, units: &[UnitDiagnosis]) -> Dropped {
+        let mut groups: std::collections::BTreeMap<DropReason, (usize, usize)> = Default::default();
+        for (u, d) in units.iter().enumerate() {
+            if let Some(r) = d.dropped {
+                let g = groups.entry(r).or_default();
+                g.0 += 1;
+                g.1 += self.measurements.unit(u).len();
+            } else if d.used {
+                // Measurements a robust estimate left out of a unit it used.
+                let out = self.keep[self.offsets[u]..self.offsets[u + 1]]
+                    .iter()
+                    .filter(|&&k| !k)
+                    .count();
+                if out > 0 {
+                    groups.entry(DropReason::Downweighted).or_default().1 += out;
+                }
             }
         }
-    }
-    let details: Vec<DroppedGroup> = groups
-        .iter()
-        .map(|(r, &(units, measurements))| DroppedGroup {
-            reason: r.text().into(),
-            units,
-            measurements,
-        })
-        .collect();
-    let dropped = Dropped {
-        units: details.iter().map(|g| g.units).sum(),
-        measurements: details.iter().map(|g| g.measurements).sum(),
-        reasons: details.iter().map(|g| g.reason.clone()).collect(),
-        details,
-    };
-
-    // Units next to a reporting sensor.
-    let spread = sensors
-        .iter()
-        .flat_map(|a| {
-            sensors
-                .iter()
-                .map(move |b| (a.position - b.position).norm())
-        })
-        .fold(0.0f64, f64::max);
-    let near = NEAR_SENSOR_FRACTION * spread;
-    let mut near_sensor = Vec::new();
-    for (u, d) in units.iter().enumerate() {
-        let (true, Some(fit)) = (d.used, d.fit) else {
-            continue;
-        };
-        for &i in sensors_of(u) {
-            let s = &sensors[i as usize];
-            let distance = (fit.position - s.position).norm();
-            if distance < near || distance <= 1e-9 * (1.0 + s.position.norm()) {
-                let cov = uncertainty::position_covariance(
-                    sensors,
-                    sensors_of(u),
-                    &fit.position,
-                    &estimate.covariance_rad2,
-                );
-                near_sensor.push(NearSensor {
-                    target: target_of(u),
-                    at: measurements.unit_at(u),
-                    sensor: s.id.clone(),
-                    distance,
-                    position_std: cov.map(|c| c.symmetric_eigenvalues().max().max(0.0).sqrt()),
-                });
-            }
+        let details: Vec<DroppedGroup> = groups
+            .iter()
+            .map(|(r, &(units, measurements))| DroppedGroup {
+                reason: r.text().into(),
+                units,
+                measurements,
+            })
+            .collect();
+        Dropped {
+            units: details.iter().map(|g| g.units).sum(),
+            measurements: details.iter().map(|g| g.measurements).sum(),
+            reasons: details.iter().map(|g| g.reason.clone()).collect(),
+            details,
         }
     }
 
-    // The warnings: the estimator's own first, then those of the analysis.
-    let mut warnings = estimate.warnings.clone();
-    if !estimate.termination.is_converged() {
-        warnings.push(Warning::new(
-            WarningCode::NotConverged,
-            format!(
-                "{} did not converge after {} iterations ({}); the estimate is printed as it \
-                 stands",
-                estimate.method.label(),
-                estimate.iterations,
-                estimate.termination
-            ),
-        ));
+    /// The distance below which a unit is next to a sensor ([`NEAR_SENSOR_FRACTION`] of
+    /// the sensors' spread), and the used units next to a sensor that reports them.
+    fn near_sensor(&self, units: &[UnitDiagnosis]) -> (f64, Vec<NearSensor>) {
+        let sensors = self.sensors;
+        let spread = sensors
+            .iter()
+            .flat_map(|a| {
+                sensors
+                    .iter()
+                    .map(move |b| (a.position - b.position).norm())
+            })
+            .fold(0.0f64, f64::max);
+        let near = NEAR_SENSOR_FRACTION * spread;
+        let mut near_sensor = Vec::new();
+        for (u, d) in units.iter().enumerate() {
+            let (true, Some(fit)) = (d.used, d.fit) else {
+                continue;
+            };
+            for &i in self.sensors_of(u) {
+                let s = &sensors[i as usize];
+                let distance = (fit.position - s.position).norm();
+                if distance < near || distance <= 1e-9 * (1.0 + s.position.norm()) {
+                    let cov = uncertainty::position_covariance(
+                        sensors,
+                        self.sensors_of(u),
+                        &fit.position,
+                        &self.estimate.covariance_rad2,
+                    );
+                    near_sensor.push(NearSensor {
+                        target: self.target_of(u),
+                        at: self.measurements.unit_at(u),
+                        sensor: s.id.clone(),
+                        distance,
+                        position_std: cov.map(|c| c.symmetric_eigenvalues().max().max(0.0).sqrt()),
+                    });
+                }
+            }
+        }
+        (near, near_sensor)
     }
-    let without: Vec<usize> = (0..n).filter(|&i| !estimated[i]).collect();
-    if !without.is_empty() {
-        warnings.push(Warning::new(
-            WarningCode::SensorWithoutData,
-            format!(
-                "sensor(s) {} have no usable measurement (none in a scan seen by three or more \
+
+    /// The warnings: the estimator's own first, then those of the analysis.
+    fn warnings(&self, f: &Findings<'_>) -> Vec<Warning> {
+        let (sensors, estimate) = (self.sensors, self.estimate);
+        let (cost, dof, condition, near) = (f.cost, f.dof, f.condition, f.near);
+        let mut warnings = estimate.warnings.clone();
+        if !estimate.termination.is_converged() {
+            warnings.push(Warning::new(
+                WarningCode::NotConverged,
+                format!(
+                    "{} did not converge after {} iterations ({}); the estimate is printed as it \
+                     stands",
+                    estimate.method.label(),
+                    estimate.iterations,
+                    estimate.termination
+                ),
+            ));
+        }
+        let without: Vec<usize> = (0..sensors.len()).filter(|&i| !self.estimated[i]).collect();
+        if !without.is_empty() {
+            warnings.push(Warning::new(
+                WarningCode::SensorWithoutData,
+                format!(
+                    "sensor(s) {} have no usable measurement (none in a scan seen by three or more \
              sensors): left out, their biases are not estimated",
-                sensor_names(sensors, &without)
-            ),
-        ));
-    }
-    if let Some(p) = chi2_p_value
-        && p < P_VALUE_WARNING
-    {
-        let p = if p > 0.0 {
-            format!("p = {p:.1e}")
-        } else {
-            "p < 1e-300".into()
-        };
-        warnings.push(Warning::new(WarningCode::Chi2High, format!(
-            "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
+                    sensor_names(sensors, &without)
+                ),
+            ));
+        }
+        if let Some(p) = f.chi2_p_value
+            && p < P_VALUE_WARNING
+        {
+            let p = if p > 0.0 {
+                format!("p = {p:.1e}")
+            } else {
+                "p < 1e-300".into()
+            };
+            warnings.push(Warning::new(WarningCode::Chi2High, format!(
+                "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
              for {dof} degrees of freedom, {p}): outliers, a wrong sigma_deg, or a moving \
              sensor (estimate-sigma estimates each sensor's noise from the residuals)"
-        )));
-    }
-    if condition.is_nan() || condition > CONDITION_WARNING {
-        warnings.push(Warning::new(
-            WarningCode::PoorGeometry,
-            format!(
-                "the geometry barely determines the biases: condition number {} of the bias \
+            )));
+        }
+        if condition.is_nan() || condition > CONDITION_WARNING {
+            warnings.push(Warning::new(
+                WarningCode::PoorGeometry,
+                format!(
+                    "the geometry barely determines the biases: condition number {} of the bias \
              information (a warning beyond {CONDITION_WARNING:.0e}); the standard deviations \
              and the biases may be far off",
-                if condition.is_finite() {
-                    format!("{condition:.2e}")
-                } else {
-                    "infinite".into()
-                }
-            ),
-        ));
-    }
-    warnings.extend(large_std_warning(sensors, estimate, &estimated));
-    if let Some(first) = near_sensor.first() {
-        let units_near = {
-            let mut k: Vec<(Option<&String>, &crate::measurements::UnitAt)> = near_sensor
-                .iter()
-                .map(|m| (m.target.as_ref(), &m.at))
-                .collect();
-            k.dedup();
-            k.len()
-        };
-        warnings.push(Warning::new(WarningCode::NearSensor, format!(
-            "{units_near} unit(s) lie within {near:.4} of a sensor that reports them ({} of the \
+                    if condition.is_finite() {
+                        format!("{condition:.2e}")
+                    } else {
+                        "infinite".into()
+                    }
+                ),
+            ));
+        }
+        warnings.extend(large_std_warning(sensors, estimate, &self.estimated));
+        if let Some(first) = f.near_sensor.first() {
+            let units_near = {
+                let mut k: Vec<(Option<&String>, &crate::measurements::UnitAt)> = f
+                    .near_sensor
+                    .iter()
+                    .map(|m| (m.target.as_ref(), &m.at))
+                    .collect();
+                k.dedup();
+                k.len()
+            };
+            warnings.push(Warning::new(WarningCode::NearSensor, format!(
+                "{units_near} unit(s) lie within {near:.4} of a sensor that reports them ({} of the \
              largest distance between sensors; first: {}{} {}, {:.4} from {}): the bearing of \
              a target at its own sensor is undefined; is it the sensor's own platform?",
-            NEAR_SENSOR_FRACTION,
-            first
-                .target
-                .as_ref()
-                .map(|t| format!("target {t} "))
-                .unwrap_or_default(),
-            first.at.key(),
-            first.at,
-            first.distance,
-            first.sensor
-        )));
-    }
-
-    Analysis {
-        diagnostics: Diagnostics {
-            termination: estimate.termination,
-            cost,
-            dof,
-            chi2_p_value,
-            condition_number: condition.is_finite().then_some(condition),
-            per_sensor,
-            outliers,
-            outlier_threshold: threshold,
-            dropped,
-            near_sensor,
-            warnings,
-        },
-        units,
-        residual_rad,
-        sigma_rad_estimated,
-        information_inverse_rad2,
-        leverage,
-        weight,
+                NEAR_SENSOR_FRACTION,
+                first
+                    .target
+                    .as_ref()
+                    .map(|t| format!("target {t} "))
+                    .unwrap_or_default(),
+                first.at.key(),
+                first.at,
+                first.distance,
+                first.sensor
+            )));
+        }
+        warnings
     }
 }
 

@@ -89,15 +89,69 @@ pub(super) fn analyse_motion(
         })
         .collect();
 
-    let named = measurements.has_named_targets();
-    let target_of = |u: usize| {
-        named.then(|| {
-            measurements
-                .target_label(measurements.unit_keys()[u])
-                .to_owned()
-        })
-    };
     let threshold = outlier_threshold(measurements_used);
+    let outliers = outliers(sensors, measurements, &units, &residual_rad, threshold);
+    let dropped = dropped(measurements, &units);
+    let (near, near_sensor) = near_sensor(sensors, measurements, estimate);
+    let warnings = warnings(
+        sensors,
+        estimate,
+        md,
+        &Fit {
+            cost,
+            dof,
+            chi2_p_value,
+            condition,
+        },
+        near,
+        &near_sensor,
+    );
+
+    Analysis {
+        diagnostics: Diagnostics {
+            termination: estimate.termination,
+            cost,
+            dof,
+            chi2_p_value,
+            condition_number: condition.is_finite().then_some(condition),
+            per_sensor,
+            outliers,
+            outlier_threshold: threshold,
+            dropped,
+            near_sensor,
+            warnings,
+        },
+        units,
+        residual_rad,
+        sigma_rad_estimated: None,
+        information_inverse_rad2: if estimate.covariance_rad2.nrows() == n {
+            estimate.covariance_rad2.clone()
+        } else {
+            DMatrix::from_element(n, n, f64::NAN)
+        },
+        leverage: None,
+        weight: vec![1.0; measurements.len()],
+    }
+}
+
+/// Unit `u`'s target label, when the measurements name their targets.
+fn target_of(measurements: &Measurements, u: usize) -> Option<String> {
+    measurements.has_named_targets().then(|| {
+        measurements
+            .target_label(measurements.unit_keys()[u])
+            .to_owned()
+    })
+}
+
+/// The used measurements whose normalised residual is beyond `threshold`, largest first.
+fn outliers(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    units: &[UnitDiagnosis],
+    residual_rad: &[f64],
+    threshold: f64,
+) -> Vec<Outlier> {
+    let offsets = measurements.offsets();
     let mut outliers = Vec::new();
     for (u, d) in units.iter().enumerate() {
         if !d.used {
@@ -109,7 +163,7 @@ pub(super) fn analyse_motion(
             let z = r / s.sigma_rad;
             if z.abs() > threshold {
                 outliers.push(Outlier {
-                    target: target_of(u),
+                    target: target_of(measurements, u),
                     at: measurements.unit_at(u),
                     sensor: s.id.clone(),
                     residual_deg: r.to_degrees(),
@@ -125,6 +179,11 @@ pub(super) fn analyse_motion(
             .total_cmp(&a.normalized_residual.abs())
     });
 
+    outliers
+}
+
+/// The units of the targets left out.
+fn dropped(measurements: &Measurements, units: &[UnitDiagnosis]) -> Dropped {
     let left_out: Vec<usize> = (0..units.len()).filter(|&u| !units[u].used).collect();
     let dropped_measurements: usize = left_out.iter().map(|&u| measurements.unit(u).len()).sum();
     let details: Vec<DroppedGroup> = if left_out.is_empty() {
@@ -136,13 +195,21 @@ pub(super) fn analyse_motion(
             measurements: dropped_measurements,
         }]
     };
-    let dropped = Dropped {
+    Dropped {
         units: left_out.len(),
         measurements: dropped_measurements,
         reasons: details.iter().map(|g| g.reason.clone()).collect(),
         details,
-    };
+    }
+}
 
+/// The distance below which a track position is next to a sensor, and the track positions
+/// next to a sensor that reports them.
+fn near_sensor(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+) -> (f64, Vec<NearSensor>) {
     // Track positions next to a sensor that reports them.
     let spread = sensors
         .iter()
@@ -161,7 +228,7 @@ pub(super) fn analyse_motion(
             let distance = (p - s.position).norm();
             if distance < near {
                 near_sensor.push(NearSensor {
-                    target: target_of(u),
+                    target: target_of(measurements, u),
                     at: measurements.unit_at(u),
                     sensor: s.id.clone(),
                     distance,
@@ -171,6 +238,33 @@ pub(super) fn analyse_motion(
         }
     }
 
+    (near, near_sensor)
+}
+
+/// The fit's figures the warnings speak of.
+struct Fit {
+    cost: f64,
+    dof: i64,
+    chi2_p_value: Option<f64>,
+    condition: f64,
+}
+
+/// The warnings: the estimator's own first, then those of the analysis.
+fn warnings(
+    sensors: &[Sensor],
+    estimate: &Estimate,
+    md: &MotionDetails,
+    fit: &Fit,
+    near: f64,
+    near_sensor: &[NearSensor],
+) -> Vec<Warning> {
+    let Fit {
+        cost,
+        dof,
+        chi2_p_value,
+        condition,
+    } = *fit;
+    let n = sensors.len();
     let mut warnings = estimate.warnings.clone();
     if !estimate.termination.is_converged() {
         warnings.push(Warning::new(
@@ -238,30 +332,5 @@ pub(super) fn analyse_motion(
             ),
         ));
     }
-
-    Analysis {
-        diagnostics: Diagnostics {
-            termination: estimate.termination,
-            cost,
-            dof,
-            chi2_p_value,
-            condition_number: condition.is_finite().then_some(condition),
-            per_sensor,
-            outliers,
-            outlier_threshold: threshold,
-            dropped,
-            near_sensor,
-            warnings,
-        },
-        units,
-        residual_rad,
-        sigma_rad_estimated: None,
-        information_inverse_rad2: if estimate.covariance_rad2.nrows() == n {
-            estimate.covariance_rad2.clone()
-        } else {
-            DMatrix::from_element(n, n, f64::NAN)
-        },
-        leverage: None,
-        weight: vec![1.0; measurements.len()],
-    }
+    warnings
 }

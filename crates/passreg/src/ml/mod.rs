@@ -63,57 +63,35 @@
 //! |---|---|
 //! | `config.rs` | [`MlConfig`], checked by [`Config::check`](crate::Config::check) |
 //! | `block.rs` | the `NuisanceBlocks` trait: what the solver needs of a kind of nuisance unknown |
-//! | `unit_position.rs` | the per-unit position block and its kernels (fixed-size for 3–5 measurements, one code) |
-//! | `start.rs` | start positions and the two-stage decision |
 //! | `evaluate.rs` | passes over chunks of blocks, sequential or parallel, and the FMA dispatch |
 //! | `solver.rs` | the Levenberg–Marquardt state machine on the reduced bias system |
 //! | `globals.rs` | the global unknowns as blocks (`GlobalBlock`): azimuth biases, clock offsets; their tolerances, scales, `V`, prior |
 //! | `fma.rs` | the run-time detection of fused multiply–add (the residual and `mul_add` are [`crate::measurement_model`]'s) |
-//! | `projection.rs` | variable projection of units near a sensor, and their polish after convergence |
-//! | `search.rs` | the global search: when it runs, its candidates, the choice, restarts, large data |
-//! | `global.rs` | the grid over two sensors' biases that gives the candidates |
-//! //! | `motion_build.rs` | the track blocks from the measurements: known tracks interpolated, targets with too little data left out, the clock-offset index |
-//! | `motion_estimate.rs` | the estimate with a motion model: starts, the solver and its restarts, the covariance |
-//! | `motion_result.rs` | the estimate's result from the solution: offsets, positions, [`MotionDetails`](crate::motion::MotionDetails) |
-//! | `motion_information.rs` | the information at the truth, for the bound with a motion model |
-//! | `track.rs`, `track_ncv.rs`, `track_known.rs`, `mat4.rs` | a target's track as a nuisance block: CV, known, NCV (O(T) elimination), uncertain known positions, 4×4 kernels |
-//! | `motion_residuals.rs` | every row's residual at a motion estimate (for the diagnostics) |
-//! | `motion_start.rs`, `motion_tracks.rs` | the start of the tracks, the smoothed tracks with their stds |
+//! | `per_unit/` | the per-unit position blocks (`position.rs`: the block and its kernels, fixed-size for 3–5 measurements), their starts and the two-stage decision (`start.rs`), variable projection of units near a sensor (`projection.rs`) |
+//! | `search/` | the global search: when it runs, its candidates, the choice, restarts, large data (`mod.rs`); the grid over two sensors' biases that gives the candidates (`grid.rs`) |
+//! | `motion/` | the estimate with a motion model: the track blocks (`build.rs`, `track.rs` CV, `ncv.rs`, `known.rs`, `mat4.rs`), the estimate (`estimate.rs`, `start.rs`), its result (`result.rs`, `tracks.rs`, `residuals.rs`), the information at the truth for the bound (`information.rs`) |
 
 mod block;
 mod config;
 mod evaluate;
 mod fma;
-mod global;
 mod globals;
-mod mat4;
-mod motion_build;
-mod motion_estimate;
-mod motion_information;
-mod motion_residuals;
-mod motion_result;
-mod motion_start;
-mod motion_tracks;
-mod projection;
+mod motion;
+mod per_unit;
 mod search;
 mod solver;
-mod start;
-mod track;
-mod track_known;
-mod track_ncv;
-mod unit_position;
 
 pub use config::MlConfig;
-pub(crate) use motion_build::global_names;
-pub(crate) use motion_information::information_at_truth;
+pub(crate) use motion::build::global_names;
+pub(crate) use motion::information::information_at_truth;
+pub use per_unit::position::CHUNK_UNITS;
+pub use per_unit::start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY, UNRELIABLE_MAX_SHARE};
 pub use search::{
     AMBIGUITY_CHI2, DISTINCT_MIN_DEG, GLOBAL_SEARCH_P_VALUE, POORLY_DETERMINED,
     RESTART_AFTER_ITERATIONS, RESTARTS, WEAK_CONDITION, WEAK_DIRECTION_STEPS_DEG,
     WEAK_SEARCH_MAX_UNITS,
 };
 pub use solver::NEWTON_MAX_STEP_RAD;
-pub use start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY, UNRELIABLE_MAX_SHARE};
-pub use unit_position::CHUNK_UNITS;
 
 use nalgebra::{DVector, Vector2};
 
@@ -127,9 +105,9 @@ use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
 use evaluate::Evaluator;
 use globals::{AzimuthBiases, Globals};
+use per_unit::position::{UnitPositions, UnitState};
+use per_unit::start::{Start, fill_missing_starts, needs_two_stages};
 use search::{plausible, weakly_determined};
-use start::{Start, fill_missing_starts, needs_two_stages};
-use unit_position::{UnitPositions, UnitState};
 
 /// The exact maximum-likelihood estimator (method `ml`). See the [module](self) docs.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -235,7 +213,7 @@ impl Estimator for MlEstimator {
     /// [`crate::robust::Robust`].)
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         if self.config.motion.is_active() {
-            return motion_estimate::estimate(&self.config, sensors, measurements);
+            return motion::estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
         let initial = self.config.initial_bias_rad.as_deref();

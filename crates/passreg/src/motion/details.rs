@@ -47,9 +47,9 @@ pub struct MotionDetails {
     pub tracks: Vec<TrackPoint>,
     /// Per measurement row (in the order of the measurements): its residual at the
     /// estimate, `wrap(z − β_i − h_i(p(t − δ_i)))`, radians; `NaN` for rows of targets left
-    /// out (`motion_residuals.rs`).
+    /// out (`ml/motion/residuals.rs`).
     pub residual_rad: Vec<f64>,
     /// Per NCV target used: the first unit of each of its states (units closer in time
-    /// than the merge window share a state, `track_ncv.rs`); empty for the other targets.
+    /// than the merge window share a state, `ml/motion/ncv.rs`); empty for the other targets.
     pub ncv_states: Vec<Vec<usize>>,
 }

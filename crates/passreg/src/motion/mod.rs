@@ -5,7 +5,7 @@
 //!
 //! These are the types of the problem, not of an estimator: the readers (`io`), the bound and
 //! the estimators all use them, and this module imports none of those. The estimate with a
-//! motion model is exact ML's (`ml/motion_estimate.rs`).
+//! motion model is exact ML's (`ml/motion/estimate.rs`).
 
 mod details;
 mod known;

@@ -5,8 +5,8 @@
 
 use super::block::{Flags, NuisanceBlocks, Sums, Trial};
 use super::evaluate::Evaluator;
-use super::start::{Start, needs_two_stages};
-use super::unit_position::{UnitPositions, UnitState, UnitSums};
+use super::per_unit::position::{UnitPositions, UnitState, UnitSums};
+use super::per_unit::start::{Start, needs_two_stages};
 use super::*;
 use crate::angle::wrap_pi;
 use crate::config::Config;

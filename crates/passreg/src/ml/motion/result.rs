@@ -1,7 +1,7 @@
 //! The [`Estimate`] of exact ML with a motion model from the solver's solution (math.md
 //! §11): the biases and their covariance, the clock offsets with their standard deviations
 //! ("Clock offsets"), every unit's position on its target's track, the smoothed tracks
-//! ("Tracks out", `motion_tracks.rs`), every row's residual (`motion_residuals.rs`) and the
+//! ("Tracks out", `tracks.rs`), every row's residual (`residuals.rs`) and the
 //! [`MotionDetails`]; and the position of a CV or NCV state at a time.
 
 // Matrix kernels read best with explicit indices (rows, columns, sensors).
@@ -9,12 +9,12 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::mat4::V4;
-use super::solver::Solution;
-use super::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
 use crate::estimator::{Estimate, Method, MethodDetails, MlDetails};
 use crate::geometry::Point;
 use crate::measurements::Measurements;
+use crate::ml::motion::mat4::V4;
+use crate::ml::motion::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
+use crate::ml::solver::Solution;
 use crate::motion::{MotionConfig, MotionDetails};
 use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
@@ -83,11 +83,11 @@ pub(crate) fn estimate_of(
         }
     }
     let track_points = if mc.tracks {
-        super::motion_tracks::smoothed(tracks, &sol.states, &cov_g)
+        crate::ml::motion::tracks::smoothed(tracks, &sol.states, &cov_g)
     } else {
         Vec::new()
     };
-    let residual_rad = super::motion_residuals::row_residuals(
+    let residual_rad = crate::ml::motion::residuals::row_residuals(
         tracks,
         &sol.states,
         sol.beta.as_slice(),

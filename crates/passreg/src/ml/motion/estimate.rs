@@ -1,20 +1,20 @@
 //! The estimate of exact ML with a motion model (math.md §11): the checks, the track blocks,
 //! the start (β₀ from the per-scan estimate, or for NCV without scans from a CV estimate;
 //! math.md §11 "Start"), the Levenberg–Marquardt solver over the track blocks with its
-//! restarts, and the covariance of the global unknowns; `motion_result.rs` turns the
+//! restarts, and the covariance of the global unknowns; `result.rs` turns the
 //! solution into the [`Estimate`].
 
-use super::evaluate::Evaluator;
-use super::globals::{AzimuthBiases, ClockOffsets, Globals, MAX_BEARING_RATE};
-use super::motion_build::{build_tracks, global_names, offsets_of};
-use super::track::TrackState;
-use super::{MlConfig, MlEstimator, solver};
 use crate::config::invalid;
 use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, MethodDetails, Termination};
 use crate::geometry::Point;
 use crate::information::covariance_from_information;
 use crate::measurements::Measurements;
+use crate::ml::evaluate::Evaluator;
+use crate::ml::globals::{AzimuthBiases, ClockOffsets, Globals, MAX_BEARING_RATE};
+use crate::ml::motion::build::{build_tracks, global_names, offsets_of};
+use crate::ml::motion::track::TrackState;
+use crate::ml::{MlConfig, MlEstimator, solver};
 use crate::motion::{Motion, MotionConfig, MotionDetails};
 use crate::sensor::{Sensor, validate_sensors};
 
@@ -42,7 +42,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     // The start (math.md §11): β₀, then every target fitted alone at β₀; a target whose
     // bearings do not determine its track is left out.
     let (mut beta0, mut start_positions) =
-        super::motion_start::start_biases(cfg, sensors, m, &tracks);
+        crate::ml::motion::start::start_biases(cfg, sensors, m, &tracks);
     if mc.motion == Motion::Ncv && start_positions.is_none() {
         // No per-scan estimate: the CV estimate starts NCV (math.md §11, "Start").
         if let Some((b, p)) = cv_start(cfg, sensors, m) {
@@ -55,12 +55,12 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     for j in 0..tracks.targets.len() {
         let from_positions = start_positions
             .as_deref()
-            .and_then(|p| super::motion_start::start_from_positions(&mut tracks, j, p));
+            .and_then(|p| crate::ml::motion::start::start_from_positions(&mut tracks, j, p));
         // Starts from the pseudo-linear fit are refined at β₀ before the joint iteration;
         // those from an estimate's positions are already next to it.
         let refine = from_positions.is_none();
-        let start =
-            from_positions.or_else(|| super::motion_start::start_state(&mut tracks, j, &beta0));
+        let start = from_positions
+            .or_else(|| crate::ml::motion::start::start_state(&mut tracks, j, &beta0));
         match start {
             Some(s) => {
                 starts.push((s, refine));
@@ -108,7 +108,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         use rayon::prelude::*;
         let go = |(st, &r): (&mut TrackState, &bool)| {
             if r {
-                super::motion_start::refine_at_fixed_biases(&tracks, st, &rows)
+                crate::ml::motion::start::refine_at_fixed_biases(&tracks, st, &rows)
             }
         };
         if parallel {
@@ -175,7 +175,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     }
     let cov_g =
         covariance_from_information(&sol.information, &names, cfg.min_reciprocal_condition)?;
-    Ok(super::motion_result::estimate_of(
+    Ok(crate::ml::motion::result::estimate_of(
         mc, sensors, m, &tracks, sol, cov_g, &offset_of, dropped,
     ))
 }

@@ -21,8 +21,8 @@
 //! by more than [`DISTINCT_DEG`], are the candidates; the estimator iterates from each and
 //! keeps the lowest cost.
 
-use super::unit_position::UnitPositions;
 use crate::angle::wrap_pi;
+use crate::ml::per_unit::position::UnitPositions;
 
 /// Grid step of the search, degrees: the candidates are within half of it of the best grid
 /// point, well inside the basin of the iteration (which converges from errors of several

@@ -11,13 +11,13 @@
 
 use nalgebra::Vector2;
 
-use super::block::{Flags, NuisanceBlocks, Sums, Trial};
-use super::projection::PROJECT_DECREMENT;
 use crate::geometry::Point;
 use crate::information::{SensorTable, Sym2, inverse_psd, reduce_unit_with};
 use crate::measurement_model::fma::mul_add;
 use crate::measurement_model::{MeasurementModel, PlanarAzimuth};
 use crate::measurements::Measurements;
+use crate::ml::block::{Flags, NuisanceBlocks, Sums, Trial};
+use crate::ml::per_unit::projection::PROJECT_DECREMENT;
 use crate::sensor::Sensor;
 
 /// Units per chunk of work. Chunk boundaries depend only on this constant, never on the

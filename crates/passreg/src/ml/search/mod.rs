@@ -1,22 +1,24 @@
 //! The global search of exact ML (math.md §9, "Global start"): when the iteration from the
 //! usual start is doubtful (not converged, an implausible fit, weakly determined biases),
-//! the candidates of the grid search (`global.rs`) and of the least determined direction
+//! the candidates of the grid search (`grid.rs`) and of the least determined direction
 //! are iterated and the lowest cost wins; a distinct rival of nearly the same cost is a
 //! warning. Slow convergences are restarted from their biases with fresh positions, and
 //! on large data the search runs on a sample of the units.
 
-use super::unit_position::UnitPositions;
-use super::{MlEstimator, finish};
+mod grid;
+
 use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, MethodDetails};
 use crate::measurements::Measurements;
+use crate::ml::per_unit::position::UnitPositions;
+use crate::ml::{MlEstimator, finish};
 use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
 
 impl MlEstimator {
     /// The global search after a doubtful `first` (see the module docs); the estimate is
     /// returned wrapped.
-    pub(super) fn global_search(
+    pub(in crate::ml) fn global_search(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
@@ -211,7 +213,7 @@ impl MlEstimator {
     /// their own, on data of up to [`WEAK_SEARCH_MAX_UNITS`] units (beyond, a unit's pull on
     /// the biases is small and a second solve costly), once more from the biases reached with every unit's position
     /// triangulated afresh; the lower cost is kept (the iterations of both are counted).
-    pub(super) fn iterate_restarted(
+    pub(in crate::ml) fn iterate_restarted(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
@@ -261,7 +263,7 @@ pub const DISTINCT_MIN_DEG: f64 = 0.05;
 /// Whether the biases of `e` are weakly determined: the scaled condition number of their
 /// information exceeds [`WEAK_CONDITION`]. Such geometries (nearly collinear sensors, short
 /// tracks) can have several optima of similar cost, which the global search looks for.
-pub(super) fn weakly_determined(e: &Estimate) -> bool {
+pub(in crate::ml) fn weakly_determined(e: &Estimate) -> bool {
     match &e.details {
         MethodDetails::Ml(d) => d.condition_number.is_nan() || d.condition_number > WEAK_CONDITION,
         MethodDetails::Mlr(_) => false,
@@ -330,7 +332,7 @@ pub const AMBIGUITY_CHI2: f64 = 9.0;
 /// Whether the cost of `e` is plausible for its degrees of freedom
 /// (`measurements used − 2 · units used − n`): its χ² p-value is at least
 /// [`GLOBAL_SEARCH_P_VALUE`] (or there is no degree of freedom to judge by).
-pub(super) fn plausible(e: &Estimate) -> bool {
+pub(in crate::ml) fn plausible(e: &Estimate) -> bool {
     let dof = e.measurements_used as f64 - 2.0 * e.units_used as f64 - e.bias_rad.len() as f64;
     match e.cost {
         Some(cost) if dof > 0.0 => crate::stats::chi_square_sf(cost, dof) >= GLOBAL_SEARCH_P_VALUE,

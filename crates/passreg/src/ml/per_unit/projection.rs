@@ -3,17 +3,17 @@
 //! solved for at the trial biases ([`UnitPositions::project`]), and after convergence the
 //! units next to a sensor, whose cost is multimodal there, are re-solved from every pair's
 //! intersection ([`UnitPositions::polish`]). Rare, so kept out of the kernels of
-//! [`super::unit_position`].
+//! [`crate::ml::per_unit::position`].
 
-use super::unit_position::{UnitPositions, UnitState, UnitSums};
 use crate::geometry::Point;
 use crate::information::inverse_psd;
 use crate::measurement_model::MeasurementModel;
+use crate::ml::per_unit::position::{UnitPositions, UnitState, UnitSums};
 
 /// Newton decrement (predicted decrease of the cost, in squared normalised residuals) above
 /// which a unit's position is solved for at the biases of the evaluation (variable
-/// projection, see [`super::block::Flags::project`]).
-pub(super) const PROJECT_DECREMENT: f64 = 1.0;
+/// projection, see [`crate::ml::block::Flags::project`]).
+pub(in crate::ml) const PROJECT_DECREMENT: f64 = 1.0;
 /// The inner iteration of a projected unit stops when its decrement is below this.
 const PROJECT_TOLERANCE: f64 = 1e-10;
 /// Most inner steps of a projected unit.
@@ -44,7 +44,7 @@ const NEAR_RATIO: f64 = 0.05;
 const POLISH_GAIN: f64 = 1e-6;
 
 impl<M: MeasurementModel> UnitPositions<'_, M> {
-    /// Variable projection of one unit ([`super::block::Flags::project`]): its position is far from its
+    /// Variable projection of one unit ([`crate::ml::block::Flags::project`]): its position is far from its
     /// optimum at the biases of `rows` (its own Gauss–Newton step would lower its cost by
     /// more than [`PROJECT_DECREMENT`]), so it is solved for at these biases
     /// ([`Self::descend`]) from where it was before the back-substitution (`anchor`, the
@@ -53,7 +53,7 @@ impl<M: MeasurementModel> UnitPositions<'_, M> {
     /// of the kernel.
     #[cold]
     #[inline(never)]
-    pub(super) fn project<const F: bool>(
+    pub(in crate::ml) fn project<const F: bool>(
         &self,
         anchor: Point,
         sens: &[u32],

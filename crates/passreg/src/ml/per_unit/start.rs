@@ -5,10 +5,10 @@
 use nalgebra::Vector2;
 use rayon::prelude::*;
 
-use super::unit_position::{CHUNK_UNITS, UnitPositions};
 use crate::geometry::{Point, SINGULAR_SIN, cross};
 use crate::measurement_model::MeasurementModel;
 use crate::measurements::Measurements;
+use crate::ml::per_unit::position::{CHUNK_UNITS, UnitPositions};
 
 /// Largest relative sensitivity `κ = √(r_a² + r_b²) / (|sin γ| · min(r_a, r_b))` of a
 /// unit's start (the intersection of its widest pair of bearing lines, ranges `r_a`, `r_b`,
@@ -29,7 +29,7 @@ pub const STAGE1_STEP_TOLERANCE_RAD: f64 = 1e-6;
 
 /// A unit's start: the intersection of its widest pair of bearing lines.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Start {
+pub(in crate::ml) struct Start {
     /// The start position.
     pub x: Point,
     /// Its relative sensitivity `κ` (see [`START_MAX_SENSITIVITY`]).
@@ -209,7 +209,7 @@ impl<Mm: MeasurementModel> UnitPositions<'_, Mm> {
 /// Whether the units with unreliable starts (`κ >` [`START_MAX_SENSITIVITY`]) hold more
 /// than [`UNRELIABLE_MAX_SHARE`] of the start information, so that the estimator takes two
 /// stages (see the module docs).
-pub(super) fn needs_two_stages(starts: &[Option<Start>]) -> bool {
+pub(in crate::ml) fn needs_two_stages(starts: &[Option<Start>]) -> bool {
     let (mut unreliable, mut total) = (0.0, 0.0);
     for s in starts.iter().flatten() {
         total += s.weight;
@@ -223,7 +223,11 @@ pub(super) fn needs_two_stages(starts: &[Option<Start>]) -> bool {
 /// Gives every unit without a start the start of the nearest unit of the same target that
 /// has one: the previous one in scan order, else the next one.
 #[allow(clippy::needless_range_loop)]
-pub(super) fn fill_missing_starts(m: &Measurements, units: &[u32], starts: &mut [Option<Point>]) {
+pub(in crate::ml) fn fill_missing_starts(
+    m: &Measurements,
+    units: &[u32],
+    starts: &mut [Option<Point>],
+) {
     let keys = m.unit_keys();
     let target = |j: usize| keys[units[j] as usize].target;
     let mut last: Option<(u32, Point)> = None;

@@ -17,12 +17,12 @@
 
 use nalgebra::DMatrix;
 
-use super::block::NuisanceBlocks;
-use super::block::{Flags, Sums};
-use super::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
-use super::motion_result::cv_at;
-use super::track::{TrackKind, TrackState, Tracks};
 use crate::measurement_model::AzimuthRow;
+use crate::ml::block::NuisanceBlocks;
+use crate::ml::block::{Flags, Sums};
+use crate::ml::motion::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
+use crate::ml::motion::result::cv_at;
+use crate::ml::motion::track::{TrackKind, TrackState, Tracks};
 use crate::motion::TrackPoint;
 
 /// `Aᵀ B A`-style products on 4×4 arrays.

@@ -1,5 +1,5 @@
 //! A target's track as a nuisance block (math.md §11): the four constant-velocity unknowns
-//! of a target (`cv`), its states at its measurement times (`ncv`, in `track_ncv.rs`), or
+//! of a target (`cv`), its states at its measurement times (`ncv`, in `ncv.rs`), or
 //! nothing at all for a target whose positions are known. One block is one target.
 //!
 //! The global unknowns the solver steps are the biases and, with clock offsets, the
@@ -16,18 +16,18 @@
 
 use std::ops::Range;
 
-use super::block::{Flags, NuisanceBlocks, Sums, Trial};
-use super::mat4::{M4, V4, ZERO4, dot, inverse_spd, mul_vec};
-use super::track_ncv::NcvWork;
 use crate::information::SensorTable;
 use crate::measurement_model::fma::mul_add;
 use crate::measurement_model::{AzimuthRow, MeasurementModel, PlanarAzimuth};
+use crate::ml::block::{Flags, NuisanceBlocks, Sums, Trial};
+use crate::ml::motion::mat4::{M4, V4, ZERO4, dot, inverse_spd, mul_vec};
+use crate::ml::motion::ncv::NcvWork;
 
 /// No offset index: the sensor's clock is the reference (or offsets are not estimated).
 pub(crate) const NO_OFFSET: u32 = u32::MAX;
 
 /// Smallest `det(U − Q) / det(U)` (per 2×2 position block) for which a Newton block is used,
-/// as for the per-unit position (`unit_position.rs`).
+/// as for the per-unit position (`per_unit/position.rs`).
 pub(crate) const NEWTON_MIN_DETERMINANT: f64 = 0.25;
 
 /// How a target moves.
@@ -43,7 +43,7 @@ pub(crate) enum TrackKind {
     /// Positions known at every row's time ([`Tracks::known`]).
     Known,
     /// Positions known with an uncertainty ([`Tracks::known_std`]): a 2-D position per
-    /// unit with the Gaussian prior `N(p_known, diag(std²))` (`track_known.rs`).
+    /// unit with the Gaussian prior `N(p_known, diag(std²))` (`known.rs`).
     KnownStd,
 }
 
@@ -58,7 +58,7 @@ pub(crate) struct TargetTrack {
     pub t0: f64,
     /// NCV: the first unit of each state, then the end of the units (`states + 1`
     /// entries); empty otherwise. A state holds the units within the merge window of its
-    /// first unit (see `track_ncv.rs`).
+    /// first unit (see `ncv.rs`).
     pub state_first: Vec<u32>,
     /// NCV: the time of each state (its first unit's), seconds.
     pub state_time: Vec<f64>,
@@ -483,7 +483,7 @@ impl<'a> Tracks<'a> {
 
 /// The determinant of a 4×4 matrix (by its Cholesky factor when positive definite).
 fn det4(a: &M4) -> Option<f64> {
-    let l = super::mat4::cholesky(a)?;
+    let l = crate::ml::motion::mat4::cholesky(a)?;
     Some((l[0][0] * l[1][1] * l[2][2] * l[3][3]).powi(2))
 }
 

@@ -32,11 +32,13 @@
 // Matrix kernels read best with explicit indices (rows, columns, sensors).
 #![allow(clippy::needless_range_loop)]
 
-use super::block::{Flags, Sums, Trial};
-use super::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
-use super::track::{NEWTON_MIN_DETERMINANT, TargetTrack, TrackState, TrackWork, Tracks, bearing};
 use crate::geometry::offset_jacobian;
 use crate::measurement_model::AzimuthRow;
+use crate::ml::block::{Flags, Sums, Trial};
+use crate::ml::motion::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
+use crate::ml::motion::track::{
+    NEWTON_MIN_DETERMINANT, TargetTrack, TrackState, TrackWork, Tracks, bearing,
+};
 
 /// The largest ratio `R` of the prior's information over a step, `12/(qΔ³)`, to the
 /// largest bearing information `w/ρ²` of a target: closer times share a state (see the
@@ -245,7 +247,7 @@ impl Tracks<'_> {
             }
             if pass.newton && all_at_state {
                 // The exact Hessian's position block U − Q (θ = atan2(Δx, Δy), q11 = −q00),
-                // when it stays safely positive definite, as for a unit (unit_position.rs).
+                // when it stays safely positive definite, as for a unit (per_unit/position.rs).
                 let (a, b, c) = (u[0][0], u[0][2], u[2][2]);
                 let (an, bn, cn) = (a - q00, b - q01, c + q00);
                 if an > 0.0 && an * cn - bn * bn > NEWTON_MIN_DETERMINANT * (a * c - b * b) {
@@ -366,7 +368,7 @@ impl Tracks<'_> {
         true
     }
 
-    /// [`NuisanceBlocks::settle`](super::block::NuisanceBlocks::settle) of an NCV target.
+    /// [`NuisanceBlocks::settle`](crate::ml::block::NuisanceBlocks::settle) of an NCV target.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn settle_ncv<const F: bool>(

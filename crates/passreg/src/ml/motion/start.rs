@@ -9,16 +9,18 @@
 // Matrix kernels read best with explicit indices (rows, columns, sensors).
 #![allow(clippy::needless_range_loop)]
 
-use super::MlConfig;
-use super::block::{Flags, NuisanceBlocks, Sums, Trial};
-use super::mat4::{M4, V4, ZERO4, cholesky, dot, inverse_spd, mul_vec, solve_lower, solve_lower_t};
-use super::track::{TrackKind, TrackState, Tracks};
-use super::track_ncv::{group_states, merge_window, prior_blocks};
 use crate::Point;
 use crate::angle::wrap_pi;
 use crate::geometry::azimuth;
 use crate::measurement_model::AzimuthRow;
 use crate::measurements::Measurements;
+use crate::ml::MlConfig;
+use crate::ml::block::{Flags, NuisanceBlocks, Sums, Trial};
+use crate::ml::motion::mat4::{
+    M4, V4, ZERO4, cholesky, dot, inverse_spd, mul_vec, solve_lower, solve_lower_t,
+};
+use crate::ml::motion::ncv::{group_states, merge_window, prior_blocks};
+use crate::ml::motion::track::{TrackKind, TrackState, Tracks};
 use crate::sensor::Sensor;
 
 /// Reweighted fits after the first.
@@ -36,7 +38,7 @@ pub(crate) fn start_biases(
 ) -> (Vec<f64>, Option<Vec<Option<Point>>>) {
     let n = sensors.len();
     let scan = if n >= 3 && m.units().any(|u| u.len() >= 3) {
-        super::motion_estimate::per_scan_start(cfg, sensors, m)
+        crate::ml::motion::estimate::per_scan_start(cfg, sensors, m)
     } else {
         None
     };
@@ -163,7 +165,7 @@ fn cv_pseudo_linear(
 
 /// Groups NCV target `j`'s units into states by the merge window of each state's first
 /// unit, from its largest bearing information at the positions `pos(unit)` (see
-/// `track_ncv.rs`).
+/// `ncv.rs`).
 pub(crate) fn merge_ncv_states(
     tracks: &mut Tracks<'_>,
     j: usize,
@@ -225,7 +227,7 @@ pub(crate) fn start_state(tracks: &mut Tracks<'_>, j: usize, beta: &[f64]) -> Op
             let before = tracks.targets[j].n_states();
             let tj = tracks.targets[j].clone();
             merge_ncv_states(tracks, j, q, &|u| {
-                let (sk, tau) = super::motion_result::ncv_state_of(&tj, &times, &s, u);
+                let (sk, tau) = crate::ml::motion::result::ncv_state_of(&tj, &times, &s, u);
                 Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
             });
             if tracks.targets[j].n_states() == before

@@ -13,10 +13,10 @@
 // Matrix kernels read best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use super::block::{Flags, Sums, Trial};
-use super::track::{TrackState, Tracks, bearing};
 use crate::geometry::offset_jacobian;
 use crate::measurement_model::AzimuthRow;
+use crate::ml::block::{Flags, Sums, Trial};
+use crate::ml::motion::track::{TrackState, Tracks, bearing};
 
 /// One unit's block at the state: `U` (upper triangle `[u00, u01, u11]`), `g`, cost.
 struct UnitBlock {
@@ -113,7 +113,7 @@ impl Tracks<'_> {
         }
     }
 
-    /// [`NuisanceBlocks::settle`](super::block::NuisanceBlocks::settle) of an uncertain
+    /// [`NuisanceBlocks::settle`](crate::ml::block::NuisanceBlocks::settle) of an uncertain
     /// known target (Gauss–Newton blocks).
     pub(crate) fn settle_known_std<const F: bool>(
         &self,

@@ -4,12 +4,12 @@
 //! target's times), the targets with too little data left out, and the index of every
 //! sensor's clock offset ("Clock offsets").
 
-use super::track::{NO_OFFSET, TargetTrack, TrackKind, Tracks};
-use super::track_ncv::group_states;
 use crate::config::invalid;
 use crate::error::{Error, Result};
 use crate::information::SensorTable;
 use crate::measurements::Measurements;
+use crate::ml::motion::ncv::group_states;
+use crate::ml::motion::track::{NO_OFFSET, TargetTrack, TrackKind, Tracks};
 use crate::motion::{Motion, MotionConfig, TimeKey};
 use crate::sensor::Sensor;
 
@@ -198,7 +198,7 @@ pub(crate) fn build_tracks<'a>(
         };
         if enough {
             let t0 = units.clone().map(|k| times[k]).sum::<f64>() / units.len() as f64;
-            // NCV: one state per unit until the start merges close times (track_ncv.rs).
+            // NCV: one state per unit until the start merges close times (ncv.rs).
             let (state_first, state_time) = match kind {
                 TrackKind::Ncv { .. } => group_states(&times[units.clone()], units.start, &[]),
                 _ => (Vec::new(), Vec::new()),

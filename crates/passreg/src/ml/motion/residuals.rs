@@ -4,11 +4,11 @@
 //! as the solver evaluates it. The diagnostics (outliers, per-sensor residuals,
 //! `--registered`) read these instead of re-fitting a position per unit.
 
-use super::motion_result::ncv_state_of;
-use super::track::{NO_OFFSET, TrackKind, TrackState, Tracks};
 use crate::angle::wrap_pi;
 use crate::geometry::{Point, azimuth};
 use crate::measurements::Measurements;
+use crate::ml::motion::result::ncv_state_of;
+use crate::ml::motion::track::{NO_OFFSET, TrackKind, TrackState, Tracks};
 use crate::sensor::Sensor;
 
 /// Per measurement row of `m` (in the order of the measurements): its residual at the

@@ -3,6 +3,7 @@
 
 use std::fmt::Write as _;
 
+use passreg::diagnostics::Diagnostics;
 use passreg::report::EstimateReport;
 
 /// Entries of a list shown in text before it is summarised.
@@ -38,6 +39,21 @@ fn unit_label(target: Option<&str>, at: &passreg::UnitAt) -> String {
 /// The text report.
 pub fn render(r: &EstimateReport) -> String {
     let mut out = String::new();
+    write_head(&mut out, r);
+    write_sensors(&mut out, r);
+    write_scan_lists(&mut out, r);
+    write_fit(&mut out, &r.diagnostics);
+    write_findings(&mut out, &r.diagnostics);
+    let _ = writeln!(
+        out,
+        "timings: read {:.6} s, solve {:.6} s",
+        r.timings.read_s, r.timings.solve_s
+    );
+    out
+}
+
+/// The first two lines: method, convergence, settings; units and measurements used.
+fn write_head(out: &mut String, r: &EstimateReport) {
     let d = &r.diagnostics;
     let mut head = format!(
         "method {} ({}), {}, {} iterations",
@@ -70,6 +86,10 @@ pub fn render(r: &EstimateReport) -> String {
         "{} units, {} measurements used",
         r.units_used, r.measurements_used
     );
+}
+
+/// The table of sensors: bias, std, and the optional columns.
+fn write_sensors(out: &mut String, r: &EstimateReport) {
     let truth = r.sensors.iter().any(|s| s.true_bias_deg.is_some());
     let sigma = r.sensors.iter().any(|s| s.sigma_deg_estimated.is_some());
     let offsets = r.sensors.iter().any(|s| s.time_offset_s.is_some());
@@ -113,6 +133,10 @@ pub fn render(r: &EstimateReport) -> String {
         }
         out.push('\n');
     }
+}
+
+/// The sensors without data, the substituted and the skipped units.
+fn write_scan_lists(out: &mut String, r: &EstimateReport) {
     if !r.sensors_without_data.is_empty() {
         let _ = writeln!(
             out,
@@ -141,8 +165,10 @@ pub fn render(r: &EstimateReport) -> String {
             let _ = writeln!(out, "{name} ({}): {}", items.len(), summarised(&items));
         }
     }
+}
 
-    // Diagnostics.
+/// The fit (cost, dof, p-value, condition number) and the residuals per sensor.
+fn write_fit(out: &mut String, d: &Diagnostics) {
     let _ = writeln!(
         out,
         "fit: cost {:.2} for {} degrees of freedom, chi2 p-value {}; condition number {}",
@@ -174,6 +200,10 @@ pub fn render(r: &EstimateReport) -> String {
             number(s.normalized_rms, 3)
         );
     }
+}
+
+/// Outliers, what was dropped, units next to a sensor, warnings.
+fn write_findings(out: &mut String, d: &Diagnostics) {
     let outliers: Vec<String> = d
         .outliers
         .iter()
@@ -231,10 +261,4 @@ pub fn render(r: &EstimateReport) -> String {
             let _ = writeln!(out, "  - {w}");
         }
     }
-    let _ = writeln!(
-        out,
-        "timings: read {:.6} s, solve {:.6} s",
-        r.timings.read_s, r.timings.solve_s
-    );
-    out
 }

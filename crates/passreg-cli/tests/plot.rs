@@ -133,9 +133,17 @@ fn reads_reports_written_before_the_report_types_were_deserialisable() {
         let text = std::fs::read_to_string(old_report(name)).unwrap();
         let report: passreg::report::EstimateReport =
             serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
-        // Every field is read: written again, the report is the same JSON.
-        let again = serde_json::to_value(&report).unwrap();
+        // Every field is read: written again, the report is the same JSON, with the codes
+        // of its warnings added ("unclassified": the report predates the codes).
+        let mut again = serde_json::to_value(&report).unwrap();
         let original: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let diagnostics = again["diagnostics"].as_object_mut().unwrap();
+        let codes = diagnostics.remove("warning_codes").unwrap();
+        let n = original["diagnostics"]["warnings"]
+            .as_array()
+            .unwrap()
+            .len();
+        assert_eq!(codes, serde_json::json!(vec!["unclassified"; n]), "{name}");
         assert_eq!(again, original, "{name}");
     }
     let dir = tempfile::tempdir().unwrap();

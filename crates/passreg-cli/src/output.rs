@@ -167,32 +167,46 @@ pub fn at_most_one_dash<'a>(
     Ok(())
 }
 
-/// Writes `contents` to `path` atomically: a temporary file in the same directory, then a
-/// rename, so that a failed run never leaves a partial file behind.
-pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
+/// A temporary file beside `path` (same directory, so that the rename is atomic), named
+/// `.NAME.XXXXXX.EXT` (the extension kept last: the PNG encoder infers the format from it),
+/// with the permissions a plain `File::create` would give (0o666 less the umask, where
+/// `tempfile` alone gives 0o600). [`tempfile::NamedTempFile::persist`] moves it onto `path`;
+/// dropped before, it is removed.
+pub fn temporary_sibling(path: &Path) -> anyhow::Result<tempfile::NamedTempFile> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    let name = path
-        .file_name()
+    let stem = path
+        .file_stem()
         .ok_or_else(|| UsageError(format!("{}: not a file name", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(UsageError(format!("{}: cannot write: {e}", path.display())).into());
+    let suffix = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let prefix = format!(".{}.", stem.to_string_lossy());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(&suffix);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    Ok(())
+    builder
+        .tempfile_in(&dir)
+        .map_err(|e| UsageError(format!("{}: cannot write: {e}", path.display())).into())
+}
+
+/// Writes `contents` to `path` atomically: a temporary file in the same directory
+/// ([`temporary_sibling`]), then a rename, so that a failed run never leaves a partial
+/// file behind.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
+    let mut tmp = temporary_sibling(path)?;
+    let result = tmp
+        .write_all(contents)
+        .and_then(|()| tmp.as_file().sync_all())
+        .and_then(|()| tmp.persist(path).map(drop).map_err(|e| e.error));
+    result.map_err(|e| UsageError(format!("{}: cannot write: {e}", path.display())).into())
 }
 
 /// Writes `bytes` to standard output; a closed pipe is [`BrokenPipe`].

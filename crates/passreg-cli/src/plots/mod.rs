@@ -199,35 +199,18 @@ pub(crate) fn render<F: Figure>(
     }
     crate::output::write_atomic(&svg, svg_text.as_bytes())?;
 
-    let tmp = temporary_sibling(&png)?;
-    let result = (|| -> anyhow::Result<()> {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+    let tmp = crate::output::temporary_sibling(&png)?;
+    {
+        let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
         root.fill(&WHITE)
             .and_then(|_| fig.draw(&root))
             .and_then(|_| root.present())
             .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
-        drop(root);
-        std::fs::rename(&tmp, &png).with_context(|| format!("{}: cannot write", png.display()))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
     }
-    result?;
+    tmp.persist(&png)
+        .map_err(|e| e.error)
+        .with_context(|| format!("{}: cannot write", png.display()))?;
     Ok(FigureFiles { png, svg })
-}
-
-/// `dir/.name.tmpPID.png` for `dir/name.png` (the encoder infers the format from the
-/// extension, so it must stay last).
-fn temporary_sibling(path: &Path) -> anyhow::Result<PathBuf> {
-    let name = path
-        .file_stem()
-        .ok_or_else(|| anyhow::anyhow!("{}: not a file name", path.display()))?;
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png");
-    Ok(path.with_file_name(format!(
-        ".{}.tmp{}.{ext}",
-        name.to_string_lossy(),
-        std::process::id()
-    )))
 }
 
 /// A tick label for `v` on an axis spanning `span`: as many decimals as the tick step

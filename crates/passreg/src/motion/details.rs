@@ -22,6 +22,47 @@ pub struct TrackPoint {
     pub std: [f64; 4],
 }
 
+/// The covariance of the global unknowns of a motion estimate, cut into blocks of one
+/// unit each: the biases `β` (radians, `n` in sensor order) and the clock offsets `δ`
+/// (seconds, `m` in sensor order without the reference; `m = 0` without offsets).
+///
+/// ```text
+/// Cov(β, δ) = [ bias_rad2              bias_offset_rad_s ]
+///             [ bias_offset_rad_sᵀ     offset_s2         ]
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlobalCovariance {
+    /// `Cov(β)`, radians² (`n×n`).
+    pub bias_rad2: DMatrix<f64>,
+    /// `Cov(δ)`, seconds² (`m×m`).
+    pub offset_s2: DMatrix<f64>,
+    /// `Cov(β, δ)`, radian·seconds (`n×m`).
+    pub bias_offset_rad_s: DMatrix<f64>,
+}
+
+impl GlobalCovariance {
+    /// The blocks of the joint covariance `joint` (`(n+m)×(n+m)`, the `n` biases first).
+    pub fn from_joint(joint: &DMatrix<f64>, n: usize) -> Self {
+        let m = joint.nrows() - n;
+        GlobalCovariance {
+            bias_rad2: joint.view((0, 0), (n, n)).into_owned(),
+            offset_s2: joint.view((n, n), (m, m)).into_owned(),
+            bias_offset_rad_s: joint.view((0, n), (n, m)).into_owned(),
+        }
+    }
+
+    /// The joint covariance, the biases first (the inverse of [`GlobalCovariance::from_joint`]).
+    pub fn joint(&self) -> DMatrix<f64> {
+        let (n, m) = (self.bias_rad2.nrows(), self.offset_s2.nrows());
+        DMatrix::from_fn(n + m, n + m, |a, b| match (a < n, b < n) {
+            (true, true) => self.bias_rad2[(a, b)],
+            (false, false) => self.offset_s2[(a - n, b - n)],
+            (true, false) => self.bias_offset_rad_s[(a, b - n)],
+            (false, true) => self.bias_offset_rad_s[(b, a - n)],
+        })
+    }
+}
+
 /// What an estimate with a motion model reports beyond the biases.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotionDetails {
@@ -32,9 +73,9 @@ pub struct MotionDetails {
     pub time_offset_s: Vec<Option<f64>>,
     /// Their standard deviations (`Some(0)` for the reference).
     pub time_offset_std_s: Vec<Option<f64>>,
-    /// The covariance of every global unknown (biases in radians, then offsets in
-    /// seconds, in sensor order without the reference).
-    pub covariance_global: DMatrix<f64>,
+    /// The covariance of every global unknown, in blocks of one unit each (biases in
+    /// radians, offsets in seconds).
+    pub covariance: GlobalCovariance,
     /// Unknowns of the targets (4 per CV target, 4 per NCV time beyond the prior's
     /// equations: 4 per NCV target).
     pub target_parameters: usize,
@@ -52,4 +93,25 @@ pub struct MotionDetails {
     /// Per NCV target used: the first unit of each of its states (units closer in time
     /// than the merge window share a state, `ml/motion/ncv.rs`); empty for the other targets.
     pub ncv_states: Vec<Vec<usize>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The blocks are the joint matrix's, each in its place, and `joint` puts them back.
+    #[test]
+    fn global_covariance_blocks_round_trip() {
+        let joint = DMatrix::from_fn(5, 5, |a, b| (1 + a.min(b)) as f64 * 10.0 + a.max(b) as f64);
+        let c = GlobalCovariance::from_joint(&joint, 3);
+        assert_eq!(c.bias_rad2.shape(), (3, 3));
+        assert_eq!(c.offset_s2.shape(), (2, 2));
+        assert_eq!(c.bias_offset_rad_s.shape(), (3, 2));
+        assert_eq!(c.bias_offset_rad_s[(2, 1)], joint[(2, 4)]);
+        assert_eq!(c.offset_s2[(0, 1)], joint[(3, 4)]);
+        assert_eq!(c.joint(), joint);
+        let none = GlobalCovariance::from_joint(&joint.view((0, 0), (3, 3)).into_owned(), 3);
+        assert_eq!(none.offset_s2.shape(), (0, 0));
+        assert_eq!(none.joint(), joint.view((0, 0), (3, 3)).into_owned());
+    }
 }

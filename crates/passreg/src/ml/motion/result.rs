@@ -15,7 +15,7 @@ use crate::measurements::Measurements;
 use crate::ml::motion::mat4::V4;
 use crate::ml::motion::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
 use crate::ml::solver::Solution;
-use crate::motion::{MotionConfig, MotionDetails};
+use crate::motion::{GlobalCovariance, MotionConfig, MotionDetails};
 use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
 
@@ -130,7 +130,7 @@ pub(crate) fn estimate_of(
                 motion: mc.motion,
                 time_offset_s,
                 time_offset_std_s,
-                covariance_global: cov_g,
+                covariance: GlobalCovariance::from_joint(&cov_g, n),
                 target_parameters,
                 targets_used: tracks.targets.len(),
                 targets_dropped: dropped,

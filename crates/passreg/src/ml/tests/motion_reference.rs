@@ -346,7 +346,7 @@ pub(super) fn assert_matches_dense(
     n: usize,
 ) {
     assert!(e.converged(), "{:?}", e.termination);
-    let cov = &motion_details(e).covariance_global;
+    let cov = &motion_details(e).covariance.joint();
     let g = e.bias_rad.len();
     assert_eq!(g, n);
     for i in 0..n {

@@ -14,6 +14,33 @@
 //!
 //! Three estimators share the [`Estimator`] trait: exact maximum likelihood, the MLR of
 //! Okello and Ristic, and the modified MLR of Qi, Jing and Hu that survives the blind spot.
+//!
+//! # Example
+//!
+//! Simulate the paper's scenario, estimate the biases by exact maximum likelihood and
+//! compare them with the truth:
+//!
+//! ```
+//! use passreg::ml::MlConfig;
+//! use passreg::scenario::load_scenario;
+//! use passreg::simulation::{run_rng, simulate};
+//! use passreg::{Config, Estimator};
+//!
+//! # fn main() -> passreg::Result<()> {
+//! let scenario = load_scenario("paper")?;
+//! let simulated = simulate(&scenario, &mut run_rng(1, 0)); // seed 1, run 0
+//! let ml = MlConfig::default().check()?;
+//! let estimate = ml.estimate(&simulated.sensors, &simulated.measurements)?;
+//! assert!(estimate.converged());
+//! let std = estimate.std_rad();
+//! for (i, sensor) in simulated.sensors.iter().enumerate() {
+//!     let (bias, truth) = (estimate.bias_rad[i].to_degrees(), sensor.bias_rad.unwrap().to_degrees());
+//!     println!("{}: {bias:+.3}° ± {:.3}° (true {truth:+.3}°)", sensor.id, std[i].to_degrees());
+//!     assert!((bias - truth).abs() < 5.0 * std[i].to_degrees()); // within five standard deviations
+//! }
+//! # Ok(())
+//! # }
+//! ```
 // `unsafe` is denied everywhere but in `ml`'s two calls of its kernels compiled for fused
 // multiply–add, made only after run-time detection of the instruction (see `measurement_model::fma`).
 #![deny(unsafe_code)]

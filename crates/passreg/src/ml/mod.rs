@@ -26,22 +26,22 @@
 //!   infinity where the two lines become parallel, from stalling the iteration.
 //! * **Two stages when starts are unreliable.** A start is reliable when its relative
 //!   sensitivity to a bearing error, `κ = √(r_a² + r_b²) / (|sin γ| · min(r_a, r_b))`, is at
-//!   most [`START_MAX_SENSITIVITY`]. Where a track passes near one sensor on the line
+//!   most `START_MAX_SENSITIVITY`. Where a track passes near one sensor on the line
 //!   towards the others, every pair is nearly anti-parallel with one short range: the
 //!   β = 0 intersection then lands hundreds of metres off or next to the sensor, where the
 //!   bearing Jacobian (`1/r`) is huge, and those few units drag the first steps into a
 //!   false minimum (a bias of tens of degrees with the units parked on a sensor). When the
-//!   unreliable starts hold more than [`UNRELIABLE_MAX_SHARE`] of the start information
+//!   unreliable starts hold more than `UNRELIABLE_MAX_SHARE` of the start information
 //!   (`Σ w_a/r_a² + w_b/r_b²` of the chosen pairs, which is what makes a unit near a sensor
 //!   dominate), the estimator first solves the reliable units alone (to a
-//!   bias step of [`STAGE1_STEP_TOLERANCE_RAD`]), then starts the other units from their
+//!   bias step of `STAGE1_STEP_TOLERANCE_RAD`), then starts the other units from their
 //!   bearings corrected by that bias estimate, keeps the first-stage positions of the
 //!   reliable ones, and iterates on all to the configured tolerances (iterations and
 //!   history of both stages are reported together). If the first stage
 //!   fails or does not converge, the estimator starts from β = 0 as usual.
 //! * **The iteration** (two damping modes, Newton blocks near the optimum, Nielsen's
 //!   damping rule, the stopping rule and the [`Termination`](crate::Termination) reasons) is the solver's, over
-//!   any kind of nuisance block: see `solver.rs` ([`NEWTON_MAX_STEP_RAD`]).
+//!   any kind of nuisance block: see `solver.rs` (`NEWTON_MAX_STEP_RAD`).
 //!   ([`MlConfig::damp_positions`] starts in the mode that damps every block.)
 //! * **Covariance.** The inverse of the undamped Schur-reduced information
 //!   `Σ_k (W_k − W_k A_k (A_kᵀ W_k A_k)⁻¹ A_kᵀ W_k)` at the estimate; when it is singular or
@@ -49,7 +49,7 @@
 //!   start, before iterating).
 //! * **Speed and determinism.** Per-unit state lives in flat arrays allocated once per
 //!   estimate; residuals and the position blocks are evaluated once per trial step and
-//!   reused. Units are processed in fixed chunks of [`CHUNK_UNITS`]; above
+//!   reused. Units are processed in fixed chunks of `CHUNK_UNITS`; above
 //!   [`MlConfig::parallel_threshold_units`] the chunks run on rayon's pool. Chunk results
 //!   are summed in chunk order, so the numbers do not depend on the number of threads.
 //!   The per-measurement kernels are compiled twice, with and without fused multiply–add
@@ -84,14 +84,7 @@ mod solver;
 pub use config::MlConfig;
 pub(crate) use motion::build::global_names;
 pub(crate) use motion::information::information_at_truth;
-pub use per_unit::position::CHUNK_UNITS;
-pub use per_unit::start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY, UNRELIABLE_MAX_SHARE};
-pub use search::{
-    AMBIGUITY_CHI2, DISTINCT_MIN_DEG, GLOBAL_SEARCH_P_VALUE, POORLY_DETERMINED,
-    RESTART_AFTER_ITERATIONS, RESTARTS, WEAK_CONDITION, WEAK_DIRECTION_STEPS_DEG,
-    WEAK_SEARCH_MAX_UNITS,
-};
-pub use solver::NEWTON_MAX_STEP_RAD;
+pub(crate) use per_unit::start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY};
 
 use nalgebra::{DVector, Vector2};
 
@@ -107,7 +100,7 @@ use evaluate::Evaluator;
 use globals::{AzimuthBiases, Globals};
 use per_unit::position::{UnitPositions, UnitState};
 use per_unit::start::{Start, fill_missing_starts, needs_two_stages};
-use search::{plausible, weakly_determined};
+use search::{WEAK_SEARCH_MAX_UNITS, plausible, weakly_determined};
 
 /// The exact maximum-likelihood estimator (method `ml`). See the [module](self) docs.
 #[derive(Clone, Debug, Default, PartialEq)]

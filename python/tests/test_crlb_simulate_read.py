@@ -136,6 +136,7 @@ def test_the_stubs_name_what_the_native_module_has():
     # The classes' own members too, both ways.
     for c in (n for n in stub.body if isinstance(n, ast.ClassDef)):
         declared = {f.name for f in c.body if isinstance(f, ast.FunctionDef)}
+        declared |= {f.target.id for f in c.body if isinstance(f, ast.AnnAssign)}
         native = {n for n in vars(getattr(_passreg, c.name)) if not n.startswith("_")}
         assert declared == native, (c.name, declared ^ native)
     assert (Path(passreg.__file__).parent / "py.typed").exists()

@@ -27,6 +27,7 @@ pub mod diagnostics;
 pub mod error;
 pub mod estimator;
 pub mod fit;
+pub mod geodesy;
 pub mod geometry;
 pub mod information;
 pub mod io;

@@ -398,6 +398,25 @@ impl Measurements {
     pub fn sensor_indices(&self) -> &[u32] {
         &self.sensor
     }
+    /// The measurements with every azimuth of sensor `i` turned by `by_rad[i]` (added).
+    pub fn turned(&self, by_rad: &[f64]) -> Measurements {
+        let mut m = self.clone();
+        for (z, &i) in m.azimuth_rad.iter_mut().zip(&m.sensor) {
+            *z += by_rad[i as usize];
+        }
+        m
+    }
+    /// The measurements with each azimuth `z` of unit `u` and sensor `i` replaced by
+    /// `f(u, i, z)`.
+    pub fn mapped(&self, f: impl Fn(usize, usize, f64) -> f64) -> Measurements {
+        let mut m = self.clone();
+        for u in 0..m.units.len() {
+            for j in m.offsets[u]..m.offsets[u + 1] {
+                m.azimuth_rad[j] = f(u, m.sensor[j] as usize, m.azimuth_rad[j]);
+            }
+        }
+        m
+    }
     /// Flat azimuths (radians) of all measurements.
     pub fn azimuths_rad(&self) -> &[f64] {
         &self.azimuth_rad

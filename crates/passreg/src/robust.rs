@@ -33,7 +33,7 @@ use std::collections::BTreeSet;
 
 use crate::error::Result;
 use crate::estimator::{Downweighted, Estimate, Estimator, Method, MethodDetails, check_inputs};
-use crate::geometry::{Point, azimuth};
+use crate::geometry::Point;
 use crate::measurements::{Measurements, Record};
 use crate::sensor::Sensor;
 use crate::stats::chi_square_quantile;
@@ -186,8 +186,7 @@ fn gate(
             .filter(|(i, _)| !dropped.contains(&(u, **i)))
             .map(|(&i, &z)| {
                 let s = &sensors[i as usize];
-                let r =
-                    crate::angle::wrap_pi(z - est.bias_rad[i as usize] - azimuth(&s.position, &x));
+                let r = crate::angle::wrap_pi(z - est.bias_rad[i as usize] - s.azimuth_to(&x));
                 (i, r / s.sigma_rad)
             })
             .collect();

@@ -1,6 +1,7 @@
 //! Passive sensors: position, azimuth noise and (for simulation) the true bias.
 
 use crate::error::{Error, Result};
+use crate::geodesy::{EnuRow, Frame, GeoPoint};
 use crate::geometry::Point;
 
 /// One passive, bearing-only sensor.
@@ -14,6 +15,110 @@ pub struct Sensor {
     pub sigma_rad: f64,
     /// The true bias β in **radians**, when known (simulation, error reports).
     pub bias_rad: Option<f64>,
+    /// Where the sensor is on the Earth, for a sensor file of `lat`, `lon`: its
+    /// `position` is then its point of the field's local frame (km east and north of the
+    /// centre, math.md §13).
+    pub geodetic: Option<GeoSensor>,
+}
+
+/// A sensor given by latitude and longitude: the point, the field's frame and the
+/// sensor's east-north-up row in it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeoSensor {
+    /// Latitude, longitude and height as the file gives them.
+    pub point: GeoPoint,
+    /// The field's local frame.
+    pub frame: Frame,
+    /// The sensor's azimuth in the frame (math.md §13).
+    pub row: EnuRow,
+}
+
+impl Sensor {
+    /// The azimuth (radians, clockwise from north) of the point `x` seen from the sensor:
+    /// in its east-north-up frame for a geodetic sensor (math.md §13), planar otherwise.
+    pub fn azimuth_to(&self, x: &Point) -> f64 {
+        match &self.geodetic {
+            Some(g) => g.row.azimuth(x.x, x.y),
+            None => crate::geometry::azimuth(&self.position, x),
+        }
+    }
+
+    /// The bearing Jacobian `H = ∂h/∂x` of the sensor at the point `x`: the geodetic one
+    /// (math.md §13) or [`crate::geometry::bearing_jacobian`].
+    pub fn bearing_jacobian(&self, x: &Point) -> nalgebra::RowVector2<f64> {
+        match &self.geodetic {
+            Some(g) => {
+                let (hx, hy) = g.row.jacobian(x.x, x.y);
+                nalgebra::RowVector2::new(hx, hy)
+            }
+            None => crate::geometry::bearing_jacobian(&self.position, x),
+        }
+    }
+
+    /// The sensor at `point` in `frame`: its position is its point of the frame.
+    pub fn placed(mut self, point: GeoPoint, frame: &Frame) -> Self {
+        self.position = frame.to_local(&point);
+        self.geodetic = Some(GeoSensor {
+            point,
+            frame: *frame,
+            row: frame.enu_row(&point),
+        });
+        self
+    }
+}
+
+impl GeoSensor {
+    /// Karney's geodesic azimuth (radians, `geographiclib-rs`) from the sensor to the point
+    /// `x` of the frame stands for.
+    pub fn geodesic_azimuth(&self, x: &Point) -> f64 {
+        use geographiclib_rs::{Geodesic, InverseGeodesic};
+        let (lat, lon) = self.frame.to_geodetic(x);
+        let (azi1, _, _): (f64, f64, f64) =
+            Geodesic::wgs84().inverse(self.point.lat_deg, self.point.lon_deg, lat, lon);
+        azi1.to_radians()
+    }
+
+    /// The meridian convergence `γ` at the sensor: the frame's grid azimuth (radians,
+    /// clockwise from the frame's `y`) of the sensor's true north.
+    pub fn convergence_rad(&self) -> f64 {
+        let d = self.row.direction(0.0, 1.0);
+        d.x.atan2(d.y)
+    }
+}
+
+/// The planar view of a geodetic field (math.md §13, the MLRs' triangulation in the local
+/// frame): the sensors at their frame points without their geodetic rows, and the angle
+/// `γ_i` (radians) that turns each sensor's true azimuths into the frame. `None` for a
+/// planar field.
+pub fn planar_view(sensors: &[Sensor]) -> Option<(Vec<Sensor>, Vec<f64>)> {
+    if sensors.iter().all(|s| s.geodetic.is_none()) {
+        return None;
+    }
+    let gamma = sensors
+        .iter()
+        .map(|s| s.geodetic.as_ref().map_or(0.0, GeoSensor::convergence_rad))
+        .collect();
+    let planar = sensors
+        .iter()
+        .map(|s| Sensor {
+            geodetic: None,
+            ..s.clone()
+        })
+        .collect();
+    Some((planar, gamma))
+}
+
+/// Places sensors read by latitude and longitude (`points[i]` for `sensors[i]`) in the
+/// frame of their field ([`Frame::of_points`]).
+pub fn place_sensors(sensors: Vec<Sensor>, points: &[GeoPoint]) -> Vec<Sensor> {
+    let Some(frame) = Frame::of_points(points) else {
+        return sensors;
+    };
+    sensors
+        .into_iter()
+        .zip(points)
+        .map(|(s, p)| s.placed(*p, &frame))
+        .collect()
 }
 
 impl Sensor {
@@ -30,6 +135,7 @@ impl Sensor {
             position: Point::new(x, y),
             sigma_rad: sigma_deg.to_radians(),
             bias_rad: bias_deg.map(f64::to_radians),
+            geodetic: None,
         }
     }
 }

@@ -24,9 +24,10 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
     )?;
     let sensors =
         passreg::io::parse_sensors(&read_input(&args.sensors)?, &input_name(&args.sensors))?;
-    let (truth, truth_axis) = passreg::io::parse_trajectory_timed(
+    let (truth, truth_axis) = passreg::io::parse_trajectory_in(
         &read_input(&args.trajectory)?,
         &input_name(&args.trajectory),
+        &sensors,
     )?;
     let measured = match &args.measurements {
         Some(p) => Some(passreg::io::parse_measurements(

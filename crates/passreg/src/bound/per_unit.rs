@@ -177,7 +177,7 @@ mod tests {
         let mut f = DMatrix::<f64>::zeros(p, p);
         for (u, pt) in traj.points.iter().enumerate() {
             for (i, sen) in s.iter().enumerate() {
-                let h = crate::geometry::bearing_jacobian(&sen.position, &pt.position);
+                let h = sen.bearing_jacobian(&pt.position);
                 let mut row = DVector::<f64>::zeros(p);
                 row[2 * u] = h[0];
                 row[2 * u + 1] = h[1];

@@ -41,7 +41,7 @@ use crate::angle::wrap_pi;
 use crate::coverage::sensor_names;
 use crate::estimator::{Estimate, MethodDetails};
 use crate::fit::refit_positions;
-use crate::geometry::azimuth;
+
 use crate::information::bias_information;
 use crate::measurements::Measurements;
 use crate::observability::normal_quantile;
@@ -239,8 +239,7 @@ pub fn analyse(
         if let Some(x) = x {
             for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
                 let s = &sensors[i as usize];
-                residual_rad[offsets[u] + k] =
-                    wrap_pi(z - beta[i as usize] - azimuth(&s.position, &x));
+                residual_rad[offsets[u] + k] = wrap_pi(z - beta[i as usize] - s.azimuth_to(&x));
             }
         }
     }

@@ -20,7 +20,7 @@
 
 use nalgebra::{DMatrix, Matrix2};
 
-use crate::geometry::{Point, bearing_jacobian};
+use crate::geometry::Point;
 use crate::sensor::Sensor;
 
 /// `U = Σ_{i∈S} w_i H_iᵀ H_i` of a unit whose reporting sensors are `unit` at `x`, or `None` when `x` is on a reporting
@@ -29,7 +29,7 @@ pub fn position_information(sensors: &[Sensor], unit: &[u32], x: &Point) -> Opti
     let mut u = Matrix2::zeros();
     for &i in unit {
         let s = &sensors[i as usize];
-        let h = bearing_jacobian(&s.position, x);
+        let h = s.bearing_jacobian(x);
         let w = 1.0 / (s.sigma_rad * s.sigma_rad);
         u += w * h.transpose() * h;
     }
@@ -50,7 +50,7 @@ pub fn position_covariance(
     // t_i = U⁻¹ w_i H_iᵀ; the bias part is Σ_{i,l} t_i P_il t_lᵀ.
     let t = |i: u32| {
         let s = &sensors[i as usize];
-        let h = bearing_jacobian(&s.position, x);
+        let h = s.bearing_jacobian(x);
         u_inv * h.transpose() / (s.sigma_rad * s.sigma_rad)
     };
     let mut bias_part = Matrix2::zeros();
@@ -82,7 +82,7 @@ pub fn leverages(
     let Some(u_inv) = position_information(sensors, unit, x).and_then(|u| u.try_inverse()) else {
         return;
     };
-    let h = |i: u32| bearing_jacobian(&sensors[i as usize].position, x);
+    let h = |i: u32| sensors[i as usize].bearing_jacobian(x);
     let w = |i: u32| 1.0 / sensors[i as usize].sigma_rad.powi(2);
     for &j in unit {
         let hj = h(j);
@@ -129,7 +129,7 @@ mod tests {
         let mut f = DMatrix::zeros(p, p);
         for (u, x) in pts.iter().enumerate() {
             for (i, s) in sensors.iter().enumerate() {
-                let h = bearing_jacobian(&s.position, x);
+                let h = s.bearing_jacobian(x);
                 let mut a = DVector::zeros(p);
                 a[2 * u] = h[0];
                 a[2 * u + 1] = h[1];
@@ -183,7 +183,7 @@ mod tests {
             leverages(&sensors, m.unit(u).sensors, x, &p, &mut lev);
             for (&i, &h) in m.unit(u).sensors.iter().zip(&lev) {
                 let s = &sensors[i as usize];
-                let hj = bearing_jacobian(&s.position, x);
+                let hj = s.bearing_jacobian(x);
                 let mut a = DVector::zeros(2 * k + n);
                 a[2 * u] = hj[0];
                 a[2 * u + 1] = hj[1];

@@ -25,7 +25,7 @@
 use rayon::prelude::*;
 
 use crate::angle::wrap_pi;
-use crate::geometry::{Point, azimuth, triangulate};
+use crate::geometry::{Point, triangulate};
 use crate::measurements::{Measurements, Unit};
 use crate::sensor::Sensor;
 
@@ -69,6 +69,12 @@ struct Bearings<'a> {
 
 impl Bearings<'_> {
     fn iter(&self) -> impl Iterator<Item = (Point, f64, f64)> + '_ {
+        self.iter_sensors()
+            .map(|(s, theta, w)| (s.position, theta, w))
+    }
+
+    /// [`Self::iter`] with the sensors themselves.
+    fn iter_sensors(&self) -> impl Iterator<Item = (&Sensor, f64, f64)> + '_ {
         self.unit
             .sensors
             .iter()
@@ -78,7 +84,7 @@ impl Bearings<'_> {
             .map(|(_, (&i, &z))| {
                 let s = &self.sensors[i as usize];
                 (
-                    s.position,
+                    s,
                     z - self.bias_rad[i as usize],
                     1.0 / (s.sigma_rad * s.sigma_rad),
                 )
@@ -94,9 +100,9 @@ impl Bearings<'_> {
 
     /// `c_k(x)`.
     fn cost(&self, x: &Point) -> f64 {
-        self.iter()
+        self.iter_sensors()
             .map(|(s, theta, w)| {
-                let r = wrap_pi(theta - azimuth(&s, x));
+                let r = wrap_pi(theta - s.azimuth_to(x));
                 w * r * r
             })
             .sum()
@@ -106,8 +112,19 @@ impl Bearings<'_> {
     /// of both sensors.
     fn triangulation(&self) -> Option<Point> {
         let mut best: Option<(f64, Point)> = None;
-        for (a, (sa, ta, _)) in self.iter().enumerate() {
-            for (sb, tb, _) in self.iter().skip(a + 1) {
+        // A geodetic bearing's line, in the local frame: its direction at the sensor.
+        let local = |s: &Sensor, theta: f64| match &s.geodetic {
+            None => (s.position, theta),
+            Some(g) => {
+                let (sn, cs) = theta.sin_cos();
+                let d = g.row.direction(sn, cs);
+                (s.position, d.x.atan2(d.y))
+            }
+        };
+        for (a, (sa, ta, _)) in self.iter_sensors().enumerate() {
+            let (sa, ta) = local(sa, ta);
+            for (sb, tb, _) in self.iter_sensors().skip(a + 1) {
+                let (sb, tb) = local(sb, tb);
                 if let Some(t) = triangulate(&sa, ta, &sb, tb)
                     && t.range_a > 0.0
                     && t.range_b > 0.0
@@ -130,12 +147,20 @@ impl Bearings<'_> {
             iterations += 1;
             let (mut u, mut b) = ([0.0; 3], Point::zeros());
             let mut nearest = f64::INFINITY;
-            for (s, theta, w) in self.iter() {
-                let d = x - s;
+            for (s, theta, w) in self.iter_sensors() {
+                let d = x - s.position;
                 let rho2 = d.norm_squared();
                 nearest = nearest.min(rho2.sqrt());
-                let h = Point::new(d.y, -d.x) / rho2;
-                let r = wrap_pi(theta - d.x.atan2(d.y));
+                let (h, r) = match &s.geodetic {
+                    None => (
+                        Point::new(d.y, -d.x) / rho2,
+                        wrap_pi(theta - d.x.atan2(d.y)),
+                    ),
+                    Some(g) => {
+                        let (hx, hy) = g.row.jacobian(x.x, x.y);
+                        (Point::new(hx, hy), wrap_pi(theta - g.row.azimuth(x.x, x.y)))
+                    }
+                };
                 u[0] += w * h.x * h.x;
                 u[1] += w * h.x * h.y;
                 u[2] += w * h.y * h.y;
@@ -263,6 +288,7 @@ pub fn refit_positions(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::azimuth;
     use rand::{RngExt, SeedableRng};
 
     fn unit_of(sensors: usize, obs: &[(usize, f64)]) -> Measurements {

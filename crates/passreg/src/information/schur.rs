@@ -19,7 +19,6 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::SensorTable;
-use crate::measurement_model::PlanarAzimuth;
 /// A symmetric 2×2 matrix `[[a, b], [b, c]]` stored as `[a, b, c]`.
 pub(crate) type Sym2 = [f64; 3];
 
@@ -113,7 +112,7 @@ pub(crate) fn position_information(table: &SensorTable, x: &Vector2<f64>, sensor
     let mut u = [0.0; 3];
     for &si in sensors {
         let i = si as usize;
-        let (hx, hy) = PlanarAzimuth::offset_jacobian::<false>(x.x - table.x[i], x.y - table.y[i]);
+        let (hx, hy) = table.jacobian(i, x);
         let w = table.w[i];
         u[0] += w * hx * hx;
         u[1] += w * hx * hy;

@@ -2,6 +2,7 @@
 
 use nalgebra::Vector2;
 
+use crate::geodesy::EnuRow;
 use crate::measurement_model::PlanarAzimuth;
 use crate::sensor::Sensor;
 
@@ -14,6 +15,8 @@ pub(crate) struct SensorTable {
     pub y: Vec<f64>,
     /// Weights `1/σ_i²` (radians⁻²).
     pub w: Vec<f64>,
+    /// The sensors' east-north-up rows of a geodetic field (math.md §13).
+    pub geo: Option<Vec<EnuRow>>,
 }
 
 impl SensorTable {
@@ -26,6 +29,25 @@ impl SensorTable {
                 .iter()
                 .map(|s| 1.0 / (s.sigma_rad * s.sigma_rad))
                 .collect(),
+            geo: sensors.iter().any(|s| s.geodetic.is_some()).then(|| {
+                sensors
+                    .iter()
+                    .map(|s| match &s.geodetic {
+                        Some(g) => g.row,
+                        None => EnuRow::planar(s.position),
+                    })
+                    .collect()
+            }),
+        }
+    }
+
+    /// `H_i` of sensor `i` for a target at `x`: the planar azimuth's
+    /// ([`PlanarAzimuth::offset_jacobian`]) or, in a geodetic field, the geodetic one.
+    #[inline(always)]
+    pub fn jacobian(&self, i: usize, x: &Vector2<f64>) -> (f64, f64) {
+        match &self.geo {
+            None => PlanarAzimuth::offset_jacobian::<false>(x.x - self.x[i], x.y - self.y[i]),
+            Some(rows) => rows[i].jacobian(x.x, x.y),
         }
     }
 
@@ -38,7 +60,7 @@ impl SensorTable {
     /// azimuth's Jacobian, [`PlanarAzimuth::offset_jacobian`]).
     #[inline(always)]
     pub fn weighted_jacobian(&self, i: usize, x: &Vector2<f64>) -> Vector2<f64> {
-        let (hx, hy) = PlanarAzimuth::offset_jacobian::<false>(x.x - self.x[i], x.y - self.y[i]);
+        let (hx, hy) = self.jacobian(i, x);
         Vector2::new(self.w[i] * hx, self.w[i] * hy)
     }
 }

@@ -221,6 +221,10 @@ impl Source for ColumnSource<'_> {
         Some(Col { index, name })
     }
 
+    fn header_error(&self, name: &str, message: String) -> Error {
+        self.origin().error(None, Some(name), message)
+    }
+
     fn missing_column(&self, name: &'static str) -> Error {
         let found: Vec<&str> = self.table.columns.iter().map(|(h, _)| *h).collect();
         self.origin().error(

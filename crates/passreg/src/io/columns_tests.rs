@@ -297,3 +297,31 @@ fn sensor_and_trajectory_errors_name_the_row_and_field() {
         "trajectory row 1: y \"inf\" is not a finite number"
     );
 }
+
+/// `lat`, `lon` columns (Python's tables) give the sensors of the CSV reader, placed in
+/// their field's frame; both kinds of position, or half of one, are refused by name.
+#[test]
+fn geodetic_columns_give_the_sensors_of_the_csv_reader() {
+    let ids = strings(&["A", "B", "C"]);
+    let cols = Columns::new("sensors")
+        .with("id", Column::Text(&ids))
+        .with("lat", Column::F64(&[45.0, 45.5, 44.8]))
+        .with("lon", Column::F64(&[7.0, 8.1, 9.0]))
+        .with("sigma_deg", Column::F64(&[0.5, 1.0, 1.0]));
+    let csv = "id,lat,lon,sigma_deg\nA,45,7,0.5\nB,45.5,8.1,1\nC,44.8,9,1\n";
+    let from_csv = parse_sensors(csv.as_bytes(), "s.csv").unwrap();
+    let got = sensors_from_columns(&cols).unwrap();
+    assert_eq!(got, from_csv);
+    let g = got[0].geodetic.unwrap();
+    assert_eq!((g.point.lat_deg, g.point.lon_deg), (45.0, 7.0));
+    assert!(got[0].position.norm() > 50.0, "km from the centre");
+    let both = cols.clone().with("x", Column::F64(&[0.0, 1.0, 2.0]));
+    let e = sensors_from_columns(&both).unwrap_err().to_string();
+    assert!(e.contains("x") && e.contains("lat"), "{e}");
+    let half = Columns::new("sensors")
+        .with("id", Column::Text(&ids))
+        .with("lat", Column::F64(&[45.0, 45.5, 44.8]))
+        .with("sigma_deg", Column::F64(&[0.5, 1.0, 1.0]));
+    let e = sensors_from_columns(&half).unwrap_err().to_string();
+    assert!(e.contains("lon") && e.contains("missing"), "{e}");
+}

@@ -42,6 +42,24 @@ pub(crate) const POSITION: Limit = Limit {
     why: "a coordinate this large leaves no precision for the geometry",
 };
 
+/// Latitudes `lat`, degrees.
+pub(crate) const LATITUDE: Limit = Limit {
+    max_abs: 90.0,
+    why: "a latitude lies within ±90°",
+};
+
+/// Longitudes `lon`, degrees.
+pub(crate) const LONGITUDE: Limit = Limit {
+    max_abs: 540.0,
+    why: "a longitude lies within ±180° (±540° accepted, wrapped)",
+};
+
+/// Heights `alt_m` above the ellipsoid, metres.
+pub(crate) const ALTITUDE: Limit = Limit {
+    max_abs: 1.0e8,
+    why: "a height this large is not near the Earth",
+};
+
 /// Angles in degrees: `azimuth_deg`, `bias_deg`.
 pub(crate) const ANGLE: Limit = Limit {
     max_abs: MAX_ABS_ANGLE_DEG,

@@ -42,7 +42,7 @@ pub use columns::{Column, Columns};
 pub use known::parse_known_tracks;
 pub use read::{
     ReadOptions, parse_measurements, parse_measurements_with, parse_sensors, parse_trajectory,
-    parse_trajectory_timed,
+    parse_trajectory_in, parse_trajectory_timed,
 };
 pub use write::{
     degrees_exact, write_measurements, write_sensors, write_trajectory, write_trajectory_timed,
@@ -135,7 +135,7 @@ pub fn measurements_from_columns_with(
 /// Reads and checks a trajectory from in-memory columns `scan`, `x`, `y`, optional
 /// `target`: the checks, order and messages of [`parse_trajectory`], located by row.
 pub fn trajectory_from_columns(table: &Columns<'_>) -> Result<Trajectory> {
-    read::trajectory(&mut ColumnSource::new(table)?).map(|t| t.0)
+    read::trajectory(&mut ColumnSource::new(table)?, None).map(|t| t.0)
 }
 
 #[cfg(test)]

@@ -3,11 +3,12 @@
 
 use std::collections::HashMap;
 
-use super::field::{ANGLE, POSITION};
+use super::field::{ALTITUDE, ANGLE, LATITUDE, LONGITUDE, POSITION};
 use super::group::{Grouper, Parts, Row};
-use super::source::{Kind, Origin, Source};
+use super::source::{Col, Kind, Origin, Source};
 use super::table::Table;
 use crate::error::Result;
+use crate::geodesy::GeoPoint;
 use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
@@ -21,11 +22,11 @@ pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
 /// Reads and checks the sensors of any source (see [`parse_sensors`]).
 pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
     let id = t.column("id", Kind::Text)?;
-    let x = t.column("x", Kind::Number)?;
-    let y = t.column("y", Kind::Number)?;
+    let place = positions(t)?;
     let sigma = t.column("sigma_deg", Kind::Number)?;
     let bias = t.optional_column("bias_deg", Kind::Number);
     let mut sensors: Vec<Sensor> = Vec::new();
+    let mut points: Vec<GeoPoint> = Vec::new();
     let mut seen: HashMap<String, u64> = HashMap::new();
     while t.next_row()? {
         let name = t.sensor_id(id)?;
@@ -37,20 +38,88 @@ pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
             ));
         }
         seen.insert(name.to_owned(), t.at());
-        let px = t.number(x, POSITION)?;
-        let py = t.number(y, POSITION)?;
+        let (px, py, geo) = place.read(t)?;
         let s = t.sigma_deg(sigma)?;
         let b = match bias {
             Some(c) => t.optional_number(c, ANGLE)?,
             None => None,
         };
         sensors.push(Sensor::from_degrees(name, px, py, s, b));
+        points.extend(geo);
     }
     if sensors.is_empty() {
         let origin = t.origin();
         return Err(origin.error(None, None, format!("has no sensors: {}", origin.no_rows())));
     }
-    Ok(sensors)
+    Ok(match place {
+        Positions::Planar { .. } => sensors,
+        Positions::Geodetic { .. } => crate::sensor::place_sensors(sensors, &points),
+    })
+}
+
+/// The position columns of a table: `x`, `y`, or `lat`, `lon` and optional `alt_m`
+/// (math.md §13), one kind per file.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Positions {
+    /// `x`, `y`.
+    Planar { x: Col, y: Col },
+    /// `lat`, `lon`, `alt_m`.
+    Geodetic {
+        lat: Col,
+        lon: Col,
+        alt: Option<Col>,
+    },
+}
+
+/// Finds the position columns of `t`: an error names the columns when the table has both
+/// kinds, or neither.
+pub(super) fn positions(t: &mut impl Source) -> Result<Positions> {
+    let x = t.optional_column("x", Kind::Number);
+    let y = t.optional_column("y", Kind::Number);
+    let lat = t.optional_column("lat", Kind::Number);
+    let lon = t.optional_column("lon", Kind::Number);
+    let alt = t.optional_column("alt_m", Kind::Number);
+    let planar = x.is_some() || y.is_some();
+    let geodetic = lat.is_some() || lon.is_some() || alt.is_some();
+    match (planar, geodetic) {
+        (true, true) => Err(t.header_error(
+            if x.is_some() { "x" } else { "y" },
+            "is given with lat/lon columns: give positions either as x, y or as lat, lon \
+             (and alt_m), not both"
+                .into(),
+        )),
+        (false, true) => match (lat, lon) {
+            (Some(lat), Some(lon)) => Ok(Positions::Geodetic { lat, lon, alt }),
+            (None, _) => Err(t.missing_column("lat")),
+            (_, None) => Err(t.missing_column("lon")),
+        },
+        _ => Ok(Positions::Planar {
+            x: t.column("x", Kind::Number)?,
+            y: t.column("y", Kind::Number)?,
+        }),
+    }
+}
+
+impl Positions {
+    /// The current row's position: `(x, y)` of a planar file, else `(0, 0)` and the point
+    /// (placed in the field's frame once every row is read).
+    pub(super) fn read(&self, t: &impl Source) -> Result<(f64, f64, Option<GeoPoint>)> {
+        Ok(match *self {
+            Positions::Planar { x, y } => (t.number(x, POSITION)?, t.number(y, POSITION)?, None),
+            Positions::Geodetic { lat, lon, alt } => {
+                let alt_m = match alt {
+                    Some(c) => t.optional_number(c, ALTITUDE)?,
+                    None => None,
+                };
+                let p = GeoPoint {
+                    lat_deg: t.number(lat, LATITUDE)?,
+                    lon_deg: t.number(lon, LONGITUDE)?,
+                    alt_m,
+                };
+                (0.0, 0.0, Some(p))
+            }
+        })
+    }
 }
 /// Packs a text of at most 8 bytes into an integer (with its length), for fast equality.
 #[inline]
@@ -453,7 +522,7 @@ pub(super) fn duplicate(
 /// scans are the times in nanoseconds since the file's earliest time (see
 /// [`parse_trajectory_timed`] for that time axis).
 pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
-    trajectory(&mut Table::new(bytes, file_name)?).map(|t| t.0)
+    trajectory(&mut Table::new(bytes, file_name)?, None).map(|t| t.0)
 }
 
 /// [`parse_trajectory`] with the file's time axis (`None` for a `scan` column): a point's
@@ -462,12 +531,26 @@ pub fn parse_trajectory_timed(
     bytes: &[u8],
     file_name: &str,
 ) -> Result<(Trajectory, Option<crate::time::TimeAxis>)> {
-    trajectory(&mut Table::new(bytes, file_name)?)
+    trajectory(&mut Table::new(bytes, file_name)?, None)
 }
 
-/// Reads and checks the trajectory of any source (see [`parse_trajectory_timed`]).
+/// [`parse_trajectory_timed`] for the field of `sensors`: with geodetic sensors the file
+/// gives `lat`, `lon` (placed in their local frame, math.md §13), else `x`, `y`; the other
+/// kind is an error naming the file, the line and the column.
+pub fn parse_trajectory_in(
+    bytes: &[u8],
+    file_name: &str,
+    sensors: &[Sensor],
+) -> Result<(Trajectory, Option<crate::time::TimeAxis>)> {
+    let frame = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
+    trajectory(&mut Table::new(bytes, file_name)?, Some(frame.as_ref()))
+}
+
+/// Reads and checks the trajectory of any source (see [`parse_trajectory_timed`]);
+/// `field`: the frame of the sensors' field when known (`Some(None)`: a planar field).
 pub(super) fn trajectory(
     t: &mut impl Source,
+    field: Option<Option<&crate::geodesy::Frame>>,
 ) -> Result<(Trajectory, Option<crate::time::TimeAxis>)> {
     let time = t.optional_column("time", Kind::Text);
     let scan = match (t.optional_column("scan", Kind::Integer), time) {
@@ -483,8 +566,27 @@ pub(super) fn trajectory(
     };
     let key = if time.is_some() { "time" } else { "scan" };
     let mut time_format = None;
-    let x = t.column("x", Kind::Number)?;
-    let y = t.column("y", Kind::Number)?;
+    let place = positions(t)?;
+    let frame = match (place, field) {
+        (Positions::Planar { .. }, None | Some(None)) => None,
+        (Positions::Geodetic { .. }, Some(Some(f))) => Some(*f),
+        (Positions::Planar { .. }, Some(Some(_))) => {
+            return Err(t.header_error(
+                "x",
+                "is a planar position but the sensors are given by lat, lon: give the \
+                 trajectory as lat, lon too"
+                    .into(),
+            ));
+        }
+        (Positions::Geodetic { .. }, _) => {
+            return Err(t.header_error(
+                "lat",
+                "is a geodetic position but the sensors are given by x, y (or not known \
+                 here): give the sensors as lat, lon too"
+                    .into(),
+            ));
+        }
+    };
     let target = t.optional_column("target", Kind::Text);
     let mut targets: Vec<String> = Vec::new();
     let mut target_index: HashMap<String, usize> = HashMap::new();
@@ -500,8 +602,11 @@ pub(super) fn trajectory(
             }
             (None, None) => unreachable!("a key column was found above"),
         };
-        let px = t.number(x, POSITION)?;
-        let py = t.number(y, POSITION)?;
+        let (mut px, mut py, geo) = place.read(t)?;
+        if let (Some(g), Some(f)) = (geo, &frame) {
+            let p = f.to_local(&g);
+            (px, py) = (p.x, p.y);
+        }
         let label = match target {
             Some(c) => t.label(c)?,
             None => "",

@@ -80,6 +80,9 @@ pub(crate) trait Source {
     /// The error for a required column that the table lacks.
     fn missing_column(&self, name: &'static str) -> Error;
 
+    /// An error about the header (the columns given), located at it.
+    fn header_error(&self, name: &str, message: String) -> Error;
+
     /// Moves to the next row; `Ok(false)` after the last.
     fn next_row(&mut self) -> Result<bool>;
 

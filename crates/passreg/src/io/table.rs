@@ -333,6 +333,10 @@ impl Source for Table<'_> {
             .map(|index| Col { index, name })
     }
 
+    fn header_error(&self, name: &str, message: String) -> Error {
+        Error::input(self.file, Some(self.header_line), Some(name), message)
+    }
+
     fn missing_column(&self, name: &'static str) -> Error {
         Error::input(
             self.file,

@@ -33,11 +33,13 @@ struct ExtendingDoc;
 
 mod azimuth;
 pub(crate) mod fma;
+mod geodetic;
 #[cfg(test)]
 pub(crate) mod rotated;
 pub(crate) mod series;
 
 pub use azimuth::{AzimuthRow, PlanarAzimuth};
+pub use geodetic::{GeodeticAzimuth, GeodeticRow};
 
 use nalgebra::Vector2;
 

@@ -121,7 +121,7 @@ use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, Method, MethodDetails, MlDetails, check_inputs};
 use crate::geometry::Point;
 use crate::information::{MIN_RECIPROCAL_CONDITION, covariance_from_information};
-use crate::measurement_model::{MeasurementModel, PlanarAzimuth};
+use crate::measurement_model::{GeodeticAzimuth, MeasurementModel, PlanarAzimuth};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
@@ -321,7 +321,39 @@ impl MlEstimator {
         measurements: &Measurements,
         initial: Option<&[f64]>,
     ) -> Result<Estimate> {
+        if sensors.iter().any(|s| s.geodetic.is_some()) {
+            return self.iterate_geodetic(sensors, measurements, initial);
+        }
         self.iterate_with(PlanarAzimuth, sensors, measurements, initial)
+    }
+
+    /// [`Self::iterate`] on a geodetic field (math.md §13): the iteration with the ENU
+    /// azimuth, then once more from its biases on the measurements corrected by the
+    /// difference `δ = ENU − geodesic` at the positions found (Karney's azimuth,
+    /// `geographiclib-rs`), so that the residuals at the optimum are the geodesic ones.
+    /// `δ` varies over a unit's uncertainty by far less than its size (≤ 8e-4° at
+    /// 1000 km), so treating it as a constant leaves the geodesic optimum.
+    fn iterate_geodetic(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        initial: Option<&[f64]>,
+    ) -> Result<Estimate> {
+        let first = self.iterate_with(GeodeticAzimuth, sensors, measurements, initial)?;
+        if !first.converged() {
+            return Ok(first);
+        }
+        let corrected = measurements.mapped(|u, i, z| {
+            match (&sensors[i].geodetic, first.positions[u]) {
+                (Some(g), Some(x)) => {
+                    z + crate::angle::wrap_pi(g.row.azimuth(x.x, x.y) - g.geodesic_azimuth(&x))
+                }
+                _ => z,
+            }
+        });
+        let beta = first.bias_rad.as_slice().to_vec();
+        let second = self.iterate_with(GeodeticAzimuth, sensors, &corrected, Some(&beta))?;
+        Ok(if second.converged() { second } else { first })
     }
 
     /// [`Self::iterate`] with the measurement model `model`.

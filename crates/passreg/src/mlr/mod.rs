@@ -459,6 +459,11 @@ impl Estimator for MlrEstimator {
     }
 
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        // A geodetic field: the planar MLR in its local frame, on azimuths turned by the
+        // meridian convergence at each sensor (math.md §13).
+        if let Some((planar, gamma)) = crate::sensor::planar_view(sensors) {
+            return self.estimate(&planar, &measurements.turned(&gamma));
+        }
         check_inputs(sensors, measurements)?;
         let settings = self.settings(sensors.len())?;
         self.run(sensors, measurements, settings, None)

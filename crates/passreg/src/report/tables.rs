@@ -130,6 +130,23 @@ pub struct PositionRow {
     pub measurements: usize,
     /// Whether the estimate used the unit.
     pub used: bool,
+    /// The position's latitude (degrees, WGS-84) in a geodetic field (math.md §13; `x`, `y`
+    /// are then km east and north of the field's centre in its local frame).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// The position's longitude, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// The covariance east/north at the position, metres²: `M C Mᵀ` of the frame's `C`
+    /// ([`crate::geodesy::Frame::east_north_map`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub var_east_m2: Option<f64>,
+    /// See `var_east_m2`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cov_en_m2: Option<f64>,
+    /// See `var_east_m2`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub var_north_m2: Option<f64>,
 }
 
 /// Every unit of `measurements` with its position at the estimate and the covariance of
@@ -140,6 +157,7 @@ pub fn position_rows(
     estimate: &Estimate,
     analysis: &Analysis,
 ) -> Vec<PositionRow> {
+    let frame = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
     (0..measurements.n_units())
         .map(|u| {
             let unit = measurements.unit(u);
@@ -148,7 +166,7 @@ pub fn position_rows(
             let cov = x.and_then(|x| {
                 position_covariance(sensors, unit.sensors, &x, &estimate.covariance_rad2)
             });
-            PositionRow {
+            let mut row = PositionRow {
                 target: measurements.target_label(unit.key).to_owned(),
                 scan: unit.key.scan,
                 at: measurements.unit_at(u),
@@ -159,7 +177,25 @@ pub fn position_rows(
                 var_y: cov.map(|c| c[(1, 1)]),
                 measurements: unit.len(),
                 used: d.used,
+                lat: None,
+                lon: None,
+                var_east_m2: None,
+                cov_en_m2: None,
+                var_north_m2: None,
+            };
+            if let (Some(frame), Some(p)) = (frame, x) {
+                let (lat, lon) = frame.to_geodetic(&p);
+                (row.lat, row.lon) = (Some(lat), Some(lon));
+                if let Some(c) = cov {
+                    let m = frame.east_north_map(&p);
+                    let m = nalgebra::Matrix2::new(m[0], m[1], m[2], m[3]);
+                    let en = m * c * m.transpose() * 1e6;
+                    row.var_east_m2 = Some(en[(0, 0)]);
+                    row.cov_en_m2 = Some(en[(0, 1)]);
+                    row.var_north_m2 = Some(en[(1, 1)]);
+                }
             }
+            row
         })
         .collect()
 }
@@ -306,7 +342,15 @@ pub fn write_registered(w: impl Write, rows: &[RegisteredRow]) -> std::io::Resul
 pub fn write_positions(w: impl Write, rows: &[PositionRow]) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::with_capacity(1 << 16, w);
     let key = rows.first().map_or("scan", |r| r.at.key());
-    w.write_all(format!("target,{key},x,y,var_x,cov_xy,var_y,measurements,used\n").as_bytes())?;
+    let geodetic = rows.iter().any(|r| r.lat.is_some());
+    let extra = if geodetic {
+        ",lat,lon,var_east_m2,cov_en_m2,var_north_m2"
+    } else {
+        ""
+    };
+    w.write_all(
+        format!("target,{key},x,y,var_x,cov_xy,var_y,measurements,used{extra}\n").as_bytes(),
+    )?;
     let mut buf = String::new();
     for r in rows {
         buf.clear();
@@ -316,7 +360,14 @@ pub fn write_positions(w: impl Write, rows: &[PositionRow]) -> std::io::Result<(
             buf.push(',');
             push_number(&mut buf, v);
         }
-        buf.push_str(&format!(",{},{}\n", r.measurements, r.used));
+        buf.push_str(&format!(",{},{}", r.measurements, r.used));
+        if geodetic {
+            for v in [r.lat, r.lon, r.var_east_m2, r.cov_en_m2, r.var_north_m2] {
+                buf.push(',');
+                push_number(&mut buf, v);
+            }
+        }
+        buf.push('\n');
         w.write_all(buf.as_bytes())?;
     }
     w.flush()

@@ -23,6 +23,7 @@ use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
 
 mod estimates;
+mod geodetic;
 mod kernels;
 mod models;
 mod motion;

@@ -1,0 +1,112 @@
+use super::*;
+use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
+
+/// A point of the frame stands for the ellipsoid's point it came from, and back.
+#[test]
+fn local_points_round_trip() {
+    let f = Frame::about(45.0, 7.0);
+    for (lat, lon) in [(45.0, 7.0), (47.3, 3.1), (41.0, 12.5), (52.0, -1.0)] {
+        let g = GeoPoint::new(lat, lon);
+        let p = f.to_local(&g);
+        assert!(
+            (f.ecef_of(&p) - ecef(lat, lon)).norm() < 1e-9,
+            "{lat} {lon}"
+        );
+        let (la, lo) = f.to_geodetic(&p);
+        assert!(
+            (la - lat).abs() < 1e-11 && (lo - lon).abs() < 1e-11,
+            "{la} {lo}"
+        );
+    }
+    assert_eq!(f.to_local(&GeoPoint::new(45.0, 7.0)), Local::zeros());
+}
+
+/// `u` and its derivatives, the ENU components' Jacobian and the azimuth's `H` match
+/// central differences.
+#[test]
+fn heights_components_and_jacobian_match_differences() {
+    let f = Frame::about(62.0, 25.0);
+    let row = f.enu_row(&GeoPoint::new(61.2, 27.5));
+    let d = 1e-4;
+    for (x, y) in [(150.0, -60.0), (-300.0, 420.0), (20.0, 5.0)] {
+        let (_, ux, uy) = f.surface().height(x, y);
+        let u = |x: f64, y: f64| f.surface().height(x, y).0;
+        assert!((ux - (u(x + d, y) - u(x - d, y)) / (2.0 * d)).abs() < 1e-9);
+        assert!((uy - (u(x, y + d) - u(x, y - d)) / (2.0 * d)).abs() < 1e-9);
+        let (hx, hy) = row.jacobian(x, y);
+        let h = |x: f64, y: f64| row.azimuth(x, y);
+        let fx = (h(x + d, y) - h(x - d, y)) / (2.0 * d);
+        let fy = (h(x, y + d) - h(x, y - d)) / (2.0 * d);
+        assert!(
+            (hx - fx).abs() < 1e-10 * (1.0 + hx.abs() * 1e3),
+            "{hx} {fx}"
+        );
+        assert!(
+            (hy - fy).abs() < 1e-10 * (1.0 + hy.abs() * 1e3),
+            "{hy} {fy}"
+        );
+    }
+}
+
+/// The direction of an azimuth at the sensor points where the azimuth is measured.
+#[test]
+fn direction_follows_the_azimuth() {
+    let f = Frame::about(45.0, 0.0);
+    let row = f.enu_row(&GeoPoint::new(44.5, 2.0));
+    for a in [0.3_f64, 1.9, -2.4] {
+        let (s, c) = a.sin_cos();
+        let p = row.local + 1e-3 * row.direction(s, c);
+        let z = row.azimuth(p.x, p.y);
+        assert!(crate::angle::wrap_pi(z - a).abs() < 1e-6, "{z} {a}");
+    }
+}
+
+/// The largest difference (degrees) between the ENU azimuth and Karney's geodesic azimuth
+/// over directions every 5°, at `lat_deg` and distance `km`.
+fn largest_error_deg(lat_deg: f64, km: f64) -> f64 {
+    let g = Geodesic::wgs84();
+    let f = Frame::about(lat_deg, 10.0);
+    let row = f.enu_row(&GeoPoint::new(lat_deg, 10.0));
+    (0..72)
+        .map(|k| {
+            let azi = 5.0 * k as f64;
+            let (lat2, lon2): (f64, f64) = g.direct(lat_deg, 10.0, azi, km * 1e3);
+            let p = f.to_local(&GeoPoint::new(lat2, lon2));
+            let (azi1, _, _): (f64, f64, f64) = g.inverse(lat_deg, 10.0, lat2, lon2);
+            let z = row.azimuth(p.x, p.y).to_degrees();
+            crate::angle::wrap_pi((z - azi1).to_radians())
+                .to_degrees()
+                .abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The ENU model against Karney's geodesic (math.md §13's table; run with `--nocapture`
+/// to print it): the difference grows as the distance squared and stays below the
+/// bounds written there.
+#[test]
+fn enu_azimuth_error_against_karney() {
+    let mut worst = [0.0_f64; 5];
+    let kms = [10.0, 30.0, 100.0, 300.0, 1000.0];
+    for lat in [0.0, 30.0, 45.0, 62.0, 80.0] {
+        let row: Vec<f64> = kms.iter().map(|&km| largest_error_deg(lat, km)).collect();
+        println!(
+            "lat {lat:>4}: {}",
+            row.iter()
+                .map(|e| format!("{e:.2e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        for (w, e) in worst.iter_mut().zip(&row) {
+            *w = w.max(*e);
+        }
+    }
+    println!("worst: {worst:?}");
+    let bounds = [1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
+    for ((w, b), km) in worst.iter().zip(bounds).zip(kms) {
+        assert!(*w < b, "{km} km: {w:e}° ≥ {b:e}°");
+    }
+    // Quadratic in the distance: ×10 in distance is about ×100 in error.
+    let ratio = worst[4] / worst[2];
+    assert!((50.0..200.0).contains(&ratio), "{ratio}");
+}

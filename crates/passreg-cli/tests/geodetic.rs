@@ -111,12 +111,19 @@ fn flat_reading_is_confidently_wrong_geodetic_reading_is_right() {
         assert_eq!(vg["converged"], true);
         assert!(zg < 3.0, "geodetic at {lat}: {eg} {zg}");
         // The MLRs triangulate in the local frame; robust ML keeps every unit here.
-        for extra in [&["--method", "mlr"][..], &["--method", "mmlr"], &["--robust"]] {
+        for extra in [
+            &["--method", "mlr"][..],
+            &["--method", "mmlr"],
+            &["--robust"],
+        ] {
             let mut args = vec!["--format", "json"];
             args.extend_from_slice(extra);
             let v = json_of(&estimate(&geo, &m, &args).success());
             let (e, z) = errors(&v);
-            println!("{lat}°N {extra:?}: biases {:?} worst error {e:.3}° ({z:.1} σ)", biases(&v));
+            println!(
+                "{lat}°N {extra:?}: biases {:?} worst error {e:.3}° ({z:.1} σ)",
+                biases(&v)
+            );
             assert!(z < 3.5, "{extra:?} at {lat}: {e} {z}");
         }
     }
@@ -175,7 +182,12 @@ fn crlb_and_positions_of_a_geodetic_field() {
     let bound = json_of(&o);
     let pos = dir.path().join("positions.csv");
     let v = json_of(
-        &estimate(&geo, &m, &["--format", "json", "--positions", pos.to_str().unwrap()]).success(),
+        &estimate(
+            &geo,
+            &m,
+            &["--format", "json", "--positions", pos.to_str().unwrap()],
+        )
+        .success(),
     );
     for i in 0..3 {
         let b = bound["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
@@ -193,10 +205,18 @@ fn crlb_and_positions_of_a_geodetic_field() {
     for (row, t) in lines.zip(truth.lines().skip(1)) {
         let f: Vec<&str> = row.split(',').collect();
         let t: Vec<f64> = t.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-        let (lat, lon): (f64, f64) = (f[col("lat")].parse().unwrap(), f[col("lon")].parse().unwrap());
+        let (lat, lon): (f64, f64) = (
+            f[col("lat")].parse().unwrap(),
+            f[col("lon")].parse().unwrap(),
+        );
         let d: f64 = g.inverse(lat, lon, t[0], t[1]);
-        let var: f64 = f[col("var_east_m2")].parse::<f64>().unwrap() + f[col("var_north_m2")].parse::<f64>().unwrap();
-        assert!(d < 6.0 * var.sqrt() + 1.0, "{row}: {d} m from the truth, σ {}", var.sqrt());
+        let var: f64 = f[col("var_east_m2")].parse::<f64>().unwrap()
+            + f[col("var_north_m2")].parse::<f64>().unwrap();
+        assert!(
+            d < 6.0 * var.sqrt() + 1.0,
+            "{row}: {d} m from the truth, σ {}",
+            var.sqrt()
+        );
     }
     let planar = write(dir.path(), "planar_traj.csv", "scan,x,y\n1,0,0\n");
     let o = util::passreg()
@@ -207,7 +227,10 @@ fn crlb_and_positions_of_a_geodetic_field() {
         .assert()
         .code(2);
     let e = stderr_of(&o);
-    assert!(e.contains("planar_traj.csv:1") && e.contains("lat, lon"), "{e}");
+    assert!(
+        e.contains("planar_traj.csv:1") && e.contains("lat, lon"),
+        "{e}"
+    );
     let _ = flat;
 }
 
@@ -229,6 +252,9 @@ fn geodetic_solve_costs_a_few_planar_solves() {
         t[7]
     };
     let (tg, tp) = (median(&geo), median(&flat));
-    println!("solve_s: geodetic {tg:.2e} s, planar {tp:.2e} s, ratio {:.2}", tg / tp);
+    println!(
+        "solve_s: geodetic {tg:.2e} s, planar {tp:.2e} s, ratio {:.2}",
+        tg / tp
+    );
     assert!(tg < 10.0 * tp, "{tg} {tp}");
 }

@@ -343,14 +343,13 @@ impl MlEstimator {
         if !first.converged() {
             return Ok(first);
         }
-        let corrected = measurements.mapped(|u, i, z| {
-            match (&sensors[i].geodetic, first.positions[u]) {
+        let corrected =
+            measurements.mapped(|u, i, z| match (&sensors[i].geodetic, first.positions[u]) {
                 (Some(g), Some(x)) => {
                     z + crate::angle::wrap_pi(g.row.azimuth(x.x, x.y) - g.geodesic_azimuth(&x))
                 }
                 _ => z,
-            }
-        });
+            });
         let beta = first.bias_rad.as_slice().to_vec();
         let second = self.iterate_with(GeodeticAzimuth, sensors, &corrected, Some(&beta))?;
         Ok(if second.converged() { second } else { first })

@@ -26,9 +26,7 @@ fn geodesic_optimum(
     let k = targets0.len();
     let dim = n + 2 * k;
     let mut p = DVector::zeros(dim);
-    for i in 0..n {
-        p[i] = beta0[i];
-    }
+    p.rows_mut(0, n).copy_from_slice(beta0);
     for (u, t) in targets0.iter().enumerate() {
         p[n + 2 * u] = t.0;
         p[n + 2 * u + 1] = t.1;
@@ -141,11 +139,10 @@ fn geodetic_ml_is_the_geodesic_optimum() {
         let e = MlEstimator::new().estimate(&ss, &m).unwrap();
         assert!(e.converged());
         let reference = geodesic_optimum(&g, &sensors, &z, &beta, &targets);
-        for i in 0..n {
-            let diff = wrap_pi(e.bias_rad[i] - reference[i]).to_degrees().abs();
-            worst = worst.max(diff);
+        for (b, r) in e.bias_rad.iter().zip(&reference) {
+            worst = worst.max(wrap_pi(b - r).to_degrees().abs());
         }
     }
     println!("geodetic ML vs the geodesic optimum: largest bias difference {worst:.2e}°");
-    assert!(worst < 1e-4, "{worst}");
+    assert!(worst < 1e-5, "{worst}");
 }

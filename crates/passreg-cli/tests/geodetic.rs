@@ -159,6 +159,9 @@ fn lat_lon_columns_are_read_and_mixed_kinds_refused() {
     let half = write(dir.path(), "half.csv", "id,lat,sigma_deg\nA,45,1\n");
     let e = stderr_of(&estimate(&half, &m, &[]).code(2));
     assert!(e.contains("half.csv:1") && e.contains("lon"), "{e}");
+    // The motion models are planar still: refused, not read flat.
+    let e = stderr_of(&estimate(&geo, &m, &["--motion", "cv", "--scan-period", "1"]).code(2));
+    assert!(e.contains("lat, lon"), "{e}");
     let far = write(dir.path(), "far.csv", "id,lat,lon,sigma_deg\nA,95,10,1\n");
     let e = stderr_of(&estimate(&far, &m, &[]).code(2));
     assert!(e.contains("far.csv:2") && e.contains("lat"), "{e}");

@@ -41,7 +41,7 @@ use crate::angle::wrap_pi;
 use crate::coverage::sensor_names;
 use crate::estimator::{Estimate, MethodDetails};
 use crate::fit::refit_positions;
-use crate::geometry::azimuth;
+
 use crate::information::bias_information;
 use crate::measurements::Measurements;
 use crate::observability::normal_quantile;
@@ -401,7 +401,7 @@ impl<'a> Pass<'a> {
                 for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
                     let s = &sensors[i as usize];
                     residual_rad[offsets[u] + k] =
-                        wrap_pi(z - self.beta[i as usize] - azimuth(&s.position, &x));
+                        wrap_pi(z - self.beta[i as usize] - s.azimuth_to(&x));
                 }
             }
         }

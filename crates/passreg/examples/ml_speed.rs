@@ -5,6 +5,12 @@
 //! ```text
 //! cargo run --release -p passreg --example ml_speed -- [SCANS] [--write DIR]
 //! ```
+//!
+//! `--paper-only` stops after the paper scenario; `--callgrind` runs 50 paper estimates
+//! instead of 2000 (for `valgrind --tool=callgrind`); `--diagnostics` analyses each paper
+//! estimate as well ([`passreg::diagnostics::analyse`], as every front end does), so that
+//! `callgrind_annotate --inclusive=yes` gives the cost of the diagnostics beside the
+//! estimate's.
 
 #[path = "../tests/support/scenarios.rs"]
 mod scenarios;
@@ -47,11 +53,17 @@ fn main() {
     } else {
         2000
     };
+    let diagnostics = args.iter().any(|a| a == "--diagnostics");
     let mut it = 0;
     let t = Instant::now();
     let c0 = thread_cpu_ns();
     for _ in 0..reps {
-        it += ml.estimate(s3, &paper).unwrap().iterations;
+        let e = ml.estimate(s3, &paper).unwrap();
+        if diagnostics {
+            let a = passreg::diagnostics::analyse(s3, &paper, &e, &Default::default());
+            std::hint::black_box(a);
+        }
+        it += e.iterations;
     }
     let per = t.elapsed().as_secs_f64() / reps as f64;
     let cpu = c0

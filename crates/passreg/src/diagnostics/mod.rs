@@ -5,7 +5,9 @@
 //! [`analyse`] evaluates, at the estimate's biases `β̂`:
 //!
 //! * each unit's position re-fitted to its bearings ([`crate::fit`]: the exact-ML position for
-//!   `β̂`, so that the cost below means the same for exact ML and the MLRs);
+//!   `β̂`, so that the cost below means the same for exact ML and the MLRs); at a converged
+//!   exact-ML estimate these are ML's own positions, and its own reduced information gives
+//!   `J_β` below, so neither is computed again (`at_estimate.rs`);
 //! * the cost `Σ (r/σ)²` over the measurements the estimator used, its degrees of freedom
 //!   `dof = measurements used − 2 × units used − n` (`n` the sensors estimated) and the χ²
 //!   p-value `P(χ²_dof > cost)` ([`chi_square_p_value`]); a p-value below
@@ -25,6 +27,7 @@
 //! (`motion.rs`): the residuals are the estimator's, at each row's position on its
 //! target's track; `dof` = measurements − target parameters − sensors − offsets.
 
+mod at_estimate;
 mod findings;
 mod motion;
 pub mod uncertainty;
@@ -142,6 +145,18 @@ pub fn analyse(
     estimate: &Estimate,
     options: &DiagnosticsOptions,
 ) -> Analysis {
+    analyse_with(sensors, measurements, estimate, options, true)
+}
+
+/// [`analyse`]; with `reuse` false every estimate is re-fitted and its `J_β` formed anew,
+/// as for the MLRs (the reference the tests compare the exact-ML shortcut with).
+fn analyse_with(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    options: &DiagnosticsOptions,
+    reuse: bool,
+) -> Analysis {
     if let MethodDetails::Ml(d) = &estimate.details
         && let Some(md) = d.motion.as_deref()
     {
@@ -178,13 +193,26 @@ pub fn analyse(
     }
     let keep: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
     let all_kept = keep.iter().all(|&k| k);
-    let mut fits = refit_positions(
-        sensors,
-        measurements,
-        &beta,
-        Some(&estimate.positions),
-        (!all_kept).then_some(keep.as_slice()),
-    );
+    // A converged exact-ML estimate's own positions and information (`at_estimate.rs`).
+    let own = if reuse && options.weights.is_none() {
+        at_estimate::own_information(estimate, all_kept)
+    } else {
+        None
+    };
+    // Per measurement: the residual at the unit's re-fitted position.
+    let mut residual_rad = vec![f64::NAN; measurements.len()];
+    let (mut fits, settled) = if own.is_some() {
+        at_estimate::fits_at_estimate(sensors, measurements, &beta, estimate, &mut residual_rad)
+    } else {
+        let fits = refit_positions(
+            sensors,
+            measurements,
+            &beta,
+            Some(&estimate.positions),
+            (!all_kept).then_some(keep.as_slice()),
+        );
+        (fits, Vec::new())
+    };
     if !all_kept {
         // Units left out whole: fitted with all their bearings, to show their residuals.
         for (u, fit) in fits.iter_mut().enumerate() {
@@ -231,9 +259,12 @@ pub fn analyse(
         })
         .collect();
 
-    // Residuals at the re-fitted positions.
-    let mut residual_rad = vec![f64::NAN; measurements.len()];
+    // Residuals at the re-fitted positions (those of the units settled at the estimate's
+    // own positions are in place).
     for (u, d) in units.iter().enumerate() {
+        if settled.get(u) == Some(&true) {
+            continue;
+        }
         let unit = measurements.unit(u);
         let x = d.fit.map(|f| f.position).or(estimate.positions[u]);
         if let Some(x) = x {
@@ -244,7 +275,6 @@ pub fn analyse(
             }
         }
     }
-
     // Cost, counts, per-sensor sums over the used measurements.
     let mut cost = 0.0;
     let (mut units_used, mut measurements_used) = (0usize, 0usize);
@@ -275,7 +305,8 @@ pub fn analyse(
     let dof = measurements_used as i64 - 2 * units_used as i64 - n_estimated as i64;
     let chi2_p_value = chi_square_p_value(cost, dof as f64);
 
-    // J_β at the re-fitted positions of the used units, over the estimated sensors.
+    // J_β at the re-fitted positions of the used units, over the estimated sensors (the
+    // estimator's own when it has it).
     let kept_sensors: Vec<Vec<u32>> = if all_kept {
         Vec::new()
     } else {
@@ -296,31 +327,20 @@ pub fn analyse(
             &kept_sensors[u]
         }
     };
-    let info = bias_information(
-        sensors,
-        units
-            .iter()
-            .enumerate()
-            .filter(|(_, d)| d.used)
-            .filter_map(|(u, d)| d.fit.map(|f| (f.position, sensors_of(u)))),
-    );
-    let kept: Vec<usize> = (0..n).filter(|&i| estimated[i]).collect();
-    let sub = DMatrix::from_fn(kept.len(), kept.len(), |a, b| info[(kept[a], kept[b])]);
-    let condition = if kept.is_empty() {
-        f64::NAN
-    } else {
-        crate::information::scaled_condition_number(&sub)
-    };
-    let mut information_inverse_rad2 = DMatrix::from_element(n, n, f64::NAN);
-    if condition.is_finite()
-        && let Some(inv) = scaled_inverse(&sub)
-    {
-        for (a, &i) in kept.iter().enumerate() {
-            for (b, &j) in kept.iter().enumerate() {
-                information_inverse_rad2[(i, j)] = inv[(a, b)];
-            }
+    let (condition, information_inverse_rad2) = match own {
+        Some(own) => (own.condition, own.inverse_rad2),
+        None => {
+            let info = bias_information(
+                sensors,
+                units
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, d)| d.used)
+                    .filter_map(|(u, d)| d.fit.map(|f| (f.position, sensors_of(u)))),
+            );
+            information_at(&info, &estimated)
         }
-    }
+    };
 
     // The noise of each sensor from its residuals, with the leverages' degrees of freedom.
     let mut residual_dof: Option<Vec<f64>> = None;
@@ -610,6 +630,31 @@ fn large_std_warning(
             ),
         )
     })
+}
+
+/// The scaled condition number of `info` over the `estimated` sensors (`NaN` for none) and
+/// its inverse there (`NaN` rows and columns for the others, and everywhere when it is not
+/// finite or cannot be inverted).
+fn information_at(info: &DMatrix<f64>, estimated: &[bool]) -> (f64, DMatrix<f64>) {
+    let n = estimated.len();
+    let kept: Vec<usize> = (0..n).filter(|&i| estimated[i]).collect();
+    let sub = DMatrix::from_fn(kept.len(), kept.len(), |a, b| info[(kept[a], kept[b])]);
+    let condition = if kept.is_empty() {
+        f64::NAN
+    } else {
+        crate::information::scaled_condition_number(&sub)
+    };
+    let mut inverse = DMatrix::from_element(n, n, f64::NAN);
+    if condition.is_finite()
+        && let Some(inv) = scaled_inverse(&sub)
+    {
+        for (a, &i) in kept.iter().enumerate() {
+            for (b, &j) in kept.iter().enumerate() {
+                inverse[(i, j)] = inv[(a, b)];
+            }
+        }
+    }
+    (condition, inverse)
 }
 
 /// `J⁻¹` through the scaled matrix `D^{-1/2} J D^{-1/2}` (Cholesky), or `None` when it is

@@ -478,3 +478,168 @@ fn motion_estimates_are_analysed_at_their_tracks() {
         assert!(a.units.iter().all(|u| u.used));
     }
 }
+
+/// `|a − b| ≤ tol · max(|a|, |b|) + floor`, with a message.
+fn close(a: f64, b: f64, tol: f64, floor: f64, what: &str) {
+    assert!(
+        (a - b).abs() <= tol * a.abs().max(b.abs()) + floor || (a.is_nan() && b.is_nan()),
+        "{what}: {a:e} vs {b:e}"
+    );
+}
+
+/// At a converged exact-ML estimate the analysis takes the estimator's own positions and
+/// information (`at_estimate.rs`); on random geometries (3–6 sensors, a track crossing the
+/// field with some scans missing a sensor, biases up to 5°, noise 0.3–1.5°) it agrees with
+/// the re-fit of every unit and the `J_β` formed anew: costs, p-values, condition numbers
+/// to 1e-9, positions, residuals, their RMS and the leverages to the re-fit's own precision
+/// (1e-8), the rest exactly; and its positions are the units' minima to rounding.
+#[test]
+fn ml_shortcut_matches_the_refit_on_random_geometries() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(17);
+    let mut compared = 0;
+    for case in 0..40 {
+        let n = 3 + case % 4;
+        let sensors: Vec<Sensor> = (0..n)
+            .map(|i| {
+                Sensor::from_degrees(
+                    format!("S{i}"),
+                    rng.random_range(-100.0..100.0),
+                    rng.random_range(-100.0..100.0),
+                    rng.random_range(0.3..1.5),
+                    Some(rng.random_range(-5.0..5.0)),
+                )
+            })
+            .collect();
+        let (start, end) = (
+            Point::new(rng.random_range(-200.0..200.0), 250.0),
+            Point::new(rng.random_range(-200.0..200.0), -250.0),
+        );
+        let scans = rng.random_range(20..60);
+        let truth = Trajectory {
+            points: (0..scans)
+                .map(|k| TrajectoryPoint {
+                    target: String::new(),
+                    scan: k as i64 + 1,
+                    position: start + (end - start) * (k as f64 / scans as f64),
+                })
+                .collect(),
+        };
+        let gap = rng.random_range(5..12);
+        let m = simulate_trajectory(
+            &sensors,
+            &truth,
+            1.0,
+            &mut run_rng(case as u64, 0),
+            |j, _, i| !(j % gap == 2 && i == j % n),
+        )
+        .unwrap();
+        let Ok(est) = ml().estimate(&sensors, &m) else {
+            continue;
+        };
+        if !est.converged() {
+            continue;
+        }
+        let opts = DiagnosticsOptions {
+            estimate_sigma: true,
+            ..Default::default()
+        };
+        let fast = analyse_with(&sensors, &m, &est, &opts, true);
+        let slow = analyse_with(&sensors, &m, &est, &opts, false);
+        compared += 1;
+        let (f, s) = (&fast.diagnostics, &slow.diagnostics);
+        // The shortcut's positions are the units' minima to rounding: Gauss–Newton steps
+        // from them move less than 1e-11 of the range; the re-fit's, which stops on a step
+        // of STEP_TOLERANCE × range after damped steps, are within about 1e-9 of the range
+        // (1e-8 to 1e-7 in flat valleys).
+        let beta: Vec<f64> = est.bias_rad.iter().copied().collect();
+        for u in 0..m.n_units() {
+            let (Some(a), Some(b)) = (fast.units[u].fit, slow.units[u].fit) else {
+                continue;
+            };
+            let mut r = vec![0.0; m.unit(u).len()];
+            let mut step =
+                |x| super::at_estimate::relative_step(&sensors, &m.unit(u), &beta, x, &mut r);
+            let (sf, ss) = (step(a.position), step(b.position));
+            assert!(
+                sf <= 1e-11 && ss <= 1e-7,
+                "case {case} unit {u}: {sf:e} {ss:e}"
+            );
+        }
+        close(f.cost, s.cost, 1e-9, 0.0, "cost");
+        close(
+            f.chi2_p_value.unwrap(),
+            s.chi2_p_value.unwrap(),
+            1e-9,
+            1e-300,
+            "p-value",
+        );
+        close(
+            f.condition_number.unwrap(),
+            s.condition_number.unwrap(),
+            1e-9,
+            0.0,
+            "condition",
+        );
+        assert_eq!(f.dof, s.dof);
+        assert_eq!(f.dropped, s.dropped);
+        assert_eq!(f.outlier_threshold, s.outlier_threshold);
+        assert_eq!(f.outliers.len(), s.outliers.len());
+        assert_eq!(f.near_sensor.len(), s.near_sensor.len());
+        let codes = |d: &Diagnostics| d.warnings.iter().map(|w| w.code()).collect::<Vec<_>>();
+        assert_eq!(codes(f), codes(s), "case {case}");
+        for (a, b) in f.per_sensor.iter().zip(&s.per_sensor) {
+            assert_eq!(a.measurements_used, b.measurements_used);
+            close(
+                a.residual_rms_deg.unwrap(),
+                b.residual_rms_deg.unwrap(),
+                1e-8,
+                0.0,
+                "rms",
+            );
+            close(
+                a.residual_dof.unwrap(),
+                b.residual_dof.unwrap(),
+                1e-9,
+                0.0,
+                "residual dof",
+            );
+        }
+        // Residuals: to the re-fit's precision (about 1e-9 of the range in position, 1e-7
+        // in the flat valleys of nearly parallel bearings; so 1e-9 rad in bearing, and in
+        // the sensors' RMS about 1e-9 relative).
+        for (a, b) in fast.residual_rad.iter().zip(&slow.residual_rad) {
+            close(*a, *b, 1e-9, 1e-8, "residual");
+        }
+        for (a, b) in fast.units.iter().zip(&slow.units) {
+            assert_eq!((a.used, a.dropped), (b.used, b.dropped));
+            let (Some(fa), Some(fb)) = (a.fit, b.fit) else {
+                assert_eq!(a.fit.is_some(), b.fit.is_some());
+                continue;
+            };
+            let range = sensors
+                .iter()
+                .map(|s| (fb.position - s.position).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (fa.position - fb.position).norm() <= 1e-7 * range,
+                "case {case}: {fa:?} vs {fb:?}"
+            );
+            close(fa.cost, fb.cost, 1e-8, 1e-20, "unit cost");
+        }
+        let (pf, ps) = (
+            &fast.information_inverse_rad2,
+            &slow.information_inverse_rad2,
+        );
+        for i in 0..n {
+            for j in 0..n {
+                let scale = (ps[(i, i)] * ps[(j, j)]).sqrt();
+                close(pf[(i, j)], ps[(i, j)], 0.0, 1e-9 * scale, "J_β⁻¹");
+            }
+        }
+        for (a, b) in (fast.leverage.iter().flatten()).zip(slow.leverage.iter().flatten()) {
+            close(*a, *b, 1e-7, 1e-15, "leverage");
+        }
+    }
+    assert!(compared >= 30, "{compared} cases compared");
+}

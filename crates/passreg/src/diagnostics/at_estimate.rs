@@ -16,7 +16,7 @@ use nalgebra::DMatrix;
 use crate::angle::wrap_pi;
 use crate::estimator::{Estimate, MethodDetails};
 use crate::fit::{UnitFit, fit_unit};
-use crate::geometry::{Point, azimuth};
+use crate::geometry::Point;
 use crate::measurements::{Measurements, Unit};
 use crate::sensor::Sensor;
 
@@ -124,9 +124,10 @@ fn settle(
             let d = x - s.position;
             let rho2 = d.norm_squared();
             nearest = nearest.min(rho2);
-            let h = Point::new(d.y, -d.x) / rho2;
+            let j = s.bearing_jacobian(&x);
+            let h = Point::new(j[0], j[1]);
             let w = 1.0 / (s.sigma_rad * s.sigma_rad);
-            *r = wrap_pi(z - bias_rad[i as usize] - azimuth(&s.position, &x));
+            *r = wrap_pi(z - bias_rad[i as usize] - s.azimuth_to(&x));
             u[0] += w * h.x * h.x;
             u[1] += w * h.x * h.y;
             u[2] += w * h.y * h.y;
@@ -144,9 +145,8 @@ fn settle(
             let mut cost = 0.0;
             for (&i, r) in unit.sensors.iter().zip(residual_rad.iter_mut()) {
                 let s = &sensors[i as usize];
-                let d = x - s.position;
-                let h = Point::new(d.y, -d.x) / d.norm_squared();
-                *r -= h.dot(&step);
+                let j = s.bearing_jacobian(&x);
+                *r -= j[0] * step.x + j[1] * step.y;
                 cost += *r * *r / s.sigma_rad.powi(2);
             }
             return Some(UnitFit {

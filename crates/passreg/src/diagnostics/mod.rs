@@ -25,6 +25,7 @@
 //! (`motion.rs`): the residuals are the estimator's, at each row's position on its
 //! target's track; `dof` = measurements − target parameters − sensors − offsets.
 
+mod at_estimate;
 mod findings;
 mod motion;
 pub mod uncertainty;
@@ -142,19 +143,52 @@ pub fn analyse(
     estimate: &Estimate,
     options: &DiagnosticsOptions,
 ) -> Analysis {
+    analyse_with(sensors, measurements, estimate, options, true)
+}
+
+/// [`analyse`]; with `reuse` false every estimate is re-fitted and its `J_β` formed anew,
+/// as for the MLRs (the reference the tests compare the exact-ML shortcut with).
+fn analyse_with(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+    options: &DiagnosticsOptions,
+    reuse: bool,
+) -> Analysis {
     if let MethodDetails::Ml(d) = &estimate.details
         && let Some(md) = d.motion.as_deref()
     {
         return motion::analyse_motion(sensors, measurements, estimate, d, md);
     }
     let pass = Pass::new(sensors, measurements, estimate, options);
-    let units = pass.unit_diagnoses(pass.fits());
-    let residual_rad = pass.residuals(&units);
+    // A converged exact-ML estimate's own positions and information (`at_estimate.rs`).
+    let own = if reuse && options.weights.is_none() {
+        at_estimate::own_information(estimate, pass.all_kept)
+    } else {
+        None
+    };
+    let mut residual_rad = vec![f64::NAN; measurements.len()];
+    let (fits, settled) = if own.is_some() {
+        at_estimate::fits_at_estimate(
+            sensors,
+            measurements,
+            &pass.beta,
+            estimate,
+            &mut residual_rad,
+        )
+    } else {
+        (pass.fits(), Vec::new())
+    };
+    let units = pass.unit_diagnoses(fits);
+    pass.residuals(&units, &settled, &mut residual_rad);
     let sums = pass.sums(&units, &residual_rad);
     let n_estimated = pass.estimated.iter().filter(|&&e| e).count();
     let dof = sums.measurements_used as i64 - 2 * sums.units_used as i64 - n_estimated as i64;
     let chi2_p_value = chi_square_p_value(sums.cost, dof as f64);
-    let (condition, information_inverse_rad2) = pass.information_inverse(&units);
+    let (condition, information_inverse_rad2) = match own {
+        Some(own) => (own.condition, own.inverse_rad2),
+        None => pass.information_inverse(&units),
+    };
     let (residual_dof, leverage) = if options.estimate_sigma {
         pass.leverages(&units, &information_inverse_rad2)
     } else {
@@ -391,10 +425,13 @@ impl<'a> Pass<'a> {
 
     /// Per measurement: its residual at the re-fitted position (the estimate's where the
     /// unit has no fit), radians.
-    fn residuals(&self, units: &[UnitDiagnosis]) -> Vec<f64> {
+    /// Those of the units `settled` at the estimate's own positions are in place already.
+    fn residuals(&self, units: &[UnitDiagnosis], settled: &[bool], residual_rad: &mut [f64]) {
         let (sensors, measurements, offsets) = (self.sensors, self.measurements, self.offsets);
-        let mut residual_rad = vec![f64::NAN; measurements.len()];
         for (u, d) in units.iter().enumerate() {
+            if settled.get(u) == Some(&true) {
+                continue;
+            }
             let unit = measurements.unit(u);
             let x = d.fit.map(|f| f.position).or(self.estimate.positions[u]);
             if let Some(x) = x {
@@ -405,7 +442,6 @@ impl<'a> Pass<'a> {
                 }
             }
         }
-        residual_rad
     }
 
     /// Cost, counts, per-sensor sums over the used measurements.

@@ -492,13 +492,20 @@ fn close(a: f64, b: f64, tol: f64, floor: f64, what: &str) {
 /// field with some scans missing a sensor, biases up to 5°, noise 0.3–1.5°) it agrees with
 /// the re-fit of every unit and the `J_β` formed anew: costs, p-values, condition numbers
 /// to 1e-9, positions, residuals, their RMS and the leverages to the re-fit's own precision
-/// (1e-8), the rest exactly; and its positions are the units' minima to rounding.
+/// (1e-8; more where the re-fit stops farther from the minimum), the rest exactly; and its
+/// positions are the units' minima to rounding. The few geometries where a unit sits on a
+/// sensor or too far off to resolve are flagged and compared in cost only.
 #[test]
 fn ml_shortcut_matches_the_refit_on_random_geometries() {
     use rand::{RngExt, SeedableRng};
     let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(17);
-    let mut compared = 0;
-    for case in 0..40 {
+    let (mut compared, mut degenerate_cases) = (0, 0);
+    // More cases on request: PASSREG_SHORTCUT_CASES=4000 cargo test -p passreg --lib shortcut.
+    let cases = std::env::var("PASSREG_SHORTCUT_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(400);
+    for case in 0..cases {
         let n = 3 + case % 4;
         let sensors: Vec<Sensor> = (0..n)
             .map(|i| {
@@ -553,17 +560,62 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
         // of STEP_TOLERANCE × range after damped steps, are within about 1e-9 of the range
         // (1e-8 to 1e-7 in flat valleys).
         let beta: Vec<f64> = est.bias_rad.iter().copied().collect();
+        // A unit that Gauss–Newton cannot settle from ML's position (it sits on or within
+        // metres of a sensor, where a bearing is undefined or its Jacobian is huge; the
+        // re-fit may not converge either) is re-fitted by the shortcut too, so there is
+        // nothing to compare for it. Such a case is counted and must carry the near-sensor
+        // finding or the unresolved-units warning; its information is not compared: ML's
+        // own is at ML's positions, the re-fit's J_β at the re-fitted ones, and on a sensor
+        // (case 532: ML's position 0.4 m from it, the re-fit's 1e-8 km) the bearing's
+        // Jacobian is unbounded, so the two differ by up to 1.5e-5 in the condition number.
+        let mut scratch = vec![0.0; m.len()];
+        let (_, settled) =
+            super::at_estimate::fits_at_estimate(&sensors, &m, &beta, &est, &mut scratch);
+        let (mut degenerate, mut refit_step) = (false, 0.0_f64);
         for u in 0..m.n_units() {
             let (Some(a), Some(b)) = (fast.units[u].fit, slow.units[u].fit) else {
                 continue;
             };
+            if !settled[u] {
+                // Too few bearings or no ML position: both paths re-fit, nothing to compare;
+                // otherwise the shortcut could not settle the unit from ML's position.
+                degenerate |= m.unit(u).len() >= 2 && est.positions[u].is_some();
+                continue;
+            }
             let mut r = vec![0.0; m.unit(u).len()];
             let mut step =
                 |x| super::at_estimate::relative_step(&sensors, &m.unit(u), &beta, x, &mut r);
-            let (sf, ss) = (step(a.position), step(b.position));
+            // The shortcut's position is the minimum (a Gauss–Newton step from it is within
+            // 1e-11 of the range), so the re-fit's error is its distance from it.
+            let sf = step(a.position);
+            let near = (m.unit(u).sensors.iter())
+                .map(|&i| (a.position - sensors[i as usize].position).norm())
+                .fold(f64::INFINITY, f64::min);
+            let ss = (b.position - a.position).norm() / near;
+            // The re-fit stops on a step of STEP_TOLERANCE × range after damped steps: about
+            // 1e-9 of the range off, up to 1.8e-7 in the flat valleys of nearly parallel
+            // bearings (case 620); the tolerances below scale with it.
             assert!(
-                sf <= 1e-11 && ss <= 1e-7,
+                sf <= 1e-11 && ss <= 1e-6,
                 "case {case} unit {u}: {sf:e} {ss:e}"
+            );
+            refit_step = refit_step.max(ss);
+        }
+        // The comparison is as good as the re-fit: its positions, a relative step of up to
+        // 4e-9 from the minimum (case 204: the shortcut's 1.4e-15), move the information by
+        // about that much, and its condition number and inverse by up to that times the
+        // condition number (case 308: step 2.2e-10, condition 574, difference 6.2e-9).
+        let information_tol = (10.0 * refit_step).max(1e-9);
+        let inverse_tol = information_tol.max(refit_step * s.condition_number.unwrap());
+        if degenerate {
+            degenerate_cases += 1;
+            // It is flagged: a unit on a sensor, or one too far off to resolve.
+            let unresolved = (est.warnings.iter().chain(&f.warnings))
+                .any(|w| w.code() == crate::WarningCode::UnresolvedUnits);
+            assert!(
+                !f.near_sensor.is_empty() || unresolved,
+                "case {case}: {:?}",
+                f.warnings
             );
         }
         close(f.cost, s.cost, 1e-9, 0.0, "cost");
@@ -574,13 +626,15 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
             1e-300,
             "p-value",
         );
-        close(
-            f.condition_number.unwrap(),
-            s.condition_number.unwrap(),
-            1e-9,
-            0.0,
-            "condition",
-        );
+        if !degenerate {
+            close(
+                f.condition_number.unwrap(),
+                s.condition_number.unwrap(),
+                inverse_tol,
+                0.0,
+                &format!("case {case} condition"),
+            );
+        }
         assert_eq!(f.dof, s.dof);
         assert_eq!(f.dropped, s.dropped);
         assert_eq!(f.outlier_threshold, s.outlier_threshold);
@@ -593,23 +647,25 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
             close(
                 a.residual_rms_deg.unwrap(),
                 b.residual_rms_deg.unwrap(),
-                1e-8,
+                information_tol.max(1e-8),
                 0.0,
                 "rms",
             );
-            close(
-                a.residual_dof.unwrap(),
-                b.residual_dof.unwrap(),
-                1e-9,
-                0.0,
-                "residual dof",
-            );
+            if !degenerate {
+                close(
+                    a.residual_dof.unwrap(),
+                    b.residual_dof.unwrap(),
+                    information_tol,
+                    0.0,
+                    "residual dof",
+                );
+            }
         }
         // Residuals: to the re-fit's precision (about 1e-9 of the range in position, 1e-7
         // in the flat valleys of nearly parallel bearings; so 1e-9 rad in bearing, and in
         // the sensors' RMS about 1e-9 relative).
         for (a, b) in fast.residual_rad.iter().zip(&slow.residual_rad) {
-            close(*a, *b, 1e-9, 1e-8, "residual");
+            close(*a, *b, 1e-9, information_tol.max(1e-8), "residual");
         }
         for (a, b) in fast.units.iter().zip(&slow.units) {
             assert_eq!((a.used, a.dropped), (b.used, b.dropped));
@@ -622,10 +678,13 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
                 .map(|s| (fb.position - s.position).norm())
                 .fold(f64::INFINITY, f64::min);
             assert!(
-                (fa.position - fb.position).norm() <= 1e-7 * range,
+                (fa.position - fb.position).norm() <= 1e-6 * range,
                 "case {case}: {fa:?} vs {fb:?}"
             );
             close(fa.cost, fb.cost, 1e-8, 1e-20, "unit cost");
+        }
+        if degenerate {
+            continue;
         }
         let (pf, ps) = (
             &fast.information_inverse_rad2,
@@ -634,12 +693,21 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
         for i in 0..n {
             for j in 0..n {
                 let scale = (ps[(i, i)] * ps[(j, j)]).sqrt();
-                close(pf[(i, j)], ps[(i, j)], 0.0, 1e-9 * scale, "J_β⁻¹");
+                close(pf[(i, j)], ps[(i, j)], 0.0, inverse_tol * scale, "J_β⁻¹");
             }
         }
         for (a, b) in (fast.leverage.iter().flatten()).zip(slow.leverage.iter().flatten()) {
-            close(*a, *b, 1e-7, 1e-15, "leverage");
+            close(*a, *b, information_tol.max(1e-7), 1e-15, "leverage");
         }
     }
-    assert!(compared >= 30, "{compared} cases compared");
+    eprintln!("shortcut: {compared} cases compared, {degenerate_cases} degenerate");
+    assert!(
+        compared * 4 >= cases * 3,
+        "{compared} of {cases} cases compared"
+    );
+    // Degenerate geometries are rare (at this seed: 0 of 40 cases, 6 of 400, 90 of 4000).
+    assert!(
+        degenerate_cases * 25 <= compared,
+        "{degenerate_cases} of {compared} cases degenerate"
+    );
 }

@@ -572,11 +572,11 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
         let (_, settled) =
             super::at_estimate::fits_at_estimate(&sensors, &m, &beta, &est, &mut scratch);
         let (mut degenerate, mut refit_step) = (false, 0.0_f64);
-        for u in 0..m.n_units() {
+        for (u, &settled) in settled.iter().enumerate() {
             let (Some(a), Some(b)) = (fast.units[u].fit, slow.units[u].fit) else {
                 continue;
             };
-            if !settled[u] {
+            if !settled {
                 // Too few bearings or no ML position: both paths re-fit, nothing to compare;
                 // otherwise the shortcut could not settle the unit from ML's position.
                 degenerate |= m.unit(u).len() >= 2 && est.positions[u].is_some();

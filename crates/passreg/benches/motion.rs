@@ -18,8 +18,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use passreg::Config;
 use passreg::Estimator;
-use passreg::config::Config;
 use passreg::ml::MlConfig;
 use passreg::motion::{Motion, MotionConfig};
 

@@ -26,8 +26,8 @@ mod timed;
 
 use std::time::Instant;
 
+use passreg::Config;
 use passreg::Estimator;
-use passreg::config::Config;
 use passreg::ml::MlConfig;
 use passreg::motion::{Motion, MotionConfig};
 

@@ -21,9 +21,9 @@
 mod timed;
 
 use nalgebra::{DMatrix, DVector};
+use passreg::Config;
 use passreg::angle::wrap_pi;
 use passreg::bound::{BoundOptions, bound};
-use passreg::config::Config;
 use passreg::geometry::{Point, azimuth, triangulate};
 use passreg::measurements::TimedRecord;
 use passreg::ml::MlConfig;

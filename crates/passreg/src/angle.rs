@@ -39,7 +39,7 @@ pub fn wrap_pi(a: f64) -> f64 {
 
 /// Largest `|a|` (radians) that [`sin_cos`] reduces itself; beyond it, and for non-finite
 /// `a`, it returns the standard library's `sin_cos`.
-pub const SIN_COS_MAX_REDUCED: f64 = 1e5;
+pub(crate) const SIN_COS_MAX_REDUCED: f64 = 1e5;
 
 /// `(sin a, cos a)` for an angle in radians, within `1.1e-16` (absolute) of the standard
 /// library's (checked in the tests), at a third of the cost of `f64::sin_cos`: the reduction `a = n·π/2 + r`, `|r| ≤ π/4`, subtracts
@@ -51,7 +51,7 @@ pub const SIN_COS_MAX_REDUCED: f64 = 1e5;
 #[inline]
 // fdlibm's constants as published (the compiler rounds them to the nearest double).
 #[allow(clippy::excessive_precision)]
-pub fn sin_cos(a: f64) -> (f64, f64) {
+pub(crate) fn sin_cos(a: f64) -> (f64, f64) {
     // π/2 = P1 + P2 + P3 (fdlibm's pio2_1, pio2_2, pio2_2t).
     const P1: f64 = 1.570_796_326_734_125_614_17;
     const P2: f64 = 6.077_100_506_303_965_976_60e-11;

@@ -148,7 +148,7 @@ pub struct MlDetails {
     /// ended in an implausible fit, or at weakly determined biases (see [`crate::ml`]).
     pub global_search: bool,
     /// The scaled condition number of the reduced information at the estimate
-    /// ([`crate::information::scaled_condition_number`]).
+    /// (the information scaled to unit diagonal, math.md §10.2).
     pub condition_number: f64,
     /// The measurements a robust estimate left out (see [`crate::robust`]), weight 0,
     /// sorted by unit and sensor.
@@ -266,9 +266,9 @@ pub trait Estimator: Send + Sync {
 }
 
 /// The check every estimator makes of its input before any work: the measurements refer to
-/// exactly the sensors given, the sensors are valid ([`validate_sensors`]: unique ids,
+/// exactly the sensors given, the sensors are valid (unique ids,
 /// finite positions, σ > 0), and the data could determine biases at all
-/// ([`check_observability_preconditions`]: three or more sensors, a unit seen by three).
+/// (three or more sensors, a unit seen by three).
 pub fn check_inputs(sensors: &[Sensor], measurements: &Measurements) -> Result<()> {
     if measurements.n_sensors() != sensors.len() {
         return Err(Error::InvalidParameter {

@@ -18,22 +18,23 @@ pub fn azimuth(sensor: &Point, target: &Point) -> f64 {
 
 /// Unit vector along azimuth `theta_rad`: `u(θ) = (sin θ, cos θ)`.
 #[inline]
-pub fn unit(theta_rad: f64) -> Point {
+pub(crate) fn unit(theta_rad: f64) -> Point {
     let (s, c) = theta_rad.sin_cos();
     Point::new(s, c)
 }
 
 /// Derivative of [`unit()`]: `u'(θ) = (cos θ, −sin θ)`, the unit normal to the bearing line
 /// (`u'` is `u` turned 90° clockwise).
+#[cfg(test)] // the tests' form of the normal; the code takes it from the measurement model
 #[inline]
-pub fn unit_derivative(theta_rad: f64) -> Point {
+pub(crate) fn unit_derivative(theta_rad: f64) -> Point {
     let (s, c) = theta_rad.sin_cos();
     Point::new(c, -s)
 }
 
 /// The 2-D cross product `a.x·b.y − a.y·b.x`.
 #[inline]
-pub fn cross(a: &Point, b: &Point) -> f64 {
+pub(crate) fn cross(a: &Point, b: &Point) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
@@ -50,18 +51,8 @@ pub fn bearing_jacobian(sensor: &Point, target: &Point) -> RowVector2<f64> {
 /// ([`PlanarAzimuth::offset_jacobian`](crate::measurement_model::PlanarAzimuth::offset_jacobian),
 /// without fused multiply–add).
 #[inline(always)]
-pub fn offset_jacobian(dx: f64, dy: f64) -> (f64, f64) {
+pub(crate) fn offset_jacobian(dx: f64, dy: f64) -> (f64, f64) {
     crate::measurement_model::PlanarAzimuth::offset_jacobian::<false>(dx, dy)
-}
-
-/// Right inverse of the bearing Jacobian, `H^{-R} = r·u'(θ)` (length unit per radian):
-/// `H·H^{-R} = 1`. It is the displacement of the target, perpendicular to the bearing
-/// line, that one radian of azimuth produces at range `r`.
-#[inline]
-pub fn bearing_jacobian_right_inverse(sensor: &Point, target: &Point) -> Point {
-    let d = target - sensor;
-    // r·u'(θ) = r·(cos θ, −sin θ) = (Δy, −Δx).
-    Point::new(d.y, -d.x)
 }
 
 /// Folds the difference of two azimuths to the crossing angle of their lines in [0, π/2]:
@@ -96,7 +87,7 @@ impl Triangulation {
 
 /// Smallest `|sin(θ_a − θ_b)|` for which two bearing lines are treated as intersecting;
 /// below it the 2×2 system is singular for all practical purposes.
-pub const SINGULAR_SIN: f64 = 1e-12;
+pub(crate) const SINGULAR_SIN: f64 = 1e-12;
 
 /// Triangulates the bearing lines from `sensor_a` along `theta_a_rad` and from `sensor_b`
 /// along `theta_b_rad`.
@@ -115,7 +106,7 @@ pub fn triangulate(
 
 /// [`triangulate`] with the bearings given by their unit vectors `ua = u(θ_a)`,
 /// `ub = u(θ_b)` (for callers that already hold the sines and cosines).
-pub fn triangulate_units(
+pub(crate) fn triangulate_units(
     sensor_a: &Point,
     ua: &Point,
     sensor_b: &Point,
@@ -173,7 +164,8 @@ pub fn classify_pair(
 /// `T` satisfies `u'(θ_a)·(T − s_a) = 0` and `u'(θ_b)·(T − s_b) = 0`. Differentiating, with
 /// `u'' = −u`, gives `N ∂T/∂θ_a = (r_a, 0)ᵀ` and `N ∂T/∂θ_b = (0, r_b)ᵀ` where
 /// `N = [u'(θ_a)ᵀ; u'(θ_b)ᵀ]`, so `G = N⁻¹ diag(r_a, r_b)`.
-pub fn triangulation_jacobian(
+#[cfg(test)] // the angle form, checked against finite differences; the code uses the normals
+pub(crate) fn triangulation_jacobian(
     t: &Triangulation,
     theta_a_rad: f64,
     theta_b_rad: f64,
@@ -187,7 +179,11 @@ pub fn triangulation_jacobian(
 
 /// [`triangulation_jacobian`] with the bearings given by their normals
 /// `na = u'(θ_a)`, `nb = u'(θ_b)`.
-pub fn triangulation_jacobian_normals(t: &Triangulation, na: &Point, nb: &Point) -> Matrix2<f64> {
+pub(crate) fn triangulation_jacobian_normals(
+    t: &Triangulation,
+    na: &Point,
+    nb: &Point,
+) -> Matrix2<f64> {
     let n = Matrix2::new(na.x, na.y, nb.x, nb.y);
     // det N = na × nb = sin(θ_a − θ_b) as well; invert by hand (2×2).
     let det = n.m11 * n.m22 - n.m12 * n.m21;
@@ -197,7 +193,8 @@ pub fn triangulation_jacobian_normals(t: &Triangulation, na: &Point, nb: &Point)
 
 /// Covariance of the triangulated point, `P_T = G diag(σ_a², σ_b²) Gᵀ`, for bearing noise
 /// standard deviations `sigma_a_rad`, `sigma_b_rad` (math.md §3).
-pub fn triangulation_covariance(
+#[cfg(test)] // the angle form, checked against finite differences; the code uses the normals
+pub(crate) fn triangulation_covariance(
     t: &Triangulation,
     theta_a_rad: f64,
     theta_b_rad: f64,
@@ -215,7 +212,7 @@ pub fn triangulation_covariance(
 
 /// [`triangulation_covariance`] with the bearings given by their normals
 /// `na = u'(θ_a)`, `nb = u'(θ_b)`.
-pub fn triangulation_covariance_normals(
+pub(crate) fn triangulation_covariance_normals(
     t: &Triangulation,
     na: &Point,
     nb: &Point,
@@ -277,11 +274,10 @@ mod tests {
             let jac = bearing_jacobian(&s, &t);
             assert_abs_diff_eq!(jac[0], jx, epsilon = 1e-9);
             assert_abs_diff_eq!(jac[1], jy, epsilon = 1e-9);
-            // Right inverse: H·H^{-R} = 1, and H^{-R} = r u'(θ).
-            let hr = bearing_jacobian_right_inverse(&s, &t);
+            // Right inverse (math.md §1): H·H^{-R} = 1 for H^{-R} = r u'(θ) = (Δy, −Δx).
+            let hr = unit_derivative(azimuth(&s, &t)) * (t - s).norm();
             assert_abs_diff_eq!((jac * hr)[0], 1.0, epsilon = 1e-12);
-            let r = (t - s).norm();
-            assert_abs_diff_eq!(hr, unit_derivative(azimuth(&s, &t)) * r, epsilon = 1e-9);
+            assert_abs_diff_eq!(hr, p(t.y - s.y, s.x - t.x), epsilon = 1e-9);
         }
     }
 

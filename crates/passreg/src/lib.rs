@@ -45,18 +45,19 @@
 // multiply–add, made only after run-time detection of the instruction (see `measurement_model::fma`).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
+#![warn(unnameable_types)]
 
 pub mod angle;
 pub mod bound;
-pub mod config;
-pub mod coverage;
+pub(crate) mod config;
+pub(crate) mod coverage;
 pub mod diagnostics;
 pub mod error;
 pub mod estimator;
 pub mod fit;
 pub mod geodesy;
 pub mod geometry;
-pub mod information;
+pub(crate) mod information;
 pub mod io;
 pub mod measurement_model;
 pub mod measurements;
@@ -64,7 +65,7 @@ pub mod ml;
 pub mod mlr;
 pub mod montecarlo;
 pub mod motion;
-pub mod observability;
+pub(crate) mod observability;
 pub mod report;
 pub mod request;
 pub mod robust;
@@ -72,7 +73,7 @@ pub mod scenario;
 pub mod sensor;
 pub mod settings;
 pub mod simulation;
-pub mod stats;
+pub(crate) mod stats;
 pub mod time;
 pub mod trajectory;
 pub mod warning;
@@ -85,6 +86,16 @@ pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;
 pub use trajectory::{Trajectory, TrajectoryPoint};
 pub use warning::{Warning, WarningCode};
+
+/// Internals that the workspace's own front ends, examples, benchmarks and integration tests
+/// need: **not part of the stable API** (they may change or go in any release).
+#[doc(hidden)]
+pub mod internals {
+    /// Special functions and distributions (`crate::stats`).
+    pub mod stats {
+        pub use crate::stats::{chi_square_sf, gamma_q};
+    }
+}
 
 // The Rust examples of the README and the guide, compiled and run as doc tests (the
 // command-line examples are run by `crates/passreg-cli/tests/docs.rs`).

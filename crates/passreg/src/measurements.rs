@@ -518,7 +518,7 @@ impl Measurements {
 
 /// Reports an error for a unit list that cannot determine biases at all, before any
 /// estimation: fewer than three sensors, or no unit seen by at least three sensors.
-pub fn check_observability_preconditions(m: &Measurements) -> Result<()> {
+pub(crate) fn check_observability_preconditions(m: &Measurements) -> Result<()> {
     if m.n_sensors() < 3 {
         return Err(Error::NotObservable {
             reason: format!("{} sensor(s); at least three are needed", m.n_sensors()),

@@ -58,7 +58,7 @@ use crate::information::{
 };
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
-pub use crate::stats::{chi_square_quantile, normal_quantile};
+pub(crate) use crate::stats::{chi_square_quantile, normal_quantile};
 
 /// Probability of the χ² quantile below which a target's motion counts as not measurable:
 /// a static target is taken for a moving one in about one data set in a thousand.
@@ -246,7 +246,9 @@ pub(crate) fn check_determined(
 /// the sum decreases) until the predicted decrease is below 1e-8 of the sum, or until the
 /// model's minimum is more than 4 times the threshold (a clearly moving target, whose `T²`
 /// is then reported from the last centre, an upper bound). The cost is a few passes over
-/// the measurements.
+/// the measurements. (The library itself calls [`motion_of_targets`], which skips the
+/// clearly moving targets; the tests check the full `T²` of every target.)
+#[cfg(test)]
 pub fn target_motion(
     sensors: &[Sensor],
     measurements: &Measurements,

@@ -6,7 +6,7 @@
 //!
 //! Numbers a user gave in degrees are reported as given (`true_bias_deg` 3, not
 //! 3.0000000000000004: [`degrees_exact`]); `bias_deg` and `error_deg` are wrapped to
-//! (−180°, 180°] ([`wrap_deg`]). A sensor without usable data (see [`crate::coverage`]) has
+//! (−180°, 180°] ([`wrap_deg`]). A sensor without usable data (see [`crate::settings::estimate_covered`]) has
 //! `bias_deg`, `std_deg` and its row and column of `covariance_deg2` `null`.
 
 pub mod tables;
@@ -282,10 +282,10 @@ pub struct EstimateReport {
     pub covariance_deg2: Vec<Vec<Option<f64>>>,
     /// Timings.
     pub timings: EstimateTimings,
-    /// MLR / modified MLR: the substituted units (see [`unit_list`]).
+    /// MLR / modified MLR: the substituted units.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub substituted_scans: Option<serde_json::Value>,
-    /// MLR / modified MLR: the skipped units (see [`unit_list`]).
+    /// MLR / modified MLR: the skipped units.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skipped_scans: Option<serde_json::Value>,
     /// The settings used, when known.
@@ -537,7 +537,7 @@ pub fn matrix_deg2(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 /// Units as a JSON list: scan numbers, or `{"target", "scan"}` objects when the
 /// measurements name their targets (times, and `{"target", "time"}`, for timestamped
 /// data).
-pub fn unit_list(m: &Measurements, units: &[usize]) -> serde_json::Value {
+pub(crate) fn unit_list(m: &Measurements, units: &[usize]) -> serde_json::Value {
     let keys = m.unit_keys();
     units
         .iter()

@@ -19,7 +19,7 @@
 //! that unit's information (at 5 % contamination 14 % of the units, about 1.08 × √CRLB).
 //! The wrapped method then estimates again without what was left out (from the last biases,
 //! where it can use a start: [`Estimator::estimate_from`]), until the set left out no longer
-//! changes ([`ROUNDS`] at most).
+//! changes (8 at most).
 //!
 //! A *seed* ([`Robust::seeded`]) is a second estimator whose robust estimate gives the
 //! measurements left out from the start: the MLRs, whose first estimate an outlier can pull
@@ -39,10 +39,10 @@ use crate::sensor::Sensor;
 use crate::stats::chi_square_quantile;
 
 /// Most rounds of gating and refitting.
-pub const ROUNDS: usize = 8;
+pub(crate) const ROUNDS: usize = 8;
 
 /// The probability of the χ² quantile of the gate.
-pub const GATE_PROBABILITY: f64 = 0.999;
+pub(crate) const GATE_PROBABILITY: f64 = 0.999;
 
 /// The median of `χ²(1)`.
 const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_7;

@@ -90,7 +90,7 @@ impl GeoSensor {
 /// frame): the sensors at their frame points without their geodetic rows, and the angle
 /// `γ_i` (radians) that turns each sensor's true azimuths into the frame. `None` for a
 /// planar field.
-pub fn planar_view(sensors: &[Sensor]) -> Option<(Vec<Sensor>, Vec<f64>)> {
+pub(crate) fn planar_view(sensors: &[Sensor]) -> Option<(Vec<Sensor>, Vec<f64>)> {
     if sensors.iter().all(|s| s.geodetic.is_none()) {
         return None;
     }
@@ -110,7 +110,7 @@ pub fn planar_view(sensors: &[Sensor]) -> Option<(Vec<Sensor>, Vec<f64>)> {
 
 /// Places sensors read by latitude and longitude (`points[i]` for `sensors[i]`) in the
 /// frame of their field ([`Frame::of_points`]).
-pub fn place_sensors(sensors: Vec<Sensor>, points: &[GeoPoint]) -> Vec<Sensor> {
+pub(crate) fn place_sensors(sensors: Vec<Sensor>, points: &[GeoPoint]) -> Vec<Sensor> {
     let Some(frame) = Frame::of_points(points) else {
         return sensors;
     };
@@ -142,7 +142,7 @@ impl Sensor {
 
 /// Checks a list of sensors once, before any work: unique non-empty ids, finite
 /// positions, finite σ > 0 and finite biases. `source` names the input in messages.
-pub fn validate_sensors(sensors: &[Sensor], source: &str) -> Result<()> {
+pub(crate) fn validate_sensors(sensors: &[Sensor], source: &str) -> Result<()> {
     let mut seen = std::collections::HashMap::new();
     for (i, s) in sensors.iter().enumerate() {
         let at = format!("{source} sensor {}", i + 1);

@@ -4,7 +4,8 @@
 //! seeded by the robust exact ML (see [`build_estimator`]).
 
 use crate::config::{Config, invalid};
-use crate::coverage::{CoveredEstimate, estimate_usable};
+pub use crate::coverage::CoveredEstimate;
+use crate::coverage::estimate_usable;
 use crate::error::Result;
 use crate::estimator::{Estimator, Method};
 use crate::measurements::Measurements;
@@ -123,8 +124,9 @@ pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<B
 }
 
 /// Estimates the biases with `method` and `settings` from the sensors with usable data
-/// ([`estimate_usable`]: the others are reported as not estimated; `strict` makes them an
-/// error). When every sensor has usable data this is exactly `build_estimator(method,
+/// (a sensor's measurement is usable when its unit holds at least three bearings of usable
+/// sensors, found as a fixed point: the others are reported as not estimated; `strict`
+/// makes them an error). When every sensor has usable data this is exactly `build_estimator(method,
 /// settings)?.estimate(sensors, measurements)`; `settings.primary` refers to the full
 /// sensor list. With a motion model (exact ML, math.md §11) a unit needs no three bearings
 /// (a target's track ties its units together): every sensor takes part, and one the data

@@ -10,7 +10,7 @@
 //! uniform draw per (target, scan, sensor), before the noise draw; no draw when `p_i = 1`).
 //! Draws are made in the order target, scan, sensor, so the same generator state gives the
 //! same data. A target at a sensor's own position gets no bearing from that sensor
-//! ([`at_sensor`]).
+//! (within `1e-9 · (1 + |sensor|)`).
 //!
 //! Random numbers: `rand` 0.10 with its `chacha` feature provides
 //! [`rand::rngs::ChaCha8Rng`]; the generator trait is [`rand::Rng`] (the old `RngCore`),
@@ -42,7 +42,7 @@ pub fn run_rng(seed: u64, run: u64) -> ChaCha8Rng {
 /// Whether `target` is at `sensor`'s own position (within `1e-9 · (1 + |sensor|)`, as
 /// [`crate::bound::bound`] judges it), where the bearing is undefined: such pairs are not
 /// simulated.
-pub fn at_sensor(sensor: &crate::geometry::Point, target: &crate::geometry::Point) -> bool {
+pub(crate) fn at_sensor(sensor: &crate::geometry::Point, target: &crate::geometry::Point) -> bool {
     (target - sensor).norm() <= 1e-9 * (1.0 + sensor.norm())
 }
 

@@ -17,9 +17,9 @@ use anyhow::Context;
 use nalgebra::{DMatrix, DVector};
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use passreg::fit::refit_positions;
+use passreg::internals::stats::gamma_q;
 use passreg::report::ReportedBiases;
 use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId};
-use passreg::stats::gamma_q;
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
 
 use super::estimate::read_inputs;

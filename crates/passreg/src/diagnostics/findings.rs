@@ -170,11 +170,12 @@ pub struct Diagnostics {
     pub per_sensor: Vec<SensorResiduals>,
     /// Suspected outliers, largest `|normalized_residual|` first.
     pub outliers: Vec<Outlier>,
-    /// The threshold of `|normalized_residual|` used ([`super::outlier_threshold`]).
+    /// The threshold of `|normalized_residual|` used (`max(4, Φ⁻¹(1 − 0.01 / (2n)))`
+    /// for `n` measurements used).
     pub outlier_threshold: f64,
     /// What was left out.
     pub dropped: Dropped,
-    /// Units next to a reporting sensor ([`super::NEAR_SENSOR_FRACTION`]).
+    /// Units next to a reporting sensor (within 0.001 of the sensor spread).
     pub near_sensor: Vec<NearSensor>,
     /// Every warning: the estimator's first, then those of the analysis. In the JSON the
     /// messages are `warnings` and their codes `warning_codes`, in the same order.

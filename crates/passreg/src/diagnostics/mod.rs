@@ -9,15 +9,17 @@
 //! * the cost `Σ (r/σ)²` over the measurements the estimator used, its degrees of freedom
 //!   `dof = measurements used − 2 × units used − n` (`n` the sensors estimated) and the χ²
 //!   p-value `P(χ²_dof > cost)` ([`chi_square_p_value`]); a p-value below
-//!   [`P_VALUE_WARNING`] is a warning;
+//!   0.001 is a warning;
 //! * the scaled condition number of the bias information `J_β` at those positions
-//!   ([`crate::information::scaled_condition_number`]); beyond [`CONDITION_WARNING`] a warning;
+//!   (`κ` of math.md §10.2, the information scaled to unit diagonal); beyond 1e8 a warning;
 //! * per sensor the residual RMS, plain and normalised, and with
 //!   [`DiagnosticsOptions::estimate_sigma`] its noise estimated from the residuals with
 //!   the degrees of freedom counted (math.md §10.4);
-//! * suspected outliers: normalised residuals `|r/σ|` above [`outlier_threshold`];
+//! * suspected outliers: normalised residuals `|r/σ|` above the threshold
+//!   `max(4, Φ⁻¹(1 − 0.01 / (2n)))` for `n` measurements used (4.2 for 300, 5.7 for a
+//!   million: correct data flag a measurement with probability below 0.01);
 //! * the units and measurements the estimator left out, grouped by reason;
-//! * units whose position is within [`NEAR_SENSOR_FRACTION`] of the sensor spread of a
+//! * units whose position is within 0.001 of the sensor spread of a
 //!   sensor that reports them (a warning: the bearing of a target at a sensor is undefined);
 //! * the warnings, in words: these are what a front end prints, and nothing else.
 //!
@@ -28,7 +30,7 @@
 mod at_estimate;
 mod findings;
 mod motion;
-pub mod uncertainty;
+pub(crate) mod uncertainty;
 
 pub use crate::stats::chi_square_p_value;
 pub use findings::{
@@ -52,7 +54,7 @@ use crate::warning::{Warning, WarningCode};
 /// p-value of the χ² test below which the fit is a warning: the residuals are larger than
 /// the σ's of the sensor file explain (a correct model gives such a p-value in one data
 /// set in a thousand).
-pub const P_VALUE_WARNING: f64 = 1e-3;
+pub(crate) const P_VALUE_WARNING: f64 = 1e-3;
 
 /// Scaled condition number of the bias information beyond which an estimate is a warning
 /// ("the geometry barely determines the biases"): the library's
@@ -63,33 +65,33 @@ pub const P_VALUE_WARNING: f64 = 1e-3;
 /// scans 6.5e4 and first 5 scans 1.2e5; three collinear sensors 50 km apart and a target
 /// crossing 2000 km away (issue 10's case 6) 1.6e10–3.2e10. At 1e8 the worst-determined
 /// combination of biases is known 1e4 times less well than the best.
-pub const CONDITION_WARNING: f64 = crate::information::ILL_CONDITIONED;
+pub(crate) const CONDITION_WARNING: f64 = crate::information::ILL_CONDITIONED;
 
 /// A bias standard deviation (degrees) beyond which an estimate is a warning ("the data
 /// barely determine the biases"): the paper's scenario has 0.16–0.26°; three collinear
 /// sensors and a target 2000 km away (issue 10's case 6) about 100°.
-pub const LARGE_STD_DEG: f64 = 10.0;
+pub(crate) const LARGE_STD_DEG: f64 = 10.0;
 
 /// Smallest threshold of the normalised residual `|r/σ|` of a suspected outlier.
-pub const OUTLIER_MIN_THRESHOLD: f64 = 4.0;
+pub(crate) const OUTLIER_MIN_THRESHOLD: f64 = 4.0;
 
 /// Probability that a data set of correct measurements shows at least one suspected
 /// outlier (by the union bound over its measurements): see [`outlier_threshold`].
-pub const OUTLIER_FALSE_ALARM: f64 = 0.01;
+pub(crate) const OUTLIER_FALSE_ALARM: f64 = 0.01;
 
 /// A unit used by the estimate is flagged, with a warning, when its re-fitted position is
 /// closer to a sensor that reports it than this fraction of the largest distance between
 /// two sensors (350 m in the paper's scenario, whose sensors are up to 350 km apart): the
 /// bearing of a target at its own sensor is undefined, and such a measurement is more
 /// likely the sensor's own platform, an echo or a wrong position than a target.
-pub const NEAR_SENSOR_FRACTION: f64 = 1e-3;
+pub(crate) const NEAR_SENSOR_FRACTION: f64 = 1e-3;
 
 /// The threshold of the normalised residual for `n` measurements used:
 /// `max(4, Φ⁻¹(1 − 0.01 / (2n)))`, so that correct data of Gaussian noise flag a
 /// measurement with probability below [`OUTLIER_FALSE_ALARM`] whatever their number (4.2
 /// for 300 measurements, 5.7 for a million; residuals at the fit are smaller than the noise,
 /// which makes false alarms rarer still).
-pub fn outlier_threshold(n: usize) -> f64 {
+pub(crate) fn outlier_threshold(n: usize) -> f64 {
     if n == 0 {
         return OUTLIER_MIN_THRESHOLD;
     }

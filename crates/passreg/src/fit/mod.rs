@@ -19,8 +19,8 @@
 //! lines (`z − β`) with the widest crossing angle that meet in front of both sensors and,
 //! when a start is given (e.g. the estimator's own position), from that too; the lower of
 //! the two results is kept (the triangulation is not minimised when it lies within
-//! [`SAME_BASIN`] of the nearest range of a converged fit from the given start). It has converged when a step is at most [`STEP_TOLERANCE`]
-//! times the range of the nearest reporting sensor. Nothing is allocated per unit.
+//! a tenth of the nearest range of a converged fit from the given start). It has converged
+//! when a step is at most 1e-10 times the range of the nearest reporting sensor. Nothing is allocated per unit.
 
 use rayon::prelude::*;
 
@@ -31,10 +31,10 @@ use crate::sensor::Sensor;
 
 /// Relative step (step length over the range of the nearest reporting sensor) at which
 /// the iteration has converged: the bearings then change by less than about 1e-10 rad.
-pub const STEP_TOLERANCE: f64 = 1e-10;
+pub(crate) const STEP_TOLERANCE: f64 = 1e-10;
 
 /// Most iterations from one start.
-pub const MAX_ITERATIONS: usize = 200;
+pub(crate) const MAX_ITERATIONS: usize = 200;
 
 /// Damping beyond which no step is acceptable (the start is a minimum to rounding).
 const MAX_DAMPING: f64 = 1e16;
@@ -42,7 +42,7 @@ const MAX_DAMPING: f64 = 1e16;
 /// A triangulated start within this fraction of the nearest range of a converged fit from
 /// the given start is in that fit's basin, and is not minimised again (a fifth of the
 /// work of the diagnostics at ML's estimate).
-pub const SAME_BASIN: f64 = 0.1;
+pub(crate) const SAME_BASIN: f64 = 0.1;
 
 /// The re-fitted position of one unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,8 +53,8 @@ pub struct UnitFit {
     pub cost: f64,
     /// Iterations of the start that gave the result.
     pub iterations: usize,
-    /// Whether the last step met [`STEP_TOLERANCE`] (or no step could lower the cost,
-    /// which at a minimum is the same).
+    /// Whether the last step met the step tolerance (1e-10 of the nearest range), or no
+    /// step could lower the cost, which at a minimum is the same.
     pub converged: bool,
 }
 

@@ -59,14 +59,14 @@ use crate::trajectory::Trajectory;
 
 /// Largest accepted `|x|`, `|y|` of a sensor or trajectory point: beyond it the bearing
 /// geometry has no precision left.
-pub const MAX_ABS_POSITION: f64 = 1e12;
+pub(crate) const MAX_ABS_POSITION: f64 = 1e12;
 /// Largest accepted `|azimuth_deg|` and `|bias_deg|`: beyond it a degree value has lost its
 /// fractional precision (the spacing of `f64` near 1e9 is 1.2e-7°).
-pub const MAX_ABS_ANGLE_DEG: f64 = 1e9;
+pub(crate) const MAX_ABS_ANGLE_DEG: f64 = 1e9;
 /// Smallest accepted `sigma_deg`: `1/σ²` of smaller values overflows the weights.
-pub const MIN_SIGMA_DEG: f64 = 1e-12;
+pub(crate) const MIN_SIGMA_DEG: f64 = 1e-12;
 /// Largest accepted `sigma_deg`: a wider azimuth noise carries no information.
-pub const MAX_SIGMA_DEG: f64 = 180.0;
+pub(crate) const MAX_SIGMA_DEG: f64 = 180.0;
 
 fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|source| Error::Io {

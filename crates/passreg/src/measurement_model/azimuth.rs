@@ -33,7 +33,7 @@ pub struct AzimuthRow {
 impl PlanarAzimuth {
     /// `H = (Δy, −Δx) / r²` from the offset `(Δx, Δy)` of the target from the sensor,
     /// `r² = Δx² + Δy²`: the one place the formula is written
-    /// ([`crate::geometry::offset_jacobian`] and the kernels call it).
+    /// (the geometry and the kernels call it).
     #[inline(always)]
     pub fn offset_jacobian<const F: bool>(dx: f64, dy: f64) -> (f64, f64) {
         let inv_r2 = 1.0 / mul_add::<F>(dx, dx, dy * dy);

@@ -199,8 +199,8 @@ impl Estimator for MlEstimator {
 
     /// The iteration from the configured start ([`MlConfig::initial_bias_rad`], else the
     /// bias-free start; restarted once when it converged slowly), and, when that does not
-    /// converge, its fit is implausible (χ² p-value below [`GLOBAL_SEARCH_P_VALUE`]) or its
-    /// biases are weakly determined ([`WEAK_CONDITION`]), the global search (`search.rs`):
+    /// converge, its fit is implausible (χ² p-value below 0.001) or its
+    /// biases are weakly determined (scaled condition number above 15), the global search (`search.rs`):
     /// the estimate of lowest cost among those that converged (else of lowest cost) is
     /// returned, its biases wrapped to (−π, π]. (Robust estimation wraps it:
     /// [`crate::robust::Robust`].)
@@ -285,7 +285,7 @@ fn unresolved_units(sensors: &[Sensor], positions: &[Option<Point>]) -> usize {
 }
 
 /// See `unresolved_units`.
-pub const UNRESOLVED_SPREADS: f64 = 1000.0;
+pub(crate) const UNRESOLVED_SPREADS: f64 = 1000.0;
 
 /// Most rounds of moving units next to a sensor to a better minimum and iterating again
 /// (see `UnitPositions::polish`).

@@ -68,11 +68,11 @@
 //!   4.6 × n over 1000 paper runs) but the sandwich `A⁻¹ B A⁻ᵀ` of the estimating equation
 //!   `F(β)β − g(β) = 0` (`covariance.rs`, math.md §5a): NEES 1.01 × n (MLR) and 1.02 × n
 //!   (modified MLR) over the same runs.
-//! * Observability is judged by [`crate::observability::check_observable`] at the final
+//! * Observability is judged by the library's observability check at the final
 //!   positions (exact `J_β` and the motion test of static targets), not by `F`: `F` counts
 //!   the pseudo-ranges as information and is of full rank even from a single unit.
 
-pub mod conditioning;
+pub(crate) mod conditioning;
 mod covariance;
 mod linearise;
 mod reference;
@@ -101,7 +101,7 @@ pub const DEFAULT_MAX_ITERATIONS: usize = 100;
 /// Default smallest crossing angle γ_min of a usable pair, degrees.
 pub const DEFAULT_MIN_CROSSING_DEG: f64 = 10.0;
 /// Largest condition number of `F` accepted before the biases are declared not observable.
-pub const MAX_CONDITION_NUMBER: f64 = 1e12;
+pub(crate) const MAX_CONDITION_NUMBER: f64 = 1e12;
 
 /// Which of the two MLRs: they differ in the reference point of a unit (math.md §4–5).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

@@ -43,7 +43,7 @@ impl Default for MonteCarloConfig {
 }
 
 /// The scan counts of the curve: `step, 2·step, …` below `n`, then `n`.
-pub fn scan_curve_points(n: usize, step: Option<usize>) -> Vec<usize> {
+pub(crate) fn scan_curve_points(n: usize, step: Option<usize>) -> Vec<usize> {
     match step {
         Some(s) if s > 0 && n > 0 => {
             let mut v: Vec<usize> = (1..).map(|j| j * s).take_while(|&k| k < n).collect();

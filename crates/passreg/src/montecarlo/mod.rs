@@ -85,7 +85,7 @@ use crate::error::Result;
 use crate::estimator::Estimator;
 use crate::scenario::Scenario;
 
-pub use config::{MonteCarloConfig, scan_curve_points};
+pub use config::MonteCarloConfig;
 pub use reduce::reduce;
 pub use report::{
     CrlbSummary, FailureCount, IterationCurvePoint, IterationStats, MethodReport, MethodTiming,

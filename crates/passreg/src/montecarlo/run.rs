@@ -36,7 +36,7 @@ pub struct RunResult {
     pub run: u64,
     /// The experiment's seed.
     pub seed: u64,
-    /// The scan counts `k` of the curve ([`scan_curve_points`]), the same in every run.
+    /// The scan counts `k` of the curve (every `scan_step` scans up to the maximum), the same in every run.
     pub scan_curve: Vec<usize>,
     /// One entry per estimator, in the estimators' order.
     pub methods: Vec<MethodRun>,

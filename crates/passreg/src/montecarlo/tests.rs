@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{DMatrix, DVector};
 
+use super::config::scan_curve_points;
 use super::*;
 use crate::angle::wrap_pi;
 use crate::error::Error;

@@ -100,10 +100,10 @@ pub struct SensorClock {
 }
 
 /// The largest number of scans of one target a scenario may ask for.
-pub const MAX_SCANS: usize = 10_000_000;
+pub(crate) const MAX_SCANS: usize = 10_000_000;
 
 /// The largest magnitude of a target's `first_scan`.
-pub const MAX_FIRST_SCAN: u64 = 1 << 52;
+pub(crate) const MAX_FIRST_SCAN: u64 = 1 << 52;
 
 /// Names of the built-in scenarios accepted by [`load_scenario`].
 pub const BUILT_IN: [&str; 3] = ["paper", "four_sensors", "baseline_linger"];

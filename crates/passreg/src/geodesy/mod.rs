@@ -57,7 +57,7 @@ impl GeoPoint {
 
 /// Earth-centred, earth-fixed coordinates (km) of a point on the ellipsoid:
 /// `N = a/√(1 − e² sin²φ)`, `(N cos φ cos λ, N cos φ sin λ, N (1 − e²) sin φ)`.
-pub fn ecef(lat_deg: f64, lon_deg: f64) -> V3 {
+pub(crate) fn ecef(lat_deg: f64, lon_deg: f64) -> V3 {
     let (sp, cp) = lat_deg.to_radians().sin_cos();
     let (sl, cl) = lon_deg.to_radians().sin_cos();
     let n = WGS84_A_KM / (1.0 - E2 * sp * sp).sqrt();
@@ -65,7 +65,7 @@ pub fn ecef(lat_deg: f64, lon_deg: f64) -> V3 {
 }
 
 /// The east, north and up unit vectors at latitude `lat_deg`, longitude `lon_deg`.
-pub fn enu_basis(lat_deg: f64, lon_deg: f64) -> [V3; 3] {
+pub(crate) fn enu_basis(lat_deg: f64, lon_deg: f64) -> [V3; 3] {
     let (sp, cp) = lat_deg.to_radians().sin_cos();
     let (sl, cl) = lon_deg.to_radians().sin_cos();
     [
@@ -178,12 +178,13 @@ impl Frame {
     }
 
     /// The ellipsoid's height over the frame's plane (see [`Surface`]).
-    pub fn surface(&self) -> &Surface {
+    #[cfg(test)]
+    pub(crate) fn surface(&self) -> &Surface {
         &self.surface
     }
 
     /// The point of the ellipsoid that `p` stands for, ECEF km.
-    pub fn ecef_of(&self, p: &Local) -> V3 {
+    pub(crate) fn ecef_of(&self, p: &Local) -> V3 {
         let (u, _, _) = self.surface.height(p.x, p.y);
         self.c + p.x * self.e0 + p.y * self.n0 + u * self.u0
     }
@@ -223,7 +224,7 @@ impl Frame {
     }
 
     /// The east-north-up row of a sensor at `g` (see [`EnuRow`]).
-    pub fn enu_row(&self, g: &GeoPoint) -> EnuRow {
+    pub(crate) fn enu_row(&self, g: &GeoPoint) -> EnuRow {
         let s = ecef(g.lat_deg, g.lon_deg);
         let [es, ns, _] = enu_basis(g.lat_deg, g.lon_deg);
         let d = self.c - s;

@@ -87,16 +87,6 @@ pub use sensor::Sensor;
 pub use trajectory::{Trajectory, TrajectoryPoint};
 pub use warning::{Warning, WarningCode};
 
-/// Internals that the workspace's own front ends, examples, benchmarks and integration tests
-/// need: **not part of the stable API** (they may change or go in any release).
-#[doc(hidden)]
-pub mod internals {
-    /// Special functions and distributions (`crate::stats`).
-    pub mod stats {
-        pub use crate::stats::{chi_square_sf, gamma_q};
-    }
-}
-
 // The Rust examples of the README and the guide, compiled and run as doc tests (the
 // command-line examples are run by `crates/passreg-cli/tests/docs.rs`).
 #[cfg(doctest)]

@@ -87,8 +87,8 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
 /// terms: a few thousand for a million degrees of freedom).
 const MAX_TERMS: usize = 1_000_000;
 
-/// The p-value of a fit of cost `chi2` with `dof` degrees of freedom,
-/// [`chi_square_sf`]; `None` when there is no degree of freedom or the cost is not a finite
+/// The p-value of a fit of cost `chi2` with `dof` degrees of freedom, the upper tail
+/// `P(χ²_dof > chi2) = Q(dof/2, chi2/2)` of the χ² distribution; `None` when there is no degree of freedom or the cost is not a finite
 /// number ≥ 0.
 pub fn chi_square_p_value(chi2: f64, dof: f64) -> Option<f64> {
     if dof.is_nan() || dof <= 0.0 || !chi2.is_finite() || chi2 < 0.0 {

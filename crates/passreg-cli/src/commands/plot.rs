@@ -15,9 +15,8 @@ use std::path::Path;
 
 use anyhow::Context;
 use nalgebra::{DMatrix, DVector};
-use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse};
+use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse, chi_square_p_value};
 use passreg::fit::refit_positions;
-use passreg::internals::stats::gamma_q;
 use passreg::report::ReportedBiases;
 use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId};
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
@@ -301,9 +300,9 @@ fn histogram(
             classes[(s * 200.0).round() as usize] += 1.0;
         }
     }
-    // Φ(x) = 1 − ½ Q(½, x²/2) for x ≥ 0.
+    // Φ(x) = 1 − ½ P(χ²₁ > x²) = 1 − ½ Q(½, x²/2) for x ≥ 0.
     let phi = |x: f64| {
-        let tail = 0.5 * gamma_q(0.5, 0.5 * x * x);
+        let tail = 0.5 * chi_square_p_value(x * x, 1.0).unwrap_or(f64::NAN);
         if x >= 0.0 { 1.0 - tail } else { tail }
     };
     let curve: Vec<Xy> = bins

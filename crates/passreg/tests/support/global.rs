@@ -97,7 +97,7 @@ impl Outcome {
 /// χ² p-value of an estimate's fit.
 pub fn p_value(e: &Estimate) -> f64 {
     let dof = e.measurements_used as f64 - 2.0 * e.units_used as f64 - e.bias_rad.len() as f64;
-    passreg::internals::stats::chi_square_sf(e.cost.unwrap(), dof.max(1.0))
+    passreg::diagnostics::chi_square_p_value(e.cost.unwrap(), dof.max(1.0)).unwrap_or(f64::NAN)
 }
 
 /// The outcome of exact ML on `c` against the optimum started from the true biases.

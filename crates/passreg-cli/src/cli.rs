@@ -3,7 +3,9 @@
 //! typed here a second time.
 
 use std::path::PathBuf;
+use std::sync::LazyLock;
 
+use clap::builder::PossibleValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// Registration of passive bearing-only sensors: exact ML, MLR and modified MLR.
@@ -56,24 +58,33 @@ pub enum Format {
     Json,
 }
 
-/// The estimation methods, with one line each for `--help`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MethodArg {
-    /// exact maximum likelihood over every position and bias (reaches the Cramér–Rao bound)
-    Ml,
-    /// Okello–Ristic MLR: reference point from the primary pair, pseudo-ranges
-    Mlr,
-    /// the paper's modified MLR: a substitute pair where the primary pair is in the blind spot
-    Mmlr,
+/// An estimation method on the command line: a registered method by its name, with its
+/// description's summary as its line of `--help`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MethodArg(pub passreg::Method);
+
+impl MethodArg {
+    /// Exact ML, the default.
+    pub const ML: MethodArg = MethodArg(passreg::Method::Ml);
+}
+
+/// Every registered method, in report order (clap's possible values).
+static METHOD_ARGS: LazyLock<Vec<MethodArg>> =
+    LazyLock::new(|| passreg::Method::all().map(MethodArg).collect());
+
+impl ValueEnum for MethodArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &METHOD_ARGS
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.0.name()).help(self.0.description().summary))
+    }
 }
 
 impl From<MethodArg> for passreg::Method {
     fn from(m: MethodArg) -> Self {
-        match m {
-            MethodArg::Ml => passreg::Method::Ml,
-            MethodArg::Mlr => passreg::Method::Mlr,
-            MethodArg::Mmlr => passreg::Method::Mmlr,
-        }
+        m.0
     }
 }
 
@@ -219,7 +230,7 @@ pub struct EstimateArgs {
     #[arg(long, value_name = "M.csv")]
     pub measurements: PathBuf,
     /// Estimation method.
-    #[arg(long, value_enum, default_value_t = MethodArg::Ml)]
+    #[arg(long, value_enum, default_value_t = MethodArg::ML)]
     pub method: MethodArg,
     #[arg(long, default_value_t = passreg::mlr::DEFAULT_EPSILON_DEG, help = epsilon_help())]
     pub epsilon_deg: f64,
@@ -371,7 +382,7 @@ pub struct PlotArgs {
     #[arg(long, value_name = "EST.json")]
     pub estimate: Option<PathBuf>,
     /// Method of the estimate made without --estimate.
-    #[arg(long, value_enum, default_value_t = MethodArg::Ml)]
+    #[arg(long, value_enum, default_value_t = MethodArg::ML)]
     pub method: MethodArg,
     /// Directory that receives scene, residuals and residual_histogram (PNG and SVG).
     #[arg(long, value_name = "DIR")]

@@ -49,7 +49,7 @@ fn main() {
     );
     let mut clean_rmse: std::collections::BTreeMap<(Method, bool), Vec<f64>> = Default::default();
     for p in [0.0, 0.02, 0.05] {
-        for method in Method::ALL {
+        for method in Method::all() {
             for robust in [false, true] {
                 let settings = EstimatorSettings {
                     robust,

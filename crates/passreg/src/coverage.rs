@@ -284,7 +284,7 @@ mod tests {
     #[test]
     fn estimates_the_others_and_leaves_the_rest_nan() {
         let (sensors, m) = data();
-        for method in Method::ALL {
+        for method in Method::all() {
             let c = estimate_covered(method, &EstimatorSettings::default(), &sensors, &m, false)
                 .unwrap();
             assert_eq!(c.without_data, vec![3, 4]);

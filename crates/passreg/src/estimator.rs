@@ -8,60 +8,127 @@ use crate::measurements::{Measurements, check_observability_preconditions};
 use crate::sensor::{Sensor, validate_sensors};
 use crate::warning::Warning;
 
-/// The estimation methods passreg implements.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    /// Exact maximum likelihood over all positions and biases (math.md §6).
-    Ml,
-    /// Okello–Ristic maximum likelihood registration (math.md §4).
-    Mlr,
-    /// The paper's modified MLR with blind-spot substitution (math.md §5).
-    Mmlr,
+/// What a method is, as data: its names, where the maths is, and what it can do (the
+/// [`Capabilities`] the command policy, the reports and the factory read instead of asking
+/// which method it is). Each estimator states its own (`ml/description.rs`,
+/// `mlr/description.rs`); the built-in ones are registered once, with their factory, in
+/// the registry ([`Method::all`]).
+#[derive(Debug)]
+pub struct MethodDescription {
+    /// The stable short name, used on the command line, in JSON and in Python (`ml`).
+    pub name: &'static str,
+    /// A human-readable label for tables, legends and messages (`exact ML`).
+    pub label: &'static str,
+    /// One line on what the method does (the command line's `--help`).
+    pub summary: &'static str,
+    /// The section of docs/spec/math.md that defines it (`§6`).
+    pub math_section: &'static str,
+    /// Its iteration limit when none is given.
+    pub default_max_iterations: usize,
+    /// What it can do.
+    pub capabilities: Capabilities,
 }
 
+/// What a method can do and which options apply to it: a `false` option is ignored with a
+/// notice when given for the method (see `request::option`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities {
+    /// Starts its iteration from given biases ([`Estimator::estimate_from`]); otherwise
+    /// the start is ignored (the MLRs start from `β = 0`).
+    pub uses_start: bool,
+    /// Minimises an objective: [`Estimate::cost`] is given.
+    pub has_cost: bool,
+    /// Stops when `‖β̂_new − β̂‖ < ε` (the option `epsilon_deg`).
+    pub stopping_threshold: bool,
+    /// Takes the reference point of a unit from a pair of sensors (the option `primary`):
+    /// the estimate lists the units substituted and skipped ([`MlrDetails`]).
+    pub primary_pair: bool,
+    /// Replaces a pair that crosses in the blind spot (the option `min_crossing_deg`).
+    pub min_crossing: bool,
+    /// Estimates with a target motion model or known tracks (math.md §11; the options
+    /// `motion`, `process_noise`, `scan_period`, `estimate_time_offsets`,
+    /// `time_reference`, `known_tracks`, `tracks`).
+    pub motion: bool,
+    /// Has an outlier-resistant form (the option `robust`, math.md §5c).
+    pub robust: bool,
+}
+
+/// An estimation method: a handle to its [`MethodDescription`], from which every property
+/// comes (`name`, `label`, capabilities). The built-in ones are [`Method::Ml`],
+/// [`Method::Mlr`] and [`Method::Mmlr`] (each defined beside its estimator); every
+/// registered one is in [`Method::all`], in report order. Two methods are equal when
+/// their names are; they order by name. Serialised as its name (`"ml"`).
+#[derive(Clone, Copy)]
+pub struct Method(&'static MethodDescription);
+
 impl Method {
-    /// All methods, in report order.
-    pub const ALL: [Method; 3] = [Method::Ml, Method::Mlr, Method::Mmlr];
+    /// The method of `description` (to be found by name it must also be registered).
+    pub(crate) const fn new(description: &'static MethodDescription) -> Self {
+        Method(description)
+    }
+
+    /// Its description.
+    pub fn description(self) -> &'static MethodDescription {
+        self.0
+    }
+
+    /// What it can do.
+    pub fn capabilities(self) -> &'static Capabilities {
+        &self.0.capabilities
+    }
 
     /// The short name used on the command line and in JSON (`ml`, `mlr`, `mmlr`).
     pub fn name(self) -> &'static str {
-        match self {
-            Method::Ml => "ml",
-            Method::Mlr => "mlr",
-            Method::Mmlr => "mmlr",
-        }
+        self.0.name
     }
 
     /// A human-readable label for tables and legends.
     pub fn label(self) -> &'static str {
-        match self {
-            Method::Ml => "exact ML",
-            Method::Mlr => "MLR",
-            Method::Mmlr => "modified MLR",
-        }
+        self.0.label
     }
 }
 
-impl std::str::FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "ml" => Ok(Method::Ml),
-            "mlr" => Ok(Method::Mlr),
-            "mmlr" => Ok(Method::Mmlr),
-            other => Err(format!(
-                "unknown method \"{other}\" (expected ml, mlr or mmlr)"
-            )),
-        }
+impl PartialEq for Method {
+    fn eq(&self, other: &Self) -> bool {
+        self.name() == other.name()
+    }
+}
+
+impl Eq for Method {}
+
+impl std::hash::Hash for Method {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.name().hash(state);
+    }
+}
+
+impl PartialOrd for Method {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Method {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.name().cmp(other.name())
+    }
+}
+
+impl std::fmt::Debug for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("Method").field(&self.name()).finish()
     }
 }
 
 impl std::fmt::Display for Method {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+impl serde::Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
     }
 }
 
@@ -244,6 +311,11 @@ impl Estimate {
 pub trait Estimator: Send + Sync {
     /// Which method this is.
     fn method(&self) -> Method;
+
+    /// The description of its method: what it can do ([`Capabilities`]).
+    fn description(&self) -> &'static MethodDescription {
+        self.method().description()
+    }
 
     /// Estimates the biases of `sensors` from `measurements` (whose sensor indices refer to
     /// `sensors`). Fails with [`crate::Error::NotObservable`] when the data cannot

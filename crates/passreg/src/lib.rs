@@ -65,6 +65,7 @@ pub mod mlr;
 pub mod montecarlo;
 pub mod motion;
 pub mod observability;
+mod registry;
 pub mod report;
 pub mod request;
 pub mod robust;

@@ -187,8 +187,8 @@ impl ReportSettings {
         sensors: &[Sensor],
         estimated: &[bool],
     ) -> Self {
-        let mlr = method != Method::Ml;
-        let primary = mlr.then(|| {
+        let c = method.capabilities();
+        let primary = c.primary_pair.then(|| {
             let (a, b) = settings.primary.unwrap_or_else(|| {
                 let mut it = (0..sensors.len()).filter(|&i| estimated[i]);
                 (it.next().unwrap_or(0), it.next().unwrap_or(1))
@@ -197,15 +197,14 @@ impl ReportSettings {
             [id(a), id(b)]
         });
         ReportSettings {
-            epsilon_deg: mlr.then(|| degrees_exact(settings.epsilon_rad)),
-            max_iterations: if mlr {
-                settings
-                    .mlr_config(crate::mlr::MlrVariant::Plain)
-                    .max_iterations
-            } else {
-                settings.ml_config().max_iterations
-            },
-            min_crossing_deg: (method == Method::Mmlr)
+            epsilon_deg: c
+                .stopping_threshold
+                .then(|| degrees_exact(settings.epsilon_rad)),
+            max_iterations: settings
+                .max_iterations
+                .unwrap_or(method.description().default_max_iterations),
+            min_crossing_deg: c
+                .min_crossing
                 .then(|| degrees_exact(settings.min_crossing_rad)),
             primary,
             robust: settings.robust,
@@ -366,7 +365,7 @@ impl EstimateReport {
             skipped_scans: lists.then(|| unit_list(measurements, est.skipped_units())),
             settings: settings.map(|s| {
                 let mut r = ReportSettings::new(est.method, s, sensors, &estimated);
-                if est.method == Method::Ml {
+                if est.method.capabilities().motion {
                     r.motion = MotionSettings::new(&s.motion, sensors, measurements);
                 }
                 r
@@ -590,7 +589,7 @@ mod tests {
         let scenario = crate::scenario::Scenario::paper();
         let sim = crate::simulation::simulate(&scenario, &mut crate::simulation::run_rng(1, 0));
         let settings = EstimatorSettings::for_scenario(&scenario);
-        for method in Method::ALL {
+        for method in Method::all() {
             let est = crate::settings::build_estimator(method, &settings)
                 .unwrap()
                 .estimate(&sim.sensors, &sim.measurements)

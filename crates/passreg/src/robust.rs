@@ -346,7 +346,7 @@ mod tests {
         let scenario = Scenario::paper();
         let truth = scenario.true_biases_rad();
         let mut out = [(0.0, 0.0, 0.0); 3];
-        for (o, method) in out.iter_mut().zip(Method::ALL) {
+        for (o, method) in out.iter_mut().zip(Method::all()) {
             let settings = EstimatorSettings::for_scenario(&scenario);
             let plain = build_estimator(method, &settings).unwrap();
             let robust = build_estimator(
@@ -386,7 +386,7 @@ mod tests {
     /// method stays within 1.3 × its clean RMSE.
     #[test]
     fn robust_estimates_resist_five_percent_outliers() {
-        for (method, (clean, robust_clean, robust_bad)) in Method::ALL.iter().zip(study(12, 0.05)) {
+        for (method, (clean, robust_clean, robust_bad)) in Method::all().zip(study(12, 0.05)) {
             assert!(
                 robust_clean <= 1.05 * clean,
                 "{method}: {robust_clean} vs {clean}"
@@ -413,7 +413,7 @@ mod tests {
                 .zip(&truth)
                 .fold(0.0f64, |a, (b, t)| a.max((b - t).abs().to_degrees()))
         };
-        for method in Method::ALL {
+        for method in Method::all() {
             let settings = EstimatorSettings::default();
             let plain = build_estimator(method, &settings).unwrap();
             let plain_err = plain.estimate(&scenario.sensors, &bad).map(|e| worst(&e));

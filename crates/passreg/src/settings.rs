@@ -91,35 +91,48 @@ impl EstimatorSettings {
 /// the gate to recover. Robust estimation with a motion model or known tracks is an error
 /// named `robust` (the gate works on units of three or more bearings of one time).
 pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
-    let robust = settings.robust;
-    Ok(match method {
-        Method::Ml => {
-            let ml = settings.ml_config().check()?;
-            if !robust {
-                return Ok(Box::new(ml));
-            }
-            if settings.motion.is_active() {
-                return Err(invalid(
-                    "robust",
-                    "is not implemented with a motion model or known tracks (the robust \
-                     estimate gates units of three or more bearings of one time)",
-                ));
-            }
-            Box::new(Robust::new(ml))
-        }
-        Method::Mlr | Method::Mmlr => {
-            let variant = if method == Method::Mmlr {
-                MlrVariant::Modified
-            } else {
-                MlrVariant::Plain
-            };
-            let mlr = settings.mlr_config(variant).check()?;
-            if !robust {
-                return Ok(Box::new(mlr));
-            }
-            Box::new(Robust::new(mlr).seeded(Robust::new(MlEstimator::new())))
-        }
-    })
+    if settings.robust && !method.capabilities().robust {
+        return Err(invalid(
+            "robust",
+            format!("is not implemented for {} ({})", method, method.label()),
+        ));
+    }
+    (crate::registry::registration(method).build)(method, settings)
+}
+
+/// The factory of exact ML (its registration, see [`build_estimator`]).
+pub(crate) fn build_ml(_: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
+    let ml = settings.ml_config().check()?;
+    if !settings.robust {
+        return Ok(Box::new(ml));
+    }
+    if settings.motion.is_active() {
+        return Err(invalid(
+            "robust",
+            "is not implemented with a motion model or known tracks (the robust estimate \
+             gates units of three or more bearings of one time)",
+        ));
+    }
+    Ok(Box::new(Robust::new(ml)))
+}
+
+/// The factory of the MLR of `method`, plain or modified (their registration, see
+/// [`build_estimator`]).
+pub(crate) fn build_mlr(
+    method: Method,
+    settings: &EstimatorSettings,
+) -> Result<Box<dyn Estimator>> {
+    let variant = MlrVariant::ALL
+        .into_iter()
+        .find(|v| v.method() == method)
+        .ok_or_else(|| invalid("method", format!("{method} is not an MLR")))?;
+    let mlr = settings.mlr_config(variant).check()?;
+    if !settings.robust {
+        return Ok(Box::new(mlr));
+    }
+    Ok(Box::new(
+        Robust::new(mlr).seeded(Robust::new(MlEstimator::new())),
+    ))
 }
 
 /// Estimates the biases with `method` and `settings` from the sensors with usable data
@@ -136,7 +149,7 @@ pub fn estimate_covered(
     measurements: &Measurements,
     strict: bool,
 ) -> Result<CoveredEstimate> {
-    if settings.motion.is_active() && method == Method::Ml {
+    if settings.motion.is_active() && method.capabilities().motion {
         let estimate = build_estimator(method, settings)?.estimate(sensors, measurements)?;
         return Ok(CoveredEstimate {
             estimate,
@@ -180,7 +193,7 @@ mod tests {
             primary: Some((0, 2)),
             ..Default::default()
         };
-        for m in Method::ALL {
+        for m in Method::all() {
             let e = build_estimator(m, &s).unwrap();
             assert_eq!(e.method(), m);
         }

@@ -133,7 +133,7 @@ proptest! {
     fn estimators_never_panic_and_stay_finite((sensors, records) in problem()) {
         let m = Measurements::from_records(sensors.len(), &records).unwrap();
         let settings = EstimatorSettings::default();
-        for method in Method::ALL {
+        for method in Method::all() {
             let est = build_estimator(method, &settings).unwrap();
             match est.estimate(&sensors, &m) {
                 Ok(e) => {

@@ -71,10 +71,12 @@ const TOL_MMLR: f64 = 1e-3;
 /// MLR; a real equivariance bug moves the biases by degrees. The case generator has a fixed
 /// seed, so every run sees the same cases; set `PASSREG_INVARIANT_CASES` for more.
 fn tol_deg(method: Method) -> f64 {
-    match method {
-        Method::Ml => 1e-7,
-        Method::Mmlr => TOL_MMLR,
-        Method::Mlr => TOL_MLR,
+    if method == Method::Ml {
+        1e-7
+    } else if method == Method::Mmlr {
+        TOL_MMLR
+    } else {
+        TOL_MLR
     }
 }
 
@@ -141,9 +143,10 @@ fn check_translation_and_rotation(
     // The covariance does not change either.
     // (MLR's F⁻¹ is evaluated at its slightly different final β̂: relative tolerance.)
     let d = (&e0.covariance_rad2 - &e1.covariance_rad2).abs().max();
-    let tol = match method {
-        Method::Ml => 1e-9,
-        _ => 1e-2 * e0.covariance_rad2.abs().max(),
+    let tol = if method == Method::Ml {
+        1e-9
+    } else {
+        1e-2 * e0.covariance_rad2.abs().max()
     };
     assert!(d < tol, "{method}: covariance differs by {d:e} rad²");
 }
@@ -217,7 +220,7 @@ proptest! {
 
     #[test]
     fn estimates_ignore_sensor_and_row_order(seed in 0u64..1000, perm_seed in any::<u64>()) {
-        for method in Method::ALL {
+        for method in Method::all() {
             check_sensor_and_row_order(method, "four_sensors", seed, perm_seed);
         }
     }
@@ -243,7 +246,7 @@ fn relabelling_targets_changes_nothing() {
         r.target = format!("track-{}", labels.len() - i);
     }
     renamed.records.reverse();
-    for method in Method::ALL {
+    for method in Method::all() {
         let e0 = estimate(method, (0, 1), &base);
         let e1 = estimate(method, (0, 1), &renamed);
         assert_biases_eq(

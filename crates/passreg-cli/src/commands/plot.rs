@@ -102,7 +102,7 @@ fn load_estimate(
         positions,
         history_rad: vec![],
         cost: None,
-        details: if method == Method::Ml {
+        details: if !method.capabilities().primary_pair {
             MethodDetails::Ml(Default::default())
         } else {
             MethodDetails::Mlr(Default::default())

@@ -42,10 +42,13 @@ pub struct MlConfig {
     pub initial_bias_rad: Option<Vec<f64>>,
 }
 
+/// The iteration limit of exact ML unless given.
+pub const DEFAULT_MAX_ITERATIONS: usize = 100;
+
 impl Default for MlConfig {
     fn default() -> Self {
         MlConfig {
-            max_iterations: 100,
+            max_iterations: DEFAULT_MAX_ITERATIONS,
             cost_tolerance: 0.0,
             step_tolerance_rad: 1e-11,
             parallel_threshold_units: 16384,

@@ -73,6 +73,7 @@
 
 mod block;
 mod config;
+mod description;
 mod evaluate;
 mod fma;
 mod globals;
@@ -81,7 +82,7 @@ mod per_unit;
 mod search;
 mod solver;
 
-pub use config::MlConfig;
+pub use config::{DEFAULT_MAX_ITERATIONS, MlConfig};
 pub(crate) use motion::build::global_names;
 pub(crate) use motion::information::information_at_truth;
 pub(crate) use per_unit::start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY};

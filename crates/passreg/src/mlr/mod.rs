@@ -74,6 +74,7 @@
 
 pub mod conditioning;
 mod covariance;
+mod description;
 mod linearise;
 mod reference;
 #[cfg(test)]
@@ -116,6 +117,9 @@ pub enum MlrVariant {
 }
 
 impl MlrVariant {
+    /// Both variants.
+    pub const ALL: [MlrVariant; 2] = [MlrVariant::Plain, MlrVariant::Modified];
+
     /// The [`Method`] of this variant (`Mlr`, `Mmlr`).
     pub fn method(self) -> Method {
         match self {
@@ -170,11 +174,13 @@ impl MlrConfig {
 
     /// The configuration of `method` (`Mlr` or `Mmlr`); `None` for other methods.
     pub fn for_method(method: Method) -> Option<Self> {
-        match method {
-            Method::Mlr => Some(Self::mlr()),
-            Method::Mmlr => Some(Self::modified()),
-            Method::Ml => None,
-        }
+        MlrVariant::ALL
+            .into_iter()
+            .find(|v| v.method() == method)
+            .map(|variant| MlrConfig {
+                variant,
+                ..Self::default()
+            })
     }
 
     /// Sets the primary pair (sensor indices).

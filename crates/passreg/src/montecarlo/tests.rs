@@ -331,7 +331,11 @@ fn split_runs_reduce_to_the_one_shot_report() {
 fn real_estimators_split_and_merge_identically() {
     use crate::settings::{EstimatorSettings, build_estimators};
     let s = crate::scenario::load_scenario("four_sensors").unwrap();
-    let est = build_estimators(&Method::ALL, &EstimatorSettings::for_scenario(&s)).unwrap();
+    let est = build_estimators(
+        &Method::all().collect::<Vec<_>>(),
+        &EstimatorSettings::for_scenario(&s),
+    )
+    .unwrap();
     let cfg = MonteCarloConfig {
         runs: 5,
         seed: 3,

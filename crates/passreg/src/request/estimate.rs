@@ -103,8 +103,7 @@ impl EstimatorOptions {
     pub fn not_for_method(&self, method: Method) -> Vec<Notice> {
         METHOD_OPTIONS
             .into_iter()
-            .filter(|&id| self.given(id))
-            .filter(|id| id.used_by().is_some_and(|m| !m.contains(&method)))
+            .filter(|&id| self.given(id) && !id.applies_to(method))
             .map(|id| Notice::new(id, NoticeKind::NotForMethod(method)))
             .collect()
     }
@@ -114,11 +113,7 @@ impl EstimatorOptions {
     pub fn left_out_by(&self, methods: &[Method]) -> Vec<Notice> {
         EXPERIMENT_OPTIONS
             .into_iter()
-            .filter(|&id| self.given(id))
-            .filter(|id| {
-                id.used_by()
-                    .is_some_and(|m| !m.iter().any(|m| methods.contains(m)))
-            })
+            .filter(|&id| self.given(id) && !methods.iter().any(|&m| id.applies_to(m)))
             .map(|id| Notice::new(id, NoticeKind::LeftOutByMethods))
             .collect()
     }
@@ -198,7 +193,7 @@ impl EstimateRequest {
         let method = self.method;
         let model = self.options.motion.model();
         let active = model != Motion::None || self.known_tracks;
-        if active && method != Method::Ml {
+        if active && !method.capabilities().motion {
             return Err(RequestError::MlOnly {
                 option: if model != Motion::None {
                     OptionId::Motion
@@ -278,7 +273,7 @@ impl EstimatePlan<'_> {
         }
         let (mut motion, motion_notices) = r.options.motion.resolve(timed, r.known_tracks)?;
         // For another method the motion options are ignored as options it does not use.
-        if r.method == Method::Ml {
+        if r.method.capabilities().motion {
             notices.extend(motion_notices);
         }
         motion.known_tracks = known_tracks;

@@ -69,7 +69,7 @@ impl MonteCarloRequest {
         }
         let timed = scenario.clocks.is_some();
         let (motion, mut notices) = self.options.motion.resolve(timed, false)?;
-        if motion.motion != Motion::None && methods.iter().any(|&m| m != Method::Ml) {
+        if motion.motion != Motion::None && methods.iter().any(|m| !m.capabilities().motion) {
             notices.push(Notice::new(
                 OptionId::Motion,
                 NoticeKind::MlOnly(motion.motion),

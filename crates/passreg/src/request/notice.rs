@@ -111,8 +111,10 @@ impl Notice {
                 format!("{opt} applies with {}; ignored", s.option(*other))
             }
             NoticeKind::MlOnly(m) => format!(
-                "{} applies to ml only; mlr and mmlr estimate with a free position per scan",
-                s.with_value(self.option, m.name())
+                "{} applies to {} only; {} estimate with a free position per scan",
+                s.with_value(self.option, m.name()),
+                motion_methods(true).join(" and "),
+                motion_methods(false).join(" and ")
             ),
             NoticeKind::NeedsContinuousTime(scenario) => format!(
                 "{opt} applies to scenarios in continuous time; scenario {scenario} has scans; \
@@ -124,6 +126,15 @@ impl Notice {
             ),
         }
     }
+}
+
+/// The names of the registered methods that estimate with a motion model (`motion`) or
+/// of those that do not.
+fn motion_methods(motion: bool) -> Vec<&'static str> {
+    Method::all()
+        .filter(|m| m.capabilities().motion == motion)
+        .map(Method::name)
+        .collect()
 }
 
 /// The warnings of `notices`, their messages as `s` spells them.
@@ -218,7 +229,11 @@ impl RequestError {
                 } else {
                     s.option(*option)
                 },
-                method("ml"),
+                motion_methods(true)
+                    .iter()
+                    .map(|m| method(m))
+                    .collect::<Vec<_>>()
+                    .join(" or "),
                 method(given.name())
             ),
             RequestError::NotWithMotion(option) => format!(

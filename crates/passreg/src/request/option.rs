@@ -2,7 +2,7 @@
 //! ([`Spelling`]): the command line as a flag (`--epsilon-deg`), Python as a keyword
 //! (`epsilon_deg`).
 
-use crate::estimator::Method;
+use crate::estimator::{Capabilities, Method};
 
 /// One option of a command (`estimate`, `crlb`, `montecarlo`, `simulate`, `plot`), whatever
 /// the front end that takes it.
@@ -52,9 +52,6 @@ pub enum OptionId {
     /// `plot`'s estimate report.
     Estimate,
 }
-
-/// The methods of the MLR family.
-const MLRS: &[Method] = &[Method::Mlr, Method::Mmlr];
 
 impl OptionId {
     /// Every option; those of `estimate` ([`super::EstimateRequest::OPTIONS`]) from
@@ -133,19 +130,33 @@ impl OptionId {
         OptionId::ALL.into_iter().find(|o| o.field() == field)
     }
 
-    /// The methods the option applies to, when it applies to some only: the MLRs' ε and
-    /// primary pair, the modified MLR's γ_min, and exact ML's motion options. Given for
-    /// another method, it is ignored with a notice.
-    pub fn used_by(self) -> Option<&'static [Method]> {
+    /// Whether the option applies to a method of capabilities `c` (the MLRs' ε and
+    /// primary pair, the modified MLR's γ_min, exact ML's motion options; every other
+    /// option applies to every method). Given for a method it does not apply to, it is
+    /// ignored with a notice.
+    pub fn applies_with(self, c: &Capabilities) -> bool {
         match self {
-            OptionId::EpsilonDeg | OptionId::Primary => Some(MLRS),
-            OptionId::MinCrossingDeg => Some(&[Method::Mmlr]),
+            OptionId::EpsilonDeg => c.stopping_threshold,
+            OptionId::Primary => c.primary_pair,
+            OptionId::MinCrossingDeg => c.min_crossing,
             OptionId::ProcessNoise
             | OptionId::ScanPeriod
             | OptionId::EstimateTimeOffsets
-            | OptionId::TimeReference => Some(&[Method::Ml]),
-            _ => None,
+            | OptionId::TimeReference => c.motion,
+            _ => true,
         }
+    }
+
+    /// Whether the option applies to `method` ([`OptionId::applies_with`] its
+    /// capabilities).
+    pub fn applies_to(self, method: Method) -> bool {
+        self.applies_with(method.capabilities())
+    }
+
+    /// The registered methods the option applies to, when it applies to some only.
+    pub fn used_by(self) -> Option<Vec<Method>> {
+        let users: Vec<Method> = Method::all().filter(|&m| self.applies_to(m)).collect();
+        (users.len() < Method::all().len()).then_some(users)
     }
 }
 

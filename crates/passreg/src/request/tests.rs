@@ -321,3 +321,88 @@ fn the_option_lists_are_those_of_each_command() {
             .all(|o| EstimateRequest::OPTIONS.contains(o))
     );
 }
+
+/// The policy reads the methods' capabilities, not their names: for every registered
+/// method, and for a method only this test knows (with every capability off), each
+/// method-specific option given yields a notice exactly when its capability is off, and a
+/// motion model is refused exactly when the method has no motion capability.
+#[test]
+fn the_policy_follows_the_capabilities_of_the_description() {
+    use crate::estimator::{Capabilities, MethodDescription};
+    static NONE: MethodDescription = MethodDescription {
+        name: "none",
+        label: "a method that can do nothing",
+        summary: "",
+        math_section: "§0",
+        default_max_iterations: 1,
+        capabilities: Capabilities {
+            uses_start: false,
+            has_cost: false,
+            stopping_threshold: false,
+            primary_pair: false,
+            min_crossing: false,
+            motion: false,
+            robust: false,
+        },
+    };
+    let unregistered = Method::new(&NONE);
+    let capability = |id: OptionId, c: &Capabilities| match id {
+        OptionId::EpsilonDeg => c.stopping_threshold,
+        OptionId::Primary => c.primary_pair,
+        OptionId::MinCrossingDeg => c.min_crossing,
+        _ => c.motion,
+    };
+    for method in Method::all().chain([unregistered]) {
+        let mut r = estimate_request(method);
+        r.options.epsilon_deg = Some(0.01);
+        r.options.primary = Some(vec!["A".into(), "B".into()]);
+        r.options.min_crossing_deg = Some(20.0);
+        r.options.motion.process_noise = Some(1.0);
+        r.options.motion.scan_period = Some(2.0);
+        r.options.motion.estimate_time_offsets = true;
+        r.options.motion.time_reference = Some("A".into());
+        let c = method.capabilities();
+        let want: Vec<OptionId> = [
+            OptionId::EpsilonDeg,
+            OptionId::Primary,
+            OptionId::MinCrossingDeg,
+            OptionId::ProcessNoise,
+            OptionId::ScanPeriod,
+            OptionId::EstimateTimeOffsets,
+            OptionId::TimeReference,
+        ]
+        .into_iter()
+        .filter(|&id| !capability(id, c))
+        .collect();
+        let notices = r.options.not_for_method(method);
+        let got: Vec<OptionId> = notices.iter().map(|n| n.option).collect();
+        assert_eq!(got, want, "{method}");
+        for n in &notices {
+            let d = method.description();
+            assert!(
+                n.message(F).ends_with(&format!(
+                    "does not apply to --method {} ({}); ignored",
+                    d.name, d.label
+                )),
+                "{}",
+                n.message(F)
+            );
+        }
+        let mut m = estimate_request(method);
+        m.options.motion.motion = Some(Motion::Cv);
+        assert_eq!(m.plan().is_err(), !c.motion, "{method}");
+    }
+    // Which registered methods an option applies to comes from the same flags.
+    for id in OptionId::ALL {
+        let users: Vec<Method> = Method::all().filter(|&m| id.applies_to(m)).collect();
+        let all = users.len() == Method::all().len();
+        assert_eq!(id.used_by(), (!all).then_some(users), "{id:?}");
+    }
+    assert_eq!(
+        OptionId::EpsilonDeg.used_by(),
+        Some(vec![Method::Mlr, Method::Mmlr])
+    );
+    assert_eq!(OptionId::MinCrossingDeg.used_by(), Some(vec![Method::Mmlr]));
+    assert_eq!(OptionId::ScanPeriod.used_by(), Some(vec![Method::Ml]));
+    assert_eq!(OptionId::MaxIterations.used_by(), None);
+}

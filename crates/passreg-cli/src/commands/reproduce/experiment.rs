@@ -159,7 +159,7 @@ fn example(
         |units: &[usize]| -> Vec<i64> { units.iter().map(|&u| m.unit_keys()[u].scan).collect() };
     let mut registered = Vec::new();
     for (method, est) in config.methods.iter().zip(estimators) {
-        if *method == Method::Ml {
+        if !method.capabilities().primary_pair {
             continue;
         }
         let e = est.estimate(sensors, &m)?;

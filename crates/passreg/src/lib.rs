@@ -66,6 +66,7 @@ pub mod mlr;
 pub mod montecarlo;
 pub mod motion;
 pub(crate) mod observability;
+mod registry;
 pub mod report;
 pub mod request;
 pub mod robust;
@@ -80,7 +81,10 @@ pub mod warning;
 
 pub use config::Config;
 pub use error::{Error, Result};
-pub use estimator::{Downweighted, Estimate, Estimator, Method, MethodDetails, Termination};
+pub use estimator::{
+    Capabilities, Downweighted, Estimate, Estimator, Method, MethodDescription, MethodDetails,
+    Termination,
+};
 pub use geometry::Point;
 pub use measurements::{Measurements, Record, Unit, UnitAt, UnitKey};
 pub use sensor::Sensor;

@@ -65,6 +65,7 @@ pub mod ml;
 pub mod mlr;
 pub mod montecarlo;
 pub mod motion;
+pub(crate) mod nuisance;
 pub(crate) mod observability;
 mod registry;
 pub mod report;

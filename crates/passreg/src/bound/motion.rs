@@ -115,9 +115,9 @@ pub(super) fn crlb_motion(
         })?;
         positions.push(*p);
     }
-    let info = crate::ml::information_at_truth(sensors, m, &positions, cfg)?;
+    let info = crate::nuisance::information::information_at_truth(sensors, m, &positions, cfg)?;
     let ng = info.0.nrows();
-    let names = crate::ml::global_names(sensors, &info.1);
+    let names = crate::nuisance::build::global_names(sensors, &info.1);
     let cov = covariance_from_information(
         &info.0,
         &names,

@@ -4,8 +4,8 @@
 
 use rayon::prelude::*;
 
-use super::block::{Flags, NuisanceBlocks, RowOf, Sums, Trial};
 use super::fma::cpu_has_fma;
+use crate::nuisance::block::{Flags, NuisanceBlocks, RowOf, Sums, Trial};
 
 /// One chunk's buffers and sums.
 pub(crate) struct Chunk<B: NuisanceBlocks> {

@@ -4,7 +4,7 @@
 //!
 //! The solver sees the globals as one vector, the blocks laid end to end in the order of
 //! [`Globals::new`]; the nuisance blocks couple to them through the reduced system they
-//! form ([`super::block::NuisanceBlocks`]). A global block says
+//! form ([`crate::nuisance::block::NuisanceBlocks`]). A global block says
 //!
 //! * its dimension and the names of its components;
 //! * the step tolerance of each component in its own unit (the solver has converged when

@@ -62,16 +62,14 @@
 //! | file | what |
 //! |---|---|
 //! | `config.rs` | [`MlConfig`], checked by [`Config::check`](crate::Config::check) |
-//! | `block.rs` | the `NuisanceBlocks` trait: what the solver needs of a kind of nuisance unknown |
 //! | `evaluate.rs` | passes over chunks of blocks, sequential or parallel, and the FMA dispatch |
 //! | `solver.rs` | the Levenberg–Marquardt state machine on the reduced bias system |
 //! | `globals.rs` | the global unknowns as blocks (`GlobalBlock`): azimuth biases, clock offsets; their tolerances, scales, `V`, prior |
 //! | `fma.rs` | the run-time detection of fused multiply–add (the residual and `mul_add` are [`crate::measurement_model`]'s) |
 //! | `per_unit/` | the per-unit position blocks (`position.rs`: the block and its kernels, fixed-size for 3–5 measurements), their starts and the two-stage decision (`start.rs`), variable projection of units near a sensor (`projection.rs`) |
 //! | `search/` | the global search: when it runs, its candidates, the choice, restarts, large data (`mod.rs`); the grid over two sensors' biases that gives the candidates (`grid.rs`) |
-//! | `motion/` | the estimate with a motion model: the track blocks (`build.rs`, `track.rs` CV, `ncv.rs`, `known.rs`, `mat4.rs`), the estimate (`estimate.rs`, `start.rs`), its result (`result.rs`, `tracks.rs`, `residuals.rs`), the information at the truth for the bound (`information.rs`) |
+//! | `motion/` | the estimate with a motion model (its track blocks are in `nuisance/`): the estimate (`estimate.rs`, `start.rs`), its result (`result.rs`, `tracks.rs`, `residuals.rs`) |
 
-mod block;
 mod config;
 mod description;
 mod evaluate;
@@ -83,8 +81,6 @@ mod search;
 mod solver;
 
 pub use config::{DEFAULT_MAX_ITERATIONS, MlConfig};
-pub(crate) use motion::build::global_names;
-pub(crate) use motion::information::information_at_truth;
 pub(crate) use per_unit::start::{STAGE1_STEP_TOLERANCE_RAD, START_MAX_SENSITIVITY};
 
 use nalgebra::{DVector, Vector2};

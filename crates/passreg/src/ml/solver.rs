@@ -36,10 +36,10 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-use super::block::{Flags, NuisanceBlocks, RowOf, Trial};
 use super::evaluate::Evaluator;
 use super::globals::Globals;
 use crate::estimator::Termination;
+use crate::nuisance::block::{Flags, NuisanceBlocks, RowOf, Trial};
 
 /// Largest bias step (radians, 0.17°) after which the next evaluation stores Newton blocks.
 /// Far from the optimum the Newton Hessian of the joint problem can be indefinite (the

@@ -91,7 +91,7 @@ pub struct MotionDetails {
     /// out (`ml/motion/residuals.rs`).
     pub residual_rad: Vec<f64>,
     /// Per NCV target used: the first unit of each of its states (units closer in time
-    /// than the merge window share a state, `ml/motion/ncv.rs`); empty for the other targets.
+    /// than the merge window share a state, `nuisance/ncv.rs`); empty for the other targets.
     pub ncv_states: Vec<Vec<usize>>,
 }
 

@@ -12,10 +12,10 @@ use crate::information::covariance_from_information;
 use crate::measurements::Measurements;
 use crate::ml::evaluate::Evaluator;
 use crate::ml::globals::{AzimuthBiases, ClockOffsets, Globals, MAX_BEARING_RATE};
-use crate::ml::motion::build::{build_tracks, global_names, offsets_of};
-use crate::ml::motion::track::TrackState;
 use crate::ml::{MlConfig, MlEstimator, solver};
 use crate::motion::{Motion, MotionConfig, MotionDetails};
+use crate::nuisance::build::{build_tracks, global_names, offsets_of};
+use crate::nuisance::track::TrackState;
 use crate::sensor::{Sensor, validate_sensors};
 
 /// Most restarts of the solver from its own converged solution (see [`estimate`]).

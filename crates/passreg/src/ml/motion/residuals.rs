@@ -8,7 +8,7 @@ use crate::angle::wrap_pi;
 use crate::geometry::{Point, azimuth};
 use crate::measurements::Measurements;
 use crate::ml::motion::result::ncv_state_of;
-use crate::ml::motion::track::{NO_OFFSET, TrackKind, TrackState, Tracks};
+use crate::nuisance::track::{NO_OFFSET, TrackKind, TrackState, Tracks};
 use crate::sensor::Sensor;
 
 /// Per measurement row of `m` (in the order of the measurements): its residual at the

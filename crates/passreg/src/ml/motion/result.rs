@@ -12,10 +12,10 @@ use nalgebra::{DMatrix, DVector};
 use crate::estimator::{Estimate, Method, MethodDetails, MlDetails};
 use crate::geometry::Point;
 use crate::measurements::Measurements;
-use crate::ml::motion::mat4::V4;
-use crate::ml::motion::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
 use crate::ml::solver::Solution;
 use crate::motion::{GlobalCovariance, MotionConfig, MotionDetails};
+use crate::nuisance::mat4::V4;
+use crate::nuisance::track::{NO_OFFSET, TargetTrack, TrackKind, TrackState, Tracks};
 use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
 

@@ -15,12 +15,12 @@ use crate::geometry::azimuth;
 use crate::measurement_model::AzimuthRow;
 use crate::measurements::Measurements;
 use crate::ml::MlConfig;
-use crate::ml::block::{Flags, NuisanceBlocks, Sums, Trial};
-use crate::ml::motion::mat4::{
+use crate::nuisance::block::{Flags, NuisanceBlocks, Sums, Trial};
+use crate::nuisance::mat4::{
     M4, V4, ZERO4, cholesky, dot, inverse_spd, mul_vec, solve_lower, solve_lower_t,
 };
-use crate::ml::motion::ncv::{group_states, merge_window, prior_blocks};
-use crate::ml::motion::track::{TrackKind, TrackState, Tracks};
+use crate::nuisance::ncv::{merge_ncv_states, prior_blocks, range2};
+use crate::nuisance::track::{TrackKind, TrackState, Tracks};
 use crate::sensor::Sensor;
 
 /// Reweighted fits after the first.
@@ -125,11 +125,6 @@ fn equation(tracks: &Tracks<'_>, beta: &[f64], row: usize) -> (usize, f64, f64, 
     (i, ax, ay, ax * tracks.table.x[i] + ay * tracks.table.y[i])
 }
 
-/// The squared range of sensor `i` from `(x, y)` (at least 1e-12).
-fn range2(tracks: &Tracks<'_>, i: usize, x: f64, y: f64) -> f64 {
-    ((x - tracks.table.x[i]).powi(2) + (y - tracks.table.y[i]).powi(2)).max(1e-12)
-}
-
 /// The reweighted pseudo-linear constant-velocity fit of the units `units` around `t0`.
 fn cv_pseudo_linear(
     tracks: &Tracks<'_>,
@@ -161,36 +156,6 @@ fn cv_pseudo_linear(
         s = Some(mul_vec(&inverse_spd(&u)?, &g));
     }
     s
-}
-
-/// Groups NCV target `j`'s units into states by the merge window of each state's first
-/// unit, from its largest bearing information at the positions `pos(unit)` (see
-/// `ncv.rs`).
-pub(crate) fn merge_ncv_states(
-    tracks: &mut Tracks<'_>,
-    j: usize,
-    q: f64,
-    pos: &dyn Fn(usize) -> Point,
-) {
-    let units = tracks.targets[j].units.clone();
-    let windows: Vec<f64> = units
-        .clone()
-        .map(|unit| {
-            let p = pos(unit);
-            let i_max = tracks
-                .rows_of(unit)
-                .map(|row| {
-                    let i = tracks.sensors[row] as usize;
-                    tracks.table.w[i] / range2(tracks, i, p.x, p.y)
-                })
-                .fold(0.0, f64::max);
-            merge_window(q, i_max)
-        })
-        .collect();
-    let (first, times) = group_states(&tracks.times[units.clone()], units.start, &windows);
-    let tr = &mut tracks.targets[j];
-    tr.state_first = first;
-    tr.state_time = times;
 }
 
 /// The start of target `j` at the biases `beta`: CV one state, NCV one per state (after

@@ -18,12 +18,12 @@
 use nalgebra::DMatrix;
 
 use crate::measurement_model::AzimuthRow;
-use crate::ml::block::NuisanceBlocks;
-use crate::ml::block::{Flags, Sums};
-use crate::ml::motion::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
 use crate::ml::motion::result::cv_at;
-use crate::ml::motion::track::{TrackKind, TrackState, Tracks};
 use crate::motion::TrackPoint;
+use crate::nuisance::block::NuisanceBlocks;
+use crate::nuisance::block::{Flags, Sums};
+use crate::nuisance::mat4::{M4, V4, ZERO4, inverse_spd, mul_vec, solve_lower, solve_lower_t};
+use crate::nuisance::track::{TrackKind, TrackState, Tracks};
 
 /// `Aᵀ B A`-style products on 4×4 arrays.
 fn mat_mul(a: &M4, b: &M4) -> M4 {

@@ -16,8 +16,8 @@ use crate::information::{SensorTable, Sym2, inverse_psd, reduce_unit_with};
 use crate::measurement_model::fma::mul_add;
 use crate::measurement_model::{MeasurementModel, PlanarAzimuth};
 use crate::measurements::Measurements;
-use crate::ml::block::{Flags, NuisanceBlocks, Sums, Trial};
 use crate::ml::per_unit::projection::PROJECT_DECREMENT;
+use crate::nuisance::block::{Flags, NuisanceBlocks, Sums, Trial};
 use crate::sensor::Sensor;
 
 /// Units per chunk of work. Chunk boundaries depend only on this constant, never on the

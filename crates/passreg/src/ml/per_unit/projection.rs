@@ -12,7 +12,7 @@ use crate::ml::per_unit::position::{UnitPositions, UnitState, UnitSums};
 
 /// Newton decrement (predicted decrease of the cost, in squared normalised residuals) above
 /// which a unit's position is solved for at the biases of the evaluation (variable
-/// projection, see [`crate::ml::block::Flags::project`]).
+/// projection, see [`crate::nuisance::block::Flags::project`]).
 pub(in crate::ml) const PROJECT_DECREMENT: f64 = 1.0;
 /// The inner iteration of a projected unit stops when its decrement is below this.
 const PROJECT_TOLERANCE: f64 = 1e-10;
@@ -44,7 +44,7 @@ const NEAR_RATIO: f64 = 0.05;
 const POLISH_GAIN: f64 = 1e-6;
 
 impl<M: MeasurementModel> UnitPositions<'_, M> {
-    /// Variable projection of one unit ([`crate::ml::block::Flags::project`]): its position is far from its
+    /// Variable projection of one unit ([`crate::nuisance::block::Flags::project`]): its position is far from its
     /// optimum at the biases of `rows` (its own Gauss–Newton step would lower its cost by
     /// more than [`PROJECT_DECREMENT`]), so it is solved for at these biases
     /// ([`Self::descend`]) from where it was before the back-substitution (`anchor`, the

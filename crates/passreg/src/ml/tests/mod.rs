@@ -3,7 +3,6 @@
 //! models in `motion.rs` and `motion_end_to_end.rs` (their dense reference and fixtures in
 //! `motion_reference.rs`).
 
-use super::block::{Flags, NuisanceBlocks, Sums, Trial};
 use super::evaluate::Evaluator;
 use super::per_unit::position::{UnitPositions, UnitState, UnitSums};
 use super::per_unit::start::{Start, needs_two_stages};
@@ -15,6 +14,7 @@ use crate::information::SensorTable;
 use crate::measurement_model::series::residual;
 use crate::measurement_model::{AzimuthRow as Row, PlanarAzimuth};
 use crate::measurements::Record;
+use crate::nuisance::block::{Flags, NuisanceBlocks, Sums, Trial};
 use crate::scenario::Scenario;
 use crate::simulation::simulate_trajectory;
 use crate::trajectory::{Trajectory, TrajectoryPoint};

@@ -19,9 +19,9 @@ use std::ops::Range;
 use crate::information::SensorTable;
 use crate::measurement_model::fma::mul_add;
 use crate::measurement_model::{AzimuthRow, MeasurementModel, PlanarAzimuth};
-use crate::ml::block::{Flags, NuisanceBlocks, Sums, Trial};
-use crate::ml::motion::mat4::{M4, V4, ZERO4, dot, inverse_spd, mul_vec};
-use crate::ml::motion::ncv::NcvWork;
+use crate::nuisance::block::{Flags, NuisanceBlocks, Sums, Trial};
+use crate::nuisance::mat4::{M4, V4, ZERO4, dot, inverse_spd, mul_vec};
+use crate::nuisance::ncv::NcvWork;
 
 /// No offset index: the sensor's clock is the reference (or offsets are not estimated).
 pub(crate) const NO_OFFSET: u32 = u32::MAX;
@@ -483,7 +483,7 @@ impl<'a> Tracks<'a> {
 
 /// The determinant of a 4×4 matrix (by its Cholesky factor when positive definite).
 fn det4(a: &M4) -> Option<f64> {
-    let l = crate::ml::motion::mat4::cholesky(a)?;
+    let l = crate::nuisance::mat4::cholesky(a)?;
     Some((l[0][0] * l[1][1] * l[2][2] * l[3][3]).powi(2))
 }
 

@@ -15,8 +15,8 @@
 
 use crate::geometry::offset_jacobian;
 use crate::measurement_model::AzimuthRow;
-use crate::ml::block::{Flags, Sums, Trial};
-use crate::ml::motion::track::{TrackState, Tracks, bearing};
+use crate::nuisance::block::{Flags, Sums, Trial};
+use crate::nuisance::track::{TrackState, Tracks, bearing};
 
 /// One unit's block at the state: `U` (upper triangle `[u00, u01, u11]`), `g`, cost.
 struct UnitBlock {
@@ -113,7 +113,7 @@ impl Tracks<'_> {
         }
     }
 
-    /// [`NuisanceBlocks::settle`](crate::ml::block::NuisanceBlocks::settle) of an uncertain
+    /// [`NuisanceBlocks::settle`](crate::nuisance::block::NuisanceBlocks::settle) of an uncertain
     /// known target (Gauss–Newton blocks).
     pub(crate) fn settle_known_std<const F: bool>(
         &self,

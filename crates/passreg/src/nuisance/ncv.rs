@@ -32,11 +32,11 @@
 // Matrix kernels read best with explicit indices (rows, columns, sensors).
 #![allow(clippy::needless_range_loop)]
 
-use crate::geometry::offset_jacobian;
+use crate::geometry::{Point, offset_jacobian};
 use crate::measurement_model::AzimuthRow;
-use crate::ml::block::{Flags, Sums, Trial};
-use crate::ml::motion::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
-use crate::ml::motion::track::{
+use crate::nuisance::block::{Flags, Sums, Trial};
+use crate::nuisance::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
+use crate::nuisance::track::{
     NEWTON_MIN_DETERMINANT, TargetTrack, TrackState, TrackWork, Tracks, bearing,
 };
 
@@ -368,7 +368,7 @@ impl Tracks<'_> {
         true
     }
 
-    /// [`NuisanceBlocks::settle`](crate::ml::block::NuisanceBlocks::settle) of an NCV target.
+    /// [`NuisanceBlocks::settle`](crate::nuisance::block::NuisanceBlocks::settle) of an NCV target.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn settle_ncv<const F: bool>(
@@ -615,4 +615,39 @@ impl Tracks<'_> {
         };
         self.forward::<false>(st, q, pass, &mut work.ncv, s, None, None, None);
     }
+}
+
+/// The squared range of sensor `i` from `(x, y)` (at least 1e-12).
+pub(crate) fn range2(tracks: &Tracks<'_>, i: usize, x: f64, y: f64) -> f64 {
+    ((x - tracks.table.x[i]).powi(2) + (y - tracks.table.y[i]).powi(2)).max(1e-12)
+}
+
+/// Groups NCV target `j`'s units into states by the merge window of each state's first
+/// unit, from its largest bearing information at the positions `pos(unit)` (see
+/// `ncv.rs`).
+pub(crate) fn merge_ncv_states(
+    tracks: &mut Tracks<'_>,
+    j: usize,
+    q: f64,
+    pos: &dyn Fn(usize) -> Point,
+) {
+    let units = tracks.targets[j].units.clone();
+    let windows: Vec<f64> = units
+        .clone()
+        .map(|unit| {
+            let p = pos(unit);
+            let i_max = tracks
+                .rows_of(unit)
+                .map(|row| {
+                    let i = tracks.sensors[row] as usize;
+                    tracks.table.w[i] / range2(tracks, i, p.x, p.y)
+                })
+                .fold(0.0, f64::max);
+            merge_window(q, i_max)
+        })
+        .collect();
+    let (first, times) = group_states(&tracks.times[units.clone()], units.start, &windows);
+    let tr = &mut tracks.targets[j];
+    tr.state_first = first;
+    tr.state_time = times;
 }

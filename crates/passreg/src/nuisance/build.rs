@@ -8,9 +8,9 @@ use crate::config::invalid;
 use crate::error::{Error, Result};
 use crate::information::SensorTable;
 use crate::measurements::Measurements;
-use crate::ml::motion::ncv::group_states;
-use crate::ml::motion::track::{NO_OFFSET, TargetTrack, TrackKind, Tracks};
 use crate::motion::{Motion, MotionConfig, TimeKey};
+use crate::nuisance::ncv::group_states;
+use crate::nuisance::track::{NO_OFFSET, TargetTrack, TrackKind, Tracks};
 use crate::sensor::Sensor;
 
 /// Fewest rows of a target with a motion model (four unknowns and one for the biases).

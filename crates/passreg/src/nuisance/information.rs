@@ -10,10 +10,10 @@ use nalgebra::DMatrix;
 use crate::error::Result;
 use crate::geometry::Point;
 use crate::measurements::Measurements;
-use crate::ml::motion::build::{build_tracks, offsets_of};
-use crate::ml::motion::mat4::V4;
-use crate::ml::motion::track::TrackKind;
 use crate::motion::MotionConfig;
+use crate::nuisance::build::{build_tracks, offsets_of};
+use crate::nuisance::mat4::V4;
+use crate::nuisance::track::TrackKind;
 use crate::sensor::Sensor;
 
 /// The reduced information of every global unknown at the true positions `positions` (one
@@ -30,7 +30,7 @@ pub(crate) fn information_at_truth(
     let offset_of = offsets_of(cfg, sensors)?;
     let (mut tracks, _) = build_tracks(cfg, sensors, m, offset_of.clone())?;
     let (n, ng) = (tracks.n, tracks.ng);
-    let mut sums = crate::ml::block::Sums::new(ng);
+    let mut sums = crate::nuisance::block::Sums::new(ng);
     let mut v = vec![0.0; n];
     let mut units = 0;
     for j in 0..tracks.targets.len() {
@@ -44,7 +44,7 @@ pub(crate) fn information_at_truth(
                 .map(|u| [positions[u].x, 0.0, positions[u].y, 0.0])
                 .collect(),
             TrackKind::Ncv { q } => {
-                crate::ml::motion::start::merge_ncv_states(&mut tracks, j, q, &|u| positions[u]);
+                crate::nuisance::ncv::merge_ncv_states(&mut tracks, j, q, &|u| positions[u]);
                 let tr = &tracks.targets[j];
                 (0..tr.n_states())
                     .map(|k| {
@@ -83,11 +83,12 @@ pub(crate) fn information_at_truth(
             }
         };
         let st = tracks.state(j, s, vec![0.0; ng - n]);
-        for &i in crate::ml::block::NuisanceBlocks::sensors(&tracks, &st) {
+        for &i in crate::nuisance::block::NuisanceBlocks::sensors(&tracks, &st) {
             v[i as usize] += tracks.table.w[i as usize];
         }
-        let mut work = crate::ml::block::NuisanceBlocks::work(&tracks, std::slice::from_ref(&st));
-        crate::ml::block::NuisanceBlocks::information(&tracks, &st, &mut work, &mut sums);
+        let mut work =
+            crate::nuisance::block::NuisanceBlocks::work(&tracks, std::slice::from_ref(&st));
+        crate::nuisance::block::NuisanceBlocks::information(&tracks, &st, &mut work, &mut sums);
     }
     let s = &sums.s;
     let mut info = DMatrix::from_fn(ng, ng, |a, b| s[a.min(b) * ng + a.max(b)]);

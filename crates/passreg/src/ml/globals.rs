@@ -51,15 +51,9 @@ pub(crate) trait GlobalBlock<M: MeasurementModel>: Sync {
     fn apply(&self, _values: &[f64], _rows: &mut [M::Row]) {}
 
     /// Adds the block's point-independent diagonal of the reduced matrix to `diag` (its
-    /// components), given the sensor of every measurement the nuisance blocks hold and the
-    /// rows (default: nothing).
-    fn constant_diagonal(
-        &self,
-        _measurement_sensors: &mut dyn Iterator<Item = u32>,
-        _rows: &[M::Row],
-        _diag: &mut [f64],
-    ) {
-    }
+    /// components), given how many measurements of each sensor the nuisance blocks hold
+    /// (`counts[i]`) and the rows (default: nothing).
+    fn constant_diagonal(&self, _counts: &[u32], _rows: &[M::Row], _diag: &mut [f64]) {}
 
     /// The prior at `values`: adds its terms to `term` and returns its cost, or `None` for
     /// no prior (the default).
@@ -124,14 +118,14 @@ impl<M: MeasurementModel> GlobalBlock<M> for AzimuthBiases<'_> {
 
     /// `V = diag(Σ w_i)` over the measurements (the residuals are linear in β with
     /// `∂r/∂β_i = −1`, so this block of the information does not depend on the point).
-    fn constant_diagonal(
-        &self,
-        measurement_sensors: &mut dyn Iterator<Item = u32>,
-        rows: &[M::Row],
-        diag: &mut [f64],
-    ) {
-        for i in measurement_sensors {
-            diag[i as usize] += M::weight(&rows[i as usize]);
+    /// `w_i` is added `counts[i]` times, not multiplied, so that `V` is the sum a pass over
+    /// the measurements gives, to the last bit.
+    fn constant_diagonal(&self, counts: &[u32], rows: &[M::Row], diag: &mut [f64]) {
+        for ((d, &c), row) in diag.iter_mut().zip(counts).zip(rows) {
+            let w = M::weight(row);
+            for _ in 0..c {
+                *d += w;
+            }
         }
     }
 
@@ -262,16 +256,14 @@ impl<'g, M: MeasurementModel> Globals<'g, M> {
         m
     }
 
-    /// The point-independent diagonal of the reduced matrix, given a source of the sensor
-    /// of every measurement (called once per block).
-    pub fn constant_diagonal<I: Iterator<Item = u32>>(
-        &self,
-        measurement_sensors: impl Fn() -> I,
-        rows: &[M::Row],
-    ) -> Vec<f64> {
+    /// The point-independent diagonal of the reduced matrix, given how many measurements
+    /// of each sensor the nuisance blocks hold (`counts[i]`; counting them once, the
+    /// solver's nested loop, costs a few instructions per measurement; an iterator handed to
+    /// every block cost 1.9 % of the paper scenario's estimate).
+    pub fn constant_diagonal(&self, counts: &[u32], rows: &[M::Row]) -> Vec<f64> {
         let mut v = vec![0.0; self.dim];
         for (b, r) in self.each() {
-            b.constant_diagonal(&mut measurement_sensors(), rows, &mut v[r]);
+            b.constant_diagonal(counts, rows, &mut v[r]);
         }
         v
     }
@@ -353,7 +345,7 @@ mod tests {
         assert_eq!((rows[0].sb, rows[0].cb), 0.5f64.sin_cos());
         assert_eq!((rows[1].sb, rows[1].cb), (-0.25f64).sin_cos());
         let w = rows[0].w;
-        let v = g.constant_diagonal(|| [0u32, 1, 0].into_iter(), &rows);
+        let v = g.constant_diagonal(&[2, 1], &rows);
         assert_eq!(v, vec![w + w, w]);
     }
 

@@ -172,14 +172,13 @@ impl<'e, 'b, 'g, B: NuisanceBlocks> Solver<'e, 'b, 'g, B> {
         debug_assert_eq!(n, globals.dim());
         globals.apply(&beta, &mut rows);
         let blocks = ev.blocks();
-        let v = globals.constant_diagonal(
-            || {
-                states
-                    .iter()
-                    .flat_map(|st| blocks.sensors(st).iter().copied())
-            },
-            &rows,
-        );
+        let mut counts = vec![0u32; rows.len()];
+        for st in &states {
+            for &i in blocks.sensors(st) {
+                counts[i as usize] += 1;
+            }
+        }
+        let v = globals.constant_diagonal(&counts, &rows);
         ev.flags = Default::default();
         ev.settle_all(&mut states, &rows, true);
         let (mut s_cur, mut rhs_cur, mut gb) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);

@@ -141,6 +141,80 @@ pub struct MotionArgs {
     pub time_reference: Option<String>,
 }
 
+/// Units of a measurement file's angles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AngleUnitArg {
+    /// degrees
+    Deg,
+    /// radians
+    Rad,
+}
+
+impl From<AngleUnitArg> for passreg::convention::AngleUnit {
+    fn from(u: AngleUnitArg) -> Self {
+        match u {
+            AngleUnitArg::Deg => passreg::convention::AngleUnit::Deg,
+            AngleUnitArg::Rad => passreg::convention::AngleUnit::Rad,
+        }
+    }
+}
+
+/// How a measurement file's absolute bearings are measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BearingConventionArg {
+    /// clockwise from north (compass bearings)
+    CwNorth,
+    /// counter-clockwise from east (mathematical angles)
+    CcwEast,
+}
+
+impl From<BearingConventionArg> for passreg::convention::BearingConvention {
+    fn from(b: BearingConventionArg) -> Self {
+        match b {
+            BearingConventionArg::CwNorth => passreg::convention::BearingConvention::CwNorth,
+            BearingConventionArg::CcwEast => passreg::convention::BearingConvention::CcwEast,
+        }
+    }
+}
+
+/// Which north the azimuths point to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum NorthArg {
+    /// true (geographic) north
+    True,
+    /// magnetic north: the World Magnetic Model's declination at each sensor and date is added
+    Magnetic,
+}
+
+impl From<NorthArg> for passreg::convention::North {
+    fn from(n: NorthArg) -> Self {
+        match n {
+            NorthArg::True => passreg::convention::North::True,
+            NorthArg::Magnetic => passreg::convention::North::Magnetic,
+        }
+    }
+}
+
+/// How the measurement file measures its azimuths (math.md §14); reports stay degrees
+/// clockwise from true north.
+#[derive(Clone, Debug, Args)]
+pub struct ConventionArgs {
+    /// Unit of the measurement file's azimuth_deg column (sigma_deg stays degrees)
+    /// [default: deg]
+    #[arg(long, value_enum, value_name = "UNIT")]
+    pub angle_unit: Option<AngleUnitArg>,
+    /// How the file's azimuths are measured [default: cw-north]
+    #[arg(long, value_enum, value_name = "C")]
+    pub bearing_convention: Option<BearingConventionArg>,
+    /// The north of the azimuths; magnetic needs lat/lon sensors (JSON declination_deg per
+    /// sensor) [default: true]
+    #[arg(long, value_enum, value_name = "N")]
+    pub north: Option<NorthArg>,
+    /// With --north magnetic and a scan column: the date of the declination
+    #[arg(long, value_name = "YYYY-MM-DD")]
+    pub date: Option<String>,
+}
+
 /// Shells of `passreg completions`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Shell {
@@ -267,6 +341,9 @@ pub struct EstimateArgs {
     /// estimated).
     #[arg(long)]
     pub strict: bool,
+    /// The measurement file's conventions.
+    #[command(flatten)]
+    pub conventions: ConventionArgs,
     /// Write the full report, then exit with status 3 when the estimate did not converge or
     /// carries a warning.
     #[arg(long)]
@@ -376,6 +453,9 @@ pub struct PlotArgs {
     /// Directory that receives scene, residuals and residual_histogram (PNG and SVG).
     #[arg(long, value_name = "DIR")]
     pub output_dir: PathBuf,
+    /// The measurement file's conventions.
+    #[command(flatten)]
+    pub conventions: ConventionArgs,
 }
 
 /// Arguments of `passreg completions`.

@@ -4,10 +4,11 @@
 
 use clap::ArgMatches;
 use passreg::request::{
-    EstimateRequest, EstimatorOptions, MonteCarloRequest, MotionOptions, RequestError, Spelling,
+    ConventionOptions, EstimateRequest, EstimatorOptions, MonteCarloRequest, MotionOptions,
+    RequestError, Spelling,
 };
 
-use crate::cli::{EstimateArgs, MontecarloArgs, MotionArgs};
+use crate::cli::{ConventionArgs, EstimateArgs, MontecarloArgs, MotionArgs};
 use crate::output::UsageError;
 
 /// How the command line spells the options: as flags.
@@ -41,6 +42,16 @@ pub fn motion_options(args: &MotionArgs) -> MotionOptions {
     }
 }
 
+/// The convention options given.
+pub fn convention_options(args: &ConventionArgs) -> ConventionOptions {
+    ConventionOptions {
+        angle_unit: args.angle_unit.map(Into::into),
+        bearing_convention: args.bearing_convention.map(Into::into),
+        north: args.north.map(Into::into),
+        date: args.date.clone(),
+    }
+}
+
 /// The `estimate` request of the arguments.
 pub fn estimate_request(args: &EstimateArgs, matches: &ArgMatches) -> EstimateRequest {
     EstimateRequest {
@@ -59,6 +70,7 @@ pub fn estimate_request(args: &EstimateArgs, matches: &ArgMatches) -> EstimateRe
         tracks: args.tracks.is_some(),
         estimate_sigma: args.estimate_sigma,
         strict: args.strict,
+        conventions: convention_options(&args.conventions),
     }
 }
 

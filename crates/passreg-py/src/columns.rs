@@ -387,8 +387,18 @@ pub fn measurements(
     sensors: &[Sensor],
     options: &ReadOptions,
 ) -> PyResult<Measurements> {
+    measurements_noted(c, sensors, options).map(|(m, _)| m)
+}
+
+/// [`measurements`] with what the reader noted (the conventions' warnings, the
+/// declinations applied).
+pub fn measurements_noted(
+    c: &Bound<'_, PyDict>,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> PyResult<(Measurements, passreg::io::ReadNotes)> {
     with_columns("measurements", c, |cols| {
-        passreg::io::measurements_from_columns_with(cols, sensors, options)
+        passreg::io::measurements_from_columns_noted(cols, sensors, options)
     })
 }
 

@@ -42,15 +42,18 @@ pub fn estimate(
     let known = known_tracks_table(options)?;
     request.method = method(method_name)?;
     let plan = request.plan().map_err(refused)?;
-    let sensors = tables::sensors(&sensors)?;
-    let measurements = tables::measurements(&measurements, &sensors, &plan.read_options)?;
+    let sensors_table = sensors;
+    let sensors = tables::sensors(&sensors_table)?;
+    let (measurements, read) =
+        tables::measurements_noted(&measurements, &sensors_table, &sensors, &plan.read_options)?;
     let known = match &known {
         Some(k) => Some(tables::known_tracks(k)?),
         None => None,
     };
     let mut resolved = plan
         .resolve(&sensors, &measurements, known)
-        .map_err(refused)?;
+        .map_err(refused)?
+        .noting(read);
     let motion = &mut resolved.settings.motion;
     motion.tracks = motion.is_active();
     let read_s = t0.elapsed().as_secs_f64();

@@ -92,6 +92,18 @@ pub fn parse(function: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Es
     Ok(r)
 }
 
+/// The value of a keyword given as a string (`angle_unit="rad"`), parsed by the library;
+/// another value is an `InputError` naming the keyword.
+fn parsed<T: std::str::FromStr<Err = String>>(id: OptionId, v: &Bound<'_, PyAny>) -> PyResult<T> {
+    let text: String = v.extract()?;
+    text.parse().map_err(|e: String| {
+        input_about(
+            Some(SPELLING.option(id)),
+            format!("invalid parameter {}: {e}", SPELLING.option(id)),
+        )
+    })
+}
+
 /// Sets the option `id` of `r` to the value `v`.
 fn set(r: &mut EstimateRequest, id: OptionId, v: &Bound<'_, PyAny>) -> PyResult<()> {
     let o = &mut r.options;
@@ -122,6 +134,10 @@ fn set(r: &mut EstimateRequest, id: OptionId, v: &Bound<'_, PyAny>) -> PyResult<
         }
         OptionId::EstimateSigma => r.estimate_sigma = v.extract()?,
         OptionId::Strict => r.strict = v.extract()?,
+        OptionId::AngleUnit => r.conventions.angle_unit = Some(parsed(id, v)?),
+        OptionId::BearingConvention => r.conventions.bearing_convention = Some(parsed(id, v)?),
+        OptionId::North => r.conventions.north = Some(parsed(id, v)?),
+        OptionId::Date => r.conventions.date = Some(v.str()?.to_string()),
         other => unreachable!("keyword {} without a setter", other.name()),
     }
     Ok(())

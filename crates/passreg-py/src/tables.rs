@@ -11,8 +11,10 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
+use passreg::convention::columns::{TableKind, UnusedColumns, unused_columns};
 use passreg::io::{ReadOptions, degrees_exact};
 use passreg::motion::KnownTracks;
+use passreg::request::conventions::ReadContext;
 use passreg::time::{TimeAxis, Timestamp};
 use passreg::{Measurements, Sensor, Trajectory};
 
@@ -56,6 +58,41 @@ pub fn measurements(
         Table::Path(p) => passreg::io::read_measurements_with(p, sensors, options).map_err(to_py),
         Table::Columns(c) => crate::columns::measurements(c, sensors, options),
     }
+}
+
+/// [`measurements`] with what the reader noted, and the columns of the sensor table
+/// `sensors_table` that are not used: what the conventions' warnings look at.
+pub fn measurements_noted(
+    table: &Table<'_>,
+    sensors_table: &Table<'_>,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> PyResult<(Measurements, ReadContext)> {
+    let (m, notes) = match table {
+        Table::Path(p) => {
+            passreg::io::read_measurements_noted(p, sensors, options).map_err(to_py)?
+        }
+        Table::Columns(c) => crate::columns::measurements_noted(c, sensors, options)?,
+    };
+    let sensor_columns = match sensors_table {
+        Table::Path(p) => match std::fs::read(p) {
+            Ok(bytes) => {
+                passreg::io::sensor_file_columns(&bytes, &p.display().to_string()).map_err(to_py)?
+            }
+            Err(_) => UnusedColumns::default(),
+        },
+        Table::Columns(c) => {
+            let names: Vec<String> = c.keys().iter().filter_map(|k| k.extract().ok()).collect();
+            unused_columns(TableKind::Sensors, names.iter().map(String::as_str))
+        }
+    };
+    Ok((
+        m,
+        ReadContext {
+            notes,
+            sensor_columns,
+        },
+    ))
 }
 
 /// The trajectory of a table, with its time axis for a `time` column (`None` for scans).

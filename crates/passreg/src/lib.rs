@@ -49,6 +49,7 @@
 pub mod angle;
 pub mod bound;
 pub mod config;
+pub mod convention;
 pub mod coverage;
 pub mod diagnostics;
 pub mod error;
@@ -58,6 +59,7 @@ pub mod geodesy;
 pub mod geometry;
 pub mod information;
 pub mod io;
+pub mod magnetic;
 pub mod measurement_model;
 pub mod measurements;
 pub mod ml;

@@ -79,6 +79,16 @@ pub struct SensorEstimate {
     /// Its standard deviation, seconds (0 for the reference).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_offset_std_s: Option<f64>,
+    /// With a magnetic north (`--north magnetic`): the declination added to the sensor's
+    /// azimuths, degrees east, the mean over its measurements (math.md §14.2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub declination_deg: Option<f64>,
+    /// The smallest declination applied, when they vary by more than 0.01°.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub declination_min_deg: Option<f64>,
+    /// The largest, likewise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub declination_max_deg: Option<f64>,
 }
 
 /// Wall times of a command's phases, seconds (the only numbers that change between
@@ -354,6 +364,9 @@ impl EstimateReport {
                             .map(|v| v[i].map(f64::to_degrees)),
                         time_offset_s: motion.and_then(|m| m.time_offset_s[i]),
                         time_offset_std_s: motion.and_then(|m| m.time_offset_std_s[i]),
+                        declination_deg: None,
+                        declination_min_deg: None,
+                        declination_max_deg: None,
                     }
                 })
                 .collect(),

@@ -115,6 +115,22 @@ warning_codes! {
         meaning: "In a Monte Carlo experiment, some runs of a method gave no estimate; the message gives the first reason.",
         action: "Read the reason; the summary is over the runs that succeeded, which may bias it."
     }
+    LooksLikeRadians = "looks_like_radians" {
+        meaning: "Every `|azimuth_deg|` of a measurement file of at least 20 rows is within 2π: the azimuths look like radians read as degrees.",
+        action: "If they are radians, say so (`--angle-unit rad`, Python `angle_unit=\"rad\"`); `sigma_deg` stays degrees."
+    }
+    Chi2Low = "chi2_low" {
+        meaning: "The residuals are far smaller than the noise in the sensor file explains: the χ² p-value is above 0.999 (0.1 % of right fits by construction); a fit that is exact but for rounding (χ²/dof below 1e-4, residuals under 1 % of σ: noise-free, simulated data) is not flagged.",
+        action: "Check `sigma_deg` (too large?) and the unit of the azimuths (radians read as degrees shrink every residual: `--angle-unit rad`)."
+    }
+    OtherBearingConvention = "other_bearing_convention" {
+        meaning: "The fit is rejected (χ² p below 10⁻³) but the same estimate on the azimuths read in the other bearing convention (counter-clockwise from east instead of clockwise from north, or the reverse) fits.",
+        action: "Give the file's convention (`--bearing-convention ccw-east`, Python `bearing_convention=\"ccw-east\"`); the reported biases are then clockwise from north."
+    }
+    UnusedPositionColumn = "unused_position_column" {
+        meaning: "A sensor or measurement file has a column that looks like a position or a heading (`sensor_*`, `heading*`, `lat`/`lon` in a measurement file) that the command does not read: the data may mean more than is estimated.",
+        action: "Give the positions where they are read (the sensor file's `x`, `y` or `lat`, `lon`), or leave the column out; `--verbose` names every column not used."
+    }
     OptionNotApplicable = "option_not_applicable" {
         meaning: "An option was given that does not apply to the method, the motion model or the data; it is ignored.",
         action: "Leave the option out, or choose the method, motion model or data it applies to."

@@ -22,14 +22,14 @@ use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId};
 use passreg::stats::gamma_q;
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
 
-use super::estimate::read_inputs;
+use super::estimate::read_inputs_with;
 use crate::cli::PlotArgs;
 use crate::output::{Ui, UsageError, emit, input_name, read_input};
 use crate::plots::histogram::{HistogramFigure, bin, plot_histogram};
 use crate::plots::panels::{Panel, PanelFigure, Reference, plot_panels};
 use crate::plots::scene::{SceneFigure, SensorMark, plot_scene};
 use crate::plots::{FigureFiles, Marker, Series, Xy, palette};
-use crate::request::{SPELLING, given, refused};
+use crate::request::{SPELLING, convention_options, given, refused};
 
 /// The estimate of a JSON report ([`ReportedBiases`]): its biases (and covariance, when
 /// given) for `sensors`, the positions re-fitted at those biases.
@@ -341,7 +341,21 @@ fn histogram(
 
 /// Runs the command; returns the exit status.
 pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Result<i32> {
-    let (sensors, measurements) = read_inputs(&args.sensors, &args.measurements)?;
+    crate::output::at_most_one_dash(
+        "input",
+        [
+            ("--sensors", Some(args.sensors.as_path())),
+            ("--measurements", Some(args.measurements.as_path())),
+        ],
+    )?;
+    let request = EstimateRequest {
+        estimate_sigma: true,
+        conventions: convention_options(&args.conventions),
+        ..EstimateRequest::new(args.method.into())
+    };
+    let plan = request.plan().map_err(refused)?;
+    let (sensors, measurements, read) =
+        read_inputs_with(&args.sensors, &args.measurements, &plan.read_options, ui)?;
     if args.estimate.is_some() && given(matches, "method") {
         let notice = Notice::new(OptionId::Method, NoticeKind::NotWith(OptionId::Estimate));
         ui.warn(&notice.message(SPELLING));
@@ -357,14 +371,10 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             (est, a)
         }
         None => {
-            let request = EstimateRequest {
-                estimate_sigma: true,
-                ..EstimateRequest::new(args.method.into())
-            };
-            let out = request
-                .plan()
-                .and_then(|p| p.resolve(&sensors, &measurements, None))
+            let out = plan
+                .resolve(&sensors, &measurements, None)
                 .map_err(refused)?
+                .noting(read)
                 .run(&sensors, &measurements, 0.0)?;
             let warnings = out.warnings(SPELLING);
             let mut analysis = out.analysis;

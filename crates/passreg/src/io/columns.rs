@@ -212,6 +212,10 @@ impl Source for ColumnSource<'_> {
         Origin::Table(&self.table.name)
     }
 
+    fn names(&self) -> Vec<&str> {
+        self.table.columns.iter().map(|(h, _)| *h).collect()
+    }
+
     fn optional_column(&mut self, name: &'static str, kind: Kind) -> Option<Col> {
         let index = self.table.columns.iter().position(|(h, _)| *h == name)?;
         let column = &self.table.columns[index].1;

@@ -28,6 +28,7 @@
 //! `group` groups measurement rows into units.
 
 mod columns;
+mod convert;
 mod field;
 mod group;
 mod known;
@@ -39,6 +40,7 @@ mod write;
 use std::path::Path;
 
 pub use columns::{Column, Columns};
+pub use convert::ReadNotes;
 pub use known::parse_known_tracks;
 pub use read::{
     ReadOptions, parse_measurements, parse_measurements_with, parse_sensors, parse_trajectory,
@@ -51,6 +53,7 @@ pub use write::{
 use columns::ColumnSource;
 use source::Origin;
 
+use crate::convention::columns::{TableKind, UnusedColumns, unused_columns};
 use crate::error::{Error, Result};
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
@@ -92,11 +95,59 @@ pub fn read_measurements_with(
     sensors: &[Sensor],
     options: &ReadOptions,
 ) -> Result<Measurements> {
+    read_measurements_noted(path, sensors, options).map(|(m, _)| m)
+}
+
+/// [`read_measurements_with`] with what the reader noted ([`ReadNotes`]: the conventions'
+/// warnings, the declinations applied, the columns not used).
+pub fn read_measurements_noted(
+    path: &Path,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> Result<(Measurements, ReadNotes)> {
     let name = path.display().to_string();
     let bytes = read_file(path)?;
-    let rows = read::measurement_rows(&mut table::Table::new(&bytes, &name)?, sensors, options)?;
+    let mut rows =
+        read::measurement_rows(&mut table::Table::new(&bytes, &name)?, sensors, options)?;
     drop(bytes);
-    read::group_measurements(rows, Origin::File(&name), sensors)
+    let notes = std::mem::take(&mut rows.notes);
+    Ok((
+        read::group_measurements(rows, Origin::File(&name), sensors)?,
+        notes,
+    ))
+}
+
+/// [`parse_measurements_with`] with what the reader noted ([`ReadNotes`]).
+pub fn parse_measurements_noted(
+    bytes: &[u8],
+    file_name: &str,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> Result<(Measurements, ReadNotes)> {
+    let mut rows =
+        read::measurement_rows(&mut table::Table::new(bytes, file_name)?, sensors, options)?;
+    let notes = std::mem::take(&mut rows.notes);
+    Ok((
+        read::group_measurements(rows, Origin::File(file_name), sensors)?,
+        notes,
+    ))
+}
+
+/// The columns of a sensor file that the readers do not use (its header alone is read).
+pub fn sensor_file_columns(bytes: &[u8], file_name: &str) -> Result<UnusedColumns> {
+    let t = table::Table::new(bytes, file_name)?;
+    Ok(unused_columns(
+        TableKind::Sensors,
+        source::Source::names(&t),
+    ))
+}
+
+/// The columns of an in-memory sensor table that the readers do not use.
+pub fn sensor_table_columns(table: &Columns<'_>) -> UnusedColumns {
+    unused_columns(
+        TableKind::Sensors,
+        table.columns().iter().map(|(name, _)| *name),
+    )
 }
 
 /// Reads and checks a trajectory file; see [`parse_trajectory`].
@@ -128,8 +179,21 @@ pub fn measurements_from_columns_with(
     sensors: &[Sensor],
     options: &ReadOptions,
 ) -> Result<Measurements> {
-    let rows = read::measurement_rows(&mut ColumnSource::new(table)?, sensors, options)?;
-    read::group_measurements(rows, Origin::Table(table.name()), sensors)
+    measurements_from_columns_noted(table, sensors, options).map(|(m, _)| m)
+}
+
+/// [`measurements_from_columns_with`] with what the reader noted ([`ReadNotes`]).
+pub fn measurements_from_columns_noted(
+    table: &Columns<'_>,
+    sensors: &[Sensor],
+    options: &ReadOptions,
+) -> Result<(Measurements, ReadNotes)> {
+    let mut rows = read::measurement_rows(&mut ColumnSource::new(table)?, sensors, options)?;
+    let notes = std::mem::take(&mut rows.notes);
+    Ok((
+        read::group_measurements(rows, Origin::Table(table.name()), sensors)?,
+        notes,
+    ))
 }
 
 /// Reads and checks a trajectory from in-memory columns `scan`, `x`, `y`, optional

@@ -220,6 +220,11 @@ pub struct ReadOptions {
     /// first row's time; `None` (the default): rows of one target with equal times form a
     /// unit. Ignored for a `scan` column.
     pub time_tolerance_s: Option<f64>,
+    /// How the file measures its azimuths (math.md §14): converted once, as the rows are
+    /// read.
+    pub conventions: crate::convention::Conventions,
+    /// With a magnetic north and a `scan` column: the date of the declination.
+    pub date: Option<crate::magnetic::Date>,
 }
 
 impl ReadOptions {
@@ -247,6 +252,8 @@ pub(super) struct MeasurementRows {
     time_format: Option<crate::time::TimeFormat>,
     /// With a time tolerance: the tolerance in nanoseconds (the message of a repeat).
     tolerance_ns: Option<i64>,
+    /// What the reader noted (the conventions' warnings, the declinations applied).
+    pub(super) notes: super::convert::ReadNotes,
 }
 
 /// Reads and checks every row of a measurement table (first part of
@@ -283,6 +290,12 @@ pub(super) fn measurement_rows(
     let sensor = t.column("sensor", Kind::Text)?;
     let azimuth = t.column("azimuth_deg", Kind::Number)?;
     let target = t.optional_column("target", Kind::Text);
+    let mut azimuths = super::convert::AzimuthReader::new(
+        options.conventions,
+        options.date,
+        sensors,
+        time.is_some(),
+    )?;
     let mut index = SensorIndex::new(sensors);
     // One grouper per target (slot 0: the unnamed target, "" when there is no target
     // column): each target's rows usually come sorted even when targets interleave.
@@ -309,7 +322,7 @@ pub(super) fn measurement_rows(
                 format!("\"{id}\" is not the id of a sensor in the sensor file"),
             ));
         };
-        let a = t.number(azimuth, ANGLE)?;
+        let a = azimuths.azimuth(t, t.number(azimuth, ANGLE)?, s, time.map(|_| k))?;
         if let Some(c) = target {
             let label = t.label(c)?;
             if label != targets[last_target as usize] {
@@ -332,7 +345,7 @@ pub(super) fn measurement_rows(
             scan: k,
             sensor: s as u32,
             at: u32::try_from(t.at()).unwrap_or(u32::MAX),
-            azimuth_rad: a.to_radians(),
+            azimuth_rad: a,
         };
         if tolerance_ns.is_some() {
             waiting[last_target as usize].push(row);
@@ -398,6 +411,7 @@ pub(super) fn measurement_rows(
         targets,
         time_format,
         tolerance_ns,
+        notes: azimuths.finish(t),
     })
 }
 
@@ -413,6 +427,7 @@ pub(super) fn group_measurements(
         mut targets,
         time_format,
         tolerance_ns,
+        ..
     } = rows;
     // Targets in order of first appearance.
     let mut order: Vec<usize> = (0..groups.len())

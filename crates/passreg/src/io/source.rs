@@ -74,6 +74,9 @@ pub(crate) trait Source {
     /// Where the rows come from.
     fn origin(&self) -> Origin<'_>;
 
+    /// The names of the table's columns, in order.
+    fn names(&self) -> Vec<&str>;
+
     /// An optional column, expected to hold `kind`.
     fn optional_column(&mut self, name: &'static str, kind: Kind) -> Option<Col>;
 

@@ -326,6 +326,10 @@ impl Source for Table<'_> {
         Origin::File(self.file)
     }
 
+    fn names(&self) -> Vec<&str> {
+        self.header.iter().map(String::as_str).collect()
+    }
+
     fn optional_column(&mut self, name: &'static str, _kind: Kind) -> Option<Col> {
         self.header
             .iter()

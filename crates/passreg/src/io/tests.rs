@@ -575,6 +575,7 @@ fn time_tolerance_groups_from_the_first_row_of_a_unit() {
     let s = sensors();
     let opts = ReadOptions {
         time_tolerance_s: Some(0.002),
+        ..Default::default()
     };
     // 0.000, 0.0015, 0.003 (not chained: two units), shuffled, two targets.
     let text = "time,sensor,azimuth_deg,target\n1765000000.003,C,3,p\n1765000000.000,A,1,p\n\
@@ -610,6 +611,7 @@ fn time_tolerance_groups_from_the_first_row_of_a_unit() {
     );
     let bad = ReadOptions {
         time_tolerance_s: Some(-1.0),
+        ..Default::default()
     };
     assert!(parse_measurements_with(dup.as_bytes(), "m.csv", &s, &bad).is_err());
 }

@@ -28,7 +28,9 @@ use crate::sensor::Sensor;
 use crate::settings::estimate_covered;
 use crate::settings::{EstimatorSettings, build_estimator};
 
+use super::conventions::{ConventionOptions, Hint, ReadContext};
 use super::motion::MotionOptions;
+use crate::magnetic::DeclinationSummary;
 use crate::warning::Warning;
 
 use super::notice::{Notice, NoticeKind, RequestError, warnings};
@@ -170,13 +172,15 @@ pub struct EstimateRequest {
     pub estimate_sigma: bool,
     /// A sensor without usable data is an error.
     pub strict: bool,
+    /// How the measurement file measures its azimuths (math.md §14).
+    pub conventions: ConventionOptions,
 }
 
 impl EstimateRequest {
     /// The options of `estimate` that are not an output or about the process, in the
     /// order of `passreg estimate --help` (Python's keywords): those of [`OptionId::ALL`]
-    /// from `epsilon_deg` to `strict`.
-    pub const OPTIONS: &'static [OptionId] = OptionId::ALL.split_at(2).1.split_at(14).0;
+    /// from `epsilon_deg` to `date`.
+    pub const OPTIONS: &'static [OptionId] = OptionId::ALL.split_at(2).1.split_at(18).0;
 
     /// The request of `method` with every option at its default.
     pub fn new(method: Method) -> Self {
@@ -189,6 +193,7 @@ impl EstimateRequest {
             tracks: false,
             estimate_sigma: false,
             strict: false,
+            conventions: ConventionOptions::default(),
         }
     }
 
@@ -232,8 +237,11 @@ impl EstimateRequest {
             }
             t => t,
         };
+        let (conventions, date) = self.conventions.read()?;
         let read_options = ReadOptions {
             time_tolerance_s: tolerance,
+            conventions,
+            date,
         };
         read_options.check()?;
         self.options.motion.check()?;
@@ -276,6 +284,7 @@ impl EstimatePlan<'_> {
         if tolerance.is_some() && !timed {
             notices.push(Notice::new(OptionId::TimeTolerance, NoticeKind::NeedsTimes));
         }
+        notices.extend(r.conventions.notices(timed));
         let (mut motion, motion_notices) = r.options.motion.resolve(timed, r.known_tracks)?;
         // For another method the motion options are ignored as options it does not use.
         if r.method == Method::Ml {
@@ -294,6 +303,8 @@ impl EstimatePlan<'_> {
             estimate_sigma: r.estimate_sigma,
             time_tolerance_s: tolerance.filter(|_| timed),
             notices,
+            conventions: r.conventions.clone(),
+            read: ReadContext::default(),
         })
     }
 }
@@ -314,9 +325,20 @@ pub struct ResolvedEstimate {
     pub time_tolerance_s: Option<f64>,
     /// The options given that do not apply.
     pub notices: Vec<Notice>,
+    /// The convention options given.
+    pub conventions: ConventionOptions,
+    /// What the readers noted (see [`ResolvedEstimate::noting`]).
+    pub read: ReadContext,
 }
 
 impl ResolvedEstimate {
+    /// The request with what the readers noted about the tables (the conventions'
+    /// warnings, the declinations of the report).
+    pub fn noting(mut self, read: ReadContext) -> Self {
+        self.read = read;
+        self
+    }
+
     /// Step 3 (module docs): the estimate and its analysis. `read_s`: the seconds taken by
     /// the inputs.
     pub fn run(
@@ -332,13 +354,27 @@ impl ResolvedEstimate {
             sensors,
             measurements,
             self.strict,
-        )?;
+        )
+        .map_err(|e| super::conventions::with_read_hints(e, &self.conventions, &self.read))?;
         let solve_s = t.elapsed().as_secs_f64();
         let options = DiagnosticsOptions {
             estimate_sigma: self.estimate_sigma,
             ..Default::default()
         };
         let analysis = analyse(sensors, measurements, &covered.estimate, &options);
+        let mut hints = super::conventions::read_hints(&self.conventions, &self.read);
+        // The fit's hints speak of the data only at an optimum.
+        if covered.estimate.converged() {
+            hints.extend(super::conventions::chi2_low_hint(&analysis));
+            hints.extend(super::conventions::other_convention_hint(
+                &self.conventions,
+                self.method,
+                &self.settings,
+                sensors,
+                measurements,
+                &analysis,
+            ));
+        }
         Ok(Outcome {
             covered,
             analysis,
@@ -346,6 +382,8 @@ impl ResolvedEstimate {
             time_tolerance_s: self.time_tolerance_s,
             timings: EstimateTimings { read_s, solve_s },
             notices: self.notices,
+            hints,
+            declinations: self.read.notes.declinations,
         })
     }
 }
@@ -365,13 +403,19 @@ pub struct Outcome {
     pub timings: EstimateTimings,
     /// The options given that do not apply.
     pub notices: Vec<Notice>,
+    /// The findings of the conventions' checks (math.md §14).
+    pub hints: Vec<Hint>,
+    /// With a magnetic north: per sensor, the declinations applied.
+    pub declinations: Option<Vec<Option<DeclinationSummary>>>,
 }
 
 impl Outcome {
-    /// Every warning: the notices spelled as `s` spells them, then the analysis's.
+    /// Every warning: the notices spelled as `s` spells them, then the analysis's, then
+    /// the conventions' hints.
     pub fn warnings(&self, s: Spelling) -> Vec<Warning> {
         let mut w = warnings(&self.notices, s);
         w.extend(self.analysis.diagnostics.warnings.iter().cloned());
+        w.extend(self.hints.iter().map(|h| h.warning(s)));
         w
     }
 
@@ -395,6 +439,17 @@ impl Outcome {
             settings.time_tolerance_s = self.time_tolerance_s;
         }
         r.diagnostics.warnings = self.warnings(s);
+        if let Some(d) = &self.declinations {
+            for (e, d) in r.sensors.iter_mut().zip(d) {
+                if let Some(d) = d {
+                    e.declination_deg = Some(d.mean_deg);
+                    if d.varies() {
+                        e.declination_min_deg = Some(d.min_deg);
+                        e.declination_max_deg = Some(d.max_deg);
+                    }
+                }
+            }
+        }
         r
     }
 }

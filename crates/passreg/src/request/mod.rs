@@ -11,8 +11,11 @@
 //!
 //! - [`estimate`]: the estimator options and the `estimate` request, in its steps;
 //! - [`motion`]: the motion options (math.md §11);
+//! - [`conventions`]: the convention options (math.md §14) and the warnings for data that
+//!   look like another convention;
 //! - [`crlb`], [`montecarlo`], [`simulate`]: those commands' checks and warnings.
 
+pub mod conventions;
 pub mod crlb;
 pub mod estimate;
 pub mod montecarlo;
@@ -24,6 +27,7 @@ pub mod simulate;
 #[cfg(test)]
 mod tests;
 
+pub use conventions::ConventionOptions;
 pub use estimate::{EstimateRequest, EstimatorOptions, Outcome, ResolvedEstimate};
 pub use montecarlo::{Experiment, MonteCarloRequest};
 pub use motion::MotionOptions;

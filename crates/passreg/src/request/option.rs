@@ -40,6 +40,14 @@ pub enum OptionId {
     Robust,
     /// A sensor without usable data is an error.
     Strict,
+    /// The unit of the measurement file's angles (math.md §14).
+    AngleUnit,
+    /// How the measurement file's absolute bearings are measured.
+    BearingConvention,
+    /// Which north the azimuths point to (magnetic: the World Magnetic Model's declination).
+    North,
+    /// The date of the declination when the measurements have scans.
+    Date,
     /// The per-unit positions (a file at the command line, a method of the result in
     /// Python).
     Positions,
@@ -58,8 +66,8 @@ const MLRS: &[Method] = &[Method::Mlr, Method::Mmlr];
 
 impl OptionId {
     /// Every option; those of `estimate` ([`super::EstimateRequest::OPTIONS`]) from
-    /// `epsilon_deg` to `strict`, in the order of its `--help`.
-    pub const ALL: [OptionId; 21] = [
+    /// `epsilon_deg` to `date`, in the order of its `--help`.
+    pub const ALL: [OptionId; 25] = [
         OptionId::Method,
         OptionId::Methods,
         OptionId::EpsilonDeg,
@@ -76,6 +84,10 @@ impl OptionId {
         OptionId::EstimateSigma,
         OptionId::Robust,
         OptionId::Strict,
+        OptionId::AngleUnit,
+        OptionId::BearingConvention,
+        OptionId::North,
+        OptionId::Date,
         OptionId::Positions,
         OptionId::Tracks,
         OptionId::Runs,
@@ -103,6 +115,10 @@ impl OptionId {
             OptionId::EstimateSigma => "estimate_sigma",
             OptionId::Robust => "robust",
             OptionId::Strict => "strict",
+            OptionId::AngleUnit => "angle_unit",
+            OptionId::BearingConvention => "bearing_convention",
+            OptionId::North => "north",
+            OptionId::Date => "date",
             OptionId::Positions => "positions",
             OptionId::Tracks => "tracks",
             OptionId::Runs => "runs",

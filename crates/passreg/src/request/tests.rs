@@ -312,7 +312,7 @@ fn the_option_lists_are_those_of_each_command() {
         names(EstimateRequest::OPTIONS),
         "epsilon_deg max_iterations min_crossing_deg primary motion process_noise \
          scan_period estimate_time_offsets time_reference time_tolerance known_tracks \
-         estimate_sigma robust strict"
+         estimate_sigma robust strict angle_unit bearing_convention north date"
     );
     assert!(
         EstimatorOptions::OPTIONS

@@ -12,10 +12,12 @@ mod text;
 use std::time::Instant;
 
 use clap::ArgMatches;
+use passreg::convention::columns::TableKind;
 use passreg::io::ReadOptions;
 use passreg::report::tables::{
     position_rows, registered_rows, track_rows, write_positions, write_registered, write_tracks,
 };
+use passreg::request::conventions::{ReadContext, unused_columns_message};
 use passreg::{Measurements, Sensor};
 
 use crate::cli::{EstimateArgs, Format};
@@ -25,35 +27,41 @@ use crate::output::{
 };
 use crate::request::{SPELLING, estimate_request, refused};
 
-/// Reads the sensor and measurement files (either may be `-`).
-pub fn read_inputs(
-    sensors: &std::path::Path,
-    measurements: &std::path::Path,
-) -> anyhow::Result<(Vec<Sensor>, Measurements)> {
-    at_most_one_dash(
-        "input",
-        [
-            ("--sensors", Some(sensors)),
-            ("--measurements", Some(measurements)),
-        ],
-    )?;
-    read_inputs_with(sensors, measurements, &ReadOptions::default())
-}
-
-/// [`read_inputs`] with the grouping options of timestamped rows.
+/// Reads the sensor and measurement files (either may be `-`) with the reading options
+/// (the grouping of timestamped rows, the conventions), and what the readers noted; with
+/// `--verbose` names the columns not used.
 pub fn read_inputs_with(
     sensors: &std::path::Path,
     measurements: &std::path::Path,
     options: &ReadOptions,
-) -> anyhow::Result<(Vec<Sensor>, Measurements)> {
-    let s = passreg::io::parse_sensors(&read_input(sensors)?, &input_name(sensors))?;
-    let m = passreg::io::parse_measurements_with(
+    ui: &Ui,
+) -> anyhow::Result<(Vec<Sensor>, Measurements, ReadContext)> {
+    let bytes = read_input(sensors)?;
+    let name = input_name(sensors);
+    let s = passreg::io::parse_sensors(&bytes, &name)?;
+    let sensor_columns = passreg::io::sensor_file_columns(&bytes, &name)?;
+    let (m, notes) = passreg::io::parse_measurements_noted(
         &read_input(measurements)?,
         &input_name(measurements),
         &s,
         options,
     )?;
-    Ok((s, m))
+    for (kind, unused) in [
+        (TableKind::Sensors, &sensor_columns),
+        (TableKind::Measurements, &notes.unused_columns),
+    ] {
+        if let Some(message) = unused_columns_message(kind, unused) {
+            ui.info(&message);
+        }
+    }
+    Ok((
+        s,
+        m,
+        ReadContext {
+            notes,
+            sensor_columns,
+        },
+    ))
 }
 
 /// Writes a table to its file, or to standard output for `-`.
@@ -95,8 +103,8 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
     let request = estimate_request(&args, matches);
     let plan = request.plan().map_err(refused)?;
     let t0 = Instant::now();
-    let (sensors, measurements) =
-        read_inputs_with(&args.sensors, &args.measurements, &plan.read_options)?;
+    let (sensors, measurements, read) =
+        read_inputs_with(&args.sensors, &args.measurements, &plan.read_options, ui)?;
     let known = match &args.known_tracks {
         Some(p) => Some(passreg::io::parse_known_tracks(
             &read_input(p)?,
@@ -107,7 +115,8 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
     // Check the settings before the work (bad flags are errors that name the flag).
     let resolved = plan
         .resolve(&sensors, &measurements, known)
-        .map_err(refused)?;
+        .map_err(refused)?
+        .noting(read);
     let read_s = t0.elapsed().as_secs_f64();
     ui.info(&format!(
         "read {} sensors, {} measurements in {} units ({read_s:.3} s)",

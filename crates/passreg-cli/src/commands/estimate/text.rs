@@ -93,7 +93,15 @@ fn write_sensors(out: &mut String, r: &EstimateReport) {
     let truth = r.sensors.iter().any(|s| s.true_bias_deg.is_some());
     let sigma = r.sensors.iter().any(|s| s.sigma_deg_estimated.is_some());
     let offsets = r.sensors.iter().any(|s| s.time_offset_s.is_some());
+    let declination = r.sensors.iter().any(|s| s.declination_deg.is_some());
+    let ranges = r.sensors.iter().any(|s| s.declination_min_deg.is_some());
     let _ = write!(out, "{:<12} {:>12} {:>10}", "sensor", "bias_deg", "std_deg");
+    if declination {
+        let _ = write!(out, " {:>15}", "declination_deg");
+    }
+    if ranges {
+        let _ = write!(out, " {:>19}", "declination_min/max");
+    }
     if offsets {
         let _ = write!(out, " {:>14} {:>17}", "time_offset_s", "time_offset_std_s");
     }
@@ -112,6 +120,16 @@ fn write_sensors(out: &mut String, r: &EstimateReport) {
             number(s.bias_deg, 4),
             number(s.std_deg, 4)
         );
+        if declination {
+            let _ = write!(out, " {:>15}", number(s.declination_deg, 4));
+        }
+        if ranges {
+            let range = match (s.declination_min_deg, s.declination_max_deg) {
+                (Some(a), Some(b)) => format!("{a:.4}/{b:.4}"),
+                _ => "-".into(),
+            };
+            let _ = write!(out, " {range:>19}");
+        }
         if offsets {
             let _ = write!(
                 out,

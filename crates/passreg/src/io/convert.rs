@@ -1,0 +1,125 @@
+//! The azimuths of a measurement table turned into radians clockwise from true north, once,
+//! as the rows are read (math.md §14; [`crate::convention`]): the file's unit and bearing
+//! convention, and with a magnetic north the declination at the row's sensor and date
+//! ([`crate::magnetic`]). It also notes what the conventions' warnings need: the rows
+//! read, the largest `|azimuth|` as written, the declinations applied and the columns not
+//! used ([`ReadNotes`]).
+
+use super::source::Source;
+use crate::config::invalid;
+use crate::convention::columns::{TableKind, UnusedColumns, unused_columns};
+use crate::convention::{Conventions, North};
+use crate::error::Result;
+use crate::magnetic::{Date, DeclinationSummary, Declinations};
+use crate::sensor::Sensor;
+use crate::time::Timestamp;
+
+/// What the reader of a measurement table noted besides the measurements.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadNotes {
+    /// The rows read.
+    pub rows: usize,
+    /// The largest `|azimuth|` as written in the file (its unit), before any conversion.
+    pub max_abs_azimuth: f64,
+    /// With a magnetic north: per sensor, the declinations applied (`None` for a sensor
+    /// without rows).
+    pub declinations: Option<Vec<Option<DeclinationSummary>>>,
+    /// The measurement table's columns that no reader uses.
+    pub unused_columns: UnusedColumns,
+}
+
+/// Converts the azimuths of one table, row by row.
+pub(super) struct AzimuthReader<'s> {
+    conventions: Conventions,
+    sensors: &'s [Sensor],
+    date: Option<Date>,
+    declinations: Option<Declinations>,
+    rows: usize,
+    max_abs: f64,
+}
+
+impl<'s> AzimuthReader<'s> {
+    /// The reader of `conventions` for `sensors`; with a magnetic north every sensor must
+    /// have a geodetic position, and a table without a `time` column (`timed`) needs the
+    /// date (an error names `north`, `date`).
+    pub fn new(
+        conventions: Conventions,
+        date: Option<Date>,
+        sensors: &'s [Sensor],
+        timed: bool,
+    ) -> Result<Self> {
+        let magnetic = conventions.north == North::Magnetic;
+        if magnetic {
+            if let Some(s) = sensors.iter().find(|s| s.geodetic.is_none()) {
+                return Err(invalid(
+                    "north",
+                    format!(
+                        "magnetic needs the sensors' positions on the Earth (lat, lon in the \
+                         sensor file) for the World Magnetic Model's declination there; sensor \
+                         \"{}\" is given by x, y on a plane, which has no magnetic north: \
+                         convert the azimuths to true north first, or give the sensors as lat, \
+                         lon",
+                        s.id
+                    ),
+                ));
+            }
+            if !timed && date.is_none() {
+                return Err(invalid(
+                    "date",
+                    "is needed with a magnetic north when the measurements have scans, not \
+                     times: the date (YYYY-MM-DD) of the declination",
+                ));
+            }
+        }
+        Ok(AzimuthReader {
+            conventions,
+            sensors,
+            date: if timed { None } else { date },
+            declinations: magnetic.then(|| Declinations::new(sensors.len())),
+            rows: 0,
+            max_abs: 0.0,
+        })
+    }
+
+    /// The azimuth of the current row of `t`: `v` as written, of sensor `sensor`, at
+    /// `time` (nanoseconds since the Unix epoch, for a `time` column), radians clockwise
+    /// from true north. A date the model does not cover is an error naming the row.
+    #[inline]
+    pub fn azimuth(
+        &mut self,
+        t: &impl Source,
+        v: f64,
+        sensor: usize,
+        time: Option<i64>,
+    ) -> Result<f64> {
+        self.rows += 1;
+        self.max_abs = self.max_abs.max(v.abs());
+        let a = self.conventions.azimuth_rad(v);
+        let Some(d) = self.declinations.as_mut() else {
+            return Ok(a);
+        };
+        let (date, field) = match (time, self.date) {
+            (Some(ns), _) => (Date::of(Timestamp(ns)), "time"),
+            (None, date) => (date, "azimuth_deg"),
+        };
+        let date = date.ok_or_else(|| t.error(Some(field), "has no calendar date"))?;
+        let point = match &self.sensors[sensor].geodetic {
+            Some(g) => g.point,
+            None => unreachable!("checked by AzimuthReader::new"),
+        };
+        let declination = d
+            .at(sensor, &point, date)
+            .map_err(|m| t.error(Some(field), format!("{m}: no magnetic declination")))?;
+        Ok(a + declination.to_radians())
+    }
+
+    /// The notes of the table `t` once its rows are read.
+    pub fn finish(self, t: &impl Source) -> ReadNotes {
+        ReadNotes {
+            rows: self.rows,
+            max_abs_azimuth: self.max_abs,
+            declinations: self.declinations.map(|d| d.summaries()),
+            unused_columns: unused_columns(TableKind::Measurements, t.names()),
+        }
+    }
+}

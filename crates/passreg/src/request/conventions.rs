@@ -1,0 +1,361 @@
+//! The convention options of the commands that read measurements (`--angle-unit`,
+//! `--bearing-convention`, `--north`, `--date`; math.md §14) and the warnings for data
+//! that look like another convention, each with its hint:
+//!
+//! - every `|azimuth|` within 2π on a file of at least [`RADIANS_MIN_ROWS`] rows: radians
+//!   (unless the unit given is radians);
+//! - a χ² p-value above [`CHI2_LOW_P`]: residuals smaller than the noise explains (a
+//!   `sigma_deg` too large, or radians read as degrees). By construction 0.1 % of right
+//!   fits have such a p-value (their false alarms); an exact fit (noise-free data,
+//!   [`CHI2_EXACT`]) is not flagged;
+//! - a misfit (p below [`crate::diagnostics::P_VALUE_WARNING`]) whose estimate under the
+//!   other bearing convention fits: the alternative is estimated only then, once;
+//! - columns that look like a position or a heading where none is read.
+
+use std::f64::consts::FRAC_PI_2;
+
+use crate::config::invalid;
+use crate::convention::columns::{TableKind, UnusedColumns};
+use crate::convention::{AngleUnit, BearingConvention, Conventions, North};
+use crate::diagnostics::{Analysis, DiagnosticsOptions, P_VALUE_WARNING, analyse};
+use crate::error::{Error, Result};
+use crate::estimator::Method;
+use crate::io::ReadNotes;
+use crate::magnetic::Date;
+use crate::measurements::Measurements;
+use crate::sensor::Sensor;
+use crate::settings::{EstimatorSettings, estimate_covered};
+use crate::warning::{Warning, WarningCode};
+
+use super::notice::{Notice, NoticeKind};
+use super::option::{OptionId, Spelling};
+
+/// Fewest rows for the radians warning.
+pub const RADIANS_MIN_ROWS: usize = 20;
+/// The χ² p-value above which residuals may be too small.
+pub const CHI2_LOW_P: f64 = 0.999;
+/// The `χ²/dof` below which a fit is taken as exact (residuals under 1 % of σ on average:
+/// noise-free, simulated data, where MLR's approximation leaves `χ²/dof ≈ 5e-6`) and the
+/// too-small warning is not given.
+pub const CHI2_EXACT: f64 = 1e-4;
+/// How much smaller `χ²/dof` must be under the other bearing convention for its warning,
+/// when that fit is itself rejected too.
+const OTHER_CONVENTION_RATIO: f64 = 0.25;
+
+/// The convention options as given (`None`: not given).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ConventionOptions {
+    /// The unit of the measurement file's angles.
+    pub angle_unit: Option<AngleUnit>,
+    /// How the absolute bearings are measured.
+    pub bearing_convention: Option<BearingConvention>,
+    /// Which north the azimuths point to.
+    pub north: Option<North>,
+    /// The date of the declination (`YYYY-MM-DD`), for measurements with scans.
+    pub date: Option<String>,
+}
+
+impl ConventionOptions {
+    /// The options, in the order of `--help`.
+    pub const OPTIONS: [OptionId; 4] = [
+        OptionId::AngleUnit,
+        OptionId::BearingConvention,
+        OptionId::North,
+        OptionId::Date,
+    ];
+
+    /// Whether the option `id` was given.
+    pub fn given(&self, id: OptionId) -> bool {
+        match id {
+            OptionId::AngleUnit => self.angle_unit.is_some(),
+            OptionId::BearingConvention => self.bearing_convention.is_some(),
+            OptionId::North => self.north.is_some(),
+            OptionId::Date => self.date.is_some(),
+            _ => false,
+        }
+    }
+
+    /// The conventions to read with, and the date: a date that is not `YYYY-MM-DD`, or
+    /// one the World Magnetic Model does not cover, is an error naming `date`.
+    pub fn read(&self) -> Result<(Conventions, Option<Date>)> {
+        let date = match &self.date {
+            Some(text) => {
+                let d: Date = text.parse().map_err(|m: String| invalid("date", m))?;
+                if !d.is_covered() {
+                    let (first, last) = crate::magnetic::YEARS;
+                    return Err(invalid(
+                        "date",
+                        format!(
+                            "{d} is outside the dates of the World Magnetic Model \
+                             ({first}-01-01 to {last}-12-31)"
+                        ),
+                    ));
+                }
+                Some(d)
+            }
+            None => None,
+        };
+        let conventions = Conventions {
+            angle_unit: self.angle_unit.unwrap_or_default(),
+            bearing: self.bearing_convention.unwrap_or_default(),
+            north: self.north.unwrap_or_default(),
+        };
+        Ok((conventions, date))
+    }
+
+    /// The notices once the measurements are read (`timed`: they have times): the date
+    /// applies with a magnetic north, to measurements with scans.
+    pub fn notices(&self, timed: bool) -> Vec<Notice> {
+        if self.date.is_none() {
+            return Vec::new();
+        }
+        if self.north != Some(North::Magnetic) {
+            vec![Notice::new(
+                OptionId::Date,
+                NoticeKind::Needs(OptionId::North),
+            )]
+        } else if timed {
+            vec![Notice::new(OptionId::Date, NoticeKind::NeedsScans)]
+        } else {
+            Vec::new()
+        }
+    }
+}
+
+/// What the conventions' warnings look at, besides the estimate's analysis.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadContext {
+    /// What the measurement reader noted.
+    pub notes: ReadNotes,
+    /// The sensor table's columns not used.
+    pub sensor_columns: UnusedColumns,
+}
+
+/// The message naming the columns of a table that the command does not use (for
+/// `--verbose`), when there are some.
+pub fn unused_columns_message(kind: TableKind, unused: &UnusedColumns) -> Option<String> {
+    (!unused.unused.is_empty()).then(|| {
+        format!(
+            "the {} file's column(s) {} are not used",
+            kind.name(),
+            unused.unused.join(", ")
+        )
+    })
+}
+
+/// A finding of the conventions' checks, rendered as a warning for a front end's spelling
+/// ([`Hint::warning`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Hint {
+    /// Every `|azimuth|` within 2π.
+    Radians {
+        /// Rows read.
+        rows: usize,
+        /// The largest `|azimuth|` as written.
+        max_abs: f64,
+    },
+    /// Residuals far smaller than the noise.
+    Chi2Low {
+        /// χ².
+        cost: f64,
+        /// Its degrees of freedom.
+        dof: i64,
+        /// Its p-value.
+        p: f64,
+    },
+    /// A misfit that the other bearing convention explains.
+    OtherConvention {
+        /// The convention the file was read with.
+        given: BearingConvention,
+        /// χ², dof and p-value as read.
+        fit: (f64, i64, f64),
+        /// The same under the other convention.
+        other: (f64, i64, f64),
+    },
+    /// Columns that look like a position or a heading, not read.
+    PositionColumns {
+        /// The table.
+        kind: TableKind,
+        /// The columns.
+        columns: Vec<String>,
+    },
+}
+
+/// The p-value as the warnings print it.
+fn p_text(p: f64) -> String {
+    if p > 0.0 {
+        format!("p = {p:.4}")
+    } else {
+        "p < 1e-300".into()
+    }
+}
+
+impl Hint {
+    /// The warning, naming the options as `s` spells them.
+    pub fn warning(&self, s: Spelling) -> Warning {
+        match self {
+            Hint::Radians { rows, max_abs } => Warning::new(
+                WarningCode::LooksLikeRadians,
+                format!(
+                    "every |azimuth_deg| of the {rows} rows is at most 2π (the largest is \
+                     {max_abs:.4}): these look like radians: see {}",
+                    s.option(OptionId::AngleUnit)
+                ),
+            ),
+            Hint::Chi2Low { cost, dof, p } => Warning::new(
+                WarningCode::Chi2Low,
+                format!(
+                    "the residuals are smaller than the noise in the sensor file explains (χ² = \
+                     {cost:.3} for {dof} degrees of freedom, {}): is sigma_deg too large, or \
+                     are these radians (see {})?",
+                    p_text(*p),
+                    s.option(OptionId::AngleUnit)
+                ),
+            ),
+            Hint::OtherConvention { given, fit, other } => {
+                let looks = match given.other() {
+                    BearingConvention::CcwEast => "counter-clockwise-from-east",
+                    BearingConvention::CwNorth => "clockwise-from-north",
+                };
+                Warning::new(
+                    WarningCode::OtherBearingConvention,
+                    format!(
+                        "these look like {looks} bearings: see {} (read as {given}, the fit has \
+                         χ² = {:.1} for {} degrees of freedom, {}; as {}, χ² = {:.1} for {}, {})",
+                        s.option(OptionId::BearingConvention),
+                        fit.0,
+                        fit.1,
+                        p_text(fit.2),
+                        given.other(),
+                        other.0,
+                        other.1,
+                        p_text(other.2)
+                    ),
+                )
+            }
+            Hint::PositionColumns { kind, columns } => {
+                let why = match kind {
+                    TableKind::Sensors => {
+                        "a sensor's position is its x, y or lat, lon (and alt_m); headings and \
+                         per-measurement positions are not read"
+                    }
+                    TableKind::Measurements => {
+                        "a sensor's position comes from the sensor file (x, y or lat, lon), the \
+                         same for all its measurements, and azimuth_deg is an absolute azimuth"
+                    }
+                };
+                Warning::new(
+                    WarningCode::UnusedPositionColumn,
+                    format!(
+                        "the {} file's column(s) {} look like a position or a heading but are \
+                         not read: {why}",
+                        kind.name(),
+                        columns.join(", ")
+                    ),
+                )
+            }
+        }
+    }
+}
+
+/// The hints of the data read alone: radians, columns that look like positions.
+pub fn read_hints(c: &ConventionOptions, read: &ReadContext) -> Vec<Hint> {
+    let mut h = Vec::new();
+    let notes = &read.notes;
+    if c.angle_unit != Some(AngleUnit::Rad)
+        && notes.rows >= RADIANS_MIN_ROWS
+        && notes.max_abs_azimuth <= std::f64::consts::TAU
+    {
+        h.push(Hint::Radians {
+            rows: notes.rows,
+            max_abs: notes.max_abs_azimuth,
+        });
+    }
+    for (kind, unused) in [
+        (TableKind::Sensors, &read.sensor_columns),
+        (TableKind::Measurements, &notes.unused_columns),
+    ] {
+        if !unused.position_like.is_empty() {
+            h.push(Hint::PositionColumns {
+                kind,
+                columns: unused.position_like.clone(),
+            });
+        }
+    }
+    h
+}
+
+/// An estimate's failure `e` with the hint of the data read when they look like radians
+/// (a file of radians read as degrees often gives no estimate at all: every azimuth within
+/// a few "degrees" looks like a target that does not move).
+pub fn with_read_hints(e: Error, c: &ConventionOptions, read: &ReadContext) -> Error {
+    let radians = read_hints(c, read)
+        .into_iter()
+        .find(|h| matches!(h, Hint::Radians { .. }));
+    match (e, radians) {
+        (
+            Error::NotObservable {
+                reason,
+                condition_number,
+            },
+            Some(Hint::Radians { rows, max_abs }),
+        ) => Error::NotObservable {
+            reason: format!(
+                "{reason}; every |azimuth_deg| of the {rows} rows is at most 2π (the largest \
+                 is {max_abs:.4}): these look like radians: see --angle-unit (Python \
+                 angle_unit)"
+            ),
+            condition_number,
+        },
+        (e, _) => e,
+    }
+}
+
+/// The too-small residuals hint of an analysis ([`CHI2_LOW_P`]); an exact fit
+/// ([`CHI2_EXACT`]: noise-free data, a simulation's) is not one.
+pub fn chi2_low_hint(analysis: &Analysis) -> Option<Hint> {
+    let d = &analysis.diagnostics;
+    let p = d.chi2_p_value?;
+    (d.dof > 0 && p > CHI2_LOW_P && d.cost > CHI2_EXACT * d.dof as f64).then_some(Hint::Chi2Low {
+        cost: d.cost,
+        dof: d.dof,
+        p,
+    })
+}
+
+/// The hint for a misfit that the other bearing convention explains: with a χ² p-value
+/// below [`P_VALUE_WARNING`], the estimate is made again (same method and settings) on
+/// the azimuths turned to the other convention (`π/2 − a`; a per-sensor declination
+/// turns with the bias), and a fit accepted there, or one with a `χ²/dof` four times
+/// smaller, is the hint.
+pub fn other_convention_hint(
+    c: &ConventionOptions,
+    method: Method,
+    settings: &EstimatorSettings,
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    analysis: &Analysis,
+) -> Option<Hint> {
+    let d = &analysis.diagnostics;
+    let p = d.chi2_p_value?;
+    if p >= P_VALUE_WARNING || d.dof <= 0 {
+        return None;
+    }
+    let turned = measurements.mapped(|_, _, a| FRAC_PI_2 - a);
+    let other = estimate_covered(method, settings, sensors, &turned, false).ok()?;
+    let a = analyse(
+        sensors,
+        &turned,
+        &other.estimate,
+        &DiagnosticsOptions::default(),
+    );
+    let o = &a.diagnostics;
+    let p_other = o.chi2_p_value?;
+    let better =
+        o.dof > 0 && o.cost / o.dof as f64 <= OTHER_CONVENTION_RATIO * d.cost / d.dof as f64;
+    (p_other >= P_VALUE_WARNING || better).then(|| Hint::OtherConvention {
+        given: c.bearing_convention.unwrap_or_default(),
+        fit: (d.cost, d.dof, p),
+        other: (o.cost, o.dof, p_other),
+    })
+}

@@ -127,7 +127,16 @@ def estimate(
     - ``robust``: outlier-resistant estimation, any method (units whose bearings do not
       fit are left out, or their worst bearing, and the estimate is made again; not with
       a motion model or known tracks);
-    - ``strict``: a sensor without usable data is an error (default: a warning).
+    - ``strict``: a sensor without usable data is an error (default: a warning);
+    - ``angle_unit``: ``"deg"`` (the default) or ``"rad"``, the unit of the measurements'
+      ``azimuth_deg`` (``sigma_deg`` stays degrees);
+    - ``bearing_convention``: ``"cw-north"`` (the default) or ``"ccw-east"``, how the
+      absolute azimuths are measured (the report stays clockwise from north);
+    - ``north``: ``"true"`` (the default) or ``"magnetic"``: the World Magnetic Model's
+      declination at each sensor (``lat``, ``lon`` sensors only) and each measurement's
+      date is added; the report's sensors give ``declination_deg``;
+    - ``date``: with ``north="magnetic"`` and a ``scan`` column, the date of the
+      declination, ``"YYYY-MM-DD"`` (2020–2029).
 
     A keyword that ``method`` does not use, or that does not apply to the data, is
     ignored with the command line's warning (``epsilon_deg does not apply to method "ml"

@@ -55,6 +55,8 @@ def test_to_dict_is_the_cli_json_for_paths(cli, data, scenario, method):
         ({"estimate_sigma": True}, ["--estimate-sigma"]),
         ({"robust": True}, ["--robust"]),
         ({"strict": True}, ["--strict"]),
+        ({"angle_unit": "deg", "bearing_convention": "cw-north", "north": "true"},
+         ["--angle-unit", "deg", "--bearing-convention", "cw-north", "--north", "true"]),
         ({"epsilon_deg": None, "primary": None, "robust": False, "strict": False}, []),
     ],
 )
@@ -105,7 +107,8 @@ def test_the_keywords_are_the_cli_options(cli):
     assert mc <= set(passreg.ESTIMATOR_SETTINGS) <= set(passreg.ESTIMATOR_OPTIONS)
     # What only estimate takes: how the measurements are read and what else is computed.
     assert set(passreg.ESTIMATOR_OPTIONS) - set(passreg.ESTIMATOR_SETTINGS) == {
-        "estimate_sigma", "strict", "time_tolerance", "known_tracks"}
+        "estimate_sigma", "strict", "time_tolerance", "known_tracks",
+        "angle_unit", "bearing_convention", "north", "date"}
     # crlb takes the motion options of `passreg crlb`, and only those.
     flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("crlb", "--help").stdout, re.M)
     bound = {f.replace("-", "_") for f in flags}

@@ -359,3 +359,165 @@ pub fn other_convention_hint(
         other: (o.cost, o.dof, p_other),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a reader of `rows` rows, the largest `|azimuth|` `max_abs`, noted.
+    fn read(rows: usize, max_abs: f64) -> ReadContext {
+        ReadContext {
+            notes: ReadNotes {
+                rows,
+                max_abs_azimuth: max_abs,
+                ..Default::default()
+            },
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_options_read_a_date_of_the_model_only() {
+        let none = ConventionOptions::default();
+        assert_eq!(none.read().unwrap(), (Conventions::default(), None));
+        let c = ConventionOptions {
+            angle_unit: Some(AngleUnit::Rad),
+            bearing_convention: Some(BearingConvention::CcwEast),
+            north: Some(North::Magnetic),
+            date: Some("2026-03-01".into()),
+        };
+        let (conv, date) = c.read().unwrap();
+        assert_eq!(conv.angle_unit, AngleUnit::Rad);
+        assert_eq!(conv.bearing, BearingConvention::CcwEast);
+        assert_eq!(date.unwrap().to_string(), "2026-03-01");
+        for (text, needle) in [("2030-01-01", "outside"), ("1 March 2026", "YYYY-MM-DD")] {
+            let e = ConventionOptions {
+                date: Some(text.into()),
+                ..c.clone()
+            }
+            .read()
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("date") && e.contains(needle), "{e}");
+        }
+        // The date applies with a magnetic north, to scans only.
+        let d = |north| ConventionOptions {
+            north,
+            date: Some("2026-03-01".into()),
+            ..Default::default()
+        };
+        assert_eq!(
+            d(None).notices(false),
+            [Notice::new(
+                OptionId::Date,
+                NoticeKind::Needs(OptionId::North)
+            )]
+        );
+        assert_eq!(
+            d(Some(North::Magnetic)).notices(true),
+            [Notice::new(OptionId::Date, NoticeKind::NeedsScans)]
+        );
+        assert!(d(Some(North::Magnetic)).notices(false).is_empty());
+    }
+
+    #[test]
+    fn the_radians_hint_needs_twenty_rows_within_two_pi_read_as_degrees() {
+        let deg = ConventionOptions::default();
+        let h = read_hints(&deg, &read(20, std::f64::consts::TAU));
+        assert_eq!(
+            h,
+            [Hint::Radians {
+                rows: 20,
+                max_abs: std::f64::consts::TAU
+            }]
+        );
+        let w = h[0].warning(Spelling::Flag);
+        assert_eq!(w.code(), WarningCode::LooksLikeRadians);
+        assert!(
+            w.message()
+                .ends_with("these look like radians: see --angle-unit")
+        );
+        assert!(
+            h[0].warning(Spelling::Keyword)
+                .message()
+                .ends_with("see angle_unit")
+        );
+        assert!(read_hints(&deg, &read(19, 1.0)).is_empty());
+        assert!(read_hints(&deg, &read(300, 6.3)).is_empty());
+        let rad = ConventionOptions {
+            angle_unit: Some(AngleUnit::Rad),
+            ..Default::default()
+        };
+        assert!(read_hints(&rad, &read(300, 3.0)).is_empty());
+        // A failure is told the hint too.
+        let e = Error::NotObservable {
+            reason: "the target does not move measurably".into(),
+            condition_number: None,
+        };
+        let e = with_read_hints(e, &deg, &read(300, 3.0)).to_string();
+        assert!(
+            e.contains("these look like radians: see --angle-unit"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn position_like_columns_are_a_hint_per_table() {
+        let mut r = read(5, 100.0);
+        r.notes.unused_columns = crate::convention::columns::unused_columns(
+            TableKind::Measurements,
+            ["scan", "sensor", "azimuth_deg", "sensor_lat", "snr"],
+        );
+        r.sensor_columns = crate::convention::columns::unused_columns(
+            TableKind::Sensors,
+            ["id", "x", "y", "sigma_deg", "heading_deg"],
+        );
+        let h = read_hints(&ConventionOptions::default(), &r);
+        assert_eq!(h.len(), 2);
+        let w: Vec<String> = h
+            .iter()
+            .map(|h| h.warning(Spelling::Flag).message().to_string())
+            .collect();
+        assert!(
+            w[0].starts_with("the sensor file's column(s) heading_deg"),
+            "{w:?}"
+        );
+        assert!(
+            w[1].starts_with("the measurement file's column(s) sensor_lat"),
+            "{w:?}"
+        );
+        assert_eq!(
+            unused_columns_message(TableKind::Measurements, &r.notes.unused_columns).unwrap(),
+            "the measurement file's column(s) sensor_lat, snr are not used"
+        );
+    }
+
+    #[test]
+    fn the_fit_hints_name_the_options_as_each_front_end_spells_them() {
+        let low = Hint::Chi2Low {
+            cost: 52.3,
+            dof: 97,
+            p: 0.99994,
+        };
+        let m = low.warning(Spelling::Keyword).message().to_string();
+        assert!(
+            m.starts_with("the residuals are smaller than the noise in the sensor file explains")
+                && m.contains("is sigma_deg too large, or are these radians (see angle_unit)?"),
+            "{m}"
+        );
+        let other = Hint::OtherConvention {
+            given: BearingConvention::CwNorth,
+            fit: (17943.7, 97, 0.0),
+            other: (113.3, 97, 0.1237),
+        };
+        let w = other.warning(Spelling::Flag);
+        assert_eq!(w.code(), WarningCode::OtherBearingConvention);
+        assert!(
+            w.message().starts_with(
+                "these look like counter-clockwise-from-east bearings: see --bearing-convention"
+            ),
+            "{}",
+            w.message()
+        );
+    }
+}

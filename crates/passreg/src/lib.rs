@@ -50,6 +50,7 @@
 pub mod angle;
 pub mod bound;
 pub(crate) mod config;
+pub mod convention;
 pub(crate) mod coverage;
 pub mod diagnostics;
 pub mod error;
@@ -59,6 +60,7 @@ pub mod geodesy;
 pub mod geometry;
 pub(crate) mod information;
 pub mod io;
+pub mod magnetic;
 pub mod measurement_model;
 pub mod measurements;
 pub mod ml;

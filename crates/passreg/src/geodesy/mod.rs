@@ -224,7 +224,7 @@ impl Frame {
     }
 
     /// The east-north-up row of a sensor at `g` (see [`EnuRow`]).
-    pub(crate) fn enu_row(&self, g: &GeoPoint) -> EnuRow {
+    pub fn enu_row(&self, g: &GeoPoint) -> EnuRow {
         let s = ecef(g.lat_deg, g.lon_deg);
         let [es, ns, _] = enu_basis(g.lat_deg, g.lon_deg);
         let d = self.c - s;

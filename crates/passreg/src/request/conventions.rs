@@ -8,7 +8,7 @@
 //!   `sigma_deg` too large, or radians read as degrees). By construction 0.1 % of right
 //!   fits have such a p-value (their false alarms); an exact fit (noise-free data,
 //!   [`CHI2_EXACT`]) is not flagged;
-//! - a misfit (p below [`crate::diagnostics::P_VALUE_WARNING`]) whose estimate under the
+//! - a misfit (p below 1e-3, the diagnostics' `P_VALUE_WARNING`) whose estimate under the
 //!   other bearing convention fits: the alternative is estimated only then, once;
 //! - columns that look like a position or a heading where none is read.
 
@@ -324,7 +324,7 @@ pub fn chi2_low_hint(analysis: &Analysis) -> Option<Hint> {
 }
 
 /// The hint for a misfit that the other bearing convention explains: with a χ² p-value
-/// below [`P_VALUE_WARNING`], the estimate is made again (same method and settings) on
+/// below `P_VALUE_WARNING` (1e-3), the estimate is made again (same method and settings) on
 /// the azimuths turned to the other convention (`π/2 − a`; a per-sensor declination
 /// turns with the bias), and a fit accepted there, or one with a `χ²/dof` four times
 /// smaller, is the hint.

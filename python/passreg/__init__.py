@@ -58,7 +58,8 @@ ESTIMATOR_OPTIONS = tuple(_passreg.estimator_options())
 #: The keyword options of :func:`montecarlo` and :func:`sweep` (the estimator settings and
 #: the motion options).
 ESTIMATOR_SETTINGS = tuple(_passreg.estimator_settings())
-#: The keyword options of :func:`crlb` (the motion options, as ``passreg crlb`` has them).
+#: The keyword options of :func:`crlb` (the motion options and ``bias_prior_std_deg``, as
+#: ``passreg crlb`` has them).
 MOTION_OPTIONS = tuple(_passreg.motion_options())
 #: The names of the built-in scenarios.
 BUILT_IN_SCENARIOS = tuple(_passreg.BUILT_IN_SCENARIOS)
@@ -128,6 +129,10 @@ def estimate(
       fit are left out, or their worst bearing, and the estimate is made again; not with
       a motion model or known tracks);
     - ``strict``: a sensor without usable data is an error (default: a warning);
+    - ``bias_prior_std_deg``: exact ML: a Gaussian prior N(0, S²) on every bias, degrees
+      (a MAP estimate, its std the posterior one; the sensors' columns
+      ``bias_prior_std_deg``, ``bias_prior_mean_deg`` override it per sensor; the MLRs
+      ignore it with a warning);
     - ``angle_unit``: ``"deg"`` (the default) or ``"rad"``, the unit of the measurements'
       ``azimuth_deg`` (``sigma_deg`` stays degrees);
     - ``bearing_convention``: ``"cw-north"`` (the default) or ``"ccw-east"``, how the
@@ -177,7 +182,8 @@ def crlb(
 
     ``options`` are the motion keywords of :func:`estimate` (:data:`MOTION_OPTIONS`:
     ``motion``, ``process_noise``, ``scan_period``, ``estimate_time_offsets``,
-    ``time_reference``): with ``motion="cv"`` or ``"ncv"`` the bound of that motion model
+    ``time_reference``) and ``bias_prior_std_deg`` (the Bayesian bound ``(J + P⁻¹)⁻¹``
+    of a Gaussian prior N(0, S²) on every bias; the sensors' prior columns too): with ``motion="cv"`` or ``"ncv"`` the bound of that motion model
     (over the trajectory's times, or its scans times ``scan_period``), with
     ``estimate_time_offsets`` also the bound of each clock offset
     (:attr:`CrlbResult.time_offset_crlb_std_s`). Warnings (keywords that do not apply, a

@@ -107,15 +107,16 @@ def test_the_keywords_are_the_cli_options(cli):
     assert mc <= set(passreg.ESTIMATOR_SETTINGS) <= set(passreg.ESTIMATOR_OPTIONS)
     # What only estimate takes: how the measurements are read and what else is computed.
     assert set(passreg.ESTIMATOR_OPTIONS) - set(passreg.ESTIMATOR_SETTINGS) == {
-        "estimate_sigma", "strict", "time_tolerance", "known_tracks",
+        "estimate_sigma", "strict", "time_tolerance", "known_tracks", "bias_prior_std_deg",
         "angle_unit", "bearing_convention", "north", "date"}
-    # crlb takes the motion options of `passreg crlb`, and only those.
+    # crlb takes the options of `passreg crlb` (the motion options and the bias prior),
+    # and only those.
     flags = re.findall(r"^\s+(?:-\w, )?--([a-z-]+)", cli.run("crlb", "--help").stdout, re.M)
     bound = {f.replace("-", "_") for f in flags}
     bound -= {"sensors", "trajectory", "measurements", "fail_on_warning", "format", "output",
               "quiet", "verbose", "help"}
     assert set(passreg.MOTION_OPTIONS) == bound
-    assert set(passreg.MOTION_OPTIONS) <= set(passreg.ESTIMATOR_SETTINGS)
+    assert set(passreg.MOTION_OPTIONS) - {"bias_prior_std_deg"} <= set(passreg.ESTIMATOR_SETTINGS)
 
 
 def test_the_two_spellings_differ_in_the_warnings_only(cli, data):

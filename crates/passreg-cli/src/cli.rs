@@ -352,6 +352,10 @@ pub struct EstimateArgs {
     /// estimated).
     #[arg(long)]
     pub strict: bool,
+    /// Exact ML: a Gaussian prior N(0, S²) on every bias, degrees (a MAP estimate; the
+    /// sensor file's columns bias_prior_std_deg, bias_prior_mean_deg override it per sensor).
+    #[arg(long, value_name = "S")]
+    pub bias_prior_std_deg: Option<f64>,
     /// The measurement file's conventions.
     #[command(flatten)]
     pub conventions: ConventionArgs,
@@ -380,6 +384,10 @@ pub struct CrlbArgs {
     /// times --scan-period).
     #[command(flatten)]
     pub motion: MotionArgs,
+    /// A Gaussian prior N(0, S²) on every bias, degrees: the Bayesian bound (J + P⁻¹)⁻¹
+    /// (the sensor file's columns bias_prior_std_deg, bias_prior_mean_deg override it).
+    #[arg(long, value_name = "S")]
+    pub bias_prior_std_deg: Option<f64>,
     /// Exit with status 3 after the report when it carries a warning.
     #[arg(long)]
     pub fail_on_warning: bool,

@@ -63,6 +63,7 @@ pub fn estimate_request(args: &EstimateArgs, matches: &ArgMatches) -> EstimateRe
             primary: args.primary.clone(),
             robust: args.robust,
             motion: motion_options(&args.motion),
+            bias_prior_std_deg: args.bias_prior_std_deg,
         },
         time_tolerance: args.time_tolerance,
         known_tracks: args.known_tracks.is_some(),
@@ -88,6 +89,7 @@ pub fn montecarlo_request(args: &MontecarloArgs, matches: &ArgMatches) -> MonteC
             primary: None,
             robust: args.robust,
             motion: motion_options(&args.motion),
+            bias_prior_std_deg: None,
         },
     }
 }

@@ -28,7 +28,8 @@ pub fn crlb(
     measurements: Option<Table<'_>>,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyCrlb> {
-    let motion = options::parse("crlb", options)?.options.motion;
+    let parsed = options::parse("crlb", options)?.options;
+    let motion = parsed.motion;
     let sensors = tables::sensors(&sensors)?;
     let (truth, truth_axis) = tables::trajectory(&trajectory)?;
     let measured = match &measurements {
@@ -47,6 +48,7 @@ pub fn crlb(
         measured: measured.as_ref(),
         trajectory_name: &trajectory_name,
         measurements_name: &measurements_name,
+        bias_prior_std_deg: parsed.bias_prior_std_deg,
     };
     let outcome = py
         .detach(|| crlb_report(inputs, &motion))

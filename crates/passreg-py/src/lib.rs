@@ -152,7 +152,7 @@ fn estimator_settings() -> Vec<String> {
     options::keyword_names("montecarlo")
 }
 
-/// The keywords of `crlb(**options)`: the motion options.
+/// The keywords of `crlb(**options)`: the motion options and the bias prior.
 #[pyfunction]
 fn motion_options() -> Vec<String> {
     options::keyword_names("crlb")

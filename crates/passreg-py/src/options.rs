@@ -10,18 +10,19 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use passreg::Method;
-use passreg::request::{EstimateRequest, EstimatorOptions, MotionOptions, OptionId};
+use passreg::request::crlb::CRLB_OPTIONS;
+use passreg::request::{EstimateRequest, EstimatorOptions, OptionId};
 
 use crate::errors::{InputError, SPELLING, input_about};
 use crate::tables::Table;
 
 /// The options `function` takes, in order: `estimate` every option of `passreg estimate`
 /// that is not an output or about the process; `montecarlo` and `sweep` the estimator
-/// settings and the motion options; `crlb` the motion options.
+/// settings and the motion options; `crlb` the motion options and the bias prior.
 pub fn keywords(function: &str) -> &'static [OptionId] {
     match function {
         "estimate" => EstimateRequest::OPTIONS,
-        "crlb" => &MotionOptions::OPTIONS,
+        "crlb" => &CRLB_OPTIONS,
         _ => &EstimatorOptions::OPTIONS,
     }
 }
@@ -134,6 +135,7 @@ fn set(r: &mut EstimateRequest, id: OptionId, v: &Bound<'_, PyAny>) -> PyResult<
         }
         OptionId::EstimateSigma => r.estimate_sigma = v.extract()?,
         OptionId::Strict => r.strict = v.extract()?,
+        OptionId::BiasPriorStdDeg => o.bias_prior_std_deg = Some(v.extract()?),
         OptionId::AngleUnit => r.conventions.angle_unit = Some(parsed(id, v)?),
         OptionId::BearingConvention => r.conventions.bearing_convention = Some(parsed(id, v)?),
         OptionId::North => r.conventions.north = Some(parsed(id, v)?),

@@ -51,6 +51,9 @@ pub struct Capabilities {
     pub motion: bool,
     /// Has an outlier-resistant form (the option `robust`, math.md §5c).
     pub robust: bool,
+    /// Takes a Gaussian prior on the biases (the option `bias_prior_std_deg` and the sensor
+    /// file's prior columns, math.md §15).
+    pub bias_prior: bool,
 }
 
 /// An estimation method: a handle to its [`MethodDescription`], from which every property

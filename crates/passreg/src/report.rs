@@ -126,6 +126,41 @@ pub struct ReportSettings {
     /// when one was used; set by the front end that read the file.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_tolerance_s: Option<f64>,
+    /// Exact ML: the std of the prior on every bias, degrees (`--bias-prior-std-deg`), when
+    /// given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_prior_std_deg: Option<f64>,
+    /// Exact ML with a bias prior (math.md §15): the prior of each sensor that has one
+    /// (from the flag or the sensor file's columns); absent without a prior.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_prior: Option<Vec<SensorPrior>>,
+}
+
+/// The bias prior of one sensor (an entry of `settings.bias_prior`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorPrior {
+    /// The sensor's id.
+    pub sensor: String,
+    /// The prior's mean, degrees.
+    pub mean_deg: f64,
+    /// The prior's standard deviation, degrees.
+    pub std_deg: f64,
+}
+
+/// The prior of each sensor that has one (math.md §15), with the flag's `default_std_rad`.
+fn sensor_priors(sensors: &[Sensor], default_std_rad: Option<f64>) -> Option<Vec<SensorPrior>> {
+    let p: Vec<SensorPrior> = sensors
+        .iter()
+        .filter_map(|s| {
+            s.bias_prior_rad(default_std_rad)
+                .map(|(m, sd)| SensorPrior {
+                    sensor: s.id.clone(),
+                    mean_deg: degrees_exact(m) + 0.0,
+                    std_deg: degrees_exact(sd),
+                })
+        })
+        .collect();
+    (!p.is_empty()).then_some(p)
 }
 
 /// The motion settings of an estimate (the `settings.motion` object).
@@ -220,6 +255,14 @@ impl ReportSettings {
             robust: settings.robust,
             motion: None,
             time_tolerance_s: None,
+            bias_prior_std_deg: settings
+                .bias_prior_std_rad
+                .filter(|_| c.bias_prior)
+                .map(degrees_exact),
+            bias_prior: c
+                .bias_prior
+                .then(|| sensor_priors(sensors, settings.bias_prior_std_rad))
+                .flatten(),
         }
     }
 }
@@ -447,9 +490,20 @@ pub struct CrlbReport {
     /// `warning_codes`, in the same order.
     #[serde(flatten, with = "crate::warning::messages_and_codes")]
     pub warnings: Vec<Warning>,
+    /// With a bias prior (math.md §15): the prior of each sensor that has one; the bound is
+    /// then the Bayesian `(J + P⁻¹)⁻¹`. Absent without.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_prior: Option<Vec<SensorPrior>>,
 }
 
 impl CrlbReport {
+    /// Records the bias prior of `sensors` with the flag's `default_std_rad` (see
+    /// [`CrlbReport::bias_prior`]).
+    pub fn with_prior(mut self, sensors: &[Sensor], default_std_rad: Option<f64>) -> Self {
+        self.bias_prior = sensor_priors(sensors, default_std_rad);
+        self
+    }
+
     /// The report of `bound` for `sensors`.
     pub fn new(bound: &Crlb, sensors: &[Sensor]) -> Self {
         let condition = bound
@@ -496,6 +550,7 @@ impl CrlbReport {
             condition_number: condition,
             dropped_at_sensor: bound.dropped_at_sensor,
             warnings,
+            bias_prior: None,
         }
     }
 }
@@ -646,6 +701,7 @@ mod tests {
             measured: None,
             motion: None,
             time: None,
+            bias_prior_std_rad: None,
         };
         let bound = crate::bound::bound(&sim.sensors, &sim.truth, &options).unwrap();
         let crlb = CrlbReport::of(&bound, &sim.sensors);

@@ -19,6 +19,12 @@ pub struct Sensor {
     /// `position` is then its point of the field's local frame (km east and north of the
     /// centre, math.md §13).
     pub geodetic: Option<GeoSensor>,
+    /// The standard deviation `s` of a Gaussian prior on the bias, **radians**, > 0 (the
+    /// sensor file's `bias_prior_std_deg`; math.md §15); `None`: the command's
+    /// `--bias-prior-std-deg`, if any.
+    pub bias_prior_std_rad: Option<f64>,
+    /// The mean `μ` of the bias prior, **radians** (`bias_prior_mean_deg`; `None`: 0).
+    pub bias_prior_mean_rad: Option<f64>,
 }
 
 /// A sensor given by latitude and longitude: the point, the field's frame and the
@@ -34,6 +40,19 @@ pub struct GeoSensor {
 }
 
 impl Sensor {
+    /// The bias prior of the sensor (math.md §15) as `(μ, s)`, radians: its own std, else
+    /// `default_std_rad` (the command's flag), with its own mean or 0; `None` without
+    /// either std.
+    pub fn bias_prior_rad(&self, default_std_rad: Option<f64>) -> Option<(f64, f64)> {
+        let s = self.bias_prior_std_rad.or(default_std_rad)?;
+        Some((self.bias_prior_mean_rad.unwrap_or(0.0), s))
+    }
+
+    /// Whether the sensor file gave the sensor a prior of its own (a std or a mean).
+    pub fn has_prior_columns(&self) -> bool {
+        self.bias_prior_std_rad.is_some() || self.bias_prior_mean_rad.is_some()
+    }
+
     /// The azimuth (radians, clockwise from north) of the point `x` seen from the sensor:
     /// in its east-north-up frame for a geodetic sensor (math.md §13), planar otherwise.
     pub fn azimuth_to(&self, x: &Point) -> f64 {
@@ -136,6 +155,8 @@ impl Sensor {
             sigma_rad: sigma_deg.to_radians(),
             bias_rad: bias_deg.map(f64::to_radians),
             geodetic: None,
+            bias_prior_std_rad: None,
+            bias_prior_mean_rad: None,
         }
     }
 }
@@ -172,6 +193,26 @@ pub(crate) fn validate_sensors(sensors: &[Sensor], source: &str) -> Result<()> {
             && !b.is_finite()
         {
             return Err(Error::input(&at, None, Some("bias_deg"), "is not finite"));
+        }
+        if let Some(p) = s.bias_prior_std_rad
+            && !(p.is_finite() && p > 0.0)
+        {
+            return Err(Error::input(
+                &at,
+                None,
+                Some("bias_prior_std_deg"),
+                "must be a finite number > 0",
+            ));
+        }
+        if let Some(m) = s.bias_prior_mean_rad
+            && !m.is_finite()
+        {
+            return Err(Error::input(
+                &at,
+                None,
+                Some("bias_prior_mean_deg"),
+                "is not finite",
+            ));
         }
     }
     Ok(())

@@ -31,6 +31,9 @@ pub struct EstimatorSettings {
     pub robust: bool,
     /// The motion model of exact ML (`--motion` and its options; math.md §11).
     pub motion: crate::motion::MotionConfig,
+    /// The std of a Gaussian prior `N(0, s²)` on every bias, radians (exact ML's MAP
+    /// estimate, math.md §15; a sensor's own prior overrides it); `None`: none.
+    pub bias_prior_std_rad: Option<f64>,
 }
 
 impl Default for EstimatorSettings {
@@ -45,6 +48,7 @@ impl Default for EstimatorSettings {
             primary: mlr.primary,
             robust: false,
             motion: crate::motion::MotionConfig::default(),
+            bias_prior_std_rad: None,
         }
     }
 }
@@ -68,6 +72,7 @@ impl EstimatorSettings {
             config.max_iterations = n;
         }
         config.motion = self.motion.clone();
+        config.bias_prior_std_rad = self.bias_prior_std_rad;
         config
     }
 

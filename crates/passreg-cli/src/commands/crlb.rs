@@ -44,6 +44,7 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
         measured: measured.as_ref(),
         trajectory_name: &input_name(&args.trajectory),
         measurements_name: &input_name(args.measurements.as_deref().unwrap_or("-".as_ref())),
+        bias_prior_std_deg: args.bias_prior_std_deg,
     };
     let motion = motion_options(&args.motion);
     let report = crlb_report(inputs, &motion)

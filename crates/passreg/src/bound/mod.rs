@@ -46,6 +46,31 @@ pub struct BoundOptions<'a> {
     /// The trajectory's time axis, when it has times (a timestamped trajectory is matched
     /// to timestamped measurements on their own axis).
     pub time: Option<TimeAxis>,
+    /// The std of a Gaussian prior on every bias, radians (a sensor's own
+    /// [`Sensor::bias_prior_std_rad`] overrides it): the bound is then the Bayesian one,
+    /// `(J + P⁻¹)⁻¹` (math.md §15). Without either, the plain bound.
+    pub bias_prior_std_rad: Option<f64>,
+}
+
+/// The diagonal of the prior's information `P⁻¹`, `1/s_i²` per sensor (0 for a sensor
+/// without a prior; math.md §15), or `None` when no sensor has a prior.
+pub fn prior_information(sensors: &[Sensor], default_std_rad: Option<f64>) -> Option<Vec<f64>> {
+    let w: Vec<f64> = sensors
+        .iter()
+        .map(|s| {
+            s.bias_prior_rad(default_std_rad)
+                .map_or(0.0, |(_, s)| 1.0 / (s * s))
+        })
+        .collect();
+    w.iter().any(|&v| v > 0.0).then_some(w)
+}
+
+/// Adds the prior's information (see [`prior_information`]) to the leading `n × n` block
+/// of `info` (the biases come first).
+fn add_prior(info: &mut nalgebra::DMatrix<f64>, prior: Option<&[f64]>) {
+    for (i, &w) in prior.unwrap_or_default().iter().enumerate() {
+        info[(i, i)] += w;
+    }
 }
 
 /// The bound.
@@ -62,8 +87,14 @@ pub struct Bound {
 /// `options` says.
 pub fn bound(sensors: &[Sensor], truth: &Trajectory, options: &BoundOptions<'_>) -> Result<Bound> {
     if let Some(cfg) = options.motion.filter(|c| c.is_active()) {
-        let (crlb, motion) =
-            motion::crlb_motion(sensors, truth, options.time, options.measured, cfg)?;
+        let (crlb, motion) = motion::crlb_motion(
+            sensors,
+            truth,
+            options.time,
+            options.measured,
+            cfg,
+            options.bias_prior_std_rad,
+        )?;
         return Ok(Bound {
             crlb,
             motion: Some(motion),
@@ -78,7 +109,12 @@ pub fn bound(sensors: &[Sensor], truth: &Trajectory, options: &BoundOptions<'_>)
         _ => Cow::Borrowed(truth),
     };
     Ok(Bound {
-        crlb: per_unit::crlb(sensors, &truth, options.measured)?,
+        crlb: per_unit::crlb(
+            sensors,
+            &truth,
+            options.measured,
+            options.bias_prior_std_rad,
+        )?,
         motion: None,
     })
 }

@@ -42,13 +42,14 @@ pub struct MotionCrlb {
 /// `dropped_at_sensor`: 0) and what it gives beyond. Without `measured`, every sensor sees
 /// every trajectory point; with it, only the measured (unit, sensor) pairs count, matched
 /// to trajectory points by (target, scan or time). `time` is the trajectory's time axis
-/// when it has times.
+/// when it has times. With a bias prior, the Bayesian bound (math.md §15).
 pub(super) fn crlb_motion(
     sensors: &[Sensor],
     truth: &Trajectory,
     time: Option<TimeAxis>,
     measured: Option<&Measurements>,
     cfg: &MotionConfig,
+    bias_prior_std_rad: Option<f64>,
 ) -> Result<(Crlb, MotionCrlb)> {
     validate_sensors(sensors, "sensors")?;
     cfg.check()?;
@@ -115,7 +116,9 @@ pub(super) fn crlb_motion(
         })?;
         positions.push(*p);
     }
-    let info = crate::nuisance::information::information_at_truth(sensors, m, &positions, cfg)?;
+    let mut info = crate::nuisance::information::information_at_truth(sensors, m, &positions, cfg)?;
+    let prior = super::prior_information(sensors, bias_prior_std_rad);
+    super::add_prior(&mut info.0, prior.as_deref());
     let ng = info.0.nrows();
     let names = crate::nuisance::build::global_names(sensors, &info.1);
     let cov = covariance_from_information(
@@ -165,7 +168,7 @@ mod tests {
             process_noise: q,
             ..Default::default()
         };
-        crlb_motion(&s.sensors, truth, None, None, &cfg)
+        crlb_motion(&s.sensors, truth, None, None, &cfg, None)
             .unwrap()
             .0
             .std_rad

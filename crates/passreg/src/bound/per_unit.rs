@@ -45,6 +45,7 @@ pub(super) fn crlb(
     sensors: &[Sensor],
     truth: &Trajectory,
     measured: Option<&Measurements>,
+    bias_prior_std_rad: Option<f64>,
 ) -> Result<Crlb> {
     validate_sensors(sensors, "sensors")?;
     let n = sensors.len();
@@ -105,13 +106,15 @@ pub(super) fn crlb(
         dropped_at_sensor += before - idx.len();
     }
     let units = units_in.iter().filter(|(_, s)| s.len() >= 3).count();
-    let info = bias_information(
+    let mut info = bias_information(
         sensors,
         units_in
             .iter()
             .filter(|(_, s)| s.len() >= 2)
             .map(|(x, s)| (*x, s.as_slice())),
     );
+    let prior = super::prior_information(sensors, bias_prior_std_rad);
+    super::add_prior(&mut info, prior.as_deref());
     let covariance_rad2 = covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
     let std_rad = covariance_rad2.diagonal().map(|v| v.max(0.0).sqrt());
     Ok(Crlb {
@@ -132,9 +135,9 @@ mod tests {
     fn a_target_on_a_sensor_drops_that_pair() {
         let paper = Scenario::paper();
         let (sensors, mut truth) = (&paper.sensors, paper.truth());
-        let full = crlb(sensors, &truth, None).unwrap();
+        let full = crlb(sensors, &truth, None, None).unwrap();
         truth.points[10].position = sensors[2].position;
-        let c = crlb(sensors, &truth, None).unwrap();
+        let c = crlb(sensors, &truth, None, None).unwrap();
         assert_eq!(c.dropped_at_sensor, 1);
         assert_eq!(c.units, 99);
         assert!(c.std_rad.iter().all(|v| v.is_finite()));
@@ -149,7 +152,7 @@ mod tests {
     #[test]
     fn golden_paper_crlb() {
         let paper = Scenario::paper();
-        let c = crlb(&paper.sensors, &paper.truth(), None).unwrap();
+        let c = crlb(&paper.sensors, &paper.truth(), None, None).unwrap();
         let std_deg: Vec<f64> = c.std_rad.iter().map(|v| v.to_degrees()).collect();
         let want = [0.1833, 0.1587, 0.2576];
         for (g, w) in std_deg.iter().zip(want) {
@@ -186,7 +189,7 @@ mod tests {
             }
         }
         let inv = f.try_inverse().unwrap();
-        let c = crlb(&s, &traj, None).unwrap();
+        let c = crlb(&s, &traj, None, None).unwrap();
         for i in 0..3 {
             for j in 0..3 {
                 let a = inv[(2 * k + i, 2 * k + j)];
@@ -206,7 +209,7 @@ mod tests {
                 })
                 .collect(),
         };
-        match crlb(&Scenario::paper().sensors, &traj, None) {
+        match crlb(&Scenario::paper().sensors, &traj, None, None) {
             Err(Error::NotObservable {
                 condition_number: Some(c),
                 ..
@@ -219,7 +222,7 @@ mod tests {
     fn two_sensors_or_missing_sensor_not_observable() {
         let s = Scenario::paper().sensors;
         assert!(matches!(
-            crlb(&s[..2], &Scenario::paper().truth(), None),
+            crlb(&s[..2], &Scenario::paper().truth(), None, None),
             Err(Error::NotObservable { .. })
         ));
         // Measurements in which sensor C never reports.
@@ -237,7 +240,7 @@ mod tests {
             })
             .collect();
         let m = Measurements::from_records(3, &recs).unwrap();
-        let e = crlb(&s, &traj, Some(&m)).unwrap_err();
+        let e = crlb(&s, &traj, Some(&m), None).unwrap_err();
         assert!(e.to_string().contains("sensor(s) A, B, C"), "{e}");
     }
 
@@ -261,8 +264,8 @@ mod tests {
             }
         }
         let m = Measurements::from_records(3, &recs).unwrap();
-        let full = crlb(s, &traj, None).unwrap();
-        let part = crlb(s, &traj, Some(&m)).unwrap();
+        let full = crlb(s, &traj, None, None).unwrap();
+        let part = crlb(s, &traj, Some(&m), None).unwrap();
         assert_eq!(part.units, 100 - 33);
         for i in 0..3 {
             assert!(part.std_rad[i] > full.std_rad[i]);
@@ -271,7 +274,7 @@ mod tests {
         let short = Trajectory {
             points: traj.points[..50].to_vec(),
         };
-        let e = crlb(s, &short, Some(&m)).unwrap_err();
+        let e = crlb(s, &short, Some(&m), None).unwrap_err();
         assert!(e.to_string().contains("scan 51"), "{e}");
     }
 }

@@ -24,6 +24,8 @@ impl TableKind {
                 "alt_m",
                 "sigma_deg",
                 "bias_deg",
+                "bias_prior_std_deg",
+                "bias_prior_mean_deg",
             ],
             TableKind::Measurements => &["scan", "time", "sensor", "azimuth_deg", "target"],
         }

@@ -179,6 +179,18 @@ pub(crate) fn sigma_deg(cell: Cell<'_>) -> Checked<f64> {
     Ok(s)
 }
 
+/// An optional bias prior standard deviation in degrees (`bias_prior_std_deg`, math.md
+/// §15): empty is `None`, else a finite number > 0 and at most [`MAX_ABS_ANGLE_DEG`].
+pub(crate) fn prior_std_deg(cell: Cell<'_>) -> Checked<Option<f64>> {
+    let Some(s) = optional_number(cell, "bias_prior_std_deg", ANGLE)? else {
+        return Ok(None);
+    };
+    if s <= 0.0 {
+        return Err(format!("{} must be greater than 0", cell.shown()));
+    }
+    Ok(Some(s))
+}
+
 /// An integer (`scan`). A real number of a column is accepted when it is an integer within
 /// the range of `i64` (a column of integers with a missing value is often stored as reals);
 /// anything else gets the message of its text.

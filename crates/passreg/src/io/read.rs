@@ -14,7 +14,8 @@ use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryPoint};
 
-/// Parses a sensor file (`id`, `x`, `y`, `sigma_deg`, optional `bias_deg`).
+/// Parses a sensor file (`id`, `x`, `y`, `sigma_deg`, optional `bias_deg`,
+/// `bias_prior_std_deg`, `bias_prior_mean_deg`).
 pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
     sensors(&mut Table::new(bytes, file_name)?)
 }
@@ -25,6 +26,8 @@ pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
     let place = positions(t)?;
     let sigma = t.column("sigma_deg", Kind::Number)?;
     let bias = t.optional_column("bias_deg", Kind::Number);
+    let prior_std = t.optional_column("bias_prior_std_deg", Kind::Number);
+    let prior_mean = t.optional_column("bias_prior_mean_deg", Kind::Number);
     let mut sensors: Vec<Sensor> = Vec::new();
     let mut points: Vec<GeoPoint> = Vec::new();
     let mut seen: HashMap<String, u64> = HashMap::new();
@@ -44,7 +47,14 @@ pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
             Some(c) => t.optional_number(c, ANGLE)?,
             None => None,
         };
-        sensors.push(Sensor::from_degrees(name, px, py, s, b));
+        let mut sensor = Sensor::from_degrees(name, px, py, s, b);
+        if let Some(c) = prior_std {
+            sensor.bias_prior_std_rad = t.prior_std_deg(c)?.map(f64::to_radians);
+        }
+        if let Some(c) = prior_mean {
+            sensor.bias_prior_mean_rad = t.optional_number(c, ANGLE)?.map(f64::to_radians);
+        }
+        sensors.push(sensor);
         points.extend(geo);
     }
     if sensors.is_empty() {

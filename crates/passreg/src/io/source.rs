@@ -145,6 +145,11 @@ pub(crate) trait Source {
         field::sigma_deg(self.cell(c)).map_err(|m| self.error(Some(c.name), m))
     }
 
+    /// An optional bias prior standard deviation in degrees (empty: `None`).
+    fn prior_std_deg(&self, c: Col) -> Result<Option<f64>> {
+        field::prior_std_deg(self.cell(c)).map_err(|m| self.error(Some(c.name), m))
+    }
+
     /// An integer.
     #[inline]
     fn integer(&self, c: Col) -> Result<i64> {

@@ -643,3 +643,46 @@ fn trajectory_with_a_time_column() {
     assert!(t_err("time,scan,x,y\n1,1,1,1\n").contains("one or the other"));
     assert!(t_err("time,x,y\nnoon,1,1\n").starts_with("trajectory.csv:2: time \"noon\""));
 }
+
+/// The bias prior's columns (math.md §15): read in radians, an empty cell is no value of
+/// the column (the flag's, if any), and a bad value names the file, line and field.
+#[test]
+fn bias_prior_columns_are_read_and_checked() {
+    let s = parse_sensors(
+        b"id,x,y,sigma_deg,bias_prior_std_deg,bias_prior_mean_deg\nA,0,0,1,2,0.5\nB,1,0,1,,\nC,0,1,1,,-1\n",
+        "sensors.csv",
+    )
+    .unwrap();
+    assert_eq!(s[0].bias_prior_std_rad, Some(2f64.to_radians()));
+    assert_eq!(s[0].bias_prior_mean_rad, Some(0.5f64.to_radians()));
+    assert_eq!(s[1].bias_prior_std_rad, None);
+    assert_eq!(s[1].bias_prior_mean_rad, None);
+    assert_eq!(s[2].bias_prior_mean_rad, Some((-1f64).to_radians()));
+    // The column overrides the flag; an empty cell takes it; a mean alone needs a std.
+    let flag = Some(5f64.to_radians());
+    assert_eq!(
+        s[0].bias_prior_rad(flag),
+        Some((0.5f64.to_radians(), 2f64.to_radians()))
+    );
+    assert_eq!(s[1].bias_prior_rad(flag), Some((0.0, 5f64.to_radians())));
+    assert_eq!(s[1].bias_prior_rad(None), None);
+    assert_eq!(s[2].bias_prior_rad(None), None);
+    assert!(s[2].has_prior_columns() && !s[1].has_prior_columns());
+    let h = "id,x,y,sigma_deg,bias_prior_std_deg\n";
+    assert_eq!(
+        s_err(&format!("{h}A,0,0,1,0\n")),
+        "sensors.csv:2: bias_prior_std_deg 0 must be greater than 0"
+    );
+    assert_eq!(
+        s_err(&format!("{h}A,0,0,1,1\nB,1,0,1,-2\n")),
+        "sensors.csv:3: bias_prior_std_deg -2 must be greater than 0"
+    );
+    assert_eq!(
+        s_err(&format!("{h}A,0,0,1,wide\n")),
+        "sensors.csv:2: bias_prior_std_deg \"wide\" is not a number"
+    );
+    assert_eq!(
+        s_err("id,x,y,sigma_deg,bias_prior_mean_deg\nA,0,0,1,NaN\n"),
+        "sensors.csv:2: bias_prior_mean_deg \"NaN\" is not a finite number"
+    );
+}

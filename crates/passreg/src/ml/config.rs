@@ -40,6 +40,11 @@ pub struct MlConfig {
     /// Where the iteration starts, radians, one per sensor (default `None`: from a bias-free
     /// start, see the module docs). The units start at their bearings corrected by it.
     pub initial_bias_rad: Option<Vec<f64>>,
+    /// The standard deviation of a Gaussian prior `N(0, s²)` on every bias, radians
+    /// (`--bias-prior-std-deg`; math.md §15): the estimate is then a MAP one. A sensor's
+    /// own prior ([`crate::sensor::Sensor::bias_prior_std_rad`]) overrides it (default
+    /// `None`: no prior but the sensors' own).
+    pub bias_prior_std_rad: Option<f64>,
 }
 
 /// The iteration limit of exact ML unless given.
@@ -57,6 +62,7 @@ impl Default for MlConfig {
             damp_positions: false,
             motion: MotionConfig::default(),
             initial_bias_rad: None,
+            bias_prior_std_rad: None,
         }
     }
 }
@@ -88,6 +94,11 @@ impl Config for MlConfig {
         if !(self.min_reciprocal_condition >= 0.0 && self.min_reciprocal_condition < 1.0) {
             return Err(invalid("min_reciprocal_condition", "must be in [0, 1)"));
         }
+        if let Some(p) = self.bias_prior_std_rad
+            && !(p.is_finite() && p > 0.0)
+        {
+            return Err(invalid("bias_prior_std_rad", "must be a finite number > 0"));
+        }
         self.motion.check()?;
         Ok(MlEstimator::with_config(self.clone()))
     }
@@ -112,6 +123,11 @@ impl MlConfig {
     /// Sets [`MlConfig::motion`].
     pub fn motion(mut self, v: MotionConfig) -> Self {
         self.motion = v;
+        self
+    }
+    /// Sets [`MlConfig::bias_prior_std_rad`].
+    pub fn bias_prior_std_rad(mut self, v: Option<f64>) -> Self {
+        self.bias_prior_std_rad = v;
         self
     }
     /// Sets [`MlConfig::parallel_threshold_units`].

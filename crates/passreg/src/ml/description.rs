@@ -3,7 +3,7 @@
 use crate::estimator::{Capabilities, Method, MethodDescription};
 
 /// Exact maximum likelihood (math.md §6): it starts from given biases, minimises a cost,
-/// estimates with a motion model, and has a robust form; no ε, primary pair or γ_min.
+/// estimates with a motion model, has a robust form and takes a bias prior; no ε, primary pair or γ_min.
 pub static DESCRIPTION: MethodDescription = MethodDescription {
     name: "ml",
     label: "exact ML",
@@ -19,6 +19,7 @@ pub static DESCRIPTION: MethodDescription = MethodDescription {
         min_crossing: false,
         motion: true,
         robust: true,
+        bias_prior: true,
     },
 };
 

@@ -71,6 +71,42 @@ pub(crate) struct BiasPrior {
     pub weight: Vec<f64>,
 }
 
+impl BiasPrior {
+    /// The prior of `sensors` (math.md §15): each sensor's own std and mean
+    /// ([`crate::sensor::Sensor::bias_prior_rad`]), else `default_std_rad` and mean 0;
+    /// `None` when no sensor has one.
+    pub fn of(sensors: &[crate::sensor::Sensor], default_std_rad: Option<f64>) -> Option<Self> {
+        let each: Vec<Option<(f64, f64)>> = sensors
+            .iter()
+            .map(|s| s.bias_prior_rad(default_std_rad))
+            .collect();
+        if each.iter().all(Option::is_none) {
+            return None;
+        }
+        Some(BiasPrior {
+            mean: each.iter().map(|p| p.map_or(0.0, |p| p.0)).collect(),
+            weight: each
+                .iter()
+                .map(|p| p.map_or(0.0, |(_, s)| 1.0 / (s * s)))
+                .collect(),
+        })
+    }
+
+    /// Whether `beta` lies within the search window `μ_i ± 4 s_i` of every sensor with a
+    /// prior (math.md §15; the difference wrapped to ±π).
+    pub fn within_window(&self, beta: &[f64]) -> bool {
+        beta.iter()
+            .zip(&self.mean)
+            .zip(&self.weight)
+            .all(|((&b, &mu), &w)| {
+                w == 0.0 || crate::angle::wrap_pi(b - mu).abs() * w.sqrt() <= PRIOR_WINDOW
+            })
+    }
+}
+
+/// Half-width of the global search's window, in prior standard deviations (math.md §15).
+pub(crate) const PRIOR_WINDOW: f64 = 4.0;
+
 /// The sensors' azimuth biases `β` (radians): one component per sensor.
 pub(crate) struct AzimuthBiases<'s> {
     /// The sensors' ids.

@@ -94,7 +94,7 @@ use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::warning::{Warning, WarningCode};
 use evaluate::Evaluator;
-use globals::{AzimuthBiases, Globals};
+use globals::{AzimuthBiases, BiasPrior, Globals};
 use per_unit::position::{UnitPositions, UnitState};
 use per_unit::start::{Start, fill_missing_starts, needs_two_stages};
 use search::{WEAK_SEARCH_MAX_UNITS, plausible, weakly_determined};
@@ -407,7 +407,8 @@ impl MlEstimator {
             None => (Vec::new(), 0),
         };
         let mut ev = Evaluator::new(&blocks, &cur, n, units_used >= cfg.parallel_threshold_units);
-        let biases = AzimuthBiases::new(sensors, cfg.step_tolerance_rad);
+        let mut biases = AzimuthBiases::new(sensors, cfg.step_tolerance_rad);
+        biases.prior = BiasPrior::of(sensors, cfg.bias_prior_std_rad);
         let globals = Globals::new(vec![&biases]);
         let settings = solver::Settings {
             max_iterations: cfg.max_iterations,

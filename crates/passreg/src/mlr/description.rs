@@ -5,7 +5,7 @@ use crate::estimator::{Capabilities, Method, MethodDescription};
 
 /// What both MLRs can do: they start from `β = 0`, have no cost, stop on ε, take the
 /// reference point of a unit from the primary pair, have a robust form, and no motion
-/// model; only the modified MLR replaces a pair in the blind spot (γ_min).
+/// model or bias prior; only the modified MLR replaces a pair in the blind spot (γ_min).
 const MLR_CAPABILITIES: Capabilities = Capabilities {
     uses_start: false,
     has_cost: false,
@@ -14,6 +14,7 @@ const MLR_CAPABILITIES: Capabilities = Capabilities {
     min_crossing: false,
     motion: false,
     robust: true,
+    bias_prior: false,
 };
 
 /// MLR (Okello and Ristic, math.md §4).

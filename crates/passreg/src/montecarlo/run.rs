@@ -247,6 +247,7 @@ pub(super) fn bound(
         measured: Some(m),
         motion: Some(motion),
         time: m.time_axis(),
+        bias_prior_std_rad: None,
     };
     crate::bound::bound(sensors, truth, &options).map(|b| b.crlb.covariance_rad2)
 }

@@ -13,7 +13,17 @@ use crate::trajectory::Trajectory;
 
 use super::motion::MotionOptions;
 use super::notice::{Notice, RequestError, warnings};
-use super::option::Spelling;
+use super::option::{OptionId, Spelling};
+
+/// The options of `crlb`, in the order of `--help`: the motion options and the bias prior.
+pub const CRLB_OPTIONS: [OptionId; 6] = [
+    OptionId::Motion,
+    OptionId::ProcessNoise,
+    OptionId::ScanPeriod,
+    OptionId::EstimateTimeOffsets,
+    OptionId::TimeReference,
+    OptionId::BiasPriorStdDeg,
+];
 
 /// The inputs of a bound: the sensors, the true trajectory (with its time axis, for
 /// times), the measurements whose (unit, sensor) pairs count (when given), and the names
@@ -32,6 +42,9 @@ pub struct CrlbInputs<'a> {
     pub trajectory_name: &'a str,
     /// The measurements' name.
     pub measurements_name: &'a str,
+    /// The std of a Gaussian prior on every bias, degrees (`--bias-prior-std-deg`): the
+    /// Bayesian bound `(J + P⁻¹)⁻¹` (math.md §15); the sensors' own prior columns too.
+    pub bias_prior_std_deg: Option<f64>,
 }
 
 /// A bound's report and the notices for the motion options that do not apply.
@@ -76,11 +89,20 @@ pub fn crlb_report(
     if config.motion == Motion::None && config.estimate_time_offsets {
         return Err(RequestError::OffsetsNeedMotion);
     }
+    if let Some(s) = inputs.bias_prior_std_deg
+        && !(s.is_finite() && s > 0.0)
+    {
+        return Err(
+            crate::config::invalid("bias_prior_std_rad", "must be a finite number > 0").into(),
+        );
+    }
     let options = BoundOptions {
         measured,
         motion: Some(&config),
         time: truth_axis,
+        bias_prior_std_rad: inputs.bias_prior_std_deg.map(crate::angle::deg_to_rad),
     };
-    let report = CrlbReport::of(&bound(sensors, truth, &options)?, sensors);
+    let report = CrlbReport::of(&bound(sensors, truth, &options)?, sensors)
+        .with_prior(sensors, options.bias_prior_std_rad);
     Ok(CrlbOutcome { report, notices })
 }

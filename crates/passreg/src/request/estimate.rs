@@ -51,11 +51,13 @@ pub struct EstimatorOptions {
     pub robust: bool,
     /// The motion options of exact ML.
     pub motion: MotionOptions,
+    /// The std of a Gaussian prior on every bias, degrees (exact ML, math.md §15).
+    pub bias_prior_std_deg: Option<f64>,
 }
 
 /// The options that apply to some methods only, in the order of the notices of `estimate`
 /// (`--epsilon-deg`, `--primary`, `--min-crossing-deg`, then exact ML's motion options).
-const METHOD_OPTIONS: [OptionId; 7] = [
+const METHOD_OPTIONS: [OptionId; 8] = [
     OptionId::EpsilonDeg,
     OptionId::Primary,
     OptionId::MinCrossingDeg,
@@ -63,6 +65,7 @@ const METHOD_OPTIONS: [OptionId; 7] = [
     OptionId::ScanPeriod,
     OptionId::EstimateTimeOffsets,
     OptionId::TimeReference,
+    OptionId::BiasPriorStdDeg,
 ];
 
 /// The options of which a Monte Carlo experiment says that none of its methods uses them,
@@ -97,6 +100,7 @@ impl EstimatorOptions {
             OptionId::MinCrossingDeg => self.min_crossing_deg.is_some(),
             OptionId::Primary => self.primary.is_some(),
             OptionId::Robust => self.robust,
+            OptionId::BiasPriorStdDeg => self.bias_prior_std_deg.is_some(),
             other => self.motion.given(other),
         }
     }
@@ -143,6 +147,7 @@ impl EstimatorOptions {
         }
         base.robust = self.robust;
         base.motion = motion;
+        base.bias_prior_std_rad = self.bias_prior_std_deg.map(deg_to_rad);
         Ok(base)
     }
 }
@@ -175,7 +180,7 @@ impl EstimateRequest {
     /// The options of `estimate` that are not an output or about the process, in the
     /// order of `passreg estimate --help` (Python's keywords): those of [`OptionId::ALL`]
     /// from `epsilon_deg` to `date`.
-    pub const OPTIONS: &'static [OptionId] = OptionId::ALL.split_at(2).1.split_at(18).0;
+    pub const OPTIONS: &'static [OptionId] = OptionId::ALL.split_at(2).1.split_at(19).0;
 
     /// The request of `method` with every option at its default.
     pub fn new(method: Method) -> Self {
@@ -287,6 +292,13 @@ impl EstimatePlan<'_> {
         }
         motion.known_tracks = known_tracks;
         motion.tracks = r.tracks;
+        // The sensor file's prior columns, for a method without a prior.
+        if !r.method.capabilities().bias_prior && sensors.iter().any(Sensor::has_prior_columns) {
+            notices.push(Notice::new(
+                OptionId::BiasPriorStdDeg,
+                NoticeKind::ColumnsNotForMethod(r.method),
+            ));
+        }
         let settings = r
             .options
             .settings(EstimatorSettings::default(), sensors, motion)?;

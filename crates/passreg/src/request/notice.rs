@@ -15,6 +15,9 @@ use super::option::{OptionId, Spelling};
 pub enum NoticeKind {
     /// The method does not use the option.
     NotForMethod(Method),
+    /// The method does not use the sensor file's columns of the option (the bias prior's
+    /// `bias_prior_std_deg`, `bias_prior_mean_deg`).
+    ColumnsNotForMethod(Method),
     /// None of the methods of a Monte Carlo experiment uses the option.
     LeftOutByMethods,
     /// `process_noise` with a motion model other than NCV.
@@ -71,6 +74,12 @@ impl Notice {
         match &self.kind {
             NoticeKind::NotForMethod(m) => format!(
                 "{opt} does not apply to {} ({}); ignored",
+                s.with_value(OptionId::Method, m.name()),
+                m.label()
+            ),
+            NoticeKind::ColumnsNotForMethod(m) => format!(
+                "the sensor file's columns bias_prior_std_deg, bias_prior_mean_deg do not apply \
+                 to {} ({}); ignored",
                 s.with_value(OptionId::Method, m.name()),
                 m.label()
             ),

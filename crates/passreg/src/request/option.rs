@@ -40,6 +40,9 @@ pub enum OptionId {
     Robust,
     /// A sensor without usable data is an error.
     Strict,
+    /// The std of a Gaussian prior on every bias, degrees (exact ML's MAP estimate and the
+    /// Bayesian bound, math.md §15).
+    BiasPriorStdDeg,
     /// The unit of the measurement file's angles (math.md §14).
     AngleUnit,
     /// How the measurement file's absolute bearings are measured.
@@ -64,7 +67,7 @@ pub enum OptionId {
 impl OptionId {
     /// Every option; those of `estimate` ([`super::EstimateRequest::OPTIONS`]) from
     /// `epsilon_deg` to `date`, in the order of its `--help`.
-    pub const ALL: [OptionId; 25] = [
+    pub const ALL: [OptionId; 26] = [
         OptionId::Method,
         OptionId::Methods,
         OptionId::EpsilonDeg,
@@ -81,6 +84,7 @@ impl OptionId {
         OptionId::EstimateSigma,
         OptionId::Robust,
         OptionId::Strict,
+        OptionId::BiasPriorStdDeg,
         OptionId::AngleUnit,
         OptionId::BearingConvention,
         OptionId::North,
@@ -112,6 +116,7 @@ impl OptionId {
             OptionId::EstimateSigma => "estimate_sigma",
             OptionId::Robust => "robust",
             OptionId::Strict => "strict",
+            OptionId::BiasPriorStdDeg => "bias_prior_std_deg",
             OptionId::AngleUnit => "angle_unit",
             OptionId::BearingConvention => "bearing_convention",
             OptionId::North => "north",
@@ -137,6 +142,7 @@ impl OptionId {
             OptionId::MinCrossingDeg => "min_crossing_rad",
             OptionId::ScanPeriod => "scan_period_s",
             OptionId::TimeTolerance => "time_tolerance_s",
+            OptionId::BiasPriorStdDeg => "bias_prior_std_rad",
             other => other.name(),
         }
     }
@@ -147,7 +153,7 @@ impl OptionId {
     }
 
     /// Whether the option applies to a method of capabilities `c` (the MLRs' ε and
-    /// primary pair, the modified MLR's γ_min, exact ML's motion options; every other
+    /// primary pair, the modified MLR's γ_min, exact ML's motion options and bias prior; every other
     /// option applies to every method). Given for a method it does not apply to, it is
     /// ignored with a notice.
     pub fn applies_with(self, c: &Capabilities) -> bool {
@@ -159,6 +165,7 @@ impl OptionId {
             | OptionId::ScanPeriod
             | OptionId::EstimateTimeOffsets
             | OptionId::TimeReference => c.motion,
+            OptionId::BiasPriorStdDeg => c.bias_prior,
             _ => true,
         }
     }

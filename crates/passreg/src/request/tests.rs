@@ -312,7 +312,7 @@ fn the_option_lists_are_those_of_each_command() {
         names(EstimateRequest::OPTIONS),
         "epsilon_deg max_iterations min_crossing_deg primary motion process_noise \
          scan_period estimate_time_offsets time_reference time_tolerance known_tracks \
-         estimate_sigma robust strict angle_unit bearing_convention north date"
+         estimate_sigma robust strict bias_prior_std_deg angle_unit bearing_convention north date"
     );
     assert!(
         EstimatorOptions::OPTIONS
@@ -343,6 +343,7 @@ fn the_policy_follows_the_capabilities_of_the_description() {
             min_crossing: false,
             motion: false,
             robust: false,
+            bias_prior: false,
         },
     };
     let unregistered = Method::new(&NONE);

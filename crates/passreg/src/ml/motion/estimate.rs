@@ -11,7 +11,7 @@ use crate::geometry::Point;
 use crate::information::covariance_from_information;
 use crate::measurements::Measurements;
 use crate::ml::evaluate::Evaluator;
-use crate::ml::globals::{AzimuthBiases, ClockOffsets, Globals, MAX_BEARING_RATE};
+use crate::ml::globals::{AzimuthBiases, BiasPrior, ClockOffsets, Globals, MAX_BEARING_RATE};
 use crate::ml::{MlConfig, MlEstimator, solver};
 use crate::motion::{Motion, MotionConfig, MotionDetails};
 use crate::nuisance::build::{build_tracks, global_names, offsets_of};
@@ -89,7 +89,8 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         .collect();
     let mut global0 = beta0.clone();
     global0.resize(ng, 0.0);
-    let biases = AzimuthBiases::new(sensors, cfg.step_tolerance_rad);
+    let mut biases = AzimuthBiases::new(sensors, cfg.step_tolerance_rad);
+    biases.prior = BiasPrior::of(sensors, cfg.bias_prior_std_rad);
     let clocks = ClockOffsets {
         names: names[n..].iter().map(|s| s.id.clone()).collect(),
         tolerance_s: cfg.step_tolerance_rad / MAX_BEARING_RATE,

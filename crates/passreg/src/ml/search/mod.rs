@@ -10,6 +10,7 @@ mod grid;
 use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, MethodDetails};
 use crate::measurements::Measurements;
+use crate::ml::globals::BiasPrior;
 use crate::ml::per_unit::position::UnitPositions;
 use crate::ml::{MlEstimator, finish};
 use crate::sensor::Sensor;
@@ -43,13 +44,17 @@ impl MlEstimator {
             Ok(e) => e.bias_rad.as_slice().to_vec(),
             Err(_) => vec![0.0; sensors.len()],
         };
+        let inside = self.prior_window(sensors);
         let mut starts = blocks.bias_candidates(&units, &fallback);
         if let Ok(e) = &first {
             starts.extend(along_weakest_direction(e));
         }
+        starts.retain(|s| inside(s));
         let mut found: Vec<Estimate> = first.iter().cloned().collect();
         for start in starts {
-            if let Ok(e) = self.iterate(sensors, measurements, Some(&start)) {
+            if let Ok(e) = self.iterate(sensors, measurements, Some(&start))
+                && inside(e.bias_rad.as_slice())
+            {
                 found.push(e);
             }
         }
@@ -61,8 +66,10 @@ impl MlEstimator {
             && weakly_determined(&found[b])
         {
             let more = along_weakest_direction(&found[b]);
-            for start in more {
-                if let Ok(e) = self.iterate(sensors, measurements, Some(&start)) {
+            for start in more.into_iter().filter(|s| inside(s)) {
+                if let Ok(e) = self.iterate(sensors, measurements, Some(&start))
+                    && inside(e.bias_rad.as_slice())
+                {
                     found.push(e);
                 }
             }
@@ -146,10 +153,13 @@ impl MlEstimator {
                     })
             })
         };
+        let inside = self.prior_window(sensors);
         let from_sample = match self.estimate(sensors, &sample) {
-            Ok(s) if !in_basin_of_first(&s) => {
+            Ok(s) if !in_basin_of_first(&s) && inside(s.bias_rad.as_slice()) => {
                 let start: Vec<f64> = s.bias_rad.iter().copied().collect();
-                self.iterate(sensors, measurements, Some(&start)).ok()
+                self.iterate(sensors, measurements, Some(&start))
+                    .ok()
+                    .filter(|e| inside(e.bias_rad.as_slice()))
             }
             _ => None,
         };
@@ -169,6 +179,13 @@ impl MlEstimator {
             d.global_search = true;
         }
         Ok(best)
+    }
+
+    /// Whether biases lie within the search window of the prior (math.md §15): `μ_i ± 4
+    /// s_i` for every sensor with one; always, without a prior.
+    fn prior_window(&self, sensors: &[Sensor]) -> impl Fn(&[f64]) -> bool + use<> {
+        let prior = BiasPrior::of(sensors, self.config.bias_prior_std_rad);
+        move |beta: &[f64]| prior.as_ref().is_none_or(|p| p.within_window(beta))
     }
 
     /// `e`, started again from its biases with fresh positions while its last iteration

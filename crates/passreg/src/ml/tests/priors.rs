@@ -90,3 +90,31 @@ fn bias_prior_enters_the_solve() {
     assert!(pinned.termination.is_converged());
     assert!((pinned.beta[0] - mu).abs() < 1e-5 * 0.01);
 }
+
+/// The prior of the sensors: each sensor's own std and mean, else the flag's std and mean
+/// 0; the search window is `μ ± 4 s` (wrapped), and sensors without a prior are free.
+#[test]
+fn bias_prior_of_the_sensors_and_its_window() {
+    let mut s: Vec<Sensor> = ["A", "B", "C"]
+        .iter()
+        .map(|&id| Sensor::from_degrees(id, 0.0, 0.0, 1.0, None))
+        .collect();
+    assert!(BiasPrior::of(&s, None).is_none());
+    s[1].bias_prior_std_rad = Some(0.5);
+    s[1].bias_prior_mean_rad = Some(0.25);
+    let only_b = BiasPrior::of(&s, None).unwrap();
+    assert_eq!(only_b.mean, vec![0.0, 0.25, 0.0]);
+    assert_eq!(only_b.weight, vec![0.0, 4.0, 0.0]);
+    assert!(only_b.within_window(&[3.0, 0.25 + 1.99, -3.0]));
+    assert!(!only_b.within_window(&[0.0, 0.25 + 2.01, 0.0]));
+    assert!(!only_b.within_window(&[0.0, 0.25 - 2.01, 0.0]));
+    let all = BiasPrior::of(&s, Some(0.1)).unwrap();
+    assert_eq!(all.mean, vec![0.0, 0.25, 0.0]);
+    assert!((all.weight[0] - 100.0).abs() < 1e-9 && all.weight[1] == 4.0);
+    assert!(all.within_window(&[0.39, 0.0, -0.39]));
+    assert!(!all.within_window(&[0.41, 0.0, 0.0]));
+    // Wrapped: a bias near ±π is near a mean near ∓π.
+    s[0].bias_prior_mean_rad = Some(3.1);
+    let wrapped = BiasPrior::of(&s, Some(0.1)).unwrap();
+    assert!(wrapped.within_window(&[-3.1, 0.0, 0.0]));
+}

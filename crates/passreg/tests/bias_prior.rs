@@ -331,3 +331,49 @@ fn the_global_search_stays_within_the_prior_window() {
     assert_eq!(far_map, 0);
     assert!(far_plain > 0, "no run of plain ML went beyond 40°");
 }
+
+/// The motion-model path takes the prior too (math.md §15): on `async_four` with `cv` and
+/// clock offsets, a narrow prior of sensor A's own pins its bias to the prior's mean and
+/// every std is the posterior one, below the plain estimate's.
+#[test]
+fn the_motion_model_takes_the_prior() {
+    let path = format!(
+        "{}/../../scenarios/async_four.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let scenario = passreg::scenario::load_scenario(&path).unwrap();
+    let m = passreg::simulation::simulate_measurements(
+        &scenario,
+        &mut passreg::simulation::run_rng(1, 0),
+    );
+    let motion = passreg::motion::MotionConfig {
+        motion: passreg::motion::Motion::Cv,
+        estimate_time_offsets: true,
+        ..Default::default()
+    };
+    let cfg = MlConfig::default().motion(motion);
+    let plain = cfg
+        .clone()
+        .check()
+        .unwrap()
+        .estimate(&scenario.sensors, &m)
+        .unwrap();
+    let mut sensors = scenario.sensors.clone();
+    sensors[0].bias_prior_std_rad = Some(1e-4f64.to_radians());
+    sensors[0].bias_prior_mean_rad = Some((-3.5f64).to_radians());
+    let map = cfg
+        .bias_prior_std_rad(Some(0.05f64.to_radians()))
+        .check()
+        .unwrap()
+        .estimate(&sensors, &m)
+        .unwrap();
+    assert!(map.converged());
+    assert!(
+        (map.bias_rad[0].to_degrees() + 3.5).abs() < 1e-3,
+        "{}",
+        map.bias_rad[0].to_degrees()
+    );
+    for i in 0..sensors.len() {
+        assert!(map.std_rad()[i] < plain.std_rad()[i], "sensor {i}");
+    }
+}

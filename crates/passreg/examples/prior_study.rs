@@ -11,7 +11,9 @@
 //! from `run_rng(seed, r)`. Prints per sensor the RMSE of ML with the prior and of MLR, the
 //! √ of the Bayesian bound (its diagonal, averaged over the runs' bounds: the bound does
 //! not depend on the biases, so it is one number), the mean std that ML reports, and the
-//! ratios asked for (ML's RMSE / MLR's, ML's RMSE / √bound); runs where an estimator
+//! ratios asked for (ML's RMSE / MLR's, ML's RMSE / √bound), and the spread of ML's
+//! absolute errors (median, 90 %, largest, and how many are beyond four standard
+//! deviations); runs where an estimator
 //! failed are counted and left out of its RMSE.
 
 use passreg::bound::{BoundOptions, bound};
@@ -46,6 +48,7 @@ fn main() {
     let (mut se_ml, mut se_mlr) = (vec![0.0; n], vec![0.0; n]);
     let (mut ok_ml, mut ok_mlr) = (0usize, 0usize);
     let mut reported = vec![0.0; n];
+    let mut abs_ml: Vec<Vec<f64>> = vec![Vec::new(); n];
     let mut bound_var = vec![0.0; n];
     let truth = paper.truth();
     for r in 0..runs {
@@ -62,6 +65,7 @@ fn main() {
             ok_ml += 1;
             for i in 0..n {
                 se_ml[i] += err(e.bias_rad[i], i).powi(2);
+                abs_ml[i].push(err(e.bias_rad[i], i).abs().to_degrees());
                 reported[i] += e.std_rad()[i];
             }
         }
@@ -100,6 +104,9 @@ fn main() {
         let rmlr = (se_mlr[i] / ok_mlr.max(1) as f64).sqrt().to_degrees();
         let sb = (bound_var[i] / runs as f64).sqrt().to_degrees();
         let rep = (reported[i] / ok_ml.max(1) as f64).to_degrees();
+        abs_ml[i].sort_by(f64::total_cmp);
+        let q = |p: f64| abs_ml[i][((abs_ml[i].len() - 1) as f64 * p) as usize];
+        let beyond = abs_ml[i].iter().filter(|&&a| a > 4.0 * rep.max(sb)).count();
         println!(
             "{:<7} {:>12.3} {:>12.3} {:>14.3} {:>14.3} {:>14.3} {:>16.3}",
             paper.sensors[i].id,
@@ -109,6 +116,12 @@ fn main() {
             rep,
             rml / rmlr,
             rml / sb
+        );
+        println!(
+            "        ML |error| median {:.3}, 90 % {:.3}, max {:.3}°; beyond 4 × max(std, √bound): {beyond}",
+            q(0.5),
+            q(0.9),
+            q(1.0)
         );
     }
 }

@@ -29,12 +29,14 @@ import numpy as np
 import passreg
 
 
-def loop(sensors, measurements, calls):
+def loop(sensors, measurements, calls, to_dict=False):
     solve = 0.0
     read = 0.0
     t0 = time.perf_counter()
     for _ in range(calls):
         r = passreg.estimate(sensors, measurements)
+        if to_dict:
+            r.to_dict()
         rs, ss = r._native.timings
         read += rs
         solve += ss
@@ -47,6 +49,7 @@ def main():
     p.add_argument("--calls", type=int, default=5000)
     p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--only", type=int, metavar="N", help="run N estimates, time nothing (for callgrind)")
+    p.add_argument("--to-dict", action="store_true", help="each call also takes the report as a dict (to_dict())")
     args = p.parse_args()
     sim = passreg.simulate("paper", seed=1, frame=False)
     sensors, measurements = sim.sensors, sim.measurements
@@ -76,11 +79,11 @@ def main():
     print(f"paper scenario, seed 1: {r.to_dict()['measurements_used']} measurements, "
           f"{r.iterations} iterations, bias_deg {r.bias_deg}")
     for name, (s, m) in variants.items():
-        loop(s, m, max(100, args.calls // 10))  # warm-up
-        runs = [loop(s, m, args.calls) for _ in range(args.repeats)]
+        loop(s, m, max(100, args.calls // 10), args.to_dict)  # warm-up
+        runs = [loop(s, m, args.calls, args.to_dict) for _ in range(args.repeats)]
         best = min(runs, key=lambda x: x[0])
         over = [w - sv for w, sv, _ in runs]
-        print(f"{name}:")
+        print(f"{name}{' + to_dict()' if args.to_dict else ''}:")
         print(f"  per call {best[0]:.2f} µs (best of {args.repeats} × {args.calls}; median "
               f"{statistics.median(x[0] for x in runs):.2f}), library solve_s {best[1]:.2f} µs, "
               f"inputs (read_s) {best[2]:.2f} µs")

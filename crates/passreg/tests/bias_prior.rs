@@ -84,19 +84,21 @@ fn residual(z: f64, beta: f64, s: &Sensor, x: &Point) -> f64 {
 }
 
 /// Dense Gauss–Newton on the full MAP cost `Σ r²/σ² + Σ (β − μ)²/s²` over the unknowns
-/// `(β_1..n, x_1, y_1, …, x_K, y_K)`, from `x0` and `β = 0`, with step halving. Returns the
-/// biases and the Gauss–Newton information of the whole vector at the end.
+/// `(β_1..n, x_1, y_1, …, x_K, y_K)`, from `x0` and `beta0`, with step halving. Returns the
+/// biases, the Gauss–Newton information of the whole vector at the end, and the cost.
 fn dense_map(
     sensors: &[Sensor],
     obs: &[Vec<(usize, f64)>],
     x0: &[Point],
+    beta0: &[f64],
     mean: &[f64],
     prior_w: &[f64],
-) -> (Vec<f64>, DMatrix<f64>) {
+) -> (Vec<f64>, DMatrix<f64>, f64) {
     let n = sensors.len();
     let k = x0.len();
     let dim = n + 2 * k;
     let mut theta = DVector::zeros(dim);
+    theta.rows_mut(0, n).copy_from_slice(beta0);
     for (j, x) in x0.iter().enumerate() {
         theta[n + 2 * j] = x.x;
         theta[n + 2 * j + 1] = x.y;
@@ -144,11 +146,16 @@ fn dense_map(
     let mut c = cost(&theta);
     for _ in 0..200 {
         let (h, g) = system(&theta);
-        let step = h
-            .clone()
-            .cholesky()
-            .expect("positive definite")
-            .solve(&(-g));
+        // Gauss–Newton, with a little Levenberg damping where a unit's 2×2 block is
+        // singular at the current point (nearly parallel bearings).
+        let step = match h.clone().cholesky() {
+            Some(ch) => ch.solve(&(-g)),
+            None => {
+                let damping = 1e-9 * (0..h.nrows()).map(|i| h[(i, i)]).fold(0.0, f64::max);
+                let damped = &h + DMatrix::<f64>::identity(h.nrows(), h.nrows()) * damping;
+                damped.cholesky().expect("positive definite").solve(&(-g))
+            }
+        };
         let mut t = 1.0;
         let mut moved = false;
         while t > 1e-6 {
@@ -167,7 +174,7 @@ fn dense_map(
         }
     }
     let (h, _) = system(&theta);
-    (theta.rows(0, n).iter().copied().collect(), h)
+    (theta.rows(0, n).iter().copied().collect(), h, c)
 }
 
 fn observations(m: &Measurements) -> Vec<Vec<(usize, f64)>> {
@@ -189,7 +196,12 @@ fn observations(m: &Measurements) -> Vec<Vec<(usize, f64)>> {
 fn map_estimate_matches_a_dense_minimiser_of_the_map_cost() {
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let mut checked = 0;
-    for case in 0..25 {
+    // More cases on request: PASSREG_PRIOR_CASES=500 cargo test -p passreg --test bias_prior.
+    let cases = std::env::var("PASSREG_PRIOR_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(25);
+    for case in 0..cases {
         let (mut sensors, truth, m) = field(&mut rng);
         let flag_deg = rng.range(0.5, 5.0);
         if case % 2 == 1 {
@@ -210,7 +222,21 @@ fn map_estimate_matches_a_dense_minimiser_of_the_map_cost() {
                 (mu, 1.0 / (sd * sd))
             })
             .unzip();
-        let (beta, info) = dense_map(&sensors, &observations(&m), &truth, &mean, &w);
+        // The dense minimiser from the truth, and from the estimate (where it must not
+        // move if the estimate is a minimum): the lower of its two optima. From the truth
+        // alone it stalls in the flat valleys of a few fields (PASSREG_PRIOR_CASES=500:
+        // case 103, cost 4.4521 against the estimate's 4.4450).
+        let obs = observations(&m);
+        let from_truth = dense_map(&sensors, &obs, &truth, &vec![0.0; sensors.len()], &mean, &w);
+        let at: Vec<Point> = (e.positions.iter().zip(&truth))
+            .map(|(p, t)| p.unwrap_or(*t))
+            .collect();
+        let from_estimate = dense_map(&sensors, &obs, &at, e.bias_rad.as_slice(), &mean, &w);
+        let (beta, info, _) = if from_estimate.2 < from_truth.2 {
+            from_estimate
+        } else {
+            from_truth
+        };
         for (i, b) in beta.iter().enumerate() {
             let d = passreg::angle::wrap_pi(e.bias_rad[i] - b).to_degrees();
             assert!(d.abs() < 1e-6, "case {case} sensor {i}: {d:e}°");
@@ -225,7 +251,7 @@ fn map_estimate_matches_a_dense_minimiser_of_the_map_cost() {
         }
         checked += 1;
     }
-    assert_eq!(checked, 25);
+    assert_eq!(checked, cases);
 }
 
 /// The prior changes the estimate: without it the same data give other biases (so the

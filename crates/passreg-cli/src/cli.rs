@@ -44,6 +44,10 @@ pub enum Command {
     /// Figures of your own data: the scene before and after registration, the residuals
     /// of each sensor over the scans, a histogram of the normalised residuals.
     Plot(PlotArgs),
+    /// Maps of a sensor field before any data: where the bearing lines cross badly (the
+    /// blind spots), how well a target is located, where a calibration target or one more
+    /// sensor helps the biases most.
+    Map(MapArgs),
     /// Print a shell completion script (e.g. `passreg completions bash > ~/.local/share/bash-completion/completions/passreg`).
     Completions(CompletionsArgs),
 }
@@ -475,6 +479,54 @@ pub struct PlotArgs {
     /// The measurement file's conventions.
     #[command(flatten)]
     pub conventions: ConventionArgs,
+}
+
+/// Arguments of `passreg map`.
+#[derive(Clone, Debug, Args)]
+pub struct MapArgs {
+    /// Sensor file (id, x, y or lat, lon, sigma_deg[, bias_prior_std_deg]); `-` reads
+    /// standard input.
+    #[arg(long, value_name = "S.csv")]
+    pub sensors: PathBuf,
+    /// A true trajectory (scan or time, x, y or lat, lon[, target]), every point seen by
+    /// every sensor: adds the calibration and placement layers.
+    #[arg(long, value_name = "T.csv")]
+    pub trajectory: Option<PathBuf>,
+    /// The area mapped, in the sensors' length unit (km east and north of the field's
+    /// centre for lat/lon sensors) [default: the square framing the sensors and the
+    /// trajectory, with a margin of a quarter of their span]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        value_name = "XMIN,XMAX,YMIN,YMAX"
+    )]
+    pub area: Option<Vec<f64>>,
+    /// Grid points along each axis.
+    #[arg(long, value_name = "N", default_value_t = passreg::map::DEFAULT_GRID)]
+    pub grid: usize,
+    /// The noise σ of the candidate sensor of the placement layer, degrees [default: the
+    /// median σ of the sensors]
+    #[arg(long, value_name = "S")]
+    pub sigma_deg: Option<f64>,
+    /// A Gaussian prior N(0, S²) on every bias, degrees: the position layer's second panel
+    /// and the prior of the calibration and placement layers (the sensor file's
+    /// bias_prior_std_deg column overrides it).
+    #[arg(long, value_name = "S")]
+    pub bias_prior_std_deg: Option<f64>,
+    /// The smallest crossing angle γ_min, degrees: the primary pair's blind-spot band is
+    /// where its lines cross at less.
+    #[arg(long, value_name = "G", default_value_t = passreg::mlr::DEFAULT_MIN_CROSSING_DEG)]
+    pub min_crossing_deg: f64,
+    /// The primary pair as two sensor ids, e.g. `A,B` (default: the first two sensors).
+    #[arg(long, value_delimiter = ',', value_name = "A,B")]
+    pub primary: Option<Vec<String>>,
+    /// Directory that receives each layer's PNG, SVG and CSV and map.json.
+    #[arg(long, value_name = "DIR")]
+    pub output_dir: PathBuf,
+    /// Report options (the summary: text, or the JSON of map.json).
+    #[command(flatten)]
+    pub report: ReportArgs,
 }
 
 /// Arguments of `passreg completions`.

@@ -30,6 +30,7 @@ fn main() {
         cli::Command::Montecarlo(args) => commands::montecarlo::run(args, &ui, sub),
         cli::Command::Reproduce(args) => commands::reproduce::run(args, &ui),
         cli::Command::Plot(args) => commands::plot::run(args, &ui, sub),
+        cli::Command::Map(args) => commands::map::run(args, &ui),
         cli::Command::Completions(args) => commands::completions::run(args),
     };
     match result {

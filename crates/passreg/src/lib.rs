@@ -61,6 +61,7 @@ pub mod geometry;
 pub(crate) mod information;
 pub mod io;
 pub mod magnetic;
+pub mod map;
 pub mod measurement_model;
 pub mod measurements;
 pub mod ml;

@@ -131,6 +131,10 @@ warning_codes! {
         meaning: "A sensor or measurement file has a column that looks like a position or a heading (`sensor_*`, `heading*`, `lat`/`lon` in a measurement file) that the command does not read: the data may mean more than is estimated.",
         action: "Give the positions where they are read (the sensor file's `x`, `y` or `lat`, `lon`), or leave the column out; `--verbose` names every column not used."
     }
+    BiasesNotDetermined = "biases_not_determined" {
+        meaning: "For `map`: the trajectory alone does not determine the sensors' biases (its bias information is singular), so the placement layer has no reference to improve on.",
+        action: "Read the placement layer as where one more sensor makes the biases determined; or give a trajectory that crosses between the sensors."
+    }
     OptionNotApplicable = "option_not_applicable" {
         meaning: "An option was given that does not apply to the method, the motion model or the data; it is ignored.",
         action: "Leave the option out, or choose the method, motion model or data it applies to."

@@ -14,6 +14,7 @@
 //!
 //! Legends are drawn in a strip of their own above the data, so they never cover it.
 
+pub mod heatmap;
 pub mod histogram;
 pub mod panels;
 pub mod scene;

@@ -13,11 +13,12 @@
 //! - [`motion`]: the motion options (math.md §11);
 //! - [`conventions`]: the convention options (math.md §14) and the warnings for data that
 //!   look like another convention;
-//! - [`crlb`], [`montecarlo`], [`simulate`]: those commands' checks and warnings.
+//! - [`crlb`], [`map`], [`montecarlo`], [`simulate`]: those commands' checks and warnings.
 
 pub mod conventions;
 pub mod crlb;
 pub mod estimate;
+pub mod map;
 pub mod montecarlo;
 pub mod motion;
 pub mod notice;

@@ -62,12 +62,16 @@ pub enum OptionId {
     TimeFormat,
     /// `plot`'s estimate report.
     Estimate,
+    /// The noise σ of `map`'s candidate sensor, degrees.
+    SigmaDeg,
+    /// The true trajectory (`crlb`, `map`).
+    Trajectory,
 }
 
 impl OptionId {
     /// Every option; those of `estimate` ([`super::EstimateRequest::OPTIONS`]) from
     /// `epsilon_deg` to `date`, in the order of its `--help`.
-    pub const ALL: [OptionId; 26] = [
+    pub const ALL: [OptionId; 28] = [
         OptionId::Method,
         OptionId::Methods,
         OptionId::EpsilonDeg,
@@ -94,6 +98,8 @@ impl OptionId {
         OptionId::Runs,
         OptionId::TimeFormat,
         OptionId::Estimate,
+        OptionId::SigmaDeg,
+        OptionId::Trajectory,
     ];
 
     /// The option's name in snake case (`epsilon_deg`): Python's keyword, the command
@@ -126,6 +132,8 @@ impl OptionId {
             OptionId::Runs => "runs",
             OptionId::TimeFormat => "time_format",
             OptionId::Estimate => "estimate",
+            OptionId::SigmaDeg => "sigma_deg",
+            OptionId::Trajectory => "trajectory",
         }
     }
 

@@ -14,7 +14,7 @@ measurements and trajectories may have ``time`` in place of ``scan`` (seconds as
 or text, ISO 8601 UTC text such as ``2026-12-15T10:00:00.125Z``, or datetimes), known
 tracks ``target, scan|time, x, y[, std_x, std_y]``.
 
-Functions: :func:`estimate`, :func:`crlb`, :func:`simulate`, :func:`montecarlo`,
+Functions: :func:`estimate`, :func:`crlb`, :func:`map`, :func:`simulate`, :func:`montecarlo`,
 :func:`sweep` (Dask), :func:`read_sensors`, :func:`read_measurements`,
 :func:`read_trajectory`; the Stone Soup converter is :mod:`passreg.stonesoup`.
 """
@@ -28,7 +28,7 @@ from typing import Any, Dict, NamedTuple, Optional, Sequence, Union
 
 from . import _passreg, _tables
 from ._passreg import InputError, Scenario
-from ._results import CrlbResult, EstimateResult
+from ._results import CrlbResult, EstimateResult, MapResult
 
 __version__ = "0.1.0"
 
@@ -38,9 +38,11 @@ __all__ = [
     "Scenario",
     "EstimateResult",
     "CrlbResult",
+    "MapResult",
     "Simulation",
     "estimate",
     "crlb",
+    "map",
     "simulate",
     "montecarlo",
     "sweep",
@@ -196,6 +198,49 @@ def crlb(
     )
     _warn(native.warnings, native.warning_codes)
     return CrlbResult(native)
+
+
+def map(  # noqa: A001 - the command's name
+    sensors: Table,
+    trajectory: Optional[Table] = None,
+    *,
+    area: Optional[Sequence[float]] = None,
+    grid: Optional[int] = None,
+    sigma_deg: Optional[float] = None,
+    bias_prior_std_deg: Optional[float] = None,
+    min_crossing_deg: Optional[float] = None,
+    primary: Optional[Union[str, Sequence[str]]] = None,
+) -> MapResult:
+    """Maps of a sensor field before any data, as ``passreg map`` (docs/spec/math.md §16),
+    the layers as arrays over a ``grid × grid`` grid of ``area`` (``xmin, xmax, ymin,
+    ymax``; default: the square framing the sensors and the trajectory with a margin):
+
+    - ``widest_crossing_deg``, ``primary_crossing_deg``, ``blind_spot`` (1 where the primary
+      pair, default the first two sensors, crosses below ``min_crossing_deg``);
+    - ``semi_major_known`` (and ``semi_major_with_prior`` with ``bias_prior_std_deg`` or the
+      sensors' prior columns): the 1σ semi-major axis of a target seen once by every sensor;
+    - with a ``trajectory``: ``gain_per_deg2``, what one more unit there adds to the
+      smallest eigenvalue of the bias information, and ``worst_bias_crlb_std_deg``, the worst
+      √CRLB of the sensors' biases with one more sensor of noise ``sigma_deg`` (default:
+      the sensors' median σ) there; :attr:`MapResult.best_placement` is its best point.
+
+    Warnings are issued as :class:`PassregWarning`; bad input raises :class:`InputError`."""
+    if isinstance(primary, str):
+        primary = primary.split(",")
+    x, y, layers, summary = _passreg.map(
+        _table_in(sensors, "sensors"),
+        None if trajectory is None else _table_in(trajectory, "trajectory"),
+        None if area is None else [float(v) for v in area],
+        grid,
+        sigma_deg,
+        bias_prior_std_deg,
+        min_crossing_deg,
+        None if primary is None else list(primary),
+    )
+    result = MapResult(x, y, dict(layers), summary)
+    d = result.to_dict()
+    _warn(d["warnings"], d["warning_codes"])
+    return result
 
 
 class Simulation(NamedTuple):

@@ -72,6 +72,12 @@ def crlb(
     sensors: _Table, trajectory: _Table, measurements: Optional[_Table] = None,
     options: Optional[Dict[str, Any]] = None,
 ) -> Crlb: ...
+def map(
+    sensors: _Table, trajectory: Optional[_Table] = None, area: Optional[List[float]] = None,
+    grid: Optional[int] = None, sigma_deg: Optional[float] = None,
+    bias_prior_std_deg: Optional[float] = None, min_crossing_deg: Optional[float] = None,
+    primary: Optional[List[str]] = None,
+) -> Tuple[np.ndarray, np.ndarray, Dict[str, np.ndarray], str]: ...
 def simulate(
     scenario: Any, seed: int, time_format: str = "seconds"
 ) -> Tuple[_Columns, _Columns, _Columns, List[Tuple[str, str]]]: ...

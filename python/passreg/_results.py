@@ -206,3 +206,31 @@ class CrlbResult:
     def __repr__(self) -> str:
         b = ", ".join(f"{k}: {v:.4f}" for k, v in self.crlb_std_deg.items())
         return f"<passreg.CrlbResult crlb_std_deg {{{b}}}>"
+
+
+class MapResult:
+    """The result of :func:`passreg.map`: the grid's cell centres :attr:`x` and :attr:`y`,
+    its :attr:`layers` (name → ``len(y) × len(x)`` array, row ``i`` at ``y[i]``; NaN where
+    a layer has no value) and ``to_dict()``, the ``map.json`` of ``passreg map`` for the
+    same data (without its ``files``)."""
+
+    __slots__ = ("x", "y", "layers", "_summary")
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, layers: Dict[str, np.ndarray], summary: str) -> None:
+        self.x = x
+        self.y = y
+        self.layers = layers
+        self._summary = summary
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The summary as a dict: the command line's ``map.json`` without ``files``."""
+        return json.loads(self._summary)
+
+    @property
+    def best_placement(self) -> Optional[Dict[str, Any]]:
+        """The best point of the placement layer (``x``, ``y``, and ``lat``, ``lon`` for
+        geodetic sensors, with the √CRLB there), or ``None`` without a trajectory."""
+        return self.to_dict().get("best_placement")
+
+    def __repr__(self) -> str:
+        return f"MapResult({len(self.x)} × {len(self.y)} points, layers {sorted(self.layers)})"

@@ -12,6 +12,7 @@ mod columns;
 mod crlb;
 mod errors;
 mod estimate;
+mod map;
 mod montecarlo;
 mod options;
 mod scenario;
@@ -170,6 +171,7 @@ fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<crlb::PyCrlb>()?;
     m.add_function(wrap_pyfunction!(estimate::estimate, m)?)?;
     m.add_function(wrap_pyfunction!(crlb::crlb, m)?)?;
+    m.add_function(wrap_pyfunction!(map::map, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(read_sensors, m)?)?;
     m.add_function(wrap_pyfunction!(read_measurements, m)?)?;

@@ -89,7 +89,9 @@ pub struct MapSummary {
     pub best_placement: Option<BestPlacement>,
     /// Seconds each layer took.
     pub timings: MapTimings,
-    /// The warnings (notices first).
+    /// The warnings (notices first). In the JSON the messages are `warnings` and their
+    /// codes `warning_codes`, in the same order.
+    #[serde(flatten, with = "crate::warning::messages_and_codes")]
     pub warnings: Vec<Warning>,
     /// The files written, for a front end that writes them (the command line: every
     /// layer's PNG, SVG and CSV, then `map.json`).

@@ -66,12 +66,16 @@ pub enum OptionId {
     SigmaDeg,
     /// The true trajectory (`crlb`, `map`).
     Trajectory,
+    /// `map`'s area (`xmin, xmax, ymin, ymax`).
+    Area,
+    /// `map`'s grid points along each axis.
+    Grid,
 }
 
 impl OptionId {
     /// Every option; those of `estimate` ([`super::EstimateRequest::OPTIONS`]) from
     /// `epsilon_deg` to `date`, in the order of its `--help`.
-    pub const ALL: [OptionId; 28] = [
+    pub const ALL: [OptionId; 30] = [
         OptionId::Method,
         OptionId::Methods,
         OptionId::EpsilonDeg,
@@ -100,6 +104,8 @@ impl OptionId {
         OptionId::Estimate,
         OptionId::SigmaDeg,
         OptionId::Trajectory,
+        OptionId::Area,
+        OptionId::Grid,
     ];
 
     /// The option's name in snake case (`epsilon_deg`): Python's keyword, the command
@@ -134,6 +140,8 @@ impl OptionId {
             OptionId::Estimate => "estimate",
             OptionId::SigmaDeg => "sigma_deg",
             OptionId::Trajectory => "trajectory",
+            OptionId::Area => "area",
+            OptionId::Grid => "grid",
         }
     }
 

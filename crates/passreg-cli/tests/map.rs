@@ -390,3 +390,48 @@ fn bad_options_are_refused_naming_the_flag() {
         .success();
     assert!(stderr_of(&a).contains("--sigma-deg applies with --trajectory; ignored"));
 }
+
+/// The README's figures of `passreg map` are those its example command draws (run with
+/// `PASSREG_UPDATE_FIGURES=1` to rewrite them after a deliberate change).
+#[test]
+fn readme_map_figures_are_those_of_its_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    passreg()
+        .args([
+            "simulate",
+            "--scenario",
+            "paper",
+            "--seed",
+            "7",
+            "--output-dir",
+        ])
+        .arg(&data)
+        .assert()
+        .success();
+    let out = dir.path().join("map");
+    passreg()
+        .args(["map", "--bias-prior-std-deg", "2", "--sensors"])
+        .arg(data.join("sensors.csv"))
+        .arg("--trajectory")
+        .arg(data.join("trajectory.csv"))
+        .arg("--output-dir")
+        .arg(&out)
+        .assert()
+        .success();
+    let figures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/figures");
+    let update = std::env::var_os("PASSREG_UPDATE_FIGURES").is_some();
+    for layer in ["crossing", "position", "calibration", "placement"] {
+        let drawn = std::fs::read(out.join(format!("{layer}.png"))).unwrap();
+        let shown = figures.join(format!("map_{layer}.png"));
+        if update {
+            std::fs::write(&shown, &drawn).unwrap();
+        }
+        let committed = std::fs::read(&shown).unwrap_or_default();
+        assert!(
+            committed == drawn,
+            "{} is not the figure of the README's command: rerun with PASSREG_UPDATE_FIGURES=1",
+            shown.display()
+        );
+    }
+}

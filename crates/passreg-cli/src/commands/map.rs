@@ -383,8 +383,16 @@ fn write_layers(
             gain,
             n,
             true,
-            "added to λ_min (deg⁻²), log scale",
+            "added to λ_min (deg⁻²), log scale, three decades",
         );
+        // Three decades below the best: the lines where a unit adds (almost) nothing to the
+        // weakest combination would otherwise take the whole scale.
+        if let Scale::Log { min, max } = pan.scale {
+            pan.scale = Scale::Log {
+                min: min.max(max * 1e-3),
+                max,
+            };
+        }
         pan.mark = Some(((cs.best.x, cs.best.y), "best".into()));
         let fig = figure(
             "Where one more unit of unknown position helps the biases most",

@@ -12,6 +12,14 @@ use crate::errors::{SPELLING, refused};
 use crate::runtime;
 use crate::tables::{self, Table};
 
+/// What [`map`] returns: `(x, y, layers, summary_json)`.
+type MapArrays<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyDict>,
+    String,
+);
+
 /// The layers of `sensors` (and of the true `trajectory`: the calibration and placement
 /// layers) over a grid. Returns `(x, y, layers, summary_json)`: the cell centres along
 /// each axis, a dict of layer name → `len(y) × len(x)` array (NaN where a layer has no
@@ -30,12 +38,7 @@ pub fn map<'py>(
     bias_prior_std_deg: Option<f64>,
     min_crossing_deg: Option<f64>,
     primary: Option<Vec<String>>,
-) -> PyResult<(
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyDict>,
-    String,
-)> {
+) -> PyResult<MapArrays<'py>> {
     let sensors = tables::sensors(&sensors)?;
     let truth = match &trajectory {
         Some(t) => Some(tables::trajectory(t)?.0),

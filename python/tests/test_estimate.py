@@ -286,3 +286,26 @@ def test_registered_and_positions_are_the_cli_tables(cli, data, tmp_path, scenar
     d = r.registered(frame=False)
     assert isinstance(d["residual_deg"], np.ndarray) and d["used"].dtype == np.bool_
     assert r.sensors_without_data == []
+
+
+def test_chi2_warning_names_the_keyword_and_methods_ignore_case(cli, data, tmp_path):
+    """Issue 21: the χ² warning names `estimate_sigma` (the command line `--estimate-sigma`),
+    and the method's name is case-insensitive at both front ends."""
+    files = data["paper"]
+    rows = list(csv.DictReader(open(files["sensors"])))
+    for row in rows:
+        row["sigma_deg"] = str(float(row["sigma_deg"]) / 3)
+    small = tmp_path / "small_sigma.csv"
+    with open(small, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    with pytest.warns(passreg.PassregWarning):
+        r = passreg.estimate(small, files["measurements"], method="ML")
+    i = r.warning_codes.index("chi2_high")
+    assert r.warnings[i].endswith("(estimate_sigma estimates each sensor's noise from the residuals)")
+    raw = cli.json("estimate", "--sensors", small, "--measurements", files["measurements"],
+                   "--method", "ML")
+    assert raw["diagnostics"]["warnings"][i].endswith(
+        "(--estimate-sigma estimates each sensor's noise from the residuals)")
+    assert flag_spelled(r) == without_timings(raw)

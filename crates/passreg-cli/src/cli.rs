@@ -133,7 +133,7 @@ impl From<TimeFormatArg> for passreg::time::TimeFormat {
 #[derive(Clone, Debug, Args)]
 pub struct MotionArgs {
     /// Target motion model of exact ML.
-    #[arg(long, value_enum, default_value_t = MotionArg::None)]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = MotionArg::None)]
     pub motion: MotionArg,
     /// NCV white-acceleration spectral density q, length²/time³ (scene units: km²/s³ for
     /// positions in km); required with --motion ncv [no default]
@@ -212,14 +212,14 @@ impl From<NorthArg> for passreg::convention::North {
 pub struct ConventionArgs {
     /// Unit of the measurement file's azimuth_deg column (sigma_deg stays degrees)
     /// [default: deg]
-    #[arg(long, value_enum, value_name = "UNIT")]
+    #[arg(long, value_enum, ignore_case = true, value_name = "UNIT")]
     pub angle_unit: Option<AngleUnitArg>,
     /// How the file's azimuths are measured [default: cw-north]
-    #[arg(long, value_enum, value_name = "C")]
+    #[arg(long, value_enum, ignore_case = true, value_name = "C")]
     pub bearing_convention: Option<BearingConventionArg>,
     /// The north of the azimuths; magnetic needs lat/lon sensors (JSON declination_deg per
     /// sensor) [default: true]
-    #[arg(long, value_enum, value_name = "N")]
+    #[arg(long, value_enum, ignore_case = true, value_name = "N")]
     pub north: Option<NorthArg>,
     /// With --north magnetic and a scan column: the date of the declination
     #[arg(long, value_name = "YYYY-MM-DD")]
@@ -235,6 +235,8 @@ pub enum Shell {
     Zsh,
     /// Fish.
     Fish,
+    /// PowerShell.
+    Powershell,
 }
 
 /// Where and how a report is written.
@@ -259,9 +261,28 @@ fn scenario_help() -> String {
 
 /// The help of the estimators' `--epsilon-deg`.
 fn epsilon_help() -> String {
-    "MLR / modified MLR stopping threshold ε on ‖β̂_new − β̂‖, degrees (the default is \
-     passreg::mlr::DEFAULT_EPSILON_DEG; the paper's scenario uses 0.0107°)"
+    "MLR / modified MLR stopping threshold ε on ‖β̂_new − β̂‖, degrees (the paper's scenario \
+     uses 0.0107°)"
         .to_string()
+}
+
+/// The help of `montecarlo`'s `--epsilon-deg`: the library's default as its value.
+fn montecarlo_epsilon_help() -> String {
+    format!(
+        "MLR / modified MLR stopping threshold ε, degrees [default: the scenario's epsilon_deg \
+         (the paper's 0.0107), else {}]",
+        passreg::mlr::DEFAULT_EPSILON_DEG
+    )
+}
+
+/// An output directory: `-` (standard output) cannot receive several files, so it is
+/// refused (exit status 2) rather than taken as a directory named `-`.
+fn output_dir(s: &str) -> Result<PathBuf, String> {
+    if s == "-" {
+        Err("`-` (standard output) cannot receive several files: give a directory".into())
+    } else {
+        Ok(PathBuf::from(s))
+    }
 }
 
 /// The help of `--max-iterations`, with each method's own limit.
@@ -283,7 +304,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Directory that receives sensors.csv, measurements.csv and trajectory.csv.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", value_parser = output_dir)]
     pub output_dir: PathBuf,
     /// How times are written, for scenarios in continuous time (asynchronous sensors)
     #[arg(long, value_enum, default_value_t = TimeFormatArg::Seconds)]
@@ -304,7 +325,7 @@ pub struct EstimateArgs {
     #[arg(long, value_name = "M.csv")]
     pub measurements: PathBuf,
     /// Estimation method.
-    #[arg(long, value_enum, default_value_t = MethodArg::ML)]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = MethodArg::ML)]
     pub method: MethodArg,
     #[arg(long, default_value_t = passreg::mlr::DEFAULT_EPSILON_DEG, help = epsilon_help())]
     pub epsilon_deg: f64,
@@ -408,11 +429,15 @@ pub struct MontecarloArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Estimators to run on every run's measurements.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "ml,mlr,mmlr")]
+    #[arg(
+        long,
+        value_enum,
+        ignore_case = true,
+        value_delimiter = ',',
+        default_value = "ml,mlr,mmlr"
+    )]
     pub methods: Vec<MethodArg>,
-    /// MLR / modified MLR stopping threshold ε, degrees [default: the scenario's
-    /// epsilon_deg (the paper's 0.0107), else passreg::mlr::DEFAULT_EPSILON_DEG]
-    #[arg(long)]
+    #[arg(long, help = montecarlo_epsilon_help())]
     pub epsilon_deg: Option<f64>,
     /// Smallest crossing angle γ_min of a usable pair (modified MLR), degrees.
     #[arg(long, default_value_t = passreg::mlr::DEFAULT_MIN_CROSSING_DEG)]
@@ -443,7 +468,7 @@ pub struct ReproduceArgs {
     #[arg(long, default_value_t = 2007)]
     pub seed: u64,
     /// Directory that receives the figures and summary files.
-    #[arg(long, value_name = "DIR", default_value = "reproduction")]
+    #[arg(long, value_name = "DIR", default_value = "reproduction", value_parser = output_dir)]
     pub output_dir: PathBuf,
     /// Report format of what is printed.
     #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -467,20 +492,27 @@ pub struct PlotArgs {
     #[arg(long, value_name = "EST.json")]
     pub estimate: Option<PathBuf>,
     /// Method of the estimate made without --estimate.
-    #[arg(long, value_enum, default_value_t = MethodArg::ML)]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = MethodArg::ML)]
     pub method: MethodArg,
     /// Directory that receives scene, residuals and residual_histogram (PNG and SVG).
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", value_parser = output_dir)]
     pub output_dir: PathBuf,
     /// The measurement file's conventions.
     #[command(flatten)]
     pub conventions: ConventionArgs,
+    /// Report options: the list of the files written (JSON: `output_dir`, `files`,
+    /// `warnings`, `warning_codes`).
+    #[command(flatten)]
+    pub report: ReportArgs,
 }
 
 /// Arguments of `passreg completions`.
 #[derive(Clone, Debug, Args)]
 pub struct CompletionsArgs {
     /// The shell.
-    #[arg(value_enum)]
+    #[arg(value_enum, ignore_case = true)]
     pub shell: Shell,
+    /// Report options: text is the script itself; JSON is `{"shell": …, "script": …}`.
+    #[command(flatten)]
+    pub report: ReportArgs,
 }

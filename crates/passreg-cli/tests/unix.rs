@@ -250,7 +250,6 @@ fn help_lists_choices_and_defaults() {
         "[default: ml]",
         &format!("[default: {}]", passreg::mlr::DEFAULT_EPSILON_DEG),
         &format!("[default: {}]", passreg::mlr::DEFAULT_MIN_CROSSING_DEG),
-        "passreg::mlr::DEFAULT_EPSILON_DEG",
         "0.0107",
         "--registered",
         "--estimate-sigma",

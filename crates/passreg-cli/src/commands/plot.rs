@@ -18,11 +18,11 @@ use nalgebra::{DMatrix, DVector};
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse, chi_square_p_value};
 use passreg::fit::refit_positions;
 use passreg::report::ReportedBiases;
-use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId};
+use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId, spelled};
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
 
 use super::estimate::read_inputs_with;
-use crate::cli::PlotArgs;
+use crate::cli::{Format, PlotArgs};
 use crate::output::{Ui, UsageError, emit, input_name, read_input};
 use crate::plots::histogram::{HistogramFigure, bin, plot_histogram};
 use crate::plots::panels::{Panel, PanelFigure, Reference, plot_panels};
@@ -366,7 +366,13 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
                 estimate_sigma: true,
                 ..Default::default()
             };
-            let a = analyse(&sensors, &measurements, &est, &options);
+            let mut a = analyse(&sensors, &measurements, &est, &options);
+            a.diagnostics.warnings = a
+                .diagnostics
+                .warnings
+                .iter()
+                .map(|w| spelled(w, SPELLING))
+                .collect();
             (est, a)
         }
         None => {
@@ -409,17 +415,26 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
         )
         .context("drawing the histogram")?,
     ];
-    for w in &analysis.diagnostics.warnings {
+    let warnings = &analysis.diagnostics.warnings;
+    for w in warnings {
         ui.warn(w.message());
     }
-    let mut out = String::new();
-    for f in &files {
-        out.push_str(&format!(
-            "wrote {}\nwrote {}\n",
-            f.png.display(),
-            f.svg.display()
-        ));
-    }
-    emit(&out, None)?;
+    let written: Vec<String> = files
+        .iter()
+        .flat_map(|f| [f.png.display().to_string(), f.svg.display().to_string()])
+        .collect();
+    let out = match args.report.format {
+        Format::Text => written.iter().map(|f| format!("wrote {f}\n")).collect(),
+        Format::Json => {
+            let v = serde_json::json!({
+                "output_dir": dir.display().to_string(),
+                "files": written,
+                "warnings": passreg::warning::messages(warnings),
+                "warning_codes": passreg::warning::codes(warnings),
+            });
+            serde_json::to_string_pretty(&v)? + "\n"
+        }
+    };
+    emit(&out, args.report.output.as_deref())?;
     Ok(0)
 }

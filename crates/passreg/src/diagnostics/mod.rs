@@ -732,7 +732,7 @@ impl<'a> Pass<'a> {
             warnings.push(Warning::new(WarningCode::Chi2High, format!(
                 "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
              for {dof} degrees of freedom, {p}): outliers, a wrong sigma_deg, or a moving \
-             sensor (estimate-sigma estimates each sensor's noise from the residuals)"
+             sensor"
             )));
         }
         if condition.is_nan() || condition > CONDITION_WARNING {

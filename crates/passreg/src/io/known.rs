@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use super::field::POSITION;
 use super::source::{Kind, Source};
-use super::table::Table;
+use super::table::{Table, comma_separated};
 use crate::error::Result;
 
 /// Parses a known-track file (math.md §11, "Known tracks"): `scan` or `time`, `x`, `y`,
@@ -13,7 +13,7 @@ use crate::error::Result;
 /// (both or neither; > 0: an uncertain known position). Times are exact (nanoseconds since
 /// the Unix epoch); they match the measurements' times on the reference clock.
 pub fn parse_known_tracks(bytes: &[u8], file_name: &str) -> Result<crate::motion::KnownTracks> {
-    known_tracks(&mut Table::new(bytes, file_name)?)
+    known_tracks(&mut Table::new(&comma_separated(bytes), file_name)?)
 }
 
 /// Reads and checks the known tracks of any source (see [`parse_known_tracks`]).

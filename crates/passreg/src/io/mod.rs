@@ -107,8 +107,11 @@ pub fn read_measurements_noted(
 ) -> Result<(Measurements, ReadNotes)> {
     let name = path.display().to_string();
     let bytes = read_file(path)?;
-    let mut rows =
-        read::measurement_rows(&mut table::Table::new(&bytes, &name)?, sensors, options)?;
+    let mut rows = read::measurement_rows(
+        &mut table::Table::new(&table::comma_separated(&bytes), &name)?,
+        sensors,
+        options,
+    )?;
     drop(bytes);
     let notes = std::mem::take(&mut rows.notes);
     Ok((
@@ -124,8 +127,11 @@ pub fn parse_measurements_noted(
     sensors: &[Sensor],
     options: &ReadOptions,
 ) -> Result<(Measurements, ReadNotes)> {
-    let mut rows =
-        read::measurement_rows(&mut table::Table::new(bytes, file_name)?, sensors, options)?;
+    let mut rows = read::measurement_rows(
+        &mut table::Table::new(&table::comma_separated(bytes), file_name)?,
+        sensors,
+        options,
+    )?;
     let notes = std::mem::take(&mut rows.notes);
     Ok((
         read::group_measurements(rows, Origin::File(file_name), sensors)?,
@@ -135,7 +141,8 @@ pub fn parse_measurements_noted(
 
 /// The columns of a sensor file that the readers do not use (its header alone is read).
 pub fn sensor_file_columns(bytes: &[u8], file_name: &str) -> Result<UnusedColumns> {
-    let t = table::Table::new(bytes, file_name)?;
+    let bytes = table::comma_separated(bytes);
+    let t = table::Table::new(&bytes, file_name)?;
     Ok(unused_columns(
         TableKind::Sensors,
         source::Source::names(&t),

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use super::field::{ALTITUDE, ANGLE, LATITUDE, LONGITUDE, POSITION};
 use super::group::{Grouper, Parts, Row};
 use super::source::{Col, Kind, Origin, Source};
-use super::table::Table;
+use super::table::{Table, comma_separated};
 use crate::error::Result;
 use crate::geodesy::GeoPoint;
 use crate::geometry::Point;
@@ -17,7 +17,7 @@ use crate::trajectory::{Trajectory, TrajectoryPoint};
 /// Parses a sensor file (`id`, `x`, `y`, `sigma_deg`, optional `bias_deg`,
 /// `bias_prior_std_deg`, `bias_prior_mean_deg`).
 pub fn parse_sensors(bytes: &[u8], file_name: &str) -> Result<Vec<Sensor>> {
-    sensors(&mut Table::new(bytes, file_name)?)
+    sensors(&mut Table::new(&comma_separated(bytes), file_name)?)
 }
 
 /// Reads and checks the sensors of any source (see [`parse_sensors`]).
@@ -218,7 +218,11 @@ pub fn parse_measurements_with(
     sensors: &[Sensor],
     options: &ReadOptions,
 ) -> Result<Measurements> {
-    let rows = measurement_rows(&mut Table::new(bytes, file_name)?, sensors, options)?;
+    let rows = measurement_rows(
+        &mut Table::new(&comma_separated(bytes), file_name)?,
+        sensors,
+        options,
+    )?;
     group_measurements(rows, Origin::File(file_name), sensors)
 }
 
@@ -547,7 +551,7 @@ pub(super) fn duplicate(
 /// scans are the times in nanoseconds since the file's earliest time (see
 /// [`parse_trajectory_timed`] for that time axis).
 pub fn parse_trajectory(bytes: &[u8], file_name: &str) -> Result<Trajectory> {
-    trajectory(&mut Table::new(bytes, file_name)?, None).map(|t| t.0)
+    trajectory(&mut Table::new(&comma_separated(bytes), file_name)?, None).map(|t| t.0)
 }
 
 /// [`parse_trajectory`] with the file's time axis (`None` for a `scan` column): a point's
@@ -556,7 +560,7 @@ pub fn parse_trajectory_timed(
     bytes: &[u8],
     file_name: &str,
 ) -> Result<(Trajectory, Option<crate::time::TimeAxis>)> {
-    trajectory(&mut Table::new(bytes, file_name)?, None)
+    trajectory(&mut Table::new(&comma_separated(bytes), file_name)?, None)
 }
 
 /// [`parse_trajectory_timed`] for the field of `sensors`: with geodetic sensors the file
@@ -568,7 +572,10 @@ pub fn parse_trajectory_in(
     sensors: &[Sensor],
 ) -> Result<(Trajectory, Option<crate::time::TimeAxis>)> {
     let frame = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
-    trajectory(&mut Table::new(bytes, file_name)?, Some(frame.as_ref()))
+    trajectory(
+        &mut Table::new(&comma_separated(bytes), file_name)?,
+        Some(frame.as_ref()),
+    )
 }
 
 /// Reads and checks the trajectory of any source (see [`parse_trajectory_timed`]);

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use super::field::ANGLE;
 use super::read::SensorIndex;
 use super::source::{Kind, Source};
-use super::table::Table;
+use super::table::{Table, comma_separated};
 use crate::error::{Error, Result};
 use crate::measurements::{Measurements, UnitKey};
 use crate::sensor::Sensor;
@@ -39,7 +39,8 @@ pub fn parse_measurements(
     file_name: &str,
     sensors: &[Sensor],
 ) -> Result<Measurements> {
-    let mut t = Table::new(bytes, file_name)?;
+    let bytes = comma_separated(bytes);
+    let mut t = Table::new(&bytes, file_name)?;
     let scan = t.column("scan", Kind::Integer)?;
     let sensor = t.column("sensor", Kind::Text)?;
     let azimuth = t.column("azimuth_deg", Kind::Number)?;

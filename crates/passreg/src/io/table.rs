@@ -53,6 +53,39 @@ pub(crate) struct Table<'a> {
     in_scratch: bool,
 }
 
+/// The text of a file separated by `;` or by tabs as the lexer reads it, comma-separated:
+/// when the header (the first line that is neither blank nor a comment) has no comma but
+/// a `;` (else a tab), that separator becomes `,` and every comma a decimal point (the
+/// decimal comma that goes with `;` in many locales). Byte for byte, so lines and fields
+/// keep their numbers in the messages; any other text is returned as it is.
+pub(crate) fn comma_separated(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
+    let header = bytes
+        .split(|&b| b == b'\n')
+        .map(|l| l.trim_ascii())
+        .find(|l| !l.is_empty() && !l.starts_with(b"#"))
+        .unwrap_or_default();
+    let separator = if header.contains(&b',') {
+        None
+    } else if header.contains(&b';') {
+        Some(b';')
+    } else if header.contains(&b'\t') {
+        Some(b'\t')
+    } else {
+        None
+    };
+    match separator {
+        None => std::borrow::Cow::Borrowed(bytes),
+        Some(d) => bytes
+            .iter()
+            .map(|&b| match b {
+                b',' => b'.',
+                b if b == d => b',',
+                b => b,
+            })
+            .collect(),
+    }
+}
+
 /// Physical line (1-based) of byte `offset` in `bytes`.
 fn line_of(bytes: &[u8], offset: usize) -> u64 {
     bytes[..offset].iter().filter(|&&b| b == b'\n').count() as u64 + 1
@@ -522,6 +555,20 @@ mod tests {
                 "{text:?}"
             );
         }
+    }
+
+    #[test]
+    fn semicolons_and_tabs_become_commas() {
+        let semi = comma_separated(b"# note, with a comma\nscan;azimuth_deg\n1;-39,5\n");
+        assert_eq!(&*semi, b"# note. with a comma\nscan,azimuth_deg\n1,-39.5\n");
+        let tab = comma_separated(b"scan\tazimuth_deg\n1\t2.5\n");
+        assert_eq!(&*tab, b"scan,azimuth_deg\n1,2.5\n");
+        // A comma-separated header leaves the text as it is, `;` in a field too.
+        let comma = b"id,note\nA,x;y\n";
+        assert!(matches!(
+            comma_separated(comma),
+            std::borrow::Cow::Borrowed(_)
+        ));
     }
 
     #[test]

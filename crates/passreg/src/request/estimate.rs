@@ -33,7 +33,7 @@ use super::motion::MotionOptions;
 use crate::magnetic::DeclinationSummary;
 use crate::warning::Warning;
 
-use super::notice::{Notice, NoticeKind, RequestError, warnings};
+use super::notice::{Notice, NoticeKind, RequestError, spelled, warnings};
 use super::option::{OptionId, Spelling};
 
 /// The estimator options as given (`None` / `false`: not given).
@@ -421,7 +421,13 @@ impl Outcome {
     /// the conventions' hints.
     pub fn warnings(&self, s: Spelling) -> Vec<Warning> {
         let mut w = warnings(&self.notices, s);
-        w.extend(self.analysis.diagnostics.warnings.iter().cloned());
+        w.extend(
+            self.analysis
+                .diagnostics
+                .warnings
+                .iter()
+                .map(|x| spelled(x, s)),
+        );
         w.extend(self.hints.iter().map(|h| h.warning(s)));
         w
     }

@@ -31,5 +31,5 @@ pub use conventions::ConventionOptions;
 pub use estimate::{EstimateRequest, EstimatorOptions, Outcome, ResolvedEstimate};
 pub use montecarlo::{Experiment, MonteCarloRequest};
 pub use motion::MotionOptions;
-pub use notice::{Notice, NoticeKind, RequestError, describe};
+pub use notice::{Notice, NoticeKind, RequestError, describe, spelled};
 pub use option::{OptionId, Spelling};

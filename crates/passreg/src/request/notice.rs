@@ -151,6 +151,23 @@ pub fn warnings(notices: &[Notice], s: Spelling) -> Vec<Warning> {
     notices.iter().map(|n| n.warning(s)).collect()
 }
 
+/// An analysis's warning with the option that helps, as `s` spells it: the χ² warning
+/// names the noise estimate (`--estimate-sigma`, Python's `estimate_sigma`); every other
+/// warning as it is.
+pub fn spelled(w: &Warning, s: Spelling) -> Warning {
+    match w.code() {
+        WarningCode::Chi2High => Warning::new(
+            w.code(),
+            format!(
+                "{} ({} estimates each sensor's noise from the residuals)",
+                w.message(),
+                s.option(OptionId::EstimateSigma)
+            ),
+        ),
+        _ => w.clone(),
+    }
+}
+
 /// A request the command refuses: options that cannot go together (the command line's
 /// usage errors, exit status 2; Python's `InputError`), or an error of the library.
 #[derive(Debug)]

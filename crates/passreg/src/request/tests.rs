@@ -407,3 +407,21 @@ fn the_policy_follows_the_capabilities_of_the_description() {
     assert_eq!(OptionId::ScanPeriod.used_by(), Some(vec![Method::Ml]));
     assert_eq!(OptionId::MaxIterations.used_by(), None);
 }
+
+/// The χ² warning names the noise estimate as each front end spells it (issue 21); other
+/// warnings stay as they are.
+#[test]
+fn chi2_warning_names_the_option_of_each_front_end() {
+    use crate::warning::{Warning, WarningCode};
+    let w = Warning::new(WarningCode::Chi2High, "too large");
+    assert_eq!(
+        spelled(&w, Spelling::Flag).message(),
+        "too large (--estimate-sigma estimates each sensor's noise from the residuals)"
+    );
+    assert_eq!(
+        spelled(&w, Spelling::Keyword).message(),
+        "too large (estimate_sigma estimates each sensor's noise from the residuals)"
+    );
+    let other = Warning::new(WarningCode::LargeStd, "large");
+    assert_eq!(spelled(&other, Spelling::Keyword), other);
+}

@@ -203,13 +203,21 @@ fn write_fit(out: &mut String, d: &Diagnostics) {
         d.condition_number
             .map_or_else(|| "-".into(), |c| format!("{c:.3}")),
     );
-    let _ = writeln!(
+    // With the noise estimate: each sensor's degrees of freedom and the normalised rms a
+    // correct sigma_deg gives, √(dof / measurements), so that normalized_rms reads against
+    // it as sigma_deg_estimated reads against sigma_deg.
+    let noise = d.per_sensor.iter().any(|s| s.residual_dof.is_some());
+    let _ = write!(
         out,
         "{:<12} {:>12} {:>14} {:>14}",
         "residuals", "measurements", "rms_deg", "normalized_rms"
     );
+    if noise {
+        let _ = write!(out, " {:>13} {:>12}", "expected_nrms", "residual_dof");
+    }
+    out.push('\n');
     for s in &d.per_sensor {
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{:<12} {:>12} {:>14} {:>14}",
             s.id,
@@ -217,8 +225,30 @@ fn write_fit(out: &mut String, d: &Diagnostics) {
             number(s.residual_rms_deg, 4),
             number(s.normalized_rms, 3)
         );
+        if noise {
+            let expected = s
+                .residual_dof
+                .filter(|_| s.measurements_used > 0)
+                .map(|f| (f.max(0.0) / s.measurements_used as f64).sqrt());
+            let _ = write!(
+                out,
+                " {:>13} {:>12}",
+                number(expected, 3),
+                number(s.residual_dof, 2)
+            );
+        }
+        out.push('\n');
+    }
+    if noise {
+        out.push_str(NOISE_LEGEND);
     }
 }
+
+/// The legend of the residuals table with the noise estimate.
+const NOISE_LEGEND: &str = "legend: normalized_rms = rms_deg / sigma_deg of the sensor file; the \
+fit absorbs part of the noise, so with a correct sigma_deg it is about expected_nrms = \
+√(residual_dof / measurements), not 1; sigma_deg_estimated = rms_deg · √(measurements / \
+residual_dof), degrees: sigma_deg_estimated / sigma_deg = normalized_rms / expected_nrms\n";
 
 /// Outliers, what was dropped, units next to a sensor, warnings.
 fn write_findings(out: &mut String, d: &Diagnostics) {
@@ -241,14 +271,22 @@ fn write_findings(out: &mut String, d: &Diagnostics) {
         outliers.len(),
         summarised(&outliers)
     );
-    if d.dropped.units == 0 {
+    // A robust estimate may leave out single bearings of units it used: no unit, but
+    // measurements dropped.
+    if d.dropped.units == 0 && d.dropped.measurements == 0 {
         let _ = writeln!(out, "dropped: none");
     } else {
         let parts: Vec<String> = d
             .dropped
             .details
             .iter()
-            .map(|g| format!("{} {} ({} measurements)", g.units, g.reason, g.measurements))
+            .map(|g| {
+                if g.units == 0 {
+                    format!("{} ({} measurements)", g.reason, g.measurements)
+                } else {
+                    format!("{} {} ({} measurements)", g.units, g.reason, g.measurements)
+                }
+            })
             .collect();
         let _ = writeln!(
             out,

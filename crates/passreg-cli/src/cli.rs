@@ -494,6 +494,27 @@ pub struct PlotArgs {
     /// Method of the estimate made without --estimate.
     #[arg(long, value_enum, ignore_case = true, default_value_t = MethodArg::ML)]
     pub method: MethodArg,
+    /// The primary pair of MLR / modified MLR as two sensor ids, e.g. `A,B`.
+    #[arg(long, value_delimiter = ',', value_name = "A,B")]
+    pub primary: Option<Vec<String>>,
+    /// Motion options of the estimate made without --estimate (as `estimate`'s): the scene
+    /// then shows the smoothed tracks with their 1σ bands.
+    #[command(flatten)]
+    pub motion: MotionArgs,
+    /// Without a motion model: rows of one target within S seconds of a unit's first row
+    /// form that unit (a `time` column) [default: equal times only]
+    #[arg(long, value_name = "S")]
+    pub time_tolerance: Option<f64>,
+    /// Targets with known positions (as `estimate`'s): used by the estimate and marked in
+    /// the scene
+    #[arg(long, value_name = "FILE.csv")]
+    pub known_tracks: Option<PathBuf>,
+    /// Outlier-resistant estimation (as `estimate`'s); what it left out is marked.
+    #[arg(long)]
+    pub robust: bool,
+    /// Exact ML: a Gaussian prior N(0, S²) on every bias, degrees (as `estimate`'s).
+    #[arg(long, value_name = "S")]
+    pub bias_prior_std_deg: Option<f64>,
     /// Directory that receives scene, residuals and residual_histogram (PNG and SVG).
     #[arg(long, value_name = "DIR", value_parser = output_dir)]
     pub output_dir: PathBuf,

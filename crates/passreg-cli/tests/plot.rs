@@ -168,3 +168,134 @@ fn reads_reports_written_before_the_report_types_were_deserialisable() {
     let svg = std::fs::read_to_string(dir.path().join("mmlr.json/scene.svg")).unwrap();
     assert!(svg.contains("modified MLR"), "the method is read");
 }
+
+/// `passreg plot` of `scenarios/async_four.toml` (timestamped rows, four targets) with
+/// `args`: (exit code, standard output, standard error) and the output directory.
+fn plot_async(dir: &std::path::Path, args: &[&str]) -> (i32, String, String, std::path::PathBuf) {
+    let data = dir.join("data");
+    passreg()
+        .args([
+            "simulate",
+            "--scenario",
+            &util::scenario_file("async_four.toml"),
+        ])
+        .arg("--output-dir")
+        .arg(&data)
+        .assert()
+        .success();
+    let out = dir.join("figures");
+    let o = passreg()
+        .args(["plot", "--sensors"])
+        .arg(data.join("sensors.csv"))
+        .arg("--measurements")
+        .arg(data.join("measurements.csv"))
+        .arg("--output-dir")
+        .arg(&out)
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
+}
+
+/// Issue 21, Deliver 2: timestamped data with a motion model: the tracks with their 1σ
+/// bands, each target in its own colour, the residuals over time, the histogram.
+#[test]
+fn plots_timestamped_data_with_a_motion_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err, out) = plot_async(dir.path(), &["--motion", "cv"]);
+    assert_eq!(code, 0, "{err}");
+    assert_figure(&out.join("scene.png"), (1000, 1000), "track T1: 1σ band");
+    let svg = std::fs::read_to_string(out.join("scene.svg")).unwrap();
+    for t in ["T1", "T2", "T3", "T4"] {
+        assert!(svg.contains(&format!("track {t} (motion model)")), "{t}");
+    }
+    // Four targets, four colours of the palette (blue, green, purple, red).
+    for colour in ["#0072B2", "#009E73", "#CC79A7", "#D55E00"] {
+        assert!(
+            svg.to_uppercase().contains(colour),
+            "{colour} missing from the scene"
+        );
+    }
+    // Raw positions do not exist (one bearing per time): no empty legend entry for them.
+    assert!(!svg.contains("before registration"));
+    assert_figure(
+        &out.join("residuals.png"),
+        (1500, 600),
+        "time since the first row (s)",
+    );
+    assert_figure(
+        &out.join("residual_histogram.png"),
+        (1000, 700),
+        "variance dof / measurements",
+    );
+}
+
+/// An empty figure is an error: timestamped rows with the biases of a given estimate form
+/// units of one bearing each, nothing to draw; exit status 2 with the remedy named.
+#[test]
+fn an_empty_figure_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err, _) = plot_async(dir.path(), &["--motion", "cv"]);
+    assert_eq!(code, 0, "{err}");
+    let data = dir.path().join("data");
+    let est = dir.path().join("est.json");
+    passreg()
+        .args(["estimate", "--motion", "cv", "--format", "json", "--output"])
+        .arg(&est)
+        .arg("--sensors")
+        .arg(data.join("sensors.csv"))
+        .arg("--measurements")
+        .arg(data.join("measurements.csv"))
+        .assert()
+        .success();
+    let out = dir.path().join("empty");
+    let a = passreg()
+        .args(["plot", "--sensors"])
+        .arg(data.join("sensors.csv"))
+        .arg("--measurements")
+        .arg(data.join("measurements.csv"))
+        .arg("--estimate")
+        .arg(&est)
+        .arg("--output-dir")
+        .arg(&out)
+        .assert()
+        .code(2);
+    let err = stderr_of(&a);
+    assert!(err.contains("would be empty"), "{err}");
+    assert!(err.contains("--motion"), "{err}");
+    assert!(!out.join("scene.png").exists());
+}
+
+/// Known tracks are marked in the scene; `--robust` and `--time-tolerance` are taken.
+#[test]
+fn plot_takes_known_tracks_robust_and_time_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err, _) = plot_async(dir.path(), &["--time-tolerance", "0.5", "--robust"]);
+    assert_eq!(code, 0, "{err}");
+    let data = dir.path().join("data");
+    let truth = std::fs::read_to_string(data.join("trajectory.csv")).unwrap();
+    let mut known = String::from("target,time,x,y\n");
+    for l in truth.lines().skip(1).filter(|l| l.ends_with(",T1")) {
+        let c: Vec<&str> = l.split(',').collect();
+        known.push_str(&format!("T1,{},{},{}\n", c[0], c[1], c[2]));
+    }
+    let known = write(dir.path(), "known.csv", known);
+    let out = dir.path().join("known");
+    passreg()
+        .args(["plot", "--motion", "cv", "--sensors"])
+        .arg(data.join("sensors.csv"))
+        .arg("--measurements")
+        .arg(data.join("measurements.csv"))
+        .arg("--known-tracks")
+        .arg(&known)
+        .arg("--output-dir")
+        .arg(&out)
+        .assert()
+        .success();
+    assert_figure(&out.join("scene.png"), (1000, 1000), "known track");
+}

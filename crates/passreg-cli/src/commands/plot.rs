@@ -18,7 +18,8 @@ use nalgebra::{DMatrix, DVector};
 use passreg::diagnostics::{Analysis, DiagnosticsOptions, analyse, chi_square_p_value};
 use passreg::fit::refit_positions;
 use passreg::report::ReportedBiases;
-use passreg::request::{EstimateRequest, Notice, NoticeKind, OptionId, spelled};
+use passreg::report::tables::{TrackRow, track_rows};
+use passreg::request::{EstimateRequest, EstimatorOptions, Notice, NoticeKind, OptionId};
 use passreg::{Estimate, Measurements, Method, MethodDetails, Sensor, Termination};
 
 use super::estimate::read_inputs_with;
@@ -27,7 +28,8 @@ use crate::output::{Ui, UsageError, emit, input_name, read_input};
 use crate::plots::histogram::{HistogramFigure, bin, plot_histogram};
 use crate::plots::panels::{Panel, PanelFigure, Reference, plot_panels};
 use crate::plots::scene::{SceneFigure, SensorMark, plot_scene};
-use crate::plots::{FigureFiles, Marker, Series, Xy, palette};
+use crate::plots::{FigureFiles, Marker, Rgb, Series, Xy, palette};
+use crate::request::motion_options;
 use crate::request::{SPELLING, convention_options, given, refused};
 
 /// The estimate of a JSON report ([`ReportedBiases`]): its biases (and covariance, when
@@ -110,20 +112,76 @@ fn load_estimate(
     })
 }
 
-/// Positions of every unit per target in unit order, a `NaN` point between targets (a
-/// break in a line).
-fn per_target(measurements: &Measurements, at: impl Fn(usize) -> Option<Xy>) -> Vec<Xy> {
-    let keys = measurements.unit_keys();
+/// The colour of target `k` in the scene (the palette's colours that are not the
+/// scene's own: orange for the raw positions, grey and black for marks).
+fn target_color(k: usize) -> Rgb {
+    const COLORS: [Rgb; 5] = [
+        palette::BLUE,
+        palette::GREEN,
+        palette::PURPLE,
+        palette::RED,
+        palette::SKY,
+    ];
+    COLORS[k % COLORS.len()]
+}
+
+/// A target's name in a legend (`""` is the single unnamed target).
+fn target_name(t: &str) -> String {
+    if t.is_empty() {
+        String::new()
+    } else {
+        format!(" {t}")
+    }
+}
+
+/// The series of a motion estimate's tracks, per target in its colour: the track and the
+/// edges of its 1σ band (the position's standard deviation across the direction of motion).
+fn track_series(tracks: &[TrackRow], targets: &[String]) -> Vec<Series> {
     let mut out = Vec::new();
-    for u in 0..measurements.n_units() {
-        if u > 0 && keys[u].target != keys[u - 1].target {
-            out.push((f64::NAN, f64::NAN));
+    for (k, t) in targets.iter().enumerate() {
+        let rows: Vec<&TrackRow> = tracks.iter().filter(|r| &r.target == t).collect();
+        if rows.is_empty() {
+            continue;
         }
-        if let Some(p) = at(u) {
-            out.push(p);
+        let line: Vec<Xy> = rows.iter().map(|r| (r.x, r.y)).collect();
+        let mut band = Vec::with_capacity(2 * rows.len() + 1);
+        for side in [1.0, -1.0] {
+            for r in &rows {
+                let v = r.vx.hypot(r.vy);
+                // The unit normal to the velocity (x's axis when the target stands still).
+                let (nx, ny) = if v > 0.0 {
+                    (-r.vy / v, r.vx / v)
+                } else {
+                    (1.0, 0.0)
+                };
+                let s = (nx * nx * r.std_x * r.std_x + ny * ny * r.std_y * r.std_y).sqrt();
+                band.push((r.x + side * s * nx, r.y + side * s * ny));
+            }
+            band.push((f64::NAN, f64::NAN));
         }
+        let name = target_name(t);
+        out.push(Series::line(
+            format!("track{name} (motion model)"),
+            line,
+            target_color(k),
+            false,
+        ));
+        out.push(Series::line(
+            format!("track{name}: 1σ band"),
+            band,
+            target_color(k),
+            true,
+        ));
     }
     out
+}
+
+/// What the scene draws besides the sensors and the positions of the units.
+struct SceneExtras<'a> {
+    /// A motion estimate's smoothed tracks.
+    tracks: &'a [TrackRow],
+    /// Known tracks' points (the targets of `--known-tracks`).
+    known: Vec<(String, Xy)>,
 }
 
 fn scene(
@@ -131,13 +189,66 @@ fn scene(
     measurements: &Measurements,
     estimate: &Estimate,
     analysis: &Analysis,
+    extras: &SceneExtras<'_>,
     stem: &Path,
 ) -> anyhow::Result<FigureFiles> {
     let raw = refit_positions(sensors, measurements, &vec![0.0; sensors.len()], None, None);
     let xy = |p: passreg::Point| (p.x, p.y);
     let before: Vec<Xy> = raw.iter().flatten().map(|f| xy(f.position)).collect();
     let after_at = |u: usize| analysis.units[u].fit.map(|f| xy(f.position));
-    let after: Vec<Xy> = (0..measurements.n_units()).filter_map(after_at).collect();
+    let keys = measurements.unit_keys();
+    let targets = measurements.targets();
+    let mut series = vec![Series::markers(
+        "before registration (raw bearings)",
+        before,
+        palette::ORANGE,
+        Marker::Cross,
+    )];
+    // Per target, in its colour: the registered positions joined, then its track.
+    for (k, t) in targets.iter().enumerate() {
+        let of_target = |u: &usize| measurements.target_label(keys[*u]) == t;
+        let after: Vec<Xy> = (0..measurements.n_units())
+            .filter(of_target)
+            .filter_map(after_at)
+            .collect();
+        if after.is_empty() {
+            continue;
+        }
+        let name = target_name(t);
+        series.push(Series::line(
+            format!("registered track{name}"),
+            after.clone(),
+            target_color(k),
+            false,
+        ));
+        series.push(Series::markers(
+            format!("after registration{name} (bearings minus the estimated biases)"),
+            after,
+            target_color(k),
+            Marker::Dot,
+        ));
+    }
+    series.extend(track_series(extras.tracks, targets));
+    if !extras.known.is_empty() {
+        series.push(Series::markers(
+            "known track (--known-tracks)",
+            extras.known.iter().map(|(_, p)| *p).collect(),
+            palette::BLACK,
+            Marker::Triangle,
+        ));
+    }
+    let drawn: usize = series[1..].iter().map(|s| s.points.len()).sum();
+    // A series without a point would only be a legend entry.
+    series.retain(|s| !s.points.is_empty());
+    if drawn == 0 {
+        return Err(UsageError(
+            "the scene would be empty: no unit has a registered position (timestamped rows \
+             form units of one time each: give --time-tolerance, or a motion model with \
+             --motion)"
+                .into(),
+        )
+        .into());
+    }
     let fig = SceneFigure {
         title: format!(
             "Sensors and positions before and after registration ({})",
@@ -151,26 +262,7 @@ fn scene(
             })
             .collect(),
         baselines: vec![],
-        series: vec![
-            Series::markers(
-                "before registration (raw bearings)",
-                before,
-                palette::ORANGE,
-                Marker::Cross,
-            ),
-            Series::line(
-                "registered track",
-                per_target(measurements, after_at),
-                palette::SKY,
-                false,
-            ),
-            Series::markers(
-                "after registration (bearings minus the estimated biases)",
-                after,
-                palette::BLUE,
-                Marker::Dot,
-            ),
-        ],
+        series,
         annotations: vec![],
         length_unit: None,
     };
@@ -213,6 +305,15 @@ fn residuals(
                 points[i as usize].0.push(p);
             }
         }
+    }
+    if points.iter().all(|(i, o)| i.is_empty() && o.is_empty()) {
+        return Err(UsageError(
+            "the residuals would be empty: no measurement has a residual (timestamped rows \
+             form units of one time each: give --time-tolerance, or a motion model with \
+             --motion)"
+                .into(),
+        )
+        .into());
     }
     let panels = sensors
         .iter()
@@ -289,6 +390,9 @@ fn histogram(
         .ceil()
         .max(5.0);
     let width = 0.25;
+    if z.is_empty() {
+        return Err(UsageError("the histogram would be empty: no measurement used".into()).into());
+    }
     let (bins, outside) = bin(&z, -half, half, width);
     // The expected counts: a used measurement's r/σ is N(0, 1 − h) with h its leverage, so
     // the histogram follows the mixture of those normals (the spreads grouped in 200
@@ -299,6 +403,13 @@ fn histogram(
             let s = (1.0 - h).max(0.0).sqrt();
             classes[(s * 200.0).round() as usize] += 1.0;
         }
+    }
+    // Without leverages (a motion model): every r/σ with the fit's mean variance,
+    // dof / measurements used.
+    let d = &analysis.diagnostics;
+    if leverage.is_empty() && !z.is_empty() {
+        let s = (d.dof.max(0) as f64 / z.len() as f64).sqrt().min(1.0);
+        classes[(s * 200.0).round() as usize] += z.len() as f64;
     }
     // Φ(x) = 1 − ½ P(χ²₁ > x²) = 1 − ½ Q(½, x²/2) for x ≥ 0.
     let phi = |x: f64| {
@@ -328,7 +439,11 @@ fn histogram(
         bar_label: format!("{} measurements used", z.len()),
         bar_color: palette::SKY,
         curves: vec![Series::line_markers(
-            "expected count per bin (each r/σ normal with variance 1 − leverage)",
+            if leverage.is_empty() {
+                "expected count per bin (each r/σ normal with variance dof / measurements)"
+            } else {
+                "expected count per bin (each r/σ normal with variance 1 − leverage)"
+            },
             curve,
             palette::BLACK,
             Marker::Dot,
@@ -345,20 +460,59 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
         [
             ("--sensors", Some(args.sensors.as_path())),
             ("--measurements", Some(args.measurements.as_path())),
+            ("--known-tracks", args.known_tracks.as_deref()),
+            ("--estimate", args.estimate.as_deref()),
         ],
     )?;
+    let motion = motion_options(&args.motion);
+    let moving = motion.motion.is_some() || args.known_tracks.is_some();
     let request = EstimateRequest {
-        estimate_sigma: true,
+        options: EstimatorOptions {
+            primary: args.primary.clone(),
+            robust: args.robust,
+            motion,
+            bias_prior_std_deg: args.bias_prior_std_deg,
+            ..Default::default()
+        },
+        time_tolerance: args.time_tolerance,
+        known_tracks: args.known_tracks.is_some(),
+        tracks: moving,
+        // The histogram's expected counts need the leverages, which a motion model has not.
+        estimate_sigma: !moving,
         conventions: convention_options(&args.conventions),
         ..EstimateRequest::new(args.method.into())
     };
     let plan = request.plan().map_err(refused)?;
     let (sensors, measurements, read) =
         read_inputs_with(&args.sensors, &args.measurements, &plan.read_options, ui)?;
-    if args.estimate.is_some() && given(matches, "method") {
-        let notice = Notice::new(OptionId::Method, NoticeKind::NotWith(OptionId::Estimate));
-        ui.warn(&notice.message(SPELLING));
+    let known = match &args.known_tracks {
+        Some(p) => Some(passreg::io::parse_known_tracks(
+            &read_input(p)?,
+            &input_name(p),
+        )?),
+        None => None,
+    };
+    if args.estimate.is_some() {
+        // The options of the estimate made here do not apply to a given one.
+        for (id, option) in [
+            ("method", OptionId::Method),
+            ("primary", OptionId::Primary),
+            ("motion", OptionId::Motion),
+            ("time_tolerance", OptionId::TimeTolerance),
+            ("known_tracks", OptionId::KnownTracks),
+            ("robust", OptionId::Robust),
+            ("bias_prior_std_deg", OptionId::BiasPriorStdDeg),
+        ] {
+            if given(matches, id) {
+                let notice = Notice::new(option, NoticeKind::NotWith(OptionId::Estimate));
+                ui.warn(&notice.message(SPELLING));
+            }
+        }
     }
+    let known_points: Vec<(String, Xy)> = known
+        .iter()
+        .flat_map(|k| k.points.iter().map(|p| (p.target.clone(), (p.x, p.y))))
+        .collect();
     let (estimate, analysis) = match &args.estimate {
         Some(p) => {
             let est = load_estimate(p, &sensors, &measurements)?;
@@ -366,18 +520,13 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
                 estimate_sigma: true,
                 ..Default::default()
             };
-            let mut a = analyse(&sensors, &measurements, &est, &options);
-            a.diagnostics.warnings = a
-                .diagnostics
-                .warnings
-                .iter()
-                .map(|w| spelled(w, SPELLING))
-                .collect();
+            // The noise is estimated here: the χ² warning names no option.
+            let a = analyse(&sensors, &measurements, &est, &options);
             (est, a)
         }
         None => {
             let out = plan
-                .resolve(&sensors, &measurements, None)
+                .resolve(&sensors, &measurements, known)
                 .map_err(refused)?
                 .noting(read)
                 .run(&sensors, &measurements, 0.0)?;
@@ -386,6 +535,15 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             analysis.diagnostics.warnings = warnings;
             (out.covered.estimate, analysis)
         }
+    };
+    let tracks = track_rows(&measurements, &estimate);
+    let extras = SceneExtras {
+        tracks: &tracks,
+        known: if args.estimate.is_some() {
+            Vec::new()
+        } else {
+            known_points
+        },
     };
     let dir = &args.output_dir;
     std::fs::create_dir_all(dir)
@@ -396,6 +554,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             &measurements,
             &estimate,
             &analysis,
+            &extras,
             &dir.join("scene"),
         )
         .context("drawing the scene")?,

@@ -291,7 +291,7 @@ fn warnings(
             format!(
                 "the residuals are larger than the noise in the sensor file and the motion model \
              explain (χ² = {cost:.1} for {dof} degrees of freedom, {p}): outliers, a wrong \
-             sigma_deg, a manoeuvring target (motion {}; with ncv a larger process-noise), or \
+             sigma_deg, a manoeuvring target (motion {}; with ncv a larger process noise), or \
              clock offsets",
                 md.motion.name()
             ),

@@ -420,13 +420,17 @@ impl Outcome {
     /// Every warning: the notices spelled as `s` spells them, then the analysis's, then
     /// the conventions' hints.
     pub fn warnings(&self, s: Spelling) -> Vec<Warning> {
+        let m = &self.settings.motion;
+        let motion = m.motion != Motion::None || m.known_tracks.is_some();
+        // The noise estimate is suggested where it applies and was not asked for.
+        let suggest = !motion && self.analysis.sigma_rad_estimated.is_none();
         let mut w = warnings(&self.notices, s);
         w.extend(
             self.analysis
                 .diagnostics
                 .warnings
                 .iter()
-                .map(|x| spelled(x, s)),
+                .map(|x| spelled(x, s, suggest)),
         );
         w.extend(self.hints.iter().map(|h| h.warning(s)));
         w

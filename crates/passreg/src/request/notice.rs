@@ -151,12 +151,13 @@ pub fn warnings(notices: &[Notice], s: Spelling) -> Vec<Warning> {
     notices.iter().map(|n| n.warning(s)).collect()
 }
 
-/// An analysis's warning with the option that helps, as `s` spells it: the χ² warning
+/// An analysis's warning with the option that helps, as `s` spells it: when `suggest` (the
+/// noise estimate applies, without a motion model, and was not asked for) the χ² warning
 /// names the noise estimate (`--estimate-sigma`, Python's `estimate_sigma`); every other
 /// warning as it is.
-pub fn spelled(w: &Warning, s: Spelling) -> Warning {
+pub fn spelled(w: &Warning, s: Spelling, suggest: bool) -> Warning {
     match w.code() {
-        WarningCode::Chi2High => Warning::new(
+        WarningCode::Chi2High if suggest => Warning::new(
             w.code(),
             format!(
                 "{} ({} estimates each sensor's noise from the residuals)",

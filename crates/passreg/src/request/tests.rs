@@ -415,13 +415,15 @@ fn chi2_warning_names_the_option_of_each_front_end() {
     use crate::warning::{Warning, WarningCode};
     let w = Warning::new(WarningCode::Chi2High, "too large");
     assert_eq!(
-        spelled(&w, Spelling::Flag).message(),
+        spelled(&w, Spelling::Flag, true).message(),
         "too large (--estimate-sigma estimates each sensor's noise from the residuals)"
     );
     assert_eq!(
-        spelled(&w, Spelling::Keyword).message(),
+        spelled(&w, Spelling::Keyword, true).message(),
         "too large (estimate_sigma estimates each sensor's noise from the residuals)"
     );
+    // With a motion model (or with the noise estimate made) it is not named.
+    assert_eq!(spelled(&w, Spelling::Flag, false), w);
     let other = Warning::new(WarningCode::LargeStd, "large");
-    assert_eq!(spelled(&other, Spelling::Keyword), other);
+    assert_eq!(spelled(&other, Spelling::Keyword, true), other);
 }

@@ -114,3 +114,43 @@ def test_the_example_takes_files(data, tmp_path):
     finally:
         sys.path.remove(str(EXAMPLES))
     assert path == out and out.stat().st_size > 20_000
+
+
+def test_the_example_takes_timestamped_files(cli, tmp_path):
+    """Issue 21: timestamped files (a `time` column, four targets) are estimated with a
+    motion model and drawn over time; without a trajectory the errors are passreg's
+    residuals against the registered positions, so they stay within a few degrees (the
+    raw bearings wrapped about ±180° before)."""
+    root = Path(__file__).resolve().parents[2]
+    d = tmp_path / "async"
+    cli.run("simulate", "--scenario", root / "scenarios" / "async_four.toml", "--output-dir", d)
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        import register_csv
+
+        for trajectory in ([], ["--trajectory", str(d / "trajectory.csv")]):
+            out = tmp_path / f"r{len(trajectory)}.png"
+            import matplotlib.pyplot as plt
+
+            seen = []
+            original = plt.Figure.savefig
+
+            def keep(fig, *a, **k):
+                seen.extend(ax.get_ylim() for ax in fig.axes)
+                return original(fig, *a, **k)
+
+            plt.Figure.savefig = keep
+            try:
+                with pytest.warns(passreg.PassregWarning):
+                    path = register_csv.main([
+                        "--sensors", str(d / "sensors.csv"),
+                        "--measurements", str(d / "measurements.csv"),
+                        *trajectory, "--output", str(out),
+                    ])
+            finally:
+                plt.Figure.savefig = original
+            assert path == out and out.stat().st_size > 20_000
+            assert len(seen) == 4
+            assert all(-20 < lo and hi < 20 for lo, hi in seen), seen
+    finally:
+        sys.path.remove(str(EXAMPLES))

@@ -266,8 +266,11 @@ fn an_empty_figure_is_an_error() {
         .assert()
         .code(2);
     let err = stderr_of(&a);
-    assert!(err.contains("would be empty"), "{err}");
-    assert!(err.contains("--motion"), "{err}");
+    assert!(err.contains("the scene would be empty"), "{err}");
+    assert!(
+        err.contains("plot without --estimate, with --motion or --time-tolerance"),
+        "{err}"
+    );
     assert!(!out.join("scene.png").exists());
 }
 

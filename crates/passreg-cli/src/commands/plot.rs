@@ -176,8 +176,26 @@ fn track_series(tracks: &[TrackRow], targets: &[String]) -> Vec<Series> {
     out
 }
 
+/// The error of a figure with nothing to draw (`why`), with the remedy: timestamped rows
+/// form units of one time each, which a tolerance or a motion model (of the estimate made
+/// here, so without `--estimate`, `from_report`) ties together.
+fn nothing_to_draw(figure: &str, why: &str, from_report: bool) -> anyhow::Error {
+    let remedy = if from_report {
+        "plot without --estimate, with --motion or --time-tolerance for the estimate it makes"
+    } else {
+        "give --time-tolerance, or a motion model with --motion"
+    };
+    UsageError(format!(
+        "{figure} would be empty: {why} (timestamped rows form units of one time each: \
+         {remedy})"
+    ))
+    .into()
+}
+
 /// What the scene draws besides the sensors and the positions of the units.
 struct SceneExtras<'a> {
+    /// Whether the biases come from `--estimate`.
+    from_report: bool,
     /// A motion estimate's smoothed tracks.
     tracks: &'a [TrackRow],
     /// Known tracks' points (the targets of `--known-tracks`).
@@ -241,13 +259,11 @@ fn scene(
     // A series without a point would only be a legend entry.
     series.retain(|s| !s.points.is_empty());
     if drawn == 0 {
-        return Err(UsageError(
-            "the scene would be empty: no unit has a registered position (timestamped rows \
-             form units of one time each: give --time-tolerance, or a motion model with \
-             --motion)"
-                .into(),
-        )
-        .into());
+        return Err(nothing_to_draw(
+            "the scene",
+            "no unit has a registered position",
+            extras.from_report,
+        ));
     }
     let fig = SceneFigure {
         title: format!(
@@ -274,6 +290,7 @@ fn residuals(
     measurements: &Measurements,
     estimate: &Estimate,
     analysis: &Analysis,
+    from_report: bool,
     stem: &Path,
 ) -> anyhow::Result<FigureFiles> {
     let threshold = analysis.diagnostics.outlier_threshold;
@@ -307,13 +324,11 @@ fn residuals(
         }
     }
     if points.iter().all(|(i, o)| i.is_empty() && o.is_empty()) {
-        return Err(UsageError(
-            "the residuals would be empty: no measurement has a residual (timestamped rows \
-             form units of one time each: give --time-tolerance, or a motion model with \
-             --motion)"
-                .into(),
-        )
-        .into());
+        return Err(nothing_to_draw(
+            "the residuals",
+            "no measurement has a residual",
+            from_report,
+        ));
     }
     let panels = sensors
         .iter()
@@ -538,6 +553,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
     };
     let tracks = track_rows(&measurements, &estimate);
     let extras = SceneExtras {
+        from_report: args.estimate.is_some(),
         tracks: &tracks,
         known: if args.estimate.is_some() {
             Vec::new()
@@ -563,6 +579,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             &measurements,
             &estimate,
             &analysis,
+            args.estimate.is_some(),
             &dir.join("residuals"),
         )
         .context("drawing the residuals")?,

@@ -261,11 +261,21 @@ fn an_empty_figure_is_an_error() {
         .arg(data.join("measurements.csv"))
         .arg("--estimate")
         .arg(&est)
+        .args(["--motion", "cv", "--robust"])
         .arg("--output-dir")
         .arg(&out)
         .assert()
         .code(2);
     let err = stderr_of(&a);
+    // The options of the estimate plot would make do not apply to a given one.
+    for flag in ["--motion", "--robust"] {
+        assert!(
+            err.contains(&format!(
+                "{flag} does not apply with --estimate (the report's biases are used); ignored"
+            )),
+            "{err}"
+        );
+    }
     assert!(err.contains("the scene would be empty"), "{err}");
     assert!(
         err.contains("plot without --estimate, with --motion or --time-tolerance"),

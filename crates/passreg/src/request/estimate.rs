@@ -33,7 +33,7 @@ use super::motion::MotionOptions;
 use crate::magnetic::DeclinationSummary;
 use crate::warning::Warning;
 
-use super::notice::{Notice, NoticeKind, RequestError, warnings};
+use super::notice::{Notice, NoticeKind, RequestError, spelled, warnings};
 use super::option::{OptionId, Spelling};
 
 /// The estimator options as given (`None` / `false`: not given).
@@ -420,8 +420,18 @@ impl Outcome {
     /// Every warning: the notices spelled as `s` spells them, then the analysis's, then
     /// the conventions' hints.
     pub fn warnings(&self, s: Spelling) -> Vec<Warning> {
+        let m = &self.settings.motion;
+        let motion = m.motion != Motion::None || m.known_tracks.is_some();
+        // The noise estimate is suggested where it applies and was not asked for.
+        let suggest = !motion && self.analysis.sigma_rad_estimated.is_none();
         let mut w = warnings(&self.notices, s);
-        w.extend(self.analysis.diagnostics.warnings.iter().cloned());
+        w.extend(
+            self.analysis
+                .diagnostics
+                .warnings
+                .iter()
+                .map(|x| spelled(x, s, suggest)),
+        );
         w.extend(self.hints.iter().map(|h| h.warning(s)));
         w
     }

@@ -572,7 +572,7 @@ pub struct MapArgs {
     #[arg(long, value_delimiter = ',', value_name = "A,B")]
     pub primary: Option<Vec<String>>,
     /// Directory that receives each layer's PNG, SVG and CSV and map.json.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", value_parser = output_dir)]
     pub output_dir: PathBuf,
     /// Report options (the summary: text, or the JSON of map.json).
     #[command(flatten)]

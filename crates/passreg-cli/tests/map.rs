@@ -369,7 +369,7 @@ fn bad_options_are_refused_naming_the_flag() {
         .arg(&s)
         .assert()
         .code(2);
-    assert!(stderr_of(&a).contains("--output-dir"));
+    assert!(stderr_of(&a).contains("--output-dir"), "{}", stderr_of(&a));
     assert!(!Path::new("-").exists());
     // One sensor only.
     let one = write(dir.path(), "one.csv", "id,x,y,sigma_deg\nA,0,0,1\n");

@@ -13,9 +13,7 @@ use passreg::request::map::{MapOutcome, MapRequest, MapSummary, map_report};
 use passreg::{Sensor, Trajectory};
 
 use crate::cli::{Format, MapArgs};
-use crate::output::{
-    Ui, UsageError, at_most_one_dash, emit, input_name, is_dash, read_input, write_atomic,
-};
+use crate::output::{Ui, UsageError, at_most_one_dash, emit, input_name, read_input, write_atomic};
 use crate::plots::FigureFiles;
 use crate::plots::heatmap::{HeatmapFigure, Panel, Scale, plot_heatmap};
 use crate::plots::scene::SensorMark;
@@ -30,12 +28,6 @@ pub fn run(args: MapArgs, ui: &Ui) -> anyhow::Result<i32> {
             ("--trajectory", args.trajectory.as_deref()),
         ],
     )?;
-    if is_dash(&args.output_dir) {
-        return Err(UsageError(
-            "--output-dir -: map writes several files, so it needs a directory".into(),
-        )
-        .into());
-    }
     let sensors =
         passreg::io::parse_sensors(&read_input(&args.sensors)?, &input_name(&args.sensors))?;
     let truth = match &args.trajectory {

@@ -402,7 +402,10 @@ pub struct CrlbArgs {
     /// True trajectory file (scan or time, x, y[, target]); `-` reads standard input.
     #[arg(long, value_name = "T.csv")]
     pub trajectory: PathBuf,
-    /// Use only the (unit, sensor) pairs present in this measurement file.
+    /// Use only the (unit, sensor) pairs present in this measurement file (without it every
+    /// sensor sees every trajectory point; for sensors that report at their own times give
+    /// it; with clock offsets the sensor file's clock_offset_s puts its times on the
+    /// trajectory's).
     #[arg(long, value_name = "M.csv")]
     pub measurements: Option<PathBuf>,
     /// Motion options: the bound of the motion model (the trajectory's times, or its scans

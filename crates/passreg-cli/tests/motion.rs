@@ -650,3 +650,77 @@ fn crlb_of_the_measured_times_matches_a_noise_free_estimate() {
     }
     assert_eq!(measured["units"], 150);
 }
+
+/// Issue 20's case 3: on asynchronous sensors with clock offsets the measurements' times are
+/// each sensor's clock and the trajectory's true time. With the sensors' offsets (the
+/// `clock_offset_s` column `simulate` writes) `crlb --measurements` maps them and gives the
+/// bound the estimate's standard deviations show (within 5 %); without the column the
+/// error says what is missing.
+#[test]
+fn crlb_with_clock_offsets_maps_measured_times_to_true_times() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m, t) = async_four(dir.path(), "seconds");
+    let sensors = std::fs::read_to_string(&s).unwrap();
+    assert!(
+        sensors.starts_with("id,x,y,sigma_deg,bias_deg,clock_offset_s\n"),
+        "{sensors}"
+    );
+    assert!(sensors.contains("\nB,100,0,1,7,2\n"));
+    let motion = ["--motion", "cv", "--estimate-time-offsets"];
+    let bound = json_of(
+        &passreg()
+            .args(["crlb", "--format", "json"])
+            .args(motion)
+            .arg("--sensors")
+            .arg(&s)
+            .arg("--trajectory")
+            .arg(&t)
+            .arg("--measurements")
+            .arg(&m)
+            .assert()
+            .success(),
+    );
+    let e =
+        json_of(&estimate(&s, &m, &[&["--format", "json"][..], &motion[..]].concat()).success());
+    for i in 0..4 {
+        let b = bound["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        let sd = e["sensors"][i]["std_deg"].as_f64().unwrap();
+        assert!(
+            (sd / b - 1.0).abs() < 0.05,
+            "sensor {i}: std {sd} vs bound {b}"
+        );
+        if i > 0 {
+            let bo = bound["sensors"][i]["time_offset_crlb_std_s"]
+                .as_f64()
+                .unwrap();
+            let so = e["sensors"][i]["time_offset_std_s"].as_f64().unwrap();
+            assert!(
+                (so / bo - 1.0).abs() < 0.05,
+                "sensor {i}: offset std {so} vs bound {bo}"
+            );
+        }
+    }
+    assert_eq!(bound["units"], e["units_used"]);
+    // Without the offsets the clocks' times miss the trajectory's: the error says why.
+    let stripped: String = sensors
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n")
+        .collect();
+    let s2 = write(dir.path(), "no_clock.csv", stripped);
+    let a = passreg()
+        .arg("crlb")
+        .args(motion)
+        .arg("--sensors")
+        .arg(&s2)
+        .arg("--trajectory")
+        .arg(&t)
+        .arg("--measurements")
+        .arg(&m)
+        .assert()
+        .code(2);
+    assert!(
+        stderr_of(&a).contains("clock_offset_s column of the sensor file"),
+        "{}",
+        stderr_of(&a)
+    );
+}

@@ -135,7 +135,7 @@ pub fn time_text(axis: TimeAxis, key: i64) -> String {
 }
 
 /// Sensors as columns `id`, `x`, `y`, `sigma_deg` and, when any sensor has one,
-/// `bias_deg` (NaN for a sensor without).
+/// `bias_deg` and `clock_offset_s` (NaN for a sensor without).
 pub fn sensor_columns<'py>(py: Python<'py>, sensors: &[Sensor]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let ids: Vec<&str> = sensors.iter().map(|s| s.id.as_str()).collect();
@@ -150,6 +150,12 @@ pub fn sensor_columns<'py>(py: Python<'py>, sensors: &[Sensor]) -> PyResult<Boun
         d.set_item(
             "bias_deg",
             col(&|s| s.bias_rad.map_or(f64::NAN, degrees_exact)),
+        )?;
+    }
+    if sensors.iter().any(|s| s.clock_offset_s.is_some()) {
+        d.set_item(
+            "clock_offset_s",
+            col(&|s| s.clock_offset_s.unwrap_or(f64::NAN)),
         )?;
     }
     Ok(d)

@@ -451,6 +451,30 @@ impl Measurements {
         }
         c
     }
+    /// The measurements with each row moved from its sensor's clock to true time: a row of
+    /// sensor `i` stamped `t` is at `t − offsets_ns[i]` (nanoseconds; a clock that reads true
+    /// time plus `o_i` seconds has `offsets_ns[i] = round(o_i · 10⁹)`), regrouped into units.
+    /// Meaningful for timestamped measurements (a unit's scan is then its time).
+    pub fn to_true_time(&self, offsets_ns: &[i64]) -> Measurements {
+        let mut records = Vec::with_capacity(self.len());
+        for u in self.units() {
+            let target = self.target_label(u.key).to_string();
+            for (&s, &az) in u.sensors.iter().zip(u.azimuth_rad) {
+                records.push(Record {
+                    target: target.clone(),
+                    scan: u.key.scan - offsets_ns[s as usize],
+                    sensor: s as usize,
+                    azimuth_rad: az,
+                });
+            }
+        }
+        // A row of sensor i moves by i's offset alone: two rows that meet afterwards met
+        // before, so no (target, time, sensor) repeats.
+        Measurements::from_records(self.n_sensors, &records)
+            .expect("rows of one sensor all move by the same offset")
+            .with_time_axis(self.time)
+    }
+
     /// The given units only, in the order given (which must be ascending), with every
     /// target label kept: a copy of their rows, no sorting. Unit `j` of the result is unit
     /// `units[j]` of `self`.
@@ -566,6 +590,28 @@ mod tests {
         assert_eq!(m.unit(1).azimuth_of(2), None);
         assert!(!m.has_named_targets());
         assert_eq!(m.counts_per_sensor(), vec![2, 1, 1]);
+    }
+
+    /// Each row moves by its sensor's offset; rows that shared a unit part, rows that meet
+    /// join one.
+    #[test]
+    fn rows_move_to_true_time_by_their_sensors_offsets() {
+        let r = vec![
+            rec("a", 10, 0, 0.1),
+            rec("a", 10, 1, 0.2),
+            rec("a", 15, 2, 0.3),
+        ];
+        let m = Measurements::from_records(3, &r).unwrap();
+        let t = m.to_true_time(&[0, -5, 5]);
+        assert_eq!(t.n_units(), 2);
+        assert_eq!(t.len(), 3);
+        let u: Vec<(i64, Vec<u32>)> = t
+            .units()
+            .map(|u| (u.key.scan, u.sensors.to_vec()))
+            .collect();
+        assert_eq!(u, vec![(10, vec![0, 2]), (15, vec![1])]);
+        assert_eq!(t.unit(0).azimuth_of(2), Some(0.3));
+        assert_eq!(t.target_label(t.unit(1).key), "a");
     }
 
     fn timed(target: &str, t: &str, sensor: usize) -> TimedRecord {

@@ -25,6 +25,11 @@ pub struct Sensor {
     pub bias_prior_std_rad: Option<f64>,
     /// The mean `μ` of the bias prior, **radians** (`bias_prior_mean_deg`; `None`: 0).
     pub bias_prior_mean_rad: Option<f64>,
+    /// The sensor's true clock offset, seconds (its clock reads true time plus this), when
+    /// known: simulation, the sensor file's `clock_offset_s`. Like `bias_rad` it is truth,
+    /// never used by an estimate; the bound maps the measurements' times to true times with
+    /// it (math.md §11, "The bound").
+    pub clock_offset_s: Option<f64>,
 }
 
 /// A sensor given by latitude and longitude: the point, the field's frame and the
@@ -157,6 +162,7 @@ impl Sensor {
             geodetic: None,
             bias_prior_std_rad: None,
             bias_prior_mean_rad: None,
+            clock_offset_s: None,
         }
     }
 }
@@ -202,6 +208,16 @@ pub(crate) fn validate_sensors(sensors: &[Sensor], source: &str) -> Result<()> {
                 None,
                 Some("bias_prior_std_deg"),
                 "must be a finite number > 0",
+            ));
+        }
+        if let Some(o) = s.clock_offset_s
+            && !o.is_finite()
+        {
+            return Err(Error::input(
+                &at,
+                None,
+                Some("clock_offset_s"),
+                "is not finite",
             ));
         }
         if let Some(m) = s.bias_prior_mean_rad

@@ -49,7 +49,7 @@ pub(crate) fn at_sensor(sensor: &crate::geometry::Point, target: &crate::geometr
 /// One simulated data set.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Simulated {
-    /// The scenario's sensors, with their true biases.
+    /// The scenario's sensors, with their true biases (and clock offsets).
     pub sensors: Vec<Sensor>,
     /// The simulated measurements (sensor indices refer to `sensors`).
     pub measurements: Measurements,
@@ -89,8 +89,18 @@ pub fn simulate<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Simulated 
     if scenario.clocks.is_some() {
         let (measurements, truth) =
             simulate_asynchronous(scenario, rng, SimulationOptions::default());
+        // The sensors carry their true clock offsets, as they carry their true biases.
+        let sensors = scenario
+            .sensors
+            .iter()
+            .zip(scenario.clocks.iter().flatten())
+            .map(|(s, c)| Sensor {
+                clock_offset_s: Some(c.clock_offset_s),
+                ..s.clone()
+            })
+            .collect();
         return Simulated {
-            sensors: scenario.sensors.clone(),
+            sensors,
             measurements,
             truth,
             truth_time: Some(crate::time::TimeAxis {

@@ -52,6 +52,16 @@ pub struct BoundOptions<'a> {
     pub bias_prior_std_rad: Option<f64>,
 }
 
+/// Each sensor's clock offset in nanoseconds (`round(o_i · 10⁹)`, 0 for a sensor without
+/// one), or `None` when no sensor has a nonzero offset ([`Sensor::clock_offset_s`]).
+fn clock_offsets_ns(sensors: &[Sensor]) -> Option<Vec<i64>> {
+    let ns: Vec<i64> = sensors
+        .iter()
+        .map(|s| (s.clock_offset_s.unwrap_or(0.0) * 1e9).round() as i64)
+        .collect();
+    ns.iter().any(|&o| o != 0).then_some(ns)
+}
+
 /// The diagonal of the prior's information `P⁻¹`, `1/s_i²` per sensor (0 for a sensor
 /// without a prior; math.md §15), or `None` when no sensor has a prior.
 pub fn prior_information(sensors: &[Sensor], default_std_rad: Option<f64>) -> Option<Vec<f64>> {
@@ -86,6 +96,17 @@ pub struct Bound {
 /// The bound of `sensors` for the true trajectory `truth` (module docs), over what
 /// `options` says.
 pub fn bound(sensors: &[Sensor], truth: &Trajectory, options: &BoundOptions<'_>) -> Result<Bound> {
+    // Timestamped measurements are stamped by each sensor's clock; the trajectory is in
+    // true time: with the sensors' clock offsets known, their rows move to true time.
+    let on_true_time;
+    let mut options = *options;
+    if let (Some(m), Some(offsets)) = (options.measured, clock_offsets_ns(sensors))
+        && m.time_axis().is_some()
+    {
+        on_true_time = m.to_true_time(&offsets);
+        options.measured = Some(&on_true_time);
+    }
+    let options = &options;
     if let Some(cfg) = options.motion.filter(|c| c.is_active()) {
         let (crlb, motion) = motion::crlb_motion(
             sensors,

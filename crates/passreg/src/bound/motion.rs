@@ -107,11 +107,22 @@ pub(super) fn crlb_motion(
             let at = m
                 .unit_timestamp(ui)
                 .map_or_else(|| u.key.scan.to_string(), |t| t.to_string());
+            // Rows stamped by offset clocks miss the true times of the trajectory.
+            let hint =
+                if m.time_axis().is_some() && sensors.iter().all(|s| s.clock_offset_s.is_none()) {
+                    " (the measurements' times are each sensor's clock: for clocks that are off, \
+                 give each sensor's offset in a clock_offset_s column of the sensor file, as \
+                 passreg simulate writes it)"
+                } else {
+                    ""
+                };
             Error::input(
                 "trajectory",
                 None,
                 Some(what),
-                format!("has no point for target \"{label}\" at {what} {at} of the measurements"),
+                format!(
+                    "has no point for target \"{label}\" at {what} {at} of the measurements{hint}"
+                ),
             )
         })?;
         positions.push(*p);

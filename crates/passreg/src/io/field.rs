@@ -60,6 +60,12 @@ pub(crate) const ALTITUDE: Limit = Limit {
     why: "a height this large is not near the Earth",
 };
 
+/// Clock offsets `clock_offset_s`, seconds.
+pub(crate) const CLOCK_OFFSET: Limit = Limit {
+    max_abs: 1.0e6,
+    why: "a clock this far off (more than 11 days) is not an offset of one data set",
+};
+
 /// Angles in degrees: `azimuth_deg`, `bias_deg`.
 pub(crate) const ANGLE: Limit = Limit {
     max_abs: MAX_ABS_ANGLE_DEG,

@@ -28,6 +28,7 @@ pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
     let bias = t.optional_column("bias_deg", Kind::Number);
     let prior_std = t.optional_column("bias_prior_std_deg", Kind::Number);
     let prior_mean = t.optional_column("bias_prior_mean_deg", Kind::Number);
+    let clock = t.optional_column("clock_offset_s", Kind::Number);
     let mut sensors: Vec<Sensor> = Vec::new();
     let mut points: Vec<GeoPoint> = Vec::new();
     let mut seen: HashMap<String, u64> = HashMap::new();
@@ -53,6 +54,9 @@ pub(super) fn sensors(t: &mut impl Source) -> Result<Vec<Sensor>> {
         }
         if let Some(c) = prior_mean {
             sensor.bias_prior_mean_rad = t.optional_number(c, ANGLE)?.map(f64::to_radians);
+        }
+        if let Some(c) = clock {
+            sensor.clock_offset_s = t.optional_number(c, super::field::CLOCK_OFFSET)?;
         }
         sensors.push(sensor);
         points.extend(geo);

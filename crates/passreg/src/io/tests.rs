@@ -284,6 +284,24 @@ fn awkward_text_fields_are_quoted_by_the_writer() {
     let mut buf = Vec::new();
     write_sensors(&mut buf, &s).unwrap();
     assert_eq!(parse_sensors(&buf, "s").unwrap(), s);
+    // The true clock offsets, as simulate writes them for asynchronous sensors.
+    let mut clocked = s.clone();
+    clocked[1].clock_offset_s = Some(-2.5);
+    let mut buf = Vec::new();
+    write_sensors(&mut buf, &clocked).unwrap();
+    let text = String::from_utf8(buf.clone()).unwrap();
+    assert!(
+        text.starts_with("id,x,y,sigma_deg,bias_deg,clock_offset_s\n"),
+        "{text}"
+    );
+    assert!(
+        text.ends_with("\nB,0,1,1,0.1,-2.5\n") && text.contains(",1,,\n"),
+        "{text}"
+    );
+    assert_eq!(parse_sensors(&buf, "s").unwrap(), clocked);
+    let err =
+        parse_sensors(b"id,x,y,sigma_deg,clock_offset_s\nA,0,0,1,2e7\n", "s.csv").unwrap_err();
+    assert!(err.to_string().contains("s.csv:2: clock_offset_s"), "{err}");
     let bad = vec![Sensor::from_degrees("a\nb", 0.0, 0.0, 1.0, None)];
     assert!(write_sensors(Vec::new(), &bad).is_err());
 }

@@ -78,16 +78,20 @@ fn push_text(buf: &mut String, s: &str) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Writes a sensor file: `id,x,y,sigma_deg` and `bias_deg` when any sensor has a bias
-/// (empty for those without).
+/// Writes a sensor file: `id,x,y,sigma_deg`, `bias_deg` when any sensor has a bias and
+/// `clock_offset_s` when any has a clock offset (empty for those without).
 pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
     let mut w = BufWriter::new(w);
     let with_bias = sensors.iter().any(|s| s.bias_rad.is_some());
-    w.write_all(if with_bias {
-        b"id,x,y,sigma_deg,bias_deg\n"
-    } else {
-        b"id,x,y,sigma_deg\n"
-    })?;
+    let with_clock = sensors.iter().any(|s| s.clock_offset_s.is_some());
+    w.write_all(b"id,x,y,sigma_deg")?;
+    if with_bias {
+        w.write_all(b",bias_deg")?;
+    }
+    if with_clock {
+        w.write_all(b",clock_offset_s")?;
+    }
+    w.write_all(b"\n")?;
     let mut buf = String::new();
     for s in sensors {
         buf.clear();
@@ -102,6 +106,12 @@ pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
             buf.push(',');
             if let Some(b) = s.bias_rad {
                 push_f64(&mut buf, degrees_exact(b));
+            }
+        }
+        if with_clock {
+            buf.push(',');
+            if let Some(o) = s.clock_offset_s {
+                push_f64(&mut buf, o);
             }
         }
         buf.push('\n');

@@ -69,6 +69,7 @@ pub fn candidate_sensor(sensors: &[Sensor], p: &Point, sigma_rad: f64) -> Sensor
         geodetic: None,
         bias_prior_std_rad: None,
         bias_prior_mean_rad: None,
+        clock_offset_s: None,
     };
     if let Some(frame) = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame)) {
         let (lat, lon) = frame.to_geodetic(p);

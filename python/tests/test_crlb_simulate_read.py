@@ -140,3 +140,30 @@ def test_the_stubs_name_what_the_native_module_has():
         native = {n for n in vars(getattr(_passreg, c.name)) if not n.startswith("_")}
         assert declared == native, (c.name, declared ^ native)
     assert (Path(passreg.__file__).parent / "py.typed").exists()
+
+
+def test_a_scenario_on_the_earth_gives_lat_lon_tables(cli, tmp_path):
+    """The built-in paper_62n: lat/lon tables, read back geodetically (as the CLI's files)."""
+    sim = passreg.simulate("paper_62n", seed=1, frame=False)
+    assert list(sim.sensors)[:3] == ["id", "lat", "lon"]
+    assert list(sim.trajectory)[:3] == ["scan", "lat", "lon"]
+    d = tmp_path / "d"
+    cli.run("simulate", "--scenario", "paper_62n", "--seed", "1", "--output-dir", d)
+    files = (
+        passreg.read_sensors(d / "sensors.csv", frame=False),
+        passreg.read_measurements(d / "measurements.csv", d / "sensors.csv", frame=False),
+    )
+    for got, expected in zip(sim, files):
+        assert list(got) == list(expected)
+        for name in got:
+            assert got[name].tolist() == expected[name].tolist(), name
+    rows = [line.split(",") for line in (d / "trajectory.csv").read_text().splitlines()[1:]]
+    assert sim.trajectory["lat"].tolist() == [float(r[1]) for r in rows]
+    r = passreg.estimate(sim.sensors, sim.measurements)
+    e = cli.json("estimate", "--sensors", d / "sensors.csv", "--measurements", d / "measurements.csv")
+    assert [s["bias_deg"] for s in r.to_dict()["sensors"]] == [s["bias_deg"] for s in e["sensors"]]
+    c = passreg.crlb(sim.sensors, sim.trajectory)
+    expected = cli.json("crlb", "--sensors", d / "sensors.csv", "--trajectory", d / "trajectory.csv")
+    assert c.to_dict() == expected
+    m = passreg.map(sim.sensors, sim.trajectory, grid=4)
+    assert m.best_placement["lat"] > 55.0

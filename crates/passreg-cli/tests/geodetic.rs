@@ -261,3 +261,89 @@ fn geodetic_solve_costs_a_few_planar_solves() {
     );
     assert!(tg < 10.0 * tp, "{tg} {tp}");
 }
+
+/// A scenario on the Earth (the built-in `paper_62n`): `simulate` writes lat/lon files of
+/// geodesic azimuths, `estimate` reads them back near the truth with the bound's standard
+/// deviations, and Monte Carlo's exact ML meets the geodetic bound (200 runs: the sampling
+/// error of a std ratio is about 5 %, the tolerance 15 %).
+#[test]
+fn a_scenario_on_the_earth_simulates_lat_lon_files_that_register() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d");
+    util::passreg()
+        .args([
+            "simulate",
+            "--scenario",
+            "paper_62n",
+            "--seed",
+            "1",
+            "--output-dir",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let sensors = std::fs::read_to_string(out.join("sensors.csv")).unwrap();
+    assert!(
+        sensors.starts_with("id,lat,lon,sigma_deg,bias_deg\n"),
+        "{sensors}"
+    );
+    let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(traj.starts_with("scan,lat,lon\n"), "{traj}");
+    let e = json_of(
+        &estimate(
+            &out.join("sensors.csv"),
+            &out.join("measurements.csv"),
+            &["--format", "json"],
+        )
+        .success(),
+    );
+    assert_eq!(e["converged"], true);
+    let bound = json_of(
+        &util::passreg()
+            .args(["crlb", "--format", "json", "--sensors"])
+            .arg(out.join("sensors.csv"))
+            .arg("--trajectory")
+            .arg(out.join("trajectory.csv"))
+            .assert()
+            .success(),
+    );
+    for (i, truth) in [-4.0, 7.0, -7.0].iter().enumerate() {
+        let b = e["sensors"][i]["bias_deg"].as_f64().unwrap();
+        let sd = e["sensors"][i]["std_deg"].as_f64().unwrap();
+        let c = bound["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        assert!(
+            (b - truth).abs() < 4.0 * sd,
+            "sensor {i}: {b} vs {truth} ± {sd}"
+        );
+        assert!(
+            (sd / c - 1.0).abs() < 0.05,
+            "sensor {i}: std {sd} vs bound {c}"
+        );
+    }
+    let mc = json_of(
+        &util::passreg()
+            .args([
+                "montecarlo",
+                "--scenario",
+                "paper_62n",
+                "--runs",
+                "200",
+                "--seed",
+                "3",
+                "--methods",
+                "ml",
+                "--format",
+                "json",
+            ])
+            .assert()
+            .success(),
+    );
+    let ml = &mc["methods"]["ml"];
+    for (i, s) in ml["sensors"].as_array().unwrap().iter().enumerate() {
+        let eff = s["efficiency"].as_f64().unwrap();
+        assert!((eff - 1.0).abs() < 0.15, "sensor {i}: std/√CRLB {eff}");
+        // The Monte Carlo bound is the bound of the files crlb reads (their own frame).
+        let c = bound["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        assert!((s["crlb_std_deg"].as_f64().unwrap() / c - 1.0).abs() < 0.01);
+    }
+}

@@ -416,6 +416,17 @@ pub fn trajectory(c: &Bound<'_, PyDict>) -> PyResult<(Trajectory, Option<TimeAxi
     })
 }
 
+/// [`trajectory`] for the field of `sensors` (`lat`, `lon` with geodetic sensors).
+pub fn trajectory_in(
+    c: &Bound<'_, PyDict>,
+    sensors: &[Sensor],
+) -> PyResult<(Trajectory, Option<TimeAxis>)> {
+    with_columns("trajectory", c, |cols| {
+        let t = passreg::io::trajectory_from_columns_in(cols, sensors)?;
+        Ok((t, time_axis(cols)))
+    })
+}
+
 /// The time axis of a checked table's `time` column (see [`trajectory`]).
 fn time_axis(cols: &Columns<'_>) -> Option<TimeAxis> {
     let (_, col) = cols.columns().iter().find(|(name, _)| *name == "time")?;

@@ -31,7 +31,7 @@ pub fn crlb(
     let parsed = options::parse("crlb", options)?.options;
     let motion = parsed.motion;
     let sensors = tables::sensors(&sensors)?;
-    let (truth, truth_axis) = tables::trajectory(&trajectory)?;
+    let (truth, truth_axis) = tables::trajectory_in(&trajectory, &sensors)?;
     let measured = match &measurements {
         Some(m) => Some(tables::measurements(m, &sensors, &ReadOptions::default())?),
         None => None,

@@ -106,7 +106,15 @@ fn simulate<'py>(
     Ok((
         tables::sensor_columns(py, &sim.sensors)?,
         tables::measurement_columns(py, &sim.sensors, &sim.measurements)?,
-        tables::trajectory_columns(py, &sim.truth, sim.truth_time)?,
+        tables::trajectory_columns(
+            py,
+            &sim.truth,
+            sim.truth_time,
+            sim.sensors
+                .iter()
+                .find_map(|s| s.geodetic.map(|g| g.frame))
+                .as_ref(),
+        )?,
         warnings
             .into_iter()
             .map(|w| (w.code().as_str(), w.message().to_string()))
@@ -136,7 +144,7 @@ fn read_measurements<'py>(
 #[pyfunction]
 fn read_trajectory<'py>(py: Python<'py>, trajectory: Table<'py>) -> PyResult<Bound<'py, PyDict>> {
     let (t, axis) = tables::trajectory(&trajectory)?;
-    tables::trajectory_columns(py, &t, axis)
+    tables::trajectory_columns(py, &t, axis, None)
 }
 
 /// The keywords of `estimate(**options)`, in order (`montecarlo` and `sweep` take those

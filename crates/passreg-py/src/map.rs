@@ -41,7 +41,7 @@ pub fn map<'py>(
 ) -> PyResult<MapArrays<'py>> {
     let sensors = tables::sensors(&sensors)?;
     let truth = match &trajectory {
-        Some(t) => Some(tables::trajectory(t)?.0),
+        Some(t) => Some(tables::trajectory_in(t, &sensors)?.0),
         None => None,
     };
     let request = MapRequest {

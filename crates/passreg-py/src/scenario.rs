@@ -84,7 +84,12 @@ impl PyScenario {
 
     /// The true trajectory, as columns.
     fn trajectory_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        trajectory_columns(py, &self.scenario.truth(), None)
+        let frame = self
+            .scenario
+            .sensors
+            .iter()
+            .find_map(|s| s.geodetic.map(|g| g.frame));
+        trajectory_columns(py, &self.scenario.truth(), None, frame.as_ref())
     }
 
     fn __repr__(&self) -> String {

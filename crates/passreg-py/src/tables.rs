@@ -103,6 +103,18 @@ pub fn trajectory(table: &Table<'_>) -> PyResult<(Trajectory, Option<TimeAxis>)>
     }
 }
 
+/// [`trajectory`] for the field of `sensors`: `lat`, `lon` with geodetic sensors (placed in
+/// their frame), `x`, `y` otherwise.
+pub fn trajectory_in(
+    table: &Table<'_>,
+    sensors: &[Sensor],
+) -> PyResult<(Trajectory, Option<TimeAxis>)> {
+    match table {
+        Table::Path(p) => passreg::io::read_trajectory_in(p, sensors).map_err(to_py),
+        Table::Columns(c) => crate::columns::trajectory_in(c, sensors),
+    }
+}
+
 /// The known tracks of a table (`--known-tracks`: `target`, `scan` or `time`, `x`, `y`,
 /// optional `std_x`, `std_y`), read by the library's reader.
 pub fn known_tracks(table: &Table<'_>) -> PyResult<KnownTracks> {
@@ -134,8 +146,9 @@ pub fn time_text(axis: TimeAxis, key: i64) -> String {
     Timestamp(axis.epoch.0 + key).format(axis.format)
 }
 
-/// Sensors as columns `id`, `x`, `y`, `sigma_deg` and, when any sensor has one,
-/// `bias_deg` and `clock_offset_s` (NaN for a sensor without).
+/// Sensors as columns `id`, `x`, `y` (`lat`, `lon` for sensors on the Earth, as the
+/// library's writer writes them), `sigma_deg` and, when any sensor has one, `bias_deg` and
+/// `clock_offset_s` (NaN for a sensor without).
 pub fn sensor_columns<'py>(py: Python<'py>, sensors: &[Sensor]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let ids: Vec<&str> = sensors.iter().map(|s| s.id.as_str()).collect();
@@ -143,8 +156,21 @@ pub fn sensor_columns<'py>(py: Python<'py>, sensors: &[Sensor]) -> PyResult<Boun
     let col = |f: &dyn Fn(&Sensor) -> f64| {
         PyArray1::from_vec(py, sensors.iter().map(f).collect::<Vec<f64>>())
     };
-    d.set_item("x", col(&|s| s.position.x))?;
-    d.set_item("y", col(&|s| s.position.y))?;
+    if !sensors.is_empty() && sensors.iter().all(|s| s.geodetic.is_some()) {
+        let point = |s: &Sensor| {
+            s.geodetic
+                .map(|g| g.point)
+                .expect("every sensor is geodetic")
+        };
+        d.set_item("lat", col(&|s| point(s).lat_deg))?;
+        d.set_item("lon", col(&|s| point(s).lon_deg))?;
+        if sensors.iter().any(|s| point(s).alt_m.is_some()) {
+            d.set_item("alt_m", col(&|s| point(s).alt_m.unwrap_or(f64::NAN)))?;
+        }
+    } else {
+        d.set_item("x", col(&|s| s.position.x))?;
+        d.set_item("y", col(&|s| s.position.y))?;
+    }
     d.set_item("sigma_deg", col(&|s| degrees_exact(s.sigma_rad)))?;
     if sensors.iter().any(|s| s.bias_rad.is_some()) {
         d.set_item(
@@ -216,6 +242,7 @@ pub fn trajectory_columns<'py>(
     py: Python<'py>,
     t: &Trajectory,
     axis: Option<TimeAxis>,
+    frame: Option<&passreg::geodesy::Frame>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let points = &t.points;
@@ -229,20 +256,21 @@ pub fn trajectory_columns<'py>(
             PyArray1::from_vec(py, points.iter().map(|p| p.scan).collect::<Vec<i64>>()),
         )?,
     }
-    d.set_item(
-        "x",
-        PyArray1::from_vec(
-            py,
-            points.iter().map(|p| p.position.x).collect::<Vec<f64>>(),
-        ),
-    )?;
-    d.set_item(
-        "y",
-        PyArray1::from_vec(
-            py,
-            points.iter().map(|p| p.position.y).collect::<Vec<f64>>(),
-        ),
-    )?;
+    // The frame's km, or the points of the ellipsoid they stand for.
+    let (a, b): (Vec<f64>, Vec<f64>) = points
+        .iter()
+        .map(|p| match frame {
+            Some(f) => f.to_geodetic(&p.position),
+            None => (p.position.x, p.position.y),
+        })
+        .unzip();
+    let (na, nb) = if frame.is_some() {
+        ("lat", "lon")
+    } else {
+        ("x", "y")
+    };
+    d.set_item(na, PyArray1::from_vec(py, a))?;
+    d.set_item(nb, PyArray1::from_vec(py, b))?;
     if points.iter().any(|p| !p.target.is_empty()) {
         d.set_item(
             "target",

@@ -25,7 +25,7 @@ use rand_distr::StandardNormal;
 
 use crate::angle::wrap_pi;
 use crate::error::{Error, Result};
-use crate::geometry::azimuth;
+use crate::geometry::{Point, azimuth};
 use crate::measurements::{Measurements, Record};
 use crate::scenario::Scenario;
 use crate::sensor::Sensor;
@@ -81,6 +81,15 @@ impl Default for SimulationOptions {
             noise: true,
             missed_detections: true,
         }
+    }
+}
+
+/// The true azimuth of `x` from sensor `s`: Karney's geodesic azimuth for a sensor on the
+/// Earth (a scenario with a `centre`, math.md §13), the planar one otherwise.
+fn true_azimuth(s: &Sensor, x: &Point) -> f64 {
+    match &s.geodetic {
+        Some(g) => g.geodesic_azimuth(x),
+        None => azimuth(&s.position, x),
     }
 }
 
@@ -163,7 +172,7 @@ pub fn simulate_asynchronous<R: Rng + ?Sized>(
                 let Some(p) = target.position_at(t) else {
                     continue;
                 };
-                let mut z = azimuth(&s.position, &p);
+                let mut z = true_azimuth(s, &p);
                 if options.bias {
                     z += s.bias_rad.unwrap_or(0.0);
                 }
@@ -239,7 +248,7 @@ pub fn simulate_measurements_with<R: Rng + ?Sized>(
                 if options.missed_detections && pd < 1.0 && !rng.random_bool(pd) {
                     continue;
                 }
-                let mut z = azimuth(&s.position, p);
+                let mut z = true_azimuth(s, p);
                 if options.bias {
                     z += s.bias_rad.unwrap_or(0.0);
                 }
@@ -295,7 +304,7 @@ pub fn simulate_trajectory<R: Rng + ?Sized>(
                 scan: p.scan,
                 sensor: i,
                 azimuth_rad: wrap_pi(
-                    azimuth(&s.position, &p.position)
+                    true_azimuth(s, &p.position)
                         + s.bias_rad.unwrap_or(0.0)
                         + noise_scale * s.sigma_rad * e,
                 ),

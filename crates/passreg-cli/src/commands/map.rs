@@ -44,7 +44,28 @@ pub fn run(args: MapArgs, ui: &Ui) -> anyhow::Result<i32> {
         min_crossing_deg: Some(args.min_crossing_deg),
         primary: args.primary.clone(),
     };
-    let out = map_report(&sensors, truth.as_ref(), &request).map_err(refused)?;
+    // A spinner on a terminal: a large grid takes seconds (0.4 s for the placement layer
+    // of 200 × 200 points over 100 scans, docs/performance.md; the cost grows as N²).
+    let spinner = if ui.progress() {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_message(format!(
+            "map: {} × {} points{}",
+            args.grid,
+            args.grid,
+            if truth.is_some() {
+                ", with the calibration and placement layers"
+            } else {
+                ""
+            }
+        ));
+        b.enable_steady_tick(std::time::Duration::from_millis(100));
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let out = map_report(&sensors, truth.as_ref(), &request);
+    spinner.finish_and_clear();
+    let out = out.map_err(refused)?;
     let summary = out.summary(SPELLING);
 
     let dir = &args.output_dir;

@@ -28,7 +28,8 @@ pub fn run(args: SimulateArgs, ui: &Ui) -> anyhow::Result<i32> {
     passreg::io::write_measurements(&mut measurements, &sim.sensors, &sim.measurements)
         .context("formatting measurements.csv")?;
     let mut trajectory = Vec::new();
-    passreg::io::write_trajectory_timed(&mut trajectory, &sim.truth, sim.truth_time)
+    let frame = sim.sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
+    passreg::io::write_trajectory_in(&mut trajectory, &sim.truth, sim.truth_time, frame.as_ref())
         .context("formatting trajectory.csv")?;
     let files = [
         ("sensors.csv", sensors),

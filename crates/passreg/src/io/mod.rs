@@ -47,7 +47,8 @@ pub use read::{
     parse_trajectory_in, parse_trajectory_timed,
 };
 pub use write::{
-    degrees_exact, write_measurements, write_sensors, write_trajectory, write_trajectory_timed,
+    degrees_exact, write_measurements, write_sensors, write_trajectory, write_trajectory_in,
+    write_trajectory_timed,
 };
 
 use columns::ColumnSource;
@@ -167,6 +168,15 @@ pub fn read_trajectory_timed(path: &Path) -> Result<(Trajectory, Option<TimeAxis
     parse_trajectory_timed(&read_file(path)?, &path.display().to_string())
 }
 
+/// Reads and checks a trajectory file for the field of `sensors` (`lat`, `lon` with
+/// geodetic sensors); see [`parse_trajectory_in`].
+pub fn read_trajectory_in(
+    path: &Path,
+    sensors: &[Sensor],
+) -> Result<(Trajectory, Option<TimeAxis>)> {
+    parse_trajectory_in(&read_file(path)?, &path.display().to_string(), sensors)
+}
+
 /// Reads and checks sensors from in-memory columns `id`, `x`, `y`, `sigma_deg`, optional
 /// `bias_deg`: the checks and messages of [`parse_sensors`], located by row.
 pub fn sensors_from_columns(table: &Columns<'_>) -> Result<Vec<Sensor>> {
@@ -207,6 +217,14 @@ pub fn measurements_from_columns_noted(
 /// `target`: the checks, order and messages of [`parse_trajectory`], located by row.
 pub fn trajectory_from_columns(table: &Columns<'_>) -> Result<Trajectory> {
     read::trajectory(&mut ColumnSource::new(table)?, None).map(|t| t.0)
+}
+
+/// [`trajectory_from_columns`] for the field of `sensors`: `lat`, `lon` (placed in their
+/// frame, math.md §13) with geodetic sensors, `x`, `y` otherwise (see
+/// [`parse_trajectory_in`]).
+pub fn trajectory_from_columns_in(table: &Columns<'_>, sensors: &[Sensor]) -> Result<Trajectory> {
+    let frame = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
+    read::trajectory(&mut ColumnSource::new(table)?, Some(frame.as_ref())).map(|t| t.0)
 }
 
 #[cfg(test)]

@@ -78,13 +78,19 @@ fn push_text(buf: &mut String, s: &str) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Writes a sensor file: `id,x,y,sigma_deg`, `bias_deg` when any sensor has a bias and
-/// `clock_offset_s` when any has a clock offset (empty for those without).
+/// Writes a sensor file: `id,x,y,sigma_deg` (`id,lat,lon,sigma_deg` for sensors on the
+/// Earth, math.md §13), `bias_deg` when any sensor has a bias and `clock_offset_s` when any
+/// has a clock offset (empty for those without).
 pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
     let mut w = BufWriter::new(w);
     let with_bias = sensors.iter().any(|s| s.bias_rad.is_some());
     let with_clock = sensors.iter().any(|s| s.clock_offset_s.is_some());
-    w.write_all(b"id,x,y,sigma_deg")?;
+    let geodetic = sensors.iter().all(|s| s.geodetic.is_some()) && !sensors.is_empty();
+    w.write_all(if geodetic {
+        b"id,lat,lon,sigma_deg"
+    } else {
+        b"id,x,y,sigma_deg"
+    })?;
     if with_bias {
         w.write_all(b",bias_deg")?;
     }
@@ -97,9 +103,13 @@ pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
         buf.clear();
         push_text(&mut buf, &s.id)?;
         buf.push(',');
-        push_f64(&mut buf, s.position.x);
+        let (a, b) = match &s.geodetic {
+            Some(g) if geodetic => (g.point.lat_deg, g.point.lon_deg),
+            _ => (s.position.x, s.position.y),
+        };
+        push_f64(&mut buf, a);
         buf.push(',');
-        push_f64(&mut buf, s.position.y);
+        push_f64(&mut buf, b);
         buf.push(',');
         push_f64(&mut buf, degrees_exact(s.sigma_rad));
         if with_bias {
@@ -199,10 +209,27 @@ pub fn write_trajectory_timed(
     t: &Trajectory,
     axis: Option<TimeAxis>,
 ) -> std::io::Result<()> {
+    write_trajectory_in(w, t, axis, None)
+}
+
+/// Writes a trajectory file as [`write_trajectory_timed`]; with the `frame` of a field on
+/// the Earth the positions are `lat,lon` (the points of the ellipsoid the frame's km stand
+/// for, math.md §13) instead of `x,y`.
+pub fn write_trajectory_in(
+    w: impl Write,
+    t: &Trajectory,
+    axis: Option<TimeAxis>,
+    frame: Option<&crate::geodesy::Frame>,
+) -> std::io::Result<()> {
     let mut w = BufWriter::new(w);
     let named = t.points.iter().any(|p| !p.target.is_empty());
     w.write_all(if axis.is_some() { b"time" } else { b"scan" })?;
-    w.write_all(if named { b",x,y,target\n" } else { b",x,y\n" })?;
+    w.write_all(if frame.is_some() {
+        b",lat,lon"
+    } else {
+        b",x,y"
+    })?;
+    w.write_all(if named { b",target\n" } else { b"\n" })?;
     let mut buf = String::new();
     for p in &t.points {
         buf.clear();
@@ -215,9 +242,13 @@ pub fn write_trajectory_timed(
                 let _ = write!(buf, "{},", p.scan);
             }
         }
-        push_f64(&mut buf, p.position.x);
+        let (a, b) = match frame {
+            Some(f) => f.to_geodetic(&p.position),
+            None => (p.position.x, p.position.y),
+        };
+        push_f64(&mut buf, a);
         buf.push(',');
-        push_f64(&mut buf, p.position.y);
+        push_f64(&mut buf, b);
         if named {
             buf.push(',');
             push_text(&mut buf, &p.target)?;

@@ -10,7 +10,7 @@ use std::ops::Range;
 use toml::Spanned;
 
 use super::motion::{Axis, Motion, Target};
-use super::raw::{Ctx, RawAxis, RawScenario, RawSensor, RawTarget};
+use super::raw::{Ctx, RawAxis, RawCentre, RawScenario, RawSensor, RawTarget};
 use super::{MAX_FIRST_SCAN, MAX_SCANS, Scenario, SensorClock};
 use crate::error::{Error, Result};
 use crate::geometry::Point;
@@ -76,6 +76,26 @@ impl RawScenario {
             }
         };
         validate_sensors(&sensors, file)?;
+        if let Some(c) = &self.centre {
+            let RawCentre { lat, lon } = *c.get_ref();
+            if !(lat.is_finite() && lat.abs() < 89.0 && lon.is_finite() && lon.abs() <= 540.0) {
+                return Err(cx.err(
+                    c.span(),
+                    "centre",
+                    format!("must have lat within ±89° and a finite lon (got {lat}, {lon})"),
+                ));
+            }
+            // The plane is the frame about the centre (math.md §13): each sensor stands at
+            // the point of the ellipsoid its km stand for; the targets keep their km.
+            let frame = crate::geodesy::Frame::about(lat, lon);
+            sensors = sensors
+                .into_iter()
+                .map(|s| {
+                    let (la, lo) = frame.to_geodetic(&s.position);
+                    s.placed(crate::geodesy::GeoPoint::new(la, lo), &frame)
+                })
+                .collect();
+        }
 
         if self.targets.is_empty() {
             return Err(Error::input(

@@ -9,6 +9,10 @@
 //! name = "paper"                       # optional, default: the file's stem
 //! description = "…"                    # optional
 //! epsilon_deg = 0.0107                 # optional MLR stopping threshold ε (degrees)
+//! centre = { lat = 62.0, lon = 10.0 }  # optional: the plane is the frame about this point of
+//!                                      # the WGS-84 ellipsoid (km east and north, math.md
+//!                                      # §13): sensors on the Earth, geodesic azimuths,
+//!                                      # lat/lon files from `simulate`
 //!
 //! [[sensors]]                          # one table per sensor, in report order
 //! id = "A"
@@ -106,12 +110,15 @@ pub(crate) const MAX_SCANS: usize = 10_000_000;
 pub(crate) const MAX_FIRST_SCAN: u64 = 1 << 52;
 
 /// Names of the built-in scenarios accepted by [`load_scenario`].
-pub const BUILT_IN: [&str; 3] = ["paper", "four_sensors", "baseline_linger"];
+pub const BUILT_IN: [&str; 4] = ["paper", "four_sensors", "baseline_linger", "paper_62n"];
 
 /// The TOML text of `scenarios/four_sensors.toml`, built in under the name `four_sensors`.
 const FOUR_SENSORS_TOML: &str = include_str!("../../../../scenarios/four_sensors.toml");
 /// The TOML text of `scenarios/baseline_linger.toml`, built in as `baseline_linger`.
 const BASELINE_LINGER_TOML: &str = include_str!("../../../../scenarios/baseline_linger.toml");
+/// The TOML text of `scenarios/paper_62n.toml` (the paper on the ellipsoid), built in as
+/// `paper_62n`.
+const PAPER_62N_TOML: &str = include_str!("../../../../scenarios/paper_62n.toml");
 
 /// A simulation scenario: sensors with their true biases and the true target trajectories.
 #[derive(Clone, Debug, PartialEq)]
@@ -230,6 +237,9 @@ pub fn load_scenario(name_or_path: &str) -> Result<Scenario> {
                 "<built-in four_sensors>",
                 "four_sensors",
             );
+        }
+        "paper_62n" => {
+            return Scenario::from_toml_str(PAPER_62N_TOML, "<built-in paper_62n>", "paper_62n");
         }
         "baseline_linger" => {
             return Scenario::from_toml_str(

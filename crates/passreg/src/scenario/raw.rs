@@ -27,10 +27,20 @@ pub(super) struct RawScenario {
     pub(super) epsilon_deg: Option<Spanned<f64>>,
     /// Time of t = 0 for asynchronous scenarios: ISO 8601 UTC text or seconds.
     pub(super) start_time: Option<Spanned<toml::Value>>,
+    /// Where on the Earth the scenario's plane lies: `centre = { lat = …, lon = … }`.
+    pub(super) centre: Option<Spanned<RawCentre>>,
     #[serde(default)]
     pub(super) sensors: Vec<Spanned<RawSensor>>,
     #[serde(default)]
     pub(super) targets: Vec<Spanned<RawTarget>>,
+}
+
+/// The `centre` table: latitude and longitude, degrees (WGS-84).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCentre {
+    pub(super) lat: f64,
+    pub(super) lon: f64,
 }
 
 /// One `[[sensors]]` table.

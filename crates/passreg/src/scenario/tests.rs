@@ -298,3 +298,23 @@ fn asynchronous_scenarios_are_read_and_checked() {
     assert!(e.to_string().contains("start_time"), "{e}");
     assert!(parse(&format!("{clocked}{timed}")).is_ok());
 }
+
+#[test]
+fn a_centre_places_the_sensors_on_the_earth_and_is_checked() {
+    let s = load_scenario("paper_62n").unwrap();
+    let paper = Scenario::paper();
+    for (g, p) in s.sensors.iter().zip(&paper.sensors) {
+        let geo = g.geodetic.expect("placed on the Earth");
+        assert!((g.position - p.position).norm() < 1e-6, "{:?}", g.position);
+        assert!((geo.point.lat_deg - 62.0).abs() < 3.0);
+    }
+    assert_eq!(s.targets, paper.targets);
+    let bad = "centre = { lat = 95.0, lon = 0.0 }\n[[sensors]]\nid = \"A\"\nx = 0.0\ny = 0.0\nsigma_deg = 1.0\n\
+               [[targets]]\nscans = 3\nkind = \"parametric\"\nx = { offset = 1.0 }\ny = { offset = 2.0 }\n";
+    let err = Scenario::from_toml_str(bad, "bad.toml", "bad")
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("bad.toml:1: centre"), "{err}");
+    let unknown = bad.replace("lat = 95.0", "lat = 10.0, alt = 3.0");
+    assert!(Scenario::from_toml_str(&unknown, "bad.toml", "bad").is_err());
+}

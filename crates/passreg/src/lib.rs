@@ -48,6 +48,7 @@
 #![warn(unnameable_types)]
 
 pub mod angle;
+pub mod at_sensor;
 pub mod bound;
 pub(crate) mod config;
 pub mod convention;

@@ -31,10 +31,11 @@
 
 use std::collections::BTreeSet;
 
+use crate::at_sensor::{map_back, merge_left_out, without};
 use crate::error::Result;
-use crate::estimator::{Downweighted, Estimate, Estimator, Method, MethodDetails, check_inputs};
+use crate::estimator::{Estimate, Estimator, Method, MethodDetails, check_inputs};
 use crate::geometry::Point;
-use crate::measurements::{Measurements, Record};
+use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::stats::chi_square_quantile;
 
@@ -139,13 +140,11 @@ fn estimate_robust_from(
         let e = fit(&kept, Some(est.bias_rad.as_slice()))?;
         est = map_back(e, measurements, &kept);
     }
-    let left_out: Vec<Downweighted> = dropped
-        .iter()
-        .map(|&(u, i)| Downweighted::left_out(u, i))
-        .collect();
+    // What the gate left out, beside what the method itself left out (bearings at their
+    // own sensor, `crate::at_sensor`).
     match &mut est.details {
-        MethodDetails::Ml(d) => d.downweighted = left_out,
-        MethodDetails::Mlr(d) => d.downweighted = left_out,
+        MethodDetails::Ml(d) => merge_left_out(&mut d.downweighted, &dropped),
+        MethodDetails::Mlr(d) => merge_left_out(&mut d.downweighted, &dropped),
     }
     Ok(est)
 }
@@ -258,38 +257,6 @@ fn refit_passes(
     let beta: Vec<f64> = est.bias_rad.iter().copied().collect();
     crate::fit::fit_unit(sensors, &unit, &beta, est.positions[u], Some(&keep))
         .is_some_and(|fit| fit.cost <= limit)
-}
-
-/// The measurements without the rows of `dropped` (units that lose every row disappear).
-fn without(m: &Measurements, dropped: &BTreeSet<(usize, u32)>) -> Measurements {
-    let mut records = Vec::with_capacity(m.len());
-    for (u, unit) in m.units().enumerate() {
-        for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
-            if !dropped.contains(&(u, i)) {
-                records.push(Record {
-                    target: m.target_label(unit.key).to_owned(),
-                    scan: unit.key.scan,
-                    sensor: i as usize,
-                    azimuth_rad: z,
-                });
-            }
-        }
-    }
-    // The rows of `m` are unique per (target, scan, sensor), so are any of them.
-    Measurements::from_records(m.n_sensors(), &records).expect("rows of valid measurements")
-}
-
-/// The estimate `e` of `kept` (a subset of the units of `m`) with its per-unit results
-/// indexed by the units of `m`.
-fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -> Estimate {
-    let mut positions = vec![None; m.n_units()];
-    for (j, key) in kept.unit_keys().iter().enumerate() {
-        if let Some(u) = m.find_unit(kept.target_label(*key), key.scan) {
-            positions[u] = e.positions[j];
-        }
-    }
-    e.positions = positions;
-    e
 }
 
 #[cfg(test)]

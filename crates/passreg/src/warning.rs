@@ -91,6 +91,10 @@ warning_codes! {
         meaning: "Units (or track positions) lie very near a sensor that reports them, where the bearing of a target is undefined.",
         action: "Check whether the target is the sensor's own platform; leave such measurements out."
     }
+    BearingsAtSensor = "bearings_at_sensor" {
+        meaning: "The fit put units at a sensor that reports them (within 10⁻³ of the largest distance between sensors), where a bearing is undefined and fits any value: those bearings are left out (listed with the measurements dropped) and the estimate is made without them.",
+        action: "Nothing is needed for the estimate; if targets really pass that close to a sensor (its own platform?), leave those measurements out of the file."
+    }
     SeveralSolutions = "several_solutions" {
         meaning: "The global search found another set of biases that explains the data nearly as well (a cost less than 9 χ² units higher): the geometry barely determines the biases.",
         action: "Do not trust the biases until more data settle it: more targets, or sensors spread wider."

@@ -18,8 +18,8 @@ pub enum DropReason {
     NoReferencePair,
     /// Exact ML: no pair of its bearing lines meets in front of both sensors (no start).
     NoIntersection,
-    /// A robust estimate left it out (measurements of weight 0; a unit with fewer than
-    /// three bearings left).
+    /// The estimate left it out (measurements of weight 0: the robust gate, or bearings at
+    /// their own sensor, `crate::at_sensor`; a unit with fewer than three bearings left).
     Downweighted,
     /// With a motion model: its target was left out (too little data for the model, or
     /// bearings that do not determine the track), or its time is outside a known track.
@@ -35,7 +35,10 @@ impl DropReason {
             DropReason::NoIntersection => {
                 "units without a pair of bearing lines that meet in front of both sensors"
             }
-            DropReason::Downweighted => "units and measurements left out by the robust estimate",
+            DropReason::Downweighted => {
+                "units and measurements left out by the estimate (the robust gate, or bearings \
+                 at their own sensor)"
+            }
             DropReason::TargetLeftOut => {
                 "units left out by the motion model: a target with too little data for it, \
                  or times outside a known track"
@@ -49,7 +52,9 @@ impl DropReason {
             DropReason::FewerThanThree => "unit with fewer than three bearings",
             DropReason::NoReferencePair => "unit skipped: no usable reference pair",
             DropReason::NoIntersection => "unit whose bearing lines do not meet",
-            DropReason::Downweighted => "left out by the robust estimate",
+            DropReason::Downweighted => {
+                "left out by the estimate (robust gate, or at its own sensor)"
+            }
             DropReason::TargetLeftOut => {
                 "left out by the motion model: too little data, or outside a known track"
             }

@@ -280,7 +280,7 @@ fn ill_conditioning_is_named() {
 }
 
 /// Units of two bearings are counted as dropped with their reason; a target passing next
-/// to a sensor is flagged.
+/// to a sensor loses that sensor's bearing there (math.md §16), which is counted too.
 #[test]
 fn dropped_units_and_close_passes() {
     let s = Scenario::paper();
@@ -292,30 +292,19 @@ fn dropped_units_and_close_passes() {
     })
     .unwrap();
     let est = ml().estimate(&s.sensors, &m).unwrap();
-    let d = analyse(&s.sensors, &m, &est, &DiagnosticsOptions::default()).diagnostics;
-    assert_eq!(d.dropped.units, 10);
-    assert_eq!(d.dropped.measurements, 20);
     assert_eq!(
-        d.dropped.reasons,
-        vec!["units with fewer than three bearings".to_string()]
+        est.downweighted(),
+        &[crate::estimator::Downweighted::left_out(49, 2)]
     );
-    assert_eq!(d.dof, 270 - 180 - 3);
-    assert!(
-        d.near_sensor
-            .iter()
-            .any(|n| n.at == crate::measurements::UnitAt::Scan(50) && n.sensor == "C"),
-        "{:?}",
-        d.near_sensor
-    );
-    assert!(
-        d.near_sensor
-            .iter()
-            .all(|n| n.at == crate::measurements::UnitAt::Scan(50))
-    );
+    let d = analyse(&s.sensors, &m, &est, &DiagnosticsOptions::default()).diagnostics;
+    assert_eq!(d.dropped.units, 11);
+    assert_eq!(d.dropped.measurements, 23);
+    assert_eq!(d.dof, 267 - 178 - 3);
+    assert!(d.near_sensor.is_empty(), "{:?}", d.near_sensor);
     assert!(
         d.warnings
             .iter()
-            .any(|w| w.code() == WarningCode::NearSensor),
+            .any(|w| w.code() == WarningCode::BearingsAtSensor),
         "{:?}",
         d.warnings
     );
@@ -544,7 +533,8 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
         let Ok(est) = ml().estimate(&sensors, &m) else {
             continue;
         };
-        if !est.converged() {
+        // An estimate that left bearings out at their sensor (math.md §16) has no shortcut.
+        if !est.converged() || !est.downweighted().is_empty() {
             continue;
         }
         let opts = DiagnosticsOptions {
@@ -609,11 +599,16 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
         let inverse_tol = information_tol.max(refit_step * s.condition_number.unwrap());
         if degenerate {
             degenerate_cases += 1;
-            // It is flagged: a unit on a sensor, or one too far off to resolve.
+            // It is flagged: a unit on a sensor (or its bearing left out), or one too far
+            // off to resolve.
             let unresolved = (est.warnings.iter().chain(&f.warnings))
                 .any(|w| w.code() == crate::WarningCode::UnresolvedUnits);
+            let left_out = est
+                .warnings
+                .iter()
+                .any(|w| w.code() == crate::WarningCode::BearingsAtSensor);
             assert!(
-                !f.near_sensor.is_empty() || unresolved,
+                !f.near_sensor.is_empty() || unresolved || left_out,
                 "case {case}: {:?}",
                 f.warnings
             );

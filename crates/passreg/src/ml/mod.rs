@@ -214,20 +214,16 @@ impl Estimator for MlEstimator {
             return motion::estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
-        let initial = self.config.initial_bias_rad.as_deref();
-        let first = self.iterate_restarted(sensors, measurements, initial);
-        let needs_search = match &first {
-            Ok(e) => {
-                !e.converged()
-                    || !plausible(e)
-                    || (weakly_determined(e) && e.units_used <= WEAK_SEARCH_MAX_UNITS)
-            }
-            Err(e) => !matches!(e, Error::InvalidParameter { .. } | Error::Input { .. }),
-        };
-        if !needs_search {
-            return first.map(finish);
-        }
-        self.global_search(sensors, measurements, first)
+        // No information from units at their own sensor (math.md §16).
+        crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, start| match start
+        {
+            None => self.estimate_plain(sensors, m),
+            Some(b) => MlEstimator::with_config(MlConfig {
+                initial_bias_rad: Some(b.to_vec()),
+                ..self.config.clone()
+            })
+            .estimate_plain(sensors, m),
+        })
     }
 
     /// The estimate of [`MlEstimator::estimate`] with the iteration started at `start_rad`
@@ -246,6 +242,28 @@ impl Estimator for MlEstimator {
             ..self.config.clone()
         };
         crate::config::Config::check(&cfg)?.estimate(sensors, measurements)
+    }
+}
+
+impl MlEstimator {
+    /// [`MlEstimator::estimate`] without a motion model, before the check for units at
+    /// their own sensor: the iteration from the configured start and, when needed, the
+    /// global search.
+    fn estimate_plain(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        let initial = self.config.initial_bias_rad.as_deref();
+        let first = self.iterate_restarted(sensors, measurements, initial);
+        let needs_search = match &first {
+            Ok(e) => {
+                !e.converged()
+                    || !plausible(e)
+                    || (weakly_determined(e) && e.units_used <= WEAK_SEARCH_MAX_UNITS)
+            }
+            Err(e) => !matches!(e, Error::InvalidParameter { .. } | Error::Input { .. }),
+        };
+        if !needs_search {
+            return first.map(finish);
+        }
+        self.global_search(sensors, measurements, first)
     }
 }
 

@@ -472,7 +472,11 @@ impl Estimator for MlrEstimator {
         }
         check_inputs(sensors, measurements)?;
         let settings = self.settings(sensors.len())?;
-        self.run(sensors, measurements, settings, None)
+        // No information from units at their own sensor (math.md §16), judged at the
+        // positions re-fitted at the estimate (the diagnostics' positions).
+        crate::at_sensor::leave_out_at_sensors(sensors, measurements, true, |m, _| {
+            self.run(sensors, m, settings, None)
+        })
     }
 }
 

@@ -77,7 +77,7 @@ pub fn registered_rows(
             } else if let Some(why) = d.dropped {
                 why.note().to_string()
             } else if left_out {
-                "left out by the robust estimate".to_string()
+                "left out by the estimate (robust gate, or at its own sensor)".to_string()
             } else if normalized.is_some_and(|z| z.abs() > threshold) {
                 "suspected outlier".to_string()
             } else {

@@ -22,6 +22,7 @@ use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
 
+mod at_sensor;
 mod estimates;
 mod geodetic;
 mod kernels;

@@ -1,0 +1,217 @@
+//! No information from impossible positions (math.md §16): a bearing whose unit an
+//! estimate puts at the sensor that reports it is left out, and the estimate is made again.
+//!
+//! The bearing `h_i(x) = atan2(x − s_x,i, y − s_y,i)` is undefined at `x = s_i`, and near
+//! `s_i` it takes every value: a unit placed there fits sensor `i`'s bearing exactly,
+//! whatever it is, and the unit's position is pinned to a point, so that its other
+//! bearings act as direct measurements of their sensors' biases. A fit can lower its cost
+//! that way (and report a standard deviation four orders of magnitude below the bound)
+//! with information the data do not hold. [`leave_out_at_sensors`] therefore checks a
+//! returned estimate: every bearing whose unit lies within [`AT_SENSOR_FRACTION`] of the
+//! largest sensor-to-sensor distance of its own sensor is left out (listed among the
+//! estimate's [`Estimate::downweighted`], weight 0, with a
+//! [`WarningCode::BearingsAtSensor`] warning), and the method estimates again without them,
+//! from the biases it found, until no unit lies at a sensor ([`ROUNDS`] at most; the data
+//! are refused as not observable when that does not settle).
+
+use std::collections::BTreeSet;
+
+use crate::error::{Error, Result};
+use crate::estimator::{Downweighted, Estimate, MethodDetails};
+use crate::geometry::Point;
+use crate::measurements::{Measurements, Record};
+use crate::sensor::Sensor;
+use crate::warning::{Warning, WarningCode};
+
+/// A unit closer to a sensor that reports it than this fraction of the largest
+/// sensor-to-sensor distance is at the sensor (the diagnostics' "next to a sensor").
+pub const AT_SENSOR_FRACTION: f64 = 1e-3;
+
+/// Most rounds of leaving bearings out and estimating again.
+pub(crate) const ROUNDS: usize = 8;
+
+/// The largest distance between two sensors (0 for fewer than two).
+pub(crate) fn sensor_spread(sensors: &[Sensor]) -> f64 {
+    sensors
+        .iter()
+        .flat_map(|a| {
+            sensors
+                .iter()
+                .map(move |b| (a.position - b.position).norm())
+        })
+        .fold(0.0f64, f64::max)
+}
+
+/// Whether `x` is at the sensor `s`: within `near`, or at its position to rounding.
+pub(crate) fn is_at(x: &Point, s: &Sensor, near: f64) -> bool {
+    let d = (x - s.position).norm();
+    d < near || d <= 1e-9 * (1.0 + s.position.norm())
+}
+
+/// The estimate of `fit` with no unit at a sensor that reports it (see the module docs).
+/// `fit(m, start)` is the method's own estimate of the measurements `m` (from the biases
+/// `start` where the method can use one); `refit` makes the check on each unit's position
+/// re-fitted at the estimated biases ([`crate::fit::refit_positions`], the position the
+/// diagnostics judge a method by) instead of the estimate's own positions (exact ML's,
+/// which are those).
+pub fn leave_out_at_sensors(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    refit: bool,
+    fit: impl Fn(&Measurements, Option<&[f64]>) -> Result<Estimate>,
+) -> Result<Estimate> {
+    let mut est = fit(measurements, None)?;
+    let near = AT_SENSOR_FRACTION * sensor_spread(sensors);
+    let mut dropped: BTreeSet<(usize, u32)> = BTreeSet::new();
+    for round in 0..=ROUNDS {
+        let found = at_sensors(sensors, measurements, &est, &dropped, refit, near);
+        if found.is_empty() {
+            break;
+        }
+        if round == ROUNDS {
+            return Err(Error::NotObservable {
+                reason: format!(
+                    "after {ROUNDS} rounds of leaving out bearings whose unit the fit put at \
+                     their own sensor (within {near:.4} of it), the fit still puts units there"
+                ),
+                condition_number: None,
+            });
+        }
+        dropped.extend(found);
+        let kept = without(measurements, &dropped);
+        let e = fit(&kept, Some(est.bias_rad.as_slice()))?;
+        est = map_back(e, measurements, &kept);
+    }
+    if dropped.is_empty() {
+        return Ok(est);
+    }
+    let units: BTreeSet<usize> = dropped.iter().map(|&(u, _)| u).collect();
+    est.warnings.push(Warning::new(
+        WarningCode::BearingsAtSensor,
+        format!(
+            "{} bearing(s) of {} unit(s) left out: the fit put their unit within {near:.4} of \
+             the sensor that reports the bearing ({AT_SENSOR_FRACTION} of the largest distance \
+             between sensors), where a bearing is undefined and fits any value; the estimate is \
+             made without them",
+            dropped.len(),
+            units.len(),
+        ),
+    ));
+    add_left_out(&mut est, &dropped);
+    Ok(est)
+}
+
+/// The kept bearings (unit, sensor) of `m` whose unit lies at their own sensor at `est`.
+fn at_sensors(
+    sensors: &[Sensor],
+    m: &Measurements,
+    est: &Estimate,
+    dropped: &BTreeSet<(usize, u32)>,
+    refit: bool,
+    near: f64,
+) -> BTreeSet<(usize, u32)> {
+    let kept = |u: usize, i: u32| !dropped.contains(&(u, i));
+    let refitted: Option<Vec<Option<Point>>> = refit.then(|| {
+        let keep: Vec<bool> = m
+            .units()
+            .enumerate()
+            .flat_map(|(u, unit)| unit.sensors.iter().map(move |&i| kept(u, i)))
+            .collect();
+        let beta: Vec<f64> = est.bias_rad.iter().copied().collect();
+        crate::fit::refit_positions(sensors, m, &beta, Some(&est.positions), Some(&keep))
+            .into_iter()
+            .map(|f| f.map(|f| f.position))
+            .collect()
+    });
+    let positions = refitted.as_deref().unwrap_or(&est.positions);
+    let mut out = BTreeSet::new();
+    for (u, unit) in m.units().enumerate() {
+        let Some(Some(x)) = positions.get(u) else {
+            continue;
+        };
+        // Only units the estimate used (three or more bearings kept).
+        let n_kept = unit.sensors.iter().filter(|&&i| kept(u, i)).count();
+        if n_kept < 3 || est.positions.get(u).is_none_or(|p| p.is_none()) {
+            continue;
+        }
+        for &i in unit.sensors {
+            if kept(u, i) && is_at(x, &sensors[i as usize], near) {
+                out.insert((u, i));
+            }
+        }
+    }
+    out
+}
+
+/// Adds the bearings `dropped` to the estimate's measurements left out (weight 0), sorted
+/// by unit and sensor.
+fn add_left_out(est: &mut Estimate, dropped: &BTreeSet<(usize, u32)>) {
+    let list = match &mut est.details {
+        MethodDetails::Ml(d) => &mut d.downweighted,
+        MethodDetails::Mlr(d) => &mut d.downweighted,
+    };
+    merge_left_out(list, dropped);
+}
+
+/// `list` with the bearings `extra` left out (weight 0) as well, sorted by unit and sensor.
+pub(crate) fn merge_left_out(list: &mut Vec<Downweighted>, extra: &BTreeSet<(usize, u32)>) {
+    for &(u, i) in extra {
+        if !list.iter().any(|d| d.unit == u && d.sensor == i) {
+            list.push(Downweighted::left_out(u, i));
+        }
+    }
+    list.sort_by_key(|d| (d.unit, d.sensor));
+}
+
+/// The measurements without the rows of `dropped` (units that lose every row disappear).
+pub(crate) fn without(m: &Measurements, dropped: &BTreeSet<(usize, u32)>) -> Measurements {
+    let mut records = Vec::with_capacity(m.len());
+    for (u, unit) in m.units().enumerate() {
+        for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+            if !dropped.contains(&(u, i)) {
+                records.push(Record {
+                    target: m.target_label(unit.key).to_owned(),
+                    scan: unit.key.scan,
+                    sensor: i as usize,
+                    azimuth_rad: z,
+                });
+            }
+        }
+    }
+    // The rows of `m` are unique per (target, scan, sensor), so are any of them.
+    Measurements::from_records(m.n_sensors(), &records).expect("rows of valid measurements")
+}
+
+/// The estimate `e` of `kept` (a subset of the units of `m`) with its per-unit results
+/// (positions, the measurements it left out) indexed by the units of `m`.
+pub(crate) fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -> Estimate {
+    let mut positions = vec![None; m.n_units()];
+    let mut index = vec![None; kept.n_units()];
+    for (j, key) in kept.unit_keys().iter().enumerate() {
+        if let Some(u) = m.find_unit(kept.target_label(*key), key.scan) {
+            positions[u] = e.positions[j];
+            index[j] = Some(u);
+        }
+    }
+    e.positions = positions;
+    let to_m = |j: &mut usize| {
+        if let Some(Some(u)) = index.get(*j) {
+            *j = *u;
+        }
+    };
+    let list = match &mut e.details {
+        MethodDetails::Ml(d) => &mut d.downweighted,
+        MethodDetails::Mlr(d) => {
+            d.substituted_units.iter_mut().for_each(to_m);
+            d.skipped_units.iter_mut().for_each(to_m);
+            &mut d.downweighted
+        }
+    };
+    for d in list.iter_mut() {
+        if let Some(Some(u)) = index.get(d.unit) {
+            d.unit = *u;
+        }
+    }
+    list.sort_by_key(|d| (d.unit, d.sensor));
+    e
+}

@@ -3,7 +3,7 @@
 
 mod util;
 
-use util::{json, passreg, simulated_files, warning_codes, write};
+use util::{json, passreg, simulated_files, write};
 
 /// The case 1 (three collinear sensors 100 km apart, a target 2000 km away), run 0
 /// of seed 2: main's exact ML put units 0.0000 from a sensor and reported standard
@@ -35,10 +35,14 @@ fn collinear_far_case_leaves_out_bearings_at_their_sensor() {
         let near = v["diagnostics"]["near_sensor"].as_array().unwrap();
         assert!(near.is_empty(), "{method}: {near:?}");
         if method == "ml" {
+            let codes = &v["diagnostics"]["warning_codes"];
             assert!(
-                warning_codes(&v).iter().any(|c| c == "bearings_at_sensor"),
-                "{:?}",
-                warning_codes(&v)
+                codes
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .any(|c| c == "bearings_at_sensor"),
+                "{codes}"
             );
             assert!(
                 v["diagnostics"]["dropped"]["measurements"]

@@ -49,8 +49,10 @@ pub(crate) fn is_at(x: &Point, s: &Sensor, near: f64) -> bool {
 }
 
 /// The estimate of `fit` with no unit at a sensor that reports it (see the module docs).
-/// `fit(m, start)` is the method's own estimate of the measurements `m` (from the biases
-/// `start` where the method can use one); `refit` makes the check on each unit's position
+/// `fit(m, previous)` is the method's own estimate of the measurements `m`: first of all
+/// of them (`previous` `None`), then without the bearings left out, given the estimate
+/// before (the method may start from its biases: exact ML iterates from them, without a
+/// new global search); `refit` makes the check on each unit's position
 /// re-fitted at the estimated biases ([`crate::fit::refit_positions`], the position the
 /// diagnostics judge a method by) instead of the estimate's own positions (exact ML's,
 /// which are those).
@@ -58,7 +60,7 @@ pub fn leave_out_at_sensors(
     sensors: &[Sensor],
     measurements: &Measurements,
     refit: bool,
-    fit: impl Fn(&Measurements, Option<&[f64]>) -> Result<Estimate>,
+    fit: impl Fn(&Measurements, Option<&Estimate>) -> Result<Estimate>,
 ) -> Result<Estimate> {
     let mut est = fit(measurements, None)?;
     let near = AT_SENSOR_FRACTION * sensor_spread(sensors);
@@ -79,8 +81,14 @@ pub fn leave_out_at_sensors(
         }
         dropped.extend(found);
         let kept = without(measurements, &dropped);
-        let e = fit(&kept, Some(est.bias_rad.as_slice()))?;
-        est = map_back(e, measurements, &kept);
+        let mut e = map_back(fit(&kept, Some(&est))?, measurements, &kept);
+        // What the estimate before found about the data (e.g. several solutions) holds.
+        for w in est.warnings.drain(..) {
+            if !e.warnings.iter().any(|x| x.code() == w.code()) {
+                e.warnings.push(w);
+            }
+        }
+        est = e;
     }
     if dropped.is_empty() {
         return Ok(est);

@@ -186,7 +186,13 @@ fn large_data_with_a_large_bias_is_found() {
     let passreg::MethodDetails::Ml(d) = &e.details else {
         panic!("not an ML estimate")
     };
-    assert!(d.global_search && e.units_used == 25_000);
+    // The track passes within 1e-3 sensor spreads of C a few times: those bearings are
+    // left out (math.md §16; 13 units of 25,000).
+    assert!(
+        d.global_search && e.units_used >= 24_950,
+        "{}",
+        e.units_used
+    );
     for (err, std) in err.iter().zip(e.std_rad().iter()) {
         assert!(
             err.abs() < 5.0 * std.to_degrees(),

@@ -215,14 +215,11 @@ impl Estimator for MlEstimator {
         }
         check_inputs(sensors, measurements)?;
         // No information from units at their own sensor (math.md §16).
-        crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, start| match start
-        {
-            None => self.estimate_plain(sensors, m),
-            Some(b) => MlEstimator::with_config(MlConfig {
-                initial_bias_rad: Some(b.to_vec()),
-                ..self.config.clone()
-            })
-            .estimate_plain(sensors, m),
+        crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, previous| {
+            match previous {
+                None => self.estimate_plain(sensors, m),
+                Some(e) => self.estimate_again(sensors, m, e),
+            }
         })
     }
 
@@ -246,6 +243,34 @@ impl Estimator for MlEstimator {
 }
 
 impl MlEstimator {
+    /// The estimate of `m` (the measurements of `previous` without a few bearings) from
+    /// the biases of `previous`: the iteration from them, which keeps the global search's
+    /// answer (and its flag); the full estimate from them when that does not converge or
+    /// fails.
+    fn estimate_again(
+        &self,
+        sensors: &[Sensor],
+        m: &Measurements,
+        previous: &Estimate,
+    ) -> Result<Estimate> {
+        let start: Vec<f64> = previous.bias_rad.iter().copied().collect();
+        if let Ok(mut e) = self.iterate_restarted(sensors, m, Some(&start))
+            && e.converged()
+        {
+            if let (MethodDetails::Ml(d), MethodDetails::Ml(p)) =
+                (&mut e.details, &previous.details)
+            {
+                d.global_search = p.global_search;
+            }
+            return Ok(finish(e));
+        }
+        MlEstimator::with_config(MlConfig {
+            initial_bias_rad: Some(start),
+            ..self.config.clone()
+        })
+        .estimate_plain(sensors, m)
+    }
+
     /// [`MlEstimator::estimate`] without a motion model, before the check for units at
     /// their own sensor: the iteration from the configured start and, when needed, the
     /// global search.

@@ -171,6 +171,9 @@ pub enum Hint {
         fit: (f64, i64, f64),
         /// The same under the other convention.
         other: (f64, i64, f64),
+        /// Units the estimate as read left bearings out of because it put them at their
+        /// own sensor (math.md §16; 0: none); none under the other convention.
+        left_out: usize,
     },
     /// Columns that look like a position or a heading, not read.
     PositionColumns {
@@ -212,7 +215,12 @@ impl Hint {
                     s.option(OptionId::AngleUnit)
                 ),
             ),
-            Hint::OtherConvention { given, fit, other } => {
+            Hint::OtherConvention {
+                given,
+                fit,
+                other,
+                left_out,
+            } => {
                 let looks = match given.other() {
                     BearingConvention::CcwEast => "counter-clockwise-from-east",
                     BearingConvention::CwNorth => "clockwise-from-north",
@@ -221,11 +229,19 @@ impl Hint {
                     WarningCode::OtherBearingConvention,
                     format!(
                         "these look like {looks} bearings: see {} (read as {given}, the fit has \
-                         χ² = {:.1} for {} degrees of freedom, {}; as {}, χ² = {:.1} for {}, {})",
+                         χ² = {:.1} for {} degrees of freedom, {}{}; as {}, χ² = {:.1} for {}, {})",
                         s.option(OptionId::BearingConvention),
                         fit.0,
                         fit.1,
                         p_text(fit.2),
+                        if *left_out > 0 {
+                            format!(
+                                " after leaving out bearings of {left_out} unit(s) that it put \
+                                 at their own sensor"
+                            )
+                        } else {
+                            String::new()
+                        },
                         given.other(),
                         other.0,
                         other.1,
@@ -338,7 +354,23 @@ pub fn other_convention_hint(
 ) -> Option<Hint> {
     let d = &analysis.diagnostics;
     let p = d.chi2_p_value?;
-    if p >= P_VALUE_WARNING || d.dof <= 0 {
+    // Bearings left out because the fit put their unit at their own sensor (math.md §16):
+    // where the bearings fit nowhere else, the fit of the rest can pass the test.
+    let at_sensor = |warnings: &[crate::warning::Warning]| {
+        warnings
+            .iter()
+            .any(|w| w.code() == crate::warning::WarningCode::BearingsAtSensor)
+    };
+    // (Worth a second estimate only when they are many: a target passing over a sensor
+    // loses a bearing or two.)
+    let left_out = if at_sensor(&d.warnings) {
+        left_out_count(analysis)
+    } else {
+        0
+    };
+    let many = left_out as f64 >= AT_SENSOR_SHARE * (d.dof.max(0) as f64);
+    let left_out = if many { left_out } else { 0 };
+    if (p >= P_VALUE_WARNING && left_out == 0) || d.dof <= 0 {
         return None;
     }
     let turned = measurements.mapped(|_, _, a| FRAC_PI_2 - a);
@@ -353,13 +385,40 @@ pub fn other_convention_hint(
     let p_other = o.chi2_p_value?;
     let better =
         o.dof > 0 && o.cost / o.dof as f64 <= OTHER_CONVENTION_RATIO * d.cost / d.dof as f64;
-    (p_other >= P_VALUE_WARNING || better).then(|| Hint::OtherConvention {
+    let found = if left_out > 0 && p >= P_VALUE_WARNING {
+        // The fit as read passed only without those bearings: the other reading must fit
+        // all of them.
+        p_other >= P_VALUE_WARNING && !at_sensor(&o.warnings)
+    } else {
+        p_other >= P_VALUE_WARNING || better
+    };
+    found.then(|| Hint::OtherConvention {
         given: c.bearing_convention.unwrap_or_default(),
         fit: (d.cost, d.dof, p),
         other: (o.cost, o.dof, p_other),
+        left_out,
     })
 }
 
+/// Share of the units (taken as the fit's degrees of freedom, about one per unit of three
+/// bearings) left out at their own sensor from which the other convention is tried even
+/// when the fit of the rest passes.
+const AT_SENSOR_SHARE: f64 = 0.05;
+
+/// The number of units the estimate left out or left bearings out of (the diagnostics'
+/// group of [`DropReason::Downweighted`](crate::diagnostics::DropReason)), at least 1.
+fn left_out_count(analysis: &Analysis) -> usize {
+    let reason = crate::diagnostics::DropReason::Downweighted.text();
+    analysis
+        .diagnostics
+        .dropped
+        .details
+        .iter()
+        .filter(|g| g.reason == reason)
+        .map(|g| g.units.max(1))
+        .sum::<usize>()
+        .max(1)
+}
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -509,6 +568,7 @@ mod tests {
             given: BearingConvention::CwNorth,
             fit: (17943.7, 97, 0.0),
             other: (113.3, 97, 0.1237),
+            left_out: 0,
         };
         let w = other.warning(Spelling::Flag);
         assert_eq!(w.code(), WarningCode::OtherBearingConvention);

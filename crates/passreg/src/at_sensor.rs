@@ -9,8 +9,9 @@
 //! with information the data do not hold. [`leave_out_at_sensors`] therefore checks a
 //! returned estimate: every bearing whose unit lies within [`AT_SENSOR_FRACTION`] of the
 //! largest sensor-to-sensor distance of its own sensor is left out (listed among the
-//! estimate's [`Estimate::downweighted`], weight 0, with a
-//! [`WarningCode::BearingsAtSensor`] warning), and the method estimates again without them,
+//! estimate's [`Estimate::downweighted`], weight 0; a [`WarningCode::BearingsAtSensor`]
+//! warning when they concern [`WARN_SHARE`] of the units or more), and the method estimates
+//! again without them,
 //! from the biases it found, until no unit lies at a sensor ([`ROUNDS`] at most; the data
 //! are refused as not observable when that does not settle).
 
@@ -26,6 +27,12 @@ use crate::warning::{Warning, WarningCode};
 /// A unit closer to a sensor that reports it than this fraction of the largest
 /// sensor-to-sensor distance is at the sensor (the diagnostics' "next to a sensor").
 pub const AT_SENSOR_FRACTION: f64 = 1e-3;
+
+/// Share of the units of the first estimate from which the bearings left out are a warning
+/// ([`WarningCode::BearingsAtSensor`]): below it they are only counted (random paper-like
+/// geometries: main's exact ML parked a unit or three on a sensor in 19 of 299, at right
+/// biases; the other bearing convention parks 26 of 100).
+pub(crate) const WARN_SHARE: f64 = 0.05;
 
 /// Most rounds of leaving bearings out and estimating again.
 pub(crate) const ROUNDS: usize = 8;
@@ -63,6 +70,7 @@ pub fn leave_out_at_sensors(
     fit: impl Fn(&Measurements, Option<&Estimate>) -> Result<Estimate>,
 ) -> Result<Estimate> {
     let mut est = fit(measurements, None)?;
+    let units_first = est.units_used;
     let near = AT_SENSOR_FRACTION * sensor_spread(sensors);
     let mut dropped: BTreeSet<(usize, u32)> = BTreeSet::new();
     for round in 0..=ROUNDS {
@@ -94,6 +102,12 @@ pub fn leave_out_at_sensors(
         return Ok(est);
     }
     let units: BTreeSet<usize> = dropped.iter().map(|&(u, _)| u).collect();
+    add_left_out(&mut est, &dropped);
+    if (units.len() as f64) < WARN_SHARE * units_first as f64 {
+        // A few targets passing over a sensor (or a few units parked there): counted among
+        // the measurements dropped, nothing to warn of.
+        return Ok(est);
+    }
     est.warnings.push(Warning::new(
         WarningCode::BearingsAtSensor,
         format!(
@@ -105,7 +119,6 @@ pub fn leave_out_at_sensors(
             units.len(),
         ),
     ));
-    add_left_out(&mut est, &dropped);
     Ok(est)
 }
 

@@ -301,10 +301,12 @@ fn dropped_units_and_close_passes() {
     assert_eq!(d.dropped.measurements, 23);
     assert_eq!(d.dof, 267 - 178 - 3);
     assert!(d.near_sensor.is_empty(), "{:?}", d.near_sensor);
+    // One unit of 100: counted, not a warning.
     assert!(
-        d.warnings
-            .iter()
-            .any(|w| w.code() == WarningCode::BearingsAtSensor),
+        !d.warnings.iter().any(|w| matches!(
+            w.code(),
+            WarningCode::BearingsAtSensor | WarningCode::NearSensor
+        )),
         "{:?}",
         d.warnings
     );
@@ -603,10 +605,7 @@ fn ml_shortcut_matches_the_refit_on_random_geometries() {
             // off to resolve.
             let unresolved = (est.warnings.iter().chain(&f.warnings))
                 .any(|w| w.code() == crate::WarningCode::UnresolvedUnits);
-            let left_out = est
-                .warnings
-                .iter()
-                .any(|w| w.code() == crate::WarningCode::BearingsAtSensor);
+            let left_out = !est.downweighted().is_empty();
             assert!(
                 !f.near_sensor.is_empty() || unresolved || left_out,
                 "case {case}: {:?}",

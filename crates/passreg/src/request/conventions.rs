@@ -361,15 +361,13 @@ pub fn other_convention_hint(
             .iter()
             .any(|w| w.code() == crate::warning::WarningCode::BearingsAtSensor)
     };
-    // (Worth a second estimate only when they are many: a target passing over a sensor
-    // loses a bearing or two.)
+    // (The warning comes only when they are many: a target passing over a sensor loses a
+    // bearing or two, and is not worth a second estimate.)
     let left_out = if at_sensor(&d.warnings) {
         left_out_count(analysis)
     } else {
         0
     };
-    let many = left_out as f64 >= AT_SENSOR_SHARE * (d.dof.max(0) as f64);
-    let left_out = if many { left_out } else { 0 };
     if (p >= P_VALUE_WARNING && left_out == 0) || d.dof <= 0 {
         return None;
     }
@@ -399,11 +397,6 @@ pub fn other_convention_hint(
         left_out,
     })
 }
-
-/// Share of the units (taken as the fit's degrees of freedom, about one per unit of three
-/// bearings) left out at their own sensor from which the other convention is tried even
-/// when the fit of the rest passes.
-const AT_SENSOR_SHARE: f64 = 0.05;
 
 /// The number of units the estimate left out or left bearings out of (the diagnostics'
 /// group of [`DropReason::Downweighted`](crate::diagnostics::DropReason)), at least 1.

@@ -65,7 +65,7 @@ fn at_own_sensor(sensors: &[Sensor], m: &Measurements, e: &Estimate) -> Vec<(usi
 /// On main the exact ML of this case parked units on a sensor (seeds 2 and 4 of eight,
 /// with standard deviations of 1.3–2.5° and 0.2° against a bound of thousands of
 /// degrees); now no estimate of any method uses a unit at its own sensor, the estimates
-/// that left bearings out say so, and the diagnostics find no unit next to a sensor.
+/// that left bearings out list them, and the diagnostics find no unit next to a sensor.
 #[test]
 fn no_estimate_uses_a_unit_at_its_own_sensor() {
     let sc = Scenario::from_toml_str(COLLINEAR_FAR, "collinear_far.toml", "collinear_far").unwrap();
@@ -105,8 +105,11 @@ fn no_estimate_uses_a_unit_at_its_own_sensor() {
                 .warnings
                 .iter()
                 .any(|w| w.code() == crate::warning::WarningCode::BearingsAtSensor);
-            assert_eq!(warned, !e.downweighted().is_empty(), "{method} seed {seed}");
-            left_out += usize::from(warned);
+            assert!(
+                !warned || !e.downweighted().is_empty(),
+                "{method} seed {seed}"
+            );
+            left_out += usize::from(!e.downweighted().is_empty());
         }
     }
     assert!(collapsed >= 2, "{collapsed}");

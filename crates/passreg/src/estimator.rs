@@ -202,8 +202,9 @@ pub struct MlrDetails {
     pub substituted_units: Vec<usize>,
     /// Indices of units skipped because no usable pair existed.
     pub skipped_units: Vec<usize>,
-    /// With `robust`: the measurements the estimate down-weighted or left out (math.md
-    /// §5c). Empty otherwise.
+    /// The measurements the estimate down-weighted or left out: with `robust`, those of
+    /// the gate (math.md §5c); and bearings whose unit the estimate put at their own
+    /// sensor ([`crate::at_sensor`], math.md §16). Usually empty otherwise.
     pub downweighted: Vec<Downweighted>,
 }
 
@@ -220,8 +221,9 @@ pub struct MlDetails {
     /// The scaled condition number of the reduced information at the estimate
     /// (the information scaled to unit diagonal, math.md §10.2).
     pub condition_number: f64,
-    /// The measurements a robust estimate left out (see [`crate::robust`]), weight 0,
-    /// sorted by unit and sensor.
+    /// The measurements the estimate left out, weight 0, sorted by unit and sensor: those
+    /// of a robust estimate's gate ([`crate::robust`]) and bearings whose unit it put at
+    /// their own sensor ([`crate::at_sensor`]).
     pub downweighted: Vec<Downweighted>,
 }
 
@@ -290,8 +292,8 @@ impl Estimate {
         }
     }
 
-    /// The measurements a robust estimate down-weighted or left out (weight 0); empty
-    /// without `robust`.
+    /// The measurements the estimate down-weighted or left out (weight 0): a robust
+    /// estimate's gate, and bearings at their own sensor ([`crate::at_sensor`]).
     pub fn downweighted(&self) -> &[Downweighted] {
         match &self.details {
             MethodDetails::Mlr(d) => &d.downweighted,

@@ -214,20 +214,13 @@ impl Estimator for MlEstimator {
             return motion::estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
-        let initial = self.config.initial_bias_rad.as_deref();
-        let first = self.iterate_restarted(sensors, measurements, initial);
-        let needs_search = match &first {
-            Ok(e) => {
-                !e.converged()
-                    || !plausible(e)
-                    || (weakly_determined(e) && e.units_used <= WEAK_SEARCH_MAX_UNITS)
+        // No information from units at their own sensor (math.md §17).
+        crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, previous| {
+            match previous {
+                None => self.estimate_plain(sensors, m),
+                Some(e) => self.estimate_again(sensors, m, e),
             }
-            Err(e) => !matches!(e, Error::InvalidParameter { .. } | Error::Input { .. }),
-        };
-        if !needs_search {
-            return first.map(finish);
-        }
-        self.global_search(sensors, measurements, first)
+        })
     }
 
     /// The estimate of [`MlEstimator::estimate`] with the iteration started at `start_rad`
@@ -246,6 +239,56 @@ impl Estimator for MlEstimator {
             ..self.config.clone()
         };
         crate::config::Config::check(&cfg)?.estimate(sensors, measurements)
+    }
+}
+
+impl MlEstimator {
+    /// The estimate of `m` (the measurements of `previous` without a few bearings) from
+    /// the biases of `previous`: the iteration from them, which keeps the global search's
+    /// answer (and its flag); the full estimate from them when that does not converge or
+    /// fails.
+    fn estimate_again(
+        &self,
+        sensors: &[Sensor],
+        m: &Measurements,
+        previous: &Estimate,
+    ) -> Result<Estimate> {
+        let start: Vec<f64> = previous.bias_rad.iter().copied().collect();
+        if let Ok(mut e) = self.iterate_restarted(sensors, m, Some(&start))
+            && e.converged()
+        {
+            if let (MethodDetails::Ml(d), MethodDetails::Ml(p)) =
+                (&mut e.details, &previous.details)
+            {
+                d.global_search = p.global_search;
+            }
+            return Ok(finish(e));
+        }
+        MlEstimator::with_config(MlConfig {
+            initial_bias_rad: Some(start),
+            ..self.config.clone()
+        })
+        .estimate_plain(sensors, m)
+    }
+
+    /// [`MlEstimator::estimate`] without a motion model, before the check for units at
+    /// their own sensor: the iteration from the configured start and, when needed, the
+    /// global search.
+    fn estimate_plain(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
+        let initial = self.config.initial_bias_rad.as_deref();
+        let first = self.iterate_restarted(sensors, measurements, initial);
+        let needs_search = match &first {
+            Ok(e) => {
+                !e.converged()
+                    || !plausible(e)
+                    || (weakly_determined(e) && e.units_used <= WEAK_SEARCH_MAX_UNITS)
+            }
+            Err(e) => !matches!(e, Error::InvalidParameter { .. } | Error::Input { .. }),
+        };
+        if !needs_search {
+            return first.map(finish);
+        }
+        self.global_search(sensors, measurements, first)
     }
 }
 

@@ -34,8 +34,8 @@ fn robust_text_names_a_single_bearing_left_out() {
     let line = text.lines().find(|l| l.starts_with("dropped:")).unwrap();
     assert_eq!(
         line,
-        "dropped: 0 units, 1 measurements: units and measurements left out by the robust \
-         estimate (1 measurements)"
+        "dropped: 0 units, 1 measurement: units and measurements left out by the estimate \
+         (the robust gate, or bearings at their own sensor) (1 measurement)"
     );
 }
 

@@ -250,6 +250,15 @@ fit absorbs part of the noise, so with a correct sigma_deg it is about expected_
 √(residual_dof / measurements), not 1; sigma_deg_estimated = rms_deg · √(measurements / \
 residual_dof), degrees: sigma_deg_estimated / sigma_deg = normalized_rms / expected_nrms\n";
 
+/// `n` and the noun, plural unless `n` is 1 (`1 measurement`, `0 units`).
+fn counted(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 /// Outliers, what was dropped, units next to a sensor, warnings.
 fn write_findings(out: &mut String, d: &Diagnostics) {
     let outliers: Vec<String> = d
@@ -281,18 +290,19 @@ fn write_findings(out: &mut String, d: &Diagnostics) {
             .details
             .iter()
             .map(|g| {
+                let m = counted(g.measurements, "measurement");
                 if g.units == 0 {
-                    format!("{} ({} measurements)", g.reason, g.measurements)
+                    format!("{} ({m})", g.reason)
                 } else {
-                    format!("{} {} ({} measurements)", g.units, g.reason, g.measurements)
+                    format!("{} {} ({m})", g.units, g.reason)
                 }
             })
             .collect();
         let _ = writeln!(
             out,
-            "dropped: {} units, {} measurements: {}",
-            d.dropped.units,
-            d.dropped.measurements,
+            "dropped: {}, {}: {}",
+            counted(d.dropped.units, "unit"),
+            counted(d.dropped.measurements, "measurement"),
             parts.join("; ")
         );
     }

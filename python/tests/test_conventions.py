@@ -70,12 +70,17 @@ def test_radians_read_as_degrees_are_warned_about(data):
 
 
 def test_ccw_east_read_as_cw_north_is_warned_about(data):
+    # Read clockwise, the paper's bearings of seed 7 turned counter-clockwise fit only at the
+    # sensors (math.md §17): the estimate is refused, and the refusal says why.
     files = data["paper"]
     columns = _columns(_rows(files["measurements"]), lambda a: 90.0 - a)
-    with pytest.warns(passreg.PassregWarning):
-        r = passreg.estimate(files["sensors"], columns)
-    assert "other_bearing_convention" in r.warning_codes
-    assert any("see bearing_convention" in w for w in r.warnings)
+    with pytest.raises(passreg.InputError) as e:
+        passreg.estimate(files["sensors"], columns)
+    assert "own sensor" in str(e.value) and "see --bearing-convention" in str(e.value)
+    assert "Python bearing_convention" in str(e.value)
+    # Read as what they are, they register.
+    r = passreg.estimate(files["sensors"], columns, bearing_convention="ccw-east")
+    assert r.converged and "other_bearing_convention" not in r.warning_codes
 
 
 def test_magnetic_north_and_bad_values_raise_input_error(data):

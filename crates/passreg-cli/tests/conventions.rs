@@ -337,6 +337,10 @@ fn codes(s: &Path, m: &Path, extra: &[&str]) -> Vec<String> {
     if e.contains("these look like radians: see --angle-unit") {
         c.push("looks_like_radians".into());
     }
+    // A refusal of bearings that fit only at their own sensors names the other convention.
+    if e.contains("bearings: see --bearing-convention") {
+        c.push("other_bearing_convention".into());
+    }
     c
 }
 
@@ -370,10 +374,12 @@ impl Counts {
 /// - right files (degrees, clockwise from north): 0 of 200 for each of
 ///   `looks_like_radians`, `chi2_low` and `other_bearing_convention` (and no error);
 /// - the same files in radians, read as degrees: `looks_like_radians` 200 of 200 (a miss
-///   rate of 0; 11 of them give no estimate, "the target does not move measurably", and the
-///   error carries the hint), `chi2_low` 114 of the 189 estimates;
+///   rate of 0; 13 of them give no estimate, and the error carries the hint), `chi2_low`
+///   112 of the 187 estimates, `other_bearing_convention` none (the radians hint comes
+///   first);
 /// - counter-clockwise from east, read as clockwise from north: `other_bearing_convention`
-///   194 of 200 (the 6 others are rejected by `chi2_high` alone);
+///   193 of 200, 14 of them refusals whose message names the convention (bearings that fit
+///   only at their own sensors, math.md §17); the 7 others are rejected by `chi2_high` alone;
 /// - every tenth file with its matching flag (40 files): no convention warning.
 ///
 /// `chi2_low` is p > 0.999: 0.1 % of right fits by construction, so the test allows one

@@ -34,6 +34,16 @@ pub const AT_SENSOR_FRACTION: f64 = 1e-3;
 /// biases; the other bearing convention parks 26 of 100).
 pub(crate) const WARN_SHARE: f64 = 0.05;
 
+/// The words of the refusal when the rounds do not settle ([`is_unsettled`]).
+const UNSETTLED: &str = "rounds of leaving out bearings whose unit the fit put at their own sensor";
+
+/// Whether `e` is the refusal of data whose fit kept putting units at their own sensors
+/// (the rounds did not settle): bearings that fit the model nowhere else, e.g. read in the
+/// wrong bearing convention.
+pub(crate) fn is_unsettled(e: &Error) -> bool {
+    matches!(e, Error::NotObservable { reason, .. } if reason.contains(UNSETTLED))
+}
+
 /// Most rounds of leaving bearings out and estimating again.
 pub(crate) const ROUNDS: usize = 8;
 
@@ -81,8 +91,8 @@ pub fn leave_out_at_sensors(
         if round == ROUNDS {
             return Err(Error::NotObservable {
                 reason: format!(
-                    "after {ROUNDS} rounds of leaving out bearings whose unit the fit put at \
-                     their own sensor (within {near:.4} of it), the fit still puts units there"
+                    "after {ROUNDS} {UNSETTLED} (within {near:.4} of it), the fit still puts \
+                     units there"
                 ),
                 condition_number: None,
             });

@@ -327,6 +327,64 @@ pub fn with_read_hints(e: Error, c: &ConventionOptions, read: &ReadContext) -> E
     }
 }
 
+/// An estimate's refusal because its fit kept putting units at their own sensors (math.md
+/// §17), with the hint of the other bearing convention when the same estimate on the
+/// azimuths turned to it (`π/2 − a`) fits (χ² p-value at least `P_VALUE_WARNING`): a file
+/// in the other convention fits the model nowhere but at the sensors.
+pub fn with_other_convention_hint(
+    e: Error,
+    c: &ConventionOptions,
+    method: Method,
+    settings: &EstimatorSettings,
+    sensors: &[Sensor],
+    measurements: &Measurements,
+) -> Error {
+    if !crate::at_sensor::is_unsettled(&e) {
+        return e;
+    }
+    let turned = measurements.mapped(|_, _, a| FRAC_PI_2 - a);
+    let Ok(other) = estimate_covered(method, settings, sensors, &turned, false) else {
+        return e;
+    };
+    let a = analyse(
+        sensors,
+        &turned,
+        &other.estimate,
+        &DiagnosticsOptions::default(),
+    );
+    let o = &a.diagnostics;
+    let (
+        Some(p),
+        Error::NotObservable {
+            reason,
+            condition_number,
+        },
+    ) = (o.chi2_p_value, &e)
+    else {
+        return e;
+    };
+    if p < P_VALUE_WARNING || o.dof <= 0 {
+        return e;
+    }
+    let given = c.bearing_convention.unwrap_or_default();
+    let looks = match given.other() {
+        BearingConvention::CcwEast => "counter-clockwise-from-east",
+        BearingConvention::CwNorth => "clockwise-from-north",
+    };
+    Error::NotObservable {
+        reason: format!(
+            "{reason}; read as {}, the same estimate fits (χ² = {:.1} for {} degrees of \
+             freedom, {}): these look like {looks} bearings: see --bearing-convention (Python \
+             bearing_convention)",
+            given.other(),
+            o.cost,
+            o.dof,
+            p_text(p)
+        ),
+        condition_number: *condition_number,
+    }
+}
+
 /// The too-small residuals hint of an analysis ([`CHI2_LOW_P`]); an exact fit
 /// ([`CHI2_EXACT`]: noise-free data, a simulation's) is not one.
 pub fn chi2_low_hint(analysis: &Analysis) -> Option<Hint> {

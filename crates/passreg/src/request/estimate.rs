@@ -362,7 +362,24 @@ impl ResolvedEstimate {
             measurements,
             self.strict,
         )
-        .map_err(|e| super::conventions::with_read_hints(e, &self.conventions, &self.read))?;
+        .map_err(|e| {
+            // Radians read as degrees explain a refusal better than another convention.
+            let radians = super::conventions::read_hints(&self.conventions, &self.read)
+                .iter()
+                .any(|h| matches!(h, Hint::Radians { .. }));
+            let e = super::conventions::with_read_hints(e, &self.conventions, &self.read);
+            if radians {
+                return e;
+            }
+            super::conventions::with_other_convention_hint(
+                e,
+                &self.conventions,
+                self.method,
+                &self.settings,
+                sensors,
+                measurements,
+            )
+        })?;
         let solve_s = t.elapsed().as_secs_f64();
         let options = DiagnosticsOptions {
             estimate_sigma: self.estimate_sigma,
@@ -371,8 +388,12 @@ impl ResolvedEstimate {
         let analysis = analyse(sensors, measurements, &covered.estimate, &options);
         let mut hints = super::conventions::read_hints(&self.conventions, &self.read);
         // The fit's hints speak of the data only at an optimum.
+        let radians = hints.iter().any(|h| matches!(h, Hint::Radians { .. }));
         if covered.estimate.converged() {
             hints.extend(super::conventions::chi2_low_hint(&analysis));
+        }
+        // Radians read as degrees explain a misfit better than another convention.
+        if covered.estimate.converged() && !radians {
             hints.extend(super::conventions::other_convention_hint(
                 &self.conventions,
                 self.method,

@@ -55,9 +55,12 @@ pub(crate) struct Table<'a> {
 
 /// The text of a file separated by `;` or by tabs as the lexer reads it, comma-separated:
 /// when the header (the first line that is neither blank nor a comment) has no comma but
-/// a `;` (else a tab), that separator becomes `,` and every comma a decimal point (the
-/// decimal comma that goes with `;` in many locales). Byte for byte, so lines and fields
-/// keep their numbers in the messages; any other text is returned as it is.
+/// a `;` (else a tab), that separator becomes `,` outside quoted fields, and in a `;` file a
+/// comma between two digits outside quotes becomes a decimal point (the decimal comma that
+/// goes with `;` in many locales). Quoted fields and comment lines are left as they are, and
+/// any other comma stays a comma (so unquoted text with a comma is a field too many, an
+/// error, never silently changed). Byte for byte, so lines and fields keep their numbers in
+/// the messages; a text whose header has a comma is returned as it is.
 pub(crate) fn comma_separated(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
     let header = bytes
         .split(|&b| b == b'\n')
@@ -73,17 +76,38 @@ pub(crate) fn comma_separated(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
     } else {
         None
     };
-    match separator {
-        None => std::borrow::Cow::Borrowed(bytes),
-        Some(d) => bytes
-            .iter()
-            .map(|&b| match b {
-                b',' => b'.',
-                b if b == d => b',',
-                b => b,
-            })
-            .collect(),
+    let Some(d) = separator else {
+        return std::borrow::Cow::Borrowed(bytes);
+    };
+    let mut out = bytes.to_vec();
+    let (mut quoted, mut comment, mut line_start) = (false, false, true);
+    for i in 0..bytes.len() {
+        let b = bytes[i];
+        if line_start && !quoted {
+            comment = bytes[i..]
+                .iter()
+                .find(|c| !matches!(c, b' ' | b'\t' | b'\r'))
+                .is_some_and(|&c| c == b'#');
+        }
+        line_start = b == b'\n';
+        if comment {
+            continue;
+        }
+        match b {
+            b'"' => quoted = !quoted,
+            _ if quoted => {}
+            _ if b == d => out[i] = b',',
+            b',' if d == b';'
+                && i > 0
+                && bytes[i - 1].is_ascii_digit()
+                && bytes.get(i + 1).is_some_and(u8::is_ascii_digit) =>
+            {
+                out[i] = b'.'
+            }
+            _ => {}
+        }
     }
+    std::borrow::Cow::Owned(out)
 }
 
 /// Physical line (1-based) of byte `offset` in `bytes`.
@@ -560,9 +584,15 @@ mod tests {
     #[test]
     fn semicolons_and_tabs_become_commas() {
         let semi = comma_separated(b"# note, with a comma\nscan;azimuth_deg\n1;-39,5\n");
-        assert_eq!(&*semi, b"# note. with a comma\nscan,azimuth_deg\n1,-39.5\n");
+        assert_eq!(&*semi, b"# note, with a comma\nscan,azimuth_deg\n1,-39.5\n");
         let tab = comma_separated(b"scan\tazimuth_deg\n1\t2.5\n");
         assert_eq!(&*tab, b"scan,azimuth_deg\n1,2.5\n");
+        // Quoted text keeps its commas and semicolons; an unquoted comma in text stays a
+        // comma (a field too many: an error, not a silent change); a tab file keeps commas.
+        let quoted = comma_separated(b"id;x;note\n\"North, 2;b\";1,5;a,b\n");
+        assert_eq!(&*quoted, b"id,x,note\n\"North, 2;b\",1.5,a,b\n");
+        let tab = comma_separated(b"id\tx\nA\t1,5\n");
+        assert_eq!(&*tab, b"id,x\nA,1,5\n");
         // A comma-separated header leaves the text as it is, `;` in a field too.
         let comma = b"id,note\nA,x;y\n";
         assert!(matches!(

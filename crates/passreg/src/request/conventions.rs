@@ -327,6 +327,24 @@ pub fn with_read_hints(e: Error, c: &ConventionOptions, read: &ReadContext) -> E
     }
 }
 
+/// The analysis of the same estimate on the azimuths turned to the other bearing
+/// convention (`π/2 − a`, one pass over the data), or `None` when it gives no estimate.
+fn other_reading(
+    method: Method,
+    settings: &EstimatorSettings,
+    sensors: &[Sensor],
+    measurements: &Measurements,
+) -> Option<Analysis> {
+    let turned = measurements.mapped(|_, _, a| FRAC_PI_2 - a);
+    let other = estimate_covered(method, settings, sensors, &turned, false).ok()?;
+    Some(analyse(
+        sensors,
+        &turned,
+        &other.estimate,
+        &DiagnosticsOptions::default(),
+    ))
+}
+
 /// An estimate's refusal because its fit kept putting units at their own sensors (math.md
 /// §17), with the hint of the other bearing convention when the same estimate on the
 /// azimuths turned to it (`π/2 − a`) fits (χ² p-value at least `P_VALUE_WARNING`): a file
@@ -342,16 +360,9 @@ pub fn with_other_convention_hint(
     if !crate::at_sensor::is_unsettled(&e) {
         return e;
     }
-    let turned = measurements.mapped(|_, _, a| FRAC_PI_2 - a);
-    let Ok(other) = estimate_covered(method, settings, sensors, &turned, false) else {
+    let Some(a) = other_reading(method, settings, sensors, measurements) else {
         return e;
     };
-    let a = analyse(
-        sensors,
-        &turned,
-        &other.estimate,
-        &DiagnosticsOptions::default(),
-    );
     let o = &a.diagnostics;
     let (
         Some(p),
@@ -429,14 +440,7 @@ pub fn other_convention_hint(
     if (p >= P_VALUE_WARNING && left_out == 0) || d.dof <= 0 {
         return None;
     }
-    let turned = measurements.mapped(|_, _, a| FRAC_PI_2 - a);
-    let other = estimate_covered(method, settings, sensors, &turned, false).ok()?;
-    let a = analyse(
-        sensors,
-        &turned,
-        &other.estimate,
-        &DiagnosticsOptions::default(),
-    );
+    let a = other_reading(method, settings, sensors, measurements)?;
     let o = &a.diagnostics;
     let p_other = o.chi2_p_value?;
     let better =

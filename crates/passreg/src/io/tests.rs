@@ -704,3 +704,20 @@ fn bias_prior_columns_are_read_and_checked() {
         "sensors.csv:2: bias_prior_mean_deg \"NaN\" is not a finite number"
     );
 }
+
+/// Sensors on the Earth are written as lat, lon (with their heights) and read back to the
+/// same points.
+#[test]
+fn geodetic_sensors_round_trip_as_lat_lon() {
+    let text =
+        b"id,lat,lon,sigma_deg,alt_m\nA,62.1,10.2,0.5,120\nB,62.4,10.9,1,\nC,61.9,11.3,1,5.5\n";
+    let s = parse_sensors(text, "s.csv").unwrap();
+    let mut buf = Vec::new();
+    write_sensors(&mut buf, &s).unwrap();
+    let written = String::from_utf8(buf.clone()).unwrap();
+    assert!(
+        written.starts_with("id,lat,lon,sigma_deg,alt_m\nA,62.1,10.2,0.5,120\nB,62.4,10.9,1,\n"),
+        "{written}"
+    );
+    assert_eq!(parse_sensors(&buf, "s").unwrap(), s);
+}

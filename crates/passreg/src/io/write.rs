@@ -78,19 +78,26 @@ fn push_text(buf: &mut String, s: &str) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Writes a sensor file: `id,x,y,sigma_deg` (`id,lat,lon,sigma_deg` for sensors on the
-/// Earth, math.md §13), `bias_deg` when any sensor has a bias and `clock_offset_s` when any
-/// has a clock offset (empty for those without).
+/// Writes a sensor file: `id,x,y,sigma_deg` (`id,lat,lon,sigma_deg`, and `alt_m` when a
+/// height is known, for sensors on the Earth, math.md §13), `bias_deg` when any sensor has a
+/// bias and `clock_offset_s` when any has a clock offset (empty for those without).
 pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
     let mut w = BufWriter::new(w);
     let with_bias = sensors.iter().any(|s| s.bias_rad.is_some());
     let with_clock = sensors.iter().any(|s| s.clock_offset_s.is_some());
     let geodetic = sensors.iter().all(|s| s.geodetic.is_some()) && !sensors.is_empty();
+    let with_alt = geodetic
+        && sensors
+            .iter()
+            .any(|s| s.geodetic.is_some_and(|g| g.point.alt_m.is_some()));
     w.write_all(if geodetic {
         b"id,lat,lon,sigma_deg"
     } else {
         b"id,x,y,sigma_deg"
     })?;
+    if with_alt {
+        w.write_all(b",alt_m")?;
+    }
     if with_bias {
         w.write_all(b",bias_deg")?;
     }
@@ -112,6 +119,12 @@ pub fn write_sensors(w: impl Write, sensors: &[Sensor]) -> std::io::Result<()> {
         push_f64(&mut buf, b);
         buf.push(',');
         push_f64(&mut buf, degrees_exact(s.sigma_rad));
+        if with_alt {
+            buf.push(',');
+            if let Some(h) = s.geodetic.and_then(|g| g.point.alt_m) {
+                push_f64(&mut buf, h);
+            }
+        }
         if with_bias {
             buf.push(',');
             if let Some(b) = s.bias_rad {

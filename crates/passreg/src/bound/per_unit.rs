@@ -49,9 +49,15 @@ pub(super) fn crlb(
 ) -> Result<Crlb> {
     validate_sensors(sensors, "sensors")?;
     let n = sensors.len();
-    if n < 3 {
+    let prior = super::prior_information(sensors, bias_prior_std_rad);
+    // With fewer than three sensors no unit informs the biases (rank |S(k)| − 2): only a
+    // prior on every bias gives a (Bayesian) bound, the prior itself.
+    let every_prior = prior.as_ref().is_some_and(|w| w.iter().all(|&v| v > 0.0));
+    if n < 3 && !every_prior {
         return Err(Error::NotObservable {
-            reason: format!("{n} sensor(s); at least three are needed"),
+            reason: format!(
+                "{n} sensor(s); at least three are needed (or a bias prior on every sensor)"
+            ),
             condition_number: None,
         });
     }
@@ -113,7 +119,6 @@ pub(super) fn crlb(
             .filter(|(_, s)| s.len() >= 2)
             .map(|(x, s)| (*x, s.as_slice())),
     );
-    let prior = super::prior_information(sensors, bias_prior_std_rad);
     super::add_prior(&mut info, prior.as_deref());
     let covariance_rad2 = covariance_from_information(&info, sensors, MIN_RECIPROCAL_CONDITION)?;
     let std_rad = covariance_rad2.diagonal().map(|v| v.max(0.0).sqrt());
@@ -147,6 +152,24 @@ mod tests {
                 .zip(full.std_rad.iter())
                 .all(|(a, b)| a + 1e-12 >= *b * 0.9)
         );
+    }
+
+    /// Two sensors learn nothing of their biases from units of two bearings: with a prior on
+    /// each, the Bayesian bound is the prior; without, none.
+    #[test]
+    fn two_sensors_with_a_prior_have_the_prior_as_their_bound() {
+        let paper = Scenario::paper();
+        let (sensors, truth) = (&paper.sensors[..2], paper.truth());
+        assert!(crlb(sensors, &truth, None, None).is_err());
+        let s = 3f64.to_radians();
+        let c = crlb(sensors, &truth, None, Some(s)).unwrap();
+        for v in c.std_rad.iter() {
+            assert!((v / s - 1.0).abs() < 1e-9, "{v}");
+        }
+        let mut one_without = sensors.to_vec();
+        one_without[1].bias_prior_std_rad = None;
+        one_without[0].bias_prior_std_rad = Some(s);
+        assert!(crlb(&one_without, &truth, None, None).is_err());
     }
 
     #[test]

@@ -62,7 +62,7 @@ pub(crate) fn sensor_spread(sensors: &[Sensor]) -> f64 {
 /// Whether `x` is at the sensor `s`: within `near`, or at its position to rounding.
 pub(crate) fn is_at(x: &Point, s: &Sensor, near: f64) -> bool {
     let d = (x - s.position).norm();
-    d < near || d <= 1e-9 * (1.0 + s.position.norm())
+    d < near || crate::geometry::at_position(&s.position, x)
 }
 
 /// The estimate of `fit` with no unit at a sensor that reports it (see the module docs).

@@ -55,6 +55,14 @@ pub(crate) fn offset_jacobian(dx: f64, dy: f64) -> (f64, f64) {
     crate::measurement_model::PlanarAzimuth::offset_jacobian::<false>(dx, dy)
 }
 
+/// Whether `target` is at `sensor`'s own position to rounding, `|target − sensor| ≤
+/// 1e-9 · (1 + |sensor|)`: there the bearing is undefined, and every part of passreg (the
+/// bound, the simulation, the maps, the estimates' checks) leaves that pair out.
+#[inline]
+pub(crate) fn at_position(sensor: &Point, target: &Point) -> bool {
+    (target - sensor).norm() <= 1e-9 * (1.0 + sensor.norm())
+}
+
 /// Folds the difference of two azimuths to the crossing angle of their lines in [0, π/2]:
 /// `γ = asin |sin(θ_b − θ_a)|`.
 #[inline]

@@ -39,11 +39,10 @@ pub fn run_rng(seed: u64, run: u64) -> ChaCha8Rng {
     rng
 }
 
-/// Whether `target` is at `sensor`'s own position (within `1e-9 · (1 + |sensor|)`, as
-/// [`crate::bound::bound`] judges it), where the bearing is undefined: such pairs are not
-/// simulated.
+/// Whether `target` is at `sensor`'s own position ([`crate::geometry::at_position`]), where
+/// the bearing is undefined: such pairs are not simulated.
 pub(crate) fn at_sensor(sensor: &crate::geometry::Point, target: &crate::geometry::Point) -> bool {
-    (target - sensor).norm() <= 1e-9 * (1.0 + sensor.norm())
+    crate::geometry::at_position(sensor, target)
 }
 
 /// One simulated data set.

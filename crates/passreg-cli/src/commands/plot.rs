@@ -500,13 +500,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
     let plan = request.plan().map_err(refused)?;
     let (sensors, measurements, read) =
         read_inputs_with(&args.sensors, &args.measurements, &plan.read_options, ui)?;
-    let known = match &args.known_tracks {
-        Some(p) => Some(passreg::io::parse_known_tracks(
-            &read_input(p)?,
-            &input_name(p),
-        )?),
-        None => None,
-    };
+    let known = super::estimate::read_known_tracks(args.known_tracks.as_deref())?;
     if args.estimate.is_some() {
         // The options of the estimate made here do not apply to a given one.
         for (id, option) in [

@@ -107,7 +107,7 @@ pub(super) fn crlb(
         let before = idx.len();
         idx.retain(|&i| {
             let s = &sensors[i as usize].position;
-            (*x - s).norm() > 1e-9 * (1.0 + s.norm())
+            !crate::geometry::at_position(s, x)
         });
         dropped_at_sensor += before - idx.len();
     }

@@ -673,7 +673,7 @@ impl<'a> Pass<'a> {
             for &i in self.sensors_of(u) {
                 let s = &sensors[i as usize];
                 let distance = (fit.position - s.position).norm();
-                if distance < near || distance <= 1e-9 * (1.0 + s.position.norm()) {
+                if distance < near || crate::geometry::at_position(&s.position, &fit.position) {
                     let cov = uncertainty::position_covariance(
                         sensors,
                         self.sensors_of(u),

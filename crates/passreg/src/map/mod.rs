@@ -190,7 +190,7 @@ pub(crate) fn reporting(sensors: &[Sensor], x: &Point, out: &mut Vec<u32>) {
         sensors
             .iter()
             .enumerate()
-            .filter(|(_, s)| (x - s.position).norm() > 1e-9 * (1.0 + s.position.norm()))
+            .filter(|(_, s)| !crate::geometry::at_position(&s.position, x))
             .map(|(i, _)| i as u32),
     );
 }

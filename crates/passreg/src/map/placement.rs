@@ -142,7 +142,7 @@ fn information_with(
     info.fill(0.0);
     s.diag.fill(0.0);
     for u in units {
-        let at_candidate = (u.x - pos).norm() <= 1e-9 * (1.0 + pos.norm());
+        let at_candidate = crate::geometry::at_position(pos, &u.x);
         let [mut a, mut b, mut c] = u.u0;
         let mut pc = None;
         if !at_candidate {

@@ -27,6 +27,19 @@ use crate::output::{
 };
 use crate::request::{SPELLING, estimate_request, refused};
 
+/// The known tracks of `--known-tracks FILE` (`-` reads standard input), when given.
+pub fn read_known_tracks(
+    path: Option<&std::path::Path>,
+) -> anyhow::Result<Option<passreg::motion::KnownTracks>> {
+    match path {
+        Some(p) => Ok(Some(passreg::io::parse_known_tracks(
+            &read_input(p)?,
+            &input_name(p),
+        )?)),
+        None => Ok(None),
+    }
+}
+
 /// Reads the sensor and measurement files (either may be `-`) with the reading options
 /// (the grouping of timestamped rows, the conventions), and what the readers noted; with
 /// `--verbose` names the columns not used.
@@ -105,13 +118,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
     let t0 = Instant::now();
     let (sensors, measurements, read) =
         read_inputs_with(&args.sensors, &args.measurements, &plan.read_options, ui)?;
-    let known = match &args.known_tracks {
-        Some(p) => Some(passreg::io::parse_known_tracks(
-            &read_input(p)?,
-            &input_name(p),
-        )?),
-        None => None,
-    };
+    let known = read_known_tracks(args.known_tracks.as_deref())?;
     // Check the settings before the work (bad flags are errors that name the flag).
     let resolved = plan
         .resolve(&sensors, &measurements, known)

@@ -30,6 +30,7 @@
 mod columns;
 mod convert;
 mod field;
+pub mod formats;
 mod group;
 mod known;
 mod read;

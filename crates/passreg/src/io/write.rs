@@ -47,7 +47,7 @@ pub fn degrees_exact(rad: f64) -> f64 {
 
 /// Appends the shortest decimal that parses back to `v` (exponent form for very large or
 /// very small magnitudes, to keep lines short).
-fn push_f64(buf: &mut String, v: f64) {
+pub(super) fn push_f64(buf: &mut String, v: f64) {
     let a = v.abs();
     if a == 0.0 || (1e-5..1e16).contains(&a) {
         let _ = write!(buf, "{v}");
@@ -57,7 +57,7 @@ fn push_f64(buf: &mut String, v: f64) {
 }
 
 /// Appends a text field, quoted when it would not read back as it is.
-fn push_text(buf: &mut String, s: &str) -> std::io::Result<()> {
+pub(super) fn push_text(buf: &mut String, s: &str) -> std::io::Result<()> {
     if s.contains(['\n', '\r']) {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,

@@ -1,0 +1,163 @@
+//! Tests of the format readers on small texts written from the formats' sources.
+
+use super::*;
+
+fn opts() -> ImportOptions {
+    let mut o = ImportOptions::default();
+    o.add_sigma("1").unwrap();
+    o
+}
+
+fn kraken(lines: &[String]) -> String {
+    lines.join("\n") + "\n"
+}
+
+#[test]
+fn krakensdr_lines_give_relative_bearings_headings_and_positions() {
+    let text = kraken(&[
+        krakensdr::format_line(1765000000125, 90.0, 433e6, "UCA", "K1", 48.1, 11.5, 10.5),
+        krakensdr::format_line(1765000001125, 91.0, 433e6, "ULA", "K1", 48.2, 11.5, 11.5),
+        krakensdr::format_line(1765000002125, 92.0, 433e6, "UCA", "K1", 0.0, 0.0, 0.0),
+    ]);
+    let im = parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &opts()).unwrap();
+    assert_eq!(im.counts.read, 3);
+    assert_eq!(im.counts.used, 2);
+    assert_eq!(im.counts.skipped["no_gps_fix"], 1);
+    assert_eq!(im.measurements[0].time, Timestamp(1765000000125000000));
+    assert_eq!(
+        im.measurements[1].bearing,
+        Bearing::Relative {
+            relative_deg: 91.0,
+            heading_deg: 11.5
+        }
+    );
+    assert_eq!(im.measurements[0].target.as_deref(), Some("433000000"));
+    assert!(im.stations[0].moving);
+    assert_eq!(im.ambiguities.len(), 1);
+    let files = write::files(&im, &opts()).unwrap();
+    let m = String::from_utf8(files[1].1.clone()).unwrap();
+    assert_eq!(
+        m.lines().next().unwrap(),
+        "time,sensor,target,relative_bearing_deg,heading_deg,sensor_lat,sensor_lon"
+    );
+    assert_eq!(
+        m.lines().nth(1).unwrap(),
+        "1765000000.125,K1,433000000,90,10.5,48.1,11.5"
+    );
+}
+
+#[test]
+fn krakensdr_errors_name_the_line_and_the_field() {
+    let good = krakensdr::format_line(1765000000125, 90.0, 433e6, "UCA", "K1", 48.1, 11.5, 10.5);
+    let cases = [
+        (
+            good.replacen("90,", "abc,", 1),
+            "k.csv:2: bearing \"abc\" is not a number",
+        ),
+        (
+            good.replacen("48.1", "95", 1),
+            "k.csv:2: latitude 95 is out of range",
+        ),
+        (good[..200].to_owned(), "k.csv:2: spectrum has"),
+        ("1,2,3".to_owned(), "k.csv:2: has 3 fields"),
+    ];
+    for (bad, want) in cases {
+        let text = format!("# comment\n{bad}\n");
+        let e = parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &opts())
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(want), "{e} (wanted {want})");
+    }
+}
+
+#[test]
+fn krakensdr_several_frequencies_need_a_choice() {
+    let text = kraken(&[
+        krakensdr::format_line(1000, 90.0, 433e6, "UCA", "K1", 48.1, 11.5, 0.0),
+        krakensdr::format_line(2000, 90.0, 434e6, "UCA", "K1", 48.1, 11.5, 0.0),
+    ]);
+    let e = parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &opts()).unwrap_err();
+    assert!(e.to_string().contains("--frequency"), "{e}");
+    let mut o = opts();
+    o.set_frequency(434e6).unwrap();
+    let im = parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &o).unwrap();
+    assert_eq!(im.counts.used, 1);
+    assert_eq!(im.counts.skipped["other_frequency"], 1);
+}
+
+#[test]
+fn krakensdr_fixed_station_takes_its_position_from_the_option() {
+    let text = kraken(&[krakensdr::format_line(
+        1000, 90.0, 433e6, "UCA", "K1", 0.0, 0.0, 0.0,
+    )]);
+    let mut o = opts();
+    o.add_station("K1=48.5,11.25").unwrap();
+    let im = parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &o).unwrap();
+    assert_eq!(im.stations[0].position, PositionSource::Option);
+    assert_eq!((im.stations[0].lat, im.stations[0].lon), (48.5, 11.25));
+    let mut o = opts();
+    o.add_station("K9=48.5,11.25").unwrap();
+    assert!(parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &o).is_err());
+}
+
+#[test]
+fn ais_rows_are_known_tracks_with_not_available_positions_skipped() {
+    let text = "MMSI,BaseDateTime,LAT,LON,SOG,COG,Heading,VesselName\n\
+                367000001,2023-01-01T00:00:01,40.5,-74.0,10.1,90.0,511,A\n\
+                367000001,2023-01-01T00:00:01,40.5,-74.0,10.1,90.0,511,A\n\
+                367000002,2023-01-01T00:00:05,91,181,0,0,511,B\n";
+    let im = parse(Format::Ais, &[("a.csv", text.as_bytes())], &opts()).unwrap();
+    assert_eq!(im.counts.read, 3);
+    assert_eq!(im.known.len(), 1);
+    assert_eq!(im.counts.skipped["repeated"], 1);
+    assert_eq!(im.counts.skipped["position_not_available"], 1);
+    let bad = text.replace(
+        "40.5,-74.0,10.1,90.0,511,A\n367000002",
+        "x,-74.0,10.1,90.0,511,A\n367000002",
+    );
+    let e = parse(Format::Ais, &[("a.csv", bad.as_bytes())], &opts()).unwrap_err();
+    assert!(e.to_string().starts_with("a.csv:3: LAT"), "{e}");
+}
+
+#[test]
+fn adsb_positions_are_taken_at_now_minus_seen_pos() {
+    let a = r#"{"now": 1700000010.5, "aircraft": [
+        {"hex": "abc123", "lat": 52.1, "lon": 4.5, "seen_pos": 0.5},
+        {"hex": "def456", "flight": "KLM1"}]}"#;
+    let b = r#"{"now": 1700000011.5, "aircraft": [
+        {"hex": "abc123", "lat": 52.1, "lon": 4.5, "seen_pos": 1.5}]}"#;
+    let im = parse(
+        Format::Adsb,
+        &[("1.json", a.as_bytes()), ("2.json", b.as_bytes())],
+        &opts(),
+    )
+    .unwrap();
+    assert_eq!(im.known.len(), 1);
+    assert_eq!(im.known[0].time, Timestamp(1700000010_000000000));
+    assert_eq!(im.counts.skipped["repeated"], 1);
+    assert_eq!(im.counts.skipped["no_position"], 1);
+    let bad = a.replace("52.1", "\"x\"");
+    let e = parse(Format::Adsb, &[("1.json", bad.as_bytes())], &opts()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "1.json: aircraft 1: lat \"x\" is not a number"
+    );
+}
+
+#[test]
+fn options_parse_and_refuse_clearly() {
+    let mut o = ImportOptions::default();
+    o.add_sigma("K1=0.5").unwrap();
+    assert!(o.sigma_of("K2").is_err());
+    o.add_sigma("2").unwrap();
+    assert_eq!(o.sigma_of("K1").unwrap(), 0.5);
+    assert_eq!(o.sigma_of("K2").unwrap(), 2.0);
+    assert!(o.add_sigma("3").is_err());
+    assert!(o.add_sigma("K1=x").is_err());
+    assert!(o.add_station("K1=91,0").is_err());
+    assert!(o.add_station("K1").is_err());
+    assert_eq!(
+        Format::from_name("df-aggregator"),
+        Some(Format::DfAggregator)
+    );
+}

@@ -48,6 +48,10 @@ pub enum Command {
     /// blind spots), how well a target is located, where a calibration target or one more
     /// sensor helps the biases most.
     Map(MapArgs),
+    /// Read the files a direction-finding system writes (KrakenSDR, df-aggregator, AIS,
+    /// ADS-B) and write passreg's own: sensors.csv, measurements.csv, known_tracks.csv and
+    /// import.json (what was read, skipped and assumed).
+    Import(ImportArgs),
     /// Print a shell completion script (e.g. `passreg completions bash > ~/.local/share/bash-completion/completions/passreg`).
     Completions(CompletionsArgs),
 }
@@ -388,6 +392,60 @@ pub struct EstimateArgs {
     /// carries a warning.
     #[arg(long)]
     pub fail_on_warning: bool,
+    /// Report options.
+    #[command(flatten)]
+    pub report: ReportArgs,
+}
+
+/// A format of `passreg import --from`: its name and its `--help` line come from the
+/// library ([`passreg::io::formats::Format`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FormatArg(pub passreg::io::formats::Format);
+
+impl ValueEnum for FormatArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        static ALL: LazyLock<Vec<FormatArg>> = LazyLock::new(|| {
+            passreg::io::formats::Format::ALL
+                .into_iter()
+                .map(FormatArg)
+                .collect()
+        });
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.0.name()).help(self.0.summary()))
+    }
+}
+
+/// Arguments of `passreg import`.
+#[derive(Clone, Debug, Args)]
+pub struct ImportArgs {
+    /// The format of the input files.
+    #[arg(long, value_enum)]
+    pub from: FormatArg,
+    /// The input files (KrakenSDR CSV lines, df-aggregator databases, AIS CSV, aircraft.json
+    /// snapshots).
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Directory that receives sensors.csv, measurements.csv, known_tracks.csv and
+    /// import.json.
+    #[arg(long, value_name = "DIR", value_parser = output_dir)]
+    pub output_dir: PathBuf,
+    /// Noise of every station's bearings, degrees (`S`), or of one station (`ID=S`);
+    /// repeatable. Required for formats with bearings: no format gives one.
+    #[arg(long, value_name = "S|ID=S")]
+    pub sigma_deg: Vec<String>,
+    /// A fixed station's position, degrees (used for all its rows, e.g. without GPS);
+    /// repeatable.
+    #[arg(long, value_name = "ID=LAT,LON")]
+    pub station: Vec<String>,
+    /// The frequency whose rows are read, Hz (one frequency per run).
+    #[arg(long, value_name = "HZ")]
+    pub frequency: Option<f64>,
+    /// The target's name (default: the frequency where the format has one).
+    #[arg(long, value_name = "NAME")]
+    pub target: Option<String>,
     /// Report options.
     #[command(flatten)]
     pub report: ReportArgs,

@@ -31,6 +31,7 @@ fn main() {
         cli::Command::Reproduce(args) => commands::reproduce::run(args, &ui),
         cli::Command::Plot(args) => commands::plot::run(args, &ui, sub),
         cli::Command::Map(args) => commands::map::run(args, &ui),
+        cli::Command::Import(args) => commands::import::run(args, &ui),
         cli::Command::Completions(args) => commands::completions::run(args),
     };
     match result {

@@ -3,6 +3,7 @@
 pub mod completions;
 pub mod crlb;
 pub mod estimate;
+pub mod import;
 pub mod map;
 pub mod montecarlo;
 pub mod plot;

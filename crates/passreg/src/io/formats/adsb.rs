@@ -72,7 +72,10 @@ pub fn parse(files: &[(&str, &[u8])], _options: &ImportOptions) -> Result<Import
             if seen_pos < 0.0 {
                 return Err(err("seen_pos", format!("{seen_pos} must be ≥ 0 (seconds)")));
             }
-            let at = Timestamp::from_seconds(now - seen_pos)
+            let at = exact(now)
+                .zip(exact(seen_pos))
+                .and_then(|(n, s)| n.0.checked_sub(s.0))
+                .map(Timestamp)
                 .ok_or_else(|| err("seen_pos", "gives a time out of range".into()))?;
             if !seen.insert((hex.to_owned(), at)) {
                 out.counts.skip("repeated");
@@ -101,6 +104,13 @@ pub fn parse(files: &[(&str, &[u8])], _options: &ImportOptions) -> Result<Import
     .map(String::from)
     .to_vec();
     Ok(out)
+}
+
+/// The time of a number of seconds as JSON wrote it: its shortest decimal (which is the
+/// text written, for up to 17 digits), read exactly to the nanosecond, so that
+/// `now − seen_pos` has no rounding of an epoch-sized `f64`.
+fn exact(seconds: f64) -> Option<Timestamp> {
+    Timestamp::parse(&format!("{seconds}")).ok().map(|(t, _)| t)
 }
 
 /// A finite JSON number within ±`max`.

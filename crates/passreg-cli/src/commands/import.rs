@@ -1,0 +1,114 @@
+//! `passreg import --from FORMAT FILE… --output-dir DIR`: the files a direction-finding
+//! system writes, read by the library ([`passreg::io::formats`]), written as passreg's own
+//! files and `import.json` (what was read, skipped and assumed, with counts).
+
+use std::path::Path;
+
+use passreg::io::formats::{self, ImportOptions};
+
+use crate::cli::{Format, ImportArgs};
+use crate::output::{Ui, UsageError, emit, write_atomic};
+
+/// The options of the command line, checked by the library.
+fn options(args: &ImportArgs) -> anyhow::Result<ImportOptions> {
+    let mut o = ImportOptions::default();
+    for s in &args.sigma_deg {
+        o.add_sigma(s)?;
+    }
+    for s in &args.station {
+        o.add_station(s)?;
+    }
+    if let Some(hz) = args.frequency {
+        o.set_frequency(hz)?;
+    }
+    o.target.clone_from(&args.target);
+    Ok(o)
+}
+
+/// Runs the command: read, write the files atomically, then `import.json`, print the
+/// summary and the warnings.
+pub fn run(args: ImportArgs, ui: &Ui) -> anyhow::Result<i32> {
+    let opts = options(&args)?;
+    let paths: Vec<&Path> = args.files.iter().map(|p| p.as_path()).collect();
+    let imported = formats::import(args.from.0, &paths, &opts)?;
+    let files = formats::write::files(&imported, &opts)?;
+    if files.is_empty() {
+        return Err(UsageError(format!(
+            "{}: no usable rows ({} read, {} skipped)",
+            args.files
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            imported.counts.read,
+            imported.counts.skipped_total()
+        ))
+        .into());
+    }
+    let dir = &args.output_dir;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| UsageError(format!("{}: cannot create directory: {e}", dir.display())))?;
+    let mut written = Vec::new();
+    for (name, bytes) in &files {
+        let p = dir.join(name);
+        write_atomic(&p, bytes)?;
+        ui.info(&format!("wrote {}", p.display()));
+        written.push(p.display().to_string());
+    }
+    let json_path = dir.join("import.json");
+    written.push(json_path.display().to_string());
+    let inputs = args.files.iter().map(|p| p.display().to_string()).collect();
+    let summary = formats::write::summary(&imported, &opts, inputs, written)?;
+    let json = serde_json::to_string_pretty(&summary)? + "\n";
+    write_atomic(&json_path, json.as_bytes())?;
+
+    let report = match args.report.format {
+        Format::Json => json,
+        Format::Text => text(&summary),
+    };
+    emit(&report, args.report.output.as_deref())?;
+    for w in &summary.warnings {
+        ui.warn(w);
+    }
+    Ok(0)
+}
+
+/// The text report: counts, stations, ambiguities, files written.
+fn text(s: &formats::write::Summary) -> String {
+    let mut out = format!(
+        "{}: read {} rows, used {}, skipped {}",
+        s.format,
+        s.counts.read,
+        s.counts.used,
+        s.counts.skipped.values().sum::<u64>()
+    );
+    if !s.counts.skipped.is_empty() {
+        let why: Vec<String> = s
+            .counts
+            .skipped
+            .iter()
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect();
+        out.push_str(&format!(" ({})", why.join(", ")));
+    }
+    out.push('\n');
+    for st in &s.stations {
+        out.push_str(&format!(
+            "station {}: {} rows, {}, sigma {}°\n",
+            st.id,
+            st.rows,
+            if st.moving { "moving" } else { "fixed" },
+            st.sigma_deg
+        ));
+    }
+    if !s.targets.is_empty() && s.stations.is_empty() {
+        out.push_str(&format!("{} known targets\n", s.targets.len()));
+    }
+    for a in &s.ambiguities {
+        out.push_str(&format!("ambiguous: {a}\n"));
+    }
+    for w in &s.written {
+        out.push_str(&format!("wrote {w}\n"));
+    }
+    out
+}

@@ -1,0 +1,368 @@
+//! Issue 19 through the binary: `passreg import --from FORMAT FILE… --output-dir DIR` on
+//! fixtures written from the formats' sources (each names where its field list comes
+//! from), the bad-input contract (file, line or SQLite row id, field; exit 2), the counts
+//! of `import.json`, and round trips import → estimate.
+
+mod util;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
+use util::{biases, estimate, json, json_of, passreg, stderr_of, write};
+
+/// A fixture of `tests/data/formats`.
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/formats")
+        .join(name)
+}
+
+/// Runs `passreg import` with `args` into `dir/out`; returns the assertion.
+fn import(dir: &Path, args: &[&str], files: &[&Path]) -> assert_cmd::assert::Assert {
+    passreg()
+        .arg("import")
+        .args(args)
+        .args(files)
+        .arg("--output-dir")
+        .arg(dir.join("out"))
+        .assert()
+}
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join("out").join(name)).unwrap()
+}
+
+#[test]
+fn krakensdr_fixture_gives_relative_bearings_and_counts_the_rows_without_a_fix() {
+    let d = tempfile::tempdir().unwrap();
+    let a = import(
+        d.path(),
+        &[
+            "--from",
+            "krakensdr",
+            "--sigma-deg",
+            "2",
+            "--sigma-deg",
+            "KRAKEN2=3",
+        ],
+        &[&fixture("krakensdr_mydata.csv")],
+    )
+    .success();
+    let text = util::stdout_of(&a);
+    assert!(
+        text.starts_with("krakensdr: read 5 rows, used 4, skipped 1 (no_gps_fix 1)\n"),
+        "{text}"
+    );
+    let j = json(read(d.path(), "import.json").as_bytes());
+    assert_eq!(j["counts"]["read"], 5);
+    assert_eq!(j["counts"]["used"], 4);
+    assert_eq!(j["counts"]["skipped"]["no_gps_fix"], 1);
+    assert_eq!(j["sigma_deg"], 2.0);
+    assert_eq!(j["stations"][1]["sigma_deg"], 3.0);
+    assert_eq!(j["stations"][0]["moving"], true);
+    assert_eq!(j["targets"][0], "433920000");
+    assert!(
+        j["ambiguities"][0].as_str().unwrap().contains("KRAKEN2"),
+        "{j}"
+    );
+    let m = read(d.path(), "measurements.csv");
+    let lines: Vec<&str> = m.lines().collect();
+    assert_eq!(
+        lines[0],
+        "time,sensor,target,relative_bearing_deg,heading_deg,sensor_lat,sensor_lon"
+    );
+    // The confidence 131.4 (above the documented 0–99) is kept: the row is read.
+    assert_eq!(
+        lines[1],
+        "1765000000.125,KRAKEN1,433920000,271,45.5,48.137154,11.576124"
+    );
+    assert_eq!(lines.len(), 5);
+    let s = read(d.path(), "sensors.csv");
+    assert_eq!(
+        s,
+        "id,lat,lon,sigma_deg\nKRAKEN1,48.137154,11.576124,2\nKRAKEN2,48.15,11.6,3\n"
+    );
+}
+
+#[test]
+fn krakensdr_fixed_station_frequency_and_target_options() {
+    let d = tempfile::tempdir().unwrap();
+    let a = import(
+        d.path(),
+        &[
+            "--from",
+            "krakensdr",
+            "--sigma-deg",
+            "1",
+            "--station",
+            "KRAKEN1=48.1,11.5",
+            "--target",
+            "beacon",
+            "--format",
+            "json",
+        ],
+        &[&fixture("krakensdr_mydata.csv")],
+    )
+    .success();
+    let j = json_of(&a);
+    assert_eq!(j["counts"]["used"], 5);
+    assert_eq!(j["stations"][0]["position"], "option");
+    assert_eq!(j["stations"][0]["moving"], false);
+    assert_eq!(j["targets"][0], "beacon");
+    // Another frequency: every row skipped and counted, and nothing written.
+    let a = import(
+        d.path(),
+        &[
+            "--from",
+            "krakensdr",
+            "--sigma-deg",
+            "1",
+            "--frequency",
+            "1e6",
+        ],
+        &[&fixture("krakensdr_mydata.csv")],
+    )
+    .code(2);
+    assert!(stderr_of(&a).contains("no usable rows (5 read, 5 skipped)"));
+}
+
+#[test]
+fn bad_input_names_file_line_or_row_id_and_field_with_exit_2() {
+    let d = tempfile::tempdir().unwrap();
+    let k = fixture("krakensdr_mydata.csv");
+    // No noise: no format gives one.
+    let a = import(d.path(), &["--from", "krakensdr"], &[&k]).code(2);
+    assert!(stderr_of(&a).contains("--sigma-deg"), "{}", stderr_of(&a));
+    // A bad bearing on line 6.
+    let text = std::fs::read_to_string(&k).unwrap();
+    let bad = write(d.path(), "bad.csv", text.replacen(", 271, ", ", x, ", 1));
+    let a = import(
+        d.path(),
+        &["--from", "krakensdr", "--sigma-deg", "1"],
+        &[&bad],
+    )
+    .code(2);
+    assert!(
+        stderr_of(&a).contains("bad.csv:6: bearing \"x\" is not a number"),
+        "{}",
+        stderr_of(&a)
+    );
+    // A --station of no station in the file.
+    let a = import(
+        d.path(),
+        &[
+            "--from",
+            "krakensdr",
+            "--sigma-deg",
+            "1",
+            "--station",
+            "ZZ=1,2",
+        ],
+        &[&k],
+    )
+    .code(2);
+    assert!(
+        stderr_of(&a).contains("ZZ: no station"),
+        "{}",
+        stderr_of(&a)
+    );
+    // A df-aggregator row with a NULL lob names its row id.
+    let db = d.path().join("df.db");
+    let c = df_database(&db);
+    c.execute(
+        "INSERT INTO lobs (time, station_id, latitude, longitude, confidence, lob) \
+         VALUES (1000, 'A', 48.0, 11.0, 5, NULL)",
+        [],
+    )
+    .unwrap();
+    drop(c);
+    let a = import(
+        d.path(),
+        &["--from", "df-aggregator", "--sigma-deg", "1"],
+        &[&db],
+    )
+    .code(2);
+    assert!(
+        stderr_of(&a).contains("df.db: lobs row id 1: lob NULL is not a number"),
+        "{}",
+        stderr_of(&a)
+    );
+    // Not a database.
+    let a = import(
+        d.path(),
+        &["--from", "df-aggregator", "--sigma-deg", "1"],
+        &[&k],
+    )
+    .code(2);
+    assert!(
+        stderr_of(&a).contains("krakensdr_mydata.csv"),
+        "{}",
+        stderr_of(&a)
+    );
+}
+
+/// A df-aggregator database at `path` with df-aggregator's own `lobs` table (the DDL of
+/// `_SCHEMA_DDL` in database.py of ckoval7/df-aggregator).
+fn df_database(path: &Path) -> rusqlite::Connection {
+    let c = rusqlite::Connection::open(path).unwrap();
+    c.execute_batch(
+        "CREATE TABLE IF NOT EXISTS lobs (
+            id INTEGER PRIMARY KEY AUTOINCREMENT,
+            time INTEGER,
+            station_id TEXT,
+            latitude REAL,
+            longitude REAL,
+            confidence INTEGER,
+            power REAL,
+            frequency REAL,
+            lob REAL)",
+    )
+    .unwrap();
+    c
+}
+
+/// Three fixed stations about (48°, 11°), their biases (°), noise (°).
+const STATIONS: [(&str, f64, f64, f64); 3] = [
+    ("north", 48.30, 11.00, 1.5),
+    ("east", 48.00, 11.40, -2.0),
+    ("west", 47.95, 10.70, 0.5),
+];
+
+/// The target at scan `k`: a line through the field (lat, lon).
+fn target(g: &Geodesic, k: i64) -> (f64, f64) {
+    g.direct(48.05, 11.02, 60.0, 400.0 * k as f64)
+}
+
+/// Simulated bearings of the three stations at 60 times: (epoch ms, station, azimuth °):
+/// the geodesic azimuth, the bias and a small deterministic error.
+fn simulated() -> Vec<(i64, usize, f64)> {
+    let g = Geodesic::wgs84();
+    let mut rows = Vec::new();
+    for k in 0..60 {
+        let t = target(&g, k);
+        for (i, (_, lat, lon, bias)) in STATIONS.iter().enumerate() {
+            let (azi, _, _): (f64, f64, f64) = g.inverse(*lat, *lon, t.0, t.1);
+            let e = 0.05 * ((k * 7 + i as i64 * 3) as f64).sin();
+            rows.push((
+                1_765_000_000_000 + 1000 * k,
+                i,
+                (azi + bias + e).rem_euclid(360.0),
+            ));
+        }
+    }
+    rows
+}
+
+#[test]
+fn df_aggregator_round_trip_gives_the_biases_of_the_direct_path() {
+    let d = tempfile::tempdir().unwrap();
+    let db = d.path().join("df.db");
+    let c = df_database(&db);
+    let rows = simulated();
+    for &(ms, i, lob) in &rows {
+        let (id, lat, lon, _) = STATIONS[i];
+        c.execute(
+            "INSERT INTO lobs (time, station_id, latitude, longitude, confidence, power, \
+             frequency, lob) VALUES (?1, ?2, ?3, ?4, 7, -40.5, 433920000.0, ?5)",
+            rusqlite::params![ms, id, lat, lon, lob],
+        )
+        .unwrap();
+    }
+    // A receiver without a GPS fix: skipped and counted.
+    c.execute(
+        "INSERT INTO lobs (time, station_id, latitude, longitude, confidence, lob, frequency) \
+         VALUES (1765000000000, 'north', 0, 0, 3, 10.0, 433920000.0)",
+        [],
+    )
+    .unwrap();
+    drop(c);
+    let a = import(
+        d.path(),
+        &[
+            "--from",
+            "df-aggregator",
+            "--sigma-deg",
+            "0.1",
+            "--format",
+            "json",
+        ],
+        &[&db],
+    )
+    .success();
+    let j = json_of(&a);
+    assert_eq!(j["counts"]["read"], rows.len() as u64 + 1);
+    assert_eq!(j["counts"]["skipped"]["no_gps_fix"], 1);
+    let m = read(d.path(), "measurements.csv");
+    assert!(m.starts_with("time,sensor,target,azimuth_deg\n"), "{m}");
+
+    // The direct path: the same values in passreg's own files.
+    let mut s = String::from("id,lat,lon,sigma_deg\n");
+    for (id, lat, lon, _) in STATIONS {
+        let _ = writeln!(s, "{id},{lat},{lon},0.1");
+    }
+    let mut direct = String::from("time,sensor,azimuth_deg\n");
+    for &(ms, i, lob) in &rows {
+        let _ = writeln!(
+            direct,
+            "{}.{:03},{},{lob}",
+            ms / 1000,
+            ms % 1000,
+            STATIONS[i].0
+        );
+    }
+    let ds = write(d.path(), "sensors.csv", s);
+    let dm = write(d.path(), "measurements.csv", direct);
+    let want = biases(&json_of(
+        &estimate(&ds, &dm, &["--format", "json"]).success(),
+    ));
+    let out = d.path().join("out");
+    let got = biases(&json_of(
+        &estimate(
+            &out.join("sensors.csv"),
+            &out.join("measurements.csv"),
+            &["--format", "json"],
+        )
+        .success(),
+    ));
+    for ((g, w), (id, _, _, b)) in got.iter().zip(&want).zip(STATIONS) {
+        assert!((g - w).abs() < 1e-9, "{id}: {g} vs {w}");
+        assert!((g - b).abs() < 0.2, "{id}: {g} vs the true {b}");
+    }
+}
+
+#[test]
+fn ais_and_adsb_fixtures_give_known_tracks() {
+    let d = tempfile::tempdir().unwrap();
+    let a = import(
+        d.path(),
+        &["--from", "ais", "--format", "json"],
+        &[&fixture("ais_marine_cadastre.csv")],
+    )
+    .success();
+    let j = json_of(&a);
+    assert_eq!(j["counts"]["read"], 4);
+    assert_eq!(j["counts"]["skipped"]["position_not_available"], 1);
+    assert_eq!(
+        read(d.path(), "known_tracks.csv"),
+        "target,time,lat,lon\n367000001,1672531201,40.61234,-74.03456\n\
+         367000001,1672531211,40.6124,-74.0339\n367000002,1672531215,40.70001,-74.01002\n"
+    );
+    let d = tempfile::tempdir().unwrap();
+    let a = import(
+        d.path(),
+        &["--from", "adsb", "--format", "json"],
+        &[&fixture("aircraft_1.json"), &fixture("aircraft_2.json")],
+    )
+    .success();
+    let j = json_of(&a);
+    assert_eq!(j["counts"]["read"], 4);
+    assert_eq!(j["counts"]["used"], 2);
+    assert_eq!(j["counts"]["skipped"]["no_position"], 1);
+    assert_eq!(j["counts"]["skipped"]["repeated"], 1);
+    assert_eq!(
+        read(d.path(), "known_tracks.csv"),
+        "target,time,lat,lon\n3c6444,1700000010,52.301245,4.755112\n\
+         484506,1700000011.3,52.402,4.9001\n"
+    );
+}

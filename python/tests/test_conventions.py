@@ -130,3 +130,30 @@ def test_magnetic_north_on_lat_lon_sensors_reports_the_declination(cli, tmp_path
         passreg.estimate(spath, mpath, north="magnetic", date="2031-01-01")
     assert e.value.option == "date"
 
+
+
+def test_relative_bearings_with_headings_give_the_absolute_estimate(cli, data, tmp_path):
+    """Issue 18, deliver 2: ``relative_bearing_deg`` with ``heading_deg`` columns (absolute =
+    heading + relative; math.md §14.4), in degrees or with ``angle_unit="rad"``, give the
+    absolute file's estimate, and ``to_dict()`` equals the CLI's JSON of the same file."""
+    files = data["paper"]
+    rows = _rows(files["measurements"])
+    canonical = passreg.estimate(files["sensors"], files["measurements"])
+    headings = [(37.0 * k) % 360.0 - 90.0 for k in range(len(rows))]
+    for keywords, flags, unit in [({}, [], lambda a: a),
+                                  ({"angle_unit": "rad"}, ["--angle-unit", "rad"], math.radians)]:
+        columns = {
+            "scan": [int(r["scan"]) for r in rows],
+            "sensor": [r["sensor"] for r in rows],
+            "relative_bearing_deg": [unit(float(r["azimuth_deg"]) - h)
+                                     for r, h in zip(rows, headings)],
+            "heading_deg": [unit(h) for h in headings],
+        }
+        r = passreg.estimate(files["sensors"], columns, **keywords)
+        for got, want in zip(r.to_dict()["sensors"], canonical.to_dict()["sensors"]):
+            assert abs(got["bias_deg"] - want["bias_deg"]) < 1e-9, keywords
+        assert r.warnings == canonical.warnings
+        path = _write(tmp_path / "rel.csv", columns)
+        expected = cli.json("estimate", "--sensors", files["sensors"], "--measurements", path,
+                            *flags)
+        assert flag_spelled(r) == without_timings(expected)

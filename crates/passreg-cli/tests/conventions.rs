@@ -526,3 +526,81 @@ fn plot_reads_with_the_conventions() {
         .success();
     assert!(d.join("fig").read_dir().unwrap().count() >= 2);
 }
+
+/// Randomized (issue 18, deliver 2): bearings relative to a platform's heading
+/// (`relative_bearing_deg`, `heading_deg`; math.md §14.4) give the absolute file's estimate
+/// to 1e-9°: random headings and turns of 360°, in radians with `--angle-unit rad`,
+/// unchanged by `--bearing-convention ccw-east` (a heading is clockwise from north by
+/// definition), and a magnetic compass heading read with `--north magnetic`. The χ² and
+/// warnings are those of the absolute file.
+#[test]
+fn relative_bearings_with_headings_give_the_absolute_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // `value(row, sensor, true azimuth °) -> (relative, heading)` as written.
+    let relative_csv = |f: &Field,
+                        name: &str,
+                        key: &dyn Fn(i64) -> String,
+                        first: &str,
+                        value: &dyn Fn(usize, usize, f64) -> (f64, f64)| {
+        let mut m = format!("{first},sensor,relative_bearing_deg,heading_deg\n");
+        for (j, &(k, i, a)) in f.rows.iter().enumerate() {
+            let (rel, head) = value(j, i, a);
+            let _ = writeln!(m, "{},{},{rel},{head}", key(k), f.sensors[i].0);
+        }
+        write(d, name, m)
+    };
+    let scan = |k: i64| k.to_string();
+    let mut worst = 0.0_f64;
+    for trial in 0..3u64 {
+        let mut r = Rng(0xBEA2 + trial);
+        let f = field(r.next(), None);
+        let s = f.sensors_csv(d);
+        let canonical = report(&s, &f.scans(d, "m.csv", |_, _, a| a), &[]);
+        assert_eq!(canonical["converged"], true, "{canonical}");
+        let headings: Vec<f64> = f.rows.iter().map(|_| r.uniform(-360.0, 720.0)).collect();
+        let deg = relative_csv(&f, "rel.csv", &scan, "scan", &|j, _, a| {
+            (a - headings[j], headings[j])
+        });
+        let rad = relative_csv(&f, "relrad.csv", &scan, "scan", &|j, _, a| {
+            ((a - headings[j]).to_radians(), headings[j].to_radians())
+        });
+        for (m, flags) in [
+            (&deg, &[][..]),
+            (&deg, &["--bearing-convention", "ccw-east"]),
+            (&rad, &["--angle-unit", "rad"]),
+        ] {
+            let v = report(&s, m, flags);
+            let gap = bias_gap(&canonical, &v);
+            worst = worst.max(gap);
+            assert!(gap < 1e-9, "trial {trial} {flags:?}: {gap}");
+            assert_eq!(v["diagnostics"]["chi2"], canonical["diagnostics"]["chi2"]);
+            assert_eq!(
+                warning_codes(&v["diagnostics"]),
+                warning_codes(&canonical["diagnostics"])
+            );
+        }
+    }
+    // A magnetic compass: heading_deg magnetic, the declination at the sensor and date.
+    let mut r = Rng(0xC0A5);
+    let f = field(r.next(), Some((58.0, -4.0)));
+    let g = f.geo.clone().unwrap();
+    let s = f.sensors_csv(d);
+    let times = |k: i64| time_of(k).to_string();
+    let canonical = report(
+        &s,
+        &f.measurements_csv(d, "m.csv", "time", times, |_, _, a| a),
+        &[],
+    );
+    let heading: Vec<f64> = f.rows.iter().map(|_| r.uniform(0.0, 360.0)).collect();
+    let mag = relative_csv(&f, "relmag.csv", &times, "time", &|j, i, a| {
+        let dec = declination_at(g[i].0, g[i].1, time_of(f.rows[j].0));
+        (a - heading[j], heading[j] - dec)
+    });
+    let v = report(&s, &mag, &["--north", "magnetic"]);
+    let gap = bias_gap(&canonical, &v);
+    worst = worst.max(gap);
+    assert!(gap < 1e-9, "magnetic: {gap}");
+    assert!(v["sensors"][0]["declination_deg"].is_number(), "{v}");
+    println!("largest gap to the absolute estimate: {worst:e}°");
+}

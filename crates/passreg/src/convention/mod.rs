@@ -14,10 +14,12 @@
 //! 3. the north: with [`North::Magnetic`], `+ D` where `D` is the declination at the
 //!    sensor and the measurement's date (east positive).
 //!
-//! Steps 1 and 2 are [`Conventions::azimuth_rad`]; a relative bearing or a heading (issue
-//! 18's moving platforms) takes step 1 alone ([`Conventions::angle_rad`]), and only the
-//! absolute azimuth `heading + relative` takes steps 2 and 3. `sigma_deg` and `bias_deg`
-//! stay degrees whatever the options.
+//! Steps 1 and 2 are [`Conventions::azimuth_rad`]. A bearing relative to a platform
+//! (`relative_bearing_deg`, clockwise from the heading) and the platform's heading
+//! (`heading_deg`, clockwise from north) take step 1 alone ([`Conventions::angle_rad`]),
+//! and their sum, the absolute azimuth `heading + relative`, takes step 3: the bearing
+//! convention is the `azimuth_deg` column's only. `sigma_deg` and `bias_deg` stay degrees
+//! whatever the options.
 //!
 //! [`columns`] says which columns of a table a command does not use, and which of those
 //! look like positions or headings (a warning: the data may not mean what the command

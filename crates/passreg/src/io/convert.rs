@@ -26,6 +26,9 @@ pub struct ReadNotes {
     pub declinations: Option<Vec<Option<DeclinationSummary>>>,
     /// The measurement table's columns that no reader uses.
     pub unused_columns: UnusedColumns,
+    /// Whether the table's bearings are relative to a platform (`relative_bearing_deg`
+    /// with `heading_deg`, math.md §14.4): they have no bearing convention.
+    pub relative: bool,
 }
 
 /// Converts the azimuths of one table, row by row.
@@ -36,6 +39,7 @@ pub(super) struct AzimuthReader<'s> {
     declinations: Option<Declinations>,
     rows: usize,
     max_abs: f64,
+    relative: bool,
 }
 
 impl<'s> AzimuthReader<'s> {
@@ -78,6 +82,7 @@ impl<'s> AzimuthReader<'s> {
             declinations: magnetic.then(|| Declinations::new(sensors.len())),
             rows: 0,
             max_abs: 0.0,
+            relative: false,
         })
     }
 
@@ -92,15 +97,30 @@ impl<'s> AzimuthReader<'s> {
         sensor: usize,
         time: Option<i64>,
     ) -> Result<f64> {
-        self.rows += 1;
         self.max_abs = self.max_abs.max(v.abs());
         let a = self.conventions.azimuth_rad(v);
+        self.true_north(t, a, sensor, time, "azimuth_deg")
+    }
+
+    /// Counts the row and turns its azimuth `a` (radians clockwise from the file's north)
+    /// to true north: with a magnetic north `+ D`, the declination at the sensor and the
+    /// row's date (`column`: the field an error without a date names).
+    #[inline]
+    fn true_north(
+        &mut self,
+        t: &impl Source,
+        a: f64,
+        sensor: usize,
+        time: Option<i64>,
+        column: &str,
+    ) -> Result<f64> {
+        self.rows += 1;
         let Some(d) = self.declinations.as_mut() else {
             return Ok(a);
         };
         let (date, field) = match (time, self.date) {
             (Some(ns), _) => (Date::of(Timestamp(ns)), "time"),
-            (None, date) => (date, "azimuth_deg"),
+            (None, date) => (date, column),
         };
         let date = date.ok_or_else(|| t.error(Some(field), "has no calendar date"))?;
         let point = match &self.sensors[sensor].geodetic {
@@ -113,13 +133,44 @@ impl<'s> AzimuthReader<'s> {
         Ok(a + declination.to_radians())
     }
 
+    /// The azimuth of the current row of `t` given as the bearing `relative` relative to
+    /// the platform's heading `heading` (both as written): `heading + relative` in the
+    /// file's unit, clockwise from the north of `--north` (the bearing convention is the
+    /// absolute column's only: a heading is clockwise from north, a relative bearing
+    /// clockwise from the heading), then the declination as for [`Self::azimuth`]. Both
+    /// values count for the largest `|angle|` of the radians warning.
+    #[inline]
+    pub fn relative(
+        &mut self,
+        t: &impl Source,
+        relative: f64,
+        heading: f64,
+        sensor: usize,
+        time: Option<i64>,
+    ) -> Result<f64> {
+        self.relative = true;
+        self.max_abs = self.max_abs.max(relative.abs()).max(heading.abs());
+        let a = self.conventions.angle_rad(heading) + self.conventions.angle_rad(relative);
+        self.true_north(t, a, sensor, time, "heading_deg")
+    }
+
     /// The notes of the table `t` once its rows are read.
     pub fn finish(self, t: &impl Source) -> ReadNotes {
         ReadNotes {
             rows: self.rows,
             max_abs_azimuth: self.max_abs,
             declinations: self.declinations.map(|d| d.summaries()),
-            unused_columns: unused_columns(TableKind::Measurements, t.names()),
+            unused_columns: {
+                let mut u = unused_columns(TableKind::Measurements, t.names());
+                if self.relative {
+                    // The columns of a relative bearing, read by `relative`.
+                    let read = |c: &String| c == "relative_bearing_deg" || c == "heading_deg";
+                    u.unused.retain(|c| !read(c));
+                    u.position_like.retain(|c| !read(c));
+                }
+                u
+            },
+            relative: self.relative,
         }
     }
 }

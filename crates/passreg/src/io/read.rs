@@ -306,7 +306,7 @@ pub(super) fn measurement_rows(
     // the rows wait here, per target, and go to the groupers at the end.
     let mut waiting: Vec<Vec<Row>> = vec![Vec::new()];
     let sensor = t.column("sensor", Kind::Text)?;
-    let azimuth = t.column("azimuth_deg", Kind::Number)?;
+    let bearing = BearingColumns::find(t)?;
     let target = t.optional_column("target", Kind::Text);
     let mut azimuths = super::convert::AzimuthReader::new(
         options.conventions,
@@ -340,7 +340,15 @@ pub(super) fn measurement_rows(
                 format!("\"{id}\" is not the id of a sensor in the sensor file"),
             ));
         };
-        let a = azimuths.azimuth(t, t.number(azimuth, ANGLE)?, s, time.map(|_| k))?;
+        let a = match bearing {
+            BearingColumns::Absolute(c) => {
+                azimuths.azimuth(t, t.number(c, ANGLE)?, s, time.map(|_| k))?
+            }
+            BearingColumns::Relative { relative, heading } => {
+                let (r, h) = (t.number(relative, ANGLE)?, t.number(heading, ANGLE)?);
+                azimuths.relative(t, r, h, s, time.map(|_| k))?
+            }
+        };
         if let Some(c) = target {
             let label = t.label(c)?;
             if label != targets[last_target as usize] {
@@ -431,6 +439,47 @@ pub(super) fn measurement_rows(
         tolerance_ns,
         notes: azimuths.finish(t),
     })
+}
+
+/// Where a measurement table's bearings are: an absolute `azimuth_deg`, or a
+/// `relative_bearing_deg` with the platform's `heading_deg` (math.md §14: absolute =
+/// heading + relative).
+#[derive(Clone, Copy, Debug)]
+enum BearingColumns {
+    /// `azimuth_deg`.
+    Absolute(Col),
+    /// `relative_bearing_deg` and `heading_deg`.
+    Relative { relative: Col, heading: Col },
+}
+
+impl BearingColumns {
+    /// The bearing columns of `t`: one of `azimuth_deg` and `relative_bearing_deg` (an
+    /// error names the column when both or neither are there), the latter with
+    /// `heading_deg`.
+    fn find(t: &mut impl Source) -> Result<Self> {
+        let absolute = t.optional_column("azimuth_deg", Kind::Number);
+        let relative = t.optional_column("relative_bearing_deg", Kind::Number);
+        match (absolute, relative) {
+            (Some(c), None) => Ok(BearingColumns::Absolute(c)),
+            (Some(_), Some(_)) => Err(t.header_error(
+                "relative_bearing_deg",
+                "is given with azimuth_deg: a measurement file has absolute azimuths \
+                 (azimuth_deg) or bearings relative to the platform's heading \
+                 (relative_bearing_deg with heading_deg), not both"
+                    .into(),
+            )),
+            (None, Some(relative)) => match t.optional_column("heading_deg", Kind::Number) {
+                Some(heading) => Ok(BearingColumns::Relative { relative, heading }),
+                None => Err(t.header_error(
+                    "heading_deg",
+                    "column is missing: a relative_bearing_deg is relative to the platform's \
+                     heading, and the absolute azimuth is heading_deg + relative_bearing_deg"
+                        .into(),
+                )),
+            },
+            (None, None) => Err(t.missing_column("azimuth_deg")),
+        }
+    }
 }
 
 /// Groups the rows of every target into units and assembles the measurements (second part

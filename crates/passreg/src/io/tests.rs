@@ -721,3 +721,68 @@ fn geodetic_sensors_round_trip_as_lat_lon() {
     );
     assert_eq!(parse_sensors(&buf, "s").unwrap(), s);
 }
+
+/// `relative_bearing_deg` with `heading_deg` (math.md §14.4): the absolute azimuth is their
+/// sum, in the file's unit, without the bearing convention; a file has one kind of bearing;
+/// the heading is required; both columns are read (not "unused").
+#[test]
+fn relative_bearings_add_the_heading() {
+    use crate::convention::{AngleUnit, BearingConvention, Conventions};
+    let s = sensors();
+    let absolute = "scan,sensor,azimuth_deg\n1,A,45\n1,B,-45.25\n1,C,180\n";
+    let relative = "scan,sensor,relative_bearing_deg,heading_deg\n\
+                    1,A,-300,345\n1,B,10,-55.25\n1,C,90,90\n";
+    let want = parse_measurements(absolute.as_bytes(), "a.csv", &s).unwrap();
+    let got = parse_measurements(relative.as_bytes(), "r.csv", &s).unwrap();
+    for (a, b) in want.azimuths_rad().iter().zip(got.azimuths_rad()) {
+        assert!(crate::angle::wrap_pi(a - b).abs() < 1e-12, "{a} {b}");
+    }
+    // Radians apply to both columns; ccw-east applies to azimuth_deg only.
+    let rad = format!(
+        "scan,sensor,relative_bearing_deg,heading_deg\n1,A,{},{}\n",
+        0.25,
+        std::f64::consts::FRAC_PI_4 - 0.25
+    );
+    for bearing in [BearingConvention::CwNorth, BearingConvention::CcwEast] {
+        let opts = ReadOptions {
+            conventions: Conventions {
+                angle_unit: AngleUnit::Rad,
+                bearing,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let m = parse_measurements_with(rad.as_bytes(), "r.csv", &s, &opts).unwrap();
+        assert!((m.azimuths_rad()[0] - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+    }
+    let both = "scan,sensor,azimuth_deg,relative_bearing_deg,heading_deg\n1,A,1,2,3\n";
+    assert_eq!(
+        m_err(both),
+        "measurements.csv:1: relative_bearing_deg is given with azimuth_deg: a measurement \
+         file has absolute azimuths (azimuth_deg) or bearings relative to the platform's \
+         heading (relative_bearing_deg with heading_deg), not both"
+    );
+    let no_heading = "scan,sensor,relative_bearing_deg\n1,A,2\n";
+    assert!(
+        m_err(no_heading).starts_with("measurements.csv:1: heading_deg column is missing"),
+        "{}",
+        m_err(no_heading)
+    );
+    let bad = "scan,sensor,relative_bearing_deg,heading_deg\n1,A,2,\n";
+    assert!(
+        m_err(bad).starts_with("measurements.csv:2: heading_deg "),
+        "{}",
+        m_err(bad)
+    );
+    let mut rows = super::table::Table::new(relative.as_bytes(), "r.csv").unwrap();
+    let read = super::read::measurement_rows(&mut rows, &s, &ReadOptions::default()).unwrap();
+    assert!(read.notes.relative);
+    assert!(read.notes.unused_columns.unused.is_empty());
+    // A heading beside absolute azimuths is not read: named as position-like.
+    let mut rows =
+        super::table::Table::new(b"scan,sensor,azimuth_deg,heading_deg\n1,A,1,2\n", "a.csv")
+            .unwrap();
+    let read = super::read::measurement_rows(&mut rows, &s, &ReadOptions::default()).unwrap();
+    assert!(!read.notes.relative);
+    assert_eq!(read.notes.unused_columns.position_like, ["heading_deg"]);
+}

@@ -153,6 +153,9 @@ pub enum Hint {
         rows: usize,
         /// The largest `|azimuth|` as written.
         max_abs: f64,
+        /// Whether the file's bearings are relative to a platform (its angles are then
+        /// `relative_bearing_deg` and `heading_deg`).
+        relative: bool,
     },
     /// Residuals far smaller than the noise.
     Chi2Low {
@@ -197,11 +200,16 @@ impl Hint {
     /// The warning, naming the options as `s` spells them.
     pub fn warning(&self, s: Spelling) -> Warning {
         match self {
-            Hint::Radians { rows, max_abs } => Warning::new(
+            Hint::Radians {
+                rows,
+                max_abs,
+                relative,
+            } => Warning::new(
                 WarningCode::LooksLikeRadians,
                 format!(
-                    "every |azimuth_deg| of the {rows} rows is at most 2π (the largest is \
-                     {max_abs:.4}): these look like radians: see {}",
+                    "every {} of the {rows} rows is at most 2π (the largest is {max_abs:.4}): \
+                     these look like radians: see {}",
+                    angle_columns(*relative),
                     s.option(OptionId::AngleUnit)
                 ),
             ),
@@ -285,6 +293,7 @@ pub fn read_hints(c: &ConventionOptions, read: &ReadContext) -> Vec<Hint> {
         h.push(Hint::Radians {
             rows: notes.rows,
             max_abs: notes.max_abs_azimuth,
+            relative: notes.relative,
         });
     }
     for (kind, unused) in [
@@ -301,6 +310,15 @@ pub fn read_hints(c: &ConventionOptions, read: &ReadContext) -> Vec<Hint> {
     h
 }
 
+/// The angle columns of the radians hint, as its message names them.
+fn angle_columns(relative: bool) -> &'static str {
+    if relative {
+        "|relative_bearing_deg| and |heading_deg|"
+    } else {
+        "|azimuth_deg|"
+    }
+}
+
 /// An estimate's failure `e` with the hint of the data read when they look like radians
 /// (a file of radians read as degrees often gives no estimate at all: every azimuth within
 /// a few "degrees" looks like a target that does not move).
@@ -314,12 +332,16 @@ pub fn with_read_hints(e: Error, c: &ConventionOptions, read: &ReadContext) -> E
                 reason,
                 condition_number,
             },
-            Some(Hint::Radians { rows, max_abs }),
+            Some(Hint::Radians {
+                rows,
+                max_abs,
+                relative,
+            }),
         ) => Error::NotObservable {
             reason: format!(
-                "{reason}; every |azimuth_deg| of the {rows} rows is at most 2π (the largest \
-                 is {max_abs:.4}): these look like radians: see --angle-unit (Python \
-                 angle_unit)"
+                "{reason}; every {} of the {rows} rows is at most 2π (the largest is \
+                 {max_abs:.4}): these look like radians: see --angle-unit (Python angle_unit)",
+                angle_columns(relative)
             ),
             condition_number,
         },
@@ -542,7 +564,8 @@ mod tests {
             h,
             [Hint::Radians {
                 rows: 20,
-                max_abs: std::f64::consts::TAU
+                max_abs: std::f64::consts::TAU,
+                relative: false,
             }]
         );
         let w = h[0].warning(Spelling::Flag);

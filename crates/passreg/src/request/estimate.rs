@@ -368,7 +368,8 @@ impl ResolvedEstimate {
                 .iter()
                 .any(|h| matches!(h, Hint::Radians { .. }));
             let e = super::conventions::with_read_hints(e, &self.conventions, &self.read);
-            if radians {
+            // Bearings relative to a platform have no bearing convention (math.md §14.4).
+            if radians || self.read.notes.relative {
                 return e;
             }
             super::conventions::with_other_convention_hint(
@@ -393,7 +394,8 @@ impl ResolvedEstimate {
             hints.extend(super::conventions::chi2_low_hint(&analysis));
         }
         // Radians read as degrees explain a misfit better than another convention.
-        if covered.estimate.converged() && !radians {
+        // Bearings relative to a platform have no bearing convention (math.md §14.4).
+        if covered.estimate.converged() && !radians && !self.read.notes.relative {
             hints.extend(super::conventions::other_convention_hint(
                 &self.conventions,
                 self.method,

@@ -229,9 +229,9 @@ const STATIONS: [(&str, f64, f64, f64); 3] = [
     ("west", 47.95, 10.70, 0.5),
 ];
 
-/// The target at scan `k`: a line through the field (lat, lon).
+/// The target at scan `k`: once round a circle of 12 km inside the field (lat, lon).
 fn target(g: &Geodesic, k: i64) -> (f64, f64) {
-    g.direct(48.05, 11.02, 60.0, 400.0 * k as f64)
+    g.direct(48.08, 11.05, 6.0 * k as f64, 12_000.0)
 }
 
 /// Simulated bearings of the three stations at 60 times: (epoch ms, station, azimuth °):
@@ -365,4 +365,76 @@ fn ais_and_adsb_fixtures_give_known_tracks() {
         "target,time,lat,lon\n3c6444,1700000010,52.301245,4.755112\n\
          484506,1700000011.3,52.402,4.9001\n"
     );
+}
+
+#[test]
+fn krakensdr_round_trip_of_fixed_stations_gives_the_biases_of_the_direct_path() {
+    // Each station's array points at a fixed heading; the CSV bearing is the software's
+    // int(360 − θ), relative to the array, clockwise: the format's digits are whole degrees
+    // for the bearing and tenths for the heading.
+    let headings = [30.0, 123.4, 250.0];
+    let d = tempfile::tempdir().unwrap();
+    let mut csv = String::new();
+    let mut direct = String::from("time,sensor,target,relative_bearing_deg,heading_deg\n");
+    for &(ms, i, azimuth) in &simulated() {
+        let (id, lat, lon, _) = STATIONS[i];
+        let mut rel = (azimuth - headings[i]).rem_euclid(360.0).round();
+        if rel == 0.0 {
+            rel = 360.0;
+        }
+        let _ = writeln!(
+            csv,
+            "{}",
+            passreg::io::formats::krakensdr::format_line(
+                ms,
+                rel,
+                433920000.0,
+                "UCA",
+                id,
+                lat,
+                lon,
+                headings[i]
+            )
+        );
+        let _ = writeln!(
+            direct,
+            "{}.{:03},{id},433920000,{rel},{}",
+            ms / 1000,
+            ms % 1000,
+            headings[i]
+        );
+    }
+    let k = write(d.path(), "mydata.csv", csv);
+    import(
+        d.path(),
+        &["--from", "krakensdr", "--sigma-deg", "0.3"],
+        &[&k],
+    )
+    .success();
+    let out = d.path().join("out");
+    assert!(
+        read(d.path(), "measurements.csv")
+            .starts_with("time,sensor,target,relative_bearing_deg,heading_deg\n")
+    );
+    let mut s = String::from("id,lat,lon,sigma_deg\n");
+    for (id, lat, lon, _) in STATIONS {
+        let _ = writeln!(s, "{id},{lat},{lon},0.3");
+    }
+    let ds = write(d.path(), "sensors.csv", s);
+    let dm = write(d.path(), "measurements.csv", direct);
+    let want = biases(&json_of(
+        &estimate(&ds, &dm, &["--format", "json"]).success(),
+    ));
+    let got = biases(&json_of(
+        &estimate(
+            &out.join("sensors.csv"),
+            &out.join("measurements.csv"),
+            &["--format", "json"],
+        )
+        .success(),
+    ));
+    for ((g, w), (id, _, _, b)) in got.iter().zip(&want).zip(STATIONS) {
+        assert!((g - w).abs() < 1e-9, "{id}: {g} vs {w}");
+        assert!((g - b).abs() < 0.3, "{id}: {g} vs the true {b}");
+    }
 }

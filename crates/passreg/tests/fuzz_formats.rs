@@ -1,0 +1,127 @@
+//! Robustness of the readers of issue 19's text formats (KrakenSDR CSV, Marine Cadastre
+//! AIS CSV, readsb `aircraft.json`): arbitrary bytes and mutations of valid files never
+//! panic and always give `Ok` or one line of `Error::Input` naming the file.
+//!
+//! A few hundred cases run in `cargo test`; a longer run:
+//! `PASSREG_FUZZ_CASES=100000 cargo test -p passreg --release --test fuzz_formats`.
+
+use passreg::Error;
+use passreg::io::formats::{Format, ImportOptions, krakensdr, parse};
+use proptest::prelude::*;
+
+fn config(default: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases: std::env::var("PASSREG_FUZZ_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+fn kraken() -> String {
+    [
+        krakensdr::format_line(1765000000125, 271.0, 433.92e6, "UCA", "K1", 48.1, 11.5, 45.5),
+        krakensdr::format_line(1765000001125, 90.0, 433.92e6, "ULA", "K2", 0.0, 0.0, 0.0),
+    ]
+    .join("\n")
+        + "\n"
+}
+
+const AIS: &str = "MMSI,BaseDateTime,LAT,LON,SOG,COG,Heading,VesselName\n\
+                   367000001,2023-01-01T00:00:01,40.5,-74.0,10.1,90.0,511,A\n\
+                   367000002,2023-01-01T00:00:05Z,91,181,0,0,511,B\n";
+
+const ADSB: &str = r#"{"now": 1700000010.5, "aircraft": [
+    {"hex": "abc123", "lat": 52.1, "lon": 4.5, "seen_pos": 0.5},
+    {"hex": "def456", "flight": "KLM1"}]}"#;
+
+/// Ok, or an input error naming the file on one line: anything else fails.
+fn check(format: Format, name: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
+    let mut o = ImportOptions::default();
+    o.add_sigma("1").unwrap();
+    match parse(format, &[(name, bytes)], &o) {
+        Ok(_) => Ok(()),
+        Err(e @ Error::Input { .. }) => {
+            let s = e.to_string();
+            prop_assert!(s.starts_with(name), "message does not name the file: {s}");
+            prop_assert!(!s.contains('\n'), "message is not one line: {s:?}");
+            Ok(())
+        }
+        Err(e) => Err(TestCaseError::fail(format!("not an input error: {e:?}"))),
+    }
+}
+
+fn all(bytes: &[u8]) -> Result<(), TestCaseError> {
+    check(Format::KrakenSdr, "f.csv", bytes)?;
+    check(Format::Ais, "f.csv", bytes)?;
+    check(Format::Adsb, "f.json", bytes)
+}
+
+/// One edit of a file: flip a byte, truncate, insert a piece of junk, delete a run.
+#[derive(Clone, Debug)]
+enum Mutation {
+    Flip(usize, u8),
+    Truncate(usize),
+    Insert(usize, &'static str),
+    Delete(usize, usize),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let junk = prop::sample::select(vec![
+        "\"", ",", ", ", "\n", "\r\n", "#", "NaN", "inf", "-1e308", "1e999", "0", "-0", "0.0",
+        "361", "-1", "9223372036854775807", ".", "e", "\u{feff}", "\u{00e9}", "\0", " ", "{",
+        "}", "[", "]", ":", "null", "\"lat\": 1", "ULA", "Z", "+01:00", "T",
+    ]);
+    prop_oneof![
+        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Mutation::Flip(i, b)),
+        any::<usize>().prop_map(Mutation::Truncate),
+        (any::<usize>(), junk).prop_map(|(i, s)| Mutation::Insert(i, s)),
+        (any::<usize>(), 1usize..8).prop_map(|(i, n)| Mutation::Delete(i, n)),
+    ]
+}
+
+fn apply(mut bytes: Vec<u8>, ms: &[Mutation]) -> Vec<u8> {
+    for m in ms {
+        let n = bytes.len();
+        match *m {
+            Mutation::Flip(i, b) if n > 0 => bytes[i % n] ^= b,
+            Mutation::Truncate(i) => bytes.truncate(i % (n + 1)),
+            Mutation::Insert(i, s) => {
+                let at = i % (n + 1);
+                bytes.splice(at..at, s.bytes());
+            }
+            Mutation::Delete(i, k) if n > 0 => {
+                let at = i % n;
+                bytes.drain(at..(at + k).min(n));
+            }
+            _ => {}
+        }
+    }
+    bytes
+}
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        all(&bytes)?;
+    }
+
+    #[test]
+    fn mutated_krakensdr_lines_never_panic(ms in prop::collection::vec(mutation(), 1..6)) {
+        check(Format::KrakenSdr, "f.csv", &apply(kraken().into_bytes(), &ms))?;
+    }
+
+    #[test]
+    fn mutated_ais_files_never_panic(ms in prop::collection::vec(mutation(), 1..6)) {
+        check(Format::Ais, "f.csv", &apply(AIS.as_bytes().to_vec(), &ms))?;
+    }
+
+    #[test]
+    fn mutated_aircraft_json_never_panics(ms in prop::collection::vec(mutation(), 1..6)) {
+        check(Format::Adsb, "f.json", &apply(ADSB.as_bytes().to_vec(), &ms))?;
+    }
+}

@@ -8,7 +8,7 @@
 //! …); the `NAME.out/` beside a link makes trycmd run that file's commands in one fresh
 //! sandbox directory, so the example data are made by the `passreg simulate` commands of
 //! the example itself; a `NAME.in/` holds the input files a page ships (the bad files of
-//! `docs/bad-input.md`). A block that must not run is marked `console,ignore`; blocks in
+//! `docs/bad-input.md`, the DF systems' files of the README's "From your DF system"). A block that must not run is marked `console,ignore`; blocks in
 //! other languages (`sh`, `text`, …) are not run.
 //!
 //! After a deliberate change of the output: `TRYCMD=overwrite cargo test -p passreg-cli

@@ -22,7 +22,16 @@ fn config(default: u32) -> ProptestConfig {
 
 fn kraken() -> String {
     [
-        krakensdr::format_line(1765000000125, 271.0, 433.92e6, "UCA", "K1", 48.1, 11.5, 45.5),
+        krakensdr::format_line(
+            1765000000125,
+            271.0,
+            433.92e6,
+            "UCA",
+            "K1",
+            48.1,
+            11.5,
+            45.5,
+        ),
         krakensdr::format_line(1765000001125, 90.0, 433.92e6, "ULA", "K2", 0.0, 0.0, 0.0),
     ]
     .join("\n")
@@ -70,9 +79,39 @@ enum Mutation {
 
 fn mutation() -> impl Strategy<Value = Mutation> {
     let junk = prop::sample::select(vec![
-        "\"", ",", ", ", "\n", "\r\n", "#", "NaN", "inf", "-1e308", "1e999", "0", "-0", "0.0",
-        "361", "-1", "9223372036854775807", ".", "e", "\u{feff}", "\u{00e9}", "\0", " ", "{",
-        "}", "[", "]", ":", "null", "\"lat\": 1", "ULA", "Z", "+01:00", "T",
+        "\"",
+        ",",
+        ", ",
+        "\n",
+        "\r\n",
+        "#",
+        "NaN",
+        "inf",
+        "-1e308",
+        "1e999",
+        "0",
+        "-0",
+        "0.0",
+        "361",
+        "-1",
+        "9223372036854775807",
+        ".",
+        "e",
+        "\u{feff}",
+        "\u{00e9}",
+        "\0",
+        " ",
+        "{",
+        "}",
+        "[",
+        "]",
+        ":",
+        "null",
+        "\"lat\": 1",
+        "ULA",
+        "Z",
+        "+01:00",
+        "T",
     ]);
     prop_oneof![
         (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Mutation::Flip(i, b)),

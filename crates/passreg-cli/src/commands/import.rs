@@ -94,7 +94,7 @@ fn text(s: &formats::write::Summary) -> String {
     out.push('\n');
     for st in &s.stations {
         out.push_str(&format!(
-            "station {}: {} rows, {}, sigma {}°\n",
+            "station {}: {} row(s), {}, sigma {}°\n",
             st.id,
             st.rows,
             if st.moving { "moving" } else { "fixed" },

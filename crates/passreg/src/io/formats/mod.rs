@@ -262,11 +262,11 @@ pub fn parse(format: Format, files: &[(&str, &[u8])], options: &ImportOptions) -
         Format::Ais => ais::parse(files, options),
         Format::Adsb => adsb::parse(files, options),
         Format::DfAggregator => Err(Error::InvalidParameter {
-            name: "--from".into(),
+            name: "from".into(),
             message: "df-aggregator reads a database file, not text".into(),
         }),
         Format::DebriefRep | Format::Brt => Err(Error::InvalidParameter {
-            name: "--from".into(),
+            name: "from".into(),
             message: format!("the {format} reader is not implemented yet"),
         }),
     }
@@ -311,7 +311,7 @@ fn check_station_options(ids: &[String], options: &ImportOptions) -> Result<()> 
     for id in options.stations.keys() {
         if !ids.iter().any(|s| s == id) {
             return Err(Error::InvalidParameter {
-                name: "--station".into(),
+                name: "station".into(),
                 message: format!(
                     "{id}: no station of that id in the files (stations: {})",
                     if ids.is_empty() {

@@ -38,24 +38,24 @@ impl ImportOptions {
         };
         let s: f64 = value.trim().parse().map_err(|_| {
             bad(
-                "--sigma-deg",
+                "sigma_deg",
                 format!("\"{spec}\" is not S or ID=S (degrees)"),
             )
         })?;
         if !(MIN_SIGMA_DEG..=MAX_SIGMA_DEG).contains(&s) {
             return Err(bad(
-                "--sigma-deg",
+                "sigma_deg",
                 format!("{s} must be within {MIN_SIGMA_DEG:e} and {MAX_SIGMA_DEG} degrees"),
             ));
         }
         match id {
-            Some("") => Err(bad("--sigma-deg", format!("\"{spec}\": the id is empty"))),
+            Some("") => Err(bad("sigma_deg", format!("\"{spec}\": the id is empty"))),
             Some(id) => {
                 self.sigma_deg_of.insert(id.to_owned(), s);
                 Ok(())
             }
             None if self.sigma_deg.is_some() => Err(bad(
-                "--sigma-deg",
+                "sigma_deg",
                 "is given twice without an id (give S once, and ID=S per station)".into(),
             )),
             None => {
@@ -77,21 +77,21 @@ impl ImportOptions {
         });
         let Some((id, lat, lon)) = parsed else {
             return Err(bad(
-                "--station",
+                "station",
                 format!("\"{spec}\" is not ID=LAT,LON (degrees)"),
             ));
         };
         if id.is_empty() {
-            return Err(bad("--station", format!("\"{spec}\": the id is empty")));
+            return Err(bad("station", format!("\"{spec}\": the id is empty")));
         }
         if !(lat.abs() <= 90.0 && lon.abs() <= 180.0) {
             return Err(bad(
-                "--station",
+                "station",
                 format!("\"{spec}\": a latitude lies within ±90°, a longitude within ±180°"),
             ));
         }
         if self.stations.insert(id.to_owned(), (lat, lon)).is_some() {
-            return Err(bad("--station", format!("{id} is given twice")));
+            return Err(bad("station", format!("{id} is given twice")));
         }
         Ok(())
     }
@@ -99,7 +99,7 @@ impl ImportOptions {
     /// Sets `--frequency HZ`.
     pub fn set_frequency(&mut self, hz: f64) -> Result<()> {
         if !(hz.is_finite() && hz > 0.0) {
-            return Err(bad("--frequency", format!("{hz} must be > 0 (Hz)")));
+            return Err(bad("frequency", format!("{hz} must be > 0 (Hz)")));
         }
         self.frequency_hz = Some(hz);
         Ok(())
@@ -114,7 +114,7 @@ impl ImportOptions {
             .or(self.sigma_deg)
             .ok_or_else(|| {
                 bad(
-                    "--sigma-deg",
+                    "sigma_deg",
                     format!(
                         "no noise for station {id}: no format gives one, give --sigma-deg S \
                          (every station) or --sigma-deg {id}=S"
@@ -128,7 +128,7 @@ impl ImportOptions {
         for id in self.sigma_deg_of.keys() {
             if !ids.contains(&id.as_str()) {
                 return Err(bad(
-                    "--sigma-deg",
+                    "sigma_deg",
                     format!("{id}=…: no station of that id in the files"),
                 ));
             }

@@ -133,7 +133,7 @@ fn adsb_positions_are_taken_at_now_minus_seen_pos() {
     )
     .unwrap();
     assert_eq!(im.known.len(), 1);
-    assert_eq!(im.known[0].time, Timestamp(1700000010_000000000));
+    assert_eq!(im.known[0].time, Timestamp(1_700_000_010_000_000_000));
     assert_eq!(im.counts.skipped["repeated"], 1);
     assert_eq!(im.counts.skipped["no_position"], 1);
     let bad = a.replace("52.1", "\"x\"");

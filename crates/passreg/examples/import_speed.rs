@@ -5,6 +5,11 @@
 //! ```text
 //! cargo run --release -p passreg --example import_speed -- [LINES] [REPS] [DB_ROWS]
 //! ```
+//!
+//! Measured on the 2-core machine at load 5.3 (other builds running), `import_speed 100000
+//! 3 1000000`: KrakenSDR 227.0 MB in 0.377 s, 603 MB/s; df-aggregator 10⁶ rows in 1.291 s.
+//! During a release build of the workspace (load about 7) the same run gave 217 MB/s and
+//! 4.33 s.
 
 use std::hint::black_box;
 use std::time::Instant;

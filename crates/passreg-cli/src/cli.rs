@@ -329,7 +329,8 @@ pub struct EstimateArgs {
     #[arg(long, value_name = "S.csv")]
     pub sensors: PathBuf,
     /// Measurement file (scan or time, sensor, azimuth_deg[, target]); `-` reads standard
-    /// input.
+    /// input; FORMAT:FILE reads a DF system's file (krakensdr, df-aggregator, …; the prefix
+    /// counts only when it is a format name).
     #[arg(long, value_name = "M.csv")]
     pub measurements: PathBuf,
     /// Estimation method.
@@ -549,7 +550,7 @@ pub struct PlotArgs {
     /// Sensor file; `-` reads standard input.
     #[arg(long, value_name = "S.csv")]
     pub sensors: PathBuf,
-    /// Measurement file; `-` reads standard input.
+    /// Measurement file; `-` reads standard input; FORMAT:FILE reads a DF system's file.
     #[arg(long, value_name = "M.csv")]
     pub measurements: PathBuf,
     /// An estimate's JSON report (`passreg estimate --format json`) whose biases to use;

@@ -329,6 +329,19 @@ fn df_aggregator_round_trip_gives_the_biases_of_the_direct_path() {
         assert!((g - w).abs() < 1e-9, "{id}: {g} vs {w}");
         assert!((g - b).abs() < 0.2, "{id}: {g} vs the true {b}");
     }
+    // --measurements FORMAT:FILE reads the database directly, with the same result; a path
+    // with a colon whose prefix is no format name is a path.
+    let prefixed = format!("df-aggregator:{}", db.display());
+    let direct = biases(&json_of(
+        &estimate(&ds, Path::new(&prefixed), &["--format", "json"]).success(),
+    ));
+    assert_eq!(direct, got);
+    let colon = d.path().join("run:1.csv");
+    std::fs::copy(&dm, &colon).unwrap();
+    let same = biases(&json_of(
+        &estimate(&ds, &colon, &["--format", "json"]).success(),
+    ));
+    assert_eq!(same, want);
 }
 
 #[test]

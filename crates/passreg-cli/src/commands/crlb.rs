@@ -30,11 +30,10 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
         &sensors,
     )?;
     let measured = match &args.measurements {
-        Some(p) => Some(passreg::io::parse_measurements(
-            &read_input(p)?,
-            &input_name(p),
-            &sensors,
-        )?),
+        Some(p) => {
+            let (bytes, name) = crate::commands::import::measurement_input(p)?;
+            Some(passreg::io::parse_measurements(&bytes, &name, &sensors)?)
+        }
         None => None,
     };
     let inputs = CrlbInputs {

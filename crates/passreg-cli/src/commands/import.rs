@@ -112,3 +112,18 @@ fn text(s: &formats::write::Summary) -> String {
     }
     out
 }
+
+/// The bytes and the name (for messages) of a `--measurements` value: `FORMAT:FILE` reads
+/// FILE's bearings in FORMAT as `measurements.csv` rows (the prefix counts only when it is
+/// a format's name, so paths with a colon still work); anything else is a file, or `-` for
+/// standard input. A problem in the rows made from FILE names it as `FILE (FORMAT rows)`.
+pub fn measurement_input(path: &Path) -> anyhow::Result<(Vec<u8>, String)> {
+    if let Some((format, file)) = path.to_str().and_then(formats::prefixed) {
+        let bytes = formats::measurements_csv(format, Path::new(file))?;
+        return Ok((bytes, format!("{file} ({format} rows)")));
+    }
+    Ok((
+        crate::output::read_input(path)?,
+        crate::output::input_name(path),
+    ))
+}

@@ -53,12 +53,8 @@ pub fn read_inputs_with(
     let name = input_name(sensors);
     let s = passreg::io::parse_sensors(&bytes, &name)?;
     let sensor_columns = passreg::io::sensor_file_columns(&bytes, &name)?;
-    let (m, notes) = passreg::io::parse_measurements_noted(
-        &read_input(measurements)?,
-        &input_name(measurements),
-        &s,
-        options,
-    )?;
+    let (m_bytes, m_name) = crate::commands::import::measurement_input(measurements)?;
+    let (m, notes) = passreg::io::parse_measurements_noted(&m_bytes, &m_name, &s, options)?;
     for (kind, unused) in [
         (TableKind::Sensors, &sensor_columns),
         (TableKind::Measurements, &notes.unused_columns),

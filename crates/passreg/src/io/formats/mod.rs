@@ -272,6 +272,35 @@ pub fn parse(format: Format, files: &[(&str, &[u8])], options: &ImportOptions) -
     }
 }
 
+/// A `--measurements FORMAT:FILE` value: the format and the file when the part before the
+/// first colon is a format's name ([`Format::from_name`]), else `None` (a path, colon or
+/// not: `C:\data\m.csv`, `run:3.csv` stay paths).
+pub fn prefixed(spec: &str) -> Option<(Format, &str)> {
+    let (head, file) = spec.split_once(':')?;
+    Some((Format::from_name(head)?, file)).filter(|(_, f)| !f.is_empty())
+}
+
+/// The text of `measurements.csv` for the measurements of `file` in `format` (the rows of
+/// `passreg import`, without its other files): what `--measurements FORMAT:FILE` reads.
+/// Only the stations' bearings are taken: their positions and noises come from the sensor
+/// file the command is given.
+pub fn measurements_csv(format: Format, file: &Path) -> Result<Vec<u8>> {
+    let imported = import(format, &[file], &ImportOptions::default())?;
+    if imported.measurements.is_empty() {
+        return Err(Error::input(
+            file.display().to_string(),
+            None,
+            None,
+            format!(
+                "has no bearings to read as measurements ({} rows read, {} skipped)",
+                imported.counts.read,
+                imported.counts.skipped_total()
+            ),
+        ));
+    }
+    Ok(write::measurements(&imported).into_bytes())
+}
+
 /// The stations of `rows` (in order of first appearance) with their first position,
 /// whether they move, and where their position comes from.
 fn stations_of(rows: &[MeasurementRow], options: &ImportOptions) -> Vec<Station> {

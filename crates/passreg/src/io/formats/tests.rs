@@ -161,3 +161,19 @@ fn options_parse_and_refuse_clearly() {
         Some(Format::DfAggregator)
     );
 }
+
+#[test]
+fn the_format_prefix_counts_only_when_it_is_a_format_name() {
+    assert_eq!(
+        prefixed("krakensdr:a.csv"),
+        Some((Format::KrakenSdr, "a.csv"))
+    );
+    assert_eq!(
+        prefixed("df-aggregator:/x/y:z.db"),
+        Some((Format::DfAggregator, "/x/y:z.db"))
+    );
+    assert_eq!(prefixed("run:3.csv"), None);
+    assert_eq!(prefixed("C:\\m.csv"), None);
+    assert_eq!(prefixed("m.csv"), None);
+    assert_eq!(prefixed("ais:"), None);
+}

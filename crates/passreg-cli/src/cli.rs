@@ -351,6 +351,11 @@ pub struct EstimateArgs {
     /// normalized_residual, used and note to FILE (CSV; `-` is standard output).
     #[arg(long, value_name = "FILE")]
     pub registered: Option<PathBuf>,
+    /// Write one line per sensor to FILE (CSV: sensor, bias_deg, std_deg, correction_deg,
+    /// applies_to): the correction to add to the DF system's own bearings, in its sign
+    /// convention (that of --measurements FORMAT:FILE; passreg's without a format).
+    #[arg(long, value_name = "FILE")]
+    pub biases_out: Option<PathBuf>,
     /// Write every unit's estimated position and its 2×2 covariance to FILE (CSV: target,
     /// scan, x, y, var_x, cov_xy, var_y, measurements, used; `-` is standard output).
     #[arg(long, value_name = "FILE")]

@@ -336,6 +336,29 @@ fn df_aggregator_round_trip_gives_the_biases_of_the_direct_path() {
         &estimate(&ds, Path::new(&prefixed), &["--format", "json"]).success(),
     ));
     assert_eq!(direct, got);
+    // --biases-out: one line per sensor with the correction in the system's convention.
+    let out_b = d.path().join("biases.csv");
+    estimate(
+        &ds,
+        Path::new(&prefixed),
+        &["--biases-out", out_b.to_str().unwrap()],
+    )
+    .success();
+    let table = std::fs::read_to_string(&out_b).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(
+        lines[0],
+        "sensor,bias_deg,std_deg,correction_deg,applies_to"
+    );
+    assert_eq!(lines.len(), 4);
+    for (line, (id, b)) in lines[1..].iter().zip(STATIONS.iter().map(|s| (s.0, s.3))) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[0], id);
+        let (bias, corr): (f64, f64) = (f[1].parse().unwrap(), f[3].parse().unwrap());
+        assert_eq!(corr, -bias);
+        assert!((bias - b).abs() < 0.2, "{line}");
+        assert_eq!(f[4], "lob (clockwise from north)");
+    }
     let colon = d.path().join("run:1.csv");
     std::fs::copy(&dm, &colon).unwrap();
     let same = biases(&json_of(

@@ -97,6 +97,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
         [
             ("--output", args.report.output.as_deref()),
             ("--registered", args.registered.as_deref()),
+            ("--biases-out", args.biases_out.as_deref()),
             ("--positions", args.positions.as_deref()),
             ("--tracks", args.tracks.as_deref()),
         ],
@@ -140,6 +141,20 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
         let rows = registered_rows(&sensors, &measurements, est, &out.analysis);
         write_table(p, |b| write_registered(b, &rows), ui)?;
     }
+    if let Some(p) = &args.biases_out {
+        let format = args
+            .measurements
+            .to_str()
+            .and_then(passreg::io::formats::prefixed)
+            .map(|(f, _)| f);
+        let rows: Vec<(&str, Option<f64>, Option<f64>)> = report
+            .sensors
+            .iter()
+            .map(|s| (s.id.as_str(), s.bias_deg, s.std_deg))
+            .collect();
+        let table = passreg::io::formats::write::biases(&rows, format);
+        write_table(p, |b| std::io::Write::write_all(b, table.as_bytes()), ui)?;
+    }
     if let Some(p) = &args.positions {
         let rows = position_rows(&sensors, &measurements, est, &out.analysis);
         write_table(p, |b| write_positions(b, &rows), ui)?;
@@ -153,9 +168,14 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
         Format::Text => text::render(&report),
     };
     // A table on standard output sends the text report to standard error.
-    let table_on_stdout = [&args.registered, &args.positions, &args.tracks]
-        .iter()
-        .any(|p| p.as_deref().is_some_and(is_dash));
+    let table_on_stdout = [
+        &args.registered,
+        &args.biases_out,
+        &args.positions,
+        &args.tracks,
+    ]
+    .iter()
+    .any(|p| p.as_deref().is_some_and(is_dash));
     match &args.report.output {
         Some(p) if !is_dash(p) => write_atomic(p, body.as_bytes())?,
         _ if table_on_stdout => write_stderr(body.as_bytes()),

@@ -210,3 +210,58 @@ pub fn summary(
         warnings: imported.warnings.clone(),
     })
 }
+
+/// The correction of a reported bearing for an estimated bias β̂, in the sign convention
+/// of the system that reported it (`format`; `None`: passreg's own files): passreg's model
+/// is `z = true azimuth + β + noise`, so a clockwise bearing is corrected by adding −β̂.
+/// Every format read today reports its bearing clockwise (KrakenSDR's CSV value `360 − θ`,
+/// df-aggregator's `lob`), so the correction is −β̂ for all of them; what it applies to is
+/// [`correction_applies_to`].
+pub fn correction_deg(format: Option<super::Format>, bias_deg: f64) -> f64 {
+    let _ = format;
+    -bias_deg
+}
+
+/// What the correction of [`correction_deg`] is added to, in words.
+pub fn correction_applies_to(format: Option<super::Format>) -> &'static str {
+    use super::Format;
+    match format {
+        None => "azimuth_deg (clockwise from north)",
+        Some(Format::KrakenSdr) => {
+            "the CSV bearing 360 - theta (clockwise; subtract it from the raw counter-clockwise theta)"
+        }
+        Some(Format::DfAggregator) => "lob (clockwise from north)",
+        Some(Format::DebriefRep) | Some(Format::Brt) => "the bearing (clockwise)",
+        Some(Format::Ais) | Some(Format::Adsb) => "nothing (a truth format has no bearings)",
+    }
+}
+
+/// The `--biases-out` table: one line per sensor, `sensor,bias_deg,std_deg,correction_deg,
+/// applies_to` (empty where a sensor's bias is not estimated), for bearings reported in
+/// `format`. `sensors` are (id, β̂, its standard deviation), degrees.
+pub fn biases(
+    sensors: &[(&str, Option<f64>, Option<f64>)],
+    format: Option<super::Format>,
+) -> String {
+    let mut s = String::from("sensor,bias_deg,std_deg,correction_deg,applies_to\n");
+    let applies = correction_applies_to(format);
+    for &(id, bias, std) in sensors {
+        text(&mut s, id);
+        s.push(',');
+        if let Some(b) = bias {
+            push_f64(&mut s, b);
+        }
+        s.push(',');
+        if let Some(v) = std {
+            push_f64(&mut s, v);
+        }
+        s.push(',');
+        if let Some(b) = bias {
+            push_f64(&mut s, correction_deg(format, b));
+        }
+        s.push(',');
+        text(&mut s, applies);
+        s.push('\n');
+    }
+    s
+}

@@ -1,4 +1,4 @@
-//! Robustness of the readers of issue 19's text formats (KrakenSDR CSV, Marine Cadastre
+//! Robustness of the readers of issue 19's text formats (KrakenSDR CSV, XML and JSON, Marine Cadastre
 //! AIS CSV, readsb `aircraft.json`): arbitrary bytes and mutations of valid files never
 //! panic and always give `Ok` or one line of `Error::Input` naming the file.
 //!
@@ -37,6 +37,16 @@ fn kraken() -> String {
     .join("\n")
         + "\n"
 }
+
+const XML: &str = "<DATA><STATION_ID>K1</STATION_ID><TIME>1765000000125</TIME>\
+                   <FREQUENCY>433.92</FREQUENCY><LOCATION><LATITUDE>48.1</LATITUDE>\
+                   <LONGITUDE>11.5</LONGITUDE><HEADING>45.5</HEADING></LOCATION>\
+                   <DOA>89</DOA><PWR>60.1</PWR><CONF>521</CONF></DATA>";
+
+const POST: &str = "{\"tStamp\": 1765000000125, \"latitude\": \"48.1\", \"longitude\": \"11.5\", \
+                    \"gpsBearing\": \"45.5\", \"radioBearing\": \"89\", \"freq\": 433920000, \
+                    \"antType\": \"ULA\"}\n{\"tStamp\": 1765000001125, \"latitude\": 48.1, \
+                    \"longitude\": 11.5, \"gpsBearing\": 45.5, \"radioBearing\": 89, \"freq\": 1}\n";
 
 const AIS: &str = "MMSI,BaseDateTime,LAT,LON,SOG,COG,Heading,VesselName\n\
                    367000001,2023-01-01T00:00:01,40.5,-74.0,10.1,90.0,511,A\n\
@@ -152,6 +162,12 @@ proptest! {
     #[test]
     fn mutated_krakensdr_lines_never_panic(ms in prop::collection::vec(mutation(), 1..6)) {
         check(Format::KrakenSdr, "f.csv", &apply(kraken().into_bytes(), &ms))?;
+    }
+
+    #[test]
+    fn mutated_krakensdr_xml_and_json_never_panic(ms in prop::collection::vec(mutation(), 1..6)) {
+        check(Format::KrakenSdr, "f.xml", &apply(XML.as_bytes().to_vec(), &ms))?;
+        check(Format::KrakenSdr, "f.json", &apply(POST.as_bytes().to_vec(), &ms))?;
     }
 
     #[test]

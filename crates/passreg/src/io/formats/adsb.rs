@@ -54,7 +54,8 @@ pub fn parse(files: &[(&str, &[u8])], _options: &ImportOptions) -> Result<Import
                 .and_then(Value::as_str)
                 .map(str::trim)
                 .filter(|h| !h.is_empty())
-                .ok_or_else(|| err("hex", "is missing or not a text".into()))?;
+                .ok_or_else(|| err("hex", "is missing or not a text".into()))
+                .and_then(|h| super::plain(h).map_err(|m| err("hex", m)))?;
             let (lat, lon) = match (a.get("lat"), a.get("lon")) {
                 (None, None) => {
                     out.counts.skip("no_position");

@@ -32,7 +32,9 @@ pub fn parse(files: &[(&str, &[u8])], _options: &ImportOptions) -> Result<Import
         let lon = t.column("LON", Kind::Number)?;
         while t.next_row()? {
             out.counts.read += 1;
-            let id = t.sensor_id(mmsi)?.to_owned();
+            let id = super::plain(t.sensor_id(mmsi)?)
+                .map_err(|m| t.error(Some("MMSI"), m))?
+                .to_owned();
             let text = t.text(time)?;
             let has_zone = text.ends_with('Z')
                 || text.ends_with("z")

@@ -182,6 +182,7 @@ fn read_one(
                 if t.is_empty() {
                     return Err(err("station_id", "is empty".into()));
                 }
+                super::plain(t).map_err(|m| err("station_id", m))?;
                 if t != last_id {
                     last_id = t.to_owned();
                 }

@@ -58,7 +58,7 @@ pub const FIELD_NAMES: [&str; FIXED_FIELDS] = [
     "reserved4",
 ];
 
-const DEGREES_360: Limit = Limit {
+pub(super) const DEGREES_360: Limit = Limit {
     max_abs: 360.0,
     why: "an angle of the software lies within 0–360°",
 };
@@ -69,78 +69,124 @@ const ANY: Limit = Limit {
 };
 
 /// One line's fields that passreg uses.
-struct Line<'a> {
-    time: Timestamp,
-    bearing: f64,
-    frequency: f64,
-    array: &'a str,
-    station: &'a str,
-    lat: f64,
-    lon: f64,
-    heading: f64,
-    compass: f64,
+pub(super) struct Line<'a> {
+    pub(super) time: Timestamp,
+    pub(super) bearing: f64,
+    pub(super) frequency: f64,
+    pub(super) array: &'a str,
+    pub(super) station: &'a str,
+    pub(super) lat: f64,
+    pub(super) lon: f64,
+    pub(super) heading: f64,
+    pub(super) compass: f64,
 }
 
-/// Parses KrakenSDR CSV files (see the module's documentation).
+/// What the lines read so far give, before the choice of frequency.
+#[derive(Default)]
+struct State {
+    frequencies: BTreeSet<u64>,
+    ula: BTreeSet<String>,
+    compass_differs: u64,
+    seen_ids: Vec<String>,
+    no_fix: HashMap<String, u64>,
+    // Rows of every frequency first: the choice of frequency needs them all.
+    rows: Vec<(MeasurementRow, f64)>,
+}
+
+impl State {
+    /// Takes one checked line: skipped (and counted) or kept.
+    fn accept(&mut self, line: Line<'_>, options: &ImportOptions, out: &mut Imported) {
+        out.counts.read += 1;
+        if !self.seen_ids.iter().any(|s| s == line.station) {
+            self.seen_ids.push(line.station.to_owned());
+        }
+        if let Some(want) = options.frequency_hz
+            && line.frequency != want
+        {
+            out.counts.skip("other_frequency");
+            return;
+        }
+        let position = match options.stations.get(line.station) {
+            Some(&p) => p,
+            None if line.lat == 0.0 && line.lon == 0.0 => {
+                out.counts.skip("no_gps_fix");
+                *self.no_fix.entry(line.station.to_owned()).or_insert(0) += 1;
+                return;
+            }
+            None => (line.lat, line.lon),
+        };
+        if line.array.eq_ignore_ascii_case("ULA") {
+            self.ula.insert(line.station.to_owned());
+        }
+        if line.compass != line.heading {
+            self.compass_differs += 1;
+        }
+        self.frequencies.insert(line.frequency.to_bits());
+        self.rows.push((
+            MeasurementRow {
+                time: line.time,
+                sensor: line.station.to_owned(),
+                target: None,
+                bearing: Bearing::Relative {
+                    relative_deg: line.bearing,
+                    heading_deg: line.heading,
+                },
+                position,
+            },
+            line.frequency,
+        ));
+    }
+}
+
+/// Parses KrakenSDR files (see the module's documentation): CSV lines, or the software's
+/// `doa.xml` / JSON post (module `krakensdr_xml`), told apart by their first character.
 pub fn parse(files: &[(&str, &[u8])], options: &ImportOptions) -> Result<Imported> {
     let mut out = Imported::new(Format::KrakenSdr);
-    let mut frequencies: BTreeSet<u64> = BTreeSet::new();
-    let mut ula: BTreeSet<String> = BTreeSet::new();
-    let mut compass_differs = 0u64;
-    let mut seen_ids: Vec<String> = Vec::new();
-    let mut no_fix: HashMap<String, u64> = HashMap::new();
-    // Rows of every frequency first: the choice of frequency needs them all.
-    let mut rows: Vec<(MeasurementRow, f64)> = Vec::new();
+    let mut st = State::default();
+    let mut raw_forms = false;
     for &(name, bytes) in files {
         let text = utf8(name, bytes)?;
+        match text
+            .trim_start_matches('\u{feff}')
+            .trim_start()
+            .as_bytes()
+            .first()
+        {
+            Some(b'<') => {
+                raw_forms = true;
+                super::krakensdr_xml::xml(name, text, &mut |l| st.accept(l, options, &mut out))?;
+                continue;
+            }
+            Some(b'{') | Some(b'[') => {
+                raw_forms = true;
+                super::krakensdr_xml::json(name, text, &mut |l| st.accept(l, options, &mut out))?;
+                continue;
+            }
+            _ => {}
+        }
         for (k, raw) in text.split('\n').enumerate() {
-            let line_no = k as u64 + 1;
             let l = raw.trim();
             if l.is_empty() || l.starts_with('#') {
                 continue;
             }
-            out.counts.read += 1;
-            let line = fields(name, line_no, l)?;
-            if !seen_ids.iter().any(|s| s == line.station) {
-                seen_ids.push(line.station.to_owned());
-            }
-            if let Some(want) = options.frequency_hz
-                && line.frequency != want
-            {
-                out.counts.skip("other_frequency");
-                continue;
-            }
-            let position = match options.stations.get(line.station) {
-                Some(&p) => p,
-                None if line.lat == 0.0 && line.lon == 0.0 => {
-                    out.counts.skip("no_gps_fix");
-                    *no_fix.entry(line.station.to_owned()).or_insert(0) += 1;
-                    continue;
-                }
-                None => (line.lat, line.lon),
-            };
-            if line.array.eq_ignore_ascii_case("ULA") {
-                ula.insert(line.station.to_owned());
-            }
-            if line.compass != line.heading {
-                compass_differs += 1;
-            }
-            frequencies.insert(line.frequency.to_bits());
-            rows.push((
-                MeasurementRow {
-                    time: line.time,
-                    sensor: line.station.to_owned(),
-                    target: None,
-                    bearing: Bearing::Relative {
-                        relative_deg: line.bearing,
-                        heading_deg: line.heading,
-                    },
-                    position,
-                },
-                line.frequency,
-            ));
+            st.accept(fields(name, k as u64 + 1, l)?, options, &mut out);
         }
     }
+    if raw_forms {
+        out.assumed.push(
+            "the XML / JSON DOA is the raw counter-clockwise θ: the relative bearing is \
+             360 − θ, clockwise"
+                .into(),
+        );
+    }
+    let State {
+        frequencies,
+        ula,
+        compass_differs,
+        seen_ids,
+        no_fix,
+        rows,
+    } = st;
     super::check_station_options(&seen_ids, options)?;
     if frequencies.len() > 1 {
         let list: Vec<String> = frequencies
@@ -288,7 +334,9 @@ fn fields<'a>(name: &str, line_no: u64, l: &'a str) -> Result<Line<'a>> {
         return Err(err(4, format!("{frequency} must be > 0 (Hz)")));
     }
     num(6, ANY)?;
-    let station = field::sensor_id(Cell::Text(f[7])).map_err(|m| err(7, m))?;
+    let station = field::sensor_id(Cell::Text(f[7]))
+        .and_then(super::plain)
+        .map_err(|m| err(7, m))?;
     let lat = num(8, LATITUDE)?;
     let lon = num(9, LONGITUDE)?;
     let heading = num(10, DEGREES_360)?;

@@ -22,6 +22,7 @@ pub mod adsb;
 pub mod ais;
 pub mod df_aggregator;
 pub mod krakensdr;
+mod krakensdr_xml;
 pub mod options;
 pub mod write;
 
@@ -299,6 +300,18 @@ pub fn measurements_csv(format: Format, file: &Path) -> Result<Vec<u8>> {
         ));
     }
     Ok(write::measurements(&imported).into_bytes())
+}
+
+/// An id or name as the files must hold it: without line breaks or other control
+/// characters (they could not be written back to CSV, nor shown in one line).
+pub(super) fn plain(s: &str) -> std::result::Result<&str, String> {
+    if s.chars().any(char::is_control) {
+        Err(format!(
+            "{s:?} contains a line break or a control character"
+        ))
+    } else {
+        Ok(s)
+    }
 }
 
 /// The stations of `rows` (in order of first appearance) with their first position,

@@ -177,3 +177,53 @@ fn the_format_prefix_counts_only_when_it_is_a_format_name() {
     assert_eq!(prefixed("m.csv"), None);
     assert_eq!(prefixed("ais:"), None);
 }
+
+#[test]
+fn krakensdr_xml_and_json_give_360_minus_the_raw_doa() {
+    // The elements of wr_xml (krakenrf/krakensdr_doa): FREQUENCY in MHz, DOA the raw θ.
+    let xml = "<DATA><STATION_ID>K1</STATION_ID><TIME>1765000000125</TIME>\
+               <FREQUENCY>433.92</FREQUENCY><LOCATION><LATITUDE>48.1</LATITUDE>\
+               <LONGITUDE>11.5</LONGITUDE><HEADING>45.5</HEADING></LOCATION>\
+               <DOA>89</DOA><PWR>60.1</PWR><CONF>521</CONF></DATA>";
+    let im = parse(Format::KrakenSdr, &[("doa.xml", xml.as_bytes())], &opts()).unwrap();
+    assert_eq!(
+        im.measurements[0].bearing,
+        Bearing::Relative {
+            relative_deg: 271.0,
+            heading_deg: 45.5
+        }
+    );
+    assert_eq!(im.measurements[0].target.as_deref(), Some("433920000"));
+    let bad = xml.replace("<DOA>89", "<DOA>x");
+    let e = parse(Format::KrakenSdr, &[("doa.xml", bad.as_bytes())], &opts()).unwrap_err();
+    assert_eq!(e.to_string(), "doa.xml:1: DOA \"x\" is not a number");
+    // The keys of wr_json: strings for the positions and bearings, numbers elsewhere.
+    let json = "{\"tStamp\": 1765000000125, \"latitude\": \"48.1\", \"longitude\": \"11.5\", \
+                \"gpsBearing\": \"45.5\", \"radioBearing\": \"89\", \"conf\": \"5.21\", \
+                \"power\": \"-40.3\", \"freq\": 433920000, \"antType\": \"ULA\", \
+                \"latency\": 100, \"doaArray\": \"0.00,1.25,\"}\n";
+    let two = format!("{json}{}", json.replace("000125,", "001125,"));
+    let im = parse(Format::KrakenSdr, &[("post.json", two.as_bytes())], &opts()).unwrap();
+    assert_eq!(im.measurements.len(), 2);
+    assert_eq!(
+        im.measurements[1].time,
+        Timestamp(1_765_000_001_125_000_000)
+    );
+    assert_eq!(im.measurements[0].sensor, "post");
+    assert_eq!(im.ambiguities.len(), 1);
+    let bad = two.replace("\"48.1\"", "\"95\"");
+    let e = parse(Format::KrakenSdr, &[("post.json", bad.as_bytes())], &opts()).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("post.json:1: latitude 95 is out of range"),
+        "{e}"
+    );
+}
+
+#[test]
+fn krakensdr_json_times_beyond_the_range_are_errors_not_panics() {
+    let json = "{\"tStamp\": 8000000000000000, \"latitude\": 1, \"longitude\": 1, \
+                \"gpsBearing\": 0, \"radioBearing\": 1, \"freq\": 1}";
+    let e = parse(Format::KrakenSdr, &[("p.json", json.as_bytes())], &opts()).unwrap_err();
+    assert!(e.to_string().contains("tStamp"), "{e}");
+}

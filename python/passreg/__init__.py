@@ -125,6 +125,11 @@ def estimate(
       times only);
     - ``known_tracks``: targets with known positions, a table (path, DataFrame or
       mapping) ``target, scan|time, x, y[, std_x, std_y]``; ``method="ml"`` only;
+    - ``beacons``: fixed transmitters at known places, a table ``id, x, y[, std]`` or
+      ``id, lat, lon[, alt_m, std_m]`` (the sensors' kind); the measurements' rows whose
+      ``target`` is a beacon's id calibrate the sensors that took them, even a single one
+      (math.md §18; the result's ``to_dict()["beacons"]`` gives their fit); ``method="ml"``
+      uses them, the MLRs ignore them with a warning;
     - ``estimate_sigma``: also estimate each sensor's noise from the residuals (not with
       a motion model or known tracks);
     - ``robust``: outlier-resistant estimation, any method (units whose bearings do not
@@ -163,8 +168,9 @@ def estimate(
     estimate that did not converge) is issued as a :class:`PassregWarning` and kept in
     :attr:`EstimateResult.warnings`. The GIL is released while the library estimates.
     """
-    if options.get("known_tracks") is not None:
-        options["known_tracks"] = _table_in(options["known_tracks"], "known_tracks")
+    for table in ("known_tracks", "beacons"):
+        if options.get(table) is not None:
+            options[table] = _table_in(options[table], table)
     native = _passreg.estimate(
         _table_in(sensors, "sensors"),
         _table_in(measurements, "measurements"),

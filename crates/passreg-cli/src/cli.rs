@@ -361,6 +361,11 @@ pub struct EstimateArgs {
     /// (`-` reads standard input)
     #[arg(long, value_name = "FILE.csv")]
     pub known_tracks: Option<PathBuf>,
+    /// Fixed transmitters at known places: CSV id, x, y[, std] or id, lat, lon[, alt_m,
+    /// std_m]; their bearings (target = the beacon's id) calibrate the sensors that took them
+    /// (`-` reads standard input)
+    #[arg(long, value_name = "FILE.csv")]
+    pub beacons: Option<PathBuf>,
     /// With a motion model: write the smoothed tracks to FILE (CSV: target, time, x, y,
     /// vx, vy, std_x, std_y, std_vx, std_vy; `-` is standard output)
     #[arg(long, value_name = "FILE")]

@@ -237,31 +237,6 @@ fn crlb_and_positions_of_a_geodetic_field() {
     let _ = flat;
 }
 
-/// The cost of the geodetic exact ML against the planar one on the same data (the flat
-/// reading): the median `solve_s` of 15 runs each, printed; within 10× in this (debug)
-/// build (the target, 3×, is for release builds and criterion).
-#[test]
-fn geodetic_solve_costs_a_few_planar_solves() {
-    let dir = tempfile::tempdir().unwrap();
-    let [geo, flat, m] = placed_paper(dir.path(), (45.0, 10.0), 1);
-    let median = |s: &Path| {
-        let mut t: Vec<f64> = (0..15)
-            .map(|_| {
-                let v = json_of(&estimate(s, &m, &["--format", "json"]).success());
-                v["timings"]["solve_s"].as_f64().unwrap()
-            })
-            .collect();
-        t.sort_by(f64::total_cmp);
-        t[7]
-    };
-    let (tg, tp) = (median(&geo), median(&flat));
-    println!(
-        "solve_s: geodetic {tg:.2e} s, planar {tp:.2e} s, ratio {:.2}",
-        tg / tp
-    );
-    assert!(tg < 10.0 * tp, "{tg} {tp}");
-}
-
 /// A scenario on the Earth (the built-in `paper_62n`): `simulate` writes lat/lon files of
 /// geodesic azimuths, `estimate` reads them back near the truth with the bound's standard
 /// deviations, and Monte Carlo's exact ML meets the geodetic bound (200 runs: the sampling

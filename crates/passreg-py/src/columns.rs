@@ -325,7 +325,7 @@ fn values<'py>(name: &str, col: &Bound<'py, PyAny>) -> PyResult<Values<'py>> {
 }
 
 /// Takes the columns of `dict` as the library's [`Columns`] named `table` and calls `read`.
-fn with_columns<T>(
+pub fn with_columns<T>(
     table: &str,
     dict: &Bound<'_, PyDict>,
     read: impl FnOnce(&Columns<'_>) -> passreg::Result<T>,

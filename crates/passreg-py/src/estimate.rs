@@ -17,7 +17,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use passreg::report::tables::{TrackRow, position_rows, registered_rows, track_rows};
+use passreg::report::tables::{TrackRow, position_rows, track_rows};
 use passreg::report::{EstimateReport, matrix_deg2, wrap_deg};
 use passreg::request::{OptionId, Outcome, RequestError};
 use passreg::{Measurements, Sensor, UnitAt};
@@ -40,6 +40,7 @@ pub fn estimate(
     let t0 = Instant::now();
     let mut request = options::parse("estimate", options)?;
     let known = known_tracks_table(options)?;
+    let beacons = crate::options::table_keyword(options, "beacons")?;
     request.method = method(method_name)?;
     let plan = request.plan().map_err(refused)?;
     let sensors_table = sensors;
@@ -50,10 +51,15 @@ pub fn estimate(
         Some(k) => Some(tables::known_tracks(k)?),
         None => None,
     };
-    let mut resolved = plan
+    let resolved = plan
         .resolve(&sensors, &measurements, known)
         .map_err(refused)?
         .noting(read);
+    let beacons = match &beacons {
+        Some(b) => Some(tables::beacons(b, &sensors)?),
+        None => None,
+    };
+    let mut resolved = resolved.with_beacons(beacons).map_err(to_py)?;
     let motion = &mut resolved.settings.motion;
     motion.tracks = motion.is_active();
     let read_s = t0.elapsed().as_secs_f64();
@@ -211,12 +217,9 @@ impl PyEstimate {
     /// `--registered` table (`target` first when the measurements name targets; empty
     /// fields there are NaN here).
     fn registered_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let rows = registered_rows(
-            &self.sensors,
-            &self.measurements,
-            &self.outcome.covered.estimate,
-            &self.outcome.analysis,
-        );
+        let rows = self
+            .outcome
+            .registered_rows(&self.sensors, &self.measurements);
         let d = PyDict::new(py);
         let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
         if rows.iter().any(|r| !r.target.is_empty()) {
@@ -261,7 +264,7 @@ impl PyEstimate {
         }
         let rows = position_rows(
             &self.sensors,
-            &self.measurements,
+            self.outcome.measurements(&self.measurements),
             &self.outcome.covered.estimate,
             &self.outcome.analysis,
         );
@@ -293,7 +296,10 @@ impl PyEstimate {
         if !self.tracked() {
             return Err(refused(RequestError::TracksNeedMotion));
         }
-        let rows = track_rows(&self.measurements, &self.outcome.covered.estimate);
+        let rows = track_rows(
+            self.outcome.measurements(&self.measurements),
+            &self.outcome.covered.estimate,
+        );
         let d = PyDict::new(py);
         d.set_item(
             "target",

@@ -47,11 +47,15 @@ fn primary_ids(v: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 pub fn known_tracks_table<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Option<Table<'py>>> {
-    match options
-        .map(|o| o.get_item("known_tracks"))
-        .transpose()?
-        .flatten()
-    {
+    table_keyword(options, "known_tracks")
+}
+
+/// The table of the keyword `name` of `options`, when one was given (not `None`).
+pub fn table_keyword<'py>(
+    options: Option<&Bound<'py, PyDict>>,
+    name: &str,
+) -> PyResult<Option<Table<'py>>> {
+    match options.map(|o| o.get_item(name)).transpose()?.flatten() {
         Some(v) if !v.is_none() => Ok(Some(v.extract()?)),
         _ => Ok(None),
     }
@@ -132,6 +136,11 @@ fn set(r: &mut EstimateRequest, id: OptionId, v: &Bound<'_, PyAny>) -> PyResult<
             // A path or columns (the Python layer turns a DataFrame into columns).
             v.extract::<Table<'_>>()?;
             r.known_tracks = true;
+        }
+        OptionId::Beacons => {
+            // A path or columns, read once the sensors are (their field places lat/lon).
+            v.extract::<Table<'_>>()?;
+            r.beacons = true;
         }
         OptionId::EstimateSigma => r.estimate_sigma = v.extract()?,
         OptionId::Strict => r.strict = v.extract()?,

@@ -132,6 +132,17 @@ pub fn known_tracks(table: &Table<'_>) -> PyResult<KnownTracks> {
     }
 }
 
+/// The beacons of a table (`--beacons`: `id`, `x`, `y`[, `std`] or `lat`, `lon`[,
+/// `alt_m`, `std_m`]) for the field of `sensors`.
+pub fn beacons(table: &Table<'_>, sensors: &[Sensor]) -> PyResult<Vec<passreg::beacon::Beacon>> {
+    match table {
+        Table::Path(p) => passreg::io::read_beacons(p, sensors).map_err(to_py),
+        Table::Columns(c) => crate::columns::with_columns("beacons", c, |cols| {
+            passreg::io::beacons_from_columns(cols, sensors)
+        }),
+    }
+}
+
 /// How messages name a table: a file by its path, columns by `name`.
 pub fn name_of(table: &Table<'_>, name: &str) -> String {
     match table {

@@ -17,7 +17,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
-use crate::estimator::{Estimate, MethodDetails};
+use crate::estimator::{Estimate, Method, MethodDetails, Termination};
 use crate::measurements::{Measurements, Record};
 use crate::sensor::Sensor;
 
@@ -226,6 +226,91 @@ pub fn estimate_usable(
             warnings: est.warnings.clone(),
         },
         without_data: without,
+    })
+}
+
+/// `covered` with the sensors it did not estimate but whose bias a prior of beacons
+/// determines (`beacon_prior[i]`, `(μ, s)` radians, math.md §18): their bias is `μ` and
+/// their variance `s²`, uncorrelated with the rest (their only data are the beacons'
+/// bearings, folded into the prior); `without_data` keeps the others.
+pub fn with_beacon_priors(
+    mut covered: CoveredEstimate,
+    beacon_prior: &[Option<(f64, f64)>],
+) -> CoveredEstimate {
+    let e = &mut covered.estimate;
+    covered.without_data.retain(|&i| match beacon_prior[i] {
+        Some((mu, s)) => {
+            e.bias_rad[i] = mu;
+            let n = e.covariance_rad2.nrows();
+            for j in 0..n {
+                e.covariance_rad2[(i, j)] = 0.0;
+                e.covariance_rad2[(j, i)] = 0.0;
+            }
+            e.covariance_rad2[(i, i)] = s * s;
+            if let Some(last) = e.history_rad.last_mut() {
+                last[i] = mu;
+            }
+            false
+        }
+        None => true,
+    });
+    covered
+}
+
+/// The estimate of `method` when no sensor has usable target data and the biases are the
+/// beacons' priors alone (math.md §18): `μ_i` with variance `s_i²` for each sensor with a
+/// prior, the others not estimated (`NaN`); converged, in no iteration, with no unit used
+/// (`n_units` positions, all `None`). An error when no sensor has a prior.
+pub fn from_beacon_priors(
+    method: Method,
+    sensors: &[Sensor],
+    n_units: usize,
+    beacon_prior: &[Option<(f64, f64)>],
+) -> Result<CoveredEstimate> {
+    let n = sensors.len();
+    if beacon_prior.iter().all(Option::is_none) {
+        return Err(Error::NotObservable {
+            reason: "no sensor has bearings of a beacon, and no scan is seen by three or more \
+                     sensors"
+                .into(),
+            condition_number: None,
+        });
+    }
+    let mut bias = DVector::from_element(n, f64::NAN);
+    let mut cov = DMatrix::from_element(n, n, f64::NAN);
+    for (i, p) in beacon_prior.iter().enumerate() {
+        if let Some((mu, s)) = p {
+            bias[i] = *mu;
+            for j in 0..n {
+                if beacon_prior[j].is_some() {
+                    cov[(i, j)] = 0.0;
+                }
+            }
+            cov[(i, i)] = s * s;
+        }
+    }
+    let without_data = (0..n).filter(|&i| beacon_prior[i].is_none()).collect();
+    Ok(CoveredEstimate {
+        estimate: Estimate {
+            method,
+            bias_rad: bias.clone(),
+            covariance_rad2: cov,
+            termination: Termination::Converged,
+            iterations: 0,
+            units_used: 0,
+            measurements_used: 0,
+            positions: vec![None; n_units],
+            history_rad: vec![bias],
+            cost: Some(0.0),
+            // The information is the priors' diagonal: scaled to a unit diagonal it is
+            // the identity, of condition number 1.
+            details: MethodDetails::Ml(crate::estimator::MlDetails {
+                condition_number: 1.0,
+                ..Default::default()
+            }),
+            warnings: Vec::new(),
+        },
+        without_data,
     })
 }
 

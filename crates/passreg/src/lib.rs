@@ -49,6 +49,7 @@
 
 pub mod angle;
 pub mod at_sensor;
+pub mod beacon;
 pub mod bound;
 pub(crate) mod config;
 pub mod convention;

@@ -9,6 +9,7 @@
 //! (−180°, 180°] ([`wrap_deg`]). A sensor without usable data (see [`crate::settings::estimate_covered`]) has
 //! `bias_deg`, `std_deg` and its row and column of `covariance_deg2` `null`.
 
+pub mod beacons;
 pub mod tables;
 
 use nalgebra::DMatrix;
@@ -346,6 +347,9 @@ pub struct EstimateReport {
     /// The sensors without usable data (ids), when there are any.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sensors_without_data: Vec<String>,
+    /// The beacons (math.md §18), when `--beacons` was given.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub beacons: Vec<beacons::BeaconReport>,
     /// The diagnostics (interface.md, "Diagnostics").
     pub diagnostics: Diagnostics,
 }
@@ -430,6 +434,7 @@ impl EstimateReport {
                 .filter(|&i| !estimated[i])
                 .map(|i| sensors[i].id.clone())
                 .collect(),
+            beacons: Vec::new(),
             diagnostics: analysis.diagnostics.clone(),
         }
     }

@@ -120,7 +120,7 @@ warning_codes! {
         action: "Read the reason; the summary is over the runs that succeeded, which may bias it."
     }
     LooksLikeRadians = "looks_like_radians" {
-        meaning: "Every `|azimuth_deg|` of a measurement file of at least 20 rows is within 2π: the azimuths look like radians read as degrees.",
+        meaning: "Every `|azimuth_deg|` (or `|relative_bearing_deg|` and `|heading_deg|`) of a measurement file of at least 20 rows is within 2π: the azimuths look like radians read as degrees.",
         action: "If they are radians, say so (`--angle-unit rad`, Python `angle_unit=\"rad\"`); `sigma_deg` stays degrees."
     }
     Chi2Low = "chi2_low" {
@@ -134,6 +134,18 @@ warning_codes! {
     UnusedPositionColumn = "unused_position_column" {
         meaning: "A sensor or measurement file has a column that looks like a position or a heading (`sensor_*`, `heading*`, `lat`/`lon` in a measurement file) that the command does not read: the data may mean more than is estimated.",
         action: "Give the positions where they are read (the sensor file's `x`, `y` or `lat`, `lon`), or leave the column out; `--verbose` names every column not used."
+    }
+    BeaconMisfit = "beacon_misfit" {
+        meaning: "The bearings of a beacon do not fit its known position at the estimated biases: their χ² p-value is below 10⁻³ (0.1 % of right beacons by construction).",
+        action: "Check the beacon's position (and `std_m`), and that its bearings are all of that transmitter; the report's `beacons` gives each sensor's mean residual on it."
+    }
+    BeaconCorrelation = "beacon_correlation" {
+        meaning: "A beacon whose position is uncertain (`std_m`) is seen by several sensors, and its one position error correlates their bias observations by more than 0.2, which the estimate leaves out: the biases' standard deviations may be off by about 10 % or more.",
+        action: "Give the beacon's position more precisely, or read the standard deviations as approximate."
+    }
+    BeaconUnseen = "beacon_unseen" {
+        meaning: "A beacon of `--beacons` has no bearings in the measurements (no row names it as its `target`).",
+        action: "Check the beacon's id against the measurements' `target` column."
     }
     BiasesNotDetermined = "biases_not_determined" {
         meaning: "For `map`: the trajectory alone does not determine the sensors' biases (its bias information is singular), so the placement layer has no reference to improve on.",

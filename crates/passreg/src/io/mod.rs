@@ -27,6 +27,7 @@
 //! messages); `read` reads the three tables from any source; `known` the known tracks;
 //! `group` groups measurement rows into units.
 
+mod beacons;
 mod columns;
 mod convert;
 mod field;
@@ -39,6 +40,7 @@ mod write;
 
 use std::path::Path;
 
+pub use beacons::parse_beacons;
 pub use columns::{Column, Columns};
 pub use convert::ReadNotes;
 pub use known::parse_known_tracks;
@@ -158,6 +160,11 @@ pub fn sensor_table_columns(table: &Columns<'_>) -> UnusedColumns {
     )
 }
 
+/// Reads and checks a beacon file for the field of `sensors`; see [`parse_beacons`].
+pub fn read_beacons(path: &Path, sensors: &[Sensor]) -> Result<Vec<crate::beacon::Beacon>> {
+    parse_beacons(&read_file(path)?, &path.display().to_string(), sensors)
+}
+
 /// Reads and checks a trajectory file; see [`parse_trajectory`].
 pub fn read_trajectory(path: &Path) -> Result<Trajectory> {
     parse_trajectory(&read_file(path)?, &path.display().to_string())
@@ -217,6 +224,15 @@ pub fn measurements_from_columns_noted(
 /// `target`: the checks, order and messages of [`parse_trajectory`], located by row.
 pub fn trajectory_from_columns(table: &Columns<'_>) -> Result<Trajectory> {
     read::trajectory(&mut ColumnSource::new(table)?, None).map(|t| t.0)
+}
+
+/// Reads and checks beacons from in-memory columns for the field of `sensors`: the
+/// checks and messages of [`parse_beacons`], located by row.
+pub fn beacons_from_columns(
+    table: &Columns<'_>,
+    sensors: &[Sensor],
+) -> Result<Vec<crate::beacon::Beacon>> {
+    beacons::beacons(&mut ColumnSource::new(table)?, sensors)
 }
 
 /// [`trajectory_from_columns`] for the field of `sensors`: `lat`, `lon` (placed in their

@@ -15,6 +15,7 @@
 use std::time::Instant;
 
 use crate::angle::deg_to_rad;
+use crate::beacon::{Beacon, BeaconPriors};
 use crate::coverage::CoveredEstimate;
 use crate::diagnostics::{Analysis, DiagnosticsOptions, analyse};
 use crate::error::Result;
@@ -164,6 +165,8 @@ pub struct EstimateRequest {
     pub time_tolerance: Option<f64>,
     /// Whether known tracks are given (read by the front end).
     pub known_tracks: bool,
+    /// Whether beacons are given (read by the front end, math.md §18).
+    pub beacons: bool,
     /// Whether the per-unit positions are asked for (the command line's `--positions`).
     pub positions: bool,
     /// Whether the smoothed tracks are asked for (the command line's `--tracks`).
@@ -180,7 +183,7 @@ impl EstimateRequest {
     /// The options of `estimate` that are not an output or about the process, in the
     /// order of `passreg estimate --help` (Python's keywords): those of [`OptionId::ALL`]
     /// from `epsilon_deg` to `date`.
-    pub const OPTIONS: &'static [OptionId] = OptionId::ALL.split_at(2).1.split_at(19).0;
+    pub const OPTIONS: &'static [OptionId] = OptionId::ALL.split_at(2).1.split_at(20).0;
 
     /// The request of `method` with every option at its default.
     pub fn new(method: Method) -> Self {
@@ -189,6 +192,7 @@ impl EstimateRequest {
             options: EstimatorOptions::default(),
             time_tolerance: None,
             known_tracks: false,
+            beacons: false,
             positions: false,
             tracks: false,
             estimate_sigma: false,
@@ -225,6 +229,12 @@ impl EstimateRequest {
             return Err(RequestError::TracksNeedMotion);
         }
         let mut notices = self.options.not_for_method(method);
+        if self.beacons && !OptionId::Beacons.applies_to(method) {
+            notices.push(Notice::new(
+                OptionId::Beacons,
+                NoticeKind::NotForMethod(method),
+            ));
+        }
         // Units of rows within a tolerance: only without a motion model (a motion model
         // keeps every row at its own time).
         let tolerance = match self.time_tolerance {
@@ -312,6 +322,7 @@ impl EstimatePlan<'_> {
             notices,
             conventions: r.conventions.clone(),
             read: ReadContext::default(),
+            beacons: None,
         })
     }
 }
@@ -336,6 +347,8 @@ pub struct ResolvedEstimate {
     pub conventions: ConventionOptions,
     /// What the readers noted (see [`ResolvedEstimate::noting`]).
     pub read: ReadContext,
+    /// The beacons (see [`ResolvedEstimate::with_beacons`]).
+    pub beacons: Option<Vec<Beacon>>,
 }
 
 impl ResolvedEstimate {
@@ -346,23 +359,88 @@ impl ResolvedEstimate {
         self
     }
 
+    /// The request with the beacons read by the front end (math.md §18), for a method
+    /// with a bias prior (for another, the plan's notice says they are not used). A beacon
+    /// that is also a known track's target is an error.
+    pub fn with_beacons(mut self, beacons: Option<Vec<Beacon>>) -> Result<Self> {
+        if !OptionId::Beacons.applies_to(self.method) {
+            return Ok(self);
+        }
+        if let (Some(b), Some(k)) = (&beacons, &self.settings.motion.known_tracks) {
+            let targets: Vec<&str> = k.points.iter().map(|p| p.target.as_str()).collect();
+            crate::beacon::check_known_targets(b, &targets)?;
+        }
+        self.beacons = beacons;
+        Ok(self)
+    }
+
     /// Step 3 (module docs): the estimate and its analysis. `read_s`: the seconds taken by
-    /// the inputs.
+    /// the inputs. With beacons (math.md §18) their bearings become priors on the biases of
+    /// the sensors that took them; the estimate and its analysis are of the other
+    /// measurements ([`Outcome::measurements`]), and the report has the beacons' fit.
     pub fn run(
-        self,
+        mut self,
         sensors: &[Sensor],
         measurements: &Measurements,
         read_s: f64,
     ) -> Result<Outcome> {
+        let Some(beacons) = self.beacons.take() else {
+            return self.run_on(sensors, measurements, read_s, None);
+        };
+        let priors = BeaconPriors::new(sensors, measurements, &beacons);
+        let with = priors.apply(sensors, self.settings.bias_prior_std_rad);
+        let mut out = self.run_on(&with, &priors.others, read_s, Some(&priors))?;
+        let beta = out.covered.estimate.bias_rad.as_slice().to_vec();
+        let information: Vec<f64> = out
+            .covered
+            .estimate
+            .covariance_rad2
+            .diagonal()
+            .iter()
+            .map(|v| 1.0 / v)
+            .collect();
+        let fits: Vec<_> = priors
+            .seen
+            .iter()
+            .map(|seen| {
+                crate::beacon::fit(
+                    sensors,
+                    measurements,
+                    &priors,
+                    &beacons,
+                    seen,
+                    &beta,
+                    &information,
+                )
+            })
+            .collect();
+        // The overall fit is of every bearing: the beacons' χ² and rows added (the
+        // others' dof already counts every bias, so the leverages cancel: math.md §18).
+        let d = &mut out.analysis.diagnostics;
+        d.cost += fits.iter().map(|f| f.chi2).sum::<f64>();
+        d.dof += priors.rows() as i64;
+        d.chi2_p_value = crate::stats::chi_square_p_value(d.cost, d.dof as f64);
+        let reports = crate::report::beacons::beacon_reports(sensors, &beacons, &priors, &fits);
+        out.beacon_warnings = crate::report::beacons::beacon_warnings(&beacons, &priors, &reports);
+        out.beacons = Some(BeaconOutcome {
+            beacons,
+            priors,
+            reports,
+        });
+        Ok(out)
+    }
+
+    /// [`Self::run`] on `measurements` (without the beacons' bearings, whose `priors` the
+    /// sensors carry, when given).
+    fn run_on(
+        self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        read_s: f64,
+        priors: Option<&BeaconPriors>,
+    ) -> Result<Outcome> {
         let t = Instant::now();
-        let covered = estimate_covered(
-            self.method,
-            &self.settings,
-            sensors,
-            measurements,
-            self.strict,
-        )
-        .map_err(|e| {
+        let covered = self.covered(sensors, measurements, priors).map_err(|e| {
             // Radians read as degrees explain a refusal better than another convention.
             let radians = super::conventions::read_hints(&self.conventions, &self.read)
                 .iter()
@@ -414,8 +492,66 @@ impl ResolvedEstimate {
             notices: self.notices,
             hints,
             declinations: self.read.notes.declinations,
+            beacons: None,
+            beacon_warnings: Vec::new(),
         })
     }
+
+    /// The estimate over the sensors with usable data; with beacons' `priors`, a sensor
+    /// whose only data are beacons' bearings takes its bias from them, and without three
+    /// sensors of usable target data the biases are the beacons' alone (`strict`: a sensor
+    /// with neither is an error).
+    fn covered(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        priors: Option<&BeaconPriors>,
+    ) -> Result<CoveredEstimate> {
+        let Some(p) = priors else {
+            return estimate_covered(
+                self.method,
+                &self.settings,
+                sensors,
+                measurements,
+                self.strict,
+            );
+        };
+        let usable = crate::coverage::sensors_with_data(measurements);
+        let motion = self.settings.motion.is_active();
+        let covered = if motion || usable.iter().filter(|&&u| u).count() >= 3 {
+            let c = estimate_covered(self.method, &self.settings, sensors, measurements, false)?;
+            crate::coverage::with_beacon_priors(c, &p.per_sensor)
+        } else {
+            crate::coverage::from_beacon_priors(
+                self.method,
+                sensors,
+                measurements.n_units(),
+                &p.per_sensor,
+            )?
+        };
+        if self.strict && !covered.without_data.is_empty() {
+            return Err(crate::error::Error::NotObservable {
+                reason: format!(
+                    "sensor(s) {} have no measurement in a scan seen by three or more sensors \
+                     and no bearing of a beacon (strict: every sensor must have usable data)",
+                    crate::coverage::sensor_names(sensors, &covered.without_data)
+                ),
+                condition_number: None,
+            });
+        }
+        Ok(covered)
+    }
+}
+
+/// What the beacons gave an estimate (math.md §18).
+#[derive(Clone, Debug)]
+pub struct BeaconOutcome {
+    /// The beacons.
+    pub beacons: Vec<Beacon>,
+    /// Their bearings split from the measurements and turned into priors.
+    pub priors: BeaconPriors,
+    /// The report of each.
+    pub reports: Vec<crate::report::beacons::BeaconReport>,
 }
 
 /// An estimate and its analysis, with the settings it was made with.
@@ -437,6 +573,10 @@ pub struct Outcome {
     pub hints: Vec<Hint>,
     /// With a magnetic north: per sensor, the declinations applied.
     pub declinations: Option<Vec<Option<DeclinationSummary>>>,
+    /// With beacons: their priors and fit.
+    pub beacons: Option<BeaconOutcome>,
+    /// The beacons' warnings.
+    pub beacon_warnings: Vec<Warning>,
 }
 
 impl Outcome {
@@ -456,7 +596,47 @@ impl Outcome {
                 .map(|x| spelled(x, s, suggest)),
         );
         w.extend(self.hints.iter().map(|h| h.warning(s)));
+        w.extend(self.beacon_warnings.iter().cloned());
         w
+    }
+
+    /// The registered rows of `measurements` (as read, `sensors` as given): those of
+    /// [`Outcome::measurements`], then the beacons' bearings with their residuals at the
+    /// beacons' positions (note `beacon`).
+    pub fn registered_rows(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+    ) -> Vec<crate::report::tables::RegisteredRow> {
+        let est = &self.covered.estimate;
+        let mut rows = crate::report::tables::registered_rows(
+            sensors,
+            self.measurements(measurements),
+            est,
+            &self.analysis,
+        );
+        if let Some(b) = &self.beacons {
+            rows.extend(crate::report::beacons::beacon_registered_rows(
+                sensors,
+                measurements,
+                &b.beacons,
+                &b.priors,
+                est.bias_rad.as_slice(),
+            ));
+        }
+        rows
+    }
+
+    /// The measurements the estimate and its analysis are of: `given` without the
+    /// beacons' bearings when there are beacons (the units of [`Estimate::positions`] and
+    /// of the analysis).
+    ///
+    /// [`Estimate::positions`]: crate::estimator::Estimate::positions
+    pub fn measurements<'a>(&'a self, given: &'a Measurements) -> &'a Measurements {
+        match &self.beacons {
+            Some(b) => &b.priors.others,
+            None => given,
+        }
     }
 
     /// The report of the estimate (interface.md, "JSON of estimate"), its warnings
@@ -470,7 +650,7 @@ impl Outcome {
         let mut r = EstimateReport::with_analysis(
             &self.covered.estimate,
             sensors,
-            measurements,
+            self.measurements(measurements),
             self.timings.clone(),
             &self.analysis,
             Some(&self.settings),
@@ -479,6 +659,9 @@ impl Outcome {
             settings.time_tolerance_s = self.time_tolerance_s;
         }
         r.diagnostics.warnings = self.warnings(s);
+        if let Some(b) = &self.beacons {
+            r.beacons = b.reports.clone();
+        }
         if let Some(d) = &self.declinations {
             for (e, d) in r.sensors.iter_mut().zip(d) {
                 if let Some(d) = d {

@@ -34,6 +34,8 @@ pub enum OptionId {
     TimeTolerance,
     /// Targets with known positions.
     KnownTracks,
+    /// Fixed transmitters at known places (math.md §18).
+    Beacons,
     /// Estimate each sensor's noise from the residuals.
     EstimateSigma,
     /// Outlier-resistant estimation.
@@ -75,7 +77,7 @@ pub enum OptionId {
 impl OptionId {
     /// Every option; those of `estimate` ([`super::EstimateRequest::OPTIONS`]) from
     /// `epsilon_deg` to `date`, in the order of its `--help`.
-    pub const ALL: [OptionId; 30] = [
+    pub const ALL: [OptionId; 31] = [
         OptionId::Method,
         OptionId::Methods,
         OptionId::EpsilonDeg,
@@ -89,6 +91,7 @@ impl OptionId {
         OptionId::TimeReference,
         OptionId::TimeTolerance,
         OptionId::KnownTracks,
+        OptionId::Beacons,
         OptionId::EstimateSigma,
         OptionId::Robust,
         OptionId::Strict,
@@ -125,6 +128,7 @@ impl OptionId {
             OptionId::TimeReference => "time_reference",
             OptionId::TimeTolerance => "time_tolerance",
             OptionId::KnownTracks => "known_tracks",
+            OptionId::Beacons => "beacons",
             OptionId::EstimateSigma => "estimate_sigma",
             OptionId::Robust => "robust",
             OptionId::Strict => "strict",
@@ -181,7 +185,7 @@ impl OptionId {
             | OptionId::ScanPeriod
             | OptionId::EstimateTimeOffsets
             | OptionId::TimeReference => c.motion,
-            OptionId::BiasPriorStdDeg => c.bias_prior,
+            OptionId::BiasPriorStdDeg | OptionId::Beacons => c.bias_prior,
             _ => true,
         }
     }

@@ -15,7 +15,7 @@ use clap::ArgMatches;
 use passreg::convention::columns::TableKind;
 use passreg::io::ReadOptions;
 use passreg::report::tables::{
-    position_rows, registered_rows, track_rows, write_positions, write_registered, write_tracks,
+    position_rows, track_rows, write_positions, write_registered, write_tracks,
 };
 use passreg::request::conventions::{ReadContext, unused_columns_message};
 use passreg::{Measurements, Sensor};
@@ -26,6 +26,22 @@ use crate::output::{
     write_stderr, write_stdout,
 };
 use crate::request::{SPELLING, estimate_request, refused};
+
+/// The beacons of `--beacons FILE` (`-` reads standard input) for the field of
+/// `sensors`, when given.
+pub fn read_beacons(
+    path: Option<&std::path::Path>,
+    sensors: &[passreg::sensor::Sensor],
+) -> anyhow::Result<Option<Vec<passreg::beacon::Beacon>>> {
+    match path {
+        Some(p) => Ok(Some(passreg::io::parse_beacons(
+            &read_input(p)?,
+            &input_name(p),
+            sensors,
+        )?)),
+        None => Ok(None),
+    }
+}
 
 /// The known tracks of `--known-tracks FILE` (`-` reads standard input), when given.
 pub fn read_known_tracks(
@@ -111,6 +127,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
             ("--sensors", Some(args.sensors.as_path())),
             ("--measurements", Some(args.measurements.as_path())),
             ("--known-tracks", args.known_tracks.as_deref()),
+            ("--beacons", args.beacons.as_deref()),
         ],
     )?;
     let request = estimate_request(&args, matches);
@@ -123,7 +140,8 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
     let resolved = plan
         .resolve(&sensors, &measurements, known)
         .map_err(refused)?
-        .noting(read);
+        .noting(read)
+        .with_beacons(read_beacons(args.beacons.as_deref(), &sensors)?)?;
     let read_s = t0.elapsed().as_secs_f64();
     ui.info(&format!(
         "read {} sensors, {} measurements in {} units ({read_s:.3} s)",
@@ -141,15 +159,20 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
     let est = &out.covered.estimate;
     let report = out.report(&sensors, &measurements, SPELLING);
     if let Some(p) = &args.registered {
-        let rows = registered_rows(&sensors, &measurements, est, &out.analysis);
+        let rows = out.registered_rows(&sensors, &measurements);
         write_table(p, |b| write_registered(b, &rows), ui)?;
     }
     if let Some(p) = &args.positions {
-        let rows = position_rows(&sensors, &measurements, est, &out.analysis);
+        let rows = position_rows(
+            &sensors,
+            out.measurements(&measurements),
+            est,
+            &out.analysis,
+        );
         write_table(p, |b| write_positions(b, &rows), ui)?;
     }
     if let Some(p) = &args.tracks {
-        let rows = track_rows(&measurements, est);
+        let rows = track_rows(out.measurements(&measurements), est);
         write_table(p, |b| write_tracks(b, &rows), ui)?;
     }
     let body = match args.report.format {

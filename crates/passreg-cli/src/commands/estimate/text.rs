@@ -41,6 +41,7 @@ pub fn render(r: &EstimateReport) -> String {
     let mut out = String::new();
     write_head(&mut out, r);
     write_sensors(&mut out, r);
+    write_beacons(&mut out, r);
     write_scan_lists(&mut out, r);
     write_fit(&mut out, &r.diagnostics);
     write_findings(&mut out, &r.diagnostics);
@@ -50,6 +51,28 @@ pub fn render(r: &EstimateReport) -> String {
         r.timings.read_s, r.timings.solve_s
     );
     out
+}
+
+/// The beacons (math.md §18): per beacon its bearings and their χ², and per sensor the
+/// mean residual at the estimate and the bias std that its bearings alone give.
+fn write_beacons(out: &mut String, r: &EstimateReport) {
+    for b in &r.beacons {
+        let p = b
+            .chi2_p_value
+            .map_or(String::new(), |p| format!(", p-value {p:.3}"));
+        let _ = writeln!(
+            out,
+            "beacon {}: {} bearings, χ² {:.2} for {:.1} degrees of freedom{p}",
+            b.id, b.rows, b.chi2, b.dof
+        );
+        for s in &b.sensors {
+            let _ = writeln!(
+                out,
+                "  {:<10} {:>5} bearings, mean residual {:>9.4}°, bias std from them {:.4}°",
+                s.sensor, s.rows, s.mean_residual_deg, s.bias_std_deg
+            );
+        }
+    }
 }
 
 /// The first two lines: method, convergence, settings; units and measurements used.

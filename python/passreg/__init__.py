@@ -191,11 +191,15 @@ def crlb(
     ``options`` are the motion keywords of :func:`estimate` (:data:`MOTION_OPTIONS`:
     ``motion``, ``process_noise``, ``scan_period``, ``estimate_time_offsets``,
     ``time_reference``) and ``bias_prior_std_deg`` (the Bayesian bound ``(J + P⁻¹)⁻¹``
-    of a Gaussian prior N(0, S²) on every bias; the sensors' prior columns too): with ``motion="cv"`` or ``"ncv"`` the bound of that motion model
+    of a Gaussian prior N(0, S²) on every bias; the sensors' prior columns too) and
+    ``beacons`` (as :func:`estimate`'s, with ``measurements``: the bearings of each beacon
+    add their information to the biases of the sensors that took them): with ``motion="cv"`` or ``"ncv"`` the bound of that motion model
     (over the trajectory's times, or its scans times ``scan_period``), with
     ``estimate_time_offsets`` also the bound of each clock offset
     (:attr:`CrlbResult.time_offset_crlb_std_s`). Warnings (keywords that do not apply, a
     geometry that barely determines the biases) are issued as :class:`PassregWarning`."""
+    if options.get("beacons") is not None:
+        options["beacons"] = _table_in(options["beacons"], "beacons")
     native = _passreg.crlb(
         _table_in(sensors, "sensors"),
         _table_in(trajectory, "trajectory"),

@@ -421,6 +421,10 @@ pub struct CrlbArgs {
     /// (the sensor file's columns bias_prior_std_deg, bias_prior_mean_deg override it).
     #[arg(long, value_name = "S")]
     pub bias_prior_std_deg: Option<f64>,
+    /// Fixed transmitters at known places (as `estimate`'s); with --measurements, their
+    /// bearings add their information to the biases of the sensors that took them.
+    #[arg(long, value_name = "FILE.csv")]
+    pub beacons: Option<PathBuf>,
     /// Exit with status 3 after the report when it carries a warning.
     #[arg(long)]
     pub fail_on_warning: bool,

@@ -212,6 +212,39 @@ fn a_beacon_registers_a_single_sensor() {
         text.lines().skip(1).all(|l| l.ends_with(",true,beacon")),
         "{text}"
     );
+    // The bound with the beacon: the same σ/√n (a trajectory is given, its one target
+    // unseen); without --measurements the beacons are refused.
+    let t = write(d, "t.csv", "scan,x,y\n0,50,50\n");
+    let c = json_of(
+        &util::passreg()
+            .args(["crlb", "--format", "json", "--sensors"])
+            .arg(&s)
+            .arg("--trajectory")
+            .arg(&t)
+            .arg("--measurements")
+            .arg(&m)
+            .arg("--beacons")
+            .arg(&b)
+            .assert()
+            .success(),
+    );
+    let bound = c["sensors"][0]["crlb_std_deg"].as_f64().unwrap();
+    assert!((bound - sd).abs() < 1e-12, "{c}");
+    let e = stderr_of(
+        &util::passreg()
+            .args(["crlb", "--sensors"])
+            .arg(&s)
+            .arg("--trajectory")
+            .arg(&t)
+            .arg("--beacons")
+            .arg(&b)
+            .assert()
+            .code(2),
+    );
+    assert!(
+        e.contains("--beacons") && e.contains("--measurements"),
+        "{e}"
+    );
     // A second beacon, given 3 km off its place: the two no longer agree on the bias (a
     // single beacon's misplacement would only move the bias: it cannot be seen).
     let off = write(d, "off.csv", "id,x,y\nT,20,35\nW,-27,10\n");

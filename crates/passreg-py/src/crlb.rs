@@ -29,11 +29,16 @@ pub fn crlb(
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyCrlb> {
     let parsed = options::parse("crlb", options)?.options;
+    let beacons_table = options::table_keyword(options, "beacons")?;
     let motion = parsed.motion;
     let sensors = tables::sensors(&sensors)?;
     let (truth, truth_axis) = tables::trajectory_in(&trajectory, &sensors)?;
     let measured = match &measurements {
         Some(m) => Some(tables::measurements(m, &sensors, &ReadOptions::default())?),
+        None => None,
+    };
+    let beacons = match &beacons_table {
+        Some(b) => Some(tables::beacons(b, &sensors)?),
         None => None,
     };
     let trajectory_name = tables::name_of(&trajectory, "trajectory");
@@ -49,6 +54,7 @@ pub fn crlb(
         trajectory_name: &trajectory_name,
         measurements_name: &measurements_name,
         bias_prior_std_deg: parsed.bias_prior_std_deg,
+        beacons: beacons.as_deref(),
     };
     let outcome = py
         .detach(|| crlb_report(inputs, &motion))

@@ -20,6 +20,7 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
             ("--sensors", Some(args.sensors.as_path())),
             ("--trajectory", Some(args.trajectory.as_path())),
             ("--measurements", args.measurements.as_deref()),
+            ("--beacons", args.beacons.as_deref()),
         ],
     )?;
     let sensors =
@@ -37,6 +38,7 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
         )?),
         None => None,
     };
+    let beacons = super::estimate::read_beacons(args.beacons.as_deref(), &sensors)?;
     let inputs = CrlbInputs {
         sensors: &sensors,
         truth: &truth,
@@ -45,6 +47,7 @@ pub fn run(args: CrlbArgs, ui: &Ui) -> anyhow::Result<i32> {
         trajectory_name: &input_name(&args.trajectory),
         measurements_name: &input_name(args.measurements.as_deref().unwrap_or("-".as_ref())),
         bias_prior_std_deg: args.bias_prior_std_deg,
+        beacons: beacons.as_deref(),
     };
     let motion = motion_options(&args.motion);
     let report = crlb_report(inputs, &motion)

@@ -16,13 +16,14 @@ use super::notice::{Notice, RequestError, warnings};
 use super::option::{OptionId, Spelling};
 
 /// The options of `crlb`, in the order of `--help`: the motion options and the bias prior.
-pub const CRLB_OPTIONS: [OptionId; 6] = [
+pub const CRLB_OPTIONS: [OptionId; 7] = [
     OptionId::Motion,
     OptionId::ProcessNoise,
     OptionId::ScanPeriod,
     OptionId::EstimateTimeOffsets,
     OptionId::TimeReference,
     OptionId::BiasPriorStdDeg,
+    OptionId::Beacons,
 ];
 
 /// The inputs of a bound: the sensors, the true trajectory (with its time axis, for
@@ -45,6 +46,9 @@ pub struct CrlbInputs<'a> {
     /// The std of a Gaussian prior on every bias, degrees (`--bias-prior-std-deg`): the
     /// Bayesian bound `(J + P⁻¹)⁻¹` (math.md §15); the sensors' own prior columns too.
     pub bias_prior_std_deg: Option<f64>,
+    /// Beacons (math.md §18): with `measured`, the measurements whose target is a beacon
+    /// are its bearings, and add their information `Σ_b 1/var_bs` to each sensor's bias.
+    pub beacons: Option<&'a [crate::beacon::Beacon]>,
 }
 
 /// A bound's report and the notices for the motion options that do not apply.
@@ -96,11 +100,32 @@ pub fn crlb_report(
             crate::config::invalid("bias_prior_std_rad", "must be a finite number > 0").into(),
         );
     }
+    let prior_std_rad = inputs.bias_prior_std_deg.map(crate::angle::deg_to_rad);
+    // Beacons: their bearings become priors (math.md §18), the bound is of the others.
+    let folded = match (inputs.beacons, measured) {
+        (None, _) => None,
+        (Some(_), None) => {
+            return Err(crate::config::invalid(
+                "beacons",
+                "needs the measurements (--measurements, Python measurements): the bound \
+                 counts the bearings of each beacon that each sensor took",
+            )
+            .into());
+        }
+        (Some(b), Some(m)) => {
+            let p = crate::beacon::BeaconPriors::new(sensors, m, b);
+            Some((p.apply(sensors, prior_std_rad), p))
+        }
+    };
+    let (sensors, measured) = match &folded {
+        Some((s, p)) => (s.as_slice(), Some(&p.others)),
+        None => (sensors, measured),
+    };
     let options = BoundOptions {
         measured,
         motion: Some(&config),
         time: truth_axis,
-        bias_prior_std_rad: inputs.bias_prior_std_deg.map(crate::angle::deg_to_rad),
+        bias_prior_std_rad: prior_std_rad,
     };
     let report = CrlbReport::of(&bound(sensors, truth, &options)?, sensors)
         .with_prior(sensors, options.bias_prior_std_rad);

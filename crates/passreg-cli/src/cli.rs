@@ -525,6 +525,10 @@ pub struct PlotArgs {
     /// the scene
     #[arg(long, value_name = "FILE.csv")]
     pub known_tracks: Option<PathBuf>,
+    /// Fixed transmitters at known places (as `estimate`'s): used by the estimate and
+    /// marked in the scene
+    #[arg(long, value_name = "FILE.csv")]
+    pub beacons: Option<PathBuf>,
     /// Outlier-resistant estimation (as `estimate`'s); what it left out is marked.
     #[arg(long)]
     pub robust: bool,

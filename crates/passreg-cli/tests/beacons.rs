@@ -380,3 +380,46 @@ fn beacon_errors_name_the_file_line_and_field() {
         "{v}"
     );
 }
+
+/// `plot --beacons`: the estimate uses them, the scene marks them (its legend names them),
+/// and the figures draw the other targets; a file of beacon bearings alone has nothing to
+/// draw (exit 2, saying so).
+#[test]
+fn plot_marks_the_beacons() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let [s, m, b, _] = planar_field(d, 11, 3, |_, _| true);
+    let out = d.join("figs");
+    util::passreg()
+        .args(["plot", "--motion", "cv", "--sensors"])
+        .arg(&s)
+        .arg("--measurements")
+        .arg(&m)
+        .arg("--beacons")
+        .arg(&b)
+        .arg("--output-dir")
+        .arg(&out)
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(out.join("scene.svg")).unwrap();
+    assert!(svg.contains("beacon (--beacons)"), "no beacon legend");
+    let only = write(
+        d,
+        "only.csv",
+        "target,scan,sensor,azimuth_deg\nB1,0,S0,10\n",
+    );
+    let e = stderr_of(
+        &util::passreg()
+            .args(["plot", "--sensors"])
+            .arg(&s)
+            .arg("--measurements")
+            .arg(&only)
+            .arg("--beacons")
+            .arg(&b)
+            .arg("--output-dir")
+            .arg(&out)
+            .assert()
+            .code(2),
+    );
+    assert!(e.contains("every bearing is of a beacon"), "{e}");
+}

@@ -200,6 +200,8 @@ struct SceneExtras<'a> {
     tracks: &'a [TrackRow],
     /// Known tracks' points (the targets of `--known-tracks`).
     known: Vec<(String, Xy)>,
+    /// The beacons' places (`--beacons`).
+    beacons: Vec<Xy>,
 }
 
 fn scene(
@@ -253,6 +255,14 @@ fn scene(
             extras.known.iter().map(|(_, p)| *p).collect(),
             palette::BLACK,
             Marker::Triangle,
+        ));
+    }
+    if !extras.beacons.is_empty() {
+        series.push(Series::markers(
+            "beacon (--beacons)",
+            extras.beacons.clone(),
+            palette::BLACK,
+            Marker::SolidTriangle,
         ));
     }
     let drawn: usize = series[1..].iter().map(|s| s.points.len()).sum();
@@ -476,6 +486,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             ("--sensors", Some(args.sensors.as_path())),
             ("--measurements", Some(args.measurements.as_path())),
             ("--known-tracks", args.known_tracks.as_deref()),
+            ("--beacons", args.beacons.as_deref()),
             ("--estimate", args.estimate.as_deref()),
         ],
     )?;
@@ -491,6 +502,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
         },
         time_tolerance: args.time_tolerance,
         known_tracks: args.known_tracks.is_some(),
+        beacons: args.beacons.is_some(),
         tracks: moving,
         // The histogram's expected counts need the leverages, which a motion model has not.
         estimate_sigma: !moving,
@@ -501,6 +513,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
     let (sensors, measurements, read) =
         read_inputs_with(&args.sensors, &args.measurements, &plan.read_options, ui)?;
     let known = super::estimate::read_known_tracks(args.known_tracks.as_deref())?;
+    let beacons = super::estimate::read_beacons(args.beacons.as_deref(), &sensors)?;
     if args.estimate.is_some() {
         // The options of the estimate made here do not apply to a given one.
         for (id, option) in [
@@ -509,6 +522,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             ("motion", OptionId::Motion),
             ("time_tolerance", OptionId::TimeTolerance),
             ("known_tracks", OptionId::KnownTracks),
+            ("beacons", OptionId::Beacons),
             ("robust", OptionId::Robust),
             ("bias_prior_std_deg", OptionId::BiasPriorStdDeg),
         ] {
@@ -522,6 +536,12 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
         .iter()
         .flat_map(|k| k.points.iter().map(|p| (p.target.clone(), (p.x, p.y))))
         .collect();
+    let beacon_places: Vec<Xy> = beacons
+        .iter()
+        .flatten()
+        .map(|b| (b.position.x, b.position.y))
+        .collect();
+    let mut measurements = measurements;
     let (estimate, analysis) = match &args.estimate {
         Some(p) => {
             let est = load_estimate(p, &sensors, &measurements)?;
@@ -538,8 +558,22 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
                 .resolve(&sensors, &measurements, known)
                 .map_err(refused)?
                 .noting(read)
+                .with_beacons(beacons)?
                 .run(&sensors, &measurements, 0.0)?;
             let warnings = out.warnings(SPELLING);
+            // With beacons the figures are of the other measurements (the estimate's units).
+            if let Some(b) = &out.beacons {
+                if b.priors.others.is_empty() {
+                    return Err(UsageError(
+                        "the figures would be empty: every bearing is of a beacon (the figures \
+                         draw the other targets; `passreg estimate --beacons` reports the \
+                         beacons' fit)"
+                            .into(),
+                    )
+                    .into());
+                }
+                measurements = b.priors.others.clone();
+            }
             let mut analysis = out.analysis;
             analysis.diagnostics.warnings = warnings;
             (out.covered.estimate, analysis)
@@ -553,6 +587,11 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             Vec::new()
         } else {
             known_points
+        },
+        beacons: if args.estimate.is_some() {
+            Vec::new()
+        } else {
+            beacon_places
         },
     };
     let dir = &args.output_dir;

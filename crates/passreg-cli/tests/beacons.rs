@@ -193,6 +193,13 @@ fn a_beacon_registers_a_single_sensor() {
     assert_eq!(v["converged"], true);
     assert!(warning_codes(&v["diagnostics"]).is_empty(), "{v}");
     assert_eq!(v["beacons"][0]["rows"], 50);
+    // With a motion model the same (no other target to model).
+    let cv = report(
+        &s,
+        &m,
+        &["--motion", "cv", "--beacons", b.to_str().unwrap()],
+    );
+    assert_eq!(biases(&cv), biases(&v), "{cv}");
     assert!((v["beacons"][0]["dof"].as_f64().unwrap() - 49.0).abs() < 1e-9);
     let reg = d.join("reg.csv");
     estimate(

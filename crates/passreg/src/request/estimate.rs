@@ -518,7 +518,8 @@ impl ResolvedEstimate {
         };
         let usable = crate::coverage::sensors_with_data(measurements);
         let motion = self.settings.motion.is_active();
-        let covered = if motion || usable.iter().filter(|&&u| u).count() >= 3 {
+        let usable = usable.iter().filter(|&&u| u).count() >= 3;
+        let covered = if !measurements.is_empty() && (motion || usable) {
             let c = estimate_covered(self.method, &self.settings, sensors, measurements, false)?;
             crate::coverage::with_beacon_priors(c, &p.per_sensor)
         } else {

@@ -6,8 +6,10 @@
 //! ```
 //!
 //! * `ml/paper`: the paper's scenario (3 sensors × 100 scans), one estimate.
+//! * `ml/paper_62n`: the same on the WGS-84 ellipsoid (the scenario `paper_62n`, geodesic
+//!   azimuths, math.md §13), one estimate: beside `ml/paper` for the geodetic model's cost.
 //! * `ml/200k_x_4`: 200,000 scans × 4 sensors, one estimate (both cores above the
-//!   parallel threshold).
+//!   parallel threshold); `ml/200k_x_4_62n` the same sensors placed about 62°N, 10°E.
 //! * `ml_scaling/<scans>`: 10² … 10⁶ scans × 4 sensors, for the cost per measurement.
 //! * `crlb/paper`: the bound of the paper's scenario.
 
@@ -30,6 +32,12 @@ fn paper(c: &mut Criterion) {
     c.bench_function("ml/paper", |b| {
         b.iter(|| ml.estimate(black_box(s), black_box(&m)).unwrap())
     });
+    let geo = passreg::scenario::load_scenario("paper_62n").unwrap();
+    let (gs, gtruth) = (&geo.sensors, geo.truth());
+    let gm = scenarios::simulate(gs, &gtruth, 1, 0);
+    c.bench_function("ml/paper_62n", |b| {
+        b.iter(|| ml.estimate(black_box(gs), black_box(&gm)).unwrap())
+    });
     c.bench_function("crlb/paper", |b| {
         b.iter(|| {
             passreg::bound::bound(black_box(s), black_box(&truth), &Default::default()).unwrap()
@@ -46,6 +54,11 @@ fn large(c: &mut Criterion) {
     g.throughput(Throughput::Elements(m.len() as u64));
     g.bench_function("200k_x_4", |b| {
         b.iter(|| ml.estimate(black_box(&s), black_box(&m)).unwrap())
+    });
+    let gs = scenarios::on_the_earth(&s);
+    let gm = scenarios::simulate(&gs, &scenarios::long_truth(200_000), 2, 0);
+    g.bench_function("200k_x_4_62n", |b| {
+        b.iter(|| ml.estimate(black_box(&gs), black_box(&gm)).unwrap())
     });
     g.finish();
 }

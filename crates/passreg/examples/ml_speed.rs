@@ -3,9 +3,11 @@
 //! measuring the command line (`passreg estimate`).
 //!
 //! ```text
-//! cargo run --release -p passreg --example ml_speed -- [SCANS] [--write DIR]
+//! cargo run --release -p passreg --example ml_speed -- [SCANS] [--geodetic] [--write DIR]
 //! ```
 //!
+//! `--geodetic` runs the same on the WGS-84 ellipsoid (math.md §13): the scenario `paper_62n`
+//! and the four sensors placed about 62°N, 10°E (`--write` then writes them as lat/lon).
 //! `--paper-only` stops after the paper scenario; `--callgrind` runs 50 paper estimates
 //! instead of 2000 (for `valgrind --tool=callgrind`); `--diagnostics` analyses each paper
 //! estimate as well ([`passreg::diagnostics::analyse`], as every front end does), so that
@@ -45,7 +47,12 @@ fn main() {
         .map(|i| args[i + 1].clone());
     let ml = MlEstimator::new();
 
-    let scenario = passreg::scenario::Scenario::paper();
+    let geodetic = args.iter().any(|a| a == "--geodetic");
+    let scenario = if geodetic {
+        passreg::scenario::load_scenario("paper_62n").unwrap()
+    } else {
+        passreg::scenario::Scenario::paper()
+    };
     let s3 = &scenario.sensors;
     let paper = scenarios::simulate(s3, &scenario.truth(), 1, 0);
     let reps = if args.iter().any(|a| a == "--callgrind") {
@@ -79,7 +86,11 @@ fn main() {
     if args.iter().any(|a| a == "--paper-only") {
         return;
     }
-    let s4 = scenarios::sensors(4);
+    let s4 = if geodetic {
+        scenarios::on_the_earth(&scenarios::sensors(4))
+    } else {
+        scenarios::sensors(4)
+    };
     let t = Instant::now();
     let big = scenarios::simulate(&s4, &scenarios::long_truth(scans), 2, 0);
     println!(

@@ -16,6 +16,10 @@
 //! components are affine in `(x, y, u)`, so a sensor is eight numbers ([`EnuRow`]).
 //! The sensor's height does not enter: it moves `S` along `U_s`, orthogonal to `E_s` and
 //! `N_s`.
+//!
+//! That is the azimuth of the normal section through the target; the geodesic's differs from
+//! it by `δ = p₂ e n − p₃ e (e² + n²)` to 1e-8 rad within [`EnuRow::series_range_km`]
+//! (math.md §13), and the row's [`EnuRow::azimuth`] is `atan2(e, n) − δ`.
 
 use nalgebra::{Vector2, Vector3};
 
@@ -31,6 +35,30 @@ pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 
 /// The square of the first eccentricity, `e² = f (2 − f)`.
 const E2: f64 = WGS84_F * (2.0 - WGS84_F);
+
+/// The square of the second eccentricity, `e'² = e²/(1 − e²)`.
+const EP2: f64 = E2 / (1.0 - E2);
+
+/// The largest error of the series of the geodesic azimuth ([`EnuRow::azimuth`]) against
+/// Karney's within [`EnuRow::series_range_km`], radians (test
+/// `geodesic_series_error_against_karney`).
+pub const SERIES_MAX_ERROR_RAD: f64 = 1.1e-8;
+
+/// The series of `δ = ENU − geodesic azimuth` at a sensor of latitude `lat_deg`:
+/// `(p₂, p₃, R)` with `δ = p₂ e n − p₃ e (e² + n²)`, `p₂ = η² (1 + η²/2)/(6 N²)`,
+/// `p₃ = e'² sin φ cos φ/(24 N³)` (`η² = e'² cos² φ`, `N` the prime vertical radius), and the
+/// range `R` (km) within which it is Karney's to [`SERIES_MAX_ERROR_RAD`]:
+/// `R = 460 km (1.05/(cos² φ + 0.05))^(1/3.5)`, at most 1000 km (fitted to the error's
+/// growth, about as `s^3.5` and `cos² φ`; math.md §13).
+fn geodesic_series(lat_deg: f64) -> ([f64; 2], f64) {
+    let (sp, cp) = lat_deg.to_radians().sin_cos();
+    let n = WGS84_A_KM / (1.0 - E2 * sp * sp).sqrt();
+    let eta2 = EP2 * cp * cp;
+    let p2 = eta2 * (1.0 + 0.5 * eta2) / (6.0 * n * n);
+    let p3 = EP2 * sp * cp / (24.0 * n * n * n);
+    let range = (460.0 * (1.05 / (cp * cp + 0.05)).powf(1.0 / 3.5)).min(1000.0);
+    ([p2, p3], range)
+}
 
 /// A position on the WGS-84 ellipsoid as a file gives it: degrees, and the height in metres
 /// when given (it does not enter the azimuth, see the [module](self) docs).
@@ -105,14 +133,18 @@ pub struct Surface {
 impl Surface {
     /// `(u, ∂u/∂x, ∂u/∂y)` at `(x, y)`: `u = −c/(B + √(B² − A c))`, and by implicit
     /// differentiation `∂u/∂x = −(u b_x + c_x + q_xx x + q_xy y)/(A u + B)` (and in `y`).
+    /// `A u + B = √(B² − A c)`, so both quotients come from one division (it made the
+    /// geodetic paper estimate 7 % faster than two, `benches/ml.rs`).
     #[inline(always)]
     pub fn height(&self, x: f64, y: f64) -> (f64, f64, f64) {
         let b = self.b0 + self.bx * x + self.by * y;
         let gx = self.cx + self.qxx * x + self.qxy * y;
         let gy = self.cy + self.qxy * x + self.qyy * y;
         let c = self.c0 + x * (self.cx + gx) + y * (self.cy + gy);
-        let u = -c / (b + (b * b - self.a * c).sqrt());
-        let d = -1.0 / (self.a * u + b);
+        let root = (b * b - self.a * c).sqrt();
+        let t = 1.0 / (root * (b + root));
+        let u = -c * root * t;
+        let d = -(b + root) * t;
         (u, d * (u * self.bx + gx), d * (u * self.by + gy))
     }
 }
@@ -244,7 +276,10 @@ impl Frame {
             surface: self.surface,
             local: self.to_local(g),
             inverse: [1.0, 0.0, 0.0, 1.0],
+            series: [0.0, 0.0],
+            series_range_km: f64::INFINITY,
         };
+        (row.series, row.series_range_km) = geodesic_series(g.lat_deg);
         // The Jacobian of the ENU components at the sensor, inverted: the frame's
         // direction of an azimuth at the sensor.
         let (_, j) = row.components(row.local.x, row.local.y);
@@ -256,8 +291,8 @@ impl Frame {
 
 /// One sensor of a geodetic field: the east and north components of `T(x, y) − S` in its
 /// frame, `E_s·(T − S) = e₀ + e₁ x + e₂ y + e₃ u(x, y)` (and `n` alike), the frame's
-/// [`Surface`], the sensor's point of the frame and the inverse of the components'
-/// Jacobian there (row-major).
+/// [`Surface`], the sensor's point of the frame, the inverse of the components'
+/// Jacobian there (row-major) and the series of the geodesic azimuth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EnuRow {
     /// `E_s·(C − S)`, `E_s·E₀`, `E_s·N₀`, `E_s·U₀`.
@@ -270,6 +305,12 @@ pub struct EnuRow {
     pub local: Local,
     /// `J⁻¹` at the sensor, `J = ∂(east, north)/∂(x, y)`, row-major.
     pub inverse: [f64; 4],
+    /// `(p₂, p₃)` of the geodesic's difference from the ENU azimuth,
+    /// `δ = p₂ e n − p₃ e (e² + n²)` (rad/km², rad/km³; zero for a planar sensor).
+    pub series: [f64; 2],
+    /// The range (km, in `(e, n)`) within which `atan2(e, n) − δ` is Karney's geodesic
+    /// azimuth to [`SERIES_MAX_ERROR_RAD`]; infinite for a planar sensor.
+    pub series_range_km: f64,
 }
 
 impl EnuRow {
@@ -293,6 +334,8 @@ impl EnuRow {
             },
             local: s,
             inverse: [1.0, 0.0, 0.0, 1.0],
+            series: [0.0, 0.0],
+            series_range_km: f64::INFINITY,
         }
     }
 
@@ -315,19 +358,48 @@ impl EnuRow {
         )
     }
 
-    /// The azimuth `atan2(east, north)` (radians, clockwise from true north) of the point
-    /// `(x, y)` of the frame, seen from the sensor.
-    pub fn azimuth(&self, x: f64, y: f64) -> f64 {
+    /// The ENU azimuth `atan2(east, north)` (radians, clockwise from true north) of the
+    /// point `(x, y)` of the frame, seen from the sensor: the normal section's.
+    pub fn enu_azimuth(&self, x: f64, y: f64) -> f64 {
         let ((e, n), _) = self.components(x, y);
         e.atan2(n)
     }
 
-    /// The azimuth's gradient `H = (n ∇e − e ∇n)/(e² + n²)` at `(x, y)`.
+    /// `δ = p₂ e n − p₃ e (e² + n²)`, the ENU azimuth less the geodesic one, and the pair
+    /// that turns the ENU azimuth's gradient into the geodesic one's: `(e + ∂δ/∂n ρ,
+    /// n − ∂δ/∂e ρ)` with `ρ = e² + n²`, so that `H = (n' ∇e − e' ∇n)/ρ`.
+    #[inline(always)]
+    pub fn series_at(&self, e: f64, n: f64) -> (f64, f64, f64) {
+        let [p2, p3] = self.series;
+        let rho = e * e + n * n;
+        let delta = e * (p2 * n - p3 * rho);
+        let de = p2 * n - p3 * (rho + 2.0 * e * e);
+        let dn = e * (p2 - 2.0 * p3 * n);
+        (delta, e + dn * rho, n - de * rho)
+    }
+
+    /// The geodesic azimuth (radians, clockwise from true north) of the point `(x, y)` of
+    /// the frame, seen from the sensor: `atan2(e, n) − δ`, Karney's to
+    /// [`SERIES_MAX_ERROR_RAD`] within [`EnuRow::series_range_km`].
+    pub fn azimuth(&self, x: f64, y: f64) -> f64 {
+        let ((e, n), _) = self.components(x, y);
+        e.atan2(n) - self.series_at(e, n).0
+    }
+
+    /// Whether the point `(x, y)` lies beyond [`EnuRow::series_range_km`] from the sensor.
+    pub fn beyond_series(&self, x: f64, y: f64) -> bool {
+        let ((e, n), _) = self.components(x, y);
+        e * e + n * n > self.series_range_km * self.series_range_km
+    }
+
+    /// The gradient of [`EnuRow::azimuth`] at `(x, y)`: `H = (n' ∇e − e' ∇n)/(e² + n²)`
+    /// with `(e', n')` of [`EnuRow::series_at`].
     #[inline(always)]
     pub fn jacobian(&self, x: f64, y: f64) -> (f64, f64) {
         let ((e, n), j) = self.components(x, y);
+        let (_, e1, n1) = self.series_at(e, n);
         let inv = 1.0 / (e * e + n * n);
-        ((n * j[0] - e * j[2]) * inv, (n * j[1] - e * j[3]) * inv)
+        ((n1 * j[0] - e1 * j[2]) * inv, (n1 * j[1] - e1 * j[3]) * inv)
     }
 
     /// The frame's unit direction of the azimuth `(sin α, cos α)` at the sensor.

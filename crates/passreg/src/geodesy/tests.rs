@@ -61,9 +61,10 @@ fn direction_follows_the_azimuth() {
     }
 }
 
-/// The largest difference (degrees) between the ENU azimuth and Karney's geodesic azimuth
-/// over directions every 5°, at `lat_deg` and distance `km`.
-fn largest_error_deg(lat_deg: f64, km: f64) -> f64 {
+/// The largest difference (degrees) between the ENU azimuth (`series: false`) or the
+/// series of the geodesic one ([`EnuRow::azimuth`]) and Karney's geodesic azimuth over
+/// directions every 5°, at `lat_deg` and distance `km`.
+fn largest_error_deg(lat_deg: f64, km: f64, series: bool) -> f64 {
     let g = Geodesic::wgs84();
     let f = Frame::about(lat_deg, 10.0);
     let row = f.enu_row(&GeoPoint::new(lat_deg, 10.0));
@@ -73,12 +74,50 @@ fn largest_error_deg(lat_deg: f64, km: f64) -> f64 {
             let (lat2, lon2): (f64, f64) = g.direct(lat_deg, 10.0, azi, km * 1e3);
             let p = f.to_local(&GeoPoint::new(lat2, lon2));
             let (azi1, _, _): (f64, f64, f64) = g.inverse(lat_deg, 10.0, lat2, lon2);
-            let z = row.azimuth(p.x, p.y).to_degrees();
-            crate::angle::wrap_pi((z - azi1).to_radians())
+            let z = if series {
+                row.azimuth(p.x, p.y)
+            } else {
+                row.enu_azimuth(p.x, p.y)
+            };
+            crate::angle::wrap_pi(z - azi1.to_radians())
                 .to_degrees()
                 .abs()
         })
         .fold(0.0, f64::max)
+}
+
+/// The series of the geodesic azimuth against Karney's (math.md §13's second table; run
+/// with `--nocapture` to print it): within each sensor's `series_range_km` (latitudes
+/// every 5° from 85°S to 85°N and 62°, distances every 20 km up to the range) it is below
+/// [`SERIES_MAX_ERROR_RAD`].
+#[test]
+fn geodesic_series_error_against_karney() {
+    let mut worst = 0.0_f64;
+    for lat in (-17..=17).map(|l| 5.0 * f64::from(l)).chain([62.0]) {
+        let range = Frame::about(lat, 10.0)
+            .enu_row(&GeoPoint::new(lat, 10.0))
+            .series_range_km;
+        let steps = (range / 20.0).ceil() as usize;
+        let mut here = 0.0_f64;
+        for k in 1..=steps {
+            let km = (20.0 * k as f64).min(range);
+            here = here.max(largest_error_deg(lat, km, true).to_radians());
+        }
+        if [0.0, 30.0, 45.0, 62.0, 80.0].contains(&lat) {
+            let at = |km: f64| format!("{:.1e}°", largest_error_deg(lat, km, true));
+            println!(
+                "lat {lat:>4}: 100 km {} 300 km {} 500 km {} 1000 km {}; range {range:.0} km: \
+                 {here:.2e} rad",
+                at(100.0),
+                at(300.0),
+                at(500.0),
+                at(1000.0)
+            );
+        }
+        worst = worst.max(here);
+    }
+    println!("worst within range: {worst:.3e} rad");
+    assert!(worst <= SERIES_MAX_ERROR_RAD, "{worst:e}");
 }
 
 /// The ENU model against Karney's geodesic (math.md §13's table; run with `--nocapture`
@@ -89,7 +128,10 @@ fn enu_azimuth_error_against_karney() {
     let mut worst = [0.0_f64; 5];
     let kms = [10.0, 30.0, 100.0, 300.0, 1000.0];
     for lat in [0.0, 30.0, 45.0, 62.0, 80.0] {
-        let row: Vec<f64> = kms.iter().map(|&km| largest_error_deg(lat, km)).collect();
+        let row: Vec<f64> = kms
+            .iter()
+            .map(|&km| largest_error_deg(lat, km, false))
+            .collect();
         println!(
             "lat {lat:>4}: {}",
             row.iter()

@@ -10,9 +10,10 @@ use super::{Evaluation, MeasurementModel};
 use crate::geodesy::EnuRow;
 use crate::sensor::Sensor;
 
-/// `h(x) = atan2(e(x), n(x))` with `(e, n) = (E_s·(T(x) − S), N_s·(T(x) − S))`, and
-/// `H = (n ∇e − e ∇n)/(e² + n²)`; the residual by the planar azimuth's series
-/// (`series.rs`) on `(e, n)`. A sensor without a geodetic position is planar.
+/// `h(x) = atan2(e(x), n(x)) − δ(e, n)` with `(e, n) = (E_s·(T(x) − S), N_s·(T(x) − S))`
+/// and `δ` the series of the geodesic's difference ([`EnuRow::series_at`]), and
+/// `H = (n' ∇e − e' ∇n)/(e² + n²)`; the residual by the planar azimuth's series
+/// (`series.rs`) on `(e, n)`, plus `δ`. A sensor without a geodetic position is planar.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GeodeticAzimuth;
 
@@ -69,12 +70,15 @@ impl MeasurementModel for GeodeticAzimuth {
     #[inline(always)]
     fn evaluate<const F: bool>(row: &GeodeticRow, obs: (f64, f64), x: f64, y: f64) -> Evaluation {
         let ((e, n), j) = row.enu.components(x, y);
-        let r = residual::<F>(obs.0, obs.1, (row.cb, row.sb), e, n);
+        // The geodesic azimuth `atan2(e, n) − δ` (math.md §13): its residual is the ENU
+        // one plus δ, its gradient the ENU formula on `(e', n')`.
+        let (delta, e1, n1) = row.enu.series_at(e, n);
+        let r = residual::<F>(obs.0, obs.1, (row.cb, row.sb), e, n) + delta;
         let inv = 1.0 / mul_add::<F>(e, e, n * n);
         Evaluation {
             r,
-            hx: mul_add::<F>(n, j[0], -e * j[2]) * inv,
-            hy: mul_add::<F>(n, j[1], -e * j[3]) * inv,
+            hx: mul_add::<F>(n1, j[0], -e1 * j[2]) * inv,
+            hy: mul_add::<F>(n1, j[1], -e1 * j[3]) * inv,
         }
     }
 

@@ -346,12 +346,16 @@ impl MlEstimator {
         self.iterate_with(PlanarAzimuth, sensors, measurements, initial)
     }
 
-    /// [`Self::iterate`] on a geodetic field (math.md §13): the iteration with the ENU
-    /// azimuth, then once more from its biases on the measurements corrected by the
-    /// difference `δ = ENU − geodesic` at the positions found (Karney's azimuth,
-    /// `geographiclib-rs`), so that the residuals at the optimum are the geodesic ones.
-    /// `δ` varies over a unit's uncertainty by far less than its size (≤ 8e-4° at
-    /// 1000 km), so treating it as a constant leaves the geodesic optimum.
+    /// [`Self::iterate`] on a geodetic field (math.md §13): the iteration with the geodesic
+    /// azimuth's series ([`GeodeticAzimuth`], Karney's to 1.1e-8 rad within each sensor's
+    /// `series_range_km`, 680 km at 62°N); when a measurement lies beyond that range, once
+    /// more from its biases on the measurements corrected by the difference
+    /// `δ = series − geodesic` at the positions found (Karney's azimuth, `geographiclib-rs`,
+    /// for those measurements only), so that the residuals at the optimum are the geodesic
+    /// ones. `δ` varies over a unit's uncertainty by far less than its size, so treating
+    /// it as a constant leaves the geodesic optimum. (The series made the paper scenario at
+    /// 62°N, all within range, go from 1.38 ms to about 2 × the planar estimate: one
+    /// iteration instead of two and no Karney inverse; `benches/ml.rs`, docs/performance.md.)
     fn iterate_geodetic(
         &self,
         sensors: &[Sensor],
@@ -362,13 +366,24 @@ impl MlEstimator {
         if !first.converged() {
             return Ok(first);
         }
-        let corrected =
-            measurements.mapped(|u, i, z| match (&sensors[i].geodetic, first.positions[u]) {
-                (Some(g), Some(x)) => {
-                    z + crate::angle::wrap_pi(g.row.azimuth(x.x, x.y) - g.geodesic_azimuth(&x))
-                }
-                _ => z,
-            });
+        let beyond = |u: usize, i: usize| match (&sensors[i].geodetic, first.positions[u]) {
+            (Some(g), Some(x)) => g.row.beyond_series(x.x, x.y).then_some((g, x)),
+            _ => None,
+        };
+        let any_beyond = measurements.units().enumerate().any(|(u, unit)| {
+            unit.sensors
+                .iter()
+                .any(|&i| beyond(u, i as usize).is_some())
+        });
+        if !any_beyond {
+            return Ok(first);
+        }
+        let corrected = measurements.mapped(|u, i, z| match beyond(u, i) {
+            Some((g, x)) => {
+                z + crate::angle::wrap_pi(g.row.azimuth(x.x, x.y) - g.geodesic_azimuth(&x))
+            }
+            None => z,
+        });
         let beta = first.bias_rad.as_slice().to_vec();
         let second = self.iterate_with(GeodeticAzimuth, sensors, &corrected, Some(&beta))?;
         Ok(if second.converged() { second } else { first })

@@ -49,3 +49,18 @@ pub fn simulate(sensors: &[Sensor], truth: &Trajectory, seed: u64, run: u64) -> 
     simulate_trajectory(sensors, truth, 1.0, &mut run_rng(seed, run), |_, _, _| true)
         .expect("one point per scan")
 }
+
+/// `sensors` placed on the WGS-84 ellipsoid (math.md §13): the points their km stand for in
+/// the frame about 62°N, 10°E, as the scenario `paper_62n` places the paper's (geodesic
+/// azimuths in [`simulate`]).
+pub fn on_the_earth(sensors: &[Sensor]) -> Vec<Sensor> {
+    let frame = passreg::geodesy::Frame::about(62.0, 10.0);
+    sensors
+        .iter()
+        .map(|s| {
+            let (lat, lon) = frame.to_geodetic(&s.position);
+            s.clone()
+                .placed(passreg::geodesy::GeoPoint::new(lat, lon), &frame)
+        })
+        .collect()
+}

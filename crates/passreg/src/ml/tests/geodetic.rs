@@ -68,13 +68,23 @@ fn geodesic_optimum(
 
 /// On random fields (centres from 70°S to 70°N, sensors within 150 km of the centre,
 /// targets within 250 km, biases within ±5°), the geodetic ML biases are the geodesic ML
-/// optimum of the independent solver to 1e-4°.
+/// optimum of the independent solver to 1e-5°; on a fourth field, sensors within 400 km
+/// and targets within 700 km, some measurements lie beyond the series' range (Karney's
+/// correction and the second iteration), and they are too.
 #[test]
 fn geodetic_ml_is_the_geodesic_optimum() {
     let g = Geodesic::wgs84();
     let mut rng = ChaCha8Rng::seed_from_u64(18);
-    let mut worst = 0.0_f64;
-    for _ in 0..3 {
+    let mut worst = [0.0_f64; 2];
+    for (field, (rs, rt)) in [
+        (150.0, 250.0),
+        (150.0, 250.0),
+        (150.0, 250.0),
+        (400.0, 700.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let centre = (
             rng.random_range(-70.0..70.0),
             rng.random_range(-180.0..180.0),
@@ -91,14 +101,14 @@ fn geodetic_ml_is_the_geodesic_optimum() {
         let n = 4;
         let sensors: Vec<(f64, f64, f64)> = (0..n)
             .map(|_| {
-                let (lat, lon) = at(&mut rng, 150.0);
+                let (lat, lon) = at(&mut rng, rs);
                 (lat, lon, rng.random_range(0.3_f64..1.0).to_radians())
             })
             .collect();
         let beta: Vec<f64> = (0..n)
             .map(|_| rng.random_range(-5.0_f64..5.0).to_radians())
             .collect();
-        let targets: Vec<(f64, f64)> = (0..40).map(|_| at(&mut rng, 250.0)).collect();
+        let targets: Vec<(f64, f64)> = (0..40).map(|_| at(&mut rng, rt)).collect();
         let z: Vec<Vec<f64>> = targets
             .iter()
             .map(|t| {
@@ -136,13 +146,31 @@ fn geodetic_ml_is_the_geodesic_optimum() {
             })
             .collect();
         let m = Measurements::from_records(n, &records).unwrap();
+        let beyond = targets
+            .iter()
+            .flat_map(|t| {
+                let p = frame.to_local(&GeoPoint::new(t.0, t.1));
+                ss.iter()
+                    .filter(move |s| s.geodetic.unwrap().row.beyond_series(p.x, p.y))
+            })
+            .count();
+        assert_eq!(
+            beyond > 0,
+            field == 3,
+            "{beyond} measurements beyond the series"
+        );
         let e = MlEstimator::new().estimate(&ss, &m).unwrap();
         assert!(e.converged());
         let reference = geodesic_optimum(&g, &sensors, &z, &beta, &targets);
+        let w = &mut worst[usize::from(field == 3)];
         for (b, r) in e.bias_rad.iter().zip(&reference) {
-            worst = worst.max(wrap_pi(b - r).to_degrees().abs());
+            *w = w.max(wrap_pi(b - r).to_degrees().abs());
         }
     }
-    println!("geodetic ML vs the geodesic optimum: largest bias difference {worst:.2e}°");
-    assert!(worst < 1e-5, "{worst}");
+    println!(
+        "geodetic ML vs the geodesic optimum: largest bias difference {:.2e}° (the series), \
+         {:.2e}° (with Karney's correction beyond it)",
+        worst[0], worst[1]
+    );
+    assert!(worst[0] < 1e-5 && worst[1] < 1e-5, "{worst:?}");
 }

@@ -39,15 +39,11 @@ const E2: f64 = WGS84_F * (2.0 - WGS84_F);
 /// The square of the second eccentricity, `e'² = e²/(1 − e²)`.
 const EP2: f64 = E2 / (1.0 - E2);
 
-/// The largest error of the series of the geodesic azimuth ([`EnuRow::azimuth`]) against
-/// Karney's within [`EnuRow::series_range_km`], radians (test
-/// `geodesic_series_error_against_karney`).
-pub const SERIES_MAX_ERROR_RAD: f64 = 1.1e-8;
-
 /// The series of `δ = ENU − geodesic azimuth` at a sensor of latitude `lat_deg`:
 /// `(p₂, p₃, R)` with `δ = p₂ e n − p₃ e (e² + n²)`, `p₂ = η² (1 + η²/2)/(6 N²)`,
 /// `p₃ = e'² sin φ cos φ/(24 N³)` (`η² = e'² cos² φ`, `N` the prime vertical radius), and the
-/// range `R` (km) within which it is Karney's to [`SERIES_MAX_ERROR_RAD`]:
+/// range `R` (km) within which it is Karney's to 1.1e-8 rad (test
+/// `geodesic_series_error_against_karney`):
 /// `R = 460 km (1.05/(cos² φ + 0.05))^(1/3.5)`, at most 1000 km (fitted to the error's
 /// growth, about as `s^3.5` and `cos² φ`; math.md §13).
 fn geodesic_series(lat_deg: f64) -> ([f64; 2], f64) {
@@ -133,8 +129,9 @@ pub struct Surface {
 impl Surface {
     /// `(u, ∂u/∂x, ∂u/∂y)` at `(x, y)`: `u = −c/(B + √(B² − A c))`, and by implicit
     /// differentiation `∂u/∂x = −(u b_x + c_x + q_xx x + q_xy y)/(A u + B)` (and in `y`).
-    /// `A u + B = √(B² − A c)`, so both quotients come from one division (it made the
-    /// geodetic paper estimate 7 % faster than two, `benches/ml.rs`).
+    /// `A u + B = √(B² − A c)`, so both quotients come from one division (the second
+    /// division was dropped with the series of issue 18; its share of the speed-up was not
+    /// measured apart).
     #[inline(always)]
     pub fn height(&self, x: f64, y: f64) -> (f64, f64, f64) {
         let b = self.b0 + self.bx * x + self.by * y;
@@ -309,7 +306,7 @@ pub struct EnuRow {
     /// `δ = p₂ e n − p₃ e (e² + n²)` (rad/km², rad/km³; zero for a planar sensor).
     pub series: [f64; 2],
     /// The range (km, in `(e, n)`) within which `atan2(e, n) − δ` is Karney's geodesic
-    /// azimuth to [`SERIES_MAX_ERROR_RAD`]; infinite for a planar sensor.
+    /// azimuth to 1.1e-8 rad (math.md §13); infinite for a planar sensor.
     pub series_range_km: f64,
 }
 
@@ -380,7 +377,7 @@ impl EnuRow {
 
     /// The geodesic azimuth (radians, clockwise from true north) of the point `(x, y)` of
     /// the frame, seen from the sensor: `atan2(e, n) − δ`, Karney's to
-    /// [`SERIES_MAX_ERROR_RAD`] within [`EnuRow::series_range_km`].
+    /// 1.1e-8 rad (math.md §13) within [`EnuRow::series_range_km`].
     pub fn azimuth(&self, x: f64, y: f64) -> f64 {
         let ((e, n), _) = self.components(x, y);
         e.atan2(n) - self.series_at(e, n).0

@@ -86,6 +86,10 @@ fn largest_error_deg(lat_deg: f64, km: f64, series: bool) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The largest error of the series of the geodesic azimuth ([`EnuRow::azimuth`]) against
+/// Karney's within [`EnuRow::series_range_km`], radians.
+const SERIES_MAX_ERROR_RAD: f64 = 1.1e-8;
+
 /// The series of the geodesic azimuth against Karney's (math.md §13's second table; run
 /// with `--nocapture` to print it): within each sensor's `series_range_km` (latitudes
 /// every 5° from 85°S to 85°N and 62°, distances every 20 km up to the range) it is below

@@ -353,9 +353,10 @@ impl MlEstimator {
     /// `δ = series − geodesic` at the positions found (Karney's azimuth, `geographiclib-rs`,
     /// for those measurements only), so that the residuals at the optimum are the geodesic
     /// ones. `δ` varies over a unit's uncertainty by far less than its size, so treating
-    /// it as a constant leaves the geodesic optimum. (The series made the paper scenario at
-    /// 62°N, all within range, go from 1.38 ms to about 2 × the planar estimate: one
-    /// iteration instead of two and no Karney inverse; `benches/ml.rs`, docs/performance.md.)
+    /// it as a constant leaves the geodesic optimum. (With the series the paper scenario at
+    /// 62°N, every line within range, costs 1.8–2.5 × the planar estimate instead of 10 ×:
+    /// one iteration instead of two and no Karney inverse; `ml/paper_62n` of
+    /// `benches/ml.rs`, docs/performance.md.)
     fn iterate_geodetic(
         &self,
         sensors: &[Sensor],

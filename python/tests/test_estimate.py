@@ -116,7 +116,8 @@ def test_the_keywords_are_the_cli_options(cli):
     bound -= {"sensors", "trajectory", "measurements", "fail_on_warning", "format", "output",
               "quiet", "verbose", "help"}
     assert set(passreg.MOTION_OPTIONS) == bound
-    assert set(passreg.MOTION_OPTIONS) - {"bias_prior_std_deg"} <= set(passreg.ESTIMATOR_SETTINGS)
+    assert set(passreg.MOTION_OPTIONS) - {"bias_prior_std_deg", "beacons"} <= set(
+        passreg.ESTIMATOR_SETTINGS)
 
 
 def test_the_two_spellings_differ_in_the_warnings_only(cli, data):

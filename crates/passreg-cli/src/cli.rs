@@ -371,6 +371,11 @@ pub struct EstimateArgs {
     /// (`-` reads standard input)
     #[arg(long, value_name = "FILE.csv")]
     pub known_tracks: Option<PathBuf>,
+    /// Fixed transmitters at known places: CSV id, x, y[, std] or id, lat, lon[, alt_m,
+    /// std_m]; their bearings (target = the beacon's id) calibrate the sensors that took them
+    /// (`-` reads standard input)
+    #[arg(long, value_name = "FILE.csv")]
+    pub beacons: Option<PathBuf>,
     /// With a motion model: write the smoothed tracks to FILE (CSV: target, time, x, y,
     /// vx, vy, std_x, std_y, std_vx, std_vy; `-` is standard output)
     #[arg(long, value_name = "FILE")]
@@ -480,6 +485,10 @@ pub struct CrlbArgs {
     /// (the sensor file's columns bias_prior_std_deg, bias_prior_mean_deg override it).
     #[arg(long, value_name = "S")]
     pub bias_prior_std_deg: Option<f64>,
+    /// Fixed transmitters at known places (as `estimate`'s); with --measurements, their
+    /// bearings add their information to the biases of the sensors that took them.
+    #[arg(long, value_name = "FILE.csv")]
+    pub beacons: Option<PathBuf>,
     /// Exit with status 3 after the report when it carries a warning.
     #[arg(long)]
     pub fail_on_warning: bool,
@@ -580,6 +589,10 @@ pub struct PlotArgs {
     /// the scene
     #[arg(long, value_name = "FILE.csv")]
     pub known_tracks: Option<PathBuf>,
+    /// Fixed transmitters at known places (as `estimate`'s): used by the estimate and
+    /// marked in the scene
+    #[arg(long, value_name = "FILE.csv")]
+    pub beacons: Option<PathBuf>,
     /// Outlier-resistant estimation (as `estimate`'s); what it left out is marked.
     #[arg(long)]
     pub robust: bool,

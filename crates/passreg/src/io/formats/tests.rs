@@ -227,3 +227,24 @@ fn krakensdr_json_times_beyond_the_range_are_errors_not_panics() {
     let e = parse(Format::KrakenSdr, &[("p.json", json.as_bytes())], &opts()).unwrap_err();
     assert!(e.to_string().contains("tStamp"), "{e}");
 }
+
+#[test]
+fn a_moving_station_with_a_frozen_heading_is_a_warning() {
+    let text = kraken(&[
+        krakensdr::format_line(1000, 90.0, 433e6, "UCA", "K1", 48.1, 11.5, 0.0),
+        krakensdr::format_line(2000, 91.0, 433e6, "UCA", "K1", 48.2, 11.5, 0.0),
+    ]);
+    let im = parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &opts()).unwrap();
+    assert_eq!(im.warnings.len(), 1, "{:?}", im.warnings);
+    assert!(
+        im.warnings[0].contains("heading stays 0°"),
+        "{}",
+        im.warnings[0]
+    );
+    let text = kraken(&[
+        krakensdr::format_line(1000, 90.0, 433e6, "UCA", "K1", 48.1, 11.5, 10.0),
+        krakensdr::format_line(2000, 91.0, 433e6, "UCA", "K1", 48.2, 11.5, 12.5),
+    ]);
+    let im = parse(Format::KrakenSdr, &[("k.csv", text.as_bytes())], &opts()).unwrap();
+    assert!(im.warnings.is_empty(), "{:?}", im.warnings);
+}

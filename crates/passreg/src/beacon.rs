@@ -78,6 +78,8 @@ pub struct BeaconPriors {
     pub kept: Vec<u32>,
     /// The units of the beacons' bearings.
     pub beacon_units: Vec<u32>,
+    /// Per beacon (in the beacon list's order), the units of its bearings.
+    pub units_of: Vec<Vec<u32>>,
     /// Per beacon, in the beacon list's order.
     pub seen: Vec<BeaconSeen>,
     /// Per sensor: the beacons' prior `(μ, s)` alone, radians; `None` without beacon
@@ -117,6 +119,7 @@ impl BeaconPriors {
             .collect();
         let mut kept = Vec::new();
         let mut beacon_units = Vec::new();
+        let mut units_of: Vec<Vec<u32>> = vec![Vec::new(); beacons.len()];
         // Per beacon and sensor: the residuals wrap(z − h(p_b)).
         let mut residuals: Vec<Vec<Vec<f64>>> =
             vec![vec![Vec::new(); sensors.len()]; beacons.len()];
@@ -126,6 +129,7 @@ impl BeaconPriors {
                 None => kept.push(u as u32),
                 Some(&b) => {
                     beacon_units.push(u as u32);
+                    units_of[b].push(u as u32);
                     for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
                         let s = &sensors[i as usize];
                         let r = wrap_pi(z - azimuth(s, &beacons[b].position));
@@ -181,6 +185,7 @@ impl BeaconPriors {
             others: measurements.subset(&kept),
             kept,
             beacon_units,
+            units_of,
             seen,
             per_sensor,
             max_correlation,
@@ -263,11 +268,8 @@ pub fn fit(
     let mut sum_r2 = 0.0;
     let mut g = nalgebra::Vector2::zeros();
     let mut a = nalgebra::Matrix2::zeros();
-    for &u in &priors.beacon_units {
+    for &u in &priors.units_of[seen.beacon] {
         let unit = measurements.unit(u as usize);
-        if measurements.target_label(unit.key) != beacon.id {
-            continue;
-        }
         for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
             let s = &sensors[i as usize];
             let w = 1.0 / (s.sigma_rad * s.sigma_rad);

@@ -49,6 +49,7 @@ __all__ = [
     "read_sensors",
     "read_measurements",
     "read_trajectory",
+    "read",
     "ESTIMATOR_OPTIONS",
     "ESTIMATOR_SETTINGS",
     "MOTION_OPTIONS",
@@ -337,6 +338,66 @@ def read_measurements(measurements: Table, sensors: Table, frame: Optional[bool]
 def read_trajectory(trajectory: Table, frame: Optional[bool] = None) -> Any:
     """A trajectory table, checked by the library, sorted by target and scan."""
     return _tables.table_out(_passreg.read_trajectory(_table_in(trajectory, "trajectory")), frame)
+
+
+#: The text columns of the tables :func:`read` gives (the others are numbers).
+_TEXT_COLUMNS = {"id", "sensor", "target", "time"}
+
+
+def read(
+    format: str,
+    *paths: "os.PathLike[str] | str",
+    sigma_deg: Union[None, float, str, Sequence[str]] = None,
+    station: Union[None, str, Sequence[str]] = None,
+    frequency: Optional[float] = None,
+    target: Optional[str] = None,
+    frame: Optional[bool] = None,
+) -> Dict[str, Any]:
+    """The files of a direction-finding system as passreg's tables, as ``passreg import``
+    writes them: ``format`` is ``"krakensdr"``, ``"df-aggregator"``, ``"ais"`` or
+    ``"adsb"`` (``"debrief-rep"`` and ``"brt"`` are not read yet), ``paths`` its files.
+
+    The keywords are the command's options: ``sigma_deg`` (``S``, or ``"ID=S"`` entries per
+    station; required where there are bearings), ``station`` (``"ID=LAT,LON"`` entries for
+    fixed stations without GPS), ``frequency`` (Hz: which of several to read), ``target``
+    (the target's name instead of the frequency). Returns a dict with the tables the
+    format gives, ``"sensors"``, ``"measurements"``, ``"known_tracks"`` (DataFrames when
+    pandas is installed, ``frame`` as in :func:`read_sensors`; ``id``, ``sensor``,
+    ``target`` and ``time`` are text, the other columns numbers, empty cells NaN), and
+    ``"summary"``, the ``import.json`` of the command (what was read, skipped and assumed).
+    Bad input raises :class:`InputError` naming the file, the line (or SQLite row id) and
+    the field. The tables are what :func:`estimate` reads: ``estimate(r["sensors"],
+    r["measurements"])``."""
+    import csv  # noqa: PLC0415
+    import io  # noqa: PLC0415
+
+    import numpy as np  # noqa: PLC0415
+
+    def entries(v: Any) -> list:
+        if v is None:
+            return []
+        if isinstance(v, (str, int, float)):
+            return [str(v)]
+        return [str(x) for x in v]
+
+    files, summary = _passreg.read_format(
+        format, [os.fspath(p) for p in paths], entries(sigma_deg), entries(station),
+        frequency, target)
+    out: Dict[str, Any] = {}
+    for name, text in files:
+        rows = list(csv.reader(io.StringIO(text)))
+        header, body = rows[0], rows[1:]
+        columns: Dict[str, Any] = {}
+        for k, col in enumerate(header):
+            cells = [r[k] for r in body]
+            if col in _TEXT_COLUMNS:
+                columns[col] = cells
+            else:
+                columns[col] = np.array(
+                    [float(c) if c != "" else np.nan for c in cells], dtype=np.float64)
+        out[name.removesuffix(".csv")] = _tables.table_out(columns, frame)
+    out["summary"] = json.loads(summary)
+    return out
 
 
 def _scenario(s: Any) -> Any:

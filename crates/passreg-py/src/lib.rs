@@ -12,6 +12,7 @@ mod columns;
 mod crlb;
 mod errors;
 mod estimate;
+mod import;
 mod map;
 mod montecarlo;
 mod options;
@@ -184,6 +185,7 @@ fn _passreg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_sensors, m)?)?;
     m.add_function(wrap_pyfunction!(read_measurements, m)?)?;
     m.add_function(wrap_pyfunction!(read_trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(import::read_format, m)?)?;
     m.add_function(wrap_pyfunction!(estimator_options, m)?)?;
     m.add_function(wrap_pyfunction!(estimator_settings, m)?)?;
     m.add_function(wrap_pyfunction!(motion_options, m)?)?;

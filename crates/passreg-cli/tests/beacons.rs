@@ -10,30 +10,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use serde_json::Value;
-use util::{azimuth_deg, biases, estimate, json_of, stderr_of, warning_codes, write};
-
-/// SplitMix64 (the tests' own random numbers).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-
-    fn normal(&mut self) -> f64 {
-        let u = self.uniform(f64::MIN_POSITIVE, 1.0);
-        let v = self.uniform(0.0, 1.0);
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+use util::{Rng, azimuth_deg, biases, estimate, json_of, report, stderr_of, warning_codes, write};
 
 /// A planar field: `k` sensors (σ 0.3–1°, bias ±10°) in a 100 km square, 30 scans of a
 /// target "x" seen by all, and two beacons "B1", "B2" seen by the sensors `sees(i, b)` at
@@ -89,12 +66,6 @@ fn planar_field(
     ]
 }
 
-fn report(s: &Path, m: &Path, extra: &[&str]) -> Value {
-    let mut args = vec!["--format", "json"];
-    args.extend_from_slice(extra);
-    json_of(&estimate(s, m, &args).success())
-}
-
 fn std_devs(v: &Value) -> Vec<f64> {
     v["sensors"]
         .as_array()
@@ -104,7 +75,7 @@ fn std_devs(v: &Value) -> Vec<f64> {
         .collect()
 }
 
-/// Randomized: `--beacons` gives the biases and standard deviations of the independent
+/// Randomized (4 fields; `PASSREG_BEACON_CASES` more): `--beacons` gives the biases and standard deviations of the independent
 /// solver (the beacons' bearings as exact known tracks, with a CV target) to 1e-7°,
 /// whichever sensors see which beacon; the report's beacon block counts their bearings.
 #[test]
@@ -112,7 +83,12 @@ fn beacons_agree_with_exact_known_tracks() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let mut worst = (0.0_f64, 0.0_f64);
-    for trial in 0..4u64 {
+    // PASSREG_BEACON_CASES=N runs N fields (CI: 4).
+    let cases: u64 = std::env::var("PASSREG_BEACON_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(4);
+    for trial in 0..cases {
         let k = 3 + (trial % 2) as usize;
         let [s, m, b, kt] = planar_field(d, 0xBEAC + trial, k, |i, b| {
             !(i + b + trial as usize).is_multiple_of(3)

@@ -14,32 +14,7 @@ use passreg::geodesy::{Frame, GeoPoint, Local};
 use passreg::magnetic::{Date, declination_deg};
 use passreg::time::Timestamp;
 use serde_json::Value;
-use util::{biases, estimate, json_of, stderr_of, warning_codes, write};
-
-/// SplitMix64: the tests' own random numbers (seeded, reproducible).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[a, b)`.
-    fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-
-    /// Standard normal (Box–Muller).
-    fn normal(&mut self) -> f64 {
-        let u = self.uniform(f64::MIN_POSITIVE, 1.0);
-        let v = self.uniform(0.0, 1.0);
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+use util::{Rng, biases, estimate, json_of, report, stderr_of, warning_codes, write};
 
 /// A random right field: 3 or 4 sensors in a 300 km square (σ 0.5–1.5°, bias ±10°), 60
 /// scans of a target anywhere in the field (at least 20 km from every sensor), every
@@ -141,13 +116,6 @@ impl Field {
     fn scans(&self, dir: &Path, name: &str, value: impl Fn(usize, usize, f64) -> f64) -> PathBuf {
         self.measurements_csv(dir, name, "scan", |k| k.to_string(), value)
     }
-}
-
-/// The JSON report of `estimate` (asserted to succeed).
-fn report(s: &Path, m: &Path, extra: &[&str]) -> Value {
-    let mut args = vec!["--format", "json"];
-    args.extend_from_slice(extra);
-    json_of(&estimate(s, m, &args).success())
 }
 
 /// Largest |difference| of two reports' biases, degrees.

@@ -160,6 +160,13 @@ pub fn estimate(s: &Path, m: &Path, extra: &[&str]) -> assert_cmd::assert::Asser
         .assert()
 }
 
+/// The JSON report of `estimate --format json <extra>` (asserted to succeed).
+pub fn report(s: &Path, m: &Path, extra: &[&str]) -> Value {
+    let mut args = vec!["--format", "json"];
+    args.extend_from_slice(extra);
+    json_of(&estimate(s, m, &args).success())
+}
+
 /// The `bias_deg` of every sensor of an estimate report.
 pub fn biases(v: &Value) -> Vec<f64> {
     v["sensors"]
@@ -255,4 +262,30 @@ pub fn assert_figure(png: &Path, min: (u32, u32), needle: &str) {
         "{}: {needle:?} missing",
         png.display()
     );
+}
+
+/// SplitMix64: the tests' own random numbers (seeded, reproducible).
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next 64 random bits.
+    pub fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[a, b)`.
+    pub fn uniform(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    /// Standard normal (Box–Muller).
+    pub fn normal(&mut self) -> f64 {
+        let u = self.uniform(f64::MIN_POSITIVE, 1.0);
+        let v = self.uniform(0.0, 1.0);
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
 }

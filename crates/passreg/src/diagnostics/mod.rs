@@ -135,6 +135,24 @@ pub struct Analysis {
     pub weight: Vec<f64>,
 }
 
+/// The warning of a fit the χ² test rejects (`p` below 1e-3, `P_VALUE_WARNING`), if it does.
+pub fn chi2_high_warning(cost: f64, dof: i64, p: Option<f64>) -> Option<Warning> {
+    let p = p.filter(|&p| p < P_VALUE_WARNING)?;
+    let p = if p > 0.0 {
+        format!("p = {p:.1e}")
+    } else {
+        "p < 1e-300".into()
+    };
+    Some(Warning::new(
+        WarningCode::Chi2High,
+        format!(
+            "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
+             for {dof} degrees of freedom, {p}): outliers, a wrong sigma_deg, or a moving \
+             sensor"
+        ),
+    ))
+}
+
 /// The analysis of `estimate`, an estimate of the biases of `sensors` from
 /// `measurements` (module docs). Sensors whose bias is `NaN` (see
 /// [`crate::coverage::CoveredEstimate`]) count as not estimated: they are named in a
@@ -721,20 +739,7 @@ impl<'a> Pass<'a> {
                 ),
             ));
         }
-        if let Some(p) = f.chi2_p_value
-            && p < P_VALUE_WARNING
-        {
-            let p = if p > 0.0 {
-                format!("p = {p:.1e}")
-            } else {
-                "p < 1e-300".into()
-            };
-            warnings.push(Warning::new(WarningCode::Chi2High, format!(
-                "the residuals are larger than the noise in the sensor file explains (χ² = {cost:.1} \
-             for {dof} degrees of freedom, {p}): outliers, a wrong sigma_deg, or a moving \
-             sensor"
-            )));
-        }
+        warnings.extend(chi2_high_warning(cost, dof, f.chi2_p_value));
         if condition.is_nan() || condition > CONDITION_WARNING {
             warnings.push(Warning::new(
                 WarningCode::PoorGeometry,

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 
 use super::field::POSITION;
-use super::read::{Positions, positions};
+use super::read::positions;
 use super::source::{Kind, Source};
 use super::table::{Table, comma_separated};
 use crate::beacon::Beacon;
@@ -29,27 +29,12 @@ pub fn parse_beacons(bytes: &[u8], file_name: &str, sensors: &[Sensor]) -> Resul
 pub(super) fn beacons(t: &mut impl Source, sensors: &[Sensor]) -> Result<Vec<Beacon>> {
     let id = t.column("id", Kind::Text)?;
     let place = positions(t)?;
-    let frame = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
-    let (std_name, scale) = match (place, &frame) {
-        (Positions::Planar { .. }, None) => ("std", 1.0),
-        // The frame's unit is the km (math.md §13).
-        (Positions::Geodetic { .. }, Some(_)) => ("std_m", 1e-3),
-        (Positions::Planar { .. }, Some(_)) => {
-            return Err(t.header_error(
-                "x",
-                "is a planar position but the sensors are given by lat, lon: give the \
-                 beacons as lat, lon too"
-                    .into(),
-            ));
-        }
-        (Positions::Geodetic { .. }, None) => {
-            return Err(t.header_error(
-                "lat",
-                "is a geodetic position but the sensors are given by x, y: give the sensors \
-                 as lat, lon too"
-                    .into(),
-            ));
-        }
+    let field = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
+    let frame = place.frame_in(t, Some(field.as_ref()), "beacons")?;
+    // The frame's unit is the km (math.md §13): `std_m` is metres.
+    let (std_name, scale) = match frame {
+        None => ("std", 1.0),
+        Some(_) => ("std_m", 1e-3),
     };
     let other = if std_name == "std" { "std_m" } else { "std" };
     if t.optional_column(other, Kind::Number).is_some() {

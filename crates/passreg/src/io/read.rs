@@ -134,7 +134,43 @@ impl Positions {
             }
         })
     }
+
+    /// The frame a table of these positions is placed in, for a field whose frame is
+    /// `field` (`Some(None)`: a planar field; `None`: not known, planar positions only): a
+    /// planar table in a geodetic field, or the reverse, is an error naming the header's
+    /// column and what to give (`what`: the table, e.g. "trajectory").
+    pub(super) fn frame_in(
+        &self,
+        t: &impl Source,
+        field: Option<Option<&crate::geodesy::Frame>>,
+        what: &str,
+    ) -> Result<Option<crate::geodesy::Frame>> {
+        match (self, field) {
+            (Positions::Planar { .. }, None | Some(None)) => Ok(None),
+            (Positions::Geodetic { .. }, Some(Some(f))) => Ok(Some(*f)),
+            (Positions::Planar { .. }, Some(Some(_))) => Err(t.header_error(
+                "x",
+                format!(
+                    "is a planar position but the sensors are given by lat, lon: give the \
+                     {what} as lat, lon too"
+                ),
+            )),
+            (Positions::Geodetic { .. }, _) => Err(t.header_error(
+                "lat",
+                format!(
+                    "is a geodetic position but the sensors are given by x, y{}: give the \
+                     sensors as lat, lon too",
+                    if field.is_none() {
+                        " (or not known here)"
+                    } else {
+                        ""
+                    }
+                ),
+            )),
+        }
+    }
 }
+
 /// Packs a text of at most 8 bytes into an integer (with its length), for fast equality.
 #[inline]
 fn pack(s: &str) -> Option<u64> {
@@ -652,26 +688,7 @@ pub(super) fn trajectory(
     let key = if time.is_some() { "time" } else { "scan" };
     let mut time_format = None;
     let place = positions(t)?;
-    let frame = match (place, field) {
-        (Positions::Planar { .. }, None | Some(None)) => None,
-        (Positions::Geodetic { .. }, Some(Some(f))) => Some(*f),
-        (Positions::Planar { .. }, Some(Some(_))) => {
-            return Err(t.header_error(
-                "x",
-                "is a planar position but the sensors are given by lat, lon: give the \
-                 trajectory as lat, lon too"
-                    .into(),
-            ));
-        }
-        (Positions::Geodetic { .. }, _) => {
-            return Err(t.header_error(
-                "lat",
-                "is a geodetic position but the sensors are given by x, y (or not known \
-                 here): give the sensors as lat, lon too"
-                    .into(),
-            ));
-        }
-    };
+    let frame = place.frame_in(t, field, "trajectory")?;
     let target = t.optional_column("target", Kind::Text);
     let mut targets: Vec<String> = Vec::new();
     let mut target_index: HashMap<String, usize> = HashMap::new();

@@ -420,6 +420,20 @@ impl ResolvedEstimate {
         d.cost += fits.iter().map(|f| f.chi2).sum::<f64>();
         d.dof += priors.rows() as i64;
         d.chi2_p_value = crate::stats::chi_square_p_value(d.cost, d.dof as f64);
+        // The χ² test's findings are those of that fit.
+        let high = crate::diagnostics::chi2_high_warning(d.cost, d.dof, d.chi2_p_value);
+        let code = crate::warning::WarningCode::Chi2High;
+        match (d.warnings.iter().position(|w| w.code() == code), high) {
+            (Some(k), Some(w)) => d.warnings[k] = w,
+            (Some(k), None) => drop(d.warnings.remove(k)),
+            (None, Some(w)) => d.warnings.push(w),
+            (None, None) => {}
+        }
+        out.hints.retain(|h| !matches!(h, Hint::Chi2Low { .. }));
+        if out.covered.estimate.converged() {
+            out.hints
+                .extend(super::conventions::chi2_low_hint(&out.analysis));
+        }
         let reports = crate::report::beacons::beacon_reports(sensors, &beacons, &priors, &fits);
         out.beacon_warnings = crate::report::beacons::beacon_warnings(&beacons, &priors, &reports);
         out.beacons = Some(BeaconOutcome {

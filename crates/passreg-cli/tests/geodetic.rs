@@ -159,12 +159,71 @@ fn lat_lon_columns_are_read_and_mixed_kinds_refused() {
     let half = write(dir.path(), "half.csv", "id,lat,sigma_deg\nA,45,1\n");
     let e = stderr_of(&estimate(&half, &m, &[]).code(2));
     assert!(e.contains("half.csv:1") && e.contains("lon"), "{e}");
-    // The motion models are planar still: refused, not read flat.
-    let e = stderr_of(&estimate(&geo, &m, &["--motion", "cv", "--scan-period", "1"]).code(2));
-    assert!(e.contains("lat, lon"), "{e}");
     let far = write(dir.path(), "far.csv", "id,lat,lon,sigma_deg\nA,95,10,1\n");
     let e = stderr_of(&estimate(&far, &m, &[]).code(2));
     assert!(e.contains("far.csv:2") && e.contains("lat"), "{e}");
+}
+
+/// A motion model on a geodetic field (math.md §13, "Motion on the Earth"): `--motion ncv`
+/// on the paper's (manoeuvring) track about 62°N converges within its noise of the truth
+/// and of the estimate without a motion model, and `crlb --motion ncv` of the lat/lon
+/// trajectory is its standard deviations to 5 %.
+#[test]
+fn motion_models_on_a_geodetic_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let [geo, _, m] = placed_paper(dir.path(), (62.0, 10.0), 3);
+    let traj = dir.path().join("trajectory.csv");
+    let cv = json_of(
+        &estimate(
+            &geo,
+            &m,
+            &[
+                "--format",
+                "json",
+                "--motion",
+                "ncv",
+                "--process-noise",
+                "1",
+                "--scan-period",
+                "1",
+            ],
+        )
+        .success(),
+    );
+    assert_eq!(cv["converged"], true, "{cv}");
+    assert_eq!(cv["diagnostics"]["warnings"], serde_json::json!([]), "{cv}");
+    let free = json_of(&estimate(&geo, &m, &["--format", "json"]).success());
+    let bound = json_of(
+        &util::passreg()
+            .args([
+                "crlb",
+                "--format",
+                "json",
+                "--motion",
+                "ncv",
+                "--process-noise",
+                "1",
+            ])
+            .arg("--sensors")
+            .arg(&geo)
+            .arg("--trajectory")
+            .arg(&traj)
+            .assert()
+            .success(),
+    );
+    let truth = [-4.0, 7.0, -7.0];
+    for i in 0..3 {
+        let (b, s) = (
+            cv["sensors"][i]["bias_deg"].as_f64().unwrap(),
+            cv["sensors"][i]["std_deg"].as_f64().unwrap(),
+        );
+        let f = free["sensors"][i]["bias_deg"].as_f64().unwrap();
+        let c = bound["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        println!("sensor {i}: ncv {b:.4} ± {s:.4}°, no motion model {f:.4}°, crlb {c:.4}°");
+        assert!((b - truth[i]).abs() < 3.5 * s, "{i}: {b} ± {s}");
+        assert!((b - f).abs() < 3.0 * s, "{i}: {b} against {f}");
+        assert!((s / c - 1.0).abs() < 0.05, "{i}: {s} against {c}");
+    }
 }
 
 /// The bound of a geodetic field (`crlb` on a lat/lon trajectory) is the information of

@@ -108,9 +108,6 @@ pub fn bound(sensors: &[Sensor], truth: &Trajectory, options: &BoundOptions<'_>)
     }
     let options = &options;
     if let Some(cfg) = options.motion.filter(|c| c.is_active()) {
-        if options.measured.is_some_and(Measurements::has_stations) {
-            return Err(crate::motion::moving_sensors_refused());
-        }
         let (crlb, motion) = motion::crlb_motion(
             sensors,
             truth,

@@ -156,3 +156,67 @@ fn enu_azimuth_error_against_karney() {
     let ratio = worst[4] / worst[2];
     assert!((50.0..200.0).contains(&ratio), "{ratio}");
 }
+
+/// The largest distance (km) between a geodesic of length `km` travelled at constant
+/// speed, mapped into the frame of a centre at `lat_deg`, and its least-squares constant
+/// velocity fit in the frame (math.md §13, "Motion on the Earth"): over courses every 15°
+/// and geodesics through the centre and 200 km beside it.
+fn cv_error_km(lat_deg: f64, km: f64) -> f64 {
+    let g = Geodesic::wgs84();
+    let f = Frame::about(lat_deg, 10.0);
+    let mut worst = 0.0_f64;
+    for course in (0..12).map(|k| k as f64 * 15.0) {
+        for beside in [0.0, 200.0] {
+            // The midpoint, `beside` km to the right of the centre, and the start.
+            let (la, lo, _): (f64, f64, f64) = g.direct(lat_deg, 10.0, course + 90.0, beside * 1e3);
+            let (_, _, azi): (f64, f64, f64) = g.direct(la, lo, course, 0.0);
+            let (l0, o0, az0): (f64, f64, f64) = g.direct(la, lo, azi + 180.0, km * 5e2);
+            let k = 101;
+            let pts: Vec<(f64, Local)> = (0..k)
+                .map(|j| {
+                    let tau = j as f64 / (k - 1) as f64 - 0.5;
+                    let (la, lo): (f64, f64) =
+                        g.direct(l0, o0, az0 + 180.0, (tau + 0.5) * km * 1e3);
+                    (tau, f.to_local(&GeoPoint::new(la, lo)))
+                })
+                .collect();
+            let n = k as f64;
+            let (st, stt) = pts
+                .iter()
+                .fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.0 * p.0));
+            let fit = |c: &dyn Fn(&Local) -> f64| {
+                let (s, sp) = pts
+                    .iter()
+                    .fold((0.0, 0.0), |a, p| (a.0 + c(&p.1), a.1 + c(&p.1) * p.0));
+                let v = (n * sp - st * s) / (n * stt - st * st);
+                ((s - v * st) / n, v)
+            };
+            let (x0, vx) = fit(&|p| p.x);
+            let (y0, vy) = fit(&|p| p.y);
+            for (tau, p) in &pts {
+                worst = worst.max((p.x - x0 - vx * tau).hypot(p.y - y0 - vy * tau));
+            }
+        }
+    }
+    worst
+}
+
+/// The constant-velocity model of the frame against motion at constant speed along a
+/// geodesic (math.md §13, "Motion on the Earth"): the table's figures, which grow as the
+/// square of the length.
+#[test]
+fn cv_in_the_frame_against_constant_speed_on_a_geodesic() {
+    let lengths = [100.0, 300.0, 1000.0];
+    for lat in [0.0, 45.0, 62.0, 80.0] {
+        let e: Vec<f64> = lengths.iter().map(|&l| cv_error_km(lat, l) * 1e3).collect();
+        println!(
+            "latitude {lat}°: {:.3} m, {:.2} m, {:.0} m",
+            e[0], e[1], e[2]
+        );
+        // The square of the length, within 50 %.
+        for w in e.windows(2).zip(lengths.windows(2)) {
+            let ratio = w.0[1] / w.0[0] / (w.1[1] / w.1[0]).powi(2);
+            assert!((0.5..1.5).contains(&ratio), "{lat}: {e:?}");
+        }
+    }
+}

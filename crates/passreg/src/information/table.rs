@@ -3,7 +3,9 @@
 use nalgebra::Vector2;
 
 use crate::geodesy::EnuRow;
-use crate::measurement_model::PlanarAzimuth;
+use crate::measurement_model::{
+    AzimuthRow, Evaluation, GeodeticAzimuth, GeodeticRow, MeasurementModel, PlanarAzimuth,
+};
 use crate::sensor::Sensor;
 
 /// Sensor positions and weights in flat arrays, for the hot loops.
@@ -69,6 +71,73 @@ impl SensorTable {
         match &self.geo {
             None => PlanarAzimuth::offset_jacobian::<false>(x.x - self.x[i], x.y - self.y[i]),
             Some(rows) => rows[i].jacobian(x.x, x.y),
+        }
+    }
+
+    /// `H` of row `i` at `(x, y)` ([`SensorTable::jacobian`] without the point type).
+    #[inline(always)]
+    pub fn jacobian_at(&self, i: usize, x: f64, y: f64) -> (f64, f64) {
+        match &self.geo {
+            None => PlanarAzimuth::offset_jacobian::<false>(x - self.x[i], y - self.y[i]),
+            Some(rows) => rows[i].jacobian(x, y),
+        }
+    }
+
+    /// The residual `wrap(z − β − h_i(x, y))` and `H_i` of a measurement `trig = (sin z,
+    /// cos z)` of row `i` at the bias `rot = (cos β, sin β)`: the planar azimuth's
+    /// ([`PlanarAzimuth::evaluate`]) or, in a geodetic field, the geodetic one
+    /// ([`GeodeticAzimuth::evaluate`], math.md §13). The branch is the same for every
+    /// row of an estimate, so it costs the kernels nothing measurable (math.md §11).
+    #[inline(always)]
+    pub fn evaluate<const F: bool>(
+        &self,
+        i: usize,
+        trig: (f64, f64),
+        rot: (f64, f64),
+        x: f64,
+        y: f64,
+    ) -> Evaluation {
+        match &self.geo {
+            None => {
+                let row = AzimuthRow {
+                    x: self.x[i],
+                    y: self.y[i],
+                    w: self.w[i],
+                    cb: rot.0,
+                    sb: rot.1,
+                };
+                PlanarAzimuth::evaluate::<F>(&row, trig, x, y)
+            }
+            Some(rows) => {
+                let row = GeodeticRow {
+                    enu: rows[i],
+                    w: self.w[i],
+                    cb: rot.0,
+                    sb: rot.1,
+                };
+                GeodeticAzimuth::evaluate::<F>(&row, trig, x, y)
+            }
+        }
+    }
+
+    /// The model's azimuth `h_i(x, y)` of a target at `(x, y)` from row `i`: the planar
+    /// `atan2(Δx, Δy)` or the geodetic one (math.md §13).
+    #[inline(always)]
+    pub fn azimuth(&self, i: usize, x: f64, y: f64) -> f64 {
+        match &self.geo {
+            None => (x - self.x[i]).atan2(y - self.y[i]),
+            Some(rows) => rows[i].azimuth(x, y),
+        }
+    }
+
+    /// The frame's unit direction at row `i`'s position of the azimuth `(sin α, cos α)`:
+    /// `(sin α, cos α)` itself on a plane, `J⁻¹ (sin α, cos α)` normalised in a geodetic
+    /// field (math.md §13).
+    #[inline(always)]
+    pub fn direction(&self, i: usize, s: f64, c: f64) -> Vector2<f64> {
+        match &self.geo {
+            None => Vector2::new(s, c),
+            Some(rows) => rows[i].direction(s, c),
         }
     }
 

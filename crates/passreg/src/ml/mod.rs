@@ -203,17 +203,6 @@ impl Estimator for MlEstimator {
     /// [`crate::robust::Robust`].)
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         if self.config.motion.is_active() {
-            // The motion models are planar still (issue 18): refuse rather than read a
-            // geodetic field flat.
-            if sensors.iter().any(|s| s.geodetic.is_some()) {
-                return Err(crate::config::invalid(
-                    "motion",
-                    "is not available yet for sensors given by lat, lon (math.md §13)",
-                ));
-            }
-            if measurements.has_stations() {
-                return Err(crate::motion::moving_sensors_refused());
-            }
             return motion::estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;

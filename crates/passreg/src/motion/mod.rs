@@ -16,17 +16,6 @@ pub use known::{KnownPoint, KnownTracks, TimeKey};
 use crate::config::invalid;
 use crate::error::Result;
 
-/// The refusal of a motion model or known tracks on measurements taken by moving sensors
-/// (math.md §19): their track kernels read each sensor at one position still.
-pub fn moving_sensors_refused() -> crate::error::Error {
-    invalid(
-        "motion",
-        "(a motion model or known tracks) is not available yet for moving sensors (per-row \
-         sensor positions or --platforms, math.md §19): estimate without it (a free position \
-         per unit)",
-    )
-}
-
 /// The target motion model of exact ML.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

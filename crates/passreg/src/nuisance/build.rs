@@ -219,13 +219,14 @@ pub(crate) fn build_tracks<'a>(
     let trig = azimuths.iter().map(|&z| crate::angle::sin_cos(z)).collect();
     Ok((
         Tracks {
-            table: SensorTable::new(sensors),
+            table: SensorTable::of_stations(m.station_table(sensors)),
             n,
             ng,
             newton: ng == n,
             offset_of,
             offsets,
             sensors: m.sensor_indices(),
+            stations: m.station_indices(),
             trig,
             times,
             known,

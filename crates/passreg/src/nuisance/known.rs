@@ -13,7 +13,6 @@
 // Matrix kernels read best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use crate::geometry::offset_jacobian;
 use crate::measurement_model::AzimuthRow;
 use crate::nuisance::block::{Flags, Sums, Trial};
 use crate::nuisance::track::{TrackState, Tracks, bearing};
@@ -48,11 +47,12 @@ impl Tracks<'_> {
         };
         for row in self.rows_of(unit) {
             let i = self.sensors[row] as usize;
-            let w = self.table.w[i];
+            let si = self.stations[row] as usize;
+            let w = self.table.w[si];
             let (r, hx, hy) = if residuals {
-                bearing::<F>(&self.table, i, self.trig[row], st.rot[i], px, py)
+                bearing::<F>(&self.table, si, self.trig[row], st.rot[i], px, py)
             } else {
-                let (hx, hy) = offset_jacobian(px - self.table.x[i], py - self.table.y[i]);
+                let (hx, hy) = self.table.jacobian_at(si, px, py);
                 (0.0, hx, hy)
             };
             b.u[0] += w * hx * hx;
@@ -95,16 +95,18 @@ impl Tracks<'_> {
         let rows = self.rows_of(unit);
         for ra in rows.clone() {
             let ia = self.sensors[ra] as usize;
-            let (hx, hy) = offset_jacobian(px - self.table.x[ia], py - self.table.y[ia]);
-            let (cx, cy) = (self.table.w[ia] * hx, self.table.w[ia] * hy);
+            let sa = self.stations[ra] as usize;
+            let (hx, hy) = self.table.jacobian_at(sa, px, py);
+            let (cx, cy) = (self.table.w[sa] * hx, self.table.w[sa] * hy);
             let (tx, ty) = (m[0] * cx + m[1] * cy, m[1] * cx + m[2] * cy);
             for rb in rows.clone() {
                 let ib = self.sensors[rb] as usize;
                 if ib < ia {
                     continue;
                 }
-                let (hx, hy) = offset_jacobian(px - self.table.x[ib], py - self.table.y[ib]);
-                let (dx, dy) = (self.table.w[ib] * hx, self.table.w[ib] * hy);
+                let sb = self.stations[rb] as usize;
+                let (hx, hy) = self.table.jacobian_at(sb, px, py);
+                let (dx, dy) = (self.table.w[sb] * hx, self.table.w[sb] * hy);
                 s[ia * ng + ib] -= tx * dx + ty * dy;
             }
             if let Some(rhs) = rhs.as_mut() {
@@ -173,8 +175,9 @@ impl Tracks<'_> {
             let mut rhs = b.g;
             for row in self.rows_of(unit) {
                 let i = self.sensors[row] as usize;
-                let (hx, hy) = offset_jacobian(px - self.table.x[i], py - self.table.y[i]);
-                let wd = self.table.w[i] * trial.dbeta[i];
+                let si = self.stations[row] as usize;
+                let (hx, hy) = self.table.jacobian_at(si, px, py);
+                let wd = self.table.w[si] * trial.dbeta[i];
                 rhs[0] -= wd * hx;
                 rhs[1] -= wd * hy;
             }

@@ -32,7 +32,7 @@
 // Matrix kernels read best with explicit indices (rows, columns, sensors).
 #![allow(clippy::needless_range_loop)]
 
-use crate::geometry::{Point, offset_jacobian};
+use crate::geometry::Point;
 use crate::measurement_model::AzimuthRow;
 use crate::nuisance::block::{Flags, Sums, Trial};
 use crate::nuisance::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
@@ -213,11 +213,12 @@ impl Tracks<'_> {
                 let (px, py) = (sk[0] + tau * sk[1], sk[2] + tau * sk[3]);
                 for row in self.rows_of(unit) {
                     let i = self.sensors[row] as usize;
-                    let w = self.table.w[i];
+                    let si = self.stations[row] as usize;
+                    let w = self.table.w[si];
                     let (r, hx, hy) = if pass.residuals {
-                        bearing::<F>(&self.table, i, self.trig[row], st.rot[i], px, py)
+                        bearing::<F>(&self.table, si, self.trig[row], st.rot[i], px, py)
                     } else {
-                        let (hx, hy) = offset_jacobian(px - self.table.x[i], py - self.table.y[i]);
+                        let (hx, hy) = self.table.jacobian_at(si, px, py);
                         (0.0, hx, hy)
                     };
                     let jac = [hx, tau * hx, hy, tau * hy];
@@ -450,8 +451,10 @@ impl Tracks<'_> {
                 let (px, py) = (sk[0] + tau * sk[1], sk[2] + tau * sk[3]);
                 for row in self.rows_of(unit) {
                     let i = self.sensors[row] as usize;
-                    let (r, _, _) = bearing::<F>(&self.table, i, self.trig[row], st.rot[i], px, py);
-                    let wr = self.table.w[i] * r;
+                    let si = self.stations[row] as usize;
+                    let (r, _, _) =
+                        bearing::<F>(&self.table, si, self.trig[row], st.rot[i], px, py);
+                    let wr = self.table.w[si] * r;
                     cost += wr * r;
                     gb[i] += wr;
                 }
@@ -493,8 +496,9 @@ impl Tracks<'_> {
                 let (px, py) = (sk[0] + tau * sk[1], sk[2] + tau * sk[3]);
                 for row in self.rows_of(unit) {
                     let i = self.sensors[row] as usize;
-                    let (hx, hy) = offset_jacobian(px - self.table.x[i], py - self.table.y[i]);
-                    let wd = self.table.w[i] * trial.dbeta[i];
+                    let si = self.stations[row] as usize;
+                    let (hx, hy) = self.table.jacobian_at(si, px, py);
+                    let wd = self.table.w[si] * trial.dbeta[i];
                     c[0] += wd * hx;
                     c[1] += wd * tau * hx;
                     c[2] += wd * hy;
@@ -617,9 +621,11 @@ impl Tracks<'_> {
     }
 }
 
-/// The squared range of sensor `i` from `(x, y)` (at least 1e-12).
-pub(crate) fn range2(tracks: &Tracks<'_>, i: usize, x: f64, y: f64) -> f64 {
-    ((x - tracks.table.x[i]).powi(2) + (y - tracks.table.y[i]).powi(2)).max(1e-12)
+/// The squared range of station `st` (a row of the table) from `(x, y)` (at least 1e-12),
+/// in the frame (for a geodetic field the frame's distance, which weights and merge windows
+/// need only roughly).
+pub(crate) fn range2(tracks: &Tracks<'_>, st: usize, x: f64, y: f64) -> f64 {
+    ((x - tracks.table.x[st]).powi(2) + (y - tracks.table.y[st]).powi(2)).max(1e-12)
 }
 
 /// Groups NCV target `j`'s units into states by the merge window of each state's first
@@ -639,8 +645,8 @@ pub(crate) fn merge_ncv_states(
             let i_max = tracks
                 .rows_of(unit)
                 .map(|row| {
-                    let i = tracks.sensors[row] as usize;
-                    tracks.table.w[i] / range2(tracks, i, p.x, p.y)
+                    let si = tracks.stations[row] as usize;
+                    tracks.table.w[si] / range2(tracks, si, p.x, p.y)
                 })
                 .fold(0.0, f64::max);
             merge_window(q, i_max)

@@ -18,7 +18,7 @@ use std::ops::Range;
 
 use crate::information::SensorTable;
 use crate::measurement_model::fma::mul_add;
-use crate::measurement_model::{AzimuthRow, MeasurementModel, PlanarAzimuth};
+use crate::measurement_model::{AzimuthRow, PlanarAzimuth};
 use crate::nuisance::block::{Flags, NuisanceBlocks, Sums, Trial};
 use crate::nuisance::mat4::{M4, V4, ZERO4, dot, inverse_spd, mul_vec};
 use crate::nuisance::ncv::NcvWork;
@@ -78,8 +78,12 @@ impl TargetTrack {
 }
 
 /// The track blocks of one estimate: sensors, the measurements' units and rows, times.
+///
+/// A row's bias, clock offset and weight are its sensor's; its position is its station's
+/// (math.md §19): `table` holds every station, indexed by [`Tracks::stations`], and the
+/// measurement model (planar or geodetic, math.md §13) is the table's.
 pub(crate) struct Tracks<'a> {
-    /// The sensors.
+    /// Every station (the sensors first, then the moving sensors' other positions).
     pub table: SensorTable,
     /// Number of sensors (biases).
     pub n: usize,
@@ -91,6 +95,8 @@ pub(crate) struct Tracks<'a> {
     pub offsets: &'a [usize],
     /// Sensor of every row.
     pub sensors: &'a [u32],
+    /// Station of every row (its row of `table`; the sensor when no sensor moves).
+    pub stations: &'a [u32],
     /// `(sin z, cos z)` of every row.
     pub trig: Vec<(f64, f64)>,
     /// Time of every unit, seconds.
@@ -140,26 +146,19 @@ pub(crate) struct TrackWork {
     pub ncv: NcvWork,
 }
 
-/// One row evaluated at a position by the planar azimuth model
-/// ([`MeasurementModel::evaluate`]): residual and bearing Jacobian `(hx, hy)`; `rot` is
-/// `(cos β, sin β)` of the sensor's bias.
+/// One row evaluated at a position by the table's measurement model
+/// ([`SensorTable::evaluate`]) at its station `station`: residual and bearing Jacobian
+/// `(hx, hy)`; `rot` is `(cos β, sin β)` of the sensor's bias.
 #[inline(always)]
 pub(crate) fn bearing<const F: bool>(
     table: &SensorTable,
-    i: usize,
+    station: usize,
     trig: (f64, f64),
     rot: (f64, f64),
     px: f64,
     py: f64,
 ) -> (f64, f64, f64) {
-    let row = AzimuthRow {
-        x: table.x[i],
-        y: table.y[i],
-        w: table.w[i],
-        cb: rot.0,
-        sb: rot.1,
-    };
-    let e = PlanarAzimuth::evaluate::<F>(&row, trig, px, py);
+    let e = table.evaluate::<F>(station, trig, rot, px, py);
     (e.r, e.hx, e.hy)
 }
 
@@ -306,6 +305,7 @@ impl<'a> Tracks<'a> {
             let t = self.times[k];
             for row in self.rows_of(k) {
                 let i = self.sensors[row] as usize;
+                let si = self.stations[row] as usize;
                 let (del, o) = self.delta_of(st, i);
                 let (px, py, vx, vy, tau) = if known {
                     let kn = self.known[k];
@@ -320,8 +320,8 @@ impl<'a> Tracks<'a> {
                         tau,
                     )
                 };
-                let (r, hx, hy) = bearing::<F>(&self.table, i, self.trig[row], st.rot[i], px, py);
-                let w = self.table.w[i];
+                let (r, hx, hy) = bearing::<F>(&self.table, si, self.trig[row], st.rot[i], px, py);
+                let w = self.table.w[si];
                 let wr = w * r;
                 cost = mul_add::<F>(wr, r, cost);
                 sums.gb[i] += wr;
@@ -488,6 +488,8 @@ fn det4(a: &M4) -> Option<f64> {
 }
 
 impl NuisanceBlocks for Tracks<'_> {
+    // The solver's rows carry the biases' (cos β, sin β) only: a track block reads the
+    // geometry, planar or geodetic, from its station table (`SensorTable::evaluate`).
     type Model = PlanarAzimuth;
     type State = TrackState;
     type Work = TrackWork;

@@ -5,11 +5,10 @@
 //! `--registered`) read these instead of re-fitting a position per unit.
 
 use crate::angle::wrap_pi;
-use crate::geometry::{Point, azimuth};
+use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::ml::motion::result::ncv_state_of;
 use crate::nuisance::track::{NO_OFFSET, TrackKind, TrackState, Tracks};
-use crate::sensor::Sensor;
 
 /// Per measurement row of `m` (in the order of the measurements): its residual at the
 /// states `states` and the global unknowns `global` (biases, then offsets), radians;
@@ -18,7 +17,6 @@ pub(crate) fn row_residuals(
     tracks: &Tracks<'_>,
     states: &[TrackState],
     global: &[f64],
-    sensors: &[Sensor],
     m: &Measurements,
 ) -> Vec<f64> {
     let n = tracks.n;
@@ -51,7 +49,8 @@ pub(crate) fn row_residuals(
                     }
                     TrackKind::KnownStd => Point::new(st.s[k][0], st.s[k][2]),
                 };
-                out[row] = wrap_pi(z[row] - global[i] - azimuth(&sensors[i].position, &p));
+                let si = tracks.stations[row] as usize;
+                out[row] = wrap_pi(z[row] - global[i] - tracks.table.azimuth(si, p.x, p.y));
             }
         }
     }

@@ -87,13 +87,8 @@ pub(crate) fn estimate_of(
     } else {
         Vec::new()
     };
-    let residual_rad = crate::ml::motion::residuals::row_residuals(
-        tracks,
-        &sol.states,
-        sol.beta.as_slice(),
-        sensors,
-        m,
-    );
+    let residual_rad =
+        crate::ml::motion::residuals::row_residuals(tracks, &sol.states, sol.beta.as_slice(), m);
     let bias: Vec<f64> = sol.beta[..n].to_vec();
     let mut warnings = Vec::new();
     if dropped > 0 {

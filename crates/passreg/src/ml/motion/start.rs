@@ -11,7 +11,6 @@
 
 use crate::Point;
 use crate::angle::wrap_pi;
-use crate::geometry::azimuth;
 use crate::measurement_model::AzimuthRow;
 use crate::measurements::Measurements;
 use crate::ml::MlConfig;
@@ -55,8 +54,9 @@ pub(crate) fn start_biases(
             let p = tracks.known[unit];
             for row in tracks.rows_of(unit) {
                 let i = tracks.sensors[row] as usize;
+                let si = tracks.stations[row] as usize;
                 let z = m.azimuths_rad()[row];
-                let d = wrap_pi(z - azimuth(&sensors[i].position, &Point::new(p[0], p[1])));
+                let d = wrap_pi(z - tracks.table.azimuth(si, p[0], p[1]));
                 sums[i].0 += d.sin();
                 sums[i].1 += d.cos();
                 sums[i].2 += 1;
@@ -114,15 +114,25 @@ pub(crate) fn start_from_positions(
     )
 }
 
-/// The pseudo-linear equation of a row at the biases `beta`: sensor, `a = (cos θ, −sin θ)`
-/// and `b = a · s_i` (`θ = z − β`).
+/// The pseudo-linear equation of a row at the biases `beta`: its station, `a = (u_y, −u_x)`
+/// and `b = a · s` for the line of position through the station `s` along the frame
+/// direction `u` of `θ = z − β` (`u = (sin θ, cos θ)` on a plane, so `a = (cos θ, −sin θ)`;
+/// in a geodetic field the direction at the station, math.md §13, the line straight in
+/// the frame: a start only).
 fn equation(tracks: &Tracks<'_>, beta: &[f64], row: usize) -> (usize, f64, f64, f64) {
     let i = tracks.sensors[row] as usize;
+    let si = tracks.stations[row] as usize;
     let (sz, cz) = tracks.trig[row];
     let (sb, cb) = beta[i].sin_cos();
     let (st, ct) = (sz * cb - cz * sb, cz * cb + sz * sb);
-    let (ax, ay) = (ct, -st);
-    (i, ax, ay, ax * tracks.table.x[i] + ay * tracks.table.y[i])
+    let u = tracks.table.direction(si, st, ct);
+    let (ax, ay) = (u.y, -u.x);
+    (
+        si,
+        ax,
+        ay,
+        ax * tracks.table.x[si] + ay * tracks.table.y[si],
+    )
 }
 
 /// The reweighted pseudo-linear constant-velocity fit of the units `units` around `t0`.

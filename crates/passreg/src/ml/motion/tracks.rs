@@ -123,11 +123,9 @@ pub(crate) fn smoothed(
                     let mut c: Vec<V4> = vec![[0.0; 4]; ng];
                     for row in tracks.rows_of(unit) {
                         let i = tracks.sensors[row] as usize;
-                        let (hx, hy) = crate::geometry::offset_jacobian(
-                            px - tracks.table.x[i],
-                            py - tracks.table.y[i],
-                        );
-                        let w = tracks.table.w[i];
+                        let si = tracks.stations[row] as usize;
+                        let (hx, hy) = tracks.table.jacobian_at(si, px, py);
+                        let w = tracks.table.w[si];
                         u[0] += w * hx * hx;
                         u[1] += w * hx * hy;
                         u[2] += w * hy * hy;

@@ -29,6 +29,7 @@ mod kernels;
 mod models;
 mod motion;
 mod motion_end_to_end;
+mod motion_geodetic;
 mod motion_reference;
 mod moving;
 mod priors;

@@ -41,6 +41,7 @@ fn cv_on_scans_matches_dense() {
         offset_of: vec![None; 3],
         scan_period: 1.0,
         groups: None,
+        model: None,
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a, &b]));
     assert_matches_dense(&e, &dense, 3);
@@ -79,6 +80,7 @@ fn cv_on_asynchronous_data_matches_dense() {
         offset_of: vec![None; 3],
         scan_period: 1.0,
         groups: None,
+        model: None,
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a, &b]));
     assert_matches_dense(&e, &dense, 3);
@@ -117,6 +119,7 @@ fn cv_with_clock_offsets_matches_dense() {
         offset_of: vec![None, Some(0), Some(1)],
         scan_period: 1.0,
         groups: None,
+        model: None,
     };
     let dense = d.solve(truth_start(&d, &offsets, &[&a, &b, &c]));
     assert_matches_dense(&e, &dense, 3);
@@ -151,6 +154,7 @@ fn ncv_on_scans_matches_dense() {
         offset_of: vec![None; 3],
         scan_period: 1.0,
         groups: None,
+        model: None,
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a]));
     assert_matches_dense(&e, &dense, 3);
@@ -191,6 +195,7 @@ fn ncv_on_asynchronous_data_matches_dense() {
         offset_of: vec![None; 3],
         scan_period: 1.0,
         groups: Some(groups),
+        model: None,
     };
     let dense = d.solve(truth_start(&d, &[0.0; 3], &[&a, &b]));
     assert_matches_dense(&e, &dense, 3);
@@ -360,6 +365,7 @@ fn random_cases(count: usize, horizon: f64) -> (usize, usize) {
                 .collect(),
             scan_period: 1.0,
             groups: (motion == Motion::Ncv).then_some(groups),
+            model: None,
         };
         let path_refs: Vec<&Path> = paths.iter().collect();
         let dense = d.solve(truth_start(&d, &offsets, &path_refs));

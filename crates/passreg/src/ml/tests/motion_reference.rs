@@ -66,6 +66,9 @@ pub(super) struct Dense<'a> {
     /// NCV: per target, the first unit of each state (the estimator's merged times); `None`
     /// for a state per unit.
     pub groups: Option<Vec<Vec<usize>>>,
+    /// The azimuth `h(station, p)` of a target at the frame point `p` from a station (its
+    /// Jacobian by central differences); `None`: the planar azimuth from the sensor.
+    pub model: Option<&'a dyn Fn(usize, Point) -> f64>,
 }
 
 impl Dense<'_> {
@@ -115,7 +118,9 @@ impl Dense<'_> {
                 let k = state_of(u);
                 let tk = self.time(firsts[k]);
                 let unit = self.m.unit(u);
-                for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
+                for ((&i, &z), &station) in
+                    unit.sensors.iter().zip(unit.azimuth_rad).zip(unit.stations)
+                {
                     let i = i as usize;
                     let s = &self.sensors[i];
                     let sw = 1.0 / s.sigma_rad;
@@ -145,8 +150,22 @@ impl Dense<'_> {
                             )
                         }
                     };
-                    let h = crate::geometry::bearing_jacobian(&s.position, &p);
-                    res.push(sw * wrap_pi(z - theta[i] - azimuth(&s.position, &p)));
+                    let (h, az) = match self.model {
+                        None => (
+                            crate::geometry::bearing_jacobian(&s.position, &p),
+                            azimuth(&s.position, &p),
+                        ),
+                        Some(model) => {
+                            let f = |dx: f64, dy: f64| {
+                                model(station as usize, Point::new(p.x + dx, p.y + dy))
+                            };
+                            let d = 1e-4;
+                            let hx = wrap_pi(f(d, 0.0) - f(-d, 0.0)) / (2.0 * d);
+                            let hy = wrap_pi(f(0.0, d) - f(0.0, -d)) / (2.0 * d);
+                            (nalgebra::RowVector2::new(hx, hy), f(0.0, 0.0))
+                        }
+                    };
+                    res.push(sw * wrap_pi(z - theta[i] - az));
                     let mut row = vec![(i, -sw), (idx[0], -sw * h[0]), (idx[2], -sw * h[1])];
                     row.push((idx[1], -sw * h[0] * tau));
                     row.push((idx[3], -sw * h[1] * tau));

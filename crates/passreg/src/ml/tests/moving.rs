@@ -225,22 +225,6 @@ fn mlrs_triangulate_from_the_stations() {
     }
 }
 
-/// A motion model or known tracks on moving sensors are refused, not read at the file
-/// positions.
-#[test]
-fn motion_models_refuse_moving_sensors() {
-    let (s, m) = moving_paper(1.0, 1);
-    let cfg = MlConfig {
-        motion: crate::motion::MotionConfig {
-            motion: crate::motion::Motion::Cv,
-            ..Default::default()
-        },
-        ..MlConfig::default()
-    };
-    let err = MlEstimator::with_config(cfg).estimate(&s, &m).unwrap_err();
-    assert!(err.to_string().contains("moving sensors"), "{err}");
-}
-
 /// The built-in `coastal_ship`: a geodetic field, the ship's stations on its track with
 /// its heading, a beacon's bearings; exact ML (the beacon's units left out here) is within
 /// its noise of the truth, and reading the ship at its sensor-file position is not.

@@ -173,6 +173,7 @@ fn motion_models_on_a_geodetic_field() {
     let dir = tempfile::tempdir().unwrap();
     let [geo, _, m] = placed_paper(dir.path(), (62.0, 10.0), 3);
     let traj = dir.path().join("trajectory.csv");
+    let tracks = dir.path().join("tracks.csv");
     let cv = json_of(
         &estimate(
             &geo,
@@ -186,6 +187,8 @@ fn motion_models_on_a_geodetic_field() {
                 "1",
                 "--scan-period",
                 "1",
+                "--tracks",
+                tracks.to_str().unwrap(),
             ],
         )
         .success(),
@@ -224,6 +227,32 @@ fn motion_models_on_a_geodetic_field() {
         assert!((b - f).abs() < 3.0 * s, "{i}: {b} against {f}");
         assert!((s / c - 1.0).abs() < 0.05, "{i}: {s} against {c}");
     }
+    // The smoothed track in lat/lon too: within 4 of its standard deviations of the truth.
+    let truth: Vec<(f64, f64)> = std::fs::read_to_string(&traj)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+            (v[1], v[2])
+        })
+        .collect();
+    let text = std::fs::read_to_string(&tracks).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy,lat,lon"
+    );
+    let g = Geodesic::wgs84();
+    let mut rows = 0;
+    for (k, line) in lines.enumerate() {
+        let v: Vec<f64> = line.split(',').skip(1).map(|c| c.parse().unwrap()).collect();
+        let (lat, lon, std) = (v[9], v[10], v[5].hypot(v[6]));
+        let (d, _, _, _): (f64, f64, f64, f64) = g.inverse(lat, lon, truth[k].0, truth[k].1);
+        assert!(d < 4e3 * std, "scan {}: {d} m from the truth, std {std} km", k + 1);
+        rows += 1;
+    }
+    assert_eq!(rows, 100);
 }
 
 /// The bound of a geodetic field (`crlb` on a lat/lon trajectory) is the information of

@@ -299,14 +299,15 @@ impl PyEstimate {
     }
 
     /// The smoothed tracks, as columns: the command line's `--tracks` table (`target`,
-    /// `time` as text, `x`, `y`, `vx`, `vy`, `std_x`, `std_y`, `std_vx`, `std_vy`; for
-    /// scans `time` is `scan · scan_period` seconds). Without a motion model or known
+    /// `time` as text, `x`, `y`, `vx`, `vy`, `std_x`, `std_y`, `std_vx`, `std_vy`, and
+    /// `lat`, `lon` in a geodetic field; for scans `time` is `scan · scan_period` seconds). Without a motion model or known
     /// tracks an `InputError`, as `--tracks` is at the command line.
     fn track_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         if !self.tracked() {
             return Err(refused(RequestError::TracksNeedMotion));
         }
         let rows = track_rows(
+            &self.sensors,
             self.outcome.measurements(&self.measurements),
             &self.outcome.covered.estimate,
         );
@@ -331,6 +332,12 @@ impl PyEstimate {
         ];
         for (name, f) in columns {
             d.set_item(name, array(py, rows.iter().map(f)))?;
+        }
+        if rows.iter().any(|r| r.lat.is_some()) {
+            let lat = rows.iter().map(|r| r.lat.unwrap_or(f64::NAN));
+            d.set_item("lat", array(py, lat))?;
+            let lon = rows.iter().map(|r| r.lon.unwrap_or(f64::NAN));
+            d.set_item("lon", array(py, lon))?;
         }
         Ok(d)
     }

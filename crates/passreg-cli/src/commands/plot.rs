@@ -623,7 +623,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
             (out.covered.estimate, analysis)
         }
     };
-    let tracks = track_rows(&measurements, &estimate);
+    let tracks = track_rows(&sensors, &measurements, &estimate);
     let extras = SceneExtras {
         from_report: args.estimate.is_some(),
         tracks: &tracks,

@@ -284,12 +284,25 @@ pub struct TrackRow {
     pub std_vx: f64,
     /// See `std_x`.
     pub std_vy: f64,
+    /// The position's latitude (degrees, WGS-84) in a geodetic field (math.md §13; `x`,
+    /// `y`, `vx`, `vy` are then km and km/s east and north in the field's local frame).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// The position's longitude, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
 }
 
 /// The smoothed tracks of an estimate made with a motion model and
 /// [`crate::motion::MotionConfig::tracks`], in the order of the measurements' units; empty
-/// for any other estimate.
-pub fn track_rows(measurements: &Measurements, estimate: &Estimate) -> Vec<TrackRow> {
+/// for any other estimate. In a geodetic field of `sensors` each point also has its
+/// latitude and longitude.
+pub fn track_rows(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    estimate: &Estimate,
+) -> Vec<TrackRow> {
+    let frame = sensors.iter().find_map(|s| s.geodetic.map(|g| g.frame));
     let motion = match &estimate.details {
         crate::estimator::MethodDetails::Ml(d) => d.motion.as_deref(),
         crate::estimator::MethodDetails::Mlr(_) => None,
@@ -300,28 +313,37 @@ pub fn track_rows(measurements: &Measurements, estimate: &Estimate) -> Vec<Track
     let keys = measurements.unit_keys();
     md.tracks
         .iter()
-        .map(|p| TrackRow {
-            target: measurements.target_label(keys[p.unit]).to_owned(),
-            time: match measurements.unit_at(p.unit) {
-                UnitAt::Time(t) => t,
-                UnitAt::Scan(_) => p.time_s.to_string(),
-            },
-            x: p.state[0],
-            y: p.state[2],
-            vx: p.state[1],
-            vy: p.state[3],
-            std_x: p.std[0],
-            std_y: p.std[2],
-            std_vx: p.std[1],
-            std_vy: p.std[3],
+        .map(|p| {
+            let place =
+                frame.map(|f| f.to_geodetic(&crate::geometry::Point::new(p.state[0], p.state[2])));
+            TrackRow {
+                target: measurements.target_label(keys[p.unit]).to_owned(),
+                time: match measurements.unit_at(p.unit) {
+                    UnitAt::Time(t) => t,
+                    UnitAt::Scan(_) => p.time_s.to_string(),
+                },
+                x: p.state[0],
+                y: p.state[2],
+                vx: p.state[1],
+                vy: p.state[3],
+                std_x: p.std[0],
+                std_y: p.std[2],
+                std_vx: p.std[1],
+                std_vy: p.std[3],
+                lat: place.map(|l| l.0),
+                lon: place.map(|l| l.1),
+            }
         })
         .collect()
 }
 
-/// Writes `--tracks`: `target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy`.
+/// Writes `--tracks`: `target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy`, and `lat,lon` at
+/// the end in a geodetic field.
 pub fn write_tracks(w: impl Write, rows: &[TrackRow]) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::with_capacity(1 << 16, w);
-    w.write_all(b"target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy\n")?;
+    let geodetic = rows.iter().any(|r| r.lat.is_some());
+    w.write_all(b"target,time,x,y,vx,vy,std_x,std_y,std_vx,std_vy")?;
+    w.write_all(if geodetic { b",lat,lon\n" } else { b"\n" })?;
     let mut buf = String::new();
     for r in rows {
         buf.clear();
@@ -331,6 +353,12 @@ pub fn write_tracks(w: impl Write, rows: &[TrackRow]) -> std::io::Result<()> {
         for v in [r.x, r.y, r.vx, r.vy, r.std_x, r.std_y, r.std_vx, r.std_vy] {
             buf.push(',');
             push_number(&mut buf, Some(v));
+        }
+        if geodetic {
+            for v in [r.lat, r.lon] {
+                buf.push(',');
+                push_number(&mut buf, v);
+            }
         }
         buf.push('\n');
         w.write_all(buf.as_bytes())?;

@@ -232,7 +232,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
         write_table(p, |b| write_positions(b, &rows), ui)?;
     }
     if let Some(p) = &args.tracks {
-        let rows = track_rows(out.measurements(&measurements), est);
+        let rows = track_rows(&sensors, out.measurements(&measurements), est);
         write_table(p, |b| write_tracks(b, &rows), ui)?;
     }
     let body = match args.report.format {

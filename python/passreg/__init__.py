@@ -125,7 +125,9 @@ def estimate(
       seconds of a unit's first row form that unit (a ``time`` column; default: equal
       times only);
     - ``known_tracks``: targets with known positions, a table (path, DataFrame or
-      mapping) ``target, scan|time, x, y[, std_x, std_y]``; ``method="ml"`` only;
+      mapping) ``target, scan|time, x, y[, std_x, std_y]`` or, with sensors given by
+      latitude and longitude, ``target, scan|time, lat, lon[, alt_m, std_m]`` (``std_m``
+      in metres, the same on both axes); ``method="ml"`` only;
     - ``beacons``: fixed transmitters at known places, a table ``id, x, y[, std]`` or
       ``id, lat, lon[, alt_m, std_m]`` (the sensors' kind); the measurements' rows whose
       ``target`` is a beacon's id calibrate the sensors that took them, even a single one

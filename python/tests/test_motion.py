@@ -332,6 +332,36 @@ def test_bad_known_tracks_name_the_row_or_the_file(cli, calibration, tmp_path):
         "--known-tracks", c["dir"] / "known.csv"), "known_tracks")
 
 
+def test_lat_lon_known_tracks_are_read_in_the_sensors_kind(cli, tmp_path):
+    """Issue 18: with sensors given by lat, lon, known tracks are ``lat``, ``lon`` (optional
+    ``std_m``, metres), read by the library's reader, as the CLI reads its files."""
+    sim = passreg.simulate("paper_62n", seed=1)
+    sensors, measurements = sim.sensors, sim.measurements
+    known = sim.trajectory[["scan", "lat", "lon"]]
+    cases = [
+        (known.assign(lat="abc"), 'known_tracks row 1: lat "abc" is not a number'),
+        (known.assign(std_m=[5.0, 0.0] + [5.0] * (len(known) - 2)), "known_tracks row 2: std_m 0 must be > 0"),
+        (known.assign(std_x=1.0, std_y=1.0), "known_tracks: std_x is not the standard deviation of lat, lon"),
+        (passreg.simulate("paper", seed=1).trajectory,
+         "known_tracks: x is a planar position but the sensors are given by lat, lon"),
+    ]
+    for bad, message in cases:
+        for table in [bad, {k: bad[k].tolist() for k in bad}]:
+            with pytest.raises(passreg.InputError) as e:
+                passreg.estimate(sensors, measurements, known_tracks=table)
+            assert str(e.value).startswith(message), str(e.value)
+    # A file: the CLI's message, file and line.
+    sensors.to_csv(tmp_path / "sensors.csv", index=False)
+    measurements.to_csv(tmp_path / "measurements.csv", index=False)
+    cases[1][0].to_csv(tmp_path / "bad.csv", index=False)
+    message = cli.error("estimate", "--sensors", tmp_path / "sensors.csv", "--measurements",
+                        tmp_path / "measurements.csv", "--known-tracks", tmp_path / "bad.csv")
+    assert message.startswith(f"{tmp_path / 'bad.csv'}:3: std_m 0 must be > 0"), message
+    with pytest.raises(passreg.InputError) as e:
+        passreg.estimate(sensors, measurements, known_tracks=tmp_path / "bad.csv")
+    assert str(e.value) == message
+
+
 # ---- crlb, montecarlo, sweep, simulate ----------------------------------------------------
 
 

@@ -9,7 +9,9 @@ use std::path::{Path, PathBuf};
 
 use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
 use passreg::geodesy::{Frame, GeoPoint};
-use util::{PAPER_SENSORS, azimuth_deg, biases, estimate, json_of, paper_point, stderr_of, write};
+use util::{
+    PAPER_SENSORS, azimuth_deg, biases, estimate, json_of, paper_point, passreg, stderr_of, write,
+};
 
 /// The paper's km point `p` placed about the centre (`centre_km` of the paper's frame at
 /// `centre`) by the azimuthal equidistant map: the geodesic from the centre with the
@@ -165,6 +167,59 @@ fn lat_lon_columns_are_read_and_mixed_kinds_refused() {
     let far = write(dir.path(), "far.csv", "id,lat,lon,sigma_deg\nA,95,10,1\n");
     let e = stderr_of(&estimate(&far, &m, &[]).code(2));
     assert!(e.contains("far.csv:2") && e.contains("lat"), "{e}");
+}
+
+/// Known tracks are read in the sensors' kind (issue 18): a planar known-track file with
+/// lat/lon sensors, a lat/lon one with planar sensors, the other kind's standard deviation
+/// and a `std_m` that is not > 0 are errors naming the file, the line and the column, in
+/// `estimate` and `plot` alike (read before the motion kernels are reached).
+#[test]
+fn known_tracks_are_read_in_the_sensors_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let [geo, flat, m] = placed_paper(dir.path(), (45.0, 10.0), 2007);
+    let known = |name: &str, text: &str| write(dir.path(), name, text);
+    let cases = [
+        (
+            &geo,
+            known("planar.csv", "scan,x,y\n1,0,0\n"),
+            "planar.csv:1: x is a planar position but the sensors are given by lat, lon: give \
+             the known tracks as lat, lon too",
+        ),
+        (
+            &flat,
+            known("geodetic.csv", "scan,lat,lon\n1,45,10\n"),
+            "geodetic.csv:1: lat is a geodetic position but the sensors are given by x, y",
+        ),
+        (
+            &geo,
+            known("std_x.csv", "scan,lat,lon,std_x,std_y\n1,45,10,1,1\n"),
+            "std_x.csv:1: std_x is not the standard deviation of lat, lon positions: give std_m",
+        ),
+        (
+            &geo,
+            known("std_m.csv", "scan,lat,lon,std_m\n1,45,10,5\n2,45.1,10,0\n"),
+            "std_m.csv:3: std_m 0 must be > 0",
+        ),
+    ];
+    for (sensors, file, want) in &cases {
+        let f = file.to_str().unwrap();
+        let e = stderr_of(&estimate(sensors, &m, &["--known-tracks", f]).code(2));
+        assert!(e.contains(want), "{e}");
+    }
+    let (sensors, file, want) = &cases[0];
+    let a = passreg()
+        .arg("plot")
+        .arg("--sensors")
+        .arg(sensors)
+        .arg("--measurements")
+        .arg(&m)
+        .arg("--known-tracks")
+        .arg(file)
+        .arg("--output-dir")
+        .arg(dir.path().join("figures"))
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains(want), "{}", stderr_of(&a));
 }
 
 /// The bound of a geodetic field (`crlb` on a lat/lon trajectory) is the information of

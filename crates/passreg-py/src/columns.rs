@@ -474,16 +474,17 @@ fn cell_text(col: &Column<'_>, i: usize, nan_empty: bool) -> String {
 }
 
 /// The known tracks of a table given as columns (`target`, `scan` or `time`, `x`, `y`,
-/// optional `std_x`, `std_y`).
+/// optional `std_x`, `std_y`; or `lat`, `lon`[, `alt_m`], optional `std_m`) for the field
+/// of `sensors`.
 ///
-/// The library reads known tracks from CSV only ([`passreg::io::parse_known_tracks`]; its
+/// The library reads known tracks from CSV only ([`passreg::io::parse_known_tracks_in`]; its
 /// reader of any source is private to `passreg::io`), so the columns are written as the
 /// CSV text the columnar reader would see (text cells quoted, nothing trimmed; numbers as
 /// [`cell_text`]) and read by it; its messages are then located by row as for other
 /// tables: `known_tracks row 3: x "abc" is not a number` for line 4 of that text (the
 /// header is line 1). A library function reading known tracks from [`Columns`] would make
 /// this detour unnecessary.
-pub fn known_tracks(c: &Bound<'_, PyDict>) -> PyResult<KnownTracks> {
+pub fn known_tracks(c: &Bound<'_, PyDict>, sensors: &[Sensor]) -> PyResult<KnownTracks> {
     const NAME: &str = "known_tracks";
     with_columns(NAME, c, |cols| {
         let columns = cols.columns();
@@ -527,7 +528,8 @@ pub fn known_tracks(c: &Bound<'_, PyDict>) -> PyResult<KnownTracks> {
             }
             csv.push('\n');
         }
-        passreg::io::parse_known_tracks(csv.as_bytes(), NAME).map_err(|e| located_by_row(e, NAME))
+        passreg::io::parse_known_tracks_in(csv.as_bytes(), NAME, sensors)
+            .map_err(|e| located_by_row(e, NAME))
     })
 }
 

@@ -58,7 +58,7 @@ pub fn estimate(
         platforms.as_ref(),
     )?;
     let known = match &known {
-        Some(k) => Some(tables::known_tracks(k)?),
+        Some(k) => Some(tables::known_tracks(k, &sensors)?),
         None => None,
     };
     let resolved = plan

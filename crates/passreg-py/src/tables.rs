@@ -184,19 +184,12 @@ pub fn trajectory_in(
 }
 
 /// The known tracks of a table (`--known-tracks`: `target`, `scan` or `time`, `x`, `y`,
-/// optional `std_x`, `std_y`), read by the library's reader.
-pub fn known_tracks(table: &Table<'_>) -> PyResult<KnownTracks> {
+/// optional `std_x`, `std_y`; or `lat`, `lon`[, `alt_m`], optional `std_m`, the kind of
+/// the sensors) for the field of `sensors`, read by the library's reader.
+pub fn known_tracks(table: &Table<'_>, sensors: &[Sensor]) -> PyResult<KnownTracks> {
     match table {
-        Table::Path(p) => {
-            let bytes = std::fs::read(p).map_err(|source| {
-                to_py(passreg::Error::Io {
-                    path: p.clone(),
-                    source,
-                })
-            })?;
-            passreg::io::parse_known_tracks(&bytes, &p.display().to_string()).map_err(to_py)
-        }
-        Table::Columns(c) => crate::columns::known_tracks(c),
+        Table::Path(p) => passreg::io::read_known_tracks_in(p, sensors).map_err(to_py),
+        Table::Columns(c) => crate::columns::known_tracks(c, sensors),
     }
 }
 

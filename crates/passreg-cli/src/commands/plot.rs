@@ -556,7 +556,7 @@ pub fn run(args: PlotArgs, ui: &Ui, matches: &clap::ArgMatches) -> anyhow::Resul
         &plan.read_options,
         ui,
     )?;
-    let known = super::estimate::read_known_tracks(args.known_tracks.as_deref())?;
+    let known = super::estimate::read_known_tracks(args.known_tracks.as_deref(), &sensors)?;
     let beacons = super::estimate::read_beacons(args.beacons.as_deref(), &sensors)?;
     if args.estimate.is_some() {
         // The options of the estimate made here do not apply to a given one.

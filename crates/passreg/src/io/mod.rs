@@ -48,7 +48,7 @@ use std::path::Path;
 pub use beacons::parse_beacons;
 pub use columns::{Column, Columns};
 pub use convert::ReadNotes;
-pub use known::parse_known_tracks;
+pub use known::{parse_known_tracks, parse_known_tracks_in};
 pub use platforms::{Platforms, parse_platforms};
 pub use read::{
     ReadOptions, SensorField, parse_measurements, parse_sensors, parse_trajectory,
@@ -257,6 +257,12 @@ pub fn sensor_table_columns(table: &Columns<'_>) -> UnusedColumns {
 /// Reads and checks a beacon file for the field of `sensors`; see [`parse_beacons`].
 pub fn read_beacons(path: &Path, sensors: &[Sensor]) -> Result<Vec<crate::beacon::Beacon>> {
     parse_beacons(&read_file(path)?, &path.display().to_string(), sensors)
+}
+
+/// Reads and checks a known-track file for the field of `sensors` (`lat`, `lon` with
+/// geodetic sensors, placed in their frame); see [`parse_known_tracks_in`].
+pub fn read_known_tracks_in(path: &Path, sensors: &[Sensor]) -> Result<crate::motion::KnownTracks> {
+    parse_known_tracks_in(&read_file(path)?, &path.display().to_string(), sensors)
 }
 
 /// Reads and checks a trajectory file; see [`parse_trajectory`].

@@ -43,14 +43,17 @@ pub fn read_beacons(
     }
 }
 
-/// The known tracks of `--known-tracks FILE` (`-` reads standard input), when given.
+/// The known tracks of `--known-tracks FILE` (`-` reads standard input) for the field of
+/// `sensors` (`lat`, `lon` with geodetic sensors), when given.
 pub fn read_known_tracks(
     path: Option<&std::path::Path>,
+    sensors: &[passreg::sensor::Sensor],
 ) -> anyhow::Result<Option<passreg::motion::KnownTracks>> {
     match path {
-        Some(p) => Ok(Some(passreg::io::parse_known_tracks(
+        Some(p) => Ok(Some(passreg::io::parse_known_tracks_in(
             &read_input(p)?,
             &input_name(p),
+            sensors,
         )?)),
         None => Ok(None),
     }
@@ -163,7 +166,7 @@ pub fn run(args: EstimateArgs, ui: &Ui, matches: &ArgMatches) -> anyhow::Result<
         &plan.read_options,
         ui,
     )?;
-    let known = read_known_tracks(args.known_tracks.as_deref())?;
+    let known = read_known_tracks(args.known_tracks.as_deref(), &sensors)?;
     // Check the settings before the work (bad flags are errors that name the flag).
     let resolved = plan
         .resolve(&sensors, &measurements, known)

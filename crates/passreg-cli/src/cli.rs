@@ -372,8 +372,8 @@ pub struct EstimateArgs {
     /// form that unit (a `time` column) [default: equal times only]
     #[arg(long, value_name = "S")]
     pub time_tolerance: Option<f64>,
-    /// Targets with known positions: CSV target, scan or time, x, y[, std_x, std_y]
-    /// (`-` reads standard input)
+    /// Targets with known positions: CSV target, scan or time, x, y[, std_x, std_y] or
+    /// lat, lon[, alt_m, std_m] (the sensors' kind; `-` reads standard input)
     #[arg(long, value_name = "FILE.csv")]
     pub known_tracks: Option<PathBuf>,
     /// Fixed transmitters at known places: CSV id, x, y[, std] or id, lat, lon[, alt_m,

@@ -248,10 +248,18 @@ fn motion_models_on_a_geodetic_field() {
     let g = Geodesic::wgs84();
     let mut rows = 0;
     for (k, line) in lines.enumerate() {
-        let v: Vec<f64> = line.split(',').skip(1).map(|c| c.parse().unwrap()).collect();
+        let v: Vec<f64> = line
+            .split(',')
+            .skip(1)
+            .map(|c| c.parse().unwrap())
+            .collect();
         let (lat, lon, std) = (v[9], v[10], v[5].hypot(v[6]));
         let (d, _, _, _): (f64, f64, f64, f64) = g.inverse(lat, lon, truth[k].0, truth[k].1);
-        assert!(d < 4e3 * std, "scan {}: {d} m from the truth, std {std} km", k + 1);
+        assert!(
+            d < 4e3 * std,
+            "scan {}: {d} m from the truth, std {std} km",
+            k + 1
+        );
         rows += 1;
     }
     assert_eq!(rows, 100);

@@ -147,6 +147,14 @@ warning_codes! {
         meaning: "A beacon of `--beacons` has no bearings in the measurements (no row names it as its `target`).",
         action: "Check the beacon's id against the measurements' `target` column."
     }
+    ClockOffset = "clock_offset" {
+        meaning: "With a motion model on timestamped data: the score test of a sensor's clock offset against the reference clock is significant (p below 10⁻³): its bearings fit the tracks better a few seconds earlier or later. The message gives the sensor, the size and the flag.",
+        action: "Estimate the offsets (`--motion cv --estimate-time-offsets`, or with known tracks), or correct the sensor's time stamps."
+    }
+    SigmaScale = "sigma_scale" {
+        meaning: "With a motion model: the score test of a scale of one sensor's `sigma_deg` is significant (p below 10⁻³): its residuals are larger (or smaller) than its σ explains, by the factor the message gives.",
+        action: "Check that sensor's `sigma_deg`, its outliers and its time stamps; correct `sigma_deg` by the factor given when the sensor is noisier than stated."
+    }
     BiasesNotDetermined = "biases_not_determined" {
         meaning: "For `map`: the trajectory alone does not determine the sensors' biases (its bias information is singular), so the placement layer has no reference to improve on.",
         action: "Read the placement layer as where one more sensor makes the biases determined; or give a trajectory that crosses between the sensors."

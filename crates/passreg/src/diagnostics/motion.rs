@@ -313,6 +313,7 @@ fn warnings(
         ));
     }
     warnings.extend(super::large_std_warning(sensors, estimate, &vec![true; n]));
+    warnings.extend(score_warnings(sensors, md));
     if let Some(first) = near_sensor.first() {
         warnings.push(Warning::new(
             WarningCode::NearSensor,
@@ -333,4 +334,49 @@ fn warnings(
         ));
     }
     warnings
+}
+
+/// The p-value below which a score test (math.md §11, "Score tests") is a warning.
+pub(crate) const SCORE_P_WARNING: f64 = 1e-3;
+
+/// The warnings of the significant score tests of `md`: a clock offset (with its size and
+/// the flag that estimates it), a σ scale (with its factor).
+fn score_warnings(sensors: &[Sensor], md: &MotionDetails) -> Vec<Warning> {
+    let reference = sensors[md.time_reference].id.as_str();
+    let mut out = Vec::new();
+    for (s, t) in sensors.iter().zip(&md.clock_offset_tests) {
+        let Some(t) = t.filter(|t| t.p_value < SCORE_P_WARNING) else {
+            continue;
+        };
+        let how = match md.motion {
+            crate::motion::Motion::Ncv => {
+                "estimate it with --motion cv --estimate-time-offsets (ncv does not estimate                  offsets), or correct the sensor's time stamps"
+            }
+            _ => "estimate it with --estimate-time-offsets, or correct the sensor's time stamps",
+        };
+        out.push(Warning::new(
+            WarningCode::ClockOffset,
+            format!(
+                "the clock of sensor {} seems offset from {reference}'s by about {:+.2} s (± {:.2} s;                  score test p = {:.1e}): {how}",
+                s.id, t.size, t.std, t.p_value
+            ),
+        ));
+    }
+    for (s, t) in sensors.iter().zip(&md.sigma_scale_tests) {
+        let Some(t) = t.filter(|t| t.p_value < SCORE_P_WARNING) else {
+            continue;
+        };
+        out.push(Warning::new(
+            WarningCode::SigmaScale,
+            format!(
+                "the residuals of sensor {} are {} than its sigma_deg explains (score test of a                  σ scale p = {:.1e}): about {:.2} × its σ",
+                s.id,
+                if t.size > 0.0 { "larger" } else { "smaller" },
+                t.p_value,
+                // `size` is the log of the σ scale (score.rs).
+                t.size.exp()
+            ),
+        ));
+    }
+    out
 }

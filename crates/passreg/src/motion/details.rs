@@ -63,6 +63,22 @@ impl GlobalCovariance {
     }
 }
 
+/// A score (Lagrange-multiplier) test of a parameter an estimate held at zero (math.md §11,
+/// "Score tests"): with the score `g` and the parameter's efficient information `I`,
+/// `T = g²/I` is χ²(1) when the zero is right.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScoreTest {
+    /// `T = g²/I`.
+    pub statistic: f64,
+    /// Its χ²(1) tail probability.
+    pub p_value: f64,
+    /// The size of what was left out: for a clock offset one Gauss–Newton step from zero,
+    /// `g/I` (seconds); for a σ scale its maximum-likelihood log, `½ ln(χ²_i/ν_i)`.
+    pub size: f64,
+    /// The step's standard deviation `1/√I`.
+    pub std: f64,
+}
+
 /// What an estimate with a motion model reports beyond the biases.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotionDetails {
@@ -93,6 +109,14 @@ pub struct MotionDetails {
     /// Per NCV target used: the first unit of each of its states (units closer in time
     /// than the merge window share a state, `nuisance/ncv.rs`); empty for the other targets.
     pub ncv_states: Vec<Vec<usize>>,
+    /// The sensor whose clock is the reference of the offsets and their tests.
+    pub time_reference: usize,
+    /// Per sensor, the score test of its clock offset against the reference clock when
+    /// offsets were not estimated, on timestamped data (`None` for the reference, and
+    /// otherwise).
+    pub clock_offset_tests: Vec<Option<ScoreTest>>,
+    /// Per sensor, the score test of a scale of its σ (`None` without rows).
+    pub sigma_scale_tests: Vec<Option<ScoreTest>>,
 }
 
 #[cfg(test)]

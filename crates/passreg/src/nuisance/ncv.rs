@@ -37,7 +37,7 @@ use crate::measurement_model::AzimuthRow;
 use crate::nuisance::block::{Flags, Sums, Trial};
 use crate::nuisance::mat4::{M4, V4, ZERO4, cholesky, dot, solve_lower, solve_lower_t};
 use crate::nuisance::track::{
-    NEWTON_MIN_DETERMINANT, TargetTrack, TrackState, TrackWork, Tracks, bearing,
+    NEWTON_MIN_DETERMINANT, NO_OFFSET, TargetTrack, TrackState, TrackWork, Tracks, bearing,
 };
 
 /// The largest ratio `R` of the prior's information over a step, `12/(qΔ³)`, to the
@@ -229,6 +229,20 @@ impl Tracks<'_> {
                         }
                         y_cur[i][a] += wa;
                     }
+                    // A clock offset's column (the score test's information, `score.rs`;
+                    // the NCV estimate has none): `∂h/∂δ = −H·v_k` at the row's state.
+                    let o = self.offset_of[i];
+                    let da = if o == NO_OFFSET {
+                        0.0
+                    } else {
+                        let (o, da) = (self.n + o as usize, -(hx * sk[1] + hy * sk[3]));
+                        for a in 0..4 {
+                            y_cur[o][a] += w * da * jac[a];
+                        }
+                        s[i * ng + o] += w * da;
+                        s[o * ng + o] += w * da * da;
+                        da
+                    };
                     if pass.residuals {
                         let wr = w * r;
                         cost += wr * r;
@@ -237,6 +251,9 @@ impl Tracks<'_> {
                         }
                         if let Some((_, gb)) = cg.as_mut() {
                             gb[i] += wr;
+                            if o != NO_OFFSET {
+                                gb[self.n + o as usize] += wr * da;
+                            }
                         }
                         if pass.newton {
                             all_at_state &= tau == 0.0;

@@ -176,8 +176,35 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
     }
     let cov_g =
         covariance_from_information(&sol.information, &names, cfg.min_reciprocal_condition)?;
+    // Was a clock offset left out? (math.md §11, "Score tests"; timestamped data only: rows
+    // of one scan share their time by construction.)
+    let clock_tests = if !mc.estimate_time_offsets && m.time_axis().is_some() && n >= 2 {
+        let all = MotionConfig {
+            estimate_time_offsets: true,
+            ..mc.clone()
+        };
+        let prior = biases.prior.as_ref().map(|p| p.weight.as_slice());
+        let beta = &sol.beta.as_slice()[..n];
+        crate::ml::motion::score::clock_offset_tests(
+            &mut tracks,
+            &sol.states,
+            beta,
+            offsets_of(&all, sensors)?,
+            prior,
+        )
+    } else {
+        vec![None; n]
+    };
     Ok(crate::ml::motion::result::estimate_of(
-        mc, sensors, m, &tracks, sol, cov_g, &offset_of, dropped,
+        mc,
+        sensors,
+        m,
+        &tracks,
+        sol,
+        cov_g,
+        &offset_of,
+        dropped,
+        clock_tests,
     ))
 }
 

@@ -21,7 +21,8 @@ use crate::warning::{Warning, WarningCode};
 
 /// The estimate at the solution `sol` of the blocks `tracks`, with `cov_g` the covariance of
 /// every global unknown (biases, then offsets), `offset_of` the offset index of every
-/// sensor and `dropped` the targets left out.
+/// sensor, `dropped` the targets left out and `clock_offset_tests` the score tests of the
+/// offsets not estimated (`score.rs`).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn estimate_of(
     mc: &MotionConfig,
@@ -32,6 +33,7 @@ pub(crate) fn estimate_of(
     cov_g: DMatrix<f64>,
     offset_of: &[u32],
     dropped: usize,
+    clock_offset_tests: Vec<Option<crate::motion::ScoreTest>>,
 ) -> Estimate {
     let n = sensors.len();
     let covariance_rad2 = cov_g.view((0, 0), (n, n)).into_owned();
@@ -90,6 +92,23 @@ pub(crate) fn estimate_of(
     let residual_rad =
         crate::ml::motion::residuals::row_residuals(tracks, &sol.states, sol.beta.as_slice(), m);
     let bias: Vec<f64> = sol.beta[..n].to_vec();
+    let sigma_scale_tests = {
+        let (mut chi2, mut rows) = (vec![0.0; n], vec![0usize; n]);
+        for (&i, &r) in m.sensor_indices().iter().zip(&residual_rad) {
+            if r.is_finite() {
+                let i = i as usize;
+                chi2[i] += r * r / (sensors[i].sigma_rad * sensors[i].sigma_rad);
+                rows[i] += 1;
+            }
+        }
+        let p = target_parameters + sol.beta.len();
+        if mc.motion == crate::motion::Motion::Ncv {
+            // Not for NCV: its states' share of the rows' dof varies (score.rs).
+            vec![None; n]
+        } else {
+            crate::ml::motion::score::sigma_scale_tests(&chi2, &rows, p)
+        }
+    };
     let mut warnings = Vec::new();
     if dropped > 0 {
         warnings.push(Warning::new(
@@ -142,6 +161,13 @@ pub(crate) fn estimate_of(
                             .collect()
                     })
                     .collect(),
+                time_reference: mc
+                    .time_reference
+                    .as_ref()
+                    .and_then(|id| sensors.iter().position(|s| &s.id == id))
+                    .unwrap_or(0),
+                clock_offset_tests,
+                sigma_scale_tests,
             })),
         }),
     }

@@ -33,6 +33,7 @@ mod motion_geodetic;
 mod motion_reference;
 mod moving;
 mod priors;
+mod score;
 
 /// The rows of `blocks` at the biases `beta`.
 pub(super) fn rows_at(blocks: &UnitPositions<'_>, beta: &[f64]) -> Vec<Row> {

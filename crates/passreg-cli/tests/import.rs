@@ -455,3 +455,100 @@ fn krakensdr_round_trip_of_fixed_stations_gives_the_biases_of_the_direct_path() 
         assert!((g - b).abs() < 0.3, "{id}: {g} vs the true {b}");
     }
 }
+
+/// AIS as known tracks end to end (issue 19 with issue 18's geodetic known tracks): a ship
+/// reports its position every 10 s (Marine Cadastre CSV) while two lat/lon DF stations take
+/// bearings of it at their own times; `import --from ais` writes `known_tracks.csv`, and
+/// `estimate --known-tracks` registers each station on the ship alone: the biases are the
+/// truth within 3.5 of their standard deviations, and the clock test (math.md §11) is
+/// quiet.
+#[test]
+fn ais_known_tracks_register_lat_lon_stations() {
+    let d = tempfile::tempdir().unwrap();
+    let g = Geodesic::wgs84();
+    let start = (40.62, -74.05);
+    // 8 m/s on a course of 60°, reported from 00:00:00 to 00:20:00.
+    let ship = |t: f64| -> (f64, f64) { g.direct(start.0, start.1, 60.0, 8.0 * t) };
+    let mut ais = String::from(
+        "MMSI,BaseDateTime,LAT,LON,SOG,COG,Heading,VesselName,IMO,CallSign,VesselType,Status,\
+         Length,Width,Draft,Cargo,TransceiverClass\n",
+    );
+    for k in 0..=120 {
+        let t = 10.0 * k as f64;
+        let (lat, lon) = ship(t);
+        let _ = writeln!(
+            ais,
+            "367000001,2023-01-01T00:{:02}:{:02},{lat:.7},{lon:.7},15.6,60.0,60,TEST,,,70,0,100,20,5,70,A",
+            k * 10 / 60,
+            k * 10 % 60
+        );
+    }
+    let ais = write(d.path(), "ais.csv", ais);
+    import(d.path(), &["--from", "ais"], &[&ais]).success();
+    let known = d.path().join("out").join("known_tracks.csv");
+    // Two stations, biases +3° and −2°, σ 0.5°, bearings every 7 s and 9 s.
+    let stations = [
+        ("HOOK", 40.55, -74.00, 3.0, 7.0),
+        ("BAY", 40.70, -74.12, -2.0, 9.0),
+    ];
+    let mut sensors = String::from("id,lat,lon,sigma_deg\n");
+    let mut meas = String::from("time,sensor,target,azimuth_deg\n");
+    // Gaussian noise of σ 0.5° by Box–Muller on a xorshift generator (fixed seed).
+    let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut gauss = || {
+        let (u, v) = (uniform().max(1e-300), uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    for (id, lat, lon, bias, period) in stations {
+        let _ = writeln!(sensors, "{id},{lat},{lon},0.5");
+        let mut t = 3.0;
+        while t < 1195.0 {
+            let p = ship(t);
+            let (azi, _, _): (f64, f64, f64) = g.inverse(lat, lon, p.0, p.1);
+            let _ = writeln!(
+                meas,
+                "2023-01-01T00:{:02}:{:06.3}Z,{id},367000001,{:.5}",
+                (t / 60.0) as i64,
+                t % 60.0,
+                azi + bias + 0.5 * gauss()
+            );
+            t += period;
+        }
+    }
+    let s = write(d.path(), "sensors.csv", sensors);
+    let m = write(d.path(), "measurements.csv", meas);
+    let v = json_of(
+        &estimate(
+            &s,
+            &m,
+            &[
+                "--format",
+                "json",
+                "--known-tracks",
+                known.to_str().unwrap(),
+            ],
+        )
+        .success(),
+    );
+    assert_eq!(v["converged"], true, "{v}");
+    assert_eq!(
+        v["diagnostics"]["warning_codes"],
+        serde_json::json!([]),
+        "{v}"
+    );
+    for (i, want) in [3.0, -2.0].into_iter().enumerate() {
+        let b = v["sensors"][i]["bias_deg"].as_f64().unwrap();
+        let std = v["sensors"][i]["std_deg"].as_f64().unwrap();
+        println!("{}: {b:.4} ± {std:.4}° (truth {want})", stations[i].0);
+        assert!(
+            (b - want).abs() < 3.5 * std.max(0.01),
+            "{b} ± {std} against {want}"
+        );
+    }
+}

@@ -362,6 +362,29 @@ def test_lat_lon_known_tracks_are_read_in_the_sensors_kind(cli, tmp_path):
     assert str(e.value) == message
 
 
+def test_motion_and_known_tracks_on_a_geodetic_field_are_the_cli_json(cli, tmp_path):
+    """Issue 18: on lat/lon sensors the motion models and lat/lon known tracks estimate as
+    the CLI does; the tracks carry each point's ``lat``, ``lon`` (math.md §13)."""
+    sim = passreg.simulate("paper_62n", seed=2)
+    files = {"sensors": tmp_path / "sensors.csv", "measurements": tmp_path / "measurements.csv"}
+    sim.sensors.to_csv(files["sensors"], index=False)
+    sim.measurements.to_csv(files["measurements"], index=False)
+    tracks = tmp_path / "tracks.csv"
+    expected = cli_estimate(cli, files, "--motion", "ncv", "--process-noise", "1", "--tracks", tracks)
+    r = passreg.estimate(sim.sensors, sim.measurements, motion="ncv", process_noise=1.0)
+    same_report(r, expected)
+    t = r.tracks()
+    same_table(t, tracks)
+    assert list(t.columns)[-2:] == ["lat", "lon"]
+    assert abs(t.lat.iloc[0] - sim.trajectory.lat.iloc[0]) < 0.05
+    known = sim.trajectory[["scan", "lat", "lon"]]
+    known.to_csv(tmp_path / "known.csv", index=False)
+    expected = cli_estimate(cli, files, "--known-tracks", tmp_path / "known.csv")
+    r = passreg.estimate(sim.sensors, sim.measurements, known_tracks=known)
+    same_report(r, expected)
+    assert r.converged
+
+
 # ---- crlb, montecarlo, sweep, simulate ----------------------------------------------------
 
 

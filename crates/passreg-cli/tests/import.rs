@@ -456,12 +456,14 @@ fn krakensdr_round_trip_of_fixed_stations_gives_the_biases_of_the_direct_path() 
     }
 }
 
-/// AIS as known tracks end to end (issue 19 with issue 18's geodetic known tracks): a ship
-/// reports its position every 10 s (Marine Cadastre CSV) while two lat/lon DF stations take
-/// bearings of it at their own times; `import --from ais` writes `known_tracks.csv`, and
+/// AIS and ADS-B as known tracks end to end (issue 19 with issue 18's geodetic known
+/// tracks): a ship reports its position every 10 s (Marine Cadastre CSV; the same fixes as
+/// readsb `aircraft.json` snapshots) while two lat/lon DF stations take bearings of it at
+/// their own times; `import --from ais` (and `adsb`) writes `known_tracks.csv`, and
 /// `estimate --known-tracks` registers each station on the ship alone: the biases are the
-/// truth within 3.5 of their standard deviations, and the clock test (math.md §11) is
-/// quiet.
+/// truth within 3.5 of their standard deviations, no warning fires (the clock test of
+/// math.md §11 included), and they are the direct path's (a known-track file of the same
+/// digits) to 1e-9°.
 #[test]
 fn ais_known_tracks_register_lat_lon_stations() {
     let d = tempfile::tempdir().unwrap();
@@ -473,19 +475,37 @@ fn ais_known_tracks_register_lat_lon_stations() {
         "MMSI,BaseDateTime,LAT,LON,SOG,COG,Heading,VesselName,IMO,CallSign,VesselType,Status,\
          Length,Width,Draft,Cargo,TransceiverClass\n",
     );
+    // 2023-01-01T00:00:00Z.
+    let epoch = 1_672_531_200;
+    let mut direct = String::from("target,time,lat,lon\n");
+    let mut snapshots = Vec::new();
     for k in 0..=120 {
         let t = 10.0 * k as f64;
         let (lat, lon) = ship(t);
+        let (lat, lon) = (format!("{lat:.7}"), format!("{lon:.7}"));
         let _ = writeln!(
             ais,
-            "367000001,2023-01-01T00:{:02}:{:02},{lat:.7},{lon:.7},15.6,60.0,60,TEST,,,70,0,100,20,5,70,A",
+            "367000001,2023-01-01T00:{:02}:{:02},{lat},{lon},15.6,60.0,60,TEST,,,70,0,100,20,5,70,A",
             k * 10 / 60,
             k * 10 % 60
         );
+        let _ = writeln!(direct, "367000001,{},{lat},{lon}", epoch + 10 * k);
+        // A readsb snapshot 0.5 s after the fix, which it reports as `seen_pos` 0.5.
+        let json = format!(
+            r#"{{"now": {}.5, "aircraft": [{{"hex": "367000001", "lat": {lat}, "lon": {lon}, "seen_pos": 0.5}}]}}"#,
+            epoch + 10 * k
+        );
+        snapshots.push(write(d.path(), &format!("aircraft_{k}.json"), json));
     }
     let ais = write(d.path(), "ais.csv", ais);
+    let direct = write(d.path(), "direct.csv", direct);
     import(d.path(), &["--from", "ais"], &[&ais]).success();
     let known = d.path().join("out").join("known_tracks.csv");
+    let adsb_dir = d.path().join("adsb");
+    std::fs::create_dir_all(&adsb_dir).unwrap();
+    let snapshots: Vec<&Path> = snapshots.iter().map(|p| p.as_path()).collect();
+    import(&adsb_dir, &["--from", "adsb"], &snapshots).success();
+    let adsb = adsb_dir.join("out").join("known_tracks.csv");
     // Two stations, biases +3° and −2°, σ 0.5°, bearings every 7 s and 9 s.
     let stations = [
         ("HOOK", 40.55, -74.00, 3.0, 7.0),
@@ -523,19 +543,15 @@ fn ais_known_tracks_register_lat_lon_stations() {
     }
     let s = write(d.path(), "sensors.csv", sensors);
     let m = write(d.path(), "measurements.csv", meas);
-    let v = json_of(
-        &estimate(
-            &s,
-            &m,
-            &[
-                "--format",
-                "json",
-                "--known-tracks",
-                known.to_str().unwrap(),
-            ],
-        )
-        .success(),
-    );
+    let with = |k: &Path| {
+        let args = ["--format", "json", "--known-tracks", k.to_str().unwrap()];
+        json_of(&estimate(&s, &m, &args).success())
+    };
+    let v = with(&known);
+    let (b_direct, b_adsb) = (biases(&with(&direct)), biases(&with(&adsb)));
+    for (a, (b, c)) in biases(&v).iter().zip(b_direct.iter().zip(&b_adsb)) {
+        assert!((a - b).abs() < 1e-9 && (a - c).abs() < 1e-9, "{a} {b} {c}");
+    }
     assert_eq!(v["converged"], true, "{v}");
     assert_eq!(
         v["diagnostics"]["warning_codes"],

@@ -12,8 +12,11 @@ mod global;
 
 use std::collections::BTreeMap;
 
-use global::{Outcome, case, judge};
+use global::{Outcome, case, judge_in_full};
 use rayon::prelude::*;
+
+/// A case's outcome, its flags and its condition number.
+type Judged = (Outcome, Vec<String>, f64);
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -21,10 +24,34 @@ fn main() {
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1);
     let max_bias: f64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(180.0);
     let t0 = std::time::Instant::now();
-    let outcomes: Vec<(u64, Outcome)> = (0..cases)
+    let judged: Vec<(u64, Judged)> = (0..cases)
         .into_par_iter()
-        .map(|i| (i, judge(&case(seed, i, max_bias))))
+        .map(|i| (i, judge_in_full(&case(seed, i, max_bias))))
         .collect();
+    let outcomes: Vec<(u64, Outcome)> = judged.iter().map(|(i, (o, ..))| (*i, *o)).collect();
+    // The scaled condition numbers of the right answers and of the others.
+    let bands = [1e2, 1e3, 1e4, 1e5, f64::INFINITY];
+    let mut right = [0usize; 5];
+    for (_, (o, _, c)) in &judged {
+        if o.at_optimum() && *c > 100.0 {
+            right[bands.iter().position(|b| c < b).unwrap_or(4)] += 1;
+        }
+    }
+    println!("  right answers by condition number >100, <1e3, <1e4, <1e5, more: {right:?}");
+    for (i, (o, flags, c)) in &judged {
+        if !o.at_optimum() && *o != Outcome::NotObservable {
+            println!("  not at the optimum: case {i}, condition {c:.3e}, flags {flags:?}");
+        }
+    }
+    // What flags the right answers (false alarms), by kind.
+    let mut false_alarms: BTreeMap<&str, usize> = BTreeMap::new();
+    for (_, (o, flags, _)) in &judged {
+        if *o == Outcome::AtOptimumFlagged {
+            for f in flags {
+                *false_alarms.entry(f.as_str()).or_default() += 1;
+            }
+        }
+    }
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     for (_, o) in &outcomes {
         *counts.entry(format!("{o:?}")).or_default() += 1;
@@ -36,6 +63,12 @@ fn main() {
     for (k, v) in &counts {
         println!(
             "  {k:<16} {v:>7} ({:.2} %)",
+            100.0 * *v as f64 / cases as f64
+        );
+    }
+    for (k, v) in &false_alarms {
+        println!(
+            "  right answer flagged by {k:<20} {v:>7} ({:.2} %)",
             100.0 * *v as f64 / cases as f64
         );
     }

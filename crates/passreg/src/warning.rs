@@ -100,7 +100,7 @@ warning_codes! {
         action: "Do not trust the biases until more data settle it: more targets, or sensors spread wider."
     }
     PoorlyDetermined = "poorly_determined" {
-        meaning: "The global search found no other solution, but the scaled condition number is beyond 100: along the least determined combination of biases the cost is nearly flat and another optimum may exist.",
+        meaning: "The global search found no other solution, but the biases are poorly determined (scaled condition number beyond 100) and the cost profile along their least determined combination comes back within 9 χ² units of the minimum beyond 5 standard deviations, or falls again outwards (a flat valley or another basin), or the condition number is beyond 3·10⁴: another optimum may exist.",
         action: "More targets, or sensors spread wider, would settle it; compare the standard deviations with the bound."
     }
     UnresolvedUnits = "unresolved_units" {

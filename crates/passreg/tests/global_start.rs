@@ -5,7 +5,7 @@
 #[path = "support/global.rs"]
 mod global;
 
-use global::{Outcome, case, judge};
+use global::{Outcome, case, judge, judge_with_flags};
 use passreg::Estimator;
 use passreg::geometry::Point;
 use passreg::ml::MlEstimator;
@@ -117,20 +117,30 @@ fn random_geometries_are_right_or_flagged() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(60);
-    let mut at = 0;
+    let (mut at, mut false_alarms, mut poorly) = (0, 0, 0);
     for (seed, max_bias) in [(11u64, 15.0), (12, 180.0)] {
         for i in 0..cases {
-            let o = judge(&case(seed, i, max_bias));
+            let (o, flags) = judge_with_flags(&case(seed, i, max_bias));
             assert_ne!(o, Outcome::WrongUnflagged, "seed {seed}, case {i}");
             at += usize::from(o.at_optimum());
+            if o == Outcome::AtOptimumFlagged {
+                false_alarms += 1;
+                poorly += usize::from(flags.iter().any(|f| f == "poorly_determined"));
+            }
         }
     }
     // ≥ 99 % in the large sweep; here a tolerance that still fails on a real regression.
+    let all = 2 * cases;
+    assert!(at as f64 >= 0.95 * all as f64, "{at} of {all}");
+    // Right answers flagged: about 2 % in the large sweeps (9 % before the profile of
+    // math.md §9, 7 % of it the condition number alone); here at most 5 %, and the
+    // poorly-determined warning on at most 2 %.
+    println!("{false_alarms} right answers flagged of {all}, {poorly} poorly determined");
     assert!(
-        at as f64 >= 0.95 * (2 * cases) as f64,
-        "{at} of {}",
-        2 * cases
+        false_alarms as f64 <= 0.05 * all as f64,
+        "{false_alarms} of {all}"
     );
+    assert!(poorly as f64 <= 0.02 * all as f64, "{poorly} of {all}");
 }
 
 /// The five cases of the 10,000-case sweep (seed 11, ±15°) that were wrong without a flag

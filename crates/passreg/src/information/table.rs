@@ -68,10 +68,7 @@ impl SensorTable {
     /// ([`PlanarAzimuth::offset_jacobian`]) or, in a geodetic field, the geodetic one.
     #[inline(always)]
     pub fn jacobian(&self, i: usize, x: &Vector2<f64>) -> (f64, f64) {
-        match &self.geo {
-            None => PlanarAzimuth::offset_jacobian::<false>(x.x - self.x[i], x.y - self.y[i]),
-            Some(rows) => rows[i].jacobian(x.x, x.y),
-        }
+        self.jacobian_at(i, x.x, x.y)
     }
 
     /// `H` of row `i` at `(x, y)` ([`SensorTable::jacobian`] without the point type).
@@ -87,7 +84,8 @@ impl SensorTable {
     /// cos z)` of row `i` at the bias `rot = (cos β, sin β)`: the planar azimuth's
     /// ([`PlanarAzimuth::evaluate`]) or, in a geodetic field, the geodetic one
     /// ([`GeodeticAzimuth::evaluate`], math.md §13). The branch is the same for every
-    /// row of an estimate, so it costs the kernels nothing measurable (math.md §11).
+    /// row of an estimate, so it costs the kernels nothing measurable (docs/performance.md,
+    /// "Motion models").
     #[inline(always)]
     pub fn evaluate<const F: bool>(
         &self,

@@ -92,6 +92,15 @@ impl BiasPrior {
         })
     }
 
+    /// The prior's cost at `beta`, `Σ_i w_i (β_i − μ_i)²` (as the solver adds it).
+    pub fn cost(&self, beta: &[f64]) -> f64 {
+        beta.iter()
+            .zip(&self.mean)
+            .zip(&self.weight)
+            .map(|((&b, &mu), &w)| w * (b - mu) * (b - mu))
+            .sum()
+    }
+
     /// Whether `beta` lies within the search window `μ_i ± 4 s_i` of every sensor with a
     /// prior (math.md §15; the difference wrapped to ±π).
     pub fn within_window(&self, beta: &[f64]) -> bool {

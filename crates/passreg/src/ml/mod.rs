@@ -249,10 +249,17 @@ impl MlEstimator {
         if let Ok(mut e) = self.iterate_restarted(sensors, m, Some(&start))
             && e.converged()
         {
+            let mut searched = false;
             if let (MethodDetails::Ml(d), MethodDetails::Ml(p)) =
                 (&mut e.details, &previous.details)
             {
                 d.global_search = p.global_search;
+                searched = p.global_search;
+            }
+            // The searched answer, its bearings at a sensor left out: as poorly determined
+            // as the search would judge it now (math.md §9).
+            if searched && let Some(w) = self.poorly_determined(sensors, m, &e) {
+                e.warnings.push(w);
             }
             return Ok(finish(e));
         }

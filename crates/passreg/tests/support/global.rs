@@ -102,12 +102,39 @@ pub fn p_value(e: &Estimate) -> f64 {
 
 /// The outcome of exact ML on `c` against the optimum started from the true biases.
 pub fn judge(c: &Case) -> Outcome {
+    judge_with_flags(c).0
+}
+
+/// [`judge`], and what flagged the estimate: its warnings' codes, `chi2` for a p-value
+/// below 1e-3, `not_converged`.
+pub fn judge_with_flags(c: &Case) -> (Outcome, Vec<String>) {
+    let (o, flags, _) = judge_in_full(c);
+    (o, flags)
+}
+
+/// [`judge_with_flags`], and the estimate's scaled condition number (NaN without one).
+pub fn judge_in_full(c: &Case) -> (Outcome, Vec<String>, f64) {
     let got = match passreg::ml::MlEstimator::new().estimate(&c.sensors, &c.measurements) {
         Ok(e) => e,
-        Err(passreg::Error::NotObservable { .. }) => return Outcome::NotObservable,
+        Err(passreg::Error::NotObservable { .. }) => {
+            return (Outcome::NotObservable, Vec::new(), f64::NAN);
+        }
         Err(e) => panic!("{e}"),
     };
-    let flagged = !got.converged() || p_value(&got) < 1e-3 || !got.warnings.is_empty();
+    let condition = match &got.details {
+        passreg::estimator::MethodDetails::Ml(d) => d.condition_number,
+        _ => f64::NAN,
+    };
+    let mut flags: Vec<String> = got.warnings.iter().map(|w| w.code().to_string()).collect();
+    if p_value(&got) < 1e-3 {
+        flags.push("chi2".into());
+    }
+    if !got.converged() {
+        flags.push("not_converged".into());
+    }
+    flags.sort();
+    flags.dedup();
+    let flagged = !flags.is_empty();
     let truth: Vec<f64> = c.sensors.iter().map(|s| s.bias_rad.unwrap()).collect();
     let from_truth = MlConfig {
         initial_bias_rad: Some(truth),
@@ -129,10 +156,11 @@ pub fn judge(c: &Case) -> Outcome {
             got.converged() && (cg <= cr * (1.0 + 1e-9) + 1e-9 || apart < 0.01f64.to_radians())
         }
     };
-    match (at, flagged) {
+    let outcome = match (at, flagged) {
         (true, false) => Outcome::AtOptimum,
         (true, true) => Outcome::AtOptimumFlagged,
         (false, true) => Outcome::Flagged,
         (false, false) => Outcome::WrongUnflagged,
-    }
+    };
+    (outcome, flags, condition)
 }

@@ -6,6 +6,7 @@
 //! on large data the search runs on a sample of the units.
 
 mod grid;
+mod profile;
 
 use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Estimator, MethodDetails};
@@ -98,27 +99,55 @@ impl MlEstimator {
                     rival - best.cost.unwrap_or(0.0)
                 ),
             ));
-        } else if let MethodDetails::Ml(d) = &best.details
-            && best.converged()
-            && d.condition_number.is_finite()
-            && d.condition_number > POORLY_DETERMINED
-        {
-            best.warnings.push(Warning::new(
-                WarningCode::PoorlyDetermined,
-                format!(
-                    "the geometry determines the biases poorly (scaled condition number {:.0}, \
-                 beyond {POORLY_DETERMINED:.0}): the search found no other \
-                 solution, but along the least determined combination of biases the cost is \
-                 nearly flat and one may exist; more targets, or sensors spread wider, would \
-                 settle it",
-                    d.condition_number
-                ),
-            ));
+        } else if let Some(w) = self.poorly_determined(sensors, measurements, &best) {
+            best.warnings.push(w);
         }
         if let MethodDetails::Ml(d) = &mut best.details {
             d.global_search = true;
         }
         Ok(finish(best))
+    }
+
+    /// The warning of a searched, converged estimate `e` without a rival whose biases are
+    /// poorly determined (math.md §9): a scaled condition number beyond
+    /// [`POORLY_DETERMINED`] and a cost profile along the least determined combination that
+    /// comes back or falls again (`profile.rs`), or one beyond [`POORLY_DETERMINED_ALWAYS`].
+    pub(in crate::ml) fn poorly_determined(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        e: &Estimate,
+    ) -> Option<Warning> {
+        let MethodDetails::Ml(d) = &e.details else {
+            return None;
+        };
+        let condition = d.condition_number;
+        if !(e.converged() && condition.is_finite() && condition > POORLY_DETERMINED) {
+            return None;
+        }
+        let why = if condition > POORLY_DETERMINED_ALWAYS {
+            format!(
+                "beyond {POORLY_DETERMINED_ALWAYS:.0}, the cost along the least determined \
+                 combination of biases can be flat enough for the search to miss another \
+                 solution"
+            )
+        } else {
+            let prior = BiasPrior::of(sensors, self.config.bias_prior_std_rad);
+            let dip = profile::dip(sensors, measurements, e, prior.as_ref())?;
+            format!(
+                "the search found no other solution, but along the least determined \
+                 combination of biases the cost comes back to {:.1} χ² units above the \
+                 minimum {:+.1}° away (its largest component), and another solution may exist",
+                dip.rise, dip.step_deg
+            )
+        };
+        Some(Warning::new(
+            WarningCode::PoorlyDetermined,
+            format!(
+                "the geometry determines the biases poorly (scaled condition number \
+                 {condition:.0}): {why}; more targets, or sensors spread wider, would settle it"
+            ),
+        ))
     }
 
     /// The global search on large data: made on [`WEAK_SEARCH_MAX_UNITS`] units spread over
@@ -323,12 +352,18 @@ pub const WEAK_CONDITION: f64 = 15.0;
 /// its biases with fresh positions (see [`MlEstimator::estimate`][Estimator::estimate]).
 pub const RESTART_AFTER_ITERATIONS: usize = 15;
 
-/// Scaled condition number beyond which a searched estimate without a rival is still a
-/// warning: the least determined combination of biases is known ten times less well than
-/// the best, and its cost can be flat enough for the search to miss another minimum (one
-/// case in 10,000 of the ±180° sweep had a rival 40–80° away at a cost 4.7 higher). The
-/// paper's scenario is at 4.5, `baseline_linger` at 11.8.
+/// Scaled condition number beyond which a searched estimate without a rival has its cost
+/// profile read along the least determined combination of biases (`profile.rs`), known
+/// ten times less well than the best there: its cost can be flat enough for the search to
+/// miss another minimum. The paper's scenario is at 4.5, `baseline_linger` at 11.8.
 pub const POORLY_DETERMINED: f64 = 100.0;
+
+/// Scaled condition number beyond which a searched estimate without a rival is a warning
+/// whatever its cost profile (math.md §9): the profile along a straight line can miss a
+/// rival in a curved valley (seed 13's case 1455 of the ±180° sweep, at 4.5e4: a rival
+/// about 35° away along all three biases, the profile rising to 318 and 7673 at ±40°);
+/// 27 of 10,000 right answers of that sweep lie beyond 1e4.
+pub const POORLY_DETERMINED_ALWAYS: f64 = 3.0e4;
 
 /// Most restarts of one slow iteration (see `restarted`).
 pub const RESTARTS: usize = 3;

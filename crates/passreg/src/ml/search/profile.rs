@@ -1,0 +1,108 @@
+//! The cost profile along the least determined combination of biases (math.md §9, "Global
+//! start"): whether a searched estimate whose biases are poorly determined may have a rival
+//! the search did not reach.
+//!
+//! With `v` the eigenvector of the biases' covariance of largest eigenvalue `λ`, scaled to
+//! a largest component of 1, and `σ_t = |v̂|_∞ √λ` the standard deviation of the step `t`
+//! along it, the concentrated cost `c(t) = min_x cost(β̂ + t v, x)` (every unit's position
+//! re-fitted at those biases, `crate::fit`, plus the prior's term) rises as `(t/σ_t)²` where
+//! the Gaussian approximation holds: 25 χ² units at `5 σ_t`. The profile is read at
+//! `±t` for `t = 5 σ_t · 2^k` and at the search's own steps (10–160°), up to 180°, outwards
+//! on each side. A point there whose cost is within [`AMBIGUITY_CHI2`] of the estimate's
+//! (the cost is nearly flat along `v`), or that lies lower than a point nearer the
+//! estimate by more than [`FALL_CHI2`] (the cost falls again: another basin, whose own
+//! minimum may lie off the line), means the estimate may not be the only answer.
+//! Elsewhere a large condition number only says the biases are known unevenly well, which
+//! their standard deviations already say.
+
+use super::AMBIGUITY_CHI2;
+use crate::estimator::Estimate;
+use crate::measurements::Measurements;
+use crate::ml::globals::BiasPrior;
+use crate::sensor::Sensor;
+
+/// Where the profile comes back within [`AMBIGUITY_CHI2`] of the estimate's cost, or falls
+/// again outwards.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Dip {
+    /// The step along `v`, degrees of its largest component.
+    pub step_deg: f64,
+    /// `c(t) − c(0)`, χ² units.
+    pub rise: f64,
+}
+
+/// How far (χ² units) the profile must fall below its highest point nearer the estimate
+/// to count as another basin (rounding and the re-fits' tolerance are far below).
+const FALL_CHI2: f64 = 1.0;
+
+/// The smallest multiple of `σ_t` read.
+const MIN_SIGMAS: f64 = 5.0;
+
+/// The search's steps along `v` (degrees), read too.
+const STEPS_DEG: [f64; 5] = [10.0, 20.0, 40.0, 80.0, 160.0];
+
+/// The concentrated cost at `beta`: every unit's re-fitted cost (from `e`'s positions) and
+/// the prior's term.
+fn cost_at(
+    sensors: &[Sensor],
+    m: &Measurements,
+    e: &Estimate,
+    beta: &[f64],
+    prior: Option<&BiasPrior>,
+) -> f64 {
+    let fits = crate::fit::refit_positions(sensors, m, beta, Some(&e.positions), None);
+    let units: f64 = fits.iter().flatten().map(|f| f.cost).sum();
+    units + prior.map_or(0.0, |p| p.cost(beta))
+}
+
+/// The lowest point of the profile of `e` beyond `5 σ_t` (module docs) that is within
+/// [`AMBIGUITY_CHI2`] of the estimate's cost or below a point nearer the estimate; `None`
+/// when the profile rises outwards past it on both sides (or the covariance has no
+/// direction).
+pub(super) fn dip(
+    sensors: &[Sensor],
+    m: &Measurements,
+    e: &Estimate,
+    prior: Option<&BiasPrior>,
+) -> Option<Dip> {
+    let eig = e.covariance_rad2.clone().symmetric_eigen();
+    let k = eig.eigenvalues.imax();
+    let v = eig.eigenvectors.column(k);
+    let scale = v.amax();
+    let sigma_t = scale * eig.eigenvalues[k].max(0.0).sqrt();
+    if !(scale > 0.0 && sigma_t.is_finite() && sigma_t > 0.0) {
+        return None;
+    }
+    let beta0: Vec<f64> = e.bias_rad.iter().copied().collect();
+    let c0 = cost_at(sensors, m, e, &beta0, prior);
+    let mut steps: Vec<f64> = (0..)
+        .map(|j| MIN_SIGMAS * sigma_t * f64::powi(2.0, j))
+        .take_while(|t| *t <= std::f64::consts::PI)
+        .chain(STEPS_DEG.iter().map(|d| d.to_radians()))
+        .filter(|t| *t >= MIN_SIGMAS * sigma_t)
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let mut found: Option<Dip> = None;
+    for sign in [1.0, -1.0] {
+        // This side's profile, outwards.
+        let mut previous = f64::NEG_INFINITY;
+        for &t in &steps {
+            let beta: Vec<f64> = beta0
+                .iter()
+                .zip(v.iter())
+                .map(|(b, vi)| b + sign * t * vi / scale)
+                .collect();
+            let rise = cost_at(sensors, m, e, &beta, prior) - c0;
+            // Within reach of the minimum, or falling again outwards: another basin.
+            let dips = rise < AMBIGUITY_CHI2 || rise < previous - FALL_CHI2;
+            if dips && found.is_none_or(|d| rise < d.rise) {
+                found = Some(Dip {
+                    step_deg: sign * t.to_degrees(),
+                    rise,
+                });
+            }
+            previous = previous.max(rise);
+        }
+    }
+    found
+}

@@ -30,14 +30,16 @@ fn main() {
         .collect();
     let outcomes: Vec<(u64, Outcome)> = judged.iter().map(|(i, (o, ..))| (*i, *o)).collect();
     // The scaled condition numbers of the right answers and of the others.
-    let bands = [1e2, 1e3, 1e4, 1e5, f64::INFINITY];
-    let mut right = [0usize; 5];
+    let bands = [1e3, 1e4, 1e5, f64::INFINITY];
+    let mut right = [0usize; 4];
     for (_, (o, _, c)) in &judged {
         if o.at_optimum() && *c > 100.0 {
-            right[bands.iter().position(|b| c < b).unwrap_or(4)] += 1;
+            right[bands.iter().position(|b| c < b).unwrap_or(3)] += 1;
         }
     }
-    println!("  right answers by condition number >100, <1e3, <1e4, <1e5, more: {right:?}");
+    println!(
+        "  right answers of condition number 1e2–1e3, 1e3–1e4, 1e4–1e5, beyond: {right:?}"
+    );
     for (i, (o, flags, c)) in &judged {
         if !o.at_optimum() && *o != Outcome::NotObservable {
             println!("  not at the optimum: case {i}, condition {c:.3e}, flags {flags:?}");

@@ -153,6 +153,84 @@ fn cv_with_clock_offsets_on_asynchronous_sensors() {
     );
 }
 
+/// Issue 20, seen 2: `async_four` (clock offsets +2, −3, +4.5 s) estimated with `cv` or
+/// `ncv` and no offsets used to be a confident wrong answer. The score test of each clock
+/// (math.md §11) now names every offset sensor, its size and the flag; with
+/// `--estimate-time-offsets` it is quiet.
+#[test]
+fn a_clock_offset_left_out_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m, _) = async_four(dir.path(), "seconds");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["--format", "json"];
+        args.extend_from_slice(extra);
+        json_of(&estimate(&s, &m, &args).success())
+    };
+    for (model, flag) in [
+        (
+            &["--motion", "cv"][..],
+            "estimate it with --estimate-time-offsets",
+        ),
+        (
+            &["--motion", "ncv", "--process-noise", "1"][..],
+            "ncv's tracks absorb part of an offset, so it may be larger; estimate it with --motion cv --estimate-time-offsets",
+        ),
+    ] {
+        let v = run(model);
+        let d = &v["diagnostics"];
+        let codes: Vec<&str> = d["warning_codes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap())
+            .collect();
+        assert_eq!(
+            codes.iter().filter(|c| **c == "clock_offset").count(),
+            3,
+            "{model:?}: {codes:?}"
+        );
+        let warnings: Vec<&str> = d["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap())
+            .collect();
+        for (id, offset) in [("B", 2.0), ("C", -3.0), ("D", 4.5)] {
+            let w = warnings
+                .iter()
+                .find(|w| w.starts_with(&format!("the clock of sensor {id} seems offset from A's")))
+                .unwrap_or_else(|| panic!("{model:?}: {warnings:?}"));
+            assert!(w.contains(flag) && !w.contains("  "), "{w}");
+            // "about +2.03 s (± 0.18 s; …": the size, roughly the truth with CV; with
+            // NCV, whose states absorb part of an offset, its sign and a part of it.
+            println!("{w}");
+            let size: f64 = w
+                .split("about ")
+                .nth(1)
+                .unwrap()
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            if model[1] == "cv" {
+                assert!((size - offset).abs() < 0.3 * offset.abs(), "{w}");
+            } else {
+                assert!(
+                    size * offset > 0.0 && size.abs() < 1.2 * offset.abs(),
+                    "{w}"
+                );
+            }
+        }
+    }
+    let v = run(&["--motion", "cv", "--estimate-time-offsets"]);
+    assert_eq!(
+        v["diagnostics"]["warning_codes"],
+        serde_json::json!([]),
+        "{v}"
+    );
+}
+
 #[test]
 fn tracks_are_written_per_target_and_time() {
     let dir = tempfile::tempdir().unwrap();

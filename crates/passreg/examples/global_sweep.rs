@@ -37,9 +37,7 @@ fn main() {
             right[bands.iter().position(|b| c < b).unwrap_or(3)] += 1;
         }
     }
-    println!(
-        "  right answers of condition number 1e2–1e3, 1e3–1e4, 1e4–1e5, beyond: {right:?}"
-    );
+    println!("  right answers of condition number 1e2–1e3, 1e3–1e4, 1e4–1e5, beyond: {right:?}");
     for (i, (o, flags, c)) in &judged {
         if !o.at_optimum() && *o != Outcome::NotObservable {
             println!("  not at the optimum: case {i}, condition {c:.3e}, flags {flags:?}");

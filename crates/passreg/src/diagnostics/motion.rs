@@ -350,14 +350,17 @@ fn score_warnings(sensors: &[Sensor], md: &MotionDetails) -> Vec<Warning> {
         };
         let how = match md.motion {
             crate::motion::Motion::Ncv => {
-                "estimate it with --motion cv --estimate-time-offsets (ncv does not estimate                  offsets), or correct the sensor's time stamps"
+                "ncv's tracks absorb part of an offset, so it may be larger; estimate it with \
+                 --motion cv --estimate-time-offsets (ncv does not estimate offsets), or \
+                 correct the sensor's time stamps"
             }
             _ => "estimate it with --estimate-time-offsets, or correct the sensor's time stamps",
         };
         out.push(Warning::new(
             WarningCode::ClockOffset,
             format!(
-                "the clock of sensor {} seems offset from {reference}'s by about {:+.2} s (± {:.2} s;                  score test p = {:.1e}): {how}",
+                "the clock of sensor {} seems offset from {reference}'s by about {:+.2} s (± {:.2} s; \
+                 score test p = {:.1e}): {how}",
                 s.id, t.size, t.std, t.p_value
             ),
         ));
@@ -369,7 +372,8 @@ fn score_warnings(sensors: &[Sensor], md: &MotionDetails) -> Vec<Warning> {
         out.push(Warning::new(
             WarningCode::SigmaScale,
             format!(
-                "the residuals of sensor {} are {} than its sigma_deg explains (score test of a                  σ scale p = {:.1e}): about {:.2} × its σ",
+                "the residuals of sensor {} are {} than its sigma_deg explains (score test of a \
+                 σ scale p = {:.1e}): about {:.2} × its σ",
                 s.id,
                 if t.size > 0.0 { "larger" } else { "smaller" },
                 t.p_value,

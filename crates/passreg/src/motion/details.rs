@@ -68,12 +68,18 @@ impl GlobalCovariance {
 /// `T = g²/I` is χ²(1) when the zero is right.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScoreTest {
+    /// The score `g = ∂ℓ/∂θ` at `θ = 0` (half the cost's downhill slope).
+    pub score: f64,
+    /// The parameter's efficient information `I`, alone (every other left-out parameter
+    /// at zero).
+    pub information: f64,
     /// `T = g²/I`.
     pub statistic: f64,
     /// Its χ²(1) tail probability.
     pub p_value: f64,
-    /// The size of what was left out: for a clock offset one Gauss–Newton step from zero,
-    /// `g/I` (seconds); for a σ scale its maximum-likelihood log, `½ ln(χ²_i/ν_i)`.
+    /// The size of what was left out: for a clock offset the Gauss–Newton step from zero
+    /// of every offset at once (seconds); for a σ scale its maximum-likelihood log,
+    /// `½ ln(χ²_i/ν_i)`.
     pub size: f64,
     /// The step's standard deviation `1/√I`.
     pub std: f64,

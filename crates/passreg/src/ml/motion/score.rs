@@ -13,7 +13,9 @@
 //!   velocity; NCV: its state's; a known track: the known one). The track blocks eliminate
 //!   the targets' unknowns as in the estimate with offsets (`nuisance/track.rs`, `ncv.rs`),
 //!   which gives the information of `(β, δ)` reduced over the tracks; `I` is then the
-//!   complement of `β` (with the bias prior, when there is one) for `δ_o` alone.
+//!   complement of `β` (with the bias prior, when there is one) for `δ_o` alone. The size
+//!   reported is the joint step of every offset, `δ̂ = I_δδ·β⁻¹ g_δ` with its standard
+//!   deviations: offsets left out together bias each one's own step.
 //! * **σ scale** `σ_i → σ_i e^{λ_i}`: `∂ℓ/∂λ_i = Σ (r²/σ_i² − 1) = χ²_i − n_i`, information
 //!   `2 n_i`, uncorrelated with the other unknowns (odd moments of the residuals vanish).
 //!   With CV and known tracks the fit takes `p` degrees of freedom (the targets' and global
@@ -41,6 +43,8 @@ fn test(g: f64, info: f64) -> Option<ScoreTest> {
     (info.is_finite() && info > 0.0 && g.is_finite()).then(|| {
         let statistic = g * g / info;
         ScoreTest {
+            score: g,
+            information: info,
             statistic,
             p_value: crate::stats::chi_square_sf(statistic, 1.0),
             size: g / info,
@@ -91,16 +95,28 @@ pub(crate) fn clock_offset_tests(
     let Some(bias_inverse) = info.view((0, 0), (n, n)).into_owned().try_inverse() else {
         return vec![None; n];
     };
+    // The offsets' efficient information given the biases, jointly: its diagonal tests
+    // each offset alone, its inverse gives the joint step (every offset left out at once
+    // biases each one's own step).
+    let c = info.view((n, 0), (m, n));
+    let eff = info.view((n, n), (m, m)) - c * &bias_inverse * c.transpose();
+    let joint = eff.clone().try_inverse();
+    let gd = nalgebra::DVector::from_column_slice(&g[n..]);
+    let step = joint.as_ref().map(|j| j * &gd);
     (0..n)
         .map(|i| {
             let o = tracks_offset_of[i];
             if o == NO_OFFSET {
                 return None;
             }
-            let a = n + o as usize;
-            let c = info.view((a, 0), (1, n));
-            let eff = info[(a, a)] - (c * &bias_inverse * c.transpose())[(0, 0)];
-            test(g[a], eff)
+            let o = o as usize;
+            let mut t = test(g[n + o], eff[(o, o)])?;
+            if let (Some(j), Some(step)) = (&joint, &step)
+                && j[(o, o)] > 0.0
+            {
+                (t.size, t.std) = (step[o], j[(o, o)].sqrt());
+            }
+            Some(t)
         })
         .collect()
 }

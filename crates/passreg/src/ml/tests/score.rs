@@ -35,7 +35,7 @@ fn clock_test(e: &Estimate, i: usize) -> ScoreTest {
     motion_details(e).clock_offset_tests[i].expect("a clock test")
 }
 
-/// The score `g = T/size` and efficient information `I = 1/std²` of sensor B's clock
+/// The score `g` and efficient information `I` of sensor B's clock
 /// offset are the derivatives of the profile cost `c(δ)` (every other unknown
 /// re-estimated with B's rows moved to `t − δ`): `g = −c'(0)/2`, `I = c''(0)/2`, by central
 /// differences, for CV (to 1e-3 and 2 %); for NCV the score to 2 % (the state's velocity
@@ -70,7 +70,7 @@ fn clock_offset_score_is_the_profile_cost_derivative() {
         };
         let e = estimate_with(&m, &sensors, cfg.clone());
         let t = clock_test(&e, 1);
-        let (g, info) = (t.size / (t.std * t.std), 1.0 / (t.std * t.std));
+        let (g, info) = (t.score, t.information);
         let h = 0.01;
         let (cm, c0, cp) = (cost(-h), e.cost.unwrap(), cost(h));
         let g_fd = -(cp - cm) / (4.0 * h);
@@ -98,8 +98,7 @@ fn clock_offset_score_is_the_profile_cost_derivative() {
         process_noise: 1e-10,
         ..Default::default()
     };
-    let t = clock_test(&estimate_with(&m, &sensors, stiff), 1);
-    let info = 1.0 / (t.std * t.std);
+    let info = clock_test(&estimate_with(&m, &sensors, stiff), 1).information;
     println!("NCV at q = 1e-10: information {info:.5e} against CV's {cv_information:.5e}");
     assert!(
         (info / cv_information - 1.0).abs() < 0.01,

@@ -205,9 +205,7 @@ impl Tracks<'_> {
             let mut u = ZERO4;
             let mut g: V4 = [0.0; 4];
             let (mut q00, mut q01, mut all_at_state) = (0.0, 0.0, true);
-            for c in y_cur.iter_mut() {
-                *c = [0.0; 4];
-            }
+            y_cur.iter_mut().for_each(|c| *c = [0.0; 4]);
             for unit in tr.state_units(k) {
                 let tau = self.times[unit] - tk;
                 let (px, py) = (sk[0] + tau * sk[1], sk[2] + tau * sk[3]);
@@ -229,20 +227,7 @@ impl Tracks<'_> {
                         }
                         y_cur[i][a] += wa;
                     }
-                    // A clock offset's column (the score test's information, `score.rs`;
-                    // the NCV estimate has none): `∂h/∂δ = −H·v_k` at the row's state.
-                    let o = self.offset_of[i];
-                    let da = if o == NO_OFFSET {
-                        0.0
-                    } else {
-                        let (o, da) = (self.n + o as usize, -(hx * sk[1] + hy * sk[3]));
-                        for a in 0..4 {
-                            y_cur[o][a] += w * da * jac[a];
-                        }
-                        s[i * ng + o] += w * da;
-                        s[o * ng + o] += w * da * da;
-                        da
-                    };
+                    let da = self.offset_column(i, w, (hx, hy), (sk[1], sk[3]), &jac, y_cur, s);
                     if pass.residuals {
                         let wr = w * r;
                         cost += wr * r;
@@ -251,8 +236,8 @@ impl Tracks<'_> {
                         }
                         if let Some((_, gb)) = cg.as_mut() {
                             gb[i] += wr;
-                            if o != NO_OFFSET {
-                                gb[self.n + o as usize] += wr * da;
+                            if da != 0.0 {
+                                gb[self.n + self.offset_of[i] as usize] += wr * da;
                             }
                         }
                         if pass.newton {
@@ -384,6 +369,35 @@ impl Tracks<'_> {
             *c += cost;
         }
         true
+    }
+
+    /// A clock offset's column for a row of sensor `i` with weight `w`, Jacobian `h` and
+    /// state velocity `v` (the score test's information, `ml/motion/score.rs`; the NCV
+    /// estimate has none): `∂h/∂δ = −H·v` into `y` (with the row's state Jacobian `jac`)
+    /// and the direct terms of `s`; returns `∂h/∂δ` (0 for a sensor without an offset).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn offset_column(
+        &self,
+        i: usize,
+        w: f64,
+        h: (f64, f64),
+        v: (f64, f64),
+        jac: &V4,
+        y: &mut [V4],
+        s: &mut [f64],
+    ) -> f64 {
+        let o = self.offset_of[i];
+        if o == NO_OFFSET {
+            return 0.0;
+        }
+        let (o, da) = (self.n + o as usize, -(h.0 * v.0 + h.1 * v.1));
+        for a in 0..4 {
+            y[o][a] += w * da * jac[a];
+        }
+        s[i * self.ng + o] += w * da;
+        s[o * self.ng + o] += w * da * da;
+        da
     }
 
     /// [`NuisanceBlocks::settle`](crate::nuisance::block::NuisanceBlocks::settle) of an NCV target.

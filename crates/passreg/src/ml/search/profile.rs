@@ -106,3 +106,40 @@ pub(super) fn dip(
     }
     found
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Estimator;
+    use crate::scenario::Scenario;
+    use rand::SeedableRng;
+
+    /// On the paper's scenario (well determined) the profile rises outwards on both sides:
+    /// no dip. With a prior far from the data's answer the cost read includes the prior's
+    /// term, which falls along the way: a dip. (The sweep's cases, flat valleys and curved
+    /// ones, are in `tests/global_start.rs`.)
+    #[test]
+    fn a_well_determined_estimate_has_no_dip() {
+        let s = Scenario::paper();
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(3);
+        let m = crate::simulation::simulate_trajectory(
+            &s.sensors,
+            &s.truth(),
+            1.0,
+            &mut rng,
+            |_, _, _| true,
+        )
+        .unwrap();
+        let e = crate::ml::MlEstimator::new()
+            .estimate(&s.sensors, &m)
+            .unwrap();
+        assert_eq!(dip(&s.sensors, &m, &e, None), None);
+        // A prior that pulls the biases far from the data's answer makes the profile
+        // come back: the prior's term is part of the cost read.
+        let far = BiasPrior {
+            mean: vec![0.6, 0.6, 0.6],
+            weight: vec![1e4, 1e4, 1e4],
+        };
+        assert!(dip(&s.sensors, &m, &e, Some(&far)).is_some());
+    }
+}

@@ -360,9 +360,10 @@ pub const POORLY_DETERMINED: f64 = 100.0;
 
 /// Scaled condition number beyond which a searched estimate without a rival is a warning
 /// whatever its cost profile (math.md §9): the profile along a straight line can miss a
-/// rival in a curved valley (seed 13's case 1455 of the ±180° sweep, at 4.5e4: a rival
-/// about 35° away along all three biases, the profile rising to 318 and 7673 at ±40°);
-/// 27 of 10,000 right answers of that sweep lie beyond 1e4.
+/// rival in a curved valley (seed 13's case 1455 of the ±180° sweep: the search's answer,
+/// at condition 315, has a profile rising to 318 and 7673 at ±40° while a rival lies about
+/// 35° away along all three biases; re-estimated without its bearings at a sensor it is at
+/// 4.5e4); 27 of 10,000 right answers of that sweep lie beyond 1e4.
 pub const POORLY_DETERMINED_ALWAYS: f64 = 3.0e4;
 
 /// Most restarts of one slow iteration (see `restarted`).

@@ -68,20 +68,7 @@ pub(crate) fn estimate_of(
             target_parameters += 4;
         }
         for (k, unit) in tr.units.clone().enumerate() {
-            positions[unit] = Some(match tr.kind {
-                TrackKind::Cv => {
-                    let s = st.s[0];
-                    let tau = tracks.times[unit] - tr.t0;
-                    Point::new(s[0] + s[1] * tau, s[2] + s[3] * tau)
-                }
-                TrackKind::Ncv { .. } => {
-                    let _ = k;
-                    let (sk, tau) = ncv_state_of(tr, &tracks.times, &st.s, unit);
-                    Point::new(sk[0] + tau * sk[1], sk[2] + tau * sk[3])
-                }
-                TrackKind::Known => Point::new(tracks.known[unit][0], tracks.known[unit][1]),
-                TrackKind::KnownStd => Point::new(st.s[k][0], st.s[k][2]),
-            });
+            positions[unit] = Some(track_point(tracks, st, k, unit, 0.0).0);
         }
     }
     let track_points = if mc.tracks {
@@ -170,6 +157,43 @@ pub(crate) fn estimate_of(
                 sigma_scale_tests,
             })),
         }),
+    }
+}
+
+/// Where target state `st` puts the `k`-th unit of its track, `unit`, for a row whose
+/// clock is `delta` seconds off (math.md §11: the row was taken at `t − δ`), and the
+/// target's velocity there: CV at `t − δ`; NCV at its state's position and velocity (the
+/// state times are the stamped ones); a known track its known point moved back by `δ v`;
+/// an uncertain known position its estimate (no velocity: a nuisance per unit).
+pub(crate) fn track_point(
+    tracks: &Tracks<'_>,
+    st: &TrackState,
+    k: usize,
+    unit: usize,
+    delta: f64,
+) -> (Point, Option<Point>) {
+    let tr = &tracks.targets[st.target as usize];
+    match tr.kind {
+        TrackKind::Cv => {
+            let s = st.s[0];
+            let tau = tracks.times[unit] - delta - tr.t0;
+            let v = Point::new(s[1], s[3]);
+            (Point::new(s[0] + s[1] * tau, s[2] + s[3] * tau), Some(v))
+        }
+        TrackKind::Ncv { .. } => {
+            let (s, tau) = ncv_state_of(tr, &tracks.times, &st.s, unit);
+            let v = Point::new(s[1], s[3]);
+            (Point::new(s[0] + tau * s[1], s[2] + tau * s[3]), Some(v))
+        }
+        TrackKind::Known => {
+            let kn = tracks.known[unit];
+            let v = Point::new(kn[2], kn[3]);
+            (
+                Point::new(kn[0] - delta * kn[2], kn[1] - delta * kn[3]),
+                Some(v),
+            )
+        }
+        TrackKind::KnownStd => (Point::new(st.s[k][0], st.s[k][2]), None),
     }
 }
 

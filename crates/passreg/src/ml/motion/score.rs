@@ -33,10 +33,10 @@
 
 use nalgebra::DMatrix;
 
-use crate::ml::motion::result::ncv_state_of;
+use crate::ml::motion::result::track_point;
 use crate::motion::ScoreTest;
 use crate::nuisance::block::{NuisanceBlocks, Sums};
-use crate::nuisance::track::{NO_OFFSET, TrackKind, TrackState, Tracks, bearing};
+use crate::nuisance::track::{NO_OFFSET, TrackState, Tracks, bearing};
 
 /// The score test of a parameter with score `g` and efficient information `info`.
 fn test(g: f64, info: f64) -> Option<ScoreTest> {
@@ -127,39 +127,23 @@ fn score_rows(tracks: &Tracks<'_>, st: &TrackState, g: &mut [f64], v: &mut [f64]
     let n = tracks.n;
     let tr = &tracks.targets[st.target as usize];
     for (k, unit) in tr.units.clone().enumerate() {
-        let t = tracks.times[unit];
-        // Position and velocity at the row's time.
-        let (p, vel) = match tr.kind {
-            TrackKind::Cv => {
-                let s = st.s[0];
-                let tau = t - tr.t0;
-                ((s[0] + s[1] * tau, s[2] + s[3] * tau), Some((s[1], s[3])))
-            }
-            TrackKind::Ncv { .. } => {
-                let (s, tau) = ncv_state_of(tr, &tracks.times, &st.s, unit);
-                ((s[0] + tau * s[1], s[2] + tau * s[3]), Some((s[1], s[3])))
-            }
-            TrackKind::Known => {
-                let kn = tracks.known[unit];
-                ((kn[0], kn[1]), Some((kn[2], kn[3])))
-            }
-            // An uncertain known position is a nuisance per unit: no offset column there.
-            TrackKind::KnownStd => ((st.s[k][0], st.s[k][2]), None),
-        };
+        // Position and velocity at the row's time (offsets at zero).
+        let (p, vel) = track_point(tracks, st, k, unit, 0.0);
         for row in tracks.rows_of(unit) {
             let i = tracks.sensors[row] as usize;
             let si = tracks.stations[row] as usize;
             let w = tracks.table.w[si];
             v[i] += w;
-            let (o, Some((vx, vy))) = (tracks.offset_of[i], vel) else {
+            // An uncertain known position is a nuisance per unit: no offset column there.
+            let (o, Some(vel)) = (tracks.offset_of[i], vel) else {
                 continue;
             };
             if o == NO_OFFSET {
                 continue;
             }
             let (r, hx, hy) =
-                bearing::<false>(&tracks.table, si, tracks.trig[row], st.rot[i], p.0, p.1);
-            g[n + o as usize] += w * r * -(hx * vx + hy * vy);
+                bearing::<false>(&tracks.table, si, tracks.trig[row], st.rot[i], p.x, p.y);
+            g[n + o as usize] += w * r * -(hx * vel.x + hy * vel.y);
         }
     }
 }

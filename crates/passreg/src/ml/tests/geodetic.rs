@@ -8,7 +8,7 @@ use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
 use rand::RngExt;
 
 /// The geodesic azimuth (radians) from `a` to `b` (degrees).
-fn geodesic_azimuth(g: &Geodesic, a: (f64, f64), b: (f64, f64)) -> f64 {
+pub(super) fn geodesic_azimuth(g: &Geodesic, a: (f64, f64), b: (f64, f64)) -> f64 {
     let (azi1, _, _): (f64, f64, f64) = g.inverse(a.0, a.1, b.0, b.1);
     azi1.to_radians()
 }

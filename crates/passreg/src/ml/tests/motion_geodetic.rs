@@ -7,6 +7,7 @@
 // Matrix code reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
+use super::geodetic::geodesic_azimuth;
 use super::motion_reference::*;
 use super::moving::moving_paper;
 use super::*;
@@ -14,15 +15,9 @@ use crate::geodesy::{Frame, GeoPoint};
 use crate::measurements::TimedRecord;
 use crate::motion::{KnownPoint, KnownTracks, Motion, MotionConfig, TimeKey};
 use crate::time::{TimeFormat, Timestamp};
-use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
+use geographiclib_rs::{DirectGeodesic, Geodesic};
 use rand::RngExt;
 use rand_distr::StandardNormal;
-
-/// Karney's azimuth (radians) from `a` to `b` (degrees).
-fn karney(g: &Geodesic, a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (azi1, _, _): (f64, f64, f64) = g.inverse(a.0, a.1, b.0, b.1);
-    azi1.to_radians()
-}
 
 /// A random geodetic field: four sensors within 150 km of a centre between 70°S and 70°N
 /// (σ 0.3–1°, biases within ±5°), placed in their frame; with `moving`, the fourth sensor's
@@ -117,7 +112,7 @@ fn geodesic_bearings(
                     time: Timestamp(EPOCH_NS + (t * 1e9).round() as i64),
                     sensor: i,
                     azimuth_rad: wrap_pi(
-                        karney(g, at, target) + s.bias_rad.unwrap() + s.sigma_rad * e,
+                        geodesic_azimuth(g, at, target) + s.bias_rad.unwrap() + s.sigma_rad * e,
                     ),
                 });
                 if moving && i == 3 {
@@ -215,7 +210,8 @@ fn geodetic_motion_models_are_the_geodesic_optimum() {
             let e = estimate_with(&m, &field.sensors, cfg);
             assert!(e.converged(), "{motion:?}: {:?}", e.termination);
             let points = station_points(&field, &m);
-            let model = |st: usize, p: Point| karney(&g, points[st], field.frame.to_geodetic(&p));
+            let model =
+                |st: usize, p: Point| geodesic_azimuth(&g, points[st], field.frame.to_geodetic(&p));
             let d = Dense {
                 sensors: &field.sensors,
                 m: &m,
@@ -303,7 +299,7 @@ fn geodetic_known_tracks_are_the_geodesic_optimum() {
             let p = field.frame.to_geodetic(&a(m.unit_time_s(u, 1.0)));
             for ((&i, &z), &st) in unit.sensors.iter().zip(unit.azimuth_rad).zip(unit.stations) {
                 let i = i as usize;
-                let d = wrap_pi(z - karney(&g, stations[st as usize], p));
+                let d = wrap_pi(z - geodesic_azimuth(&g, stations[st as usize], p));
                 sums[i].0 += d;
                 sums[i].1 += 1;
             }

@@ -165,8 +165,7 @@ def estimate(
     (exact ML); ignored``, ``process_noise applies to motion ncv only (not motion cv);
     ignored``); the combinations the command line refuses raise :class:`InputError`
     (``motion``/``known_tracks`` with another method than ``"ml"``, ``motion="ncv"``
-    without ``process_noise``, ``estimate_sigma`` or ``robust`` with a motion model,
-    ``estimate_time_offsets`` without ``motion="cv"`` or known tracks). With a motion
+    without ``process_noise``, ``estimate_time_offsets`` without ``motion="cv"`` or known tracks). With a motion
     model or known tracks the result's :meth:`EstimateResult.tracks` are the smoothed
     tracks (``--tracks``) and :meth:`EstimateResult.positions` is refused, as
     ``--positions`` is.

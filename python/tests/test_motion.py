@@ -90,6 +90,23 @@ def test_cv_with_clock_offsets_is_the_cli_json_and_tracks(cli, async_four, fmt, 
     same_table(passreg.estimate(sim.sensors, sim.measurements, motion="cv").registered(), registered)
 
 
+def test_robust_and_the_noise_estimate_with_a_motion_model_are_the_cli_json(cli, async_four, tmp_path):
+    """Issue 20, Deliver 6: ``robust`` and ``estimate_sigma`` with a motion model, on
+    async_four with every 50th azimuth moved by 137°."""
+    files = async_four["iso"]
+    m = pd.read_csv(files["measurements"])
+    m.loc[m.index[49::50], "azimuth_deg"] = (m.azimuth_deg[49::50] + 137.0 + 180.0) % 360.0 - 180.0
+    wild = tmp_path / "wild.csv"
+    m.to_csv(wild, index=False)
+    flags = ["--motion", "cv", "--estimate-time-offsets", "--robust", "--estimate-sigma"]
+    expected = cli.json("estimate", "--sensors", files["sensors"], "--measurements", wild, *flags)
+    r = passreg.estimate(files["sensors"], wild, motion="cv", estimate_time_offsets=True, robust=True,
+                         estimate_sigma=True)
+    same_report(r, expected)
+    left_out = [o for o in r.to_dict()["diagnostics"]["outliers"] if o["weight"] == 0.0]
+    assert len(left_out) >= len(m) // 50
+
+
 def test_time_reference_is_the_cli_json(cli, async_four):
     files = async_four["iso"]
     expected = cli_estimate(cli, files, "--motion", "cv", "--estimate-time-offsets", "--time-reference", "B")
@@ -225,9 +242,7 @@ def test_time_columns_of_every_kind_give_the_same_estimate(async_four):
         ({"motion": "ncv", "process_noise": 1.0, "estimate_time_offsets": True},
          ["--motion", "ncv", "--process-noise", "1", "--estimate-time-offsets"], "estimate_time_offsets"),
         ({"estimate_time_offsets": True}, ["--estimate-time-offsets"], "estimate_time_offsets"),
-        ({"motion": "cv", "robust": True}, ["--motion", "cv", "--robust"], "robust"),
         ({"motion": "cv", "method": "mmlr"}, ["--motion", "cv", "--method", "mmlr"], "motion"),
-        ({"motion": "cv", "estimate_sigma": True}, ["--motion", "cv", "--estimate-sigma"], "estimate_sigma"),
         ({"motion": "cv", "estimate_time_offsets": True, "time_reference": "Z"},
          ["--motion", "cv", "--estimate-time-offsets", "--time-reference", "Z"], "time_reference"),
         ({"time_tolerance": -1.0}, ["--time-tolerance=-1"], "time_tolerance"),

@@ -317,6 +317,94 @@ fn tracks_are_written_per_target_and_time() {
     assert!(stderr_of(&a).contains("--tracks needs a motion model"));
 }
 
+/// Issue 20, Deliver 6: `--robust` and `--estimate-sigma` with a motion model. On
+/// `async_four` with every 50th azimuth moved by 137°, the robust CV estimate with clock
+/// offsets leaves out every moved row (listed as outliers of weight 0, their residuals at
+/// the track) and its biases stay within 4 σ of the truth; the noise estimate reads the
+/// rows' leverages (math.md §11) and finds sensor B twice as noisy as a sensor file that
+/// halves its σ says.
+#[test]
+fn robust_and_the_noise_estimate_with_a_motion_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m, _) = async_four(dir.path(), "iso");
+    let text = std::fs::read_to_string(&m).unwrap();
+    let mut wild = 0;
+    let mut out = String::new();
+    for (k, line) in text.lines().enumerate() {
+        let mut f: Vec<String> = line.split(',').map(str::to_owned).collect();
+        if k > 0 && k % 50 == 0 {
+            let z: f64 = f[2].parse().unwrap();
+            f[2] = format!("{}", (z + 137.0 + 180.0).rem_euclid(360.0) - 180.0);
+            wild += 1;
+        }
+        writeln!(out, "{}", f.join(",")).unwrap();
+    }
+    let w = write(dir.path(), "wild.csv", &out);
+    let args = [
+        "--format",
+        "json",
+        "--motion",
+        "cv",
+        "--estimate-time-offsets",
+        "--robust",
+        "--estimate-sigma",
+    ];
+    let v = json_of(&estimate(&s, &w, &args).success());
+    assert_eq!(v["converged"], true, "{v}");
+    let truth_bias = [-4.0, 7.0, -7.0, 3.0];
+    let truth_sigma = [0.5, 1.0, 1.0, 0.8];
+    for (i, s) in v["sensors"].as_array().unwrap().iter().enumerate() {
+        let b = s["bias_deg"].as_f64().unwrap();
+        let sb = s["std_deg"].as_f64().unwrap();
+        assert!((b - truth_bias[i]).abs() < 4.0 * sb, "{s}");
+        let est = s["sigma_deg_estimated"].as_f64().unwrap();
+        assert!((est / truth_sigma[i] - 1.0).abs() < 0.1, "{s}");
+    }
+    let d = &v["diagnostics"];
+    let left_out: Vec<&serde_json::Value> = d["outliers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["weight"] == 0.0)
+        .collect();
+    let far = left_out
+        .iter()
+        .filter(|o| o["residual_deg"].as_f64().unwrap().abs() > 100.0)
+        .count();
+    assert_eq!(far, wild, "{d}");
+    assert!(
+        left_out.len() <= wild + wild / 5,
+        "{} of {wild}",
+        left_out.len()
+    );
+    assert!(d["per_sensor"][0]["residual_dof"].as_f64().unwrap() > 0.0);
+    // Without --robust the moved rows wreck the fit.
+    let plain = json_of(&estimate(&s, &w, &args[..5]).success());
+    let codes = plain["diagnostics"]["warning_codes"].to_string();
+    assert!(codes.contains("chi2_high"), "{codes}");
+    // A sensor file that halves B's σ: the noise estimate finds B's true one.
+    let sensors = std::fs::read_to_string(&s)
+        .unwrap()
+        .replace("B,100,0,1,", "B,100,0,0.5,");
+    let halved = write(dir.path(), "halved.csv", &sensors);
+    let v = json_of(
+        &estimate(
+            &halved,
+            &m,
+            &args[..5]
+                .iter()
+                .chain(&["--estimate-sigma"])
+                .copied()
+                .collect::<Vec<_>>(),
+        )
+        .success(),
+    );
+    let b = v["sensors"][1]["sigma_deg_estimated"].as_f64().unwrap();
+    assert!((b - 1.0).abs() < 0.05, "{b}");
+    let codes = v["diagnostics"]["warning_codes"].to_string();
+    assert!(codes.contains("sigma_scale"), "{codes}");
+}
+
 #[test]
 fn options_that_do_not_apply_are_errors_or_warnings() {
     let dir = tempfile::tempdir().unwrap();
@@ -347,13 +435,8 @@ fn options_that_do_not_apply_are_errors_or_warnings() {
         "invalid parameter --estimate-time-offsets",
     );
     err(&["--estimate-time-offsets"], "--estimate-time-offsets");
-    err(
-        &["--motion", "cv", "--robust"],
-        "invalid parameter --robust",
-    );
     err(&["--motion", "cv", "--method", "mmlr"], "--method ml only");
     err(&["--motion", "cv", "--positions", "p.csv"], "use --tracks");
-    err(&["--motion", "cv", "--estimate-sigma"], "--estimate-sigma");
     err(
         &[
             "--motion",

@@ -236,6 +236,11 @@ pub(crate) fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -
         }
     }
     e.positions = positions;
+    if let MethodDetails::Ml(d) = &mut e.details
+        && let Some(md) = d.motion.as_deref_mut()
+    {
+        map_motion_back(md, m, kept, &index);
+    }
     let to_m = |j: &mut usize| {
         if let Some(Some(u)) = index.get(*j) {
             *j = *u;
@@ -256,4 +261,43 @@ pub(crate) fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -
     }
     list.sort_by_key(|d| (d.unit, d.sensor));
     e
+}
+
+/// A motion estimate's per-row and per-unit results of `kept` moved to the rows and units
+/// of `m` (`index`: every unit of `kept`'s unit in `m`); rows of `m` not in `kept` get `NaN`
+/// residuals and leverages.
+fn map_motion_back(
+    md: &mut crate::motion::MotionDetails,
+    m: &Measurements,
+    kept: &Measurements,
+    index: &[Option<usize>],
+) {
+    let (om, ok) = (m.offsets(), kept.offsets());
+    let mut row_of = vec![None; kept.len()];
+    for (j, u) in index.iter().enumerate() {
+        let Some(u) = *u else { continue };
+        let full = m.unit(u).sensors;
+        for (k, i) in kept.unit(j).sensors.iter().enumerate() {
+            row_of[ok[j] + k] = full.iter().position(|f| f == i).map(|p| om[u] + p);
+        }
+    }
+    for v in [&mut md.residual_rad, &mut md.leverage] {
+        if v.len() != kept.len() {
+            continue;
+        }
+        let mut out = vec![f64::NAN; m.len()];
+        for (r, x) in row_of.iter().zip(v.iter()) {
+            if let Some(r) = r {
+                out[*r] = *x;
+            }
+        }
+        *v = out;
+    }
+    let unit = |j: usize| index.get(j).copied().flatten().unwrap_or(j);
+    for p in &mut md.tracks {
+        p.unit = unit(p.unit);
+    }
+    for states in &mut md.ncv_states {
+        states.iter_mut().for_each(|u| *u = unit(*u));
+    }
 }

@@ -94,8 +94,8 @@ impl EstimatorSettings {
 /// [`Config::check`] (errors name the configuration field). With `settings.robust` the
 /// method is wrapped in [`Robust`]; the MLRs' gate starts from what the robust exact ML
 /// (default settings) left out, since an outlier can pull their first estimate too far for
-/// the gate to recover. Robust estimation with a motion model or known tracks is an error
-/// named `robust` (the gate works on units of three or more bearings of one time).
+/// the gate to recover. With a motion model or known tracks the gate judges rows (math.md
+/// §9, §11).
 pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
     if settings.robust && !method.capabilities().robust {
         return Err(invalid(
@@ -112,14 +112,24 @@ pub(crate) fn build_ml(_: Method, settings: &EstimatorSettings) -> Result<Box<dy
     if !settings.robust {
         return Ok(Box::new(ml));
     }
-    if settings.motion.is_active() {
-        return Err(invalid(
-            "robust",
-            "is not implemented with a motion model or known tracks (the robust estimate \
-             gates units of three or more bearings of one time)",
-        ));
+    if !settings.motion.is_active() {
+        return Ok(Box::new(Robust::new(ml)));
     }
-    Ok(Box::new(Robust::new(ml)))
+    // With a motion model the gate judges rows (math.md §9), and the estimate reports the
+    // residuals of the rows it left out at their targets' smoothed tracks
+    // (`robust/rows.rs`).
+    let mut tracked = settings.ml_config();
+    tracked.motion.tracks = true;
+    let ml = tracked.check()?;
+    if settings.motion.motion != crate::motion::Motion::Ncv {
+        return Ok(Box::new(Robust::new(ml)));
+    }
+    // NCV's states follow wild bearings further than a straight track does: the rows the
+    // robust CV estimate leaves out are left out from the start.
+    let mut cv = settings.ml_config();
+    cv.motion.motion = crate::motion::Motion::Cv;
+    cv.motion.tracks = false;
+    Ok(Box::new(Robust::new(ml).seeded(Robust::new(cv.check()?))))
 }
 
 /// The factory of the MLR of `method`, plain or modified (their registration, see

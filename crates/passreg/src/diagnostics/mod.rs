@@ -177,7 +177,7 @@ fn analyse_with(
     if let MethodDetails::Ml(d) = &estimate.details
         && let Some(md) = d.motion.as_deref()
     {
-        return motion::analyse_motion(sensors, measurements, estimate, d, md);
+        return motion::analyse_motion(sensors, measurements, estimate, d, md, options);
     }
     let pass = Pass::new(sensors, measurements, estimate, options);
     // A converged exact-ML estimate's own positions and information (`at_estimate.rs`).

@@ -4,17 +4,17 @@
 //! the posterior cost `Φ` with the prior's terms); `dof` = measurements used − target
 //! parameters − sensors estimated − clock offsets estimated; the condition number is that
 //! of the information of every global unknown (biases and offsets). A unit is used when its
-//! target is; units of targets left out are listed as dropped. No noise estimate (its
-//! leverages would need the track blocks):
-//! [`DiagnosticsOptions::estimate_sigma`](super::DiagnosticsOptions::estimate_sigma) is not
-//! available with a motion model.
+//! target is; units of targets left out are listed as dropped. The noise estimate
+//! ([`DiagnosticsOptions::estimate_sigma`]) is math.md §10.4's with the rows' leverages at
+//! the tracks ([`MotionDetails::leverage`], math.md §11 "Leverages"):
+//! `σ̂_i² = Σ_{j∈i} r_j² / ν_i`, `ν_i = Σ_{j∈i} (1 − h_j)`.
 
 use nalgebra::DMatrix;
 
 use super::{
-    Analysis, CONDITION_WARNING, Diagnostics, DropReason, Dropped, DroppedGroup,
-    NEAR_SENSOR_FRACTION, NearSensor, Outlier, P_VALUE_WARNING, SensorResiduals, UnitDiagnosis,
-    chi_square_p_value, outlier_threshold,
+    Analysis, CONDITION_WARNING, Diagnostics, DiagnosticsOptions, DropReason, Dropped,
+    DroppedGroup, NEAR_SENSOR_FRACTION, NearSensor, Outlier, P_VALUE_WARNING, SensorResiduals,
+    UnitDiagnosis, chi_square_p_value, outlier_threshold,
 };
 use crate::estimator::{Estimate, MlDetails};
 use crate::measurements::Measurements;
@@ -29,6 +29,7 @@ pub(super) fn analyse_motion(
     estimate: &Estimate,
     ml: &MlDetails,
     md: &MotionDetails,
+    options: &DiagnosticsOptions,
 ) -> Analysis {
     let n = sensors.len();
     let offsets = measurements.offsets();
@@ -37,13 +38,31 @@ pub(super) fn analyse_motion(
     } else {
         vec![f64::NAN; measurements.len()]
     };
+    // The rows a robust estimate left out (weight 0): no residual, no part in the sums.
+    let mut weight = vec![1.0; measurements.len()];
+    for d in estimate.downweighted() {
+        if let Some(k) = measurements
+            .unit(d.unit)
+            .sensors
+            .iter()
+            .position(|&i| i == d.sensor)
+        {
+            weight[offsets[d.unit] + k] = d.weight;
+        }
+    }
     let units: Vec<UnitDiagnosis> = (0..measurements.n_units())
         .map(|u| {
             let used = estimate.positions.get(u).is_some_and(|p| p.is_some());
+            let rows = offsets[u]..offsets[u + 1];
+            let reason = if rows.clone().all(|j| weight[j] == 0.0) {
+                DropReason::Downweighted
+            } else {
+                DropReason::TargetLeftOut
+            };
             UnitDiagnosis {
                 fit: None,
                 used,
-                dropped: (!used).then_some(DropReason::TargetLeftOut),
+                dropped: (!used).then_some(reason),
             }
         })
         .collect();
@@ -55,7 +74,11 @@ pub(super) fn analyse_motion(
             continue;
         }
         for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
-            let r = residual_rad[offsets[u] + k];
+            let j = offsets[u] + k;
+            if weight[j] == 0.0 {
+                continue;
+            }
+            let r = residual_rad[j];
             if r.is_finite() {
                 sum_r2[i as usize] += r * r;
             }
@@ -74,6 +97,29 @@ pub(super) fn analyse_motion(
     let chi2_p_value = chi_square_p_value(cost, dof as f64);
     let condition = ml.condition_number;
 
+    // The noise estimate: each sensor's share of the residual degrees of freedom.
+    let leverage = (options.estimate_sigma && md.leverage.len() == measurements.len())
+        .then(|| md.leverage.clone());
+    let residual_dof: Option<Vec<f64>> = leverage.as_ref().map(|h| {
+        let mut nu = vec![0.0; n];
+        for (u, d) in units.iter().enumerate() {
+            if !d.used {
+                continue;
+            }
+            for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
+                let (r, h) = (residual_rad[offsets[u] + k], h[offsets[u] + k]);
+                if r.is_finite() && h.is_finite() {
+                    nu[i as usize] += 1.0 - h;
+                }
+            }
+        }
+        nu
+    });
+    let sigma_rad_estimated = residual_dof.as_ref().map(|nu| {
+        (0..n)
+            .map(|i| (nu[i] > 0.0).then(|| (sum_r2[i] / nu[i]).sqrt()))
+            .collect()
+    });
     let per_sensor = sensors
         .iter()
         .enumerate()
@@ -84,14 +130,21 @@ pub(super) fn analyse_motion(
                 measurements_used: count[i],
                 residual_rms_deg: rms.map(f64::to_degrees),
                 normalized_rms: rms.map(|r| r / s.sigma_rad),
-                residual_dof: None,
+                residual_dof: residual_dof.as_ref().map(|nu| nu[i]),
             }
         })
         .collect();
 
     let threshold = outlier_threshold(measurements_used);
-    let outliers = outliers(sensors, measurements, &units, &residual_rad, threshold);
-    let dropped = dropped(measurements, &units);
+    let outliers = outliers(
+        sensors,
+        measurements,
+        &units,
+        &residual_rad,
+        &weight,
+        threshold,
+    );
+    let dropped = dropped(measurements, &units, &weight);
     let (near, near_sensor) = near_sensor(sensors, measurements, estimate);
     let warnings = warnings(
         sensors,
@@ -123,14 +176,14 @@ pub(super) fn analyse_motion(
         },
         units,
         residual_rad,
-        sigma_rad_estimated: None,
+        sigma_rad_estimated,
         information_inverse_rad2: if estimate.covariance_rad2.nrows() == n {
             estimate.covariance_rad2.clone()
         } else {
             DMatrix::from_element(n, n, f64::NAN)
         },
-        leverage: None,
-        weight: vec![1.0; measurements.len()],
+        leverage,
+        weight,
     }
 }
 
@@ -143,32 +196,35 @@ fn target_of(measurements: &Measurements, u: usize) -> Option<String> {
     })
 }
 
-/// The used measurements whose normalised residual is beyond `threshold`, largest first.
+/// The used measurements whose normalised residual is beyond `threshold`, and those a
+/// robust estimate left out (`weight` 0, with their residual at the track), largest first.
 fn outliers(
     sensors: &[Sensor],
     measurements: &Measurements,
     units: &[UnitDiagnosis],
     residual_rad: &[f64],
+    weight: &[f64],
     threshold: f64,
 ) -> Vec<Outlier> {
     let offsets = measurements.offsets();
+    let robust = weight.iter().any(|&w| w < 1.0);
     let mut outliers = Vec::new();
     for (u, d) in units.iter().enumerate() {
-        if !d.used {
-            continue;
-        }
         for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
-            let r = residual_rad[offsets[u] + k];
+            let j = offsets[u] + k;
+            let r = residual_rad[j];
             let s = &sensors[i as usize];
             let z = r / s.sigma_rad;
-            if z.abs() > threshold {
+            let listed = (d.used && weight[j] > 0.0 && z.abs() > threshold)
+                || (weight[j] < 1.0 && z.is_finite());
+            if listed {
                 outliers.push(Outlier {
                     target: target_of(measurements, u),
                     at: measurements.unit_at(u),
                     sensor: s.id.clone(),
                     residual_deg: r.to_degrees(),
                     normalized_residual: z,
-                    weight: None,
+                    weight: robust.then_some(weight[j]),
                 });
             }
         }
@@ -182,22 +238,36 @@ fn outliers(
     outliers
 }
 
-/// The units of the targets left out.
-fn dropped(measurements: &Measurements, units: &[UnitDiagnosis]) -> Dropped {
-    let left_out: Vec<usize> = (0..units.len()).filter(|&u| !units[u].used).collect();
-    let dropped_measurements: usize = left_out.iter().map(|&u| measurements.unit(u).len()).sum();
-    let details: Vec<DroppedGroup> = if left_out.is_empty() {
-        Vec::new()
-    } else {
-        vec![DroppedGroup {
-            reason: DropReason::TargetLeftOut.text().into(),
-            units: left_out.len(),
-            measurements: dropped_measurements,
-        }]
-    };
+/// The units of the targets left out, and the rows a robust estimate left out (weight
+/// 0), grouped by reason.
+fn dropped(measurements: &Measurements, units: &[UnitDiagnosis], weight: &[f64]) -> Dropped {
+    let offsets = measurements.offsets();
+    let mut groups: std::collections::BTreeMap<DropReason, (usize, usize)> = Default::default();
+    for (u, d) in units.iter().enumerate() {
+        if let Some(r) = d.dropped {
+            let g = groups.entry(r).or_default();
+            g.0 += 1;
+            g.1 += measurements.unit(u).len();
+        } else {
+            let out = (offsets[u]..offsets[u + 1])
+                .filter(|&j| weight[j] == 0.0)
+                .count();
+            if out > 0 {
+                groups.entry(DropReason::Downweighted).or_default().1 += out;
+            }
+        }
+    }
+    let details: Vec<DroppedGroup> = groups
+        .into_iter()
+        .map(|(r, (units, measurements))| DroppedGroup {
+            reason: r.text().into(),
+            units,
+            measurements,
+        })
+        .collect();
     Dropped {
-        units: left_out.len(),
-        measurements: dropped_measurements,
+        units: details.iter().map(|g| g.units).sum(),
+        measurements: details.iter().map(|g| g.measurements).sum(),
         reasons: details.iter().map(|g| g.reason.clone()).collect(),
         details,
     }

@@ -112,6 +112,10 @@ pub struct MotionDetails {
     /// estimate, `wrap(z − β_i − h_i(p(t − δ_i)))`, radians; `NaN` for rows of targets left
     /// out (`ml/motion/residuals.rs`).
     pub residual_rad: Vec<f64>,
+    /// Per measurement row: its leverage `h_j` at the estimate (math.md §11,
+    /// "Leverages"), the share of its own bearing its fitted value follows; its normalised
+    /// residual `r/σ` has variance `1 − h_j`. `NaN` for rows of targets left out.
+    pub leverage: Vec<f64>,
     /// Per NCV target used: the first unit of each of its states (units closer in time
     /// than the merge window share a state, `nuisance/ncv.rs`); empty for the other targets.
     pub ncv_states: Vec<Vec<usize>>,

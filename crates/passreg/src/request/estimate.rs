@@ -226,9 +226,6 @@ impl EstimateRequest {
             if self.positions {
                 return Err(RequestError::NotWithMotion(OptionId::Positions));
             }
-            if self.estimate_sigma {
-                return Err(RequestError::NotWithMotion(OptionId::EstimateSigma));
-            }
         } else if self.tracks {
             return Err(RequestError::TracksNeedMotion);
         }
@@ -602,10 +599,8 @@ impl Outcome {
     /// Every warning: the notices spelled as `s` spells them, then the analysis's, then
     /// the conventions' hints.
     pub fn warnings(&self, s: Spelling) -> Vec<Warning> {
-        let m = &self.settings.motion;
-        let motion = m.motion != Motion::None || m.known_tracks.is_some();
-        // The noise estimate is suggested where it applies and was not asked for.
-        let suggest = !motion && self.analysis.sigma_rad_estimated.is_none();
+        // The noise estimate is suggested where it was not asked for.
+        let suggest = self.analysis.sigma_rad_estimated.is_none();
         let mut w = warnings(&self.notices, s);
         w.extend(
             self.analysis

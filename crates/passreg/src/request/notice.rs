@@ -152,7 +152,7 @@ pub fn warnings(notices: &[Notice], s: Spelling) -> Vec<Warning> {
 }
 
 /// An analysis's warning with the option that helps, as `s` spells it: when `suggest` (the
-/// noise estimate applies, without a motion model, and was not asked for) the χ² warning
+/// noise estimate was not asked for) the χ² warning
 /// names the noise estimate (`--estimate-sigma`, Python's `estimate_sigma`); every other
 /// warning as it is.
 pub fn spelled(w: &Warning, s: Spelling, suggest: bool) -> Warning {
@@ -272,7 +272,7 @@ impl RequestError {
                         s.option(OptionId::Tracks)
                     )
                 } else {
-                    "the noise estimate is implemented for the per-unit model only".into()
+                    "it is defined for the per-unit model only".into()
                 }
             ),
             RequestError::TracksNeedMotion => format!(

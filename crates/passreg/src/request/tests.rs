@@ -106,12 +106,9 @@ fn refused_combinations_name_the_options_in_each_spelling() {
          the tracks: use tracks())"
     );
     r.positions = false;
+    // The noise estimate reads the rows' leverages at the tracks (math.md §11).
     r.estimate_sigma = true;
-    assert_eq!(
-        r.plan().unwrap_err().message(K),
-        "estimate_sigma does not apply with a motion model or known tracks (the noise \
-         estimate is implemented for the per-unit model only)"
-    );
+    assert!(r.plan().is_ok());
     let mut r = estimate_request(Method::Ml);
     r.tracks = true;
     assert_eq!(

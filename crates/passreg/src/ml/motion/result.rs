@@ -79,22 +79,24 @@ pub(crate) fn estimate_of(
     let residual_rad =
         crate::ml::motion::residuals::row_residuals(tracks, &sol.states, sol.beta.as_slice(), m);
     let bias: Vec<f64> = sol.beta[..n].to_vec();
+    let leverage = crate::ml::motion::leverage::row_leverages(
+        tracks,
+        &sol.states,
+        sol.beta.as_slice(),
+        &cov_g,
+        m.len(),
+    );
     let sigma_scale_tests = {
-        let (mut chi2, mut rows) = (vec![0.0; n], vec![0usize; n]);
+        let mut chi2 = vec![0.0; n];
         for (&i, &r) in m.sensor_indices().iter().zip(&residual_rad) {
             if r.is_finite() {
                 let i = i as usize;
                 chi2[i] += r * r / (sensors[i].sigma_rad * sensors[i].sigma_rad);
-                rows[i] += 1;
             }
         }
-        let p = target_parameters + sol.beta.len();
-        if mc.motion == crate::motion::Motion::Ncv {
-            // Not for NCV: its states' share of the rows' dof varies (score.rs).
-            vec![None; n]
-        } else {
-            crate::ml::motion::score::sigma_scale_tests(&chi2, &rows, p)
-        }
+        let nu = crate::ml::motion::leverage::residual_dof(&leverage, m.sensor_indices(), n);
+        let one_sided = mc.motion == crate::motion::Motion::Ncv;
+        crate::ml::motion::score::sigma_scale_tests(&chi2, &nu, one_sided)
     };
     let mut warnings = Vec::new();
     if dropped > 0 {
@@ -137,6 +139,7 @@ pub(crate) fn estimate_of(
                 targets_dropped: dropped,
                 tracks: track_points,
                 residual_rad,
+                leverage,
                 ncv_states: sol
                     .states
                     .iter()

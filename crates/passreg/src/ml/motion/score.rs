@@ -18,15 +18,18 @@
 //!   deviations: offsets left out together bias each one's own step.
 //! * **σ scale** `σ_i → σ_i e^{λ_i}`: `∂ℓ/∂λ_i = Σ (r²/σ_i² − 1) = χ²_i − n_i`, information
 //!   `2 n_i`, uncorrelated with the other unknowns (odd moments of the residuals vanish).
-//!   With CV and known tracks the fit takes `p` degrees of freedom (the targets' and global
-//!   unknowns); each sensor's share is taken in proportion to its rows,
-//!   `ν_i = n_i (1 − p/N)`, so the score is `χ²_i − ν_i` and `T = (χ²_i − ν_i)²/(2 ν_i)`.
-//!   The size is `λ̂ = ½ ln(χ²_i/ν_i)`, the maximum-likelihood log scale: σ_i is about
-//!   `e^{λ̂}` × the file's. With NCV there is no such test yet: its states take a share of
-//!   the rows' degrees of freedom that depends on each time's information and the process
-//!   noise (a sensor reporting alone at its times has most of its residual absorbed), so
-//!   the shares would need every row's leverage from the states' marginal covariances;
-//!   proportional and relative shares both gave false alarms in most runs of `async_four`.
+//!   The fit takes part of the rows' degrees of freedom: at the estimate each row's
+//!   residual has `E[r²] = σ² (1 − h_j)` with `h_j` its leverage (`leverage.rs`; CV, NCV
+//!   and known tracks alike), so sensor `i`'s share is `ν_i = Σ_{j∈i} (1 − h_j)`, the
+//!   score is `χ²_i − ν_i` and `T = (χ²_i − ν_i)²/(2 ν_i)`. The size is
+//!   `λ̂ = ½ ln(χ²_i/ν_i)`, the maximum-likelihood log scale: σ_i is about `e^{λ̂}` × the
+//!   file's. (Shares in proportion to the rows, `n_i (1 − p/N)`, are right for CV but
+//!   not for NCV, whose states absorb most of a sensor's residual at times it reports
+//!   alone: they gave false alarms in most runs of `async_four`.) `E[r²] = σ²(1 − h)`
+//!   holds for NCV only when the process noise is the targets' own: a larger `q` than the
+//!   targets need (straight targets with `q = 1`) makes every residual smaller than that,
+//!   so with NCV the test is one-sided, a sensor noisier than its σ says (measured: a
+//!   two-sided test fired on 65 of 300 right runs of `async_four` at `q = 1`).
 
 // Matrix kernels read best with explicit indices (rows, sensors).
 #![allow(clippy::needless_range_loop)]
@@ -148,18 +151,27 @@ fn score_rows(tracks: &Tracks<'_>, st: &TrackState, g: &mut [f64], v: &mut [f64]
     }
 }
 
-/// The σ-scale score test of every sensor from its rows' `χ²_i = Σ r²/σ_i²` and counts
-/// `n_i`, with `p` unknowns fitted to the rows (module docs); `None` for a sensor without
-/// rows.
-pub(crate) fn sigma_scale_tests(chi2: &[f64], rows: &[usize], p: usize) -> Vec<Option<ScoreTest>> {
-    let total = rows.iter().sum::<usize>() as f64;
+/// The σ-scale score test of every sensor from its rows' `χ²_i = Σ r²/σ_i²` and residual
+/// degrees of freedom `ν_i = Σ (1 − h_j)` (module docs, `leverage.rs`); `None` for a
+/// sensor without them. `one_sided`: only residuals larger than `ν_i` count against the
+/// zero (NCV: a process noise larger than the targets' makes every residual smaller, which
+/// says nothing about σ); `p_value` is then the upper tail of the score, `½ P(χ²(1) > T)`
+/// when `χ²_i > ν_i` and `1 − ½ P(χ²(1) > T)` otherwise.
+pub(crate) fn sigma_scale_tests(
+    chi2: &[f64],
+    nu: &[f64],
+    one_sided: bool,
+) -> Vec<Option<ScoreTest>> {
     chi2.iter()
-        .zip(rows)
-        .map(|(&c, &k)| {
-            let nu = k as f64 * (1.0 - p as f64 / total.max(1.0));
+        .zip(nu)
+        .map(|(&c, &nu)| {
             let mut t = (nu > 0.0 && c > 0.0)
                 .then(|| test(c - nu, 2.0 * nu))
                 .flatten()?;
+            if one_sided {
+                let half = 0.5 * t.p_value;
+                t.p_value = if c > nu { half } else { 1.0 - half };
+            }
             t.size = 0.5 * (c / nu).ln();
             Some(t)
         })
@@ -181,15 +193,19 @@ mod tests {
         assert!(test(1.0, 0.0).is_none());
     }
 
-    /// The σ-scale test: `ν_i = n_i (1 − p/N)`, `T = (χ² − ν)²/(2ν)`, `λ̂ = ½ ln(χ²/ν)`.
+    /// The σ-scale test: `T = (χ² − ν)²/(2ν)`, `λ̂ = ½ ln(χ²/ν)`.
     #[test]
     fn sigma_scale_counts_each_sensors_share_of_the_fit() {
-        let t = sigma_scale_tests(&[160.0, 90.0], &[100, 100], 20);
+        let t = sigma_scale_tests(&[160.0, 90.0], &[90.0, 90.0], false);
         let nu = 90.0;
         let a = t[0].unwrap();
         assert!((a.statistic - (70.0f64).powi(2) / (2.0 * nu)).abs() < 1e-12);
         assert!((a.size - 0.5 * (160.0f64 / 90.0).ln()).abs() < 1e-15);
         assert!((t[1].unwrap().statistic).abs() < 1e-12);
-        assert!(sigma_scale_tests(&[0.0], &[0], 0)[0].is_none());
+        assert!(sigma_scale_tests(&[0.0], &[0.0], false)[0].is_none());
+        // One-sided: half the tail above ν, the rest below.
+        let up = sigma_scale_tests(&[160.0, 20.0], &[90.0, 90.0], true);
+        assert!((up[0].unwrap().p_value - 0.5 * a.p_value).abs() < 1e-15);
+        assert!(up[1].unwrap().p_value > 0.5);
     }
 }

@@ -96,164 +96,157 @@ pub(crate) fn smoothed(
     states: &[TrackState],
     cov_g: &DMatrix<f64>,
 ) -> Vec<TrackPoint> {
-    let ng = tracks.ng;
     let mut out = Vec::new();
     for st in states {
-        let tr = &tracks.targets[st.target as usize];
-        match tr.kind {
-            TrackKind::Known => {
-                for unit in tr.units.clone() {
-                    let p = tracks.known[unit];
-                    out.push(TrackPoint {
-                        unit,
-                        time_s: tracks.times[unit],
-                        state: [p[0], p[2], p[1], p[3]],
-                        std: [0.0; 4],
-                    });
-                }
+        let first = out.len();
+        let units = tracks.targets[st.target as usize].units.clone();
+        let mut points = vec![None; units.len()];
+        for_each_unit(tracks, st, |unit, state, sigma, w| {
+            points[unit - units.start] = Some(TrackPoint {
+                unit,
+                time_s: tracks.times[unit],
+                state,
+                std: stds(sigma, w, cov_g),
+            });
+        });
+        out.extend(points.into_iter().flatten());
+        debug_assert!(out.len() == first || out.len() == first + units.len());
+    }
+    out
+}
+
+/// For every unit of target `st` at the solution: `f(unit, state, Σ, W)` with the target's
+/// state `(x, vx, y, vy)` at the unit's time, the marginal covariance `Σ = [U⁻¹]` of that
+/// state given the global unknowns, and `W = (U⁻¹ C)` mapped to the unit's time, one
+/// 4-vector per global unknown (module docs). The joint covariance of the state and the
+/// globals is then `[[Σ + W Σ_g Wᵀ, −W Σ_g], [−Σ_g Wᵀ, Σ_g]]`. A known position has
+/// `Σ = 0`, `W = 0`; a target whose block is singular is skipped.
+pub(crate) fn for_each_unit(
+    tracks: &Tracks<'_>,
+    st: &TrackState,
+    mut f: impl FnMut(usize, [f64; 4], &M4, &[V4]),
+) {
+    let ng = tracks.ng;
+    let tr = &tracks.targets[st.target as usize];
+    match tr.kind {
+        TrackKind::Known => {
+            let zero: Vec<V4> = vec![[0.0; 4]; ng];
+            for unit in tr.units.clone() {
+                let p = tracks.known[unit];
+                f(unit, [p[0], p[2], p[1], p[3]], &ZERO4, &zero);
             }
-            TrackKind::KnownStd => {
-                // Per unit: U⁻¹ + W Σ_g Wᵀ with W = U⁻¹ C (2-D; velocities the known ones).
-                for (k, unit) in tr.units.clone().enumerate() {
-                    let mut u = [0.0; 3];
-                    let [sx, sy] = tracks.known_std[unit];
-                    u[0] = 1.0 / (sx * sx);
-                    u[2] = 1.0 / (sy * sy);
-                    let (px, py) = (st.s[k][0], st.s[k][2]);
-                    let mut c: Vec<V4> = vec![[0.0; 4]; ng];
-                    for row in tracks.rows_of(unit) {
-                        let i = tracks.sensors[row] as usize;
-                        let si = tracks.stations[row] as usize;
-                        let (hx, hy) = tracks.table.jacobian_at(si, px, py);
-                        let w = tracks.table.w[si];
-                        u[0] += w * hx * hx;
-                        u[1] += w * hx * hy;
-                        u[2] += w * hy * hy;
-                        c[i][0] += w * hx;
-                        c[i][2] += w * hy;
+        }
+        TrackKind::KnownStd => {
+            // Per unit: U⁻¹ and W = U⁻¹ C (2-D; velocities the known ones).
+            for (k, unit) in tr.units.clone().enumerate() {
+                let mut u = [0.0; 3];
+                let [sx, sy] = tracks.known_std[unit];
+                u[0] = 1.0 / (sx * sx);
+                u[2] = 1.0 / (sy * sy);
+                let (px, py) = (st.s[k][0], st.s[k][2]);
+                let mut c: Vec<V4> = vec![[0.0; 4]; ng];
+                for row in tracks.rows_of(unit) {
+                    let i = tracks.sensors[row] as usize;
+                    let si = tracks.stations[row] as usize;
+                    let (hx, hy) = tracks.table.jacobian_at(si, px, py);
+                    let w = tracks.table.w[si];
+                    u[0] += w * hx * hx;
+                    u[1] += w * hx * hy;
+                    u[2] += w * hy * hy;
+                    c[i][0] += w * hx;
+                    c[i][2] += w * hy;
+                }
+                let det = u[0] * u[2] - u[1] * u[1];
+                let mut sigma = ZERO4;
+                sigma[0][0] = u[2] / det;
+                sigma[0][2] = -u[1] / det;
+                sigma[2][0] = -u[1] / det;
+                sigma[2][2] = u[0] / det;
+                let w: Vec<V4> = c.iter().map(|c| mul_vec(&sigma, c)).collect();
+                let kn = tracks.known[unit];
+                f(unit, [px, kn[2], py, kn[3]], &sigma, &w);
+            }
+        }
+        TrackKind::Cv => {
+            // Gauss–Newton U and C at the solution (a settle without Newton blocks).
+            let mut s = st.clone();
+            let rows: Vec<AzimuthRow> = (0..tracks.n)
+                .map(|i| AzimuthRow {
+                    x: 0.0,
+                    y: 0.0,
+                    w: 0.0,
+                    cb: st.rot[i].0,
+                    sb: st.rot[i].1,
+                })
+                .collect();
+            let mut sums = Sums::new(ng);
+            let mut work = tracks.work(std::slice::from_ref(st));
+            tracks.settle::<false>(&mut s, &rows, Flags::default(), false, &mut work, &mut sums);
+            let Some(p) = inverse_spd(&s.u) else { return };
+            let w: Vec<V4> = s.c.iter().map(|c| mul_vec(&p, c)).collect();
+            let mut wt: Vec<V4> = vec![[0.0; 4]; ng];
+            for unit in tr.units.clone() {
+                let tau = tracks.times[unit] - tr.t0;
+                let t = transition(tau);
+                let sigma = mat_mul(&mat_mul(&t, &p), &transpose(&t));
+                for (o, c) in wt.iter_mut().zip(&w) {
+                    *o = mul_vec(&t, c);
+                }
+                f(unit, cv_at(&st.s[0], tau), &sigma, &wt);
+            }
+        }
+        TrackKind::Ncv { q } => {
+            let mut work = tracks.work(std::slice::from_ref(st));
+            let Some(y) = tracks.factors_ncv(st, q, &mut work) else {
+                return;
+            };
+            let t_count = tr.n_states();
+            let mut sigma_next = ZERO4;
+            let mut w_next: Vec<V4> = vec![[0.0; 4]; ng];
+            let mut w_cur: Vec<V4> = vec![[0.0; 4]; ng];
+            let mut wt: Vec<V4> = vec![[0.0; 4]; ng];
+            for k in (0..t_count).rev() {
+                let (l, _) = Tracks::factor_at(&work, k);
+                let li = lower_inverse(l);
+                let mut inner = ZERO4;
+                for (a, row) in inner.iter_mut().enumerate() {
+                    row[a] = 1.0;
+                }
+                if k + 1 < t_count {
+                    let (_, x1) = Tracks::factor_at(&work, k + 1);
+                    let add = mat_mul(&mat_mul(&transpose(x1), &sigma_next), x1);
+                    for a in 0..4 {
+                        for b in 0..4 {
+                            inner[a][b] += add[a][b];
+                        }
                     }
-                    let det = u[0] * u[2] - u[1] * u[1];
-                    let mut sigma = ZERO4;
-                    sigma[0][0] = u[2] / det;
-                    sigma[0][2] = -u[1] / det;
-                    sigma[2][0] = -u[1] / det;
-                    sigma[2][2] = u[0] / det;
-                    let w: Vec<V4> = c.iter().map(|c| mul_vec(&sigma, c)).collect();
-                    let kn = tracks.known[unit];
-                    let mut std = stds(&sigma, &w, cov_g);
-                    std[1] = 0.0;
-                    std[3] = 0.0;
-                    out.push(TrackPoint {
-                        unit,
-                        time_s: tracks.times[unit],
-                        state: [px, kn[2], py, kn[3]],
-                        std,
-                    });
                 }
-            }
-            TrackKind::Cv => {
-                // Gauss–Newton U and C at the solution (a settle without Newton blocks).
-                let mut s = st.clone();
-                let rows: Vec<AzimuthRow> = (0..tracks.n)
-                    .map(|i| AzimuthRow {
-                        x: 0.0,
-                        y: 0.0,
-                        w: 0.0,
-                        cb: st.rot[i].0,
-                        sb: st.rot[i].1,
-                    })
-                    .collect();
-                let mut sums = Sums::new(ng);
-                let mut work = tracks.work(std::slice::from_ref(st));
-                tracks.settle::<false>(
-                    &mut s,
-                    &rows,
-                    Flags::default(),
-                    false,
-                    &mut work,
-                    &mut sums,
-                );
-                let Some(p) = inverse_spd(&s.u) else { continue };
-                let w: Vec<V4> = s.c.iter().map(|c| mul_vec(&p, c)).collect();
-                for unit in tr.units.clone() {
-                    let tau = tracks.times[unit] - tr.t0;
-                    let t = transition(tau);
-                    let sigma = mat_mul(&mat_mul(&t, &p), &transpose(&t));
-                    let wt: Vec<V4> = w.iter().map(|c| mul_vec(&t, c)).collect();
-                    out.push(TrackPoint {
-                        unit,
-                        time_s: tracks.times[unit],
-                        state: cv_at(&st.s[0], tau),
-                        std: stds(&sigma, &wt, cov_g),
-                    });
-                }
-            }
-            TrackKind::Ncv { q } => {
-                let mut work = tracks.work(std::slice::from_ref(st));
-                let Some(y) = tracks.factors_ncv(st, q, &mut work) else {
-                    continue;
-                };
-                let t_count = tr.n_states();
-                let first = out.len();
-                out.resize(
-                    first + tr.units.len(),
-                    TrackPoint {
-                        unit: 0,
-                        time_s: 0.0,
-                        state: [0.0; 4],
-                        std: [0.0; 4],
-                    },
-                );
-                let mut sigma_next = ZERO4;
-                let mut w_next: Vec<V4> = vec![[0.0; 4]; ng];
-                let mut w_cur: Vec<V4> = vec![[0.0; 4]; ng];
-                for k in (0..t_count).rev() {
-                    let (l, _) = Tracks::factor_at(&work, k);
-                    let li = lower_inverse(l);
-                    let mut inner = ZERO4;
-                    for (a, row) in inner.iter_mut().enumerate() {
-                        row[a] = 1.0;
-                    }
+                let sigma = mat_mul(&mat_mul(&transpose(&li), &inner), &li);
+                for g in 0..ng {
+                    let mut b = y[k * ng + g];
                     if k + 1 < t_count {
                         let (_, x1) = Tracks::factor_at(&work, k + 1);
-                        let add = mat_mul(&mat_mul(&transpose(x1), &sigma_next), x1);
                         for a in 0..4 {
-                            for b in 0..4 {
-                                inner[a][b] += add[a][b];
+                            for r in 0..4 {
+                                b[a] -= x1[r][a] * w_next[g][r];
                             }
                         }
                     }
-                    let sigma = mat_mul(&mat_mul(&transpose(&li), &inner), &li);
-                    for g in 0..ng {
-                        let mut b = y[k * ng + g];
-                        if k + 1 < t_count {
-                            let (_, x1) = Tracks::factor_at(&work, k + 1);
-                            for a in 0..4 {
-                                for r in 0..4 {
-                                    b[a] -= x1[r][a] * w_next[g][r];
-                                }
-                            }
-                        }
-                        w_cur[g] = solve_lower_t(l, &b);
-                    }
-                    // Every unit of the state, at its time τ after the state's.
-                    for unit in tr.state_units(k) {
-                        let tau = tracks.times[unit] - tr.state_time[k];
-                        let t = transition(tau);
-                        let sig = mat_mul(&mat_mul(&t, &sigma), &transpose(&t));
-                        let wt: Vec<V4> = w_cur.iter().map(|c| mul_vec(&t, c)).collect();
-                        out[first + unit - tr.units.start] = TrackPoint {
-                            unit,
-                            time_s: tracks.times[unit],
-                            state: cv_at(&st.s[k], tau),
-                            std: stds(&sig, &wt, cov_g),
-                        };
-                    }
-                    sigma_next = sigma;
-                    std::mem::swap(&mut w_next, &mut w_cur);
+                    w_cur[g] = solve_lower_t(l, &b);
                 }
+                // Every unit of the state, at its time τ after the state's.
+                for unit in tr.state_units(k) {
+                    let tau = tracks.times[unit] - tr.state_time[k];
+                    let t = transition(tau);
+                    let sig = mat_mul(&mat_mul(&t, &sigma), &transpose(&t));
+                    for (o, c) in wt.iter_mut().zip(&w_cur) {
+                        *o = mul_vec(&t, c);
+                    }
+                    f(unit, cv_at(&st.s[k], tau), &sig, &wt);
+                }
+                sigma_next = sigma;
+                std::mem::swap(&mut w_next, &mut w_cur);
             }
         }
     }
-    out
 }

@@ -26,6 +26,7 @@ mod at_sensor;
 mod estimates;
 mod geodetic;
 mod kernels;
+mod leverage;
 mod models;
 mod motion;
 mod motion_end_to_end;
@@ -33,6 +34,7 @@ mod motion_geodetic;
 mod motion_reference;
 mod moving;
 mod priors;
+mod robust_motion;
 mod score;
 
 /// The rows of `blocks` at the biases `beta`.

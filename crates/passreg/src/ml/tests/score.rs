@@ -141,7 +141,7 @@ fn flagged_runs(
 /// `async_four` (clock offsets +2, −3, +4.5 s) estimated with `cv` or `ncv` and no offsets:
 /// the clock test fires in every run; with the offsets zeroed it fires in at most one of
 /// the runs (0.3 % expected at p < 1e-3 for three sensors), as the σ test does; with one
-/// sensor twice as noisy as its σ, the σ test (CV only) fires in every run.
+/// sensor twice as noisy as its σ, the σ test fires in every run.
 #[test]
 fn score_tests_find_what_was_left_out_and_only_that() {
     let runs: usize = std::env::var("PASSREG_SCORE_RUNS")
@@ -166,9 +166,7 @@ fn score_tests_find_what_was_left_out_and_only_that() {
              (clock) and {false_sigma} (σ); a sensor 2 × noisier found in {found_sigma}"
         );
         assert_eq!(found, runs, "{motion:?}");
-        // No σ test with NCV (score.rs).
-        let sigma_runs = if motion == Motion::Ncv { 0 } else { runs };
-        assert_eq!(found_sigma, sigma_runs, "{motion:?}");
+        assert_eq!(found_sigma, runs, "{motion:?}");
         assert!(false_clock <= 1 + runs / 100, "{motion:?}: {false_clock}");
         assert!(false_sigma <= 1 + runs / 100, "{motion:?}: {false_sigma}");
     }

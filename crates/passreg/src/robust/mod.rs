@@ -28,16 +28,21 @@
 //!
 //! On clean data about one unit in a thousand is left out (the 0.999 quantile): the loss of
 //! efficiency is of that order.
+//!
+//! With a motion model (exact ML, math.md §11) the gate judges rows instead of units, each
+//! by its residual at its target's track studentised by its leverage (`rows.rs`).
 
 use std::collections::BTreeSet;
 
 use crate::at_sensor::{map_back, merge_left_out, without};
 use crate::error::Result;
-use crate::estimator::{Estimate, Estimator, Method, MethodDetails, check_inputs};
+use crate::estimator::{Estimate, Estimator, Method, MethodDetails};
 use crate::geometry::Point;
 use crate::measurements::Measurements;
 use crate::sensor::Sensor;
 use crate::stats::chi_square_quantile;
+
+mod rows;
 
 /// Most rounds of gating and refitting.
 pub(crate) const ROUNDS: usize = 8;
@@ -46,7 +51,7 @@ pub(crate) const ROUNDS: usize = 8;
 pub(crate) const GATE_PROBABILITY: f64 = 0.999;
 
 /// The median of `χ²(1)`.
-const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_7;
+pub(crate) const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_7;
 
 /// The robust estimate of the module docs around the estimator `E`. The measurements left
 /// out are in the estimate's `downweighted` (weight 0).
@@ -94,7 +99,7 @@ impl<E: Estimator> Estimator for Robust<E> {
 
     /// The robust estimate of the module docs.
     fn estimate(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
-        check_inputs(sensors, measurements)?;
+        // The wrapped method checks its inputs (a motion model needs no unit of three).
         let seed: BTreeSet<(usize, u32)> = match &self.seed {
             Some(s) => s
                 .estimate(sensors, measurements)
@@ -130,7 +135,13 @@ fn estimate_robust_from(
     };
     let mut scale = f64::INFINITY;
     for _ in 0..ROUNDS {
-        let (gated, s) = gate(sensors, measurements, &est, &dropped, scale);
+        let (gated, s) = match &est.details {
+            MethodDetails::Ml(d) if d.motion.is_some() => {
+                let md = d.motion.as_deref().expect("motion details");
+                rows::gate_rows(sensors, measurements, md, &est, &dropped, scale)
+            }
+            _ => gate(sensors, measurements, &est, &dropped, scale),
+        };
         scale = s;
         if gated == dropped {
             break;
@@ -140,6 +151,8 @@ fn estimate_robust_from(
         let e = fit(&kept, Some(est.bias_rad.as_slice()))?;
         est = map_back(e, measurements, &kept);
     }
+    // With a motion model, the residuals of the rows left out at their targets' tracks.
+    rows::residuals_left_out(sensors, measurements, &mut est, &dropped);
     // What the gate left out, beside what the method itself left out (bearings at their
     // own sensor, `crate::at_sensor`).
     match &mut est.details {

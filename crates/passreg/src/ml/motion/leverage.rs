@@ -1,0 +1,96 @@
+//! The leverage of every measurement row at an estimate with a motion model (math.md §11,
+//! "Leverages"): how much of a row's own bearing its fitted value follows,
+//!
+//! ```text
+//! h_j = w_j a_jᵀ F⁻¹ a_j = w_j (H_j Σ H_jᵀ + vᵀ Σ_g v),   v = g_j − Wᵀ H_jᵀ,
+//! ```
+//!
+//! with `a_j = [H_j on the target's state at the row's time, g_j on the global unknowns]`
+//! (`g_j`: 1 on the row's bias, `−H·v_target` on its clock offset when offsets are
+//! estimated), `F` the information of every unknown (the tracks' blocks, NCV's prior
+//! included, and the globals), `Σ = [U⁻¹]` the state's marginal covariance given the
+//! globals, `W = U⁻¹C` and `Σ_g` the globals' covariance (`tracks.rs`,
+//! [`for_each_unit`]). It is the per-unit formula of math.md §10.4 with a unit's position
+//! replaced by its target's state.
+//!
+//! For CV and known tracks without a bias prior `Σ_j h_j` is the number of unknowns; NCV's
+//! states take less than their number, since its prior's equations take part of them. For
+//! the linearised model `E[r_j²] = σ_j² (1 − h_j)` either way (the prior's equations are
+//! rows of the same least-squares problem), so `ν_i = Σ_{j∈i} (1 − h_j)` is sensor `i`'s
+//! share of the residual degrees of freedom: the σ-scale score test (`score.rs`) and the
+//! noise estimate (`--estimate-sigma`) read it.
+
+use nalgebra::DMatrix;
+
+use crate::ml::motion::tracks::for_each_unit;
+use crate::nuisance::mat4::{V4, mul_vec};
+use crate::nuisance::track::{NO_OFFSET, TrackKind, TrackState, Tracks};
+
+/// Per measurement row (in the order of the measurements, `n_rows` of them): its leverage
+/// at the solution `states`, `global` (biases, then offsets) with `cov_g` the globals'
+/// covariance (module docs); `NaN` for rows of targets left out.
+pub(crate) fn row_leverages(
+    tracks: &Tracks<'_>,
+    states: &[TrackState],
+    global: &[f64],
+    cov_g: &DMatrix<f64>,
+    n_rows: usize,
+) -> Vec<f64> {
+    let (n, ng) = (tracks.n, tracks.ng);
+    let mut out = vec![f64::NAN; n_rows];
+    let mut v = vec![0.0; ng];
+    for st in states {
+        let kind = tracks.targets[st.target as usize].kind;
+        for_each_unit(tracks, st, |unit, state, sigma, w| {
+            for row in tracks.rows_of(unit) {
+                let i = tracks.sensors[row] as usize;
+                let si = tracks.stations[row] as usize;
+                // The row's clock offset (an uncertain known position has no offset column).
+                let o = match kind {
+                    TrackKind::KnownStd => NO_OFFSET,
+                    _ => tracks.offset_of[i],
+                };
+                let delta = if o == NO_OFFSET {
+                    0.0
+                } else {
+                    global[n + o as usize]
+                };
+                // The target at the row's true time `t − δ`, and its Jacobian there.
+                let (px, py) = (state[0] - delta * state[1], state[2] - delta * state[3]);
+                let (hx, hy) = tracks.table.jacobian_at(si, px, py);
+                let h: V4 = [hx, -delta * hx, hy, -delta * hy];
+                let sh = mul_vec(sigma, &h);
+                let mut q = (0..4).map(|a| h[a] * sh[a]).sum::<f64>();
+                for (g, vg) in v.iter_mut().enumerate() {
+                    *vg = -(0..4).map(|a| w[g][a] * h[a]).sum::<f64>();
+                }
+                v[i] += 1.0;
+                if o != NO_OFFSET {
+                    v[n + o as usize] += -(hx * state[1] + hy * state[3]);
+                }
+                for a in 0..ng {
+                    if v[a] == 0.0 {
+                        continue;
+                    }
+                    for b in 0..ng {
+                        q += v[a] * cov_g[(a, b)] * v[b];
+                    }
+                }
+                out[row] = tracks.table.w[si] * q;
+            }
+        });
+    }
+    out
+}
+
+/// Per sensor (`n` of them, `sensor_of` every row's): `ν_i = Σ_{j∈i} (1 − h_j)` over the
+/// rows with a finite leverage (module docs).
+pub(crate) fn residual_dof(leverage: &[f64], sensor_of: &[u32], n: usize) -> Vec<f64> {
+    let mut nu = vec![0.0; n];
+    for (&h, &i) in leverage.iter().zip(sensor_of) {
+        if h.is_finite() {
+            nu[i as usize] += 1.0 - h;
+        }
+    }
+    nu
+}

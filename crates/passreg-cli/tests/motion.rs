@@ -802,3 +802,143 @@ fn crlb_with_clock_offsets_maps_measured_times_to_true_times() {
         stderr_of(&a)
     );
 }
+
+/// Issue 20, deliver 7: with a motion model or known tracks a listed sensor without data
+/// the model can use (E: no rows; F: rows of a target no other sensor sees) is left out
+/// with a warning naming what it lacks, as the per-unit model leaves out a sensor without
+/// usable data: its bias is `null`, and the others' are those of an estimate without it.
+/// `--strict` makes it an error that says the same; a reference clock without data is an
+/// error naming `--time-reference`.
+#[test]
+fn a_sensor_without_data_is_left_out_with_a_motion_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m, t) = async_four(dir.path(), "seconds");
+    let d = dir.path();
+    let sensors = std::fs::read_to_string(&s).unwrap();
+    let meas = std::fs::read_to_string(&m).unwrap();
+    let s6 = write(
+        d,
+        "s6.csv",
+        format!("{sensors}E,20,-50,1,1,0\nF,-60,-20,1,2,0\n"),
+    );
+    let s5 = write(d, "s5.csv", format!("{sensors}E,20,-50,1,1,0\n"));
+    // F alone sees "lone", a straight track: 60 bearings over 120 s.
+    let t0: f64 = meas
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let mut lone = meas.clone();
+    for k in 0..60 {
+        let p = (-10.0 + 0.2 * k as f64, 40.0 - 0.1 * k as f64);
+        let _ = writeln!(
+            lone,
+            "{:.3},F,{},lone",
+            t0 + 2.0 * k as f64,
+            azimuth_deg((-60.0, -20.0), p) + 2.0
+        );
+    }
+    let m6 = write(d, "m6.csv", lone);
+    let kt = t.to_str().unwrap();
+    let cases: [(&[&str], &Path, &Path, &[&str]); 4] = [
+        (&["--motion", "cv"], &s6, &m6, &["E", "F"]),
+        (
+            &["--motion", "cv", "--estimate-time-offsets"],
+            &s6,
+            &m6,
+            &["E", "F"],
+        ),
+        (
+            &["--motion", "ncv", "--process-noise", "1"],
+            &s6,
+            &m6,
+            &["E", "F"],
+        ),
+        (&["--known-tracks", kt], &s5, &m, &["E"]),
+    ];
+    for (model, with, meas, left_out) in cases {
+        let want = util::report(&s, &m, model);
+        let a = estimate(with, meas, &[&["--format", "json"][..], model].concat()).success();
+        let v = json_of(&a);
+        assert_eq!(
+            v["sensors_without_data"],
+            serde_json::json!(left_out),
+            "{model:?}"
+        );
+        let got = v["sensors"].as_array().unwrap();
+        for (k, id) in left_out.iter().enumerate() {
+            let e = &got[4 + k];
+            assert_eq!(e["id"], *id);
+            assert!(e["bias_deg"].is_null() && e["std_deg"].is_null(), "{e}");
+            assert_eq!(
+                v["diagnostics"]["per_sensor"][4 + k]["measurements_used"],
+                0
+            );
+        }
+        let codes = util::warning_codes(&v["diagnostics"]);
+        let k = codes.iter().position(|c| c == "sensor_without_data");
+        let w = v["diagnostics"]["warnings"][k.expect("a warning")]
+            .as_str()
+            .unwrap();
+        assert!(w.contains("E: no rows"), "{w}");
+        if left_out.len() == 2 {
+            assert!(
+                w.contains("F: its rows are all of target lone, which no other sensor sees"),
+                "{w}"
+            );
+        }
+        assert!(stderr_of(&a).contains(w), "{}", stderr_of(&a));
+        // The others as estimated without E and F, with the same degrees of freedom.
+        let (b, b0) = (&got[..4], biases(&want));
+        for (x, y) in b.iter().zip(&b0) {
+            let x = x["bias_deg"].as_f64().unwrap();
+            assert!((x - y).abs() < 1e-9, "{model:?}: {x} {y}");
+        }
+        assert_eq!(
+            v["diagnostics"]["dof"], want["diagnostics"]["dof"],
+            "{model:?}"
+        );
+        assert_eq!(
+            v["measurements_used"], want["measurements_used"],
+            "{model:?}"
+        );
+        let strict = estimate(with, meas, &[&["--strict"][..], model].concat()).code(2);
+        let e = stderr_of(&strict);
+        assert!(e.contains("E: no rows") && e.contains("strict"), "{e}");
+    }
+    // The clock offsets' reference: the first sensor with data by default, an error when
+    // named without data.
+    let s_first = write(
+        d,
+        "s_first.csv",
+        format!(
+            "id,x,y,sigma_deg,bias_deg,clock_offset_s\nE,20,-50,1,1,0\n{}",
+            sensors.split_once('\n').unwrap().1
+        ),
+    );
+    let v = util::report(&s_first, &m, &["--motion", "cv", "--estimate-time-offsets"]);
+    assert_eq!(v["settings"]["motion"]["time_reference"], "A", "{v}");
+    assert_eq!(v["sensors"][1]["time_offset_s"], 0.0);
+    assert!(v["sensors"][0]["time_offset_s"].is_null(), "{v}");
+    let a = estimate(
+        &s_first,
+        &m,
+        &[
+            "--motion",
+            "cv",
+            "--estimate-time-offsets",
+            "--time-reference",
+            "E",
+        ],
+    )
+    .code(2);
+    let e = stderr_of(&a);
+    assert!(
+        e.contains("--time-reference") && e.contains("E: no rows"),
+        "{e}"
+    );
+}

@@ -14,11 +14,16 @@
 //! it with a method ([`crate::settings::estimate_covered`]; with a motion model, exact ML,
 //! math.md §11, units need not have three bearings, and every sensor takes part).
 
+mod motion;
+
+pub use motion::estimate_motion_usable;
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 use crate::estimator::{Estimate, Method, MethodDetails, Termination};
 use crate::measurements::{Measurements, Record};
+use crate::motion::MotionDetails;
 use crate::sensor::Sensor;
 
 /// For each sensor, whether it has usable data (see the module docs).
@@ -140,13 +145,57 @@ pub fn estimate_usable(
             }
         }
     }
+    let (sub_sensors, sub, map) = subset_of(sensors, measurements, &kept);
+    let est = estimate(&sub_sensors, &sub, sub_primary)?;
+    Ok(CoveredEstimate {
+        estimate: map.estimate_to_full(est),
+        without_data: without,
+    })
+}
+
+/// How a subset of the sensors of some measurements, and the subset's measurements (the
+/// rows of those sensors), map onto the full ones: every sensor, unit and row index of the
+/// subset to the full index ([`subset_of`] builds it). The estimate on the subset maps
+/// back with [`SubsetIndices::estimate_to_full`], its motion details with
+/// [`SubsetIndices::motion_details_to_full`].
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct SubsetIndices {
+    /// Subset sensor → full sensor (ascending).
+    pub sensor: Vec<usize>,
+    /// Subset unit → full unit (ascending).
+    pub unit: Vec<usize>,
+    /// Subset row → full row (ascending; rows in the measurements' order).
+    pub row: Vec<usize>,
+    /// The full sensors, units and rows.
+    pub n_sensors: usize,
+    /// See [`SubsetIndices::n_sensors`].
+    pub n_units: usize,
+    /// See [`SubsetIndices::n_sensors`].
+    pub n_rows: usize,
+}
+
+/// The sensors `kept` (ascending indices into `sensors`) and their rows of
+/// `measurements`, as sensors and measurements of their own (sensor indices into the
+/// subset, a moving sensor's stations re-indexed with it, the time axis kept; units left
+/// without rows dropped), and the map of the subset's indices to the full ones.
+pub(crate) fn subset_of(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    kept: &[usize],
+) -> (Vec<Sensor>, Measurements, SubsetIndices) {
+    let n_all = sensors.len();
+    // Full index → subset index.
+    let mut index = vec![None; n_all];
+    for (j, &i) in kept.iter().enumerate() {
+        index[i] = Some(j);
+    }
     let sub_sensors: Vec<Sensor> = kept.iter().map(|&i| sensors[i].clone()).collect();
-    // The usable rows, unit by unit; units left without rows are dropped, so keep the map
-    // from subset units back to full units.
+    // The kept rows, unit by unit; units left without rows are dropped, so keep the map
+    // from subset units (and rows) back to full ones.
     let mut records = Vec::new();
     let mut unit_of_sub = Vec::new();
+    let mut row_of_sub = Vec::new();
     // A moving sensor's stations (math.md §19) follow it to its new index.
-    let n_all = sensors.len();
     let mut stations = crate::measurements::RecordStations::default();
     let mut station_index = vec![None; measurements.stations().len()];
     for (k, st) in measurements.stations().iter().enumerate() {
@@ -158,10 +207,17 @@ pub fn estimate_usable(
             });
         }
     }
+    let offsets = measurements.offsets();
     for u in 0..measurements.n_units() {
         let unit = measurements.unit(u);
         let before = records.len();
-        for ((&i, &z), &st) in unit.sensors.iter().zip(unit.azimuth_rad).zip(unit.stations) {
+        for (k, ((&i, &z), &st)) in unit
+            .sensors
+            .iter()
+            .zip(unit.azimuth_rad)
+            .zip(unit.stations)
+            .enumerate()
+        {
             if let Some(j) = index[i as usize] {
                 records.push(Record {
                     target: measurements.target_label(unit.key).to_owned(),
@@ -169,6 +225,7 @@ pub fn estimate_usable(
                     sensor: j,
                     azimuth_rad: z,
                 });
+                row_of_sub.push(offsets[u] + k);
                 stations.index.push(match (st as usize).checked_sub(n_all) {
                     None => j as u32,
                     Some(k) => station_index[k].expect("a kept sensor's station is kept"),
@@ -179,75 +236,193 @@ pub fn estimate_usable(
             unit_of_sub.push(u);
         }
     }
+    // The subset's units and rows come in the full order: targets are numbered in order of
+    // first appearance, units sorted by (target, time), rows by sensor, and the kept
+    // sensors' indices ascend with the full ones.
     let sub = Measurements::from_records_at(
         kept.len(),
         &records,
         measurements.has_stations().then_some(&stations),
     )
-    .expect("a subset of unique (target, scan, sensor) rows is unique");
+    .expect("a subset of unique (target, scan, sensor) rows is unique")
+    .with_time_axis(measurements.time_axis());
     debug_assert_eq!(sub.n_units(), unit_of_sub.len());
-    let est = estimate(&sub_sensors, &sub, sub_primary)?;
+    debug_assert!(
+        sub.sensor_indices()
+            .iter()
+            .zip(&row_of_sub)
+            .all(|(&j, &r)| kept[j as usize] == measurements.sensor_indices()[r] as usize)
+    );
+    let map = SubsetIndices {
+        sensor: kept.to_vec(),
+        unit: unit_of_sub,
+        row: row_of_sub,
+        n_sensors: n_all,
+        n_units: measurements.n_units(),
+        n_rows: measurements.len(),
+    };
+    (sub_sensors, sub, map)
+}
 
-    let n = sensors.len();
-    let mut bias_rad = DVector::from_element(n, f64::NAN);
-    let mut covariance_rad2 = DMatrix::from_element(n, n, f64::NAN);
-    for (a, &i) in kept.iter().enumerate() {
-        bias_rad[i] = est.bias_rad[a];
-        for (b, &j) in kept.iter().enumerate() {
-            covariance_rad2[(i, j)] = est.covariance_rad2[(a, b)];
-        }
-    }
-    let spread = |v: &DVector<f64>| {
-        let mut out = DVector::from_element(n, f64::NAN);
-        for (a, &i) in kept.iter().enumerate() {
+impl SubsetIndices {
+    /// `v` (one entry per subset sensor) over the full sensors, `NaN` for the others.
+    fn sensor_vector(&self, v: &DVector<f64>) -> DVector<f64> {
+        let mut out = DVector::from_element(self.n_sensors, f64::NAN);
+        for (a, &i) in self.sensor.iter().enumerate() {
             out[i] = v[a];
         }
         out
-    };
-    let mut positions = vec![None; measurements.n_units()];
-    for (s, &u) in unit_of_sub.iter().enumerate() {
-        positions[u] = est.positions[s];
     }
-    let details = match est.details {
-        MethodDetails::Mlr(mut d) => {
-            for u in d
-                .substituted_units
-                .iter_mut()
-                .chain(d.skipped_units.iter_mut())
-            {
-                *u = unit_of_sub[*u];
-            }
-            for w in d.downweighted.iter_mut() {
-                w.unit = unit_of_sub[w.unit];
-                w.sensor = kept[w.sensor as usize] as u32;
-            }
-            MethodDetails::Mlr(d)
+
+    /// `v` (one entry per subset sensor) over the full sensors, `fill` for the others.
+    fn per_sensor<T: Clone>(&self, v: Vec<T>, fill: T) -> Vec<T> {
+        let mut out = vec![fill; self.n_sensors];
+        for (a, x) in v.into_iter().enumerate() {
+            out[self.sensor[a]] = x;
         }
-        MethodDetails::Ml(mut d) => {
-            for w in d.downweighted.iter_mut() {
-                w.unit = unit_of_sub[w.unit];
-                w.sensor = kept[w.sensor as usize] as u32;
+        out
+    }
+
+    /// A matrix over subset indices `rows × cols` over the full ones, `NaN` elsewhere:
+    /// `row_of[a]`, `col_of[b]` the full indices, `n × m` the full shape.
+    fn matrix(
+        v: &DMatrix<f64>,
+        row_of: &[usize],
+        col_of: &[usize],
+        (n, m): (usize, usize),
+    ) -> DMatrix<f64> {
+        let mut out = DMatrix::from_element(n, m, f64::NAN);
+        for (a, &i) in row_of.iter().enumerate() {
+            for (b, &j) in col_of.iter().enumerate() {
+                out[(i, j)] = v[(a, b)];
             }
-            MethodDetails::Ml(d)
         }
-    };
-    Ok(CoveredEstimate {
-        estimate: Estimate {
+        out
+    }
+
+    /// The estimate `est` of the subset over the full sensors and units (module docs,
+    /// [`CoveredEstimate::estimate`]): `NaN` biases and covariance of the sensors not in
+    /// the subset, `None` positions of the units not in it, the method's details (units,
+    /// sensors, rows; [`SubsetIndices::motion_details_to_full`]) on the full indices.
+    pub(crate) fn estimate_to_full(&self, est: Estimate) -> Estimate {
+        let n = self.n_sensors;
+        let mut positions = vec![None; self.n_units];
+        for (s, &u) in self.unit.iter().enumerate() {
+            positions[u] = est.positions[s];
+        }
+        let unit_of_sub = &self.unit;
+        let kept = &self.sensor;
+        let details = match est.details {
+            MethodDetails::Mlr(mut d) => {
+                for u in d
+                    .substituted_units
+                    .iter_mut()
+                    .chain(d.skipped_units.iter_mut())
+                {
+                    *u = unit_of_sub[*u];
+                }
+                for w in d.downweighted.iter_mut() {
+                    w.unit = unit_of_sub[w.unit];
+                    w.sensor = kept[w.sensor as usize] as u32;
+                }
+                MethodDetails::Mlr(d)
+            }
+            MethodDetails::Ml(mut d) => {
+                for w in d.downweighted.iter_mut() {
+                    w.unit = unit_of_sub[w.unit];
+                    w.sensor = kept[w.sensor as usize] as u32;
+                }
+                d.motion = d
+                    .motion
+                    .map(|md| Box::new(self.motion_details_to_full(*md)));
+                MethodDetails::Ml(d)
+            }
+        };
+        Estimate {
             method: est.method,
-            bias_rad,
-            covariance_rad2,
+            bias_rad: self.sensor_vector(&est.bias_rad),
+            covariance_rad2: Self::matrix(&est.covariance_rad2, kept, kept, (n, n)),
             termination: est.termination,
             iterations: est.iterations,
             units_used: est.units_used,
             measurements_used: est.measurements_used,
             positions,
-            history_rad: est.history_rad.iter().map(spread).collect(),
+            history_rad: est
+                .history_rad
+                .iter()
+                .map(|h| self.sensor_vector(h))
+                .collect(),
             cost: est.cost,
             details,
-            warnings: est.warnings.clone(),
-        },
-        without_data: without,
-    })
+            warnings: est.warnings,
+        }
+    }
+
+    /// The motion details `d` of an estimate on the subset over the full sensors, units and
+    /// rows: a sensor not in the subset has no clock offset, std or score test (`None`) and
+    /// `NaN` rows and columns of the covariance; a row not in the subset a `NaN` residual;
+    /// track points, NCV states and the reference sensor on the full indices. With clock
+    /// offsets the covariance's offset block has a row and column for every full sensor
+    /// but the reference, in sensor order (as [`crate::motion::GlobalCovariance`] says).
+    pub(crate) fn motion_details_to_full(&self, d: MotionDetails) -> MotionDetails {
+        let n = self.n_sensors;
+        let time_reference = self.sensor[d.time_reference];
+        // The sensors of the offset block, subset and full: all but the reference.
+        let with_offsets = d.covariance.offset_s2.nrows() > 0;
+        let offset_of_sub: Vec<usize> = if with_offsets {
+            let full_slot = |i: usize| i - usize::from(i > time_reference);
+            self.sensor
+                .iter()
+                .filter(|&&i| i != time_reference)
+                .map(|&i| full_slot(i))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        debug_assert_eq!(offset_of_sub.len(), d.covariance.offset_s2.nrows());
+        let m = if with_offsets { n - 1 } else { 0 };
+        let c = &d.covariance;
+        let covariance = crate::motion::GlobalCovariance {
+            bias_rad2: Self::matrix(&c.bias_rad2, &self.sensor, &self.sensor, (n, n)),
+            offset_s2: Self::matrix(&c.offset_s2, &offset_of_sub, &offset_of_sub, (m, m)),
+            bias_offset_rad_s: Self::matrix(
+                &c.bias_offset_rad_s,
+                &self.sensor,
+                &offset_of_sub,
+                (n, m),
+            ),
+        };
+        let mut residual_rad = vec![f64::NAN; self.n_rows];
+        for (r, x) in d.residual_rad.into_iter().enumerate() {
+            residual_rad[self.row[r]] = x;
+        }
+        MotionDetails {
+            motion: d.motion,
+            time_offset_s: self.per_sensor(d.time_offset_s, None),
+            time_offset_std_s: self.per_sensor(d.time_offset_std_s, None),
+            covariance,
+            target_parameters: d.target_parameters,
+            targets_used: d.targets_used,
+            targets_dropped: d.targets_dropped,
+            tracks: d
+                .tracks
+                .into_iter()
+                .map(|p| crate::motion::TrackPoint {
+                    unit: self.unit[p.unit],
+                    ..p
+                })
+                .collect(),
+            residual_rad,
+            ncv_states: d
+                .ncv_states
+                .into_iter()
+                .map(|s| s.into_iter().map(|u| self.unit[u]).collect())
+                .collect(),
+            time_reference,
+            clock_offset_tests: self.per_sensor(d.clock_offset_tests, None),
+            sigma_scale_tests: self.per_sensor(d.sigma_scale_tests, None),
+        }
+    }
 }
 
 /// `covered` with the sensors it did not estimate but whose bias a prior of beacons
@@ -504,5 +679,171 @@ mod tests {
         .unwrap();
         assert!(c.without_data.is_empty());
         assert!(c.estimate.bias_rad.iter().all(|b| b.is_finite()));
+    }
+    /// With a motion model D, which sees a target with A only, has data; E, which never
+    /// reports, is left out, and the others are the estimate without it.
+    #[test]
+    fn a_motion_model_leaves_out_only_the_sensors_it_cannot_use() {
+        let (sensors, m) = data();
+        let settings = EstimatorSettings {
+            motion: crate::motion::MotionConfig {
+                motion: crate::motion::Motion::Cv,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let c = estimate_covered(Method::Ml, &settings, &sensors, &m, false).unwrap();
+        assert_eq!(c.without_data, vec![4]);
+        let codes: Vec<_> = c.estimate.warnings.iter().map(|w| w.code()).collect();
+        assert!(codes.contains(&crate::warning::WarningCode::SensorWithoutData));
+        let records: Vec<Record> = m
+            .units()
+            .flat_map(|u| {
+                let label = m.target_label(u.key).to_owned();
+                u.sensors
+                    .iter()
+                    .zip(u.azimuth_rad)
+                    .map(move |(&i, &z)| Record {
+                        target: label.clone(),
+                        scan: u.key.scan,
+                        sensor: i as usize,
+                        azimuth_rad: z,
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let m4 = Measurements::from_records(4, &records).unwrap();
+        let alone = estimate_covered(Method::Ml, &settings, &sensors[..4], &m4, false).unwrap();
+        assert!(alone.without_data.is_empty());
+        let (e, a) = (&c.estimate, &alone.estimate);
+        for i in 0..4 {
+            assert!((e.bias_rad[i] - a.bias_rad[i]).abs() < 1e-12, "{i}");
+            for j in 0..4 {
+                assert_eq!(e.covariance_rad2[(i, j)], a.covariance_rad2[(i, j)]);
+            }
+            assert!(e.covariance_rad2[(4, i)].is_nan() && e.covariance_rad2[(i, 4)].is_nan());
+        }
+        assert!(e.bias_rad[4].is_nan());
+        assert_eq!(e.positions, a.positions);
+        let (md, ma) = (motion_of(e), motion_of(a));
+        assert_eq!(md.residual_rad, ma.residual_rad);
+        assert_eq!(md.sigma_scale_tests[..4], ma.sigma_scale_tests[..]);
+        assert_eq!(md.sigma_scale_tests[4], None);
+    }
+
+    fn motion_of(e: &Estimate) -> &MotionDetails {
+        match &e.details {
+            MethodDetails::Ml(d) => d.motion.as_deref().unwrap(),
+            _ => panic!("not exact ML"),
+        }
+    }
+
+    /// Every index of a subset's motion details lands on its full index: sensors 0, 2, 4 of
+    /// five, the reference the subset's second (full 2), units 1, 3 of four, rows 0, 2, 5 of
+    /// six; with clock offsets the offset block of full sensors 0, 1, 3, 4.
+    #[test]
+    fn motion_details_map_to_the_full_indices() {
+        use crate::motion::{GlobalCovariance, Motion, ScoreTest, TrackPoint};
+        let map = SubsetIndices {
+            sensor: vec![0, 2, 4],
+            unit: vec![1, 3],
+            row: vec![0, 2, 5],
+            n_sensors: 5,
+            n_units: 4,
+            n_rows: 6,
+        };
+        // Joint (β₀ β₁ β₂ δ₀ δ₂): entry (a, b) = 10a + b.
+        let joint = DMatrix::from_fn(5, 5, |a, b| (10 * a.min(b) + a.max(b)) as f64);
+        let test = ScoreTest {
+            score: 1.0,
+            information: 2.0,
+            statistic: 0.5,
+            p_value: 0.4,
+            size: 0.1,
+            std: 0.7,
+        };
+        let d = MotionDetails {
+            motion: Motion::Ncv,
+            time_offset_s: vec![Some(1.0), Some(0.0), Some(3.0)],
+            time_offset_std_s: vec![Some(0.1), Some(0.0), Some(0.3)],
+            covariance: GlobalCovariance::from_joint(&joint, 3),
+            target_parameters: 8,
+            targets_used: 2,
+            targets_dropped: 1,
+            tracks: vec![TrackPoint {
+                unit: 1,
+                time_s: 5.0,
+                state: [1.0; 4],
+                std: [0.1; 4],
+            }],
+            residual_rad: vec![0.5, 0.25, 0.125],
+            ncv_states: vec![vec![0, 1]],
+            time_reference: 1,
+            clock_offset_tests: vec![None, None, Some(test)],
+            sigma_scale_tests: vec![Some(test), None, None],
+        };
+        let f = map.motion_details_to_full(d);
+        assert_eq!(f.time_reference, 2);
+        assert_eq!(
+            f.time_offset_s,
+            vec![Some(1.0), None, Some(0.0), None, Some(3.0)]
+        );
+        assert_eq!(f.time_offset_std_s[4], Some(0.3));
+        assert_eq!(
+            f.clock_offset_tests,
+            vec![None, None, None, None, Some(test)]
+        );
+        assert_eq!(f.sigma_scale_tests[0], Some(test));
+        assert_eq!(f.tracks[0].unit, 3);
+        assert_eq!(f.ncv_states, vec![vec![1, 3]]);
+        let r = &f.residual_rad;
+        assert_eq!((r.len(), r[0], r[2], r[5]), (6, 0.5, 0.25, 0.125));
+        assert!([1, 3, 4].iter().all(|&k| r[k].is_nan()));
+        let c = &f.covariance;
+        assert_eq!(c.bias_rad2.shape(), (5, 5));
+        assert_eq!(c.bias_rad2[(2, 4)], 12.0);
+        assert!(c.bias_rad2[(1, 2)].is_nan());
+        // Offsets of full sensors 0, 1, 3, 4 (all but the reference 2): subset 0 → slot 0,
+        // subset 2 (full 4) → slot 3.
+        assert_eq!(c.offset_s2.shape(), (4, 4));
+        assert_eq!(
+            (
+                c.offset_s2[(0, 0)],
+                c.offset_s2[(0, 3)],
+                c.offset_s2[(3, 3)]
+            ),
+            (33.0, 34.0, 44.0)
+        );
+        assert!(c.offset_s2[(1, 1)].is_nan() && c.offset_s2[(2, 0)].is_nan());
+        assert_eq!(c.bias_offset_rad_s.shape(), (5, 4));
+        assert_eq!(c.bias_offset_rad_s[(2, 3)], 14.0);
+        assert_eq!(c.bias_offset_rad_s[(4, 0)], 23.0);
+        assert!(c.bias_offset_rad_s[(1, 0)].is_nan());
+        // Without offsets the block stays empty.
+        let none = map.motion_details_to_full(MotionDetails {
+            covariance: GlobalCovariance::from_joint(&joint.view((0, 0), (3, 3)).into_owned(), 3),
+            ..f_small()
+        });
+        assert_eq!(none.covariance.offset_s2.shape(), (0, 0));
+        assert_eq!(none.covariance.bias_offset_rad_s.shape(), (5, 0));
+    }
+
+    /// Motion details of three sensors, two units and three rows, without offsets.
+    fn f_small() -> MotionDetails {
+        MotionDetails {
+            motion: crate::motion::Motion::Cv,
+            time_offset_s: vec![None; 3],
+            time_offset_std_s: vec![None; 3],
+            covariance: crate::motion::GlobalCovariance::from_joint(&DMatrix::identity(3, 3), 3),
+            target_parameters: 4,
+            targets_used: 1,
+            targets_dropped: 0,
+            tracks: Vec::new(),
+            residual_rad: vec![0.0; 3],
+            ncv_states: Vec::new(),
+            time_reference: 0,
+            clock_offset_tests: vec![None; 3],
+            sigma_scale_tests: vec![None; 3],
+        }
     }
 }

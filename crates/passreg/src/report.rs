@@ -187,15 +187,21 @@ pub struct MotionSettings {
 
 impl MotionSettings {
     /// The motion settings of `settings` for `measurements` (`None` without a motion model
-    /// or known tracks).
+    /// or known tracks); `estimated[i]` tells whether sensor `i` took part (the default
+    /// reference of the clock offsets is the first that did).
     pub fn new(
         settings: &crate::motion::MotionConfig,
         sensors: &[Sensor],
+        estimated: &[bool],
         measurements: &Measurements,
     ) -> Option<Self> {
         let mut s = Self::for_config(settings, measurements.time_axis().is_some())?;
         if settings.estimate_time_offsets && s.time_reference.is_none() {
-            s.time_reference = sensors.first().map(|s| s.id.clone());
+            s.time_reference = sensors
+                .iter()
+                .zip(estimated)
+                .find(|(_, e)| **e)
+                .map(|(s, _)| s.id.clone());
         }
         Some(s)
     }
@@ -426,7 +432,7 @@ impl EstimateReport {
             settings: settings.map(|s| {
                 let mut r = ReportSettings::new(est.method, s, sensors, &estimated);
                 if est.method.capabilities().motion {
-                    r.motion = MotionSettings::new(&s.motion, sensors, measurements);
+                    r.motion = MotionSettings::new(&s.motion, sensors, &estimated, measurements);
                 }
                 r
             }),

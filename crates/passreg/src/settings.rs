@@ -5,7 +5,7 @@
 
 use crate::config::{Config, invalid};
 pub use crate::coverage::CoveredEstimate;
-use crate::coverage::estimate_usable;
+use crate::coverage::{estimate_motion_usable, estimate_usable};
 use crate::error::Result;
 use crate::estimator::{Estimator, Method};
 use crate::measurements::Measurements;
@@ -147,8 +147,9 @@ pub(crate) fn build_mlr(
 /// makes them an error). When every sensor has usable data this is exactly `build_estimator(method,
 /// settings)?.estimate(sensors, measurements)`; `settings.primary` refers to the full
 /// sensor list. With a motion model (exact ML, math.md §11) a unit needs no three bearings
-/// (a target's track ties its units together): every sensor takes part, and one the data
-/// cannot determine is an error.
+/// (a target's track ties its units together): a sensor has data when it has rows of a
+/// known target, or of a target another sensor also sees, that the estimate uses; the
+/// others are left out the same way ([`estimate_motion_usable`]).
 pub fn estimate_covered(
     method: Method,
     settings: &EstimatorSettings,
@@ -157,11 +158,15 @@ pub fn estimate_covered(
     strict: bool,
 ) -> Result<CoveredEstimate> {
     if settings.motion.is_active() && method.capabilities().motion {
-        let estimate = build_estimator(method, settings)?.estimate(sensors, measurements)?;
-        return Ok(CoveredEstimate {
-            estimate,
-            without_data: Vec::new(),
-        });
+        return estimate_motion_usable(
+            &settings.motion,
+            sensors,
+            measurements,
+            strict,
+            |sensors, measurements| {
+                build_estimator(method, settings)?.estimate(sensors, measurements)
+            },
+        );
     }
     estimate_usable(
         sensors,

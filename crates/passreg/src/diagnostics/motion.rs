@@ -47,6 +47,10 @@ pub(super) fn analyse_motion(
             }
         })
         .collect();
+    // A sensor left out for want of data (`NaN` bias, crate::coverage) has no residuals and
+    // takes no part in the degrees of freedom.
+    let estimated: Vec<bool> = estimate.bias_rad.iter().map(|b| b.is_finite()).collect();
+    let n_estimated = estimated.iter().filter(|&&e| e).count();
     let mut count = vec![0usize; n];
     let mut sum_r2 = vec![0.0; n];
     let mut measurements_used = 0usize;
@@ -55,6 +59,9 @@ pub(super) fn analyse_motion(
             continue;
         }
         for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
+            if !estimated[i as usize] {
+                continue;
+            }
             let r = residual_rad[offsets[u] + k];
             if r.is_finite() {
                 sum_r2[i as usize] += r * r;
@@ -70,7 +77,10 @@ pub(super) fn analyse_motion(
         .filter(|o| o.is_some())
         .count()
         .saturating_sub(1);
-    let dof = measurements_used as i64 - md.target_parameters as i64 - n as i64 - n_offsets as i64;
+    let dof = measurements_used as i64
+        - md.target_parameters as i64
+        - n_estimated as i64
+        - n_offsets as i64;
     let chi2_p_value = chi_square_p_value(cost, dof as f64);
     let condition = ml.condition_number;
 
@@ -264,7 +274,6 @@ fn warnings(
         chi2_p_value,
         condition,
     } = *fit;
-    let n = sensors.len();
     let mut warnings = estimate.warnings.clone();
     if !estimate.termination.is_converged() {
         warnings.push(Warning::new(
@@ -312,7 +321,8 @@ fn warnings(
             ),
         ));
     }
-    warnings.extend(super::large_std_warning(sensors, estimate, &vec![true; n]));
+    let estimated: Vec<bool> = estimate.bias_rad.iter().map(|b| b.is_finite()).collect();
+    warnings.extend(super::large_std_warning(sensors, estimate, &estimated));
     warnings.extend(score_warnings(sensors, md));
     if let Some(first) = near_sensor.first() {
         warnings.push(Warning::new(

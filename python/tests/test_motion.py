@@ -504,3 +504,35 @@ def test_the_true_trajectory_as_known_tracks_of_scans_is_the_cli_json(cli, data)
         with pytest.raises(passreg.InputError) as e:
             passreg.estimate(sim.sensors, sim.measurements, known_tracks=bad)
         assert str(e.value) == message
+
+
+@pytest.mark.parametrize("model", [{"motion": "cv"}, {"motion": "ncv", "process_noise": 1.0}, "known"])
+def test_a_sensor_without_data_is_left_out_with_a_motion_model(cli, async_four, tmp_path, model):
+    """Issue 20, deliver 7: a listed sensor without rows is left out with a motion model or
+    known tracks as the command line leaves it out: the same report, a warning naming what
+    it lacks, no bias, the others those of the sensor file without it; `strict` refuses."""
+    files = async_four["seconds"]
+    if model == "known":
+        model = {"known_tracks": files["trajectory"]}
+    flags = [f for k, v in model.items() for f in (f"--{k.replace('_', '-')}", str(v))]
+    sensors = tmp_path / "sensors.csv"
+    sensors.write_text(files["sensors"].read_text() + "E,20,-50,1,1,0\n")
+    expected = cli.json("estimate", "--sensors", sensors, "--measurements", files["measurements"], *flags)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = passreg.estimate(sensors, files["measurements"], **model)
+    same_report(r, expected)
+    left_out = [w.message for w in caught if getattr(w.message, "code", None) == "sensor_without_data"]
+    assert len(left_out) == 1 and "E: no rows" in str(left_out[0])
+    assert r.sensors_without_data == ["E"]
+    assert r.to_dict()["sensors"][4]["bias_deg"] is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = passreg.estimate(files["sensors"], files["measurements"], **model).bias_deg
+    for s, b in plain.items():
+        assert abs(r.bias_deg[s] - b) < 1e-9, s
+    message = cli.error("estimate", "--sensors", sensors, "--measurements", files["measurements"], *flags,
+                        "--strict")
+    with pytest.raises(passreg.InputError) as e:
+        passreg.estimate(sensors, files["measurements"], strict=True, **model)
+    assert "E: no rows" in str(e.value) and "E: no rows" in message

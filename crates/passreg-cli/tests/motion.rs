@@ -910,6 +910,15 @@ fn a_sensor_without_data_is_left_out_with_a_motion_model() {
         let e = stderr_of(&strict);
         assert!(e.contains("E: no rows") && e.contains("strict"), "{e}");
     }
+    // A bias prior determines a sensor without data: it takes part, its bias the prior's.
+    let v = util::report(&s5, &m, &["--motion", "cv", "--bias-prior-std-deg", "2"]);
+    assert!(v.get("sensors_without_data").is_none(), "{v}");
+    let e = &v["sensors"][4];
+    let (b, sd) = (
+        e["bias_deg"].as_f64().unwrap(),
+        e["std_deg"].as_f64().unwrap(),
+    );
+    assert!(b.abs() < 1e-6 && (sd - 2.0).abs() < 1e-6, "{e}");
     // The clock offsets' reference: the first sensor with data by default, an error when
     // named without data.
     let s_first = write(

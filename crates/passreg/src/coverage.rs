@@ -11,8 +11,10 @@
 //! measurements never (usefully) mention; fewer than three usable sensors stays an
 //! [`Error::NotObservable`], and `strict` makes any sensor without usable data one. It
 //! takes the estimate as a function and builds no estimator: the settings factory composes
-//! it with a method ([`crate::settings::estimate_covered`]; with a motion model, exact ML,
-//! math.md §11, units need not have three bearings, and every sensor takes part).
+//! it with a method ([`crate::settings::estimate_covered`]). With a motion model (exact ML,
+//! math.md §11) units need not have three bearings, and which sensors have data is
+//! [`motion`]'s: [`estimate_motion_usable`] leaves out the others the same way. Both
+//! estimate the subset ([`subset_of`]) and map it back ([`SubsetIndices`]).
 
 mod motion;
 
@@ -207,8 +209,10 @@ pub(crate) fn subset_of(
             });
         }
     }
-    let offsets = measurements.offsets();
-    for u in 0..measurements.n_units() {
+    for (u, &first) in measurements.offsets()[..measurements.n_units()]
+        .iter()
+        .enumerate()
+    {
         let unit = measurements.unit(u);
         let before = records.len();
         for (k, ((&i, &z), &st)) in unit
@@ -225,7 +229,7 @@ pub(crate) fn subset_of(
                     sensor: j,
                     azimuth_rad: z,
                 });
-                row_of_sub.push(offsets[u] + k);
+                row_of_sub.push(first + k);
                 stations.index.push(match (st as usize).checked_sub(n_all) {
                     None => j as u32,
                     Some(k) => station_index[k].expect("a kept sensor's station is kept"),

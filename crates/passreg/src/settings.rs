@@ -163,6 +163,7 @@ pub fn estimate_covered(
             sensors,
             measurements,
             strict,
+            settings.bias_prior_std_rad,
             |sensors, measurements| {
                 build_estimator(method, settings)?.estimate(sensors, measurements)
             },

@@ -72,8 +72,8 @@ warning_codes! {
         action: "Raise the iteration limit (`--max-iterations`); if it still does not converge, the geometry or the data are at fault: see the other warnings."
     }
     SensorWithoutData = "sensor_without_data" {
-        meaning: "A listed sensor has no usable measurement (none in a unit seen by three or more sensors): it is left out and its bias is not estimated (`null` in the report).",
-        action: "Check the sensor's id in the measurement file and that its targets are seen by two other sensors at the same scans or times; `--strict` makes this an error."
+        meaning: "A listed sensor has no usable measurement (none in a unit seen by three or more sensors; with a motion model or known tracks, none of a target the estimate uses that is known or that another sensor also sees): it is left out and its bias is not estimated (`null` in the report).",
+        action: "Check the sensor's id in the measurement file and that its targets are seen by two other sensors at the same scans or times (with a motion model: by one other sensor, or known; the warning says what each sensor lacks); `--strict` makes this an error."
     }
     Chi2High = "chi2_high" {
         meaning: "The residuals are larger than the noise in the sensor file explains: the χ² test of the fit rejects the model (p below 10⁻³).",

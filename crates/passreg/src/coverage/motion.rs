@@ -161,8 +161,9 @@ pub fn motion_coverage(
 /// [`super::estimate_usable`] does for the per-unit model: when every sensor has such data
 /// this is exactly `estimate(sensors, measurements)`; otherwise the others are left out,
 /// named in a warning (`sensor_without_data`, with what each lacks) and not estimated
-/// (`NaN`). The clock offsets' reference is `mc.time_reference`, by default the first sensor
-/// that has data. Errors: no sensor with data, or `strict` and any sensor without
+/// (`NaN`). A sensor with a bias prior (its own, or `prior_std_rad` for all; math.md §15)
+/// takes part whatever its data: the prior determines its bias. The clock offsets'
+/// reference is `mc.time_reference`, by default the first sensor that has data. Errors: no sensor with data, or `strict` and any sensor without
 /// ([`Error::NotObservable`], naming what each lacks); a reference sensor
 /// (`mc.time_reference`) without data ([`Error::InvalidParameter`] `time_reference`); and
 /// whatever the estimate returns.
@@ -171,13 +172,20 @@ pub fn estimate_motion_usable(
     sensors: &[Sensor],
     measurements: &Measurements,
     strict: bool,
+    prior_std_rad: Option<f64>,
     estimate: impl FnOnce(&[Sensor], &Measurements) -> Result<Estimate>,
 ) -> Result<CoveredEstimate> {
-    let why = if measurements.n_sensors() == sensors.len() {
+    let mut why = if measurements.n_sensors() == sensors.len() {
         motion_coverage(mc, sensors, measurements)?
     } else {
         Vec::new()
     };
+    // A bias prior determines its sensor's bias whatever the data (math.md §15).
+    for (w, s) in why.iter_mut().zip(sensors) {
+        if s.bias_prior_rad(prior_std_rad).is_some() {
+            *w = None;
+        }
+    }
     let without: Vec<usize> = (0..why.len()).filter(|&i| why[i].is_some()).collect();
     if without.is_empty() {
         return Ok(CoveredEstimate {
@@ -333,7 +341,7 @@ mod tests {
         let (sensors, m, mc) = data();
         let never =
             |_: &[Sensor], _: &Measurements| -> Result<Estimate> { panic!("not estimated") };
-        let e = estimate_motion_usable(&mc, &sensors, &m, true, never).unwrap_err();
+        let e = estimate_motion_usable(&mc, &sensors, &m, true, None, never).unwrap_err();
         assert!(matches!(e, Error::NotObservable { .. }));
         let text = e.to_string();
         assert!(
@@ -344,16 +352,26 @@ mod tests {
             time_reference: Some("F".into()),
             ..mc.clone()
         };
-        match estimate_motion_usable(&named, &sensors, &m, false, never) {
+        match estimate_motion_usable(&named, &sensors, &m, false, None, never) {
             Err(Error::InvalidParameter { name, message }) => {
                 assert_eq!(name, "time_reference");
                 assert!(message.contains("F: no rows"), "{message}");
             }
             other => panic!("{other:?}"),
         }
+        // A prior on every bias: every sensor takes part.
+        let all = |s: &[Sensor], _: &Measurements| -> Result<Estimate> {
+            assert_eq!(s.len(), 7);
+            Err(Error::NotObservable {
+                reason: "reached".into(),
+                condition_number: None,
+            })
+        };
+        let e = estimate_motion_usable(&mc, &sensors, &m, true, Some(0.1), all).unwrap_err();
+        assert!(e.to_string().contains("reached"), "{e}");
         // Only D (alone on "lone") and F: nobody left.
         let lone = m.filtered(|_, i| i == 3);
-        let e = estimate_motion_usable(&mc, &sensors, &lone, false, never).unwrap_err();
+        let e = estimate_motion_usable(&mc, &sensors, &lone, false, None, never).unwrap_err();
         assert!(
             e.to_string()
                 .contains("no sensor has data the motion model can use"),

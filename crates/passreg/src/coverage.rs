@@ -251,6 +251,10 @@ pub(crate) fn subset_of(
     .expect("a subset of unique (target, scan, sensor) rows is unique")
     .with_time_axis(measurements.time_axis());
     debug_assert_eq!(sub.n_units(), unit_of_sub.len());
+    debug_assert!(unit_of_sub.iter().enumerate().all(|(s, &u)| {
+        let (a, b) = (sub.unit_keys()[s], measurements.unit_keys()[u]);
+        a.scan == b.scan && sub.target_label(a) == measurements.target_label(b)
+    }));
     debug_assert!(
         sub.sensor_indices()
             .iter()

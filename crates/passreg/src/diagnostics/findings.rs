@@ -21,8 +21,9 @@ pub enum DropReason {
     /// The estimate left it out (measurements of weight 0: the robust gate, or bearings at
     /// their own sensor, `crate::at_sensor`; a unit with fewer than three bearings left).
     Downweighted,
-    /// With a motion model: its target was left out (too little data for the model, or
-    /// bearings that do not determine the track), or its time is outside a known track.
+    /// With a motion model: its target was left out (too little data for the model,
+    /// bearings that do not determine the track, or only rows of sensors without data,
+    /// `crate::coverage`), or its time is outside a known track.
     TargetLeftOut,
 }
 
@@ -40,8 +41,8 @@ impl DropReason {
                  at their own sensor)"
             }
             DropReason::TargetLeftOut => {
-                "units left out by the motion model: a target with too little data for it, \
-                 or times outside a known track"
+                "units left out by the motion model: a target with too little data for it or \
+                 seen only by sensors without data, or times outside a known track"
             }
         }
     }

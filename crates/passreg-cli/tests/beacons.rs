@@ -406,3 +406,29 @@ fn plot_marks_the_beacons() {
     );
     assert!(e.contains("every bearing is of a beacon"), "{e}");
 }
+
+/// Issue 20, deliver 7: with a motion model and beacons a listed sensor with neither rows
+/// nor beacon bearings is left out (`null`), and `--strict` says what it lacks as without
+/// beacons; a sensor with beacon bearings alone takes part (its prior).
+#[test]
+fn a_sensor_without_data_or_beacons_is_left_out_with_a_motion_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let [s, m, b, _] = planar_field(d, 0xBEAC, 3, |_, _| true);
+    let listed = std::fs::read_to_string(&s).unwrap() + "Z,50,-40,1\n";
+    let s2 = write(d, "s2.csv", listed);
+    let args = ["--motion", "cv", "--beacons", b.to_str().unwrap()];
+    let v = report(&s2, &m, &args);
+    assert_eq!(v["sensors_without_data"], serde_json::json!(["Z"]), "{v}");
+    assert!(v["sensors"][3]["bias_deg"].is_null());
+    let want = report(&s, &m, &args);
+    for (x, y) in biases(&want).iter().zip(v["sensors"].as_array().unwrap()) {
+        assert!(
+            (x - y["bias_deg"].as_f64().unwrap()).abs() < 1e-9,
+            "{x} {y}"
+        );
+    }
+    let a = estimate(&s2, &m, &[&args[..], &["--strict"]].concat()).code(2);
+    let e = stderr_of(&a);
+    assert!(e.contains("Z: no rows") && e.contains("strict"), "{e}");
+}

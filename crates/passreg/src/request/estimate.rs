@@ -518,7 +518,7 @@ impl ResolvedEstimate {
     /// The estimate over the sensors with usable data; with beacons' `priors`, a sensor
     /// whose only data are beacons' bearings takes its bias from them, and without three
     /// sensors of usable target data the biases are the beacons' alone (`strict`: a sensor
-    /// with neither is an error).
+    /// with neither is an error; with a motion model, the estimate's own, math.md §11).
     fn covered(
         &self,
         sensors: &[Sensor],
@@ -538,7 +538,10 @@ impl ResolvedEstimate {
         let motion = self.settings.motion.is_active();
         let usable = usable.iter().filter(|&&u| u).count() >= 3;
         let covered = if !measurements.is_empty() && (motion || usable) {
-            let c = estimate_covered(self.method, &self.settings, sensors, measurements, false)?;
+            // With a motion model a beacon's prior makes its sensor take part
+            // (`coverage/motion.rs`): `strict` is the estimate's, naming what each lacks.
+            let strict = self.strict && motion;
+            let c = estimate_covered(self.method, &self.settings, sensors, measurements, strict)?;
             crate::coverage::with_beacon_priors(c, &p.per_sensor)
         } else {
             crate::coverage::from_beacon_priors(

@@ -175,6 +175,8 @@ pub fn estimate_motion_usable(
     prior_std_rad: Option<f64>,
     estimate: impl FnOnce(&[Sensor], &Measurements) -> Result<Estimate>,
 ) -> Result<CoveredEstimate> {
+    // The options' own errors first, as the estimate gives them.
+    mc.check()?;
     let mut why = if measurements.n_sensors() == sensors.len() {
         motion_coverage(mc, sensors, measurements)?
     } else {

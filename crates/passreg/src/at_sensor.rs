@@ -237,9 +237,10 @@ pub(crate) fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -
     }
     e.positions = positions;
     if let MethodDetails::Ml(d) = &mut e.details
-        && let Some(md) = d.motion.as_deref_mut()
+        && let Some(md) = d.motion.take()
     {
-        map_motion_back(md, m, kept, &index);
+        let map = rows_of(m, kept, &index, md.time_offset_s.len());
+        d.motion = Some(Box::new(map.motion_details_to_full(*md)));
     }
     let to_m = |j: &mut usize| {
         if let Some(Some(u)) = index.get(*j) {
@@ -263,41 +264,36 @@ pub(crate) fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -
     e
 }
 
-/// A motion estimate's per-row and per-unit results of `kept` moved to the rows and units
-/// of `m` (`index`: every unit of `kept`'s unit in `m`); rows of `m` not in `kept` get `NaN`
-/// residuals and leverages.
-fn map_motion_back(
-    md: &mut crate::motion::MotionDetails,
+/// The map of `kept`'s units and rows (a subset of `m`'s, the same `n` sensors) onto
+/// `m`'s (`index`: every unit of `kept`'s unit in `m`), for the per-row and per-unit
+/// results of a motion estimate ([`crate::subset::SubsetIndices::motion_details_to_full`]).
+fn rows_of(
     m: &Measurements,
     kept: &Measurements,
     index: &[Option<usize>],
-) {
-    let (om, ok) = (m.offsets(), kept.offsets());
-    let mut row_of = vec![None; kept.len()];
-    for (j, u) in index.iter().enumerate() {
-        let Some(u) = *u else { continue };
+    n: usize,
+) -> crate::subset::SubsetIndices {
+    let unit: Vec<usize> = index
+        .iter()
+        .map(|u| u.expect("a kept unit is in m"))
+        .collect();
+    let mut row = Vec::with_capacity(kept.len());
+    for (j, &u) in unit.iter().enumerate() {
         let full = m.unit(u).sensors;
-        for (k, i) in kept.unit(j).sensors.iter().enumerate() {
-            row_of[ok[j] + k] = full.iter().position(|f| f == i).map(|p| om[u] + p);
+        for i in kept.unit(j).sensors {
+            let p = full
+                .iter()
+                .position(|f| f == i)
+                .expect("a kept row is in m");
+            row.push(m.offsets()[u] + p);
         }
     }
-    for v in [&mut md.residual_rad, &mut md.leverage] {
-        if v.len() != kept.len() {
-            continue;
-        }
-        let mut out = vec![f64::NAN; m.len()];
-        for (r, x) in row_of.iter().zip(v.iter()) {
-            if let Some(r) = r {
-                out[*r] = *x;
-            }
-        }
-        *v = out;
-    }
-    let unit = |j: usize| index.get(j).copied().flatten().unwrap_or(j);
-    for p in &mut md.tracks {
-        p.unit = unit(p.unit);
-    }
-    for states in &mut md.ncv_states {
-        states.iter_mut().for_each(|u| *u = unit(*u));
+    crate::subset::SubsetIndices {
+        sensor: (0..n).collect(),
+        unit,
+        row,
+        n_sensors: n,
+        n_units: m.n_units(),
+        n_rows: m.len(),
     }
 }

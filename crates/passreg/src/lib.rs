@@ -82,6 +82,7 @@ pub mod sensor;
 pub mod settings;
 pub mod simulation;
 pub(crate) mod stats;
+pub(crate) mod subset;
 pub mod time;
 pub mod trajectory;
 pub mod warning;

@@ -66,6 +66,10 @@ pub(super) fn analyse_motion(
             }
         })
         .collect();
+    // A sensor left out for want of data (`NaN` bias, crate::coverage) has no residuals and
+    // takes no part in the degrees of freedom.
+    let estimated: Vec<bool> = estimate.bias_rad.iter().map(|b| b.is_finite()).collect();
+    let n_estimated = estimated.iter().filter(|&&e| e).count();
     let mut count = vec![0usize; n];
     let mut sum_r2 = vec![0.0; n];
     let mut measurements_used = 0usize;
@@ -75,7 +79,7 @@ pub(super) fn analyse_motion(
         }
         for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
             let j = offsets[u] + k;
-            if weight[j] == 0.0 {
+            if weight[j] == 0.0 || !estimated[i as usize] {
                 continue;
             }
             let r = residual_rad[j];
@@ -93,7 +97,10 @@ pub(super) fn analyse_motion(
         .filter(|o| o.is_some())
         .count()
         .saturating_sub(1);
-    let dof = measurements_used as i64 - md.target_parameters as i64 - n as i64 - n_offsets as i64;
+    let dof = measurements_used as i64
+        - md.target_parameters as i64
+        - n_estimated as i64
+        - n_offsets as i64;
     let chi2_p_value = chi_square_p_value(cost, dof as f64);
     let condition = ml.condition_number;
 
@@ -107,8 +114,9 @@ pub(super) fn analyse_motion(
                 continue;
             }
             for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
-                let (r, h) = (residual_rad[offsets[u] + k], h[offsets[u] + k]);
-                if r.is_finite() && h.is_finite() {
+                let j = offsets[u] + k;
+                let (r, h) = (residual_rad[j], h[j]);
+                if weight[j] > 0.0 && estimated[i as usize] && r.is_finite() && h.is_finite() {
                     nu[i as usize] += 1.0 - h;
                 }
             }
@@ -334,7 +342,6 @@ fn warnings(
         chi2_p_value,
         condition,
     } = *fit;
-    let n = sensors.len();
     let mut warnings = estimate.warnings.clone();
     if !estimate.termination.is_converged() {
         warnings.push(Warning::new(
@@ -382,7 +389,8 @@ fn warnings(
             ),
         ));
     }
-    warnings.extend(super::large_std_warning(sensors, estimate, &vec![true; n]));
+    let estimated: Vec<bool> = estimate.bias_rad.iter().map(|b| b.is_finite()).collect();
+    warnings.extend(super::large_std_warning(sensors, estimate, &estimated));
     warnings.extend(score_warnings(sensors, md));
     if let Some(first) = near_sensor.first() {
         warnings.push(Warning::new(

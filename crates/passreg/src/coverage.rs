@@ -340,8 +340,8 @@ pub fn from_beacon_priors(
 mod tests {
     use super::*;
     use crate::estimator::Method;
-    use crate::motion::MotionDetails;
     use crate::geometry::{Point, azimuth};
+    use crate::motion::MotionDetails;
     use crate::settings::{EstimatorSettings, estimate_covered};
 
     /// The paper's three sensors plus D, which reports only in units of two bearings, and

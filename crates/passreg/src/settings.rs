@@ -115,11 +115,12 @@ pub(crate) fn build_ml(_: Method, settings: &EstimatorSettings) -> Result<Box<dy
     if !settings.motion.is_active() {
         return Ok(Box::new(Robust::new(ml)));
     }
-    // With a motion model the gate judges rows (math.md §9), and the estimate reports the
-    // residuals of the rows it left out at their targets' smoothed tracks
-    // (`robust/rows.rs`).
+    // With a motion model the gate judges rows by their leverages (math.md §9, §11), and the
+    // estimate reports the residuals of the rows it left out at their targets' smoothed
+    // tracks (`robust/rows.rs`).
     let mut tracked = settings.ml_config();
     tracked.motion.tracks = true;
+    tracked.motion.leverages = true;
     let ml = tracked.check()?;
     if settings.motion.motion != crate::motion::Motion::Ncv {
         return Ok(Box::new(Robust::new(ml)));
@@ -129,6 +130,7 @@ pub(crate) fn build_ml(_: Method, settings: &EstimatorSettings) -> Result<Box<dy
     let mut cv = settings.ml_config();
     cv.motion.motion = crate::motion::Motion::Cv;
     cv.motion.tracks = false;
+    cv.motion.leverages = true;
     Ok(Box::new(Robust::new(ml).seeded(Robust::new(cv.check()?))))
 }
 

@@ -159,6 +159,9 @@ impl SubsetIndices {
             ),
         };
         let rows = |v: Vec<f64>| {
+            if v.is_empty() {
+                return v;
+            }
             let mut out = vec![f64::NAN; self.n_rows];
             for (r, x) in v.into_iter().enumerate() {
                 out[self.row[r]] = x;

@@ -114,7 +114,8 @@ pub struct MotionDetails {
     pub residual_rad: Vec<f64>,
     /// Per measurement row: its leverage `h_j` at the estimate (math.md §11,
     /// "Leverages"), the share of its own bearing its fitted value follows; its normalised
-    /// residual `r/σ` has variance `1 − h_j`. `NaN` for rows of targets left out.
+    /// residual `r/σ` has variance `1 − h_j`. `NaN` for rows of targets left out; empty
+    /// when not computed ([`MotionConfig::leverages`]).
     pub leverage: Vec<f64>,
     /// Per NCV target used: the first unit of each of its states (units closer in time
     /// than the merge window share a state, `nuisance/ncv.rs`); empty for the other targets.

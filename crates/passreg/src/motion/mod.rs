@@ -72,6 +72,11 @@ pub struct MotionConfig {
     pub known_tracks: Option<KnownTracks>,
     /// Also report the smoothed tracks with their standard deviations.
     pub tracks: bool,
+    /// Also compute every row's leverage ([`MotionDetails::leverage`]; the noise estimate
+    /// and the robust gate read them). NCV computes them always, for its σ-scale test
+    /// (math.md §11, "Leverages"); measured, they cost CV about 30 % of an estimate, NCV 20 %.
+    #[serde(skip)]
+    pub leverages: bool,
 }
 
 impl Default for MotionConfig {
@@ -84,6 +89,7 @@ impl Default for MotionConfig {
             time_reference: None,
             known_tracks: None,
             tracks: false,
+            leverages: false,
         }
     }
 }

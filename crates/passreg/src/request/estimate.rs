@@ -303,6 +303,8 @@ impl EstimatePlan<'_> {
         }
         motion.known_tracks = known_tracks;
         motion.tracks = r.tracks;
+        // The noise estimate reads the rows' leverages (math.md §11).
+        motion.leverages = r.estimate_sigma;
         // The sensor file's prior columns, for a method without a prior.
         if !r.method.capabilities().bias_prior && sensors.iter().any(Sensor::has_prior_columns) {
             notices.push(Notice::new(

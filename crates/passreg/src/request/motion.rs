@@ -106,6 +106,7 @@ impl MotionOptions {
                 .filter(|_| self.estimate_time_offsets),
             known_tracks: None,
             tracks: false,
+            leverages: false,
         };
         Ok((config, notices))
     }

@@ -8,7 +8,8 @@
 //! t_j² > s · χ²_{0.999}(1),   s = max(1, median_j(t_j²) / ν̃)
 //! ```
 //!
-//! with the unit gate's scale rule (`s` only shrinks from round to round). Every row over
+//! with the unit gate's scale rule (`s` only shrinks from round to round; the wrapped
+//! estimate must compute the leverages, `MotionConfig::leverages`). Every row over
 //! the gate is left out (a wild bearing is one row; its target's track stays determined by
 //! the others), and what is left out stays out.
 

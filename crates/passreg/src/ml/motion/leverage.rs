@@ -5,7 +5,7 @@
 //! h_j = w_j a_jᵀ F⁻¹ a_j = w_j (H_j Σ H_jᵀ + vᵀ Σ_g v),   v = g_j − Wᵀ H_jᵀ,
 //! ```
 //!
-//! with `a_j = [H_j on the target's state at the row's time, g_j on the global unknowns]`
+//! with `a_j = [H_j on the target's state the row is read from, g_j on the global unknowns]`
 //! (`g_j`: 1 on the row's bias, `−H·v_target` on its clock offset when offsets are
 //! estimated), `F` the information of every unknown (the tracks' blocks, NCV's prior
 //! included, and the globals), `Σ = [U⁻¹]` the state's marginal covariance given the
@@ -41,7 +41,7 @@ pub(crate) fn row_leverages(
     let mut v = vec![0.0; ng];
     for st in states {
         let kind = tracks.targets[st.target as usize].kind;
-        for_each_unit(tracks, st, |unit, state, sigma, w| {
+        for_each_unit(tracks, st, |unit, s, tau, sigma, w| {
             for row in tracks.rows_of(unit) {
                 let i = tracks.sensors[row] as usize;
                 let si = tracks.stations[row] as usize;
@@ -55,10 +55,12 @@ pub(crate) fn row_leverages(
                 } else {
                     global[n + o as usize]
                 };
-                // The target at the row's true time `t − δ`, and its Jacobian there.
-                let (px, py) = (state[0] - delta * state[1], state[2] - delta * state[3]);
+                // The target at the row's true time, `τ − δ` after `s`, and the row's
+                // Jacobian in `s` there (no 4×4 products per unit: `H T(τ − δ)` directly).
+                let tr = tau - delta;
+                let (px, py) = (s[0] + tr * s[1], s[2] + tr * s[3]);
                 let (hx, hy) = tracks.table.jacobian_at(si, px, py);
-                let h: V4 = [hx, -delta * hx, hy, -delta * hy];
+                let h: V4 = [hx, tr * hx, hy, tr * hy];
                 let sh = mul_vec(sigma, &h);
                 let mut q = (0..4).map(|a| h[a] * sh[a]).sum::<f64>();
                 for (g, vg) in v.iter_mut().enumerate() {
@@ -66,7 +68,7 @@ pub(crate) fn row_leverages(
                 }
                 v[i] += 1.0;
                 if o != NO_OFFSET {
-                    v[n + o as usize] += -(hx * state[1] + hy * state[3]);
+                    v[n + o as usize] += -(hx * s[1] + hy * s[3]);
                 }
                 for a in 0..ng {
                     if v[a] == 0.0 {

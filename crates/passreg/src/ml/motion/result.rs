@@ -79,24 +79,38 @@ pub(crate) fn estimate_of(
     let residual_rad =
         crate::ml::motion::residuals::row_residuals(tracks, &sol.states, sol.beta.as_slice(), m);
     let bias: Vec<f64> = sol.beta[..n].to_vec();
-    let leverage = crate::ml::motion::leverage::row_leverages(
-        tracks,
-        &sol.states,
-        sol.beta.as_slice(),
-        &cov_g,
-        m.len(),
-    );
+    let ncv = mc.motion == crate::motion::Motion::Ncv;
+    let leverage = if mc.leverages || ncv {
+        crate::ml::motion::leverage::row_leverages(
+            tracks,
+            &sol.states,
+            sol.beta.as_slice(),
+            &cov_g,
+            m.len(),
+        )
+    } else {
+        Vec::new()
+    };
     let sigma_scale_tests = {
-        let mut chi2 = vec![0.0; n];
+        let (mut chi2, mut rows) = (vec![0.0; n], vec![0usize; n]);
         for (&i, &r) in m.sensor_indices().iter().zip(&residual_rad) {
             if r.is_finite() {
                 let i = i as usize;
                 chi2[i] += r * r / (sensors[i].sigma_rad * sensors[i].sigma_rad);
+                rows[i] += 1;
             }
         }
-        let nu = crate::ml::motion::leverage::residual_dof(&leverage, m.sensor_indices(), n);
-        let one_sided = mc.motion == crate::motion::Motion::Ncv;
-        crate::ml::motion::score::sigma_scale_tests(&chi2, &nu, one_sided)
+        // Each sensor's share of the residual degrees of freedom (score.rs): NCV's from the
+        // leverages; CV's and known tracks' in proportion to the rows, `n_i (1 − p/N)`, the
+        // same whether the leverages are computed or not.
+        let nu = if ncv {
+            crate::ml::motion::leverage::residual_dof(&leverage, m.sensor_indices(), n)
+        } else {
+            let p = (target_parameters + sol.beta.len()) as f64;
+            let total = rows.iter().sum::<usize>().max(1) as f64;
+            rows.iter().map(|&k| k as f64 * (1.0 - p / total)).collect()
+        };
+        crate::ml::motion::score::sigma_scale_tests(&chi2, &nu, ncv)
     };
     let mut warnings = Vec::new();
     if dropped > 0 {

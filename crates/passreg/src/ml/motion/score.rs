@@ -18,18 +18,19 @@
 //!   deviations: offsets left out together bias each one's own step.
 //! * **σ scale** `σ_i → σ_i e^{λ_i}`: `∂ℓ/∂λ_i = Σ (r²/σ_i² − 1) = χ²_i − n_i`, information
 //!   `2 n_i`, uncorrelated with the other unknowns (odd moments of the residuals vanish).
-//!   The fit takes part of the rows' degrees of freedom: at the estimate each row's
-//!   residual has `E[r²] = σ² (1 − h_j)` with `h_j` its leverage (`leverage.rs`; CV, NCV
-//!   and known tracks alike), so sensor `i`'s share is `ν_i = Σ_{j∈i} (1 − h_j)`, the
-//!   score is `χ²_i − ν_i` and `T = (χ²_i − ν_i)²/(2 ν_i)`. The size is
+//!   The fit takes part of the rows' degrees of freedom. With CV and known tracks the fit
+//!   takes `p` (the targets' and global unknowns); each sensor's share is taken in
+//!   proportion to its rows, `ν_i = n_i (1 − p/N)`. With NCV the states take a share that
+//!   depends on each time's information and the process noise (a sensor reporting alone
+//!   at its times has most of its residual absorbed): proportional and relative shares both
+//!   gave false alarms in most runs of `async_four`, so NCV's share is `ν_i = Σ_{j∈i} (1 −
+//!   h_j)` from the rows' leverages (`leverage.rs`: `E[r²] = σ² (1 − h_j)`), which it always
+//!   computes. The score is `χ²_i − ν_i` and `T = (χ²_i − ν_i)²/(2 ν_i)`; the size is
 //!   `λ̂ = ½ ln(χ²_i/ν_i)`, the maximum-likelihood log scale: σ_i is about `e^{λ̂}` × the
-//!   file's. (Shares in proportion to the rows, `n_i (1 − p/N)`, are right for CV but
-//!   not for NCV, whose states absorb most of a sensor's residual at times it reports
-//!   alone: they gave false alarms in most runs of `async_four`.) `E[r²] = σ²(1 − h)`
-//!   holds for NCV only when the process noise is the targets' own: a larger `q` than the
-//!   targets need (straight targets with `q = 1`) makes every residual smaller than that,
-//!   so with NCV the test is one-sided, a sensor noisier than its σ says (measured: a
-//!   two-sided test fired on 65 of 300 right runs of `async_four` at `q = 1`).
+//!   file's. `E[r²] = σ²(1 − h)` holds for NCV only when the process noise is the targets'
+//!   own: a larger `q` than the targets need (straight targets with `q = 1`) makes every
+//!   residual smaller, so with NCV the test is one-sided, a sensor noisier than its σ says
+//!   (measured: a two-sided test fired on 65 of 300 right runs of `async_four` at `q = 1`).
 
 // Matrix kernels read best with explicit indices (rows, sensors).
 #![allow(clippy::needless_range_loop)]

@@ -101,12 +101,18 @@ pub(crate) fn smoothed(
         let first = out.len();
         let units = tracks.targets[st.target as usize].units.clone();
         let mut points = vec![None; units.len()];
-        for_each_unit(tracks, st, |unit, state, sigma, w| {
+        let mut wt: Vec<V4> = Vec::new();
+        for_each_unit(tracks, st, |unit, s, tau, sigma, w| {
+            // The state and its covariance at the unit's time: `T(τ) s`, `T Σ Tᵀ`, `T W`.
+            let t = transition(tau);
+            let sig = mat_mul(&mat_mul(&t, sigma), &transpose(&t));
+            wt.clear();
+            wt.extend(w.iter().map(|c| mul_vec(&t, c)));
             points[unit - units.start] = Some(TrackPoint {
                 unit,
                 time_s: tracks.times[unit],
-                state,
-                std: stds(sigma, w, cov_g),
+                state: cv_at(&s, tau),
+                std: stds(&sig, &wt, cov_g),
             });
         });
         out.extend(points.into_iter().flatten());
@@ -115,16 +121,18 @@ pub(crate) fn smoothed(
     out
 }
 
-/// For every unit of target `st` at the solution: `f(unit, state, Σ, W)` with the target's
-/// state `(x, vx, y, vy)` at the unit's time, the marginal covariance `Σ = [U⁻¹]` of that
-/// state given the global unknowns, and `W = (U⁻¹ C)` mapped to the unit's time, one
-/// 4-vector per global unknown (module docs). The joint covariance of the state and the
-/// globals is then `[[Σ + W Σ_g Wᵀ, −W Σ_g], [−Σ_g Wᵀ, Σ_g]]`. A known position has
-/// `Σ = 0`, `W = 0`; a target whose block is singular is skipped.
+/// For every unit of target `st` at the solution: `f(unit, s, τ, Σ, W)` with the state
+/// `s = (x, vx, y, vy)` the unit is read from (CV's at its reference time, the NCV state
+/// holding the unit, a known point), the unit's time `τ` after it (the unit sees
+/// `T(τ) s`, `T = [[1, τ], [0, 1]]` per axis), the marginal covariance `Σ = [U⁻¹]` of `s`
+/// given the global unknowns, and `W = (U⁻¹ C)`, one 4-vector per global unknown (module
+/// docs). The joint covariance of `s` and the globals is then `[[Σ + W Σ_g Wᵀ, −W Σ_g],
+/// [−Σ_g Wᵀ, Σ_g]]`. A known position has `Σ = 0`, `W = 0`; a target whose block is
+/// singular is skipped.
 pub(crate) fn for_each_unit(
     tracks: &Tracks<'_>,
     st: &TrackState,
-    mut f: impl FnMut(usize, [f64; 4], &M4, &[V4]),
+    mut f: impl FnMut(usize, V4, f64, &M4, &[V4]),
 ) {
     let ng = tracks.ng;
     let tr = &tracks.targets[st.target as usize];
@@ -133,7 +141,7 @@ pub(crate) fn for_each_unit(
             let zero: Vec<V4> = vec![[0.0; 4]; ng];
             for unit in tr.units.clone() {
                 let p = tracks.known[unit];
-                f(unit, [p[0], p[2], p[1], p[3]], &ZERO4, &zero);
+                f(unit, [p[0], p[2], p[1], p[3]], 0.0, &ZERO4, &zero);
             }
         }
         TrackKind::KnownStd => {
@@ -164,7 +172,7 @@ pub(crate) fn for_each_unit(
                 sigma[2][2] = u[0] / det;
                 let w: Vec<V4> = c.iter().map(|c| mul_vec(&sigma, c)).collect();
                 let kn = tracks.known[unit];
-                f(unit, [px, kn[2], py, kn[3]], &sigma, &w);
+                f(unit, [px, kn[2], py, kn[3]], 0.0, &sigma, &w);
             }
         }
         TrackKind::Cv => {
@@ -184,15 +192,8 @@ pub(crate) fn for_each_unit(
             tracks.settle::<false>(&mut s, &rows, Flags::default(), false, &mut work, &mut sums);
             let Some(p) = inverse_spd(&s.u) else { return };
             let w: Vec<V4> = s.c.iter().map(|c| mul_vec(&p, c)).collect();
-            let mut wt: Vec<V4> = vec![[0.0; 4]; ng];
             for unit in tr.units.clone() {
-                let tau = tracks.times[unit] - tr.t0;
-                let t = transition(tau);
-                let sigma = mat_mul(&mat_mul(&t, &p), &transpose(&t));
-                for (o, c) in wt.iter_mut().zip(&w) {
-                    *o = mul_vec(&t, c);
-                }
-                f(unit, cv_at(&st.s[0], tau), &sigma, &wt);
+                f(unit, st.s[0], tracks.times[unit] - tr.t0, &p, &w);
             }
         }
         TrackKind::Ncv { q } => {
@@ -204,7 +205,6 @@ pub(crate) fn for_each_unit(
             let mut sigma_next = ZERO4;
             let mut w_next: Vec<V4> = vec![[0.0; 4]; ng];
             let mut w_cur: Vec<V4> = vec![[0.0; 4]; ng];
-            let mut wt: Vec<V4> = vec![[0.0; 4]; ng];
             for k in (0..t_count).rev() {
                 let (l, _) = Tracks::factor_at(&work, k);
                 let li = lower_inverse(l);
@@ -236,13 +236,13 @@ pub(crate) fn for_each_unit(
                 }
                 // Every unit of the state, at its time τ after the state's.
                 for unit in tr.state_units(k) {
-                    let tau = tracks.times[unit] - tr.state_time[k];
-                    let t = transition(tau);
-                    let sig = mat_mul(&mat_mul(&t, &sigma), &transpose(&t));
-                    for (o, c) in wt.iter_mut().zip(&w_cur) {
-                        *o = mul_vec(&t, c);
-                    }
-                    f(unit, cv_at(&st.s[k], tau), &sig, &wt);
+                    f(
+                        unit,
+                        st.s[k],
+                        tracks.times[unit] - tr.state_time[k],
+                        &sigma,
+                        &w_cur,
+                    );
                 }
                 sigma_next = sigma;
                 std::mem::swap(&mut w_next, &mut w_cur);

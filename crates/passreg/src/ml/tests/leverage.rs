@@ -1,7 +1,8 @@
 //! The rows' leverages at an estimate with a motion model (math.md §11, "Leverages",
 //! `ml/motion/leverage.rs`): against their definition `h_j = ∂ŷ_j/∂z_j` (the fitted
 //! bearing's derivative by its own measurement, by re-estimating with one bearing moved),
-//! and their sum, the number of unknowns, for CV and known tracks.
+//! and their sum, the number of unknowns, for CV and known tracks; without being asked for
+//! only NCV computes them.
 
 use super::motion_reference::*;
 use super::*;
@@ -80,6 +81,7 @@ fn leverages_are_the_fit_s_derivative_by_its_own_bearing() {
     let cv = MotionConfig {
         motion: Motion::Cv,
         estimate_time_offsets: true,
+        leverages: true,
         ..Default::default()
     };
     assert_leverages_are_derivatives(&sensors, &m, cv);
@@ -112,6 +114,7 @@ fn leverages_of_uncertain_known_positions_are_derivatives() {
     let only_a = m.filtered(|u, _| m.target_label(m.unit_keys()[u]) == "a");
     let cfg = MotionConfig {
         known_tracks: Some(KnownTracks { points }),
+        leverages: true,
         ..Default::default()
     };
     assert_leverages_are_derivatives(&sensors, &only_a, cfg);
@@ -130,6 +133,7 @@ fn cv_leverages_add_up_to_the_unknowns() {
             MotionConfig {
                 motion: Motion::Cv,
                 estimate_time_offsets: offsets,
+                leverages: true,
                 ..Default::default()
             },
         );
@@ -148,6 +152,12 @@ fn cv_leverages_add_up_to_the_unknowns() {
     );
     let d = motion_details(&e);
     let sum: f64 = d.leverage.iter().sum();
+    let cv = MotionConfig {
+        motion: Motion::Cv,
+        ..Default::default()
+    };
+    let cv = estimate_with(&m, &sensors, cv);
+    assert!(motion_details(&cv).leverage.is_empty());
     let states: usize = d.ncv_states.iter().map(Vec::len).sum();
     println!("NCV: leverages add up to {sum:.3} over {states} states");
     assert!(

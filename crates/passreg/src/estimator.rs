@@ -225,6 +225,11 @@ pub struct MlDetails {
     /// of a robust estimate's gate ([`crate::robust`]) and bearings whose unit it put at
     /// their own sensor ([`crate::at_sensor`]).
     pub downweighted: Vec<Downweighted>,
+    /// When the estimate's covariance was widened beyond its own curvature (rivals the
+    /// global search found within reach, or the cost profile of a point that did not
+    /// converge; math.md §9, "Several solutions"): the curvature's, `J_β⁻¹` at the
+    /// estimate (radians²). `None`: the covariance is it.
+    pub curvature_rad2: Option<nalgebra::DMatrix<f64>>,
 }
 
 /// The per-method part of an [`Estimate`].

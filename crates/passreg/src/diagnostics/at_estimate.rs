@@ -43,7 +43,11 @@ pub(super) fn own_information(estimate: &Estimate, all_kept: bool) -> Option<Own
         && d.condition_number.is_finite();
     usable.then(|| OwnInformation {
         condition: d.condition_number,
-        inverse_rad2: estimate.covariance_rad2.clone(),
+        // Its own curvature's, also where the covariance counts rivals.
+        inverse_rad2: d
+            .curvature_rad2
+            .clone()
+            .unwrap_or_else(|| estimate.covariance_rad2.clone()),
     })
 }
 

@@ -207,12 +207,19 @@ impl Estimator for MlEstimator {
         }
         check_inputs(sensors, measurements)?;
         // No information from units at their own sensor (math.md §17).
-        crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, previous| {
-            match previous {
-                None => self.estimate_plain(sensors, m),
-                Some(e) => self.estimate_again(sensors, m, e),
-            }
-        })
+        let mut e =
+            crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, previous| {
+                match previous {
+                    None => self.estimate_plain(sensors, m),
+                    Some(e) => self.estimate_again(sensors, m, e),
+                }
+            })?;
+        // A point that is no minimum: its standard deviations as wide as its profile says.
+        if !e.converged() {
+            let prior = crate::ml::globals::BiasPrior::of(sensors, self.config.bias_prior_std_rad);
+            widen_unconverged(sensors, measurements, &mut e, prior.as_ref());
+        }
+        Ok(e)
     }
 
     /// The estimate of [`MlEstimator::estimate`] with the iteration started at `start_rad`
@@ -288,6 +295,24 @@ impl MlEstimator {
             return first.map(finish);
         }
         self.global_search(sensors, measurements, first)
+    }
+}
+
+/// An estimate that did not converge (of any method) with its covariance widened to what
+/// the exact-ML cost profile around it says (math.md §9, "Several solutions";
+/// `search/profile.rs`): its curvature at a point that is no minimum says little about how
+/// far the answer may be. Unchanged where the profile confirms it.
+pub(crate) fn widen_unconverged(
+    sensors: &[Sensor],
+    measurements: &Measurements,
+    e: &mut Estimate,
+    prior: Option<&crate::ml::globals::BiasPrior>,
+) {
+    if let Some(c) = search::widened_covariance(sensors, measurements, e, prior) {
+        let curvature = std::mem::replace(&mut e.covariance_rad2, c);
+        if let MethodDetails::Ml(d) = &mut e.details {
+            d.curvature_rad2.get_or_insert(curvature);
+        }
     }
 }
 
@@ -579,6 +604,7 @@ impl MlEstimator {
                 condition_number,
                 motion: None,
                 downweighted: Vec::new(),
+                curvature_rad2: None,
             }),
         })
     }

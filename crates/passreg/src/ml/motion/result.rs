@@ -143,6 +143,7 @@ pub(crate) fn estimate_of(
             global_search: false,
             condition_number: crate::information::scaled_condition_number(&sol.information),
             downweighted: Vec::new(),
+            curvature_rad2: None,
             motion: Some(Box::new(MotionDetails {
                 motion: mc.motion,
                 time_offset_s,

@@ -82,9 +82,21 @@ impl MlEstimator {
         // The winner, when it came slowly, is restarted as the first was.
         let best = found.swap_remove(best);
         let mut best = self.restarted(sensors, measurements, best);
-        if let Some(rival) = found
+        let rivals: Vec<&Estimate> = found
             .iter()
             .filter(|e| e.converged() && distinct(e, &best))
+            .collect();
+        // The covariance says how far the answer may be, rivals included (converged or not:
+        // a point that did not converge says even less).
+        let wide = with_rivals(&best, &rivals);
+        if wide != best.covariance_rad2 {
+            let curvature = std::mem::replace(&mut best.covariance_rad2, wide);
+            if let MethodDetails::Ml(d) = &mut best.details {
+                d.curvature_rad2.get_or_insert(curvature);
+            }
+        }
+        if let Some(rival) = rivals
+            .iter()
             .map(|e| e.cost.unwrap_or(f64::INFINITY))
             .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
             && best.converged()
@@ -301,6 +313,49 @@ fn distinct(a: &Estimate, b: &Estimate) -> bool {
         let apart = crate::angle::wrap_pi(a.bias_rad[i] - b.bias_rad[i]).abs();
         apart > DISTINCT_MIN_DEG.to_radians().max(0.1 * sa[i].max(sb[i]))
     })
+}
+
+/// [`profile::widened`]: the covariance of an estimate that did not converge, as wide as
+/// the cost profile along its least determined combination of biases says.
+pub(crate) fn widened_covariance(
+    sensors: &[Sensor],
+    m: &Measurements,
+    e: &Estimate,
+    prior: Option<&BiasPrior>,
+) -> Option<nalgebra::DMatrix<f64>> {
+    profile::widened(sensors, m, e, prior)
+}
+
+/// The covariance of `best` about its biases when the data admit the `rivals` as well
+/// (math.md §9, "Several solutions"): each solution `k` within [`AMBIGUITY_CHI2`] of the
+/// best's cost is a mode of the likelihood of weight `w_k ∝ exp(−Δc_k/2)` (the best's
+/// `Δc = 0`), so the mean square error about `β̂` is
+/// `Σ_k w_k (C_k + d_k d_kᵀ)`, `d_k = wrap(β_k − β̂)`, with `C_k` each mode's own covariance.
+/// The best alone gives `C`: its own curvature, blind to the others.
+fn with_rivals(best: &Estimate, rivals: &[&Estimate]) -> nalgebra::DMatrix<f64> {
+    let c0 = best.cost.unwrap_or(0.0);
+    let modes: Vec<&Estimate> = std::iter::once(best)
+        .chain(
+            rivals
+                .iter()
+                .copied()
+                .filter(|e| e.cost.unwrap_or(f64::INFINITY) - c0 < AMBIGUITY_CHI2),
+        )
+        .collect();
+    let weights: Vec<f64> = modes
+        .iter()
+        .map(|e| (-(e.cost.unwrap_or(c0) - c0) / 2.0).exp())
+        .collect();
+    let total: f64 = weights.iter().sum();
+    let n = best.bias_rad.len();
+    let mut c = nalgebra::DMatrix::zeros(n, n);
+    for (e, w) in modes.iter().zip(&weights) {
+        let d = nalgebra::DVector::from_fn(n, |i, _| {
+            crate::angle::wrap_pi(e.bias_rad[i] - best.bias_rad[i])
+        });
+        c += (&e.covariance_rad2 + &d * d.transpose()) * (w / total);
+    }
+    c
 }
 
 /// How far apart two estimates must be to be distinct rivals (see `distinct`).

@@ -41,8 +41,8 @@ const MIN_SIGMAS: f64 = 5.0;
 /// The search's steps along `v` (degrees), read too.
 const STEPS_DEG: [f64; 5] = [10.0, 20.0, 40.0, 80.0, 160.0];
 
-/// The concentrated cost at `beta`: every unit's re-fitted cost (from `e`'s positions) and
-/// the prior's term.
+/// The concentrated cost at `beta`: every unit's re-fitted cost (from `e`'s positions, its
+/// bearings left out excluded) and the prior's term.
 fn cost_at(
     sensors: &[Sensor],
     m: &Measurements,
@@ -50,7 +50,17 @@ fn cost_at(
     beta: &[f64],
     prior: Option<&BiasPrior>,
 ) -> f64 {
-    let fits = crate::fit::refit_positions(sensors, m, beta, Some(&e.positions), None);
+    let keep = (!e.downweighted().is_empty()).then(|| {
+        let offsets = m.offsets();
+        let mut keep = vec![true; m.len()];
+        for d in e.downweighted() {
+            if let Some(k) = m.unit(d.unit).sensors.iter().position(|&i| i == d.sensor) {
+                keep[offsets[d.unit] + k] = d.weight > 0.0;
+            }
+        }
+        keep
+    });
+    let fits = crate::fit::refit_positions(sensors, m, beta, Some(&e.positions), keep.as_deref());
     let units: f64 = fits.iter().flatten().map(|f| f.cost).sum();
     units + prior.map_or(0.0, |p| p.cost(beta))
 }
@@ -105,6 +115,71 @@ pub(super) fn dip(
         }
     }
     found
+}
+
+/// The covariance of an estimate that did not converge, widened to what its profile says
+/// (math.md §9, "Several solutions"): the point is no minimum, and its curvature says little
+/// about how far the answer may be. Along two directions `u` — `v` of the module docs, and
+/// the common rotation of every bias (the weakest combination of bearing-only
+/// registration: far targets turn with the biases), each scaled to a largest component
+/// of 1 — the farthest step `t` read (at `±3 σ_u · 2^k` and the search's steps, up to
+/// 180°) whose cost is within [`AMBIGUITY_CHI2`] of the estimate's, or below it, is taken
+/// as a 3-σ bound: where that is beyond the covariance's own `3 σ_u`, the variance along
+/// `u` becomes `(t |u| / 3)²` (a rank-one widening; the rest unchanged). `None` when no
+/// direction widens it.
+pub(super) fn widened(
+    sensors: &[Sensor],
+    m: &Measurements,
+    e: &Estimate,
+    prior: Option<&BiasPrior>,
+) -> Option<nalgebra::DMatrix<f64>> {
+    let n = e.bias_rad.len();
+    let eig = e.covariance_rad2.clone().symmetric_eigen();
+    let v = eig.eigenvectors.column(eig.eigenvalues.imax()).into_owned();
+    let beta0: Vec<f64> = e.bias_rad.iter().copied().collect();
+    let c0 = cost_at(sensors, m, e, &beta0, prior);
+    let mut cov = e.covariance_rad2.clone();
+    let mut widened = false;
+    for u in [v, nalgebra::DVector::from_element(n, 1.0)] {
+        let scale = u.amax();
+        if scale.is_nan() || scale <= 0.0 {
+            continue;
+        }
+        let u = u / scale;
+        let unit = u.normalize();
+        let var = (unit.transpose() * &cov * &unit)[(0, 0)];
+        // The standard deviation of the step `t` along `u`.
+        let sigma_t = var.max(0.0).sqrt() / u.norm();
+        if !(sigma_t.is_finite() && sigma_t > 0.0) {
+            continue;
+        }
+        let mut steps: Vec<f64> = (1..)
+            .map(|j| 3.0 * sigma_t * f64::powi(2.0, j))
+            .take_while(|t| *t <= std::f64::consts::PI)
+            .chain(STEPS_DEG.iter().map(|d| d.to_radians()))
+            .filter(|t| *t > 3.0 * sigma_t)
+            .collect();
+        steps.sort_by(f64::total_cmp);
+        let mut far: f64 = 0.0;
+        for sign in [1.0, -1.0] {
+            for &t in &steps {
+                let beta: Vec<f64> = beta0
+                    .iter()
+                    .zip(u.iter())
+                    .map(|(b, ui)| b + sign * t * ui)
+                    .collect();
+                if cost_at(sensors, m, e, &beta, prior) - c0 < AMBIGUITY_CHI2 {
+                    far = far.max(t);
+                }
+            }
+        }
+        let target = (far * u.norm() / 3.0).powi(2);
+        if target > var {
+            cov += &unit * unit.transpose() * (target - var);
+            widened = true;
+        }
+    }
+    widened.then_some(cov)
 }
 
 #[cfg(test)]

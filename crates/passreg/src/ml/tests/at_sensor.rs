@@ -137,3 +137,62 @@ fn other_convention_places_no_unit_on_a_sensor() {
             .any(|w| w.code() == crate::warning::WarningCode::BearingsAtSensor)
     );
 }
+
+/// Issue 20, Deliver 1: on case 1 (√CRLB about 4000°) every method refuses, or reports an
+/// honest standard deviation (every error within 3.5 σ) with a warning; exact ML's are at
+/// least 10° on every sensor (MLR's not always: 9.3° on A at seed 5, whose error is 1.6 σ).
+/// Exact ML's answers
+/// there were 95–100° off with standard deviations of 1.5–6.5° on seeds 2, 3 and 7: its
+/// curvature at a point that did not converge, or at one of several solutions. Now the
+/// covariance counts the rivals the search found (`with_rivals`) and, for a point that did
+/// not converge, the cost profile's extent (`profile::widened`).
+#[test]
+fn case_1_refuses_or_reports_an_honest_std() {
+    let sc = Scenario::from_toml_str(COLLINEAR_FAR, "collinear_far.toml", "collinear_far").unwrap();
+    let mut smallest = f64::INFINITY;
+    for seed in 1..=8 {
+        let m = simulate_measurements(&sc, &mut run_rng(seed, 0));
+        for method in Method::all() {
+            let Ok(e) = build_estimator(method, &EstimatorSettings::default())
+                .unwrap()
+                .estimate(&sc.sensors, &m)
+            else {
+                continue;
+            };
+            let d = crate::diagnostics::analyse(
+                &sc.sensors,
+                &m,
+                &e,
+                &crate::diagnostics::DiagnosticsOptions::default(),
+            )
+            .diagnostics;
+            let std = e.std_rad();
+            let least = std
+                .iter()
+                .map(|s| s.to_degrees())
+                .fold(f64::INFINITY, f64::min);
+            // Every error within 3.5 σ of the truth, whatever the method (measured: 3.06 at
+            // most, exact ML at seed 5).
+            let worst = (0..std.len())
+                .map(|i| {
+                    let err =
+                        crate::angle::wrap_pi(e.bias_rad[i] - sc.sensors[i].bias_rad.unwrap());
+                    err.abs() / std[i]
+                })
+                .fold(0.0, f64::max);
+            println!(
+                "{method} seed {seed}: smallest std {least:.2}°, largest |error|/std {worst:.2}"
+            );
+            assert!(worst <= 3.5, "{method} seed {seed}: |error|/std {worst:.2}");
+            if method == Method::Ml {
+                smallest = smallest.min(least);
+                assert!(least >= 10.0, "{method} seed {seed}: std {least:.2}°");
+            }
+            assert!(
+                !d.warnings.is_empty() || !e.warnings.is_empty(),
+                "{method} seed {seed}"
+            );
+        }
+    }
+    println!("exact ML's smallest std: {smallest:.1}°");
+}

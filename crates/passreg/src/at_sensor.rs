@@ -237,9 +237,12 @@ pub(crate) fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -
     }
     e.positions = positions;
     if let MethodDetails::Ml(d) = &mut e.details
+        && let Some(map) = d
+            .motion
+            .as_deref()
+            .and_then(|md| rows_of(m, kept, &index, md.time_offset_s.len()))
         && let Some(md) = d.motion.take()
     {
-        let map = rows_of(m, kept, &index, md.time_offset_s.len());
         d.motion = Some(Box::new(map.motion_details_to_full(*md)));
     }
     let to_m = |j: &mut usize| {
@@ -266,34 +269,28 @@ pub(crate) fn map_back(mut e: Estimate, m: &Measurements, kept: &Measurements) -
 
 /// The map of `kept`'s units and rows (a subset of `m`'s, the same `n` sensors) onto
 /// `m`'s (`index`: every unit of `kept`'s unit in `m`), for the per-row and per-unit
-/// results of a motion estimate ([`crate::subset::SubsetIndices::motion_details_to_full`]).
+/// results of a motion estimate ([`crate::subset::SubsetIndices::motion_details_to_full`]);
+/// `None` if a unit or row of `kept` is not in `m` (never, for a subset).
 fn rows_of(
     m: &Measurements,
     kept: &Measurements,
     index: &[Option<usize>],
     n: usize,
-) -> crate::subset::SubsetIndices {
-    let unit: Vec<usize> = index
-        .iter()
-        .map(|u| u.expect("a kept unit is in m"))
-        .collect();
+) -> Option<crate::subset::SubsetIndices> {
+    let unit: Vec<usize> = index.iter().copied().collect::<Option<_>>()?;
     let mut row = Vec::with_capacity(kept.len());
     for (j, &u) in unit.iter().enumerate() {
         let full = m.unit(u).sensors;
         for i in kept.unit(j).sensors {
-            let p = full
-                .iter()
-                .position(|f| f == i)
-                .expect("a kept row is in m");
-            row.push(m.offsets()[u] + p);
+            row.push(m.offsets()[u] + full.iter().position(|f| f == i)?);
         }
     }
-    crate::subset::SubsetIndices {
+    Some(crate::subset::SubsetIndices {
         sensor: (0..n).collect(),
         unit,
         row,
         n_sensors: n,
         n_units: m.n_units(),
         n_rows: m.len(),
-    }
+    })
 }

@@ -298,11 +298,13 @@ impl MlEstimator {
     }
 }
 
-/// An estimate that did not converge (of any method) with its covariance widened to what
-/// the exact-ML cost profile around it says (math.md §9, "Several solutions";
-/// `search/profile.rs`): its curvature at a point that is no minimum says little about how
-/// far the answer may be. Unchanged where the profile confirms it.
-pub(crate) fn widen_unconverged(
+/// An exact-ML estimate that did not converge with its covariance widened to what the cost
+/// profile around it says (math.md §9, "Several solutions"; `search/profile.rs`): its
+/// curvature at a point that is no minimum says little about how far the answer may be.
+/// Unchanged where the profile confirms it. (The MLRs keep their covariances: the paper's
+/// estimators as they are, and the profile's re-fits would cost the blind-spot experiment
+/// of `reproduce`, where plain MLR does not converge, about 180 ms per estimate.)
+fn widen_unconverged(
     sensors: &[Sensor],
     measurements: &Measurements,
     e: &mut Estimate,

@@ -474,15 +474,9 @@ impl Estimator for MlrEstimator {
         let settings = self.settings(sensors.len())?;
         // No information from units at their own sensor (math.md §17), judged at the
         // positions re-fitted at the estimate (the diagnostics' positions).
-        let mut e = crate::at_sensor::leave_out_at_sensors(sensors, measurements, true, |m, _| {
+        crate::at_sensor::leave_out_at_sensors(sensors, measurements, true, |m, _| {
             self.run(sensors, m, settings, None)
-        })?;
-        // A point that is no minimum: its standard deviations as wide as the cost profile
-        // around it says (math.md §9).
-        if !e.converged() {
-            crate::ml::widen_unconverged(sensors, measurements, &mut e, None);
-        }
-        Ok(e)
+        })
     }
 }
 

@@ -317,7 +317,7 @@ fn distinct(a: &Estimate, b: &Estimate) -> bool {
 
 /// [`profile::widened`]: the covariance of an estimate that did not converge, as wide as
 /// the cost profile along its least determined combination of biases says.
-pub(crate) fn widened_covariance(
+pub(in crate::ml) fn widened_covariance(
     sensors: &[Sensor],
     m: &Measurements,
     e: &Estimate,

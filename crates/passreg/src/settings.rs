@@ -108,20 +108,19 @@ pub fn build_estimator(method: Method, settings: &EstimatorSettings) -> Result<B
 
 /// The factory of exact ML (its registration, see [`build_estimator`]).
 pub(crate) fn build_ml(_: Method, settings: &EstimatorSettings) -> Result<Box<dyn Estimator>> {
-    let ml = settings.ml_config().check()?;
+    let motion = settings.motion.is_active();
+    let mut cfg = settings.ml_config();
+    if settings.robust && motion {
+        // With a motion model the gate judges rows by their leverages (math.md §9, §11),
+        // and the estimate reports the residuals of the rows it left out at their targets'
+        // smoothed tracks (`robust/rows.rs`).
+        cfg.motion.tracks = true;
+        cfg.motion.leverages = true;
+    }
+    let ml = cfg.check()?;
     if !settings.robust {
         return Ok(Box::new(ml));
     }
-    if !settings.motion.is_active() {
-        return Ok(Box::new(Robust::new(ml)));
-    }
-    // With a motion model the gate judges rows by their leverages (math.md §9, §11), and the
-    // estimate reports the residuals of the rows it left out at their targets' smoothed
-    // tracks (`robust/rows.rs`).
-    let mut tracked = settings.ml_config();
-    tracked.motion.tracks = true;
-    tracked.motion.leverages = true;
-    let ml = tracked.check()?;
     if settings.motion.motion != crate::motion::Motion::Ncv {
         return Ok(Box::new(Robust::new(ml)));
     }

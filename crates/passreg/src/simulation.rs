@@ -523,6 +523,31 @@ pub fn simulate_trajectory_moving<R: Rng + ?Sized>(
     })
 }
 
+/// `m` (scans or timestamps alike) with each azimuth replaced, with probability `p`, by a
+/// uniform value in (−π, π], and the indices of the rows replaced (the robust estimates'
+/// tests, math.md §9); the draws are `run_rng(seed, 1_000_000)`'s, row by row.
+#[cfg(test)]
+pub(crate) fn with_wild_azimuths(
+    m: &Measurements,
+    p: f64,
+    seed: u64,
+) -> (Measurements, Vec<usize>) {
+    let mut rng = run_rng(seed, 1_000_000);
+    let wild: Vec<Option<f64>> = (0..m.len())
+        .map(|_| {
+            rng.random_bool(p)
+                .then(|| rng.random_range(-std::f64::consts::PI..std::f64::consts::PI))
+        })
+        .collect();
+    let offsets = m.offsets();
+    let out = m.mapped(|u, i, z| {
+        let k = m.unit(u).sensors.iter().position(|&s| s as usize == i);
+        k.and_then(|k| wild[offsets[u] + k]).unwrap_or(z)
+    });
+    let replaced = (0..m.len()).filter(|&k| wild[k].is_some()).collect();
+    (out, replaced)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

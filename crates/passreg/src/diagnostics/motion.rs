@@ -107,22 +107,9 @@ pub(super) fn analyse_motion(
     // The noise estimate: each sensor's share of the residual degrees of freedom.
     let leverage = (options.estimate_sigma && md.leverage.len() == measurements.len())
         .then(|| md.leverage.clone());
-    let residual_dof: Option<Vec<f64>> = leverage.as_ref().map(|h| {
-        let mut nu = vec![0.0; n];
-        for (u, d) in units.iter().enumerate() {
-            if !d.used {
-                continue;
-            }
-            for (k, &i) in measurements.unit(u).sensors.iter().enumerate() {
-                let j = offsets[u] + k;
-                let (r, h) = (residual_rad[j], h[j]);
-                if weight[j] > 0.0 && estimated[i as usize] && r.is_finite() && h.is_finite() {
-                    nu[i as usize] += 1.0 - h;
-                }
-            }
-        }
-        nu
-    });
+    let residual_dof: Option<Vec<f64>> = leverage
+        .as_ref()
+        .map(|h| crate::motion::residual_dof(h, measurements.sensor_indices(), n));
     let sigma_rad_estimated = residual_dof.as_ref().map(|nu| {
         (0..n)
             .map(|i| (nu[i] > 0.0).then(|| (sum_r2[i] / nu[i]).sqrt()))

@@ -130,6 +130,20 @@ pub struct MotionDetails {
     pub sigma_scale_tests: Vec<Option<ScoreTest>>,
 }
 
+/// Per sensor (`n` of them, `sensor_of` every row's): its share of the residual degrees
+/// of freedom from the rows' leverages (math.md §11, "Leverages"),
+/// `ν_i = Σ_{j∈i} (1 − h_j)` over the rows with a finite leverage (those left out, of
+/// targets left out or of sensors not estimated have none).
+pub fn residual_dof(leverage: &[f64], sensor_of: &[u32], n: usize) -> Vec<f64> {
+    let mut nu = vec![0.0; n];
+    for (&h, &i) in leverage.iter().zip(sensor_of) {
+        if h.is_finite() {
+            nu[i as usize] += 1.0 - h;
+        }
+    }
+    nu
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

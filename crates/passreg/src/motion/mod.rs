@@ -10,7 +10,7 @@
 mod details;
 mod known;
 
-pub use details::{GlobalCovariance, MotionDetails, ScoreTest, TrackPoint};
+pub use details::{GlobalCovariance, MotionDetails, ScoreTest, TrackPoint, residual_dof};
 pub use known::{KnownPoint, KnownTracks, TimeKey};
 
 use crate::config::invalid;

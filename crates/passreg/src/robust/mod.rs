@@ -135,13 +135,8 @@ fn estimate_robust_from(
     };
     let mut scale = f64::INFINITY;
     for _ in 0..ROUNDS {
-        let (gated, s) = match &est.details {
-            MethodDetails::Ml(d) if d.motion.is_some() => {
-                let md = d.motion.as_deref().expect("motion details");
-                rows::gate_rows(sensors, measurements, md, &est, &dropped, scale)
-            }
-            _ => gate(sensors, measurements, &est, &dropped, scale),
-        };
+        let (gated, s) = rows::gate_rows(sensors, measurements, &est, &dropped, scale)
+            .unwrap_or_else(|| gate(sensors, measurements, &est, &dropped, scale));
         scale = s;
         if gated == dropped {
             break;
@@ -277,50 +272,12 @@ fn refit_passes(
 
 #[cfg(test)]
 mod tests {
-    use rand::RngExt;
-
     use super::*;
     use crate::angle::wrap_pi;
     use crate::estimator::Method;
     use crate::scenario::Scenario;
     use crate::settings::{EstimatorSettings, build_estimator};
-    use crate::simulation::{run_rng, simulate_measurements};
-
-    /// `m` with a fraction `p` of its azimuths replaced by uniform values in (−π, π], and
-    /// the indices replaced.
-    pub(crate) fn contaminate(m: &Measurements, p: f64, seed: u64) -> (Measurements, Vec<usize>) {
-        let mut rng = run_rng(seed, 1_000_000);
-        let mut replaced = Vec::new();
-        let mut k = 0;
-        type Labelled = (String, i64, Vec<(usize, f64)>);
-        let units: Vec<Labelled> = m
-            .units()
-            .map(|u| {
-                let obs = u
-                    .sensors
-                    .iter()
-                    .zip(u.azimuth_rad)
-                    .map(|(&s, &z)| {
-                        let z = if rng.random_bool(p) {
-                            replaced.push(k);
-                            rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
-                        } else {
-                            z
-                        };
-                        k += 1;
-                        (s as usize, z)
-                    })
-                    .collect();
-                (m.target_label(u.key).to_owned(), u.key.scan, obs)
-            })
-            .collect();
-        let out = Measurements::from_units(
-            m.n_sensors(),
-            units.iter().map(|(t, s, o)| (t.as_str(), *s, o.as_slice())),
-        )
-        .unwrap();
-        (out, replaced)
-    }
+    use crate::simulation::{run_rng, simulate_measurements, with_wild_azimuths};
 
     /// Per method (exact ML, MLR, modified MLR): the pooled RMSE `sqrt(mean Σ_i e_i² / n)`
     /// in degrees over `runs` paper data sets, (plain on clean data, robust on clean data,
@@ -350,7 +307,7 @@ mod tests {
             };
             for run in 0..runs {
                 let m = simulate_measurements(&scenario, &mut run_rng(21, run));
-                let (bad, _) = contaminate(&m, p, run);
+                let (bad, _) = with_wild_azimuths(&m, p, run);
                 o.0 += sq(&plain.estimate(&scenario.sensors, &m).unwrap());
                 o.1 += sq(&robust.estimate(&scenario.sensors, &m).unwrap());
                 o.2 += sq(&robust.estimate(&scenario.sensors, &bad).unwrap());
@@ -387,7 +344,7 @@ mod tests {
     fn outliers_ruin_plain_estimates_and_are_listed_by_the_robust_ones() {
         let scenario = Scenario::paper();
         let m = simulate_measurements(&scenario, &mut run_rng(21, 0));
-        let (bad, replaced) = contaminate(&m, 0.05, 0);
+        let (bad, replaced) = with_wild_azimuths(&m, 0.05, 0);
         assert!(replaced.len() >= 5, "{}", replaced.len());
         let truth = scenario.true_biases_rad();
         let worst = |e: &Estimate| {

@@ -18,21 +18,23 @@ use std::collections::BTreeSet;
 use super::{GATE_PROBABILITY, MEDIAN_CHI2_1};
 use crate::estimator::Estimate;
 use crate::measurements::Measurements;
-use crate::motion::MotionDetails;
 use crate::sensor::Sensor;
 use crate::stats::chi_square_quantile;
 
 /// The rows (unit index, sensor index) left out by the gate at the motion estimate `est`
-/// (`md` its details, rows indexed as in `m`), beside those `dropped` before, and the scale
-/// of this round (the smaller of `scale` and the data's).
+/// (rows indexed as in `m`), beside those `dropped` before, and the scale of this round
+/// (the smaller of `scale` and the data's); `None` for an estimate without a motion model.
 pub(super) fn gate_rows(
     sensors: &[Sensor],
     m: &Measurements,
-    md: &MotionDetails,
     est: &Estimate,
     dropped: &BTreeSet<(usize, u32)>,
     scale: f64,
-) -> (BTreeSet<(usize, u32)>, f64) {
+) -> Option<(BTreeSet<(usize, u32)>, f64)> {
+    let crate::estimator::MethodDetails::Ml(d) = &est.details else {
+        return None;
+    };
+    let md = d.motion.as_deref()?;
     let offsets = m.offsets();
     let mut rows: Vec<(usize, u32, f64)> = Vec::new();
     for (u, &first) in offsets[..m.n_units()].iter().enumerate() {
@@ -58,7 +60,7 @@ pub(super) fn gate_rows(
     let limit = scale * chi_square_quantile(GATE_PROBABILITY, 1.0);
     let mut out = dropped.clone();
     out.extend(rows.iter().filter(|r| r.2 > limit).map(|&(u, i, _)| (u, i)));
-    (out, scale)
+    Some((out, scale))
 }
 
 /// The residuals of the rows `dropped` left out of the motion estimate `est` (whose

@@ -84,15 +84,3 @@ pub(crate) fn row_leverages(
     }
     out
 }
-
-/// Per sensor (`n` of them, `sensor_of` every row's): `ν_i = Σ_{j∈i} (1 − h_j)` over the
-/// rows with a finite leverage (module docs).
-pub(crate) fn residual_dof(leverage: &[f64], sensor_of: &[u32], n: usize) -> Vec<f64> {
-    let mut nu = vec![0.0; n];
-    for (&h, &i) in leverage.iter().zip(sensor_of) {
-        if h.is_finite() {
-            nu[i as usize] += 1.0 - h;
-        }
-    }
-    nu
-}

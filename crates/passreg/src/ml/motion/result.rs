@@ -104,7 +104,7 @@ pub(crate) fn estimate_of(
         // leverages; CV's and known tracks' in proportion to the rows, `n_i (1 − p/N)`, the
         // same whether the leverages are computed or not.
         let nu = if ncv {
-            crate::ml::motion::leverage::residual_dof(&leverage, m.sensor_indices(), n)
+            crate::motion::residual_dof(&leverage, m.sensor_indices(), n)
         } else {
             let p = (target_parameters + sol.beta.len()) as f64;
             let total = rows.iter().sum::<usize>().max(1) as f64;

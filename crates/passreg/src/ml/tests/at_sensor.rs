@@ -150,7 +150,12 @@ fn other_convention_places_no_unit_on_a_sensor() {
 fn case_1_refuses_or_reports_an_honest_std() {
     let sc = Scenario::from_toml_str(COLLINEAR_FAR, "collinear_far.toml", "collinear_far").unwrap();
     let mut smallest = f64::INFINITY;
-    for seed in 1..=8 {
+    // More seeds on request: PASSREG_CASE1_SEEDS=40 cargo test -p passreg --lib case_1.
+    let seeds: u64 = std::env::var("PASSREG_CASE1_SEEDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(8);
+    for seed in 1..=seeds {
         let m = simulate_measurements(&sc, &mut run_rng(seed, 0));
         for method in Method::all() {
             let Ok(e) = build_estimator(method, &EstimatorSettings::default())

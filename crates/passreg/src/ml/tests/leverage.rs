@@ -6,26 +6,13 @@
 
 use super::motion_reference::*;
 use super::*;
-use crate::measurements::TimedRecord;
 use crate::motion::{KnownPoint, KnownTracks, Motion, MotionConfig, TimeKey};
-use crate::time::TimeFormat;
 
 /// `m` with row `row`'s azimuth moved by `by` radians (every other row as it is).
 fn moved(m: &Measurements, row: usize, by: f64) -> Measurements {
-    let offsets = m.offsets();
-    let mut records = Vec::new();
-    for (u, &first) in offsets[..m.n_units()].iter().enumerate() {
-        let unit = m.unit(u);
-        for (k, (&i, &z)) in unit.sensors.iter().zip(unit.azimuth_rad).enumerate() {
-            records.push(TimedRecord {
-                target: m.target_label(unit.key).to_owned(),
-                time: m.unit_timestamp(u).unwrap(),
-                sensor: i as usize,
-                azimuth_rad: z + if first + k == row { by } else { 0.0 },
-            });
-        }
-    }
-    Measurements::from_timed_records(m.n_sensors(), &records, TimeFormat::Seconds, None).unwrap()
+    let u = m.offsets().partition_point(|&o| o <= row) - 1;
+    let sensor = m.sensor_indices()[row] as usize;
+    m.mapped(|v, i, z| if (v, i) == (u, sensor) { z + by } else { z })
 }
 
 /// Two CV targets seen asynchronously by the paper's sensors, with B's clock 0.4 s off,

@@ -5,36 +5,9 @@
 
 use super::motion_reference::motion_details;
 use super::*;
-use crate::measurements::TimedRecord;
 use crate::motion::{Motion, MotionConfig};
 use crate::scenario::Scenario;
 use crate::settings::{EstimatorSettings, build_estimator};
-use crate::time::TimeFormat;
-use rand::RngExt;
-
-/// `m` (timestamped) with a fraction `p` of its azimuths replaced by uniform values in
-/// (−π, π].
-fn contaminated(m: &Measurements, p: f64, seed: u64) -> Measurements {
-    let mut rng = crate::simulation::run_rng(seed, 1_000_000);
-    let mut records = Vec::new();
-    for u in 0..m.n_units() {
-        let unit = m.unit(u);
-        for (&i, &z) in unit.sensors.iter().zip(unit.azimuth_rad) {
-            let z = if rng.random_bool(p) {
-                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
-            } else {
-                z
-            };
-            records.push(TimedRecord {
-                target: m.target_label(unit.key).to_owned(),
-                time: m.unit_timestamp(u).unwrap(),
-                sensor: i as usize,
-                azimuth_rad: z,
-            });
-        }
-    }
-    Measurements::from_timed_records(m.n_sensors(), &records, TimeFormat::Seconds, None).unwrap()
-}
 
 fn async_four() -> Scenario {
     crate::scenario::load_scenario(concat!(
@@ -107,7 +80,7 @@ fn check_robust(scenario: &Scenario, motion: MotionConfig, runs: usize) {
         let r = robust.estimate(sensors, m).unwrap();
         left_clean += r.downweighted().len();
         rows += m.len();
-        let w = contaminated(m, 0.02, run as u64);
+        let (w, _) = crate::simulation::with_wild_azimuths(m, 0.02, run as u64);
         let r = robust.estimate(sensors, &w).unwrap();
         assert!(r.converged(), "run {run}: {:?}", r.termination);
         assert!(motion_details(&r).residual_rad.len() == w.len());

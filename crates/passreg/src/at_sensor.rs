@@ -124,6 +124,8 @@ pub fn leave_out_at_sensors(
         dropped.extend(found);
         let kept = without(measurements, &dropped);
         let mut e = map_back(fit(&kept, Some(&est))?, measurements, &kept);
+        // The iterations of every round are the estimate's.
+        e.iterations += est.iterations;
         // What the estimate before found about the data (e.g. several solutions) holds.
         for w in est.warnings.drain(..) {
             if !e.warnings.iter().any(|x| x.code() == w.code()) {

@@ -68,7 +68,11 @@ fn large_biases_are_found() {
 
 /// Issue 10, case 3: a track passing 300 m from sensor C once per 100 scans. Before, the
 /// iteration count grew with the data (31, 64, 144 without converging for 10², 10³, 10⁴
-/// scans); now it stays bounded, at the lowest optimum found by any start.
+/// scans); now it stays bounded, at the lowest optimum found by any start. The count holds
+/// every iteration of the rounds that leave out bearings whose unit sits on C (math.md
+/// §17): 19, 49 and 67 (the first solve alone 19, 16 and 38). The fit is plausible and
+/// nothing warns (issue 20: the close passes raised a χ² false alarm at 10⁶ scans, which
+/// `cargo run --release -p passreg --example close_pass_study` shows gone).
 #[test]
 fn close_passes_converge_in_few_iterations() {
     let paper = Scenario::paper();
@@ -99,10 +103,12 @@ fn close_passes_converge_in_few_iterations() {
         let (e, err) = estimate_errors_deg(&paper.sensors, &m);
         assert!(e.converged(), "{scans} scans: {:?}", e.termination);
         assert!(
-            e.iterations <= 40,
+            e.iterations <= 80,
             "{scans} scans: {} iterations",
             e.iterations
         );
+        assert!(global::p_value(&e) >= 1e-3, "{scans} scans: χ² p-value");
+        assert!(e.warnings.is_empty(), "{scans} scans: {:?}", e.warnings);
         for (err, std) in err.iter().zip(e.std_rad().iter()) {
             assert!(err.abs() < 5.0 * std.to_degrees(), "{scans} scans: {err}°");
         }

@@ -156,6 +156,7 @@ impl MlEstimator {
                 sensors,
                 &measurements.subset(&chosen_units),
                 initial,
+                None,
             )
             .ok()
             .filter(|e| e.converged())?;
@@ -206,14 +207,7 @@ impl Estimator for MlEstimator {
             return motion::estimate::estimate(&self.config, sensors, measurements);
         }
         check_inputs(sensors, measurements)?;
-        // No information from units at their own sensor (math.md §17).
-        let mut e =
-            crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, previous| {
-                match previous {
-                    None => self.estimate_plain(sensors, m),
-                    Some(e) => self.estimate_again(sensors, m, e),
-                }
-            })?;
+        let mut e = self.estimate_settled(sensors, measurements)?;
         // A point that is no minimum: its standard deviations as wide as its profile says.
         if !e.converged() {
             let prior = crate::ml::globals::BiasPrior::of(sensors, self.config.bias_prior_std_rad);
@@ -265,8 +259,8 @@ impl MlEstimator {
             }
             // The searched answer, its bearings at a sensor left out: as poorly determined
             // as the search would judge it now (math.md §9).
-            if searched && let Some(w) = self.poorly_determined(sensors, m, &e) {
-                e.warnings.push(w);
+            if searched {
+                self.judge_geometry(sensors, m, &mut e);
             }
             return Ok(finish(e));
         }
@@ -277,24 +271,131 @@ impl MlEstimator {
         .estimate_plain(sensors, m)
     }
 
+    /// The iteration on `m` (the measurements `full` of `previous` without a few bearings)
+    /// from the biases of `previous`, every unit that kept all its bearings started at its
+    /// position there (the others at their triangulation), restarted when slow as any
+    /// iteration: the rounds of math.md §17 of large data judged after them
+    /// ([`Self::estimate_settled`]). (From fresh triangulations the first round took 23
+    /// iterations on the close-pass track of 10⁶ scans, from the positions before 14.
+    /// Elsewhere the rounds start afresh, [`Self::estimate_again`]: on three collinear
+    /// sensors and a far target, positions kept from a collapsed fit (a unit at infinity)
+    /// led a round after the search to an answer 22 σ off with a standard deviation of
+    /// 4°.)
+    fn iterate_again(
+        &self,
+        sensors: &[Sensor],
+        full: &Measurements,
+        m: &Measurements,
+        previous: &Estimate,
+    ) -> Result<Estimate> {
+        let start: Vec<f64> = previous.bias_rad.iter().copied().collect();
+        let warm: Vec<Option<Point>> = m
+            .unit_keys()
+            .iter()
+            .enumerate()
+            .map(|(j, key)| {
+                let u = full.find_unit(m.target_label(*key), key.scan)?;
+                let whole = m.unit(j).sensors.len() == full.unit(u).sensors.len();
+                if whole {
+                    previous.positions.get(u).copied().flatten()
+                } else {
+                    None
+                }
+            })
+            .collect();
+        let e = self.iterate_warm(sensors, m, Some(&start), Some(&warm))?;
+        Ok(self.restarted(sensors, m, e))
+    }
+
     /// [`MlEstimator::estimate`] without a motion model, before the check for units at
     /// their own sensor: the iteration from the configured start and, when needed, the
     /// global search.
     fn estimate_plain(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         let initial = self.config.initial_bias_rad.as_deref();
         let first = self.iterate_restarted(sensors, measurements, initial);
-        let needs_search = match &first {
-            Ok(e) => {
-                !e.converged()
-                    || !plausible(e)
-                    || (weakly_determined(e) && e.units_used <= WEAK_SEARCH_MAX_UNITS)
-            }
-            Err(e) => !matches!(e, Error::InvalidParameter { .. } | Error::Input { .. }),
-        };
-        if !needs_search {
+        if !Self::needs_search(&first) {
             return first.map(finish);
         }
         self.global_search(sensors, measurements, first)
+    }
+
+    /// The estimate with no information from units at their own sensor (math.md §17): the
+    /// iteration from the configured start and, when needed ([`Self::needs_search`]), the
+    /// global search, then rounds of leaving out bearings whose unit is at its own sensor
+    /// and iterating again ([`Self::estimate_again`]). On data of more than
+    /// [`WEAK_SEARCH_MAX_UNITS`] units (where the search runs on a sample, and costs a few
+    /// solves), a converged iteration whose only fault is an implausible fit, with units at
+    /// a sensor, is judged after its rounds instead (warm, [`Self::iterate_again`]): the
+    /// cost of units that sit in a sensor's cusp is no evidence of a false minimum (on the
+    /// close-pass track of 10⁶ scans it made a correct fit implausible, χ² 1006409 on
+    /// 999997 degrees of freedom, and a needless search cost three solves). On smaller
+    /// data, and for other faults, the search is judged before the rounds: a first
+    /// iteration in a false minimum puts units on sensors that the right one does not, and
+    /// its rounds would leave their bearings out for good (judged after the rounds, 3 of
+    /// 300 random geometries of seed 13 kept right biases with 5 % of their units left
+    /// out).
+    fn estimate_settled(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+    ) -> Result<Estimate> {
+        let initial = self.config.initial_bias_rad.as_deref();
+        let first = self.iterate_restarted(sensors, measurements, initial);
+        let only_implausible = first
+            .as_ref()
+            .is_ok_and(|e| e.units_used > WEAK_SEARCH_MAX_UNITS && e.converged() && !plausible(e));
+        if only_implausible && let Ok(raw) = &first {
+            let settled = crate::at_sensor::leave_out_at_sensors(
+                sensors,
+                measurements,
+                false,
+                |m, previous| match previous {
+                    None => Ok(raw.clone()),
+                    Some(p) => self.iterate_again(sensors, measurements, m, p),
+                },
+            );
+            if settled
+                .as_ref()
+                .is_ok_and(|e| !e.downweighted().is_empty() && !Self::doubtful(e))
+            {
+                return settled.map(finish);
+            }
+        }
+        let first = std::cell::RefCell::new(Some(first));
+        crate::at_sensor::leave_out_at_sensors(sensors, measurements, false, |m, previous| {
+            match previous {
+                None => {
+                    let first = first
+                        .borrow_mut()
+                        .take()
+                        .unwrap_or_else(|| self.iterate_restarted(sensors, m, initial));
+                    if Self::needs_search(&first) {
+                        self.global_search(sensors, m, first)
+                    } else {
+                        first.map(finish)
+                    }
+                }
+                Some(e) => self.estimate_again(sensors, m, e),
+            }
+        })
+    }
+
+    /// Whether the iteration's estimate `first` needs the global search: it failed (other
+    /// than on invalid input), did not converge, has an implausible fit, or weakly
+    /// determined biases (on data of up to [`WEAK_SEARCH_MAX_UNITS`] units).
+    fn needs_search(first: &Result<Estimate>) -> bool {
+        match first {
+            Ok(e) => Self::doubtful(e),
+            Err(e) => !matches!(e, Error::InvalidParameter { .. } | Error::Input { .. }),
+        }
+    }
+
+    /// Whether the estimate `e` did not converge, has an implausible fit, or weakly
+    /// determined biases (on data of up to [`WEAK_SEARCH_MAX_UNITS`] units).
+    fn doubtful(e: &Estimate) -> bool {
+        !e.converged()
+            || !plausible(e)
+            || (weakly_determined(e) && e.units_used <= WEAK_SEARCH_MAX_UNITS)
     }
 }
 
@@ -314,6 +415,20 @@ fn widen_unconverged(
         let curvature = std::mem::replace(&mut e.covariance_rad2, c);
         if let MethodDetails::Ml(d) = &mut e.details {
             d.curvature_rad2.get_or_insert(curvature);
+        }
+    }
+}
+
+/// The starts of the `candidates` (units) that `warm` gives a position (one optional
+/// position per unit): there, as reliable ones.
+fn start_warm(starts: &mut [Option<Start>], candidates: &[u32], warm: &[Option<Point>]) {
+    for (s, &u) in starts.iter_mut().zip(candidates) {
+        if let Some(Some(x)) = warm.get(u as usize) {
+            *s = Some(Start {
+                x: *x,
+                kappa: 0.0,
+                weight: 0.0,
+            });
         }
     }
 }
@@ -366,10 +481,24 @@ impl MlEstimator {
         measurements: &Measurements,
         initial: Option<&[f64]>,
     ) -> Result<Estimate> {
+        self.iterate_warm(sensors, measurements, initial, None)
+    }
+
+    /// [`Self::iterate`] with the units of `warm` (one optional position per unit of
+    /// `measurements`) started where it says instead of at their triangulation, and no
+    /// first stage: the iteration again after a few bearings were left out, from where
+    /// the estimate before ended.
+    fn iterate_warm(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        initial: Option<&[f64]>,
+        warm: Option<&[Option<Point>]>,
+    ) -> Result<Estimate> {
         if sensors.iter().any(|s| s.geodetic.is_some()) {
-            return self.iterate_geodetic(sensors, measurements, initial);
+            return self.iterate_geodetic(sensors, measurements, initial, warm);
         }
-        self.iterate_with(PlanarAzimuth, sensors, measurements, initial)
+        self.iterate_with(PlanarAzimuth, sensors, measurements, initial, warm)
     }
 
     /// [`Self::iterate`] on a geodetic field (math.md §13): the iteration with the geodesic
@@ -388,8 +517,9 @@ impl MlEstimator {
         sensors: &[Sensor],
         measurements: &Measurements,
         initial: Option<&[f64]>,
+        warm: Option<&[Option<Point>]>,
     ) -> Result<Estimate> {
-        let first = self.iterate_with(GeodeticAzimuth, sensors, measurements, initial)?;
+        let first = self.iterate_with(GeodeticAzimuth, sensors, measurements, initial, warm)?;
         if !first.converged() {
             return Ok(first);
         }
@@ -414,7 +544,7 @@ impl MlEstimator {
             None => z,
         });
         let beta = first.bias_rad.as_slice().to_vec();
-        let second = self.iterate_with(GeodeticAzimuth, sensors, &corrected, Some(&beta))?;
+        let second = self.iterate_with(GeodeticAzimuth, sensors, &corrected, Some(&beta), None)?;
         Ok(if second.converged() { second } else { first })
     }
 
@@ -425,6 +555,7 @@ impl MlEstimator {
         sensors: &[Sensor],
         measurements: &Measurements,
         initial: Option<&[f64]>,
+        warm: Option<&[Option<Point>]>,
     ) -> Result<Estimate> {
         let n = sensors.len();
         let cfg = &self.config;
@@ -447,10 +578,13 @@ impl MlEstimator {
         }
         let mut starts = vec![None; candidates.len()];
         blocks.starts(&candidates, &mut starts, initial, parallel);
+        if let Some(warm) = warm {
+            start_warm(&mut starts, &candidates, warm);
+        }
         // Units whose start is too sensitive to the (unknown) biases would lead the first
         // steps astray: when they weigh, a first stage on the reliable units alone gives
         // the biases every unit then starts from (see the module docs).
-        let stage1 = if needs_two_stages(&starts) {
+        let stage1 = if warm.is_none() && needs_two_stages(&starts) {
             self.first_stage(
                 sensors,
                 measurements,

@@ -100,6 +100,16 @@ pub fn p_value(e: &Estimate) -> f64 {
     passreg::diagnostics::chi_square_p_value(e.cost.unwrap(), dof.max(1.0)).unwrap_or(f64::NAN)
 }
 
+/// A χ² rise as a bin label: below 25, 100, 1000, or beyond.
+fn bin(rise: f64) -> &'static str {
+    match rise {
+        r if r < 25.0 => "lt25",
+        r if r < 100.0 => "lt100",
+        r if r < 1000.0 => "lt1000",
+        _ => "ge1000",
+    }
+}
+
 /// The outcome of exact ML on `c` against the optimum started from the true biases.
 pub fn judge(c: &Case) -> Outcome {
     judge_with_flags(c).0
@@ -126,6 +136,26 @@ pub fn judge_in_full(c: &Case) -> (Outcome, Vec<String>, f64) {
         _ => f64::NAN,
     };
     let mut flags: Vec<String> = got.warnings.iter().map(|w| w.code().to_string()).collect();
+    // Which reading made a poorly-determined warning (math.md §9): a fall into another
+    // basin (with the height of its lowest point on the profile, χ² units) or the
+    // condition number alone.
+    for w in &got.warnings {
+        if w.code() == passreg::warning::WarningCode::PoorlyDetermined {
+            let m = w.message();
+            let kind = if let Some(rest) = m.split("falls again outwards, to ").nth(1) {
+                let rise: f64 = rest
+                    .split_whitespace()
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(f64::NAN);
+                flags.push(format!("pd_fall_rise_{}", bin(rise)));
+                "falls"
+            } else {
+                "always"
+            };
+            flags.push(format!("poorly_determined_{kind}"));
+        }
+    }
     if p_value(&got) < 1e-3 {
         flags.push("chi2".into());
     }

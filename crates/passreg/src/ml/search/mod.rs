@@ -26,11 +26,20 @@ impl MlEstimator {
         measurements: &Measurements,
         first: Result<Estimate>,
     ) -> Result<Estimate> {
-        if measurements.n_units() > WEAK_SEARCH_MAX_UNITS {
+        let n_units = measurements.n_units();
+        // Only weakly determined: converged to a plausible fit.
+        let only_weak = first.as_ref().is_ok_and(|e| e.converged() && plausible(e));
+        if n_units > WEAK_SEARCH_MAX_UNITS || (only_weak && n_units >= SAMPLED_FROM_UNITS) {
+            let sample = if n_units > WEAK_SEARCH_MAX_UNITS {
+                WEAK_SEARCH_MAX_UNITS
+            } else {
+                WEAK_SAMPLE_UNITS
+            };
             return Ok(finish(self.search_on_sample(
                 sensors,
                 measurements,
                 first,
+                sample,
             )?));
         }
         // The global search: candidates from the grid over two sensors' biases and, at a
@@ -111,8 +120,8 @@ impl MlEstimator {
                     rival - best.cost.unwrap_or(0.0)
                 ),
             ));
-        } else if let Some(w) = self.poorly_determined(sensors, measurements, &best) {
-            best.warnings.push(w);
+        } else {
+            self.judge_geometry(sensors, measurements, &mut best);
         }
         if let MethodDetails::Ml(d) = &mut best.details {
             d.global_search = true;
@@ -120,49 +129,98 @@ impl MlEstimator {
         Ok(finish(best))
     }
 
-    /// The warning of a searched, converged estimate `e` without a rival whose biases are
-    /// poorly determined (math.md §9): a scaled condition number beyond
-    /// [`POORLY_DETERMINED`] and a cost profile along the least determined combination that
-    /// comes back or falls again (`profile.rs`), or one beyond [`POORLY_DETERMINED_ALWAYS`].
-    pub(in crate::ml) fn poorly_determined(
+    /// How poorly the geometry determines the biases of a searched, converged estimate `e`
+    /// without a rival (math.md §9), read beyond a scaled condition number of
+    /// [`POORLY_DETERMINED`]: beyond [`POORLY_DETERMINED_ALWAYS`] a warning whatever the
+    /// profile; below it the cost profile along the least determined combination of biases
+    /// (`profile.rs`). Where that profile comes back within [`AMBIGUITY_CHI2`] of the
+    /// minimum or falls again, the covariance is widened to the profiles' extent
+    /// (`profile::widened`; the curvature is kept as
+    /// [`crate::estimator::MlDetails::curvature_rad2`]); where it falls again into another
+    /// basin that may hold a rival ([`Self::other_basin_competes`]) the estimate carries the
+    /// warning.
+    pub(in crate::ml) fn judge_geometry(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        e: &mut Estimate,
+    ) {
+        let MethodDetails::Ml(d) = &e.details else {
+            return;
+        };
+        let condition = d.condition_number;
+        if !(e.converged() && condition.is_finite() && condition > POORLY_DETERMINED) {
+            return;
+        }
+        let prior = BiasPrior::of(sensors, self.config.bias_prior_std_rad);
+        let why = if condition > POORLY_DETERMINED_ALWAYS {
+            Some(format!(
+                "beyond {POORLY_DETERMINED_ALWAYS:.0}, the cost along the least determined \
+                 combination of biases can be flat enough for the search to miss another \
+                 solution"
+            ))
+        } else {
+            let Some(dip) = profile::dip(sensors, measurements, e, prior.as_ref()) else {
+                return;
+            };
+            // Another basin, iterated from where the profile found it, is a warning unless
+            // it ends at this answer or at a solution clearly worse; a flat valley only
+            // widens the standard deviations.
+            match &dip.fall {
+                Some((fall, start))
+                    if self.other_basin_competes(sensors, measurements, e, start) =>
+                {
+                    Some(format!(
+                        "the search found no other solution, but along the least determined \
+                         combination of biases the cost falls again outwards, to {fall:.1} χ² \
+                         units above the minimum (its lowest point {:.1} χ² units above it, \
+                         {:+.1}° away in its largest component), and the iteration from there \
+                         does not settle it: another solution may exist",
+                        dip.rise, dip.step_deg
+                    ))
+                }
+                _ => None,
+            }
+        };
+        // The standard deviations as wide as the profiles along the least determined
+        // combination and the common rotation say.
+        if let Some(wide) = profile::widened(sensors, measurements, e, prior.as_ref()) {
+            let curvature = std::mem::replace(&mut e.covariance_rad2, wide);
+            if let MethodDetails::Ml(d) = &mut e.details {
+                d.curvature_rad2.get_or_insert(curvature);
+            }
+        }
+        if let Some(why) = why {
+            e.warnings.push(Warning::new(
+                WarningCode::PoorlyDetermined,
+                format!(
+                    "the geometry determines the biases poorly (scaled condition number \
+                     {condition:.0}): {why}; more targets, or sensors spread wider, would \
+                     settle it"
+                ),
+            ));
+        }
+    }
+
+    /// Whether the basin the cost profile of `e` falls into at the biases `start` may hold
+    /// a rival: the iteration from `start` fails, does not converge, or ends at a distinct
+    /// solution whose cost is within [`AMBIGUITY_CHI2`] of `e`'s or below it. (Ending at
+    /// `e` again, or at a solution worse by more than that, says the basin holds none.)
+    fn other_basin_competes(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
         e: &Estimate,
-    ) -> Option<Warning> {
-        let MethodDetails::Ml(d) = &e.details else {
-            return None;
+        start: &[f64],
+    ) -> bool {
+        let Ok(other) = self.iterate(sensors, measurements, Some(start)) else {
+            return true;
         };
-        let condition = d.condition_number;
-        if !(e.converged() && condition.is_finite() && condition > POORLY_DETERMINED) {
-            return None;
-        }
-        let why = if condition > POORLY_DETERMINED_ALWAYS {
-            format!(
-                "beyond {POORLY_DETERMINED_ALWAYS:.0}, the cost along the least determined \
-                 combination of biases can be flat enough for the search to miss another \
-                 solution"
-            )
-        } else {
-            let prior = BiasPrior::of(sensors, self.config.bias_prior_std_rad);
-            let dip = profile::dip(sensors, measurements, e, prior.as_ref())?;
-            format!(
-                "the search found no other solution, but along the least determined \
-                 combination of biases the cost comes back to {:.1} χ² units above the \
-                 minimum {:+.1}° away (its largest component), and another solution may exist",
-                dip.rise, dip.step_deg
-            )
-        };
-        Some(Warning::new(
-            WarningCode::PoorlyDetermined,
-            format!(
-                "the geometry determines the biases poorly (scaled condition number \
-                 {condition:.0}): {why}; more targets, or sensors spread wider, would settle it"
-            ),
-        ))
+        let (c0, c) = (e.cost.unwrap_or(0.0), other.cost.unwrap_or(f64::INFINITY));
+        !other.converged() || (distinct(&other, e) && c - c0 < AMBIGUITY_CHI2)
     }
 
-    /// The global search on large data: made on [`WEAK_SEARCH_MAX_UNITS`] units spread over
+    /// The global search on large data: made on `sample` units spread over
     /// the data (a low-discrepancy choice, free of aliasing with periodic tracks), whose
     /// answer starts the iteration on all of them; the lower cost of that and `first` (the
     /// iteration from the usual start) is kept, and when the sample's answer is in the basin
@@ -173,9 +231,10 @@ impl MlEstimator {
         sensors: &[Sensor],
         measurements: &Measurements,
         first: Result<Estimate>,
+        sample: usize,
     ) -> Result<Estimate> {
         let n = measurements.n_units();
-        let mut pick: Vec<u32> = (0..WEAK_SEARCH_MAX_UNITS)
+        let mut pick: Vec<u32> = (0..sample)
             .map(|j| {
                 let f = (j as f64 * 0.618_033_988_749_894_9).fract();
                 ((f * n as f64) as usize).min(n - 1) as u32
@@ -233,7 +292,7 @@ impl MlEstimator {
     /// was slow (more than [`RESTART_AFTER_ITERATIONS`] iterations; data of up to
     /// [`WEAK_SEARCH_MAX_UNITS`] units) and the restart lowers the cost, at most
     /// [`RESTARTS`] times (the iterations of every run are counted).
-    fn restarted(
+    pub(in crate::ml) fn restarted(
         &self,
         sensors: &[Sensor],
         measurements: &Measurements,
@@ -428,6 +487,19 @@ pub const RESTARTS: usize = 3;
 /// (above it only a fit that did not converge or is implausible does): the search iterates
 /// from up to nine more starts, which on large data sets costs more than it can find.
 pub const WEAK_SEARCH_MAX_UNITS: usize = 20_000;
+
+/// Number of units from which the global search of a converged, plausible but weakly
+/// determined estimate runs on a sample of [`WEAK_SAMPLE_UNITS`] units (as beyond
+/// [`WEAK_SEARCH_MAX_UNITS`] on a larger one): the full search iterates on all the data
+/// from up to seventeen starts, which on the close-pass track of 10⁴ scans (condition
+/// 16–20, just above [`WEAK_CONDITION`]) cost 2.4 s against 0.13 s for the estimate. (A
+/// cost profile along the least determined direction instead cost 4.3 s there: it re-fits
+/// every unit at each of its 23 points.)
+pub const SAMPLED_FROM_UNITS: usize = 2_000;
+
+/// Units of the sample of a weakly determined estimate's search on data of
+/// [`SAMPLED_FROM_UNITS`] to [`WEAK_SEARCH_MAX_UNITS`] units.
+pub const WEAK_SAMPLE_UNITS: usize = 1_000;
 
 /// Distances along the least determined direction (degrees) of the global search's extra
 /// starts at a weakly determined estimate.

@@ -9,9 +9,10 @@
 //! the Gaussian approximation holds: 25 χ² units at `5 σ_t`. The profile is read at
 //! `±t` for `t = 5 σ_t · 2^k` and at the search's own steps (10–160°), up to 180°, outwards
 //! on each side. A point there whose cost is within [`AMBIGUITY_CHI2`] of the estimate's
-//! (the cost is nearly flat along `v`), or that lies lower than a point nearer the
+//! (the cost is nearly flat along `v`: the curvature understates how far the answer may be,
+//! and [`widened`] widens the covariance), or that lies lower than a point nearer the
 //! estimate by more than [`FALL_CHI2`] (the cost falls again: another basin, whose own
-//! minimum may lie off the line), means the estimate may not be the only answer.
+//! minimum may lie off the line, and which the estimator iterates from), is a [`Dip`].
 //! Elsewhere a large condition number only says the biases are known unevenly well, which
 //! their standard deviations already say.
 
@@ -23,12 +24,16 @@ use crate::sensor::Sensor;
 
 /// Where the profile comes back within [`AMBIGUITY_CHI2`] of the estimate's cost, or falls
 /// again outwards.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub(super) struct Dip {
     /// The step along `v`, degrees of its largest component.
     pub step_deg: f64,
     /// `c(t) − c(0)`, χ² units.
     pub rise: f64,
+    /// The lowest `c(t) − c(0)` of the points where the profile falls again outwards (by
+    /// more than [`FALL_CHI2`] below a point nearer the estimate), and the biases there
+    /// (radians): another basin, not only a flat valley. `None` where it only stays flat.
+    pub fall: Option<(f64, Vec<f64>)>,
 }
 
 /// How far (χ² units) the profile must fall below its highest point nearer the estimate
@@ -93,6 +98,7 @@ pub(super) fn dip(
         .collect();
     steps.sort_by(f64::total_cmp);
     let mut found: Option<Dip> = None;
+    let mut fall: Option<(f64, Vec<f64>)> = None;
     for sign in [1.0, -1.0] {
         // This side's profile, outwards.
         let mut previous = f64::NEG_INFINITY;
@@ -104,21 +110,28 @@ pub(super) fn dip(
                 .collect();
             let rise = cost_at(sensors, m, e, &beta, prior) - c0;
             // Within reach of the minimum, or falling again outwards: another basin.
-            let dips = rise < AMBIGUITY_CHI2 || rise < previous - FALL_CHI2;
-            if dips && found.is_none_or(|d| rise < d.rise) {
+            let falls = rise < previous - FALL_CHI2;
+            if falls && fall.as_ref().is_none_or(|(f, _)| rise < *f) {
+                fall = Some((rise, beta.clone()));
+            }
+            if (rise < AMBIGUITY_CHI2 || falls) && found.as_ref().is_none_or(|d| rise < d.rise) {
                 found = Some(Dip {
                     step_deg: sign * t.to_degrees(),
                     rise,
+                    fall: None,
                 });
             }
             previous = previous.max(rise);
         }
     }
-    found
+    let mut dip = found?;
+    dip.fall = fall;
+    Some(dip)
 }
 
-/// The covariance of an estimate that did not converge, widened to what its profile says
-/// (math.md §9, "Several solutions"): the point is no minimum, and its curvature says little
+/// The covariance of an estimate that did not converge, or of one whose geometry
+/// determines its biases poorly (a profile that comes back, [`dip`]), widened to what its
+/// profile says (math.md §9, "Several solutions"): the curvature at such a point says little
 /// about how far the answer may be. Along two directions `u` — `v` of the module docs, and
 /// the common rotation of every bias (the weakest combination of bearing-only
 /// registration: far targets turn with the biases), each scaled to a largest component

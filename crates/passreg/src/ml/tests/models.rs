@@ -33,7 +33,7 @@ fn rotated_model_on_turned_data_equals_the_planar_estimate() {
         for alpha in [0.3f64, -2.5] {
             let model = RotatedAzimuth { alpha_rad: alpha };
             let e = ml
-                .iterate_with(model, &s, &turned(&m, alpha), None)
+                .iterate_with(model, &s, &turned(&m, alpha), None, None)
                 .unwrap();
             assert_eq!(e.termination, planar.termination, "case {case}");
             for (i, (a, b)) in e.bias_rad.iter().zip(planar.bias_rad.iter()).enumerate() {

@@ -145,7 +145,7 @@ fn other_convention_places_no_unit_on_a_sensor() {
 /// there were 95–100° off with standard deviations of 1.5–6.5° on seeds 2, 3 and 7: its
 /// curvature at a point that did not converge, or at one of several solutions. Now the
 /// covariance counts the rivals the search found (`with_rivals`) and, for a point that did
-/// not converge or whose profile comes back (`poorly_determined`), the cost profile's
+/// not converge or whose profile comes back (`judge_geometry`), the cost profile's
 /// extent (`profile::widened`). Over seeds 1–40 (`PASSREG_CASE1_SEEDS=40`) exact ML answers
 /// every seed with a warning, its smallest std below 10° on one (seed 34: 5.1°, the answer
 /// 14.8 σ off); errors beyond 3.5 σ on seeds 11, 18, 24, 34, 35 (3.52, 6.6, 6.4, 14.8,

@@ -313,6 +313,17 @@ impl MlEstimator {
     fn estimate_plain(&self, sensors: &[Sensor], measurements: &Measurements) -> Result<Estimate> {
         let initial = self.config.initial_bias_rad.as_deref();
         let first = self.iterate_restarted(sensors, measurements, initial);
+        self.searched_if_needed(sensors, measurements, first)
+    }
+
+    /// `first` (the iteration from the configured start) as returned, or the global search
+    /// from it when it needs one ([`Self::needs_search`]).
+    fn searched_if_needed(
+        &self,
+        sensors: &[Sensor],
+        measurements: &Measurements,
+        first: Result<Estimate>,
+    ) -> Result<Estimate> {
         if !Self::needs_search(&first) {
             return first.map(finish);
         }
@@ -369,11 +380,7 @@ impl MlEstimator {
                         .borrow_mut()
                         .take()
                         .unwrap_or_else(|| self.iterate_restarted(sensors, m, initial));
-                    if Self::needs_search(&first) {
-                        self.global_search(sensors, m, first)
-                    } else {
-                        first.map(finish)
-                    }
+                    self.searched_if_needed(sensors, m, first)
                 }
                 Some(e) => self.estimate_again(sensors, m, e),
             }

@@ -90,13 +90,7 @@ fn no_estimate_uses_a_unit_at_its_own_sensor() {
                 vec![],
                 "{method} seed {seed}"
             );
-            let d = crate::diagnostics::analyse(
-                &sc.sensors,
-                &m,
-                &e,
-                &crate::diagnostics::DiagnosticsOptions::default(),
-            )
-            .diagnostics;
+            let d = diagnostics_of(&sc.sensors, &m, &e);
             assert!(
                 d.near_sensor.is_empty(),
                 "{method} seed {seed}: {:?}",
@@ -169,13 +163,7 @@ fn case_1_refuses_or_reports_an_honest_std() {
             else {
                 continue;
             };
-            let d = crate::diagnostics::analyse(
-                &sc.sensors,
-                &m,
-                &e,
-                &crate::diagnostics::DiagnosticsOptions::default(),
-            )
-            .diagnostics;
+            let d = diagnostics_of(&sc.sensors, &m, &e);
             let std = e.std_rad();
             let least = std
                 .iter()
@@ -205,4 +193,19 @@ fn case_1_refuses_or_reports_an_honest_std() {
         }
     }
     println!("exact ML's smallest std: {smallest:.1}°");
+}
+
+/// The diagnostics of `e` with the default options, as every front end analyses it.
+fn diagnostics_of(
+    sensors: &[crate::Sensor],
+    m: &crate::Measurements,
+    e: &crate::Estimate,
+) -> crate::diagnostics::Diagnostics {
+    crate::diagnostics::analyse(
+        sensors,
+        m,
+        e,
+        &crate::diagnostics::DiagnosticsOptions::default(),
+    )
+    .diagnostics
 }

@@ -584,6 +584,43 @@ fn ncv_on_the_papers_scans_is_within_its_bound() {
     assert_eq!(d["dof"], 300 - 4 - 3);
 }
 
+/// A process noise far larger than the paper's straight target needs leaves NCV's χ² (its
+/// prior's terms included) far below its degrees of freedom: the `chi2_low` warning names
+/// the process noise beside σ and radians; CV on the same files gives no such warning.
+#[test]
+fn a_process_noise_too_large_is_named_by_the_low_chi2() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m) = util::simulated_files(dir.path(), "paper", 3);
+    let run = |args: &[&str]| {
+        let mut all = vec!["--format", "json"];
+        all.extend_from_slice(args);
+        json_of(&estimate(&s, &m, &all).success())
+    };
+    // The warnings with their codes (JSON: diagnostics.warnings, diagnostics.warning_codes).
+    let chi2_low = |v: &serde_json::Value| -> Vec<String> {
+        let d = &v["diagnostics"];
+        d["warning_codes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(d["warnings"].as_array().unwrap())
+            .filter(|(c, _)| *c == "chi2_low")
+            .map(|(_, w)| w.as_str().unwrap().to_owned())
+            .collect()
+    };
+    let low = chi2_low(&run(&["--motion", "ncv", "--process-noise", "100"]));
+    assert_eq!(low.len(), 1, "{low:?}");
+    assert!(
+        low[0].contains(
+            "the process noise larger than the targets need (see --process-noise; targets \
+             that fly straight: --motion cv)"
+        ),
+        "{}",
+        low[0]
+    );
+    assert!(chi2_low(&run(&["--motion", "cv"])).is_empty());
+}
+
 #[test]
 fn a_known_track_registers_a_single_sensor() {
     let dir = tempfile::tempdir().unwrap();

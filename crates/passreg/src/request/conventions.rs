@@ -165,6 +165,9 @@ pub enum Hint {
         dof: i64,
         /// Its p-value.
         p: f64,
+        /// The estimate had NCV tracks, whose prior takes part of χ²: a process noise
+        /// larger than the targets need makes it small too.
+        ncv: bool,
     },
     /// A misfit that the other bearing convention explains.
     OtherConvention {
@@ -213,16 +216,29 @@ impl Hint {
                     s.option(OptionId::AngleUnit)
                 ),
             ),
-            Hint::Chi2Low { cost, dof, p } => Warning::new(
-                WarningCode::Chi2Low,
-                format!(
-                    "the residuals are smaller than the noise in the sensor file explains (χ² = \
-                     {cost:.3} for {dof} degrees of freedom, {}): is sigma_deg too large, or \
-                     are these radians (see {})?",
-                    p_text(*p),
-                    s.option(OptionId::AngleUnit)
-                ),
-            ),
+            Hint::Chi2Low { cost, dof, p, ncv } => {
+                // NCV's χ² holds its prior's terms: straight targets leave them small.
+                let process_noise = if *ncv {
+                    format!(
+                        " the process noise larger than the targets need (see {}; targets \
+                         that fly straight: {}),",
+                        s.option(OptionId::ProcessNoise),
+                        s.with_value(OptionId::Motion, "cv")
+                    )
+                } else {
+                    String::new()
+                };
+                Warning::new(
+                    WarningCode::Chi2Low,
+                    format!(
+                        "the residuals are smaller than the noise in the sensor file explains \
+                         (χ² = {cost:.3} for {dof} degrees of freedom, {}): is sigma_deg too \
+                         large,{process_noise} or are these radians (see {})?",
+                        p_text(*p),
+                        s.option(OptionId::AngleUnit)
+                    ),
+                )
+            }
             Hint::OtherConvention {
                 given,
                 fit,
@@ -420,13 +436,14 @@ pub fn with_other_convention_hint(
 
 /// The too-small residuals hint of an analysis ([`CHI2_LOW_P`]); an exact fit
 /// ([`CHI2_EXACT`]: noise-free data, a simulation's) is not one.
-pub fn chi2_low_hint(analysis: &Analysis) -> Option<Hint> {
+pub fn chi2_low_hint(analysis: &Analysis, ncv: bool) -> Option<Hint> {
     let d = &analysis.diagnostics;
     let p = d.chi2_p_value?;
     (d.dof > 0 && p > CHI2_LOW_P && d.cost > CHI2_EXACT * d.dof as f64).then_some(Hint::Chi2Low {
         cost: d.cost,
         dof: d.dof,
         p,
+        ncv,
     })
 }
 
@@ -635,11 +652,28 @@ mod tests {
             cost: 52.3,
             dof: 97,
             p: 0.99994,
+            ncv: false,
         };
         let m = low.warning(Spelling::Keyword).message().to_string();
         assert!(
             m.starts_with("the residuals are smaller than the noise in the sensor file explains")
                 && m.contains("is sigma_deg too large, or are these radians (see angle_unit)?"),
+            "{m}"
+        );
+        // With NCV a process noise too large for the targets is the other reading.
+        let ncv = Hint::Chi2Low {
+            cost: 52.3,
+            dof: 97,
+            p: 0.99994,
+            ncv: true,
+        };
+        let m = ncv.warning(Spelling::Flag).message().to_string();
+        assert!(
+            m.contains(
+                "is sigma_deg too large, the process noise larger than the targets need (see \
+                 --process-noise; targets that fly straight: --motion cv), or are these \
+                 radians (see --angle-unit)?"
+            ),
             "{m}"
         );
         let other = Hint::OtherConvention {

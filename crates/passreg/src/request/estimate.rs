@@ -355,6 +355,11 @@ pub struct ResolvedEstimate {
 }
 
 impl ResolvedEstimate {
+    /// Whether the targets' tracks are NCV (its χ² holds the prior's terms).
+    fn ncv(&self) -> bool {
+        self.settings.motion.motion == crate::motion::Motion::Ncv
+    }
+
     /// The request with what the readers noted about the tables (the conventions'
     /// warnings, the declinations of the report).
     pub fn noting(mut self, read: ReadContext) -> Self {
@@ -392,6 +397,7 @@ impl ResolvedEstimate {
         };
         let priors = BeaconPriors::new(sensors, measurements, &beacons);
         let with = priors.apply(sensors, self.settings.bias_prior_std_rad);
+        let ncv = self.ncv();
         let mut out = self.run_on(&with, &priors.others, read_s, Some(&priors))?;
         let beta = out.covered.estimate.bias_rad.as_slice().to_vec();
         let information: Vec<f64> = out
@@ -435,7 +441,7 @@ impl ResolvedEstimate {
         out.hints.retain(|h| !matches!(h, Hint::Chi2Low { .. }));
         if out.covered.estimate.converged() {
             out.hints
-                .extend(super::conventions::chi2_low_hint(&out.analysis));
+                .extend(super::conventions::chi2_low_hint(&out.analysis, ncv));
         }
         let reports = crate::report::beacons::beacon_reports(sensors, &beacons, &priors, &fits);
         out.beacon_warnings = crate::report::beacons::beacon_warnings(&beacons, &priors, &reports);
@@ -486,7 +492,7 @@ impl ResolvedEstimate {
         // The fit's hints speak of the data only at an optimum.
         let radians = hints.iter().any(|h| matches!(h, Hint::Radians { .. }));
         if covered.estimate.converged() {
-            hints.extend(super::conventions::chi2_low_hint(&analysis));
+            hints.extend(super::conventions::chi2_low_hint(&analysis, self.ncv()));
         }
         // Radians read as degrees explain a misfit better than another convention.
         // Bearings relative to a platform have no bearing convention (math.md §14.4).

@@ -118,7 +118,7 @@ def estimate(
     - ``scan_period``: with a ``scan`` column and a motion model, seconds per scan
       (default 1);
     - ``estimate_time_offsets``: also estimate each sensor's clock offset (``motion="cv"``
-      or known tracks; the report's ``time_offset_s``, ``time_offset_std_s``);
+      or ``"ncv"``, or known tracks; the report's ``time_offset_s``, ``time_offset_std_s``);
     - ``time_reference``: with ``estimate_time_offsets``, the sensor whose clock is the
       reference (default the first);
     - ``time_tolerance``: without a motion model, rows of one target within this many
@@ -165,7 +165,7 @@ def estimate(
     (exact ML); ignored``, ``process_noise applies to motion ncv only (not motion cv);
     ignored``); the combinations the command line refuses raise :class:`InputError`
     (``motion``/``known_tracks`` with another method than ``"ml"``, ``motion="ncv"``
-    without ``process_noise``, ``estimate_time_offsets`` without ``motion="cv"`` or known tracks). With a motion
+    without ``process_noise``, ``estimate_time_offsets`` without a motion model or known tracks). With a motion
     model or known tracks the result's :meth:`EstimateResult.tracks` are the smoothed
     tracks (``--tracks``) and :meth:`EstimateResult.positions` is refused, as
     ``--positions`` is.

@@ -107,6 +107,24 @@ def test_robust_and_the_noise_estimate_with_a_motion_model_are_the_cli_json(cli,
     assert len(left_out) >= len(m) // 50
 
 
+def test_ncv_with_clock_offsets_is_the_cli_json_and_tracks(cli, async_four, tmp_path):
+    """Issue 20, Deliver 2: NCV estimates the clock offsets too (math.md §11, "Clock offsets
+    with NCV"), with the command line's numbers, and its tracks on the rows given."""
+    files = async_four["iso"]
+    tracks = tmp_path / "tracks.csv"
+    flags = ["--motion", "ncv", "--process-noise", "1", "--estimate-time-offsets", "--tracks", tracks]
+    expected = cli_estimate(cli, files, *flags)
+    r = passreg.estimate(files["sensors"], files["measurements"], motion="ncv", process_noise=1.0,
+                         estimate_time_offsets=True)
+    same_report(r, expected)
+    same_table(r.tracks(), tracks)
+    off, std = r.time_offset_s, r.time_offset_std_s
+    assert off["A"] == std["A"] == 0.0
+    for sensor, truth in {"B": 2.0, "C": -3.0, "D": 4.5}.items():
+        assert abs(off[sensor] - truth) < 4 * std[sensor]
+    assert "clock_offset" not in r.to_dict()["diagnostics"]["warning_codes"]
+
+
 def test_time_reference_is_the_cli_json(cli, async_four):
     files = async_four["iso"]
     expected = cli_estimate(cli, files, "--motion", "cv", "--estimate-time-offsets", "--time-reference", "B")
@@ -239,8 +257,6 @@ def test_time_columns_of_every_kind_give_the_same_estimate(async_four):
         ({"motion": "ncv"}, ["--motion", "ncv"], "process_noise"),
         ({"motion": "ncv", "process_noise": 0.0}, ["--motion", "ncv", "--process-noise", "0"], "process_noise"),
         ({"motion": "cv", "scan_period": 0.0}, ["--motion", "cv", "--scan-period", "0"], "scan_period"),
-        ({"motion": "ncv", "process_noise": 1.0, "estimate_time_offsets": True},
-         ["--motion", "ncv", "--process-noise", "1", "--estimate-time-offsets"], "estimate_time_offsets"),
         ({"estimate_time_offsets": True}, ["--estimate-time-offsets"], "estimate_time_offsets"),
         ({"motion": "cv", "method": "mmlr"}, ["--motion", "cv", "--method", "mmlr"], "motion"),
         ({"motion": "cv", "estimate_time_offsets": True, "time_reference": "Z"},

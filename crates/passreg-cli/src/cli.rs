@@ -150,7 +150,7 @@ pub struct MotionArgs {
     /// With a `scan` column and a motion model: seconds per scan [default: 1]
     #[arg(long, value_name = "S")]
     pub scan_period: Option<f64>,
-    /// Also estimate each sensor's clock offset (--motion cv, or known tracks; JSON
+    /// Also estimate each sensor's clock offset (--motion cv or ncv, or known tracks; JSON
     /// time_offset_s, time_offset_std_s per sensor)
     #[arg(long)]
     pub estimate_time_offsets: bool,

@@ -153,6 +153,72 @@ fn cv_with_clock_offsets_on_asynchronous_sensors() {
     );
 }
 
+/// Issue 20, Deliver 2: `--estimate-time-offsets` with `ncv` (math.md §11, "Clock offsets
+/// with NCV") on `async_four`: converged, offsets and biases within 4 std of the truth, no
+/// clock warning. The stds are those of `crlb --motion ncv --estimate-time-offsets
+/// --measurements` at the truth: the biases' within 20 %, the offsets' within 40 % (the
+/// estimate's offsets' std is an observed information, which varies from run to run).
+#[test]
+fn ncv_with_clock_offsets_on_asynchronous_sensors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (s, m, t) = async_four(dir.path(), "seconds");
+    let motion = [
+        "--motion",
+        "ncv",
+        "--process-noise",
+        "1",
+        "--estimate-time-offsets",
+    ];
+    let v =
+        json_of(&estimate(&s, &m, &[&["--format", "json"][..], &motion[..]].concat()).success());
+    assert_eq!(v["converged"], true, "{}", v["diagnostics"]["warnings"]);
+    let codes = v["diagnostics"]["warning_codes"].to_string();
+    assert!(!codes.contains("clock_offset"), "{codes}");
+    let bound = json_of(
+        &passreg()
+            .args(["crlb", "--format", "json"])
+            .args(motion)
+            .arg("--sensors")
+            .arg(&s)
+            .arg("--trajectory")
+            .arg(&t)
+            .arg("--measurements")
+            .arg(&m)
+            .assert()
+            .success(),
+    );
+    let truth_offset = [0.0, 2.0, -3.0, 4.5];
+    let truth_bias = [-4.0, 7.0, -7.0, 3.0];
+    for (i, sv) in v["sensors"].as_array().unwrap().iter().enumerate() {
+        let (b, sb) = (
+            sv["bias_deg"].as_f64().unwrap(),
+            sv["std_deg"].as_f64().unwrap(),
+        );
+        assert!((b - truth_bias[i]).abs() < 4.0 * sb, "{sv}");
+        let cb = bound["sensors"][i]["crlb_std_deg"].as_f64().unwrap();
+        assert!(
+            (0.8..1.2).contains(&(sb / cb)),
+            "sensor {i}: std {sb} vs bound {cb}"
+        );
+        let (o, so) = (
+            sv["time_offset_s"].as_f64().unwrap(),
+            sv["time_offset_std_s"].as_f64().unwrap(),
+        );
+        if i == 0 {
+            assert_eq!((o, so), (0.0, 0.0));
+            continue;
+        }
+        assert!((o - truth_offset[i]).abs() < 4.0 * so, "{sv}");
+        let co = bound["sensors"][i]["time_offset_crlb_std_s"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            (0.6..1.4).contains(&(so / co)),
+            "sensor {i}: offset std {so} vs bound {co}"
+        );
+    }
+}
+
 /// Issue 20, seen 2: `async_four` (clock offsets +2, −3, +4.5 s) estimated with `cv` or
 /// `ncv` and no offsets used to be a confident wrong answer. The score test of each clock
 /// (math.md §11) now names every offset sensor, its size and the flag; with
@@ -173,7 +239,7 @@ fn a_clock_offset_left_out_is_named() {
         ),
         (
             &["--motion", "ncv", "--process-noise", "1"][..],
-            "ncv's tracks absorb part of an offset, so it may be larger; estimate it with --motion cv --estimate-time-offsets",
+            "ncv's tracks absorb part of an offset, so it may be larger; estimate it with --estimate-time-offsets",
         ),
     ] {
         let v = run(model);
@@ -423,16 +489,6 @@ fn options_that_do_not_apply_are_errors_or_warnings() {
     err(
         &["--motion", "cv", "--scan-period", "0"],
         "invalid parameter --scan-period",
-    );
-    err(
-        &[
-            "--motion",
-            "ncv",
-            "--process-noise",
-            "1",
-            "--estimate-time-offsets",
-        ],
-        "invalid parameter --estimate-time-offsets",
     );
     err(&["--estimate-time-offsets"], "--estimate-time-offsets");
     err(&["--motion", "cv", "--method", "mmlr"], "--method ml only");

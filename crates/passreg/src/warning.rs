@@ -125,7 +125,7 @@ warning_codes! {
     }
     Chi2Low = "chi2_low" {
         meaning: "The residuals are far smaller than the noise in the sensor file explains: the χ² p-value is above 0.999 (0.1 % of right fits by construction); a fit that is exact but for rounding (χ²/dof below 1e-4, residuals under 1 % of σ: noise-free, simulated data) is not flagged.",
-        action: "Check `sigma_deg` (too large?) and the unit of the azimuths (radians read as degrees shrink every residual: `--angle-unit rad`)."
+        action: "Check `sigma_deg` (too large?) and the unit of the azimuths (radians read as degrees shrink every residual: `--angle-unit rad`). With `--motion ncv` the χ² holds the prior's terms, which a process noise larger than the targets need leaves small too: the message then names `--process-noise` (targets that fly straight: `--motion cv`)."
     }
     OtherBearingConvention = "other_bearing_convention" {
         meaning: "The fit is rejected (χ² p below 10⁻³) but the same estimate on the azimuths read in the other bearing convention (counter-clockwise from east instead of clockwise from north, or the reverse) fits.",
@@ -149,7 +149,7 @@ warning_codes! {
     }
     ClockOffset = "clock_offset" {
         meaning: "With a motion model on timestamped data: the score test of a sensor's clock offset against the reference clock is significant (p below 10⁻³): its bearings fit the tracks better a few seconds earlier or later. The message gives the sensor, the size and the flag.",
-        action: "Estimate the offsets (`--motion cv --estimate-time-offsets`, or with known tracks), or correct the sensor's time stamps."
+        action: "Estimate the offsets (`--estimate-time-offsets` with `--motion cv` or `ncv`, or with known tracks), or correct the sensor's time stamps."
     }
     SigmaScale = "sigma_scale" {
         meaning: "With a motion model: the score test of a scale of one sensor's `sigma_deg` is significant (p below 10⁻³): its residuals are larger (or smaller) than its σ explains, by the factor the message gives.",

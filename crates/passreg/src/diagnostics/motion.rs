@@ -416,8 +416,7 @@ fn score_warnings(sensors: &[Sensor], md: &MotionDetails) -> Vec<Warning> {
         let how = match md.motion {
             crate::motion::Motion::Ncv => {
                 "ncv's tracks absorb part of an offset, so it may be larger; estimate it with \
-                 --motion cv --estimate-time-offsets (ncv does not estimate offsets), or \
-                 correct the sensor's time stamps"
+                 --estimate-time-offsets, or correct the sensor's time stamps"
             }
             _ => "estimate it with --estimate-time-offsets, or correct the sensor's time stamps",
         };

@@ -110,14 +110,6 @@ impl MotionConfig {
         if !(self.scan_period_s.is_finite() && self.scan_period_s > 0.0) {
             return Err(invalid("scan_period_s", "must be a finite number > 0"));
         }
-        if self.estimate_time_offsets && self.motion == Motion::Ncv {
-            return Err(invalid(
-                "estimate_time_offsets",
-                "is implemented with motion cv (and known tracks) only: with ncv a row \
-                 taken at t − δ falls between the states, whose times and prior would move \
-                 with δ",
-            ));
-        }
         if self.estimate_time_offsets && self.motion == Motion::None && self.known_tracks.is_none()
         {
             return Err(invalid(

@@ -49,13 +49,24 @@ pub(crate) fn information_at_truth(
                 (0..tr.n_states())
                     .map(|k| {
                         let r = tr.state_units(k);
-                        let (a, b) = (r.start, r.end - 1);
-                        let p = positions[a];
-                        let (vx, vy) = if b > a {
-                            let d = tracks.times[b] - tracks.times[a];
-                            ((positions[b].x - p.x) / d, (positions[b].y - p.y) / d)
+                        let p = positions[r.start];
+                        // The velocity by central differences of the target's units
+                        // around the state (one-sided at the ends): it enters through the
+                        // rows of a merged state and the clock offsets' columns.
+                        let (a, b) = (
+                            r.start.saturating_sub(1).max(tr.units.start),
+                            r.start
+                                .max(r.end - 1)
+                                .max(r.start + 1)
+                                .min(tr.units.end - 1),
+                        );
+                        let d = tracks.times[b] - tracks.times[a];
+                        let (vx, vy) = if b > a && d > 0.0 {
+                            (
+                                (positions[b].x - positions[a].x) / d,
+                                (positions[b].y - positions[a].y) / d,
+                            )
                         } else {
-                            // A state of one unit: its velocity does not enter.
                             (0.0, 0.0)
                         };
                         [p.x, vx, p.y, vy]

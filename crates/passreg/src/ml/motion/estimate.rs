@@ -17,12 +17,35 @@ use crate::motion::{Motion, MotionConfig, MotionDetails};
 use crate::nuisance::build::{build_tracks, global_names, offsets_of};
 use crate::nuisance::track::TrackState;
 use crate::sensor::{Sensor, validate_sensors};
+use nalgebra::DMatrix;
 
 /// Most restarts of the solver from its own converged solution (see [`estimate`]).
 const MAX_RESTARTS: usize = 3;
 
-/// Exact ML with the motion options of `cfg` (see the module docs).
+/// Exact ML with the motion options of `cfg` (see the module docs); NCV with clock
+/// offsets is `ncv_clocks.rs`'s fixed point over this estimate.
 pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> Result<Estimate> {
+    cfg.motion.check()?;
+    if cfg.motion.motion == Motion::Ncv && cfg.motion.estimate_time_offsets {
+        return crate::ml::motion::ncv_clocks::estimate(cfg, sensors, m);
+    }
+    estimate_joint(cfg, sensors, m).map(|e| e.0)
+}
+
+/// The covariance of the biases and every clock offset from their joint information at an
+/// estimate without offsets (the score tests' information, `score.rs`), and each sensor's
+/// offset index in it.
+pub(crate) type JointCovariance = (DMatrix<f64>, Vec<u32>);
+
+/// [`estimate`] without its NCV branch; with the clock score tests (timestamped data
+/// without offsets) also the covariance of the biases and every offset from their joint
+/// information at the estimate (`None` where it is singular), with each sensor's offset
+/// index.
+pub(crate) fn estimate_joint(
+    cfg: &MlConfig,
+    sensors: &[Sensor],
+    m: &Measurements,
+) -> Result<(Estimate, Option<JointCovariance>)> {
     let mc = &cfg.motion;
     mc.check()?;
     if m.n_sensors() != sensors.len() {
@@ -178,24 +201,29 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         covariance_from_information(&sol.information, &names, cfg.min_reciprocal_condition)?;
     // Was a clock offset left out? (math.md §11, "Score tests"; timestamped data only: rows
     // of one scan share their time by construction.)
-    let clock_tests = if !mc.estimate_time_offsets && m.time_axis().is_some() && n >= 2 {
+    let (clock_tests, joint) = if !mc.estimate_time_offsets && m.time_axis().is_some() && n >= 2 {
         let all = MotionConfig {
             estimate_time_offsets: true,
             ..mc.clone()
         };
         let prior = biases.prior.as_ref().map(|p| p.weight.as_slice());
         let beta = &sol.beta.as_slice()[..n];
-        crate::ml::motion::score::clock_offset_tests(
+        let (tests, info, all_offsets) = crate::ml::motion::score::clock_offset_tests(
             &mut tracks,
             &sol.states,
             beta,
             offsets_of(&all, sensors)?,
             prior,
-        )
+        );
+        let names = global_names(sensors, &all_offsets);
+        let joint = covariance_from_information(&info, &names, cfg.min_reciprocal_condition)
+            .ok()
+            .map(|c| (c, all_offsets));
+        (tests, joint)
     } else {
-        vec![None; n]
+        (vec![None; n], None)
     };
-    Ok(crate::ml::motion::result::estimate_of(
+    let e = crate::ml::motion::result::estimate_of(
         mc,
         sensors,
         m,
@@ -205,7 +233,8 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         &offset_of,
         dropped,
         clock_tests,
-    ))
+    );
+    Ok((e, joint))
 }
 
 /// The per-scan estimate that gives the start biases where scans exist.
@@ -226,10 +255,10 @@ pub(crate) fn per_scan_start(
 }
 
 /// Largest `χ²/dof` of a CV estimate that starts an NCV one.
-const CV_START_MAX_CHI2: f64 = 3.0;
+pub(crate) const CV_START_MAX_CHI2: f64 = 3.0;
 
 /// The motion details of an estimate.
-fn motion_details_of(e: &Estimate) -> Option<&MotionDetails> {
+pub(crate) fn motion_details_of(e: &Estimate) -> Option<&MotionDetails> {
     match &e.details {
         MethodDetails::Ml(d) => d.motion.as_deref(),
         _ => None,

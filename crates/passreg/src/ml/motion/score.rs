@@ -60,14 +60,17 @@ fn test(g: f64, info: f64) -> Option<ScoreTest> {
 /// The clock-offset score test of every sensor but the reference (`offset_of`: its offset
 /// index, [`NO_OFFSET`] for the reference) at the estimate `states`, `beta` of `tracks`
 /// (an estimate without offsets); `prior_weight`: the bias prior's `1/σ²` per sensor.
-/// `None` for the reference, and where the data say nothing about an offset.
+/// `None` for the reference, and where the data say nothing about an offset. Also returns
+/// the joint information of the biases and every offset (biases first, then the offsets by
+/// offset index) with that offset index, the covariance of an estimate at the offsets where
+/// every score is zero (`ncv_clocks.rs`).
 pub(crate) fn clock_offset_tests(
     tracks: &mut Tracks<'_>,
     states: &[TrackState],
     beta: &[f64],
     offset_of: Vec<u32>,
     prior_weight: Option<&[f64]>,
-) -> Vec<Option<ScoreTest>> {
+) -> (Vec<Option<ScoreTest>>, DMatrix<f64>, Vec<u32>) {
     let n = tracks.n;
     let m = offset_of.iter().filter(|&&o| o != NO_OFFSET).count();
     let saved = (
@@ -97,7 +100,7 @@ pub(crate) fn clock_offset_tests(
         info[(i, i)] += v[i] + prior_weight.map_or(0.0, |p| p[i]);
     }
     let Some(bias_inverse) = info.view((0, 0), (n, n)).into_owned().try_inverse() else {
-        return vec![None; n];
+        return (vec![None; n], info, tracks_offset_of);
     };
     // The offsets' efficient information given the biases, jointly: its diagonal tests
     // each offset alone, its inverse gives the joint step (every offset left out at once
@@ -107,7 +110,7 @@ pub(crate) fn clock_offset_tests(
     let joint = eff.clone().try_inverse();
     let gd = nalgebra::DVector::from_column_slice(&g[n..]);
     let step = joint.as_ref().map(|j| j * &gd);
-    (0..n)
+    let tests = (0..n)
         .map(|i| {
             let o = tracks_offset_of[i];
             if o == NO_OFFSET {
@@ -122,7 +125,8 @@ pub(crate) fn clock_offset_tests(
             }
             Some(t)
         })
-        .collect()
+        .collect();
+    (tests, info, tracks_offset_of)
 }
 
 /// Adds, over the rows of target state `st`, `w r ∂h/∂δ` to the offsets' scores `g` and

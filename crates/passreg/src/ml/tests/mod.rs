@@ -33,6 +33,7 @@ mod motion_end_to_end;
 mod motion_geodetic;
 mod motion_reference;
 mod moving;
+mod ncv_clocks;
 mod priors;
 mod robust_motion;
 mod score;

@@ -222,7 +222,13 @@ impl Dense<'_> {
         DVector::from_vec(res)
     }
 
-    pub fn solve(&self, mut theta: DVector<f64>) -> (DVector<f64>, DMatrix<f64>, f64) {
+    pub fn solve(&self, theta: DVector<f64>) -> (DVector<f64>, DMatrix<f64>, f64) {
+        let (theta, cov, cost) = self.solve_all(theta);
+        (theta.rows(0, self.ng()).into_owned(), cov, cost)
+    }
+
+    /// [`Dense::solve`] with every unknown of the optimum (the globals, then the targets').
+    pub fn solve_all(&self, mut theta: DVector<f64>) -> (DVector<f64>, DMatrix<f64>, f64) {
         let mut jac = DMatrix::zeros(0, 0);
         let mut r = self.residuals(&theta, Some(&mut jac));
         let mut cost = r.norm_squared();
@@ -280,7 +286,23 @@ impl Dense<'_> {
             .unwrap()
             .view((0, 0), (ng, ng))
             .into_owned();
-        (theta.rows(0, ng).into_owned(), cov, cost)
+        (theta, cov, cost)
+    }
+}
+
+impl Dense<'_> {
+    /// The Gauss–Newton step of every unknown at `theta` and the covariance of the globals
+    /// there (the global block of `(JᵀJ)⁻¹`): at an optimum over the other unknowns, the
+    /// globals' step in units of their standard deviations is their score test.
+    pub fn step_at(&self, theta: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>) {
+        let mut jac = DMatrix::zeros(0, 0);
+        let r = self.residuals(theta, Some(&mut jac));
+        let a = jac.transpose() * &jac;
+        let g = -(jac.transpose() * &r);
+        let step = scaled_solve(&a, &g).expect("a positive definite information");
+        let ng = self.ng();
+        let cov = a.try_inverse().unwrap().view((0, 0), (ng, ng)).into_owned();
+        (step, cov)
     }
 }
 

@@ -155,7 +155,8 @@ fn cv_with_clock_offsets_on_asynchronous_sensors() {
 
 /// Issue 20, Deliver 2: `--estimate-time-offsets` with `ncv` (math.md §11, "Clock offsets
 /// with NCV") on `async_four`: converged, offsets and biases within 4 std of the truth, no
-/// clock warning. The stds are those of `crlb --motion ncv --estimate-time-offsets
+/// clock warning; its tracks lie on the true trajectory at the rows' stamped times on the
+/// reference clock. The stds are those of `crlb --motion ncv --estimate-time-offsets
 /// --measurements` at the truth: the biases' within 20 %, the offsets' within 40 % (the
 /// estimate's offsets' std is an observed information, which varies from run to run).
 #[test]
@@ -169,9 +170,62 @@ fn ncv_with_clock_offsets_on_asynchronous_sensors() {
         "1",
         "--estimate-time-offsets",
     ];
-    let v =
-        json_of(&estimate(&s, &m, &[&["--format", "json"][..], &motion[..]].concat()).success());
+    let tracks = dir.path().join("tracks.csv");
+    let tracks_arg = tracks.to_str().unwrap();
+    let v = json_of(
+        &estimate(
+            &s,
+            &m,
+            &[
+                &["--format", "json", "--tracks", tracks_arg][..],
+                &motion[..],
+            ]
+            .concat(),
+        )
+        .success(),
+    );
     assert_eq!(v["converged"], true, "{}", v["diagnostics"]["warnings"]);
+    // Each track row is at its unit's stamped time on the reference clock (A's, the true
+    // one here): within 3 std of the true trajectory there in at least 99 % of the rows.
+    let read = |p: &Path| -> Vec<Vec<String>> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_owned).collect())
+            .collect()
+    };
+    let truth = read(&t); // time,x,y,target
+    let (mut rows, mut near) = (0, 0);
+    for r in read(&tracks) {
+        // target,time,x,y,vx,vy,std_x,std_y,...
+        let f = |i: usize| r[i].parse::<f64>().unwrap();
+        let mut path: Vec<(f64, f64, f64)> = truth
+            .iter()
+            .filter(|p| p[3] == r[0])
+            .map(|p| {
+                (
+                    p[0].parse().unwrap(),
+                    p[1].parse().unwrap(),
+                    p[2].parse().unwrap(),
+                )
+            })
+            .collect();
+        path.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let k = path.partition_point(|p| p.0 <= f(1));
+        if k == 0 || k == path.len() {
+            continue;
+        }
+        let (a, b) = (path[k - 1], path[k]);
+        let w = (f(1) - a.0) / (b.0 - a.0);
+        let (x, y) = (a.1 + w * (b.1 - a.1), a.2 + w * (b.2 - a.2));
+        rows += 1;
+        near += usize::from((f(2) - x).abs() < 3.0 * f(6) && (f(3) - y).abs() < 3.0 * f(7));
+    }
+    assert!(
+        rows > 4000 && near as f64 >= 0.99 * rows as f64,
+        "{near} of {rows}"
+    );
     let codes = v["diagnostics"]["warning_codes"].to_string();
     assert!(!codes.contains("clock_offset"), "{codes}");
     let bound = json_of(

@@ -12,9 +12,11 @@
 //! speeds the passes up. At the fixed point every offset's score is zero. The states at the
 //! rows' own times follow part of a clock's move, so the covariance is not the linearised
 //! model's joint information (which `crlb` gives at the truth): it is taken from the
-//! response `S = ∂Δ/∂δ` of the step, by one more estimate per offset ([`response_covariance`]). The
-//! result is reported on the user's rows: every per-row and per-unit field of the re-timed
-//! estimate is mapped back to the measurements given.
+//! response `S = ∂Δ/∂δ` of the step, by one more estimate per offset
+//! ([`response_covariance`]). The result is reported on the user's rows: every per-row
+//! field of the re-timed estimate is mapped back to the measurements given, and a unit's
+//! position and track point are at its stamped time on the reference clock (as with CV),
+//! interpolated between the re-timed units of its target around it.
 
 use std::collections::HashMap;
 
@@ -214,6 +216,7 @@ pub(crate) fn estimate(cfg: &MlConfig, sensors: &[Sensor], m: &Measurements) -> 
         &mt,
         &map,
         m,
+        cfg.motion.scan_period_s,
         n,
         iterations,
         settled,
@@ -335,6 +338,7 @@ fn on_the_rows_given(
     mt: &Measurements,
     map: &[usize],
     m: &Measurements,
+    scan_period_s: f64,
     n: usize,
     iterations: usize,
     settled: bool,
@@ -359,13 +363,25 @@ fn on_the_rows_given(
     let unit_of: Vec<usize> = (0..mt.n_units())
         .map(|u| unit_of_row[map[mt.offsets()[u]]])
         .collect();
-    let mut positions: Vec<Option<Point>> = vec![None; m.n_units()];
+    // A unit of `m` is at its stamped time on the reference clock (as CV with offsets puts
+    // it): its position and track are interpolated there between the re-timed units of
+    // its target around it.
+    let time_m = |u: usize| m.unit_time_s(u, scan_period_s);
+    let mut by_target: HashMap<&str, Vec<(f64, [f64; 2])>> = HashMap::new();
     for (u, p) in e.positions.iter().enumerate() {
-        if p.is_some() && positions[unit_of[u]].is_none() {
-            positions[unit_of[u]] = *p;
+        if let Some(p) = p {
+            by_target
+                .entry(mt.target_label(mt.unit_keys()[u]))
+                .or_default()
+                .push((mt.unit_time_s(u, 1.0), [p.x, p.y]));
         }
     }
-    e.positions = positions;
+    e.positions = (0..m.n_units())
+        .map(|u| {
+            let points = by_target.get(m.target_label(m.unit_keys()[u]))?;
+            interpolate(points, time_m(u)).map(|p| Point::new(p[0], p[1]))
+        })
+        .collect();
     let per_row = |v: &[f64]| -> Vec<f64> {
         if v.is_empty() {
             return Vec::new();
@@ -383,9 +399,28 @@ fn on_the_rows_given(
         if let Some(md) = d.motion.as_deref_mut() {
             md.residual_rad = per_row(&md.residual_rad);
             md.leverage = per_row(&md.leverage);
-            for t in &mut md.tracks {
-                t.unit = unit_of[t.unit];
+            let mut tracks: HashMap<&str, Vec<(f64, [f64; 8])>> = HashMap::new();
+            for t in &md.tracks {
+                let mut v = [0.0; 8];
+                v[..4].copy_from_slice(&t.state);
+                v[4..].copy_from_slice(&t.std);
+                tracks
+                    .entry(mt.target_label(mt.unit_keys()[t.unit]))
+                    .or_default()
+                    .push((t.time_s, v));
             }
+            md.tracks = (0..m.n_units())
+                .filter_map(|u| {
+                    let points = tracks.get(m.target_label(m.unit_keys()[u]))?;
+                    let v = interpolate(points, time_m(u))?;
+                    Some(crate::motion::TrackPoint {
+                        unit: u,
+                        time_s: time_m(u),
+                        state: [v[0], v[1], v[2], v[3]],
+                        std: [v[4], v[5], v[6], v[7]],
+                    })
+                })
+                .collect();
             for states in &mut md.ncv_states {
                 for u in states.iter_mut() {
                     *u = unit_of[*u];
@@ -396,6 +431,22 @@ fn on_the_rows_given(
         }
     }
     e
+}
+
+/// Linear interpolation at `t` between `(time, value)` points in time order (the end
+/// values beyond them); `None` without points.
+fn interpolate<const K: usize>(points: &[(f64, [f64; K])], t: f64) -> Option<[f64; K]> {
+    let k = points.partition_point(|p| p.0 <= t);
+    if k == 0 || k == points.len() {
+        return points.get(k.saturating_sub(1)).map(|p| p.1);
+    }
+    let (a, b) = (&points[k - 1], &points[k]);
+    let w = if b.0 > a.0 {
+        (t - a.0) / (b.0 - a.0)
+    } else {
+        0.0
+    };
+    Some(std::array::from_fn(|i| a.1[i] + w * (b.1[i] - a.1[i])))
 }
 
 /// The offsets and the joint covariance into the details and the biases' covariance.

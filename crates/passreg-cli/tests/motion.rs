@@ -29,6 +29,24 @@ fn async_four(dir: &Path, format: &str) -> (PathBuf, PathBuf, PathBuf) {
     )
 }
 
+/// The JSON of `crlb --measurements` with the motion flags `motion` (sensors `s`,
+/// trajectory `t`, measurements `m`).
+fn measured_bound(s: &Path, t: &Path, m: &Path, motion: &[&str]) -> serde_json::Value {
+    json_of(
+        &passreg()
+            .args(["crlb", "--format", "json"])
+            .args(motion)
+            .arg("--sensors")
+            .arg(s)
+            .arg("--trajectory")
+            .arg(t)
+            .arg("--measurements")
+            .arg(m)
+            .assert()
+            .success(),
+    )
+}
+
 #[test]
 fn simulate_writes_times_in_the_format_asked_for() {
     let dir = tempfile::tempdir().unwrap();
@@ -228,19 +246,7 @@ fn ncv_with_clock_offsets_on_asynchronous_sensors() {
     );
     let codes = v["diagnostics"]["warning_codes"].to_string();
     assert!(!codes.contains("clock_offset"), "{codes}");
-    let bound = json_of(
-        &passreg()
-            .args(["crlb", "--format", "json"])
-            .args(motion)
-            .arg("--sensors")
-            .arg(&s)
-            .arg("--trajectory")
-            .arg(&t)
-            .arg("--measurements")
-            .arg(&m)
-            .assert()
-            .success(),
-    );
+    let bound = measured_bound(&s, &t, &m, &motion);
     let truth_offset = [0.0, 2.0, -3.0, 4.5];
     let truth_bias = [-4.0, 7.0, -7.0, 3.0];
     for (i, sv) in v["sensors"].as_array().unwrap().iter().enumerate() {
@@ -975,19 +981,7 @@ fn crlb_with_clock_offsets_maps_measured_times_to_true_times() {
     );
     assert!(sensors.contains("\nB,100,0,1,7,2\n"));
     let motion = ["--motion", "cv", "--estimate-time-offsets"];
-    let bound = json_of(
-        &passreg()
-            .args(["crlb", "--format", "json"])
-            .args(motion)
-            .arg("--sensors")
-            .arg(&s)
-            .arg("--trajectory")
-            .arg(&t)
-            .arg("--measurements")
-            .arg(&m)
-            .assert()
-            .success(),
-    );
+    let bound = measured_bound(&s, &t, &m, &motion);
     let e =
         json_of(&estimate(&s, &m, &[&["--format", "json"][..], &motion[..]].concat()).success());
     for i in 0..4 {

@@ -351,6 +351,15 @@ pub(super) fn truth_start(d: &Dense<'_>, offsets: &[f64], paths: &[&Path]) -> DV
     DVector::from_vec(theta)
 }
 
+/// `scenarios/async_four.toml` (four asynchronous sensors, clock offsets +2, −3, +4.5 s).
+pub(super) fn async_four() -> crate::scenario::Scenario {
+    crate::scenario::load_scenario(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/async_four.toml"
+    ))
+    .unwrap()
+}
+
 pub(super) fn biased_paper_sensors() -> Vec<Sensor> {
     paper_sensors()
 }

@@ -149,11 +149,7 @@ fn ncv_clock_offsets_have_honest_standard_deviations() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(8);
-    let scenario = crate::scenario::load_scenario(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/async_four.toml"
-    ))
-    .unwrap();
+    let scenario = async_four();
     let truth: Vec<f64> = scenario
         .sensors
         .iter()

@@ -3,19 +3,11 @@
 //! made robust stays within 1.3× the clean estimate's RMSE, where the plain estimate is
 //! far off; on clean data the gate leaves out about one row in a thousand.
 
-use super::motion_reference::motion_details;
+use super::motion_reference::{async_four, motion_details};
 use super::*;
 use crate::motion::{Motion, MotionConfig};
 use crate::scenario::Scenario;
 use crate::settings::{EstimatorSettings, build_estimator};
-
-fn async_four() -> Scenario {
-    crate::scenario::load_scenario(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/async_four.toml"
-    ))
-    .unwrap()
-}
 
 /// Runs (PASSREG_ROBUST_MOTION_RUNS, default 6) of `async_four` with CV and clock offsets,
 /// and without its offsets with NCV: the RMSE over runs and sensors of the biases of the

@@ -148,11 +148,7 @@ fn score_tests_find_what_was_left_out_and_only_that() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(12);
-    let offset = crate::scenario::load_scenario(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/async_four.toml"
-    ))
-    .unwrap();
+    let offset = async_four();
     let mut right = offset.clone();
     for c in right.clocks.as_mut().unwrap() {
         c.clock_offset_s = 0.0;

@@ -648,12 +648,13 @@ mod tests {
 
     #[test]
     fn the_fit_hints_name_the_options_as_each_front_end_spells_them() {
-        let low = Hint::Chi2Low {
+        let chi2_low = |ncv| Hint::Chi2Low {
             cost: 52.3,
             dof: 97,
             p: 0.99994,
-            ncv: false,
+            ncv,
         };
+        let low = chi2_low(false);
         let m = low.warning(Spelling::Keyword).message().to_string();
         assert!(
             m.starts_with("the residuals are smaller than the noise in the sensor file explains")
@@ -661,12 +662,7 @@ mod tests {
             "{m}"
         );
         // With NCV a process noise too large for the targets is the other reading.
-        let ncv = Hint::Chi2Low {
-            cost: 52.3,
-            dof: 97,
-            p: 0.99994,
-            ncv: true,
-        };
+        let ncv = chi2_low(true);
         let m = ncv.warning(Spelling::Flag).message().to_string();
         assert!(
             m.contains(

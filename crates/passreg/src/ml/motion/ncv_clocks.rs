@@ -65,7 +65,7 @@ pub(crate) fn retimed(
         let label = &m.targets()[u.key.target as usize];
         for (k, (&s, &z)) in u.sensors.iter().zip(u.azimuth_rad).enumerate() {
             let scan = u.key.scan * ns_per_key - (delta_s[s as usize] * 1e9).round() as i64;
-            source.insert((label.clone(), scan, s), row);
+            source.insert((u.key.target, scan, s), row);
             records.push(Record {
                 target: label.clone(),
                 scan,
@@ -87,11 +87,22 @@ pub(crate) fn retimed(
             epoch: Timestamp(0),
             format: TimeFormat::Seconds,
         })));
+    // The target indices of `mt` in `m`'s (both by label).
+    let target_of: Vec<u32> = mt
+        .targets()
+        .iter()
+        .map(|t| {
+            m.targets()
+                .iter()
+                .position(|l| l == t)
+                .expect("a target of m") as u32
+        })
+        .collect();
     let mut map = Vec::with_capacity(mt.len());
     for u in mt.units() {
-        let label = &mt.targets()[u.key.target as usize];
+        let target = target_of[u.key.target as usize];
         for &s in u.sensors {
-            map.push(source[&(label.clone(), u.key.scan, s)]);
+            map.push(source[&(target, u.key.scan, s)]);
         }
     }
     (mt, map)
@@ -261,10 +272,11 @@ fn score_step(e: &Estimate, free: &[usize]) -> (DVector<f64>, bool) {
 }
 
 /// The covariance of the biases and offsets at the fixed point (math.md §11, "Clock
-/// offsets with NCV"). The score `g` of the offsets behaves as the score of the re-timed
+/// offsets with NCV"). It takes the score `g` of the offsets as the score of the re-timed
 /// profile likelihood, whose information is its own response `Â = −∂g/∂δ = −C_δ⁻¹ S`
 /// (`S = ∂Δ/∂δ`, `C_δ` the offsets' block of `joint`, the linearised model's covariance at
-/// the tracks): `Cov(δ̂) = −S⁻¹ C_δ`, symmetrised. The biases are the re-timed estimate's,
+/// the tracks): `Cov(δ̂) = −S⁻¹ C_δ`, symmetrised (measured over 60 seeds of `async_four`,
+/// the offsets' stds are still about 1.37× too narrow). The biases are the re-timed estimate's,
 /// `β̂ = β̂(δ̂)`, with `C_β` its covariance at fixed offsets: `Cov(β̂) = C_β + B Cov(δ̂) Bᵀ`
 /// and `Cov(β̂, δ̂) = B Cov(δ̂)`, `B = ∂β̂/∂δ`. `S` and `B` are forward differences, one more
 /// estimate per offset with a step of one standard deviation. Where the states followed
@@ -308,8 +320,7 @@ fn response_covariance(
     let cov_delta = (&m_delta + m_delta.transpose()) * 0.5;
     let cov_beta = &e.covariance_rad2 + &bj * &cov_delta * bj.transpose();
     let cross = &bj * &cov_delta;
-    let mut out = cov.clone();
-    out.fill(0.0);
+    let mut out = DMatrix::zeros(cov.nrows(), cov.ncols());
     for r in 0..n {
         for c in 0..n {
             out[(r, c)] = cov_beta[(r, c)];

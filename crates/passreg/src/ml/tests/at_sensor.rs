@@ -150,10 +150,7 @@ fn case_1_refuses_or_reports_an_honest_std() {
     let sc = Scenario::from_toml_str(COLLINEAR_FAR, "collinear_far.toml", "collinear_far").unwrap();
     let mut smallest = f64::INFINITY;
     // More seeds on request: PASSREG_CASE1_SEEDS=40 cargo test -p passreg --lib case_1.
-    let seeds: u64 = std::env::var("PASSREG_CASE1_SEEDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(8);
+    let seeds: u64 = count_from_env("PASSREG_CASE1_SEEDS", 8);
     for seed in 1..=seeds {
         let m = simulate_measurements(&sc, &mut run_rng(seed, 0));
         for method in Method::all() {

@@ -206,10 +206,7 @@ fn geodetic_moving_sensor_is_the_geodesic_optimum() {
     let mut rng = ChaCha8Rng::seed_from_u64(19);
     let mut worst = 0.0_f64;
     // PASSREG_MOVING_CASES fields (default 3).
-    let fields: usize = std::env::var("PASSREG_MOVING_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(3);
+    let fields: usize = count_from_env("PASSREG_MOVING_CASES", 3);
     for _ in 0..fields {
         let centre = (
             rng.random_range(-70.0..70.0),

@@ -61,6 +61,15 @@ pub(super) fn settle_one<const F: bool>(
     (sums, work.t)
 }
 
+/// A count of runs, seeds or cases from the environment variable `name` (a larger run
+/// than CI's), else `default`.
+pub(super) fn count_from_env<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 pub(super) fn paper_sensors() -> Vec<Sensor> {
     Scenario::paper().sensors
 }

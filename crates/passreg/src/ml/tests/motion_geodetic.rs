@@ -162,10 +162,7 @@ fn geodetic_motion_models_are_the_geodesic_optimum() {
     let g = Geodesic::wgs84();
     let mut rng = ChaCha8Rng::seed_from_u64(181);
     // PASSREG_MOVING_CASES fields per case (default 1).
-    let fields: usize = std::env::var("PASSREG_MOVING_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(1);
+    let fields: usize = count_from_env("PASSREG_MOVING_CASES", 1);
     let mut worst = 0.0_f64;
     let mut worst_cov = 0.0_f64;
     let mut runs = 0;

@@ -83,10 +83,7 @@ fn noise_free_moving_sensor_recovers_truth() {
 fn moving_sensor_matches_dense_reference() {
     let mut worst = 0.0_f64;
     // PASSREG_MOVING_CASES seeds (default 3).
-    let seeds: u64 = std::env::var("PASSREG_MOVING_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(3);
+    let seeds: u64 = count_from_env("PASSREG_MOVING_CASES", 3);
     for seed in 1..=seeds {
         let (s, m) = moving_paper(1.0, seed);
         let e = MlEstimator::new().estimate(&s, &m).unwrap();

@@ -8,13 +8,22 @@ use crate::ml::motion::ncv_clocks::retimed;
 use crate::motion::{Motion, MotionConfig};
 use rand::RngExt;
 
-/// Re-timing moves each row of sensor `i` to `t − δ_i` and keeps every row once.
+/// Re-timing moves each row of sensor `i` to `t − δ_i` and keeps every row once, with its
+/// target (two here).
 #[test]
 fn retiming_moves_each_sensors_rows_by_its_offset() {
     let sensors = biased_paper_sensors();
     let a = straight(130.0, 80.0, 0.5, -4.0);
+    let b = straight(20.0, -20.0, 3.0, 1.0);
     let schedule = async_schedule(&[1.0, 1.3, 0.7], &[0.0, 0.21, 0.47], 20.0);
-    let m = timed(&sensors, &[("a", &a)], &schedule, &[0.0; 3], 1.0, 1);
+    let m = timed(
+        &sensors,
+        &[("a", &a), ("b", &b)],
+        &schedule,
+        &[0.0; 3],
+        1.0,
+        1,
+    );
     let delta = [0.0, 0.5, -2.25];
     let (mt, map) = retimed(&m, &delta, 1.0);
     assert_eq!(mt.len(), m.len());
@@ -28,6 +37,11 @@ fn retiming_moves_each_sensors_rows_by_its_offset() {
         seen[j] = true;
         let i = m.sensor_indices()[j] as usize;
         assert_eq!(mt.sensor_indices()[jt] as usize, i);
+        let target = |m: &Measurements, j: usize| {
+            let u = m.offsets().partition_point(|&o| o <= j) - 1;
+            m.target_label(m.unit_keys()[u]).to_owned()
+        };
+        assert_eq!(target(&mt, jt), target(&m, j));
         assert_eq!(mt.azimuths_rad()[jt], m.azimuths_rad()[j]);
         let moved = time_of_row(&mt, jt) - time_of_row(&m, j);
         assert!((moved + delta[i]).abs() < 1e-9, "{moved} for {}", delta[i]);
@@ -42,10 +56,7 @@ fn retiming_moves_each_sensors_rows_by_its_offset() {
 /// standard deviation (the estimate stops at 0.01 of it).
 #[test]
 fn ncv_clock_offsets_are_the_fixed_point_the_dense_reference_finds() {
-    let cases: u64 = std::env::var("PASSREG_NCV_CLOCK_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(3);
+    let cases: u64 = count_from_env("PASSREG_NCV_CLOCK_CASES", 3);
     let sensors = biased_paper_sensors();
     for case in 0..cases {
         let mut rng = ChaCha8Rng::seed_from_u64(100 + case);
@@ -139,16 +150,14 @@ fn ncv_clock_offsets_are_the_fixed_point_the_dense_reference_finds() {
 /// Over runs of `async_four` (PASSREG_NCV_CLOCK_RUNS, default 8) with `--motion ncv
 /// --process-noise 1 --estimate-time-offsets`, every estimate converges without a clock
 /// warning, and the errors of the offsets and biases in units of their reported standard
-/// deviations have a root mean square within [0.65, 1.5] and a mean within 4/√N: the
-/// standard deviations are as wide as the estimates spread. (The joint information of the
-/// linearised model alone, without the re-timed estimates' response, gives offsets'
-/// standard deviations about 1.8× too small: a root mean square near 1.85.)
+/// deviations have a root mean square within [0.65, 1.5] and a mean within 4/√N. (The
+/// joint information of the linearised model alone, without the re-timed estimates'
+/// response, gives offsets' standard deviations about 1.8× too small: a root mean square
+/// near 1.85. Measured over 60 runs the offsets' root mean square is 1.42 and the biases'
+/// 1.07: the offsets' stds are still about 1.4× too narrow, math.md §11.)
 #[test]
 fn ncv_clock_offsets_have_honest_standard_deviations() {
-    let runs: usize = std::env::var("PASSREG_NCV_CLOCK_RUNS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(8);
+    let runs: usize = count_from_env("PASSREG_NCV_CLOCK_RUNS", 8);
     let scenario = async_four();
     let truth: Vec<f64> = scenario
         .sensors
@@ -169,11 +178,14 @@ fn ncv_clock_offsets_have_honest_standard_deviations() {
         ..Default::default()
     };
     let (mut offsets, mut biases) = (Vec::new(), Vec::new());
+    // Runs with a warning from the estimator (these data are right: each is a false alarm).
+    let mut warned = 0;
     for run in 0..runs {
         let sim =
             crate::simulation::simulate(&scenario, &mut crate::simulation::run_rng(11, run as u64));
         let e = estimate_with(&sim.measurements, &scenario.sensors, cfg.clone());
         assert!(e.converged(), "run {run}: {:?}", e.warnings);
+        warned += usize::from(!e.warnings.is_empty());
         let md = motion_details(&e);
         assert!(md.clock_offset_tests.iter().all(Option::is_none));
         for i in 0..truth.len() {
@@ -187,6 +199,7 @@ fn ncv_clock_offsets_have_honest_standard_deviations() {
             }
         }
     }
+    println!("{warned} of {runs} runs with an estimator warning");
     for (what, z) in [("offsets", &offsets), ("biases", &biases)] {
         let k = z.len() as f64;
         let rms = (z.iter().map(|v| v * v).sum::<f64>() / k).sqrt();

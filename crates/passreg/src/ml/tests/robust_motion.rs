@@ -16,10 +16,7 @@ use crate::settings::{EstimatorSettings, build_estimator};
 /// contaminated data (with the wild rows' count).
 #[test]
 fn robust_motion_models_shrug_off_wild_azimuths() {
-    let runs: usize = std::env::var("PASSREG_ROBUST_MOTION_RUNS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(6);
+    let runs: usize = count_from_env("PASSREG_ROBUST_MOTION_RUNS", 6);
     let scenario = async_four();
     let cv = MotionConfig {
         motion: Motion::Cv,

@@ -144,10 +144,7 @@ fn flagged_runs(
 /// sensor twice as noisy as its σ, the σ test fires in every run.
 #[test]
 fn score_tests_find_what_was_left_out_and_only_that() {
-    let runs: usize = std::env::var("PASSREG_SCORE_RUNS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(12);
+    let runs: usize = count_from_env("PASSREG_SCORE_RUNS", 12);
     let offset = async_four();
     let mut right = offset.clone();
     for c in right.clocks.as_mut().unwrap() {
